@@ -1,0 +1,40 @@
+"""handsynth: precision manipulation workspaces of three-fingered robot hands.
+
+Implements Borràs & Dollar, "Dimensional synthesis of three-fingered robot hands for
+maximal precision manipulation workspace" (IJRR). See ``docs/model.md``.
+"""
+
+from __future__ import annotations
+
+from .design import (
+    JOINT_LIMIT_PRESETS,
+    SYMMETRIC_HAND,
+    SYMMETRIC_PARAMS,
+    HandDesign,
+    JointLimits,
+    ManipulationParams,
+    ModelOptions,
+    ParameterError,
+)
+from .engines import evaluate, workspace
+from .grid import NAMED_GRIDS, PAPER_GRID, PoseGrid, get_grid
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "HandDesign",
+    "ManipulationParams",
+    "JointLimits",
+    "ModelOptions",
+    "ParameterError",
+    "JOINT_LIMIT_PRESETS",
+    "SYMMETRIC_HAND",
+    "SYMMETRIC_PARAMS",
+    "PoseGrid",
+    "PAPER_GRID",
+    "NAMED_GRIDS",
+    "get_grid",
+    "workspace",
+    "evaluate",
+    "__version__",
+]

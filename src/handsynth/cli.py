@@ -1,0 +1,261 @@
+"""Command line: ``handsynth workspace ...``. Thin: parses, calls the library, prints."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+
+from . import __version__
+from .design import (
+    JOINT_LIMIT_PRESETS,
+    SYMMETRIC_HAND,
+    SYMMETRIC_PARAMS,
+    HandDesign,
+    JointLimits,
+    ManipulationParams,
+    ModelOptions,
+    ParameterError,
+)
+from .engines import ENGINES
+from .expr import parse_number
+from .grid import NAMED_GRIDS, get_grid
+
+__all__ = ["main"]
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _number(text: str) -> float:
+    try:
+        return parse_number(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _range(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a range LO,HI")
+    lo, hi = (_number(p) for p in parts)
+    return lo, hi
+
+
+def _add_workspace(sub: argparse._SubParsersAction) -> None:
+    d, m = SYMMETRIC_HAND, SYMMETRIC_PARAMS
+    p = sub.add_parser(
+        "workspace",
+        help="kinematic, fully actuated and under-actuated workspace of one hand",
+        description=(
+            "Compute the precision manipulation workspace of one three-fingered hand holding "
+            "a round object (Borràs & Dollar, §3-§4): the kinematic workspace, the fully "
+            "actuated workspace and the under-actuated (tendon + springs) workspace, as "
+            "counts of object poses on the grid. Lengths are fractions of the finger length "
+            "(l + d = 1). Angles are in radians; expressions such as pi/3 are accepted. "
+            "Defaults: the symmetric hand of §5.4."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    g = p.add_argument_group("hand and object (Table 1)")
+    g.add_argument("--pr", type=_number, default=d.Pr, help="palm diameter / finger length, > 0")
+    g.add_argument("--l", type=_number, default=d.l, help="proximal link length, in (0, 1); distal d = 1 - l")
+    g.add_argument(
+        "--or", dest="or_", type=_number, default=d.Or, help="object diameter / finger length, in (0, pr + 2)"
+    )
+    g.add_argument("--alpha", type=_number, default=d.alpha, help="polar angle of finger bases 2, 3 (rad), in (0, pi)")
+    g.add_argument("--beta", type=_number, default=d.beta, help="polar angle of contacts 2, 3 (rad), in (0, pi)")
+    g = p.add_argument_group("under-actuation (§3.2)")
+    g.add_argument("--kr", type=_number, default=m.Kr, help="spring stiffness ratio k3/k2, >= 0")
+    g.add_argument("--tr", type=_number, default=m.Tr, help="transmission (pulley) ratio r3/r2, > 0")
+    g.add_argument("--k2", type=_number, default=m.k2, help="proximal spring stiffness, > 0")
+    g.add_argument("--mu", type=_number, default=m.mu, help="friction coefficient, >= 0")
+    g = p.add_argument_group("model conventions (docs/model.md)")
+    g.add_argument(
+        "--limits",
+        choices=sorted(JOINT_LIMIT_PRESETS),
+        default="paper",
+        help="joint-limit preset: paper = theta2 in [-90, 90] deg, theta3 in [0, 180] deg; "
+        "stated = both flexions in [0, 90] deg",
+    )
+    for j in (1, 2, 3):
+        g.add_argument(
+            f"--theta{j}",
+            type=_range,
+            metavar="LO,HI",
+            default=None,
+            help=f"explicit range of joint {j} (rad), overrides the preset",
+        )
+    g.add_argument(
+        "--theta1-mode",
+        choices=("toward", "front", "any"),
+        default="toward",
+        help="joint-1 branch: toward = the finger plane turns to face the contact; "
+        "front = it stays within 90 deg of its zero; any = either",
+    )
+    g.add_argument(
+        "--contact-angle",
+        type=_number,
+        default=2 * math.pi / 3,
+        help="minimum angle between distal link and outward normal (rad)",
+    )
+    g.add_argument(
+        "--grid",
+        choices=list(NAMED_GRIDS),
+        default="paper",
+        help="pose grid (paper: 4,879 positions x 305 orientations)",
+    )
+    g.add_argument("--engine", choices=ENGINES, default=ENGINES[0], help="workspace engine")
+    g = p.add_argument_group("output")
+    g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    g.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        default=None,
+        help="write a 3-D picture of the position workspace (like Figure 13); .png or .pdf",
+    )
+    g.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )
+    p.set_defaults(run=_cmd_workspace)
+
+
+def _options(args: argparse.Namespace) -> ModelOptions:
+    base = JointLimits.preset(args.limits)
+    ranges = {f"theta{j}": getattr(args, f"theta{j}") for j in (1, 2, 3)}
+    if any(v is not None for v in ranges.values()):
+        base = JointLimits(
+            **{k: (v if v is not None else getattr(base, k)) for k, v in ranges.items()},
+            name=f"{base.name}+custom",
+        )
+    return ModelOptions(limits=base, contact_angle=args.contact_angle, theta1_mode=args.theta1_mode)
+
+
+def _cmd_workspace(args: argparse.Namespace) -> int:
+    from .engines import workspace
+    from .progress import ProgressBar
+
+    design = HandDesign(Pr=args.pr, l=args.l, Or=args.or_, alpha=args.alpha, beta=args.beta)
+    params = ManipulationParams(Kr=args.kr, Tr=args.tr, k2=args.k2, mu=args.mu)
+    options = _options(args)
+    grid = get_grid(args.grid)
+    if args.plot is not None and args.plot.rsplit(".", 1)[-1].lower() not in ("png", "pdf"):
+        raise ParameterError(f"--plot = {args.plot!r} must end in .png or .pdf")
+    bar = ProgressBar("workspace", "poses", enabled=args.progress)
+    try:
+        result = workspace(design, params, grid, options, engine=args.engine, progress=bar)
+    finally:
+        bar.close()
+    if args.plot:
+        from .report.workspace_plot import plot_position_workspace
+
+        plot_position_workspace(result, args.plot)
+    summary = result.summary()
+    if args.json:
+        out = {
+            "poses": result.n_poses,
+            "kinematic": result.kinematic,
+            "fully_actuated": result.fully_actuated,
+            "under_actuated": result.under_actuated,
+            "under_share": summary["under_share"],
+            "seconds": result.seconds,
+            "engine": result.engine,
+            "parameters": {
+                "pr": design.Pr,
+                "l": design.l,
+                "or": design.Or,
+                "alpha": design.alpha,
+                "beta": design.beta,
+                "kr": params.Kr,
+                "tr": params.Tr,
+                "k2": params.k2,
+                "mu": params.mu,
+            },
+            "centroid": {"x": summary["centroid_x"], "z": summary["centroid_z"]},
+            "torque": {"median": summary["torque_median"], "max": summary["torque_max"]},
+            "grid": grid.describe(),
+            "options": options.describe(),
+            "version": __version__,
+        }
+        print(json.dumps(_json_safe(out), indent=2, allow_nan=False))
+        return 0
+    print(
+        f"hand   Pr {design.Pr:g}  l {design.l:g}  Or {design.Or:g}  "
+        f"alpha {design.alpha:.4g}  beta {design.beta:.4g}   (radians)\n"
+        f"under  Kr {params.Kr:g}  Tr {params.Tr:g}  k2 {params.k2:g}  mu {params.mu:g}\n"
+        f"grid   {grid.name}: {grid.n_poses:,} poses ({grid.n_positions:,} positions x "
+        f"{grid.n_orientations} orientations)   limits {options.limits.name}   engine {result.engine}\n"
+    )
+    fa = result.fully_actuated
+    rows = [
+        ("kinematic", result.kinematic, ""),
+        ("fully actuated", fa, ""),
+        ("under-actuated", result.under_actuated, f"{result.under_share:6.1%} of fully actuated"),
+    ]
+    print(f"{'workspace':<16}{'poses':>10}")
+    for name, n, note in rows:
+        print(f"{name:<16}{n:>10,}  {note}")
+    print(f"\n{result.seconds:.2f} s")
+    if args.plot:
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _finite(x: object) -> float | None:
+    """JSON has no NaN or inf: an undefined value (an empty workspace's centroid) or an
+    unbounded joint limit is null."""
+    v = float(x)  # type: ignore[arg-type]
+    return v if math.isfinite(v) else None
+
+
+def _json_safe(obj: object) -> object:
+    """``obj`` with numpy scalars made plain and non-finite floats made null."""
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, bool | int | str) or obj is None:
+        return obj
+    return _finite(obj)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="handsynth",
+        description="Dimensional synthesis of three-fingered robot hands for maximal precision "
+        "manipulation workspace (Borràs & Dollar). Angles are in radians.",
+    )
+    parser.add_argument("--version", action="version", version=f"handsynth {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
+    _add_workspace(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except ParameterError as exc:
+        print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"\n{parser.prog} {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

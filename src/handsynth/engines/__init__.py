@@ -1,0 +1,69 @@
+"""Workspace engines: the same inputs and the same results, computed two ways.
+
+``numpy`` is the reference engine (plain vectorized NumPy, chunked); ``fast`` is the
+compiled Numba engine. :func:`evaluate` and :func:`workspace` dispatch by name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+from ..design import SYMMETRIC_HAND, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
+from ..grid import PAPER_GRID, PoseGrid
+from .result import Kinematics, WorkspaceResult
+
+__all__ = ["ENGINES", "evaluate", "workspace", "Kinematics", "WorkspaceResult"]
+
+ENGINES = ("numpy",)
+"""Engine names, the default first."""
+
+
+def evaluate(
+    design: HandDesign,
+    params_list: Sequence[ManipulationParams],
+    grid: PoseGrid = PAPER_GRID,
+    options: ModelOptions | None = None,
+    *,
+    engine: str = ENGINES[0],
+    progress: Callable[[int, int], None] | None = None,
+) -> list[WorkspaceResult]:
+    """Evaluate one geometry for several sets of manipulation parameters.
+
+    The kinematics (which depend on the geometry only) are computed once.
+
+    Returns
+    -------
+    list of WorkspaceResult, in the order of ``params_list``.
+    """
+    options = options or ModelOptions()
+    if engine == "numpy":
+        from .numpy_engine import evaluate as run
+    else:
+        raise ParameterError(f"engine = {engine!r} is not one of: {', '.join(ENGINES)}")
+    return run(design, list(params_list), grid, options, progress=progress)
+
+
+def workspace(
+    design: HandDesign = SYMMETRIC_HAND,
+    params: ManipulationParams = SYMMETRIC_PARAMS,
+    grid: PoseGrid = PAPER_GRID,
+    options: ModelOptions | None = None,
+    *,
+    engine: str = ENGINES[0],
+    progress: Callable[[int, int], None] | None = None,
+) -> WorkspaceResult:
+    """Kinematic, fully actuated and under-actuated workspaces of one design (§3-§4).
+
+    Parameters
+    ----------
+    design : HandDesign — default the symmetric hand of §5.4.
+    params : ManipulationParams — default ``Kr = 7, Tr = 0.9``.
+    grid : PoseGrid — default the paper's 1,488,095 poses.
+    options : ModelOptions — conventions; default the ``paper`` reading.
+    engine : str — ``numpy`` (reference) or ``fast``.
+
+    Returns
+    -------
+    WorkspaceResult
+    """
+    return evaluate(design, [params], grid, options, engine=engine, progress=progress)[0]

@@ -1,0 +1,137 @@
+"""The reference engine: the model written plainly in vectorized NumPy.
+
+It evaluates the grid in fixed-size chunks of poses, so its memory stays bounded whatever
+the grid size; per chunk it solves the fingers' inverse kinematics for every pose and
+runs the Jacobians and the equilibrium solve on the kinematic poses only.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from .. import jacobian as jac
+from .. import statics
+from ..design import HandDesign, ManipulationParams, ModelOptions
+from ..grid import PoseGrid
+from ..kinematics import solve_fingers
+from .result import Kinematics, WorkspaceResult
+
+__all__ = ["evaluate", "DEFAULT_CHUNK"]
+
+DEFAULT_CHUNK = 1 << 16
+"""Poses per chunk: about 60 MB of temporaries."""
+
+
+def evaluate(
+    design: HandDesign,
+    params_list: Sequence[ManipulationParams],
+    grid: PoseGrid,
+    options: ModelOptions,
+    *,
+    chunk: int = DEFAULT_CHUNK,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[WorkspaceResult]:
+    """Evaluate one geometry for several sets of manipulation parameters.
+
+    Parameters
+    ----------
+    design : HandDesign
+    params_list : sequence of ManipulationParams — evaluated on the same kinematics.
+    grid : PoseGrid
+    options : ModelOptions
+    chunk : int — poses per chunk.
+    progress : callable(done, total), optional — called after each chunk.
+
+    Returns
+    -------
+    list of WorkspaceResult, one per ``params_list`` entry.
+    """
+    t0 = time.perf_counter()
+    n_par = len(params_list)
+    idx_parts, q_parts, fa_parts, kappa_parts = [], [], [], []
+    ua_parts: list[list[np.ndarray]] = [[] for _ in range(n_par)]
+    tau_parts: list[list[np.ndarray]] = [[] for _ in range(n_par)]
+    det_parts: list[list[np.ndarray]] = [[] for _ in range(n_par)]
+    total = grid.n_poses
+    for start in range(0, total, chunk):
+        stop = min(start + chunk, total)
+        p, R = grid.poses(start, stop)
+        sol = solve_fingers(design, options, p, R)
+        kin = np.flatnonzero(sol.kinematic)
+        p, c, b, q = p[kin], sol.c[kin], sol.b[kin], sol.q[kin]
+        Jf = jac.finger_jacobians(design, q, b, c)
+        fully = (np.abs(np.linalg.det(Jf)) >= options.finger_tol).all(axis=1)
+        fa = np.flatnonzero(fully)
+        G = jac.finger_wrenches(Jf[fa])
+        JT = jac.system_jacobian_T(G, c[fa])
+        kappa = np.full(len(kin), np.nan)
+        kappa[fa] = jac.condition_number(JT)
+        idx_parts.append(start + kin)
+        q_parts.append(q)
+        fa_parts.append(fully)
+        kappa_parts.append(kappa)
+        for k, prm in enumerate(params_list):
+            ua, tau, det = _under_actuated(design, prm, options, JT, G, q[fa], c[fa], p[fa])
+            ua_full = np.zeros(len(kin), dtype=bool)
+            ua_full[fa] = ua
+            tau_full = np.full((len(kin), 6), np.nan)
+            tau_full[fa] = tau
+            det_full = np.full(len(kin), np.nan)
+            det_full[fa] = det
+            ua_parts[k].append(ua_full)
+            tau_parts[k].append(tau_full)
+            det_parts[k].append(det_full)
+        if progress is not None:
+            progress(stop, total)
+    kinematics = Kinematics(
+        pose_index=np.concatenate(idx_parts).astype(np.int64),
+        q=np.concatenate(q_parts),
+        fully=np.concatenate(fa_parts),
+        kappa=np.concatenate(kappa_parts),
+    )
+    seconds = time.perf_counter() - t0
+    return [
+        WorkspaceResult(
+            design=design,
+            params=prm,
+            grid=grid,
+            options=options,
+            engine="numpy",
+            kinematics=kinematics,
+            under=np.concatenate(ua_parts[k]),
+            tau_a=np.concatenate(tau_parts[k]),
+            det_Ja=np.concatenate(det_parts[k]),
+            seconds=seconds,
+        )
+        for k, prm in enumerate(params_list)
+    ]
+
+
+def _under_actuated(
+    design: HandDesign,
+    params: ManipulationParams,
+    options: ModelOptions,
+    JT: np.ndarray,
+    G: np.ndarray,
+    q: np.ndarray,
+    c: np.ndarray,
+    p: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Under-actuated test of fully actuated poses (§3.2 conditions a-c).
+
+    Returns ``(ok (n,), tau_a (n, 6), det_Ja (n,))``.
+    """
+    JaT = jac.actuation_jacobian_T(JT, params.Tr)
+    rhs_u, rhs_v = statics.spring_rhs(JT, q, params.k2, options)
+    tau_a, det = statics.solve_actuation(JaT, rhs_u + params.Kr * rhs_v, options.ja_tol)
+    solved = ~np.isnan(tau_a).any(axis=1)
+    ok = solved.copy()
+    if solved.any():
+        s = np.flatnonzero(solved)
+        tau = statics.joint_torques(tau_a[s], q[s], params, options)
+        f = statics.fingertip_forces(G[s], tau)
+        ok[s] = statics.friction_ok(f, c[s], p[s], params.mu) & statics.tendon_ok(tau_a[s])
+    return ok, tau_a, det

@@ -1,0 +1,150 @@
+"""The result of a workspace evaluation, shared by every engine."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..design import HandDesign, ManipulationParams, ModelOptions
+from ..grid import PoseGrid
+
+__all__ = ["Kinematics", "WorkspaceResult"]
+
+_KINDS = ("kinematic", "fully_actuated", "under_actuated")
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """What depends on the geometry only: the kinematic and fully actuated workspaces.
+
+    Attributes
+    ----------
+    pose_index : (n_k,) int64 array — grid index of every kinematic pose, ascending.
+    q : (n_k, 3, 3) array — joint angles (pose, finger, joint).
+    fully : (n_k,) bool array — pose in the fully actuated workspace (nonsingular ``J``).
+    kappa : (n_k,) array — ``kappa(J^T)`` (§5.4); NaN where not fully actuated.
+    """
+
+    pose_index: np.ndarray
+    q: np.ndarray
+    fully: np.ndarray
+    kappa: np.ndarray
+
+
+@dataclass(frozen=True)
+class WorkspaceResult:
+    """Workspaces of one design and one set of manipulation parameters on one grid.
+
+    Per-pose arrays are over the kinematic poses (``kinematics.pose_index``); use
+    :meth:`mask` for a boolean array over the whole grid.
+
+    Attributes
+    ----------
+    design, params, grid, options : the inputs.
+    engine : str — which engine computed it.
+    kinematics : Kinematics — shared by every ``params`` of the same geometry.
+    under : (n_k,) bool array — pose in the under-actuated workspace.
+    tau_a : (n_k, 6) array — actuation torques ``(aτ_11, aτ_12, ..., aτ_32)``, solved on
+        every fully actuated pose with nonsingular ``J_a``; NaN elsewhere.
+    det_Ja : (n_k,) array — ``det J_a``; NaN where not fully actuated.
+    seconds : float — wall time of the evaluation (shared by all params of one call).
+    """
+
+    design: HandDesign
+    params: ManipulationParams
+    grid: PoseGrid
+    options: ModelOptions
+    engine: str
+    kinematics: Kinematics
+    under: np.ndarray
+    tau_a: np.ndarray
+    det_Ja: np.ndarray
+    seconds: float = field(default=0.0, compare=False)
+
+    # -- counts ------------------------------------------------------------------------
+    @property
+    def n_poses(self) -> int:
+        return self.grid.n_poses
+
+    @property
+    def kinematic(self) -> int:
+        """Size of the kinematic workspace (poses)."""
+        return len(self.kinematics.pose_index)
+
+    @property
+    def fully_actuated(self) -> int:
+        """Size of the fully actuated workspace (poses)."""
+        return int(self.kinematics.fully.sum())
+
+    @property
+    def under_actuated(self) -> int:
+        """Size of the under-actuated workspace (poses)."""
+        return int(self.under.sum())
+
+    @property
+    def under_share(self) -> float:
+        """Under-actuated / fully actuated size (Table 3's last column, as a fraction)."""
+        fa = self.fully_actuated
+        return self.under_actuated / fa if fa else 0.0
+
+    def counts(self) -> dict[str, int]:
+        return {k: getattr(self, k) for k in _KINDS}
+
+    # -- selections --------------------------------------------------------------------
+    def _select(self, kind: str) -> np.ndarray:
+        if kind == "kinematic":
+            return np.ones(self.kinematic, dtype=bool)
+        if kind == "fully_actuated":
+            return self.kinematics.fully
+        if kind == "under_actuated":
+            return self.under
+        raise ValueError(f"kind = {kind!r} is not one of: {', '.join(_KINDS)}")
+
+    def pose_indices(self, kind: str = "under_actuated") -> np.ndarray:
+        """Grid indices of the poses in a workspace, ``(n,)`` int64."""
+        return self.kinematics.pose_index[self._select(kind)]
+
+    def mask(self, kind: str = "under_actuated") -> np.ndarray:
+        """Boolean mask over the whole grid, ``(n_poses,)``."""
+        out = np.zeros(self.n_poses, dtype=bool)
+        out[self.pose_indices(kind)] = True
+        return out
+
+    def centroid(self, kind: str = "under_actuated") -> np.ndarray:
+        """Mean object position over the workspace's poses, ``(3,)``; NaN if empty."""
+        idx = self.pose_indices(kind)
+        if len(idx) == 0:
+            return np.full(3, np.nan)
+        return self.grid.positions[idx // self.grid.n_orientations].mean(axis=0)
+
+    def motor_torque(self) -> np.ndarray:
+        """Largest ``|aτ|`` of the six motors at every under-actuated pose, ``(n_ua,)``.
+
+        Its median over the workspace is Figure 9's "median motor torque".
+        """
+        return np.abs(self.tau_a[self.under]).max(axis=1)
+
+    def positions_count(self, kind: str = "under_actuated") -> tuple[np.ndarray, np.ndarray]:
+        """Positions reached and how many orientations reach each.
+
+        Returns
+        -------
+        pos_index : (m,) int64 array — grid position indices, ascending.
+        n_orient : (m,) int64 array
+        """
+        pos = self.pose_indices(kind) // self.grid.n_orientations
+        return np.unique(pos, return_counts=True)
+
+    def summary(self) -> dict[str, object]:
+        """Plain-data summary (counts, centroid, torques), for JSON and tables."""
+        mt = self.motor_torque()
+        return {
+            **self.counts(),
+            "poses": self.n_poses,
+            "under_share": self.under_share,
+            "centroid_x": float(self.centroid()[0]),
+            "centroid_z": float(self.centroid()[2]),
+            "torque_median": float(np.median(mt)) if len(mt) else float("nan"),
+            "torque_max": float(mt.max()) if len(mt) else float("nan"),
+        }

@@ -1,0 +1,53 @@
+"""Numbers written as the paper writes them: ``1.0472``, ``pi/3``, ``2*pi/30``, ``-pi/6``.
+
+Non-finite spellings (``nan``, ``inf``) parse, so that the model can reject them by name.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import operator
+
+__all__ = ["parse_number"]
+
+_BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
+_NAMES = {"pi": math.pi}
+
+
+def parse_number(text: str | float | int) -> float:
+    """Evaluate a number or a small arithmetic expression in ``pi``.
+
+    Only numbers, ``pi``, ``+ - * /``, unary minus and parentheses are accepted.
+
+    Raises
+    ------
+    ValueError
+        If ``text`` is anything else (the message quotes it).
+    """
+    if isinstance(text, bool):
+        raise ValueError(f"{text!r} is not a number")
+    if isinstance(text, int | float):
+        return float(text)
+    try:
+        return float(text)  # plain numbers, "nan" and "inf" included: the model rejects those
+    except ValueError:
+        pass
+    try:
+        tree = ast.parse(str(text).strip(), mode="eval")
+        return float(_eval(tree.body))
+    except (SyntaxError, ValueError, TypeError, ZeroDivisionError, RecursionError):
+        raise ValueError(f"{text!r} is not a number") from None
+
+
+def _eval(node: ast.AST) -> float:
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float) and not isinstance(node.value, bool):
+        return float(node.value)
+    if isinstance(node, ast.Name) and node.id in _NAMES:
+        return _NAMES[node.id]
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        v = _eval(node.operand)
+        return -v if isinstance(node.op, ast.USub) else v
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+        return _BINOPS[type(node.op)](_eval(node.left), _eval(node.right))
+    raise ValueError("not a number")

@@ -1,0 +1,137 @@
+"""The numbers the paper publishes, and the designs they belong to.
+
+The package ships a copy of ``shared/reference/paper-numbers.toml`` (``data/``), so
+nothing here needs the source tree at run time.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+
+from .design import HandDesign, ManipulationParams
+
+__all__ = ["PaperCase", "Comparison", "paper_numbers", "paper_cases", "compare_with_paper", "format_comparison"]
+
+
+@dataclass(frozen=True)
+class PaperCase:
+    """A design with its published workspace sizes.
+
+    Attributes
+    ----------
+    label : str — e.g. ``table3[7]``, ``table5[0]``, ``symmetric``.
+    design : HandDesign
+    params : ManipulationParams — the published ``(Kr, Tr)`` of its best under-actuated hand.
+    fa, ua : int — published fully and under-actuated sizes.
+    """
+
+    label: str
+    design: HandDesign
+    params: ManipulationParams
+    fa: int
+    ua: int
+
+
+@cache
+def paper_numbers() -> dict:
+    """The parsed ``paper-numbers.toml``."""
+    text = resources.files("handsynth").joinpath("data/paper-numbers.toml").read_text()
+    return tomllib.loads(text)
+
+
+def paper_cases() -> list[PaperCase]:
+    """Table 3's ten rows, Table 5's four and the symmetric hand of §5.4, in that order."""
+    num = paper_numbers()
+    third = math.pi / 3
+    cases = [
+        PaperCase(
+            f"table3[{k}]",
+            HandDesign(Pr=row["pr"], l=row["l"], Or=row["or"], alpha=third, beta=third),
+            ManipulationParams(Kr=row["kr"], Tr=row["tr"]),
+            row["fa"],
+            row["ua"],
+        )
+        for k, row in enumerate(num["table3"])
+    ]
+    cases += [
+        PaperCase(
+            f"table5[{k}]",
+            HandDesign(Pr=1.5, l=row["l"], Or=0.5, alpha=row["alpha"], beta=row["beta"]),
+            ManipulationParams(Kr=7.0, Tr=row["tr"]),
+            row["fa"],
+            row["ua"],
+        )
+        for k, row in enumerate(num["table5"])
+    ]
+    s = num["symmetric"]
+    cases.append(
+        PaperCase(
+            "symmetric",
+            HandDesign(Pr=s["pr"], l=s["l"], Or=s["or"], alpha=s["alpha"], beta=s["beta"]),
+            ManipulationParams(Kr=s["kr"], Tr=s["tr"]),
+            s["fa"],
+            s["ua"],
+        )
+    )
+    return cases
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Our workspace sizes beside the published ones for one :class:`PaperCase`."""
+
+    case: PaperCase
+    fa: int
+    ua: int
+
+    @property
+    def fa_rel(self) -> float:
+        """Relative difference of the fully actuated size, ``ours / paper - 1``."""
+        return self.fa / self.case.fa - 1.0
+
+    @property
+    def ua_rel(self) -> float:
+        """Relative difference of the under-actuated size, ``ours / paper - 1``."""
+        return self.ua / self.case.ua - 1.0
+
+
+def compare_with_paper(grid=None, options=None, *, engine: str | None = None, progress=None) -> list[Comparison]:
+    """Evaluate every :func:`paper_cases` design at its published ``(Kr, Tr)``.
+
+    Parameters
+    ----------
+    grid : PoseGrid, optional — default the paper grid.
+    options : ModelOptions, optional — default the ``paper`` reading.
+    engine : str, optional — default engine if None.
+    progress : callable(done, total), optional — called after each design.
+    """
+    from .engines import ENGINES, workspace
+    from .grid import PAPER_GRID
+
+    out = []
+    cases = paper_cases()
+    for k, case in enumerate(cases):
+        res = workspace(case.design, case.params, grid or PAPER_GRID, options, engine=engine or ENGINES[0])
+        out.append(Comparison(case, res.fully_actuated, res.under_actuated))
+        if progress is not None:
+            progress(k + 1, len(cases))
+    return out
+
+
+def format_comparison(rows: list[Comparison]) -> str:
+    """A plain-text table: design, published and our sizes, relative differences."""
+    lines = [
+        f"{'case':<11}{'Pr':>5}{'l':>6}{'Or':>5}{'alpha':>7}{'beta':>6}{'Kr':>4}{'Tr':>5}"
+        f"{'FA paper':>10}{'FA ours':>9}{'diff':>8}{'UA paper':>10}{'UA ours':>9}{'diff':>8}"
+    ]
+    for r in rows:
+        d, m = r.case.design, r.case.params
+        lines.append(
+            f"{r.case.label:<11}{d.Pr:>5g}{d.l:>6g}{d.Or:>5g}{d.alpha:>7.3f}{d.beta:>6.2f}{m.Kr:>4g}{m.Tr:>5g}"
+            f"{r.case.fa:>10,}{r.fa:>9,}{r.fa_rel:>+8.1%}{r.case.ua:>10,}{r.ua:>9,}{r.ua_rel:>+8.1%}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,144 @@
+"""Static equilibrium of the under-actuated hand (paper §3.2, §4; eqs. 7-13).
+
+Joint 1 of every finger has its own motor; joints 2 and 3 share one tendon and carry
+torsion springs. The joint torques are::
+
+    tau_i1 = aτ_i1
+    tau_i2 = aτ_i2      - k2      (theta_i2 - delta_2)
+    tau_i3 = Tr aτ_i2   - k2 Kr   (theta_i3 - delta_3)
+
+With no external wrench, ``J^T tau = 0`` becomes ``J_a^T aτ = k2 J^T K (q - delta)``
+(eqs. 10-12, signs as in ``docs/model.md``: the spring resists flexion, the tendon pulls
+to close). The right side is linear in ``Kr``: ``aτ = u + Kr v``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .design import ManipulationParams, ModelOptions
+
+__all__ = [
+    "spring_rhs",
+    "solve_actuation",
+    "joint_torques",
+    "fingertip_forces",
+    "friction_ok",
+    "tendon_ok",
+]
+
+
+def spring_rhs(JT: np.ndarray, q: np.ndarray, k2: float, options: ModelOptions) -> tuple[np.ndarray, np.ndarray]:
+    """The two parts of ``k2 J^T K (q - delta)``: ``rhs = rhs_u + Kr rhs_v``.
+
+    Parameters
+    ----------
+    JT : (n, 6, 9) array — system Jacobian transposed.
+    q : (n, 3, 3) array — joint angles (pose, finger, joint).
+
+    Returns
+    -------
+    rhs_u, rhs_v : (n, 6) arrays — proximal-spring and distal-spring parts.
+    """
+    d2, d3 = options.spring_rest
+    rhs_u = k2 * np.einsum("nki,ni->nk", JT[:, :, 1::3], q[:, :, 1] - d2)
+    rhs_v = k2 * np.einsum("nki,ni->nk", JT[:, :, 2::3], q[:, :, 2] - d3)
+    return rhs_u, rhs_v
+
+
+def solve_actuation(JaT: np.ndarray, rhs: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Solve ``J_a^T aτ = rhs`` pose by pose (eq. 12).
+
+    Parameters
+    ----------
+    JaT : (n, 6, 6) array
+    rhs : (n, 6) or (n, 6, m) array
+    tol : float — poses with ``|det J_a| < tol`` are singular.
+
+    Returns
+    -------
+    tau_a : (n, 6) or (n, 6, m) array — NaN on singular poses.
+    det_Ja : (n,) array
+    """
+    det = np.linalg.det(JaT) if len(JaT) else np.empty(0)
+    good = np.abs(det) >= tol
+    tau = np.full(rhs.shape, np.nan)
+    if good.any():
+        b = rhs[good]
+        vec = b.ndim == 2
+        sol = np.linalg.solve(JaT[good], b[..., None] if vec else b)
+        tau[good] = sol[..., 0] if vec else sol
+    return tau, det
+
+
+def joint_torques(tau_a: np.ndarray, q: np.ndarray, params: ManipulationParams, options: ModelOptions) -> np.ndarray:
+    """All nine joint torques from the six actuation torques (eq. 8).
+
+    Parameters
+    ----------
+    tau_a : (n, 6) array — ``(aτ_11, aτ_12, aτ_21, aτ_22, aτ_31, aτ_32)``.
+    q : (n, 3, 3) array
+
+    Returns
+    -------
+    (n, 3, 3) array — ``tau[n, i, j]``.
+    """
+    d2, d3 = options.spring_rest
+    ta = tau_a.reshape(-1, 3, 2)
+    tau = np.empty(q.shape)
+    tau[:, :, 0] = ta[:, :, 0]
+    tau[:, :, 1] = ta[:, :, 1] - params.k2 * (q[:, :, 1] - d2)
+    tau[:, :, 2] = params.Tr * ta[:, :, 1] - params.k2 * params.Kr * (q[:, :, 2] - d3)
+    return tau
+
+
+def fingertip_forces(G: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Fingertip forces on the object ``f_i = sum_j tau_ij g_ij`` (eqs. 6 and 13).
+
+    Parameters
+    ----------
+    G : (n, 3, 3, 3) array — ``G[n, i, :, j] = g_ij``.
+    tau : (n, 3, 3) array — joint torques.
+
+    Returns
+    -------
+    (n, 3, 3) array — ``f[n, i]``, palm frame.
+    """
+    return np.einsum("nikj,nij->nik", G, tau)
+
+
+def friction_ok(f: np.ndarray, c: np.ndarray, p: np.ndarray, mu: float) -> np.ndarray:
+    """Every fingertip force lies in its friction cone about the inward normal (eq. 7).
+
+    ``n_i = (p - c_i) / |p - c_i|``; the force must push (``n_i . f_i > 0``) and
+    ``|f_i - (n_i . f_i) n_i| <= mu n_i . f_i``.
+
+    Parameters
+    ----------
+    f : (n, 3, 3) array — fingertip forces.
+    c : (n, 3, 3) array — contact points.
+    p : (n, 3) array — object centre.
+
+    Returns
+    -------
+    (n,) bool array
+    """
+    nrm = p[:, None, :] - c
+    nrm /= np.linalg.norm(nrm, axis=-1, keepdims=True)
+    fn = np.einsum("nik,nik->ni", f, nrm)
+    ft = np.linalg.norm(f - fn[..., None] * nrm, axis=-1)
+    return ((fn > 0.0) & (ft <= mu * fn)).all(axis=1)
+
+
+def tendon_ok(tau_a: np.ndarray) -> np.ndarray:
+    """Every tendon pulls: ``aτ_i2 > 0`` (§3.2 condition c).
+
+    Parameters
+    ----------
+    tau_a : (n, 6) array
+
+    Returns
+    -------
+    (n,) bool array
+    """
+    return (tau_a[:, 1::2] > 0.0).all(axis=1)

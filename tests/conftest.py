@@ -1,0 +1,32 @@
+"""Shared fixtures: designs and poses used by several test files."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from handsynth import HandDesign, ModelOptions, get_grid
+from handsynth.kinematics import solve_fingers
+
+
+@pytest.fixture
+def symmetric() -> HandDesign:
+    return HandDesign(Pr=1.5, l=0.5, Or=0.5, alpha=math.pi / 3, beta=math.pi / 3)
+
+
+@pytest.fixture
+def skewed() -> HandDesign:
+    """A non-symmetric hand (alpha != beta), still mirror-symmetric about y = 0."""
+    return HandDesign(Pr=1.25, l=0.45, Or=0.4, alpha=1.2, beta=0.9)
+
+
+def kinematic_poses(design: HandDesign, n: int = 200, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Up to ``n`` kinematic poses of the coarse grid, picked at random (seeded)."""
+    grid = get_grid("coarse")
+    p, R = grid.poses(0, grid.n_poses)
+    kin = np.flatnonzero(solve_fingers(design, ModelOptions(), p, R).kinematic)
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(kin, size=min(n, len(kin)), replace=False)
+    return p[pick], R[pick]
