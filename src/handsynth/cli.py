@@ -114,7 +114,12 @@ def _add_workspace(sub: argparse._SubParsersAction) -> None:
         default="paper",
         help="pose grid (paper: 4,879 positions x 305 orientations)",
     )
-    g.add_argument("--engine", choices=ENGINES, default=ENGINES[0], help="workspace engine")
+    g.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default=ENGINES[0],
+        help="fast = compiled Numba kernels; numpy = the plain reference implementation",
+    )
     g = p.add_argument_group("output")
     g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     g.add_argument(
@@ -155,7 +160,7 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
         raise ParameterError(f"--plot = {args.plot!r} must end in .png or .pdf")
     bar = ProgressBar("workspace", "poses", enabled=args.progress)
     try:
-        result = workspace(design, params, grid, options, engine=args.engine, progress=bar)
+        result = workspace(design, params, grid, options, engine=args.engine, detail=False, progress=bar)
     finally:
         bar.close()
     if args.plot:

@@ -62,7 +62,12 @@ def contact_points(design: HandDesign, p: np.ndarray, R: np.ndarray) -> np.ndarr
     -------
     (n, 3, 3) array — contact point of each finger (pose, finger, xyz), palm frame.
     """
-    return p[:, None, :] + np.einsum("nij,fj->nfi", R, contact_offsets(design))
+    ct = contact_offsets(design)
+    # Written out (not einsum) so that the summation order is fixed: the fast engine sums
+    # the same way, and poses exactly on a reach limit fall on the same side in both.
+    Rc = R[:, None, :, 0] * ct[None, :, None, 0] + R[:, None, :, 1] * ct[None, :, None, 1]
+    Rc = Rc + R[:, None, :, 2] * ct[None, :, None, 2]
+    return p[:, None, :] + Rc
 
 
 def finger_frames(design: HandDesign, theta1: np.ndarray, finger: int) -> tuple[np.ndarray, np.ndarray]:
@@ -131,14 +136,16 @@ def _within(x: np.ndarray, rng: tuple[float, float]) -> np.ndarray:
     return (x >= rng[0]) & (x <= rng[1])
 
 
-def _planar_ik(design: HandDesign, r: np.ndarray, dz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _planar_ik(
+    design: HandDesign, r: np.ndarray, dz: np.ndarray, D2: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Two-link inverse kinematics in the finger plane, branch ``theta3 >= 0``.
 
+    ``D2 = r^2 + dz^2`` is passed in, computed once from the contact's coordinates.
     Returns ``(theta2, theta3, reachable)``, each ``(n,)``; angles are NaN where unreachable.
     """
     l, d = design.l, design.d
-    D2 = r * r + dz * dz
-    reach = (D2 >= (l - d) ** 2) & (D2 <= (l + d) ** 2)
+    reach = (D2 >= (l - d) * (l - d)) & (D2 <= (l + d) * (l + d))
     cos3 = np.clip((D2 - l * l - d * d) / (2.0 * l * d), -1.0, 1.0)
     t3 = np.arccos(cos3)
     t2 = np.arctan2(r, dz) - np.arctan2(d * np.sin(t3), l + d * np.cos(t3))
@@ -171,7 +178,8 @@ def _branch(
     eh = np.where(safe[:, None], sign[:, None] * h / np.where(safe, rho, 1.0)[:, None], u)
     theta1 = np.arctan2(u[0] * eh[:, 1] - u[1] * eh[:, 0], u[0] * eh[:, 0] + u[1] * eh[:, 1])
     r = sign * rho
-    t2, t3, reach = _planar_ik(design, r, dz)
+    D2 = (h[:, 0] * h[:, 0] + h[:, 1] * h[:, 1]) + dz * dz
+    t2, t3, reach = _planar_ik(design, r, dz, D2)
     q = np.stack([theta1, t2, t3], axis=-1)
     lim = options.limits
     ok = reach & _within(theta1, lim.theta1) & _within(t2, lim.theta2) & _within(t3, lim.theta3)

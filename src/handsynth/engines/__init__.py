@@ -14,7 +14,7 @@ from .result import Kinematics, WorkspaceResult
 
 __all__ = ["ENGINES", "evaluate", "workspace", "Kinematics", "WorkspaceResult"]
 
-ENGINES = ("numpy",)
+ENGINES = ("fast", "numpy")
 """Engine names, the default first."""
 
 
@@ -25,11 +25,14 @@ def evaluate(
     options: ModelOptions | None = None,
     *,
     engine: str = ENGINES[0],
+    detail: bool = True,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[WorkspaceResult]:
     """Evaluate one geometry for several sets of manipulation parameters.
 
-    The kinematics (which depend on the geometry only) are computed once.
+    The kinematics (which depend on the geometry only) are computed once. With
+    ``detail=False`` only the masks, indices and torque magnitudes are kept (no joint
+    angles, actuation torques, ``det J_a`` or ``kappa``): what sweeps need, in less memory.
 
     Returns
     -------
@@ -38,9 +41,13 @@ def evaluate(
     options = options or ModelOptions()
     if engine == "numpy":
         from .numpy_engine import evaluate as run
+    elif engine == "fast":
+        from .fast_engine import evaluate as run
     else:
         raise ParameterError(f"engine = {engine!r} is not one of: {', '.join(ENGINES)}")
-    return run(design, list(params_list), grid, options, progress=progress)
+    if not params_list:
+        raise ParameterError("params_list is empty: give at least one ManipulationParams")
+    return run(design, list(params_list), grid, options, detail=detail, progress=progress)
 
 
 def workspace(
@@ -50,6 +57,7 @@ def workspace(
     options: ModelOptions | None = None,
     *,
     engine: str = ENGINES[0],
+    detail: bool = True,
     progress: Callable[[int, int], None] | None = None,
 ) -> WorkspaceResult:
     """Kinematic, fully actuated and under-actuated workspaces of one design (§3-§4).
@@ -60,10 +68,11 @@ def workspace(
     params : ManipulationParams — default ``Kr = 7, Tr = 0.9``.
     grid : PoseGrid — default the paper's 1,488,095 poses.
     options : ModelOptions — conventions; default the ``paper`` reading.
-    engine : str — ``numpy`` (reference) or ``fast``.
+    engine : str — ``fast`` (compiled, default) or ``numpy`` (reference).
+    detail : bool — keep per-pose joint angles, torques and indices (see :func:`evaluate`).
 
     Returns
     -------
     WorkspaceResult
     """
-    return evaluate(design, [params], grid, options, engine=engine, progress=progress)[0]
+    return evaluate(design, [params], grid, options, engine=engine, detail=detail, progress=progress)[0]

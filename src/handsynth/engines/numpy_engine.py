@@ -31,6 +31,7 @@ def evaluate(
     grid: PoseGrid,
     options: ModelOptions,
     *,
+    detail: bool = True,
     chunk: int = DEFAULT_CHUNK,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[WorkspaceResult]:
@@ -42,6 +43,7 @@ def evaluate(
     params_list : sequence of ManipulationParams — evaluated on the same kinematics.
     grid : PoseGrid
     options : ModelOptions
+    detail : bool — keep joint angles, actuation torques, ``det J_a`` and ``kappa``.
     chunk : int — poses per chunk.
     progress : callable(done, total), optional — called after each chunk.
 
@@ -53,6 +55,7 @@ def evaluate(
     n_par = len(params_list)
     idx_parts, q_parts, fa_parts, kappa_parts = [], [], [], []
     ua_parts: list[list[np.ndarray]] = [[] for _ in range(n_par)]
+    torque_parts: list[list[np.ndarray]] = [[] for _ in range(n_par)]
     tau_parts: list[list[np.ndarray]] = [[] for _ in range(n_par)]
     det_parts: list[list[np.ndarray]] = [[] for _ in range(n_par)]
     total = grid.n_poses
@@ -67,12 +70,13 @@ def evaluate(
         fa = np.flatnonzero(fully)
         G = jac.finger_wrenches(Jf[fa])
         JT = jac.system_jacobian_T(G, c[fa])
-        kappa = np.full(len(kin), np.nan)
-        kappa[fa] = jac.condition_number(JT)
         idx_parts.append(start + kin)
-        q_parts.append(q)
         fa_parts.append(fully)
-        kappa_parts.append(kappa)
+        if detail:
+            kappa = np.full(len(kin), np.nan)
+            kappa[fa] = jac.condition_number(JT)
+            q_parts.append(q)
+            kappa_parts.append(kappa)
         for k, prm in enumerate(params_list):
             ua, tau, det = _under_actuated(design, prm, options, JT, G, q[fa], c[fa], p[fa])
             ua_full = np.zeros(len(kin), dtype=bool)
@@ -82,15 +86,17 @@ def evaluate(
             det_full = np.full(len(kin), np.nan)
             det_full[fa] = det
             ua_parts[k].append(ua_full)
-            tau_parts[k].append(tau_full)
-            det_parts[k].append(det_full)
+            torque_parts[k].append(np.abs(tau_full).max(axis=1))
+            if detail:
+                tau_parts[k].append(tau_full)
+                det_parts[k].append(det_full)
         if progress is not None:
             progress(stop, total)
     kinematics = Kinematics(
         pose_index=np.concatenate(idx_parts).astype(np.int64),
-        q=np.concatenate(q_parts),
         fully=np.concatenate(fa_parts),
-        kappa=np.concatenate(kappa_parts),
+        q=np.concatenate(q_parts) if detail else None,
+        kappa=np.concatenate(kappa_parts) if detail else None,
     )
     seconds = time.perf_counter() - t0
     return [
@@ -102,8 +108,9 @@ def evaluate(
             engine="numpy",
             kinematics=kinematics,
             under=np.concatenate(ua_parts[k]),
-            tau_a=np.concatenate(tau_parts[k]),
-            det_Ja=np.concatenate(det_parts[k]),
+            torque=np.concatenate(torque_parts[k]),
+            tau_a=np.concatenate(tau_parts[k]) if detail else None,
+            det_Ja=np.concatenate(det_parts[k]) if detail else None,
             seconds=seconds,
         )
         for k, prm in enumerate(params_list)

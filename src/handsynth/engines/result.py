@@ -21,15 +21,17 @@ class Kinematics:
     Attributes
     ----------
     pose_index : (n_k,) int64 array — grid index of every kinematic pose, ascending.
-    q : (n_k, 3, 3) array — joint angles (pose, finger, joint).
     fully : (n_k,) bool array — pose in the fully actuated workspace (nonsingular ``J``).
-    kappa : (n_k,) array — ``kappa(J^T)`` (§5.4); NaN where not fully actuated.
+    q : (n_k, 3, 3) array or None — joint angles (pose, finger, joint); None unless
+        evaluated with ``detail=True``.
+    kappa : (n_k,) array or None — ``kappa(J^T)`` (§5.4), NaN where not fully actuated;
+        None unless ``detail=True``.
     """
 
     pose_index: np.ndarray
-    q: np.ndarray
     fully: np.ndarray
-    kappa: np.ndarray
+    q: np.ndarray | None = None
+    kappa: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -45,9 +47,12 @@ class WorkspaceResult:
     engine : str — which engine computed it.
     kinematics : Kinematics — shared by every ``params`` of the same geometry.
     under : (n_k,) bool array — pose in the under-actuated workspace.
-    tau_a : (n_k, 6) array — actuation torques ``(aτ_11, aτ_12, ..., aτ_32)``, solved on
-        every fully actuated pose with nonsingular ``J_a``; NaN elsewhere.
-    det_Ja : (n_k,) array — ``det J_a``; NaN where not fully actuated.
+    torque : (n_k,) array — largest ``|aτ|`` of the six motors, on every fully actuated
+        pose with nonsingular ``J_a``; NaN elsewhere.
+    tau_a : (n_k, 6) array or None — actuation torques ``(aτ_11, aτ_12, ..., aτ_32)``,
+        NaN where not solved; None unless ``detail=True``.
+    det_Ja : (n_k,) array or None — ``det J_a``, NaN where not fully actuated; None
+        unless ``detail=True``.
     seconds : float — wall time of the evaluation (shared by all params of one call).
     """
 
@@ -58,8 +63,9 @@ class WorkspaceResult:
     engine: str
     kinematics: Kinematics
     under: np.ndarray
-    tau_a: np.ndarray
-    det_Ja: np.ndarray
+    torque: np.ndarray
+    tau_a: np.ndarray | None = None
+    det_Ja: np.ndarray | None = None
     seconds: float = field(default=0.0, compare=False)
 
     # -- counts ------------------------------------------------------------------------
@@ -123,7 +129,7 @@ class WorkspaceResult:
 
         Its median over the workspace is Figure 9's "median motor torque".
         """
-        return np.abs(self.tau_a[self.under]).max(axis=1)
+        return self.torque[self.under]
 
     def positions_count(self, kind: str = "under_actuated") -> tuple[np.ndarray, np.ndarray]:
         """Positions reached and how many orientations reach each.

@@ -1,0 +1,153 @@
+"""The fast engine: compiled Numba kernels (``fast_kernels``), same inputs and results as
+the NumPy reference engine.
+
+Kinematics depend on the geometry only, so one call evaluates any list of manipulation
+parameters: the 6x6 ``J_a`` is factored once per distinct ``Tr`` and every ``Kr`` costs a
+multiply-add (``aτ = k2 (u + Kr v)``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from ..design import HandDesign, ManipulationParams, ModelOptions
+from ..grid import PoseGrid
+from ..kinematics import base_angles, contact_offsets, finger_bases
+from .result import Kinematics, WorkspaceResult
+
+__all__ = ["evaluate", "warm_up"]
+
+_MODES = {"toward": 0, "front": 1, "any": 2}
+BLOCK = 64
+"""Kinematic poses per parallel task of the second pass."""
+
+
+def pack_geometry(design: HandDesign, options: ModelOptions) -> np.ndarray:
+    """The scalars of ``fast_kernels`` (its module docstring gives the layout), ``(38,)``."""
+    from .fast_kernels import NGEO
+
+    lim = options.limits
+    gamma = base_angles(design)
+    u = -np.stack([np.cos(gamma), np.sin(gamma)], axis=-1)
+    geo = np.concatenate(
+        [
+            [design.l, design.d, design.ro],
+            finger_bases(design).ravel(),
+            contact_offsets(design).ravel(),
+            [*lim.theta1, *lim.theta2, *lim.theta3],
+            [np.cos(options.contact_angle), *options.spring_rest, options.finger_tol, options.ja_tol],
+            u.ravel(),
+            [
+                float(lim.theta2[0] <= -np.pi / 2 and lim.theta2[1] >= np.pi / 2),
+                np.cos(min(max(lim.theta3[0], 0.0), np.pi)),
+                np.cos(max(min(lim.theta3[1], np.pi), 0.0)),
+                float(lim.theta1[0] <= -np.pi and lim.theta1[1] >= np.pi),
+            ],
+        ]
+    ).astype(np.float64)
+    assert geo.shape == (NGEO,)
+    return geo
+
+
+def _position_order(n_pos: int) -> np.ndarray:
+    """A fixed shuffle of the positions, so that the threads share the feasible ones."""
+    return np.random.default_rng(0).permutation(n_pos).astype(np.int64)
+
+
+def evaluate(
+    design: HandDesign,
+    params_list: Sequence[ManipulationParams],
+    grid: PoseGrid,
+    options: ModelOptions,
+    *,
+    detail: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[WorkspaceResult]:
+    """Evaluate one geometry for several sets of manipulation parameters (compiled).
+
+    Parameters and returns as :func:`handsynth.engines.numpy_engine.evaluate`. ``kappa``
+    (``detail=True`` only) is computed on the fully actuated poses by the reference
+    functions, the rest in the kernels.
+    """
+    from . import fast_kernels as fk
+
+    t0 = time.perf_counter()
+    geo = pack_geometry(design, options)
+    mode = _MODES[options.theta1_mode]
+    positions = np.ascontiguousarray(grid.positions)
+    rotations = np.ascontiguousarray(grid.rotations)
+    mask = np.empty(grid.n_poses, dtype=np.uint8)
+    fk.kinematic_mask(geo, mode, positions, rotations, _position_order(len(positions)), mask)
+    pose_index = np.flatnonzero(mask).astype(np.int64)
+    del mask
+    if progress is not None:
+        progress(grid.n_poses // 2, grid.n_poses)
+
+    n_k, n_par = len(pose_index), len(params_list)
+    tr_unique, par_tr = np.unique(np.array([p.Tr for p in params_list], dtype=np.float64), return_inverse=True)
+    par_kr = np.array([p.Kr for p in params_list], dtype=np.float64)
+    par_k2 = np.array([p.k2 for p in params_list], dtype=np.float64)
+    par_mu = np.array([p.mu for p in params_list], dtype=np.float64)
+    q = np.empty((n_k if detail else 0, 3, 3))
+    fully = np.empty(n_k, dtype=np.bool_)
+    under = np.empty((n_par, n_k), dtype=np.bool_)
+    torque = np.empty((n_par, n_k))
+    tau = np.empty((n_par, n_k if detail else 0, 6))
+    det = np.empty((n_par, n_k if detail else 0))
+    fk.evaluate_kinematic(
+        geo, mode, positions, rotations, pose_index, tr_unique, par_tr.astype(np.int64), par_kr, par_k2, par_mu,
+        BLOCK, detail, q, fully, under, torque, tau, det,
+    )  # fmt: skip
+    kappa = _kappa(design, options, grid, pose_index, fully) if detail else None
+    seconds = time.perf_counter() - t0
+    if progress is not None:
+        progress(grid.n_poses, grid.n_poses)
+    kinematics = Kinematics(pose_index=pose_index, fully=fully, q=q if detail else None, kappa=kappa)
+    return [
+        WorkspaceResult(
+            design=design,
+            params=prm,
+            grid=grid,
+            options=options,
+            engine="fast",
+            kinematics=kinematics,
+            under=under[m],
+            torque=torque[m],
+            tau_a=tau[m] if detail else None,
+            det_Ja=det[m] if detail else None,
+            seconds=seconds,
+        )
+        for m, prm in enumerate(params_list)
+    ]
+
+
+def _kappa(
+    design: HandDesign, options: ModelOptions, grid: PoseGrid, pose_index: np.ndarray, fully: np.ndarray
+) -> np.ndarray:
+    """``kappa(J^T)`` on the fully actuated poses (NaN elsewhere), in chunks."""
+    from .. import jacobian as jac
+    from ..kinematics import solve_fingers
+
+    kappa = np.full(len(pose_index), np.nan)
+    fa = np.flatnonzero(fully)
+    n_o = grid.n_orientations
+    for s in range(0, len(fa), 1 << 15):
+        sel = fa[s : s + (1 << 15)]
+        idx = pose_index[sel]
+        p, R = grid.positions[idx // n_o], grid.rotations[idx % n_o]
+        sol = solve_fingers(design, options, p, R)
+        Jf = jac.finger_jacobians(design, sol.q, sol.b, sol.c)
+        kappa[sel] = jac.condition_number(jac.system_jacobian_T(jac.finger_wrenches(Jf), sol.c))
+    return kappa
+
+
+def warm_up() -> float:
+    """Compile (or load from the cache) the kernels; returns the seconds it took."""
+    from ..grid import get_grid
+
+    t0 = time.perf_counter()
+    evaluate(HandDesign(), [ManipulationParams()], get_grid("tiny"), ModelOptions(), detail=True)
+    return time.perf_counter() - t0
