@@ -125,13 +125,13 @@ def compare_with_paper(grid=None, options=None, *, engine: str | None = None, pr
 def format_comparison(rows: list[Comparison]) -> str:
     """A plain-text table: design, published and our sizes, relative differences."""
     lines = [
-        f"{'case':<11}{'Pr':>5}{'l':>6}{'Or':>5}{'alpha':>7}{'beta':>6}{'Kr':>4}{'Tr':>5}"
+        f"{'case':<11}{'Pr':>5}{'l':>6}{'Or':>5}{'alpha':>7}{'beta':>7}{'Kr':>4}{'Tr':>5}"
         f"{'FA paper':>10}{'FA ours':>9}{'diff':>8}{'UA paper':>10}{'UA ours':>9}{'diff':>8}"
     ]
     for r in rows:
         d, m = r.case.design, r.case.params
         lines.append(
-            f"{r.case.label:<11}{d.Pr:>5g}{d.l:>6g}{d.Or:>5g}{d.alpha:>7.3f}{d.beta:>6.2f}{m.Kr:>4g}{m.Tr:>5g}"
+            f"{r.case.label:<11}{d.Pr:>5g}{d.l:>6g}{d.Or:>5g}{d.alpha:>7.3f}{d.beta:>7.3f}{m.Kr:>4g}{m.Tr:>5g}"
             f"{r.case.fa:>10,}{r.fa:>9,}{r.fa_rel:>+8.1%}{r.case.ua:>10,}{r.ua:>9,}{r.ua_rel:>+8.1%}"
         )
     return "\n".join(lines)
