@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from handsynth import HandDesign, JointLimits, ManipulationParams, ModelOptions, evaluate, get_grid
 from handsynth.paper import paper_cases
@@ -71,3 +73,24 @@ def test_fast_detail_false_keeps_counts_drops_arrays():
     res = evaluate(HandDesign(), PARAMS[:1], grid, engine="fast", detail=False)[0]
     assert res.tau_a is None and res.kinematics.q is None and res.kinematics.kappa is None
     assert res.summary()["torque_median"] > 0
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    Pr=st.floats(0.6, 2.5),
+    l=st.floats(0.25, 0.75),
+    Or=st.floats(0.2, 1.5),
+    alpha=st.floats(0.4, 2.0),
+    beta=st.floats(0.4, 2.0),
+    Kr=st.floats(0.0, 70.0),
+    Tr=st.floats(0.3, 1.5),
+)
+def test_fast_equals_reference_random_designs(Pr, l, Or, alpha, beta, Kr, Tr):
+    design = HandDesign(Pr=Pr, l=l, Or=Or, alpha=alpha, beta=beta)
+    params = [ManipulationParams(Kr=Kr, Tr=Tr)]
+    grid = get_grid("tiny")
+    fast = evaluate(design, params, grid, engine="fast", detail=False)
+    ref = evaluate(design, params, grid, engine="numpy", detail=False)
+    _assert_same(fast, ref)
+    r = ref[0]
+    assert r.kinematic >= r.fully_actuated >= r.under_actuated

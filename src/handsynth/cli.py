@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import sys
+import threading
 from collections.abc import Sequence
 
 from . import __version__
@@ -159,9 +160,23 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     if args.plot is not None and args.plot.rsplit(".", 1)[-1].lower() not in ("png", "pdf"):
         raise ParameterError(f"--plot = {args.plot!r} must end in .png or .pdf")
     bar = ProgressBar("workspace", "poses", enabled=args.progress)
+    # On a fresh install the fast engine's kernels compile first (Numba caches them): say so
+    # if nothing has come back after a few seconds, instead of sitting silent.
+    notice = threading.Timer(
+        3.0,
+        lambda: print(
+            "handsynth: compiling the fast engine's kernels (first run only, about a minute) ...",
+            file=sys.stderr,
+            flush=True,
+        ),
+    )
+    notice.daemon = True
+    if args.engine == "fast":
+        notice.start()
     try:
         result = workspace(design, params, grid, options, engine=args.engine, detail=False, progress=bar)
     finally:
+        notice.cancel()
         bar.close()
     if args.plot:
         from .report.workspace_plot import plot_position_workspace
