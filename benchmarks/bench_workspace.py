@@ -36,14 +36,17 @@ from handsynth.engines import fast_kernels as fk
 from handsynth.paper import paper_cases
 
 PEAK_SNIPPET = """
-import resource, sys, handsynth as hs
+import sys, handsynth as hs
+def hwm():  # peak resident set of this process (VmHWM starts anew at exec, unlike ru_maxrss)
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
 if sys.argv[1] == "fast":  # the numpy engine never imports numba
     from handsynth.engines.fast_engine import warm_up
     warm_up()
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+base = hwm()
 res = hs.workspace(grid=hs.get_grid(sys.argv[2]), engine=sys.argv[1], detail=False)
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(base / 1024, peak / 1024, res.kinematic, res.under_actuated)
+print(base, hwm(), res.kinematic, res.under_actuated)
 """
 
 COMPILE_SNIPPET = """
