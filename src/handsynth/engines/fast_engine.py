@@ -16,7 +16,7 @@ import numpy as np
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
 from ..kinematics import base_angles, contact_offsets, finger_bases
-from .result import Kinematics, WorkspaceResult
+from .result import Kinematics, WorkspaceResult, make_results
 
 __all__ = ["evaluate", "warm_up"]
 
@@ -106,22 +106,10 @@ def evaluate(
     if progress is not None:
         progress(grid.n_poses, grid.n_poses)
     kinematics = Kinematics(pose_index=pose_index, fully=fully, q=q if detail else None, kappa=kappa)
-    return [
-        WorkspaceResult(
-            design=design,
-            params=prm,
-            grid=grid,
-            options=options,
-            engine="fast",
-            kinematics=kinematics,
-            under=under[m],
-            torque=torque[m],
-            tau_a=tau[m] if detail else None,
-            det_Ja=det[m] if detail else None,
-            seconds=seconds,
-        )
-        for m, prm in enumerate(params_list)
-    ]
+    return make_results(
+        "fast", design, list(params_list), grid, options, kinematics, list(under), list(torque),
+        list(tau) if detail else None, list(det) if detail else None, seconds,
+    )  # fmt: skip
 
 
 def _kappa(

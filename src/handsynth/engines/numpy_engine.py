@@ -17,7 +17,7 @@ from .. import statics
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
 from ..kinematics import solve_fingers
-from .result import Kinematics, WorkspaceResult
+from .result import Kinematics, WorkspaceResult, make_results
 
 __all__ = ["evaluate", "DEFAULT_CHUNK"]
 
@@ -99,22 +99,12 @@ def evaluate(
         kappa=np.concatenate(kappa_parts) if detail else None,
     )
     seconds = time.perf_counter() - t0
-    return [
-        WorkspaceResult(
-            design=design,
-            params=prm,
-            grid=grid,
-            options=options,
-            engine="numpy",
-            kinematics=kinematics,
-            under=np.concatenate(ua_parts[k]),
-            torque=np.concatenate(torque_parts[k]),
-            tau_a=np.concatenate(tau_parts[k]) if detail else None,
-            det_Ja=np.concatenate(det_parts[k]) if detail else None,
-            seconds=seconds,
-        )
-        for k, prm in enumerate(params_list)
-    ]
+    cat = np.concatenate
+    return make_results(
+        "numpy", design, list(params_list), grid, options, kinematics,
+        [cat(u) for u in ua_parts], [cat(t) for t in torque_parts],
+        [cat(t) for t in tau_parts] if detail else None, [cat(d) for d in det_parts] if detail else None, seconds,
+    )  # fmt: skip
 
 
 def _under_actuated(

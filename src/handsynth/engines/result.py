@@ -9,7 +9,7 @@ import numpy as np
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
 
-__all__ = ["Kinematics", "WorkspaceResult"]
+__all__ = ["Kinematics", "WorkspaceResult", "make_results"]
 
 _KINDS = ("kinematic", "fully_actuated", "under_actuated")
 
@@ -154,3 +154,39 @@ class WorkspaceResult:
             "torque_median": float(np.median(mt)) if len(mt) else float("nan"),
             "torque_max": float(mt.max()) if len(mt) else float("nan"),
         }
+
+
+def make_results(
+    engine: str,
+    design: HandDesign,
+    params_list: list[ManipulationParams],
+    grid: PoseGrid,
+    options: ModelOptions,
+    kinematics: Kinematics,
+    under: list[np.ndarray],
+    torque: list[np.ndarray],
+    tau_a: list[np.ndarray] | None,
+    det_Ja: list[np.ndarray] | None,
+    seconds: float,
+) -> list[WorkspaceResult]:
+    """One :class:`WorkspaceResult` per parameter set, sharing ``kinematics``.
+
+    ``under``, ``torque`` (and ``tau_a``, ``det_Ja`` unless None) hold one array per entry
+    of ``params_list``.
+    """
+    return [
+        WorkspaceResult(
+            design=design,
+            params=prm,
+            grid=grid,
+            options=options,
+            engine=engine,
+            kinematics=kinematics,
+            under=under[m],
+            torque=torque[m],
+            tau_a=None if tau_a is None else tau_a[m],
+            det_Ja=None if det_Ja is None else det_Ja[m],
+            seconds=seconds,
+        )
+        for m, prm in enumerate(params_list)
+    ]
