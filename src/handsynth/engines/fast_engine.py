@@ -26,7 +26,7 @@ BLOCK = 64
 
 
 def pack_geometry(design: HandDesign, options: ModelOptions) -> np.ndarray:
-    """The scalars of ``fast_kernels`` (its module docstring gives the layout), ``(38,)``."""
+    """The scalars of ``fast_kernels`` (its module docstring gives the layout), ``(NGEO,)``."""
     from .fast_kernels import NGEO
 
     lim = options.limits

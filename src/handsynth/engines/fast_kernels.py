@@ -3,8 +3,9 @@
 
 Two passes. :func:`kinematic_mask` runs over every pose of the grid (positions in a
 shuffled order, so the feasible poses, which cluster at low ``z``, spread over the
-threads) and stops at the first finger that fails: the reach test first (no trigonometry),
-then the contact angle (a square root), then the joint limits (``atan2``/``acos``).
+threads) and stops at the first test that fails: the reach test of all three fingers first
+(no square root, no trigonometry), then per finger the contact angle (square roots) and
+the joint limits (on cosines, see below).
 :func:`evaluate_kinematic` runs over the kinematic poses only: joint angles, finger
 Jacobians (closed-form 3x3 inverses), ``J_a`` by unique ``Tr`` (a 6x6 LU with partial
 pivoting, two right-hand sides ``u`` and ``v`` so that ``aτ = k2 (u + Kr v)`` costs one
@@ -50,7 +51,8 @@ def _reach(geo, i, px, py, pz, R):
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _finger(geo, i, px, py, pz, R, sign, angles, out):
-    """Solve finger ``i`` on the branch ``r = sign |h|`` and test it.
+    """Solve finger ``i`` on the branch ``r = sign |h|`` and test it (``sign = 0``: the
+    branch with ``|theta1| <= 90 deg``, i.e. ``h . u_i >= 0``).
 
     ``angles``: 0 tests only, computing an angle only where a limit is too close to decide
     on cosines; 1 also stores ``theta2`` and ``theta3`` exactly (``theta1`` only where it is
@@ -73,6 +75,8 @@ def _finger(geo, i, px, py, pz, R, sign, angles, out):
         return False
     rho = math.sqrt(rho2)
     ux, uy = geo[32 + 2 * i], geo[33 + 2 * i]
+    if sign == 0.0:  # "front": the branch whose finger plane stays within 90 deg of its zero
+        sign = 1.0 if hx * ux + hy * uy >= 0.0 else -1.0
     if rho > 0.0:
         ex, ey = sign * hx / rho, sign * hy / rho
     else:
@@ -125,11 +129,7 @@ def _solve_finger(geo, i, px, py, pz, R, mode, angles, out):
     if mode == MODE_TOWARD:
         return _finger(geo, i, px, py, pz, R, 1.0, angles, out)
     if mode == MODE_FRONT:
-        tx, ty, tz = geo[12 + 3 * i], geo[13 + 3 * i], geo[14 + 3 * i]
-        hx = px + R[0, 0] * tx + R[0, 1] * ty + R[0, 2] * tz - geo[3 + 3 * i]
-        hy = py + R[1, 0] * tx + R[1, 1] * ty + R[1, 2] * tz - geo[4 + 3 * i]
-        sign = 1.0 if hx * geo[32 + 2 * i] + hy * geo[33 + 2 * i] >= 0.0 else -1.0
-        return _finger(geo, i, px, py, pz, R, sign, angles, out)
+        return _finger(geo, i, px, py, pz, R, 0.0, angles, out)
     if _finger(geo, i, px, py, pz, R, 1.0, angles, out):
         return True
     return _finger(geo, i, px, py, pz, R, -1.0, angles, out)
