@@ -33,6 +33,7 @@ import numpy as np
 import handsynth as hs
 from handsynth.engines import fast_engine as fe
 from handsynth.engines import fast_kernels as fk
+from handsynth.kinematics import contact_points
 from handsynth.paper import paper_cases
 
 PEAK_SNIPPET = """
@@ -172,9 +173,10 @@ def main() -> None:
 
     # Where the time goes.
     geo = fe.pack_geometry(design, hs.ModelOptions())
-    pos, rot = np.ascontiguousarray(grid.positions), np.ascontiguousarray(grid.rotations)
-    order, mask = fe._position_order(len(pos)), np.empty(n, np.uint8)
-    t1, _ = best_of(lambda: fk.kinematic_mask(geo, 0, pos, rot, order, mask), reps)
+    pos = np.ascontiguousarray(grid.positions)
+    rot = contact_points(design, np.zeros((grid.n_orientations, 3)), grid.rotations)  # R c~ per orientation
+    order, mask, counts = fe._position_order(len(pos)), np.empty(n, np.uint8), np.empty(len(pos), np.int64)
+    t1, _ = best_of(lambda: fk.kinematic_mask(geo, 0, pos, rot, order, mask, counts), reps)
     idx = np.flatnonzero(mask).astype(np.int64)
     nk = len(idx)
 
@@ -192,7 +194,7 @@ def main() -> None:
         f"  pass 2, {nk:,} kinematic poses (IK angles, J_fi^-1, J_a LU, cones): {t2:.4f} s = "
         f"{t2 / nk * 1e9:.0f} ns/pose"
     )
-    print(f"  the rest (index lists, allocation, result): {max(t_fast - t1 - t2, 0):.4f} s")
+    print(f"  the rest (R c~ per orientation, pose index, allocation, result): {max(t_fast - t1 - t2, 0):.4f} s")
 
     flops = flops_per_second()
     cores = numba.get_num_threads()

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
-from ..kinematics import base_angles, contact_offsets, finger_bases
+from ..kinematics import base_angles, contact_offsets, contact_points, finger_bases
 from .result import Kinematics, WorkspaceResult, make_results
 
 __all__ = ["evaluate", "warm_up"]
@@ -78,10 +78,15 @@ def evaluate(
     geo = pack_geometry(design, options)
     mode = _MODES[options.theta1_mode]
     positions = np.ascontiguousarray(grid.positions)
-    rotations = np.ascontiguousarray(grid.rotations)
+    # R c~_i for every orientation, summed exactly as the reference sums it (p = 0).
+    offsets = np.ascontiguousarray(contact_points(design, np.zeros((grid.n_orientations, 3)), grid.rotations))
     mask = np.empty(grid.n_poses, dtype=np.uint8)
-    fk.kinematic_mask(geo, mode, positions, rotations, _position_order(len(positions)), mask)
-    pose_index = np.flatnonzero(mask).astype(np.int64)
+    counts = np.empty(len(positions), dtype=np.int64)
+    fk.kinematic_mask(geo, mode, positions, offsets, _position_order(len(positions)), mask, counts)
+    starts = np.zeros(len(positions), dtype=np.int64)
+    np.cumsum(counts[:-1], out=starts[1:])
+    pose_index = np.empty(int(counts.sum()), dtype=np.int64)
+    fk.kinematic_index(mask, grid.n_orientations, starts, pose_index)
     del mask
     if progress is not None:
         progress(grid.n_poses // 2, grid.n_poses)
@@ -98,7 +103,7 @@ def evaluate(
     tau = np.empty((n_par, n_k if detail else 0, 6))
     det = np.empty((n_par, n_k if detail else 0))
     fk.evaluate_kinematic(
-        geo, mode, positions, rotations, pose_index, tr_unique, par_tr.astype(np.int64), par_kr, par_k2, par_mu,
+        geo, mode, positions, offsets, pose_index, tr_unique, par_tr.astype(np.int64), par_kr, par_k2, par_mu,
         BLOCK, detail, q, fully, under, torque, tau, det,
     )  # fmt: skip
     kappa = _kappa(design, options, grid, pose_index, fully) if detail else None

@@ -13,7 +13,8 @@ multiply-add per ``Kr``), friction cones and tendon signs.
 
 Scalars passed in ``geo`` (float64 array)::
 
-    0 l, 1 d, 2 ro, 3..11 a (3x3 finger bases), 12..20 c~ (3x3 contact offsets),
+    0 l, 1 d, 2 ro, 3..11 a (3x3 finger bases), 12..20 c~ (3x3 contact offsets; the kernels
+    read ``R c~`` precomputed per orientation instead),
     21..26 theta1/2/3 (lo, hi), 27 cos(contact_angle), 28 delta2, 29 delta3,
     30 finger_tol, 31 ja_tol, 32..37 u_i (3x2 zero directions of the finger planes),
     38 1.0 if the theta2 range holds [-pi/2, pi/2], 39 cos(max(theta3_lo, 0)),
@@ -38,19 +39,18 @@ MARGIN = 1e-12
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _reach(geo, i, px, py, pz, R):
+def _reach(geo, i, px, py, pz, Rc):
     """Reach test of finger ``i`` alone: ``|l - d| <= |c_i - a_i| <= l + d``."""
     l, d = geo[0], geo[1]
-    tx, ty, tz = geo[12 + 3 * i], geo[13 + 3 * i], geo[14 + 3 * i]
-    hx = px + R[0, 0] * tx + R[0, 1] * ty + R[0, 2] * tz - geo[3 + 3 * i]
-    hy = py + R[1, 0] * tx + R[1, 1] * ty + R[1, 2] * tz - geo[4 + 3 * i]
-    dz = pz + R[2, 0] * tx + R[2, 1] * ty + R[2, 2] * tz
+    hx = (px + Rc[i, 0]) - geo[3 + 3 * i]
+    hy = (py + Rc[i, 1]) - geo[4 + 3 * i]
+    dz = pz + Rc[i, 2]
     D2 = hx * hx + hy * hy + dz * dz
     return D2 >= (l - d) * (l - d) and D2 <= (l + d) * (l + d)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _finger(geo, i, px, py, pz, R, sign, angles, out):
+def _finger(geo, i, px, py, pz, Rc, sign, angles, out):
     """Solve finger ``i`` on the branch ``r = sign |h|`` and test it (``sign = 0``: the
     branch with ``|theta1| <= 90 deg``, i.e. ``h . u_i >= 0``).
 
@@ -62,11 +62,8 @@ def _finger(geo, i, px, py, pz, R, sign, angles, out):
     """
     l, d, ro = geo[0], geo[1], geo[2]
     ax, ay = geo[3 + 3 * i], geo[4 + 3 * i]
-    tx, ty, tz = geo[12 + 3 * i], geo[13 + 3 * i], geo[14 + 3 * i]
-    # c - p = R c~  (outward normal times ro)
-    nx = R[0, 0] * tx + R[0, 1] * ty + R[0, 2] * tz
-    ny = R[1, 0] * tx + R[1, 1] * ty + R[1, 2] * tz
-    nz = R[2, 0] * tx + R[2, 1] * ty + R[2, 2] * tz
+    # c - p = R c~  (outward normal times ro), precomputed per orientation
+    nx, ny, nz = Rc[i, 0], Rc[i, 1], Rc[i, 2]
     cx, cy, cz = px + nx, py + ny, pz + nz
     hx, hy, dz = cx - ax, cy - ay, cz  # bases lie in the palm plane
     rho2 = hx * hx + hy * hy
@@ -124,19 +121,19 @@ def _finger(geo, i, px, py, pz, R, sign, angles, out):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _solve_finger(geo, i, px, py, pz, R, mode, angles, out):
+def _solve_finger(geo, i, px, py, pz, Rc, mode, angles, out):
     """Finger ``i`` on the branch(es) of ``mode``; True when it passes."""
     if mode == MODE_TOWARD:
-        return _finger(geo, i, px, py, pz, R, 1.0, angles, out)
+        return _finger(geo, i, px, py, pz, Rc, 1.0, angles, out)
     if mode == MODE_FRONT:
-        return _finger(geo, i, px, py, pz, R, 0.0, angles, out)
-    if _finger(geo, i, px, py, pz, R, 1.0, angles, out):
+        return _finger(geo, i, px, py, pz, Rc, 0.0, angles, out)
+    if _finger(geo, i, px, py, pz, Rc, 1.0, angles, out):
         return True
-    return _finger(geo, i, px, py, pz, R, -1.0, angles, out)
+    return _finger(geo, i, px, py, pz, Rc, -1.0, angles, out)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def kinematic_mask(geo, mode, positions, rotations, order, mask):
+def kinematic_mask(geo, mode, positions, offsets, order, mask, counts):
     """Mark every kinematic pose: ``mask[k] = 1`` (pose ``k = pos * n_orient + orient``).
 
     Parameters
@@ -144,24 +141,43 @@ def kinematic_mask(geo, mode, positions, rotations, order, mask):
     geo : (NGEO,) float64 — design and options, see the module docstring.
     mode : int — ``MODE_TOWARD``, ``MODE_FRONT`` or ``MODE_ANY``.
     positions : (n_pos, 3) float64
-    rotations : (n_orient, 3, 3) float64
+    offsets : (n_orient, 3, 3) float64 — ``R c~_i`` of every orientation (orient, finger, xyz),
+        summed as :func:`handsynth.kinematics.contact_points` sums it.
     order : (n_pos,) int64 — the order in which positions are handed to the threads.
     mask : (n_pos * n_orient,) uint8 — output.
+    counts : (n_pos,) int64 — output, kinematic poses at each position.
     """
-    n_or = rotations.shape[0]
+    n_or = offsets.shape[0]
     for kk in prange(order.shape[0]):
         ip = order[kk]
         out = np.empty(12)
         px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
+        n_ok = 0
         for io in range(n_or):
-            R = rotations[io]
-            ok = _reach(geo, 0, px, py, pz, R) and _reach(geo, 1, px, py, pz, R) and _reach(geo, 2, px, py, pz, R)
+            Rc = offsets[io]
+            ok = _reach(geo, 0, px, py, pz, Rc) and _reach(geo, 1, px, py, pz, Rc) and _reach(geo, 2, px, py, pz, Rc)
             if ok:
                 for i in range(3):
-                    if not _solve_finger(geo, i, px, py, pz, R, mode, 0, out):
+                    if not _solve_finger(geo, i, px, py, pz, Rc, mode, 0, out):
                         ok = False
                         break
             mask[ip * n_or + io] = 1 if ok else 0
+            n_ok += 1 if ok else 0
+        counts[ip] = n_ok
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
+def kinematic_index(mask, n_or, starts, pose_index):
+    """``pose_index[starts[ip]:]`` = the kinematic poses of position ``ip``, ascending.
+
+    ``starts`` is the exclusive prefix sum of :func:`kinematic_mask`'s ``counts``.
+    """
+    for ip in prange(starts.shape[0]):
+        j = starts[ip]
+        for io in range(n_or):
+            if mask[ip * n_or + io]:
+                pose_index[j] = ip * n_or + io
+                j += 1
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
@@ -211,7 +227,7 @@ def evaluate_kinematic(
     geo,
     mode,
     positions,
-    rotations,
+    offsets,
     pose_index,
     tr_unique,
     par_tr,
@@ -245,7 +261,7 @@ def evaluate_kinematic(
     det_out : (n_par, n_k) — ``det J_a``, NaN where not fully actuated.
     """
     n_k = pose_index.shape[0]
-    n_or = rotations.shape[0]
+    n_or = offsets.shape[0]
     n_tr = tr_unique.shape[0]
     n_par = par_kr.shape[0]
     ro = geo[2]
@@ -272,9 +288,9 @@ def evaluate_kinematic(
             pk = pose_index[k]
             ip, io = pk // n_or, pk % n_or
             px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
-            R = rotations[io]
+            Rc = offsets[io]
             for i in range(3):
-                _solve_finger(geo, i, px, py, pz, R, mode, angles, out)
+                _solve_finger(geo, i, px, py, pz, Rc, mode, angles, out)
                 for j in range(3):
                     C[i, j] = out[j]
                     B[i, j] = out[3 + j]
