@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test lint reproduce-check bench clean
+.PHONY: run test lint reproduce-check bench bench-sweep clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -33,3 +33,6 @@ clean:
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_workspace.py --big
+
+bench-sweep: $(STAMP)
+	$(BIN)/python benchmarks/bench_sweep.py

@@ -251,6 +251,79 @@ def _json_safe(obj: object) -> object:
     return _finite(obj)
 
 
+def _add_sweep(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="evaluate a design sweep (TOML spec) on Dask, resumable",
+        description=(
+            "Run the design sweep described by SPEC (a TOML file; the paper's studies are in "
+            "sweeps/) and store one row per evaluated parameter combination in OUT/results.parquet. "
+            "Each geometry is one unit of work, written to OUT/parts/ when it finishes: an "
+            "interrupted sweep (Ctrl-C, a killed process, a dead worker) loses only the units in "
+            "flight, and the same command resumes it. By default a local Dask cluster (one worker "
+            "process a core, loopback only) does the work; --scheduler sends it to a running "
+            "Dask cluster instead."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("spec", metavar="SPEC.toml", help="sweep specification")
+    p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if it exists)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: one a core)")
+    p.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS", help="address of a running Dask scheduler, e.g. tcp://host:8786"
+    )
+    p.add_argument("--force", action="store_true", help="adopt SPEC even if DIR holds another spec's results")
+    p.add_argument("--top", type=int, default=5, help="how many best designs the summary lists")
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )
+    p.set_defaults(run=_cmd_sweep)
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import time
+
+    from .progress import ProgressBar
+    from .sweep import load_spec, run
+
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is outside the allowed range [1, inf)")
+    if args.top < 0:
+        raise ParameterError(f"--top = {args.top} is outside the allowed range [0, inf)")
+    spec = load_spec(args.spec)
+    bar = ProgressBar(f"sweep {spec.name}", "units", enabled=args.progress)
+    t0 = time.perf_counter()
+    try:
+        df = run(spec, args.out, workers=args.workers, scheduler=args.scheduler, force=args.force, progress=bar)
+    except KeyboardInterrupt:
+        bar.close()
+        print(
+            f"handsynth sweep: interrupted; finished units are kept in {args.out}, "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    finally:
+        bar.close()
+    seconds = time.perf_counter() - t0
+    n_units = len(spec.units())
+    print(f"sweep {spec.name}: {len(df):,} rows, {n_units:,} units, {seconds:.1f} s -> {args.out}/results.parquet")
+    if len(df) and args.top:
+        geometry = [c for c in ("pr", "l", "or", "alpha", "beta", "grid") if df[c].nunique() > 1]
+        manipulation = [c for c in ("kr", "tr", "k2", "mu") if df[c].nunique() > 1]
+        best_ua = df.sort_values("under_actuated", ascending=False, kind="stable").head(args.top)
+        print("\nbest under-actuated:")
+        print(best_ua[[*geometry, *manipulation, "fully_actuated", "under_actuated"]].to_string(index=False))
+        best_fa = df.drop_duplicates(subset=["pr", "l", "or", "alpha", "beta", "grid"])
+        best_fa = best_fa.sort_values("fully_actuated", ascending=False, kind="stable").head(args.top)
+        print("\nbest fully actuated:")
+        print(best_fa[[*geometry, "fully_actuated"]].to_string(index=False))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="handsynth",
@@ -260,6 +333,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"handsynth {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
     _add_workspace(sub)
+    _add_sweep(sub)
     return parser
 
 
@@ -275,6 +349,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\n{parser.prog} {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

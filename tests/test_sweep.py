@@ -1,0 +1,191 @@
+"""Sweep specs, the Dask runner and the resumable results store (on small specs, coarse grids)."""
+
+import os
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from handsynth import HandDesign, ManipulationParams, evaluate, get_grid
+from handsynth.cli import main
+from handsynth.sweep import SpecError, load, load_spec, parse_spec, run
+
+SWEEPS = Path(__file__).resolve().parents[1] / "sweeps"
+
+SMALL = {
+    "sweep": {"name": "small", "grid": "coarse"},
+    "fixed": {"alpha": "pi/3", "beta": "pi/3"},
+    "axes": {
+        "pr": [1.25, 1.5],
+        "l": [0.4, 0.5, 0.6],
+        "or": [0.3],
+        "kr": [4, 7],
+        "tr": {"start": 0.8, "stop": 1.0, "step": 0.1},
+    },
+}
+
+
+@pytest.fixture(scope="module")
+def client():
+    from dask.distributed import Client, LocalCluster
+
+    cluster = LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
+    )
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_paper_specs_resolve_to_the_papers_counts():
+    counts = {f.stem: (len(s.units()), s.n_workspaces) for f in SWEEPS.glob("*.toml") for s in [load_spec(f)]}
+    assert counts["paper-table1-fa"] == (175, 175)
+    assert counts["paper-table1-ua"] == (175, 6125)
+    assert counts["paper-symmetry"] == (175, 2100)
+    assert counts["paper-discretization"] == (140, 140)
+    assert set(counts) == {
+        f"paper-{n}" for n in ("table1-fa", "table1-ua", "symmetry", "stiffness", "palm", "discretization")
+    }
+
+
+def _with(**changes):
+    spec = {k: dict(v) for k, v in SMALL.items()}
+    for path, value in changes.items():
+        table, key = path.split("__")
+        if value is None:
+            del spec[table][key]
+        else:
+            spec[table][key] = value
+    return spec
+
+
+@pytest.mark.parametrize(
+    ("changes", "needle"),
+    [
+        ({"axes__lenght": [0.4]}, "unknown key axes.lenght"),
+        ({"sweep__grd": "paper"}, "unknown key sweep.grd"),
+        ({"axes__l": []}, "axes.l is empty"),
+        ({"axes__tr": {"start": 1.0, "stop": 0.8, "step": 0.1}}, "axes.tr: stop = 0.8 is below start = 1"),
+        ({"axes__tr": {"start": 0.8, "stop": 1.0, "step": 0}}, "axes.tr.step = 0 must be > 0"),
+        ({"axes__tr": {"start": 0.8, "stop": 1.0}}, "axes.tr: missing 'step'"),
+        ({"axes__l": [0.4, 1.2]}, "axes.l: l = 1.2 is outside the allowed range (0, 1)"),
+        ({"axes__or": [0.3, 4.0]}, "axes.or: Or = 4 is outside the allowed range"),
+        ({"fixed__mu": -1}, "fixed.mu: mu = -1 is outside"),
+        ({"fixed__alpha": "pi/x"}, "fixed.alpha = 'pi/x' is not a number"),
+        ({"fixed__l": 0.5}, "l is both fixed and an axis"),
+        ({"sweep__grid": "huge"}, "sweep.grid = 'huge' is not a named grid"),
+        ({"axes__grid": ["paper", "nope"]}, "axes.grid: 'nope' is not a named grid"),
+    ],
+)
+def test_malformed_spec_refused_naming_the_key(changes, needle, tmp_path):
+    with pytest.raises(SpecError) as err:
+        parse_spec(_with(**changes))
+    assert needle in str(err.value)
+
+
+def test_malformed_spec_refused_before_any_work(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[axes]\nl = []\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == "handsynth sweep: error: spec: axes.l is empty"
+    assert not out.exists()
+
+
+def _expected(df):
+    """Recompute a few rows directly, one unit at a time."""
+    for (pr, l_), rows in list(df.groupby(["pr", "l"]))[:2]:
+        design = HandDesign(Pr=pr, l=l_, Or=0.3)
+        params = [ManipulationParams(Kr=r.kr, Tr=r.tr) for r in rows.itertuples()]
+        direct = evaluate(design, params, get_grid(rows.grid.iloc[0]), detail=False)
+        assert rows.under_actuated.tolist() == [d.under_actuated for d in direct]
+        assert rows.fully_actuated.tolist() == [d.fully_actuated for d in direct]
+
+
+def _check_table(df, spec):
+    assert len(df) == spec.n_workspaces
+    assert not df.duplicated(subset=["pr", "l", "or", "kr", "tr", "grid"]).any()
+    assert set(df.unit) == {u.key for u in spec.units()}
+
+
+def test_run_interrupt_resume(client, tmp_path):
+    spec = parse_spec(SMALL)
+    out = tmp_path / "run"
+    calls = []
+
+    def stop_after_two(done, total):
+        calls.append(done)
+        if done >= 2 and len(calls) > 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run(spec, out, client=client, progress=stop_after_two)
+    assert len(list((out / "parts").glob("*.parquet"))) == 2  # the finished units, no more
+    assert not list((out / "parts").glob(".*"))  # no half-written part
+
+    seen = []
+    df = run(spec, out, client=client, progress=lambda d, t: seen.append((d, t)))
+    assert seen[0] == (2, 6)  # resumed: two units skipped
+    assert seen[-1] == (6, 6)
+    _check_table(df, spec)
+    _expected(df)
+    assert load(out).equals(df)
+    for col in ("pr", "l", "or", "alpha", "beta", "kr", "tr", "k2", "mu", "grid", "kinematic", "fully_actuated",
+                "under_actuated", "ua_centroid_x", "ua_centroid_z", "torque_median", "torque_max", "seconds",
+                "engine", "version"):  # fmt: skip
+        assert col in df.columns
+    again = []
+    run(spec, out, client=client, progress=lambda d, t: again.append(d))
+    assert again == [6]  # nothing left to do
+
+
+def test_changed_spec_refused_unless_forced(client, tmp_path):
+    out = tmp_path / "run"
+    run(parse_spec(SMALL), out, client=client)
+    changed = parse_spec(_with(axes__l=[0.5, 0.6, 0.7]))
+    with pytest.raises(SpecError, match="different spec .first difference: axes.l"):
+        run(changed, out, client=client)
+    seen = []
+    df = run(changed, out, client=client, force=True, progress=lambda d, t: seen.append((d, t)))
+    assert seen[0] == (4, 6)  # l = 0.5 and 0.6 reused
+    _check_table(df, changed)
+
+
+def test_dead_worker_loses_and_duplicates_nothing(client, tmp_path):
+    # Units of ~0.3 s (reference engine, 190k poses) so that a worker dies mid-sweep.
+    spec = parse_spec(
+        {
+            "sweep": {"name": "faults", "grid": "fig5-1", "engine": "numpy"},
+            "fixed": {"or": 0.3},
+            "axes": {"pr": [1.0, 1.25, 1.5, 1.75], "l": [0.4, 0.5, 0.6], "kr": [4], "tr": [0.8, 0.9]},
+        }
+    )
+    pids = list(client.run(os.getpid).values())
+    killed = []
+
+    def kill_one(done, total):
+        if done >= 1 and not killed:
+            os.kill(pids[0], signal.SIGKILL)
+            killed.append(pids[0])
+
+    df = run(spec, tmp_path / "run", client=client, progress=kill_one)
+    assert killed
+    _check_table(df, spec)
+    _expected(df)
+    client.wait_for_workers(2, timeout=60)  # the nanny restarted it
+    assert pids[0] not in client.run(os.getpid).values()
+
+
+def test_cli_sweep_local_cluster(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(
+        '[sweep]\nname = "cli"\ngrid = "tiny"\n[axes]\npr = [1.25, 1.5]\nl = [0.5]\nkr = [4]\ntr = [0.8, 0.9]\n'
+    )
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1", "--top", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "sweep cli: 4 rows, 2 units" in out and "best under-actuated" in out
+    assert len(load(tmp_path / "o")) == 4
+    assert np.isfinite(load(tmp_path / "o").fully_actuated).all()
