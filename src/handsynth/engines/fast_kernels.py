@@ -184,7 +184,9 @@ def kinematic_index(mask, n_or, starts, pose_index):
 def _lu_solve2(A, b1, b2):
     """Solve ``A x = b`` for two right-hand sides in place (6x6, partial pivoting).
 
-    Overwrites ``A``, ``b1``, ``b2``; returns ``det A``.
+    Overwrites ``A`` (its diagonal ends up holding the pivots' reciprocals), ``b1``,
+    ``b2``; returns ``det A``. Columns left of the pivot are never read again, so they are
+    neither swapped nor zeroed.
     """
     n = 6
     det = 1.0
@@ -199,12 +201,13 @@ def _lu_solve2(A, b1, b2):
             return 0.0
         if piv != k:
             det = -det
-            for cidx in range(n):
+            for cidx in range(k, n):
                 A[k, cidx], A[piv, cidx] = A[piv, cidx], A[k, cidx]
             b1[k], b1[piv] = b1[piv], b1[k]
             b2[k], b2[piv] = b2[piv], b2[k]
         det *= A[k, k]
         inv = 1.0 / A[k, k]
+        A[k, k] = inv
         for r in range(k + 1, n):
             m = A[r, k] * inv
             if m != 0.0:
@@ -217,8 +220,8 @@ def _lu_solve2(A, b1, b2):
         for cidx in range(r + 1, n):
             s1 -= A[r, cidx] * b1[cidx]
             s2 -= A[r, cidx] * b2[cidx]
-        b1[r] = s1 / A[r, r]
-        b2[r] = s2 / A[r, r]
+        b1[r] = s1 * A[r, r]
+        b2[r] = s2 * A[r, r]
     return det
 
 
@@ -284,6 +287,7 @@ def evaluate_kinematic(
         FN = np.empty((n_tr, 3, 2))  # normal parts of the force bases F_u, F_v
         FT = np.empty((n_tr, 3, 6))  # tangential parts
         N = np.empty((3, 3))  # inward unit normals
+        ready = np.empty(n_tr, dtype=np.bool_)  # FN, FT computed for this pose and Tr
         for k in range(bk * block, min(n_k, (bk + 1) * block)):
             pk = pose_index[k]
             ip, io = pk // n_or, pk % n_or
@@ -352,28 +356,7 @@ def evaluate_kinematic(
                         sv += (th[i, 2] - d3) * S[i, 2, a]
                     u[t, a], v[t, a] = su, sv
                 dets[t] = _lu_solve2(A, u[t], v[t])
-                # Fingertip forces f_i = k2 (F_u + Kr F_v) (eq. 13), split along the normal.
-                for i in range(3):
-                    fu = FT[t, i, 0:3]
-                    fv = FT[t, i, 3:6]
-                    nu, nv = 0.0, 0.0
-                    for x in range(3):
-                        fu[x] = (
-                            u[t, 2 * i] * G[i, x, 0]
-                            + u[t, 2 * i + 1] * (G[i, x, 1] + tr * G[i, x, 2])
-                            - (th[i, 1] - d2) * G[i, x, 1]
-                        )
-                        fv[x] = (
-                            v[t, 2 * i] * G[i, x, 0]
-                            + v[t, 2 * i + 1] * (G[i, x, 1] + tr * G[i, x, 2])
-                            - (th[i, 2] - d3) * G[i, x, 2]
-                        )
-                        nu += fu[x] * N[i, x]
-                        nv += fv[x] * N[i, x]
-                    for x in range(3):
-                        fu[x] -= nu * N[i, x]
-                        fv[x] -= nv * N[i, x]
-                    FN[t, i, 0], FN[t, i, 1] = nu, nv
+                ready[t] = False
             for m in range(n_par):
                 t = par_tr[m]
                 kr, k2, mu = par_kr[m], par_k2[m], par_mu[m]
@@ -398,6 +381,31 @@ def evaluate_kinematic(
                     if not (u[t, 2 * i + 1] + kr * v[t, 2 * i + 1]) * k2 > 0.0:
                         ok = False
                         break
+                if ok and not ready[t]:
+                    # Fingertip forces f_i = k2 (F_u + Kr F_v) (eq. 13), split along the
+                    # normal; once per Tr, and only where some tendon set pulls.
+                    tr = tr_unique[t]
+                    for i in range(3):
+                        nu, nv = 0.0, 0.0
+                        for x in range(3):
+                            fu = (
+                                u[t, 2 * i] * G[i, x, 0]
+                                + u[t, 2 * i + 1] * (G[i, x, 1] + tr * G[i, x, 2])
+                                - (th[i, 1] - d2) * G[i, x, 1]
+                            )
+                            fv = (
+                                v[t, 2 * i] * G[i, x, 0]
+                                + v[t, 2 * i + 1] * (G[i, x, 1] + tr * G[i, x, 2])
+                                - (th[i, 2] - d3) * G[i, x, 2]
+                            )
+                            FT[t, i, x], FT[t, i, 3 + x] = fu, fv
+                            nu += fu * N[i, x]
+                            nv += fv * N[i, x]
+                        for x in range(3):
+                            FT[t, i, x] -= nu * N[i, x]
+                            FT[t, i, 3 + x] -= nv * N[i, x]
+                        FN[t, i, 0], FN[t, i, 1] = nu, nv
+                    ready[t] = True
                 if ok:
                     for i in range(3):
                         fn = k2 * (FN[t, i, 0] + kr * FN[t, i, 1])
