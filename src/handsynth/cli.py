@@ -324,6 +324,95 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_reproduce(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "reproduce",
+        help="regenerate the paper's tables and figures and compare every published number",
+        description=(
+            "Run (or reuse, through the sweep result store under OUT/sweeps) the paper's studies and "
+            "write Tables 3 and 5, the 2 %% best lists, Figures 5-13 (PNG and PDF), the comparison of "
+            "every published number, a verdict on each conclusion of §6, and OUT/report.md and "
+            "OUT/report.html. --quick uses the coarse grid and at most three values an axis "
+            "(a few minutes; its sweep numbers are not comparable with the paper's)."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="report folder (created; sweeps resumed)")
+    p.add_argument("--quick", action="store_true", help="coarse grid, reduced axes")
+    p.add_argument("--workers", type=int, default=None, help="local Dask worker processes (default: one a core)")
+    p.set_defaults(run=_cmd_reproduce)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    import time
+
+    from .report.reproduce import reproduce
+
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is outside the allowed range [1, inf)")
+    t0 = time.perf_counter()
+    print(f"handsynth reproduce{' --quick' if args.quick else ''} -> {args.out}")
+    path = reproduce(args.out, quick=args.quick, workers=args.workers)
+    print(f"wrote {path} and {path.with_suffix('.html')} in {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+def _add_plot(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "plot",
+        help="contour or polygon plots of a sweep's results",
+        description=(
+            "Plot the results of a sweep folder (handsynth sweep --out DIR): filled contours of a "
+            "workspace size over two parameter axes (one panel per value of --cols/--rows, the "
+            "largest value over the other parameters), or one polygon per design over the "
+            "swept parameters and the workspace centroid (--kind polygon)."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("dir", metavar="DIR", help="a sweep's result folder")
+    p.add_argument("--kind", choices=("contour", "polygon"), default="contour")
+    p.add_argument("--x", default="pr", help="horizontal axis (a parameter column)")
+    p.add_argument("--y", default="l", help="vertical axis (a parameter column)")
+    p.add_argument("--cols", default=None, help="one column of panels per value of this parameter")
+    p.add_argument("--rows", default=None, help="one row of panels per value of this parameter")
+    p.add_argument("--value", choices=("under_actuated", "fully_actuated", "kinematic"), default="under_actuated")
+    p.add_argument("--out", required=True, metavar="FILE", help="output .png or .pdf")
+    p.set_defaults(run=_cmd_plot)
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from .io import atomic_path
+    from .report import figures
+    from .sweep import load
+
+    if args.out.rsplit(".", 1)[-1].lower() not in ("png", "pdf"):
+        raise ParameterError(f"--out = {args.out!r} must end in .png or .pdf")
+    try:
+        df = load(args.dir)
+    except FileNotFoundError as exc:
+        raise ParameterError(str(exc)) from None
+    if df.empty:
+        raise ParameterError(f"{args.dir} holds no finished units yet")
+    params = ("pr", "l", "or", "alpha", "beta", "kr", "tr", "k2", "mu", "grid")
+    if args.kind == "contour":
+        for name in ("x", "y", "cols", "rows"):
+            col = getattr(args, name)
+            if col is not None and col not in params:
+                raise ParameterError(f"--{name} = {col!r} is not a parameter; allowed: {', '.join(params)}")
+            if col is not None and df[col].nunique() < (2 if name in ("x", "y") else 1):
+                raise ParameterError(f"--{name} = {col!r} takes a single value in this sweep; pick a swept axis")
+        fig = figures.contour_panels(df, args.x, args.y, args.value, cols=args.cols, rows=args.rows)
+    else:
+        if "ua_centroid_x" not in df:
+            raise ParameterError("polygon plots need the centroid output (sweep.outputs)")
+        fig = figures.polygon_figure(df)
+    fmt = args.out.rsplit(".", 1)[-1].lower()
+    with atomic_path(args.out) as tmp:
+        fig.savefig(tmp, format=fmt)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="handsynth",
@@ -334,6 +423,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
     _add_workspace(sub)
     _add_sweep(sub)
+    _add_reproduce(sub)
+    _add_plot(sub)
     return parser
 
 
