@@ -82,7 +82,8 @@ def contour_panels(
     fig = _figure(1.9 * len(col_vals) + 1.2, 1.7 * len(row_vals) + 0.8)
     axs = fig.subplots(len(row_vals), len(col_vals), squeeze=False, sharex=True, sharey=True)
     vmax = float(df[value].max()) if vmax is None else vmax
-    levels = np.linspace(0, max(vmax, 1.0), 11)
+    vmin = min(float(df[value].min()), vmax - 1.0)
+    levels = np.linspace(vmin, max(vmax, vmin + 1.0), 11)
     mappable = None
     for i, rv in enumerate(row_vals):
         for j, cv in enumerate(col_vals):
@@ -98,7 +99,7 @@ def contour_panels(
             elif len(grid):
                 mappable = ax.scatter(
                     np.repeat(grid.columns.values[None], len(grid), 0), np.repeat(grid.index.values[:, None],
-                    grid.shape[1], 1), c=grid.values, cmap=CMAP, vmin=0, vmax=vmax,
+                    grid.shape[1], 1), c=grid.values, cmap=CMAP, vmin=vmin, vmax=vmax,
                 )  # fmt: skip
             label = []
             if cols:
@@ -209,14 +210,13 @@ def stiffness_figure(df: pd.DataFrame):
     ax = fig.subplots()
     ax.plot(df["kr"], df["under_actuated"], "o-", color="tab:blue", ms=3, label="under-actuated")
     ax.plot(df["kr"], df["fully_actuated"], "--", color="k", lw=0.8, label="fully actuated")
-    ax.set_xscale("log")
     ax.set_xlabel("stiffness ratio $K_r$")
     ax.set_ylabel("workspace size (poses)")
     ax2 = ax.twinx()
     ax2.plot(df["kr"], df["torque_median"], "s-", color="tab:orange", ms=3, label="median motor torque")
     ax2.set_ylabel("median motor torque $|{}^a\\tau|$ (N m for $k_2$ = 0.5)", fontsize=7)
     lines = ax.get_lines() + ax2.get_lines()
-    ax.legend(lines, [ln.get_label() for ln in lines], fontsize=6, loc="center right")
+    ax.legend(lines, [ln.get_label() for ln in lines], fontsize=6, loc="center left")
     return fig
 
 
