@@ -189,3 +189,19 @@ def test_cli_sweep_local_cluster(tmp_path, capsys):
     assert "sweep cli: 4 rows, 2 units" in out and "best under-actuated" in out
     assert len(load(tmp_path / "o")) == 4
     assert np.isfinite(load(tmp_path / "o").fully_actuated).all()
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--workers", "0"], "argument --workers: 0 is outside the allowed range [1, inf)"),
+        (["--workers", "two"], "argument --workers: 'two' is not a whole number"),
+    ],
+)
+def test_cli_sweep_bad_workers(tmp_path, capsys, argv, needle):
+    with pytest.raises(SystemExit) as exc:
+        main(["sweep", str(SWEEPS / "paper-stiffness.toml"), "--out", str(tmp_path / "o"), *argv])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert needle in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()

@@ -52,6 +52,30 @@ def _range(text: str) -> tuple[float, float]:
     return lo, hi
 
 
+def _count(lowest: int):
+    """An argparse type: a whole number >= ``lowest``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < lowest:
+            raise argparse.ArgumentTypeError(f"{value} is outside the allowed range [{lowest}, inf)")
+        return value
+
+    return parse
+
+
+def _add_progress(parser) -> None:
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )
+
+
 def _add_workspace(sub: argparse._SubParsersAction) -> None:
     d, m = SYMMETRIC_HAND, SYMMETRIC_PARAMS
     p = sub.add_parser(
@@ -129,12 +153,7 @@ def _add_workspace(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="write a 3-D picture of the position workspace (like Figure 13); .png or .pdf",
     )
-    g.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="progress bar on stderr (default: when stderr is a terminal)",
-    )
+    _add_progress(g)
     p.set_defaults(run=_cmd_workspace)
 
 
@@ -268,18 +287,13 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("spec", metavar="SPEC.toml", help="sweep specification")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if it exists)")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: one a core)")
+    p.add_argument("--workers", type=_count(1), default=None, help="local worker processes (default: one a core)")
     p.add_argument(
         "--scheduler", default=None, metavar="ADDRESS", help="address of a running Dask scheduler, e.g. tcp://host:8786"
     )
     p.add_argument("--force", action="store_true", help="adopt SPEC even if DIR holds another spec's results")
-    p.add_argument("--top", type=int, default=5, help="how many best designs the summary lists")
-    p.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="progress bar on stderr (default: when stderr is a terminal)",
-    )
+    p.add_argument("--top", type=_count(0), default=5, help="how many best designs the summary lists")
+    _add_progress(p)
     p.set_defaults(run=_cmd_sweep)
 
 
@@ -289,10 +303,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from .progress import ProgressBar
     from .sweep import load_spec, run
 
-    if args.workers is not None and args.workers < 1:
-        raise ParameterError(f"--workers = {args.workers} is outside the allowed range [1, inf)")
-    if args.top < 0:
-        raise ParameterError(f"--top = {args.top} is outside the allowed range [0, inf)")
     spec = load_spec(args.spec)
     bar = ProgressBar(f"sweep {spec.name}", "units", enabled=args.progress)
     t0 = time.perf_counter()
@@ -339,7 +349,7 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, metavar="DIR", help="report folder (created; sweeps resumed)")
     p.add_argument("--quick", action="store_true", help="coarse grid, reduced axes")
-    p.add_argument("--workers", type=int, default=None, help="local Dask worker processes (default: one a core)")
+    p.add_argument("--workers", type=_count(1), default=None, help="local Dask worker processes (default: one a core)")
     p.set_defaults(run=_cmd_reproduce)
 
 
@@ -348,8 +358,6 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     from .report.reproduce import reproduce
 
-    if args.workers is not None and args.workers < 1:
-        raise ParameterError(f"--workers = {args.workers} is outside the allowed range [1, inf)")
     t0 = time.perf_counter()
     print(f"handsynth reproduce{' --quick' if args.quick else ''} -> {args.out}")
     path = reproduce(args.out, quick=args.quick, workers=args.workers)
