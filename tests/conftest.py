@@ -11,6 +11,20 @@ from handsynth import HandDesign, ModelOptions, get_grid
 from handsynth.kinematics import solve_fingers
 
 
+@pytest.fixture(scope="session")
+def client():
+    """A local Dask cluster of two worker processes, shared by the sweep tests."""
+    from dask.distributed import Client, LocalCluster
+
+    cluster = LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
+    )
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
 @pytest.fixture
 def symmetric() -> HandDesign:
     return HandDesign(Pr=1.5, l=0.5, Or=0.5, alpha=math.pi / 3, beta=math.pi / 3)

@@ -19,10 +19,10 @@ def _run(capsys, *argv):
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["--l", "-0.3"], "l = -0.3 is outside the allowed range (0, 1)"),
-        (["--l", "1.2"], "l = 1.2 is outside the allowed range (0, 1)"),
+        (["--l", "-0.3"], "l = -0.3 is outside the allowed range [0.01, 0.99]"),
+        (["--l", "1.2"], "l = 1.2 is outside the allowed range [0.01, 0.99]"),
         (["--alpha", "abc"], "argument --alpha: 'abc' is not a number"),
-        (["--pr", "nan"], "Pr = nan is outside the allowed range (0, inf)"),
+        (["--pr", "nan"], "Pr = nan is outside the allowed range [0.01, 100]"),
         (["--kr", "-1"], "Kr = -1 is outside"),
         (["--grid", "huge"], "argument --grid: invalid choice"),
         (["--theta2", "1"], "is not a range LO,HI"),

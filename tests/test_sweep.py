@@ -1,5 +1,6 @@
 """Sweep specs, the Dask runner and the resumable results store (on small specs, coarse grids)."""
 
+import datetime as dt
 import os
 import signal
 from pathlib import Path
@@ -24,19 +25,6 @@ SMALL = {
         "tr": {"start": 0.8, "stop": 1.0, "step": 0.1},
     },
 }
-
-
-@pytest.fixture(scope="module")
-def client():
-    from dask.distributed import Client, LocalCluster
-
-    cluster = LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
-    )
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
 
 
 def test_paper_specs_resolve_to_the_papers_counts():
@@ -70,13 +58,36 @@ def _with(**changes):
         ({"axes__tr": {"start": 1.0, "stop": 0.8, "step": 0.1}}, "axes.tr: stop = 0.8 is below start = 1"),
         ({"axes__tr": {"start": 0.8, "stop": 1.0, "step": 0}}, "axes.tr.step = 0 must be > 0"),
         ({"axes__tr": {"start": 0.8, "stop": 1.0}}, "axes.tr: missing 'step'"),
-        ({"axes__l": [0.4, 1.2]}, "axes.l: l = 1.2 is outside the allowed range (0, 1)"),
+        ({"axes__l": [0.4, 1.2]}, "axes.l: l = 1.2 is outside the allowed range [0.01, 0.99]"),
         ({"axes__or": [0.3, 4.0]}, "axes.or: Or = 4 is outside the allowed range"),
         ({"fixed__mu": -1}, "fixed.mu: mu = -1 is outside"),
         ({"fixed__alpha": "pi/x"}, "fixed.alpha = 'pi/x' is not a number"),
         ({"fixed__l": 0.5}, "l is both fixed and an axis"),
         ({"sweep__grid": "huge"}, "sweep.grid = 'huge' is not a named grid"),
         ({"axes__grid": ["paper", "nope"]}, "axes.grid: 'nope' is not a named grid"),
+        # values of the wrong TOML type
+        ({"fixed__mu": [0.7]}, "fixed.mu = [0.7] is not a number"),
+        ({"fixed__mu": {"a": 1}}, "fixed.mu = {'a': 1} is not a number"),
+        ({"fixed__mu": dt.date(2024, 1, 1)}, "fixed.mu = datetime.date(2024, 1, 1) is not a number"),
+        ({"fixed__mu": True}, "fixed.mu = True is not a number"),
+        ({"axes__l": [[0.4, 0.5]]}, "axes.l[0] = [0.4, 0.5] is not a number"),
+        ({"axes__tr": {"start": [0.8], "stop": 1.0, "step": 0.1}}, "axes.tr.start = [0.8] is not a number"),
+        ({"sweep__grid": ["paper"]}, "sweep.grid = ['paper'] must be a string"),
+        ({"sweep__limits": {"a": 1}}, "sweep.limits = {'a': 1} must be a string"),
+        ({"sweep__outputs": [["counts"]]}, "sweep.outputs = [['counts']]"),
+        ({"sweep__outputs": ["counts", "counts"]}, "distinct names"),
+        # overflowing steps and bounds, over-long literals
+        ({"axes__tr": {"start": -1e308, "stop": 1e308, "step": 1e-300}}, "axes.tr has more than 100,000 values"),
+        ({"axes__tr": {"start": 0.5, "stop": 1e308, "step": 1e-3}}, "axes.tr has more than 100,000 values"),
+        ({"fixed__mu": "1" * 5000}, "fixed.mu = '1111"),
+        ({"fixed__mu": 10**400}, "too large for a number"),
+        # products that do not fit in time or memory
+        ({"axes__kr": {"start": 0, "stop": 99, "step": 0.01}, "axes__mu": {"start": 0, "stop": 9.9, "step": 0.1}},
+         "manipulation sets (kr x tr x k2 x mu) per geometry; at most 10,000"),
+        ({"axes__pr": {"start": 0.1, "stop": 100, "step": 0.001}, "axes__l": {"start": 0.1, "stop": 0.9,
+          "step": 0.001}}, "units (geometries x grids); at most 1,000,000"),
+        ({"sweep__grid": "fig5-6", "sweep__engine": "numpy", "axes__pr": {"start": 0.1, "stop": 100, "step": 0.1},
+          "axes__l": {"start": 0.1, "stop": 0.9, "step": 0.01}}, "CPU-days"),
     ],
 )
 def test_malformed_spec_refused_naming_the_key(changes, needle, tmp_path):

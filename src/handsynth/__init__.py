@@ -6,7 +6,10 @@ maximal precision manipulation workspace" (IJRR). See ``docs/model.md``.
 
 from __future__ import annotations
 
+from ._version import __version__
 from .design import (
+    BOUNDS,
+    DEFAULT_OPTIONS,
     JOINT_LIMIT_PRESETS,
     SYMMETRIC_HAND,
     SYMMETRIC_PARAMS,
@@ -19,8 +22,6 @@ from .design import (
 from .engines import evaluate, workspace
 from .grid import NAMED_GRIDS, PAPER_GRID, PoseGrid, get_grid
 
-__version__ = "0.1.0"
-
 __all__ = [
     "HandDesign",
     "ManipulationParams",
@@ -28,6 +29,8 @@ __all__ = [
     "ModelOptions",
     "ParameterError",
     "JOINT_LIMIT_PRESETS",
+    "BOUNDS",
+    "DEFAULT_OPTIONS",
     "SYMMETRIC_HAND",
     "SYMMETRIC_PARAMS",
     "PoseGrid",

@@ -9,6 +9,7 @@ before any work is done.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -21,6 +22,10 @@ __all__ = [
     "JOINT_LIMIT_PRESETS",
     "SYMMETRIC_HAND",
     "SYMMETRIC_PARAMS",
+    "DEFAULT_OPTIONS",
+    "THETA1_MODES",
+    "BOUNDS",
+    "Bound",
 ]
 
 
@@ -28,12 +33,20 @@ class ParameterError(ValueError):
     """A model parameter is non-finite, out of range or otherwise impossible."""
 
 
-def _check(name: str, value: float, lo: float, hi: float, *, lo_open: bool, hi_open: bool) -> float:
+def _real(name: str, value: object) -> float:
+    """``value`` as a float, or :class:`ParameterError` if it is not a real number.
+
+    Booleans and strings are refused: ``True`` is not a length, and ``"1.5"`` is most
+    likely a parsing slip upstream (the command line and spec readers parse numbers).
+    """
+    if isinstance(value, bool | str | bytes) or not isinstance(value, numbers.Real):
+        raise ParameterError(f"{name} = {value!r} is not a number (got {type(value).__name__})")
+    return float(value)
+
+
+def _check(name: str, value: object, lo: float, hi: float, *, lo_open: bool, hi_open: bool) -> float:
     """Return ``value`` as a float, or raise :class:`ParameterError` naming the range."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {value!r} is not a number") from None
+    x = _real(name, value)
     lo_ok = x > lo if lo_open else x >= lo
     hi_ok = x < hi if hi_open else x <= hi
     if not math.isfinite(x) or not (lo_ok and hi_ok):
@@ -51,17 +64,58 @@ def _fmt(x: float) -> str:
 
 
 @dataclass(frozen=True)
+class Bound:
+    """The allowed range of one model parameter.
+
+    The ranges are wide enough for any real hand and narrow enough that the arithmetic of
+    both engines stays exact to far below the model's tolerances: a link shorter than 1 %
+    of the finger, a stiffness ratio above a million or a friction coefficient above a
+    thousand would only buy overflow, underflow or cancellation, not a different hand.
+    """
+
+    lo: float
+    hi: float
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def check(self, name: str, value: object, *, hi: float | None = None) -> float:
+        """``value`` as a float within the range (``hi`` overrides the upper end)."""
+        top = self.hi if hi is None else min(self.hi, hi)
+        return _check(name, value, self.lo, top, lo_open=self.lo_open, hi_open=self.hi_open)
+
+    def describe(self, hi: str | None = None) -> str:
+        """``[lo, hi]`` / ``(lo, hi)`` as in the error messages."""
+        top = hi if hi is not None else _fmt(self.hi)
+        return f"{'(' if self.lo_open else '['}{_fmt(self.lo)}, {top}{')' if self.hi_open else ']'}"
+
+
+BOUNDS: dict[str, Bound] = {
+    "Pr": Bound(0.01, 100.0),
+    "l": Bound(0.01, 0.99),
+    "Or": Bound(0.01, 100.0, hi_open=True),  # and below Pr + 2: checked with Pr
+    "alpha": Bound(0.0, math.pi, lo_open=True, hi_open=True),
+    "beta": Bound(0.0, math.pi, lo_open=True, hi_open=True),
+    "Kr": Bound(0.0, 1e6),
+    "Tr": Bound(1e-3, 1e3),
+    "k2": Bound(1e-9, 1e9),
+    "mu": Bound(0.0, 1e3),
+}
+"""Allowed range of every design and manipulation parameter: the one place the command
+line, the spec reader and the dataclasses take them from."""
+
+
+@dataclass(frozen=True)
 class HandDesign:
     """Geometry of the three-fingered hand and of the held object (paper Table 1, Fig. 2).
 
     Parameters
     ----------
     Pr : float
-        Palm diameter / finger length, in (0, inf). The palm radius is ``Pr / 2``.
+        Palm diameter / finger length, in [0.01, 100]. The palm radius is ``Pr / 2``.
     l : float
-        Proximal link length, in (0, 1); the distal link is ``d = 1 - l``.
+        Proximal link length, in [0.01, 0.99]; the distal link is ``d = 1 - l``.
     Or : float
-        Object diameter / finger length, in (0, Pr + 2). An object wider than the palm
+        Object diameter / finger length, in [0.01, Pr + 2). An object wider than the palm
         is allowed. Its contacts then lie outside the finger bases: a finger whose plane
         faces the palm centre reaches them by leaning outward (``theta_i2 < 0``, allowed by
         the ``paper`` limits, not by ``stated``) with ``theta1_mode="front"`` or ``"any"``;
@@ -81,11 +135,11 @@ class HandDesign:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "Pr", _check("Pr", self.Pr, 0.0, math.inf, lo_open=True, hi_open=True))
-        set_(self, "l", _check("l", self.l, 0.0, 1.0, lo_open=True, hi_open=True))
-        set_(self, "Or", _check("Or", self.Or, 0.0, self.Pr + 2.0, lo_open=True, hi_open=True))
-        set_(self, "alpha", _check("alpha", self.alpha, 0.0, math.pi, lo_open=True, hi_open=True))
-        set_(self, "beta", _check("beta", self.beta, 0.0, math.pi, lo_open=True, hi_open=True))
+        set_(self, "Pr", BOUNDS["Pr"].check("Pr", self.Pr))
+        set_(self, "l", BOUNDS["l"].check("l", self.l))
+        set_(self, "Or", BOUNDS["Or"].check("Or", self.Or, hi=self.Pr + 2.0))
+        set_(self, "alpha", BOUNDS["alpha"].check("alpha", self.alpha))
+        set_(self, "beta", BOUNDS["beta"].check("beta", self.beta))
 
     @property
     def d(self) -> float:
@@ -115,14 +169,15 @@ class ManipulationParams:
     Parameters
     ----------
     Kr : float
-        Stiffness ratio ``k3 / k2`` of the distal to the proximal joint spring, in [0, inf).
+        Stiffness ratio ``k3 / k2`` of the distal to the proximal joint spring, in [0, 1e6].
     Tr : float
-        Transmission (pulley) ratio ``r3 / r2``, in (0, inf).
+        Transmission (pulley) ratio ``r3 / r2``, in [1e-3, 1e3].
     k2 : float
-        Stiffness of the proximal joint springs, in (0, inf). Forces and torques scale
-        with it; the workspace does not (eq. 13).
+        Stiffness of the proximal joint springs, in [1e-9, 1e9]. Forces and torques
+        scale with it; the workspace does not (eq. 13): both engines decide with the
+        normalized stiffness ``k2 = 1`` and scale the torques by ``k2`` afterwards.
     mu : float
-        Coulomb friction coefficient at the fingertips, in [0, inf) (eq. 7).
+        Coulomb friction coefficient at the fingertips, in [0, 1e3] (eq. 7).
     """
 
     Kr: float = 7.0
@@ -132,10 +187,8 @@ class ManipulationParams:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "Kr", _check("Kr", self.Kr, 0.0, math.inf, lo_open=False, hi_open=True))
-        set_(self, "Tr", _check("Tr", self.Tr, 0.0, math.inf, lo_open=True, hi_open=True))
-        set_(self, "k2", _check("k2", self.k2, 0.0, math.inf, lo_open=True, hi_open=True))
-        set_(self, "mu", _check("mu", self.mu, 0.0, math.inf, lo_open=False, hi_open=True))
+        for name in ("Kr", "Tr", "k2", "mu"):
+            set_(self, name, BOUNDS[name].check(name, getattr(self, name)))
 
 
 _HALF_PI = math.pi / 2
@@ -157,14 +210,34 @@ class JointLimits:
     name: str = "custom"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise ParameterError(f"limits name = {self.name!r} is not a string")
         for joint in ("theta1", "theta2", "theta3"):
             rng = getattr(self, joint)
-            if len(rng) != 2:
+            if isinstance(rng, str | bytes | dict) or not hasattr(rng, "__len__") or len(rng) != 2:
                 raise ParameterError(f"{joint} limits = {rng!r} must be a pair (lo, hi)")
-            lo, hi = (float(v) for v in rng)
+            lo, hi = (_real(f"{joint} limit", v) for v in rng)
+            for v in (lo, hi):
+                if math.isfinite(v) and abs(v) > 2 * math.pi:
+                    raise ParameterError(
+                        f"{joint} limit = {_fmt(v)} is outside the allowed range [-2pi, 2pi] "
+                        "(limits are in radians; -inf or inf for none)"
+                    )
+            if lo == math.inf or hi == -math.inf:
+                raise ParameterError(
+                    f"{joint} limits = ({_fmt(lo)}, {_fmt(hi)}) hold no angle; lo < inf and hi > -inf"
+                )
             if math.isnan(lo) or math.isnan(hi) or lo > hi:
                 raise ParameterError(f"{joint} limits = ({_fmt(lo)}, {_fmt(hi)}) must satisfy lo <= hi, no NaN")
             object.__setattr__(self, joint, (lo, hi))
+
+    def widened(self, tol: float) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
+        """The three ranges with the boundary rule applied: ``(lo - tol, hi + tol)`` each.
+
+        This is the one boundary rule of the model (see :class:`ModelOptions`,
+        ``limit_tol``): both engines test joint angles against these ranges.
+        """
+        return tuple((lo - tol, hi + tol) for lo, hi in (self.theta1, self.theta2, self.theta3))  # type: ignore[return-value]
 
     @classmethod
     def preset(cls, name: str) -> JointLimits:
@@ -185,6 +258,8 @@ JOINT_LIMIT_PRESETS: dict[str, JointLimits] = {
 }
 
 Theta1Mode = Literal["toward", "front", "any"]
+THETA1_MODES: tuple[str, ...] = ("toward", "front", "any")
+"""The joint-1 branches (see :class:`ModelOptions`), the default first."""
 
 
 @dataclass(frozen=True)
@@ -212,6 +287,17 @@ class ModelOptions:
         discarded (fully actuated workspace).
     ja_tol : float
         A pose with ``|det J_a| < ja_tol`` is singular for the under-actuated hand.
+    limit_tol : float
+        The boundary rule of the joint limits, in radians: a joint angle counts as within
+        ``[lo, hi]`` when ``lo - limit_tol <= theta <= hi + limit_tol``. Two correct ways
+        of computing one angle differ by a few ulps, so a pose exactly on a limit (the
+        ``stated`` preset's ``theta2 = 0``, for one) would otherwise fall on either side
+        depending on the formula; default 1e-9, in [0, 1e-3].
+    contact_tol : float
+        The same rule for the contact angle, on its cosine: the test passes when
+        ``cos angle(c - b, c - p) <= cos(contact_angle) + contact_tol``; default 1e-12,
+        in [0, 1e-3]. On the cosine, because at ``contact_angle = pi`` a tolerance on the
+        angle would vanish in rounding.
     """
 
     limits: JointLimits = field(default_factory=lambda: JOINT_LIMIT_PRESETS["paper"])
@@ -220,17 +306,26 @@ class ModelOptions:
     spring_rest: tuple[float, float] = (0.0, 0.0)
     finger_tol: float = 1e-6
     ja_tol: float = 1e-9
+    limit_tol: float = 1e-9
+    contact_tol: float = 1e-12
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if not isinstance(self.limits, JointLimits):
+            raise ParameterError(
+                f"limits = {self.limits!r} is not a JointLimits; use JointLimits.preset(name) or JointLimits(...)"
+            )
         set_(
             self,
             "contact_angle",
             _check("contact_angle", self.contact_angle, 0.0, math.pi, lo_open=False, hi_open=False),
         )
-        if self.theta1_mode not in ("toward", "front", "any"):
-            raise ParameterError(f"theta1_mode = {self.theta1_mode!r} is not one of: toward, front, any")
-        d2, d3 = self.spring_rest
+        if not isinstance(self.theta1_mode, str) or self.theta1_mode not in THETA1_MODES:
+            raise ParameterError(f"theta1_mode = {self.theta1_mode!r} is not one of: {', '.join(THETA1_MODES)}")
+        rest = self.spring_rest
+        if isinstance(rest, str | bytes | dict) or not hasattr(rest, "__len__") or len(rest) != 2:
+            raise ParameterError(f"spring_rest = {rest!r} must be a pair (delta2, delta3)")
+        d2, d3 = rest
         set_(
             self,
             "spring_rest",
@@ -241,6 +336,18 @@ class ModelOptions:
         )
         set_(self, "finger_tol", _check("finger_tol", self.finger_tol, 0.0, 1.0, lo_open=False, hi_open=True))
         set_(self, "ja_tol", _check("ja_tol", self.ja_tol, 0.0, 1.0, lo_open=False, hi_open=True))
+        set_(self, "limit_tol", _check("limit_tol", self.limit_tol, 0.0, 1e-3, lo_open=False, hi_open=False))
+        set_(self, "contact_tol", _check("contact_tol", self.contact_tol, 0.0, 1e-3, lo_open=False, hi_open=False))
+
+    @property
+    def effective_limits(self) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
+        """Joint ranges with the boundary rule applied (``limit_tol``), as both engines test them."""
+        return self.limits.widened(self.limit_tol)
+
+    @property
+    def contact_cos_bound(self) -> float:
+        """The contact test passes when ``cos angle <= contact_cos_bound`` (``contact_tol`` applied)."""
+        return math.cos(self.contact_angle) + self.contact_tol
 
     def describe(self) -> dict[str, object]:
         """Plain-data description, for JSON output and result stores."""
@@ -254,6 +361,8 @@ class ModelOptions:
             "spring_rest": list(self.spring_rest),
             "finger_tol": self.finger_tol,
             "ja_tol": self.ja_tol,
+            "limit_tol": self.limit_tol,
+            "contact_tol": self.contact_tol,
         }
 
 
@@ -262,3 +371,7 @@ SYMMETRIC_HAND = HandDesign(Pr=1.5, l=0.5, Or=0.5, alpha=math.pi / 3, beta=math.
 
 SYMMETRIC_PARAMS = ManipulationParams(Kr=7.0, Tr=0.9)
 """Its manipulation parameters (§5.4)."""
+
+DEFAULT_OPTIONS = ModelOptions()
+"""The default conventions (the ``paper`` reading): the command line and the spec reader
+take their defaults from here."""

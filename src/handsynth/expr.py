@@ -13,6 +13,10 @@ __all__ = ["parse_number"]
 
 _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
 _NAMES = {"pi": math.pi}
+_ALLOWED = set("0123456789.eE+-*/() ")
+MAX_LENGTH = 200
+"""Longest text read as a number: a longer one is a mistake, and Python refuses integer
+literals past 4,300 digits anyway."""
 
 
 def parse_number(text: str | float | int) -> float:
@@ -25,19 +29,35 @@ def parse_number(text: str | float | int) -> float:
     ValueError
         If ``text`` is anything else (the message quotes it).
     """
-    if isinstance(text, bool):
-        raise ValueError(f"{text!r} is not a number")
-    if isinstance(text, int | float):
-        return float(text)
+    if isinstance(text, bool) or not isinstance(text, int | float | str):
+        # A list, a table, a date, None: never a number (the message names the type).
+        raise ValueError(f"{_short(text)} is not a number (got {type(text).__name__})")
+    if isinstance(text, int):
+        try:
+            return float(text)
+        except OverflowError:
+            raise ValueError(f"{_short(text)} is too large for a number") from None
+    if isinstance(text, float):
+        return text
+    if len(text) > MAX_LENGTH:
+        raise ValueError(f"{_short(text)} is not a number (longer than {MAX_LENGTH} characters)")
     try:
         return float(text)  # plain numbers, "nan" and "inf" included: the model rejects those
     except ValueError:
         pass
+    if set(text.replace("pi", "")) - _ALLOWED:  # no hex, underscores, names or calls
+        raise ValueError(f"{_short(text)} is not a number")
     try:
-        tree = ast.parse(str(text).strip(), mode="eval")
+        tree = ast.parse(text.strip(), mode="eval")
         return float(_eval(tree.body))
-    except (SyntaxError, ValueError, TypeError, ZeroDivisionError, RecursionError):
-        raise ValueError(f"{text!r} is not a number") from None
+    except (SyntaxError, ValueError, TypeError, ZeroDivisionError, RecursionError, OverflowError, MemoryError):
+        raise ValueError(f"{_short(text)} is not a number") from None
+
+
+def _short(value: object) -> str:
+    """``repr(value)``, cut to a readable length for one-line messages."""
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:40]}...({len(text)} characters)"
 
 
 def _eval(node: ast.AST) -> float:

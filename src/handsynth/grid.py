@@ -31,6 +31,9 @@ __all__ = ["PoseGrid", "PAPER_GRID", "NAMED_GRIDS", "get_grid", "rotation_tilt",
 
 Parameterization = Literal["tilt", "ryrx"]
 _EPS = 1e-9
+MAX_POSES = 250_000_000
+"""Largest grid (poses) accepted: the fast engine keeps one byte a pose, the Figure 5
+grids reach 29.8 million."""
 
 
 def rotation_z(psi: np.ndarray) -> np.ndarray:
@@ -137,12 +140,20 @@ class PoseGrid:
         def bad(key: str, value: object, allowed: str) -> ParameterError:
             return ParameterError(f"grid {key} = {value!r} is outside the allowed range {allowed}")
 
-        if not (math.isfinite(self.step) and 0 < self.step <= 1):
-            raise bad("step", self.step, "(0, 1]")
+        for key in ("step", "radius", "z_lo", "z_hi", "max_tilt", "max_spin"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ParameterError(f"grid {key} = {v!r} is not a number")
+        for key in ("n_tilt", "n_spin"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ParameterError(f"grid {key} = {v!r} is not a whole number")
+        if not (math.isfinite(self.step) and 1e-4 <= self.step <= 1):
+            raise bad("step", self.step, "[0.0001, 1]")
         if not (math.isfinite(self.radius) and 0 <= self.radius <= 10):
             raise bad("radius", self.radius, "[0, 10]")
-        if not (math.isfinite(self.z_lo) and math.isfinite(self.z_hi) and self.z_lo <= self.z_hi):
-            raise bad("z range", (self.z_lo, self.z_hi), "z_lo <= z_hi, finite")
+        if not (-10 <= self.z_lo <= self.z_hi <= 10):
+            raise bad("z range", (self.z_lo, self.z_hi), "-10 <= z_lo <= z_hi <= 10")
         if not (isinstance(self.n_tilt, int) and 0 <= self.n_tilt <= 64):
             raise bad("n_tilt", self.n_tilt, "integers 0 ... 64")
         if not (isinstance(self.n_spin, int) and 1 <= self.n_spin <= 63 and self.n_spin % 2 == 1):
@@ -153,6 +164,16 @@ class PoseGrid:
             raise bad("max_spin", self.max_spin, "[0, pi]")
         if self.parameterization not in ("tilt", "ryrx"):
             raise bad("parameterization", self.parameterization, "tilt, ryrx")
+        if not isinstance(self.name, str):
+            raise ParameterError(f"grid name = {self.name!r} is not a string")
+        # Refuse a grid too large to hold before any array is made: the counts are closed form.
+        n = self.n_poses
+        if n > MAX_POSES:
+            raise ParameterError(
+                f"grid step = {self.step:g} gives {n:,} poses ({self.n_positions:,} positions x "
+                f"{self.n_orientations:,} orientations, about {n / 2**30:,.1f} GiB for the pose mask alone); "
+                f"at most {MAX_POSES:,}"
+            )
 
     # -- positions ---------------------------------------------------------------------
     @cached_property
@@ -199,14 +220,18 @@ class PoseGrid:
         Rz = rotation_z(self.spins)
         return np.einsum("dij,sjk->dsik", T, Rz).reshape(-1, 3, 3)
 
-    # -- sizes -------------------------------------------------------------------------
+    # -- sizes (closed form: no array is built) -----------------------------------------
     @property
     def n_positions(self) -> int:
-        return len(self.positions)
+        n_z = int(math.floor((self.z_hi - self.z_lo) / self.step + _EPS)) + 1
+        n_ring = int(math.floor(self.radius / self.step + _EPS))
+        if n_ring > 100_000:  # far past MAX_POSES: the sum in closed form is close enough to refuse it
+            return n_z * (1 + round(math.pi * n_ring * (n_ring + 1) / 2))
+        return n_z * (1 + sum(round(math.pi * k) for k in range(1, n_ring + 1)))
 
     @property
     def n_orientations(self) -> int:
-        return len(self.directions[0]) * self.n_spin
+        return (1 + 3 * self.n_tilt * (self.n_tilt + 1)) * self.n_spin
 
     @property
     def n_poses(self) -> int:

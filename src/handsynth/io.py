@@ -1,22 +1,42 @@
-"""Atomic file writes: a result is either all there or not there at all."""
+"""Files written so that a result is either all there or not there at all.
+
+:func:`atomic_path` writes beside the target and renames, with the mode an ordinary
+``open()`` would give (``0666`` less the umask, not the temporary file's ``0600``).
+:func:`check_output_file` and :func:`check_output_dir` test a target before any work is
+done, so that a computation never ends in a path it cannot write.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import tempfile
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["atomic_path", "write_text_atomic"]
+from .design import ParameterError
+
+__all__ = ["atomic_path", "write_text_atomic", "check_output_file", "check_output_dir", "default_mode"]
+
+_UMASK_LOCK = threading.Lock()
+
+
+def default_mode() -> int:
+    """The mode a new file gets from ``open()``: ``0o666`` less the process umask."""
+    with _UMASK_LOCK:  # reading the umask means setting it: keep other threads out
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return 0o666 & ~mask
 
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
 
-    On an exception (Ctrl-C included) the temporary file is removed and ``path`` is left
-    as it was.
+    The file gets :func:`default_mode`. On an exception (Ctrl-C and a full disk included)
+    the temporary file is removed and ``path`` is left as it was.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -24,6 +44,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, default_mode())
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -32,6 +53,86 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` atomically."""
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
     with atomic_path(path) as tmp:
-        tmp.write_text(text)
+        tmp.write_text(text, encoding="utf-8")
+
+
+def _probe_dir(folder: Path, what: str) -> None:
+    """Create and remove a file in ``folder``; :class:`ParameterError` if it cannot be written."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".handsynth-probe.", dir=folder)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise ParameterError(f"{what} = {str(folder)!r} cannot be written: {exc.strerror or exc}") from None
+
+
+def check_output_file(path: str | os.PathLike[str], what: str, suffixes: tuple[str, ...] = ()) -> Path:
+    """Check, before any work, that ``path`` can be written as a file.
+
+    Parameters
+    ----------
+    path : the target file.
+    what : the name of the option or parameter, for the message (``--plot``).
+    suffixes : allowed endings, lower case with the dot (``(".png", ".pdf")``); empty: any.
+
+    Raises
+    ------
+    ParameterError
+        The path is empty, has another ending, is a directory, lies under a file, or its
+        folder cannot be created or written.
+    """
+    text = os.fspath(path)
+    if not text.strip():
+        raise ParameterError(f"{what} = {text!r} is empty; give a file name")
+    p = Path(text)
+    if p.is_dir():
+        raise ParameterError(f"{what} = {text!r} is a directory; give a file name")
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise ParameterError(f"{what} = {text!r} must end in {' or '.join(suffixes)}")
+    parent = p.parent
+    for up in (parent, *parent.parents):
+        if up.exists():
+            if not up.is_dir():
+                raise ParameterError(f"{what} = {text!r} lies under {str(up)!r}, which is a file")
+            break
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(f"{what} = {text!r}: cannot create {str(parent)!r}: {exc.strerror or exc}") from None
+    _probe_dir(parent, what)
+    return p
+
+
+def check_output_dir(path: str | os.PathLike[str], what: str) -> Path:
+    """Check, before any work, that ``path`` is (or can be created as) a writable folder.
+
+    The folder is created. Raises :class:`ParameterError` when the path is empty, is a
+    file, lies under a file, or cannot be created or written.
+    """
+    text = os.fspath(path)
+    if not text.strip():
+        raise ParameterError(f"{what} = {text!r} is empty; give a folder")
+    p = Path(text)
+    if p.exists() and not p.is_dir():
+        raise ParameterError(f"{what} = {text!r} is a file, not a folder")
+    for up in p.parents:
+        if up.exists():
+            if not up.is_dir():
+                raise ParameterError(f"{what} = {text!r} lies under {str(up)!r}, which is a file")
+            break
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(f"{what} = {text!r} cannot be created: {exc.strerror or exc}") from None
+    _probe_dir(p, what)
+    return p
+
+
+def describe_os_error(exc: OSError) -> str:
+    """One line for an operating-system error while writing results."""
+    where = f" {exc.filename!r}" if exc.filename else ""
+    if exc.errno == errno.ENOSPC:
+        return f"cannot write{where}: no space left on the device (nothing half-written was kept)"
+    return f"cannot access{where}: {exc.strerror or exc}"

@@ -181,15 +181,17 @@ def _branch(
     D2 = (h[:, 0] * h[:, 0] + h[:, 1] * h[:, 1]) + dz * dz
     t2, t3, reach = _planar_ik(design, r, dz, D2)
     q = np.stack([theta1, t2, t3], axis=-1)
-    lim = options.limits
-    ok = reach & _within(theta1, lim.theta1) & _within(t2, lim.theta2) & _within(t3, lim.theta3)
+    # The boundary rule (ModelOptions.limit_tol): the ranges widened by the tolerance.
+    lim1, lim2, lim3 = options.effective_limits
+    ok = reach & _within(theta1, lim1) & _within(t2, lim2) & _within(t3, lim3)
     a = finger_bases(design)[finger]
     e = np.concatenate([eh, np.zeros((len(eh), 1))], axis=-1)
     z = np.array([0.0, 0.0, 1.0])
     b = a + design.l * (np.sin(t2)[:, None] * e + np.cos(t2)[:, None] * z)
-    # Contact angle (§3.2 condition 3): angle(c - b, c - p) >= contact_angle.
+    # Contact angle (§3.2 condition 3): angle(c - b, c - p) >= contact_angle, on the
+    # cosine with the boundary rule (ModelOptions.contact_tol).
     cos_angle = np.einsum("ni,ni->n", c - b, c - p) / (design.d * design.ro)
-    ok &= cos_angle <= np.cos(options.contact_angle)
+    ok &= cos_angle <= options.contact_cos_bound
     return q, b, ok
 
 

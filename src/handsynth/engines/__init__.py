@@ -38,16 +38,45 @@ def evaluate(
     -------
     list of WorkspaceResult, in the order of ``params_list``.
     """
-    options = options or ModelOptions()
+    params_list = _check_inputs(design, params_list, grid, options, engine, detail)
+    options = options if options is not None else ModelOptions()
     if engine == "numpy":
         from .numpy_engine import evaluate as run
     elif engine == "fast":
         from .fast_engine import evaluate as run
     else:
         raise ParameterError(f"engine = {engine!r} is not one of: {', '.join(ENGINES)}")
-    if not params_list:
+    return run(design, params_list, grid, options, detail=detail, progress=progress)
+
+
+def _check_inputs(design, params_list, grid, options, engine, detail) -> list[ManipulationParams]:
+    """Type checks of the public entry points: a wrong type is named here, not deep inside."""
+
+    def wrong(name: str, value: object, want: str) -> ParameterError:
+        return ParameterError(f"{name} = {value!r:.80} is not {want} (got {type(value).__name__})")
+
+    if not isinstance(design, HandDesign):
+        raise wrong("design", design, "a HandDesign")
+    if isinstance(params_list, ManipulationParams):
+        raise ParameterError("params_list is one ManipulationParams: give a list, [params], or call workspace()")
+    if isinstance(params_list, str | bytes | dict) or not isinstance(params_list, Sequence | tuple | list):
+        raise wrong("params_list", params_list, "a list of ManipulationParams")
+    params = list(params_list)
+    if not params:
         raise ParameterError("params_list is empty: give at least one ManipulationParams")
-    return run(design, list(params_list), grid, options, detail=detail, progress=progress)
+    for k, prm in enumerate(params):
+        if not isinstance(prm, ManipulationParams):
+            raise wrong(f"params_list[{k}]", prm, "a ManipulationParams")
+    if not isinstance(grid, PoseGrid):
+        hint = f"; use handsynth.get_grid({grid!r})" if isinstance(grid, str) else ""
+        raise ParameterError(f"grid = {grid!r:.80} is not a PoseGrid (got {type(grid).__name__}){hint}")
+    if options is not None and not isinstance(options, ModelOptions):
+        raise wrong("options", options, "a ModelOptions")
+    if not isinstance(engine, str):
+        raise wrong("engine", engine, f"one of: {', '.join(ENGINES)}")
+    if not isinstance(detail, bool):
+        raise wrong("detail", detail, "True or False")
+    return params
 
 
 def workspace(
@@ -75,4 +104,9 @@ def workspace(
     -------
     WorkspaceResult
     """
+    if not isinstance(params, ManipulationParams):
+        raise ParameterError(
+            f"params = {params!r:.80} is not a ManipulationParams (got {type(params).__name__})"
+            + ("; for several, use evaluate()" if isinstance(params, list | tuple) else "")
+        )
     return evaluate(design, [params], grid, options, engine=engine, detail=detail, progress=progress)[0]

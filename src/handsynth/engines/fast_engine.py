@@ -16,6 +16,7 @@ import numpy as np
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
 from ..kinematics import base_angles, contact_offsets, contact_points, finger_bases
+from ._numba_cache import call, kernels
 from .result import Kinematics, WorkspaceResult, make_results
 
 __all__ = ["evaluate", "warm_up"]
@@ -27,9 +28,9 @@ BLOCK = 64
 
 def pack_geometry(design: HandDesign, options: ModelOptions) -> np.ndarray:
     """The scalars of ``fast_kernels`` (its module docstring gives the layout), ``(NGEO,)``."""
-    from .fast_kernels import NGEO
+    NGEO = kernels().NGEO
 
-    lim = options.limits
+    lim1, lim2, lim3 = options.effective_limits  # the boundary rule, as the reference applies it
     gamma = base_angles(design)
     u = -np.stack([np.cos(gamma), np.sin(gamma)], axis=-1)
     geo = np.concatenate(
@@ -37,14 +38,14 @@ def pack_geometry(design: HandDesign, options: ModelOptions) -> np.ndarray:
             [design.l, design.d, design.ro],
             finger_bases(design).ravel(),
             contact_offsets(design).ravel(),
-            [*lim.theta1, *lim.theta2, *lim.theta3],
-            [np.cos(options.contact_angle), *options.spring_rest, options.finger_tol, options.ja_tol],
+            [*lim1, *lim2, *lim3],
+            [options.contact_cos_bound, *options.spring_rest, options.finger_tol, options.ja_tol],
             u.ravel(),
             [
-                float(lim.theta2[0] <= -np.pi / 2 and lim.theta2[1] >= np.pi / 2),
-                np.cos(min(max(lim.theta3[0], 0.0), np.pi)),
-                np.cos(max(min(lim.theta3[1], np.pi), 0.0)),
-                float(lim.theta1[0] <= -np.pi and lim.theta1[1] >= np.pi),
+                float(lim2[0] <= -np.pi / 2 and lim2[1] >= np.pi / 2),
+                np.cos(min(max(lim3[0], 0.0), np.pi)),
+                np.cos(max(min(lim3[1], np.pi), 0.0)),
+                float(lim1[0] <= -np.pi and lim1[1] >= np.pi),
             ],
         ]
     ).astype(np.float64)
@@ -72,8 +73,7 @@ def evaluate(
     (``detail=True`` only) is computed on the fully actuated poses by the reference
     functions, the rest in the kernels.
     """
-    from . import fast_kernels as fk
-
+    fk = kernels()
     t0 = time.perf_counter()
     geo = pack_geometry(design, options)
     mode = _MODES[options.theta1_mode]
@@ -82,11 +82,11 @@ def evaluate(
     offsets = np.ascontiguousarray(contact_points(design, np.zeros((grid.n_orientations, 3)), grid.rotations))
     mask = np.empty(grid.n_poses, dtype=np.uint8)
     counts = np.empty(len(positions), dtype=np.int64)
-    fk.kinematic_mask(geo, mode, positions, offsets, _position_order(len(positions)), mask, counts)
+    call(fk.kinematic_mask, geo, mode, positions, offsets, _position_order(len(positions)), mask, counts)
     starts = np.zeros(len(positions), dtype=np.int64)
     np.cumsum(counts[:-1], out=starts[1:])
     pose_index = np.empty(int(counts.sum()), dtype=np.int64)
-    fk.kinematic_index(mask, grid.n_orientations, starts, pose_index)
+    call(fk.kinematic_index, mask, grid.n_orientations, starts, pose_index)
     del mask
     if progress is not None:
         progress(grid.n_poses // 2, grid.n_poses)
@@ -102,8 +102,8 @@ def evaluate(
     torque = np.empty((n_par, n_k))
     tau = np.empty((n_par, n_k if detail else 0, 6))
     det = np.empty((n_par, n_k if detail else 0))
-    fk.evaluate_kinematic(
-        geo, mode, positions, offsets, pose_index, tr_unique, par_tr.astype(np.int64), par_kr, par_k2, par_mu,
+    call(
+        fk.evaluate_kinematic, geo, mode, positions, offsets, pose_index, tr_unique, par_tr.astype(np.int64), par_kr, par_k2, par_mu,
         BLOCK, detail, q, fully, under, torque, tau, det,
     )  # fmt: skip
     kappa = _kappa(design, options, grid, pose_index, fully) if detail else None

@@ -15,7 +15,8 @@ Scalars passed in ``geo`` (float64 array)::
 
     0 l, 1 d, 2 ro, 3..11 a (3x3 finger bases), 12..20 c~ (3x3 contact offsets; the kernels
     read ``R c~`` precomputed per orientation instead),
-    21..26 theta1/2/3 (lo, hi), 27 cos(contact_angle), 28 delta2, 29 delta3,
+    21..26 theta1/2/3 (lo, hi) widened by the boundary rule (``ModelOptions.limit_tol``),
+    27 cos(contact_angle) + contact_tol, 28 delta2, 29 delta3,
     30 finger_tol, 31 ja_tol, 32..37 u_i (3x2 zero directions of the finger planes),
     38 1.0 if the theta2 range holds [-pi/2, pi/2], 39 cos(max(theta3_lo, 0)),
     40 cos(min(theta3_hi, pi)), 41 1.0 if the theta1 range holds [-pi, pi]
@@ -369,16 +370,18 @@ def evaluate_kinematic(
                         for a in range(6):
                             tau_out[m, k, a] = np.nan
                     continue
+                # Decisions use the normalized stiffness k2 = 1: the workspace does not
+                # depend on k2 (eq. 13), only the torques scale with it.
                 big = 0.0
                 for a in range(6):
-                    ta = k2 * (u[t, a] + kr * v[t, a])
+                    ta = u[t, a] + kr * v[t, a]
                     big = max(big, abs(ta))
                     if detail:
-                        tau_out[m, k, a] = ta
-                torque_out[m, k] = big
+                        tau_out[m, k, a] = k2 * ta
+                torque_out[m, k] = k2 * big
                 ok = True
                 for i in range(3):
-                    if not (u[t, 2 * i + 1] + kr * v[t, 2 * i + 1]) * k2 > 0.0:
+                    if not (u[t, 2 * i + 1] + kr * v[t, 2 * i + 1]) > 0.0:
                         ok = False
                         break
                 if ok and not ready[t]:
@@ -408,10 +411,10 @@ def evaluate_kinematic(
                     ready[t] = True
                 if ok:
                     for i in range(3):
-                        fn = k2 * (FN[t, i, 0] + kr * FN[t, i, 1])
-                        tx = k2 * (FT[t, i, 0] + kr * FT[t, i, 3])
-                        ty = k2 * (FT[t, i, 1] + kr * FT[t, i, 4])
-                        tz = k2 * (FT[t, i, 2] + kr * FT[t, i, 5])
+                        fn = FN[t, i, 0] + kr * FN[t, i, 1]
+                        tx = FT[t, i, 0] + kr * FT[t, i, 3]
+                        ty = FT[t, i, 1] + kr * FT[t, i, 4]
+                        tz = FT[t, i, 2] + kr * FT[t, i, 5]
                         if not (fn > 0.0 and math.sqrt(tx * tx + ty * ty + tz * tz) <= mu * fn):
                             ok = False
                             break

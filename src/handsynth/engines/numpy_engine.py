@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -119,16 +120,22 @@ def _under_actuated(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Under-actuated test of fully actuated poses (§3.2 conditions a-c).
 
+    The tests run with the normalized stiffness ``k2 = 1``: forces and torques are linear
+    in ``k2`` (eq. 13), so the workspace does not depend on it, and an extreme ``k2``
+    cannot change a decision through overflow or underflow. The torques returned are
+    scaled by the real ``k2``.
+
     Returns ``(ok (n,), tau_a (n, 6), det_Ja (n,))``.
     """
+    unit = replace(params, k2=1.0)
     JaT = jac.actuation_jacobian_T(JT, params.Tr)
-    rhs_u, rhs_v = statics.spring_rhs(JT, q, params.k2, options)
+    rhs_u, rhs_v = statics.spring_rhs(JT, q, 1.0, options)
     tau_a, det = statics.solve_actuation(JaT, rhs_u + params.Kr * rhs_v, options.ja_tol)
     solved = ~np.isnan(tau_a).any(axis=1)
     ok = solved.copy()
     if solved.any():
         s = np.flatnonzero(solved)
-        tau = statics.joint_torques(tau_a[s], q[s], params, options)
+        tau = statics.joint_torques(tau_a[s], q[s], unit, options)
         f = statics.fingertip_forces(G[s], tau)
         ok[s] = statics.friction_ok(f, c[s], p[s], params.mu) & statics.tendon_ok(tau_a[s])
-    return ok, tau_a, det
+    return ok, params.k2 * tau_a, det

@@ -14,7 +14,7 @@ __all__ = ["Kinematics", "WorkspaceResult", "make_results"]
 _KINDS = ("kinematic", "fully_actuated", "under_actuated")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Kinematics:
     """What depends on the geometry only: the kinematic and fully actuated workspaces.
 
@@ -34,12 +34,14 @@ class Kinematics:
     kappa: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False, repr=False)
 class WorkspaceResult:
     """Workspaces of one design and one set of manipulation parameters on one grid.
 
     Per-pose arrays are over the kinematic poses (``kinematics.pose_index``); use
-    :meth:`mask` for a boolean array over the whole grid.
+    :meth:`mask` for a boolean array over the whole grid, :meth:`to_dataframe` for a table
+    of the poses. Results compare by identity (they hold arrays): compare
+    :meth:`counts` or the masks instead.
 
     Attributes
     ----------
@@ -67,6 +69,14 @@ class WorkspaceResult:
     tau_a: np.ndarray | None = None
     det_Ja: np.ndarray | None = None
     seconds: float = field(default=0.0, compare=False)
+
+    def __repr__(self) -> str:
+        d, m = self.design, self.params
+        return (
+            f"WorkspaceResult(Pr={d.Pr:g}, l={d.l:g}, Or={d.Or:g}, alpha={d.alpha:.4g}, beta={d.beta:.4g}, "
+            f"Kr={m.Kr:g}, Tr={m.Tr:g}, grid={self.grid.name!r}, engine={self.engine!r}, "
+            f"kinematic={self.kinematic}, fully_actuated={self.fully_actuated}, under_actuated={self.under_actuated})"
+        )
 
     # -- counts ------------------------------------------------------------------------
     @property
@@ -141,6 +151,55 @@ class WorkspaceResult:
         """
         pos = self.pose_indices(kind) // self.grid.n_orientations
         return np.unique(pos, return_counts=True)
+
+    def to_dataframe(self):
+        """One row per kinematic pose: where the object is, how the fingers hold it, and the
+        three workspace flags.
+
+        Needs a result evaluated with ``detail=True`` (the joint angles and torques).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``pose`` (grid index), ``x, y, z`` (object centre, finger lengths),
+            ``orientation`` (grid index), ``theta, phi, psi`` (tilt, its azimuth and spin,
+            rad: ``R = T(theta, phi) Rz(psi)``, see :mod:`handsynth.grid`), the nine joint
+            angles ``q{i}{j}`` (finger ``i``, joint ``j``, rad), the six actuation torques
+            ``tau_a{i}{j}`` (``j`` = 1 joint-1 motor, 2 tendon; NaN where not solved), and
+            the flags ``kinematic`` (all true), ``fully_actuated``, ``under_actuated``.
+        """
+        import pandas as pd
+
+        from ..design import ParameterError
+
+        kin = self.kinematics
+        if kin.q is None or self.tau_a is None:
+            raise ParameterError("to_dataframe needs a result evaluated with detail=True")
+        g = self.grid
+        idx = kin.pose_index
+        pos = g.positions[idx // g.n_orientations]
+        orient = idx % g.n_orientations
+        theta, phi = g.directions
+        data: dict[str, object] = {
+            "pose": idx,
+            "x": pos[:, 0],
+            "y": pos[:, 1],
+            "z": pos[:, 2],
+            "orientation": orient,
+            "theta": theta[orient // g.n_spin],
+            "phi": phi[orient // g.n_spin],
+            "psi": g.spins[orient % g.n_spin],
+        }
+        for i in range(3):
+            for j in range(3):
+                data[f"q{i + 1}{j + 1}"] = kin.q[:, i, j]
+        for i in range(3):
+            for j in range(2):
+                data[f"tau_a{i + 1}{j + 1}"] = self.tau_a[:, 2 * i + j]
+        data["kinematic"] = np.ones(len(idx), dtype=bool)
+        data["fully_actuated"] = kin.fully
+        data["under_actuated"] = self.under
+        return pd.DataFrame(data)
 
     def summary(self) -> dict[str, object]:
         """Plain-data summary (counts, centroid, torques), for JSON and tables."""

@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .. import __version__
-from ..design import SYMMETRIC_HAND, SYMMETRIC_PARAMS, HandDesign, ManipulationParams
+from .._version import __version__
+from ..design import SYMMETRIC_HAND, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ParameterError
 from ..engines import evaluate, workspace
 from ..grid import NAMED_GRIDS, PAPER_GRID
 from ..io import write_text_atomic
@@ -358,18 +358,40 @@ def _discretization(disc: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+MARKER = ".handsynth-reproduce"
+"""Marks a folder as a reproduce output, which a later run may write into again."""
+
+
 def reproduce(
     out: str | Path,
     *,
     quick: bool = False,
     workers: int | None = None,
+    force: bool = False,
     log: Callable[[str], None] = print,
 ) -> Path:
-    """Build the reproduction report in ``out``; returns the path of ``report.md``."""
+    """Build the reproduction report in ``out``; returns the path of ``report.md``.
+
+    ``out`` must be new, empty or an earlier reproduce output (it holds the marker file
+    ``.handsynth-reproduce``); any other folder is refused unless ``force``, so that a
+    report never mixes its files into somebody's data.
+    """
     from dask.distributed import Client, LocalCluster
 
+    from ..io import check_output_dir
+
     t0 = time.perf_counter()
+    if not str(out).strip():
+        raise ParameterError(f"--out = {str(out)!r} is empty; give a folder")
     out = Path(out)
+    marker = out / MARKER
+    if out.is_dir() and any(out.iterdir()) and not marker.exists() and not force:
+        raise ParameterError(
+            f"--out = {str(out)!r} is not empty and is not an earlier reproduce output; "
+            "use a new folder, or --force to write into it"
+        )
+    check_output_dir(out, "--out")
+    marker.write_text("handsynth reproduce output: tables/, figures/, sweeps/, report.md, report.html\n")
     (out / "figures").mkdir(parents=True, exist_ok=True)
     specs = {name: study_spec(name, quick) for name in STUDIES}
     sweeps: dict[str, pd.DataFrame] = {}

@@ -10,6 +10,7 @@ once, whichever worker finished it.
 from __future__ import annotations
 
 import os
+import threading
 import time
 import uuid
 from collections.abc import Callable
@@ -18,11 +19,16 @@ from typing import Any
 
 import pandas as pd
 
-from .. import __version__
+from .._version import __version__
+from ..design import ParameterError
 from .spec import SweepSpec, Unit, load_spec
 from .store import Store
 
 __all__ = ["run", "load", "evaluate_unit"]
+
+
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds to wait for a ``--scheduler`` to answer before giving up."""
 
 
 def evaluate_unit(unit: Unit, spec: dict[str, Any], threads: int | None = None) -> list[dict[str, Any]]:
@@ -66,6 +72,56 @@ def evaluate_unit(unit: Unit, spec: dict[str, Any], threads: int | None = None) 
     return rows
 
 
+def connect(address: str, timeout: float = SCHEDULER_TIMEOUT) -> Any:
+    """A Dask client of the scheduler at ``address``, or :class:`ParameterError` in one line.
+
+    The address is checked first (``tcp://host:port``); then the connection is given
+    ``timeout`` seconds. Nothing listening, a server that is not a Dask scheduler (an HTTP
+    server, say) and an unreachable host all end in the same one-line error.
+    """
+    from dask.distributed import Client
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    if not isinstance(address, str) or not address.strip():
+        raise ParameterError(f"--scheduler = {address!r} is empty; give tcp://host:port")
+    try:
+        scheme, loc = parse_address(address, strict=False)
+        if scheme in ("tcp", "tls"):
+            host, port = parse_host_port(loc)
+            if not host or not 0 < int(port) < 65536:
+                raise ValueError("host or port")
+    except (ValueError, TypeError):
+        raise ParameterError(f"--scheduler = {address!r} is not an address like tcp://host:8786") from None
+    import logging
+
+    # distributed logs every failed try at length; the one line below says it all.
+    quiet = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.comm")]
+    levels = [lg.level for lg in quiet]
+    for lg in quiet:
+        lg.setLevel(logging.CRITICAL)
+    # Client's own timeout covers the TCP connect but not the handshake: a server that
+    # accepts and then says nothing (an HTTP server) would hold it forever. So the whole
+    # connection gets ``timeout`` seconds, in a helper thread.
+    box: dict[str, Any] = {}
+
+    def attempt() -> None:
+        try:
+            box["client"] = Client(address, timeout=timeout, set_as_default=False)
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            box["error"] = exc
+
+    worker = threading.Thread(target=attempt, name="handsynth-connect", daemon=True)
+    worker.start()
+    worker.join(timeout + 2.0)
+    for lg, level in zip(quiet, levels, strict=True):
+        lg.setLevel(level)
+    if "client" in box:
+        return box["client"]
+    exc = box.get("error")
+    why = (str(exc).splitlines()[0] if str(exc) else type(exc).__name__) if exc else "no handshake"
+    raise ParameterError(f"--scheduler = {address!r}: no Dask scheduler answered within {timeout:g} s ({why[:120]})")
+
+
 def run(
     spec: SweepSpec | str | Path,
     out: str | Path,
@@ -75,36 +131,57 @@ def run(
     scheduler: str | None = None,
     force: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    scheduler_timeout: float = SCHEDULER_TIMEOUT,
 ) -> pd.DataFrame:
     """Run (or resume) a sweep; returns its results table.
 
     Parameters
     ----------
-    spec : SweepSpec or path of a TOML spec.
-    out : folder of the results store (created).
-    client : dask.distributed.Client, optional — use this cluster.
-    workers : int, optional — worker processes of the local cluster (default: one a core).
-    scheduler : str, optional — address of a running Dask scheduler (``tcp://host:8786``).
-    force : bool — adopt ``spec`` even if ``out`` holds another spec's results.
-    progress : callable(done, total), optional — units done (skipped ones included).
+    spec : SweepSpec or str or Path
+        The spec, a TOML spec file, or the name of a shipped spec (``paper-stiffness``).
+    out : str or Path
+        Folder of the results store (created). Held by a lock for the run: a second run
+        on the same folder is refused.
+    client : dask.distributed.Client, optional
+        Use this cluster.
+    workers : int, optional
+        Worker processes of the local cluster (default: one a core).
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); connected before
+        anything is written, within ``scheduler_timeout`` seconds.
+    force : bool
+        Adopt ``spec`` even if ``out`` holds another spec's results.
+    progress : callable(done, total), optional
+        Units done (skipped ones included).
 
     Returns
     -------
-    pandas.DataFrame — one row per evaluated parameter combination.
+    pandas.DataFrame
+        One row per evaluated parameter combination (columns: :func:`~handsynth.sweep.store.result_schema`).
     """
     if not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
-    store = Store(out)
-    store.claim(spec, force=force)
-    units = spec.units()
-    keys = [u.key for u in units]
-    done = store.done()
-    todo = [u for u in units if u.key not in done]
-    if progress is not None:
-        progress(len(units) - len(todo), len(units))
-    if todo:
-        _compute(spec, store, todo, len(units), client, workers, scheduler, progress)
-    return store.consolidate(keys)
+    owned: list[Any] = []
+    if client is None and scheduler is not None:
+        client = connect(scheduler, scheduler_timeout)  # before anything is written
+        owned.append(client)
+    try:
+        store = Store(out)
+        with store.lock():
+            store.claim(spec, force=force)
+            units = spec.units()
+            keys = [u.key for u in units]
+            store.verify(spec, units)
+            done = store.done()
+            todo = [u for u in units if u.key not in done]
+            if progress is not None:
+                progress(len(units) - len(todo), len(units))
+            if todo:
+                _compute(spec, store, todo, len(units), client, workers, progress)
+            return store.consolidate(spec, keys)
+    finally:
+        for thing in owned:
+            thing.close()
 
 
 def _compute(
@@ -114,7 +191,6 @@ def _compute(
     total: int,
     client: Any,
     workers: int | None,
-    scheduler: str | None,
     progress: Callable[[int, int], None] | None,
 ) -> None:
     from dask.distributed import Client, LocalCluster, as_completed
@@ -129,16 +205,13 @@ def _compute(
     owned: list[Any] = []
     threads: int | None = None
     if client is None:
-        if scheduler is not None:
-            client = Client(scheduler)
-        else:
-            n = workers or cores
-            cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
-            )
-            owned.append(cluster)
-            client = Client(cluster)
-            threads = max(1, cores // n)
+        n = workers or cores
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
+        )
+        owned.append(cluster)
+        client = Client(cluster)
+        threads = max(1, cores // n)
         owned.insert(0, client)
     spec_dict = spec.to_dict()
     # Task keys are new each run: a resumed run must not meet the cancelled tasks of the last.
@@ -151,7 +224,7 @@ def _compute(
     try:
         for fut in as_completed(futures):
             rows = fut.result()
-            store.write_part(rows[0]["unit"], rows)
+            store.write_part(spec, rows[0]["unit"], rows)
             n_done += 1
             if progress is not None:
                 progress(n_done, total)
@@ -163,9 +236,16 @@ def _compute(
 
 
 def load(out: str | Path) -> pd.DataFrame:
-    """The results of the sweep in ``out`` (finished units only)."""
+    """The results of the sweep in ``out`` (finished units only).
+
+    A part that does not read back is reported and moved aside (the next run of the
+    sweep recomputes it); its rows are missing from the table.
+    """
     store = Store(out)
     stored = store.stored_spec()
     if stored is None:
         raise FileNotFoundError(f"{out} holds no sweep (no spec.json)")
-    return store.table([u.key for u in SweepSpec.from_dict(stored).units()])
+    spec = SweepSpec.from_dict(stored)
+    units = spec.units()
+    store.verify(spec, units)
+    return store.table(spec, [u.key for u in units])

@@ -32,15 +32,19 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .._version import __version__
 from ..design import (
+    DEFAULT_OPTIONS,
     JOINT_LIMIT_PRESETS,
     SYMMETRIC_HAND,
     SYMMETRIC_PARAMS,
+    THETA1_MODES,
     HandDesign,
     JointLimits,
     ManipulationParams,
@@ -49,9 +53,21 @@ from ..design import (
 )
 from ..engines import ENGINES
 from ..expr import parse_number
-from ..grid import NAMED_GRIDS
+from ..grid import NAMED_GRIDS, PAPER_GRID
 
-__all__ = ["SpecError", "SweepSpec", "Unit", "load_spec", "parse_spec", "GEOMETRY_KEYS", "MANIPULATION_KEYS"]
+__all__ = [
+    "SpecError",
+    "SweepSpec",
+    "Unit",
+    "load_spec",
+    "parse_spec",
+    "find_spec",
+    "shipped_specs",
+    "GEOMETRY_KEYS",
+    "MANIPULATION_KEYS",
+    "MAX_UNITS",
+    "MAX_MANIPULATION",
+]
 
 GEOMETRY_KEYS = ("pr", "l", "or", "alpha", "beta")
 MANIPULATION_KEYS = ("kr", "tr", "k2", "mu")
@@ -60,6 +76,17 @@ OUTPUTS = ("counts", "centroid", "torque")
 _SWEEP_KEYS = {"name", "grid", "limits", "theta1_mode", "contact_angle", "engine", "outputs", "description"}
 _TOP_KEYS = {"sweep", "fixed", "axes"}
 _MAX_VALUES = 100_000
+MAX_UNITS = 1_000_000
+"""Most units (geometries x grids) one sweep may hold."""
+MAX_MANIPULATION = 10_000
+"""Most manipulation parameter sets per unit (they are evaluated in one call)."""
+MAX_CPU_DAYS = 30.0
+"""Largest estimated compute a spec may ask for, in CPU-days."""
+# Rough costs for the estimate, measured on a 2-core laptop-class machine (benchmarks/):
+# seconds per pose of the first pass, and per kinematic pose and distinct Tr of the
+# second; about a quarter of the poses are kinematic at most on the paper's designs.
+_COST = {"fast": (2.5e-8, 4e-7), "numpy": (1.0e-6, 2e-5)}
+_KINEMATIC_SHARE = 0.25
 _DEFAULTS = {
     "pr": SYMMETRIC_HAND.Pr,
     "l": SYMMETRIC_HAND.l,
@@ -146,17 +173,49 @@ class SweepSpec:
         for grid in self.grids():
             for combo in itertools.product(*(self._values(k) for k in GEOMETRY_KEYS)):
                 geometry = dict(zip(GEOMETRY_KEYS, combo, strict=True))
+                # Everything that changes the unit's rows: its values, the conventions, the
+                # engine, the outputs (columns) and the package version.
                 ident = {"geometry": geometry, "grid": grid, "manipulation": manip, "options": self.options,
-                         "engine": self.engine}  # fmt: skip
+                         "engine": self.engine, "outputs": list(self.outputs), "version": __version__}  # fmt: skip
                 key = hashlib.sha1(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
                 out.append(Unit(key, geometry, grid, manip))
         return out
 
     @property
+    def n_units(self) -> int:
+        """Units of work (geometries x grids), without enumerating them."""
+        return math.prod(len(self._values(k)) for k in GEOMETRY_KEYS) * len(self.grids())
+
+    @property
+    def n_manipulation(self) -> int:
+        """Manipulation parameter sets per unit, without enumerating them."""
+        return math.prod(len(self._values(k)) for k in MANIPULATION_KEYS)
+
+    @property
     def n_workspaces(self) -> int:
         """Under-actuated workspaces the sweep computes (units x manipulation sets)."""
-        n_geo = math.prod(len(self._values(k)) for k in GEOMETRY_KEYS)
-        return n_geo * len(self.grids()) * len(self.manipulation())
+        return self.n_units * self.n_manipulation
+
+    def estimate(self) -> dict[str, float]:
+        """Rough cost of the sweep: CPU seconds in all, and peak bytes of one unit.
+
+        From the grid sizes and ``_COST`` (per pose of the first pass, per kinematic pose
+        and distinct ``Tr`` of the second), with at most a quarter of the poses kinematic.
+        """
+        from ..grid import get_grid
+
+        n_tr = len(self._values("tr"))
+        n_par = self.n_manipulation
+        first, second = _COST[self.engine]
+        n_geo = self.n_units // len(self.grids())
+        seconds, peak = 0.0, 0.0
+        for g in self.grids():
+            n = get_grid(g).n_poses
+            n_k = _KINEMATIC_SHARE * n
+            seconds += n_geo * (n * first + n_k * second * n_tr)
+            # mask (1 B a pose), then per kinematic pose: index 8, fully 1, and per set under 1, torque 8
+            peak = max(peak, n + n_k * (9 + 9 * n_par))
+        return {"cpu_seconds": seconds, "unit_bytes": peak}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> SweepSpec:
@@ -187,8 +246,8 @@ class SweepSpec:
 def _number(where: str, value: Any) -> float:
     try:
         return parse_number(value)
-    except ValueError:
-        raise SpecError(f"spec: {where} = {value!r} is not a number") from None
+    except ValueError as exc:
+        raise SpecError(f"spec: {where} = {exc}") from None
 
 
 def _axis(key: str, raw: Any) -> tuple[Any, ...]:
@@ -218,7 +277,12 @@ def _axis(key: str, raw: Any) -> tuple[Any, ...]:
             raise SpecError(f"spec: {where}.step = {step:g} must be > 0")
         if stop < start:
             raise SpecError(f"spec: {where}: stop = {stop:g} is below start = {start:g} (empty axis)")
-        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        span = (stop - start) / step  # inf when it overflows
+        if not math.isfinite(span) or span >= _MAX_VALUES:
+            raise SpecError(
+                f"spec: {where} has more than {_MAX_VALUES:,} values (step {step:g}); at most {_MAX_VALUES:,}"
+            )
+        n = int(math.floor(span + 1e-9)) + 1
         if n > _MAX_VALUES:
             raise SpecError(f"spec: {where} has {n:,} values; at most {_MAX_VALUES:,}")
         values = [round(start + k * step, 12) for k in range(n)]
@@ -251,22 +315,32 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
     if both:
         raise SpecError(f"spec: {sorted(both)[0]} is both fixed and an axis")
 
-    grid = sweep.get("grid", "paper")
+    for key in ("name", "grid", "limits", "theta1_mode", "engine", "description"):
+        if key in sweep and not isinstance(sweep[key], str):
+            raise SpecError(f"spec: sweep.{key} = {sweep[key]!r} must be a string (got {type(sweep[key]).__name__})")
+    grid = sweep.get("grid", PAPER_GRID.name)
     if grid not in NAMED_GRIDS:
         raise SpecError(f"spec: sweep.grid = {grid!r} is not a named grid; allowed: {', '.join(NAMED_GRIDS)}")
     engine = sweep.get("engine", ENGINES[0])
     if engine not in ENGINES:
         raise SpecError(f"spec: sweep.engine = {engine!r}; allowed: {', '.join(ENGINES)}")
-    limits = sweep.get("limits", "paper")
+    limits = sweep.get("limits", DEFAULT_OPTIONS.limits.name)
     if limits not in JOINT_LIMIT_PRESETS:
         raise SpecError(f"spec: sweep.limits = {limits!r}; allowed: {', '.join(sorted(JOINT_LIMIT_PRESETS))}")
-    mode = sweep.get("theta1_mode", "toward")
-    if mode not in ("toward", "front", "any"):
-        raise SpecError(f"spec: sweep.theta1_mode = {mode!r}; allowed: toward, front, any")
-    contact = _number("sweep.contact_angle", sweep.get("contact_angle", 2 * math.pi / 3))
+    mode = sweep.get("theta1_mode", DEFAULT_OPTIONS.theta1_mode)
+    if mode not in THETA1_MODES:
+        raise SpecError(f"spec: sweep.theta1_mode = {mode!r}; allowed: {', '.join(THETA1_MODES)}")
+    contact = _number("sweep.contact_angle", sweep.get("contact_angle", DEFAULT_OPTIONS.contact_angle))
     outputs = sweep.get("outputs", list(OUTPUTS))
-    if not isinstance(outputs, list) or not outputs or any(o not in OUTPUTS for o in outputs):
-        raise SpecError(f"spec: sweep.outputs = {outputs!r}; a non-empty list from: {', '.join(OUTPUTS)}")
+    if (
+        not isinstance(outputs, list)
+        or not outputs
+        or any(not isinstance(o, str) or o not in OUTPUTS for o in outputs)
+        or len(set(outputs)) != len(outputs)
+    ):
+        raise SpecError(
+            f"spec: sweep.outputs = {outputs!r}; a non-empty list of distinct names from: {', '.join(OUTPUTS)}"
+        )
 
     fixed = {k: _number(f"fixed.{k}", v) for k, v in fixed_raw.items()}
     axes = {k: _axis(k, v) for k, v in axes_raw.items()}
@@ -279,8 +353,43 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         axes=axes,
         grid=grid,
     )
+    _check_size(spec)
     _check_model_ranges(spec)
     return spec
+
+
+def _check_size(spec: SweepSpec) -> None:
+    """Refuse, before anything is written, a sweep that would not fit in memory or time."""
+    if spec.n_units > MAX_UNITS:
+        raise SpecError(
+            f"spec: the axes make {spec.n_units:,} units (geometries x grids); at most {MAX_UNITS:,}: split the sweep"
+        )
+    if spec.n_manipulation > MAX_MANIPULATION:
+        raise SpecError(
+            f"spec: the axes make {spec.n_manipulation:,} manipulation sets (kr x tr x k2 x mu) per geometry; "
+            f"at most {MAX_MANIPULATION:,}"
+        )
+    est = spec.estimate()
+    days = est["cpu_seconds"] / 86400
+    if days > MAX_CPU_DAYS:
+        raise SpecError(
+            f"spec: the sweep would take about {days:,.0f} CPU-days ({spec.n_workspaces:,} workspaces on the "
+            f"{spec.engine} engine); at most {MAX_CPU_DAYS:g}: split it or use a coarser grid"
+        )
+    memory = _physical_memory()
+    if memory and est["unit_bytes"] > memory / 2:
+        raise SpecError(
+            f"spec: one unit would need about {est['unit_bytes'] / 2**30:,.1f} GiB "
+            f"({spec.n_manipulation:,} manipulation sets on grid {max(spec.grids(), key=len)}), more than half "
+            f"of this machine's {memory / 2**30:,.0f} GiB: use fewer kr/tr values per geometry"
+        )
+
+
+def _physical_memory() -> float:
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 0.0
 
 
 def _check_model_ranges(spec: SweepSpec) -> None:
@@ -308,13 +417,46 @@ def _check_model_ranges(spec: SweepSpec) -> None:
                 raise SpecError(f"spec: {where}: {exc} (with pr = {pr:g})") from None
 
 
+def shipped_specs() -> dict[str, Path]:
+    """The specs that ship with the package (the paper's studies), by name."""
+    from importlib import resources
+
+    folder = resources.files("handsynth").joinpath("data", "sweeps")
+    return {Path(str(f)).stem: Path(str(f)) for f in folder.iterdir() if str(f).endswith(".toml")}
+
+
+def find_spec(name_or_path: str | Path) -> Path:
+    """A spec file: ``name_or_path`` itself if it exists, else a shipped spec of that name.
+
+    ``paper-stiffness`` and ``paper-stiffness.toml`` both find the shipped file, so a user
+    who installed the package needs no checkout of ``sweeps/``.
+    """
+    p = Path(name_or_path)
+    if p.exists():
+        return p
+    shipped = shipped_specs()
+    stem = p.name[: -len(".toml")] if p.name.endswith(".toml") else p.name
+    if p.parent == Path(".") or p.parent == Path("sweeps"):
+        if stem in shipped:
+            return shipped[stem]
+    raise SpecError(f"spec: {str(p)!r} is neither a file nor a shipped spec; shipped: {', '.join(sorted(shipped))}")
+
+
 def load_spec(path: str | Path) -> SweepSpec:
-    """Read and resolve a TOML spec file."""
-    p = Path(path)
+    """Read and resolve a TOML spec file (or a shipped spec by name, see :func:`find_spec`)."""
+    p = find_spec(path)
     try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise SpecError(f"spec: {p} does not exist") from None
+        text = p.read_bytes().decode("utf-8")
+    except IsADirectoryError:
+        raise SpecError(f"spec: {str(p)!r} is a directory, not a TOML file") from None
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"spec: {str(p)!r} is not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise SpecError(f"spec: {str(p)!r} cannot be read: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"spec: {p} is not valid TOML: {exc}") from None
+    except ValueError as exc:  # e.g. an integer literal past Python's 4,300-digit limit
+        raise SpecError(f"spec: {p}: a value cannot be read: {str(exc).splitlines()[0]}") from None
     return parse_spec(data)

@@ -1,0 +1,62 @@
+"""What the commands share: the one-line parser, number and range types, progress option."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..expr import parse_number
+
+__all__ = ["Parser", "EXIT_USAGE", "EXIT_INTERRUPTED", "number", "number_range", "count", "add_progress"]
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def number(text: str) -> float:
+    """An argparse type: a number or a ``pi`` expression (``pi/3``, ``-pi/6``)."""
+    try:
+        return parse_number(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def number_range(text: str) -> tuple[float, float]:
+    """An argparse type: ``LO,HI``."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"{text[:60]!r} is not a range LO,HI")
+    lo, hi = (number(p) for p in parts)
+    return lo, hi
+
+
+def count(lowest: int):
+    """An argparse type: a whole number >= ``lowest``."""
+
+    def parse(text: str) -> int:
+        try:
+            if len(text) > 18:
+                raise ValueError
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text[:60]!r} is not a whole number") from None
+        if value < lowest:
+            raise argparse.ArgumentTypeError(f"{value} is outside the allowed range [{lowest}, inf)")
+        return value
+
+    return parse
+
+
+def add_progress(parser) -> None:
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )

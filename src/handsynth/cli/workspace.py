@@ -1,0 +1,253 @@
+"""``handsynth workspace``: the three workspaces of one hand."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import threading
+
+from .._version import __version__
+from ..design import (
+    BOUNDS,
+    DEFAULT_OPTIONS,
+    JOINT_LIMIT_PRESETS,
+    SYMMETRIC_HAND,
+    SYMMETRIC_PARAMS,
+    THETA1_MODES,
+    HandDesign,
+    JointLimits,
+    ManipulationParams,
+    ModelOptions,
+)
+from ..engines import ENGINES
+from ..grid import NAMED_GRIDS, PAPER_GRID, get_grid
+from ._common import add_progress, number, number_range
+
+__all__ = ["add", "run"]
+
+
+def add(sub: argparse._SubParsersAction) -> None:
+    d, m, o = SYMMETRIC_HAND, SYMMETRIC_PARAMS, DEFAULT_OPTIONS
+    p = sub.add_parser(
+        "workspace",
+        help="kinematic, fully actuated and under-actuated workspace of one hand",
+        description=(
+            "Compute the precision manipulation workspace of one three-fingered hand holding "
+            "a round object (Borràs & Dollar, §3-§4): the kinematic workspace, the fully "
+            "actuated workspace and the under-actuated (tendon + springs) workspace, as "
+            "counts of object poses on the grid. Lengths are fractions of the finger length "
+            "(l + d = 1). Angles are in radians; expressions such as pi/3 and negative values "
+            "such as --theta2 -0.3,1.2 are accepted. Defaults: the symmetric hand of §5.4."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    b = BOUNDS
+    g = p.add_argument_group("hand and object (Table 1)")
+    g.add_argument("--pr", type=number, default=d.Pr, help=f"palm diameter / finger length, in {b['Pr'].describe()}")
+    g.add_argument(
+        "--l", type=number, default=d.l, help=f"proximal link length, in {b['l'].describe()}; distal d = 1 - l"
+    )
+    g.add_argument(
+        "--or",
+        dest="or_",
+        type=number,
+        default=d.Or,
+        help=f"object diameter / finger length, in {b['Or'].describe('pr + 2')}",
+    )
+    g.add_argument("--alpha", type=number, default=d.alpha, help="polar angle of finger bases 2, 3 (rad), in (0, pi)")
+    g.add_argument("--beta", type=number, default=d.beta, help="polar angle of contacts 2, 3 (rad), in (0, pi)")
+    g = p.add_argument_group("under-actuation (§3.2)")
+    g.add_argument("--kr", type=number, default=m.Kr, help=f"spring stiffness ratio k3/k2, in {b['Kr'].describe()}")
+    g.add_argument(
+        "--tr", type=number, default=m.Tr, help=f"transmission (pulley) ratio r3/r2, in {b['Tr'].describe()}"
+    )
+    g.add_argument(
+        "--k2",
+        type=number,
+        default=m.k2,
+        help=f"proximal spring stiffness, in {b['k2'].describe()} (scales torques, not the workspace)",
+    )
+    g.add_argument("--mu", type=number, default=m.mu, help=f"friction coefficient, in {b['mu'].describe()}")
+    g = p.add_argument_group("model conventions (docs/model.md)")
+    g.add_argument(
+        "--limits",
+        choices=sorted(JOINT_LIMIT_PRESETS),
+        default=o.limits.name,
+        help="joint-limit preset: paper = theta2 in [-90, 90] deg, theta3 in [0, 180] deg; "
+        "stated = both flexions in [0, 90] deg",
+    )
+    for j in (1, 2, 3):
+        g.add_argument(
+            f"--theta{j}",
+            type=number_range,
+            metavar="LO,HI",
+            default=None,
+            help=f"explicit range of joint {j} (rad), overrides the preset",
+        )
+    g.add_argument(
+        "--theta1-mode",
+        choices=THETA1_MODES,
+        default=o.theta1_mode,
+        help="joint-1 branch: toward = the finger plane turns to face the contact; "
+        "front = it stays within 90 deg of its zero; any = either",
+    )
+    g.add_argument(
+        "--contact-angle",
+        type=number,
+        default=o.contact_angle,
+        help="minimum angle between distal link and outward normal (rad), in [0, pi]",
+    )
+    g.add_argument(
+        "--grid",
+        choices=list(NAMED_GRIDS),
+        default=PAPER_GRID.name,
+        help="pose grid (paper: 4,879 positions x 305 orientations)",
+    )
+    g.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default=ENGINES[0],
+        help="fast = compiled Numba kernels; numpy = the plain reference implementation",
+    )
+    g = p.add_argument_group("output")
+    g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    g.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        default=None,
+        help="write a 3-D picture of the position workspace (like Figure 13); .png or .pdf",
+    )
+    g.add_argument(
+        "--out",
+        metavar="FILE.parquet",
+        default=None,
+        help="write one row per kinematic pose (position, orientation, joint angles, actuation torques, "
+        "the three workspace flags) as Parquet",
+    )
+    add_progress(g)
+    p.set_defaults(run=run)
+
+
+def options_from(args: argparse.Namespace) -> ModelOptions:
+    """The model conventions the options ask for."""
+    base = JointLimits.preset(args.limits)
+    ranges = {f"theta{j}": getattr(args, f"theta{j}") for j in (1, 2, 3)}
+    if any(v is not None for v in ranges.values()):
+        base = JointLimits(
+            **{k: (v if v is not None else getattr(base, k)) for k, v in ranges.items()},
+            name=f"{base.name}+custom",
+        )
+    return ModelOptions(limits=base, contact_angle=args.contact_angle, theta1_mode=args.theta1_mode)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..engines import workspace
+    from ..io import atomic_path, check_output_file
+    from ..progress import ProgressBar
+
+    design = HandDesign(Pr=args.pr, l=args.l, Or=args.or_, alpha=args.alpha, beta=args.beta)
+    params = ManipulationParams(Kr=args.kr, Tr=args.tr, k2=args.k2, mu=args.mu)
+    options = options_from(args)
+    grid = get_grid(args.grid)
+    # Every output is checked before the computation, so that none is lost at the end.
+    if args.plot is not None:
+        check_output_file(args.plot, "--plot", (".png", ".pdf"))
+    if args.out is not None:
+        check_output_file(args.out, "--out", (".parquet",))
+    bar = ProgressBar("workspace", "poses", enabled=args.progress)
+    # On a fresh install the fast engine's kernels compile first (Numba caches them): say so
+    # if nothing has come back after a few seconds, instead of sitting silent.
+    notice = threading.Timer(
+        3.0,
+        lambda: print(
+            "handsynth: compiling the fast engine's kernels (first run only, about 30 s) ...",
+            file=sys.stderr,
+            flush=True,
+        ),
+    )
+    notice.daemon = True
+    if args.engine == "fast":
+        notice.start()
+    try:
+        result = workspace(design, params, grid, options, engine=args.engine, detail=args.out is not None, progress=bar)
+    finally:
+        notice.cancel()
+        bar.close()
+    if args.plot:
+        from ..report.workspace_plot import plot_position_workspace
+
+        plot_position_workspace(result, args.plot)
+    if args.out:
+        df = result.to_dataframe()
+        with atomic_path(args.out) as tmp:
+            df.to_parquet(tmp, index=False)
+    summary = result.summary()
+    if args.json:
+        out = {
+            "poses": result.n_poses,
+            "kinematic": result.kinematic,
+            "fully_actuated": result.fully_actuated,
+            "under_actuated": result.under_actuated,
+            "under_share": summary["under_share"],
+            "seconds": result.seconds,
+            "engine": result.engine,
+            "parameters": {
+                "pr": design.Pr,
+                "l": design.l,
+                "or": design.Or,
+                "alpha": design.alpha,
+                "beta": design.beta,
+                "kr": params.Kr,
+                "tr": params.Tr,
+                "k2": params.k2,
+                "mu": params.mu,
+            },
+            "centroid": {"x": summary["centroid_x"], "z": summary["centroid_z"]},
+            "torque": {"median": summary["torque_median"], "max": summary["torque_max"]},
+            "grid": grid.describe(),
+            "options": options.describe(),
+            "version": __version__,
+        }
+        print(json.dumps(_json_safe(out), indent=2, allow_nan=False))
+        return 0
+    print(
+        f"hand   Pr {design.Pr:g}  l {design.l:g}  Or {design.Or:g}  "
+        f"alpha {design.alpha:.4g}  beta {design.beta:.4g}   (radians)\n"
+        f"under  Kr {params.Kr:g}  Tr {params.Tr:g}  k2 {params.k2:g}  mu {params.mu:g}\n"
+        f"grid   {grid.name}: {grid.n_poses:,} poses ({grid.n_positions:,} positions x "
+        f"{grid.n_orientations} orientations)   limits {options.limits.name}   engine {result.engine}\n"
+    )
+    fa = result.fully_actuated
+    rows = [
+        ("kinematic", result.kinematic, ""),
+        ("fully actuated", fa, ""),
+        ("under-actuated", result.under_actuated, f"{result.under_share:6.1%} of fully actuated"),
+    ]
+    print(f"{'workspace':<16}{'poses':>10}")
+    for name, n, note in rows:
+        print(f"{name:<16}{n:>10,}  {note}")
+    print(f"\n{result.seconds:.2f} s")
+    for path in (args.plot, args.out):
+        if path:
+            print(f"wrote {path}")
+    return 0
+
+
+def _finite(x: object) -> float | None:
+    """JSON has no NaN or inf: an undefined value (an empty workspace's centroid) or an
+    unbounded joint limit is null."""
+    v = float(x)  # type: ignore[arg-type]
+    return v if math.isfinite(v) else None
+
+
+def _json_safe(obj: object) -> object:
+    """``obj`` with numpy scalars made plain and non-finite floats made null."""
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, bool | int | str) or obj is None:
+        return obj
+    return _finite(obj)
