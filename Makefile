@@ -4,14 +4,14 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test lint reproduce-check bench bench-sweep clean
+.PHONY: run test lint docs sdist-check reproduce-check bench bench-sweep clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install -q -e '.[test]'
+	$(BIN)/python -m pip install -q -e '.[test,docs]'
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -24,12 +24,25 @@ test: $(STAMP)
 reproduce-check: $(STAMP)
 	$(BIN)/python -m pytest -m slow -s tests/slow
 
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict
+	@echo "API reference and guides: build/site/index.html"
+
+# Build the sdist, unpack it, and run its own tests against an install of it.
+sdist-check: $(STAMP)
+	$(BIN)/python -m pip install -q build
+	rm -rf build/sdist-check && mkdir -p build/sdist-check
+	$(BIN)/python -m build --sdist --outdir build/sdist-check .
+	cd build/sdist-check && tar xzf handsynth-*.tar.gz && cd handsynth-*/ && \
+	  $(PYTHON) -m venv .venv && .venv/bin/python -m pip install -q '.[test]' && \
+	  .venv/bin/python -m pytest -q -p no:cacheprovider tests
+
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/ruff format --check src tests benchmarks
 
 clean:
-	rm -rf $(VENV) build src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_workspace.py --big

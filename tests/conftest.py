@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from handsynth import HandDesign, ModelOptions, get_grid
 from handsynth.kinematics import solve_fingers
+
+# CI runs every property test on the same examples: a red run can be rerun and debugged.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 @pytest.fixture(scope="session")

@@ -127,7 +127,7 @@ def brute_force(design: HandDesign, params: ManipulationParams, grid, opts: Read
         kin[k] = True
         # Finger Jacobians: each joint's axis times the lever to the fingertip.
         Js = []
-        for (q, a, b, e), c in zip(fingers, cs, strict=True):
+        for (_, a, b, e), c in zip(fingers, cs, strict=True):
             w = _cross(z, e)
             Js.append(np.column_stack([_cross(z, c - a), _cross(w, c - a), _cross(w, c - b)]))
         if any(abs(np.linalg.det(J)) < opts.finger_tol for J in Js):
@@ -181,8 +181,13 @@ CASES = {
     "custom-any": (
         HandDesign(Pr=1.0, l=0.6, Or=0.45, alpha=1.0, beta=1.3),
         ManipulationParams(Kr=2, Tr=0.7),
-        Reading(theta1_mode="any", theta1=(-0.6, 0.6), theta3=(0.1, 2.8), contact_angle=math.radians(105),
-                spring_rest=(-0.4, 0.2)),
+        Reading(
+            theta1_mode="any",
+            theta1=(-0.6, 0.6),
+            theta3=(0.1, 2.8),
+            contact_angle=math.radians(105),
+            spring_rest=(-0.4, 0.2),
+        ),
         "reading",
     ),  # fmt: skip
 }

@@ -78,3 +78,75 @@ def test_help_mentions_radians(capsys):
     code, out, _ = _run(capsys, "workspace", "--help")
     assert code == 0
     assert "radians" in out
+
+
+def test_out_parquet_one_row_per_kinematic_pose(capsys, tmp_path):
+    import math
+
+    import numpy as np
+    import pandas as pd
+
+    from handsynth import SYMMETRIC_HAND
+    from handsynth.grid import rotation_tilt, rotation_z
+    from handsynth.kinematics import contact_offsets, forward_kinematics
+
+    target = tmp_path / "poses.parquet"
+    code, out, _ = _run(capsys, "workspace", "--grid", "coarse", "--json", "--out", str(target))
+    assert code == 0
+    counts = json.loads(out)
+    df = pd.read_parquet(target)
+    assert len(df) == counts["kinematic"] and df.kinematic.all()
+    assert df.fully_actuated.sum() == counts["fully_actuated"] and df.under_actuated.sum() == counts["under_actuated"]
+    # Each row is a pose of its own: the joint angles put the fingertips on the contacts of
+    # the object placed at (x, y, z) with R = T(theta, phi) Rz(psi).
+    rows = df.sample(50, random_state=0)
+    R = rotation_tilt(rows.theta.to_numpy(), rows.phi.to_numpy()) @ rotation_z(rows.psi.to_numpy())
+    p = rows[["x", "y", "z"]].to_numpy()
+    ct = contact_offsets(SYMMETRIC_HAND)
+    for i in range(3):
+        q = rows[[f"q{i + 1}{j}" for j in (1, 2, 3)]].to_numpy()
+        _, tip = forward_kinematics(SYMMETRIC_HAND, i, q)
+        assert np.allclose(tip, p + R @ ct[i], atol=1e-9)
+    ua = df[df.under_actuated]
+    assert (ua[["tau_a12", "tau_a22", "tau_a32"]] > 0).all().all()  # tendons pull
+    assert df[~df.fully_actuated].tau_a11.isna().all()
+    assert not math.isnan(ua.tau_a11.iloc[0])
+
+
+def test_result_repr_and_identity():
+    import handsynth as hs
+
+    res = hs.workspace(grid=hs.get_grid("tiny"))
+    text = repr(res)
+    assert text.startswith("WorkspaceResult(Pr=1.5") and "under_actuated=" in text and len(text) < 300
+    assert res == res and res != hs.workspace(grid=hs.get_grid("tiny"))  # identity: arrays are not compared
+    with pytest.raises(hs.ParameterError, match="detail=True"):
+        hs.workspace(grid=hs.get_grid("tiny"), detail=False).to_dataframe()
+
+
+@pytest.mark.parametrize(
+    ("call", "needle"),
+    [
+        (lambda hs: hs.workspace(None), "design = None is not a HandDesign"),
+        (lambda hs: hs.workspace(grid="paper"), "grid = 'paper' is not a PoseGrid (got str); use handsynth.get_grid"),
+        (lambda hs: hs.workspace(options="paper"), "options = 'paper' is not a ModelOptions"),
+        (lambda hs: hs.workspace(options={}), "options = {} is not a ModelOptions"),
+        (lambda hs: hs.workspace(params=[hs.ManipulationParams()]), "params = [ManipulationParams"),
+        (lambda hs: hs.evaluate(hs.HandDesign(), hs.ManipulationParams()), "params_list is one ManipulationParams"),
+        (lambda hs: hs.evaluate(hs.HandDesign(), [None]), "params_list[0] = None is not a ManipulationParams"),
+        (lambda hs: hs.evaluate(hs.HandDesign(), "abc"), "params_list = 'abc' is not a list"),
+        (lambda hs: hs.workspace(detail="yes"), "detail = 'yes' is not True or False"),
+        (lambda hs: hs.workspace(engine=None), "engine = None"),
+        (lambda hs: hs.HandDesign(Pr=True), "Pr = True is not a number"),
+        (lambda hs: hs.ModelOptions(limits=None), "limits = None is not a JointLimits"),
+        (lambda hs: hs.PoseGrid(step="0.1"), "grid step = '0.1' is not a number"),
+        (lambda hs: hs.sweep.run(42, "x"), "spec = 42 is not a SweepSpec"),
+    ],
+)
+def test_api_wrong_types_name_the_parameter(call, needle):
+    import handsynth as hs
+    import handsynth.sweep  # noqa: F401
+
+    with pytest.raises(hs.ParameterError) as err:
+        call(hs)
+    assert needle in str(err.value)

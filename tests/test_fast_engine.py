@@ -192,3 +192,16 @@ def test_fast_equals_reference_random_designs(Pr, l, Or, alpha, beta, Kr, Tr):
     fast = evaluate(design, params, grid, engine="fast", detail=False)
     ref = evaluate(design, params, grid, engine="numpy", detail=False)
     _assert_same(fast, ref)
+
+
+@pytest.mark.parametrize("detail", [False, True])
+def test_progress_is_real_and_chunking_changes_nothing(detail):
+    grid = get_grid("coarse")
+    calls = []
+    with_bar = evaluate(SKEWED, PARAMS, grid, engine="fast", detail=detail, progress=lambda d, t: calls.append((d, t)))
+    plain = evaluate(SKEWED, PARAMS, grid, engine="fast", detail=detail)
+    _assert_same(with_bar, plain)
+    done = [d for d, _ in calls]
+    assert len(calls) >= 30 and all(t == grid.n_poses for _, t in calls)
+    assert done == sorted(done) and done[-1] == grid.n_poses
+    assert sum(0 < d < grid.n_poses for d in done) >= 28  # steps in between, not 50 % then 100 %

@@ -68,3 +68,33 @@ def test_bad_grid():
         PoseGrid(n_spin=4)
     with pytest.raises(ParameterError, match="allowed: paper"):
         get_grid("huge")
+
+
+def test_rotation_ryrx_against_matrices_built_by_hand():
+    """``Ry(theta sin phi) Rx(theta cos phi)``: the product written out by hand; the other
+    order ``Rx Ry`` differs in every off-diagonal corner."""
+    from handsynth.grid import rotation_ryrx
+
+    theta, phi = 0.7, 0.9
+    a, b = theta * math.sin(phi), theta * math.cos(phi)
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    by_hand = np.array([[ca, sa * sb, sa * cb], [0.0, cb, -sb], [-sa, ca * sb, ca * cb]])
+    got = rotation_ryrx(np.array([theta]), np.array([phi]))[0]
+    assert np.allclose(got, by_hand, atol=1e-15)
+    # pure cases: phi = 0 is Rx(theta), phi = pi/2 is Ry(theta)
+    t = 0.4
+    rx = np.array([[1, 0, 0], [0, math.cos(t), -math.sin(t)], [0, math.sin(t), math.cos(t)]])
+    ry = np.array([[math.cos(t), 0, math.sin(t)], [0, 1, 0], [-math.sin(t), 0, math.cos(t)]])
+    assert np.allclose(rotation_ryrx(np.array([t]), np.array([0.0]))[0], rx)
+    assert np.allclose(rotation_ryrx(np.array([t]), np.array([math.pi / 2]))[0], ry, atol=1e-15)
+
+
+def test_rotation_tilt_against_matrices_built_by_hand():
+    from handsynth.grid import rotation_tilt
+
+    # A quarter turn toward azimuth 0 is a quarter turn about y: z goes to x.
+    quarter = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+    assert np.allclose(rotation_tilt(np.array([math.pi / 2]), np.array([0.0]))[0], quarter, atol=1e-15)
+    # toward azimuth pi/2 it is a quarter turn about -x: z goes to y.
+    quarter_y = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+    assert np.allclose(rotation_tilt(np.array([math.pi / 2]), np.array([math.pi / 2]))[0], quarter_y, atol=1e-15)

@@ -22,28 +22,39 @@ def test_ik_reaches_every_contact(skewed, mode):
         assert np.allclose(b, sol.b[ok, i], atol=1e-12)
 
 
-def test_ik_branch_theta3_nonnegative_and_limits(symmetric):
+def test_ik_flexes_inward_checked_by_forward_kinematics(symmetric):
+    """The branch theta3 >= 0: the distal joint lies on the outer side of the line from the
+    base to the contact (the elbow bends away from the palm centre), checked on the
+    positions forward kinematics give back, not on the angles themselves."""
     p, R = kinematic_poses(symmetric, n=500)
     sol = solve_fingers(symmetric, ModelOptions(), p, R)
-    q = sol.q
-    assert (q[:, :, 2] >= 0).all()
-    assert (np.abs(q[:, :, 1]) <= math.pi / 2).all()
+    from handsynth.kinematics import finger_bases
+
+    a = finger_bases(symmetric)
+    for i in range(3):
+        b, c = forward_kinematics(symmetric, i, sol.q[:, i])
+        assert np.allclose(c, sol.c[:, i], atol=1e-12)
+        # the elbow sits on the side of the base-contact line away from the palm centre
+        e = np.concatenate([c[:, :2] - a[i, :2], np.zeros((len(c), 1))], axis=1)
+        e /= np.linalg.norm(e, axis=1, keepdims=True)
+        s_b = np.einsum("ni,ni->n", np.cross(c - a[i], b - a[i]), np.cross(e, [0.0, 0.0, 1.0]))
+        assert (s_b >= -1e-12).all()
 
 
 def test_central_pose_by_hand(symmetric):
-    # Object centred at height z, level: each contact lies straight in from its base at
-    # horizontal reach rp - ro = 0.5, so theta1 = 0 and the 2R triangle is known.
-    z = 0.6
-    p = np.array([[0.0, 0.0, z]])
+    """Hand-made cases of the symmetric hand (rp - ro = 0.5, l = d = 0.5), level object on
+    the axis: each contact lies 0.5 straight in from its base.
+
+    - at z = 0.5 the proximal link stands vertical and the distal one points straight in:
+      theta = (0, 0, 90 deg);
+    - at z = sqrt(1 - 0.25) the finger is straight and leans 30 deg in: (0, 30 deg, 0).
+    """
     R = np.eye(3)[None]
-    sol = solve_fingers(symmetric, ModelOptions(), p, R)
+    sol = solve_fingers(symmetric, ModelOptions(), np.array([[0.0, 0.0, 0.5]]), R)
     assert sol.ok.all()
-    r, l, d = 0.5, symmetric.l, symmetric.d
-    t3 = math.acos((r * r + z * z - l * l - d * d) / (2 * l * d))
-    t2 = math.atan2(r, z) - math.atan2(d * math.sin(t3), l + d * math.cos(t3))
-    assert np.allclose(sol.q[0, :, 0], 0.0, atol=1e-12)
-    assert np.allclose(sol.q[0, :, 1], t2)
-    assert np.allclose(sol.q[0, :, 2], t3)
+    assert np.allclose(sol.q[0], [[0.0, 0.0, math.pi / 2]] * 3, atol=1e-12)
+    sol = solve_fingers(symmetric, ModelOptions(), np.array([[0.0, 0.0, math.sqrt(0.75)]]), R)
+    assert np.allclose(sol.q[0], [[0.0, math.radians(30), 0.0]] * 3, atol=1e-7)
 
 
 def test_unreachable_pose_fails_reach(symmetric):
@@ -52,19 +63,23 @@ def test_unreachable_pose_fails_reach(symmetric):
     assert np.isnan(sol.q).all() or np.isnan(sol.q[:, :, 1:]).all()
 
 
-@pytest.mark.parametrize("z", [0.3, 0.45, 0.6, 0.7, 0.8, 0.85])
-@pytest.mark.parametrize("limit_deg", [120.0, 100.0])
-def test_contact_angle_on_central_pose(symmetric, z, limit_deg):
-    # Level object on the axis: the outward normal is -e and the distal link is
-    # d (sin th23 e + cos th23 z), so the angle between them is 90 deg + th23 and the
-    # test passes exactly when th2 + th3 >= limit - 90 deg.
+@pytest.mark.parametrize(
+    ("z", "limit_deg", "passes"),
+    [
+        (0.5, 180.0, True),  # distal link horizontal, inward: exactly anti-parallel to the outward normal
+        (0.5, 179.0, True),
+        (math.sqrt(0.75), 120.0, True),  # straight finger leaning 30 deg: exactly 120 deg, on the limit
+        (math.sqrt(0.75), 121.0, False),
+        (math.sqrt(0.75), 119.0, True),
+    ],
+)
+def test_contact_angle_on_central_pose(symmetric, z, limit_deg, passes):
+    """The angle between the distal link and the outward normal is 90 deg + (theta2 + theta3)
+    on these hand-made poses (see test_central_pose_by_hand): 180 deg at z = 0.5 and 120 deg
+    for the straight finger. A pose exactly on the limit passes (the boundary rule)."""
     p = np.array([[0.0, 0.0, z]])
     sol = solve_fingers(symmetric, ModelOptions(contact_angle=math.radians(limit_deg)), p, np.eye(3)[None])
-    r, l, d = symmetric.rp - symmetric.ro, symmetric.l, symmetric.d
-    t3 = math.acos((r * r + z * z - l * l - d * d) / (2 * l * d))
-    t2 = math.atan2(r, z) - math.atan2(d * math.sin(t3), l + d * math.cos(t3))
-    expect = math.degrees(t2 + t3) >= limit_deg - 90.0
-    assert sol.ok[0].tolist() == [expect] * 3
+    assert sol.ok[0].tolist() == [passes] * 3
 
 
 def test_stated_limits_subset_of_paper(skewed):

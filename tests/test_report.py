@@ -66,3 +66,81 @@ def test_plot_command(report, tmp_path, capsys):
     assert main(["plot", str(sweep), "--kind", "polygon", "--out", str(tmp_path / "p.pdf")]) == 0
     assert main(["plot", str(sweep), "--x", "alpha", "--y", "l", "--out", str(out)]) == 2
     assert "takes a single value" in capsys.readouterr().err
+
+
+# -- the §6 verdict logic on synthetic tables with known answers, both ways ------------------
+def _world(true: bool):
+    """Sweep tables built so that every conclusion of §6 holds (``true``) or none does."""
+    import math
+    from types import SimpleNamespace
+
+    import numpy as np
+    import pandas as pd
+
+    rows = []
+    g_ua, l_ua, t_ua, s = (1.0, 0.5, 0.9, 0.55) if true else (0.25, 0.3, 0.6, 0.15)
+    g_fa, l_fa = (1.0, 0.4) if true else (0.25, 0.7)
+    for o in (0.3, 0.6):
+        for pr in np.arange(0.5, 2.51, 0.25):
+            for l_ in np.round(np.arange(0.3, 0.71, 0.1), 2):
+                fa = 100_000 - 40_000 * (pr - o - g_fa) ** 2 - 200_000 * (l_ - l_fa) ** 2
+                for tr in np.round(np.arange(0.6, 1.21, 0.1), 2):
+                    ua = s * 100_000 * math.exp(-((pr - o - g_ua) ** 2) / 0.1 - (l_ - l_ua) ** 2 / 0.05
+                                                - (tr - t_ua) ** 2 / 0.05)  # fmt: skip
+                    rows.append(dict(pr=pr, l=l_, alpha=math.pi / 3, beta=math.pi / 3, kr=4.0, tr=tr,
+                                     fully_actuated=int(fa), under_actuated=int(min(ua, fa)),
+                                     under_share=min(ua, fa) / fa, **{"or": o}))  # fmt: skip
+    ua_df = pd.DataFrame(rows)
+    step = math.pi / 30
+    sym = []
+    a_ua, b_ua = (math.pi / 3, math.pi / 3) if true else (0.7, 1.2)
+    a_fa, b_fa = (1.2, 1.2) if true else (0.7, 1.4)
+    for a in np.arange(math.pi / 6, math.pi / 2 + 1e-9, step):
+        for b in np.arange(math.pi / 6, math.pi / 2 + 1e-9, step):
+            fa = 90_000 - 20_000 * ((a - a_fa) ** 2 + (b - b_fa) ** 2)
+            for tr in (0.8, 0.9):
+                ua = 40_000 - 30_000 * ((a - a_ua) ** 2 + (b - b_ua) ** 2) - 1000 * (tr - 0.9) ** 2
+                sym.append(dict(pr=1.5, l=0.45, alpha=a, beta=b, kr=7.0, tr=tr, fully_actuated=int(fa),
+                                under_actuated=int(ua), under_share=ua / fa, **{"or": 0.5}))  # fmt: skip
+    kr = np.array([4, 5, 6, 7, 8, 9, 10, 12, 15, 20, 30, 40, 50, 60, 70], dtype=float)
+    stiff_ua = 50_000 * (1 - np.exp(-kr / 2)) if true else 30_000 + 300 * kr
+    stiff = pd.DataFrame({"kr": kr, "under_actuated": stiff_ua.astype(int)})
+    rng = np.random.default_rng(0)
+    pos = rng.uniform(-1, 1, size=(2000, 3))
+    radius = np.linalg.norm(pos - pos.mean(axis=0), axis=1)
+    under = radius < np.median(radius) if true else radius > np.median(radius)
+    hand = SimpleNamespace(
+        grid=SimpleNamespace(positions=pos, n_orientations=1),
+        kinematics=SimpleNamespace(pose_index=np.arange(2000), fully=np.ones(2000, dtype=bool)),
+        under=under,
+    )
+    return {"paper-table1-ua": ua_df, "paper-symmetry": pd.DataFrame(sym), "paper-stiffness": stiff}, hand
+
+
+@pytest.mark.parametrize("true", [True, False], ids=["all-hold", "none-holds"])
+def test_verdicts_on_synthetic_tables(true):
+    from handsynth.report.reproduce import _verdicts
+
+    sweeps, hand = _world(true)
+    verdicts = _verdicts(sweeps, hand)
+    assert len(verdicts) == 7
+    want = "confirmed" if true else "not confirmed"
+    wrong = verdicts[verdicts.verdict != want]
+    assert wrong.empty, wrong[["conclusion (§6)", "verdict", "our data"]].to_string()
+
+
+def test_report_ours_column_equals_direct_evaluations(report):
+    """The 'ours' column of every published design's counts, against a direct evaluation."""
+    import pandas as pd
+
+    from handsynth import PAPER_GRID, workspace
+    from handsynth.paper import paper_cases
+
+    cmp_ = pd.read_csv(report / "tables" / "comparison.csv").set_index("number")
+    for case in paper_cases():
+        table, _, idx = case.label.partition("[")
+        prefix = f"{table}[{idx}" if idx else table
+        res = workspace(case.design, case.params, PAPER_GRID, detail=False)
+        assert int(cmp_.loc[f"{prefix}.fa", "ours"]) == res.fully_actuated, case.label
+        assert int(cmp_.loc[f"{prefix}.ua", "ours"]) == res.under_actuated, case.label
+        assert int(cmp_.loc[f"{prefix}.fa", "paper"]) == case.fa

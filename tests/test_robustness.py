@@ -79,7 +79,9 @@ def test_a_running_scheduler_is_used(capsys, tmp_path, client):
 # -- grids and products --------------------------------------------------------------
 def test_a_grid_too_large_is_refused_before_any_array():
     t0 = time.perf_counter()
-    with pytest.raises(hs.ParameterError, match=r"grid step = 0.001 gives 162,385,624,620 poses .* at most 250,000,000"):
+    with pytest.raises(
+        hs.ParameterError, match=r"grid step = 0.001 gives 162,385,624,620 poses .* at most 250,000,000"
+    ):
         hs.PoseGrid(step=1e-3)
     with pytest.raises(hs.ParameterError, match=r"grid step = 1e-06 is outside the allowed range \[0.0001, 1\]"):
         hs.PoseGrid(step=1e-6)

@@ -3,16 +3,15 @@
 import datetime as dt
 import os
 import signal
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from handsynth import HandDesign, ManipulationParams, evaluate, get_grid
 from handsynth.cli import main
-from handsynth.sweep import SpecError, load, load_spec, parse_spec, run
+from handsynth.sweep import SpecError, load, load_spec, parse_spec, run, shipped_specs
 
-SWEEPS = Path(__file__).resolve().parents[1] / "sweeps"
+SHIPPED = shipped_specs()  # the package's own copies: no checkout of sweeps/ needed
 
 SMALL = {
     "sweep": {"name": "small", "grid": "coarse"},
@@ -28,7 +27,7 @@ SMALL = {
 
 
 def test_paper_specs_resolve_to_the_papers_counts():
-    counts = {f.stem: (len(s.units()), s.n_workspaces) for f in SWEEPS.glob("*.toml") for s in [load_spec(f)]}
+    counts = {name: (len(s.units()), s.n_workspaces) for name, f in SHIPPED.items() for s in [load_spec(f)]}
     assert counts["paper-table1-fa"] == (175, 175)
     assert counts["paper-table1-ua"] == (175, 6125)
     assert counts["paper-symmetry"] == (175, 2100)
@@ -82,12 +81,26 @@ def _with(**changes):
         ({"fixed__mu": "1" * 5000}, "fixed.mu = '1111"),
         ({"fixed__mu": 10**400}, "too large for a number"),
         # products that do not fit in time or memory
-        ({"axes__kr": {"start": 0, "stop": 99, "step": 0.01}, "axes__mu": {"start": 0, "stop": 9.9, "step": 0.1}},
-         "manipulation sets (kr x tr x k2 x mu) per geometry; at most 10,000"),
-        ({"axes__pr": {"start": 0.1, "stop": 100, "step": 0.001}, "axes__l": {"start": 0.1, "stop": 0.9,
-          "step": 0.001}}, "units (geometries x grids); at most 1,000,000"),
-        ({"sweep__grid": "fig5-6", "sweep__engine": "numpy", "axes__pr": {"start": 0.1, "stop": 100, "step": 0.1},
-          "axes__l": {"start": 0.1, "stop": 0.9, "step": 0.01}}, "CPU-days"),
+        (
+            {"axes__kr": {"start": 0, "stop": 99, "step": 0.01}, "axes__mu": {"start": 0, "stop": 9.9, "step": 0.1}},
+            "manipulation sets (kr x tr x k2 x mu) per geometry; at most 10,000",
+        ),
+        (
+            {
+                "axes__pr": {"start": 0.1, "stop": 100, "step": 0.001},
+                "axes__l": {"start": 0.1, "stop": 0.9, "step": 0.001},
+            },
+            "units (geometries x grids); at most 1,000,000",
+        ),
+        (
+            {
+                "sweep__grid": "fig5-6",
+                "sweep__engine": "numpy",
+                "axes__pr": {"start": 0.1, "stop": 100, "step": 0.1},
+                "axes__l": {"start": 0.1, "stop": 0.9, "step": 0.01},
+            },
+            "CPU-days",
+        ),
     ],
 )
 def test_malformed_spec_refused_naming_the_key(changes, needle, tmp_path):
@@ -211,7 +224,7 @@ def test_cli_sweep_local_cluster(tmp_path, capsys):
 )
 def test_cli_sweep_bad_workers(tmp_path, capsys, argv, needle):
     with pytest.raises(SystemExit) as exc:
-        main(["sweep", str(SWEEPS / "paper-stiffness.toml"), "--out", str(tmp_path / "o"), *argv])
+        main(["sweep", str(SHIPPED["paper-stiffness"]), "--out", str(tmp_path / "o"), *argv])
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert needle in err and len(err.strip().splitlines()) == 1

@@ -224,9 +224,7 @@ class JointLimits:
                         "(limits are in radians; -inf or inf for none)"
                     )
             if lo == math.inf or hi == -math.inf:
-                raise ParameterError(
-                    f"{joint} limits = ({_fmt(lo)}, {_fmt(hi)}) hold no angle; lo < inf and hi > -inf"
-                )
+                raise ParameterError(f"{joint} limits = ({_fmt(lo)}, {_fmt(hi)}) hold no angle; lo < inf and hi > -inf")
             if math.isnan(lo) or math.isnan(hi) or lo > hi:
                 raise ParameterError(f"{joint} limits = ({_fmt(lo)}, {_fmt(hi)}) must satisfy lo <= hi, no NaN")
             object.__setattr__(self, joint, (lo, hi))

@@ -31,13 +31,17 @@ def finger_jacobians(design: HandDesign, q: np.ndarray, b: np.ndarray, c: np.nda
 
     Parameters
     ----------
-    q : (n, 3, 3) array — joint angles (pose, finger, joint).
-    b : (n, 3, 3) array — distal joints (pose, finger, xyz).
-    c : (n, 3, 3) array — contact points (pose, finger, xyz).
+    q : (n, 3, 3) array
+        Joint angles (pose, finger, joint).
+    b : (n, 3, 3) array
+        Distal joints (pose, finger, xyz).
+    c : (n, 3, 3) array
+        Contact points (pose, finger, xyz).
 
     Returns
     -------
-    (n, 3, 3, 3) array — ``Jf[n, i]`` is the 3x3 Jacobian of finger ``i`` (xyz, joint).
+    (n, 3, 3, 3) array
+        ``Jf[n, i]`` is the 3x3 Jacobian of finger ``i`` (xyz, joint).
     """
     a = finger_bases(design)
     z = np.array([0.0, 0.0, 1.0])
@@ -60,11 +64,13 @@ def finger_wrenches(Jf: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    Jf : (n, 3, 3, 3) array — finger Jacobians, all nonsingular.
+    Jf : (n, 3, 3, 3) array
+        Finger Jacobians, all nonsingular.
 
     Returns
     -------
-    (n, 3, 3, 3) array — ``G[n, i, :, j] = g_ij``.
+    (n, 3, 3, 3) array
+        ``G[n, i, :, j] = g_ij``.
     """
     return np.swapaxes(np.linalg.inv(Jf), -1, -2)
 
@@ -74,12 +80,15 @@ def system_jacobian_T(G: np.ndarray, c: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    G : (n, 3, 3, 3) array — ``G[n, i, :, j] = g_ij``.
-    c : (n, 3, 3) array — contact points.
+    G : (n, 3, 3, 3) array
+        ``G[n, i, :, j] = g_ij``.
+    c : (n, 3, 3) array
+        Contact points.
 
     Returns
     -------
-    (n, 6, 9) array — column ``3 i + j`` is ``s_ij``; ``J v = q_dot`` (eq. 3).
+    (n, 6, 9) array
+        Column ``3 i + j`` is ``s_ij``; ``J v = q_dot`` (eq. 3).
     """
     n = len(G)
     JT = np.empty((n, 6, 9))
@@ -96,11 +105,13 @@ def actuation_jacobian_T(JT: np.ndarray, Tr: float) -> np.ndarray:
     Parameters
     ----------
     JT : (n, 6, 9) array
-    Tr : float — transmission ratio.
+    Tr : float
+        Transmission ratio.
 
     Returns
     -------
-    (n, 6, 6) array — column ``2 i`` multiplies ``aτ_i1``, column ``2 i + 1`` ``aτ_i2``.
+    (n, 6, 6) array
+        Column ``2 i`` multiplies ``aτ_i1``, column ``2 i + 1`` ``aτ_i2``.
     """
     JaT = np.empty(JT.shape[:1] + (6, 6))
     JaT[:, :, 0::2] = JT[:, :, 0::3]
@@ -117,7 +128,8 @@ def condition_number(JT: np.ndarray) -> np.ndarray:
 
     Returns
     -------
-    (n,) array — ``sigma_max^2 / sigma_min^2`` of ``J^T``; inf where rank-deficient.
+    (n,) array
+        ``sigma_max^2 / sigma_min^2`` of ``J^T``; inf where rank-deficient.
     """
     if len(JT) == 0:
         return np.empty(0)

@@ -55,12 +55,15 @@ def contact_points(design: HandDesign, p: np.ndarray, R: np.ndarray) -> np.ndarr
 
     Parameters
     ----------
-    p : (n, 3) array — object centre, palm frame.
-    R : (n, 3, 3) array — object orientation, palm frame.
+    p : (n, 3) array
+        Object centre, palm frame.
+    R : (n, 3, 3) array
+        Object orientation, palm frame.
 
     Returns
     -------
-    (n, 3, 3) array — contact point of each finger (pose, finger, xyz), palm frame.
+    (n, 3, 3) array
+        Contact point of each finger (pose, finger, xyz), palm frame.
     """
     ct = contact_offsets(design)
     # Written out (not einsum) so that the summation order is fixed: the fast engine sums
@@ -75,7 +78,8 @@ def finger_frames(design: HandDesign, theta1: np.ndarray, finger: int) -> tuple[
 
     Parameters
     ----------
-    theta1 : (n,) array — joint-1 angle of finger ``finger``.
+    theta1 : (n,) array
+        Joint-1 angle of finger ``finger``.
 
     Returns
     -------
@@ -92,8 +96,10 @@ def forward_kinematics(design: HandDesign, finger: int, q: np.ndarray) -> tuple[
 
     Parameters
     ----------
-    finger : int — 0, 1 or 2.
-    q : (n, 3) array — ``(theta_i1, theta_i2, theta_i3)``.
+    finger : int
+        0, 1 or 2.
+    q : (n, 3) array
+        ``(theta_i1, theta_i2, theta_i3)``.
 
     Returns
     -------
@@ -114,10 +120,14 @@ class FingerSolution:
 
     Attributes
     ----------
-    c : (n, 3, 3) array — contact points (pose, finger, xyz).
-    b : (n, 3, 3) array — distal joints.
-    q : (n, 3, 3) array — joint angles (pose, finger, joint); NaN where unreachable.
-    ok : (n, 3) bool array — finger reaches its contact within the joint limits and the
+    c : (n, 3, 3) array
+        Contact points (pose, finger, xyz).
+    b : (n, 3, 3) array
+        Distal joints.
+    q : (n, 3, 3) array
+        Joint angles (pose, finger, joint); NaN where unreachable.
+    ok : (n, 3) bool array
+        Finger reaches its contact within the joint limits and the
         contact-angle limit (§3.2 conditions 1-3).
     """
 
@@ -200,8 +210,10 @@ def solve_fingers(design: HandDesign, options: ModelOptions, p: np.ndarray, R: n
 
     Parameters
     ----------
-    p : (n, 3) array — object centre, palm frame.
-    R : (n, 3, 3) array — object orientation.
+    p : (n, 3) array
+        Object centre, palm frame.
+    R : (n, 3, 3) array
+        Object orientation.
 
     Returns
     -------

@@ -23,10 +23,13 @@ class PaperCase:
 
     Attributes
     ----------
-    label : str — e.g. ``table3[7]``, ``table5[0]``, ``symmetric``.
+    label : str
+        E.g. ``table3[7]``, ``table5[0]``, ``symmetric``.
     design : HandDesign
-    params : ManipulationParams — the published ``(Kr, Tr)`` of its best under-actuated hand.
-    fa, ua : int — published fully and under-actuated sizes.
+    params : ManipulationParams
+        The published ``(Kr, Tr)`` of its best under-actuated hand.
+    fa, ua : int
+        Published fully and under-actuated sizes.
     """
 
     label: str
@@ -104,10 +107,14 @@ def compare_with_paper(grid=None, options=None, *, engine: str | None = None, pr
 
     Parameters
     ----------
-    grid : PoseGrid, optional — default the paper grid.
-    options : ModelOptions, optional — default the ``paper`` reading.
-    engine : str, optional — default engine if None.
-    progress : callable(done, total), optional — called after each design.
+    grid : PoseGrid, optional
+        Default the paper grid.
+    options : ModelOptions, optional
+        Default the ``paper`` reading.
+    engine : str, optional
+        Default engine if None.
+    progress : callable(done, total), optional
+        Called after each design.
     """
     from .engines import ENGINES, workspace
     from .grid import PAPER_GRID

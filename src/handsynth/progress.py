@@ -15,9 +15,12 @@ class ProgressBar:
     Parameters
     ----------
     label : str
-    unit : str — what is counted, e.g. ``poses``.
-    enabled : bool or None — draw at all; ``None`` draws when the stream is a terminal.
-    stream : text stream — default ``sys.stderr``.
+    unit : str
+        What is counted, e.g. ``poses``.
+    enabled : bool or None
+        Draw at all; ``None`` draws when the stream is a terminal.
+    stream : text stream
+        Default ``sys.stderr``.
     """
 
     def __init__(self, label: str, unit: str = "", *, enabled: bool | None = None, stream: TextIO | None = None):

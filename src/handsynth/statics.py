@@ -33,12 +33,15 @@ def spring_rhs(JT: np.ndarray, q: np.ndarray, k2: float, options: ModelOptions) 
 
     Parameters
     ----------
-    JT : (n, 6, 9) array — system Jacobian transposed.
-    q : (n, 3, 3) array — joint angles (pose, finger, joint).
+    JT : (n, 6, 9) array
+        System Jacobian transposed.
+    q : (n, 3, 3) array
+        Joint angles (pose, finger, joint).
 
     Returns
     -------
-    rhs_u, rhs_v : (n, 6) arrays — proximal-spring and distal-spring parts.
+    rhs_u, rhs_v : (n, 6) arrays
+        Proximal-spring and distal-spring parts.
     """
     d2, d3 = options.spring_rest
     rhs_u = k2 * np.einsum("nki,ni->nk", JT[:, :, 1::3], q[:, :, 1] - d2)
@@ -53,11 +56,13 @@ def solve_actuation(JaT: np.ndarray, rhs: np.ndarray, tol: float) -> tuple[np.nd
     ----------
     JaT : (n, 6, 6) array
     rhs : (n, 6) or (n, 6, m) array
-    tol : float — poses with ``|det J_a| < tol`` are singular.
+    tol : float
+        Poses with ``|det J_a| < tol`` are singular.
 
     Returns
     -------
-    tau_a : (n, 6) or (n, 6, m) array — NaN on singular poses.
+    tau_a : (n, 6) or (n, 6, m) array
+        NaN on singular poses.
     det_Ja : (n,) array
     """
     det = np.linalg.det(JaT) if len(JaT) else np.empty(0)
@@ -76,12 +81,14 @@ def joint_torques(tau_a: np.ndarray, q: np.ndarray, params: ManipulationParams, 
 
     Parameters
     ----------
-    tau_a : (n, 6) array — ``(aτ_11, aτ_12, aτ_21, aτ_22, aτ_31, aτ_32)``.
+    tau_a : (n, 6) array
+        ``(aτ_11, aτ_12, aτ_21, aτ_22, aτ_31, aτ_32)``.
     q : (n, 3, 3) array
 
     Returns
     -------
-    (n, 3, 3) array — ``tau[n, i, j]``.
+    (n, 3, 3) array
+        ``tau[n, i, j]``.
     """
     d2, d3 = options.spring_rest
     ta = tau_a.reshape(-1, 3, 2)
@@ -97,12 +104,15 @@ def fingertip_forces(G: np.ndarray, tau: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    G : (n, 3, 3, 3) array — ``G[n, i, :, j] = g_ij``.
-    tau : (n, 3, 3) array — joint torques.
+    G : (n, 3, 3, 3) array
+        ``G[n, i, :, j] = g_ij``.
+    tau : (n, 3, 3) array
+        Joint torques.
 
     Returns
     -------
-    (n, 3, 3) array — ``f[n, i]``, palm frame.
+    (n, 3, 3) array
+        ``f[n, i]``, palm frame.
     """
     return np.einsum("nikj,nij->nik", G, tau)
 
@@ -115,9 +125,12 @@ def friction_ok(f: np.ndarray, c: np.ndarray, p: np.ndarray, mu: float) -> np.nd
 
     Parameters
     ----------
-    f : (n, 3, 3) array — fingertip forces.
-    c : (n, 3, 3) array — contact points.
-    p : (n, 3) array — object centre.
+    f : (n, 3, 3) array
+        Fingertip forces.
+    c : (n, 3, 3) array
+        Contact points.
+    p : (n, 3) array
+        Object centre.
 
     Returns
     -------

@@ -93,12 +93,18 @@ def workspace(
 
     Parameters
     ----------
-    design : HandDesign — default the symmetric hand of §5.4.
-    params : ManipulationParams — default ``Kr = 7, Tr = 0.9``.
-    grid : PoseGrid — default the paper's 1,488,095 poses.
-    options : ModelOptions — conventions; default the ``paper`` reading.
-    engine : str — ``fast`` (compiled, default) or ``numpy`` (reference).
-    detail : bool — keep per-pose joint angles, torques and indices (see :func:`evaluate`).
+    design : HandDesign
+        Default the symmetric hand of §5.4.
+    params : ManipulationParams
+        Default ``Kr = 7, Tr = 0.9``.
+    grid : PoseGrid
+        Default the paper's 1,488,095 poses.
+    options : ModelOptions
+        Conventions; default the ``paper`` reading.
+    engine : str
+        ``fast`` (compiled, default) or ``numpy`` (reference).
+    detail : bool
+        Keep per-pose joint angles, torques and indices (see :func:`evaluate`).
 
     Returns
     -------

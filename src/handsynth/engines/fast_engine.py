@@ -53,6 +53,18 @@ def pack_geometry(design: HandDesign, options: ModelOptions) -> np.ndarray:
     return geo
 
 
+PROGRESS_CHUNKS = 16
+"""Pieces each pass is run in when a progress callback is given."""
+PASS1_SHARE = 0.25
+"""Share of the progress bar given to the first pass (about its share of the time)."""
+
+
+def _slices(n: int, k: int) -> list[slice]:
+    """``k`` contiguous slices covering ``range(n)`` (fewer if ``n < k``; one empty if ``n = 0``)."""
+    edges = np.linspace(0, n, min(k, max(n, 1)) + 1).astype(int)
+    return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+
 def _position_order(n_pos: int) -> np.ndarray:
     """A fixed shuffle of the positions, so that the threads share the feasible ones."""
     return np.random.default_rng(0).permutation(n_pos).astype(np.int64)
@@ -82,14 +94,20 @@ def evaluate(
     offsets = np.ascontiguousarray(contact_points(design, np.zeros((grid.n_orientations, 3)), grid.rotations))
     mask = np.empty(grid.n_poses, dtype=np.uint8)
     counts = np.empty(len(positions), dtype=np.int64)
-    call(fk.kinematic_mask, geo, mode, positions, offsets, _position_order(len(positions)), mask, counts)
+    order = _position_order(len(positions))
+    # With a progress callback the two passes run in PROGRESS_CHUNKS pieces each (the first
+    # pass maps to the first PASS1_SHARE of the bar: it costs about that share of the time).
+    n_chunks = PROGRESS_CHUNKS if progress is not None else 1
+    total = grid.n_poses
+    for c, sl in enumerate(_slices(len(order), n_chunks)):
+        call(fk.kinematic_mask, geo, mode, positions, offsets, order[sl], mask, counts)
+        if progress is not None:
+            progress(int(total * PASS1_SHARE * (c + 1) / n_chunks), total)
     starts = np.zeros(len(positions), dtype=np.int64)
     np.cumsum(counts[:-1], out=starts[1:])
     pose_index = np.empty(int(counts.sum()), dtype=np.int64)
     call(fk.kinematic_index, mask, grid.n_orientations, starts, pose_index)
     del mask
-    if progress is not None:
-        progress(grid.n_poses // 2, grid.n_poses)
 
     n_k, n_par = len(pose_index), len(params_list)
     tr_unique, par_tr = np.unique(np.array([p.Tr for p in params_list], dtype=np.float64), return_inverse=True)
@@ -102,14 +120,44 @@ def evaluate(
     torque = np.empty((n_par, n_k))
     tau = np.empty((n_par, n_k if detail else 0, 6))
     det = np.empty((n_par, n_k if detail else 0))
-    call(
-        fk.evaluate_kinematic, geo, mode, positions, offsets, pose_index, tr_unique, par_tr.astype(np.int64), par_kr, par_k2, par_mu,
-        BLOCK, detail, q, fully, under, torque, tau, det,
-    )  # fmt: skip
+    par_tr = par_tr.astype(np.int64)
+    for c, sl in enumerate(_slices(n_k, n_chunks)):
+        if n_chunks == 1:
+            outs = (q, fully, under, torque, tau, det)
+        else:  # contiguous pieces (a column slice of under would compile another specialization)
+            m = sl.stop - sl.start
+            outs = (
+                np.empty((m if detail else 0, 3, 3)),
+                np.empty(m, dtype=np.bool_),
+                np.empty((n_par, m), np.bool_),
+                np.empty((n_par, m)),
+                np.empty((n_par, m if detail else 0, 6)),
+                np.empty((n_par, m if detail else 0)),
+            )
+        call(
+            fk.evaluate_kinematic,
+            geo,
+            mode,
+            positions,
+            offsets,
+            pose_index[sl],
+            tr_unique,
+            par_tr,
+            par_kr,
+            par_k2,
+            par_mu,
+            BLOCK,
+            detail,
+            *outs,
+        )
+        if n_chunks > 1:
+            fully[sl], under[:, sl], torque[:, sl] = outs[1], outs[2], outs[3]
+            if detail:
+                q[sl], tau[:, sl], det[:, sl] = outs[0], outs[4], outs[5]
+        if progress is not None:
+            progress(int(total * (PASS1_SHARE + (1 - PASS1_SHARE) * (c + 1) / n_chunks)), total)
     kappa = _kappa(design, options, grid, pose_index, fully) if detail else None
     seconds = time.perf_counter() - t0
-    if progress is not None:
-        progress(grid.n_poses, grid.n_poses)
     kinematics = Kinematics(pose_index=pose_index, fully=fully, q=q if detail else None, kappa=kappa)
     return make_results(
         "fast", design, list(params_list), grid, options, kinematics, list(under), list(torque),

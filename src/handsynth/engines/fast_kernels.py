@@ -139,14 +139,20 @@ def kinematic_mask(geo, mode, positions, offsets, order, mask, counts):
 
     Parameters
     ----------
-    geo : (NGEO,) float64 — design and options, see the module docstring.
-    mode : int — ``MODE_TOWARD``, ``MODE_FRONT`` or ``MODE_ANY``.
+    geo : (NGEO,) float64
+        Design and options, see the module docstring.
+    mode : int
+        ``MODE_TOWARD``, ``MODE_FRONT`` or ``MODE_ANY``.
     positions : (n_pos, 3) float64
-    offsets : (n_orient, 3, 3) float64 — ``R c~_i`` of every orientation (orient, finger, xyz),
+    offsets : (n_orient, 3, 3) float64
+        ``R c~_i`` of every orientation (orient, finger, xyz),
         summed as :func:`handsynth.kinematics.contact_points` sums it.
-    order : (n_pos,) int64 — the order in which positions are handed to the threads.
-    mask : (n_pos * n_orient,) uint8 — output.
-    counts : (n_pos,) int64 — output, kinematic poses at each position.
+    order : (n_pos,) int64
+        The order in which positions are handed to the threads.
+    mask : (n_pos * n_orient,) uint8
+        Output.
+    counts : (n_pos,) int64
+        Output, kinematic poses at each position.
     """
     n_or = offsets.shape[0]
     for kk in prange(order.shape[0]):
@@ -251,18 +257,27 @@ def evaluate_kinematic(
 
     Parameters
     ----------
-    pose_index : (n_k,) int64 — kinematic poses.
-    tr_unique : (n_tr,) float64 — the distinct ``Tr`` of the parameter list.
-    par_tr : (n_par,) int64 — index into ``tr_unique`` of each parameter set.
+    pose_index : (n_k,) int64
+        Kinematic poses.
+    tr_unique : (n_tr,) float64
+        The distinct ``Tr`` of the parameter list.
+    par_tr : (n_par,) int64
+        Index into ``tr_unique`` of each parameter set.
     par_kr, par_k2, par_mu : (n_par,) float64
-    block : int — poses per parallel task.
-    detail : bool — fill ``q_out``, ``tau_out`` and ``det_out`` (else they may be empty).
-    q_out : (n_k, 3, 3) — joint angles.
+    block : int
+        Poses per parallel task.
+    detail : bool
+        Fill ``q_out``, ``tau_out`` and ``det_out`` (else they may be empty).
+    q_out : (n_k, 3, 3)
+        Joint angles.
     fully_out : (n_k,) bool
     under_out : (n_par, n_k) bool
-    torque_out : (n_par, n_k) — largest ``|aτ|`` of the six motors, NaN where not solved.
-    tau_out : (n_par, n_k, 6) — actuation torques, NaN where not solved.
-    det_out : (n_par, n_k) — ``det J_a``, NaN where not fully actuated.
+    torque_out : (n_par, n_k)
+        Largest ``|aτ|`` of the six motors, NaN where not solved.
+    tau_out : (n_par, n_k, 6)
+        Actuation torques, NaN where not solved.
+    det_out : (n_par, n_k)
+        ``det J_a``, NaN where not fully actuated.
     """
     n_k = pose_index.shape[0]
     n_or = offsets.shape[0]

@@ -41,12 +41,16 @@ def evaluate(
     Parameters
     ----------
     design : HandDesign
-    params_list : sequence of ManipulationParams — evaluated on the same kinematics.
+    params_list : sequence of ManipulationParams
+        Evaluated on the same kinematics.
     grid : PoseGrid
     options : ModelOptions
-    detail : bool — keep joint angles, actuation torques, ``det J_a`` and ``kappa``.
-    chunk : int — poses per chunk.
-    progress : callable(done, total), optional — called after each chunk.
+    detail : bool
+        Keep joint angles, actuation torques, ``det J_a`` and ``kappa``.
+    chunk : int
+        Poses per chunk.
+    progress : callable(done, total), optional
+        Called after each chunk.
 
     Returns
     -------

@@ -20,11 +20,15 @@ class Kinematics:
 
     Attributes
     ----------
-    pose_index : (n_k,) int64 array — grid index of every kinematic pose, ascending.
-    fully : (n_k,) bool array — pose in the fully actuated workspace (nonsingular ``J``).
-    q : (n_k, 3, 3) array or None — joint angles (pose, finger, joint); None unless
+    pose_index : (n_k,) int64 array
+        Grid index of every kinematic pose, ascending.
+    fully : (n_k,) bool array
+        Pose in the fully actuated workspace (nonsingular ``J``).
+    q : (n_k, 3, 3) array or None
+        Joint angles (pose, finger, joint); None unless
         evaluated with ``detail=True``.
-    kappa : (n_k,) array or None — ``kappa(J^T)`` (§5.4), NaN where not fully actuated;
+    kappa : (n_k,) array or None
+        ``kappa(J^T)`` (§5.4), NaN where not fully actuated;
         None unless ``detail=True``.
     """
 
@@ -45,17 +49,31 @@ class WorkspaceResult:
 
     Attributes
     ----------
-    design, params, grid, options : the inputs.
-    engine : str — which engine computed it.
-    kinematics : Kinematics — shared by every ``params`` of the same geometry.
-    under : (n_k,) bool array — pose in the under-actuated workspace.
-    torque : (n_k,) array — largest ``|aτ|`` of the six motors, on every fully actuated
+    design : HandDesign
+        The hand and object.
+    params : ManipulationParams
+        The manipulation parameters.
+    grid : PoseGrid
+        The pose grid.
+    options : ModelOptions
+        The conventions.
+    engine : str
+        Which engine computed it.
+    kinematics : Kinematics
+        Shared by every ``params`` of the same geometry.
+    under : (n_k,) bool array
+        Pose in the under-actuated workspace.
+    torque : (n_k,) array
+        Largest ``|aτ|`` of the six motors, on every fully actuated
         pose with nonsingular ``J_a``; NaN elsewhere.
-    tau_a : (n_k, 6) array or None — actuation torques ``(aτ_11, aτ_12, ..., aτ_32)``,
+    tau_a : (n_k, 6) array or None
+        Actuation torques ``(aτ_11, aτ_12, ..., aτ_32)``,
         NaN where not solved; None unless ``detail=True``.
-    det_Ja : (n_k,) array or None — ``det J_a``, NaN where not fully actuated; None
+    det_Ja : (n_k,) array or None
+        ``det J_a``, NaN where not fully actuated; None
         unless ``detail=True``.
-    seconds : float — wall time of the evaluation (shared by all params of one call).
+    seconds : float
+        Wall time of the evaluation (shared by all params of one call).
     """
 
     design: HandDesign
@@ -146,7 +164,8 @@ class WorkspaceResult:
 
         Returns
         -------
-        pos_index : (m,) int64 array — grid position indices, ascending.
+        pos_index : (m,) int64 array
+            Grid position indices, ascending.
         n_orient : (m,) int64 array
         """
         pos = self.pose_indices(kind) // self.grid.n_orientations

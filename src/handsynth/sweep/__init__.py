@@ -5,6 +5,19 @@
 """
 
 from .runner import evaluate_unit, load, run
-from .spec import SpecError, SweepSpec, Unit, load_spec, parse_spec
+from .spec import SpecError, SweepSpec, Unit, find_spec, load_spec, parse_spec, shipped_specs
+from .store import StoreError
 
-__all__ = ["run", "load", "evaluate_unit", "SpecError", "SweepSpec", "Unit", "load_spec", "parse_spec"]
+__all__ = [
+    "run",
+    "load",
+    "evaluate_unit",
+    "SpecError",
+    "StoreError",
+    "SweepSpec",
+    "Unit",
+    "load_spec",
+    "parse_spec",
+    "find_spec",
+    "shipped_specs",
+]

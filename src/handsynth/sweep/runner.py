@@ -21,7 +21,7 @@ import pandas as pd
 
 from .._version import __version__
 from ..design import ParameterError
-from .spec import SweepSpec, Unit, load_spec
+from .spec import SweepSpec, Unit, load_spec, parse_spec
 from .store import Store
 
 __all__ = ["run", "load", "evaluate_unit"]
@@ -137,8 +137,9 @@ def run(
 
     Parameters
     ----------
-    spec : SweepSpec or str or Path
-        The spec, a TOML spec file, or the name of a shipped spec (``paper-stiffness``).
+    spec : SweepSpec or dict or str or Path
+        The spec, a parsed TOML table, a TOML spec file, or the name of a shipped spec
+        (``paper-stiffness``).
     out : str or Path
         Folder of the results store (created). Held by a lock for the run: a second run
         on the same folder is refused.
@@ -159,8 +160,14 @@ def run(
     pandas.DataFrame
         One row per evaluated parameter combination (columns: :func:`~handsynth.sweep.store.result_schema`).
     """
-    if not isinstance(spec, SweepSpec):
+    if isinstance(spec, dict):
+        spec = parse_spec(spec)
+    elif isinstance(spec, str | os.PathLike):
         spec = load_spec(spec)
+    elif not isinstance(spec, SweepSpec):
+        raise ParameterError(
+            f"spec = {spec!r:.60} is not a SweepSpec, a parsed TOML table or a spec file (got {type(spec).__name__})"
+        )
     owned: list[Any] = []
     if client is None and scheduler is not None:
         client = connect(scheduler, scheduler_timeout)  # before anything is written

@@ -110,10 +110,14 @@ class Unit:
 
     Attributes
     ----------
-    key : str — content hash of everything that determines the unit's results.
-    geometry : dict — ``pr, l, or, alpha, beta``.
-    grid : str — grid name.
-    manipulation : list of dict — ``kr, tr, k2, mu`` per parameter set.
+    key : str
+        Content hash of everything that determines the unit's results.
+    geometry : dict
+        ``pr, l, or, alpha, beta``.
+    grid : str
+        Grid name.
+    manipulation : list of dict
+        ``kr, tr, k2, mu`` per parameter set.
     """
 
     key: str
@@ -131,10 +135,14 @@ class SweepSpec:
     name : str
     engine : str
     outputs : tuple of str
-    options : dict — model conventions (``limits``, ``theta1_mode``, ``contact_angle``).
-    fixed : dict — parameter -> value.
-    axes : dict — parameter (or ``grid``) -> tuple of values.
-    grid : str — the grid when ``grid`` is not an axis.
+    options : dict
+        Model conventions (``limits``, ``theta1_mode``, ``contact_angle``).
+    fixed : dict
+        Parameter -> value.
+    axes : dict
+        Parameter (or ``grid``) -> tuple of values.
+    grid : str
+        The grid when ``grid`` is not an axis.
     """
 
     name: str

@@ -80,7 +80,8 @@ def result_schema(spec: SweepSpec):
 
     Returns
     -------
-    pyarrow.Schema — with the ``handsynth`` metadata (spec, grids, units, version).
+    pyarrow.Schema
+        With the ``handsynth`` metadata (spec, grids, units, version).
     """
     import pyarrow as pa
 

@@ -1,0 +1,69 @@
+"""The compiled-kernel cache: a read-only install falls back to a per-user folder, and a
+corrupt cache entry is compiled again, each with one line instead of a traceback."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import handsynth
+
+PACKAGE = Path(handsynth.__file__).resolve().parent
+
+
+def _can_bind_read_only() -> bool:
+    if shutil.which("unshare") is None or os.geteuid() != 0:
+        return False
+    probe = subprocess.run(["unshare", "-m", "sh", "-c", f"mount --bind {PACKAGE} {PACKAGE} && "
+                            f"mount -o remount,bind,ro {PACKAGE}"], capture_output=True)  # fmt: skip
+    return probe.returncode == 0
+
+
+needs_ro = pytest.mark.skipif(not _can_bind_read_only(), reason="needs root and mount namespaces (unshare -m)")
+
+
+def _workspace_read_only(tmp: Path) -> subprocess.CompletedProcess:
+    """``handsynth workspace`` with the package folder mounted read-only and no writable
+    home, as in a Docker image run as a normal user."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+    env.update(HOME=str(PACKAGE / "data"), TMPDIR=str(tmp))
+    cmd = (
+        f"mount --bind {PACKAGE} {PACKAGE} && mount -o remount,bind,ro {PACKAGE} && "
+        f"exec {sys.executable} -m handsynth workspace --grid tiny --json"
+    )
+    return subprocess.run(["unshare", "-m", "sh", "-c", cmd], capture_output=True, text=True, env=env, cwd=tmp,
+                          timeout=600)  # fmt: skip
+
+
+@needs_ro
+def test_read_only_install_then_corrupt_cache(tmp_path):
+    first = _workspace_read_only(tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert "Traceback" not in first.stderr
+    folder = tmp_path / f"handsynth-numba-{os.getuid()}"
+    assert f"the package folder is read-only; caching the compiled kernels in {folder}" in first.stderr
+    counts = json.loads(first.stdout)
+    index = list(folder.rglob("fast_kernels.kinematic_index-*.nbi"))
+    assert len(index) == 1
+    # A truncated index (a full disk, a killed process): the kernel is compiled again.
+    index[0].write_bytes(index[0].read_bytes()[:20])
+    second = _workspace_read_only(tmp_path)
+    assert second.returncode == 0, second.stderr
+    assert "the compiled-kernel cache of kinematic_index could not be read (UnpicklingError)" in second.stderr
+    assert "the package folder is read-only" not in second.stderr  # said once, when the folder was made
+    assert json.loads(second.stdout)["under_actuated"] == counts["under_actuated"]
+    for line in second.stderr.strip().splitlines():
+        assert line.startswith("handsynth: ")
+
+
+def test_numba_cache_dir_is_honoured(tmp_path):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    code = "from handsynth.engines._numba_cache import cache_dir; print(cache_dir())"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.strip() == str(tmp_path)
