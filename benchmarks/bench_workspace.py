@@ -118,18 +118,42 @@ def flops_per_second() -> float:
     return 16 * n / (time.perf_counter() - t0)
 
 
-def agreement(designs: list[hs.HandDesign], params: hs.ManipulationParams) -> list[str]:
+def agreement(
+    designs: list[hs.HandDesign], params: hs.ManipulationParams, options: hs.ModelOptions | None = None, label: str = ""
+) -> list[str]:
     """Assert the engines' masks agree pose by pose on the paper grid; returns one line a design."""
     lines = []
     for d in designs:
-        f = hs.workspace(d, params, engine="fast", detail=False)
-        r = hs.workspace(d, params, engine="numpy", detail=False)
+        f = hs.workspace(d, params, options=options, engine="fast", detail=False)
+        r = hs.workspace(d, params, options=options, engine="numpy", detail=False)
         for kind in ("kinematic", "fully_actuated", "under_actuated"):
-            assert np.array_equal(f.mask(kind), r.mask(kind)), f"engines disagree on {d} ({kind})"
+            assert np.array_equal(f.mask(kind), r.mask(kind)), f"engines disagree on {d} {label} ({kind})"
         lines.append(
-            f"  Pr {d.Pr:<5g} l {d.l:<5g} Or {d.Or:<4g} alpha {d.alpha:.3f} beta {d.beta:.3f}: {f.counts()} identical"
+            f"  Pr {d.Pr:<5g} l {d.l:<5g} Or {d.Or:<4g} alpha {d.alpha:.3f} beta {d.beta:.3f}{label}: "
+            f"{f.counts()} identical"
         )
     return lines
+
+
+def boundary_cases() -> list[tuple[hs.ModelOptions, str]]:
+    """Conventions that put grid poses exactly on a limit (issue 8): the stated preset
+    (theta2 = 0), contact angles 0 and pi, and a theta3 limit at an angle grid poses take."""
+    import math
+
+    sym = hs.SYMMETRIC_HAND
+    res = hs.workspace(sym, engine="numpy", detail=True, grid=hs.get_grid("coarse"))
+    angles = np.unique(res.kinematics.q[:, 0, 2])
+    on_pose = float(angles[len(angles) // 2])
+    return [
+        (hs.ModelOptions(limits=hs.JointLimits.preset("stated")), " [stated limits]"),
+        (hs.ModelOptions(contact_angle=0.0), " [contact angle 0]"),
+        (hs.ModelOptions(contact_angle=math.pi), " [contact angle pi]"),
+        (
+            hs.ModelOptions(limits=hs.JointLimits(theta3=(0.0, on_pose))),
+            f" [theta3 <= {on_pose:.6f}, a coarse-grid angle]",
+        ),
+        (hs.ModelOptions(limits=hs.JointLimits(theta1=(-0.3, 0.25))), " [theta1 in (-0.3, 0.25)]"),
+    ]
 
 
 def main() -> None:
@@ -235,6 +259,9 @@ def main() -> None:
         ]
         t0 = time.perf_counter()
         lines = agreement(designs, hs.ManipulationParams(Kr=4, Tr=0.8))
+        for options, label in boundary_cases():
+            lines += agreement([hs.SYMMETRIC_HAND, designs[7]], hs.ManipulationParams(Kr=4, Tr=0.8, k2=3.0), options,
+                               label)  # fmt: skip
         print(f"\nagreement, paper grid, Kr 4 Tr 0.8 ({time.perf_counter() - t0:.0f} s): every mask identical")
         print("\n".join(lines))
 

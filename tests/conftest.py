@@ -51,3 +51,15 @@ def kinematic_poses(design: HandDesign, n: int = 200, seed: int = 0) -> tuple[np
     rng = np.random.default_rng(seed)
     pick = rng.choice(kin, size=min(n, len(kin)), replace=False)
     return p[pick], R[pick]
+
+
+def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
+    """``handsynth ARGV`` in this process: (exit code, stdout, stderr)."""
+    from handsynth.cli import main
+
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err

@@ -4,16 +4,9 @@ import sys
 
 import pytest
 
-from handsynth.cli import main
+from .conftest import run_cli
 
-
-def _run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
+_run = run_cli
 
 
 @pytest.mark.parametrize(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import errno
 import http.server
+import math
 import socket
 import threading
 import time
@@ -13,17 +14,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import handsynth as hs
-from handsynth.cli import main
 from handsynth.expr import parse_number
 
+from .conftest import run_cli
 
-def _run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
+_run = run_cli
 
 
 def _one_line(err: str) -> None:
@@ -197,6 +192,8 @@ def _is_number(s: str) -> bool:
        value=BAD_NUMBERS)  # fmt: skip
 def test_generated_bad_inputs_exit_2_without_traceback(capsys, option, value):
     if option.startswith("--theta"):
+        if _is_number(value) and abs(parse_number(value)) <= 2 * math.pi:
+            value = "nan"  # a small negative angle is a fine limit
         value = f"{value},{value}"
     code, out, err = _run(capsys, "workspace", "--grid", "tiny", option, value)
     assert code == 2, (option, value, out)

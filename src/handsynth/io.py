@@ -91,17 +91,7 @@ def check_output_file(path: str | os.PathLike[str], what: str, suffixes: tuple[s
         raise ParameterError(f"{what} = {text!r} is a directory; give a file name")
     if suffixes and p.suffix.lower() not in suffixes:
         raise ParameterError(f"{what} = {text!r} must end in {' or '.join(suffixes)}")
-    parent = p.parent
-    for up in (parent, *parent.parents):
-        if up.exists():
-            if not up.is_dir():
-                raise ParameterError(f"{what} = {text!r} lies under {str(up)!r}, which is a file")
-            break
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ParameterError(f"{what} = {text!r}: cannot create {str(parent)!r}: {exc.strerror or exc}") from None
-    _probe_dir(parent, what)
+    _make_folder(p.parent, text, what, f"cannot create {str(p.parent)!r}")
     return p
 
 
@@ -117,17 +107,23 @@ def check_output_dir(path: str | os.PathLike[str], what: str) -> Path:
     p = Path(text)
     if p.exists() and not p.is_dir():
         raise ParameterError(f"{what} = {text!r} is a file, not a folder")
-    for up in p.parents:
+    _make_folder(p, text, what, "cannot be created")
+    return p
+
+
+def _make_folder(folder: Path, text: str, what: str, failure: str) -> None:
+    """Create ``folder`` (for the target ``text`` of option ``what``) and probe it."""
+    for up in (folder, *folder.parents):
         if up.exists():
             if not up.is_dir():
                 raise ParameterError(f"{what} = {text!r} lies under {str(up)!r}, which is a file")
             break
     try:
-        p.mkdir(parents=True, exist_ok=True)
+        folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ParameterError(f"{what} = {text!r} cannot be created: {exc.strerror or exc}") from None
-    _probe_dir(p, what)
-    return p
+        sep = ": " if failure.startswith("cannot create") else " "
+        raise ParameterError(f"{what} = {text!r}{sep}{failure}: {exc.strerror or exc}") from None
+    _probe_dir(folder, what)
 
 
 def describe_os_error(exc: OSError) -> str:
