@@ -19,6 +19,7 @@ grid has 61 directions x 5 spins = 305 orientations.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
@@ -142,21 +143,23 @@ class PoseGrid:
 
         for key in ("step", "radius", "z_lo", "z_hi", "max_tilt", "max_spin"):
             v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, int | float):
+            if isinstance(v, bool) or not isinstance(v, numbers.Real):
                 raise ParameterError(f"grid {key} = {v!r} is not a number")
+            object.__setattr__(self, key, float(v))  # plain floats: the grid describes itself in JSON
         for key in ("n_tilt", "n_spin"):
             v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, int):
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral):
                 raise ParameterError(f"grid {key} = {v!r} is not a whole number")
+            object.__setattr__(self, key, int(v))
         if not (math.isfinite(self.step) and 1e-4 <= self.step <= 1):
             raise bad("step", self.step, "[0.0001, 1]")
         if not (math.isfinite(self.radius) and 0 <= self.radius <= 10):
             raise bad("radius", self.radius, "[0, 10]")
         if not (-10 <= self.z_lo <= self.z_hi <= 10):
             raise bad("z range", (self.z_lo, self.z_hi), "-10 <= z_lo <= z_hi <= 10")
-        if not (isinstance(self.n_tilt, int) and 0 <= self.n_tilt <= 64):
+        if not (0 <= self.n_tilt <= 64):
             raise bad("n_tilt", self.n_tilt, "integers 0 ... 64")
-        if not (isinstance(self.n_spin, int) and 1 <= self.n_spin <= 63 and self.n_spin % 2 == 1):
+        if not (1 <= self.n_spin <= 63 and self.n_spin % 2 == 1):
             raise bad("n_spin", self.n_spin, "odd integers 1 ... 63")
         if not (math.isfinite(self.max_tilt) and 0 <= self.max_tilt <= math.pi):
             raise bad("max_tilt", self.max_tilt, "[0, pi]")

@@ -388,9 +388,15 @@ def _check_size(spec: SweepSpec) -> None:
     if memory and est["unit_bytes"] > memory / 2:
         raise SpecError(
             f"spec: one unit would need about {est['unit_bytes'] / 2**30:,.1f} GiB "
-            f"({spec.n_manipulation:,} manipulation sets on grid {max(spec.grids(), key=len)}), more than half "
+            f"({spec.n_manipulation:,} manipulation sets on grid {max(spec.grids(), key=_n_poses)}), more than half "
             f"of this machine's {memory / 2**30:,.0f} GiB: use fewer kr/tr values per geometry"
         )
+
+
+def _n_poses(grid: str) -> int:
+    from ..grid import get_grid
+
+    return get_grid(grid).n_poses
 
 
 def _physical_memory() -> float:
