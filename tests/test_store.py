@@ -206,3 +206,19 @@ def test_parts_in_progress_are_not_done(tmp_path):
     (tmp_path / "parts" / ".abc.parquet.tmp").write_bytes(b"x")
     assert store.done() == set()
     assert isinstance(Path(store.lock_path), Path)
+
+
+def test_a_part_whose_body_is_damaged_is_set_aside_when_read(client, tmp_path, capsys):
+    """The footer reads (so the check before a run passes), a data page does not."""
+    out = tmp_path / "run"
+    spec = _spec()
+    first = run(spec, out, client=client)
+    part = sorted((out / "parts").glob("*.parquet"))[0]
+    data = bytearray(part.read_bytes())
+    data[4:400] = os.urandom(396)  # the first column chunk, after the magic bytes
+    part.write_bytes(bytes(data))
+    capsys.readouterr()
+    partial = load(out)
+    assert "is unreadable" in capsys.readouterr().err
+    assert len(partial) == len(first) - 2
+    assert len(run(spec, out, client=client)) == len(first)

@@ -247,12 +247,16 @@ class Store:
             except Exception as exc:  # noqa: BLE001 - whatever pyarrow raises, the part is unusable
                 ok, why = False, f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}".rstrip(": ")
             if not ok:
-                aside = self.parts / "unreadable" / f"{u.key}.{int(time.time() * 1e3)}.parquet"
-                aside.parent.mkdir(exist_ok=True)
-                os.replace(path, aside)
-                report(f"part {path.name} is unreadable ({why}); moved to {aside} and it will be recomputed")
+                self._set_aside(u.key, why, report)
                 bad.append(u.key)
         return bad
+
+    def _set_aside(self, key: str, why: str, report: Callable[[str], None]) -> None:
+        path = self._part(key)
+        aside = self.parts / "unreadable" / f"{key}.{int(time.time() * 1e3)}.parquet"
+        aside.parent.mkdir(exist_ok=True)
+        os.replace(path, aside)
+        report(f"part {path.name} is unreadable ({why}); moved to {aside} and it will be recomputed")
 
     def write_part(self, spec: SweepSpec, key: str, rows: list[dict[str, Any]]) -> None:
         """Write one unit's rows atomically, with the spec's schema."""
@@ -271,7 +275,14 @@ class Store:
 
         schema = result_schema(spec)
         done = self.done()
-        tables = [pq.read_table(self._part(k), schema=schema) for k in keys if k in done]
+        tables = []
+        for k in keys:
+            if k not in done:
+                continue
+            try:
+                tables.append(pq.read_table(self._part(k), schema=schema))
+            except Exception as exc:  # noqa: BLE001 - a footer that reads but a body that does not
+                self._set_aside(k, f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}", _say)
         table = pa.concat_tables(tables) if tables else schema.empty_table()
         return table.to_pandas()
 
