@@ -52,6 +52,7 @@ def add(sub: argparse._SubParsersAction) -> None:
     g.add_argument(
         "--or",
         dest="or_",
+        metavar="OR",
         type=number,
         default=d.Or,
         help=f"object diameter / finger length, in {b['Or'].describe('pr + 2')}",
