@@ -3,7 +3,7 @@ import pytest
 
 from handsynth import ModelOptions
 from handsynth import jacobian as jac
-from handsynth.kinematics import finger_bases, finger_frames, forward_kinematics, solve_fingers
+from handsynth.kinematics import finger_axes, finger_bases, forward_kinematics, solve_fingers
 
 from .conftest import kinematic_poses
 
@@ -34,7 +34,7 @@ def test_finger_determinant_closed_form(skewed):
     sol, Jf = _solve(skewed, p, R)
     a = finger_bases(skewed)
     for i in range(3):
-        e, _ = finger_frames(skewed, sol.q[:, i, 0], i)
+        e, _, _ = finger_axes(skewed, i, sol.q[:, i, 0])
         r = np.einsum("nk,nk->n", sol.c[:, i] - a[i], e)
         expect = r * skewed.l * skewed.d * np.sin(sol.q[:, i, 2])
         assert np.allclose(np.linalg.det(Jf[:, i]), expect)
@@ -43,7 +43,7 @@ def test_finger_determinant_closed_form(skewed):
 def _twist_rows(design, sol, i):
     """Joint twists of finger i as (omega, v_O) with v_O = r x omega for an axis through r."""
     a = finger_bases(design)[i]
-    _, w = finger_frames(design, sol.q[:, i, 0], i)
+    _, _, w = finger_axes(design, i, sol.q[:, i, 0])
     z = np.broadcast_to([0.0, 0.0, 1.0], w.shape)
     points = [np.broadcast_to(a, w.shape), np.broadcast_to(a, w.shape), sol.b[:, i]]
     axes = [z, w, w]

@@ -43,20 +43,27 @@ def test_symmetric_central_pose_closed_form(symmetric, z, Kr, Tr):
     tendon = lam * z + params.k2 * th2
     assert np.allclose(tau_a[0, 1::2], tendon)
     # The test of the model: accepted exactly when the fingers push and the tendons pull.
-    accepted = statics.friction_ok(f, sol.c, p, 0.7)[0] & statics.tendon_ok(tau_a)[0]
+    accepted = statics.friction_ok(f, _inward(sol.c, p), 0.7)[0] & statics.tendon_ok(tau_a)[0]
     assert accepted == ((lam > 0) and (tendon > 0))
+
+
+def _inward(c, p):
+    """Inward unit normals of a sphere centred at p."""
+    n = p[:, None, :] - c
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
 def test_friction_cone_hand_made():
     p = np.zeros((1, 3))
     c = np.array([[[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0]]])  # inward normals -x, -y, +x
     push = np.array([[[-1.0, 0.5, 0], [0.3, -1.0, 0], [1.0, 0, 0.69]]])
-    assert statics.friction_ok(push, c, p, 0.7)[0]
-    assert not statics.friction_ok(push, c, p, 0.6)[0]  # 0.69 > 0.6
-    assert not statics.friction_ok(-push, c, p, 0.7)[0]  # pulling
+    n_in = _inward(c, p)
+    assert statics.friction_ok(push, n_in, 0.7)[0]
+    assert not statics.friction_ok(push, n_in, 0.6)[0]  # 0.69 > 0.6
+    assert not statics.friction_ok(-push, n_in, 0.7)[0]  # pulling
     slip = push.copy()
     slip[0, 0] = [-1.0, 0.71, 0]
-    assert not statics.friction_ok(slip, c, p, 0.7)[0]
+    assert not statics.friction_ok(slip, n_in, 0.7)[0]
 
 
 def test_tendon_sign():
@@ -84,7 +91,7 @@ def test_equilibrium_residual_on_every_accepted_pose(which, request):
     f = statics.fingertip_forces(G, tau)
     # Zero net force and moment on the object, every fingertip pushing, every tendon pulling.
     assert np.allclose(f.sum(axis=1), 0.0, atol=1e-8 * scale.max())
-    assert statics.friction_ok(f, sol.c, p, params.mu).all()
+    assert statics.friction_ok(f, _inward(sol.c, p), params.mu).all()
     assert (tau_a[:, 1::2] > 0).all()
 
 

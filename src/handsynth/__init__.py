@@ -21,6 +21,7 @@ from .design import (
 )
 from .engines import evaluate, workspace
 from .grid import NAMED_GRIDS, PAPER_GRID, PoseGrid, get_grid
+from .hand import AXIS_TYPES, Finger, Hand
 
 __all__ = [
     "HandDesign",
@@ -39,5 +40,8 @@ __all__ = [
     "get_grid",
     "workspace",
     "evaluate",
+    "Hand",
+    "Finger",
+    "AXIS_TYPES",
     "__version__",
 ]

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from .design import HandDesign
-from .kinematics import finger_bases, finger_frames
+from .hand import Hand
+from .kinematics import as_hand, finger_axes
 
 __all__ = [
     "finger_jacobians",
@@ -22,36 +23,41 @@ __all__ = [
 ]
 
 
-def finger_jacobians(design: HandDesign, q: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+def finger_jacobians(
+    hand: Hand | HandDesign, q: np.ndarray, b: np.ndarray, c: np.ndarray, w: np.ndarray | None = None
+) -> np.ndarray:
     """Fingertip-position Jacobians ``J_fi = d c_i / d q_i``.
 
-    Columns are ``z x (c - a)``, ``w x (c - a)``, ``w x (c - b)`` (joint axes ``z``, ``w``,
-    ``w`` through ``a``, ``a``, ``b``). ``det J_fi = r l d sin(theta_i3)``, ``r`` the
-    horizontal reach.
+    Columns are ``k x (c - a)``, ``w x (c - a)``, ``w x (c - b)`` (joint axes ``k``, ``w``,
+    ``w`` through ``a``, ``a``, ``b``; ``k = z`` in the paper's hand). For the vertical axis
+    ``det J_fi = r l d sin(theta_i3)``, ``r`` the horizontal reach.
 
     Parameters
     ----------
+    hand : Hand or HandDesign
     q : (n, 3, 3) array
         Joint angles (pose, finger, joint).
     b : (n, 3, 3) array
         Distal joints (pose, finger, xyz).
     c : (n, 3, 3) array
         Contact points (pose, finger, xyz).
+    w : (n, 3, 3) array, optional
+        Flexion axes (``FingerSolution.w``); computed from ``theta_i1`` when not given.
 
     Returns
     -------
     (n, 3, 3, 3) array
         ``Jf[n, i]`` is the 3x3 Jacobian of finger ``i`` (xyz, joint).
     """
-    a = finger_bases(design)
-    z = np.array([0.0, 0.0, 1.0])
+    h = as_hand(hand)
+    a = h.bases
     Jf = np.empty(q.shape[:2] + (3, 3))
     for i in range(3):
-        _, w = finger_frames(design, q[:, i, 0], i)
+        wi = w[:, i] if w is not None else finger_axes(h, i, q[:, i, 0])[2]
         ca = c[:, i] - a[i]
-        Jf[:, i, :, 0] = np.cross(z, ca)
-        Jf[:, i, :, 1] = np.cross(w, ca)
-        Jf[:, i, :, 2] = np.cross(w, c[:, i] - b[:, i])
+        Jf[:, i, :, 0] = np.cross(h.fingers[i].k, ca)
+        Jf[:, i, :, 1] = np.cross(wi, ca)
+        Jf[:, i, :, 2] = np.cross(wi, c[:, i] - b[:, i])
     return Jf
 
 

@@ -1,18 +1,28 @@
-"""Geometry and inverse kinematics of the three fingers (paper §3, §3.2 conditions 1-3).
+"""Geometry and inverse kinematics of the three fingers (paper §3, §3.2 conditions 1-3),
+for the paper's hand and for general hands (:mod:`handsynth.hand`).
 
 Palm frame: origin at the palm centre, ``z`` along the palm normal. Finger ``i`` has its
-base ``a_i = rp (cos gamma_i, sin gamma_i, 0)`` with ``gamma = (pi, alpha, -alpha)`` and
-touches the object at ``c_i = p + R c~_i`` (eq. 1), ``c~_i = ro (cos eta_i, sin eta_i, 0)``
-with ``eta = (pi, beta, -beta)``.
+base ``a_i`` in the palm plane and touches the object at ``c_i = p + R c~_i`` (eq. 1); the
+object's outward normal there is ``n_i = R n~_i``. In the paper's hand
+``a_i = rp (cos gamma_i, sin gamma_i, 0)`` with ``gamma = (pi, alpha, -alpha)``,
+``c~_i = ro (cos eta_i, sin eta_i, 0)`` with ``eta = (pi, beta, -beta)`` and ``n~_i = c~_i / ro``.
 
-Joint 1 turns the finger plane about the vertical through ``a_i``; its zero faces the palm
-centre, ``u_i = -(cos gamma_i, sin gamma_i, 0)``, so the plane's horizontal direction is
-``e_i = Rz(theta_i1) u_i``. Joints 2 (at ``a_i``) and 3 (at ``b_i``) turn about
-``w_i = z x e_i``; ``theta_i2`` tilts the proximal link from vertical toward ``e_i`` and
-``theta_i3`` flexes the distal link further the same way::
+Joint 1 turns the finger about ``k_i`` through ``a_i`` (``k = z`` in the paper); joints 2 (at
+``a_i``) and 3 (at ``b_i``) turn about ``w_i``, perpendicular to the finger's flexion plane,
+which is spanned by ``e_z = R_k(theta1) z`` and ``e_u = R_k(theta1) u_i``::
 
-    b_i = a_i + l (sin th2 e_i + cos th2 z)
-    c_i = b_i + d (sin(th2 + th3) e_i + cos(th2 + th3) z)
+    b_i = a_i + l (sin th2 e_u + cos th2 e_z)
+    c_i = b_i + d (sin(th2 + th3) e_u + cos(th2 + th3) e_z)
+
+Inverse kinematics, for any tilt ``psi`` of the joint-1 axis (``docs/model.md``): write
+``h = c - a = H k + h_perp``, ``rho = |h_perp|``. Joint 1 must bring ``h`` into the flexion plane,
+which holds ``k`` and the turned direction ``v(theta1) = R_k(theta1) v0`` (``v0 = k x w0``), so
+``h_perp = s rho v`` with ``s = +1`` or ``-1``: two branches, ``v = s h_perp / rho`` and
+``theta1 = atan2(-v . w0, v . v0)``. In the plane ``e_u = sin psi k - cos psi v`` and
+``e_z = cos psi k + sin psi v``, so the target sits at ``r = h . e_u = sin psi H - s cos psi rho``
+and ``dz = h . e_z = cos psi H + s sin psi rho``, and the planar two-link solution
+(``theta3 >= 0``) gives ``theta2``, ``theta3``. For ``psi = 0`` these are the paper's
+(``r = -s rho``, ``dz = H``), to the last bit.
 """
 
 from __future__ import annotations
@@ -22,41 +32,35 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import HandDesign, ModelOptions
+from .hand import Hand, base_angles, contact_offsets, finger_bases
 
 __all__ = [
+    "as_hand",
     "finger_bases",
     "contact_offsets",
+    "base_angles",
     "contact_points",
+    "contact_normals",
     "forward_kinematics",
+    "finger_axes",
     "FingerSolution",
     "solve_fingers",
 ]
 
 
-def finger_bases(design: HandDesign) -> np.ndarray:
-    """Finger base points ``a_i``, ``(3, 3)`` (finger, xyz), palm frame."""
-    g = np.array([np.pi, design.alpha, -design.alpha])
-    return design.rp * np.stack([np.cos(g), np.sin(g), np.zeros(3)], axis=-1)
+def as_hand(hand: Hand | HandDesign) -> Hand:
+    """A :class:`~handsynth.hand.Hand` (the paper's shorthand converted, exactly)."""
+    return hand if isinstance(hand, Hand) else Hand.from_design(hand)
 
 
-def base_angles(design: HandDesign) -> np.ndarray:
-    """Polar angles ``gamma_i`` of the finger bases, ``(3,)``."""
-    return np.array([np.pi, design.alpha, -design.alpha])
-
-
-def contact_offsets(design: HandDesign) -> np.ndarray:
-    """Contact points in the object frame ``c~_i``, ``(3, 3)`` (finger, xyz)."""
-    h = np.array([np.pi, design.beta, -design.beta])
-    return design.ro * np.stack([np.cos(h), np.sin(h), np.zeros(3)], axis=-1)
-
-
-def contact_points(design: HandDesign, p: np.ndarray, R: np.ndarray) -> np.ndarray:
+def contact_points(hand: Hand | HandDesign, p: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Contact points ``c_i = p + R c~_i`` (eq. 1).
 
     Parameters
     ----------
+    hand : Hand or HandDesign
     p : (n, 3) array
-        Object centre, palm frame.
+        Object centre (reference point), palm frame.
     R : (n, 3, 3) array
         Object orientation, palm frame.
 
@@ -65,7 +69,7 @@ def contact_points(design: HandDesign, p: np.ndarray, R: np.ndarray) -> np.ndarr
     (n, 3, 3) array
         Contact point of each finger (pose, finger, xyz), palm frame.
     """
-    ct = contact_offsets(design)
+    ct = as_hand(hand).contact_array
     # Written out (not einsum) so that the summation order is fixed: the fast engine sums
     # the same way, and poses exactly on a reach limit fall on the same side in both.
     Rc = R[:, None, :, 0] * ct[None, :, None, 0] + R[:, None, :, 1] * ct[None, :, None, 1]
@@ -73,8 +77,14 @@ def contact_points(design: HandDesign, p: np.ndarray, R: np.ndarray) -> np.ndarr
     return p[:, None, :] + Rc
 
 
-def finger_frames(design: HandDesign, theta1: np.ndarray, finger: int) -> tuple[np.ndarray, np.ndarray]:
-    """Horizontal direction ``e_i`` and joint 2/3 axis ``w_i = z x e_i`` of one finger.
+def contact_normals(hand: Hand | HandDesign, R: np.ndarray) -> np.ndarray:
+    """Outward unit normals ``n_i = R n~_i`` at the contacts, ``(n, 3, 3)`` (pose, finger, xyz)."""
+    nt = as_hand(hand).normal_array
+    return np.einsum("nxy,iy->nix", R, nt)
+
+
+def finger_axes(hand: Hand | HandDesign, finger: int, theta1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The turned frame of one finger: ``e_u``, ``e_z`` and the flexion axis ``w = e_z x e_u``.
 
     Parameters
     ----------
@@ -83,15 +93,19 @@ def finger_frames(design: HandDesign, theta1: np.ndarray, finger: int) -> tuple[
 
     Returns
     -------
-    e, w : (n, 3) arrays
+    e_u, e_z, w : (n, 3) arrays
     """
-    eps = base_angles(design)[finger] + np.pi + theta1
-    ce, se = np.cos(eps), np.sin(eps)
-    zero = np.zeros_like(ce)
-    return np.stack([ce, se, zero], axis=-1), np.stack([-se, ce, zero], axis=-1)
+    f = as_hand(hand).fingers[finger]
+    k, w0, v0 = f.k, f.w0, f.v0
+    c, s = np.cos(theta1)[:, None], np.sin(theta1)[:, None]
+    v = c * v0 - s * w0  # R_k(theta1) v0
+    w = c * w0 + s * v0  # R_k(theta1) w0
+    e_u = np.sin(f.psi) * k - np.cos(f.psi) * v
+    e_z = np.cos(f.psi) * k + np.sin(f.psi) * v
+    return e_u, e_z, np.broadcast_to(w, e_u.shape)
 
 
-def forward_kinematics(design: HandDesign, finger: int, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def forward_kinematics(hand: Hand | HandDesign, finger: int, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distal joint ``b_i`` and fingertip ``c_i`` of one finger.
 
     Parameters
@@ -103,18 +117,20 @@ def forward_kinematics(design: HandDesign, finger: int, q: np.ndarray) -> tuple[
 
     Returns
     -------
-    b, c : (n, 3) arrays, palm frame.
+    b, c : (n, 3) arrays
+        Palm frame.
     """
-    a = finger_bases(design)[finger]
-    e, _ = finger_frames(design, q[:, 0], finger)
+    h = as_hand(hand)
+    f = h.fingers[finger]
+    a = h.bases[finger]
+    e_u, e_z, _ = finger_axes(h, finger, q[:, 0])
     t2, t23 = q[:, 1], q[:, 1] + q[:, 2]
-    z = np.array([0.0, 0.0, 1.0])
-    b = a + design.l * (np.sin(t2)[:, None] * e + np.cos(t2)[:, None] * z)
-    c = b + design.d * (np.sin(t23)[:, None] * e + np.cos(t23)[:, None] * z)
+    b = a + f.l * (np.sin(t2)[:, None] * e_u + np.cos(t2)[:, None] * e_z)
+    c = b + f.d * (np.sin(t23)[:, None] * e_u + np.cos(t23)[:, None] * e_z)
     return b, c
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FingerSolution:
     """Inverse kinematics of the three fingers for a batch of ``n`` object poses.
 
@@ -127,14 +143,20 @@ class FingerSolution:
     q : (n, 3, 3) array
         Joint angles (pose, finger, joint); NaN where unreachable.
     ok : (n, 3) bool array
-        Finger reaches its contact within the joint limits and the
-        contact-angle limit (§3.2 conditions 1-3).
+        Finger reaches its contact within the joint limits and the contact-angle limit
+        (§3.2 conditions 1-3).
+    w : (n, 3, 3) array
+        Flexion axis of each finger (pose, finger, xyz).
+    normal : (n, 3, 3) array
+        Outward unit normal of the object at each contact.
     """
 
     c: np.ndarray
     b: np.ndarray
     q: np.ndarray
     ok: np.ndarray
+    w: np.ndarray
+    normal: np.ndarray
 
     @property
     def kinematic(self) -> np.ndarray:
@@ -146,15 +168,12 @@ def _within(x: np.ndarray, rng: tuple[float, float]) -> np.ndarray:
     return (x >= rng[0]) & (x <= rng[1])
 
 
-def _planar_ik(
-    design: HandDesign, r: np.ndarray, dz: np.ndarray, D2: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _planar_ik(l: float, d: float, r: np.ndarray, dz: np.ndarray, D2: np.ndarray) -> tuple[np.ndarray, ...]:
     """Two-link inverse kinematics in the finger plane, branch ``theta3 >= 0``.
 
     ``D2 = r^2 + dz^2`` is passed in, computed once from the contact's coordinates.
     Returns ``(theta2, theta3, reachable)``, each ``(n,)``; angles are NaN where unreachable.
     """
-    l, d = design.l, design.d
     reach = (D2 >= (l - d) * (l - d)) & (D2 <= (l + d) * (l + d))
     cos3 = np.clip((D2 - l * l - d * d) / (2.0 * l * d), -1.0, 1.0)
     t3 = np.arccos(cos3)
@@ -165,51 +184,84 @@ def _planar_ik(
     return t2, t3, reach
 
 
-def _branch(
-    design: HandDesign,
-    options: ModelOptions,
-    finger: int,
-    p: np.ndarray,
-    c: np.ndarray,
-    h: np.ndarray,
-    dz: np.ndarray,
-    sign: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Solve one finger on the branch ``e = sign * h / |h|`` (``r = sign |h|``).
+def _frame(hand: Hand, finger: int, c: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``delta = c - a``, ``H = delta . k``, ``h_perp`` and ``rho = |h_perp|`` of one finger, each ``(n, ...)``."""
+    k = hand.fingers[finger].k
+    delta = c - hand.bases[finger]
+    H = delta @ k
+    perp = delta - H[:, None] * k
+    rho = np.hypot(np.hypot(perp[:, 0], perp[:, 1]), perp[:, 2])
+    return delta, H, perp, rho
 
-    Returns ``(q (n, 3), b (n, 3), ok (n,))``.
+
+def _branch_signs(hand: Hand, finger: int, mode: str, frame: tuple[np.ndarray, ...]) -> np.ndarray:
+    """The branch ``s`` (``-1`` or ``+1``) ``mode`` takes at each pose (``any``: its first try).
+
+    From the in-plane reach ``r_s = sin psi H - s cos psi rho`` and ``cos theta1_s = v_s . v0``
+    with ``v_s = s h_perp / rho`` (``v0`` where ``rho = 0``), before any angle is computed.
     """
-    rho = np.hypot(h[:, 0], h[:, 1])
-    gamma = base_angles(design)[finger]
-    u = -np.array([np.cos(gamma), np.sin(gamma)])
-    # Direction of the finger plane: along h (or -h); at rho = 0 any direction works,
-    # take the zero direction u.
+    f = hand.fingers[finger]
+    _, H, perp, rho = frame
+    sp, cp = np.sin(f.psi), np.cos(f.psi)
     safe = rho > 0.0
-    eh = np.where(safe[:, None], sign[:, None] * h / np.where(safe, rho, 1.0)[:, None], u)
-    theta1 = np.arctan2(u[0] * eh[:, 1] - u[1] * eh[:, 0], u[0] * eh[:, 0] + u[1] * eh[:, 1])
-    r = sign * rho
-    D2 = (h[:, 0] * h[:, 0] + h[:, 1] * h[:, 1]) + dz * dz
-    t2, t3, reach = _planar_ik(design, r, dz, D2)
+    cos_minus = np.where(safe, -(perp @ f.v0) / np.where(safe, rho, 1.0), 1.0)
+    cos_plus = np.where(safe, -cos_minus, 1.0)
+    ahead1, ahead2 = sp * H + cp * rho >= 0, sp * H - cp * rho >= 0
+    front1, front2 = cos_minus >= 0, cos_plus >= 0
+    if mode == "front":
+        use2 = np.where(front1 == front2, ~ahead1 & ahead2, front2 & ~front1)
+    else:  # "toward" (and the first try of "any")
+        use2 = np.where(ahead1 == ahead2, ~front1 & front2, ahead2 & ~ahead1)
+    return np.where(use2, 1.0, -1.0)
+
+
+def _branch(hand: Hand, options: ModelOptions, finger: int, c: np.ndarray, nrm: np.ndarray, s: np.ndarray, frame):
+    """Solve one finger on branch ``s`` (``h_perp = s rho v``, see the module docstring).
+
+    Returns ``(q (n, 3), b (n, 3), w (n, 3), ok (n,))``.
+    """
+    f = hand.fingers[finger]
+    a = hand.bases[finger]
+    k, w0, v0 = f.k, f.w0, f.v0
+    delta, H, perp, rho = frame
+    # Direction of the flexion plane; at rho = 0 any turn works: take theta1 = 0 (v = v0).
+    safe = rho > 0.0
+    v = np.where(safe[:, None], s[:, None] * perp / np.where(safe, rho, 1.0)[:, None], v0)
+    theta1 = np.arctan2(-(v @ w0), v @ v0)
+    sp, cp = np.sin(f.psi), np.cos(f.psi)
+    e_u = sp * k - cp * v
+    e_z = cp * k + sp * v
+    r = sp * H - s * cp * rho
+    dz = cp * H + s * sp * rho
+    D2 = (delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1]) + delta[:, 2] * delta[:, 2]
+    t2, t3, reach = _planar_ik(f.l, f.d, r, dz, D2)
     q = np.stack([theta1, t2, t3], axis=-1)
     # The boundary rule (ModelOptions.limit_tol): the ranges widened by the tolerance.
-    lim1, lim2, lim3 = options.effective_limits
+    limits = f.limits if f.limits is not None else options.limits
+    lim1, lim2, lim3 = limits.widened(options.limit_tol)
     ok = reach & _within(theta1, lim1) & _within(t2, lim2) & _within(t3, lim3)
-    a = finger_bases(design)[finger]
-    e = np.concatenate([eh, np.zeros((len(eh), 1))], axis=-1)
-    z = np.array([0.0, 0.0, 1.0])
-    b = a + design.l * (np.sin(t2)[:, None] * e + np.cos(t2)[:, None] * z)
-    # Contact angle (§3.2 condition 3): angle(c - b, c - p) >= contact_angle, on the
-    # cosine with the boundary rule (ModelOptions.contact_tol).
-    cos_angle = np.einsum("ni,ni->n", c - b, c - p) / (design.d * design.ro)
+    b = a + f.l * (np.sin(t2)[:, None] * e_u + np.cos(t2)[:, None] * e_z)
+    # Contact angle (§3.2 condition 3): angle(c - b, n) >= contact_angle, n the outward
+    # normal, on the cosine with the boundary rule (ModelOptions.contact_tol).
+    cos_angle = np.einsum("ni,ni->n", c - b, nrm) / f.d
     ok &= cos_angle <= options.contact_cos_bound
-    return q, b, ok
+    return q, b, np.cross(e_z, e_u), ok
 
 
-def solve_fingers(design: HandDesign, options: ModelOptions, p: np.ndarray, R: np.ndarray) -> FingerSolution:
+def solve_fingers(hand: Hand | HandDesign, options: ModelOptions, p: np.ndarray, R: np.ndarray) -> FingerSolution:
     """Inverse kinematics of all fingers for a batch of object poses.
+
+    Branches (``ModelOptions.theta1_mode``): ``toward`` takes the branch whose in-plane reach
+    ``r`` is not negative, and where both or neither are, the one with ``cos theta1 >= 0``;
+    ``front`` takes the branch with ``cos theta1 >= 0`` (``|theta1| <= 90 deg``; at a tie the one
+    with ``r >= 0``); ``any`` takes ``toward`` and, where that fails, the other. For the
+    paper's vertical axis these are the branches of ``docs/model.md`` (``toward``: the plane
+    turns to face the contact; ``front``: it stays within 90 deg of its zero).
 
     Parameters
     ----------
+    hand : Hand or HandDesign
+    options : ModelOptions
     p : (n, 3) array
         Object centre, palm frame.
     R : (n, 3, 3) array
@@ -219,30 +271,29 @@ def solve_fingers(design: HandDesign, options: ModelOptions, p: np.ndarray, R: n
     -------
     FingerSolution
     """
-    c = contact_points(design, p, R)
-    a = finger_bases(design)
+    h = as_hand(hand)
+    c = contact_points(h, p, R)
+    if h.design is not None:
+        # The paper's sphere: the normal is the contact's offset over the radius, exactly as
+        # the fast engine forms it (c - p = R c~, then divided by ro).
+        nrm = (c - p[:, None, :]) / h.design.ro
+    else:
+        nrm = contact_normals(h, R)
     n = len(p)
     q = np.empty((n, 3, 3))
     b = np.empty((n, 3, 3))
+    w = np.empty((n, 3, 3))
     ok = np.empty((n, 3), dtype=bool)
     for i in range(3):
-        ci = c[:, i]
-        delta = ci - a[i]
-        h, dz = delta[:, :2], delta[:, 2]
-        gamma = base_angles(design)[i]
-        u = -np.array([np.cos(gamma), np.sin(gamma)])
-        ahead = h @ u >= 0.0
-        toward = np.ones(n)
-        if options.theta1_mode == "toward":
-            qi, bi, oki = _branch(design, options, i, p, ci, h, dz, toward)
-        elif options.theta1_mode == "front":
-            qi, bi, oki = _branch(design, options, i, p, ci, h, dz, np.where(ahead, 1.0, -1.0))
-        else:  # "any": toward preferred, the other branch where it fails
-            qi, bi, oki = _branch(design, options, i, p, ci, h, dz, toward)
-            qj, bj, okj = _branch(design, options, i, p, ci, h, dz, -toward)
+        frame = _frame(h, i, c[:, i])
+        s = _branch_signs(h, i, options.theta1_mode, frame)
+        qi, bi, wi, oki = _branch(h, options, i, c[:, i], nrm[:, i], s, frame)
+        if options.theta1_mode == "any":  # the other branch where the first fails
+            qj, bj, wj, okj = _branch(h, options, i, c[:, i], nrm[:, i], -s, frame)
             use_j = ~oki & okj
             qi = np.where(use_j[:, None], qj, qi)
             bi = np.where(use_j[:, None], bj, bi)
+            wi = np.where(use_j[:, None], wj, wi)
             oki = oki | okj
-        q[:, i], b[:, i], ok[:, i] = qi, bi, oki
-    return FingerSolution(c=c, b=b, q=q, ok=ok)
+        q[:, i], b[:, i], w[:, i], ok[:, i] = qi, bi, wi, oki
+    return FingerSolution(c=c, b=b, q=q, ok=ok, w=w, normal=nrm)

@@ -117,29 +117,25 @@ def fingertip_forces(G: np.ndarray, tau: np.ndarray) -> np.ndarray:
     return np.einsum("nikj,nij->nik", G, tau)
 
 
-def friction_ok(f: np.ndarray, c: np.ndarray, p: np.ndarray, mu: float) -> np.ndarray:
+def friction_ok(f: np.ndarray, n_in: np.ndarray, mu: float) -> np.ndarray:
     """Every fingertip force lies in its friction cone about the inward normal (eq. 7).
 
-    ``n_i = (p - c_i) / |p - c_i|``; the force must push (``n_i . f_i > 0``) and
-    ``|f_i - (n_i . f_i) n_i| <= mu n_i . f_i``.
+    The force must push (``n_i . f_i > 0``) and ``|f_i - (n_i . f_i) n_i| <= mu n_i . f_i``.
 
     Parameters
     ----------
     f : (n, 3, 3) array
         Fingertip forces.
-    c : (n, 3, 3) array
-        Contact points.
-    p : (n, 3) array
-        Object centre.
+    n_in : (n, 3, 3) array
+        Inward unit normals at the contacts (the paper's sphere: ``(p - c_i) / ro``).
+    mu : float
 
     Returns
     -------
     (n,) bool array
     """
-    nrm = p[:, None, :] - c
-    nrm /= np.linalg.norm(nrm, axis=-1, keepdims=True)
-    fn = np.einsum("nik,nik->ni", f, nrm)
-    ft = np.linalg.norm(f - fn[..., None] * nrm, axis=-1)
+    fn = np.einsum("nik,nik->ni", f, n_in)
+    ft = np.linalg.norm(f - fn[..., None] * n_in, axis=-1)
     return ((fn > 0.0) & (ft <= mu * fn)).all(axis=1)
 
 

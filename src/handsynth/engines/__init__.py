@@ -10,6 +10,7 @@ from collections.abc import Callable, Sequence
 
 from ..design import SYMMETRIC_HAND, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
 from ..grid import PAPER_GRID, PoseGrid
+from ..hand import Hand
 from .result import Kinematics, WorkspaceResult
 
 __all__ = ["ENGINES", "evaluate", "workspace", "Kinematics", "WorkspaceResult"]
@@ -44,6 +45,15 @@ def evaluate(
         from .numpy_engine import evaluate as run
     elif engine == "fast":
         from .fast_engine import evaluate as run
+
+        if isinstance(design, Hand):
+            try:
+                design = design.to_design()
+            except ParameterError:
+                raise ParameterError(
+                    "the fast engine evaluates the paper's hand family only (so far): use engine='numpy' "
+                    "for a general Hand"
+                ) from None
     else:
         raise ParameterError(f"engine = {engine!r} is not one of: {', '.join(ENGINES)}")
     return run(design, params_list, grid, options, detail=detail, progress=progress)
@@ -55,8 +65,8 @@ def _check_inputs(design, params_list, grid, options, engine, detail) -> list[Ma
     def wrong(name: str, value: object, want: str) -> ParameterError:
         return ParameterError(f"{name} = {value!r:.80} is not {want} (got {type(value).__name__})")
 
-    if not isinstance(design, HandDesign):
-        raise wrong("design", design, "a HandDesign")
+    if not isinstance(design, HandDesign | Hand):
+        raise wrong("design", design, "a HandDesign or a Hand")
     if isinstance(params_list, ManipulationParams):
         raise ParameterError("params_list is one ManipulationParams: give a list, [params], or call workspace()")
     if isinstance(params_list, str | bytes | dict) or not isinstance(params_list, Sequence | tuple | list):
@@ -93,8 +103,9 @@ def workspace(
 
     Parameters
     ----------
-    design : HandDesign
-        Default the symmetric hand of §5.4.
+    design : HandDesign or Hand
+        Default the symmetric hand of §5.4. A general :class:`~handsynth.hand.Hand` needs
+        ``engine="numpy"`` (the fast engine covers the paper's family so far).
     params : ManipulationParams
         Default ``Kr = 7, Tr = 0.9``.
     grid : PoseGrid

@@ -17,7 +17,7 @@ from .. import jacobian as jac
 from .. import statics
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
-from ..kinematics import solve_fingers
+from ..kinematics import as_hand, solve_fingers
 from .result import Kinematics, WorkspaceResult, make_results
 
 __all__ = ["evaluate", "DEFAULT_CHUNK"]
@@ -57,6 +57,7 @@ def evaluate(
     list of WorkspaceResult, one per ``params_list`` entry.
     """
     t0 = time.perf_counter()
+    hand = as_hand(design)  # the paper's hand is one general hand (exactly: hand.py)
     n_par = len(params_list)
     idx_parts, q_parts, fa_parts, kappa_parts = [], [], [], []
     ua_parts: list[list[np.ndarray]] = [[] for _ in range(n_par)]
@@ -67,10 +68,10 @@ def evaluate(
     for start in range(0, total, chunk):
         stop = min(start + chunk, total)
         p, R = grid.poses(start, stop)
-        sol = solve_fingers(design, options, p, R)
+        sol = solve_fingers(hand, options, p, R)
         kin = np.flatnonzero(sol.kinematic)
-        p, c, b, q = p[kin], sol.c[kin], sol.b[kin], sol.q[kin]
-        Jf = jac.finger_jacobians(design, q, b, c)
+        p, c, b, q, n_out = p[kin], sol.c[kin], sol.b[kin], sol.q[kin], sol.normal[kin]
+        Jf = jac.finger_jacobians(hand, q, b, c, sol.w[kin])
         fully = (np.abs(np.linalg.det(Jf)) >= options.finger_tol).all(axis=1)
         fa = np.flatnonzero(fully)
         G = jac.finger_wrenches(Jf[fa])
@@ -83,7 +84,7 @@ def evaluate(
             q_parts.append(q)
             kappa_parts.append(kappa)
         for k, prm in enumerate(params_list):
-            ua, tau, det = _under_actuated(design, prm, options, JT, G, q[fa], c[fa], p[fa])
+            ua, tau, det = _under_actuated(prm, options, JT, G, q[fa], -n_out[fa])
             ua_full = np.zeros(len(kin), dtype=bool)
             ua_full[fa] = ua
             tau_full = np.full((len(kin), 6), np.nan)
@@ -113,14 +114,12 @@ def evaluate(
 
 
 def _under_actuated(
-    design: HandDesign,
     params: ManipulationParams,
     options: ModelOptions,
     JT: np.ndarray,
     G: np.ndarray,
     q: np.ndarray,
-    c: np.ndarray,
-    p: np.ndarray,
+    n_in: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Under-actuated test of fully actuated poses (§3.2 conditions a-c).
 
@@ -141,5 +140,5 @@ def _under_actuated(
         s = np.flatnonzero(solved)
         tau = statics.joint_torques(tau_a[s], q[s], unit, options)
         f = statics.fingertip_forces(G[s], tau)
-        ok[s] = statics.friction_ok(f, c[s], p[s], params.mu) & statics.tendon_ok(tau_a[s])
+        ok[s] = statics.friction_ok(f, n_in[s], params.mu) & statics.tendon_ok(tau_a[s])
     return ok, params.k2 * tau_a, det

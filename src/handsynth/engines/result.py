@@ -90,8 +90,13 @@ class WorkspaceResult:
 
     def __repr__(self) -> str:
         d, m = self.design, self.params
+        hand = (
+            f"Pr={d.Pr:g}, l={d.l:g}, Or={d.Or:g}, alpha={d.alpha:.4g}, beta={d.beta:.4g}"
+            if isinstance(d, HandDesign)
+            else f"hand={getattr(d, 'name', '?')!r}"
+        )
         return (
-            f"WorkspaceResult(Pr={d.Pr:g}, l={d.l:g}, Or={d.Or:g}, alpha={d.alpha:.4g}, beta={d.beta:.4g}, "
+            f"WorkspaceResult({hand}, "
             f"Kr={m.Kr:g}, Tr={m.Tr:g}, grid={self.grid.name!r}, engine={self.engine!r}, "
             f"kinematic={self.kinematic}, fully_actuated={self.fully_actuated}, under_actuated={self.under_actuated})"
         )

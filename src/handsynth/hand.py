@@ -1,0 +1,256 @@
+"""The general hand: every finger its own base, links, joint-1 axis and limits; every
+contact its own point and normal (issue 9, first part: the description and its kinematics).
+
+``HandDesign(Pr, l, Or, alpha, beta)`` is the paper's shorthand; :meth:`Hand.from_design`
+turns it into a :class:`Hand` without loss and :meth:`Hand.to_design` back.
+
+Lengths are in units of the **reference finger length**, the unit of the pose grid: the
+paper's shorthand gives every finger ``l + d = 1``, so there the reference is the finger
+length; a general hand may give each finger its own ``l`` and ``d`` (a longer thumb has
+``l + d > 1``).
+
+Finger ``i`` (palm frame, ``z`` the palm normal): base ``a_i = radius (cos gamma, sin gamma, 0)``;
+``u_i = -(cos gamma, sin gamma, 0)`` the horizontal direction toward the palm centre. At zero
+the finger points up (``z``) and flexes about ``w0 = z x u_i``. Joint 1 turns about
+``k = cos psi z + sin psi u_i`` through the base, ``psi`` in ``[0, pi/2]``, so the flexion axes
+``w = R_k(theta1) w0`` stay perpendicular to it: ``psi = 0`` is the paper's vertical axis
+(``vertical``), ``psi = pi/2`` the anthropomorphic abduction/adduction axis in the palm plane
+(``abduction``). ``theta2 > 0`` tilts the proximal link from ``e_z = R_k(theta1) z`` toward
+``e_u = R_k(theta1) u_i``; ``theta3 > 0`` flexes the distal link further the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import HandDesign, JointLimits, ParameterError, _check, _real
+
+__all__ = ["AXIS_TYPES", "Finger", "Hand", "finger_bases", "contact_offsets", "base_angles"]
+
+AXIS_TYPES: dict[str, float] = {"vertical": 0.0, "abduction": math.pi / 2}
+"""Named joint-1 axes: the tilt ``psi`` of the axis from the palm normal toward the palm centre."""
+
+
+def base_angles(design: HandDesign) -> np.ndarray:
+    """Polar angles ``gamma_i`` of the paper hand's finger bases, ``(3,)``."""
+    return np.array([np.pi, design.alpha, -design.alpha])
+
+
+def finger_bases(design: HandDesign) -> np.ndarray:
+    """The paper hand's finger bases ``a_i``, ``(3, 3)`` (finger, xyz), palm frame."""
+    g = base_angles(design)
+    return design.rp * np.stack([np.cos(g), np.sin(g), np.zeros(3)], axis=-1)
+
+
+def contact_offsets(design: HandDesign) -> np.ndarray:
+    """The paper hand's contact points in the object frame ``c~_i``, ``(3, 3)`` (finger, xyz)."""
+    h = np.array([np.pi, design.beta, -design.beta])
+    return design.ro * np.stack([np.cos(h), np.sin(h), np.zeros(3)], axis=-1)
+
+
+def _vector(name: str, value: object) -> tuple[float, float, float]:
+    if isinstance(value, str | bytes | dict) or not hasattr(value, "__len__") or len(value) != 3:
+        raise ParameterError(f"{name} = {value!r:.60} must be three numbers (x, y, z)")
+    out = tuple(_real(name, v) for v in value)
+    if not all(math.isfinite(v) for v in out):
+        raise ParameterError(f"{name} = {out!r} must be finite")
+    return out  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Finger:
+    """One finger of a general hand (see the module docstring for the frames).
+
+    Parameters
+    ----------
+    gamma : float
+        Polar angle of the base on the palm, rad, in [-2 pi, 2 pi].
+    radius : float
+        Distance of the base from the palm centre, reference finger lengths, in [0, 50]
+        (a different radius per finger makes a non-circular palm).
+    l, d : float
+        Proximal and distal link lengths, reference finger lengths, each in [0.01, 10].
+    psi : float or {"vertical", "abduction"}
+        Tilt of the joint-1 axis from the palm normal toward the palm centre, in [0, pi/2].
+    limits : JointLimits or None
+        This finger's joint ranges; None takes ``ModelOptions.limits``.
+    """
+
+    gamma: float
+    radius: float
+    l: float  # noqa: E741 - the paper's name
+    d: float
+    psi: float = 0.0
+    limits: JointLimits | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        psi = self.psi
+        if isinstance(psi, str):
+            if psi not in AXIS_TYPES:
+                raise ParameterError(f"psi = {psi!r} is not a number or one of: {', '.join(AXIS_TYPES)}")
+            psi = AXIS_TYPES[psi]
+        set_(self, "psi", _check("psi", psi, 0.0, math.pi / 2, lo_open=False, hi_open=False))
+        set_(self, "gamma", _check("gamma", self.gamma, -2 * math.pi, 2 * math.pi, lo_open=False, hi_open=False))
+        set_(self, "radius", _check("radius", self.radius, 0.0, 50.0, lo_open=False, hi_open=False))
+        set_(self, "l", _check("l", self.l, 0.01, 10.0, lo_open=False, hi_open=False))
+        set_(self, "d", _check("d", self.d, 0.01, 10.0, lo_open=False, hi_open=False))
+        if self.limits is not None and not isinstance(self.limits, JointLimits):
+            raise ParameterError(f"limits = {self.limits!r:.60} is not a JointLimits or None")
+
+    @property
+    def u(self) -> np.ndarray:
+        """Horizontal unit vector from the base toward the palm centre, ``(3,)``."""
+        return -np.array([math.cos(self.gamma), math.sin(self.gamma), 0.0])
+
+    @property
+    def k(self) -> np.ndarray:
+        """Joint-1 axis ``cos psi z + sin psi u``, ``(3,)``."""
+        return math.cos(self.psi) * np.array([0.0, 0.0, 1.0]) + math.sin(self.psi) * self.u
+
+    @property
+    def w0(self) -> np.ndarray:
+        """Flexion axis at ``theta1 = 0``: ``z x u``, ``(3,)``."""
+        u = self.u
+        return np.array([-u[1], u[0], 0.0])
+
+    @property
+    def v0(self) -> np.ndarray:
+        """``k x w0 = sin psi z - cos psi u``: with ``w0`` and ``k`` an orthonormal frame, ``(3,)``."""
+        return math.sin(self.psi) * np.array([0.0, 0.0, 1.0]) - math.cos(self.psi) * self.u
+
+
+@dataclass(frozen=True, eq=False)
+class Hand:
+    """A general three-fingered hand and the contacts on its object.
+
+    Parameters
+    ----------
+    fingers : sequence of three Finger
+    contacts : (3, 3) array-like
+        Contact point of each finger in the object frame (origin at the object's reference
+        point, the ``p`` of a pose), reference finger lengths.
+    normals : (3, 3) array-like or None
+        Outward unit normal of the object surface at each contact, object frame; None (the
+        paper's sphere): through the object's centre, ``contacts / |contacts|``. Normalized.
+    name : str
+    """
+
+    fingers: tuple[Finger, Finger, Finger]
+    contacts: tuple[tuple[float, float, float], ...]
+    normals: tuple[tuple[float, float, float], ...] | None = None
+    name: str = "custom"
+    design: HandDesign | None = None
+    """The paper's shorthand this hand was made from (:meth:`from_design`), if any."""
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        fingers = tuple(self.fingers) if isinstance(self.fingers, list | tuple) else None
+        if fingers is None or len(fingers) != 3 or not all(isinstance(f, Finger) for f in fingers):
+            raise ParameterError(f"fingers = {self.fingers!r:.80} must be three Finger")
+        set_(self, "fingers", fingers)
+        if isinstance(self.contacts, str | bytes | dict) or len(self.contacts) != 3:
+            raise ParameterError(f"contacts = {self.contacts!r:.80} must be three points")
+        contacts = tuple(_vector(f"contacts[{i}]", c) for i, c in enumerate(self.contacts))
+        set_(self, "contacts", contacts)
+        raw = self.normals
+        if raw is None:
+            raw = contacts
+        if isinstance(raw, str | bytes | dict) or len(raw) != 3:
+            raise ParameterError(f"normals = {raw!r:.80} must be three vectors")
+        normals = []
+        for i, n in enumerate(raw):
+            v = np.array(_vector(f"normals[{i}]", n))
+            length = float(np.linalg.norm(v))
+            if not length > 1e-12:
+                raise ParameterError(
+                    f"normals[{i}] = {tuple(float(x) for x in v)!r} has zero length (a contact at the object's centre?)"
+                )
+            normals.append(tuple(float(x) for x in v / length))
+        set_(self, "normals", tuple(normals))
+        if not isinstance(self.name, str):
+            raise ParameterError(f"name = {self.name!r} is not a string")
+        if self.design is not None and not isinstance(self.design, HandDesign):
+            raise ParameterError(f"design = {self.design!r:.60} is not a HandDesign or None")
+
+    # -- the paper's shorthand -------------------------------------------------------
+    @classmethod
+    def from_design(cls, design: HandDesign) -> Hand:
+        """The paper's hand as a general one, exactly: the same bases, contacts and normals."""
+        g = base_angles(design)
+        fingers = tuple(Finger(gamma=float(g[i]), radius=design.rp, l=design.l, d=design.d) for i in range(3))
+        ct = contact_offsets(design)
+        eta = np.array([np.pi, design.beta, -design.beta])
+        normals = np.stack([np.cos(eta), np.sin(eta), np.zeros(3)], axis=-1)
+        return cls(fingers=fingers, contacts=tuple(map(tuple, ct)), normals=tuple(map(tuple, normals)),
+                   name="paper", design=design)  # fmt: skip
+
+    def to_design(self, tol: float = 1e-12) -> HandDesign:
+        """The paper's shorthand of this hand (the one it was made from, if any).
+
+        Raises :class:`ParameterError` unless the hand is of the paper's family to ``tol``:
+        three equal vertical-axis fingers on one circle at ``(pi, alpha, -alpha)`` with the
+        default limits, contacts on the equator at ``(pi, beta, -beta)``, normals through
+        the centre.
+        """
+        if self.design is not None:
+            return self.design
+        f = self.fingers
+        design = None
+        try:
+            beta = math.atan2(self.contacts[1][1], self.contacts[1][0])
+            Or = 2 * float(np.linalg.norm(self.contacts[0]))
+            design = HandDesign(Pr=2 * f[0].radius, l=f[0].l, Or=Or, alpha=float(f[1].gamma), beta=beta)
+        except ParameterError:
+            pass
+        if design is None or not self.close_to(Hand.from_design(design), tol):
+            raise ParameterError(
+                "this hand is not of the paper's family (three equal vertical-axis fingers on one "
+                "circle at (pi, alpha, -alpha), contacts on the equator at (pi, beta, -beta))"
+            )
+        return design
+
+    def close_to(self, other: Hand, tol: float = 1e-12) -> bool:
+        """Same geometry to ``tol`` (fingers, contacts, normals)."""
+        for a, b in zip(self.fingers, other.fingers, strict=True):
+            if a.limits != b.limits:
+                return False
+            if not np.allclose([a.gamma, a.radius, a.l, a.d, a.psi], [b.gamma, b.radius, b.l, b.d, b.psi], atol=tol):
+                return False
+        return bool(np.allclose(self.contact_array, other.contact_array, atol=tol)
+                    and np.allclose(self.normal_array, other.normal_array, atol=tol))  # fmt: skip
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Hand):
+            return NotImplemented
+        return (self.fingers, self.contacts, self.normals) == (other.fingers, other.contacts, other.normals)
+
+    def __hash__(self) -> int:
+        return hash((self.fingers, self.contacts, self.normals))
+
+    # -- arrays the kinematics use ------------------------------------------------------
+    @property
+    def bases(self) -> np.ndarray:
+        """Finger bases ``a_i``, ``(3, 3)`` (finger, xyz), palm frame.
+
+        Computed as :func:`finger_bases` computes the paper's, so that the paper hand's
+        bases are the same to the last bit whichever description they come from.
+        """
+        g = np.array([f.gamma for f in self.fingers])
+        r = np.array([f.radius for f in self.fingers])
+        if np.all(r == r[0]):
+            return r[0] * np.stack([np.cos(g), np.sin(g), np.zeros(3)], axis=-1)
+        return r[:, None] * np.stack([np.cos(g), np.sin(g), np.zeros(3)], axis=-1)
+
+    @property
+    def contact_array(self) -> np.ndarray:
+        """Contact points ``c~_i`` in the object frame, ``(3, 3)``."""
+        return np.array(self.contacts)
+
+    @property
+    def normal_array(self) -> np.ndarray:
+        """Outward unit normals ``n~_i`` in the object frame, ``(3, 3)``."""
+        return np.array(self.normals)

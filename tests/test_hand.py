@@ -1,0 +1,242 @@
+"""General hands (issue 9, first part): the description, the paper's hand as a special case,
+inverse kinematics for any joint-1 axis, Jacobians, mirror symmetry, statics on tilted normals."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from handsynth import (
+    HandDesign,
+    ManipulationParams,
+    ModelOptions,
+    ParameterError,
+    evaluate,
+    get_grid,
+    statics,
+    workspace,
+)
+from handsynth import jacobian as jac
+from handsynth.hand import AXIS_TYPES, Finger, Hand
+from handsynth.kinematics import contact_offsets, finger_bases, forward_kinematics, solve_fingers
+from handsynth.paper import paper_cases
+
+
+def _general(psi=(0.0, 0.0, 0.0), tilt=0.0) -> Hand:
+    """A hand unlike the paper's: a longer thumb, a non-circular palm, off-equator contacts,
+    normals tilted by ``tilt`` from the radial direction."""
+    fingers = (
+        Finger(gamma=math.pi, radius=0.7, l=0.55, d=0.6, psi=psi[0]),  # thumb: longer
+        Finger(gamma=1.1, radius=0.6, l=0.5, d=0.5, psi=psi[1]),
+        Finger(gamma=-1.0, radius=0.65, l=0.45, d=0.5, psi=psi[2]),
+    )
+    ro = 0.22
+    eta = (math.pi, 1.0, -1.1)
+    elev = (0.15, -0.1, 0.05)  # off the equator
+    contacts = [ro * np.array([math.cos(e) * math.cos(z), math.sin(e) * math.cos(z), math.sin(z)])
+                for e, z in zip(eta, elev, strict=True)]  # fmt: skip
+    normals = []
+    for c in contacts:
+        n = c / np.linalg.norm(c)
+        side = np.cross(n, [0.0, 0.0, 1.0])
+        normals.append(math.cos(tilt) * n + math.sin(tilt) * side / np.linalg.norm(side))
+    return Hand(fingers=fingers, contacts=contacts, normals=normals, name="general")
+
+
+GENERAL = {
+    "vertical": _general(),
+    "abduction-thumb": _general(psi=("abduction", 0.0, 0.0)),
+    "abduction-all": _general(psi=("abduction", "abduction", "abduction")),
+    "psi-0.6": _general(psi=(0.6, 0.3, 1.2)),
+    "tilted-normals": _general(psi=(0.0, 0.4, 0.0), tilt=0.25),
+}
+
+
+@pytest.mark.parametrize("case", paper_cases(), ids=lambda c: c.label)
+def test_the_paper_hand_converts_without_loss(case):
+    d = case.design
+    h = Hand.from_design(d)
+    assert h.to_design() == d
+    assert np.array_equal(h.bases, finger_bases(d))  # to the last bit
+    assert np.array_equal(h.contact_array, contact_offsets(d))
+    assert all(f.psi == 0.0 and f.l + f.d == 1.0 for f in h.fingers)
+    # rebuilt without the record of its shorthand, it is still recognized (to 1e-12)
+    bare = Hand(fingers=h.fingers, contacts=h.contacts, normals=h.normals)
+    again = bare.to_design()
+    assert np.allclose([again.Pr, again.l, again.Or, again.alpha, again.beta], [d.Pr, d.l, d.Or, d.alpha, d.beta])
+
+
+def test_a_general_hand_is_not_the_paper_family():
+    with pytest.raises(ParameterError, match="not of the paper's family"):
+        GENERAL["vertical"].to_design()
+    with pytest.raises(ParameterError, match="fast engine evaluates the paper's hand family only"):
+        workspace(GENERAL["vertical"], grid=get_grid("tiny"), engine="fast")
+
+
+@pytest.mark.parametrize(
+    ("make", "needle"),
+    [
+        (lambda: Finger(gamma=0.0, radius=-0.1, l=0.5, d=0.5), "radius = -0.1 is outside"),
+        (lambda: Finger(gamma=0.0, radius=0.5, l=0.0, d=0.5), "l = 0 is outside the allowed range [0.01, 10]"),
+        (lambda: Finger(gamma=0.0, radius=0.5, l=0.5, d=0.5, psi=2.0), "psi = 2 is outside the allowed range"),
+        (lambda: Finger(gamma=0.0, radius=0.5, l=0.5, d=0.5, psi="sideways"), "one of: vertical, abduction"),
+        (lambda: Finger(gamma=0.0, radius=0.5, l=0.5, d=0.5, limits=(0, 1)), "is not a JointLimits"),
+        (lambda: Hand(fingers=GENERAL["vertical"].fingers[:2], contacts=[[0, 0, 1]] * 3), "must be three Finger"),
+        (lambda: Hand(fingers=GENERAL["vertical"].fingers, contacts=[[0.1, 0, 0]] * 3, normals=[[0, 0, 0]] * 3),
+         "normals[0] = (0.0, 0.0, 0.0) has zero length"),
+        (lambda: Hand(fingers=GENERAL["vertical"].fingers, contacts=[[0.1, 0]] * 3), "must be three numbers"),
+        (lambda: Hand(fingers=GENERAL["vertical"].fingers, contacts=[[0.1, 0, float("nan")]] * 3), "must be finite"),
+    ],
+)  # fmt: skip
+def test_bad_hands_name_the_field(make, needle):
+    with pytest.raises(ParameterError) as err:
+        make()
+    assert needle in str(err.value)
+
+
+def test_axis_frames_by_hand():
+    """The frames of the module docstring, for the two named axes, built by hand."""
+    f = Finger(gamma=math.pi, radius=0.75, l=0.5, d=0.5)  # base at -x, facing +x
+    assert np.allclose(f.u, [1, 0, 0]) and np.allclose(f.k, [0, 0, 1]) and np.allclose(f.w0, [0, 1, 0])
+    g = Finger(gamma=math.pi, radius=0.75, l=0.5, d=0.5, psi="abduction")
+    assert g.psi == AXIS_TYPES["abduction"] and np.allclose(g.k, [1, 0, 0]) and np.allclose(g.v0, [0, 0, 1])
+    # the abduction axis sways the finger sideways: theta1 = 90 deg lays the upright finger
+    # along -y (R_x(90 deg) z = -y)
+    b, c = forward_kinematics(Hand(fingers=(g, g, g), contacts=[[0.1, 0, 0]] * 3), 0, np.array([[math.pi / 2, 0, 0]]))
+    assert np.allclose(c[0], [-0.75, -1.0, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(GENERAL))
+@pytest.mark.parametrize("mode", ["toward", "front", "any"])
+def test_ik_round_trip_every_axis(name, mode):
+    """Forward kinematics of the solved angles hits the contact to 1e-12 on every finger
+    that reaches, and the flexion axis is perpendicular to the joint-1 axis and to c - a."""
+    hand = GENERAL[name]
+    grid = get_grid("coarse")
+    p, R = grid.poses(0, grid.n_poses)
+    opts = ModelOptions(theta1_mode=mode, limits=hs_free())
+    sol = solve_fingers(hand, opts, p, R)
+    reached = 0
+    for i in range(3):
+        q = sol.q[:, i]
+        ok = np.isfinite(q).all(axis=1)
+        reached += ok.sum()
+        b, c = forward_kinematics(hand, i, q[ok])
+        assert np.allclose(c, sol.c[ok, i], atol=1e-12)
+        assert np.allclose(b, sol.b[ok, i], atol=1e-12)
+        w = sol.w[ok, i]
+        assert np.allclose(w @ hand.fingers[i].k, 0.0, atol=1e-12)
+        assert np.allclose(np.einsum("nk,nk->n", w, sol.c[ok, i] - hand.bases[i]), 0.0, atol=1e-12)
+        assert (q[ok, 2] >= 0).all()
+    assert reached > 1000
+
+
+def hs_free():
+    from handsynth import JointLimits
+
+    return JointLimits(theta2=(-math.pi, math.pi), theta3=(0.0, math.pi))
+
+
+@pytest.mark.parametrize("name", ["abduction-thumb", "psi-0.6"])
+def test_general_jacobians_against_finite_differences(name):
+    hand = GENERAL[name]
+    grid = get_grid("coarse")
+    p, R = grid.poses(0, grid.n_poses)
+    sol = solve_fingers(hand, ModelOptions(), p, R)
+    kin = np.flatnonzero(sol.kinematic)[:80]
+    assert len(kin) > 20
+    q, b, c = sol.q[kin], sol.b[kin], sol.c[kin]
+    Jf = jac.finger_jacobians(hand, q, b, c, sol.w[kin])
+    assert np.allclose(Jf, jac.finger_jacobians(hand, q, b, c))  # w from theta1 alike
+    H = 1e-6
+    for i in range(3):
+        for j in range(3):
+            dq = np.zeros(3)
+            dq[j] = H
+            _, cp = forward_kinematics(hand, i, q[:, i] + dq)
+            _, cm = forward_kinematics(hand, i, q[:, i] - dq)
+            assert np.allclose((cp - cm) / (2 * H), Jf[:, i, :, j], atol=1e-7)
+
+
+def test_abduction_front_keeps_the_finger_upright():
+    hand = GENERAL["abduction-all"]
+    grid = get_grid("coarse")
+    p, R = grid.poses(0, grid.n_poses)
+    sol = solve_fingers(hand, ModelOptions(theta1_mode="front"), p, R)
+    q1 = sol.q[sol.kinematic][:, :, 0]
+    assert len(q1) > 50 and (np.abs(q1) <= math.pi / 2 + 1e-12).all()
+
+
+def _mirror(hand: Hand) -> Hand:
+    """The hand mirrored in y -> -y, fingers 2 and 3 swapped."""
+    M = np.array([1.0, -1.0, 1.0])
+    f = hand.fingers
+    fingers = tuple(Finger(gamma=-g.gamma, radius=g.radius, l=g.l, d=g.d, psi=g.psi) for g in (f[0], f[2], f[1]))
+    order = (0, 2, 1)
+    return Hand(fingers=fingers, contacts=[hand.contact_array[i] * M for i in order],
+                normals=[hand.normal_array[i] * M for i in order])  # fmt: skip
+
+
+def _mirror_map(grid):
+    M = np.diag([1.0, -1.0, 1.0])
+    key = {tuple(np.round(x, 9)): k for k, x in enumerate(grid.positions)}
+    pos_m = np.array([key[tuple(np.round(M @ x, 9))] for x in grid.positions])
+    keyR = {tuple(np.round(r, 9).ravel()): k for k, r in enumerate(grid.rotations)}
+    rot_m = np.array([keyR[tuple(np.round(M @ r @ M, 9).ravel())] for r in grid.rotations])
+    n_o = grid.n_orientations
+    k = np.arange(grid.n_poses)
+    return pos_m[k // n_o] * n_o + rot_m[k % n_o]
+
+
+@pytest.mark.parametrize("name", ["vertical", "abduction-thumb", "tilted-normals"])
+def test_mirrored_general_hand_gives_mirrored_workspaces(name):
+    grid = get_grid("coarse")
+    hand = GENERAL[name]
+    a = workspace(hand, ManipulationParams(Kr=7, Tr=0.9), grid, engine="numpy", detail=False)
+    b = workspace(_mirror(hand), ManipulationParams(Kr=7, Tr=0.9), grid, engine="numpy", detail=False)
+    mirror = _mirror_map(grid)
+    for kind in ("kinematic", "fully_actuated", "under_actuated"):
+        m = a.mask(kind)
+        assert np.array_equal(b.mask(kind)[mirror], m), kind
+    assert a.under_actuated > 0
+
+
+def test_the_paper_hand_built_by_hand_gives_the_shorthand_masks():
+    """A Hand with the paper's geometry but no record of its shorthand takes the general
+    normals R n~ instead of (c - p) / ro: the same poses, on the reference engine and
+    against the fast engine."""
+    grid = get_grid("coarse")
+    for d in (HandDesign(Pr=1.5, l=0.5, Or=0.5), HandDesign(Pr=1.25, l=0.45, Or=0.4, alpha=1.2, beta=0.9)):
+        h = Hand.from_design(d)
+        bare = Hand(fingers=h.fingers, contacts=h.contacts, normals=h.normals)
+        for opts in (ModelOptions(), ModelOptions(theta1_mode="any")):
+            ref = evaluate(bare, [ManipulationParams()], grid, opts, engine="numpy", detail=False)[0]
+            fast = evaluate(d, [ManipulationParams()], grid, opts, engine="fast", detail=False)[0]
+            for kind in ("kinematic", "fully_actuated", "under_actuated"):
+                assert np.array_equal(ref.mask(kind), fast.mask(kind)), kind
+
+
+@pytest.mark.parametrize("name", ["tilted-normals", "abduction-all"])
+def test_equilibrium_and_cones_on_every_accepted_pose_of_a_general_hand(name):
+    hand = GENERAL[name]
+    params = ManipulationParams(Kr=7.0, Tr=0.9)
+    grid = get_grid("coarse")
+    res = workspace(hand, params, grid, engine="numpy")
+    assert res.under_actuated > 10
+    idx = res.pose_indices("under_actuated")
+    p, R = grid.positions[idx // grid.n_orientations], grid.rotations[idx % grid.n_orientations]
+    sol = solve_fingers(hand, ModelOptions(), p, R)
+    Jf = jac.finger_jacobians(hand, sol.q, sol.b, sol.c, sol.w)
+    G = jac.finger_wrenches(Jf)
+    tau = statics.joint_torques(res.tau_a[res.under], sol.q, params, ModelOptions())
+    f = statics.fingertip_forces(G, tau)
+    # the object in equilibrium: no net force, no net moment (about the palm origin)
+    assert np.allclose(f.sum(axis=1), 0.0, atol=1e-9)
+    assert np.allclose(np.cross(sol.c, f).sum(axis=1), 0.0, atol=1e-9)
+    # each force inside its cone about the hand's own (tilted) inward normal
+    n_in = -np.einsum("nxy,iy->nix", R, hand.normal_array)
+    fn = np.einsum("nik,nik->ni", f, n_in)
+    ft = np.linalg.norm(f - fn[..., None] * n_in, axis=-1)
+    assert (fn > 0).all() and (ft <= params.mu * fn + 1e-12).all()
