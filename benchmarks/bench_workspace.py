@@ -33,7 +33,7 @@ import numpy as np
 import handsynth as hs
 from handsynth.engines import fast_engine as fe
 from handsynth.engines import fast_kernels as fk
-from handsynth.kinematics import contact_points
+from handsynth.kinematics import contact_normals, contact_points
 from handsynth.paper import paper_cases
 
 PEAK_SNIPPET = """
@@ -119,7 +119,10 @@ def flops_per_second() -> float:
 
 
 def agreement(
-    designs: list[hs.HandDesign], params: hs.ManipulationParams, options: hs.ModelOptions | None = None, label: str = ""
+    designs: list[hs.HandDesign | hs.Hand],
+    params: hs.ManipulationParams,
+    options: hs.ModelOptions | None = None,
+    label: str = "",
 ) -> list[str]:
     """Assert the engines' masks agree pose by pose on the paper grid; returns one line a design."""
     lines = []
@@ -128,11 +131,40 @@ def agreement(
         r = hs.workspace(d, params, options=options, engine="numpy", detail=False)
         for kind in ("kinematic", "fully_actuated", "under_actuated"):
             assert np.array_equal(f.mask(kind), r.mask(kind)), f"engines disagree on {d} {label} ({kind})"
-        lines.append(
-            f"  Pr {d.Pr:<5g} l {d.l:<5g} Or {d.Or:<4g} alpha {d.alpha:.3f} beta {d.beta:.3f}{label}: "
-            f"{f.counts()} identical"
-        )
+        what = f"Pr {d.Pr:<5g} l {d.l:<5g} Or {d.Or:<4g} alpha {d.alpha:.3f} beta {d.beta:.3f}" if isinstance(
+            d, hs.HandDesign) else "hand"  # fmt: skip
+        lines.append(f"  {what}{label}: {f.counts()} identical")
     return lines
+
+
+def general_hands() -> dict[str, hs.Hand]:
+    """Six general hands (issue 9): a longer thumb and a non-circular palm throughout,
+    contacts off the equator, then the joint-1 axis and the normals varied."""
+    import math
+
+    def hand(psi=(0.0, 0.0, 0.0), tilt=0.0, name=""):
+        fingers = (
+            hs.Finger(gamma=math.pi, radius=0.7, l=0.55, d=0.6, psi=psi[0]),
+            hs.Finger(gamma=1.1, radius=0.6, l=0.5, d=0.5, psi=psi[1]),
+            hs.Finger(gamma=-1.0, radius=0.65, l=0.45, d=0.5, psi=psi[2]),
+        )
+        contacts, normals = [], []
+        for e, z in zip((math.pi, 1.0, -1.1), (0.15, -0.1, 0.05), strict=True):
+            c = 0.22 * np.array([math.cos(e) * math.cos(z), math.sin(e) * math.cos(z), math.sin(z)])
+            n = c / np.linalg.norm(c)
+            side = np.cross(n, [0.0, 0.0, 1.0])
+            contacts.append(c)
+            normals.append(math.cos(tilt) * n + math.sin(tilt) * side / np.linalg.norm(side))
+        return hs.Hand(fingers=fingers, contacts=contacts, normals=normals, name=name)
+
+    return {
+        "thumb longer, palm not round, contacts off the equator": hand(name="vertical"),
+        "  + abduction axis on the thumb": hand(psi=("abduction", 0.0, 0.0), name="abduction thumb"),
+        "  + abduction axis on every finger": hand(psi=("abduction",) * 3, name="abduction all"),
+        "  + axes tilted 0.6 / 0.3 / 1.2 rad": hand(psi=(0.6, 0.3, 1.2), name="tilted axes"),
+        "  + normals tilted 0.25 rad": hand(tilt=0.25, name="tilted normals"),
+        "  + both": hand(psi=(0.6, 0.0, "abduction"), tilt=0.25, name="both"),
+    }
 
 
 def boundary_cases() -> list[tuple[hs.ModelOptions, str]]:
@@ -195,18 +227,25 @@ def main() -> None:
     t35, t35_med = best_of(lambda: hs.evaluate(design, pairs, grid, engine="fast", detail=False), reps)
     print(f"\n35 (Kr, Tr) pairs on one geometry: {t35:.4f} s (median {t35_med:.4f}) = {t35 / t_fast:.2f}x one pair")
 
+    print("\ngeneral hands (fast engine, paper grid, min of runs; ratio to the paper's symmetric hand above):")
+    for label, h in general_hands().items():
+        tg, _ = best_of(lambda h=h: hs.workspace(h, grid=grid, engine="fast", detail=False), reps)
+        r = hs.workspace(h, grid=grid, engine="fast", detail=False)
+        print(f"  {label:<56} {tg:.4f} s = {tg / t_fast:.2f}x   {r.counts()}")
+
     # Where the time goes.
     geo = fe.pack_geometry(design, hs.ModelOptions())
     pos = np.ascontiguousarray(grid.positions)
     rot = contact_points(design, np.zeros((grid.n_orientations, 3)), grid.rotations)  # R c~ per orientation
+    nrm = contact_normals(design, grid.rotations, rot)  # outward unit normals per orientation
     order, mask, counts = fe._position_order(len(pos)), np.empty(n, np.uint8), np.empty(len(pos), np.int64)
-    t1, _ = best_of(lambda: fk.kinematic_mask(geo, 0, pos, rot, order, mask, counts), reps)
+    t1, _ = best_of(lambda: fk.kinematic_mask(geo, 0, pos, rot, nrm, order, mask, counts), reps)
     idx = np.flatnonzero(mask).astype(np.int64)
     nk = len(idx)
 
     def second_pass():
         fk.evaluate_kinematic(
-            geo, 0, pos, rot, idx, np.array([0.9]), np.zeros(1, np.int64), np.array([7.0]), np.array([0.5]),
+            geo, 0, pos, rot, nrm, idx, np.array([0.9]), np.zeros(1, np.int64), np.array([7.0]), np.array([0.5]),
             np.array([0.7]), fe.BLOCK, False, np.empty((0, 3, 3)), np.empty(nk, bool), np.empty((1, nk), bool),
             np.empty((1, nk)), np.empty((1, 0, 6)), np.empty((1, 0)),
         )  # fmt: skip
@@ -262,6 +301,8 @@ def main() -> None:
         for options, label in boundary_cases():
             lines += agreement([hs.SYMMETRIC_HAND, designs[7]], hs.ManipulationParams(Kr=4, Tr=0.8, k2=3.0), options,
                                label)  # fmt: skip
+        for label, h in general_hands().items():
+            lines += agreement([h], hs.ManipulationParams(Kr=4, Tr=0.8), None, f" [general: {label.strip(' +')}]")
         print(f"\nagreement, paper grid, Kr 4 Tr 0.8 ({time.perf_counter() - t0:.0f} s): every mask identical")
         print("\n".join(lines))
 

@@ -71,8 +71,20 @@ def test_the_paper_hand_converts_without_loss(case):
 def test_a_general_hand_is_not_the_paper_family():
     with pytest.raises(ParameterError, match="not of the paper's family"):
         GENERAL["vertical"].to_design()
-    with pytest.raises(ParameterError, match="fast engine evaluates the paper's hand family only"):
-        workspace(GENERAL["vertical"], grid=get_grid("tiny"), engine="fast")
+
+
+@pytest.mark.parametrize("name", list(GENERAL))
+@pytest.mark.parametrize("mode", ["toward", "front", "any"])
+def test_fast_equals_reference_on_general_hands(name, mode):
+    """Both engines, pose by pose, with detail, on every general hand and branch rule."""
+    from .test_fast_engine import PRODUCT_PARAMS, _assert_same
+
+    grid = get_grid("coarse")
+    opts = ModelOptions(theta1_mode=mode)
+    fast = evaluate(GENERAL[name], PRODUCT_PARAMS, grid, opts, engine="fast", detail=True)
+    ref = evaluate(GENERAL[name], PRODUCT_PARAMS, grid, opts, engine="numpy", detail=True)
+    assert ref[0].kinematic > 0
+    _assert_same(fast, ref)
 
 
 @pytest.mark.parametrize(

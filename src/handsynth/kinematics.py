@@ -77,10 +77,19 @@ def contact_points(hand: Hand | HandDesign, p: np.ndarray, R: np.ndarray) -> np.
     return p[:, None, :] + Rc
 
 
-def contact_normals(hand: Hand | HandDesign, R: np.ndarray) -> np.ndarray:
-    """Outward unit normals ``n_i = R n~_i`` at the contacts, ``(n, 3, 3)`` (pose, finger, xyz)."""
-    nt = as_hand(hand).normal_array
-    return np.einsum("nxy,iy->nix", R, nt)
+def contact_normals(hand: Hand | HandDesign, R: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
+    """Outward unit normals ``n_i = R n~_i`` at the contacts, ``(n, 3, 3)`` (pose, finger, xyz).
+
+    For the paper's sphere (a hand made from a ``HandDesign``) they are ``R c~_i / ro``,
+    formed from ``offsets = R c~_i`` (:func:`contact_points` at ``p = 0``) when given, so
+    that both engines divide the same numbers.
+    """
+    h = as_hand(hand)
+    if h.design is not None:
+        if offsets is None:
+            offsets = contact_points(h, np.zeros((len(R), 3)), R)
+        return offsets / h.design.ro
+    return np.einsum("nxy,iy->nix", R, h.normal_array)
 
 
 def finger_axes(hand: Hand | HandDesign, finger: int, theta1: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -188,10 +197,15 @@ def _frame(hand: Hand, finger: int, c: np.ndarray) -> tuple[np.ndarray, ...]:
     """``delta = c - a``, ``H = delta . k``, ``h_perp`` and ``rho = |h_perp|`` of one finger, each ``(n, ...)``."""
     k = hand.fingers[finger].k
     delta = c - hand.bases[finger]
-    H = delta @ k
+    H = _dot3(delta, k)
     perp = delta - H[:, None] * k
-    rho = np.hypot(np.hypot(perp[:, 0], perp[:, 1]), perp[:, 2])
+    rho = np.sqrt(_dot3(perp, perp))
     return delta, H, perp, rho
+
+
+def _dot3(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``x . y`` over the last axis, summed left to right as the fast kernels sum it."""
+    return (x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1]) + x[..., 2] * y[..., 2]
 
 
 def _branch_signs(hand: Hand, finger: int, mode: str, frame: tuple[np.ndarray, ...]) -> np.ndarray:
@@ -204,7 +218,7 @@ def _branch_signs(hand: Hand, finger: int, mode: str, frame: tuple[np.ndarray, .
     _, H, perp, rho = frame
     sp, cp = np.sin(f.psi), np.cos(f.psi)
     safe = rho > 0.0
-    cos_minus = np.where(safe, -(perp @ f.v0) / np.where(safe, rho, 1.0), 1.0)
+    cos_minus = np.where(safe, -_dot3(perp, f.v0) / np.where(safe, rho, 1.0), 1.0)
     cos_plus = np.where(safe, -cos_minus, 1.0)
     ahead1, ahead2 = sp * H + cp * rho >= 0, sp * H - cp * rho >= 0
     front1, front2 = cos_minus >= 0, cos_plus >= 0
@@ -227,7 +241,7 @@ def _branch(hand: Hand, options: ModelOptions, finger: int, c: np.ndarray, nrm: 
     # Direction of the flexion plane; at rho = 0 any turn works: take theta1 = 0 (v = v0).
     safe = rho > 0.0
     v = np.where(safe[:, None], s[:, None] * perp / np.where(safe, rho, 1.0)[:, None], v0)
-    theta1 = np.arctan2(-(v @ w0), v @ v0)
+    theta1 = np.arctan2(-(v[:, 0] * w0[0] + v[:, 1] * w0[1]), _dot3(v, v0))  # w0 is horizontal
     sp, cp = np.sin(f.psi), np.cos(f.psi)
     e_u = sp * k - cp * v
     e_z = cp * k + sp * v
@@ -273,12 +287,7 @@ def solve_fingers(hand: Hand | HandDesign, options: ModelOptions, p: np.ndarray,
     """
     h = as_hand(hand)
     c = contact_points(h, p, R)
-    if h.design is not None:
-        # The paper's sphere: the normal is the contact's offset over the radius, exactly as
-        # the fast engine forms it (c - p = R c~, then divided by ro).
-        nrm = (c - p[:, None, :]) / h.design.ro
-    else:
-        nrm = contact_normals(h, R)
+    nrm = contact_normals(h, R)
     n = len(p)
     q = np.empty((n, 3, 3))
     b = np.empty((n, 3, 3))

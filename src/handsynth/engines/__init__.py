@@ -45,15 +45,6 @@ def evaluate(
         from .numpy_engine import evaluate as run
     elif engine == "fast":
         from .fast_engine import evaluate as run
-
-        if isinstance(design, Hand):
-            try:
-                design = design.to_design()
-            except ParameterError:
-                raise ParameterError(
-                    "the fast engine evaluates the paper's hand family only (so far): use engine='numpy' "
-                    "for a general Hand"
-                ) from None
     else:
         raise ParameterError(f"engine = {engine!r} is not one of: {', '.join(ENGINES)}")
     return run(design, params_list, grid, options, detail=detail, progress=progress)
@@ -104,8 +95,7 @@ def workspace(
     Parameters
     ----------
     design : HandDesign or Hand
-        Default the symmetric hand of §5.4. A general :class:`~handsynth.hand.Hand` needs
-        ``engine="numpy"`` (the fast engine covers the paper's family so far).
+        Default the symmetric hand of §5.4, or any general :class:`~handsynth.hand.Hand`.
     params : ManipulationParams
         Default ``Kr = 7, Tr = 0.9``.
     grid : PoseGrid

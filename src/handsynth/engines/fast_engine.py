@@ -15,7 +15,8 @@ import numpy as np
 
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
-from ..kinematics import base_angles, contact_offsets, contact_points, finger_bases
+from ..hand import Hand
+from ..kinematics import as_hand, contact_normals, contact_points
 from ._numba_cache import call, kernels
 from .result import Kinematics, WorkspaceResult, make_results
 
@@ -26,30 +27,34 @@ BLOCK = 64
 """Kinematic poses per parallel task of the second pass."""
 
 
-def pack_geometry(design: HandDesign, options: ModelOptions) -> np.ndarray:
-    """The scalars of ``fast_kernels`` (its module docstring gives the layout), ``(NGEO,)``."""
-    NGEO = kernels().NGEO
-
-    lim1, lim2, lim3 = options.effective_limits  # the boundary rule, as the reference applies it
-    gamma = base_angles(design)
-    u = -np.stack([np.cos(gamma), np.sin(gamma)], axis=-1)
-    geo = np.concatenate(
-        [
-            [design.l, design.d, design.ro],
-            finger_bases(design).ravel(),
-            contact_offsets(design).ravel(),
-            [*lim1, *lim2, *lim3],
-            [options.contact_cos_bound, *options.spring_rest, options.finger_tol, options.ja_tol],
-            u.ravel(),
-            [
-                float(lim2[0] <= -np.pi / 2 and lim2[1] >= np.pi / 2),
-                np.cos(min(max(lim3[0], 0.0), np.pi)),
-                np.cos(max(min(lim3[1], np.pi), 0.0)),
-                float(lim1[0] <= -np.pi and lim1[1] >= np.pi),
-            ],
-        ]
-    ).astype(np.float64)
-    assert geo.shape == (NGEO,)
+def pack_geometry(hand: Hand | HandDesign, options: ModelOptions) -> np.ndarray:
+    """The scalars of ``fast_kernels``, ``(NGEO,)``: the global slots ``G_*``, then ``FSTRIDE``
+    slots per finger (offsets ``F_*``), as the kernels' module docstring describes."""
+    fk = kernels()
+    hand = as_hand(hand)
+    geo = np.zeros(fk.NGEO)
+    geo[fk.G_COS_CONTACT] = options.contact_cos_bound
+    geo[fk.G_DELTA2], geo[fk.G_DELTA3] = options.spring_rest
+    geo[fk.G_FINGER_TOL], geo[fk.G_JA_TOL] = options.finger_tol, options.ja_tol
+    bases = hand.bases
+    for i, f in enumerate(hand.fingers):
+        o = fk.NGLOBAL + fk.FSTRIDE * i
+        # the boundary rule, as the reference applies it
+        lim1, lim2, lim3 = (f.limits if f.limits is not None else options.limits).widened(options.limit_tol)
+        k, w0, v0 = f.k, f.w0, f.v0
+        geo[o + fk.F_AX], geo[o + fk.F_AY] = bases[i, 0], bases[i, 1]
+        geo[o + fk.F_L], geo[o + fk.F_D] = f.l, f.d
+        geo[o + fk.F_SPSI], geo[o + fk.F_CPSI] = np.sin(f.psi), np.cos(f.psi)
+        geo[o + fk.F_KX], geo[o + fk.F_KY], geo[o + fk.F_KZ] = k
+        geo[o + fk.F_W0X], geo[o + fk.F_W0Y] = w0[0], w0[1]
+        geo[o + fk.F_V0X], geo[o + fk.F_V0Y], geo[o + fk.F_V0Z] = v0
+        geo[o + fk.F_TH1LO], geo[o + fk.F_TH1HI] = lim1
+        geo[o + fk.F_TH2LO], geo[o + fk.F_TH2HI] = lim2
+        geo[o + fk.F_TH3LO], geo[o + fk.F_TH3HI] = lim3
+        geo[o + fk.F_TH2_HALF] = float(lim2[0] <= -np.pi / 2 and lim2[1] >= np.pi / 2)
+        geo[o + fk.F_COS3_LO] = np.cos(min(max(lim3[0], 0.0), np.pi))
+        geo[o + fk.F_COS3_HI] = np.cos(max(min(lim3[1], np.pi), 0.0))
+        geo[o + fk.F_TH1_FREE] = float(lim1[0] <= -np.pi and lim1[1] >= np.pi)
     return geo
 
 
@@ -87,11 +92,13 @@ def evaluate(
     """
     fk = kernels()
     t0 = time.perf_counter()
-    geo = pack_geometry(design, options)
+    hand = as_hand(design)
+    geo = pack_geometry(hand, options)
     mode = _MODES[options.theta1_mode]
     positions = np.ascontiguousarray(grid.positions)
-    # R c~_i for every orientation, summed exactly as the reference sums it (p = 0).
-    offsets = np.ascontiguousarray(contact_points(design, np.zeros((grid.n_orientations, 3)), grid.rotations))
+    # R c~_i and the outward unit normals for every orientation, as the reference forms them.
+    offsets = np.ascontiguousarray(contact_points(hand, np.zeros((grid.n_orientations, 3)), grid.rotations))
+    normals = np.ascontiguousarray(contact_normals(hand, grid.rotations, offsets))
     mask = np.empty(grid.n_poses, dtype=np.uint8)
     counts = np.empty(len(positions), dtype=np.int64)
     order = _position_order(len(positions))
@@ -100,7 +107,7 @@ def evaluate(
     n_chunks = PROGRESS_CHUNKS if progress is not None else 1
     total = grid.n_poses
     for c, sl in enumerate(_slices(len(order), n_chunks)):
-        call(fk.kinematic_mask, geo, mode, positions, offsets, order[sl], mask, counts)
+        call(fk.kinematic_mask, geo, mode, positions, offsets, normals, order[sl], mask, counts)
         if progress is not None:
             progress(int(total * PASS1_SHARE * (c + 1) / n_chunks), total)
     starts = np.zeros(len(positions), dtype=np.int64)
@@ -140,6 +147,7 @@ def evaluate(
             mode,
             positions,
             offsets,
+            normals,
             pose_index[sl],
             tr_unique,
             par_tr,
@@ -156,7 +164,7 @@ def evaluate(
                 q[sl], tau[:, sl], det[:, sl] = outs[0], outs[4], outs[5]
         if progress is not None:
             progress(int(total * (PASS1_SHARE + (1 - PASS1_SHARE) * (c + 1) / n_chunks)), total)
-    kappa = _kappa(design, options, grid, pose_index, fully) if detail else None
+    kappa = _kappa(hand, options, grid, pose_index, fully) if detail else None
     seconds = time.perf_counter() - t0
     kinematics = Kinematics(pose_index=pose_index, fully=fully, q=q if detail else None, kappa=kappa)
     return make_results(
@@ -165,9 +173,7 @@ def evaluate(
     )  # fmt: skip
 
 
-def _kappa(
-    design: HandDesign, options: ModelOptions, grid: PoseGrid, pose_index: np.ndarray, fully: np.ndarray
-) -> np.ndarray:
+def _kappa(hand: Hand, options: ModelOptions, grid: PoseGrid, pose_index: np.ndarray, fully: np.ndarray) -> np.ndarray:
     """``kappa(J^T)`` on the fully actuated poses (NaN elsewhere), in chunks."""
     from .. import jacobian as jac
     from ..kinematics import solve_fingers
@@ -179,8 +185,8 @@ def _kappa(
         sel = fa[s : s + (1 << 15)]
         idx = pose_index[sel]
         p, R = grid.positions[idx // n_o], grid.rotations[idx % n_o]
-        sol = solve_fingers(design, options, p, R)
-        Jf = jac.finger_jacobians(design, sol.q, sol.b, sol.c)
+        sol = solve_fingers(hand, options, p, R)
+        Jf = jac.finger_jacobians(hand, sol.q, sol.b, sol.c, sol.w)
         kappa[sel] = jac.condition_number(jac.system_jacobian_T(jac.finger_wrenches(Jf), sol.c))
     return kappa
 

@@ -1,5 +1,6 @@
 """Numba kernels of the fast engine: the model of ``kinematics``, ``jacobian`` and
-``statics``, pose by pose, with early exit and no per-pose allocation.
+``statics``, pose by pose, with early exit and no per-pose allocation, for any hand of
+:mod:`handsynth.hand` (the paper's hand is one).
 
 Two passes. :func:`kinematic_mask` runs over every pose of the grid (positions in a
 shuffled order, so the feasible poses, which cluster at low ``z``, spread over the
@@ -11,15 +12,10 @@ Jacobians (closed-form 3x3 inverses), ``J_a`` by unique ``Tr`` (a 6x6 LU with pa
 pivoting, two right-hand sides ``u`` and ``v`` so that ``aτ = k2 (u + Kr v)`` costs one
 multiply-add per ``Kr``), friction cones and tendon signs.
 
-Scalars passed in ``geo`` (float64 array)::
-
-    0 l, 1 d, 2 ro, 3..11 a (3x3 finger bases), 12..20 c~ (3x3 contact offsets; the kernels
-    read ``R c~`` precomputed per orientation instead),
-    21..26 theta1/2/3 (lo, hi) widened by the boundary rule (``ModelOptions.limit_tol``),
-    27 cos(contact_angle) + contact_tol, 28 delta2, 29 delta3,
-    30 finger_tol, 31 ja_tol, 32..37 u_i (3x2 zero directions of the finger planes),
-    38 1.0 if the theta2 range holds [-pi/2, pi/2], 39 cos(max(theta3_lo, 0)),
-    40 cos(min(theta3_hi, pi)), 41 1.0 if the theta1 range holds [-pi, pi]
+The scalars come in one float64 array ``geo`` (built by ``fast_engine.pack_geometry``):
+``NGLOBAL`` global slots (``G_*``), then ``FSTRIDE`` slots per finger, finger ``i``'s at
+``NGLOBAL + FSTRIDE * i`` (offsets ``F_*``). Joint ranges are stored widened by the
+boundary rule (``ModelOptions.limit_tol``), the contact bound with ``contact_tol`` applied.
 
 In the first pass the joint limits are tested on cosines (``theta2`` in ``[-pi/2, pi/2]``
 iff ``cos theta2 >= 0``; ``theta3 = acos(c3)`` against ``cos`` of its limits) and the exact
@@ -35,51 +31,107 @@ import numpy as np
 from numba import njit, prange
 
 MODE_TOWARD, MODE_FRONT, MODE_ANY = 0, 1, 2
-NGEO = 42
 MARGIN = 1e-12
+
+# global slots
+G_COS_CONTACT = 0  # cos(contact_angle) + contact_tol
+G_DELTA2 = 1  # spring rest angles
+G_DELTA3 = 2
+G_FINGER_TOL = 3
+G_JA_TOL = 4
+NGLOBAL = 5
+# per-finger slots, at NGLOBAL + FSTRIDE * i
+F_AX, F_AY = 0, 1  # base (in the palm plane)
+F_L, F_D = 2, 3  # link lengths
+F_SPSI, F_CPSI = 4, 5  # sin, cos of the joint-1 axis tilt
+F_KX, F_KY, F_KZ = 6, 7, 8  # joint-1 axis k
+F_W0X, F_W0Y = 9, 10  # flexion axis at theta1 = 0 (horizontal)
+F_V0X, F_V0Y, F_V0Z = 11, 12, 13  # v0 = k x w0
+F_TH1LO, F_TH1HI, F_TH2LO, F_TH2HI, F_TH3LO, F_TH3HI = 14, 15, 16, 17, 18, 19
+F_TH2_HALF = 20  # 1.0 if the theta2 range holds [-pi/2, pi/2]
+F_COS3_LO, F_COS3_HI = 21, 22  # cos of the theta3 range's ends (clipped to [0, pi])
+F_TH1_FREE = 23  # 1.0 if the theta1 range holds [-pi, pi]
+FSTRIDE = 24
+NGEO = NGLOBAL + 3 * FSTRIDE
+NOUT = 15  # out: c (3), b (3), e_u (3), e_z (3), th1, th2, th3
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _reach(geo, i, px, py, pz, Rc):
     """Reach test of finger ``i`` alone: ``|l - d| <= |c_i - a_i| <= l + d``."""
-    l, d = geo[0], geo[1]
-    hx = (px + Rc[i, 0]) - geo[3 + 3 * i]
-    hy = (py + Rc[i, 1]) - geo[4 + 3 * i]
+    f = NGLOBAL + FSTRIDE * i
+    l, d = geo[f + F_L], geo[f + F_D]
+    hx = (px + Rc[i, 0]) - geo[f + F_AX]
+    hy = (py + Rc[i, 1]) - geo[f + F_AY]
     dz = pz + Rc[i, 2]
     D2 = hx * hx + hy * hy + dz * dz
     return D2 >= (l - d) * (l - d) and D2 <= (l + d) * (l + d)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _finger(geo, i, px, py, pz, Rc, sign, angles, out):
-    """Solve finger ``i`` on the branch ``r = sign |h|`` and test it (``sign = 0``: the
-    branch with ``|theta1| <= 90 deg``, i.e. ``h . u_i >= 0``).
+def _branch_sign(geo, i, px, py, pz, Rc, mode):
+    """The branch ``s`` (``-1.0`` or ``+1.0``, ``h_perp = s rho v``) ``mode`` takes first.
 
+    As :func:`handsynth.kinematics._branch_signs`: ``toward`` the branch whose in-plane
+    reach ``r = sin psi H - s cos psi rho`` is not negative, ``front`` the one with
+    ``cos theta1 >= 0``, each settling a tie by the other test.
+    """
+    f = NGLOBAL + FSTRIDE * i
+    hx = (px + Rc[i, 0]) - geo[f + F_AX]
+    hy = (py + Rc[i, 1]) - geo[f + F_AY]
+    hz = pz + Rc[i, 2]
+    kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
+    H = hx * kx + hy * ky + hz * kz
+    qx, qy, qz = hx - H * kx, hy - H * ky, hz - H * kz
+    rho = math.sqrt(qx * qx + qy * qy + qz * qz)
+    if rho > 0.0:
+        cminus = -(qx * geo[f + F_V0X] + qy * geo[f + F_V0Y] + qz * geo[f + F_V0Z]) / rho
+        cplus = -cminus
+    else:
+        cminus = cplus = 1.0
+    sp, cp = geo[f + F_SPSI], geo[f + F_CPSI]
+    ahead1, ahead2 = sp * H + cp * rho >= 0.0, sp * H - cp * rho >= 0.0
+    front1, front2 = cminus >= 0.0, cplus >= 0.0
+    if mode == MODE_FRONT:
+        use2 = (ahead2 and not ahead1) if front1 == front2 else (front2 and not front1)
+    else:
+        use2 = (front2 and not front1) if ahead1 == ahead2 else (ahead2 and not ahead1)
+    return 1.0 if use2 else -1.0
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _finger(geo, i, px, py, pz, Rc, Nc, sign, angles, out):
+    """Solve finger ``i`` on the branch ``sign`` and test it.
+
+    ``Nc`` (3, 3): the outward unit normals at the contacts for this orientation.
     ``angles``: 0 tests only, computing an angle only where a limit is too close to decide
     on cosines; 1 also stores ``theta2`` and ``theta3`` exactly (``theta1`` only where it is
     limited, else NaN); 2 stores all three.
-    ``out`` (12,) receives ``c (3), b (3), e (2), th1, th2, th3``.
+    ``out`` (NOUT,) receives ``c (3), b (3), e_u (3), e_z (3), th1, th2, th3``.
     Returns True when reach, contact angle and joint limits pass.
     """
-    l, d, ro = geo[0], geo[1], geo[2]
-    ax, ay = geo[3 + 3 * i], geo[4 + 3 * i]
-    # c - p = R c~  (outward normal times ro), precomputed per orientation
-    nx, ny, nz = Rc[i, 0], Rc[i, 1], Rc[i, 2]
-    cx, cy, cz = px + nx, py + ny, pz + nz
-    hx, hy, dz = cx - ax, cy - ay, cz  # bases lie in the palm plane
-    rho2 = hx * hx + hy * hy
-    D2 = rho2 + dz * dz
+    f = NGLOBAL + FSTRIDE * i
+    l, d = geo[f + F_L], geo[f + F_D]
+    ax, ay = geo[f + F_AX], geo[f + F_AY]
+    cx, cy, cz = px + Rc[i, 0], py + Rc[i, 1], pz + Rc[i, 2]
+    hx, hy, hz = cx - ax, cy - ay, cz  # bases lie in the palm plane
+    D2 = (hx * hx + hy * hy) + hz * hz
     if D2 < (l - d) * (l - d) or D2 > (l + d) * (l + d):
         return False
-    rho = math.sqrt(rho2)
-    ux, uy = geo[32 + 2 * i], geo[33 + 2 * i]
-    if sign == 0.0:  # "front": the branch whose finger plane stays within 90 deg of its zero
-        sign = 1.0 if hx * ux + hy * uy >= 0.0 else -1.0
+    # h = H k + h_perp; the flexion plane holds k and v = sign h_perp / rho
+    kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
+    H = hx * kx + hy * ky + hz * kz
+    qx, qy, qz = hx - H * kx, hy - H * ky, hz - H * kz
+    rho = math.sqrt(qx * qx + qy * qy + qz * qz)
     if rho > 0.0:
-        ex, ey = sign * hx / rho, sign * hy / rho
+        vx, vy, vz = sign * qx / rho, sign * qy / rho, sign * qz / rho
     else:
-        ex, ey = ux, uy
-    r = sign * rho
+        vx, vy, vz = geo[f + F_V0X], geo[f + F_V0Y], geo[f + F_V0Z]
+    sp, cp = geo[f + F_SPSI], geo[f + F_CPSI]
+    eux, euy, euz = sp * kx - cp * vx, sp * ky - cp * vy, sp * kz - cp * vz
+    ezx, ezy, ezz = cp * kx + sp * vx, cp * ky + sp * vy, cp * kz + sp * vz
+    r = sp * H - sign * cp * rho
+    dz = cp * H + sign * sp * rho
     D = math.sqrt(D2)
     if D == 0.0:
         return False
@@ -90,51 +142,53 @@ def _finger(geo, i, px, py, pz, Rc, sign, angles, out):
     sphi, cphi = r / D, dz / D
     s2 = sphi * cpsi - cphi * spsi
     c2 = cphi * cpsi + sphi * spsi
-    bx = ax + l * s2 * ex
-    by = ay + l * s2 * ey
-    bz = l * c2
-    # Contact angle: (c - b) . (c - p) <= d ro cos(limit)
-    if (cx - bx) * nx + (cy - by) * ny + (cz - bz) * nz > d * ro * geo[27]:
+    bx = ax + l * (s2 * eux + c2 * ezx)
+    by = ay + l * (s2 * euy + c2 * ezy)
+    bz = l * (s2 * euz + c2 * ezz)
+    # Contact angle: (c - b) . n <= d cos(limit), n the outward unit normal
+    if (cx - bx) * Nc[i, 0] + (cy - by) * Nc[i, 1] + (cz - bz) * Nc[i, 2] > d * geo[G_COS_CONTACT]:
         return False
     th2 = th3 = th1 = np.nan
-    if angles > 0 or not (geo[38] > 0.0 and c2 > MARGIN):
+    if angles > 0 or not (geo[f + F_TH2_HALF] > 0.0 and c2 > MARGIN):
         th2 = math.atan2(s2, c2)
-        if th2 < geo[23] or th2 > geo[24]:
+        if th2 < geo[f + F_TH2LO] or th2 > geo[f + F_TH2HI]:
             return False
     c3 = min(1.0, max(-1.0, (D2 - l * l - d * d) / (2.0 * l * d)))
-    if angles > 0 or not (c3 < geo[39] - MARGIN and c3 > geo[40] + MARGIN):
-        if angles == 0 and (c3 > geo[39] + MARGIN or c3 < geo[40] - MARGIN):
+    if angles > 0 or not (c3 < geo[f + F_COS3_LO] - MARGIN and c3 > geo[f + F_COS3_HI] + MARGIN):
+        if angles == 0 and (c3 > geo[f + F_COS3_LO] + MARGIN or c3 < geo[f + F_COS3_HI] - MARGIN):
             return False
         th3 = math.acos(c3)
-        if th3 < geo[25] or th3 > geo[26]:
+        if th3 < geo[f + F_TH3LO] or th3 > geo[f + F_TH3HI]:
             return False
-    if angles == 2 or geo[41] == 0.0:
-        th1 = math.atan2(ux * ey - uy * ex, ux * ex + uy * ey)
-        if th1 < geo[21] or th1 > geo[22]:
+    if angles == 2 or geo[f + F_TH1_FREE] == 0.0:
+        vw0 = vx * geo[f + F_W0X] + vy * geo[f + F_W0Y]
+        vv0 = vx * geo[f + F_V0X] + vy * geo[f + F_V0Y] + vz * geo[f + F_V0Z]
+        th1 = math.atan2(-vw0, vv0)
+        if th1 < geo[f + F_TH1LO] or th1 > geo[f + F_TH1HI]:
             return False
     if angles == 0:
         return True
     out[0], out[1], out[2] = cx, cy, cz
     out[3], out[4], out[5] = bx, by, bz
-    out[6], out[7] = ex, ey
-    out[8], out[9], out[10] = th1, th2, th3
+    out[6], out[7], out[8] = eux, euy, euz
+    out[9], out[10], out[11] = ezx, ezy, ezz
+    out[12], out[13], out[14] = th1, th2, th3
     return True
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _solve_finger(geo, i, px, py, pz, Rc, mode, angles, out):
+def _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, angles, out):
     """Finger ``i`` on the branch(es) of ``mode``; True when it passes."""
-    if mode == MODE_TOWARD:
-        return _finger(geo, i, px, py, pz, Rc, 1.0, angles, out)
-    if mode == MODE_FRONT:
-        return _finger(geo, i, px, py, pz, Rc, 0.0, angles, out)
-    if _finger(geo, i, px, py, pz, Rc, 1.0, angles, out):
+    sign = _branch_sign(geo, i, px, py, pz, Rc, mode)
+    if _finger(geo, i, px, py, pz, Rc, Nc, sign, angles, out):
         return True
-    return _finger(geo, i, px, py, pz, Rc, -1.0, angles, out)
+    if mode == MODE_ANY:
+        return _finger(geo, i, px, py, pz, Rc, Nc, -sign, angles, out)
+    return False
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def kinematic_mask(geo, mode, positions, offsets, order, mask, counts):
+def kinematic_mask(geo, mode, positions, offsets, normals, order, mask, counts):
     """Mark every kinematic pose: ``mask[k] = 1`` (pose ``k = pos * n_orient + orient``).
 
     Parameters
@@ -157,15 +211,16 @@ def kinematic_mask(geo, mode, positions, offsets, order, mask, counts):
     n_or = offsets.shape[0]
     for kk in prange(order.shape[0]):
         ip = order[kk]
-        out = np.empty(12)
+        out = np.empty(NOUT)
         px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
         n_ok = 0
         for io in range(n_or):
             Rc = offsets[io]
+            Nc = normals[io]
             ok = _reach(geo, 0, px, py, pz, Rc) and _reach(geo, 1, px, py, pz, Rc) and _reach(geo, 2, px, py, pz, Rc)
             if ok:
                 for i in range(3):
-                    if not _solve_finger(geo, i, px, py, pz, Rc, mode, 0, out):
+                    if not _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, 0, out):
                         ok = False
                         break
             mask[ip * n_or + io] = 1 if ok else 0
@@ -238,6 +293,7 @@ def evaluate_kinematic(
     mode,
     positions,
     offsets,
+    normals,
     pose_index,
     tr_unique,
     par_tr,
@@ -283,16 +339,15 @@ def evaluate_kinematic(
     n_or = offsets.shape[0]
     n_tr = tr_unique.shape[0]
     n_par = par_kr.shape[0]
-    ro = geo[2]
-    ftol, jtol = geo[30], geo[31]
-    d2, d3 = geo[28], geo[29]
+    ftol, jtol = geo[G_FINGER_TOL], geo[G_JA_TOL]
+    d2, d3 = geo[G_DELTA2], geo[G_DELTA3]
     angles = 2 if detail else 1
     n_blocks = (n_k + block - 1) // block
     for bk in prange(n_blocks):
-        out = np.empty(12)
+        out = np.empty(NOUT)
         C = np.empty((3, 3))  # contacts
         B = np.empty((3, 3))  # distal joints
-        E = np.empty((3, 2))  # finger-plane directions
+        W = np.empty((3, 3))  # flexion axes w = e_z x e_u
         G = np.empty((3, 3, 3))  # G[i, :, j] = g_ij
         S = np.empty((3, 3, 6))  # S[i, j] = s_ij
         th = np.empty((3, 3))
@@ -309,26 +364,31 @@ def evaluate_kinematic(
             ip, io = pk // n_or, pk % n_or
             px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
             Rc = offsets[io]
+            Nc = normals[io]
             for i in range(3):
-                _solve_finger(geo, i, px, py, pz, Rc, mode, angles, out)
+                _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, angles, out)
                 for j in range(3):
                     C[i, j] = out[j]
                     B[i, j] = out[3 + j]
-                    th[i, j] = out[8 + j]
+                    th[i, j] = out[12 + j]
                     if detail:
-                        q_out[k, i, j] = out[8 + j]
-                E[i, 0], E[i, 1] = out[6], out[7]
+                        q_out[k, i, j] = out[12 + j]
+                # w = e_z x e_u
+                W[i, 0] = out[10] * out[8] - out[11] * out[7]
+                W[i, 1] = out[11] * out[6] - out[9] * out[8]
+                W[i, 2] = out[9] * out[7] - out[10] * out[6]
             singular = False
             for i in range(3):
                 cx, cy, cz = C[i, 0], C[i, 1], C[i, 2]
-                ax, ay = geo[3 + 3 * i], geo[4 + 3 * i]
-                wx, wy = -E[i, 1], E[i, 0]  # w = z x e
-                rax, ray, raz = cx - ax, cy - ay, cz
+                f = NGLOBAL + FSTRIDE * i
+                kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
+                wx, wy, wz = W[i, 0], W[i, 1], W[i, 2]
+                rax, ray, raz = cx - geo[f + F_AX], cy - geo[f + F_AY], cz
                 rbx, rby, rbz = cx - B[i, 0], cy - B[i, 1], cz - B[i, 2]
-                # Columns of J_fi: z x (c - a), w x (c - a), w x (c - b)
-                j1x, j1y, j1z = -ray, rax, 0.0
-                j2x, j2y, j2z = wy * raz, -wx * raz, wx * ray - wy * rax
-                j3x, j3y, j3z = wy * rbz, -wx * rbz, wx * rby - wy * rbx
+                # Columns of J_fi: k x (c - a), w x (c - a), w x (c - b)
+                j1x, j1y, j1z = ky * raz - kz * ray, kz * rax - kx * raz, kx * ray - ky * rax
+                j2x, j2y, j2z = wy * raz - wz * ray, wz * rax - wx * raz, wx * ray - wy * rax
+                j3x, j3y, j3z = wy * rbz - wz * rby, wz * rbx - wx * rbz, wx * rby - wy * rbx
                 # Rows of J_fi^{-1} (columns of J_fi^{-T}): cross products / det
                 k1x, k1y, k1z = j2y * j3z - j2z * j3y, j2z * j3x - j2x * j3z, j2x * j3y - j2y * j3x
                 det = j1x * k1x + j1y * k1y + j1z * k1z
@@ -360,7 +420,7 @@ def evaluate_kinematic(
             fully_out[k] = True
             for i in range(3):
                 for x in range(3):
-                    N[i, x] = ((px, py, pz)[x] - C[i, x]) / ro
+                    N[i, x] = -Nc[i, x]  # inward
             for t in range(n_tr):
                 tr = tr_unique[t]
                 for a in range(6):
