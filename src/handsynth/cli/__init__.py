@@ -1,6 +1,6 @@
 """Command line: ``handsynth COMMAND ...``. Thin: parses, calls the library, prints.
 
-One module per command (``workspace``, ``sweep``, ``reproduce``, ``plot``), each with an
+One module per command (``workspace``, ``hands``, ``sweep``, ``reproduce``, ``plot``), each with an
 ``add(subparsers)`` that declares its options and a ``run(args)`` that calls one library
 function. Every failure the user can cause ends in one line on stderr and exit code 2:
 argparse errors, :class:`~handsynth.design.ParameterError` from the library, and
@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from .._version import __version__
 from ..design import ParameterError
 from ..io import describe_os_error
-from . import plot, reproduce, sweep, workspace
+from . import hands, plot, reproduce, sweep, workspace
 from ._common import EXIT_INTERRUPTED, EXIT_USAGE, Parser
 
 __all__ = ["main", "build_parser"]
@@ -30,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"handsynth {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
-    for command in (workspace, sweep, reproduce, plot):
+    for command in (workspace, hands, sweep, reproduce, plot):
         command.add(sub)
     return parser
 

@@ -7,6 +7,7 @@ import json
 import math
 import sys
 import threading
+from dataclasses import replace
 
 from .._version import __version__
 from ..design import (
@@ -20,9 +21,12 @@ from ..design import (
     JointLimits,
     ManipulationParams,
     ModelOptions,
+    ParameterError,
 )
 from ..engines import ENGINES
 from ..grid import NAMED_GRIDS, PAPER_GRID, get_grid
+from ..hand import Hand
+from ..handfile import load_hand
 from ._common import add_progress, number, number_range
 
 __all__ = ["add", "run"]
@@ -44,21 +48,30 @@ def add(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     b = BOUNDS
-    g = p.add_argument_group("hand and object (Table 1)")
-    g.add_argument("--pr", type=number, default=d.Pr, help=f"palm diameter / finger length, in {b['Pr'].describe()}")
+    g = p.add_argument_group("hand and object (Table 1; defaults: the symmetric hand of §5.4, or --hand)")
     g.add_argument(
-        "--l", type=number, default=d.l, help=f"proximal link length, in {b['l'].describe()}; distal d = 1 - l"
+        "--hand",
+        metavar="FILE|PRESET",
+        default=None,
+        help="a hand file (TOML, docs/model.md) or a preset's name (handsynth hands lists them); "
+        "the options below override a shorthand hand file's values",
     )
+    g.add_argument("--pr", type=number, default=None, help=f"palm diameter / finger length, in {b['Pr'].describe()} "
+                   f"(default: {d.Pr:g})")  # fmt: skip
+    g.add_argument("--l", type=number, default=None, help=f"proximal link length, in {b['l'].describe()}; distal "
+                   f"d = 1 - l (default: {d.l:g})")  # fmt: skip
     g.add_argument(
         "--or",
         dest="or_",
         metavar="OR",
         type=number,
-        default=d.Or,
-        help=f"object diameter / finger length, in {b['Or'].describe('pr + 2')}",
+        default=None,
+        help=f"object diameter / finger length, in {b['Or'].describe('pr + 2')} (default: {d.Or:g})",
     )
-    g.add_argument("--alpha", type=number, default=d.alpha, help="polar angle of finger bases 2, 3 (rad), in (0, pi)")
-    g.add_argument("--beta", type=number, default=d.beta, help="polar angle of contacts 2, 3 (rad), in (0, pi)")
+    g.add_argument("--alpha", type=number, default=None, help="polar angle of finger bases 2, 3 (rad), in (0, pi) "
+                   "(default: pi/3)")  # fmt: skip
+    g.add_argument("--beta", type=number, default=None, help="polar angle of contacts 2, 3 (rad), in (0, pi) "
+                   "(default: pi/3)")  # fmt: skip
     g = p.add_argument_group("under-actuation (§3.2)")
     g.add_argument("--kr", type=number, default=m.Kr, help=f"spring stiffness ratio k3/k2, in {b['Kr'].describe()}")
     g.add_argument(
@@ -75,9 +88,9 @@ def add(sub: argparse._SubParsersAction) -> None:
     g.add_argument(
         "--limits",
         choices=sorted(JOINT_LIMIT_PRESETS),
-        default=o.limits.name,
+        default=None,
         help="joint-limit preset: paper = theta2 in [-90, 90] deg, theta3 in [0, 180] deg; "
-        "stated = both flexions in [0, 90] deg",
+        f"stated = both flexions in [0, 90] deg (default: a hand file's [limits], else {o.limits.name})",
     )
     for j in (1, 2, 3):
         g.add_argument(
@@ -131,9 +144,12 @@ def add(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def options_from(args: argparse.Namespace) -> ModelOptions:
-    """The model conventions the options ask for."""
-    base = JointLimits.preset(args.limits)
+def options_from(args: argparse.Namespace, file_limits: JointLimits | None = None) -> ModelOptions:
+    """The model conventions the options ask for (a hand file's limits unless --limits)."""
+    if args.limits is None and file_limits is not None:
+        base = file_limits
+    else:
+        base = JointLimits.preset(args.limits or DEFAULT_OPTIONS.limits.name)
     ranges = {f"theta{j}": getattr(args, f"theta{j}") for j in (1, 2, 3)}
     if any(v is not None for v in ranges.values()):
         base = JointLimits(
@@ -148,9 +164,9 @@ def run(args: argparse.Namespace) -> int:
     from ..io import atomic_path, check_output_file
     from ..progress import ProgressBar
 
-    design = HandDesign(Pr=args.pr, l=args.l, Or=args.or_, alpha=args.alpha, beta=args.beta)
+    design, file_limits = _hand_from(args)
     params = ManipulationParams(Kr=args.kr, Tr=args.tr, k2=args.k2, mu=args.mu)
-    options = options_from(args)
+    options = options_from(args, file_limits)
     grid = get_grid(args.grid)
     # Every output is checked before the computation, so that none is lost at the end.
     if args.plot is not None:
@@ -194,12 +210,13 @@ def run(args: argparse.Namespace) -> int:
             "under_share": summary["under_share"],
             "seconds": result.seconds,
             "engine": result.engine,
+            "hand": args.hand,
             "parameters": {
-                "pr": design.Pr,
-                "l": design.l,
-                "or": design.Or,
-                "alpha": design.alpha,
-                "beta": design.beta,
+                **(
+                    {"pr": design.Pr, "l": design.l, "or": design.Or, "alpha": design.alpha, "beta": design.beta}
+                    if isinstance(design, HandDesign)
+                    else {}
+                ),
                 "kr": params.Kr,
                 "tr": params.Tr,
                 "k2": params.k2,
@@ -213,9 +230,16 @@ def run(args: argparse.Namespace) -> int:
         }
         print(json.dumps(_json_safe(out), indent=2, allow_nan=False))
         return 0
+    hand_line = (
+        f"Pr {design.Pr:g}  l {design.l:g}  Or {design.Or:g}  alpha {design.alpha:.4g}  "
+        f"beta {design.beta:.4g}   (radians)"
+        if isinstance(design, HandDesign)
+        else f"{design.name} (general: "
+        + ", ".join(f"l {f.l:g} d {f.d:g} psi {f.psi:.3g}" for f in design.fingers)
+        + ")"
+    )
     print(
-        f"hand   Pr {design.Pr:g}  l {design.l:g}  Or {design.Or:g}  "
-        f"alpha {design.alpha:.4g}  beta {design.beta:.4g}   (radians)\n"
+        f"hand   {(args.hand + ': ') if args.hand else ''}{hand_line}\n"
         f"under  Kr {params.Kr:g}  Tr {params.Tr:g}  k2 {params.k2:g}  mu {params.mu:g}\n"
         f"grid   {grid.name}: {grid.n_poses:,} poses ({grid.n_positions:,} positions x "
         f"{grid.n_orientations} orientations)   limits {options.limits.name}   engine {result.engine}\n"
@@ -234,6 +258,21 @@ def run(args: argparse.Namespace) -> int:
         if path:
             print(f"wrote {path}")
     return 0
+
+
+def _hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits | None]:
+    """The hand: --hand (a file or preset) with the design options over it, or the options alone."""
+    given = {k: v for k, v in (("Pr", args.pr), ("l", args.l), ("Or", args.or_), ("alpha", args.alpha),
+                               ("beta", args.beta)) if v is not None}  # fmt: skip
+    if args.hand is None:
+        return replace(SYMMETRIC_HAND, **given), None
+    hf = load_hand(args.hand)
+    if isinstance(hf.hand, Hand):
+        if given:
+            opt = {"Pr": "--pr", "l": "--l", "Or": "--or", "alpha": "--alpha", "beta": "--beta"}[next(iter(given))]
+            raise ParameterError(f"{opt} does not apply to the general hand {hf.name!r} (it has no such parameter)")
+        return hf.hand, hf.limits
+    return replace(hf.hand, **given), hf.limits
 
 
 def _finite(x: object) -> float | None:

@@ -69,39 +69,64 @@ def _reach(geo, i, px, py, pz, Rc):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _branch_sign(geo, i, px, py, pz, Rc, mode):
+def _branch_sign(geo, f, H, qx, qy, qz, rho, mode):
     """The branch ``s`` (``-1.0`` or ``+1.0``, ``h_perp = s rho v``) ``mode`` takes first.
 
     As :func:`handsynth.kinematics._branch_signs`: ``toward`` the branch whose in-plane
     reach ``r = sin psi H - s cos psi rho`` is not negative, ``front`` the one with
-    ``cos theta1 >= 0``, each settling a tie by the other test.
+    ``cos theta1 >= 0``, each settling a tie by the other test. ``f`` is the finger's first slot.
     """
-    f = NGLOBAL + FSTRIDE * i
-    hx = (px + Rc[i, 0]) - geo[f + F_AX]
-    hy = (py + Rc[i, 1]) - geo[f + F_AY]
-    hz = pz + Rc[i, 2]
-    kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
-    H = hx * kx + hy * ky + hz * kz
-    qx, qy, qz = hx - H * kx, hy - H * ky, hz - H * kz
-    rho = math.sqrt(qx * qx + qy * qy + qz * qz)
+    sp, cp = geo[f + F_SPSI], geo[f + F_CPSI]
+    ahead1, ahead2 = sp * H + cp * rho >= 0.0, sp * H - cp * rho >= 0.0
+    if mode != MODE_FRONT and ahead1 != ahead2:  # toward, no tie: no need for cos theta1
+        return 1.0 if ahead2 else -1.0
     if rho > 0.0:
         cminus = -(qx * geo[f + F_V0X] + qy * geo[f + F_V0Y] + qz * geo[f + F_V0Z]) / rho
         cplus = -cminus
     else:
         cminus = cplus = 1.0
-    sp, cp = geo[f + F_SPSI], geo[f + F_CPSI]
-    ahead1, ahead2 = sp * H + cp * rho >= 0.0, sp * H - cp * rho >= 0.0
     front1, front2 = cminus >= 0.0, cplus >= 0.0
     if mode == MODE_FRONT:
         use2 = (ahead2 and not ahead1) if front1 == front2 else (front2 and not front1)
     else:
-        use2 = (front2 and not front1) if ahead1 == ahead2 else (ahead2 and not ahead1)
+        use2 = front2 and not front1
     return 1.0 if use2 else -1.0
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _finger(geo, i, px, py, pz, Rc, Nc, sign, angles, out):
-    """Solve finger ``i`` on the branch ``sign`` and test it.
+def _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, angles, out):
+    """Finger ``i`` on the branch(es) of ``mode``; True when it passes.
+
+    The reach test and the split ``h = H k + h_perp`` are done once for both branches.
+    """
+    f = NGLOBAL + FSTRIDE * i
+    l, d = geo[f + F_L], geo[f + F_D]
+    cx, cy, cz = px + Rc[i, 0], py + Rc[i, 1], pz + Rc[i, 2]
+    hx, hy, hz = cx - geo[f + F_AX], cy - geo[f + F_AY], cz  # bases lie in the palm plane
+    D2 = (hx * hx + hy * hy) + hz * hz
+    if D2 < (l - d) * (l - d) or D2 > (l + d) * (l + d):
+        return False
+    # h = H k + h_perp; the flexion plane holds k and v = sign h_perp / rho
+    if geo[f + F_SPSI] == 0.0:  # the vertical axis: the same numbers, fewer operations
+        H, qx, qy, qz = hz, hx, hy, 0.0
+        rho = math.sqrt(qx * qx + qy * qy)
+    else:
+        kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
+        H = hx * kx + hy * ky + hz * kz
+        qx, qy, qz = hx - H * kx, hy - H * ky, hz - H * kz
+        rho = math.sqrt(qx * qx + qy * qy + qz * qz)
+    sign = _branch_sign(geo, f, H, qx, qy, qz, rho, mode)
+    if _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, out):
+        return True
+    if mode == MODE_ANY:
+        return _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, -sign, angles, out)
+    return False
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, out):
+    """Solve the finger whose slots start at ``f`` on the branch ``sign`` and test it, from
+    its contact ``c``, ``D2 = |c - a|^2`` and the split ``h = H k + h_perp`` (``rho = |h_perp|``).
 
     ``Nc`` (3, 3): the outward unit normals at the contacts for this orientation.
     ``angles``: 0 tests only, computing an angle only where a limit is too close to decide
@@ -110,28 +135,24 @@ def _finger(geo, i, px, py, pz, Rc, Nc, sign, angles, out):
     ``out`` (NOUT,) receives ``c (3), b (3), e_u (3), e_z (3), th1, th2, th3``.
     Returns True when reach, contact angle and joint limits pass.
     """
-    f = NGLOBAL + FSTRIDE * i
     l, d = geo[f + F_L], geo[f + F_D]
     ax, ay = geo[f + F_AX], geo[f + F_AY]
-    cx, cy, cz = px + Rc[i, 0], py + Rc[i, 1], pz + Rc[i, 2]
-    hx, hy, hz = cx - ax, cy - ay, cz  # bases lie in the palm plane
-    D2 = (hx * hx + hy * hy) + hz * hz
-    if D2 < (l - d) * (l - d) or D2 > (l + d) * (l + d):
-        return False
-    # h = H k + h_perp; the flexion plane holds k and v = sign h_perp / rho
     kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
-    H = hx * kx + hy * ky + hz * kz
-    qx, qy, qz = hx - H * kx, hy - H * ky, hz - H * kz
-    rho = math.sqrt(qx * qx + qy * qy + qz * qz)
     if rho > 0.0:
         vx, vy, vz = sign * qx / rho, sign * qy / rho, sign * qz / rho
     else:
         vx, vy, vz = geo[f + F_V0X], geo[f + F_V0Y], geo[f + F_V0Z]
     sp, cp = geo[f + F_SPSI], geo[f + F_CPSI]
-    eux, euy, euz = sp * kx - cp * vx, sp * ky - cp * vy, sp * kz - cp * vz
-    ezx, ezy, ezz = cp * kx + sp * vx, cp * ky + sp * vy, cp * kz + sp * vz
-    r = sp * H - sign * cp * rho
-    dz = cp * H + sign * sp * rho
+    if sp == 0.0:  # the vertical axis (e_z = z): what the general lines below give, exactly
+        eux, euy, euz = -vx, -vy, 0.0
+        ezx, ezy, ezz = 0.0, 0.0, 1.0
+        r = -(sign * rho)
+        dz = H
+    else:
+        eux, euy, euz = sp * kx - cp * vx, sp * ky - cp * vy, sp * kz - cp * vz
+        ezx, ezy, ezz = cp * kx + sp * vx, cp * ky + sp * vy, cp * kz + sp * vz
+        r = sp * H - sign * cp * rho
+        dz = cp * H + sign * sp * rho
     D = math.sqrt(D2)
     if D == 0.0:
         return False
@@ -174,17 +195,6 @@ def _finger(geo, i, px, py, pz, Rc, Nc, sign, angles, out):
     out[9], out[10], out[11] = ezx, ezy, ezz
     out[12], out[13], out[14] = th1, th2, th3
     return True
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, angles, out):
-    """Finger ``i`` on the branch(es) of ``mode``; True when it passes."""
-    sign = _branch_sign(geo, i, px, py, pz, Rc, mode)
-    if _finger(geo, i, px, py, pz, Rc, Nc, sign, angles, out):
-        return True
-    if mode == MODE_ANY:
-        return _finger(geo, i, px, py, pz, Rc, Nc, -sign, angles, out)
-    return False
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)

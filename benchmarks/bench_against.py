@@ -1,0 +1,72 @@
+"""The fast engine against an earlier revision of itself, in one run (issue 9's "general /
+today" ratio; any before/after comparison of the kernels).
+
+Usage: ``python benchmarks/bench_against.py REV [--rounds N]``. Checks ``REV`` out into a
+temporary git worktree, warms both trees' kernels (each in its own Numba cache folder), then
+alternates the two, one process each, ``--rounds`` times: the symmetric hand on the paper
+grid, kinematics + fully + one under-actuated set, minimum of 10 calls per process. Prints
+the minimum over rounds of each and the ratio, and asserts that both give the same counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+SNIPPET = """
+import time, handsynth as hs
+from handsynth.engines.fast_engine import warm_up
+warm_up()
+best = 9.0
+for _ in range(10):
+    t0 = time.perf_counter()
+    r = hs.workspace(detail=False)
+    best = min(best, time.perf_counter() - t0)
+print(best, r.kinematic, r.fully_actuated, r.under_actuated)
+"""
+
+
+def run(src: Path, cache: Path) -> tuple[float, tuple[int, ...]]:
+    env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_CACHE_DIR": str(cache)}
+    out = subprocess.run([sys.executable, "-c", SNIPPET], capture_output=True, text=True, check=True, env=env)
+    t, *counts = out.stdout.split()
+    return float(t), tuple(int(c) for c in counts)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("rev", help="the earlier revision (a commit, a tag, HEAD~1)")
+    ap.add_argument("--rounds", type=int, default=5)
+    args = ap.parse_args()
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "before"
+        subprocess.run(["git", "-C", str(root), "worktree", "add", "--detach", str(tree), args.rev], check=True,
+                       capture_output=True)  # fmt: skip
+        try:
+            trees = {"before": tree / "src", "now": root / "src"}
+            caches = {k: Path(tmp) / f"cache-{k}" for k in trees}
+            for k in trees:  # compile both first
+                run(trees[k], caches[k])
+            best = {k: float("inf") for k in trees}
+            counts = {}
+            for _ in range(args.rounds):
+                for k in trees:
+                    t, counts[k] = run(trees[k], caches[k])
+                    best[k] = min(best[k], t)
+            assert counts["before"] == counts["now"], counts
+            print(f"revision {args.rev} against the working tree, {args.rounds} rounds, min of 10 calls each:")
+            print(
+                f"  before {best['before']:.4f} s   now {best['now']:.4f} s   ratio now / before {best['now'] / best['before']:.2f}"
+            )
+            print(f"  counts (kinematic, fully, under) identical: {counts['now']}")
+        finally:
+            subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force", str(tree)], capture_output=True)
+
+
+if __name__ == "__main__":
+    main()

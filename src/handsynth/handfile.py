@@ -1,0 +1,217 @@
+"""Hand files: a hand, its object and its joint limits in TOML, and the presets that ship.
+
+Two forms. The paper's shorthand::
+
+    name = "my-hand"
+    description = "one line"
+    source = "where the numbers come from"
+    [design]                 # HandDesign: pr, l, or, alpha, beta (pi expressions allowed)
+    pr = 1.25
+    l = 0.5
+    or = 0.3
+    alpha = "pi/3"
+    beta = "pi/3"
+    [limits]                 # optional: joint ranges of every finger (rad), else the options'
+    theta2 = [-1.5708, 1.5708]
+
+and a general hand (:class:`~handsynth.hand.Hand`)::
+
+    [[finger]]               # exactly three, finger 1 first
+    gamma = "pi"             # polar angle of the base (rad)
+    radius = 0.7             # distance of the base from the palm centre
+    l = 0.55
+    d = 0.6
+    axis = "abduction"       # "vertical" (default), "abduction" or the tilt psi in rad
+    theta1 = [-0.5, 0.5]     # optional per-finger limits (rad)
+    [object]
+    contacts = [[-0.15, 0, 0], [0.08, 0.13, 0], [0.08, -0.13, 0]]
+    normals = [[-1, 0, 0], [0.5, 0.87, 0], [0.5, -0.87, 0]]   # optional: through the centre
+
+Every mistake is refused before any work with :class:`HandFileError`, naming the key, its
+value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .design import HandDesign, JointLimits, ParameterError
+from .expr import parse_number
+from .hand import Finger, Hand
+
+__all__ = ["HandFileError", "HandFile", "load_hand", "parse_hand", "presets"]
+
+_TOP = {"name", "description", "source", "design", "limits", "finger", "object"}
+_DESIGN = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
+_LIMITS = ("theta1", "theta2", "theta3")
+_FINGER = {"gamma", "radius", "l", "d", "axis", *_LIMITS}
+
+
+class HandFileError(ParameterError):
+    """A hand file is malformed: the message names the key."""
+
+
+@dataclass(frozen=True)
+class HandFile:
+    """What a hand file holds.
+
+    Attributes
+    ----------
+    name, description, source : str
+    hand : HandDesign or Hand
+        The shorthand when the file has ``[design]``, else the general hand.
+    limits : JointLimits or None
+        ``[limits]``: every finger's ranges (None: the options' own).
+    """
+
+    name: str
+    description: str
+    source: str
+    hand: HandDesign | Hand
+    limits: JointLimits | None = None
+
+
+def _num(where: str, value: Any) -> float:
+    try:
+        return parse_number(value)
+    except ValueError as exc:
+        raise HandFileError(f"hand: {where} = {exc}") from None
+
+
+def _pair(where: str, value: Any) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise HandFileError(f"hand: {where} = {value!r:.60} must be a pair [lo, hi] (rad)")
+    return _num(f"{where}[0]", value[0]), _num(f"{where}[1]", value[1])
+
+
+def _limits(where: str, table: dict[str, Any], name: str) -> JointLimits | None:
+    ranges = {k: _pair(f"{where}{k}", table[k]) for k in _LIMITS if k in table}
+    if not ranges:
+        return None
+    try:
+        return JointLimits(**ranges, name=name)
+    except ParameterError as exc:
+        raise HandFileError(f"hand: {where.rstrip('.') or 'limits'}: {exc}") from None
+
+
+def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
+    """Validate a parsed hand file; :class:`HandFileError` names the key."""
+    unknown = set(data) - _TOP
+    if unknown:
+        raise HandFileError(f"hand: unknown key {sorted(unknown)[0]!r}; allowed: {', '.join(sorted(_TOP))}")
+    texts = {}
+    for key in ("name", "description", "source"):
+        v = data.get(key, default_name if key == "name" else "")
+        if not isinstance(v, str):
+            raise HandFileError(f"hand: {key} = {v!r:.60} must be a string")
+        texts[key] = v
+    has_design, has_fingers = "design" in data, "finger" in data
+    if has_design == has_fingers:
+        raise HandFileError("hand: give either [design] (the paper's shorthand) or three [[finger]] and [object]")
+    limits_table = data.get("limits", {})
+    if not isinstance(limits_table, dict) or set(limits_table) - set(_LIMITS):
+        raise HandFileError(f"hand: [limits] holds {', '.join(_LIMITS)} only (pairs [lo, hi] in rad)")
+    limits = _limits("limits.", limits_table, f"{texts['name']}-limits")
+    if has_design:
+        table = data["design"]
+        if not isinstance(table, dict):
+            raise HandFileError("hand: [design] must be a table")
+        bad = set(table) - set(_DESIGN)
+        if bad:
+            raise HandFileError(f"hand: unknown key design.{sorted(bad)[0]}; allowed: {', '.join(_DESIGN)}")
+        values = {_DESIGN[k]: _num(f"design.{k}", v) for k, v in table.items()}
+        try:
+            hand: HandDesign | Hand = HandDesign(**values)
+        except ParameterError as exc:
+            raise HandFileError(f"hand: design: {exc}") from None
+        return HandFile(texts["name"], texts["description"], texts["source"], hand, limits)
+    fingers_raw = data["finger"]
+    if not isinstance(fingers_raw, list) or len(fingers_raw) != 3:
+        raise HandFileError(f"hand: [[finger]] must appear exactly three times (found {len(fingers_raw)})")
+    fingers = []
+    for i, table in enumerate(fingers_raw):
+        where = f"finger[{i}]."
+        bad = set(table) - _FINGER
+        if bad:
+            raise HandFileError(f"hand: unknown key {where}{sorted(bad)[0]}; allowed: {', '.join(sorted(_FINGER))}")
+        missing = {"gamma", "radius", "l", "d"} - set(table)
+        if missing:
+            raise HandFileError(f"hand: {where}{sorted(missing)[0]} is missing")
+        axis = table.get("axis", "vertical")
+        psi = axis if isinstance(axis, str) else _num(f"{where}axis", axis)
+        try:
+            fingers.append(
+                Finger(
+                    gamma=_num(f"{where}gamma", table["gamma"]),
+                    radius=_num(f"{where}radius", table["radius"]),
+                    l=_num(f"{where}l", table["l"]),
+                    d=_num(f"{where}d", table["d"]),
+                    psi=psi,
+                    limits=_limits(where, table, f"finger{i + 1}") or limits,
+                )  # fmt: skip
+            )
+        except HandFileError:
+            raise
+        except ParameterError as exc:
+            raise HandFileError(f"hand: finger[{i}]: {exc}") from None
+    obj = data.get("object")
+    if not isinstance(obj, dict) or "contacts" not in obj:
+        raise HandFileError("hand: a general hand needs [object] with contacts = [[x, y, z], ...] (three points)")
+    bad = set(obj) - {"contacts", "normals"}
+    if bad:
+        raise HandFileError(f"hand: unknown key object.{sorted(bad)[0]}; allowed: contacts, normals")
+
+    def points(key: str) -> list[list[float]] | None:
+        raw = obj.get(key)
+        if raw is None:
+            return None
+        if not isinstance(raw, list) or len(raw) != 3 or not all(isinstance(p, list) and len(p) == 3 for p in raw):
+            raise HandFileError(f"hand: object.{key} = {raw!r:.60} must be three [x, y, z]")
+        return [[_num(f"object.{key}[{i}][{j}]", v) for j, v in enumerate(p)] for i, p in enumerate(raw)]
+
+    try:
+        general = Hand(fingers=tuple(fingers), contacts=points("contacts"), normals=points("normals"),
+                       name=texts["name"])  # fmt: skip
+    except HandFileError:
+        raise
+    except ParameterError as exc:
+        raise HandFileError(f"hand: object: {exc}") from None
+    return HandFile(texts["name"], texts["description"], texts["source"], general, None)
+
+
+def presets() -> dict[str, Path]:
+    """The hand files that ship with the package, by name."""
+    folder = resources.files("handsynth").joinpath("data", "hands")
+    return {Path(str(f)).stem: Path(str(f)) for f in folder.iterdir() if str(f).endswith(".toml")}
+
+
+def load_hand(name_or_path: str | Path) -> HandFile:
+    """Read a hand file, or a preset by name (``handsynth hands`` lists them)."""
+    p = Path(name_or_path)
+    if not p.exists():
+        shipped = presets()
+        if str(name_or_path) in shipped:
+            p = shipped[str(name_or_path)]
+        else:
+            raise HandFileError(
+                f"hand: {str(name_or_path)!r} is neither a file nor a preset; presets: {', '.join(sorted(shipped))}"
+            )
+    try:
+        text = p.read_bytes().decode("utf-8")
+    except IsADirectoryError:
+        raise HandFileError(f"hand: {str(p)!r} is a directory, not a TOML file") from None
+    except UnicodeDecodeError:
+        raise HandFileError(f"hand: {str(p)!r} is not UTF-8 text") from None
+    except OSError as exc:
+        raise HandFileError(f"hand: {str(p)!r} cannot be read: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise HandFileError(f"hand: {p} is not valid TOML: {exc}") from None
+    except ValueError as exc:
+        raise HandFileError(f"hand: {p}: a value cannot be read: {str(exc).splitlines()[0]}") from None
+    return parse_hand(data, default_name=p.stem)

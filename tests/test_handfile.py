@@ -1,0 +1,128 @@
+"""Hand files and presets: ``handsynth workspace --hand``, ``handsynth hands``."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import handsynth as hs
+from handsynth.handfile import HandFileError, load_hand, parse_hand, presets
+
+from .conftest import run_cli
+
+GENERAL_FILE = """
+name = "two-axes"
+description = "a thumb on the abduction axis"
+[[finger]]
+gamma = "pi"
+radius = 0.7
+l = 0.55
+d = 0.6
+axis = "abduction"
+[[finger]]
+gamma = 1.1
+radius = 0.6
+l = 0.5
+d = 0.5
+theta1 = [-1.0, 1.0]
+[[finger]]
+gamma = -1.0
+radius = 0.65
+l = 0.45
+d = 0.5
+axis = 0.3
+[object]
+contacts = [[-0.22, 0, 0.03], [0.1, 0.19, -0.02], [0.1, -0.19, 0.01]]
+"""
+
+
+def test_every_preset_loads_and_runs(capsys):
+    names = sorted(presets())
+    assert {"paper-symmetric", "paper-table3-best", "schunk-sdh2"} <= set(names)
+    code, out, err = run_cli(capsys, "hands")
+    assert code == 0 and len(out.strip().splitlines()) == len(names)
+    for name in names:
+        code, out, err = run_cli(capsys, "workspace", "--hand", name, "--grid", "tiny", "--json")
+        assert code == 0, err
+        assert json.loads(out)["hand"] == name
+
+
+def test_the_symmetric_preset_is_the_default_hand(capsys):
+    a = json.loads(run_cli(capsys, "workspace", "--grid", "coarse", "--json")[1])
+    b = json.loads(run_cli(capsys, "workspace", "--hand", "paper-symmetric", "--grid", "coarse", "--json")[1])
+    assert (a["kinematic"], a["fully_actuated"], a["under_actuated"]) == (
+        b["kinematic"], b["fully_actuated"], b["under_actuated"])  # fmt: skip
+
+
+def test_options_override_a_shorthand_file(capsys):
+    over = json.loads(run_cli(capsys, "workspace", "--hand", "paper-table3-best", "--or", "0.5", "--grid", "coarse",
+                              "--json")[1])  # fmt: skip
+    direct = hs.workspace(hs.HandDesign(Pr=1.25, l=0.5, Or=0.5), grid=hs.get_grid("coarse"), detail=False)
+    assert over["parameters"]["or"] == 0.5 and over["parameters"]["pr"] == 1.25
+    assert over["under_actuated"] == direct.under_actuated
+
+
+def test_a_file_s_limits_apply_unless_limits_is_given(capsys):
+    sdh = load_hand("schunk-sdh2")
+    assert sdh.limits.theta2 == (-1.5708, 1.5708) and sdh.limits.theta3 == (-1.5708, 1.5708)
+    out = json.loads(run_cli(capsys, "workspace", "--hand", "schunk-sdh2", "--grid", "tiny", "--json")[1])
+    assert out["options"]["theta3_limits"] == [-1.5708, 1.5708]
+    out = json.loads(run_cli(capsys, "workspace", "--hand", "schunk-sdh2", "--limits", "stated", "--grid", "tiny",
+                             "--json")[1])  # fmt: skip
+    assert out["options"]["theta3_limits"] == [0.0, pytest.approx(math.pi / 2)]
+
+
+def test_a_general_hand_file(tmp_path, capsys):
+    f = tmp_path / "h.toml"
+    f.write_text(GENERAL_FILE)
+    hf = load_hand(f)
+    h = hf.hand
+    assert isinstance(h, hs.Hand) and h.fingers[0].psi == math.pi / 2 and h.fingers[2].psi == 0.3
+    assert h.fingers[1].limits.theta1 == (-1.0, 1.0) and h.fingers[0].limits is None
+    assert np.allclose(np.linalg.norm(h.normal_array, axis=1), 1.0)  # through the centre by default
+    code, out, err = run_cli(capsys, "workspace", "--hand", str(f), "--grid", "coarse", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    res = hs.workspace(h, grid=hs.get_grid("coarse"), detail=False)
+    assert data["under_actuated"] == res.under_actuated and "pr" not in data["parameters"]
+    code, _, err = run_cli(capsys, "workspace", "--hand", str(f), "--pr", "1.2", "--grid", "tiny")
+    assert code == 2 and "--pr does not apply to the general hand 'two-axes'" in err
+
+
+@pytest.mark.parametrize(
+    ("edit", "needle"),
+    [
+        (lambda s: s.replace('name = "two-axes"', 'name = "x"\ncolour = "red"'), "unknown key 'colour'"),
+        (lambda s: s.replace("radius = 0.6\n", ""), "finger[1].radius is missing"),
+        (lambda s: s.replace("l = 0.5\n", "l = 0\n", 1), "finger[1]: l = 0 is outside the allowed range [0.01, 10]"),
+        (lambda s: s.replace("d = 0.5\ntheta1", "d = -0.5\ntheta1"), "finger[1]: d = -0.5 is outside"),
+        (lambda s: s.replace("theta1 = [-1.0, 1.0]", "theta1 = [1.0, -1.0]"), "lo <= hi"),
+        (lambda s: s.replace('axis = "abduction"', 'axis = "sideways"'), "one of: vertical, abduction"),
+        (lambda s: s.replace("axis = 0.3", "axis = 2.0"), "psi = 2 is outside"),
+        (lambda s: s + "normals = [[0, 0, 0], [1, 0, 0], [1, 0, 0]]\n", "normals[0] = (0.0, 0.0, 0.0) has zero length"),
+        (lambda s: s.replace("[0.1, -0.19, 0.01]", "[0.1, -0.19]"), "object.contacts"),
+        (lambda s: s.split("[[finger]]", 3)[0] + "[[finger]]" + s.split("[[finger]]", 3)[1] + s[s.index("[object]"):],
+         "exactly three times"),
+        (lambda s: s + "[design]\npr = 1.0\n", "either [design]"),
+        (lambda s: s.replace("gamma = 1.1", "gamma = [1.1]"), "finger[1].gamma = [1.1] is not a number"),
+    ],
+)  # fmt: skip
+def test_malformed_hand_files_name_the_key(tmp_path, capsys, edit, needle):
+    f = tmp_path / "h.toml"
+    f.write_text(edit(GENERAL_FILE))
+    code, out, err = run_cli(capsys, "workspace", "--hand", str(f), "--grid", "tiny")
+    assert code == 2 and out == ""
+    assert needle in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_unknown_preset_lists_the_presets():
+    with pytest.raises(HandFileError, match="neither a file nor a preset; presets: paper-symmetric"):
+        load_hand("barrett")
+
+
+def test_shorthand_file_bad_value():
+    with pytest.raises(HandFileError, match=r"design: l = 1.5 is outside the allowed range \[0.01, 0.99\]"):
+        parse_hand({"design": {"pr": 1.0, "l": 1.5}})
