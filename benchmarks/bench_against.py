@@ -60,9 +60,8 @@ def main() -> None:
                     best[k] = min(best[k], t)
             assert counts["before"] == counts["now"], counts
             print(f"revision {args.rev} against the working tree, {args.rounds} rounds, min of 10 calls each:")
-            print(
-                f"  before {best['before']:.4f} s   now {best['now']:.4f} s   ratio now / before {best['now'] / best['before']:.2f}"
-            )
+            ratio = best["now"] / best["before"]
+            print(f"  before {best['before']:.4f} s   now {best['now']:.4f} s   ratio now / before {ratio:.2f}")
             print(f"  counts (kinematic, fully, under) identical: {counts['now']}")
         finally:
             subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force", str(tree)], capture_output=True)
