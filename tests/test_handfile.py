@@ -41,7 +41,7 @@ contacts = [[-0.22, 0, 0.03], [0.1, 0.19, -0.02], [0.1, -0.19, 0.01]]
 
 def test_every_preset_loads_and_runs(capsys):
     names = sorted(presets())
-    assert {"paper-symmetric", "paper-table3-best", "schunk-sdh2"} <= set(names)
+    assert {"paper-symmetric", "paper-table3-best", "schunk-sdh2", "ihy", "yale-model-o"} <= set(names)
     code, out, err = run_cli(capsys, "hands")
     assert code == 0 and len(out.strip().splitlines()) == len(names)
     for name in names:
@@ -119,10 +119,32 @@ def test_malformed_hand_files_name_the_key(tmp_path, capsys, edit, needle):
 
 
 def test_unknown_preset_lists_the_presets():
-    with pytest.raises(HandFileError, match="neither a file nor a preset; presets: paper-symmetric"):
+    with pytest.raises(HandFileError, match="neither a file nor a preset; presets: ihy, paper-symmetric"):
         load_hand("barrett")
 
 
 def test_shorthand_file_bad_value():
     with pytest.raises(HandFileError, match=r"design: l = 1.5 is outside the allowed range \[0.01, 0.99\]"):
         parse_hand({"design": {"pr": 1.0, "l": 1.5}})
+
+
+SHARED_HANDS = (
+    __import__("pathlib").Path(__file__).resolve().parents[2] / "shared" / "reference" / "commercial-hands.toml"
+)
+
+
+@pytest.mark.skipif(not SHARED_HANDS.exists(), reason="../shared is not beside this checkout")
+@pytest.mark.parametrize(
+    ("preset", "key", "pr_key", "alpha_key"),
+    [
+        ("schunk-sdh2", "schunk_sdh2", "Pr", "alpha_rad"),
+        ("ihy", "ihy_hand", "Pr", "alpha_rad"),
+        ("yale-model-o", "yale_openhand_model_o", "Pr_tentative", "alpha_rad_tentative"),
+    ],
+)
+def test_commercial_presets_carry_the_reference_numbers(preset, key, pr_key, alpha_key):
+    import tomllib
+
+    ref = tomllib.loads(SHARED_HANDS.read_text())[key]["normalized"]
+    d = load_hand(preset).hand
+    assert (d.Pr, d.l, d.alpha, d.beta) == (ref[pr_key], ref["l"], ref[alpha_key], ref[alpha_key])
