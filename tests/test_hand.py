@@ -252,3 +252,14 @@ def test_equilibrium_and_cones_on_every_accepted_pose_of_a_general_hand(name):
     fn = np.einsum("nik,nik->ni", f, n_in)
     ft = np.linalg.norm(f - fn[..., None] * n_in, axis=-1)
     assert (fn > 0).all() and (ft <= params.mu * fn + 1e-12).all()
+
+
+def test_joint_axes_figure_draws_both_axes():
+    from handsynth.report.figures import joint_axes_figure
+
+    fig = joint_axes_figure()
+    axes = fig.get_axes()
+    assert [a.get_title().split(" axis")[0] for a in axes] == ["vertical", "abduction"]
+    for a in axes:
+        assert len(a.collections) >= 5  # the five arrows
+        assert len(a.lines) == 2  # the finger at zero and at theta

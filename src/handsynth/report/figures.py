@@ -260,3 +260,42 @@ def indices_figure(result: WorkspaceResult):
         ax.set_zlabel("$z$", fontsize=7)
         ax.tick_params(labelsize=5)
     return fig
+
+
+def joint_axes_figure(theta: tuple[float, float, float] = (0.6, 0.5, 0.9)):
+    """The frames of a general finger (docs/model.md, "General hands"): one panel per named
+    joint-1 axis (``vertical``, ``abduction``), the finger at zero (grey) and at ``theta``.
+
+    Draws the joint-1 axis ``k``, the flexion axis at zero ``w0`` and turned ``w``, and the
+    flexion plane's ``e_u``, ``e_z``, all through the base.
+    """
+    from ..hand import Finger, Hand
+    from ..kinematics import finger_axes, forward_kinematics
+
+    fig = _figure(10, 4.8)
+    for col, axis in enumerate(("vertical", "abduction")):
+        ax = fig.add_subplot(1, 2, col + 1, projection="3d")
+        f = Finger(gamma=math.pi, radius=0.6, l=0.5, d=0.5, psi=axis)
+        hand = Hand(fingers=(f, f, f), contacts=[[0.1, 0.0, 0.0]] * 3)
+        a = hand.bases[0]
+        for q, style in ((np.zeros(3), dict(color="0.7", lw=2)), (np.array(theta), dict(color="k", lw=3))):
+            b, c = forward_kinematics(hand, 0, q[None])
+            pts = np.array([a, b[0], c[0]])
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], marker="o", **style)
+        e_u, e_z, w = (v[0] for v in finger_axes(hand, 0, np.array([theta[0]])))
+        arrows = [(f.w0, "tab:cyan", "w0", 0.45), (w, "tab:blue", "w (flexion)", 0.45), (e_u, "tab:green", "e_u", 0.45),
+                  (e_z, "tab:olive", "e_z", 0.45), (f.k, "tab:red", "k (joint 1), longer", 0.8)]  # fmt: skip
+        for vec, colour, label, length in arrows:
+            ax.quiver(*a, *(length * vec), color=colour, arrow_length_ratio=0.12, lw=2.5 if colour == "tab:red" else 2,
+                      label=label)  # fmt: skip
+        ax.set_title(f"{axis} axis (psi = {f.psi:.3g} rad), theta = {tuple(round(t, 2) for t in theta)}")
+        ax.set_xlabel("x (toward the palm centre)")
+        ax.set_ylabel("y")
+        ax.set_zlabel("z (palm normal)")
+        ax.set_xlim(a[0] - 0.6, a[0] + 0.9)
+        ax.set_ylim(-0.75, 0.75)
+        ax.set_zlim(0.0, 1.2)
+        ax.view_init(elev=20, azim=-60)
+        if col == 0:
+            ax.legend(loc="upper left", fontsize=8)
+    return fig
