@@ -263,3 +263,13 @@ def test_joint_axes_figure_draws_both_axes():
     for a in axes:
         assert len(a.collections) >= 5  # the five arrows
         assert len(a.lines) == 2  # the finger at zero and at theta
+
+
+def test_contacts_no_pose_can_touch_are_refused():
+    f = GENERAL["vertical"].fingers
+    # fingers 2 and 3: bases 1.085 apart (by hand: radii 0.6 and 0.65 at 1.1 and -1.0 rad),
+    # lengths 1.0 and 0.95: their tips are at most 3.035 apart
+    with pytest.raises(ParameterError, match=r"contacts\[1\] and contacts\[2\] are 4 apart, but fingers 2 and 3 "
+                       r"can bring their tips at most 3.035 apart"):  # fmt: skip
+        Hand(fingers=f, contacts=[[-0.1, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, -2.0, 0.0]])
+    Hand(fingers=f, contacts=[[-0.1, 0.0, 0.0], [0.0, 1.5, 0.0], [0.0, -1.5, 0.0]])  # 3.0 apart: allowed

@@ -108,6 +108,7 @@ def test_a_general_hand_file(tmp_path, capsys):
          "exactly three times"),
         (lambda s: s + "[design]\npr = 1.0\n", "either [design]"),
         (lambda s: s.replace("gamma = 1.1", "gamma = [1.1]"), "finger[1].gamma = [1.1] is not a number"),
+        (lambda s: s.replace("[0.1, 0.19, -0.02]", "[0.1, 3.5, -0.02]"), "no pose touches both"),
     ],
 )  # fmt: skip
 def test_malformed_hand_files_name_the_key(tmp_path, capsys, edit, needle):

@@ -6,8 +6,8 @@ from handsynth.cli import main
 from handsynth.paper import paper_numbers
 
 TABLES = ["table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
-          "conclusions"]  # fmt: skip
-FIGURES = ["fig5", "fig6_fa", "fig6_ua", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig13"]
+          "conclusions", "commercial"]  # fmt: skip
+FIGURES = ["fig5", "fig6_fa", "fig6_ua", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig13", "fig_commercial"]
 
 
 def _published_keys(obj, prefix=""):
@@ -144,3 +144,36 @@ def test_report_ours_column_equals_direct_evaluations(report):
         assert int(cmp_.loc[f"{prefix}.fa", "ours"]) == res.fully_actuated, case.label
         assert int(cmp_.loc[f"{prefix}.ua", "ours"]) == res.under_actuated, case.label
         assert int(cmp_.loc[f"{prefix}.fa", "paper"]) == case.fa
+
+
+def test_commercial_table_rows_hold_what_they_claim(monkeypatch):
+    """Each row's 'nearest better' design, evaluated again directly, has at least twice the
+    hand's under-actuated workspace, and no lattice point closer to the hand does; the
+    optimum is the best of Table 1's grid."""
+    import itertools
+    import math
+    from dataclasses import replace
+
+    import handsynth as hs
+    from handsynth.handfile import load_hand
+    from handsynth.report import commercial as cm
+
+    monkeypatch.setattr(cm, "COMMERCIAL", ("yale-model-o",))
+    monkeypatch.setattr(cm, "OBJECTS", (0.3,))
+    grid = hs.get_grid("coarse")
+    row = cm.commercial_table(grid).iloc[0]
+    hand = replace(load_hand("yale-model-o").hand, Or=0.3)
+
+    def ua(d):
+        return hs.workspace(d, cm.PARAMS, grid, engine="numpy", detail=False).under_actuated
+
+    assert row.UA == ua(hand)
+    better = replace(hand, Pr=row["better Pr"], l=row["better l"])
+    assert ua(better) == row["better UA"] >= max(2 * row.UA, grid.n_poses // 1000)
+    radius = math.hypot((row["better Pr"] - hand.Pr) / cm.STEP, (row["better l"] - hand.l) / cm.STEP)
+    for i, j in itertools.product(range(-3, 4), range(-3, 4)):
+        if 0 < math.hypot(i, j) < radius - 1e-9:
+            closer = replace(hand, Pr=round(hand.Pr + i * cm.STEP, 4), l=round(hand.l + j * cm.STEP, 4))
+            assert ua(closer) < max(2 * row.UA, grid.n_poses // 1000)
+    sizes = [ua(hs.HandDesign(Pr=float(p), l=float(q), Or=0.3)) for p in cm.OPTIMUM_PR for q in cm.OPTIMUM_L]
+    assert row["optimum UA"] == max(sizes)

@@ -175,6 +175,27 @@ class Hand:
             raise ParameterError(f"name = {self.name!r} is not a string")
         if self.design is not None and not isinstance(self.design, HandDesign):
             raise ParameterError(f"design = {self.design!r:.60} is not a HandDesign or None")
+        self._check_reach()
+
+    def _check_reach(self) -> None:
+        """Refuse contacts no pose can bring under the fingertips together.
+
+        The contacts move as one rigid body, so fingers ``i`` and ``j`` can touch them only if
+        ``|c~_i - c~_j| <= |a_i - a_j| + (l_i + d_i) + (l_j + d_j)`` (the tips lie within their
+        finger's length of its base): a necessary condition, checked for every pair.
+        """
+        bases, ct = self.bases, np.array(self.contacts)
+        for i in range(3):
+            for j in range(i + 1, 3):
+                gap = float(np.linalg.norm(ct[i] - ct[j]))
+                span = float(np.linalg.norm(bases[i] - bases[j])) + sum(
+                    f.l + f.d for f in (self.fingers[i], self.fingers[j])
+                )
+                if gap > span:
+                    raise ParameterError(
+                        f"contacts[{i}] and contacts[{j}] are {gap:.4g} apart, but fingers {i + 1} and {j + 1} "
+                        f"can bring their tips at most {span:.4g} apart: no pose touches both"
+                    )
 
     # -- the paper's shorthand -------------------------------------------------------
     @classmethod

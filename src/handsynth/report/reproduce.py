@@ -501,6 +501,14 @@ def reproduce(
     fig("fig13", figures.indices_figure(hand), "Figure 13: position workspace of the §5.4 hand; fully actuated only in "
         "black, under-actuated coloured by minimum |det J_a| (left) and median kappa(J^T) (right)")  # fmt: skip
 
+    from .commercial import commercial_figure, commercial_table
+
+    commercial = commercial_table(NAMED_GRIDS["coarse" if quick else "paper"])
+    _write_table(commercial, out / "tables" / "commercial")
+    fig("fig_commercial", commercial_figure(commercial), "Commercial hands against the optimum: under-actuated "
+        "workspace of each preset, the nearest design with twice its workspace, and the best of Table 1's grid, "
+        "Kr 4, Tr 0.8")  # fmt: skip
+
     comparison = _comparisons(sweeps, specs, quick)
     _write_table(comparison, out / "tables" / "comparison")
     verdicts = _verdicts(sweeps, hand)
@@ -530,6 +538,13 @@ def reproduce(
     rep.table(best_ua)
     rep.h("Figure 5 statistics")
     rep.table(disc)
+    rep.h("Commercial hands against the optimum")
+    rep.p("Each commercial preset (handsynth hands) at Kr 4, Tr 0.8 with its own joint limits, beside the best "
+          "design of Table 1's (Pr, l) grid for the same object, and the nearest (Pr, l), in steps of 0.05 with "
+          "alpha, beta and the object kept, whose under-actuated workspace is at least twice the hand's (and 0.1 % "
+          "of the grid's poses). This tests "
+          "§6: commercial hands have too small palms and distal links.")  # fmt: skip
+    rep.table(commercial)
     rep.h("Figures")
     for name, caption in figs.items():
         rep.image(f"figures/{name}.png", caption)
