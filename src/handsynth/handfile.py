@@ -33,7 +33,6 @@ value and what is allowed.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -42,6 +41,7 @@ from typing import Any
 from .design import HandDesign, JointLimits, ParameterError
 from .expr import parse_number
 from .hand import Finger, Hand
+from .io import read_toml
 
 __all__ = ["HandFileError", "HandFile", "load_hand", "parse_hand", "presets"]
 
@@ -200,18 +200,5 @@ def load_hand(name_or_path: str | Path) -> HandFile:
             raise HandFileError(
                 f"hand: {str(name_or_path)!r} is neither a file nor a preset; presets: {', '.join(sorted(shipped))}"
             )
-    try:
-        text = p.read_bytes().decode("utf-8")
-    except IsADirectoryError:
-        raise HandFileError(f"hand: {str(p)!r} is a directory, not a TOML file") from None
-    except UnicodeDecodeError:
-        raise HandFileError(f"hand: {str(p)!r} is not UTF-8 text") from None
-    except OSError as exc:
-        raise HandFileError(f"hand: {str(p)!r} cannot be read: {exc.strerror or exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise HandFileError(f"hand: {p} is not valid TOML: {exc}") from None
-    except ValueError as exc:
-        raise HandFileError(f"hand: {p}: a value cannot be read: {str(exc).splitlines()[0]}") from None
+    data = read_toml(p, "hand", HandFileError)
     return parse_hand(data, default_name=p.stem)

@@ -18,7 +18,14 @@ from pathlib import Path
 
 from .design import ParameterError
 
-__all__ = ["atomic_path", "write_text_atomic", "check_output_file", "check_output_dir", "default_mode"]
+__all__ = [
+    "atomic_path",
+    "write_text_atomic",
+    "check_output_file",
+    "check_output_dir",
+    "default_mode",
+    "read_toml",
+]
 
 _UMASK_LOCK = threading.Lock()
 
@@ -132,3 +139,25 @@ def describe_os_error(exc: OSError) -> str:
     if exc.errno == errno.ENOSPC:
         return f"cannot write{where}: no space left on the device (nothing half-written was kept)"
     return f"cannot access{where}: {exc.strerror or exc}"
+
+
+def read_toml(path: Path, what: str, error: type[ParameterError] = ParameterError) -> dict:
+    """A TOML file's table, or ``error`` in one line (``what: ...``) for a folder, a file
+    that is not UTF-8 or not readable, bad TOML, or a value Python cannot read (an integer
+    literal past its 4,300-digit limit)."""
+    import tomllib
+
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except IsADirectoryError:
+        raise error(f"{what}: {str(path)!r} is a directory, not a TOML file") from None
+    except UnicodeDecodeError as exc:
+        raise error(f"{what}: {str(path)!r} is not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise error(f"{what}: {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{what}: {path} is not valid TOML: {exc}") from None
+    except ValueError as exc:
+        raise error(f"{what}: {path}: a value cannot be read: {str(exc).splitlines()[0]}") from None

@@ -33,7 +33,6 @@ import itertools
 import json
 import math
 import os
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -54,6 +53,7 @@ from ..design import (
 from ..engines import ENGINES
 from ..expr import parse_number
 from ..grid import NAMED_GRIDS, PAPER_GRID
+from ..io import read_toml
 
 __all__ = [
     "SpecError",
@@ -459,18 +459,5 @@ def find_spec(name_or_path: str | Path) -> Path:
 def load_spec(path: str | Path) -> SweepSpec:
     """Read and resolve a TOML spec file (or a shipped spec by name, see :func:`find_spec`)."""
     p = find_spec(path)
-    try:
-        text = p.read_bytes().decode("utf-8")
-    except IsADirectoryError:
-        raise SpecError(f"spec: {str(p)!r} is a directory, not a TOML file") from None
-    except UnicodeDecodeError as exc:
-        raise SpecError(f"spec: {str(p)!r} is not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise SpecError(f"spec: {str(p)!r} cannot be read: {exc.strerror or exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"spec: {p} is not valid TOML: {exc}") from None
-    except ValueError as exc:  # e.g. an integer literal past Python's 4,300-digit limit
-        raise SpecError(f"spec: {p}: a value cannot be read: {str(exc).splitlines()[0]}") from None
+    data = read_toml(p, "spec", SpecError)
     return parse_spec(data)
