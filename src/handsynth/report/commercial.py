@@ -102,19 +102,26 @@ def commercial_figure(df: pd.DataFrame):
     one panel per object diameter (log scale)."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(11, 3.8), dpi=150, layout="constrained")
+    fig = Figure(figsize=(11, 4.2), dpi=150, layout="constrained")
     objects = sorted(df.Or.unique())
+    bars = [("UA", "the hand", -0.27), ("better UA", f"nearest design with {BETTER:g}x its UA", 0.0),
+            ("optimum UA", "optimum (Table 1's grid)", 0.27)]  # fmt: skip
     for k, o in enumerate(objects):
         ax = fig.add_subplot(1, len(objects), k + 1)
         sub = df[df.Or == o]
         x = np.arange(len(sub))
-        ax.bar(x - 0.27, sub.UA.clip(lower=1), 0.27, label="the hand")
-        ax.bar(x, sub["better UA"].fillna(0).clip(lower=1), 0.27, label=f"nearest design with {BETTER:g}× its UA")
-        ax.bar(x + 0.27, sub["optimum UA"], 0.27, label="optimum (Table 1's grid)")
+        for col, label, dx in bars:
+            values = sub[col].fillna(0).to_numpy(dtype=float)
+            ax.bar(x + dx, np.where(values > 0, values, np.nan), 0.27, label=label if k == 0 else None)
+            for xi, v in zip(x + dx, values, strict=True):
+                if v <= 0:  # nothing to draw on a log scale: say so
+                    ax.text(xi, 1.2, "0", ha="center", va="bottom", fontsize=9)
         ax.set_xticks(x, sub.hand, rotation=20)
         ax.set_yscale("log")
+        ax.set_ylim(bottom=1.0)
+        ax.set_xlim(-0.6, len(sub) - 0.4)
         ax.set_title(f"object diameter {o:g}")
         if k == 0:
             ax.set_ylabel("under-actuated workspace (poses)")
-            ax.legend(fontsize=7, loc="lower right")
+    fig.legend(loc="outside upper center", ncol=3, fontsize=8)
     return fig
