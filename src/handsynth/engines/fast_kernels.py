@@ -163,9 +163,14 @@ def _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, out
     sphi, cphi = r / D, dz / D
     s2 = sphi * cpsi - cphi * spsi
     c2 = cphi * cpsi + sphi * spsi
-    bx = ax + l * (s2 * eux + c2 * ezx)
-    by = ay + l * (s2 * euy + c2 * ezy)
-    bz = l * (s2 * euz + c2 * ezz)
+    if sp == 0.0:  # e_z = z, e_u horizontal
+        bx = ax + l * s2 * eux
+        by = ay + l * s2 * euy
+        bz = l * c2
+    else:
+        bx = ax + l * (s2 * eux + c2 * ezx)
+        by = ay + l * (s2 * euy + c2 * ezy)
+        bz = l * (s2 * euz + c2 * ezz)
     # Contact angle: (c - b) . n <= d cos(limit), n the outward unit normal
     if (cx - bx) * Nc[i, 0] + (cy - by) * Nc[i, 1] + (cz - bz) * Nc[i, 2] > d * geo[G_COS_CONTACT]:
         return False
