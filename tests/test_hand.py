@@ -273,3 +273,59 @@ def test_contacts_no_pose_can_touch_are_refused():
                        r"can bring their tips at most 3.035 apart"):  # fmt: skip
         Hand(fingers=f, contacts=[[-0.1, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, -2.0, 0.0]])
     Hand(fingers=f, contacts=[[-0.1, 0.0, 0.0], [0.0, 1.5, 0.0], [0.0, -1.5, 0.0]])  # 3.0 apart: allowed
+
+
+def _scaled(hand: Hand) -> Hand:
+    """The hand with its own springs and pulleys per finger."""
+    scales = ((2.0, 0.5, 1.2), (1.0, 1.0, 1.0), (0.7, 1.5, 0.8))
+    pairs = zip(hand.fingers, scales, strict=True)
+    fingers = tuple(replace_finger(f, k2_scale=a, kr_scale=b, tr_scale=c) for f, (a, b, c) in pairs)
+    return Hand(fingers=fingers, contacts=hand.contacts, normals=hand.normals, name="scaled")
+
+
+def replace_finger(f: Finger, **kw) -> Finger:
+    from dataclasses import replace
+
+    return replace(f, **kw)
+
+
+def test_per_finger_springs_and_pulleys_change_the_workspace_alike_in_both_engines():
+    from .test_fast_engine import PRODUCT_PARAMS, _assert_same
+
+    grid = get_grid("coarse")
+    base, scaled = GENERAL["abduction-thumb"], _scaled(GENERAL["abduction-thumb"])
+    a = evaluate(base, PRODUCT_PARAMS, grid, engine="numpy", detail=False)
+    b = evaluate(scaled, PRODUCT_PARAMS, grid, engine="numpy", detail=False)
+    assert any(x.under_actuated != y.under_actuated for x, y in zip(a, b, strict=True))  # they matter
+    assert all(x.kinematic == y.kinematic for x, y in zip(a, b, strict=True))  # kinematics untouched
+    fast = evaluate(scaled, PRODUCT_PARAMS, grid, engine="fast", detail=True)
+    ref = evaluate(scaled, PRODUCT_PARAMS, grid, engine="numpy", detail=True)
+    _assert_same(fast, ref)
+
+
+def test_equilibrium_with_per_finger_springs_and_pulleys_by_hand():
+    """eq. (8) per finger, written out here: tau_i2 = aτ_i2 - k2 s_i th2, tau_i3 = Tr t_i aτ_i2
+    - k2 Kr s_i r_i th3; the object in equilibrium and every force in its cone."""
+    hand = _scaled(GENERAL["tilted-normals"])
+    params = ManipulationParams(Kr=7.0, Tr=0.9, k2=0.8)
+    grid = get_grid("coarse")
+    res = workspace(hand, params, grid, engine="numpy")
+    assert res.under_actuated > 10
+    idx = res.pose_indices("under_actuated")
+    p, R = grid.positions[idx // grid.n_orientations], grid.rotations[idx % grid.n_orientations]
+    sol = solve_fingers(hand, ModelOptions(), p, R)
+    G = jac.finger_wrenches(jac.finger_jacobians(hand, sol.q, sol.b, sol.c, sol.w))
+    ta = res.tau_a[res.under].reshape(-1, 3, 2)
+    tau = np.empty_like(sol.q)
+    for i, f in enumerate(hand.fingers):
+        tau[:, i, 0] = ta[:, i, 0]
+        tau[:, i, 1] = ta[:, i, 1] - params.k2 * f.k2_scale * sol.q[:, i, 1]
+        tau[:, i, 2] = params.Tr * f.tr_scale * ta[:, i, 1] - params.k2 * params.Kr * f.k2_scale * f.kr_scale * sol.q[
+            :, i, 2]  # fmt: skip
+    f_tip = np.einsum("nikj,nij->nik", G, tau)
+    assert np.allclose(f_tip.sum(axis=1), 0.0, atol=1e-9)
+    assert np.allclose(np.cross(sol.c, f_tip).sum(axis=1), 0.0, atol=1e-9)
+    n_in = -np.einsum("nxy,iy->nix", R, hand.normal_array)
+    fn = np.einsum("nik,nik->ni", f_tip, n_in)
+    assert (fn > 0).all() and (np.linalg.norm(f_tip - fn[..., None] * n_in, axis=-1) <= params.mu * fn + 1e-12).all()
+    assert (ta[:, :, 1] > 0).all()

@@ -28,6 +28,8 @@ radius = 0.6
 l = 0.5
 d = 0.5
 theta1 = [-1.0, 1.0]
+k2_scale = 2.0
+tr_scale = 1.2
 [[finger]]
 gamma = -1.0
 radius = 0.65
@@ -82,6 +84,7 @@ def test_a_general_hand_file(tmp_path, capsys):
     h = hf.hand
     assert isinstance(h, hs.Hand) and h.fingers[0].psi == math.pi / 2 and h.fingers[2].psi == 0.3
     assert h.fingers[1].limits.theta1 == (-1.0, 1.0) and h.fingers[0].limits is None
+    assert (h.fingers[1].k2_scale, h.fingers[1].kr_scale, h.fingers[1].tr_scale) == (2.0, 1.0, 1.2)
     assert np.allclose(np.linalg.norm(h.normal_array, axis=1), 1.0)  # through the centre by default
     code, out, err = run_cli(capsys, "workspace", "--hand", str(f), "--grid", "coarse", "--json")
     assert code == 0, err
@@ -109,6 +112,7 @@ def test_a_general_hand_file(tmp_path, capsys):
         (lambda s: s + "[design]\npr = 1.0\n", "either [design]"),
         (lambda s: s.replace("gamma = 1.1", "gamma = [1.1]"), "finger[1].gamma = [1.1] is not a number"),
         (lambda s: s.replace("[0.1, 0.19, -0.02]", "[0.1, 3.5, -0.02]"), "no pose touches both"),
+        (lambda s: s.replace("k2_scale = 2.0", "k2_scale = 0"), "k2_scale = 0 is outside the allowed range (0, 1000]"),
     ],
 )  # fmt: skip
 def test_malformed_hand_files_name_the_key(tmp_path, capsys, edit, needle):

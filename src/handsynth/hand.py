@@ -77,6 +77,11 @@ class Finger:
         Tilt of the joint-1 axis from the palm normal toward the palm centre, in [0, pi/2].
     limits : JointLimits or None
         This finger's joint ranges; None takes ``ModelOptions.limits``.
+    k2_scale, kr_scale, tr_scale : float
+        This finger's multipliers of ``ManipulationParams``' ``k2`` (both its springs),
+        ``Kr`` and ``Tr``, each in (0, 1e3]: its springs are ``k2 k2_scale`` and
+        ``k2 k2_scale Kr kr_scale``, its pulley ratio ``Tr tr_scale``. Multipliers, so that a
+        sweep over ``(Kr, Tr)`` still moves every finger; 1 is the paper's identical fingers.
     """
 
     gamma: float
@@ -85,6 +90,9 @@ class Finger:
     d: float
     psi: float = 0.0
     limits: JointLimits | None = None
+    k2_scale: float = 1.0
+    kr_scale: float = 1.0
+    tr_scale: float = 1.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -98,6 +106,8 @@ class Finger:
         set_(self, "radius", _check("radius", self.radius, 0.0, 50.0, lo_open=False, hi_open=False))
         set_(self, "l", _check("l", self.l, 0.01, 10.0, lo_open=False, hi_open=False))
         set_(self, "d", _check("d", self.d, 0.01, 10.0, lo_open=False, hi_open=False))
+        for name in ("k2_scale", "kr_scale", "tr_scale"):
+            set_(self, name, _check(name, getattr(self, name), 0.0, 1e3, lo_open=True, hi_open=False))
         if self.limits is not None and not isinstance(self.limits, JointLimits):
             raise ParameterError(f"limits = {self.limits!r:.60} is not a JointLimits or None")
 
@@ -265,6 +275,12 @@ class Hand:
         if np.all(r == r[0]):
             return r[0] * np.stack([np.cos(g), np.sin(g), np.zeros(3)], axis=-1)
         return r[:, None] * np.stack([np.cos(g), np.sin(g), np.zeros(3)], axis=-1)
+
+    @property
+    def spring_scales(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per-finger multipliers ``(k2_scale, kr_scale, tr_scale)``, each ``(3,)``."""
+        f = self.fingers
+        return tuple(np.array([getattr(x, n) for x in f]) for n in ("k2_scale", "kr_scale", "tr_scale"))  # type: ignore[return-value]
 
     @property
     def contact_array(self) -> np.ndarray:

@@ -23,6 +23,9 @@ and a general hand (:class:`~handsynth.hand.Hand`)::
     d = 0.6
     axis = "abduction"       # "vertical" (default), "abduction" or the tilt psi in rad
     theta1 = [-0.5, 0.5]     # optional per-finger limits (rad)
+    k2_scale = 2.0           # optional: this finger's springs are k2 k2_scale and k2 k2_scale Kr kr_scale,
+    kr_scale = 1.0           #   its pulley ratio Tr tr_scale (default 1: the paper's identical fingers)
+    tr_scale = 1.0
     [object]
     contacts = [[-0.15, 0, 0], [0.08, 0.13, 0], [0.08, -0.13, 0]]
     normals = [[-1, 0, 0], [0.5, 0.87, 0], [0.5, -0.87, 0]]   # optional: through the centre
@@ -48,7 +51,8 @@ __all__ = ["HandFileError", "HandFile", "load_hand", "parse_hand", "presets"]
 _TOP = {"name", "description", "source", "design", "limits", "finger", "object"}
 _DESIGN = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
 _LIMITS = ("theta1", "theta2", "theta3")
-_FINGER = {"gamma", "radius", "l", "d", "axis", *_LIMITS}
+_SCALES = ("k2_scale", "kr_scale", "tr_scale")
+_FINGER = {"gamma", "radius", "l", "d", "axis", *_LIMITS, *_SCALES}
 
 
 class HandFileError(ParameterError):
@@ -152,7 +156,8 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
                     d=_num(f"{where}d", table["d"]),
                     psi=psi,
                     limits=_limits(where, table, f"finger{i + 1}") or limits,
-                )  # fmt: skip
+                    **{k: _num(f"{where}{k}", table[k]) for k in _SCALES if k in table},
+                )
             )
         except HandFileError:
             raise

@@ -111,8 +111,8 @@ def actuation_jacobian_T(JT: np.ndarray, Tr: float) -> np.ndarray:
     Parameters
     ----------
     JT : (n, 6, 9) array
-    Tr : float
-        Transmission ratio.
+    Tr : float or (3,) array
+        Transmission ratio, or one per finger.
 
     Returns
     -------

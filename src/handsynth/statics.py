@@ -28,7 +28,14 @@ __all__ = [
 ]
 
 
-def spring_rhs(JT: np.ndarray, q: np.ndarray, k2: float, options: ModelOptions) -> tuple[np.ndarray, np.ndarray]:
+def spring_rhs(
+    JT: np.ndarray,
+    q: np.ndarray,
+    k2: float,
+    options: ModelOptions,
+    k2_scale: np.ndarray | float = 1.0,
+    kr_scale: np.ndarray | float = 1.0,
+) -> tuple[np.ndarray, np.ndarray]:
     """The two parts of ``k2 J^T K (q - delta)``: ``rhs = rhs_u + Kr rhs_v``.
 
     Parameters
@@ -37,6 +44,8 @@ def spring_rhs(JT: np.ndarray, q: np.ndarray, k2: float, options: ModelOptions) 
         System Jacobian transposed.
     q : (n, 3, 3) array
         Joint angles (pose, finger, joint).
+    k2_scale, kr_scale : (3,) arrays or float
+        Per-finger multipliers of ``k2`` and ``Kr`` (``Finger.k2_scale``, ``kr_scale``).
 
     Returns
     -------
@@ -44,8 +53,10 @@ def spring_rhs(JT: np.ndarray, q: np.ndarray, k2: float, options: ModelOptions) 
         Proximal-spring and distal-spring parts.
     """
     d2, d3 = options.spring_rest
-    rhs_u = k2 * np.einsum("nki,ni->nk", JT[:, :, 1::3], q[:, :, 1] - d2)
-    rhs_v = k2 * np.einsum("nki,ni->nk", JT[:, :, 2::3], q[:, :, 2] - d3)
+    s_u = np.broadcast_to(k2_scale, (3,))
+    s_v = s_u * np.broadcast_to(kr_scale, (3,))
+    rhs_u = k2 * np.einsum("nki,ni->nk", JT[:, :, 1::3], (q[:, :, 1] - d2) * s_u)
+    rhs_v = k2 * np.einsum("nki,ni->nk", JT[:, :, 2::3], (q[:, :, 2] - d3) * s_v)
     return rhs_u, rhs_v
 
 
@@ -76,7 +87,13 @@ def solve_actuation(JaT: np.ndarray, rhs: np.ndarray, tol: float) -> tuple[np.nd
     return tau, det
 
 
-def joint_torques(tau_a: np.ndarray, q: np.ndarray, params: ManipulationParams, options: ModelOptions) -> np.ndarray:
+def joint_torques(
+    tau_a: np.ndarray,
+    q: np.ndarray,
+    params: ManipulationParams,
+    options: ModelOptions,
+    scales: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
     """All nine joint torques from the six actuation torques (eq. 8).
 
     Parameters
@@ -84,6 +101,8 @@ def joint_torques(tau_a: np.ndarray, q: np.ndarray, params: ManipulationParams, 
     tau_a : (n, 6) array
         ``(aτ_11, aτ_12, aτ_21, aτ_22, aτ_31, aτ_32)``.
     q : (n, 3, 3) array
+    scales : three (3,) arrays, optional
+        Per-finger ``(k2_scale, kr_scale, tr_scale)`` (``Hand.spring_scales``); default ones.
 
     Returns
     -------
@@ -94,8 +113,9 @@ def joint_torques(tau_a: np.ndarray, q: np.ndarray, params: ManipulationParams, 
     ta = tau_a.reshape(-1, 3, 2)
     tau = np.empty(q.shape)
     tau[:, :, 0] = ta[:, :, 0]
-    tau[:, :, 1] = ta[:, :, 1] - params.k2 * (q[:, :, 1] - d2)
-    tau[:, :, 2] = params.Tr * ta[:, :, 1] - params.k2 * params.Kr * (q[:, :, 2] - d3)
+    ks, krs, trs = scales if scales is not None else (np.ones(3), np.ones(3), np.ones(3))
+    tau[:, :, 1] = ta[:, :, 1] - params.k2 * ks * (q[:, :, 1] - d2)
+    tau[:, :, 2] = params.Tr * trs * ta[:, :, 1] - params.k2 * params.Kr * ks * krs * (q[:, :, 2] - d3)
     return tau
 
 

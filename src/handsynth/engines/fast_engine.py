@@ -55,6 +55,7 @@ def pack_geometry(hand: Hand | HandDesign, options: ModelOptions) -> np.ndarray:
         geo[o + fk.F_COS3_LO] = np.cos(min(max(lim3[0], 0.0), np.pi))
         geo[o + fk.F_COS3_HI] = np.cos(max(min(lim3[1], np.pi), 0.0))
         geo[o + fk.F_TH1_FREE] = float(lim1[0] <= -np.pi and lim1[1] >= np.pi)
+        geo[o + fk.F_K2S], geo[o + fk.F_KRS], geo[o + fk.F_TRS] = f.k2_scale, f.kr_scale, f.tr_scale
     return geo
 
 

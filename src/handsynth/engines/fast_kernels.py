@@ -51,7 +51,8 @@ F_TH1LO, F_TH1HI, F_TH2LO, F_TH2HI, F_TH3LO, F_TH3HI = 14, 15, 16, 17, 18, 19
 F_TH2_HALF = 20  # 1.0 if the theta2 range holds [-pi/2, pi/2]
 F_COS3_LO, F_COS3_HI = 21, 22  # cos of the theta3 range's ends (clipped to [0, pi])
 F_TH1_FREE = 23  # 1.0 if the theta1 range holds [-pi, pi]
-FSTRIDE = 24
+F_K2S, F_KRS, F_TRS = 24, 25, 26  # multipliers of k2, Kr and Tr (Finger.k2_scale, ...)
+FSTRIDE = 27
 NGEO = NGLOBAL + 3 * FSTRIDE
 NOUT = 15  # out: c (3), b (3), e_u (3), e_z (3), th1, th2, th3
 
@@ -441,10 +442,11 @@ def evaluate_kinematic(
                 for a in range(6):
                     su, sv = 0.0, 0.0
                     for i in range(3):
+                        f = NGLOBAL + FSTRIDE * i
                         A[a, 2 * i] = S[i, 0, a]
-                        A[a, 2 * i + 1] = S[i, 1, a] + tr * S[i, 2, a]
-                        su += (th[i, 1] - d2) * S[i, 1, a]
-                        sv += (th[i, 2] - d3) * S[i, 2, a]
+                        A[a, 2 * i + 1] = S[i, 1, a] + tr * geo[f + F_TRS] * S[i, 2, a]
+                        su += (th[i, 1] - d2) * geo[f + F_K2S] * S[i, 1, a]
+                        sv += (th[i, 2] - d3) * (geo[f + F_K2S] * geo[f + F_KRS]) * S[i, 2, a]
                     u[t, a], v[t, a] = su, sv
                 dets[t] = _lu_solve2(A, u[t], v[t])
                 ready[t] = False
@@ -480,16 +482,18 @@ def evaluate_kinematic(
                     tr = tr_unique[t]
                     for i in range(3):
                         nu, nv = 0.0, 0.0
+                        f = NGLOBAL + FSTRIDE * i
+                        tri, ks = tr * geo[f + F_TRS], geo[f + F_K2S]
                         for x in range(3):
                             fu = (
                                 u[t, 2 * i] * G[i, x, 0]
-                                + u[t, 2 * i + 1] * (G[i, x, 1] + tr * G[i, x, 2])
-                                - (th[i, 1] - d2) * G[i, x, 1]
+                                + u[t, 2 * i + 1] * (G[i, x, 1] + tri * G[i, x, 2])
+                                - (th[i, 1] - d2) * ks * G[i, x, 1]
                             )
                             fv = (
                                 v[t, 2 * i] * G[i, x, 0]
-                                + v[t, 2 * i + 1] * (G[i, x, 1] + tr * G[i, x, 2])
-                                - (th[i, 2] - d3) * G[i, x, 2]
+                                + v[t, 2 * i + 1] * (G[i, x, 1] + tri * G[i, x, 2])
+                                - (th[i, 2] - d3) * (ks * geo[f + F_KRS]) * G[i, x, 2]
                             )
                             FT[t, i, x], FT[t, i, 3 + x] = fu, fv
                             nu += fu * N[i, x]

@@ -84,7 +84,7 @@ def evaluate(
             q_parts.append(q)
             kappa_parts.append(kappa)
         for k, prm in enumerate(params_list):
-            ua, tau, det = _under_actuated(prm, options, JT, G, q[fa], -n_out[fa])
+            ua, tau, det = _under_actuated(prm, options, JT, G, q[fa], -n_out[fa], hand.spring_scales)
             ua_full = np.zeros(len(kin), dtype=bool)
             ua_full[fa] = ua
             tau_full = np.full((len(kin), 6), np.nan)
@@ -120,6 +120,7 @@ def _under_actuated(
     G: np.ndarray,
     q: np.ndarray,
     n_in: np.ndarray,
+    scales: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Under-actuated test of fully actuated poses (§3.2 conditions a-c).
 
@@ -131,14 +132,15 @@ def _under_actuated(
     Returns ``(ok (n,), tau_a (n, 6), det_Ja (n,))``.
     """
     unit = replace(params, k2=1.0)
-    JaT = jac.actuation_jacobian_T(JT, params.Tr)
-    rhs_u, rhs_v = statics.spring_rhs(JT, q, 1.0, options)
+    ks, krs, trs = scales  # per-finger multipliers (Finger.k2_scale, kr_scale, tr_scale)
+    JaT = jac.actuation_jacobian_T(JT, params.Tr * trs)
+    rhs_u, rhs_v = statics.spring_rhs(JT, q, 1.0, options, ks, krs)
     tau_a, det = statics.solve_actuation(JaT, rhs_u + params.Kr * rhs_v, options.ja_tol)
     solved = ~np.isnan(tau_a).any(axis=1)
     ok = solved.copy()
     if solved.any():
         s = np.flatnonzero(solved)
-        tau = statics.joint_torques(tau_a[s], q[s], unit, options)
+        tau = statics.joint_torques(tau_a[s], q[s], unit, options, scales)
         f = statics.fingertip_forces(G[s], tau)
         ok[s] = statics.friction_ok(f, n_in[s], params.mu) & statics.tendon_ok(tau_a[s])
     return ok, params.k2 * tau_a, det
