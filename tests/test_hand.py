@@ -329,3 +329,60 @@ def test_equilibrium_with_per_finger_springs_and_pulleys_by_hand():
     fn = np.einsum("nik,nik->ni", f_tip, n_in)
     assert (fn > 0).all() and (np.linalg.norm(f_tip - fn[..., None] * n_in, axis=-1) <= params.mu * fn + 1e-12).all()
     assert (ta[:, :, 1] > 0).all()
+
+
+def _sixfold_grid():
+    """A grid closed under a turn of 60 deg about the palm normal: rings of six positions,
+    the tilt directions of PoseGrid (6 r azimuths a ring), and six spins round the circle."""
+    from functools import cached_property
+
+    from handsynth.grid import PoseGrid
+
+    class Sixfold(PoseGrid):
+        @cached_property
+        def positions(self) -> np.ndarray:
+            pts = [[0.0, 0.0]]
+            for k in range(1, 4):
+                ang = 2 * math.pi * np.arange(6) / 6
+                pts += list(0.15 * k * np.stack([np.cos(ang), np.sin(ang)], axis=-1))
+            layer = np.array(pts)
+            zs = np.arange(0.2, 0.81, 0.1)
+            out = np.empty((len(zs) * len(layer), 3))
+            out[:, :2] = np.tile(layer, (len(zs), 1))
+            out[:, 2] = np.repeat(zs, len(layer))
+            return out
+
+        @cached_property
+        def spins(self) -> np.ndarray:
+            return 2 * math.pi * np.arange(6) / 6
+
+        @property
+        def n_positions(self) -> int:
+            return len(self.positions)
+
+        @property
+        def n_orientations(self) -> int:
+            return len(self.directions[0]) * 6
+
+    return Sixfold("sixfold", step=0.1, n_tilt=2, n_spin=1)
+
+
+@pytest.mark.parametrize("name", ["abduction-thumb", "psi-0.6", "tilted-normals"])
+def test_a_hand_turned_about_the_palm_normal_keeps_its_counts(name):
+    """Turning the hand by 60 deg about z maps pose (p, R) to (Rz p, Rz R): on a grid closed
+    under that turn the counts are the same, for any axes and normals."""
+    grid = _sixfold_grid()
+    assert len(grid.rotations) == grid.n_orientations
+    hand = GENERAL[name]
+    turn = math.pi / 3
+    turned = Hand(
+        fingers=tuple(replace_finger(f, gamma=f.gamma + turn) for f in hand.fingers),
+        contacts=hand.contacts,
+        normals=hand.normals,
+    )
+    a = workspace(hand, ManipulationParams(Kr=7, Tr=0.9), grid, engine="numpy", detail=False)
+    b = workspace(turned, ManipulationParams(Kr=7, Tr=0.9), grid, engine="numpy", detail=False)
+    assert a.under_actuated > 0
+    assert a.counts() == b.counts()
+    fast = workspace(turned, ManipulationParams(Kr=7, Tr=0.9), grid, engine="fast", detail=False)
+    assert fast.counts() == b.counts()
