@@ -91,6 +91,15 @@ def test_a_general_hand_file(tmp_path, capsys):
     data = json.loads(out)
     res = hs.workspace(h, grid=hs.get_grid("coarse"), detail=False)
     assert data["under_actuated"] == res.under_actuated and "pr" not in data["parameters"]
+    png, table = tmp_path / "w.png", tmp_path / "poses.parquet"
+    code, out, err = run_cli(capsys, "workspace", "--hand", str(f), "--grid", "coarse", "--plot", str(png), "--out",
+                             str(table))  # fmt: skip
+    assert code == 0, err
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    import pandas as pd
+
+    rows = pd.read_parquet(table)
+    assert len(rows) == res.kinematic and rows.under_actuated.sum() == res.under_actuated
     code, _, err = run_cli(capsys, "workspace", "--hand", str(f), "--pr", "1.2", "--grid", "tiny")
     assert code == 2 and "--pr does not apply to the general hand 'two-axes'" in err
 

@@ -6,6 +6,7 @@ import os
 
 import numpy as np
 
+from ..design import HandDesign
 from ..engines.result import WorkspaceResult
 from ..io import atomic_path
 
@@ -40,9 +41,13 @@ def plot_position_workspace(result: WorkspaceResult, path: str | os.PathLike[str
         )
         fig.colorbar(sc, ax=ax, shrink=0.7, pad=0.08, label="under-actuated orientations per position")
     d, m = result.design, result.params
+    hand = (
+        f"$P_r$={d.Pr:g}, $l$={d.l:g}, $O_r$={d.Or:g}, $\\alpha$={d.alpha:.3g}, $\\beta$={d.beta:.3g}"
+        if isinstance(d, HandDesign)
+        else f"hand {d.name!r}"
+    )
     ax.set_title(
-        f"Position workspace: $P_r$={d.Pr:g}, $l$={d.l:g}, $O_r$={d.Or:g}, "
-        f"$\\alpha$={d.alpha:.3g}, $\\beta$={d.beta:.3g}, $K_r$={m.Kr:g}, $T_r$={m.Tr:g}\n"
+        f"Position workspace: {hand}, $K_r$={m.Kr:g}, $T_r$={m.Tr:g}\n"
         f"FA {result.fully_actuated:,} poses, UA {result.under_actuated:,} poses",
         fontsize=9,
     )
