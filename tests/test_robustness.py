@@ -188,7 +188,8 @@ def _is_number(s: str) -> bool:
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(option=st.sampled_from(NUMERIC + ["--theta1", "--theta2", "--theta3", "--grid", "--limits", "--engine"]),
+@given(option=st.sampled_from(NUMERIC + ["--theta1", "--theta2", "--theta3", "--grid", "--limits", "--engine",
+                                         "--hand"]),
        value=BAD_NUMBERS)  # fmt: skip
 def test_generated_bad_inputs_exit_2_without_traceback(capsys, option, value):
     if option.startswith("--theta"):
