@@ -133,7 +133,7 @@ def test_malformed_hand_files_name_the_key(tmp_path, capsys, edit, needle):
 
 
 def test_unknown_preset_lists_the_presets():
-    with pytest.raises(HandFileError, match="neither a file nor a preset; presets: ihy, paper-symmetric"):
+    with pytest.raises(HandFileError, match="neither a file nor a preset; presets: ihy, ihy-general, paper-symmetric"):
         load_hand("barrett")
 
 
@@ -162,3 +162,18 @@ def test_commercial_presets_carry_the_reference_numbers(preset, key, pr_key, alp
     ref = tomllib.loads(SHARED_HANDS.read_text())[key]["normalized"]
     d = load_hand(preset).hand
     assert (d.Pr, d.l, d.alpha, d.beta) == (ref[pr_key], ref["l"], ref[alpha_key], ref[alpha_key])
+
+
+@pytest.mark.skipif(not SHARED_HANDS.exists(), reason="../shared is not beside this checkout")
+def test_the_general_ihy_preset_has_the_reference_base_layout():
+    """Bases from the raw millimetres of the shared reference, turned so that the thumb is
+    the model's finger 1 (on -x), over the finger length."""
+    import tomllib
+
+    ref = tomllib.loads(SHARED_HANDS.read_text())["ihy_hand"]
+    raw, L = ref["raw_mm"], ref["normalized"]["L_mm"]
+    turn = np.array([[0.0, 1.0], [-1.0, 0.0]])  # -90 deg: the thumb (0, -38) goes to (-38, 0)
+    want = np.array([turn @ raw["base_xy_thumb"], turn @ raw["base_xy_finger1"], turn @ raw["base_xy_finger0"]]) / L
+    hand = load_hand("ihy-general").hand
+    assert np.allclose(hand.bases[:, :2], want, atol=1e-12)
+    assert all(f.l == ref["normalized"]["l"] and f.d == ref["normalized"]["d"] for f in hand.fingers)
