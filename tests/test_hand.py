@@ -230,28 +230,36 @@ def test_the_paper_hand_built_by_hand_gives_the_shorthand_masks():
                 assert np.array_equal(ref.mask(kind), fast.mask(kind)), kind
 
 
-@pytest.mark.parametrize("name", ["tilted-normals", "abduction-all"])
-def test_equilibrium_and_cones_on_every_accepted_pose_of_a_general_hand(name):
-    hand = GENERAL[name]
-    params = ManipulationParams(Kr=7.0, Tr=0.9)
+def _accepted(hand: Hand, params: ManipulationParams):
+    """The under-actuated poses of ``hand`` on the coarse grid, solved again: (tau_a, sol, G, R)."""
     grid = get_grid("coarse")
     res = workspace(hand, params, grid, engine="numpy")
     assert res.under_actuated > 10
     idx = res.pose_indices("under_actuated")
     p, R = grid.positions[idx // grid.n_orientations], grid.rotations[idx % grid.n_orientations]
     sol = solve_fingers(hand, ModelOptions(), p, R)
-    Jf = jac.finger_jacobians(hand, sol.q, sol.b, sol.c, sol.w)
-    G = jac.finger_wrenches(Jf)
-    tau = statics.joint_torques(res.tau_a[res.under], sol.q, params, ModelOptions())
-    f = statics.fingertip_forces(G, tau)
-    # the object in equilibrium: no net force, no net moment (about the palm origin)
+    G = jac.finger_wrenches(jac.finger_jacobians(hand, sol.q, sol.b, sol.c, sol.w))
+    return res.tau_a[res.under], sol, G, R
+
+
+def _assert_balanced_in_cones(hand: Hand, f: np.ndarray, c: np.ndarray, R: np.ndarray, mu: float) -> None:
+    """The object in equilibrium (no net force, no net moment about the palm origin) and each
+    force inside its cone about the hand's own inward normal."""
     assert np.allclose(f.sum(axis=1), 0.0, atol=1e-9)
-    assert np.allclose(np.cross(sol.c, f).sum(axis=1), 0.0, atol=1e-9)
-    # each force inside its cone about the hand's own (tilted) inward normal
+    assert np.allclose(np.cross(c, f).sum(axis=1), 0.0, atol=1e-9)
     n_in = -np.einsum("nxy,iy->nix", R, hand.normal_array)
     fn = np.einsum("nik,nik->ni", f, n_in)
     ft = np.linalg.norm(f - fn[..., None] * n_in, axis=-1)
-    assert (fn > 0).all() and (ft <= params.mu * fn + 1e-12).all()
+    assert (fn > 0).all() and (ft <= mu * fn + 1e-12).all()
+
+
+@pytest.mark.parametrize("name", ["tilted-normals", "abduction-all"])
+def test_equilibrium_and_cones_on_every_accepted_pose_of_a_general_hand(name):
+    hand = GENERAL[name]
+    params = ManipulationParams(Kr=7.0, Tr=0.9)
+    tau_a, sol, G, R = _accepted(hand, params)
+    tau = statics.joint_torques(tau_a, sol.q, params, ModelOptions())
+    _assert_balanced_in_cones(hand, statics.fingertip_forces(G, tau), sol.c, R, params.mu)
 
 
 def test_joint_axes_figure_draws_both_axes():
@@ -308,26 +316,15 @@ def test_equilibrium_with_per_finger_springs_and_pulleys_by_hand():
     - k2 Kr s_i r_i th3; the object in equilibrium and every force in its cone."""
     hand = _scaled(GENERAL["tilted-normals"])
     params = ManipulationParams(Kr=7.0, Tr=0.9, k2=0.8)
-    grid = get_grid("coarse")
-    res = workspace(hand, params, grid, engine="numpy")
-    assert res.under_actuated > 10
-    idx = res.pose_indices("under_actuated")
-    p, R = grid.positions[idx // grid.n_orientations], grid.rotations[idx % grid.n_orientations]
-    sol = solve_fingers(hand, ModelOptions(), p, R)
-    G = jac.finger_wrenches(jac.finger_jacobians(hand, sol.q, sol.b, sol.c, sol.w))
-    ta = res.tau_a[res.under].reshape(-1, 3, 2)
+    tau_a, sol, G, R = _accepted(hand, params)
+    ta = tau_a.reshape(-1, 3, 2)
     tau = np.empty_like(sol.q)
     for i, f in enumerate(hand.fingers):
         tau[:, i, 0] = ta[:, i, 0]
         tau[:, i, 1] = ta[:, i, 1] - params.k2 * f.k2_scale * sol.q[:, i, 1]
         tau[:, i, 2] = params.Tr * f.tr_scale * ta[:, i, 1] - params.k2 * params.Kr * f.k2_scale * f.kr_scale * sol.q[
             :, i, 2]  # fmt: skip
-    f_tip = np.einsum("nikj,nij->nik", G, tau)
-    assert np.allclose(f_tip.sum(axis=1), 0.0, atol=1e-9)
-    assert np.allclose(np.cross(sol.c, f_tip).sum(axis=1), 0.0, atol=1e-9)
-    n_in = -np.einsum("nxy,iy->nix", R, hand.normal_array)
-    fn = np.einsum("nik,nik->ni", f_tip, n_in)
-    assert (fn > 0).all() and (np.linalg.norm(f_tip - fn[..., None] * n_in, axis=-1) <= params.mu * fn + 1e-12).all()
+    _assert_balanced_in_cones(hand, np.einsum("nikj,nij->nik", G, tau), sol.c, R, params.mu)
     assert (ta[:, :, 1] > 0).all()
 
 

@@ -111,6 +111,11 @@ class Finger:
         if self.limits is not None and not isinstance(self.limits, JointLimits):
             raise ParameterError(f"limits = {self.limits!r:.60} is not a JointLimits or None")
 
+    def widened_limits(self, options) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
+        """This finger's joint ranges (its own, else ``options.limits``) with the boundary rule
+        of ``options.limit_tol`` applied: what both engines test the angles against."""
+        return options.effective_limits if self.limits is None else self.limits.widened(options.limit_tol)
+
     @property
     def u(self) -> np.ndarray:
         """Horizontal unit vector from the base toward the palm centre, ``(3,)``."""

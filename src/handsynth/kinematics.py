@@ -251,8 +251,7 @@ def _branch(hand: Hand, options: ModelOptions, finger: int, c: np.ndarray, nrm: 
     t2, t3, reach = _planar_ik(f.l, f.d, r, dz, D2)
     q = np.stack([theta1, t2, t3], axis=-1)
     # The boundary rule (ModelOptions.limit_tol): the ranges widened by the tolerance.
-    limits = f.limits if f.limits is not None else options.limits
-    lim1, lim2, lim3 = limits.widened(options.limit_tol)
+    lim1, lim2, lim3 = f.widened_limits(options)
     ok = reach & _within(theta1, lim1) & _within(t2, lim2) & _within(t3, lim3)
     b = a + f.l * (np.sin(t2)[:, None] * e_u + np.cos(t2)[:, None] * e_z)
     # Contact angle (§3.2 condition 3): angle(c - b, n) >= contact_angle, n the outward

@@ -44,7 +44,6 @@ def add(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..io import check_output_dir
     from ..progress import ProgressBar
     from ..sweep import load_spec
     from ..sweep import run as run_sweep
@@ -57,7 +56,6 @@ def run(args: argparse.Namespace) -> int:
     bar = ProgressBar(f"sweep {spec.name}", "units", enabled=args.progress)
     t0 = time.perf_counter()
     try:
-        check_output_dir(args.out, "--out")
         df = run_sweep(spec, args.out, client=client, workers=args.workers, force=args.force, progress=bar)
     except KeyboardInterrupt:
         bar.close()

@@ -39,8 +39,7 @@ def pack_geometry(hand: Hand | HandDesign, options: ModelOptions) -> np.ndarray:
     bases = hand.bases
     for i, f in enumerate(hand.fingers):
         o = fk.NGLOBAL + fk.FSTRIDE * i
-        # the boundary rule, as the reference applies it
-        lim1, lim2, lim3 = (f.limits if f.limits is not None else options.limits).widened(options.limit_tol)
+        lim1, lim2, lim3 = f.widened_limits(options)  # the boundary rule, as the reference applies it
         k, w0, v0 = f.k, f.w0, f.v0
         geo[o + fk.F_AX], geo[o + fk.F_AY] = bases[i, 0], bases[i, 1]
         geo[o + fk.F_L], geo[o + fk.F_D] = f.l, f.d

@@ -37,7 +37,7 @@ def evaluate_unit(unit: Unit, spec: dict[str, Any], threads: int | None = None) 
     Runs on a Dask worker. ``threads`` caps the fast engine's threads in this process
     (``None`` leaves Numba's default).
     """
-    from ..design import HandDesign, JointLimits, ManipulationParams, ModelOptions
+    from ..design import HandDesign, ManipulationParams
     from ..engines import evaluate
     from ..grid import get_grid
 
@@ -49,9 +49,7 @@ def evaluate_unit(unit: Unit, spec: dict[str, Any], threads: int | None = None) 
     design = HandDesign(Pr=g["pr"], l=g["l"], Or=g["or"], alpha=g["alpha"], beta=g["beta"])
     params = [ManipulationParams(Kr=m["kr"], Tr=m["tr"], k2=m["k2"], mu=m["mu"]) for m in unit.manipulation]
     opt = spec["options"]
-    options = ModelOptions(
-        limits=JointLimits.preset(opt["limits"]), theta1_mode=opt["theta1_mode"], contact_angle=opt["contact_angle"]
-    )
+    options = SweepSpec.from_dict(spec).model_options()
     t0 = time.perf_counter()
     results = evaluate(design, params, get_grid(unit.grid), options, engine=spec["engine"], detail=False)
     seconds = (time.perf_counter() - t0) / len(results)
