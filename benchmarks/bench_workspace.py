@@ -238,8 +238,9 @@ def main() -> None:
     pos = np.ascontiguousarray(grid.positions)
     rot = contact_points(design, np.zeros((grid.n_orientations, 3)), grid.rotations)  # R c~ per orientation
     nrm = contact_normals(design, grid.rotations, rot)  # outward unit normals per orientation
+    rot_t = np.ascontiguousarray(rot.reshape(-1, 9).T)  # the same, one row per finger and coordinate
     order, mask, counts = fe._position_order(len(pos)), np.empty(n, np.uint8), np.empty(len(pos), np.int64)
-    t1, _ = best_of(lambda: fk.kinematic_mask(geo, 0, pos, rot, nrm, order, mask, counts), reps)
+    t1, _ = best_of(lambda: fk.kinematic_mask(geo, 0, pos, rot, rot_t, nrm, order, mask, counts), reps)
     idx = np.flatnonzero(mask).astype(np.int64)
     nk = len(idx)
 

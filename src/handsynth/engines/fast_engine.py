@@ -99,6 +99,7 @@ def evaluate(
     # R c~_i and the outward unit normals for every orientation, as the reference forms them.
     offsets = np.ascontiguousarray(contact_points(hand, np.zeros((grid.n_orientations, 3)), grid.rotations))
     normals = np.ascontiguousarray(contact_normals(hand, grid.rotations, offsets))
+    offsets_t = np.ascontiguousarray(offsets.reshape(-1, 9).T)
     mask = np.empty(grid.n_poses, dtype=np.uint8)
     counts = np.empty(len(positions), dtype=np.int64)
     order = _position_order(len(positions))
@@ -107,7 +108,7 @@ def evaluate(
     n_chunks = PROGRESS_CHUNKS if progress is not None else 1
     total = grid.n_poses
     for c, sl in enumerate(_slices(len(order), n_chunks)):
-        call(fk.kinematic_mask, geo, mode, positions, offsets, normals, order[sl], mask, counts)
+        call(fk.kinematic_mask, geo, mode, positions, offsets, offsets_t, normals, order[sl], mask, counts)
         if progress is not None:
             progress(int(total * PASS1_SHARE * (c + 1) / n_chunks), total)
     starts = np.zeros(len(positions), dtype=np.int64)

@@ -4,9 +4,11 @@
 
 Two passes. :func:`kinematic_mask` runs over every pose of the grid (positions in a
 shuffled order, so the feasible poses, which cluster at low ``z``, spread over the
-threads) and stops at the first test that fails: the reach test of all three fingers first
-(no square root, no trigonometry), then per finger the contact angle (square roots) and
-the joint limits (on cosines, see below).
+threads). Per position, a branch-free reach pre-filter of all three fingers over every
+orientation (no square root, no trigonometry; contiguous per-finger rows of the contact
+offsets, so it vectorizes), then the exact path on the survivors only, stopping at the first
+test that fails: per finger the contact angle (square roots) and the joint limits (on
+cosines, see below).
 :func:`evaluate_kinematic` runs over the kinematic poses only: joint angles, finger
 Jacobians (closed-form 3x3 inverses), ``J_a`` by unique ``Tr`` (a 6x6 LU with partial
 pivoting, two right-hand sides ``u`` and ``v`` so that ``aτ = k2 (u + Kr v)`` costs one
@@ -55,18 +57,6 @@ F_K2S, F_KRS, F_TRS = 24, 25, 26  # multipliers of k2, Kr and Tr (Finger.k2_scal
 FSTRIDE = 27
 NGEO = NGLOBAL + 3 * FSTRIDE
 NOUT = 15  # out: c (3), b (3), e_u (3), e_z (3), th1, th2, th3
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _reach(geo, i, px, py, pz, Rc):
-    """Reach test of finger ``i`` alone: ``|l - d| <= |c_i - a_i| <= l + d``."""
-    f = NGLOBAL + FSTRIDE * i
-    l, d = geo[f + F_L], geo[f + F_D]
-    hx = (px + Rc[i, 0]) - geo[f + F_AX]
-    hy = (py + Rc[i, 1]) - geo[f + F_AY]
-    dz = pz + Rc[i, 2]
-    D2 = hx * hx + hy * hy + dz * dz
-    return D2 >= (l - d) * (l - d) and D2 <= (l + d) * (l + d)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
@@ -204,7 +194,7 @@ def _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, out
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def kinematic_mask(geo, mode, positions, offsets, normals, order, mask, counts):
+def kinematic_mask(geo, mode, positions, offsets, offsets_t, normals, order, mask, counts):
     """Mark every kinematic pose: ``mask[k] = 1`` (pose ``k = pos * n_orient + orient``).
 
     Parameters
@@ -217,6 +207,8 @@ def kinematic_mask(geo, mode, positions, offsets, normals, order, mask, counts):
     offsets : (n_orient, 3, 3) float64
         ``R c~_i`` of every orientation (orient, finger, xyz),
         summed as :func:`handsynth.kinematics.contact_points` sums it.
+    offsets_t : (9, n_orient) float64
+        The same, one contiguous row per finger and coordinate (for the reach pre-filter).
     order : (n_pos,) int64
         The order in which positions are handed to the threads.
     mask : (n_pos * n_orient,) uint8
@@ -225,22 +217,42 @@ def kinematic_mask(geo, mode, positions, offsets, normals, order, mask, counts):
         Output, kinematic poses at each position.
     """
     n_or = offsets.shape[0]
+    # reach bounds and bases of the three fingers, hoisted out of the pose loops
+    lo2, hi2, bx, by = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for i in range(3):
+        f = NGLOBAL + FSTRIDE * i
+        l, d = geo[f + F_L], geo[f + F_D]
+        lo2[i], hi2[i] = (l - d) * (l - d), (l + d) * (l + d)
+        bx[i], by[i] = geo[f + F_AX], geo[f + F_AY]
     for kk in prange(order.shape[0]):
         ip = order[kk]
         out = np.empty(NOUT)
         px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
+        # Branch-free reach of all three fingers over the orientations (vectorizes), then
+        # the exact path on the survivors only.
+        reach = mask[ip * n_or : (ip + 1) * n_or]
+        reach[:] = 1
+        for i in range(3):
+            ox, oy, oz = offsets_t[3 * i], offsets_t[3 * i + 1], offsets_t[3 * i + 2]
+            ax, ay, lo, hi = bx[i], by[i], lo2[i], hi2[i]
+            for io in range(n_or):  # the arithmetic of _solve_finger's reach test, exactly
+                hx = (px + ox[io]) - ax
+                hy = (py + oy[io]) - ay
+                dz = pz + oz[io]
+                D2 = hx * hx + hy * hy + dz * dz
+                reach[io] &= (D2 >= lo) & (D2 <= hi)
         n_ok = 0
         for io in range(n_or):
-            Rc = offsets[io]
-            Nc = normals[io]
-            ok = _reach(geo, 0, px, py, pz, Rc) and _reach(geo, 1, px, py, pz, Rc) and _reach(geo, 2, px, py, pz, Rc)
-            if ok:
+            if reach[io]:
+                Rc = offsets[io]
+                Nc = normals[io]
+                ok = True
                 for i in range(3):
                     if not _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, 0, out):
                         ok = False
                         break
-            mask[ip * n_or + io] = 1 if ok else 0
-            n_ok += 1 if ok else 0
+                reach[io] = 1 if ok else 0
+                n_ok += 1 if ok else 0
         counts[ip] = n_ok
 
 
@@ -301,6 +313,111 @@ def _lu_solve2(A, b1, b2):
         b1[r] = s1 * A[r, r]
         b2[r] = s2 * A[r, r]
     return det
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _finger_wrenches(geo, i, C, B, W, G, S, ftol):
+    """The joint wrenches ``s_ij = (g_ij, c_i x g_ij)`` of finger ``i`` (eqs. 3 and 5).
+
+    ``J_fi`` (3x3) has the columns ``k x (c - a)``, ``w x (c - a)``, ``w x (c - b)``; the
+    ``g_ij`` are the columns of ``J_fi^{-T}``, from cross products of those columns over
+    ``det J_fi``. Fills ``G[i, :, j] = g_ij`` and ``S[i, j] = s_ij`` (moments about the palm
+    origin); returns False, leaving them unfilled, where ``|det J_fi| < ftol`` (singular).
+    """
+    f = NGLOBAL + FSTRIDE * i
+    cx, cy, cz = C[i, 0], C[i, 1], C[i, 2]
+    kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
+    wx, wy, wz = W[i, 0], W[i, 1], W[i, 2]
+    rax, ray, raz = cx - geo[f + F_AX], cy - geo[f + F_AY], cz
+    rbx, rby, rbz = cx - B[i, 0], cy - B[i, 1], cz - B[i, 2]
+    # Columns of J_fi: k x (c - a), w x (c - a), w x (c - b)
+    j1x, j1y, j1z = ky * raz - kz * ray, kz * rax - kx * raz, kx * ray - ky * rax
+    j2x, j2y, j2z = wy * raz - wz * ray, wz * rax - wx * raz, wx * ray - wy * rax
+    j3x, j3y, j3z = wy * rbz - wz * rby, wz * rbx - wx * rbz, wx * rby - wy * rbx
+    # Rows of J_fi^{-1} (columns of J_fi^{-T}): cross products / det
+    k1x, k1y, k1z = j2y * j3z - j2z * j3y, j2z * j3x - j2x * j3z, j2x * j3y - j2y * j3x
+    det = j1x * k1x + j1y * k1y + j1z * k1z
+    if not abs(det) >= ftol:
+        return False
+    k2x, k2y, k2z = j3y * j1z - j3z * j1y, j3z * j1x - j3x * j1z, j3x * j1y - j3y * j1x
+    k3x, k3y, k3z = j1y * j2z - j1z * j2y, j1z * j2x - j1x * j2z, j1x * j2y - j1y * j2x
+    inv = 1.0 / det
+    G[i, 0, 0], G[i, 1, 0], G[i, 2, 0] = k1x * inv, k1y * inv, k1z * inv
+    G[i, 0, 1], G[i, 1, 1], G[i, 2, 1] = k2x * inv, k2y * inv, k2z * inv
+    G[i, 0, 2], G[i, 1, 2], G[i, 2, 2] = k3x * inv, k3y * inv, k3z * inv
+    for j in range(3):
+        gx, gy, gz = G[i, 0, j], G[i, 1, j], G[i, 2, j]
+        S[i, j, 0], S[i, j, 1], S[i, j, 2] = gx, gy, gz
+        S[i, j, 3] = cy * gz - cz * gy
+        S[i, j, 4] = cz * gx - cx * gz
+        S[i, j, 5] = cx * gy - cy * gx
+    return True
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _actuation_system(geo, tr, S, th, d2, d3, A, u, v):
+    """``J_a^T`` (eq. 11) into ``A`` (6x6) and the spring terms of eq. 12 into ``u``, ``v`` (6,).
+
+    Column ``2 i`` is ``s_i1``, column ``2 i + 1`` is ``s_i2 + Tr s_i3`` (``Tr`` times the
+    finger's ``tr_scale``). With ``k2 = 1``, ``J_a^T aτ = u + Kr v``: ``u`` holds the proximal
+    springs ``Σ_i k2s_i (θ_i2 - δ2) s_i2``, ``v`` the distal ones ``Σ_i k2s_i krs_i (θ_i3 - δ3) s_i3``.
+    """
+    for a in range(6):
+        su, sv = 0.0, 0.0
+        for i in range(3):
+            f = NGLOBAL + FSTRIDE * i
+            A[a, 2 * i] = S[i, 0, a]
+            A[a, 2 * i + 1] = S[i, 1, a] + tr * geo[f + F_TRS] * S[i, 2, a]
+            su += (th[i, 1] - d2) * geo[f + F_K2S] * S[i, 1, a]
+            sv += (th[i, 2] - d3) * (geo[f + F_K2S] * geo[f + F_KRS]) * S[i, 2, a]
+        u[a], v[a] = su, sv
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _force_bases(geo, tr, u, v, G, th, d2, d3, N, FN, FT):
+    """Fingertip forces ``f_i = k2 (F_u + Kr F_v)`` (eqs. 6 and 13), split along the normal.
+
+    ``u``, ``v`` (6,): the solved actuation parts (``aτ = u + Kr v`` at ``k2 = 1``); the joint
+    torques ``τ_i = (aτ_i1, aτ_i2 - k2 (θ_i2 - δ2), Tr aτ_i2 - k2 Kr (θ_i3 - δ3))`` (eq. 8)
+    weigh the ``g_ij``. ``N`` (3, 3): inward unit normals. Fills ``FN[i] = (n·F_u, n·F_v)``
+    and ``FT[i] = (F_u, F_v)`` less their normal parts (3 + 3).
+    """
+    for i in range(3):
+        nu, nv = 0.0, 0.0
+        f = NGLOBAL + FSTRIDE * i
+        tri, ks = tr * geo[f + F_TRS], geo[f + F_K2S]
+        for x in range(3):
+            fu = (
+                u[2 * i] * G[i, x, 0]
+                + u[2 * i + 1] * (G[i, x, 1] + tri * G[i, x, 2])
+                - (th[i, 1] - d2) * ks * G[i, x, 1]
+            )
+            fv = (
+                v[2 * i] * G[i, x, 0]
+                + v[2 * i + 1] * (G[i, x, 1] + tri * G[i, x, 2])
+                - (th[i, 2] - d3) * (ks * geo[f + F_KRS]) * G[i, x, 2]
+            )
+            FT[i, x], FT[i, 3 + x] = fu, fv
+            nu += fu * N[i, x]
+            nv += fv * N[i, x]
+        for x in range(3):
+            FT[i, x] -= nu * N[i, x]
+            FT[i, 3 + x] -= nv * N[i, x]
+        FN[i, 0], FN[i, 1] = nu, nv
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _in_friction_cones(FN, FT, kr, mu):
+    """Every ``f_i = F_u + Kr F_v`` pushes (``n·f > 0``) inside its cone
+    ``|f - (n·f) n| <= mu n·f`` (eq. 7), from :func:`_force_bases`' split."""
+    for i in range(3):
+        fn = FN[i, 0] + kr * FN[i, 1]
+        tx = FT[i, 0] + kr * FT[i, 3]
+        ty = FT[i, 1] + kr * FT[i, 4]
+        tz = FT[i, 2] + kr * FT[i, 5]
+        if not (fn > 0.0 and math.sqrt(tx * tx + ty * ty + tz * tz) <= mu * fn):
+            return False
+    return True
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
@@ -395,34 +512,9 @@ def evaluate_kinematic(
                 W[i, 2] = out[9] * out[7] - out[10] * out[6]
             singular = False
             for i in range(3):
-                cx, cy, cz = C[i, 0], C[i, 1], C[i, 2]
-                f = NGLOBAL + FSTRIDE * i
-                kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
-                wx, wy, wz = W[i, 0], W[i, 1], W[i, 2]
-                rax, ray, raz = cx - geo[f + F_AX], cy - geo[f + F_AY], cz
-                rbx, rby, rbz = cx - B[i, 0], cy - B[i, 1], cz - B[i, 2]
-                # Columns of J_fi: k x (c - a), w x (c - a), w x (c - b)
-                j1x, j1y, j1z = ky * raz - kz * ray, kz * rax - kx * raz, kx * ray - ky * rax
-                j2x, j2y, j2z = wy * raz - wz * ray, wz * rax - wx * raz, wx * ray - wy * rax
-                j3x, j3y, j3z = wy * rbz - wz * rby, wz * rbx - wx * rbz, wx * rby - wy * rbx
-                # Rows of J_fi^{-1} (columns of J_fi^{-T}): cross products / det
-                k1x, k1y, k1z = j2y * j3z - j2z * j3y, j2z * j3x - j2x * j3z, j2x * j3y - j2y * j3x
-                det = j1x * k1x + j1y * k1y + j1z * k1z
-                if not abs(det) >= ftol:
+                if not _finger_wrenches(geo, i, C, B, W, G, S, ftol):
                     singular = True
                     break
-                k2x, k2y, k2z = j3y * j1z - j3z * j1y, j3z * j1x - j3x * j1z, j3x * j1y - j3y * j1x
-                k3x, k3y, k3z = j1y * j2z - j1z * j2y, j1z * j2x - j1x * j2z, j1x * j2y - j1y * j2x
-                inv = 1.0 / det
-                G[i, 0, 0], G[i, 1, 0], G[i, 2, 0] = k1x * inv, k1y * inv, k1z * inv
-                G[i, 0, 1], G[i, 1, 1], G[i, 2, 1] = k2x * inv, k2y * inv, k2z * inv
-                G[i, 0, 2], G[i, 1, 2], G[i, 2, 2] = k3x * inv, k3y * inv, k3z * inv
-                for j in range(3):
-                    gx, gy, gz = G[i, 0, j], G[i, 1, j], G[i, 2, j]
-                    S[i, j, 0], S[i, j, 1], S[i, j, 2] = gx, gy, gz
-                    S[i, j, 3] = cy * gz - cz * gy
-                    S[i, j, 4] = cz * gx - cx * gz
-                    S[i, j, 5] = cx * gy - cy * gx
             if singular:
                 fully_out[k] = False
                 for m in range(n_par):
@@ -438,16 +530,7 @@ def evaluate_kinematic(
                 for x in range(3):
                     N[i, x] = -Nc[i, x]  # inward
             for t in range(n_tr):
-                tr = tr_unique[t]
-                for a in range(6):
-                    su, sv = 0.0, 0.0
-                    for i in range(3):
-                        f = NGLOBAL + FSTRIDE * i
-                        A[a, 2 * i] = S[i, 0, a]
-                        A[a, 2 * i + 1] = S[i, 1, a] + tr * geo[f + F_TRS] * S[i, 2, a]
-                        su += (th[i, 1] - d2) * geo[f + F_K2S] * S[i, 1, a]
-                        sv += (th[i, 2] - d3) * (geo[f + F_K2S] * geo[f + F_KRS]) * S[i, 2, a]
-                    u[t, a], v[t, a] = su, sv
+                _actuation_system(geo, tr_unique[t], S, th, d2, d3, A, u[t], v[t])
                 dets[t] = _lu_solve2(A, u[t], v[t])
                 ready[t] = False
             for m in range(n_par):
@@ -477,39 +560,8 @@ def evaluate_kinematic(
                         ok = False
                         break
                 if ok and not ready[t]:
-                    # Fingertip forces f_i = k2 (F_u + Kr F_v) (eq. 13), split along the
-                    # normal; once per Tr, and only where some tendon set pulls.
-                    tr = tr_unique[t]
-                    for i in range(3):
-                        nu, nv = 0.0, 0.0
-                        f = NGLOBAL + FSTRIDE * i
-                        tri, ks = tr * geo[f + F_TRS], geo[f + F_K2S]
-                        for x in range(3):
-                            fu = (
-                                u[t, 2 * i] * G[i, x, 0]
-                                + u[t, 2 * i + 1] * (G[i, x, 1] + tri * G[i, x, 2])
-                                - (th[i, 1] - d2) * ks * G[i, x, 1]
-                            )
-                            fv = (
-                                v[t, 2 * i] * G[i, x, 0]
-                                + v[t, 2 * i + 1] * (G[i, x, 1] + tri * G[i, x, 2])
-                                - (th[i, 2] - d3) * (ks * geo[f + F_KRS]) * G[i, x, 2]
-                            )
-                            FT[t, i, x], FT[t, i, 3 + x] = fu, fv
-                            nu += fu * N[i, x]
-                            nv += fv * N[i, x]
-                        for x in range(3):
-                            FT[t, i, x] -= nu * N[i, x]
-                            FT[t, i, 3 + x] -= nv * N[i, x]
-                        FN[t, i, 0], FN[t, i, 1] = nu, nv
+                    _force_bases(geo, tr_unique[t], u[t], v[t], G, th, d2, d3, N, FN[t], FT[t])
                     ready[t] = True
                 if ok:
-                    for i in range(3):
-                        fn = FN[t, i, 0] + kr * FN[t, i, 1]
-                        tx = FT[t, i, 0] + kr * FT[t, i, 3]
-                        ty = FT[t, i, 1] + kr * FT[t, i, 4]
-                        tz = FT[t, i, 2] + kr * FT[t, i, 5]
-                        if not (fn > 0.0 and math.sqrt(tx * tx + ty * ty + tz * tz) <= mu * fn):
-                            ok = False
-                            break
+                    ok = _in_friction_cones(FN[t], FT[t], kr, mu)
                 under_out[m, k] = ok
