@@ -9,6 +9,7 @@ nav:
   - Tutorial: tutorial.md
   - The model: model.md
   - Reproducing the paper: reproduction.md
+  - Robotics interop: interop.md
   - API reference: api.md
 plugins:
   - search

@@ -29,24 +29,13 @@ from ..hand import Hand
 from ..handfile import load_hand
 from ._common import add_progress, number, number_range
 
-__all__ = ["add", "run"]
+__all__ = ["add", "run", "add_hand_arguments", "hand_from", "options_from", "params_from"]
 
 
-def add(sub: argparse._SubParsersAction) -> None:
+def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
+    """The hand, under-actuation and model-convention options (shared by ``workspace``,
+    ``export`` and ``validate``); returns the model-conventions group."""
     d, m, o = SYMMETRIC_HAND, SYMMETRIC_PARAMS, DEFAULT_OPTIONS
-    p = sub.add_parser(
-        "workspace",
-        help="kinematic, fully actuated and under-actuated workspace of one hand",
-        description=(
-            "Compute the precision manipulation workspace of one three-fingered hand holding "
-            "a round object (Borràs & Dollar, §3-§4): the kinematic workspace, the fully "
-            "actuated workspace and the under-actuated (tendon + springs) workspace, as "
-            "counts of object poses on the grid. Lengths are fractions of the finger length "
-            "(l + d = 1). Angles are in radians; expressions such as pi/3 and negative values "
-            "such as --theta2 -0.3,1.2 are accepted. Defaults: the symmetric hand of §5.4."
-        ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
     b = BOUNDS
     g = p.add_argument_group("hand and object (Table 1; defaults: the symmetric hand of §5.4, or --hand)")
     g.add_argument(
@@ -55,6 +44,26 @@ def add(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="a hand file (TOML, docs/model.md) or a preset's name (handsynth hands lists them); "
         "the options below override a shorthand hand file's values",
+    )
+    g.add_argument(
+        "--urdf",
+        metavar="FILE.urdf",
+        default=None,
+        help="a URDF hand (three chains of three revolute joints off one palm link, docs/interop.md); "
+        "its contacts come from its object_contact1..3 frames, else from --or and --beta",
+    )
+    g.add_argument(
+        "--tips",
+        metavar="T1,T2,T3",
+        default="finger1_tip,finger2_tip,finger3_tip",
+        help="with --urdf: the three fingertip links",
+    )
+    g.add_argument(
+        "--finger-length",
+        type=number,
+        default=0.1,
+        metavar="METRES",
+        help="metres per model length unit (URDF/MJCF lengths, --samples); > 0",
     )
     g.add_argument("--pr", type=number, default=None, help=f"palm diameter / finger length, in {b['Pr'].describe()} "
                    f"(default: {d.Pr:g})")  # fmt: skip
@@ -119,6 +128,24 @@ def add(sub: argparse._SubParsersAction) -> None:
         default=PAPER_GRID.name,
         help="pose grid (paper: 4,879 positions x 305 orientations)",
     )
+    return g
+
+
+def add(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "workspace",
+        help="kinematic, fully actuated and under-actuated workspace of one hand",
+        description=(
+            "Compute the precision manipulation workspace of one three-fingered hand holding "
+            "a round object (Borràs & Dollar, §3-§4): the kinematic workspace, the fully "
+            "actuated workspace and the under-actuated (tendon + springs) workspace, as "
+            "counts of object poses on the grid. Lengths are fractions of the finger length "
+            "(l + d = 1). Angles are in radians; expressions such as pi/3 and negative values "
+            "such as --theta2 -0.3,1.2 are accepted. Defaults: the symmetric hand of §5.4."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    g = add_hand_arguments(p)
     g.add_argument(
         "--engine",
         choices=ENGINES,
@@ -164,8 +191,8 @@ def run(args: argparse.Namespace) -> int:
     from ..io import atomic_path, check_output_file
     from ..progress import ProgressBar
 
-    design, file_limits = _hand_from(args)
-    params = ManipulationParams(Kr=args.kr, Tr=args.tr, k2=args.k2, mu=args.mu)
+    design, file_limits = hand_from(args)
+    params = params_from(args)
     options = options_from(args, file_limits)
     grid = get_grid(args.grid)
     # Every output is checked before the computation, so that none is lost at the end.
@@ -260,10 +287,16 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits | None]:
-    """The hand: --hand (a file or preset) with the design options over it, or the options alone."""
+def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits | None]:
+    """The hand: --hand (a file or preset) or --urdf, with the design options over a shorthand,
+    or the options alone."""
     given = {k: v for k, v in (("Pr", args.pr), ("l", args.l), ("Or", args.or_), ("alpha", args.alpha),
                                ("beta", args.beta)) if v is not None}  # fmt: skip
+    urdf = getattr(args, "urdf", None)
+    if urdf is not None:
+        if args.hand is not None:
+            raise ParameterError("--hand and --urdf both name a hand; give one")
+        return _hand_from_urdf(args, given), None
     if args.hand is None:
         return replace(SYMMETRIC_HAND, **given), None
     hf = load_hand(args.hand)
@@ -273,6 +306,27 @@ def _hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits
             raise ParameterError(f"{opt} does not apply to the general hand {hf.name!r} (it has no such parameter)")
         return hf.hand, hf.limits
     return replace(hf.hand, **given), hf.limits
+
+
+def _hand_from_urdf(args: argparse.Namespace, given: dict) -> Hand:
+    """--urdf: the URDF's fingers; its contacts, or the paper's from --or/--beta where it has none."""
+    from ..hand import contact_offsets
+    from ..interop import load_urdf
+
+    if set(given) & {"Pr", "l", "alpha"}:
+        opt = {"Pr": "--pr", "l": "--l", "alpha": "--alpha"}[sorted(set(given) & {"Pr", "l", "alpha"})[0]]
+        raise ParameterError(f"{opt} does not apply to a URDF hand (its geometry comes from the file)")
+    tips = [t.strip() for t in args.tips.split(",")]
+    obj = {k: v for k, v in given.items() if k in ("Or", "beta")}
+    ct = contact_offsets(replace(SYMMETRIC_HAND, **obj))
+    if obj:  # asked for: refused where the URDF has its own contact frames
+        return load_urdf(args.urdf, tips, finger_length=args.finger_length, contacts=ct)
+    return load_urdf(args.urdf, tips, finger_length=args.finger_length, default_contacts=ct)
+
+
+def params_from(args: argparse.Namespace) -> ManipulationParams:
+    """The manipulation parameters the options ask for."""
+    return ManipulationParams(Kr=args.kr, Tr=args.tr, k2=args.k2, mu=args.mu)
 
 
 def _finite(x: object) -> float | None:

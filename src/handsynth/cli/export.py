@@ -1,0 +1,91 @@
+"""``handsynth export``: a hand as URDF or MJCF, and workspace samples with their statics."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from ..design import ParameterError
+from ..grid import get_grid
+from ._common import count
+from .workspace import _json_safe, add_hand_arguments, hand_from, options_from, params_from
+
+__all__ = ["add", "run"]
+
+
+def add(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "export",
+        help="write a hand as URDF or MJCF (and sampled workspace poses as JSON)",
+        description=(
+            "Write the hand (the design options, --hand or --urdf) as URDF (kinematics, joint limits, "
+            "the object and its contact frames) or MJCF (the same plus springs, one tendon per finger "
+            "with a motor, the object as a free body, fingertip spheres, elliptic friction cones). "
+            "Joint names finger{i}_joint{j} are the model's theta_ij with the same zeros and signs; "
+            "tips are finger{i}_tip. Frames and units: docs/interop.md."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    g = p.add_argument_group("what to write")
+    g.add_argument("--format", choices=("urdf", "mjcf"), required=True, help="the robot description format")
+    g.add_argument("--out", metavar="FILE", required=True, help="the file to write (.urdf, .xml or .mjcf)")
+    g.add_argument("--actuation", choices=("under", "full"), default="under",
+                   help="MJCF: under = joint-1 motor + tendon motor per finger with springs; full = a motor "
+                   "per joint")  # fmt: skip
+    g.add_argument("--samples", type=count(1), default=None, metavar="N",
+                   help="also write N poses drawn from the under-actuated workspace (needs --samples-out)")  # fmt: skip
+    g.add_argument("--samples-out", metavar="FILE.json", default=None, help="where the samples go")
+    g.add_argument("--seed", type=count(0), default=0, help="seed of the sample draw")
+    add_hand_arguments(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..interop import to_mjcf, to_urdf, workspace_samples
+    from ..interop.export import check_finger_length
+    from ..interop.samples import SAMPLE_KEYS
+    from ..io import atomic_path, check_output_file
+
+    suffixes = (".urdf",) if args.format == "urdf" else (".xml", ".mjcf")
+    check_output_file(args.out, "--out", suffixes)
+    if (args.samples is None) != (args.samples_out is None):
+        raise ParameterError("--samples N and --samples-out FILE.json go together")
+    if args.samples_out is not None:
+        check_output_file(args.samples_out, "--samples-out", (".json",))
+    try:
+        L = check_finger_length(args.finger_length)
+    except ParameterError:
+        raise ParameterError(f"--finger-length = {args.finger_length!r} is outside the allowed range (0, 100] "
+                             "(metres)") from None  # fmt: skip
+    hand, file_limits = hand_from(args)
+    options = options_from(args, file_limits)
+    params = params_from(args)
+    # Everything is computed before anything is written: a failure leaves no half of it.
+    if args.format == "urdf":
+        text = to_urdf(hand, options, finger_length=L)
+    else:
+        text = to_mjcf(hand, params, options, finger_length=L, actuation=args.actuation)
+    samples = None
+    if args.samples is not None:
+        samples = workspace_samples(hand, args.samples, params, options, get_grid(args.grid), seed=args.seed,
+                                    finger_length=L)  # fmt: skip
+    with atomic_path(args.out) as tmp:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    print(f"wrote {args.out} ({args.format.upper()}, finger length {L:g} m)")
+    if samples is not None:
+        doc = {
+            "units": "SI: metres, newtons, newton-metres, radians",
+            "frame": "palm frame: origin at the palm centre, z the palm normal (docs/interop.md)",
+            "finger_length_m": L,
+            "params": {"Kr": params.Kr, "Tr": params.Tr, "k2": params.k2, "mu": params.mu},
+            "grid": args.grid,
+            "seed": args.seed,
+            "keys": SAMPLE_KEYS,
+            "samples": samples,
+        }
+        with atomic_path(args.samples_out) as tmp:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                json.dump(_json_safe(doc), fh, indent=1, allow_nan=False)
+        print(f"wrote {args.samples_out} ({len(samples)} poses of the under-actuated workspace)")
+    return 0

@@ -1,0 +1,312 @@
+"""A hand as URDF and as MJCF (frames, names and units in ``docs/interop.md``).
+
+Per finger ``i`` (1..3) three revolute joints ``finger{i}_joint{j}`` are the model's
+``theta_ij`` with the same zeros, axes and signs, and a fixed frame ``finger{i}_tip`` sits on
+the fingertip. Each finger's chain starts in its **zero frame** at the base ``a_i``: ``x`` is
+``u_i`` (toward the palm centre), ``y`` is ``w0_i = z x u_i`` (the flexion axis at zero),
+``z`` the palm normal. In it joint 1 turns about ``(sin psi, 0, cos psi)``, joints 2 and 3
+about ``y``; joint 3 sits ``l`` up the proximal link and the tip ``d`` up the distal one, so
+at ``q = 0`` the finger points straight up, as in :mod:`handsynth.hand`.
+
+Lengths are the model's (reference finger lengths) times ``finger_length`` metres. A joint
+range end that is unbounded in the model is written as ``±UNBOUNDED`` (``2 pi``): every angle
+the model produces lies in ``[-pi, pi]``, so the range is the same, and
+:func:`~handsynth.interop.load_urdf` reads it back as unbounded.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
+from ..hand import Hand
+from ..kinematics import as_hand
+
+__all__ = [
+    "DEFAULT_FINGER_LENGTH",
+    "UNBOUNDED",
+    "TIP_RADIUS",
+    "finger_frame",
+    "finger_limits",
+    "object_radius",
+    "to_urdf",
+    "to_mjcf",
+    "check_finger_length",
+]
+
+DEFAULT_FINGER_LENGTH = 0.1
+"""Metres per reference finger length when none is given."""
+UNBOUNDED = 2 * math.pi
+"""What an unbounded joint-range end is written as (URDF revolute joints need finite limits)."""
+TIP_RADIUS = 0.02
+"""MJCF fingertip sphere radius, in reference finger lengths."""
+LINK_MASS = 0.02
+"""MJCF link mass, kg per 0.1 m of link."""
+
+
+def check_finger_length(finger_length: float) -> float:
+    """``finger_length`` as a float, or ParameterError unless it is finite and > 0 (metres)."""
+    if isinstance(finger_length, bool) or not isinstance(finger_length, int | float | np.floating):
+        raise ParameterError(f"finger_length = {finger_length!r} is not a number (metres)")
+    v = float(finger_length)
+    if not (math.isfinite(v) and 0.0 < v <= 100.0):
+        raise ParameterError(f"finger_length = {v!r} is outside the allowed range (0, 100] (metres)")
+    return v
+
+
+def finger_frame(hand: Hand | HandDesign, finger: int) -> tuple[np.ndarray, np.ndarray]:
+    """Finger ``finger``'s zero frame in the palm frame: origin ``a_i`` ``(3,)`` (model units)
+    and rotation ``(3, 3)`` with columns ``u_i``, ``w0_i``, ``z``."""
+    h = as_hand(hand)
+    f = h.fingers[finger]
+    return h.bases[finger].copy(), np.column_stack([f.u, f.w0, [0.0, 0.0, 1.0]])
+
+
+def finger_limits(hand: Hand, options: ModelOptions, finger: int) -> tuple[tuple[float, float], ...]:
+    """The finger's three joint ranges (its own, else ``options.limits``), unbounded ends as ``±UNBOUNDED``."""
+    lim = hand.fingers[finger].limits or options.limits
+    out = []
+    for lo, hi in (lim.theta1, lim.theta2, lim.theta3):
+        out.append((max(lo, -UNBOUNDED), min(hi, UNBOUNDED)))
+    return tuple(out)
+
+
+def object_radius(hand: Hand) -> float:
+    """Radius of the exported object sphere (model units): the shorthand's ``Or / 2``, else the
+    farthest contact from the object's reference point."""
+    if hand.design is not None:
+        return hand.design.ro
+    return float(np.linalg.norm(hand.contact_array, axis=1).max())
+
+
+def _frame_with_z(n: np.ndarray) -> np.ndarray:
+    """A rotation whose third column is the unit vector ``n``."""
+    n = n / np.linalg.norm(n)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = helper - (helper @ n) * n
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(n, x), n])
+
+
+def _rpy(R: np.ndarray) -> tuple[float, float, float]:
+    """URDF roll, pitch, yaw of ``R = Rz(yaw) Ry(pitch) Rx(roll)``."""
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    if math.hypot(R[0, 0], R[1, 0]) < 1e-12:  # gimbal lock: put it all in yaw
+        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
+    return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+
+
+def _num(x: float) -> str:
+    return repr(float(x))
+
+
+def _vec(v) -> str:
+    return " ".join(_num(x) for x in v)
+
+
+def _pretty(root: ET.Element) -> str:
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def to_urdf(
+    hand: Hand | HandDesign,
+    options: ModelOptions = DEFAULT_OPTIONS,
+    *,
+    finger_length: float = DEFAULT_FINGER_LENGTH,
+    name: str | None = None,
+) -> str:
+    """The hand, its object and the contact frames as URDF text.
+
+    Parameters
+    ----------
+    hand : Hand or HandDesign
+    options : ModelOptions
+        Joint limits of fingers that have none of their own.
+    finger_length : float
+        Metres per reference finger length, > 0.
+
+    Returns
+    -------
+    str
+        A ``palm`` root link (a disc of the palm's diameter); per finger the joints
+        ``finger{i}_joint{1,2,3}`` and the fixed frame ``finger{i}_tip``; the object, a sphere
+        on a floating joint ``object_joint``, with fixed frames ``object_contact{i}`` at the
+        contact points whose ``z`` axis is the outward normal.
+    """
+    h = as_hand(hand)
+    L = check_finger_length(finger_length)
+    robot = ET.Element("robot", name=name or f"handsynth_{h.name}")
+    robot.append(ET.Comment(
+        f" written by handsynth; lengths in metres, finger_length {_num(L)} m per model unit; "
+        "an unbounded joint range end is written as +-2pi "
+    ))  # fmt: skip
+    palm_r = max(float(np.linalg.norm(h.bases[:, :2], axis=1).max()), 0.01) * L
+
+    def link(nm: str, geometry: ET.Element | None = None, origin=None) -> ET.Element:
+        el = ET.SubElement(robot, "link", name=nm)
+        if geometry is not None:
+            vis = ET.SubElement(el, "visual")
+            if origin is not None:
+                ET.SubElement(vis, "origin", xyz=_vec(origin), rpy="0 0 0")
+            g = ET.SubElement(vis, "geometry")
+            g.append(geometry)
+        return el
+
+    def joint(nm: str, kind: str, parent: str, child: str, xyz, rpy=(0.0, 0.0, 0.0), axis=None, limit=None):
+        el = ET.SubElement(robot, "joint", name=nm, type=kind)
+        ET.SubElement(el, "origin", xyz=_vec(xyz), rpy=_vec(rpy))
+        ET.SubElement(el, "parent", link=parent)
+        ET.SubElement(el, "child", link=child)
+        if axis is not None:
+            ET.SubElement(el, "axis", xyz=_vec(axis))
+        if limit is not None:
+            ET.SubElement(el, "limit", lower=_num(limit[0]), upper=_num(limit[1]), effort="1000", velocity="10")
+        return el
+
+    link("palm", ET.Element("cylinder", radius=_num(palm_r), length=_num(0.02 * L)), origin=(0, 0, -0.01 * L))
+    for i, f in enumerate(h.fingers):
+        n = i + 1
+        a, R = finger_frame(h, i)
+        lims = finger_limits(h, options, i)
+        link(f"finger{n}_base")
+        link(f"finger{n}_proximal", ET.Element("cylinder", radius=_num(0.02 * L), length=_num(f.l * L)),
+             origin=(0, 0, f.l * L / 2))  # fmt: skip
+        link(f"finger{n}_distal", ET.Element("cylinder", radius=_num(0.02 * L), length=_num(f.d * L)),
+             origin=(0, 0, f.d * L / 2))  # fmt: skip
+        link(f"finger{n}_tip")
+        axis1 = (math.sin(f.psi), 0.0, math.cos(f.psi))
+        joint(f"finger{n}_joint1", "revolute", "palm", f"finger{n}_base", a * L, _rpy(R), axis1, lims[0])
+        joint(f"finger{n}_joint2", "revolute", f"finger{n}_base", f"finger{n}_proximal", (0, 0, 0), axis=(0, 1, 0),
+              limit=lims[1])  # fmt: skip
+        joint(f"finger{n}_joint3", "revolute", f"finger{n}_proximal", f"finger{n}_distal", (0, 0, f.l * L),
+              axis=(0, 1, 0), limit=lims[2])  # fmt: skip
+        joint(f"finger{n}_tip_joint", "fixed", f"finger{n}_distal", f"finger{n}_tip", (0, 0, f.d * L))
+    link("object", ET.Element("sphere", radius=_num(object_radius(h) * L)))
+    joint("object_joint", "floating", "palm", "object", (0, 0, 0))
+    for i in range(3):
+        link(f"object_contact{i + 1}")
+        Rn = _frame_with_z(h.normal_array[i])
+        joint(f"object_contact{i + 1}_joint", "fixed", "object", f"object_contact{i + 1}", h.contact_array[i] * L,
+              _rpy(Rn))  # fmt: skip
+    return _pretty(robot)
+
+
+def to_mjcf(
+    hand: Hand | HandDesign,
+    params: ManipulationParams = SYMMETRIC_PARAMS,
+    options: ModelOptions = DEFAULT_OPTIONS,
+    *,
+    finger_length: float = DEFAULT_FINGER_LENGTH,
+    actuation: str = "under",
+    tip_radius: float = TIP_RADIUS,
+    gravity: bool = False,
+    name: str | None = None,
+) -> str:
+    """The hand and its object as a MuJoCo model (MJCF text).
+
+    Parameters
+    ----------
+    params : ManipulationParams
+        Springs (joint 2: stiffness ``k2 k2_scale``, joint 3: ``k2 Kr k2_scale kr_scale``, N m/rad,
+        rest angles ``options.spring_rest``), transmission ``Tr`` and friction ``mu``.
+    actuation : {"under", "full"}
+        ``under``: a motor on joint 1 (``finger{i}_motor1``) and one fixed tendon per finger
+        (``finger{i}_tendon``, length ``q2 + Tr tr_scale q3``) with a motor on it
+        (``finger{i}_tendon_motor``): a tendon force ``F`` gives ``tau_2 = F``,
+        ``tau_3 = Tr F`` (eq. 8). ``full``: a motor on every joint, no springs.
+    tip_radius : float
+        Fingertip sphere radius, reference finger lengths, in (0, 0.2]. The sphere is centred on
+        the model's fingertip point and the object's collision sphere is ``tip_radius`` smaller
+        than the object, so that at a model pose each tip touches the object where the model's
+        contact is, along the model's normal.
+    gravity : bool
+        Off by default (the paper's equilibria carry no external load).
+
+    Returns
+    -------
+    str
+        Bodies ``palm``, ``finger{i}_base|proximal|distal`` with hinge joints
+        ``finger{i}_joint{j}``, sites ``finger{i}_tip``, the free body ``object`` (joint
+        ``object_joint``) with sites ``object_contact{i}``; elliptic friction cones with ``mu``.
+    """
+    h = as_hand(hand)
+    L = check_finger_length(finger_length)
+    if actuation not in ("under", "full"):
+        raise ParameterError(f"actuation = {actuation!r} is not one of: under, full")
+    if not (isinstance(tip_radius, int | float) and 0.0 < tip_radius <= 0.2):
+        raise ParameterError(f"tip_radius = {tip_radius!r} is outside the allowed range (0, 0.2]")
+    ro = object_radius(h)
+    if tip_radius >= ro:
+        raise ParameterError(f"tip_radius = {tip_radius!r} must be smaller than the object's radius {ro:.4g}")
+    d2, d3 = options.spring_rest
+    mu = params.mu
+    root = ET.Element("mujoco", model=name or f"handsynth_{h.name}")
+    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
+    ET.SubElement(root, "option", timestep="0.0002", gravity="0 0 -9.81" if gravity else "0 0 0", cone="elliptic",
+                  integrator="implicitfast")  # fmt: skip
+    default = ET.SubElement(root, "default")
+    ET.SubElement(default, "joint", damping=_num(0.002 * params.k2), armature=_num(1e-6 * params.k2))
+    ET.SubElement(default, "geom", contype="0", conaffinity="0", condim="3", friction=f"{_num(mu)} 0 0",
+                  solref="0.002 1", solimp="0.99 0.999 0.0001")  # fmt: skip
+    world = ET.SubElement(root, "worldbody")
+    palm_r = max(float(np.linalg.norm(h.bases[:, :2], axis=1).max()), 0.01) * L
+    palm = ET.SubElement(world, "body", name="palm", pos="0 0 0")
+    ET.SubElement(palm, "geom", name="palm", type="cylinder", size=f"{_num(palm_r)} {_num(0.01 * L)}",
+                  pos=_vec((0, 0, -0.01 * L)), rgba="0.5 0.5 0.55 1")  # fmt: skip
+    lr = 0.5 * tip_radius * L  # link radius (visual; the links carry their mass explicitly)
+    tendons, motors = [], []
+    for i, f in enumerate(h.fingers):
+        n = i + 1
+        a, R = finger_frame(h, i)
+        lims = finger_limits(h, options, i)
+        ks, krs, trs = f.k2_scale, f.kr_scale, f.tr_scale
+        base = ET.SubElement(palm, "body", name=f"finger{n}_base", pos=_vec(a * L),
+                             xyaxes=_vec(np.r_[R[:, 0], R[:, 1]]))  # fmt: skip
+        ET.SubElement(base, "joint", name=f"finger{n}_joint1", type="hinge",
+                      axis=_vec((math.sin(f.psi), 0.0, math.cos(f.psi))), range=_vec(lims[0]))  # fmt: skip
+        ET.SubElement(base, "geom", type="sphere", size=_num(lr), rgba="0.3 0.3 0.3 1")
+        prox = ET.SubElement(base, "body", name=f"finger{n}_proximal")
+        spring2 = {"stiffness": _num(params.k2 * ks), "springref": _num(d2)} if actuation == "under" else {}
+        ET.SubElement(prox, "joint", name=f"finger{n}_joint2", type="hinge", axis="0 1 0", range=_vec(lims[1]),
+                      **spring2)  # fmt: skip
+        ET.SubElement(prox, "geom", type="capsule", fromto=_vec((0, 0, 0, 0, 0, f.l * L)), size=_num(lr),
+                      mass=_num(LINK_MASS * f.l * L / 0.1), rgba="0.2 0.45 0.8 1")  # fmt: skip
+        dist = ET.SubElement(prox, "body", name=f"finger{n}_distal", pos=_vec((0, 0, f.l * L)))
+        k3 = params.k2 * params.Kr * ks * krs
+        spring3 = {"stiffness": _num(k3), "springref": _num(d3)} if actuation == "under" else {}
+        ET.SubElement(dist, "joint", name=f"finger{n}_joint3", type="hinge", axis="0 1 0", range=_vec(lims[2]),
+                      **spring3)  # fmt: skip
+        ET.SubElement(dist, "geom", type="capsule", fromto=_vec((0, 0, 0, 0, 0, f.d * L)), size=_num(lr),
+                      mass=_num(LINK_MASS * f.d * L / 0.1), rgba="0.2 0.6 0.9 1")  # fmt: skip
+        ET.SubElement(dist, "geom", name=f"finger{n}_tip", type="sphere", pos=_vec((0, 0, f.d * L)),
+                      size=_num(tip_radius * L), contype="1", conaffinity="2", friction=f"{_num(mu)} 0 0",
+                      rgba="0.9 0.4 0.2 1")  # fmt: skip
+        ET.SubElement(dist, "site", name=f"finger{n}_tip", pos=_vec((0, 0, f.d * L)), size=_num(0.5 * lr))
+        if actuation == "under":
+            tendons.append((f"finger{n}_tendon", f"finger{n}_joint2", f"finger{n}_joint3", params.Tr * trs))
+            motors.append(("joint", f"finger{n}_motor1", f"finger{n}_joint1"))
+            motors.append(("tendon", f"finger{n}_tendon_motor", f"finger{n}_tendon"))
+        else:
+            motors += [("joint", f"finger{n}_motor{j}", f"finger{n}_joint{j}") for j in (1, 2, 3)]
+    obj = ET.SubElement(world, "body", name="object", pos=_vec((0, 0, 0.5 * L)))
+    ET.SubElement(obj, "freejoint", name="object_joint")
+    ET.SubElement(obj, "geom", name="object", type="sphere", size=_num((ro - tip_radius) * L), contype="2",
+                  conaffinity="1", friction=f"{_num(mu)} 0 0", density="500", rgba="0.85 0.75 0.2 0.6")  # fmt: skip
+    for i in range(3):
+        Rn = _frame_with_z(h.normal_array[i])
+        ET.SubElement(obj, "site", name=f"object_contact{i + 1}", pos=_vec(h.contact_array[i] * L),
+                      xyaxes=_vec(np.r_[Rn[:, 0], Rn[:, 1]]), size=_num(0.5 * lr))  # fmt: skip
+    if tendons:
+        ten = ET.SubElement(root, "tendon")
+        for nm, j2, j3, tr in tendons:
+            fx = ET.SubElement(ten, "fixed", name=nm)
+            ET.SubElement(fx, "joint", joint=j2, coef="1")
+            ET.SubElement(fx, "joint", joint=j3, coef=_num(tr))
+    act = ET.SubElement(root, "actuator")
+    for kind, nm, target in motors:
+        ET.SubElement(act, "motor", name=nm, gear="1", ctrllimited="false", **{kind: target})
+    return _pretty(root)
