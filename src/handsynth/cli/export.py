@@ -8,7 +8,7 @@ import json
 from ..design import ParameterError
 from ..grid import get_grid
 from ._common import count
-from .workspace import _json_safe, add_hand_arguments, hand_from, options_from, params_from
+from .workspace import _json_safe, add_hand_arguments, finger_length_from, hand_from, options_from, params_from
 
 __all__ = ["add", "run"]
 
@@ -42,7 +42,6 @@ def add(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..interop import to_mjcf, to_urdf, workspace_samples
-    from ..interop.export import check_finger_length
     from ..interop.samples import SAMPLE_KEYS
     from ..io import atomic_path, check_output_file
 
@@ -52,11 +51,7 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("--samples N and --samples-out FILE.json go together")
     if args.samples_out is not None:
         check_output_file(args.samples_out, "--samples-out", (".json",))
-    try:
-        L = check_finger_length(args.finger_length)
-    except ParameterError:
-        raise ParameterError(f"--finger-length = {args.finger_length!r} is outside the allowed range (0, 100] "
-                             "(metres)") from None  # fmt: skip
+    L = finger_length_from(args)
     hand, file_limits = hand_from(args)
     options = options_from(args, file_limits)
     params = params_from(args)

@@ -8,7 +8,7 @@ import math
 from ..design import ParameterError
 from ..grid import get_grid
 from ._common import add_progress, count, number
-from .workspace import add_hand_arguments, hand_from, options_from, params_from
+from .workspace import add_hand_arguments, finger_length_from, hand_from, options_from, params_from
 
 __all__ = ["add", "run"]
 
@@ -40,18 +40,13 @@ def add(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..interop.export import check_finger_length
     from ..interop.mujoco_check import check_mujoco, plot_drift
     from ..io import check_output_file
     from ..progress import ProgressBar
 
     if args.plot is not None:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
-    try:
-        L = check_finger_length(args.finger_length)
-    except ParameterError:
-        raise ParameterError(f"--finger-length = {args.finger_length!r} is outside the allowed range (0, 100] "
-                             "(metres)") from None  # fmt: skip
+    L = finger_length_from(args)
     if not (math.isfinite(args.settle) and 0 < args.settle <= 10):
         raise ParameterError(f"--settle = {args.settle!r} is outside the allowed range (0, 10] (seconds)")
     hand, file_limits = hand_from(args)

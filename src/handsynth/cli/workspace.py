@@ -324,6 +324,17 @@ def _hand_from_urdf(args: argparse.Namespace, given: dict) -> Hand:
     return load_urdf(args.urdf, tips, finger_length=args.finger_length, default_contacts=ct)
 
 
+def finger_length_from(args: argparse.Namespace) -> float:
+    """--finger-length in metres, or a ParameterError naming the option."""
+    from ..interop.export import check_finger_length
+
+    try:
+        return check_finger_length(args.finger_length)
+    except ParameterError:
+        raise ParameterError(f"--finger-length = {args.finger_length!r} is outside the allowed range (0, 100] "
+                             "(metres)") from None  # fmt: skip
+
+
 def params_from(args: argparse.Namespace) -> ManipulationParams:
     """The manipulation parameters the options ask for."""
     return ManipulationParams(Kr=args.kr, Tr=args.tr, k2=args.k2, mu=args.mu)
