@@ -82,6 +82,11 @@ def object_radius(hand: Hand) -> float:
     return float(np.linalg.norm(hand.contact_array, axis=1).max())
 
 
+def _palm_radius(hand: Hand) -> float:
+    """Radius of the drawn palm disc (model units): the farthest base, at least 0.01."""
+    return max(float(np.linalg.norm(hand.bases[:, :2], axis=1).max()), 0.01)
+
+
 def _frame_with_z(n: np.ndarray) -> np.ndarray:
     """A rotation whose third column is the unit vector ``n``."""
     n = n / np.linalg.norm(n)
@@ -144,7 +149,7 @@ def to_urdf(
         f" written by handsynth; lengths in metres, finger_length {_num(L)} m per model unit; "
         "an unbounded joint range end is written as +-2pi "
     ))  # fmt: skip
-    palm_r = max(float(np.linalg.norm(h.bases[:, :2], axis=1).max()), 0.01) * L
+    palm_r = _palm_radius(h) * L
 
     def link(nm: str, geometry: ET.Element | None = None, origin=None) -> ET.Element:
         el = ET.SubElement(robot, "link", name=nm)
@@ -253,7 +258,7 @@ def to_mjcf(
     ET.SubElement(default, "geom", contype="0", conaffinity="0", condim="3", friction=f"{_num(mu)} 0 0",
                   solref="0.002 1", solimp="0.99 0.999 0.0001")  # fmt: skip
     world = ET.SubElement(root, "worldbody")
-    palm_r = max(float(np.linalg.norm(h.bases[:, :2], axis=1).max()), 0.01) * L
+    palm_r = _palm_radius(h) * L
     palm = ET.SubElement(world, "body", name="palm", pos="0 0 0")
     ET.SubElement(palm, "geom", name="palm", type="cylinder", size=f"{_num(palm_r)} {_num(0.01 * L)}",
                   pos=_vec((0, 0, -0.01 * L)), rgba="0.5 0.5 0.55 1")  # fmt: skip

@@ -8,8 +8,6 @@ Every quantity is recomputed pose by pose with the reference functions (``kinema
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from .. import jacobian as jac
@@ -153,7 +151,7 @@ def workspace_samples(
     pick = np.sort(rng.choice(pool, size=min(int(n), len(pool)), replace=False))
     no = g.n_orientations
     p, R = g.positions[pick // no], g.rotations[pick % no]
-    st = pose_statics(hand, replace(params), options, p, R)
+    st = pose_statics(hand, params, options, p, R)
     out = []
     for m in range(len(pick)):
         out.append({
