@@ -10,6 +10,7 @@ nav:
   - The model: model.md
   - Reproducing the paper: reproduction.md
   - Robotics interop: interop.md
+  - Design optimization: optimization.md
   - API reference: api.md
 plugins:
   - search

@@ -36,6 +36,7 @@ value and what is allowed.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -46,7 +47,7 @@ from .expr import parse_number
 from .hand import Finger, Hand
 from .io import read_toml
 
-__all__ = ["HandFileError", "HandFile", "load_hand", "parse_hand", "presets"]
+__all__ = ["HandFileError", "HandFile", "dump_hand", "load_hand", "parse_hand", "presets"]
 
 _TOP = {"name", "description", "source", "design", "limits", "finger", "object"}
 _DESIGN = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
@@ -207,3 +208,40 @@ def load_hand(name_or_path: str | Path) -> HandFile:
             )
     data = read_toml(p, "hand", HandFileError)
     return parse_hand(data, default_name=p.stem)
+
+
+def _toml_text(value: str) -> str:
+    return '"' + value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", " ") + '"'
+
+
+def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source: str = "",
+              comments: tuple[str, ...] = ()) -> str:  # fmt: skip
+    """A hand file (TOML text) that :func:`load_hand` reads back as ``hand``.
+
+    Numbers are written with ``repr`` (they read back to the same float); ``comments``
+    become ``#`` lines at the top (what the file is for, how to run it).
+    """
+    lines = [f"# {c}" for c in comments]
+    lines += [f"name = {_toml_text(name)}", f"description = {_toml_text(description)}",
+              f"source = {_toml_text(source)}", ""]  # fmt: skip
+    if isinstance(hand, HandDesign):
+        lines.append("[design]")
+        lines += [f"{key} = {getattr(hand, attr)!r}" for key, attr in _DESIGN.items()]
+        return "\n".join(lines) + "\n"
+    for f in hand.fingers:
+        lines.append("[[finger]]")
+        lines += [f"{k} = {float(getattr(f, k))!r}" for k in ("gamma", "radius", "l", "d")]
+        lines.append(f"axis = {float(f.psi)!r}")
+        if f.limits is not None:
+            for k in _LIMITS:
+                lo, hi = getattr(f.limits, k)
+                if (lo, hi) != (-math.inf, math.inf):  # unbounded is the default
+                    lines.append(f"{k} = [{lo!r}, {hi!r}]")
+        lines += [f"{k} = {float(getattr(f, k))!r}" for k in _SCALES if getattr(f, k) != 1.0]
+        lines.append("")
+
+    def points(rows) -> str:
+        return "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in p) + "]" for p in rows) + "]"
+
+    lines += ["[object]", f"contacts = {points(hand.contacts)}", f"normals = {points(hand.normals)}"]
+    return "\n".join(lines) + "\n"

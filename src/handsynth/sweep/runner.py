@@ -9,11 +9,12 @@ once, whichever worker finished it.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import threading
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,7 @@ from ..design import ParameterError
 from .spec import SweepSpec, Unit, load_spec, parse_spec
 from .store import Store
 
-__all__ = ["run", "load", "evaluate_unit"]
+__all__ = ["run", "load", "evaluate_unit", "cluster", "connect"]
 
 
 SCHEDULER_TIMEOUT = 10.0
@@ -198,46 +199,59 @@ def _compute(
     workers: int | None,
     progress: Callable[[int, int], None] | None,
 ) -> None:
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
 
-    if spec.engine == "fast":
-        # Compile (or load) the kernels once here, so that workers find them in the cache
-        # instead of compiling them side by side.
+    with cluster(client, workers, spec.engine) as (client, threads):
+        spec_dict = spec.to_dict()
+        # Task keys are new each run: a resumed run must not meet the cancelled tasks of the last.
+        token = uuid.uuid4().hex[:8]
+        futures = [
+            client.submit(evaluate_unit, u, spec_dict, threads, key=f"handsynth-unit-{u.key}-{token}", pure=False)
+            for u in todo
+        ]
+        n_done = total - len(todo)
+        try:
+            for fut in as_completed(futures):
+                rows = fut.result()
+                store.write_part(spec, rows[0]["unit"], rows)
+                n_done += 1
+                if progress is not None:
+                    progress(n_done, total)
+        finally:
+            for f in futures:
+                f.cancel()
+
+
+@contextlib.contextmanager
+def cluster(client: Any, workers: int | None, engine: str) -> Iterator[tuple[Any, int | None]]:
+    """The Dask client to compute on, and the engine threads each task may use.
+
+    ``client`` itself if given (threads: Numba's default); else a local cluster of
+    ``workers`` processes (default one a core) on loopback, closed on exit, whose tasks
+    share the cores (``cores // workers`` threads each). The fast engine's kernels are
+    compiled (or loaded) here first, so that workers find them in the cache instead of
+    compiling them side by side.
+    """
+    from dask.distributed import Client, LocalCluster
+
+    if engine == "fast":
         from ..engines.fast_engine import warm_up
 
         warm_up()
+    if client is not None:
+        yield client, None
+        return
     cores = os.cpu_count() or 1
-    owned: list[Any] = []
-    threads: int | None = None
-    if client is None:
-        n = workers or cores
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
-        )
-        owned.append(cluster)
-        client = Client(cluster)
-        threads = max(1, cores // n)
-        owned.insert(0, client)
-    spec_dict = spec.to_dict()
-    # Task keys are new each run: a resumed run must not meet the cancelled tasks of the last.
-    token = uuid.uuid4().hex[:8]
-    futures = [
-        client.submit(evaluate_unit, u, spec_dict, threads, key=f"handsynth-unit-{u.key}-{token}", pure=False)
-        for u in todo
-    ]
-    n_done = total - len(todo)
+    n = workers or cores
+    local = LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
+    )
+    own = Client(local)
     try:
-        for fut in as_completed(futures):
-            rows = fut.result()
-            store.write_part(spec, rows[0]["unit"], rows)
-            n_done += 1
-            if progress is not None:
-                progress(n_done, total)
+        yield own, max(1, cores // n)
     finally:
-        for f in futures:
-            f.cancel()
-        for thing in owned:
-            thing.close()
+        own.close()
+        local.close()
 
 
 def load(out: str | Path) -> pd.DataFrame:

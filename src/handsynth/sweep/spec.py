@@ -67,6 +67,10 @@ __all__ = [
     "MANIPULATION_KEYS",
     "MAX_UNITS",
     "MAX_MANIPULATION",
+    "parse_conventions",
+    "model_options",
+    "workspace_cost",
+    "PARAM_DEFAULTS",
 ]
 
 GEOMETRY_KEYS = ("pr", "l", "or", "alpha", "beta")
@@ -87,7 +91,7 @@ MAX_CPU_DAYS = 30.0
 # second; about a quarter of the poses are kinematic at most on the paper's designs.
 _COST = {"fast": (2.5e-8, 4e-7), "numpy": (1.0e-6, 2e-5)}
 _KINEMATIC_SHARE = 0.25
-_DEFAULTS = {
+PARAM_DEFAULTS: dict[str, float] = {
     "pr": SYMMETRIC_HAND.Pr,
     "l": SYMMETRIC_HAND.l,
     "or": SYMMETRIC_HAND.Or,
@@ -155,16 +159,12 @@ class SweepSpec:
 
     # -- what it expands to ------------------------------------------------------------
     def model_options(self) -> ModelOptions:
-        return ModelOptions(
-            limits=JointLimits.preset(self.options["limits"]),
-            theta1_mode=self.options["theta1_mode"],
-            contact_angle=self.options["contact_angle"],
-        )
+        return model_options(self.options)
 
     def _values(self, key: str) -> tuple[Any, ...]:
         if key in self.axes:
             return self.axes[key]
-        return (self.fixed.get(key, _DEFAULTS[key]),)
+        return (self.fixed.get(key, PARAM_DEFAULTS[key]),)
 
     def grids(self) -> tuple[str, ...]:
         return tuple(self.axes.get("grid", (self.grid,)))
@@ -214,13 +214,12 @@ class SweepSpec:
 
         n_tr = len(self._values("tr"))
         n_par = self.n_manipulation
-        first, second = _COST[self.engine]
         n_geo = self.n_units // len(self.grids())
         seconds, peak = 0.0, 0.0
         for g in self.grids():
             n = get_grid(g).n_poses
             n_k = _KINEMATIC_SHARE * n
-            seconds += n_geo * (n * first + n_k * second * n_tr)
+            seconds += n_geo * workspace_cost(g, self.engine, n_tr)
             # mask (1 B a pose), then per kinematic pose: index 8, fully 1, and per set under 1, torque 8
             peak = max(peak, n + n_k * (9 + 9 * n_par))
         return {"cpu_seconds": seconds, "unit_bytes": peak}
@@ -249,6 +248,20 @@ class SweepSpec:
             "axes": {k: list(v) for k, v in self.axes.items()},
             "grid": self.grid,
         }
+
+
+def workspace_cost(grid: str, engine: str, n_tr: int = 1) -> float:
+    """Rough CPU seconds of one geometry on ``grid`` with ``n_tr`` distinct ``Tr`` values.
+
+    From ``_COST`` (per pose of the first pass, per kinematic pose and distinct ``Tr`` of the
+    second), with at most a quarter of the poses kinematic: an upper estimate for refusing
+    work that would not finish, not a prediction.
+    """
+    from ..grid import get_grid
+
+    first, second = _COST[engine]
+    n = get_grid(grid).n_poses
+    return n * first + _KINEMATIC_SHARE * n * second * n_tr
 
 
 def _number(where: str, value: Any) -> float:
@@ -301,6 +314,50 @@ def _axis(key: str, raw: Any) -> tuple[Any, ...]:
     return tuple(values)
 
 
+def parse_conventions(
+    table: dict[str, Any], where: str, error: type[ParameterError]
+) -> tuple[str, str, dict[str, Any]]:
+    """The grid, engine and model conventions of a spec table (``[sweep]``, ``[optimize]``).
+
+    Returns ``(grid, engine, {"limits", "theta1_mode", "contact_angle"})``, the defaults of
+    ``handsynth workspace`` where a key is absent; ``error`` names ``where.key`` otherwise.
+    """
+    for key in ("grid", "limits", "theta1_mode", "engine"):
+        if key in table and not isinstance(table[key], str):
+            raise error(f"spec: {where}.{key} = {table[key]!r} must be a string (got {type(table[key]).__name__})")
+    grid = table.get("grid", PAPER_GRID.name)
+    if grid not in NAMED_GRIDS:
+        raise error(f"spec: {where}.grid = {grid!r} is not a named grid; allowed: {', '.join(NAMED_GRIDS)}")
+    engine = table.get("engine", ENGINES[0])
+    if engine not in ENGINES:
+        raise error(f"spec: {where}.engine = {engine!r}; allowed: {', '.join(ENGINES)}")
+    limits = table.get("limits", DEFAULT_OPTIONS.limits.name)
+    if limits not in JOINT_LIMIT_PRESETS:
+        raise error(f"spec: {where}.limits = {limits!r}; allowed: {', '.join(sorted(JOINT_LIMIT_PRESETS))}")
+    mode = table.get("theta1_mode", DEFAULT_OPTIONS.theta1_mode)
+    if mode not in THETA1_MODES:
+        raise error(f"spec: {where}.theta1_mode = {mode!r}; allowed: {', '.join(THETA1_MODES)}")
+    try:
+        contact = parse_number(table.get("contact_angle", DEFAULT_OPTIONS.contact_angle))
+    except ValueError as exc:
+        raise error(f"spec: {where}.contact_angle = {exc}") from None
+    options = {"limits": limits, "theta1_mode": mode, "contact_angle": contact}
+    try:
+        model_options(options)
+    except ParameterError as exc:
+        raise error(f"spec: {where}: {exc}") from None
+    return grid, engine, options
+
+
+def model_options(conventions: dict[str, Any]) -> ModelOptions:
+    """The :class:`ModelOptions` of a spec's conventions (see :func:`parse_conventions`)."""
+    return ModelOptions(
+        limits=JointLimits.preset(conventions["limits"]),
+        theta1_mode=conventions["theta1_mode"],
+        contact_angle=conventions["contact_angle"],
+    )
+
+
 def parse_spec(data: dict[str, Any]) -> SweepSpec:
     """Validate and resolve a parsed TOML spec; raises :class:`SpecError` naming the key."""
     unknown = set(data) - _TOP_KEYS
@@ -323,22 +380,10 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
     if both:
         raise SpecError(f"spec: {sorted(both)[0]} is both fixed and an axis")
 
-    for key in ("name", "grid", "limits", "theta1_mode", "engine", "description"):
+    for key in ("name", "description"):
         if key in sweep and not isinstance(sweep[key], str):
             raise SpecError(f"spec: sweep.{key} = {sweep[key]!r} must be a string (got {type(sweep[key]).__name__})")
-    grid = sweep.get("grid", PAPER_GRID.name)
-    if grid not in NAMED_GRIDS:
-        raise SpecError(f"spec: sweep.grid = {grid!r} is not a named grid; allowed: {', '.join(NAMED_GRIDS)}")
-    engine = sweep.get("engine", ENGINES[0])
-    if engine not in ENGINES:
-        raise SpecError(f"spec: sweep.engine = {engine!r}; allowed: {', '.join(ENGINES)}")
-    limits = sweep.get("limits", DEFAULT_OPTIONS.limits.name)
-    if limits not in JOINT_LIMIT_PRESETS:
-        raise SpecError(f"spec: sweep.limits = {limits!r}; allowed: {', '.join(sorted(JOINT_LIMIT_PRESETS))}")
-    mode = sweep.get("theta1_mode", DEFAULT_OPTIONS.theta1_mode)
-    if mode not in THETA1_MODES:
-        raise SpecError(f"spec: sweep.theta1_mode = {mode!r}; allowed: {', '.join(THETA1_MODES)}")
-    contact = _number("sweep.contact_angle", sweep.get("contact_angle", DEFAULT_OPTIONS.contact_angle))
+    grid, engine, conventions = parse_conventions(sweep, "sweep", SpecError)
     outputs = sweep.get("outputs", list(OUTPUTS))
     if (
         not isinstance(outputs, list)
@@ -356,7 +401,7 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         name=str(sweep.get("name", "sweep")),
         engine=engine,
         outputs=tuple(outputs),
-        options={"limits": limits, "theta1_mode": mode, "contact_angle": contact},
+        options=conventions,
         fixed=fixed,
         axes=axes,
         grid=grid,
@@ -408,10 +453,6 @@ def _physical_memory() -> float:
 
 def _check_model_ranges(spec: SweepSpec) -> None:
     """Every value within the model's allowed range, before any work (names the key)."""
-    try:
-        spec.model_options()
-    except ParameterError as exc:
-        raise SpecError(f"spec: sweep: {exc}") from None
     names = {"pr": "Pr", "l": "l", "alpha": "alpha", "beta": "beta", "kr": "Kr", "tr": "Tr", "k2": "k2", "mu": "mu"}
     for key, name in names.items():
         where = f"axes.{key}" if key in spec.axes else f"fixed.{key}"

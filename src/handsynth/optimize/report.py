@@ -1,0 +1,134 @@
+"""What an optimization shows: a one-line summary, the convergence plot, the Pareto plot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..io import atomic_path
+from .spec import TORQUE_METRICS
+
+if TYPE_CHECKING:
+    from .runner import OptimizeResult
+
+__all__ = ["summary_line", "describe", "format_value", "convergence_plot", "pareto_plot"]
+
+
+def _fmt(metric: str, v: float) -> str:
+    """A value as people read it: counts with thousands separators, the rest to 4 digits."""
+    v = float(v)
+    if not np.isfinite(v):
+        return "n/a"
+    if metric in TORQUE_METRICS or metric == "under_share":
+        return f"{v:.4g}"
+    return f"{v:,.0f}" if v == round(v) else f"{v:,.1f}"  # counts, and their means
+
+
+def format_value(column: str, v: float) -> str:
+    """:func:`_fmt` for a history column (``under_actuated_case2``, ``obj_mean_torque_max``)."""
+    metric = next((m for m in (*TORQUE_METRICS, "under_share") if m in column), "count")
+    return _fmt(metric, v)
+
+
+def _label(o, sense: str = "") -> str:
+    """Axis label: ``under_actuated (poses, maximized)``."""
+    unit = "N m" if o.metric in TORQUE_METRICS else "poses" if o.metric != "under_share" else ""
+    notes = [x for x in (unit, {"max": "maximized", "min": "minimized"}.get(sense, "")) if x]
+    return f"{o.name} ({', '.join(notes)})" if notes else o.name
+
+
+def describe(result: OptimizeResult, row: dict[str, Any]) -> str:
+    """``pr = 1.23, l = 0.51, tr = 0.84``: a row's variable values."""
+    return ", ".join(f"{k} = {float(row[k]):.4g}" for k in result.spec.names)
+
+
+def summary_line(result: OptimizeResult) -> str:
+    """The outcome in one line: best value and design, evaluations, time, against the baselines."""
+    spec, best = result.spec, result.best
+    n, engine = len(result.history), int((result.history["evaluated"] & ~result.history["cached"]).sum())
+    objs = ", ".join(f"{o.name} = {_fmt(o.metric, float(best[f'obj_{o.name}']))}" for o in spec.objectives)
+    head = f"{n:,} evaluations ({engine:,} distinct designs on the engine), {result.seconds:.1f} s"
+    if not result.feasible:
+        why = best["error"] or ", ".join(f"{m} <= {b:g}" for m, b in spec.torque_bounds.items())
+        return (f"no design satisfied the constraints in {head}; the least-violating design is "
+                f"{describe(result, best)} (violation {float(best['violation']):.3g}: {why})")  # fmt: skip
+    if result.front is not None:
+        text = f"front of {len(result.front)} designs in {head}; best {spec.objectives[0].name}: {objs} at " + \
+            describe(result, best)  # fmt: skip
+    else:
+        text = f"best {objs} at {describe(result, best)} in {head}"
+    o = spec.objectives[0]
+    for b in result.baselines:
+        v, mine = float(b[f"obj_{o.name}"]), float(best[f"obj_{o.name}"])
+        if np.isfinite(v) and v:
+            text += f"; vs {b['label']} {_fmt(o.metric, v)} ({(mine - v) / abs(v):+.1%})"
+    return text
+
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+    return path
+
+
+def convergence_plot(result: OptimizeResult, folder: Path) -> Path:
+    """``convergence.png``: best feasible value against evaluations, the baselines as lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    spec, df = result.spec, result.history
+    o = spec.objectives[0]
+    v = df[f"obj_{o.name}"].to_numpy(float).copy()
+    v[~df["feasible"].to_numpy(bool)] = np.nan
+    sign = 1.0 if o.sense == "max" else -1.0
+    running = np.fmax.accumulate(np.where(np.isnan(v), -np.inf, sign * v)) * sign
+    running[~np.isfinite(running)] = np.nan
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    x = np.arange(1, len(v) + 1)
+    ax.plot(x, v, ".", color="0.75", ms=3, label="evaluated design")
+    ax.plot(x, running, "-", color="C0", lw=2, label="best so far")
+    for k, b in enumerate(result.baselines):
+        bv = float(b[f"obj_{o.name}"])
+        if np.isfinite(bv):
+            ax.axhline(bv, color=f"C{k + 1}", ls="--", lw=1.2, label=f"{b['label']}: {_fmt(o.metric, bv)}")
+    ax.set_xlabel("evaluations")
+    ax.set_ylabel(_label(o))
+    ax.set_title(f"{spec.name} ({spec.method}, seed {spec.seed}, grid {spec.grid})", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    return _save(fig, folder / "convergence.png")
+
+
+def pareto_plot(result: OptimizeResult, folder: Path) -> Path:
+    """``pareto.png``: every feasible design, the front, and the baselines placed on it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    spec, df, front = result.spec, result.history, result.front
+    a, b = spec.objectives
+    ok = df[df["feasible"]]
+    fig, ax = plt.subplots(figsize=(7, 4.6))
+    ax.plot(ok[f"obj_{a.name}"], ok[f"obj_{b.name}"], ".", color="0.75", ms=3, label="evaluated design")
+    if front is not None and len(front):
+        f = front.sort_values(f"obj_{a.name}")
+        ax.plot(f[f"obj_{a.name}"], f[f"obj_{b.name}"], "o-", color="C0", ms=4, lw=1.5,
+                label=f"front ({len(front)} designs)")  # fmt: skip
+    for k, base in enumerate(result.baselines):
+        ax.plot(base[f"obj_{a.name}"], base[f"obj_{b.name}"], "s", color=f"C{(k % 8) + 1}", ms=7,
+                label=base["label"])  # fmt: skip
+    ax.set_xlabel(_label(a, a.sense))
+    ax.set_ylabel(_label(b, b.sense))
+    ax.set_title(f"{spec.name} ({spec.method}, seed {spec.seed}, grid {spec.grid})", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    return _save(fig, folder / "pareto.png")

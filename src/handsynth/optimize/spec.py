@@ -1,0 +1,740 @@
+"""Optimization specs: which parameters to choose, within which bounds, for which objective.
+
+A spec is TOML, with the conventions of sweep specs (:mod:`handsynth.sweep.spec`)::
+
+    [optimize]
+    name = "paper-table1-ua-continuous"
+    grid = "paper"             # limits, theta1_mode, contact_angle, engine as in sweeps
+    actuation = "under"        # under | full (full: only fully actuated metrics exist)
+    method = "cma"             # cma (one objective) | nsga2 (two); default by the objectives
+    budget = 600               # evaluations (designs asked for by the optimizer)
+    seed = 1                   # --seed overrides
+    # popsize, restarts (CMA-ES, IPOP), sigma0 and xtol (CMA-ES: first step and the step
+    # below which it restarts, in units of each variable's range; 0.3 and 0.001)
+    # hand = "ihy-general"     # start from a hand file or preset (general hands)
+
+    [variables]                # name = [lower, upper]
+    pr = [1.0, 2.5]
+    l = [0.3, 0.7]
+    tr = [0.6, 1.2]
+
+    [fixed]                    # parameters held at one value; the rest take the defaults
+    or = 0.3
+    alpha = "pi/3"
+    kr = 4
+
+    [objective]                # one objective; [[objectives]] twice for a Pareto front
+    maximize = "under_actuated"   # or minimize = "torque_max"
+    aggregate = "mean"            # mean | min | max over the cases
+    cases = { or = [0.2, 0.3] }   # optional: every combination of these values
+
+    [constraints]
+    torque_max = 2.0           # largest actuation torque over the workspace <= (N m); also
+                               # torque_p95, torque_median; the worst case counts
+    palm_diameter = 2.0        # Pr <= (in finger lengths; general hands: 2 x the base radius)
+    d_over_l = [0.4, 2.3]      # every finger's distal / proximal length in this range
+    linear = [{ coefficients = { pr = 1, l = -1 }, lower = 0.5, upper = 1.5 }]
+
+    [[baseline]]               # designs to compare with (evaluated in the same run)
+    label = "grid best (Table 3)"
+    pr = 1.25
+    l = 0.5
+    tr = 0.8
+
+Parameter names are those of sweeps (``pr, l, or, alpha, beta, kr, tr, k2, mu``); with a
+general hand (``hand`` pointing at a ``[[finger]]`` file) the geometry is the hand's and the
+names are ``finger1.l``, ``finger2.gamma`` ... (``gamma, radius, l, d, k2_scale, kr_scale,
+tr_scale``; the joint-axis type stays the file's). Every mistake is refused before any
+work with :class:`OptimizeError`, naming the key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._version import __version__
+from ..design import HandDesign, ManipulationParams, ParameterError
+from ..expr import parse_number
+from ..hand import Finger, Hand
+from ..io import read_toml
+from ..sweep.spec import (
+    GEOMETRY_KEYS,
+    MANIPULATION_KEYS,
+    MAX_CPU_DAYS,
+    PARAM_DEFAULTS,
+    model_options,
+    parse_conventions,
+    workspace_cost,
+)
+
+__all__ = [
+    "OptimizeError",
+    "OptimizeSpec",
+    "Objective",
+    "load_spec",
+    "parse_spec",
+    "find_spec",
+    "shipped_specs",
+    "METRICS",
+    "MAX_BUDGET",
+]
+
+METRICS = {
+    "kinematic": "poses in the kinematic workspace",
+    "fully_actuated": "poses in the fully actuated workspace",
+    "under_actuated": "poses in the under-actuated workspace",
+    "under_share": "under-actuated / fully actuated poses",
+    "torque_max": "largest actuation torque over the under-actuated workspace (N m; NaN when it is empty)",
+    "torque_p95": "95th percentile of the actuation torque over the under-actuated workspace (N m)",
+    "torque_median": "median actuation torque over the under-actuated workspace (N m; Figure 9)",
+}
+"""What a design evaluation yields per case: objectives and constraints are made of these."""
+UNDER_METRICS = ("under_actuated", "under_share", "torque_max", "torque_p95", "torque_median")
+TORQUE_METRICS = ("torque_max", "torque_p95", "torque_median")
+AGGREGATES = ("mean", "min", "max")
+METHODS = ("cma", "nsga2")
+ACTUATIONS = ("under", "full")
+FINGER_KEYS = ("gamma", "radius", "l", "d", "k2_scale", "kr_scale", "tr_scale")
+MAX_BUDGET = 1_000_000
+"""Most evaluations one run may ask for."""
+_OPT_KEYS = {"name", "description", "grid", "limits", "theta1_mode", "contact_angle", "engine", "actuation",
+             "method", "budget", "seed", "popsize", "restarts", "sigma0", "xtol", "hand"}  # fmt: skip
+_TOP_KEYS = {"optimize", "variables", "fixed", "objective", "objectives", "constraints", "baseline", "start"}
+_CONSTRAINT_KEYS = {*TORQUE_METRICS, "palm_diameter", "d_over_l", "linear"}
+_DESIGN_NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
+_MANIP_NAMES = {"kr": "Kr", "tr": "Tr", "k2": "k2", "mu": "mu"}
+
+
+class OptimizeError(ParameterError):
+    """An optimization spec is malformed: the message names the key."""
+
+
+@dataclass(frozen=True)
+class Objective:
+    """One objective: a metric, its sense, and how it is aggregated over its cases.
+
+    Attributes
+    ----------
+    metric : str
+        A key of :data:`METRICS`.
+    sense : {"max", "min"}
+    aggregate : {"mean", "min", "max"}
+    cases : tuple of int
+        Indices into :attr:`OptimizeSpec.cases`.
+    name : str
+        Column of the history (``obj_<name>``).
+    """
+
+    metric: str
+    sense: str
+    aggregate: str
+    cases: tuple[int, ...]
+    name: str
+
+    def value(self, per_case: list[dict[str, float]]) -> float:
+        """The aggregate of the metric over this objective's cases."""
+        v = [per_case[k][self.metric] for k in self.cases]
+        return float({"mean": np.mean, "min": np.min, "max": np.max}[self.aggregate](v))
+
+
+@dataclass(frozen=True)
+class OptimizeSpec:
+    """A resolved optimization problem.
+
+    Attributes
+    ----------
+    name, description : str
+    grid, engine : str
+    options : dict
+        Model conventions (``limits``, ``theta1_mode``, ``contact_angle``).
+    actuation : {"under", "full"}
+    method : {"cma", "nsga2"}
+    budget, seed : int
+    popsize : int or None
+        First population (None: the library's default).
+    restarts : int
+        CMA-ES restarts, each with twice the population (IPOP).
+    sigma0 : float
+        CMA-ES initial step, in units of each variable's range.
+    xtol : float
+        CMA-ES stops (and restarts) when its steps are below this share of each range.
+    hand : Hand or None
+        The general hand the variables modify (None: the paper's shorthand).
+    variables : dict
+        Name -> ``(lower, upper)``, in the spec's order.
+    fixed : dict
+        Name -> value (defaults and the hand file's shorthand included).
+    cases : tuple of dict
+        Parameter overrides of each case (``({},)`` when there are none).
+    objectives : tuple of Objective
+    torque_bounds : dict
+        Metric -> largest allowed value (worst case over the cases).
+    linear : tuple of (str, tuple of float, float)
+        ``(name, a, b)``: ``a . x <= b`` over the variables, every design-independent
+        constraint (palm diameter, ``d/l``, ``linear``) in this form.
+    baselines : tuple of (str, dict)
+        Label and variable values.
+    start : dict or None
+        CMA-ES starting point (None: drawn from the seed).
+    identity : str
+        Content hash of everything that decides an evaluation's results (not the seed or
+        the budget): the key a resumed run checks.
+    """
+
+    name: str
+    description: str
+    grid: str
+    engine: str
+    options: dict[str, Any]
+    actuation: str
+    method: str
+    budget: int
+    seed: int
+    popsize: int | None
+    restarts: int
+    sigma0: float
+    xtol: float
+    hand: Hand | None
+    variables: dict[str, tuple[float, float]]
+    fixed: dict[str, float]
+    cases: tuple[dict[str, float], ...]
+    objectives: tuple[Objective, ...]
+    torque_bounds: dict[str, float]
+    linear: tuple[tuple[str, tuple[float, ...], float], ...]
+    baselines: tuple[tuple[str, dict[str, float]], ...]
+    start: dict[str, float] | None
+    identity: str = field(default="", compare=False)
+
+    # -- what a point means --------------------------------------------------------------
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.variables)
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.array([b[0] for b in self.variables.values()])
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.array([b[1] for b in self.variables.values()])
+
+    def point(self, x: np.ndarray) -> dict[str, float]:
+        """Variable values of ``x`` in [0, 1]^n (the optimizers' scaled coordinates)."""
+        x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+        v = self.lower + x * (self.upper - self.lower)
+        return {k: float(round(val, 12)) for k, val in zip(self.names, v, strict=True)}
+
+    def scaled(self, point: dict[str, float]) -> np.ndarray:
+        """The inverse of :meth:`point`."""
+        v = np.array([point[k] for k in self.names])
+        return (v - self.lower) / (self.upper - self.lower)
+
+    def linear_violation(self, point: dict[str, float]) -> dict[str, float]:
+        """How far ``point`` lies outside each design-independent constraint (0 inside)."""
+        x = np.array([point[k] for k in self.names])
+        out: dict[str, float] = {}
+        for name, a, b in self.linear:
+            a_ = np.array(a)
+            gap = float(a_ @ x - b) / max(float(np.linalg.norm(a_)), 1e-300)
+            out[name] = max(out.get(name, 0.0), max(gap, 0.0))
+        return out
+
+    def values(self, point: dict[str, float], case: dict[str, float]) -> dict[str, float]:
+        """Every parameter of one case of one design."""
+        return {**self.fixed, **case, **point}
+
+    def build(self, values: dict[str, float]) -> tuple[HandDesign | Hand, ManipulationParams]:
+        """The hand and the manipulation parameters of a full set of values.
+
+        Raises :class:`ParameterError` when the combination is impossible (an object that
+        does not fit the palm, contacts the fingers cannot reach).
+        """
+        params = ManipulationParams(**{_MANIP_NAMES[k]: values[k] for k in MANIPULATION_KEYS})
+        if self.hand is None:
+            return HandDesign(**{_DESIGN_NAMES[k]: values[k] for k in GEOMETRY_KEYS}), params
+        fingers = []
+        for i, f in enumerate(self.hand.fingers):
+            changes = {k: values[f"finger{i + 1}.{k}"] for k in FINGER_KEYS if f"finger{i + 1}.{k}" in values}
+            fingers.append(Finger(**{**_finger_fields(f), **changes}))
+        hand = Hand(fingers=tuple(fingers), contacts=self.hand.contacts, normals=self.hand.normals,
+                    name=self.hand.name)  # fmt: skip
+        return hand, params
+
+    def geometry_key(self, values: dict[str, float]) -> tuple[Any, ...]:
+        """What decides the kinematics: cases that share it are evaluated in one call."""
+        return tuple(sorted((k, v) for k, v in values.items() if k not in MANIPULATION_KEYS))
+
+    def design_key(self, point: dict[str, float]) -> str:
+        """A design's identity in the history: its variable values, to 12 digits."""
+        text = json.dumps([f"{point[k]:.12g}" for k in self.names])
+        return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+    def model_options(self):
+        return model_options(self.options)
+
+
+def _finger_fields(f: Finger) -> dict[str, Any]:
+    return {k: getattr(f, k) for k in ("gamma", "radius", "l", "d", "psi", "limits", *FINGER_KEYS[4:])}
+
+
+def _number(where: str, value: Any) -> float:
+    try:
+        x = parse_number(value)
+    except ValueError as exc:
+        raise OptimizeError(f"spec: {where} = {exc}") from None
+    if not math.isfinite(x):
+        raise OptimizeError(f"spec: {where} = {x} must be finite")
+    return x
+
+
+def _integer(where: str, value: Any, lowest: int, highest: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not lowest <= value <= highest:
+        raise OptimizeError(f"spec: {where} = {value!r} must be a whole number in [{lowest:,}, {highest:,}]")
+    return value
+
+
+def _flatten(table: dict[str, Any], where: str) -> dict[str, Any]:
+    """``finger1.l`` (a TOML dotted key, a nested table) as one name."""
+    out: dict[str, Any] = {}
+    for k, v in table.items():
+        if isinstance(v, dict) and k.startswith("finger"):
+            for kk, vv in v.items():
+                out[f"{k}.{kk}"] = vv
+        else:
+            out[k] = v
+    return out
+
+
+def _allowed_names(hand: Hand | None) -> tuple[str, ...]:
+    if hand is None:
+        return GEOMETRY_KEYS + MANIPULATION_KEYS
+    return tuple(f"finger{i}.{k}" for i in (1, 2, 3) for k in FINGER_KEYS) + MANIPULATION_KEYS
+
+
+def _check_value(name: str, value: float, where: str) -> None:
+    """One parameter's own allowed range (the model's), naming the key."""
+    try:
+        if name in _DESIGN_NAMES and name != "or":
+            HandDesign(**{_DESIGN_NAMES[name]: value})
+        elif name == "or":
+            HandDesign(Pr=max(value, 1.0), Or=value)
+        elif name in _MANIP_NAMES:
+            ManipulationParams(**{_MANIP_NAMES[name]: value})
+        else:
+            key = name.split(".", 1)[1]
+            Finger(**{"gamma": 0.0, "radius": 0.5, "l": 0.5, "d": 0.5, key: value})
+    except ParameterError as exc:
+        raise OptimizeError(f"spec: {where}: {exc}") from None
+
+
+def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, float], str]:
+    """The ``hand`` key: a general hand, or a shorthand file's values; and its content hash."""
+    from ..handfile import HandFileError, load_hand, presets
+
+    if not isinstance(raw, str) or not raw.strip():
+        raise OptimizeError(f"spec: optimize.hand = {raw!r} must be a hand file or a preset name")
+    path = Path(raw) if Path(raw).is_absolute() else folder / raw
+    target: str | Path = path if path.exists() else raw
+    try:
+        hf = load_hand(target)
+    except HandFileError as exc:
+        raise OptimizeError(f"spec: optimize.hand: {exc}") from None
+    text = Path(str(path if path.exists() else presets()[raw])).read_text()
+    digest = hashlib.sha1(text.encode()).hexdigest()[:16]
+    if hf.limits is not None:
+        raise OptimizeError(
+            "spec: optimize.hand: a hand file with [limits] is not supported here; give the limits per finger"
+        )
+    if isinstance(hf.hand, Hand):
+        return hf.hand, {}, digest
+    d = hf.hand
+    return None, {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta}, digest
+
+
+def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
+    """Validate and resolve a parsed TOML spec; :class:`OptimizeError` names the key.
+
+    ``folder`` is where a relative ``optimize.hand`` path is looked up (the spec's own).
+    """
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        raise OptimizeError(f"spec: unknown table {sorted(unknown)[0]!r}; allowed: {', '.join(sorted(_TOP_KEYS))}")
+    for key in ("optimize", "variables", "fixed", "constraints", "start", "objective"):
+        if key in data and not isinstance(data[key], dict):
+            raise OptimizeError(f"spec: [{key}] must be a table")
+    opt = data.get("optimize", {})
+    bad = set(opt) - _OPT_KEYS
+    if bad:
+        raise OptimizeError(f"spec: unknown key optimize.{sorted(bad)[0]}; allowed: {', '.join(sorted(_OPT_KEYS))}")
+    for key in ("name", "description", "actuation", "method"):
+        if key in opt and not isinstance(opt[key], str):
+            raise OptimizeError(f"spec: optimize.{key} = {opt[key]!r} must be a string")
+    grid, engine, conventions = parse_conventions(opt, "optimize", OptimizeError)
+    actuation = opt.get("actuation", "under")
+    if actuation not in ACTUATIONS:
+        raise OptimizeError(f"spec: optimize.actuation = {actuation!r}; allowed: {', '.join(ACTUATIONS)}")
+
+    hand, hand_values, hand_digest = (None, {}, "")
+    if "hand" in opt:
+        hand, hand_values, hand_digest = _load_base_hand(opt["hand"], Path(folder))
+    allowed = _allowed_names(hand)
+    manip_only = "kr, tr, k2 (they do not change a fully actuated hand)"
+
+    # -- variables ---------------------------------------------------------------------
+    raw_vars = _flatten(data.get("variables", {}), "variables")
+    if not raw_vars:
+        raise OptimizeError("spec: [variables] is empty; give at least one parameter = [lower, upper]")
+    variables: dict[str, tuple[float, float]] = {}
+    for name, bounds in raw_vars.items():
+        where = f"variables.{name}"
+        if name not in allowed:
+            raise OptimizeError(f"spec: unknown parameter {where}; allowed: {', '.join(allowed)}")
+        if not isinstance(bounds, list) or len(bounds) != 2:
+            raise OptimizeError(f"spec: {where} = {bounds!r:.60} needs bounds [lower, upper]")
+        lo, hi = _number(f"{where}[0]", bounds[0]), _number(f"{where}[1]", bounds[1])
+        if not lo < hi:
+            raise OptimizeError(f"spec: {where} = [{lo:g}, {hi:g}]: lower must be below upper")
+        _check_value(name, lo, f"{where}[0]")
+        _check_value(name, hi, f"{where}[1]")
+        if actuation == "full" and name in ("kr", "tr", "k2"):
+            raise OptimizeError(f"spec: {where}: actuation = 'full' has no {manip_only}")
+        variables[name] = (lo, hi)
+
+    # -- fixed -------------------------------------------------------------------------
+    raw_fixed = _flatten(data.get("fixed", {}), "fixed")
+    fixed: dict[str, float] = {k: v for k, v in PARAM_DEFAULTS.items() if k in allowed}
+    fixed.update(hand_values)
+    if hand is not None:
+        for i, f in enumerate(hand.fingers):
+            fixed.update({f"finger{i + 1}.{k}": float(getattr(f, k)) for k in FINGER_KEYS})
+    for name, value in raw_fixed.items():
+        where = f"fixed.{name}"
+        if name not in allowed:
+            raise OptimizeError(f"spec: unknown parameter {where}; allowed: {', '.join(allowed)}")
+        if name in variables:
+            raise OptimizeError(f"spec: {name} is both fixed and a variable")
+        fixed[name] = _number(where, value)
+        _check_value(name, fixed[name], where)
+    for name in variables:
+        fixed.pop(name, None)
+
+    # -- objectives and their cases ----------------------------------------------------
+    if ("objective" in data) == ("objectives" in data):
+        raise OptimizeError("spec: give [objective] (one) or [[objectives]] (a front of two), not both or neither")
+    raw_objs = [data["objective"]] if "objective" in data else data["objectives"]
+    if not isinstance(raw_objs, list) or not all(isinstance(o, dict) for o in raw_objs):
+        raise OptimizeError("spec: [[objectives]] must be tables")
+    where0 = "objective" if "objective" in data else "objectives"
+    if where0 == "objectives" and len(raw_objs) != 2:
+        raise OptimizeError(f"spec: [[objectives]] holds {len(raw_objs)}; a front needs exactly two")
+    cases: list[dict[str, float]] = []
+    objectives: list[Objective] = []
+    for n, raw in enumerate(raw_objs):
+        where = where0 if where0 == "objective" else f"objectives[{n}]"
+        objectives.append(_objective(raw, where, cases, variables, raw_fixed, allowed, actuation))
+    if not cases:
+        cases.append({})
+    names = [o.name for o in objectives]
+    if len(set(names)) != len(names):
+        raise OptimizeError(f"spec: two objectives are both named {names[0]!r}; give each a name")
+
+    method = opt.get("method", "cma" if len(objectives) == 1 else "nsga2")
+    if method not in METHODS:
+        raise OptimizeError(f"spec: optimize.method = {method!r}; allowed: {', '.join(METHODS)}")
+    if (method == "cma") != (len(objectives) == 1):
+        need = "one [objective]" if method == "cma" else "two [[objectives]]"
+        raise OptimizeError(f"spec: optimize.method = {method!r} needs {need}")
+
+    # -- constraints -------------------------------------------------------------------
+    cons = data.get("constraints", {})
+    bad = set(cons) - _CONSTRAINT_KEYS
+    if bad:
+        raise OptimizeError(
+            f"spec: unknown key constraints.{sorted(bad)[0]}; allowed: {', '.join(sorted(_CONSTRAINT_KEYS))}"
+        )
+    torque_bounds = {}
+    for key in TORQUE_METRICS:
+        if key in cons:
+            bound = _number(f"constraints.{key}", cons[key])
+            if actuation == "full":
+                raise OptimizeError(f"spec: constraints.{key}: a fully actuated spec has no actuation torques")
+            if not bound > 0:
+                raise OptimizeError(f"spec: constraints.{key} = {bound:g} must be > 0 (N m)")
+            torque_bounds[key] = bound
+    rows = _linear_rows(cons, variables, fixed, hand)
+
+    budget = _integer("optimize.budget", opt.get("budget", 600), 1, MAX_BUDGET)
+    seed = _integer("optimize.seed", opt.get("seed", 1), 0, 2**31 - 2)
+    popsize = _integer("optimize.popsize", opt["popsize"], 4, 100_000) if "popsize" in opt else None
+    restarts = _integer("optimize.restarts", opt.get("restarts", 9), 0, 1000)
+    sigma0 = _number("optimize.sigma0", opt.get("sigma0", 0.3))
+    if not 0 < sigma0 <= 1:
+        raise OptimizeError(f"spec: optimize.sigma0 = {sigma0:g} must be in (0, 1] (a share of each range)")
+    xtol = _number("optimize.xtol", opt.get("xtol", 1e-3))
+    if not 0 < xtol < sigma0:
+        raise OptimizeError(f"spec: optimize.xtol = {xtol:g} must be in (0, sigma0 = {sigma0:g})")
+    start = None
+    if "start" in data:
+        if method != "cma":
+            raise OptimizeError("spec: [start] is for CMA-ES; NSGA-II draws its first population from the seed")
+        start = _point(data["start"], "start", variables)
+
+    baselines = []
+    raw_base = data.get("baseline", [])
+    if not isinstance(raw_base, list):
+        raise OptimizeError("spec: [[baseline]] must be a list of tables")
+    for n, raw in enumerate(raw_base):
+        if not isinstance(raw, dict):
+            raise OptimizeError(f"spec: baseline[{n}] must be a table")
+        label = raw.get("label", f"baseline {n + 1}")
+        if not isinstance(label, str):
+            raise OptimizeError(f"spec: baseline[{n}].label = {label!r} must be a string")
+        values = _point({k: v for k, v in raw.items() if k != "label"}, f"baseline[{n}]", variables)
+        baselines.append((label, values))
+
+    spec = OptimizeSpec(
+        name=str(opt.get("name", "optimize")),
+        description=str(opt.get("description", "")),
+        grid=grid,
+        engine=engine,
+        options=conventions,
+        actuation=actuation,
+        method=method,
+        budget=budget,
+        seed=seed,
+        popsize=popsize,
+        restarts=restarts,
+        sigma0=sigma0,
+        xtol=xtol,
+        hand=hand,
+        variables=variables,
+        fixed=fixed,
+        cases=tuple(cases),
+        objectives=tuple(objectives),
+        torque_bounds=torque_bounds,
+        linear=tuple(rows),
+        baselines=tuple(baselines),
+        start=start,
+    )
+    _check_cost(spec)
+    ident = {"data": _without(data, ("budget", "seed")), "hand": hand_digest, "version": __version__}
+    key = hashlib.sha1(json.dumps(ident, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    object.__setattr__(spec, "identity", key)
+    return spec
+
+
+def _without(data: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:
+    out = dict(data)
+    out["optimize"] = {k: v for k, v in data.get("optimize", {}).items() if k not in keys}
+    return out
+
+
+def _point(raw: dict[str, Any], where: str, variables: dict[str, tuple[float, float]]) -> dict[str, float]:
+    """Values of every variable, within the bounds (a baseline or a start)."""
+    raw = _flatten(raw, where)
+    extra = set(raw) - set(variables)
+    if extra:
+        raise OptimizeError(f"spec: {where}.{sorted(extra)[0]} is not a variable; variables: {', '.join(variables)}")
+    missing = [k for k in variables if k not in raw]
+    if missing:
+        raise OptimizeError(f"spec: {where} gives no {missing[0]}: a point needs every variable")
+    out = {}
+    for k, (lo, hi) in variables.items():
+        v = _number(f"{where}.{k}", raw[k])
+        if not lo <= v <= hi:
+            raise OptimizeError(f"spec: {where}.{k} = {v:g} lies outside the variable's bounds [{lo:g}, {hi:g}]")
+        out[k] = v
+    return out
+
+
+def _objective(raw, where, cases, variables, raw_fixed, allowed, actuation) -> Objective:
+    bad = set(raw) - {"maximize", "minimize", "aggregate", "cases", "name"}
+    if bad:
+        raise OptimizeError(
+            f"spec: unknown key {where}.{sorted(bad)[0]}; allowed: maximize, minimize, aggregate, cases, name"
+        )
+    if ("maximize" in raw) == ("minimize" in raw):
+        raise OptimizeError(f"spec: {where} needs maximize = METRIC or minimize = METRIC (one of them)")
+    sense = "max" if "maximize" in raw else "min"
+    metric = raw.get("maximize", raw.get("minimize"))
+    if metric not in METRICS:
+        raise OptimizeError(f"spec: {where}.{sense}imize = {metric!r}; allowed: {', '.join(METRICS)}")
+    if actuation == "full" and metric in UNDER_METRICS:
+        raise OptimizeError(
+            f"spec: {where}.{sense}imize = {metric!r} is not defined for a fully actuated hand (actuation = 'full'); "
+            "allowed: kinematic, fully_actuated"
+        )
+    aggregate = raw.get("aggregate", "mean")
+    if aggregate not in AGGREGATES:
+        raise OptimizeError(f"spec: {where}.aggregate = {aggregate!r}; allowed: {', '.join(AGGREGATES)}")
+    table = raw.get("cases", {})
+    if not isinstance(table, dict):
+        raise OptimizeError(f"spec: {where}.cases must be a table of lists, e.g. {{ or = [0.2, 0.3] }}")
+    table = _flatten(table, f"{where}.cases")
+    lists = {}
+    for k, v in table.items():
+        w = f"{where}.cases.{k}"
+        if k not in allowed:
+            raise OptimizeError(f"spec: unknown parameter {w}; allowed: {', '.join(allowed)}")
+        if k in variables:
+            raise OptimizeError(f"spec: {k} is both a variable and a case ({w})")
+        if k in raw_fixed:
+            raise OptimizeError(f"spec: {k} is both fixed and a case ({w})")
+        values = v if isinstance(v, list) else [v]
+        if not values:
+            raise OptimizeError(f"spec: {w} is empty")
+        nums = [_number(f"{w}[{i}]", x) for i, x in enumerate(values)]
+        for i, x in enumerate(nums):
+            _check_value(k, x, f"{w}[{i}]")
+        if len(set(nums)) != len(nums):
+            raise OptimizeError(f"spec: {w} repeats a value")
+        lists[k] = nums
+    own = [dict(zip(lists, combo, strict=True)) for combo in itertools.product(*lists.values())] or [{}]
+    idx = []
+    for case in own:
+        if case not in cases:
+            cases.append(case)
+        idx.append(cases.index(case))
+    name = raw.get("name")
+    if name is None:
+        name = metric if len(own) == 1 and not own[0] else f"{aggregate}_{metric}"
+        if len(own) == 1 and own[0]:
+            name = metric + "_at_" + "_".join(f"{k}{v:g}" for k, v in own[0].items())
+    if not isinstance(name, str) or not name.replace("_", "").isalnum():
+        raise OptimizeError(f"spec: {where}.name = {name!r} must be letters, digits and underscores")
+    return Objective(metric=metric, sense=sense, aggregate=aggregate, cases=tuple(idx), name=name)
+
+
+def _linear_rows(cons, variables, fixed, hand) -> list[tuple[str, tuple[float, ...], float]]:
+    """Every design-independent constraint as ``a . x <= b``; contradictions refused here."""
+    names = list(variables)
+    rows: list[tuple[str, tuple[float, ...], float]] = []
+
+    def add(label: str, terms: dict[str, float], upper: float) -> None:
+        """``sum terms[k] * value(k) <= upper``, the fixed values folded into the bound."""
+        a = np.zeros(len(names))
+        b = upper
+        for k, c in terms.items():
+            if k in variables:
+                a[names.index(k)] += c
+            else:
+                b -= c * fixed[k]
+        if not np.any(a):
+            if b < -1e-12:
+                raise OptimizeError(f"spec: constraints.{label} excludes every design (its parameters are fixed)")
+            return
+        rows.append((label, tuple(float(x) for x in a), float(b)))
+
+    if "palm_diameter" in cons:
+        dmax = _number("constraints.palm_diameter", cons["palm_diameter"])
+        if not dmax > 0:
+            raise OptimizeError(f"spec: constraints.palm_diameter = {dmax:g} must be > 0 (finger lengths)")
+        if hand is None:
+            add("palm_diameter", {"pr": 1.0}, dmax)
+        else:
+            for i in (1, 2, 3):
+                add("palm_diameter", {f"finger{i}.radius": 2.0}, dmax)
+    if "d_over_l" in cons:
+        raw = cons["d_over_l"]
+        if not isinstance(raw, list) or len(raw) != 2:
+            raise OptimizeError(f"spec: constraints.d_over_l = {raw!r:.60} must be a range [lowest, highest]")
+        lo, hi = _number("constraints.d_over_l[0]", raw[0]), _number("constraints.d_over_l[1]", raw[1])
+        if not 0 <= lo <= hi:
+            raise OptimizeError(f"spec: constraints.d_over_l = [{lo:g}, {hi:g}] must satisfy 0 <= lowest <= highest")
+        if hand is None:  # d = 1 - l: lo <= (1 - l) / l <= hi
+            add("d_over_l", {"l": 1.0 + lo}, 1.0)
+            add("d_over_l", {"l": -(1.0 + hi)}, -1.0)
+        else:
+            for i in (1, 2, 3):
+                add("d_over_l", {f"finger{i}.l": lo, f"finger{i}.d": -1.0}, 0.0)
+                add("d_over_l", {f"finger{i}.d": 1.0, f"finger{i}.l": -hi}, 0.0)
+    raw_lin = cons.get("linear", [])
+    if not isinstance(raw_lin, list):
+        raise OptimizeError("spec: constraints.linear must be a list of {coefficients, lower, upper}")
+    for n, item in enumerate(raw_lin):
+        where = f"linear[{n}]"
+        if not isinstance(item, dict) or not isinstance(item.get("coefficients"), dict) or not item["coefficients"]:
+            raise OptimizeError(f"spec: constraints.{where} needs coefficients = {{ variable = number, ... }}")
+        bad = set(item) - {"coefficients", "lower", "upper"}
+        if bad:
+            raise OptimizeError(f"spec: unknown key constraints.{where}.{sorted(bad)[0]}; allowed: coefficients, "
+                                "lower, upper")  # fmt: skip
+        coeffs = _flatten(item["coefficients"], where)
+        for k in coeffs:
+            if k not in variables:
+                raise OptimizeError(
+                    f"spec: constraints.{where}.coefficients.{k} is not a variable; variables: {', '.join(names)}"
+                )
+        terms = {k: _number(f"constraints.{where}.coefficients.{k}", v) for k, v in coeffs.items()}
+        if "lower" not in item and "upper" not in item:
+            raise OptimizeError(f"spec: constraints.{where} needs lower, upper or both")
+        lower = _number(f"constraints.{where}.lower", item["lower"]) if "lower" in item else None
+        upper = _number(f"constraints.{where}.upper", item["upper"]) if "upper" in item else None
+        if lower is not None and upper is not None and lower > upper:
+            raise OptimizeError(f"spec: constraints.{where}: lower = {lower:g} is above upper = {upper:g}")
+        if upper is not None:
+            add(where, terms, upper)
+        if lower is not None:
+            add(where, {k: -c for k, c in terms.items()}, -lower)
+    if rows:
+        _check_feasible(rows, variables)
+    return rows
+
+
+def _check_feasible(rows, variables) -> None:
+    """Refuse constraints that no point within the bounds satisfies together (a linear program)."""
+    from scipy.optimize import linprog
+
+    a = np.array([r[1] for r in rows])
+    b = np.array([r[2] for r in rows])
+    res = linprog(np.zeros(len(variables)), A_ub=a, b_ub=b, bounds=list(variables.values()), method="highs")
+    if res.status == 2:
+        labels = ", ".join(dict.fromkeys(r[0] for r in rows))
+        raise OptimizeError(
+            f"spec: constraints: no design within the variables' bounds satisfies {labels} together (contradictory)"
+        )
+
+
+def _check_cost(spec: OptimizeSpec) -> None:
+    n_geo = len({spec.geometry_key(spec.values({}, c)) for c in spec.cases})
+    seconds = spec.budget * n_geo * workspace_cost(spec.grid, spec.engine, len(spec.cases))
+    if seconds / 86400 > MAX_CPU_DAYS:
+        raise OptimizeError(
+            f"spec: optimize.budget = {spec.budget:,} would take about {seconds / 86400:,.0f} CPU-days on the "
+            f"{spec.engine} engine and grid {spec.grid}; at most {MAX_CPU_DAYS:g}: lower the budget or use a "
+            "coarser grid"
+        )
+
+
+def shipped_specs() -> dict[str, Path]:
+    """The optimization specs that ship with the package, by name."""
+    from importlib import resources
+
+    folder = resources.files("handsynth").joinpath("data", "optimize")
+    return {Path(str(f)).stem: Path(str(f)) for f in folder.iterdir() if str(f).endswith(".toml")}
+
+
+def find_spec(name_or_path: str | Path) -> Path:
+    """A spec file: ``name_or_path`` itself if it exists, else a shipped spec of that name."""
+    p = Path(name_or_path)
+    if p.exists():
+        return p
+    shipped = shipped_specs()
+    stem = p.name[: -len(".toml")] if p.name.endswith(".toml") else p.name
+    if p.parent in (Path("."), Path("optimize")) and stem in shipped:
+        return shipped[stem]
+    raise OptimizeError(f"spec: {str(p)!r} is neither a file nor a shipped spec; shipped: {', '.join(sorted(shipped))}")
+
+
+def load_spec(path: str | Path) -> OptimizeSpec:
+    """Read and resolve a TOML spec file (or a shipped spec by name)."""
+    p = find_spec(path)
+    return parse_spec(read_toml(p, "spec", OptimizeError), folder=p.parent)

@@ -1,0 +1,359 @@
+"""Design optimization (issue 11): specs, CMA-ES and NSGA-II runs on the coarse grid, resume, outputs."""
+
+import copy
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cma")
+pytest.importorskip("pymoo")
+
+from handsynth import HandDesign, ManipulationParams, get_grid, workspace  # noqa: E402
+from handsynth.design import JointLimits, ModelOptions, ParameterError  # noqa: E402
+from handsynth.handfile import dump_hand, load_hand  # noqa: E402
+from handsynth.optimize import OptimizeError, load_history, load_spec, parse_spec, run, shipped_specs  # noqa: E402
+from tests.conftest import run_cli  # noqa: E402
+
+COARSE = get_grid("coarse")
+OPTIONS = ModelOptions(limits=JointLimits.preset("paper"))
+
+SMALL = {
+    "optimize": {"name": "small", "grid": "coarse", "limits": "paper", "budget": 36, "seed": 5},
+    "variables": {"pr": [1.0, 2.5], "l": [0.3, 0.7], "tr": [0.6, 1.2]},
+    "fixed": {"or": 0.3, "alpha": "pi/3", "beta": "pi/3", "kr": 4},
+    "objective": {"maximize": "under_actuated"},
+    "start": {"pr": 2.4, "l": 0.32, "tr": 1.15},  # a poor design: far from Pr 1.25, l 0.5
+}
+
+
+def _spec(**changes):
+    """SMALL with ``table__key = value`` changes (None deletes)."""
+    spec = copy.deepcopy(SMALL)
+    for path, value in changes.items():
+        table, _, key = path.partition("__")
+        if not key:
+            if value is None:
+                spec.pop(table, None)
+            else:
+                spec[table] = value
+        elif value is None:
+            del spec[table][key]
+        else:
+            spec.setdefault(table, {})[key] = value
+    return spec
+
+
+def _ua(pr, l, tr, Or=0.3, kr=4.0, grid=COARSE):  # noqa: E741
+    """The under-actuated count of one design, straight from the engine (an independent route)."""
+    d = HandDesign(Pr=pr, l=l, Or=Or, alpha=math.pi / 3, beta=math.pi / 3)
+    return workspace(d, ManipulationParams(Kr=kr, Tr=tr), grid, OPTIONS).under_actuated
+
+
+# -- specs ---------------------------------------------------------------------------------
+def test_shipped_specs_parse_and_are_found_by_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no checkout of optimize/ here
+    names = set(shipped_specs())
+    assert {"paper-table1-ua-continuous", "paper-all-ua", "robust-objects", "robust-objects-min",
+            "torque-front"} <= names  # fmt: skip
+    for name in names:
+        spec = load_spec(name)
+        assert spec.baselines, name
+    table1 = load_spec("paper-table1-ua-continuous")
+    assert table1.variables == {"pr": (1.0, 2.5), "l": (0.3, 0.7), "tr": (0.6, 1.2)}
+    assert table1.fixed["kr"] == 4 and table1.fixed["or"] == 0.3 and table1.budget == 600
+    front = load_spec("torque-front")
+    assert front.method == "nsga2" and [o.sense for o in front.objectives] == ["max", "min"]
+    robust = load_spec("robust-objects")
+    assert [c["or"] for c in robust.cases] == [0.2, 0.3, 0.4, 0.5]
+    assert robust.objectives[0].aggregate == "mean"
+    with pytest.raises(OptimizeError, match="neither a file nor a shipped spec; shipped: .*torque-front"):
+        load_spec("no-such-study")
+
+
+@pytest.mark.parametrize(
+    ("changes", "needle"),
+    [
+        ({"variables__pr": 1.0}, "variables.pr = 1.0 needs bounds [lower, upper]"),
+        ({"variables__pr": [2.0, 1.0]}, "variables.pr = [2, 1]: lower must be below upper"),
+        ({"variables__pr": [1.0, 1.0]}, "lower must be below upper"),
+        ({"variables__lenght": [0.3, 0.5]}, "unknown parameter variables.lenght"),
+        ({"variables__l": [0.3, 1.2]}, "variables.l[1]: l = 1.2 is outside the allowed range"),
+        ({"fixed__pr": 1.5}, "pr is both fixed and a variable"),
+        ({"fixed__finger1.l": 0.5}, "unknown parameter fixed.finger1.l"),
+        ({"variables": {}}, "[variables] is empty"),
+        ({"optimize__actuation": "full", "variables__tr": None}, "under_actuated' is not defined for a fully actuated"),
+        ({"optimize__actuation": "full"}, "variables.tr: actuation = 'full' has no kr, tr, k2"),
+        ({"objective__maximize": "volume"}, "objective.maximize = 'volume'; allowed: kinematic"),
+        ({"objective__aggregate": "median"}, "objective.aggregate = 'median'"),
+        ({"objective__minimize": "torque_max"}, "needs maximize = METRIC or minimize = METRIC"),
+        ({"objective__cases": {"tr": [0.8]}}, "tr is both a variable and a case (objective.cases.tr)"),
+        ({"objective__cases": {"or": [0.2]}}, "or is both fixed and a case"),
+        ({"constraints": {"palm_diameter": 0.8}}, "constraints: no design within the variables' bounds satisfies"),
+        ({"constraints": {"d_over_l": [3.0, 4.0]}}, "satisfies d_over_l together"),
+        ({"constraints": {"d_over_l": [2.0, 1.0]}}, "d_over_l = [2, 1] must satisfy 0 <= lowest <= highest"),
+        ({"constraints": {"linear": [{"coefficients": {"pr": 1, "l": 1}, "lower": 3.5}]}}, "contradictory"),
+        ({"constraints": {"linear": [{"coefficients": {"pr": 1}, "lower": 2, "upper": 1}]}}, "lower = 2 is above"),
+        ({"constraints": {"linear": [{"coefficients": {"kr": 1}, "upper": 1}]}}, "coefficients.kr is not a variable"),
+        ({"constraints": {"torque_max": -1}}, "constraints.torque_max = -1 must be > 0"),
+        ({"constraints": {"torque": 1}}, "unknown key constraints.torque"),
+        ({"optimize__method": "nsga2"}, "method = 'nsga2' needs two"),
+        ({"optimize__budget": 0}, "optimize.budget = 0 must be a whole number in [1, "),
+        ({"optimize__budget": 10**9}, "optimize.budget"),
+        ({"optimize__grid": "fine"}, "optimize.grid = 'fine' is not a named grid"),
+        ({"optimize__hand": "no-such-hand"}, "optimize.hand: hand: 'no-such-hand' is neither a file nor a preset"),
+        ({"start__pr": 3.0}, "start.pr = 3 lies outside the variable's bounds [1, 2.5]"),
+        ({"baseline": [{"label": "x", "pr": 1.2}]}, "baseline[0] gives no l"),
+        ({"bogus": {}}, "unknown table 'bogus'"),
+    ],
+)
+def test_bad_specs_are_refused_naming_the_key(changes, needle):
+    with pytest.raises(OptimizeError, match=re.escape(needle)):
+        parse_spec(_spec(**changes))
+
+
+def test_bad_spec_on_the_command_line_is_one_line_and_writes_nothing(tmp_path, capsys):
+    f = tmp_path / "bad.toml"
+    f.write_text(_toml(_spec(variables__pr=[2.0, 1.0])))
+    out = tmp_path / "out"
+    code, _, err = run_cli(capsys, "optimize", str(f), "--out", str(out))
+    assert code == 2 and not out.exists()
+    assert err.count("\n") == 1 and "variables.pr = [2, 1]: lower must be below upper" in err
+
+
+# -- runs ----------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory, client):
+    out = tmp_path_factory.mktemp("opt") / "a"
+    return run(parse_spec(SMALL), out, client=client), out
+
+
+def test_cma_improves_on_its_start_and_writes_its_outputs(first_run):
+    result, out = first_run
+    df = load_history(out)
+    assert len(df) == SMALL["optimize"]["budget"] and list(df["eval"]) == list(range(len(df)))
+    start = _ua(2.4, 0.32, 1.15)
+    best = result.best
+    assert best["obj_under_actuated"] > start
+    # The search moves toward larger workspaces: its last generation beats its first on average.
+    by_gen = df.groupby("generation")["obj_under_actuated"].mean()
+    assert by_gen.iloc[-1] > by_gen.iloc[0]
+    # Every stored count is the engine's for that design (recomputed here for the best).
+    assert best["under_actuated"] == _ua(best["pr"], best["l"], best["tr"])
+    assert best["obj_under_actuated"] == df["obj_under_actuated"].max()
+    for name in ("best.toml", "summary.json", "convergence.png", "spec.json"):
+        assert (out / name).stat().st_size > 0, name
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["evaluations"] == len(df) and summary["best"]["key"] == best["key"]
+    # best.toml is a hand file that reads back as the best design.
+    hf = load_hand(out / "best.toml")
+    assert (hf.hand.Pr, hf.hand.l, hf.hand.Or) == pytest.approx((best["pr"], best["l"], 0.3), abs=1e-11)
+    assert "--tr" in (out / "best.toml").read_text().splitlines()[0]
+
+
+def test_same_seed_same_history_and_interrupted_run_resumes_without_reevaluating(first_run, tmp_path, client):
+    reference, _ = first_run
+    out = tmp_path / "b"
+    stop_at = 14
+
+    def interrupt(done, total):
+        if done >= stop_at:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run(parse_spec(SMALL), out, client=client, progress=interrupt)
+    partial = load_history(out)  # written on the way out, though the flush is throttled
+    assert stop_at <= len(partial) < SMALL["optimize"]["budget"]
+    result = run(parse_spec(SMALL), out, client=client)
+    df = result.history
+    # The same seed asks for the same designs: the resumed run's history is the uninterrupted one's.
+    assert list(df["key"]) == list(reference.history["key"])
+    assert np.array_equal(df["obj_under_actuated"], reference.history["obj_under_actuated"])
+    # The stored rows were replayed, not evaluated again: they keep their first session.
+    first = partial["session"].iloc[0]
+    assert (df["session"].iloc[: len(partial)] == first).all()
+    assert (df["session"].iloc[len(partial) :] != first).all()
+    assert result.evaluated == len(df) - len(partial) - int(df["cached"].iloc[len(partial) :].sum())
+    engine_rows = df[df["evaluated"] & ~df["cached"]]
+    assert engine_rows["key"].is_unique
+    # A run of another seed in the same folder is refused; --force starts over.
+    with pytest.raises(OptimizeError, match="holds a run of seed 5"):
+        run(parse_spec(SMALL), out, client=client, seed=6)
+
+
+def test_a_smaller_budget_on_a_longer_history_drops_nothing(first_run, tmp_path, client):
+    import shutil
+
+    _, out = first_run
+    copy_ = tmp_path / "copy"
+    shutil.copytree(out, copy_)
+    result = run(parse_spec(SMALL), copy_, client=client, budget=20, plots=False)
+    assert len(result.history) == 20 and result.evaluated == 0  # all replayed
+    assert len(load_history(copy_)) == SMALL["optimize"]["budget"]  # the stored 36 are all kept
+
+
+def test_infeasible_torque_bound_ends_with_the_least_violating_design(tmp_path, capsys):
+    bound = 1e-6  # N m: no design holds a pose with so little torque
+    spec = _spec(**{"constraints": {"torque_max": bound}, "optimize__budget": 12})
+    f = tmp_path / "tight.toml"
+    f.write_text(_toml(spec))
+    out = tmp_path / "o"
+    code, stdout, _ = run_cli(capsys, "optimize", str(f), "--out", str(out), "--workers", "1", "--no-plots")
+    assert code == 1 and "no design satisfied the constraints" in stdout and "least-violating" in stdout
+    df = load_history(out)
+    assert not df["feasible"].any()
+    # The violation is (largest torque - bound) / bound, or 1 where the workspace is empty (no torques).
+    torque = df["con_torque_max"].to_numpy(float)
+    expected = np.where(np.isfinite(torque), (torque - bound) / bound, 1.0)
+    assert np.allclose(df["violation"], expected, rtol=1e-12)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["feasible"] is False
+    assert summary["best"]["violation"] == pytest.approx(expected.min(), rel=1e-12)
+
+
+def _toml(d: dict) -> str:
+    """A small TOML writer for the test specs (tables of scalars, lists and inline tables)."""
+
+    def value(v):
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, dict):
+            return "{ " + ", ".join(f'"{k}" = {value(x)}' for k, x in v.items()) + " }"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return repr(v)
+
+    lines = []
+    for table, body in d.items():
+        if isinstance(body, list):
+            for item in body:
+                lines.append(f"[[{table}]]")
+                lines += [f'"{k}" = {value(v)}' for k, v in item.items()]
+        else:
+            lines.append(f"[{table}]")
+            lines += [f'"{k}" = {value(v)}' for k, v in body.items()]
+    return "\n".join(lines) + "\n"
+
+
+def test_linear_constraints_skip_the_engine_and_rank_by_violation(tmp_path, client):
+    # pr - 2 l <= 0.4 (a palm at most 0.4 larger than two proximal links), written by hand.
+    spec = parse_spec(
+        _spec(
+            **{
+                "constraints": {"linear": [{"coefficients": {"pr": 1, "l": -2}, "upper": 0.4}]},
+                "optimize__budget": 24,
+                "start": None,
+            }
+        )  # fmt: skip
+    )
+    df = run(spec, tmp_path / "lin", client=client, plots=False).history
+    gap = (df["pr"] - 2 * df["l"] - 0.4) / math.sqrt(5)
+    outside = gap > 0
+    assert outside.any() and (~outside).any()
+    assert not df.loc[outside, "evaluated"].any() and df.loc[~outside, "evaluated"].all()
+    assert np.allclose(df.loc[outside, "violation"], gap[outside], rtol=1e-9)
+    assert df.loc[outside, "under_actuated"].isna().all()
+    assert (df.loc[outside, "error"].str.contains("outside the linear constraints: linear\\[0\\]")).all()
+
+
+def test_nsga2_front_is_the_non_dominated_set_of_the_history(tmp_path, client):
+    spec = parse_spec(
+        {
+            "optimize": {"name": "front", "grid": "coarse", "limits": "paper", "budget": 48, "popsize": 12, "seed": 2},
+            "variables": {"kr": [0.5, 30], "tr": [0.6, 1.2]},
+            "fixed": {"pr": 1.25, "l": 0.5, "or": 0.3, "alpha": "pi/3", "beta": "pi/3"},
+            "objectives": [{"maximize": "under_actuated"}, {"minimize": "torque_max"}],
+            "baseline": [{"label": "Kr 4, Tr 0.8", "kr": 4, "tr": 0.8}],
+        }
+    )
+    out = tmp_path / "front"
+    result = run(spec, out, client=client)
+    assert result.front is not None and len(result.front) >= 2 and (out / "pareto.png").exists()
+    df = result.history
+    ok = df[df["feasible"]]
+    ua, tq = ok["obj_under_actuated"].to_numpy(), ok["obj_torque_max"].to_numpy()
+    # Brute force: a feasible design is on the front iff no other one is at least as good in
+    # both objectives and better in one.
+    dominated = np.array([np.any((ua >= a) & (tq <= t) & ((ua > a) | (tq < t))) for a, t in zip(ua, tq, strict=True)])
+    expected = set(ok.loc[~dominated & ~ok["cached"], "key"])
+    assert set(result.front["key"]) == expected
+    # The torque objective is the engine's largest motor torque over the workspace.
+    b = result.baselines[0]
+    res = workspace(HandDesign(Pr=1.25, l=0.5, Or=0.3, alpha=math.pi / 3, beta=math.pi / 3),
+                    ManipulationParams(Kr=4, Tr=0.8), COARSE, OPTIONS)  # fmt: skip
+    assert b["obj_torque_max"] == pytest.approx(res.motor_torque().max(), rel=1e-12)
+    assert b["obj_under_actuated"] == res.under_actuated
+
+
+def test_robust_objective_is_the_mean_and_min_over_the_object_sizes(tmp_path, client):
+    spec = _spec(**{"fixed__or": None, "objective__cases": {"or": [0.2, 0.4]}, "optimize__budget": 8})
+    df = run(parse_spec(spec), tmp_path / "mean", client=client, plots=False).history
+    differ = df[df["under_actuated_case1"] != df["under_actuated_case2"]]
+    assert len(differ), "every design held the two objects equally: the test would not tell mean from max"
+    row = differ.iloc[-1]
+    each = [_ua(row["pr"], row["l"], row["tr"], Or=o) for o in (0.2, 0.4)]
+    assert [row["under_actuated_case1"], row["under_actuated_case2"]] == each
+    assert row["obj_mean_under_actuated"] == pytest.approx(np.mean(each))
+    spec["objective"]["aggregate"] = "min"
+    df = run(parse_spec(spec), tmp_path / "min", client=client, plots=False).history
+    row = df[df["under_actuated_case1"] != df["under_actuated_case2"]].iloc[-1]
+    assert row["obj_min_under_actuated"] == min(_ua(row["pr"], row["l"], row["tr"], Or=o) for o in (0.2, 0.4))
+
+
+def test_general_hand_variables_move_its_fingers(tmp_path, client):
+    spec = parse_spec(
+        {
+            "optimize": {"name": "ihy", "grid": "coarse", "budget": 6, "seed": 1, "hand": "ihy-general"},
+            "variables": {"finger1": {"l": [0.45, 0.7]}, "finger2.gamma": [0.5, 0.9]},
+            "fixed": {"kr": 4, "tr": 0.9},
+            "objective": {"maximize": "under_actuated"},
+            "constraints": {"d_over_l": [0.4, 1.5], "palm_diameter": 1.0},
+        }
+    )
+    assert spec.names == ("finger1.l", "finger2.gamma")
+    hand, _ = spec.build(spec.values({"finger1.l": 0.6, "finger2.gamma": 0.7}, {}))
+    base = load_hand("ihy-general").hand
+    assert hand.fingers[0].l == 0.6 and hand.fingers[1].gamma == 0.7
+    assert hand.fingers[2] == base.fingers[2] and hand.fingers[0].d == base.fingers[0].d
+    out = tmp_path / "ihy"
+    result = run(spec, out, client=client, plots=False)
+    best = result.best
+    h = load_hand(out / "best.toml").hand  # a general hand file
+    assert h.fingers[0].l == pytest.approx(best["finger1.l"]) and h.fingers[1].gamma == pytest.approx(
+        best["finger2.gamma"]
+    )
+    res = workspace(h, ManipulationParams(Kr=4, Tr=0.9), COARSE)
+    assert res.under_actuated == best["under_actuated"]
+    # d/l within [0.4, 1.5]: rows on finger 1's l (d fixed); the palm (radii fixed, 2 x 0.416 <= 1)
+    # needs no row; a palm diameter of 0.8 excludes the hand outright.
+    assert [name for name, _, _ in spec.linear] == ["d_over_l", "d_over_l"]
+    raw = {"optimize": {"grid": "coarse", "hand": "ihy-general"}, "variables": {"finger1.l": [0.45, 0.7]},
+           "objective": {"maximize": "under_actuated"}, "constraints": {"palm_diameter": 0.8}}  # fmt: skip
+    with pytest.raises(OptimizeError, match="constraints.palm_diameter excludes every design"):
+        parse_spec(raw)
+
+
+def test_hand_files_round_trip_through_dump_hand(tmp_path):
+    for name in ("paper-table3-best", "ihy-general", "yale-model-o"):
+        hf = load_hand(name)
+        f = tmp_path / f"{name}.toml"
+        f.write_text(dump_hand(hf.hand, name, "round trip", comments=("a comment",)))
+        again = load_hand(f).hand
+        if isinstance(hf.hand, HandDesign):
+            assert again == hf.hand
+        else:
+            assert again.close_to(hf.hand, tol=0.0), name
+
+
+def test_without_the_optimize_extra_the_error_says_what_to_install(monkeypatch, tmp_path):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "cma" else real(name, *a))
+    with pytest.raises(ParameterError, match=re.escape("optimization needs cma: pip install 'handsynth[optimize]'")):
+        run(parse_spec(SMALL), tmp_path / "x")
+    assert not (tmp_path / "x").exists()
