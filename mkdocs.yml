@@ -11,6 +11,7 @@ nav:
   - Reproducing the paper: reproduction.md
   - Robotics interop: interop.md
   - Design optimization: optimization.md
+  - Seeing a workspace: explorer.md
   - API reference: api.md
 plugins:
   - search

@@ -6,7 +6,8 @@ from handsynth.cli import main
 from handsynth.paper import paper_numbers
 
 TABLES = ["table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
-          "conclusions", "commercial"]  # fmt: skip
+          "conclusions", "commercial", "published", "sensitivity", "sensitivity_per_design", "contact_angle_scan",
+          "contact_angle_fit"]  # fmt: skip
 FIGURES = ["fig5", "fig6_fa", "fig6_ua", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig13", "fig_commercial"]
 
 
@@ -43,11 +44,52 @@ def test_every_table_and_figure_written(report):
 
 
 def test_a_comparison_row_for_every_published_number(report):
-    md = (report / "report.md").read_text()
+    md = (report / "tables" / "comparison.md").read_text()
     keys = list(_published_keys(paper_numbers()))
     assert len(keys) > 100
     missing = [k for k in keys if f"| {k} |" not in md]
     assert not missing
+
+
+def test_the_report_compares_each_published_design_once_and_no_input_with_itself(report):
+    import pandas as pd
+
+    md = (report / "report.md").read_text()
+    assert "design parameter (input)" not in md  # the long table lives in tables/comparison.csv
+    df = pd.read_csv(report / "tables" / "published.csv")
+    num = paper_numbers()
+    published = [(r["fa"], r["ua"]) for r in num["table3"]] + [(r["fa"], r["ua"]) for r in num["table5"]]
+    published.append((num["symmetric"]["fa"], num["symmetric"]["ua"]))
+    assert list(zip(df["FA paper"], df["UA paper"], strict=True)) == published
+    assert (df["FA diff"] - (df["FA ours"] / df["FA paper"] - 1)).abs().max() < 1e-12
+    assert (df["UA diff"] - (df["UA ours"] / df["UA paper"] - 1)).abs().max() < 1e-12
+    t3 = df[df.design.str.startswith("table3")]
+    assert list(t3["best Tr paper"]) == [r["tr"] for r in num["table3"]]
+    assert t3["best Tr ours"].between(0.6, 1.2).all()
+    html = (report / "report.html").read_text()
+    assert '<iframe src="figures/fig13_interactive.html"' in html
+    assert (report / "figures" / "fig13_interactive.html").stat().st_size > 1_000_000
+
+
+def test_sensitivity_moves_the_counts_the_way_the_model_says(report):
+    import pandas as pd
+
+    per = pd.read_csv(report / "tables" / "sensitivity_per_design.csv")
+    by = {d: g.set_index("design") for d, g in per.groupby("detail")}
+    ours = by["our reading (docs/model.md)"]
+    assert (ours[["FA change", "UA change"]] == 0).all().all()
+    # A pose passes the contact test when its angle is at least the limit: a lower limit admits
+    # a superset of poses, a higher one a subset.
+    assert (by["contact-angle limit −1°"]["FA"] >= ours["FA"]).all()
+    assert (by["contact-angle limit +1°"]["FA"] <= ours["FA"]).all()
+    # Friction enters the under-actuated test only, and a wider cone holds more.
+    assert (by["friction μ +0.1"]["FA"] == ours["FA"]).all() and (by["friction μ −0.1"]["FA"] == ours["FA"]).all()
+    assert (by["friction μ +0.1"]["UA"] >= ours["UA"]).all() and (by["friction μ −0.1"]["UA"] <= ours["UA"]).all()
+    scan = pd.read_csv(report / "tables" / "contact_angle_scan.csv")
+    fit = pd.read_csv(report / "tables" / "contact_angle_fit.csv")
+    best = scan.loc[scan.rms.idxmin(), "angle_deg"]
+    assert f"ours at {best:g}°" in fit.columns
+    assert scan.rms.min() <= float(scan.loc[(scan.angle_deg - 120).abs().idxmin(), "rms"])
 
 
 def test_every_conclusion_has_a_verdict(report):

@@ -8,6 +8,7 @@ import math
 import sys
 import threading
 from dataclasses import replace
+from pathlib import Path
 
 from .._version import __version__
 from ..design import (
@@ -161,6 +162,13 @@ def add(sub: argparse._SubParsersAction) -> None:
         help="write a 3-D picture of the position workspace (like Figure 13); .png or .pdf",
     )
     g.add_argument(
+        "--html",
+        metavar="FILE.html",
+        default=None,
+        help="write one self-contained page (works offline): the 3-D position workspace, its x-z section "
+        "and the hand at any pose you click (Plotly; the viz extra)",
+    )
+    g.add_argument(
         "--out",
         metavar="FILE.parquet",
         default=None,
@@ -200,6 +208,9 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
     if args.out is not None:
         check_output_file(args.out, "--out", (".parquet",))
+    if args.html is not None:
+        check_output_file(args.html, "--html", (".html",))
+        _require_plotly()
     bar = ProgressBar("workspace", "poses", enabled=args.progress)
     # On a fresh install the fast engine's kernels compile first (Numba caches them): say so
     # if nothing has come back after a few seconds, instead of sitting silent.
@@ -227,34 +238,16 @@ def run(args: argparse.Namespace) -> int:
         df = result.to_dataframe()
         with atomic_path(args.out) as tmp:
             df.to_parquet(tmp, index=False)
-    summary = result.summary()
+    out = json_summary(result, design, params, grid, options, args.hand)
+    if args.html:
+        from ..viz.html import write_html
+        from ..viz.views import workspace_views
+
+        views = workspace_views(result, design, params, options)
+        name = args.hand or (args.urdf and Path(args.urdf).name) or "the hand of the options"
+        title = f"handsynth: {name}, Kr {params.Kr:g}, Tr {params.Tr:g}, grid {grid.name}"
+        write_html(views, args.html, _json_safe(out), title=title)
     if args.json:
-        out = {
-            "poses": result.n_poses,
-            "kinematic": result.kinematic,
-            "fully_actuated": result.fully_actuated,
-            "under_actuated": result.under_actuated,
-            "under_share": summary["under_share"],
-            "seconds": result.seconds,
-            "engine": result.engine,
-            "hand": args.hand,
-            "parameters": {
-                **(
-                    {"pr": design.Pr, "l": design.l, "or": design.Or, "alpha": design.alpha, "beta": design.beta}
-                    if isinstance(design, HandDesign)
-                    else {}
-                ),
-                "kr": params.Kr,
-                "tr": params.Tr,
-                "k2": params.k2,
-                "mu": params.mu,
-            },
-            "centroid": {"x": summary["centroid_x"], "z": summary["centroid_z"]},
-            "torque": {"median": summary["torque_median"], "max": summary["torque_max"]},
-            "grid": grid.describe(),
-            "options": options.describe(),
-            "version": __version__,
-        }
         print(json.dumps(_json_safe(out), indent=2, allow_nan=False))
         return 0
     hand_line = (
@@ -281,10 +274,48 @@ def run(args: argparse.Namespace) -> int:
     for name, n, note in rows:
         print(f"{name:<16}{n:>10,}  {note}")
     print(f"\n{result.seconds:.2f} s")
-    for path in (args.plot, args.out):
+    for path in (args.plot, args.out, args.html):
         if path:
             print(f"wrote {path}")
     return 0
+
+
+def _require_plotly() -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("plotly") is None:
+        raise ParameterError("--html needs plotly: pip install 'handsynth[viz]' (make test installs it)")
+
+
+def json_summary(result, design, params, grid, options, hand_name: str | None) -> dict:
+    """What ``--json`` prints (and ``--html`` embeds) for one evaluation."""
+    summary = result.summary()
+    return {
+        "poses": result.n_poses,
+        "kinematic": result.kinematic,
+        "fully_actuated": result.fully_actuated,
+        "under_actuated": result.under_actuated,
+        "under_share": summary["under_share"],
+        "seconds": result.seconds,
+        "engine": result.engine,
+        "hand": hand_name,
+        "parameters": {
+            **(
+                {"pr": design.Pr, "l": design.l, "or": design.Or, "alpha": design.alpha, "beta": design.beta}
+                if isinstance(design, HandDesign)
+                else {}
+            ),
+            "kr": params.Kr,
+            "tr": params.Tr,
+            "k2": params.k2,
+            "mu": params.mu,
+        },
+        "centroid": {"x": summary["centroid_x"], "z": summary["centroid_z"]},
+        "torque": {"median": summary["torque_median"], "max": summary["torque_max"]},
+        "grid": grid.describe(),
+        "options": options.describe(),
+        "version": __version__,
+    }
 
 
 def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits | None]:

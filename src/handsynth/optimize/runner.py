@@ -372,7 +372,11 @@ def _run_nsga2(spec: OptimizeSpec, evaluator: _Evaluator) -> None:
 def _claim(spec: OptimizeSpec, root: Path, force: bool) -> list[dict[str, Any]]:
     """Check ``root`` holds this spec's run (or nothing); the stored rows to replay."""
     spec_path, hist = root / SPEC_FILE, root / HISTORY
-    mine = {"identity": spec.identity, "name": spec.name, "seed": spec.seed, "version": __version__}
+    # What the folder holds; grid, fixed values and bounds also let the explorer load a row.
+    mine = {
+        "identity": spec.identity, "name": spec.name, "seed": spec.seed, "version": __version__, "grid": spec.grid,
+        "fixed": spec.fixed, "variables": {k: list(v) for k, v in spec.variables.items()},
+    }  # fmt: skip
     if spec_path.exists() and not force:
         try:
             old = json.loads(spec_path.read_text())

@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from .._version import __version__
-from ..design import SYMMETRIC_HAND, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ParameterError
+from ..design import SYMMETRIC_HAND, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
 from ..engines import evaluate, workspace
 from ..grid import NAMED_GRIDS, PAPER_GRID
 from ..io import write_text_atomic
@@ -85,6 +85,10 @@ class _Report:
     def image(self, path: str, caption: str) -> None:
         self.blocks.append(("img", (path, caption)))
 
+    def embed(self, path: str, caption: str) -> None:
+        """An interactive page: an iframe in the HTML report, a link in the Markdown one."""
+        self.blocks.append(("embed", (path, caption)))
+
     def markdown(self) -> str:
         out = []
         for kind, x in self.blocks:
@@ -94,6 +98,8 @@ class _Report:
                 out.append(f"{x}\n")
             elif kind == "table":
                 out.append(_md_table(x) + "\n")
+            elif kind == "embed":
+                out.append(f"[{x[1]} (interactive, opens in a browser)]({x[0]})\n")
             else:
                 out.append(f"![{x[1]}]({x[0]})\n\n*{x[1]}*\n")
         return "\n".join(out)
@@ -107,6 +113,10 @@ class _Report:
                 body.append(f"<p>{html.escape(x)}</p>")
             elif kind == "table":
                 body.append(_display(x).to_html(index=False, border=0, classes="t"))
+            elif kind == "embed":
+                body.append(f'<figure><iframe src="{x[0]}" title="{html.escape(x[1])}" style="width:100%;height:'
+                            f'820px;border:1px solid #ddd"></iframe><figcaption>{html.escape(x[1])}</figcaption>'
+                            "</figure>")  # fmt: skip
             else:
                 body.append(f'<figure><img src="{x[0]}" alt="{html.escape(x[1])}">'
                             f"<figcaption>{html.escape(x[1])}</figcaption></figure>")  # fmt: skip
@@ -131,7 +141,9 @@ def _display(df: pd.DataFrame) -> pd.DataFrame:
     """Numbers as a reader wants them: counts with thousands separators, differences in %."""
     out = df.copy().astype(object)
     for col in out.columns:
-        if col == "difference":
+        if str(col).startswith("mean abs") or str(col) == "rms":  # magnitudes: no sign
+            out[col] = [("" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.1%}") for v in df[col]]
+        elif col == "difference" or any(w in str(col) for w in ("diff", "change", "gap", "residual")):
             out[col] = [("" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:+.1%}") for v in df[col]]
         else:
             out[col] = [_fmt(v) for v in df[col]]
@@ -362,6 +374,25 @@ MARKER = ".handsynth-reproduce"
 """Marks a folder as a reproduce output, which a later run may write into again."""
 
 
+def _interactive_view(path: Path, quick: bool) -> str | None:
+    """The §5.4 hand's standalone 3-D page (``handsynth workspace --html``), or None without plotly."""
+    import importlib.util
+
+    if importlib.util.find_spec("plotly") is None:
+        return None
+    from ..cli.workspace import _json_safe, json_summary
+    from ..viz.html import write_html
+    from ..viz.views import workspace_views
+
+    grid = NAMED_GRIDS["coarse" if quick else "paper"]
+    options = ModelOptions()
+    res = workspace(SYMMETRIC_HAND, SYMMETRIC_PARAMS, grid, options, detail=False)
+    summary = json_summary(res, SYMMETRIC_HAND, SYMMETRIC_PARAMS, grid, options, "paper-symmetric")
+    views = workspace_views(res, SYMMETRIC_HAND, SYMMETRIC_PARAMS, options)
+    write_html(views, path, _json_safe(summary), title=f"§5.4 symmetric hand, Kr 7, Tr 0.9, grid {grid.name}")
+    return f"figures/{path.name}"
+
+
 def reproduce(
     out: str | Path,
     *,
@@ -511,6 +542,26 @@ def reproduce(
 
     comparison = _comparisons(sweeps, specs, quick)
     _write_table(comparison, out / "tables" / "comparison")
+    # Report v2: one row per published design, and what the unpublished details do to it.
+    from .sensitivity import compact_table, fit_contact_angle, sensitivity
+
+    trs_t3 = [round(0.6 + 0.1 * i, 10) for i in range(7)]
+    trs_t5 = list(specs["paper-symmetry"].axes.get("tr", trs_t3))
+
+    def best_tr(c):
+        return _best_tr(c.design, c.params.Kr, trs_t3 if c.label.startswith("table3") else trs_t5)
+
+    compact = compact_table(PAPER_GRID, best_tr)
+    _write_table(compact, out / "tables" / "published")
+    sens_grid = NAMED_GRIDS["coarse" if quick else "paper"]
+    ts = time.perf_counter()
+    sens, sens_cases = sensitivity(sens_grid)
+    fit_deg, fit_scan, fit_res = fit_contact_angle(sens_grid, step_deg=2.0 if quick else 0.5)
+    log(f"  sensitivity and contact-angle fit on {sens_grid.name}: {time.perf_counter() - ts:.1f} s")
+    for df, name in ((sens, "sensitivity"), (sens_cases, "sensitivity_per_design"), (fit_scan, "contact_angle_scan"),
+                     (fit_res, "contact_angle_fit")):  # fmt: skip
+        _write_table(df, out / "tables" / name)
+    interactive = _interactive_view(out / "figures" / "fig13_interactive.html", quick)
     verdicts = _verdicts(sweeps, hand)
     _write_table(verdicts, out / "tables" / "conclusions")
 
@@ -524,9 +575,42 @@ def reproduce(
     rep.p(f"handsynth {__version__}; {mode}; built in {time.perf_counter() - t0:.0f} s.")
     rep.h("Conclusions of §6 against our data")
     rep.table(verdicts)
-    rep.h("Every published number, ours beside it")
-    rep.p("difference = ours / paper − 1. 'direct' rows evaluate the published design on the paper grid.")
-    rep.table(comparison)
+    rep.h("The published designs, ours beside them")
+    rep.p(
+        "Each design of Table 3, Table 5 and §5.4 evaluated directly on the paper grid at its published Kr and "
+        "Tr: fully and under-actuated counts, paper / ours / difference (ours / paper − 1), and the best Tr "
+        "(published: the best of the paper's sweep; ours: the best of the same Tr values). The inputs are in the "
+        "design column; every other published number (grids, headlines, Figure 5) is in tables/comparison.csv."
+    )
+    rep.table(compact)
+    rep.h("Sensitivity: what the unpublished details do to the published counts")
+    rep.p(
+        "The paper does not print every convention its counts depend on (docs/model.md). Each row changes one "
+        "of them against our reading and re-evaluates the 15 published designs"
+        + (" (QUICK: on the coarse grid, not comparable)" if quick else "")
+        + ": the mean, smallest and largest relative change of their fully (FA) and under-actuated (UA) counts, "
+        "and the mean distance to the published counts after the change (the first row: our reading). Per "
+        "design: tables/sensitivity_per_design.csv."
+    )
+    rep.table(sens)
+    rep.h("A one-parameter fit of the contact-angle limit", 3)
+    base_rms = float(fit_scan.loc[(fit_scan.angle_deg - 120.0).abs().idxmin(), "rms"])
+    best_rms = float(fit_scan.rms.min())
+    rep.p(
+        f"The contact-angle limit is the detail the counts are most sensitive to. Fitted by least squares to the "
+        f"15 published fully actuated counts (scan in tables/contact_angle_scan.csv), it lands at {fit_deg:g}° "
+        f"instead of our 120° (2π/3, docs/model.md): root mean square residual {best_rms:.1%} against "
+        f"{base_rms:.1%}. This is a finding about the paper's unpublished threshold, not a correction: the "
+        "default stays 120°, and --contact-angle selects another."
+    )
+    rep.table(fit_res)
+    if interactive is not None:
+        rep.h("Interactive 3-D view")
+        rep.embed(
+            interactive,
+            "The §5.4 hand's position workspace: turn it, switch kinematic / fully / "
+            "under-actuated, click a point to see the hand holding the object there",
+        )
     rep.h("Table 3: ten largest fully actuated workspaces, best under-actuated Kr, Tr")
     rep.table(t3)
     rep.h("Table 5: best fully actuated workspaces for Pr 1.5, Or 0.5 (Kr 7)")

@@ -1,0 +1,43 @@
+"""``handsynth explore``: the design explorer in the browser (a local Dash app)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..design import ParameterError
+from ..grid import NAMED_GRIDS
+
+__all__ = ["add", "run"]
+
+
+def add(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "explore",
+        help="interactive design explorer in the browser (sliders, 3-D views, results browser)",
+        description=(
+            "Serve the design explorer on http://HOST:PORT/: a text box and a slider for every design "
+            "and manipulation parameter, the paper's published designs and the shipped hand files as "
+            "presets, a hand-file upload; each change is evaluated on the fast engine and redrawn (the "
+            "3-D position workspace, its x-z section, the hand at any pose you click, the counts beside "
+            "the paper's, the torque distribution). The results browser opens a sweep or optimize "
+            "folder as a table; a click on a row loads its design. Binds to loopback unless --host "
+            "says otherwise: the results browser reads folders on this machine, so do not expose it."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on")
+    p.add_argument("--port", type=int, default=8050, help="port to listen on")
+    p.add_argument("--grid", choices=list(NAMED_GRIDS), default="paper", help="grid selected at start")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import importlib.util
+
+    missing = [m for m in ("plotly", "dash") if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ParameterError(f"explore needs {', '.join(missing)}: pip install 'handsynth[viz]'")
+    from ..viz.explore import serve
+
+    serve(args.host, args.port, args.grid)
+    return 0

@@ -1,0 +1,142 @@
+"""What the 3-D views show: a workspace reduced to its positions, and the hand at one pose of each.
+
+The browser views (``handsynth workspace --html``, ``handsynth explore``) draw the position
+workspace as a point cloud coloured by how many orientations are held at each position,
+and the hand holding the object at a pose the user picks. :func:`workspace_views` computes
+both from a :class:`~handsynth.engines.WorkspaceResult`: per kinematic position its
+orientation counts in each workspace, one representative pose (an under-actuated one where
+there is one, else fully actuated, else kinematic) and, at that pose, the fingers (base,
+distal joint, tip), the contacts and the contact forces (the model's statics, eqs. 6-12;
+under-actuated poses only).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..design import HandDesign, ManipulationParams, ModelOptions
+from ..engines.result import WorkspaceResult
+from ..hand import Hand
+
+__all__ = ["KINDS", "WorkspaceViews", "workspace_views"]
+
+KINDS = ("kinematic", "fully_actuated", "under_actuated")
+"""The three workspaces, smallest last."""
+LABELS = {"kinematic": "kinematic", "fully_actuated": "fully actuated", "under_actuated": "under-actuated"}
+
+
+@dataclass(frozen=True, eq=False)
+class WorkspaceViews:
+    """A workspace as the views draw it (``m`` kinematic positions).
+
+    Attributes
+    ----------
+    positions : (m, 3) array
+        Object positions with at least one kinematic orientation (finger lengths).
+    counts : dict of (m,) int arrays
+        Orientations held at each position, per workspace (``KINDS``).
+    totals : dict of int
+        Poses in each workspace.
+    pose : (m,) int array
+        The representative pose (grid index) drawn for each position.
+    pose_kind : (m,) int array
+        Which workspace it lies in: 0 kinematic only, 1 fully actuated, 2 under-actuated.
+    bases, joints, tips : (m, 3, 3) arrays
+        Per position and finger: the base ``a_i``, distal joint ``b_i`` and tip ``c_i``.
+    forces : (m, 3, 3) array
+        Contact forces ``f_i`` on the object at the representative pose (N at ``k2``);
+        NaN where it is not under-actuated.
+    object_radius : float or None
+        The sphere's radius (the paper's hands), None for a general hand's object.
+    torque : (n_ua,) array
+        Largest motor torque at every under-actuated pose (N m), for the distribution.
+    step : float
+        Grid step in x and z (for the section).
+    """
+
+    positions: np.ndarray
+    counts: dict[str, np.ndarray]
+    totals: dict[str, int]
+    pose: np.ndarray
+    pose_kind: np.ndarray
+    bases: np.ndarray
+    joints: np.ndarray
+    tips: np.ndarray
+    forces: np.ndarray
+    object_radius: float | None
+    torque: np.ndarray
+    step: float
+
+    @property
+    def n(self) -> int:
+        return len(self.positions)
+
+    def default_index(self) -> int:
+        """The position drawn first: the one holding the most under-actuated orientations."""
+        if self.n == 0:
+            return -1
+        order = np.lexsort((-self.counts["fully_actuated"], -self.counts["under_actuated"]))
+        return int(order[0])
+
+    def section(self) -> np.ndarray:
+        """Indices of the positions in the x-z plane through the palm centre (|y| < step / 2)."""
+        return np.flatnonzero(np.abs(self.positions[:, 1]) < self.step / 2)
+
+
+def workspace_views(
+    result: WorkspaceResult, hand: HandDesign | Hand, params: ManipulationParams, options: ModelOptions
+) -> WorkspaceViews:
+    """Reduce ``result`` to what the views draw; the statics only at one pose a position.
+
+    Parameters
+    ----------
+    result : WorkspaceResult
+        Any ``detail`` (the representative poses are recomputed with the reference
+        functions, :func:`handsynth.interop.samples.pose_statics`).
+    hand, params, options
+        What ``result`` was evaluated for.
+    """
+    from ..interop.samples import pose_statics
+    from ..kinematics import as_hand
+
+    g = result.grid
+    n_o = g.n_orientations
+    kin_idx = result.pose_indices("kinematic")
+    kind = np.zeros(len(kin_idx), dtype=np.int64)
+    kind[result.kinematics.fully] = 1
+    kind[result.under] = 2
+    pos = kin_idx // n_o
+    positions, inverse = np.unique(pos, return_inverse=True)
+    m = len(positions)
+    counts = {k: np.bincount(inverse, weights=(kind >= j), minlength=m).astype(np.int64) for j, k in enumerate(KINDS)}
+    # The representative pose of each position: the first of its highest kind.
+    order = np.lexsort((kin_idx, -kind, inverse))  # by position, best kind first, then grid order
+    first = order[np.r_[0, np.flatnonzero(np.diff(inverse[order])) + 1]] if m else np.zeros(0, np.int64)
+    pose = kin_idx[first]
+    h = as_hand(hand)
+    p = g.positions[pose // n_o]
+    R = g.rotations[pose % n_o]
+    st = pose_statics(h, params, options, p, R) if m else None
+    bases = np.broadcast_to(h.bases, (m, 3, 3)).copy()
+    joints = st["b"] if m else np.zeros((0, 3, 3))
+    tips = st["c"] if m else np.zeros((0, 3, 3))
+    forces = np.where(st["under"][:, None, None], st["f"], np.nan) if m else np.zeros((0, 3, 3))
+    radius = float(hand.Or / 2) if isinstance(hand, HandDesign) else None
+    if isinstance(hand, Hand) and hand.design is not None:
+        radius = float(hand.design.Or / 2)
+    return WorkspaceViews(
+        positions=g.positions[positions],
+        counts=counts,
+        totals={k: int(getattr(result, k)) for k in KINDS},
+        pose=pose,
+        pose_kind=kind[first],
+        bases=bases,
+        joints=np.asarray(joints),
+        tips=np.asarray(tips),
+        forces=np.asarray(forces),
+        object_radius=radius,
+        torque=result.motor_torque(),
+        step=float(g.step),
+    )

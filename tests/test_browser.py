@@ -1,0 +1,263 @@
+"""Browser views (issue 12) in a real browser: headless Chromium from Debian, driven by Selenium.
+
+Skipped, with the reason, where Chromium, chromedriver, Selenium or the viz extra are
+missing (``.ci/run`` installs the browser when it runs as root). Screenshots go to
+``build/screenshots/`` (or ``$HANDSYNTH_SCREENSHOTS``): look at them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("plotly", reason="the viz extra (plotly) is not installed")
+pytest.importorskip("dash", reason="the viz extra (dash) is not installed")
+webdriver = pytest.importorskip("selenium.webdriver", reason="selenium (browser-test extra) is not installed")
+
+from tests.conftest import run_cli  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SHOTS = Path(os.environ.get("HANDSYNTH_SCREENSHOTS", ROOT / "build" / "screenshots"))
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+DRIVER = shutil.which("chromedriver")
+pytestmark = pytest.mark.skipif(
+    CHROMIUM is None or DRIVER is None, reason="no chromium/chromedriver (apt-get install chromium chromium-driver)"
+)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+
+    opts = Options()
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1500,1250",
+                "--use-gl=swiftshader", "--enable-unsafe-swiftshader", "--disable-dev-shm-usage"):  # fmt: skip
+        opts.add_argument(arg)
+    opts.binary_location = CHROMIUM
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(DRIVER), options=opts)
+    driver.set_page_load_timeout(60)
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    yield driver
+    driver.quit()
+
+
+def _errors(driver) -> list[str]:
+    """Console messages of level SEVERE (errors), the WebGL driver's performance notes aside."""
+    return [e["message"] for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+
+
+def _wait(predicate, timeout=60.0, what="condition"):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        try:
+            value = predicate()
+        except Exception:  # noqa: BLE001 - the page is still building
+            value = None
+        if value:
+            return value
+        time.sleep(0.25)
+    raise AssertionError(f"timed out after {timeout:g} s waiting for {what}")
+
+
+def _json(capsys, *args) -> dict:
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", *args, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+# -- the standalone page -------------------------------------------------------------------
+def test_exported_html_loads_offline_with_the_right_counts_and_moves_the_hand(browser, tmp_path, capsys):
+    page = tmp_path / "ws.html"
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--tr", "0.8", "--html", str(page))
+    assert code == 0, err
+    expected = _json(capsys, "--tr", "0.8")
+    text = page.read_text()
+    # Self-contained: no script or stylesheet is fetched from anywhere (plotly.js is inlined).
+    assert re.findall(r"<script[^>]*\bsrc=|<link[^>]*\bhref=", text) == []
+    assert "Plotly.newPlot" in text and len(text) > 1_000_000
+    browser.get(page.as_uri())
+    _wait(lambda: browser.execute_script("return document.querySelector('.gtitle') !== null"), what="the plot")
+    table = browser.find_element("id", "handsynth-counts").text
+    for key in ("kinematic", "fully_actuated", "under_actuated"):
+        assert f"{key} {expected[key]:,}" in table.replace("\t", " ")
+    title = browser.execute_script("return document.querySelector('.gtitle').textContent")
+    assert f"under-actuated {expected['under_actuated']:,}" in title
+    embedded = browser.execute_script("return window.HANDSYNTH.summary")
+    assert {k: embedded[k] for k in ("kinematic", "fully_actuated", "under_actuated")} == {
+        k: expected[k] for k in ("kinematic", "fully_actuated", "under_actuated")
+    }
+    browser.save_screenshot(str(SHOTS / "html-page.png"))
+    # A click on a point moves the hand there: the finger traces take that position's pose.
+    k = 5
+    browser.execute_script(
+        "document.getElementById('handsynth-plot').emit('plotly_click', {points: [{customdata: arguments[0]}]})", k
+    )
+    picked = _wait(lambda: browser.find_element("id", "handsynth-picked").text.startswith("picked"), what="a pick")
+    assert picked
+    tip = browser.execute_script(
+        "var d = document.getElementById('handsynth-plot').data[6]; return [d.x[2], d.y[2], d.z[2]]"
+    )
+    tips = browser.execute_script("return window.HANDSYNTH.tips[arguments[0]][0]", k)
+    assert np.allclose(tip, tips)
+    # The tip touches the object: it lies on the sphere about the picked position.
+    centre = np.array(browser.execute_script("return window.HANDSYNTH.positions[arguments[0]]", k))
+    radius = browser.execute_script("return window.HANDSYNTH.radius")
+    assert abs(np.linalg.norm(np.array(tip) - centre) - radius) < 1e-4
+    browser.save_screenshot(str(SHOTS / "html-page-picked.png"))
+    assert _errors(browser) == []
+
+
+def test_html_output_is_checked_before_the_work(tmp_path, capsys):
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--html", str(tmp_path / "x.png"))
+    assert code == 2 and "--html" in err and ".html" in err and err.count("\n") == 1
+
+
+# -- the explorer --------------------------------------------------------------------------
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def explorer():
+    port = _free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "handsynth", "explore", "--port", str(port), "--grid", "coarse"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    url = f"http://127.0.0.1:{port}/"
+
+    def up():
+        if proc.poll() is not None:
+            raise AssertionError(f"explorer exited: {proc.stdout.read()[-2000:]}")
+        with urllib.request.urlopen(url, timeout=2) as r:
+            return r.status == 200
+
+    try:
+        _wait(up, timeout=120, what="the explorer to answer")
+        yield url, proc
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+
+
+def _count(browser, key="under_actuated") -> int:
+    return int(browser.find_element("id", f"count-{key}").text.replace(",", ""))
+
+
+def _set(browser, key: str, text: str) -> None:
+    from selenium.webdriver.common.keys import Keys
+
+    box = browser.find_element("id", f"in-{key}")
+    box.send_keys(Keys.CONTROL, "a")
+    box.send_keys(text, Keys.TAB)
+
+
+def test_explorer_slider_updates_the_counts_to_the_command_line_ones(browser, explorer, capsys):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    url, _ = explorer
+    browser.get(url)
+    first = _wait(lambda: _count(browser), what="the first evaluation")
+    assert first == _json(capsys)["under_actuated"]
+    browser.save_screenshot(str(SHOTS / "explorer.png"))
+    # Release the Tr slider a third of the way along its rail.
+    rail = browser.find_element("css selector", "#sl-tr .rc-slider-rail, #sl-tr .dash-slider-track, #sl-tr")
+    width = rail.size["width"]
+    ActionChains(browser).move_to_element_with_offset(rail, -width // 2 + width // 3, 0).click().perform()
+    tr = _wait(lambda: (v := browser.find_element("id", "in-tr").get_attribute("value")) != "0.9" and v,
+               what="the slider to set Tr")  # fmt: skip
+    expected = _json(capsys, "--tr", tr)
+    _wait(lambda: _count(browser) == expected["under_actuated"], what=f"the counts for Tr = {tr}")
+    assert _count(browser, "fully_actuated") == expected["fully_actuated"]
+    assert _count(browser, "kinematic") == expected["kinematic"]
+    browser.save_screenshot(str(SHOTS / "explorer-slider.png"))
+
+
+def test_explorer_shows_bad_input_and_stays_up(browser, explorer, capsys):
+    url, proc = explorer
+    browser.get(url)
+    _wait(lambda: _count(browser), what="the first evaluation")
+    _set(browser, "pr", "abc")
+    msg = _wait(lambda: browser.find_element("id", "message").text, what="the message")
+    assert msg == "pr = 'abc' is not a number"
+    browser.save_screenshot(str(SHOTS / "explorer-bad-input.png"))
+    _set(browser, "pr", "1.5")
+    _set(browser, "l", "1.2")  # out of range: the model's own message, as on the command line
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--l", "1.2")
+    assert code == 2
+    _wait(lambda: browser.find_element("id", "message").text in err, what="the range message")
+    assert proc.poll() is None  # the server is up
+    _set(browser, "l", "0.45")
+    expected = _json(capsys, "--l", "0.45")
+    _wait(lambda: _count(browser) == expected["under_actuated"], what="the counts after a good value")
+    assert browser.find_element("id", "message").text == ""
+    # The paper's counts belong to its grid: on the coarse one there is nothing to set beside ours.
+    _set(browser, "l", "0.5")
+    _wait(lambda: "no published counts" in browser.find_element("id", "counts-note").text, what="the note")
+    assert "83,566" not in browser.find_element("id", "counts").text
+
+
+def test_published_designs_are_matched_exactly():
+    import math
+
+    from handsynth import HandDesign, ManipulationParams
+    from handsynth.viz.explore import parse_inputs, published, show
+
+    sym = HandDesign(Pr=1.5, l=0.5, Or=0.5, alpha=math.pi / 3, beta=math.pi / 3)
+    case, same = published(sym, ManipulationParams(Kr=7, Tr=0.9))
+    assert case.label == "symmetric" and same and (case.fa, case.ua) == (83566, 38749)
+    assert published(sym, ManipulationParams(Kr=7, Tr=0.8)) == (case, False)
+    # A rounded angle is another design: the boxes show pi/3, not 1.0472.
+    near = HandDesign(Pr=1.5, l=0.5, Or=0.5, alpha=1.0472, beta=math.pi / 3)
+    assert published(near, ManipulationParams(Kr=7, Tr=0.9)) == (None, False)
+    assert show(math.pi / 3) == "pi/3" and show(0.1 + 0.2) == "0.3" and show(1.0472) == "1.0472"
+    design, params = parse_inputs({"pr": "1.5", "l": "0.5", "or": "0.5", "alpha": "pi/3", "beta": show(math.pi / 3),
+                                   "kr": "7", "tr": "0.9", "k2": "0.5", "mu": "0.7"})  # fmt: skip
+    assert design == sym and params == ManipulationParams(Kr=7, Tr=0.9)
+
+
+def test_results_browser_opens_a_sweep_and_loads_a_row(browser, explorer, tmp_path, client, capsys):
+    from selenium.webdriver.common.keys import Keys
+
+    from handsynth.sweep import run as sweep
+
+    spec = {"sweep": {"name": "browse", "grid": "tiny", "outputs": ["counts"]},
+            "fixed": {"alpha": "pi/3", "beta": "pi/3", "or": 0.5, "kr": 4},
+            "axes": {"pr": [1.25, 1.4], "l": [0.45], "tr": [0.8]}}  # fmt: skip
+    df = sweep(spec, tmp_path / "sw", client=client)
+    url, proc = explorer
+    browser.get(url)
+    _wait(lambda: _count(browser), what="the first evaluation")
+    box = browser.find_element("id", "folder")
+    box.send_keys(str(tmp_path / "nothing-here"))
+    browser.find_element("id", "open").click()
+    _wait(lambda: "is not a folder" in browser.find_element("id", "folder-message").text, what="the folder message")
+    box.send_keys(Keys.CONTROL, "a")
+    box.send_keys(str(tmp_path / "sw"))
+    browser.find_element("id", "open").click()
+    _wait(lambda: browser.find_element("id", "folder-message").text == f"{len(df)} rows", what="the table")
+    cells = _wait(lambda: browser.find_elements("css selector", "#table td.dash-cell"), what="the cells")
+    cells[len(df.columns) + 1].click()  # a cell of the second row
+    _wait(lambda: browser.find_element("id", "in-pr").get_attribute("value") == "1.4", what="the row's Pr")
+    assert browser.find_element("id", "in-kr").get_attribute("value") == "4"
+    # The row is loaded with its grid (the sweep's tiny one, not the explorer's coarse one).
+    code, out, err = run_cli(capsys, "workspace", "--grid", "tiny", "--pr", "1.4", "--l", "0.45", "--or", "0.5",
+                             "--kr", "4", "--tr", "0.8", "--json")  # fmt: skip
+    expected = json.loads(out)
+    assert int(df[df.pr == 1.4].under_actuated.iloc[0]) == expected["under_actuated"]
+    _wait(lambda: _count(browser) == expected["under_actuated"], what="the counts of the loaded row")
+    browser.save_screenshot(str(SHOTS / "explorer-results.png"))
+    assert proc.poll() is None
