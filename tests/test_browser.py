@@ -261,3 +261,28 @@ def test_results_browser_opens_a_sweep_and_loads_a_row(browser, explorer, tmp_pa
     _wait(lambda: _count(browser) == expected["under_actuated"], what="the counts of the loaded row")
     browser.save_screenshot(str(SHOTS / "explorer-results.png"))
     assert proc.poll() is None
+
+
+def test_uploaded_general_hand_file_is_evaluated(browser, explorer, capsys):
+    from handsynth.handfile import presets
+
+    url, proc = explorer
+    browser.get(url)
+    first = _wait(lambda: _count(browser), what="the first evaluation")
+    upload = browser.find_element("css selector", "#upload input[type=file]")
+    upload.send_keys(str(presets()["ihy-general"]))
+    _wait(lambda: "general hand ihy-general" in browser.find_element("id", "hand-note").text, what="the hand note")
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "ihy-general", "--json")
+    expected = json.loads(out)
+    assert expected["under_actuated"] != first  # the upload changes what is evaluated
+    _wait(lambda: _count(browser) == expected["under_actuated"], what="the counts of the uploaded hand")
+    assert _count(browser, "kinematic") == expected["kinematic"]
+    browser.save_screenshot(str(SHOTS / "explorer-upload.png"))
+    # A shorthand file with its own joint limits: they apply, as on the command line.
+    upload.send_keys(str(presets()["schunk-sdh2"]))
+    _wait(lambda: "its joint limits apply" in browser.find_element("id", "hand-note").text, what="the limits note")
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "schunk-sdh2", "--json")
+    expected = json.loads(out)
+    _wait(lambda: _count(browser, "kinematic") == expected["kinematic"], what="the counts with the file's limits")
+    assert _count(browser) == expected["under_actuated"]
+    assert proc.poll() is None

@@ -13,7 +13,7 @@ from ..grid import PAPER_GRID, PoseGrid
 from ..hand import Hand
 from .result import Kinematics, WorkspaceResult
 
-__all__ = ["ENGINES", "evaluate", "workspace", "Kinematics", "WorkspaceResult"]
+__all__ = ["ENGINES", "evaluate", "evaluate_population", "workspace", "Kinematics", "WorkspaceResult"]
 
 ENGINES = ("fast", "numpy")
 """Engine names, the default first."""
@@ -117,3 +117,68 @@ def workspace(
             + ("; for several, use evaluate()" if isinstance(params, list | tuple) else "")
         )
     return evaluate(design, [params], grid, options, engine=engine, detail=detail, progress=progress)[0]
+
+
+def evaluate_population(
+    designs: Sequence[HandDesign | Hand],
+    params_lists: Sequence[Sequence[ManipulationParams]],
+    grid: PoseGrid = PAPER_GRID,
+    options: ModelOptions | None = None,
+    *,
+    threads: int | None = None,
+    detail: bool = False,
+) -> list[list[WorkspaceResult]]:
+    """Evaluate many geometries in one call, each with its own manipulation parameter sets.
+
+    One design alone is parallel inside its kernels; a population is parallel across
+    designs instead: ``threads`` Python threads (default one a core) each evaluate whole
+    designs on one kernel thread, so that the serial parts of one design (the preparation,
+    the index between the two passes, the results) overlap the kernels of another. The
+    kernels release the GIL. With Numba's ``workqueue`` threading layer, which cannot be
+    entered from two threads at once, or with one thread, the designs run one after another.
+
+    Parameters
+    ----------
+    designs : sequence of HandDesign or Hand, length n
+    params_lists : sequence of n sequences of ManipulationParams
+    grid, options, detail
+        As :func:`evaluate` (fast engine).
+
+    Returns
+    -------
+    list of n lists of WorkspaceResult
+        ``out[i][j]``: design ``i`` with ``params_lists[i][j]``; the same results as
+        ``evaluate(designs[i], params_lists[i], ...)``.
+    """
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    designs, params_lists = list(designs), list(params_lists)
+    if len(designs) != len(params_lists):
+        raise ParameterError(
+            f"designs ({len(designs)}) and params_lists ({len(params_lists)}) must have the same length"
+        )
+    if not designs:
+        return []
+    checked = [
+        _check_inputs(d, p, grid, options, ENGINES[0], detail) for d, p in zip(designs, params_lists, strict=True)
+    ]
+    options = options if options is not None else ModelOptions()
+    n = threads if threads is not None else (os.cpu_count() or 1)
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError(f"threads = {threads!r} must be a whole number >= 1")
+    import numba
+
+    from .fast_engine import evaluate as run
+    from .fast_engine import warm_up
+
+    warm_up()  # compiled, and Numba's threading layer chosen, before any thread starts
+    if n == 1 or len(designs) == 1 or numba.threading_layer() == "workqueue":
+        return [run(d, p, grid, options, detail=detail) for d, p in zip(designs, checked, strict=True)]
+
+    def one(k: int) -> list[WorkspaceResult]:
+        numba.set_num_threads(1)  # per thread: this design's kernels on this thread only
+        return run(designs[k], checked[k], grid, options, detail=detail)
+
+    with ThreadPoolExecutor(max_workers=min(n, len(designs)), thread_name_prefix="handsynth-pop") as pool:
+        return list(pool.map(one, range(len(designs))))

@@ -193,7 +193,7 @@ def _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, out
     return True
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
+@njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
 def kinematic_mask(geo, mode, positions, offsets, offsets_t, normals, order, mask, counts):
     """Mark every kinematic pose: ``mask[k] = 1`` (pose ``k = pos * n_orient + orient``).
 
@@ -256,7 +256,7 @@ def kinematic_mask(geo, mode, positions, offsets, offsets_t, normals, order, mas
         counts[ip] = n_ok
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
+@njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
 def kinematic_index(mask, n_or, starts, pose_index):
     """``pose_index[starts[ip]:]`` = the kinematic poses of position ``ip``, ascending.
 
@@ -420,7 +420,7 @@ def _in_friction_cones(FN, FT, kr, mu):
     return True
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
+@njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
 def evaluate_kinematic(
     geo,
     mode,

@@ -292,12 +292,14 @@ def make_app(grid: str = "paper"):
         *texts, grid_name, general = args
         try:
             design, params = parse_inputs(dict(zip(PARAMETERS, texts, strict=True)))
-            hand = cache.get(general) if general else None
-            hand = design if hand is None else hand
-            out = evaluate_design(hand, params, grid_name, ModelOptions())
+            chosen = cache.get(general) if general else None  # a hand file: its hand and/or its limits
+            hand = chosen["hand"] if chosen and chosen["hand"] is not None else design
+            limits = chosen["limits"] if chosen else None
+            out = evaluate_design(hand, params, grid_name, ModelOptions(limits=limits) if limits else ModelOptions())
             key = cache.put(out["views"])
             # The paper's counts are for its grid only: elsewhere there is nothing to compare.
-            case, same = published(design, params) if isinstance(hand, HandDesign) and grid_name == "paper" else (
+            case, same = published(design, params) if isinstance(hand, HandDesign) and grid_name == "paper" and (
+                limits is None) else (
                 None, False)  # fmt: skip
             return out["figure"], out["torque"], _counts_table(out["result"], case, same), "", key, key
         except ParameterError as exc:
@@ -362,13 +364,18 @@ def make_app(grid: str = "paper"):
 
 
 def _hand_choice(hf, keep, cache):
-    """Inputs and note for a hand file: the shorthand fills the boxes, a general hand is cached."""
+    """Inputs and note for a hand file: the shorthand fills the boxes (its ``[limits]`` kept
+    server side, as ``handsynth workspace --hand`` applies them), a general hand is cached."""
     if isinstance(hf.hand, HandDesign):
         d = hf.hand
         values = {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta}
-        return (*[show(values[k]) if k in values else v for k, v in zip(PARAMETERS, keep, strict=True)], None,
-                f"hand file {hf.name}: {hf.description}", "")  # fmt: skip
-    key = cache.put(hf.hand)
+        key = cache.put({"hand": None, "limits": hf.limits}) if hf.limits is not None else None
+        note = f"hand file {hf.name}: {hf.description}"
+        if hf.limits is not None:
+            note += "; its joint limits apply (preset 'custom' drops them)"
+        return (*[show(values[k]) if k in values else v for k, v in zip(PARAMETERS, keep, strict=True)], key,
+                note, "")  # fmt: skip
+    key = cache.put({"hand": hf.hand, "limits": None})
     return (*keep, key, f"general hand {hf.name}: geometry from the file (the geometry boxes are ignored; "
             "the manipulation boxes apply)", "")  # fmt: skip
 
