@@ -357,3 +357,18 @@ def test_without_the_optimize_extra_the_error_says_what_to_install(monkeypatch, 
     with pytest.raises(ParameterError, match=re.escape("optimization needs cma: pip install 'handsynth[optimize]'")):
         run(parse_spec(SMALL), tmp_path / "x")
     assert not (tmp_path / "x").exists()
+
+
+def test_a_design_asked_for_twice_in_one_generation_is_evaluated_once(tmp_path, client):
+    from handsynth.optimize.runner import _Evaluator
+
+    spec = parse_spec(_spec(**{"start": None}))
+    ev = _Evaluator(spec, client, None, [], tmp_path / "h.parquet", None)
+    x = np.array([0.2, 0.5, 0.5])
+    rows = ev([x, np.array([0.7, 0.4, 0.5]), x.copy()])
+    assert ev.evaluated == 2
+    assert [r["cached"] for r in rows] == [False, False, True]
+    assert rows[2]["key"] == rows[0]["key"] and rows[2]["under_actuated"] == rows[0]["under_actuated"]
+    # A later generation asking again: from the memo, not the engine.
+    again = ev([x])
+    assert ev.evaluated == 2 and again[0]["cached"] and again[0]["eval"] == 3

@@ -237,6 +237,8 @@ class _Evaluator:
         xs = list(xs)[:room]
         batch: list[dict[str, Any] | None] = []
         todo: list[tuple[int, dict[str, float], str]] = []
+        repeats: list[tuple[int, str]] = []  # asked for twice in this batch: evaluated once
+        pending: set[str] = set()
         for j, x in enumerate(xs):
             point = spec.point(x)
             key = spec.design_key(point)
@@ -261,6 +263,10 @@ class _Evaluator:
                 self.memo[key] = batch[-1]
                 continue
             batch.append(None)
+            if key in pending:
+                repeats.append((j, key))
+                continue
+            pending.add(key)
             todo.append((j, point, key))
         if todo:
             for (j, point, key), outcome in zip(todo, self.outcomes([p for _, p, _ in todo]), strict=True):
@@ -268,6 +274,8 @@ class _Evaluator:
                 batch[j] = {**row, "cached": False, "session": self.session}
                 self.memo[key] = batch[j]
             self.evaluated += len(todo)
+        for j, key in repeats:
+            batch[j] = {**self.memo[key], "cached": True, "seconds": 0.0, "session": self.session}
         out = []
         for j, row in enumerate(batch):
             assert row is not None
