@@ -18,7 +18,7 @@ from .._version import __version__
 from ..design import ParameterError
 from ..io import describe_os_error
 from . import explore, export, hands, optimize, plot, reproduce, sweep, validate, workspace
-from ._common import EXIT_INTERRUPTED, EXIT_USAGE, Parser
+from ._common import EXIT_INTERRUPTED, EXIT_USAGE, Interrupted, Parser
 
 __all__ = ["main", "build_parser"]
 
@@ -88,8 +88,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(f"\n{parser.prog} {args.command}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        if not isinstance(exc, Interrupted):  # a resumable job has said what it kept
+            print(f"\n{parser.prog} {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()

@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
+from collections.abc import Iterator
+from typing import Any
 
 from ..expr import parse_number
 
-__all__ = ["Parser", "EXIT_USAGE", "EXIT_INTERRUPTED", "number", "number_range", "count", "add_progress"]
+__all__ = ["Parser", "EXIT_USAGE", "EXIT_INTERRUPTED", "number", "number_range", "count", "add_progress",
+           "Interrupted", "resumable"]  # fmt: skip
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -60,3 +65,23 @@ def add_progress(parser) -> None:
         default=None,
         help="progress bar on stderr (default: when stderr is a terminal)",
     )
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C in a resumable job; the message says what was kept and how to resume."""
+
+
+@contextlib.contextmanager
+def resumable(command: str, hint: str, bar: Any, client: Any = None) -> Iterator[None]:
+    """Run a resumable job (``sweep``, ``optimize``): on Ctrl-C print ``hint`` and raise
+    :class:`Interrupted` (exit code 130); always close the progress bar and the client."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        bar.close()
+        print(f"handsynth {command}: interrupted; {hint}", file=sys.stderr)
+        raise Interrupted from None
+    finally:
+        bar.close()
+        if client is not None:
+            client.close()

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 import numpy as np
 
 from ..design import ParameterError
-from ._common import EXIT_INTERRUPTED, add_progress, count
+from ._common import add_progress, count, resumable
 
 __all__ = ["add", "run"]
 
@@ -60,21 +59,10 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--out = {args.out!r} is empty; give a folder")
     client = connect(args.scheduler) if args.scheduler is not None else None
     bar = ProgressBar(f"optimize {spec.name}", "evaluations", enabled=args.progress)
-    try:
+    hint = f"the evaluations so far are kept in {args.out}/history.parquet, run the same command again to resume"
+    with resumable("optimize", hint, bar, client):
         result = run_optimize(spec, args.out, client=client, workers=args.workers, seed=args.seed,
                               budget=args.budget, force=args.force, plots=args.plots, progress=bar)  # fmt: skip
-    except KeyboardInterrupt:
-        bar.close()
-        print(
-            f"handsynth optimize: interrupted; the evaluations so far are kept in {args.out}/history.parquet, "
-            "run the same command again to resume",
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    finally:
-        bar.close()
-        if client is not None:
-            client.close()
     s = result.spec
     print(f"optimize {s.name} ({s.method}, seed {s.seed}, grid {s.grid}): {result.message}")
     best = result.best

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
 from ..design import ParameterError
-from ._common import EXIT_INTERRUPTED, add_progress, count
+from ._common import add_progress, count, resumable
 
 __all__ = ["add", "run"]
 
@@ -55,20 +54,9 @@ def run(args: argparse.Namespace) -> int:
     client = connect(args.scheduler) if args.scheduler is not None else None  # before anything is written
     bar = ProgressBar(f"sweep {spec.name}", "units", enabled=args.progress)
     t0 = time.perf_counter()
-    try:
+    hint = f"finished units are kept in {args.out}, run the same command again to resume"
+    with resumable("sweep", hint, bar, client):
         df = run_sweep(spec, args.out, client=client, workers=args.workers, force=args.force, progress=bar)
-    except KeyboardInterrupt:
-        bar.close()
-        print(
-            f"handsynth sweep: interrupted; finished units are kept in {args.out}, "
-            "run the same command again to resume",
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    finally:
-        bar.close()
-        if client is not None:
-            client.close()
     seconds = time.perf_counter() - t0
     print(f"sweep {spec.name}: {len(df):,} rows, {spec.n_units:,} units, {seconds:.1f} s -> {args.out}/results.parquet")
     if len(df) and args.top:
