@@ -355,19 +355,26 @@ def _finger_wrenches(geo, i, C, B, W, G, S, ftol):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _actuation_system(geo, tr, S, th, d2, d3, A, u, v):
-    """``J_a^T`` (eq. 11) into ``A`` (6x6) and the spring terms of eq. 12 into ``u``, ``v`` (6,).
-
-    Column ``2 i`` is ``s_i1``, column ``2 i + 1`` is ``s_i2 + Tr s_i3`` (``Tr`` times the
-    finger's ``tr_scale``). With ``k2 = 1``, ``J_a^T aτ = u + Kr v``: ``u`` holds the proximal
-    springs ``Σ_i k2s_i (θ_i2 - δ2) s_i2``, ``v`` the distal ones ``Σ_i k2s_i krs_i (θ_i3 - δ3) s_i3``.
-    """
+def _actuation_matrix(geo, tr, S, A):
+    """``J_a^T`` (eq. 11) into ``A`` (6x6): column ``2 i`` is ``s_i1``, column ``2 i + 1`` is
+    ``s_i2 + Tr s_i3`` (``Tr`` times the finger's ``tr_scale``). The only part of the
+    actuation system that depends on ``Tr``: built once per pose and ``Tr``."""
     for a in range(6):
-        su, sv = 0.0, 0.0
         for i in range(3):
             f = NGLOBAL + FSTRIDE * i
             A[a, 2 * i] = S[i, 0, a]
             A[a, 2 * i + 1] = S[i, 1, a] + tr * geo[f + F_TRS] * S[i, 2, a]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _spring_terms(geo, S, th, d2, d3, u, v):
+    """The spring terms of eq. 12 into ``u``, ``v`` (6,), once per pose (they do not depend on
+    ``Tr``). With ``k2 = 1``, ``J_a^T aτ = u + Kr v``: ``u`` holds the proximal springs
+    ``Σ_i k2s_i (θ_i2 - δ2) s_i2``, ``v`` the distal ones ``Σ_i k2s_i krs_i (θ_i3 - δ3) s_i3``."""
+    for a in range(6):
+        su, sv = 0.0, 0.0
+        for i in range(3):
+            f = NGLOBAL + FSTRIDE * i
             su += (th[i, 1] - d2) * geo[f + F_K2S] * S[i, 1, a]
             sv += (th[i, 2] - d3) * (geo[f + F_K2S] * geo[f + F_KRS]) * S[i, 2, a]
         u[a], v[a] = su, sv
@@ -487,6 +494,8 @@ def evaluate_kinematic(
         A = np.empty((6, 6))
         u = np.empty((n_tr, 6))
         v = np.empty((n_tr, 6))
+        u0 = np.empty(6)  # the spring terms, the same for every Tr
+        v0 = np.empty(6)
         dets = np.empty(n_tr)
         FN = np.empty((n_tr, 3, 2))  # normal parts of the force bases F_u, F_v
         FT = np.empty((n_tr, 3, 6))  # tangential parts
@@ -529,8 +538,11 @@ def evaluate_kinematic(
             for i in range(3):
                 for x in range(3):
                     N[i, x] = -Nc[i, x]  # inward
+            _spring_terms(geo, S, th, d2, d3, u0, v0)
             for t in range(n_tr):
-                _actuation_system(geo, tr_unique[t], S, th, d2, d3, A, u[t], v[t])
+                _actuation_matrix(geo, tr_unique[t], S, A)
+                for a in range(6):
+                    u[t, a], v[t, a] = u0[a], v0[a]  # solved in place below
                 dets[t] = _lu_solve2(A, u[t], v[t])
                 ready[t] = False
             for m in range(n_par):
