@@ -263,13 +263,23 @@ def test_results_browser_opens_a_sweep_and_loads_a_row(browser, explorer, tmp_pa
     assert proc.poll() is None
 
 
-def test_uploaded_general_hand_file_is_evaluated(browser, explorer, capsys):
+def test_uploaded_general_hand_file_is_evaluated(browser, explorer, capsys, tmp_path):
     from handsynth.handfile import presets
 
     url, proc = explorer
     browser.get(url)
     first = _wait(lambda: _count(browser), what="the first evaluation")
     upload = browser.find_element("css selector", "#upload input[type=file]")
+    # Not a hand file: a message, the server up.
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b"\xff\xfe not text")
+    upload.send_keys(str(bad))
+    _wait(lambda: "not a text (UTF-8) file" in browser.find_element("id", "message").text, what="the message")
+    bad2 = tmp_path / "bad2.toml"  # another name: choosing the same file again fires no change
+    bad2.write_text("[[finger]]\ngamma = 1\n")
+    upload.send_keys(str(bad2))
+    _wait(lambda: "hand:" in browser.find_element("id", "message").text, what="the hand-file message")
+    assert proc.poll() is None
     upload.send_keys(str(presets()["ihy-general"]))
     _wait(lambda: "general hand ihy-general" in browser.find_element("id", "hand-note").text, what="the hand note")
     code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "ihy-general", "--json")

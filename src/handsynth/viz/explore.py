@@ -182,7 +182,8 @@ def make_app(grid: str = "paper"):
 
     if grid not in NAMED_GRIDS:
         raise ParameterError(f"--grid = {grid!r} is not a named grid; allowed: {', '.join(NAMED_GRIDS)}")
-    cache = _Cache()
+    cache = _Cache()  # the views of the last evaluations (a click needs them)
+    hands = _Cache(size=64)  # uploaded or chosen hand files, apart: views never push one out
     app = dash.Dash(__name__, title="handsynth explorer", update_title=None)
     cases = {f"paper {c.label}": c for c in paper_cases()}
     files = sorted(presets())
@@ -269,7 +270,7 @@ def make_app(grid: str = "paper"):
                 except tomllib.TOMLDecodeError as exc:
                     raise ParameterError(f"hand file {filename}: not TOML ({exc})") from None
                 hf = parse_hand(data, default_name=Path(filename or "uploaded").stem)
-                return _hand_choice(hf, keep, cache)
+                return _hand_choice(hf, keep, hands)
             if preset == "custom" or preset is None:
                 return (*keep, None, "", "")
             if preset in cases:
@@ -279,9 +280,14 @@ def make_app(grid: str = "paper"):
                           "tr": m.Tr, "k2": m.k2, "mu": m.mu}  # fmt: skip
                 return (*[show(values[k]) for k in PARAMETERS], None, f"{preset}: published FA {c.fa:,}, "
                         f"UA {c.ua:,}", "")  # fmt: skip
-            return _hand_choice(load_hand(preset.removeprefix("file:")), keep, cache)
+            return _hand_choice(load_hand(preset.removeprefix("file:")), keep, hands)
         except ParameterError as exc:
             return (*keep, dash.no_update, dash.no_update, str(exc))
+        except UnicodeDecodeError:
+            return (*keep, dash.no_update, dash.no_update, f"hand file {filename}: not a text (UTF-8) file")
+        except Exception as exc:  # noqa: BLE001 - a bug must not take the server down
+            log.exception("choosing a hand failed")
+            return (*keep, dash.no_update, dash.no_update, f"internal error: {type(exc).__name__}: {exc}")
 
     @app.callback(
         Output("views", "figure"), Output("torque", "figure"), Output("counts", "children"),
@@ -292,7 +298,9 @@ def make_app(grid: str = "paper"):
         *texts, grid_name, general = args
         try:
             design, params = parse_inputs(dict(zip(PARAMETERS, texts, strict=True)))
-            chosen = cache.get(general) if general else None  # a hand file: its hand and/or its limits
+            chosen = hands.get(general) if general else None  # a hand file: its hand and/or its limits
+            if general and chosen is None:
+                raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
             hand = chosen["hand"] if chosen and chosen["hand"] is not None else design
             limits = chosen["limits"] if chosen else None
             out = evaluate_design(hand, params, grid_name, ModelOptions(limits=limits) if limits else ModelOptions())
