@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..design import ParameterError
 from ..grid import NAMED_GRIDS
 
 __all__ = ["add", "run"]
@@ -32,11 +31,9 @@ def add(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import importlib.util
+    from .._extras import require
 
-    missing = [m for m in ("plotly", "dash") if importlib.util.find_spec(m) is None]
-    if missing:
-        raise ParameterError(f"explore needs {', '.join(missing)}: pip install 'handsynth[viz]'")
+    require("explore", "viz", "plotly", "dash")
     from ..viz.explore import serve
 
     serve(args.host, args.port, args.grid)

@@ -10,6 +10,7 @@ import threading
 from dataclasses import replace
 from pathlib import Path
 
+from .._extras import require
 from .._version import __version__
 from ..design import (
     BOUNDS,
@@ -210,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out", (".parquet",))
     if args.html is not None:
         check_output_file(args.html, "--html", (".html",))
-        _require_plotly()
+        require("--html", "viz", "plotly")
     bar = ProgressBar("workspace", "poses", enabled=args.progress)
     # On a fresh install the fast engine's kernels compile first (Numba caches them): say so
     # if nothing has come back after a few seconds, instead of sitting silent.
@@ -278,13 +279,6 @@ def run(args: argparse.Namespace) -> int:
         if path:
             print(f"wrote {path}")
     return 0
-
-
-def _require_plotly() -> None:
-    import importlib.util
-
-    if importlib.util.find_spec("plotly") is None:
-        raise ParameterError("--html needs plotly: pip install 'handsynth[viz]' (make test installs it)")
 
 
 def json_summary(result, design, params, grid, options, hand_name: str | None) -> dict:

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import jacobian as jac
-from .. import statics
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
+from ..engines.numpy_engine import under_actuated_statics
 from ..grid import PoseGrid, get_grid
 from ..hand import Hand
 from ..kinematics import as_hand, solve_fingers
@@ -79,21 +79,16 @@ def pose_statics(
         return out
     G = jac.finger_wrenches(Jf[fully])
     JT = jac.system_jacobian_T(G, sol.c[k])
-    ks, krs, trs = h.spring_scales
-    JaT = jac.actuation_jacobian_T(JT, params.Tr * trs)
-    rhs_u, rhs_v = statics.spring_rhs(JT, sol.q[k], params.k2, options, ks, krs)
-    tau_a, _ = statics.solve_actuation(JaT, rhs_u + params.Kr * rhs_v, options.ja_tol)
-    tau = statics.joint_torques(tau_a, sol.q[k], params, options, (ks, krs, trs))
-    f = statics.fingertip_forces(G, tau)
     n_in = -sol.normal[k]
-    solved = ~np.isnan(tau_a).any(axis=1)
+    st = under_actuated_statics(params, options, JT, G, sol.q[k], n_in, h.spring_scales)  # the engine's chain
+    f = st["f"]
     fn = np.einsum("nik,nik->ni", f, n_in)
     ft = np.linalg.norm(f - fn[..., None] * n_in, axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         margin = np.where(fn > 0, params.mu - ft / fn, -np.inf).min(axis=1)
-    ok = solved & statics.friction_ok(f, n_in, params.mu) & statics.tendon_ok(np.nan_to_num(tau_a, nan=-1.0))
-    out["G"][k], out["tau_a"][k], out["tau"][k], out["f"][k] = G, tau_a, tau, f
-    out["under"][k] = ok
+    solved = ~np.isnan(st["tau_a"]).any(axis=1)
+    out["G"][k], out["tau_a"][k], out["tau"][k], out["f"][k] = G, st["tau_a"], st["tau"], f
+    out["under"][k] = st["ok"]
     out["margin"][k] = np.where(solved, margin, -np.inf)
     return out
 

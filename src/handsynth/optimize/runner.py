@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .._extras import require
 from .._version import __version__
 from ..design import ParameterError
 from ..io import atomic_path, write_text_atomic
@@ -452,7 +453,7 @@ def run(
     from ..sweep.store import Store
 
     t0 = time.perf_counter()
-    _require("cma", "pymoo", "scipy")
+    require("optimization", "optimize", "cma", "pymoo", "scipy")
     if isinstance(spec, dict):
         spec = parse_spec(spec)
     elif isinstance(spec, str | os.PathLike):
@@ -480,17 +481,6 @@ def run(
         for c in owned:
             c.close()
     return result
-
-
-def _require(*modules: str) -> None:
-    """The optimizers are an extra: say how to install them instead of a traceback."""
-    import importlib.util
-
-    missing = [m for m in modules if importlib.util.find_spec(m) is None]
-    if missing:
-        raise ParameterError(
-            f"optimization needs {', '.join(missing)}: pip install 'handsynth[optimize]' (make test installs it)"
-        )
 
 
 def _override(spec: OptimizeSpec, seed: int | None, budget: int | None) -> OptimizeSpec:

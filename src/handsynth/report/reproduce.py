@@ -376,9 +376,9 @@ MARKER = ".handsynth-reproduce"
 
 def _interactive_view(path: Path, quick: bool) -> str | None:
     """The §5.4 hand's standalone 3-D page (``handsynth workspace --html``), or None without plotly."""
-    import importlib.util
+    from .._extras import missing
 
-    if importlib.util.find_spec("plotly") is None:
+    if missing("plotly"):
         return None
     from ..cli.workspace import _json_safe, json_summary
     from ..viz.html import write_html
