@@ -271,47 +271,105 @@ def kinematic_index(mask, n_or, starts, pose_index):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _lu_solve2(A, b1, b2):
-    """Solve ``A x = b`` for two right-hand sides in place (6x6, partial pivoting).
+def _ja_eliminate(geo, S, u0, v0, E):
+    """The part of the ``J_a`` solve (eqs. 11 and 12) that does not depend on ``Tr``, once a pose.
 
-    Overwrites ``A`` (its diagonal ends up holding the pivots' reciprocals), ``b1``,
-    ``b2``; returns ``det A``. Columns left of the pivot are never read again, so they are
-    neither swapped nor zeroed.
+    With the unknowns ordered ``(aτ_11, aτ_21, aτ_31, aτ_12, aτ_22, aτ_32)``, ``J_a^T`` is
+    ``[P | Q + Tr R]``: ``P`` the joint-1 wrenches ``s_i1``, ``Q`` the ``s_i2``, ``R`` the
+    ``tr_scale_i s_i3``. Three steps of Gaussian elimination with partial pivoting on ``P``'s
+    columns (the pivots depend on ``P`` only) reduce ``E = [P | Q | R | u | v]`` (6, 11) in
+    place; rows 3-5 then hold the Schur complement ``Q' + Tr R'`` and its right-hand sides,
+    which :func:`_ja_solve` finishes for each ``Tr``. ``E[k, k]`` (k < 3) ends up holding the
+    pivots' reciprocals. Returns ``det P``'s part of ``det J_a``: the product of the pivots,
+    the row swaps' signs and the column order's (-1); 0.0 where a pivot is exactly zero
+    (``J_a`` is then singular for every ``Tr``).
     """
-    n = 6
-    det = 1.0
-    for k in range(n):
+    for a in range(6):
+        for i in range(3):
+            f = NGLOBAL + FSTRIDE * i
+            E[a, i] = S[i, 0, a]
+            E[a, 3 + i] = S[i, 1, a]
+            E[a, 6 + i] = geo[f + F_TRS] * S[i, 2, a]
+        E[a, 9], E[a, 10] = u0[a], v0[a]
+    det = -1.0  # (s_11, s_12 + Tr s_13, s_21, ...) -> (s_11, s_21, s_31, ...): three transpositions
+    for k in range(3):
         piv = k
-        big = abs(A[k, k])
-        for r in range(k + 1, n):
-            if abs(A[r, k]) > big:
-                big = abs(A[r, k])
+        big = abs(E[k, k])
+        for r in range(k + 1, 6):
+            if abs(E[r, k]) > big:
+                big = abs(E[r, k])
                 piv = r
         if big == 0.0:
             return 0.0
         if piv != k:
             det = -det
-            for cidx in range(k, n):
-                A[k, cidx], A[piv, cidx] = A[piv, cidx], A[k, cidx]
-            b1[k], b1[piv] = b1[piv], b1[k]
-            b2[k], b2[piv] = b2[piv], b2[k]
-        det *= A[k, k]
-        inv = 1.0 / A[k, k]
-        A[k, k] = inv
-        for r in range(k + 1, n):
-            m = A[r, k] * inv
+            for c in range(k, 11):
+                E[k, c], E[piv, c] = E[piv, c], E[k, c]
+        det *= E[k, k]
+        inv = 1.0 / E[k, k]
+        E[k, k] = inv
+        for r in range(k + 1, 6):
+            m = E[r, k] * inv
             if m != 0.0:
-                for cidx in range(k + 1, n):
-                    A[r, cidx] -= m * A[k, cidx]
-                b1[r] -= m * b1[k]
-                b2[r] -= m * b2[k]
-    for r in range(n - 1, -1, -1):
-        s1, s2 = b1[r], b2[r]
-        for cidx in range(r + 1, n):
-            s1 -= A[r, cidx] * b1[cidx]
-            s2 -= A[r, cidx] * b2[cidx]
-        b1[r] = s1 * A[r, r]
-        b2[r] = s2 * A[r, r]
+                for c in range(k + 1, 11):
+                    E[r, c] -= m * E[k, c]
+    return det
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _ja_solve(E, det_p, tr, M, x_u, x_v):
+    """Finish the ``J_a`` solve of :func:`_ja_eliminate` for one ``Tr``: ``J_a^T x_u = u`` and
+    ``J_a^T x_v = v`` (eq. 12 at ``k2 = 1``), ``x`` in the interleaved motor order
+    ``(aτ_11, aτ_12, aτ_21, ...)``. The 3x3 Schur complement ``M = Q' + Tr R'`` is solved by
+    partial pivoting, the three ``P`` rows by back-substitution. Returns ``det J_a``;
+    ``x_u``, ``x_v`` are not written where it is 0.0. ``M`` (3, 5) is scratch.
+    """
+    if det_p == 0.0:
+        return 0.0
+    for a in range(3):
+        for b in range(3):
+            M[a, b] = E[3 + a, 3 + b] + tr * E[3 + a, 6 + b]
+        M[a, 3], M[a, 4] = E[3 + a, 9], E[3 + a, 10]
+    det = det_p
+    for k in range(3):
+        piv = k
+        big = abs(M[k, k])
+        for r in range(k + 1, 3):
+            if abs(M[r, k]) > big:
+                big = abs(M[r, k])
+                piv = r
+        if big == 0.0:
+            return 0.0
+        if piv != k:
+            det = -det
+            for c in range(k, 5):
+                M[k, c], M[piv, c] = M[piv, c], M[k, c]
+        det *= M[k, k]
+        inv = 1.0 / M[k, k]
+        M[k, k] = inv
+        for r in range(k + 1, 3):
+            m = M[r, k] * inv
+            if m != 0.0:
+                for c in range(k + 1, 5):
+                    M[r, c] -= m * M[k, c]
+    for r in range(2, -1, -1):  # the tendon motors aτ_i2
+        s1, s2 = M[r, 3], M[r, 4]
+        for c in range(r + 1, 3):
+            s1 -= M[r, c] * x_u[2 * c + 1]
+            s2 -= M[r, c] * x_v[2 * c + 1]
+        x_u[2 * r + 1] = s1 * M[r, r]
+        x_v[2 * r + 1] = s2 * M[r, r]
+    for r in range(2, -1, -1):  # the joint-1 motors aτ_i1
+        s1, s2 = E[r, 9], E[r, 10]
+        for c in range(r + 1, 3):
+            s1 -= E[r, c] * x_u[2 * c]
+            s2 -= E[r, c] * x_v[2 * c]
+        for b in range(3):
+            q = E[r, 3 + b] + tr * E[r, 6 + b]
+            s1 -= q * x_u[2 * b + 1]
+            s2 -= q * x_v[2 * b + 1]
+        x_u[2 * r] = s1 * E[r, r]
+        x_v[2 * r] = s2 * E[r, r]
     return det
 
 
@@ -352,18 +410,6 @@ def _finger_wrenches(geo, i, C, B, W, G, S, ftol):
         S[i, j, 4] = cz * gx - cx * gz
         S[i, j, 5] = cx * gy - cy * gx
     return True
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _actuation_matrix(geo, tr, S, A):
-    """``J_a^T`` (eq. 11) into ``A`` (6x6): column ``2 i`` is ``s_i1``, column ``2 i + 1`` is
-    ``s_i2 + Tr s_i3`` (``Tr`` times the finger's ``tr_scale``). The only part of the
-    actuation system that depends on ``Tr``: built once per pose and ``Tr``."""
-    for a in range(6):
-        for i in range(3):
-            f = NGLOBAL + FSTRIDE * i
-            A[a, 2 * i] = S[i, 0, a]
-            A[a, 2 * i + 1] = S[i, 1, a] + tr * geo[f + F_TRS] * S[i, 2, a]
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
@@ -491,7 +537,8 @@ def evaluate_kinematic(
         G = np.empty((3, 3, 3))  # G[i, :, j] = g_ij
         S = np.empty((3, 3, 6))  # S[i, j] = s_ij
         th = np.empty((3, 3))
-        A = np.empty((6, 6))
+        E = np.empty((6, 11))  # J_a^T and its right-hand sides, reduced on the joint-1 columns
+        M = np.empty((3, 5))  # the Schur complement for one Tr
         u = np.empty((n_tr, 6))
         v = np.empty((n_tr, 6))
         u0 = np.empty(6)  # the spring terms, the same for every Tr
@@ -539,11 +586,9 @@ def evaluate_kinematic(
                 for x in range(3):
                     N[i, x] = -Nc[i, x]  # inward
             _spring_terms(geo, S, th, d2, d3, u0, v0)
+            det_p = _ja_eliminate(geo, S, u0, v0, E)
             for t in range(n_tr):
-                _actuation_matrix(geo, tr_unique[t], S, A)
-                for a in range(6):
-                    u[t, a], v[t, a] = u0[a], v0[a]  # solved in place below
-                dets[t] = _lu_solve2(A, u[t], v[t])
+                dets[t] = _ja_solve(E, det_p, tr_unique[t], M, u[t], v[t])
                 ready[t] = False
             for m in range(n_par):
                 t = par_tr[m]

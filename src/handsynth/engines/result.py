@@ -36,6 +36,8 @@ class Kinematics:
     fully: np.ndarray
     q: np.ndarray | None = None
     kappa: np.ndarray | None = None
+    _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    """What the results of every parameter set would otherwise compute again (counts, centroids)."""
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -87,6 +89,21 @@ class WorkspaceResult:
     tau_a: np.ndarray | None = None
     det_Ja: np.ndarray | None = None
     seconds: float = field(default=0.0, compare=False)
+    _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # Counts and centroids are computed once and kept: the arrays must not change after.
+        for a in (self.under, self.torque, self.tau_a, self.det_Ja, *vars(self.kinematics).values()):
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
+
+    def _memoized(self, key: str, compute):
+        """``compute()`` once: kept on the shared kinematics when ``key`` depends on the
+        geometry only (its name starts with ``k:``), else on this result."""
+        memo = self.kinematics._memo if key.startswith("k:") else self._memo
+        if key not in memo:
+            memo[key] = compute()
+        return memo[key]
 
     def __repr__(self) -> str:
         d, m = self.design, self.params
@@ -114,12 +131,12 @@ class WorkspaceResult:
     @property
     def fully_actuated(self) -> int:
         """Size of the fully actuated workspace (poses)."""
-        return int(self.kinematics.fully.sum())
+        return self._memoized("k:fully_actuated", lambda: int(self.kinematics.fully.sum()))
 
     @property
     def under_actuated(self) -> int:
         """Size of the under-actuated workspace (poses)."""
-        return int(self.under.sum())
+        return self._memoized("under_actuated", lambda: int(self.under.sum()))
 
     @property
     def under_share(self) -> float:
@@ -152,17 +169,32 @@ class WorkspaceResult:
 
     def centroid(self, kind: str = "under_actuated") -> np.ndarray:
         """Mean object position over the workspace's poses, ``(3,)``; NaN if empty."""
-        idx = self.pose_indices(kind)
-        if len(idx) == 0:
-            return np.full(3, np.nan)
-        return self.grid.positions[idx // self.grid.n_orientations].mean(axis=0)
+        key = f"centroid:{kind}" if kind == "under_actuated" else f"k:centroid:{kind}:{self.grid.n_orientations}"
+
+        def compute() -> np.ndarray:
+            pos = self._memoized(f"k:position:{self.grid.n_orientations}", self._position_of_pose)
+            if kind != "kinematic":
+                pos = np.compress(self._select(kind), pos)
+            if len(pos) == 0:
+                out = np.full(3, np.nan)
+            else:  # poses a position holds, times the position (a gather of every pose's would cost 6x)
+                weights = np.bincount(pos, minlength=len(self.grid.positions)).astype(np.float64)
+                out = (weights @ self.grid.positions) / len(pos)
+            out.flags.writeable = False
+            return out
+
+        return self._memoized(key, compute).copy()
+
+    def _position_of_pose(self) -> np.ndarray:
+        """The grid position of every kinematic pose, ``(n_k,)`` int64."""
+        return self.kinematics.pose_index // self.grid.n_orientations
 
     def motor_torque(self) -> np.ndarray:
         """Largest ``|aτ|`` of the six motors at every under-actuated pose, ``(n_ua,)``.
 
         Its median over the workspace is Figure 9's "median motor torque".
         """
-        return self.torque[self.under]
+        return np.compress(self.under, self.torque)
 
     def positions_count(self, kind: str = "under_actuated") -> tuple[np.ndarray, np.ndarray]:
         """Positions reached and how many orientations reach each.
@@ -234,8 +266,8 @@ class WorkspaceResult:
             "under_share": self.under_share,
             "centroid_x": float(self.centroid()[0]),
             "centroid_z": float(self.centroid()[2]),
-            "torque_median": float(np.median(mt)) if len(mt) else float("nan"),
             "torque_max": float(mt.max()) if len(mt) else float("nan"),
+            "torque_median": float(np.median(mt, overwrite_input=True)) if len(mt) else float("nan"),
         }
 
 

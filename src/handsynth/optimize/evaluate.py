@@ -11,7 +11,7 @@ import numpy as np
 from ..design import ParameterError
 from .spec import OptimizeSpec
 
-__all__ = ["evaluate_point", "case_metrics"]
+__all__ = ["evaluate_point", "evaluate_points", "case_metrics"]
 
 
 def case_metrics(res: Any) -> dict[str, float]:
@@ -46,27 +46,66 @@ def evaluate_point(spec: OptimizeSpec, point: dict[str, float], threads: int | N
         ``cases``: one metrics dict per case (None when the design is impossible),
         ``seconds``: wall time, ``error``: why the design is impossible ("" if it is not).
     """
-    from ..engines import evaluate
+    return evaluate_points(spec, [point], threads)[0]
+
+
+def evaluate_points(
+    spec: OptimizeSpec, points: list[dict[str, float]], threads: int | None = None
+) -> list[dict[str, Any]]:
+    """Evaluate a batch of designs, each over all the spec's cases (as :func:`evaluate_point`).
+
+    With the fast engine and ``threads`` > 1 every geometry of the batch goes into one
+    population (:func:`handsynth.engines.evaluate_population`), one thread a geometry;
+    otherwise the geometries run one after another on ``threads`` engine threads. A design
+    that cannot be built, or that the engine refuses, gets its own ``error``; the others
+    are not affected.
+    """
+    from ..engines import evaluate, evaluate_population
     from ..grid import get_grid
 
     if threads is not None and spec.engine == "fast":
         import numba
 
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-    t0 = time.perf_counter()
-    groups: dict[tuple[Any, ...], list[tuple[int, dict[str, float]]]] = {}
-    for k, case in enumerate(spec.cases):
-        values = spec.values(point, case)
-        groups.setdefault(spec.geometry_key(values), []).append((k, values))
-    per_case: list[dict[str, float] | None] = [None] * len(spec.cases)
     grid, options = get_grid(spec.grid), spec.model_options()
-    try:
-        for members in groups.values():
-            hand, _ = spec.build(members[0][1])
-            params = [spec.build(values)[1] for _, values in members]
-            results = evaluate(hand, params, grid, options, engine=spec.engine, detail=False)
-            for (k, _), res in zip(members, results, strict=True):
-                per_case[k] = case_metrics(res)
-    except ParameterError as exc:
-        return {"cases": None, "seconds": time.perf_counter() - t0, "error": str(exc)}
-    return {"cases": per_case, "seconds": time.perf_counter() - t0, "error": ""}
+    t0 = time.perf_counter()
+    errors = [""] * len(points)
+    jobs: list[tuple[int, list[int], Any, list[Any]]] = []  # (point, its cases, hand, params)
+    for n, point in enumerate(points):
+        groups: dict[tuple[Any, ...], list[tuple[int, dict[str, float]]]] = {}
+        for k, case in enumerate(spec.cases):
+            values = spec.values(point, case)
+            groups.setdefault(spec.geometry_key(values), []).append((k, values))
+        try:
+            for members in groups.values():
+                hand, _ = spec.build(members[0][1])
+                jobs.append((n, [k for k, _ in members], hand, [spec.build(v)[1] for _, v in members]))
+        except ParameterError as exc:
+            errors[n] = str(exc)
+    jobs = [j for j in jobs if not errors[j[0]]]
+    per_point: list[list[dict[str, float] | None]] = [[None] * len(spec.cases) for _ in points]
+    results: list[list[Any] | None] = [None] * len(jobs)
+    if spec.engine == "fast" and len(jobs) > 1 and (threads or 1) > 1:
+        try:
+            results = list(
+                evaluate_population([j[2] for j in jobs], [j[3] for j in jobs], grid, options, threads=threads)
+            )
+        except ParameterError:
+            pass  # one of them is refused: one by one below, so that the error lands on its design
+    for m, (n, _, hand, params) in enumerate(jobs):
+        if results[m] is None and not errors[n]:
+            try:
+                results[m] = evaluate(hand, params, grid, options, engine=spec.engine, detail=False)
+            except ParameterError as exc:
+                errors[n] = str(exc)
+    for m, (n, cases, _, _) in enumerate(jobs):
+        if results[m] is not None and not errors[n]:
+            for k, res in zip(cases, results[m], strict=True):
+                per_point[n][k] = case_metrics(res)
+    seconds = (time.perf_counter() - t0) / max(1, len(points))  # wall time a design, as the batch ran
+    return [
+        {"cases": None, "seconds": seconds, "error": errors[n]}
+        if errors[n]
+        else {"cases": per_point[n], "seconds": seconds, "error": ""}
+        for n in range(len(points))
+    ]

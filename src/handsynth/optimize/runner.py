@@ -26,7 +26,7 @@ from .._extras import require
 from .._version import __version__
 from ..design import ParameterError
 from ..io import atomic_path, write_text_atomic
-from .evaluate import evaluate_point
+from .evaluate import evaluate_points
 from .spec import METRICS, TORQUE_METRICS, OptimizeError, OptimizeSpec, load_spec, parse_spec
 
 __all__ = ["run", "load_history", "OptimizeResult", "HISTORY"]
@@ -211,20 +211,22 @@ class _Evaluator:
 
     def outcomes(self, points: list[dict[str, float]]) -> list[dict[str, Any]]:
         """Evaluate designs on the cluster, in order (no history)."""
+        from ..sweep.runner import batches, n_workers
+
         self._batch += 1  # task keys unique per batch: a cancelled batch never meets the next
         futures = [
             self.client.submit(
-                evaluate_point,
+                evaluate_points,
                 self.spec,
-                p,
+                b,
                 self.threads,
                 pure=False,
                 key=f"handsynth-opt-{self._token}-{self._batch}-{i}",
             )  # fmt: skip
-            for i, p in enumerate(points)
+            for i, b in enumerate(batches(points, n_workers(self.client), self.threads))
         ]
         try:
-            return self.client.gather(futures)
+            return [outcome for part in self.client.gather(futures) for outcome in part]
         finally:
             for f in futures:
                 f.cancel()

@@ -16,7 +16,7 @@ import time
 import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import pandas as pd
 
@@ -25,8 +25,10 @@ from ..design import ParameterError
 from .spec import SweepSpec, Unit, load_spec, parse_spec
 from .store import Store
 
-__all__ = ["run", "load", "evaluate_unit", "cluster", "connect"]
+__all__ = ["run", "load", "evaluate_unit", "evaluate_units", "batches", "n_workers", "cluster", "connect"]
 
+
+T = TypeVar("T")
 
 SCHEDULER_TIMEOUT = 10.0
 """Seconds to wait for a ``--scheduler`` to answer before giving up."""
@@ -38,25 +40,60 @@ def evaluate_unit(unit: Unit, spec: dict[str, Any], threads: int | None = None) 
     Runs on a Dask worker. ``threads`` caps the fast engine's threads in this process
     (``None`` leaves Numba's default).
     """
+    return evaluate_units([unit], spec, threads)[0]
+
+
+def evaluate_units(units: list[Unit], spec: dict[str, Any], threads: int | None = None) -> list[list[dict[str, Any]]]:
+    """Evaluate a batch of units; returns, for each unit, one row per manipulation parameter set.
+
+    Runs on a Dask worker. With the fast engine and ``threads`` > 1 the batch is one
+    population (:func:`handsynth.engines.evaluate_population`): the units run side by side,
+    one thread each, so that one unit's serial parts overlap another's kernels. Otherwise
+    (one thread, one unit, or the reference engine) they run one after another, each on
+    ``threads`` engine threads (``None``: Numba's default).
+    """
     from ..design import HandDesign, ManipulationParams
-    from ..engines import evaluate
+    from ..engines import evaluate, evaluate_population
     from ..grid import get_grid
 
-    if threads is not None and spec["engine"] == "fast":
+    fast = spec["engine"] == "fast"
+    if threads is not None and fast:
         import numba
 
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-    g = unit.geometry
-    design = HandDesign(Pr=g["pr"], l=g["l"], Or=g["or"], alpha=g["alpha"], beta=g["beta"])
-    params = [ManipulationParams(Kr=m["kr"], Tr=m["tr"], k2=m["k2"], mu=m["mu"]) for m in unit.manipulation]
-    opt = spec["options"]
     options = SweepSpec.from_dict(spec).model_options()
-    t0 = time.perf_counter()
-    results = evaluate(design, params, get_grid(unit.grid), options, engine=spec["engine"], detail=False)
-    seconds = (time.perf_counter() - t0) / len(results)
-    outputs = spec["outputs"]
+    designs, params = [], []
+    for unit in units:
+        g = unit.geometry
+        designs.append(HandDesign(Pr=g["pr"], l=g["l"], Or=g["or"], alpha=g["alpha"], beta=g["beta"]))
+        params.append([ManipulationParams(Kr=m["kr"], Tr=m["tr"], k2=m["k2"], mu=m["mu"]) for m in unit.manipulation])
+    results: list[list[Any]] = [[] for _ in units]
+    by_grid: dict[str, list[int]] = {}
+    for k, unit in enumerate(units):
+        by_grid.setdefault(unit.grid, []).append(k)
+    for name, members in by_grid.items():
+        grid = get_grid(name)
+        if fast and len(members) > 1 and (threads or 1) > 1:
+            t0 = time.perf_counter()
+            outs = evaluate_population(
+                [designs[k] for k in members], [params[k] for k in members], grid, options, threads=threads
+            )
+            share = (time.perf_counter() - t0) / len(members)  # wall time a unit, as the batch ran
+            for k, out in zip(members, outs, strict=True):
+                results[k] = [(res, share / len(out)) for res in out]
+        else:
+            for k in members:
+                t0 = time.perf_counter()
+                out = evaluate(designs[k], params[k], grid, options, engine=spec["engine"], detail=False)
+                results[k] = [(res, (time.perf_counter() - t0) / len(out)) for res in out]
+    return [_rows(unit, spec, pairs) for unit, pairs in zip(units, results, strict=True)]
+
+
+def _rows(unit: Unit, spec: dict[str, Any], results: list[tuple[Any, float]]) -> list[dict[str, Any]]:
+    """The store's rows of one unit: ``results`` holds ``(WorkspaceResult, seconds)`` per set."""
+    g, opt, outputs = unit.geometry, spec["options"], spec["outputs"]
     rows = []
-    for m, res in zip(unit.manipulation, results, strict=True):
+    for m, (res, seconds) in zip(unit.manipulation, results, strict=True):
         row: dict[str, Any] = {**g, **m, "grid": unit.grid, **opt}
         row.update(res.counts())
         row["under_share"] = res.under_share
@@ -206,20 +243,51 @@ def _compute(
         # Task keys are new each run: a resumed run must not meet the cancelled tasks of the last.
         token = uuid.uuid4().hex[:8]
         futures = [
-            client.submit(evaluate_unit, u, spec_dict, threads, key=f"handsynth-unit-{u.key}-{token}", pure=False)
-            for u in todo
+            client.submit(evaluate_units, b, spec_dict, threads, key=f"handsynth-units-{b[0].key}-{token}", pure=False)
+            for b in batches(todo, n_workers(client), threads)
         ]
         n_done = total - len(todo)
         try:
             for fut in as_completed(futures):
-                rows = fut.result()
-                store.write_part(spec, rows[0]["unit"], rows)
-                n_done += 1
-                if progress is not None:
-                    progress(n_done, total)
+                for rows in fut.result():
+                    store.write_part(spec, rows[0]["unit"], rows)
+                    n_done += 1
+                    if progress is not None:
+                        progress(n_done, total)
         finally:
             for f in futures:
                 f.cancel()
+
+
+BATCHES_PER_WORKER = 4
+"""Batches a worker gets, at least, when units are batched (the last ones balance the load)."""
+MAX_BATCH = 8
+"""Units a batch holds at most, per engine thread."""
+
+
+def batches(units: list[T], workers: int, threads: int | None) -> list[list[T]]:
+    """The tasks of a sweep (units) or of an optimizer's generation (designs): lists of
+    consecutive items.
+
+    One item a task when each task has one engine thread (``threads`` None or 1: the
+    parallelism is across worker processes); else populations of ``threads`` to
+    ``MAX_BATCH * threads`` items, so that every worker still gets ``BATCHES_PER_WORKER``
+    of them. Fewer items a task means less lost to a dead worker and a finer progress bar.
+    """
+    if threads is None or threads <= 1:
+        size = 1
+    else:
+        size = -(-len(units) // (BATCHES_PER_WORKER * max(1, workers)))
+        size = max(threads, min(size, MAX_BATCH * threads))
+    return [units[i : i + size] for i in range(0, len(units), size)]
+
+
+def n_workers(client: Any) -> int:
+    """Workers of a Dask cluster (1 when it cannot tell)."""
+    try:
+        return max(1, len(client.scheduler_info().get("workers", {})))
+    except Exception:  # noqa: BLE001 - only a batch size depends on it
+        return 1
 
 
 @contextlib.contextmanager
