@@ -10,9 +10,16 @@ offsets, so it vectorizes), then the exact path on the survivors only, stopping 
 test that fails: per finger the contact angle (square roots) and the joint limits (on
 cosines, see below).
 :func:`evaluate_kinematic` runs over the kinematic poses only: joint angles, finger
-Jacobians (closed-form 3x3 inverses), ``J_a`` by unique ``Tr`` (a 6x6 LU with partial
-pivoting, two right-hand sides ``u`` and ``v`` so that ``aτ = k2 (u + Kr v)`` costs one
-multiply-add per ``Kr``), friction cones and tendon signs.
+Jacobians (closed-form 3x3 inverses), ``J_a`` reduced once a pose on its joint-1 columns
+and finished by a 3x3 Schur complement for each unique ``Tr`` (two right-hand sides ``u``
+and ``v``, so that ``aτ = k2 (u + Kr v)`` costs one multiply-add per ``Kr``), friction
+cones and tendon signs.
+
+The helpers are compiled once each and inlined by LLVM (``forceinline``), not by Numba
+(``inline="always"`` types the inlined code again at every call site: inlining that way
+made three quarters of a 25-33 s first compile, against 9 s now). They take no reference
+counts (``_nrt=False``: they allocate nothing and return no array), without which every
+call would count its array arguments up and down atomically, 15-20 % of the second pass.
 
 The scalars come in one float64 array ``geo`` (built by ``fast_engine.pack_geometry``):
 ``NGLOBAL`` global slots (``G_*``), then ``FSTRIDE`` slots per finger, finger ``i``'s at
@@ -59,7 +66,7 @@ NGEO = NGLOBAL + 3 * FSTRIDE
 NOUT = 15  # out: c (3), b (3), e_u (3), e_z (3), th1, th2, th3
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _branch_sign(geo, f, H, qx, qy, qz, rho, mode):
     """The branch ``s`` (``-1.0`` or ``+1.0``, ``h_perp = s rho v``) ``mode`` takes first.
 
@@ -84,7 +91,7 @@ def _branch_sign(geo, f, H, qx, qy, qz, rho, mode):
     return 1.0 if use2 else -1.0
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, angles, out):
     """Finger ``i`` on the branch(es) of ``mode``; True when it passes.
 
@@ -114,7 +121,7 @@ def _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, angles, out):
     return False
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, out):
     """Solve the finger whose slots start at ``f`` on the branch ``sign`` and test it, from
     its contact ``c``, ``D2 = |c - a|^2`` and the split ``h = H k + h_perp`` (``rho = |h_perp|``).
@@ -270,7 +277,7 @@ def kinematic_index(mask, n_or, starts, pose_index):
                 j += 1
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _ja_eliminate(geo, S, u0, v0, E):
     """The part of the ``J_a`` solve (eqs. 11 and 12) that does not depend on ``Tr``, once a pose.
 
@@ -316,7 +323,7 @@ def _ja_eliminate(geo, S, u0, v0, E):
     return det
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _ja_solve(E, det_p, tr, M, x_u, x_v):
     """Finish the ``J_a`` solve of :func:`_ja_eliminate` for one ``Tr``: ``J_a^T x_u = u`` and
     ``J_a^T x_v = v`` (eq. 12 at ``k2 = 1``), ``x`` in the interleaved motor order
@@ -373,7 +380,7 @@ def _ja_solve(E, det_p, tr, M, x_u, x_v):
     return det
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _finger_wrenches(geo, i, C, B, W, G, S, ftol):
     """The joint wrenches ``s_ij = (g_ij, c_i x g_ij)`` of finger ``i`` (eqs. 3 and 5).
 
@@ -412,7 +419,7 @@ def _finger_wrenches(geo, i, C, B, W, G, S, ftol):
     return True
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _spring_terms(geo, S, th, d2, d3, u, v):
     """The spring terms of eq. 12 into ``u``, ``v`` (6,), once per pose (they do not depend on
     ``Tr``). With ``k2 = 1``, ``J_a^T aτ = u + Kr v``: ``u`` holds the proximal springs
@@ -426,7 +433,7 @@ def _spring_terms(geo, S, th, d2, d3, u, v):
         u[a], v[a] = su, sv
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _force_bases(geo, tr, u, v, G, th, d2, d3, N, FN, FT):
     """Fingertip forces ``f_i = k2 (F_u + Kr F_v)`` (eqs. 6 and 13), split along the normal.
 
@@ -459,7 +466,7 @@ def _force_bases(geo, tr, u, v, G, th, d2, d3, N, FN, FT):
         FN[i, 0], FN[i, 1] = nu, nv
 
 
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _in_friction_cones(FN, FT, kr, mu):
     """Every ``f_i = F_u + Kr F_v`` pushes (``n·f > 0``) inside its cone
     ``|f - (n·f) n| <= mu n·f`` (eq. 7), from :func:`_force_bases`' split."""
