@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 
@@ -86,3 +88,25 @@ def test_chunking_does_not_change_result(skewed):
 def test_unknown_engine():
     with pytest.raises(ParameterError, match="engine"):
         workspace(engine="gpu")
+
+
+def test_centroids_and_counts_kept_per_result_and_right(symmetric):
+    """The results of one call share their kinematics; the memoized counts and centroids
+    must still be each parameter set's own (checked against the whole-grid masks)."""
+    grid = get_grid("coarse")
+    many = evaluate(symmetric, [ManipulationParams(Kr=0.5, Tr=0.6), ManipulationParams(Kr=70, Tr=1.2)], grid)
+    assert many[0].under_actuated != many[1].under_actuated
+    for res in many * 2:  # twice: the second time from the memo
+        for kind in ("kinematic", "fully_actuated", "under_actuated"):
+            held = res.mask(kind).reshape(len(grid.positions), grid.n_orientations).sum(axis=1)
+            expected = [math.fsum(held * grid.positions[:, j]) / held.sum() for j in range(3)]
+            assert np.allclose(res.centroid(kind), expected, rtol=0, atol=1e-14)
+            assert res.counts()[kind] == held.sum()
+    assert not np.allclose(many[0].centroid(), many[1].centroid())
+    c = many[0].centroid()
+    c[0] = 99.0  # a copy: the kept one does not change
+    assert many[0].centroid()[0] != 99.0
+    with pytest.raises(ValueError, match="read-only"):
+        many[0].under[0] = True  # what the memo was computed from cannot change under it
+    with pytest.raises(ValueError, match="read-only"):
+        many[0].kinematics.fully[0] = False

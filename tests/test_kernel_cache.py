@@ -67,3 +67,27 @@ def test_numba_cache_dir_is_honoured(tmp_path):
     code = "from handsynth.engines._numba_cache import cache_dir; print(cache_dir())"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.strip() == str(tmp_path)
+
+
+def test_a_slow_warm_up_says_once_that_it_compiles_and_how_long(monkeypatch, capsys):
+    import time
+
+    from handsynth.engines import fast_engine as fe
+
+    fe.warm_up()  # compiled (on a fresh machine, with the notice) or loaded
+    capsys.readouterr()
+    fe.warm_up()
+    assert capsys.readouterr().err == ""  # loaded: silent
+    real = fe.evaluate
+
+    def slow(*args, **kwargs):  # a compile, as far as the notice can tell
+        time.sleep(0.4)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(fe, "NOTICE_AFTER", 0.05)
+    monkeypatch.setattr(fe, "evaluate", slow)
+    fe.warm_up()
+    err = capsys.readouterr().err
+    assert err.count("compiling the fast engine's kernels") == 1 and f"about {fe.COMPILE_SECONDS} s" in err
+    fe.warm_up(notice=False)
+    assert capsys.readouterr().err == ""

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
-import threading
 from dataclasses import replace
 from pathlib import Path
 
@@ -212,24 +210,14 @@ def run(args: argparse.Namespace) -> int:
     if args.html is not None:
         check_output_file(args.html, "--html", (".html",))
         require("--html", "viz", "plotly")
+    if args.engine == "fast":  # a fresh install compiles first, and says so (fast_engine.warm_up)
+        from ..engines.fast_engine import warm_up
+
+        warm_up()
     bar = ProgressBar("workspace", "poses", enabled=args.progress)
-    # On a fresh install the fast engine's kernels compile first (Numba caches them): say so
-    # if nothing has come back after a few seconds, instead of sitting silent.
-    notice = threading.Timer(
-        3.0,
-        lambda: print(
-            "handsynth: compiling the fast engine's kernels (first run only, about 30 s) ...",
-            file=sys.stderr,
-            flush=True,
-        ),
-    )
-    notice.daemon = True
-    if args.engine == "fast":
-        notice.start()
     try:
         result = workspace(design, params, grid, options, engine=args.engine, detail=args.out is not None, progress=bar)
     finally:
-        notice.cancel()
         bar.close()
     if args.plot:
         from ..report.workspace_plot import plot_position_workspace

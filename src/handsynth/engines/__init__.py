@@ -170,9 +170,9 @@ def evaluate_population(
     import numba
 
     from .fast_engine import evaluate as run
-    from .fast_engine import warm_up
+    from .fast_engine import ensure_warm
 
-    warm_up()  # compiled, and Numba's threading layer chosen, before any thread starts
+    ensure_warm()  # compiled, and Numba's threading layer chosen, before any thread starts
     if n == 1 or len(designs) == 1 or numba.threading_layer() == "workqueue":
         return [run(d, p, grid, options, detail=detail) for d, p in zip(designs, checked, strict=True)]
 

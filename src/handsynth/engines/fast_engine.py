@@ -8,6 +8,8 @@ multiply-add (``aτ = k2 (u + Kr v)``).
 
 from __future__ import annotations
 
+import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 
@@ -20,7 +22,7 @@ from ..kinematics import as_hand, contact_normals, contact_points
 from ._numba_cache import call, kernels
 from .result import Kinematics, WorkspaceResult, make_results
 
-__all__ = ["evaluate", "warm_up"]
+__all__ = ["evaluate", "warm_up", "ensure_warm"]
 
 _MODES = {"toward": 0, "front": 1, "any": 2}
 BLOCK = 64
@@ -192,10 +194,45 @@ def _kappa(hand: Hand, options: ModelOptions, grid: PoseGrid, pose_index: np.nda
     return kappa
 
 
-def warm_up() -> float:
-    """Compile (or load from the cache) the kernels; returns the seconds it took."""
+COMPILE_SECONDS = 10
+"""About how long a first compile takes: 9 s uncached on the 2-core development VM
+(``benchmarks/bench_compile.py``); loading the compiled kernels from the cache, under 1 s."""
+NOTICE_AFTER = 2.0
+"""Seconds of silence after which :func:`warm_up` says that it is compiling."""
+
+
+def warm_up(notice: bool = True) -> float:
+    """Compile (or load from the cache) the kernels; returns the seconds it took.
+
+    With ``notice``, a warm-up still running after ``NOTICE_AFTER`` seconds (a compile, not
+    a load from the cache) says so on stderr, once, with how long it takes.
+    """
     from ..grid import get_grid
 
     t0 = time.perf_counter()
-    evaluate(HandDesign(), [ManipulationParams()], get_grid("tiny"), ModelOptions(), detail=True)
+    timer = threading.Timer(
+        NOTICE_AFTER,
+        lambda: print(
+            f"handsynth: compiling the fast engine's kernels (first run only, about {COMPILE_SECONDS} s) ...",
+            file=sys.stderr,
+            flush=True,
+        ),
+    )
+    timer.daemon = True
+    if notice:
+        timer.start()
+    try:
+        evaluate(HandDesign(), [ManipulationParams()], get_grid("tiny"), ModelOptions(), detail=True)
+    finally:
+        timer.cancel()
+    _WARM.append(True)
     return time.perf_counter() - t0
+
+
+_WARM: list[bool] = []
+
+
+def ensure_warm() -> None:
+    """:func:`warm_up` once in this process."""
+    if not _WARM:
+        warm_up()
