@@ -57,10 +57,10 @@ def test_batches_are_single_units_on_one_thread_and_populations_on_several():
 
 
 def test_sweep_units_as_a_population_give_the_rows_of_one_by_one():
+    import dataclasses
+
     from handsynth.sweep import load_spec
     from handsynth.sweep.runner import evaluate_unit, evaluate_units
-
-    import dataclasses
 
     spec = load_spec("paper-table1-ua")
     spec_dict = spec.to_dict()

@@ -169,8 +169,8 @@ def evaluate_population(
         raise ParameterError(f"threads = {threads!r} must be a whole number >= 1")
     import numba
 
-    from .fast_engine import evaluate as run
     from .fast_engine import ensure_warm
+    from .fast_engine import evaluate as run
 
     ensure_warm()  # compiled, and Numba's threading layer chosen, before any thread starts
     if n == 1 or len(designs) == 1 or numba.threading_layer() == "workqueue":
