@@ -20,6 +20,7 @@ Usage: ``python benchmarks/bench_workspace.py [--quick] [--no-agreement] [--big]
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 import statistics
@@ -116,6 +117,33 @@ def flops_per_second() -> float:
     t0 = time.perf_counter()
     chains(n)
     return 16 * n / (time.perf_counter() - t0)
+
+
+def libm_seconds() -> float:
+    """Seconds of one ``atan2`` or ``acos`` call (libm, as the kernels call it) on one core,
+    over inputs like the kernels' (unit vectors, cosines), less the loop around them."""
+    from numba import njit
+
+    @njit(cache=False, fastmath=False, error_model="numpy")
+    def angles(s, c, x):
+        acc = 0.0
+        for k in range(s.shape[0]):
+            acc += math.atan2(s[k], c[k]) + math.acos(x[k])
+        return acc
+
+    @njit(cache=False, fastmath=False, error_model="numpy")
+    def loop(s, c, x):
+        acc = 0.0
+        for k in range(s.shape[0]):
+            acc += s[k] * c[k] + x[k]
+        return acc
+
+    rng = np.random.default_rng(0)
+    a = rng.uniform(-1.5, 1.5, 1_000_000)
+    s, c, x = np.sin(a), np.cos(a), rng.uniform(-0.9, 0.9, len(a))
+    with_calls, _ = best_of(lambda: angles(s, c, x), 5)
+    bare, _ = best_of(lambda: loop(s, c, x), 5)
+    return (with_calls - bare) / (2 * len(a))
 
 
 def agreement(
@@ -261,14 +289,17 @@ def main() -> None:
     print(f"  the rest (R c~ per orientation, pose index, allocation, result): {max(t_fast - t1 - t2, 0):.4f} s")
 
     flops = flops_per_second()
+    t_libm = libm_seconds()
     cores = numba.get_num_threads()
     # Operation counts by hand (see benchmarks/README.md): pass 1 ~ 30 flops a finger reach
     # test, ~60 more a finger for the contact test; pass 2 ~ 1,800 flops a pose plus
-    # 6 transcendental calls (~20 flops each).
-    ops = 70 * n + (1_800 + 120) * nk
+    # 6 libm calls (atan2 and acos of theta2, theta3 for each finger), timed apart.
+    ops = 70 * n + 1_800 * nk
+    bound = (ops / flops + 6 * nk * t_libm) / cores
     print(
-        f"\nscalar throughput {flops / 1e9:.2f} Gflop/s a core x {cores} threads; "
-        f"arithmetic ~{ops / 1e6:.0f} Mflop -> lower bound {ops / flops / cores:.4f} s"
+        f"\nscalar throughput {flops / 1e9:.2f} Gflop/s a core x {cores} threads, libm {t_libm * 1e9:.1f} ns a call; "
+        f"arithmetic ~{ops / 1e6:.0f} Mflop + {6 * nk:,} libm calls -> lower bound {bound:.4f} s "
+        f"(libm {6 * nk * t_libm / cores:.4f} s of it)"
     )
 
     print("\npeak resident memory of one process, one design (MB; baseline = after imports and warm-up):")
