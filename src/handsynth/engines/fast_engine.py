@@ -8,6 +8,7 @@ multiply-add (``aτ = k2 (u + Kr v)``).
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 import time
@@ -72,8 +73,11 @@ def _slices(n: int, k: int) -> list[slice]:
     return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
 
 
+@functools.lru_cache(maxsize=8)
 def _position_order(n_pos: int) -> np.ndarray:
-    """A fixed shuffle of the positions, so that the threads share the feasible ones."""
+    """A fixed shuffle of the positions, so that the threads share the feasible ones (kept
+    for the grids last used; not to be written: a read-only array would be another Numba
+    type, compiled again)."""
     return np.random.default_rng(0).permutation(n_pos).astype(np.int64)
 
 
