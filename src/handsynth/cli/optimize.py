@@ -37,7 +37,13 @@ def add(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("spec", metavar="SPEC", help="optimization spec: a .toml file or a shipped spec's name")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if it exists)")
-    p.add_argument("--workers", type=count(1), default=None, help="local worker processes (default: one a core)")
+    p.add_argument(
+        "--workers",
+        type=count(1),
+        default=None,
+        help="local worker processes (default: one a core); with fewer, each task shares the cores as a "
+        "population of designs (handsynth.engines.evaluate_population)",
+    )
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="address of a running Dask scheduler")
     p.add_argument("--seed", type=count(0), default=None, help="random seed (default: the spec's)")
     p.add_argument("--budget", type=count(1), default=None, help="evaluations (default: the spec's)")

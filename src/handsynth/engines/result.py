@@ -260,14 +260,16 @@ class WorkspaceResult:
     def summary(self) -> dict[str, object]:
         """Plain-data summary (counts, centroid, torques), for JSON and tables."""
         mt = self.motor_torque()
+        largest = float(mt.max()) if len(mt) else float("nan")
+        median = float(np.median(mt, overwrite_input=True)) if len(mt) else float("nan")  # mt is our copy
         return {
             **self.counts(),
             "poses": self.n_poses,
             "under_share": self.under_share,
             "centroid_x": float(self.centroid()[0]),
             "centroid_z": float(self.centroid()[2]),
-            "torque_max": float(mt.max()) if len(mt) else float("nan"),
-            "torque_median": float(np.median(mt, overwrite_input=True)) if len(mt) else float("nan"),
+            "torque_median": median,
+            "torque_max": largest,
         }
 
 

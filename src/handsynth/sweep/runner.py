@@ -1,10 +1,12 @@
 """Running a sweep on Dask: a local cluster by default, any Dask cluster by address.
 
 The unit of work is one geometry with all its manipulation parameters
-(:class:`~handsynth.sweep.spec.Unit`). Workers compute and return rows; the client alone
-writes them, one part per unit, as each unit finishes. A worker that dies loses only its
-units in flight, which the scheduler runs again elsewhere; each finished unit is written
-once, whichever worker finished it.
+(:class:`~handsynth.sweep.spec.Unit`); a task is one unit, or, when each task has several
+engine threads (``--workers 1`` on a multi-core machine), a batch of units evaluated as one
+population (:func:`batches`). Workers compute and return rows; the client alone writes
+them, one part per unit, as each task finishes. A worker that dies loses only its tasks in
+flight, which the scheduler runs again elsewhere; each finished unit is written once,
+whichever worker finished it.
 """
 
 from __future__ import annotations
