@@ -58,6 +58,17 @@ def count(lowest: int):
     return parse
 
 
+def add_workers(parser) -> None:
+    """``--workers``: local Dask worker processes (sweep, optimize)."""
+    parser.add_argument(
+        "--workers",
+        type=count(1),
+        default=None,
+        help="local worker processes (default: one a core); with fewer, each task shares the cores as a "
+        "population of designs (handsynth.engines.evaluate_population)",
+    )
+
+
 def add_progress(parser) -> None:
     parser.add_argument(
         "--progress",

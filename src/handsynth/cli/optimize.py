@@ -7,7 +7,7 @@ import argparse
 import numpy as np
 
 from ..design import ParameterError
-from ._common import add_progress, count, resumable
+from ._common import add_progress, add_workers, count, resumable
 
 __all__ = ["add", "run"]
 
@@ -37,13 +37,7 @@ def add(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("spec", metavar="SPEC", help="optimization spec: a .toml file or a shipped spec's name")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if it exists)")
-    p.add_argument(
-        "--workers",
-        type=count(1),
-        default=None,
-        help="local worker processes (default: one a core); with fewer, each task shares the cores as a "
-        "population of designs (handsynth.engines.evaluate_population)",
-    )
+    add_workers(p)
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="address of a running Dask scheduler")
     p.add_argument("--seed", type=count(0), default=None, help="random seed (default: the spec's)")
     p.add_argument("--budget", type=count(1), default=None, help="evaluations (default: the spec's)")

@@ -6,7 +6,7 @@ import argparse
 import time
 
 from ..design import ParameterError
-from ._common import add_progress, count, resumable
+from ._common import add_progress, add_workers, count, resumable
 
 __all__ = ["add", "run"]
 
@@ -29,13 +29,7 @@ def add(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("spec", metavar="SPEC", help="sweep specification: a .toml file or a shipped spec's name")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if it exists)")
-    p.add_argument(
-        "--workers",
-        type=count(1),
-        default=None,
-        help="local worker processes (default: one a core); with fewer, each task shares the cores as a "
-        "population of designs (handsynth.engines.evaluate_population)",
-    )
+    add_workers(p)
     p.add_argument(
         "--scheduler",
         default=None,

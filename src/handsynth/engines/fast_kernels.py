@@ -278,6 +278,39 @@ def kinematic_index(mask, n_or, starts, pose_index):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
+def _eliminate(A, steps, rows, cols, det):
+    """``steps`` steps of Gaussian elimination with partial pivoting on ``A`` in place
+    (``rows`` x ``cols``, constants at each call so that LLVM unrolls the loops), the columns
+    right of the pivots (the right-hand sides among them) carried along; ``A[k, k]`` ends up
+    holding the pivots' reciprocals. Columns left of the pivot are never read again, so they
+    are neither swapped nor zeroed. Returns ``det`` times the pivots and the row swaps'
+    signs, or 0.0 at an exactly zero pivot.
+    """
+    for k in range(steps):
+        piv = k
+        big = abs(A[k, k])
+        for r in range(k + 1, rows):
+            if abs(A[r, k]) > big:
+                big = abs(A[r, k])
+                piv = r
+        if big == 0.0:
+            return 0.0
+        if piv != k:
+            det = -det
+            for c in range(k, cols):
+                A[k, c], A[piv, c] = A[piv, c], A[k, c]
+        det *= A[k, k]
+        inv = 1.0 / A[k, k]
+        A[k, k] = inv
+        for r in range(k + 1, rows):
+            m = A[r, k] * inv
+            if m != 0.0:
+                for c in range(k + 1, cols):
+                    A[r, c] -= m * A[k, c]
+    return det
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _ja_eliminate(geo, S, u0, v0, E):
     """The part of the ``J_a`` solve (eqs. 11 and 12) that does not depend on ``Tr``, once a pose.
 
@@ -298,29 +331,8 @@ def _ja_eliminate(geo, S, u0, v0, E):
             E[a, 3 + i] = S[i, 1, a]
             E[a, 6 + i] = geo[f + F_TRS] * S[i, 2, a]
         E[a, 9], E[a, 10] = u0[a], v0[a]
-    det = -1.0  # (s_11, s_12 + Tr s_13, s_21, ...) -> (s_11, s_21, s_31, ...): three transpositions
-    for k in range(3):
-        piv = k
-        big = abs(E[k, k])
-        for r in range(k + 1, 6):
-            if abs(E[r, k]) > big:
-                big = abs(E[r, k])
-                piv = r
-        if big == 0.0:
-            return 0.0
-        if piv != k:
-            det = -det
-            for c in range(k, 11):
-                E[k, c], E[piv, c] = E[piv, c], E[k, c]
-        det *= E[k, k]
-        inv = 1.0 / E[k, k]
-        E[k, k] = inv
-        for r in range(k + 1, 6):
-            m = E[r, k] * inv
-            if m != 0.0:
-                for c in range(k + 1, 11):
-                    E[r, c] -= m * E[k, c]
-    return det
+    # (s_11, s_12 + Tr s_13, s_21, ...) -> (s_11, s_21, s_31, ...): three transpositions, det -1
+    return _eliminate(E, 3, 6, 11, -1.0)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
@@ -337,28 +349,9 @@ def _ja_solve(E, det_p, tr, M, x_u, x_v):
         for b in range(3):
             M[a, b] = E[3 + a, 3 + b] + tr * E[3 + a, 6 + b]
         M[a, 3], M[a, 4] = E[3 + a, 9], E[3 + a, 10]
-    det = det_p
-    for k in range(3):
-        piv = k
-        big = abs(M[k, k])
-        for r in range(k + 1, 3):
-            if abs(M[r, k]) > big:
-                big = abs(M[r, k])
-                piv = r
-        if big == 0.0:
-            return 0.0
-        if piv != k:
-            det = -det
-            for c in range(k, 5):
-                M[k, c], M[piv, c] = M[piv, c], M[k, c]
-        det *= M[k, k]
-        inv = 1.0 / M[k, k]
-        M[k, k] = inv
-        for r in range(k + 1, 3):
-            m = M[r, k] * inv
-            if m != 0.0:
-                for c in range(k + 1, 5):
-                    M[r, c] -= m * M[k, c]
+    det = _eliminate(M, 3, 3, 5, det_p)
+    if det == 0.0:
+        return 0.0
     for r in range(2, -1, -1):  # the tendon motors aτ_i2
         s1, s2 = M[r, 3], M[r, 4]
         for c in range(r + 1, 3):
