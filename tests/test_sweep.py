@@ -211,8 +211,14 @@ def test_cli_sweep_local_cluster(tmp_path, capsys):
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1", "--top", "2"]) == 0
     out = capsys.readouterr().out
     assert "sweep cli: 4 rows, 2 units" in out and "best under-actuated" in out
-    assert len(load(tmp_path / "o")) == 4
-    assert np.isfinite(load(tmp_path / "o").fully_actuated).all()
+    df = load(tmp_path / "o")
+    assert len(df) == 4 and np.isfinite(df.fully_actuated).all()
+    # One worker: on a multi-core machine its tasks are populations of units (the batch
+    # path); each row is still its own design's, as the reference engine counts it.
+    for row in df.itertuples():
+        ref = evaluate(HandDesign(Pr=row.pr, l=row.l), [ManipulationParams(Kr=row.kr, Tr=row.tr)], get_grid("tiny"),
+                       engine="numpy", detail=False)[0]  # fmt: skip
+        assert (row.kinematic, row.under_actuated) == (ref.kinematic, ref.under_actuated)
 
 
 @pytest.mark.parametrize(
