@@ -54,9 +54,10 @@ def evaluate_points(
 ) -> list[dict[str, Any]]:
     """Evaluate a batch of designs, each over all the spec's cases (as :func:`evaluate_point`).
 
-    With the fast engine and ``threads`` > 1 every geometry of the batch goes into one
-    population (:func:`handsynth.engines.evaluate_population`), one thread a geometry;
-    otherwise the geometries run one after another on ``threads`` engine threads. A design
+    With the fast engine every geometry of the batch goes into one population
+    (:func:`handsynth.engines.evaluate_population`), one thread a geometry (with one thread
+    or one geometry, one after another on ``threads`` engine threads); the reference engine
+    runs them one after another. A design
     that cannot be built, or that the engine refuses, gets its own ``error``; the others
     are not affected.
     """
@@ -85,7 +86,7 @@ def evaluate_points(
     jobs = [j for j in jobs if not errors[j[0]]]
     per_point: list[list[dict[str, float] | None]] = [[None] * len(spec.cases) for _ in points]
     results: list[list[Any] | None] = [None] * len(jobs)
-    if spec.engine == "fast" and len(jobs) > 1 and (threads or 1) > 1:
+    if spec.engine == "fast":  # one after another itself for one geometry or one thread
         try:
             results = list(
                 evaluate_population([j[2] for j in jobs], [j[3] for j in jobs], grid, options, threads=threads)

@@ -319,6 +319,12 @@ def _allowed_names(hand: Hand | None) -> tuple[str, ...]:
     return tuple(f"finger{i}.{k}" for i in (1, 2, 3) for k in FINGER_KEYS) + MANIPULATION_KEYS
 
 
+def _check_known(name: str, where: str, allowed) -> None:
+    """``name`` (at spec key ``where``) is one of the ``allowed`` parameters."""
+    if name not in allowed:
+        raise OptimizeError(f"spec: unknown parameter {where}; allowed: {', '.join(allowed)}")
+
+
 def _check_value(name: str, value: float, where: str) -> None:
     """One parameter's own allowed range (the model's), naming the key."""
     try:
@@ -395,8 +401,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     variables: dict[str, tuple[float, float]] = {}
     for name, bounds in raw_vars.items():
         where = f"variables.{name}"
-        if name not in allowed:
-            raise OptimizeError(f"spec: unknown parameter {where}; allowed: {', '.join(allowed)}")
+        _check_known(name, where, allowed)
         if not isinstance(bounds, list) or len(bounds) != 2:
             raise OptimizeError(f"spec: {where} = {bounds!r:.60} needs bounds [lower, upper]")
         lo, hi = _number(f"{where}[0]", bounds[0]), _number(f"{where}[1]", bounds[1])
@@ -417,8 +422,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
             fixed.update({f"finger{i + 1}.{k}": float(getattr(f, k)) for k in FINGER_KEYS})
     for name, value in raw_fixed.items():
         where = f"fixed.{name}"
-        if name not in allowed:
-            raise OptimizeError(f"spec: unknown parameter {where}; allowed: {', '.join(allowed)}")
+        _check_known(name, where, allowed)
         if name in variables:
             raise OptimizeError(f"spec: {name} is both fixed and a variable")
         fixed[name] = _number(where, value)
@@ -582,8 +586,7 @@ def _objective(raw, where, cases, variables, raw_fixed, allowed, actuation) -> O
     lists = {}
     for k, v in table.items():
         w = f"{where}.cases.{k}"
-        if k not in allowed:
-            raise OptimizeError(f"spec: unknown parameter {w}; allowed: {', '.join(allowed)}")
+        _check_known(k, w, allowed)
         if k in variables:
             raise OptimizeError(f"spec: {k} is both a variable and a case ({w})")
         if k in raw_fixed:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import os
 import threading
-import time
 import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -48,11 +47,11 @@ def evaluate_unit(unit: Unit, spec: dict[str, Any], threads: int | None = None) 
 def evaluate_units(units: list[Unit], spec: dict[str, Any], threads: int | None = None) -> list[list[dict[str, Any]]]:
     """Evaluate a batch of units; returns, for each unit, one row per manipulation parameter set.
 
-    Runs on a Dask worker. With the fast engine and ``threads`` > 1 the batch is one
-    population (:func:`handsynth.engines.evaluate_population`): the units run side by side,
-    one thread each, so that one unit's serial parts overlap another's kernels. Otherwise
-    (one thread, one unit, or the reference engine) they run one after another, each on
-    ``threads`` engine threads (``None``: Numba's default).
+    Runs on a Dask worker. With the fast engine the batch is one population
+    (:func:`handsynth.engines.evaluate_population`, ``threads`` threads, default one a core):
+    the units run side by side, one thread each, so that one unit's serial parts overlap
+    another's kernels; with one thread or one unit, one after another on ``threads`` engine
+    threads (``None``: Numba's default). The reference engine runs them one after another.
     """
     from ..design import HandDesign, ManipulationParams
     from ..engines import evaluate, evaluate_population
@@ -75,27 +74,24 @@ def evaluate_units(units: list[Unit], spec: dict[str, Any], threads: int | None 
         by_grid.setdefault(unit.grid, []).append(k)
     for name, members in by_grid.items():
         grid = get_grid(name)
-        if fast and len(members) > 1 and (threads or 1) > 1:
-            t0 = time.perf_counter()
+        if fast:  # one after another itself for one unit or one thread
             outs = evaluate_population(
                 [designs[k] for k in members], [params[k] for k in members], grid, options, threads=threads
             )
-            share = (time.perf_counter() - t0) / len(members)  # wall time a unit, as the batch ran
-            for k, out in zip(members, outs, strict=True):
-                results[k] = [(res, share / len(out)) for res in out]
         else:
-            for k in members:
-                t0 = time.perf_counter()
-                out = evaluate(designs[k], params[k], grid, options, engine=spec["engine"], detail=False)
-                results[k] = [(res, (time.perf_counter() - t0) / len(out)) for res in out]
-    return [_rows(unit, spec, pairs) for unit, pairs in zip(units, results, strict=True)]
+            outs = [evaluate(designs[k], params[k], grid, options, engine="numpy", detail=False) for k in members]
+        for k, out in zip(members, outs, strict=True):
+            results[k] = out
+    return [_rows(unit, spec, res) for unit, res in zip(units, results, strict=True)]
 
 
-def _rows(unit: Unit, spec: dict[str, Any], results: list[tuple[Any, float]]) -> list[dict[str, Any]]:
-    """The store's rows of one unit: ``results`` holds ``(WorkspaceResult, seconds)`` per set."""
+def _rows(unit: Unit, spec: dict[str, Any], results: list[Any]) -> list[dict[str, Any]]:
+    """The store's rows of one unit, from its ``WorkspaceResult`` per set (``seconds``: the
+    unit's evaluation time shared by its sets)."""
     g, opt, outputs = unit.geometry, spec["options"], spec["outputs"]
     rows = []
-    for m, (res, seconds) in zip(unit.manipulation, results, strict=True):
+    for m, res in zip(unit.manipulation, results, strict=True):
+        seconds = res.seconds / len(results)
         row: dict[str, Any] = {**g, **m, "grid": unit.grid, **opt}
         row.update(res.counts())
         row["under_share"] = res.under_share
