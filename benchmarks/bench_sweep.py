@@ -9,6 +9,10 @@ the paper grid) by default:
 - the Dask runner with a local cluster of 1 and of 2 worker processes (fresh result folders,
   cluster start-up included): seconds, units per second, overhead over the bare kernel,
   and the scaling from 1 to 2 workers;
+- with ``--cluster``: the same sweep on a cluster started as users start one (``dask
+  scheduler`` and two ``dask worker`` processes, loopback), one worker SIGKILLed when half
+  the units are done and another started; its time beside the local 2-worker run's, and
+  whether its rows are the local run's, none twice, none missing;
 - the best designs beside the paper's eqs. (14) and (15).
 """
 
@@ -17,9 +21,12 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import sys
 import tempfile
 import time
 from pathlib import Path
+
+import pandas as pd
 
 from handsynth.engines.fast_engine import warm_up
 from handsynth.sweep import evaluate_unit, load_spec, run
@@ -31,6 +38,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("spec", nargs="?", default=str(ROOT / "sweeps" / "paper-table1-ua.toml"))
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--cluster", action="store_true", help="also run it on dask scheduler/worker processes")
     args = ap.parse_args()
     spec = load_spec(args.spec)
     units = spec.units()
@@ -47,11 +55,11 @@ def main() -> None:
         f"{len(rows) / bare:.0f} workspaces/s)"
     )
 
-    times = {}
+    times, tables = {}, {}
     for n in args.workers:
         with tempfile.TemporaryDirectory() as out:
             t0 = time.perf_counter()
-            df = run(spec, out, workers=n)
+            df = tables[n] = run(spec, out, workers=n)
             times[n] = time.perf_counter() - t0
         assert len(df) == spec.n_workspaces
         print(
@@ -60,6 +68,8 @@ def main() -> None:
         )
     if 1 in times and 2 in times:
         print(f"scaling 1 -> 2 workers: {times[1] / times[2]:.2f}x")
+    if args.cluster:
+        _on_a_cluster(spec, df, times.get(2))
 
     best = df.sort_values("under_actuated", ascending=False).head(5)
     print("\nbest under-actuated (paper eq. 15: 52,441 at Pr 1.25, l 0.5, Or 0.3, Kr 4, Tr 0.8; 52,321 at Tr 0.9):")
@@ -67,6 +77,34 @@ def main() -> None:
     fa = df.drop_duplicates(subset=["pr", "l", "or"]).sort_values("fully_actuated", ascending=False).head(5)
     print("\nbest fully actuated (paper eq. 14: 124,451 at Pr 1.5, l 0.4, Or 0.3; 122,914 at Pr 1.25):")
     print(fa[["pr", "l", "or", "fully_actuated"]].to_string(index=False))
+
+
+def _on_a_cluster(spec, local: pd.DataFrame, local_seconds: float | None) -> None:
+    sys.path.insert(0, str(ROOT))
+    from tests.dask_processes import DaskProcesses
+
+    with tempfile.TemporaryDirectory() as tmp:
+        procs = DaskProcesses(Path(tmp) / "logs", n_workers=2)
+        killed: list[int] = []
+
+        def kill_at_half(done: int, total: int) -> None:
+            if done >= total // 2 and not killed:
+                killed.append(procs.kill_worker())
+                procs.add_worker()
+
+        try:
+            t0 = time.perf_counter()
+            df = run(spec, Path(tmp) / "out", client=procs.client, progress=kill_at_half)
+            seconds = time.perf_counter() - t0
+        finally:
+            procs.close()
+    key = ["pr", "l", "or", "kr", "tr"]
+    cols = [*key, "kinematic", "fully_actuated", "under_actuated", "ua_centroid_x", "ua_centroid_z"]
+    same = df.sort_values(key)[cols].reset_index(drop=True).equals(local.sort_values(key)[cols].reset_index(drop=True))
+    dup = df.duplicated(subset=key).sum()
+    beside = f"; local 2-worker run {local_seconds:.1f} s ({seconds / local_seconds:.2f}x)" if local_seconds else ""
+    print(f"dask scheduler + 2 dask workers, one SIGKILLed at half and another started: {seconds:.1f} s{beside}")
+    print(f"  rows {len(df):,} (expected {spec.n_workspaces:,}), duplicated {dup}, identical to the local run: {same}")
 
 
 if __name__ == "__main__":

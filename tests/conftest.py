@@ -19,17 +19,22 @@ if os.environ.get("CI"):
 
 
 @pytest.fixture(scope="session")
-def client():
-    """A local Dask cluster of two worker processes, shared by the sweep tests."""
-    from dask.distributed import Client, LocalCluster
+def dask_processes(tmp_path_factory):
+    """A Dask cluster as users run one: ``dask scheduler`` and two ``dask worker`` processes
+    on loopback, shared by the sweep and optimizer tests (tests/dask_processes.py)."""
+    pytest.importorskip("distributed")
+    from .dask_processes import DaskProcesses
 
-    cluster = LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
-    )
-    c = Client(cluster)
-    yield c
-    c.close()
+    cluster = DaskProcesses(tmp_path_factory.mktemp("dask-logs"), n_workers=2)
+    yield cluster
     cluster.close()
+
+
+@pytest.fixture(scope="session")
+def client(dask_processes):
+    """The client of :func:`dask_processes`: never the process's default client, so code that
+    looks for a default one fails here as it would for a user."""
+    return dask_processes.client
 
 
 @pytest.fixture

@@ -13,16 +13,55 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_tutorial_runs(tmp_path, monkeypatch):
-    text = (ROOT / "docs" / "tutorial.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+def _python_blocks(page: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", (ROOT / page).read_text(), flags=re.S)
+
+
+def _run_script(tmp_path: Path, name: str, code: str, timeout: float = 600) -> str:
+    """``code`` saved as ``name`` and run as users run a script: ``python name`` in a
+    subprocess, in ``tmp_path``, no ``if __name__ == "__main__":`` guard. Returns stdout."""
+    script = tmp_path / name
+    script.write_text(code)
+    out = subprocess.run([sys.executable, script.name], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=timeout, stdin=subprocess.DEVNULL)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    for needle in ("Traceback", "ERROR", "Error:"):  # nothing alarming on stderr either
+        assert needle not in out.stderr, out.stderr[-3000:]
+    return out.stdout
+
+
+def test_tutorial_runs_as_a_script(tmp_path):
+    blocks = _python_blocks("docs/tutorial.md")
     assert len(blocks) >= 8
-    monkeypatch.chdir(tmp_path)
-    scope: dict[str, object] = {"__name__": "tutorial"}
-    for k, block in enumerate(blocks):
-        exec(compile(block, f"tutorial.md block {k}", "exec"), scope)  # noqa: S102 - our own docs
+    stdout = _run_script(tmp_path, "tutorial.py", "\n".join(blocks) + '\nprint("rows:", len(df))\n')
     assert (tmp_path / "out" / "tutorial.png").read_bytes()[:4] == b"\x89PNG"
-    assert len(scope["df"]) == 18
+    assert stdout.splitlines()[-1] == "rows: 18"
+
+
+def test_readme_python_runs_as_a_script(tmp_path):
+    cluster, api = _python_blocks("README.md")
+    assert "SLURMCluster" in cluster  # needs a SLURM site: not runnable here
+    stdout = _run_script(tmp_path, "readme.py", api + '\nprint("rows:", len(df), len(poses))\n')
+    rows, n_poses = (int(v) for v in stdout.split()[-2:])
+    assert rows == 6125  # the shipped Table 1 under-actuated sweep: 35 geometries x 175 sets
+    assert n_poses > 0
+
+
+def test_optimization_snippet_runs_as_a_script(tmp_path):
+    (block,) = _python_blocks("docs/optimization.md")
+    stdout = _run_script(tmp_path, "optimize.py", block + '\nprint("evaluations:", len(result.history))\n')
+    assert stdout.splitlines()[-1] == "evaluations: 600"
+    assert (tmp_path / "out" / "t1" / "best.toml").exists()
+
+
+def test_interop_snippet_runs_as_a_script(tmp_path):
+    pytest.importorskip("pinocchio")
+    (block,) = _python_blocks("docs/interop.md")
+    from handsynth.cli import main
+
+    assert main(["export", "--format", "urdf", "--out", str(tmp_path / "hand.urdf")]) == 0  # as the page says
+    stdout = _run_script(tmp_path, "pin.py", block)
+    assert len(stdout.split("[")[-1].split()) == 3  # a 3-vector: the fingertip's position
 
 
 @pytest.mark.skipif(shutil.which("mkdocs") is None and not (Path(sys.executable).parent / "mkdocs").exists(),

@@ -125,9 +125,30 @@ def test_bad_spec_on_the_command_line_is_one_line_and_writes_nothing(tmp_path, c
 
 # -- runs ----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
-def first_run(tmp_path_factory, client):
+def first_run(tmp_path_factory):
+    """SMALL on the package's own local cluster (two worker processes)."""
     out = tmp_path_factory.mktemp("opt") / "a"
-    return run(parse_spec(SMALL), out, client=client), out
+    return run(parse_spec(SMALL), out, workers=2), out
+
+
+def test_a_worker_killed_mid_run_changes_nothing(first_run, tmp_path, dask_processes, capsys):
+    """The same optimization on ``dask scheduler`` / ``dask worker`` processes, one worker
+    SIGKILLed mid-run and another started: the history is the local run's, and the output
+    says that a worker was lost."""
+    reference, _ = first_run
+    killed = []
+
+    def kill_one(done, total):
+        if done >= 10 and not killed:
+            killed.append(dask_processes.kill_worker())
+            dask_processes.add_worker()
+
+    result = run(parse_spec(SMALL), tmp_path / "killed", client=dask_processes.client, progress=kill_one)
+    assert killed
+    assert list(result.history["key"]) == list(reference.history["key"])
+    for col in ("obj_under_actuated", "under_actuated", "fully_actuated", "kinematic"):
+        assert np.array_equal(result.history[col], reference.history[col]), col
+    assert "handsynth: Dask worker tcp://127.0.0.1:" in capsys.readouterr().err
 
 
 def test_cma_improves_on_its_start_and_writes_its_outputs(first_run):

@@ -1,10 +1,9 @@
 """Sweep specs, the Dask runner and the resumable results store (on small specs, coarse grids)."""
 
 import datetime as dt
-import os
-import signal
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from handsynth import HandDesign, ManipulationParams, evaluate, get_grid
@@ -178,29 +177,35 @@ def test_changed_spec_refused_unless_forced(client, tmp_path):
     _check_table(df, changed)
 
 
-def test_dead_worker_loses_and_duplicates_nothing(client, tmp_path):
-    # Units of ~0.3 s (reference engine, 190k poses) so that a worker dies mid-sweep.
-    spec = parse_spec(
-        {
-            "sweep": {"name": "faults", "grid": "fig5-1", "engine": "numpy"},
-            "fixed": {"or": 0.3},
-            "axes": {"pr": [1.0, 1.25, 1.5, 1.75], "l": [0.4, 0.5, 0.6], "kr": [4], "tr": [0.8, 0.9]},
-        }
-    )
-    pids = list(client.run(os.getpid).values())
+_SLOW_UNITS = {  # units of ~0.3 s (reference engine, 190k poses) so that a worker dies mid-sweep
+    "sweep": {"name": "faults", "grid": "fig5-1", "engine": "numpy"},
+    "fixed": {"or": 0.3},
+    "axes": {"pr": [1.0, 1.25, 1.5, 1.75], "l": [0.4, 0.5, 0.6], "kr": [4], "tr": [0.8, 0.9]},
+}
+_RESULT_COLUMNS = ["unit", "pr", "l", "or", "kr", "tr", "kinematic", "fully_actuated", "under_actuated",
+                   "ua_centroid_x", "ua_centroid_z", "torque_median", "torque_max"]  # fmt: skip
+
+
+def test_dead_worker_loses_and_duplicates_nothing(dask_processes, tmp_path, capsys):
+    """A ``dask worker`` process SIGKILLed mid-sweep and another started: the rows are a local
+    cluster's, none twice, none missing, and the output says that a worker was lost."""
+    spec = parse_spec(_SLOW_UNITS)
     killed = []
 
     def kill_one(done, total):
         if done >= 1 and not killed:
-            os.kill(pids[0], signal.SIGKILL)
-            killed.append(pids[0])
+            killed.append(dask_processes.kill_worker())
+            dask_processes.add_worker()
 
-    df = run(spec, tmp_path / "run", client=client, progress=kill_one)
-    assert killed
+    df = run(spec, tmp_path / "run", client=dask_processes.client, progress=kill_one)
+    assert killed and killed[0] not in dask_processes.worker_pids()
     _check_table(df, spec)
     _expected(df)
-    client.wait_for_workers(2, timeout=60)  # the nanny restarted it
-    assert pids[0] not in client.run(os.getpid).values()
+    assert "handsynth: Dask worker tcp://127.0.0.1:" in capsys.readouterr().err
+    local = run(spec, tmp_path / "local", workers=2)  # the package's own local cluster
+    key = ["pr", "l", "kr", "tr"]
+    pd.testing.assert_frame_equal(df.sort_values(key)[_RESULT_COLUMNS].reset_index(drop=True),
+                                  local.sort_values(key)[_RESULT_COLUMNS].reset_index(drop=True))  # fmt: skip
 
 
 def test_cli_sweep_local_cluster(tmp_path, capsys):

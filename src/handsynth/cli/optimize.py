@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     from ..optimize import run as run_optimize
     from ..optimize.report import describe, format_value
     from ..progress import ProgressBar
-    from ..sweep.runner import connect
+    from ..sweep.cluster import connect
 
     spec = load_spec(args.spec)
     if not args.out.strip():

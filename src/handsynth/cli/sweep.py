@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     from ..progress import ProgressBar
     from ..sweep import load_spec
     from ..sweep import run as run_sweep
-    from ..sweep.runner import connect
+    from ..sweep.cluster import connect
 
     spec = load_spec(args.spec)
     if not args.out.strip():

@@ -211,7 +211,8 @@ class _Evaluator:
 
     def outcomes(self, points: list[dict[str, float]]) -> list[dict[str, Any]]:
         """Evaluate designs on the cluster, in order (no history)."""
-        from ..sweep.runner import batches, n_workers
+        from ..sweep.cluster import n_workers
+        from ..sweep.runner import batches
 
         self._batch += 1  # task keys unique per batch: a cancelled batch never meets the next
         futures = [
@@ -451,7 +452,7 @@ def run(
     progress : callable(done, total), optional
         Evaluations done of the budget.
     """
-    from ..sweep.runner import cluster, connect
+    from ..sweep.cluster import cluster, connect
     from ..sweep.store import Store
 
     t0 = time.perf_counter()

@@ -11,11 +11,9 @@ whichever worker finished it.
 
 from __future__ import annotations
 
-import contextlib
 import os
-import threading
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -23,6 +21,7 @@ import pandas as pd
 
 from .._version import __version__
 from ..design import ParameterError
+from .cluster import SCHEDULER_TIMEOUT, cluster, connect, n_workers
 from .spec import SweepSpec, Unit, load_spec, parse_spec
 from .store import Store
 
@@ -30,10 +29,6 @@ __all__ = ["run", "load", "evaluate_unit", "evaluate_units", "batches", "n_worke
 
 
 T = TypeVar("T")
-
-SCHEDULER_TIMEOUT = 10.0
-"""Seconds to wait for a ``--scheduler`` to answer before giving up."""
-
 
 def evaluate_unit(unit: Unit, spec: dict[str, Any], threads: int | None = None) -> list[dict[str, Any]]:
     """Evaluate one unit of work; returns one row per manipulation parameter set.
@@ -104,56 +99,6 @@ def _rows(unit: Unit, spec: dict[str, Any], results: list[Any]) -> list[dict[str
         row.update(seconds=seconds, engine=res.engine, version=__version__, unit=unit.key)
         rows.append(row)
     return rows
-
-
-def connect(address: str, timeout: float = SCHEDULER_TIMEOUT) -> Any:
-    """A Dask client of the scheduler at ``address``, or :class:`ParameterError` in one line.
-
-    The address is checked first (``tcp://host:port``); then the connection is given
-    ``timeout`` seconds. Nothing listening, a server that is not a Dask scheduler (an HTTP
-    server, say) and an unreachable host all end in the same one-line error.
-    """
-    from dask.distributed import Client
-    from distributed.comm.addressing import parse_address, parse_host_port
-
-    if not isinstance(address, str) or not address.strip():
-        raise ParameterError(f"--scheduler = {address!r} is empty; give tcp://host:port")
-    try:
-        scheme, loc = parse_address(address, strict=False)
-        if scheme in ("tcp", "tls"):
-            host, port = parse_host_port(loc)
-            if not host or not 0 < int(port) < 65536:
-                raise ValueError("host or port")
-    except (ValueError, TypeError):
-        raise ParameterError(f"--scheduler = {address!r} is not an address like tcp://host:8786") from None
-    import logging
-
-    # distributed logs every failed try at length; the one line below says it all.
-    quiet = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.comm")]
-    levels = [lg.level for lg in quiet]
-    for lg in quiet:
-        lg.setLevel(logging.CRITICAL)
-    # Client's own timeout covers the TCP connect but not the handshake: a server that
-    # accepts and then says nothing (an HTTP server) would hold it forever. So the whole
-    # connection gets ``timeout`` seconds, in a helper thread.
-    box: dict[str, Any] = {}
-
-    def attempt() -> None:
-        try:
-            box["client"] = Client(address, timeout=timeout, set_as_default=False)
-        except BaseException as exc:  # noqa: BLE001 - reported below
-            box["error"] = exc
-
-    worker = threading.Thread(target=attempt, name="handsynth-connect", daemon=True)
-    worker.start()
-    worker.join(timeout + 2.0)
-    for lg, level in zip(quiet, levels, strict=True):
-        lg.setLevel(level)
-    if "client" in box:
-        return box["client"]
-    exc = box.get("error")
-    why = (str(exc).splitlines()[0] if str(exc) else type(exc).__name__) if exc else "no handshake"
-    raise ParameterError(f"--scheduler = {address!r}: no Dask scheduler answered within {timeout:g} s ({why[:120]})")
 
 
 def run(
@@ -246,7 +191,7 @@ def _compute(
         ]
         n_done = total - len(todo)
         try:
-            for fut in as_completed(futures):
+            for fut in as_completed(futures, loop=client.loop):  # this client's, not a default one
                 for rows in fut.result():
                     store.write_part(spec, rows[0]["unit"], rows)
                     n_done += 1
@@ -278,46 +223,6 @@ def batches(units: list[T], workers: int, threads: int | None) -> list[list[T]]:
         size = -(-len(units) // (BATCHES_PER_WORKER * max(1, workers)))
         size = max(threads, min(size, MAX_BATCH * threads))
     return [units[i : i + size] for i in range(0, len(units), size)]
-
-
-def n_workers(client: Any) -> int:
-    """Workers of a Dask cluster (1 when it cannot tell)."""
-    try:
-        return max(1, len(client.scheduler_info().get("workers", {})))
-    except Exception:  # noqa: BLE001 - only a batch size depends on it
-        return 1
-
-
-@contextlib.contextmanager
-def cluster(client: Any, workers: int | None, engine: str) -> Iterator[tuple[Any, int | None]]:
-    """The Dask client to compute on, and the engine threads each task may use.
-
-    ``client`` itself if given (threads: Numba's default); else a local cluster of
-    ``workers`` processes (default one a core) on loopback, closed on exit, whose tasks
-    share the cores (``cores // workers`` threads each). The fast engine's kernels are
-    compiled (or loaded) here first, so that workers find them in the cache instead of
-    compiling them side by side.
-    """
-    from dask.distributed import Client, LocalCluster
-
-    if engine == "fast":
-        from ..engines.fast_engine import warm_up
-
-        warm_up()
-    if client is not None:
-        yield client, None
-        return
-    cores = os.cpu_count() or 1
-    n = workers or cores
-    local = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0"
-    )
-    own = Client(local)
-    try:
-        yield own, max(1, cores // n)
-    finally:
-        own.close()
-        local.close()
 
 
 def load(out: str | Path) -> pd.DataFrame:
