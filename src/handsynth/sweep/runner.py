@@ -30,6 +30,7 @@ __all__ = ["run", "load", "evaluate_unit", "evaluate_units", "batches", "n_worke
 
 T = TypeVar("T")
 
+
 def evaluate_unit(unit: Unit, spec: dict[str, Any], threads: int | None = None) -> list[dict[str, Any]]:
     """Evaluate one unit of work; returns one row per manipulation parameter set.
 
