@@ -37,6 +37,54 @@ def client(dask_processes):
     return dask_processes.client
 
 
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def explorer_results(tmp_path_factory):
+    """The folder the test explorer's results browser may open (``--results``)."""
+    return tmp_path_factory.mktemp("explorer-results")
+
+
+@pytest.fixture(scope="session")
+def explorer(explorer_results):
+    """``handsynth explore`` on the coarse grid, started as users start it (a subprocess on a
+    free loopback port, ``--results`` one folder): ``(url, process)``."""
+    import subprocess
+    import sys
+    import time
+    import urllib.request
+
+    pytest.importorskip("dash", reason="the viz extra (dash) is not installed")
+    port = free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "handsynth", "explore", "--port", str(port), "--grid", "coarse",
+                             "--results", str(explorer_results)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    url = f"http://127.0.0.1:{port}/"
+    deadline = time.monotonic() + 120
+    try:
+        while True:
+            if proc.poll() is not None:
+                raise AssertionError(f"explorer exited: {proc.stdout.read()[-2000:]}")
+            try:
+                with urllib.request.urlopen(url, timeout=2) as r:
+                    if r.status == 200:
+                        break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.25)
+        yield url, proc
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+
+
 @pytest.fixture
 def symmetric() -> HandDesign:
     return HandDesign(Pr=1.5, l=0.5, Or=0.5, alpha=math.pi / 3, beta=math.pi / 3)

@@ -11,11 +11,7 @@ import json
 import os
 import re
 import shutil
-import socket
-import subprocess
-import sys
 import time
-import urllib.request
 from pathlib import Path
 
 import numpy as np
@@ -120,39 +116,38 @@ def test_exported_html_loads_offline_with_the_right_counts_and_moves_the_hand(br
     assert _errors(browser) == []
 
 
+def test_a_hand_path_with_markup_is_text_in_the_page(browser, tmp_path, capsys):
+    """``--hand '<img src=x onerror=alert(1)>.toml'`` under a folder named ``</script>...``:
+    the page shows the path as text, runs none of it, and its JSON holds it unchanged."""
+    from selenium.common.exceptions import NoAlertPresentException
+
+    folder = tmp_path / "a</script><script>alert(2)</script>b"
+    folder.mkdir(parents=True)
+    hand = folder / "<img src=x onerror=alert(1)>.toml"
+    hand.write_text("[design]\npr = 1.5\nl = 0.5\nor = 0.5\n")
+    page = tmp_path / "ws.html"
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", str(hand), "--html", str(page))
+    assert code == 0, err
+    browser.get(page.as_uri())
+    _wait(lambda: browser.execute_script("return document.querySelector('.gtitle') !== null"), what="the plot")
+    time.sleep(1.0)  # an onerror handler would have fired by now
+    with pytest.raises(NoAlertPresentException):
+        browser.switch_to.alert.text  # noqa: B018 - raises when no script ran
+    assert browser.execute_script("return document.querySelectorAll('img').length") == 0
+    assert str(hand) in browser.title
+    assert browser.execute_script("return window.HANDSYNTH.summary.hand") == str(hand)
+    assert str(hand) in browser.execute_script("return document.querySelector('.gtitle').textContent")
+    summary = browser.execute_script("return document.getElementById('handsynth-summary').textContent")
+    assert json.loads(summary)["hand"] == str(hand)
+    browser.save_screenshot(str(SHOTS / "html-page-markup-path.png"))
+
+
 def test_html_output_is_checked_before_the_work(tmp_path, capsys):
     code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--html", str(tmp_path / "x.png"))
     assert code == 2 and "--html" in err and ".html" in err and err.count("\n") == 1
 
 
-# -- the explorer --------------------------------------------------------------------------
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def explorer():
-    port = _free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "handsynth", "explore", "--port", str(port), "--grid", "coarse"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
-    url = f"http://127.0.0.1:{port}/"
-
-    def up():
-        if proc.poll() is not None:
-            raise AssertionError(f"explorer exited: {proc.stdout.read()[-2000:]}")
-        with urllib.request.urlopen(url, timeout=2) as r:
-            return r.status == 200
-
-    try:
-        _wait(up, timeout=120, what="the explorer to answer")
-        yield url, proc
-    finally:
-        proc.terminate()
-        proc.wait(timeout=20)
-
-
+# -- the explorer (the `explorer` fixture: tests/conftest.py) ------------------------------
 def _count(browser, key="under_actuated") -> int:
     return int(browser.find_element("id", f"count-{key}").text.replace(",", ""))
 
@@ -229,7 +224,7 @@ def test_published_designs_are_matched_exactly():
     assert design == sym and params == ManipulationParams(Kr=7, Tr=0.9)
 
 
-def test_results_browser_opens_a_sweep_and_loads_a_row(browser, explorer, tmp_path, client, capsys):
+def test_results_browser_opens_a_sweep_and_loads_a_row(browser, explorer, explorer_results, client, capsys):
     from selenium.webdriver.common.keys import Keys
 
     from handsynth.sweep import run as sweep
@@ -237,16 +232,17 @@ def test_results_browser_opens_a_sweep_and_loads_a_row(browser, explorer, tmp_pa
     spec = {"sweep": {"name": "browse", "grid": "tiny", "outputs": ["counts"]},
             "fixed": {"alpha": "pi/3", "beta": "pi/3", "or": 0.5, "kr": 4},
             "axes": {"pr": [1.25, 1.4], "l": [0.45], "tr": [0.8]}}  # fmt: skip
-    df = sweep(spec, tmp_path / "sw", client=client)
+    df = sweep(spec, explorer_results / "sw", client=client)
     url, proc = explorer
     browser.get(url)
     _wait(lambda: _count(browser), what="the first evaluation")
     box = browser.find_element("id", "folder")
-    box.send_keys(str(tmp_path / "nothing-here"))
+    box.send_keys(str(explorer_results / "nothing-here"))
     browser.find_element("id", "open").click()
-    _wait(lambda: "is not a folder" in browser.find_element("id", "folder-message").text, what="the folder message")
+    _wait(lambda: "is not a sweep or optimize folder under the explorer's --results" in
+          browser.find_element("id", "folder-message").text, what="the folder message")  # fmt: skip
     box.send_keys(Keys.CONTROL, "a")
-    box.send_keys(str(tmp_path / "sw"))
+    box.send_keys("sw")  # relative to the --results folder
     browser.find_element("id", "open").click()
     _wait(lambda: browser.find_element("id", "folder-message").text == f"{len(df)} rows", what="the table")
     cells = _wait(lambda: browser.find_elements("css selector", "#table td.dash-cell"), what="the cells")

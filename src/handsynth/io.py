@@ -25,6 +25,8 @@ __all__ = [
     "check_output_dir",
     "default_mode",
     "read_toml",
+    "parse_toml",
+    "MAX_TOML_BYTES",
 ]
 
 _UMASK_LOCK = threading.Lock()
@@ -141,23 +143,51 @@ def describe_os_error(exc: OSError) -> str:
     return f"cannot access{where}: {exc.strerror or exc}"
 
 
-def read_toml(path: Path, what: str, error: type[ParameterError] = ParameterError) -> dict:
-    """A TOML file's table, or ``error`` in one line (``what: ...``) for a folder, a file
-    that is not UTF-8 or not readable, bad TOML, or a value Python cannot read (an integer
+MAX_TOML_BYTES = 4 * 1024 * 1024
+"""The largest hand file or spec read (4 MiB; the shipped ones are under 4 KiB)."""
+
+
+def parse_toml(text: str, what: str, where: str, error: type[ParameterError] = ParameterError) -> dict:
+    """A TOML text's table, or ``error`` in one line (``what: WHERE ...``) for bad TOML, arrays
+    or tables nested too deeply for the parser, or a value Python cannot read (an integer
     literal past its 4,300-digit limit)."""
     import tomllib
 
     try:
-        text = path.read_bytes().decode("utf-8")
-    except IsADirectoryError:
-        raise error(f"{what}: {str(path)!r} is a directory, not a TOML file") from None
-    except UnicodeDecodeError as exc:
-        raise error(f"{what}: {str(path)!r} is not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise error(f"{what}: {str(path)!r} cannot be read: {exc.strerror or exc}") from None
-    try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise error(f"{what}: {path} is not valid TOML: {exc}") from None
+        raise error(f"{what}: {where} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise error(f"{what}: {where} nests arrays or tables too deeply to read") from None
     except ValueError as exc:
-        raise error(f"{what}: {path}: a value cannot be read: {str(exc).splitlines()[0]}") from None
+        raise error(f"{what}: {where}: a value cannot be read: {str(exc).splitlines()[0]}") from None
+
+
+def read_toml(path: Path, what: str, error: type[ParameterError] = ParameterError) -> dict:
+    """A TOML file's table, or ``error`` in one line (``what: ...``) for an empty path, a
+    folder, anything but a regular file (a device such as ``/dev/zero``, a FIFO: never
+    opened), a file over :data:`MAX_TOML_BYTES`, one that is not UTF-8 or not readable, and
+    whatever :func:`parse_toml` refuses."""
+    import stat
+
+    text = str(path)
+    if not text.strip() or text == ".":
+        raise error(f"{what}: the path is empty; give a TOML file")
+    try:
+        st = path.stat()
+        if stat.S_ISDIR(st.st_mode):
+            raise error(f"{what}: {text!r} is a directory, not a TOML file")
+        if not stat.S_ISREG(st.st_mode):
+            raise error(f"{what}: {text!r} is not a regular file (a device, FIFO or socket); give a TOML file")
+        if st.st_size > MAX_TOML_BYTES:
+            raise error(f"{what}: {text!r} is {st.st_size:,} bytes; a TOML file here is at most {MAX_TOML_BYTES:,}")
+        with path.open("rb") as f:
+            data = f.read(MAX_TOML_BYTES + 1)
+        if len(data) > MAX_TOML_BYTES:  # it grew since the stat
+            raise error(f"{what}: {text!r} is over {MAX_TOML_BYTES:,} bytes, the most a TOML file here may be")
+        body = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{what}: {text!r} is not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise error(f"{what}: {text!r} cannot be read: {exc.strerror or exc}") from None
+    return parse_toml(body, what, text, error)

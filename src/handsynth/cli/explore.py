@@ -19,14 +19,24 @@ def add(sub: argparse._SubParsersAction) -> None:
             "presets, a hand-file upload; each change is evaluated on the fast engine and redrawn (the "
             "3-D position workspace, its x-z section, the hand at any pose you click, the counts beside "
             "the paper's, the torque distribution). The results browser opens a sweep or optimize "
-            "folder as a table; a click on a row loads its design. Binds to loopback unless --host "
-            "says otherwise: the results browser reads folders on this machine, so do not expose it."
+            "folder under the folders given to --results (and nothing else) as a table paged on the "
+            "server; a click on a row loads its design. Binds to loopback and answers only requests "
+            "addressed to loopback or --host; a --host other than loopback is warned about, since "
+            "there is no login. Uploads are capped at 256 KiB."
         ),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("--host", default="127.0.0.1", help="address to listen on")
     p.add_argument("--port", type=int, default=8050, help="port to listen on")
     p.add_argument("--grid", choices=list(NAMED_GRIDS), default="paper", help="grid selected at start")
+    p.add_argument(
+        "--results",
+        nargs="+",
+        default=[],
+        metavar="DIR",
+        help="folders whose sweep and optimize outputs (at any depth) the results browser may open "
+        "(default: none, the results browser is off)",
+    )
     p.set_defaults(run=run)
 
 
@@ -36,5 +46,5 @@ def run(args: argparse.Namespace) -> int:
     require("explore", "viz", "plotly", "dash")
     from ..viz.explore import serve
 
-    serve(args.host, args.port, args.grid)
+    serve(args.host, args.port, args.grid, results=tuple(args.results))
     return 0

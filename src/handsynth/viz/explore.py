@@ -9,18 +9,29 @@ A click on the cloud or the section draws the hand holding the object there. The
 browser opens a sweep or optimization folder as a sortable, filterable table; a click on a
 row loads that design.
 
-The server binds to loopback by default. A bad value shows its message under the inputs
-and leaves the last good views in place; an exception inside a callback is reported the
-same way (and logged), never taken down with the server.
+The server is safe to run for others to reach, within what it is meant to do:
+
+- it never opens a path a client names: the preset menu takes the shipped names only, and
+  the results browser opens folders under the roots given on the command line
+  (``--results DIR ...``) and nothing else (no ``..``, no symlink out), with one message;
+- uploads are capped (:data:`MAX_UPLOAD_BYTES`, so their parsing is bounded too), and so
+  is a request's body (:data:`MAX_REQUEST_BYTES`);
+- it answers only requests addressed to its own names (Flask's ``TRUSTED_HOSTS``: loopback
+  and the ``--host`` given), so that a web page cannot drive it through DNS rebinding;
+- the results table is paged, sorted and filtered on the server (a page a request);
+- a bad value, a malformed request or a bug inside a callback is a message on the page
+  (and, for a bug, a log line), never an HTTP 500 and never the end of the server.
 """
 
 from __future__ import annotations
 
 import base64
+import functools
 import logging
 import math
+import os
+import re
 import threading
-import tomllib
 from collections import OrderedDict
 from pathlib import Path
 from typing import Any
@@ -32,9 +43,20 @@ from ..expr import parse_number
 from ..grid import NAMED_GRIDS, get_grid
 from ..hand import Hand
 
-__all__ = ["make_app", "evaluate_design", "PARAMETERS", "serve"]
+__all__ = ["make_app", "evaluate_design", "PARAMETERS", "serve", "ResultsRoots", "MAX_UPLOAD_BYTES"]
 
 log = logging.getLogger("handsynth.explore")
+
+MAX_UPLOAD_BYTES = 256 * 1024
+"""The largest hand file the explorer takes (256 KiB; a hand file is a few KiB), which also
+bounds the time to parse one."""
+MAX_REQUEST_BYTES = 32 * 1024 * 1024
+"""The largest request body the server reads (Flask's ``MAX_CONTENT_LENGTH``; larger: HTTP
+413, unread). Larger than an upload needs, so that a file of up to 20 MB or so still gets
+the upload cap's message in the page."""
+PAGE_SIZE = 12
+"""Rows of the results table a page (one request each)."""
+LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")
 
 PARAMETERS = {
     # key: (label, slider min, slider max, step, default)
@@ -73,6 +95,68 @@ class _Cache:
     def get(self, key: str | None) -> Any:
         with self.lock:
             return self.items.get(key) if key else None
+
+
+def guarded(n_outputs: int, message: int | None, what: str):
+    """A callback that never raises: a :class:`ParameterError` (or any exception: a crafted
+    request, a bug) becomes its message in output ``message`` (``None``: nowhere) and no
+    change in the others; a bug is logged."""
+    import dash
+
+    def wrap(fn):
+        @functools.wraps(fn)
+        def inner(*args):
+            try:
+                return fn(*args)
+            except ParameterError as exc:
+                text = str(exc)
+            except Exception as exc:  # noqa: BLE001 - a request must not take the server down
+                log.exception("%s failed", what)
+                text = f"internal error in {what}: {type(exc).__name__}: {str(exc)[:200]}"
+            out = [dash.no_update] * n_outputs
+            if message is not None:
+                out[message] = text
+            return out[0] if n_outputs == 1 else tuple(out)
+
+        return inner
+
+    return wrap
+
+
+class ResultsRoots:
+    """The folders the results browser may open: those under the roots given to
+    ``handsynth explore --results DIR ...`` (symlinks resolved), and nothing else.
+
+    A folder is typed as a path under a root, relative to one or absolute; ``..``, a path
+    out of every root (through a symlink too), a missing folder and a folder without
+    results all get the same one-line message, so a client learns nothing of the rest of
+    the server's disk.
+    """
+
+    def __init__(self, roots: tuple[str | Path, ...] = ()):
+        self.roots = tuple(Path(os.path.realpath(Path(r).expanduser())) for r in roots)
+
+    def refuse(self, text: object) -> ParameterError:
+        if not self.roots:
+            return ParameterError("the results browser is off: start the explorer with --results DIR to browse DIR")
+        return ParameterError(
+            f"results folder = {str(text)[:200]!r} is not a sweep or optimize folder under the explorer's --results "
+            "folders (a path relative to one of them, or absolute; no '..')"
+        )
+
+    def resolve(self, text: object) -> Path:
+        """The real path of the folder ``text`` names, or :class:`ParameterError`."""
+        if not isinstance(text, str) or not text.strip() or "\0" in text or len(text) > 4096:
+            raise self.refuse(text)
+        given = Path(text.strip())
+        if ".." in given.parts or text.strip().startswith("~"):
+            raise self.refuse(text)
+        candidates = [given] if given.is_absolute() else [r / given for r in self.roots]
+        for c in candidates:
+            real = Path(os.path.realpath(c))
+            if any(real == r or real.is_relative_to(r) for r in self.roots) and real.is_dir():
+                return real
+        raise self.refuse(text)
 
 
 def show(v: float) -> str:
@@ -150,29 +234,92 @@ def _counts_table(res, case, same) -> Any:
                                                            id="counts-note")]  # fmt: skip
 
 
-def _load_results(folder: str) -> tuple[Any, dict[str, float]]:
-    """A sweep's ``results.parquet`` or an optimization's ``history.parquet`` and its fixed values."""
+def _load_results(folder: str, roots: ResultsRoots) -> tuple[Any, dict[str, float]]:
+    """A sweep's ``results.parquet`` or an optimization's ``history.parquet`` and its fixed
+    values, from a folder under ``roots``."""
     import json
 
     import pandas as pd
 
-    p = Path(folder.strip()).expanduser()
-    if not p.is_dir():
-        raise ParameterError(f"results folder = {folder!r} is not a folder")
+    p = roots.resolve(folder)
     for name in ("results.parquet", "history.parquet"):
-        if (p / name).exists():
-            df = pd.read_parquet(p / name)
+        f = p / name
+        if f.is_file() and not f.is_symlink():
+            df = pd.read_parquet(f)
             fixed: dict[str, float] = {}
             spec = p / "spec.json"
-            if name == "history.parquet" and spec.exists():
+            if name == "history.parquet" and spec.is_file():
                 stored = json.loads(spec.read_text())
                 fixed = {**stored.get("fixed", {}), "grid": stored.get("grid")}
             return df, fixed
-    raise ParameterError(f"results folder = {folder!r} holds no results.parquet (sweep) or history.parquet (optimize)")
+    raise roots.refuse(folder)
 
 
-def make_app(grid: str = "paper"):
-    """The Dash app (not started): :func:`serve` runs it."""
+_FILTER_PART = re.compile(
+    r"^\{(?P<col>[^{}]+)\}\s+(?P<op>[si]?(?:>=|<=|!=|>|<|=|eq|ne|lt|le|gt|ge|contains|datestartswith))\s+(?P<value>.+)$"
+)
+_COMPARE = {">=": "ge", "<=": "le", "!=": "ne", ">": "gt", "<": "lt", "=": "eq"}
+
+
+def table_page(df: Any, page: Any, size: Any, sort_by: Any, filter_query: Any) -> tuple[list[dict], int]:
+    """One page of the results table, filtered and sorted on the server: ``(rows, pages)``.
+
+    ``filter_query`` is the DataTable's (``{pr} > 1.2 && {l} = 0.5``, ``{engine} contains
+    fa``); ``sort_by`` its list of ``{"column_id", "direction"}``. Anything malformed is a
+    :class:`ParameterError` naming it.
+    """
+    import pandas as pd
+
+    if isinstance(filter_query, str) and filter_query.strip():
+        for part in filter_query.split(" && "):
+            m = _FILTER_PART.match(part.strip())
+            if m is None or m["col"] not in df.columns:
+                raise ParameterError(f"table filter {part.strip()[:80]!r} is not understood (e.g. > 1.2, = 0.5)")
+            op = m["op"][1:] if m["op"][0] in "si" else m["op"]  # s> / i>: case-(in)sensitive forms
+            op = _COMPARE.get(op, op)
+            value = m["value"].strip()
+            if len(value) > 1 and value[0] == value[-1] and value[0] in "'\"`":
+                value = value[1:-1]
+            col = df[m["col"]]
+            if op in ("contains", "datestartswith"):
+                df = df[col.astype(str).str.contains(value, regex=False)] if op == "contains" else df[
+                    col.astype(str).str.startswith(value)]  # fmt: skip
+                continue
+            if col.dtype.kind in "biuf":
+                try:
+                    value = float(value)
+                except ValueError:
+                    raise ParameterError(
+                        f"table filter {part.strip()[:80]!r}: {value[:40]!r} is not a number"
+                    ) from None
+            df = df[getattr(col, op)(value)]
+    if sort_by:
+        if not isinstance(sort_by, list) or not all(isinstance(s, dict) and s.get("column_id") in df.columns
+                                                    for s in sort_by):  # fmt: skip
+            raise ParameterError("table sort: not a list of the table's columns")
+        columns = [s["column_id"] for s in sort_by]
+        df = df.sort_values(columns, ascending=[s.get("direction") != "desc" for s in sort_by], kind="stable")
+    size = size if isinstance(size, int) and 1 <= size <= 100 else PAGE_SIZE
+    pages = max(1, -(-len(df) // size))
+    page = page if isinstance(page, int) and 0 <= page < pages else 0
+    part = df.iloc[page * size : (page + 1) * size]
+    rows = part.astype(object).where(pd.notna(part), None).to_dict("records")
+    return rows, pages
+
+
+def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: tuple[str, ...] = ()):
+    """The Dash app (not started): :func:`serve` runs it.
+
+    Parameters
+    ----------
+    grid : str
+        The grid selected at start.
+    results : tuple of str or Path
+        The folders whose sweep and optimize outputs the results browser may open
+        (:class:`ResultsRoots`); none turns it off.
+    hosts : tuple of str
+        Host names the server answers to besides loopback's (the ``--host`` it binds).
+    """
     import dash
     from dash import Input, Output, State, ctx, dash_table, dcc, html
 
@@ -184,9 +331,14 @@ def make_app(grid: str = "paper"):
         raise ParameterError(f"--grid = {grid!r} is not a named grid; allowed: {', '.join(NAMED_GRIDS)}")
     cache = _Cache()  # the views of the last evaluations (a click needs them)
     hands = _Cache(size=64)  # uploaded or chosen hand files, apart: views never push one out
+    tables = _Cache(size=8)  # opened results tables, paged from here
+    roots = ResultsRoots(tuple(results))
     app = dash.Dash(__name__, title="handsynth explorer", update_title=None)
+    app.server.config["TRUSTED_HOSTS"] = sorted({*LOOPBACK, *hosts})  # any other Host header: 400
+    app.server.config["MAX_CONTENT_LENGTH"] = MAX_REQUEST_BYTES  # a larger body: 413, unread
     cases = {f"paper {c.label}": c for c in paper_cases()}
-    files = sorted(presets())
+    shipped = presets()  # name -> the package's own file: the only hand files the menu opens
+    files = sorted(shipped)
     options = [{"label": "custom", "value": "custom"}] + [{"label": k, "value": k} for k in cases] + [
         {"label": f"hand file {k}", "value": f"file:{k}"} for k in files]  # fmt: skip
 
@@ -227,13 +379,15 @@ def make_app(grid: str = "paper"):
         html.Div([dcc.Input(id="folder", type="text", placeholder="a sweep or optimize --out folder", size="60"),
                   html.Button("open", id="open"), html.Span(id="folder-message", style={"color": "#b00020",
                                                                                          "marginLeft": "8px"})]),
-        dash_table.DataTable(id="table", page_size=12, sort_action="native", filter_action="native",
-                             row_selectable=False, style_table={"overflowX": "auto"},
+        dash_table.DataTable(id="table", page_size=PAGE_SIZE, page_current=0, page_action="custom",
+                             sort_action="custom", sort_mode="multi", sort_by=[], filter_action="custom",
+                             filter_query="", row_selectable=False, style_table={"overflowX": "auto"},
                              style_cell={"fontSize": "12px", "padding": "2px 6px"}),
         dcc.Store(id="views-key"),
         html.Div(id="update-id", style={"display": "none"}),  # changes with every evaluation (tests, benchmark)
         dcc.Store(id="general-key"),
         dcc.Store(id="table-fixed"),
+        dcc.Store(id="table-key"),
     ], style={"fontFamily": "sans-serif", "margin": "8px"})  # fmt: skip
 
     # Slider <-> box, one circular callback a parameter (the box may hold pi/3).
@@ -241,6 +395,7 @@ def make_app(grid: str = "paper"):
 
         @app.callback(Output(f"in-{key}", "value"), Output(f"sl-{key}", "value"),
                       Input(f"in-{key}", "value"), Input(f"sl-{key}", "value"), prevent_initial_call=True)  # fmt: skip
+        @guarded(2, None, "the slider")
         def sync(text, slider, key=key):
             if ctx.triggered_id == f"sl-{key}":
                 return show(slider), dash.no_update
@@ -260,69 +415,60 @@ def make_app(grid: str = "paper"):
         Input("preset", "value"), Input("upload", "contents"), State("upload", "filename"),
         prevent_initial_call=True,
     )  # fmt: skip
+    @guarded(len(PARAMETERS) + 3, len(PARAMETERS) + 2, "choosing a hand")
     def choose(preset, contents, filename):
         keep = [dash.no_update] * len(PARAMETERS)
-        try:
-            if ctx.triggered_id == "upload" and contents:
-                text = base64.b64decode(contents.split(",", 1)[1]).decode("utf-8")
-                try:
-                    data = tomllib.loads(text)
-                except tomllib.TOMLDecodeError as exc:
-                    raise ParameterError(f"hand file {filename}: not TOML ({exc})") from None
-                hf = parse_hand(data, default_name=Path(filename or "uploaded").stem)
-                return _hand_choice(hf, keep, hands)
-            if preset == "custom" or preset is None:
-                return (*keep, None, "", "")
-            if preset in cases:
-                c = cases[preset]
-                d, m = c.design, c.params
-                values = {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta, "kr": m.Kr,
-                          "tr": m.Tr, "k2": m.k2, "mu": m.mu}  # fmt: skip
-                return (*[show(values[k]) for k in PARAMETERS], None, f"{preset}: published FA {c.fa:,}, "
-                        f"UA {c.ua:,}", "")  # fmt: skip
-            return _hand_choice(load_hand(preset.removeprefix("file:")), keep, hands)
-        except ParameterError as exc:
-            return (*keep, dash.no_update, dash.no_update, str(exc))
-        except UnicodeDecodeError:
-            return (*keep, dash.no_update, dash.no_update, f"hand file {filename}: not a text (UTF-8) file")
-        except Exception as exc:  # noqa: BLE001 - a bug must not take the server down
-            log.exception("choosing a hand failed")
-            return (*keep, dash.no_update, dash.no_update, f"internal error: {type(exc).__name__}: {exc}")
+        name = filename if isinstance(filename, str) else "uploaded"
+        if ctx.triggered_id == "upload" and contents:
+            hf = parse_hand(_uploaded_toml(contents, name), default_name=Path(name).stem[:100] or "uploaded")
+            return _hand_choice(hf, keep, hands)
+        if preset == "custom" or preset is None:
+            return (*keep, None, "", "")
+        if isinstance(preset, str) and preset in cases:
+            c = cases[preset]
+            d, m = c.design, c.params
+            values = {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta, "kr": m.Kr,
+                      "tr": m.Tr, "k2": m.k2, "mu": m.mu}  # fmt: skip
+            return (*[show(values[k]) for k in PARAMETERS], None, f"{preset}: published FA {c.fa:,}, "
+                    f"UA {c.ua:,}", "")  # fmt: skip
+        if isinstance(preset, str) and preset.startswith("file:") and preset[5:] in shipped:
+            return _hand_choice(load_hand(shipped[preset[5:]]), keep, hands)
+        raise ParameterError(f"preset = {str(preset)[:80]!r} is not one of the menu's presets")
 
     @app.callback(
         Output("views", "figure"), Output("torque", "figure"), Output("counts", "children"),
         Output("message", "children"), Output("views-key", "data"), Output("update-id", "children"),
         *inputs, Input("grid", "value"), Input("general-key", "data"),
     )  # fmt: skip
+    @guarded(6, 3, "the evaluation")
     def update(*args):
         *texts, grid_name, general = args
-        try:
-            design, params = parse_inputs(dict(zip(PARAMETERS, texts, strict=True)))
-            chosen = hands.get(general) if general else None  # a hand file: its hand and/or its limits
-            if general and chosen is None:
-                raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
-            hand = chosen["hand"] if chosen and chosen["hand"] is not None else design
-            limits = chosen["limits"] if chosen else None
-            out = evaluate_design(hand, params, grid_name, ModelOptions(limits=limits) if limits else ModelOptions())
-            key = cache.put(out["views"])
-            # The paper's counts are for its grid only: elsewhere there is nothing to compare.
-            case, same = published(design, params) if isinstance(hand, HandDesign) and grid_name == "paper" and (
-                limits is None) else (
-                None, False)  # fmt: skip
-            return out["figure"], out["torque"], _counts_table(out["result"], case, same), "", key, key
-        except ParameterError as exc:
-            return dash.no_update, dash.no_update, dash.no_update, str(exc), dash.no_update, dash.no_update
-        except Exception as exc:  # noqa: BLE001 - a bug must not take the server down
-            log.exception("update failed")
-            keep = dash.no_update
-            return keep, keep, keep, f"internal error: {type(exc).__name__}: {exc}", keep, keep
+        if not isinstance(grid_name, str) or grid_name not in NAMED_GRIDS:
+            allowed = ", ".join(NAMED_GRIDS)
+            raise ParameterError(f"grid = {str(grid_name)[:40]!r} is not a named grid; allowed: {allowed}")
+        if general is not None and not isinstance(general, str):
+            raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
+        design, params = parse_inputs(dict(zip(PARAMETERS, texts, strict=True)))
+        chosen = hands.get(general) if general else None  # a hand file: its hand and/or its limits
+        if general and chosen is None:
+            raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
+        hand = chosen["hand"] if chosen and chosen["hand"] is not None else design
+        limits = chosen["limits"] if chosen else None
+        out = evaluate_design(hand, params, grid_name, ModelOptions(limits=limits) if limits else ModelOptions())
+        key = cache.put(out["views"])
+        # The paper's counts are for its grid only: elsewhere there is nothing to compare.
+        case, same = published(design, params) if isinstance(hand, HandDesign) and grid_name == "paper" and (
+            limits is None) else (
+            None, False)  # fmt: skip
+        return out["figure"], out["torque"], _counts_table(out["result"], case, same), "", key, key
 
     @app.callback(Output("views", "figure", allow_duplicate=True), Input("views", "clickData"),
                   State("views-key", "data"), prevent_initial_call=True)  # fmt: skip
+    @guarded(1, None, "the click")
     def click(data, key):
         from .figures import TRACES, section_marker
 
-        views = cache.get(key)
+        views = cache.get(key) if isinstance(key, str) else None
         try:
             k = int(data["points"][0]["customdata"])
         except (TypeError, KeyError, IndexError, ValueError):
@@ -338,37 +484,87 @@ def make_app(grid: str = "paper"):
         patch["data"][TRACES["picked"]]["y"] = pz
         return patch
 
-    @app.callback(Output("table", "data"), Output("table", "columns"), Output("table-fixed", "data"),
-                  Output("folder-message", "children"), Input("open", "n_clicks"), State("folder", "value"),
-                  prevent_initial_call=True)  # fmt: skip
+    @app.callback(Output("table-key", "data"), Output("table", "columns"), Output("table-fixed", "data"),
+                  Output("table", "page_current"), Output("folder-message", "children"), Input("open", "n_clicks"),
+                  State("folder", "value"), prevent_initial_call=True)  # fmt: skip
+    @guarded(5, 4, "opening results")
     def open_folder(_, folder):
         try:
-            df, fixed = _load_results(folder or "")
-        except ParameterError as exc:
-            return dash.no_update, dash.no_update, dash.no_update, str(exc)
+            df, fixed = _load_results(folder, roots)
+        except ParameterError:
+            raise
         except Exception as exc:  # noqa: BLE001 - an unreadable file is a message
-            return dash.no_update, dash.no_update, dash.no_update, f"cannot read {folder}: {exc}"
+            raise ParameterError(f"cannot read the results in {str(folder)[:200]!r}: {type(exc).__name__}") from None
         keep = [c for c in df.columns if df[c].dtype.kind in "biufO" and c not in ("session", "key", "unit")]
-        df = df[keep]
+        df = df[keep].reset_index(drop=True)
         cols = [{"name": c, "id": c, "type": "numeric" if df[c].dtype.kind in "biuf" else "text"} for c in keep]
-        return df.to_dict("records"), cols, fixed, f"{len(df):,} rows"
+        return tables.put(df), cols, fixed, 0, f"{len(df):,} rows"
+
+    @app.callback(Output("table", "data"), Output("table", "page_count"),
+                  Output("folder-message", "children", allow_duplicate=True), Input("table-key", "data"),
+                  Input("table", "page_current"), Input("table", "page_size"), Input("table", "sort_by"),
+                  Input("table", "filter_query"), prevent_initial_call=True)  # fmt: skip
+    @guarded(3, 2, "the results table")
+    def page(key, current, size, sort_by, filter_query):
+        df = tables.get(key) if isinstance(key, str) else None
+        if df is None:
+            raise ParameterError("the results table is no longer held by the server: open the folder again")
+        rows, pages = table_page(df, current, size, sort_by, filter_query)
+        return rows, pages, dash.no_update
 
     @app.callback(*[Output(f"in-{k}", "value", allow_duplicate=True) for k in PARAMETERS],
                   Output("grid", "value"), Output("folder-message", "children", allow_duplicate=True),
                   Input("table", "active_cell"), State("table", "derived_viewport_data"), State("table-fixed", "data"),
                   prevent_initial_call=True)  # fmt: skip
+    @guarded(len(PARAMETERS) + 2, len(PARAMETERS) + 1, "loading a row")
     def load_row(cell, rows, fixed):
         keep = [dash.no_update] * len(PARAMETERS)
         if not cell or not rows:
             return (*keep, dash.no_update, dash.no_update)
-        r = {**(fixed or {}), **rows[cell["row"]]}
-        if any(k.startswith("finger") for k in r):
+        k = cell.get("row") if isinstance(cell, dict) else None
+        if not isinstance(rows, list) or isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < len(rows):
+            raise ParameterError(f"row {str(k)[:20]} is not a row of this page of the table")
+        row = rows[k]
+        if not isinstance(row, dict) or not isinstance(fixed or {}, dict):
+            raise ParameterError(f"row {k + 1} of the table cannot be read")
+        r = {**(fixed or {}), **row}
+        if any(str(c).startswith("finger") for c in r):
             return (*keep, dash.no_update, "a general hand's design loads through its best.toml (upload it above)")
-        values = [show(float(r[k])) if k in r and r[k] is not None else dash.no_update for k in PARAMETERS]
-        grid_value = r.get("grid") if r.get("grid") in NAMED_GRIDS else dash.no_update
-        return (*values, grid_value, f"loaded row {cell['row'] + 1} (on its grid, {r.get('grid') or 'unknown'})")
+        values = []
+        for p in PARAMETERS:
+            v = r.get(p)
+            if v is None:
+                values.append(dash.no_update)
+                continue
+            try:
+                values.append(show(parse_number(v)))
+            except (ValueError, TypeError):
+                raise ParameterError(f"row {k + 1}: {p} = {str(v)[:40]!r} is not a number") from None
+        grid_value = r["grid"] if isinstance(r.get("grid"), str) and r["grid"] in NAMED_GRIDS else dash.no_update
+        return (*values, grid_value, f"loaded row {k + 1} (on its grid, {r.get('grid') or 'unknown'})")
 
     return app
+
+
+def _uploaded_toml(contents: Any, filename: str) -> dict:
+    """An upload's TOML table; :class:`ParameterError` for one over :data:`MAX_UPLOAD_BYTES`
+    (checked before it is decoded), not base64, not UTF-8 or not TOML."""
+    from ..io import parse_toml
+
+    if not isinstance(contents, str) or "," not in contents:
+        raise ParameterError(f"hand file {filename[:100]}: the upload is not a file's contents")
+    body = contents.split(",", 1)[1]
+    size = len(body) * 3 // 4
+    if size > MAX_UPLOAD_BYTES + 3:
+        raise ParameterError(f"hand file {filename[:100]}: {size:,} bytes is over the explorer's upload cap of "
+                             f"{MAX_UPLOAD_BYTES:,} bytes ({MAX_UPLOAD_BYTES // 1024} KiB)")  # fmt: skip
+    try:
+        text = base64.b64decode(body, validate=True).decode("utf-8")
+    except UnicodeDecodeError:
+        raise ParameterError(f"hand file {filename[:100]}: not a text (UTF-8) file") from None
+    except ValueError:
+        raise ParameterError(f"hand file {filename[:100]}: the upload is not base64") from None
+    return parse_toml(text, "hand file", filename[:100], ParameterError)
 
 
 def _hand_choice(hf, keep, cache):
@@ -388,20 +584,32 @@ def _hand_choice(hf, keep, cache):
             "the manipulation boxes apply)", "")  # fmt: skip
 
 
-def serve(host: str = "127.0.0.1", port: int = 8050, grid: str = "paper") -> None:
-    """Start the explorer (blocks). Refuses a port in use with one line."""
+def serve(host: str = "127.0.0.1", port: int = 8050, grid: str = "paper", results: tuple[str | Path, ...] = (),
+          out: Any = None) -> None:  # fmt: skip
+    """Start the explorer (blocks). Refuses a port in use with one line; warns on stderr when
+    ``host`` is not loopback, saying what is then reachable."""
     import socket
+    import sys
 
     if not 0 < port < 65536:
         raise ParameterError(f"--port = {port} is not a port number (1-65535)")
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+    for r in results:
+        if not Path(r).expanduser().is_dir():
+            raise ParameterError(f"--results = {str(r)!r} is not a folder")
+    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as s:
         try:
             s.bind((host, port))
         except OSError as exc:
             raise ParameterError(f"--host {host} --port {port}: cannot listen there ({exc.strerror})") from None
-    app = make_app(grid)
+    app = make_app(grid, results=tuple(results), hosts=(host,))
     from ..engines.fast_engine import warm_up
 
     warm_up()
+    if host not in LOOPBACK:
+        where = ", ".join(str(r) for r in results) or "none (no --results)"
+        print(f"handsynth explore: warning: --host {host} is not loopback: anyone who can reach {host}:{port} can "
+              f"use the explorer (evaluate designs on this machine's CPU, upload hand files) and browse the results "
+              f"folders under: {where}. There is no login; requests must name {host} as their host.",
+              file=out or sys.stderr, flush=True)  # fmt: skip
     print(f"handsynth explorer on http://{host}:{port}/  (Ctrl-C stops it)", flush=True)
     app.run(host=host, port=port, debug=False)

@@ -10,6 +10,7 @@ the explorer's callback) can move the hand with :func:`hand_data`.
 
 from __future__ import annotations
 
+import html
 import math
 from typing import Any
 
@@ -184,7 +185,8 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
         buttons.append({"label": LABELS[kd], "method": "restyle", "args": [style, list(range(6))]})
     totals = "   ".join(f"{LABELS[kd]} {views.totals[kd]:,}" for kd in KINDS)
     fig.update_layout(
-        title={"text": f"{title}<br><sup>{totals}</sup>" if title else totals, "x": 0.01},
+        # Plotly reads its titles as markup: the caller's text (a hand's path) is escaped.
+        title={"text": f"{html.escape(title, quote=False)}<br><sup>{totals}</sup>" if title else totals, "x": 0.01},
         height=700, margin={"l": 10, "r": 10, "t": 110, "b": 70},
         legend={"orientation": "h", "x": 0.0, "y": -0.09, "yanchor": "top"},
         updatemenus=[{"type": "buttons", "direction": "right", "x": 1.0, "xanchor": "right", "y": 1.07,

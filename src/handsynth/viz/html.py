@@ -8,6 +8,7 @@ cloud or the section moves the hand there without a server.
 
 from __future__ import annotations
 
+import html
 import json
 from pathlib import Path
 from typing import Any
@@ -90,6 +91,14 @@ def _rounded(a: np.ndarray) -> Any:
     return clean(out)
 
 
+def script_json(value: Any) -> str:
+    """``value`` as JSON to write inside a ``<script>`` element: ``<``, ``>`` and ``&`` as
+    ``\\u`` escapes (the same string to JavaScript), so that no text in it (a hand's path with
+    ``</script>``, an HTML comment) can end the element or start markup."""
+    text = json.dumps(value, allow_nan=False)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
 def write_html(views: WorkspaceViews, path: str | Path, summary: dict[str, Any], title: str = "") -> Path:
     """Write the standalone page to ``path`` (atomically); returns the path.
 
@@ -129,16 +138,16 @@ def write_html(views: WorkspaceViews, path: str | Path, summary: dict[str, Any],
         f"<tr><td>{k}</td><td>{summary[k]:,}</td></tr>" for k in ("kinematic", "fully_actuated", "under_actuated")
     )
     page = f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{title or "handsynth workspace"}</title>
+<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title or "handsynth workspace")}</title>
 <style>body{{font-family:sans-serif;margin:12px}} table{{border-collapse:collapse}}
 td{{border:1px solid #ccc;padding:2px 8px}} #handsynth-picked{{margin:6px 0;color:#333}}</style>
-<script>window.HANDSYNTH = {json.dumps(payload, allow_nan=False)};</script>
+<script>window.HANDSYNTH = {script_json(payload)};</script>
 </head><body>
 {body}
 <p id="handsynth-picked">click a point to draw the hand holding the object there</p>
 <table id="handsynth-counts"><tr><th>workspace</th><th>poses</th></tr>{rows}</table>
 <details><summary>the evaluation (same as <code>--json</code>)</summary>
-<pre id="handsynth-summary">{json.dumps(summary, indent=1, allow_nan=False)}</pre></details>
+<pre id="handsynth-summary">{html.escape(json.dumps(summary, indent=1, allow_nan=False))}</pre></details>
 </body></html>
 """
     with atomic_path(path) as tmp:

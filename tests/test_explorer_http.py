@@ -1,0 +1,284 @@
+"""The explorer as a server, tested as an attacker would talk to it: crafted
+``/_dash-update-component`` requests and foreign Host headers sent over HTTP to a real
+``handsynth explore`` process (the ``explorer`` fixture, tests/conftest.py)."""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import threading
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dash", reason="the viz extra (dash) is not installed")
+
+NOT_A_PRESET = "is not one of the menu's presets"
+NOT_UNDER_ROOTS = "is not a sweep or optimize folder under the explorer's --results folders"
+
+
+def _get(url: str, host: str | None = None) -> int:
+    req = urllib.request.Request(url, headers={"Host": host} if host else {})
+    try:
+        with urllib.request.urlopen(req, timeout=10) as r:
+            return r.status
+    except urllib.error.HTTPError as exc:
+        return exc.code
+
+
+class Dash:
+    """Requests to the explorer's callbacks, built from its ``/_dash-dependencies``, as the
+    page's JavaScript sends them (any value, including ones the page never would)."""
+
+    def __init__(self, url: str):
+        self.url = url
+        with urllib.request.urlopen(url + "_dash-dependencies", timeout=10) as r:
+            self.deps = json.load(r)
+
+    @staticmethod
+    def _outputs(spec: str):
+        multi = spec.startswith("..")
+        parts = spec[2:-2].split("...") if multi else [spec]
+        outs = [{"id": p.rpartition(".")[0], "property": p.rpartition(".")[2]} for p in parts]
+        return outs if multi else outs[0]
+
+    def call(self, trigger: str, values: dict | None = None, output: str = "") -> tuple[int, dict, float]:
+        """Fire the callback whose input ``trigger`` (``id.property``) changed (the first whose
+        outputs name ``output``); every other input and state is ``values``' or None.
+        Returns (status, the outputs it set, seconds)."""
+        values = {trigger: None, **(values or {})}
+        cb = next(c for c in self.deps if output in c["output"] and
+                  any(f"{i['id']}.{i['property']}" == trigger for i in c["inputs"]))  # fmt: skip
+
+        def filled(items):
+            return [{**i, "value": values.get(f"{i['id']}.{i['property']}")} for i in items]
+
+        body = {"output": cb["output"], "outputs": self._outputs(cb["output"]), "inputs": filled(cb["inputs"]),
+                "changedPropIds": [trigger], "state": filled(cb["state"])}  # fmt: skip
+        req = urllib.request.Request(self.url + "_dash-update-component", data=json.dumps(body).encode(),
+                                     headers={"Content-Type": "application/json"})  # fmt: skip
+        t0 = time.perf_counter()
+        try:
+            with urllib.request.urlopen(req, timeout=30) as r:
+                status, text = r.status, r.read().decode()
+        except urllib.error.HTTPError as exc:
+            status, text = exc.code, exc.read().decode(errors="replace")
+        took = time.perf_counter() - t0
+        out = json.loads(text).get("response", {}) if status == 200 and text else {}
+        return status, {f"{k}.{p}": v for k, props in out.items() for p, v in props.items()}, took
+
+    def message(self, trigger: str, values: dict | None = None, box: str = "message.children", output: str = "") -> str:
+        status, out, took = self.call(trigger, values, output)
+        assert status == 200, (status, out)
+        assert took < 5, f"{trigger} took {took:.1f} s"
+        return out.get(box, "")
+
+
+@pytest.fixture(scope="module")
+def dash_app(explorer):
+    return Dash(explorer[0])
+
+
+def _rss_kib(pid: int) -> int:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    return 0
+
+
+# -- the preset menu opens shipped hands only -------------------------------------------
+def test_preset_box_never_opens_a_client_given_path(dash_app, explorer, tmp_path):
+    _, proc = explorer
+    private = tmp_path / "private.toml"
+    private.write_text('secret_key_name = "x"\n[design]\npr = 1.5\n')
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    before = _rss_kib(proc.pid)
+    for value in (f"file:{private}", f"file:{tmp_path / 'missing.toml'}", "file:/dev/zero", f"file:{fifo}",
+                  "file:../../etc/passwd", "file:/etc/passwd", "paper nothing", 3, ["file:ihy"], {"a": 1}):  # fmt: skip
+        msg = dash_app.message("preset.value", {"preset.value": value})
+        assert NOT_A_PRESET in msg, (value, msg)
+        assert "secret_key_name" not in msg and "exist" not in msg
+    assert _rss_kib(proc.pid) - before < 100_000  # /dev/zero was never read
+    # The menu's own entries still work.
+    status, out, _ = dash_app.call("preset.value", {"preset.value": "file:ihy"})
+    assert status == 200 and "hand file ihy" in out["hand-note.children"]
+    status, out, _ = dash_app.call("preset.value", {"preset.value": "paper symmetric"})
+    assert status == 200 and out["in-pr.value"] == "1.5"
+    assert proc.poll() is None
+
+
+# -- the results browser opens folders under --results only -------------------------------
+def _results_folder(folder: Path, rows: int) -> Path:
+    import pandas as pd
+
+    folder.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(0)
+    pd.DataFrame({"pr": rng.choice([1.0, 1.25, 1.5], rows), "l": rng.choice([0.4, 0.5], rows),
+                  "under_actuated": rng.integers(0, 50_000, rows), "engine": "fast"}).to_parquet(
+        folder / "results.parquet")  # fmt: skip
+    return folder
+
+
+def test_results_folder_box_opens_folders_under_the_roots_only(dash_app, explorer_results, tmp_path):
+    outside = _results_folder(tmp_path / "outside", 3)
+    inside = _results_folder(explorer_results / "inside", 3)
+    (explorer_results / "link-out").symlink_to(outside)
+    (explorer_results / "empty").mkdir()
+    for value in (str(outside), "../" + outside.name, str(explorer_results / ".." / outside.parent.name),
+                  "link-out", str(explorer_results / "link-out"), "/dev/zero", "/etc", "empty", "missing", "",
+                  "~", 7, ["inside"], None):  # fmt: skip
+        msg = dash_app.message("open.n_clicks", {"open.n_clicks": 1, "folder.value": value},
+                               box="folder-message.children")  # fmt: skip
+        if value is None:
+            assert NOT_UNDER_ROOTS in msg or msg == "", msg
+        else:
+            assert NOT_UNDER_ROOTS in msg, (value, msg)
+    for value in ("inside", str(inside)):  # relative to the root, or absolute under it
+        msg = dash_app.message("open.n_clicks", {"open.n_clicks": 1, "folder.value": value},
+                               box="folder-message.children")  # fmt: skip
+        assert msg == "3 rows", (value, msg)
+
+
+def test_results_table_is_paged_sorted_and_filtered_on_the_server(dash_app, explorer_results):
+    import pandas as pd
+
+    folder = _results_folder(explorer_results / "big", 200_000)
+    df = pd.read_parquet(folder / "results.parquet")
+    status, out, _ = dash_app.call("open.n_clicks", {"open.n_clicks": 1, "folder.value": "big"})
+    assert status == 200 and out["folder-message.children"] == "200,000 rows"
+    assert "table.data" not in out  # the rows come a page at a time
+    key = out["table-key.data"]
+    page = {"table-key.data": key, "table.page_current": 3, "table.page_size": 12}
+    status, out, _ = dash_app.call("table.page_current", page)
+    text_size = len(json.dumps(out))
+    assert status == 200 and text_size < 20_000
+    assert out["table.page_count"] == 200_000 // 12 + 1
+    assert [r["under_actuated"] for r in out["table.data"]] == list(df.under_actuated.iloc[36:48])
+    # Sorted and filtered by the server: the expected rows from pandas, an independent route.
+    query = {**page, "table.page_current": 0, "table.filter_query": "{pr} s> 1.1 && {l} = 0.5",
+             "table.sort_by": [{"column_id": "under_actuated", "direction": "desc"}]}  # fmt: skip
+    status, out, _ = dash_app.call("table.filter_query", query)
+    want = df[(df.pr > 1.1) & (df.l == 0.5)].sort_values("under_actuated", ascending=False, kind="stable")
+    assert [r["under_actuated"] for r in out["table.data"]] == list(want.under_actuated.iloc[:12])
+    assert out["table.page_count"] == -(-len(want) // 12)
+    # A malformed filter, sort or key is a message.
+    for bad in ({"table.filter_query": "{nope} > 1"}, {"table.filter_query": "{pr} > abc"},
+                {"table.sort_by": [{"column_id": "nope"}]}, {"table.sort_by": "pr"}, {"table-key.data": ["x"]},
+                {"table.page_current": "x", "table.filter_query": "pr"}):  # fmt: skip
+        msg = dash_app.message("table.filter_query", {**page, **bad}, box="folder-message.children")
+        assert msg, bad
+
+
+def test_callbacks_that_raise_answer_with_a_message(dash_app, explorer):
+    _, proc = explorer
+    row = {"pr": 1.4, "l": 0.45}
+    cases = [
+        ({"table.active_cell": {"row": 5, "column": 0}, "table.derived_viewport_data": [row]}, "is not a row"),
+        ({"table.active_cell": {"row": 0}, "table.derived_viewport_data": [{"pr": "abc"}]}, "is not a number"),
+        ({"table.active_cell": {"row": 0}, "table.derived_viewport_data": [["a list"]]}, "cannot be read"),
+        ({"table.active_cell": [1, 2], "table.derived_viewport_data": [row]}, "is not a row"),
+        ({"table.active_cell": {"row": True}, "table.derived_viewport_data": [row]}, "is not a row"),
+    ]
+    for values, needle in cases:
+        msg = dash_app.message("table.active_cell", values, box="folder-message.children")
+        assert needle in msg, (values, msg)
+    texts = {f"in-{k}.value": v for k, v in dict(pr="1.5", l="0.5", alpha="pi/3", beta="pi/3", kr="7", tr="0.9",
+                                                   k2="0.5", mu="0.7").items()}  # fmt: skip
+    texts["in-or.value"] = ["0.5"]  # a list where a number's text goes
+    update = "views.figure...torque"
+    assert "or = " in dash_app.message("in-pr.value", {**texts, "grid.value": "coarse"}, output=update)
+    texts["in-or.value"] = "0.5"
+    for values, needle in (({"grid.value": ["coarse"]}, "is not a named grid"),
+                           ({"grid.value": "coarse", "general-key.data": ["v1"]}, "no longer held"),
+                           ({"grid.value": "coarse", "general-key.data": "v999"}, "no longer held")):  # fmt: skip
+        assert needle in dash_app.message("in-pr.value", {**texts, **values}, output=update)
+    for value in ([1], {"x": 1}, "abc"):  # a slider's value that no slider sends
+        status, _, _ = dash_app.call("sl-pr.value", {"sl-pr.value": value, "in-pr.value": "1.5"})
+        assert status in (200, 204)
+    status, _, _ = dash_app.call("views.clickData", {"views.clickData": {"points": [{"customdata": 1}]},
+                                                     "views-key.data": ["v1"]})  # fmt: skip
+    assert status in (200, 204)
+    assert proc.poll() is None
+
+
+# -- uploads ------------------------------------------------------------------------------
+def _upload(text: bytes, name: str = "h.toml") -> dict:
+    return {"upload.contents": "data:application/octet-stream;base64," + base64.b64encode(text).decode(),
+            "upload.filename": name}  # fmt: skip
+
+
+def test_uploads_are_capped_and_their_parsing_bounded(dash_app, explorer):
+    _, proc = explorer
+    t0 = time.perf_counter()
+    msg = dash_app.message("upload.contents", _upload(b"a = 1\n" * (20_000_000 // 6)))  # 20 MB: 19 s of CPU before
+    assert "over the explorer's upload cap of 262,144 bytes (256 KiB)" in msg
+    assert time.perf_counter() - t0 < 3
+    assert "nests arrays or tables too deeply" in dash_app.message(
+        "upload.contents", _upload(b"a = " + b"[" * 5000 + b"]" * 5000)
+    )
+    assert "not base64" in dash_app.message("upload.contents", {"upload.contents": "data:x;base64,@@@@",
+                                                                "upload.filename": "h.toml"})  # fmt: skip
+    assert "not a file's contents" in dash_app.message("upload.contents", {"upload.contents": 5})
+    # A body past the server's own cap is refused unread.
+    status, _, _ = dash_app.call("upload.contents", _upload(b"x" * (25 * 1024 * 1024)))
+    assert status == 413
+    good = b"[design]\npr = 1.25\nl = 0.5\nor = 0.3\n"
+    status, out, _ = dash_app.call("upload.contents", _upload(good, "mine.toml"))
+    assert status == 200 and out["in-pr.value"] == "1.25" and out["message.children"] == ""
+    assert proc.poll() is None
+
+
+# -- the Host header ----------------------------------------------------------------------
+def test_only_the_servers_own_host_names_are_answered(explorer):
+    url, _ = explorer
+    port = url.rstrip("/").rsplit(":", 1)[1]
+    assert _get(url) == 200
+    assert _get(url, f"localhost:{port}") == 200
+    for host in ("evil.example", f"evil.example:{port}", "127.0.0.1.evil.example", "attacker.test:80"):
+        assert _get(url, host) == 400, host
+        assert _get(url + "_dash-layout", host) == 400, host
+
+
+def test_a_host_other_than_loopback_is_warned_about(tmp_path, monkeypatch):
+    from handsynth.viz import explore
+
+    printed = []
+
+    class StopError(Exception):
+        pass
+
+    def fake_run(self, **kw):
+        raise StopError
+
+    monkeypatch.setattr("dash.Dash.run", fake_run)
+    import io
+
+    for host, warned in (("127.0.0.1", False), ("0.0.0.0", True)):
+        out = io.StringIO()
+        with pytest.raises(StopError):
+            explore.serve(host, _free(), "coarse", results=(str(tmp_path),), out=out)
+        printed.append(out.getvalue())
+        assert ("warning: --host 0.0.0.0 is not loopback" in out.getvalue()) == warned
+    assert str(tmp_path) in printed[1] and "no login" in printed[1]
+
+
+def _free() -> int:
+    from tests.conftest import free_port
+
+    return free_port()
+
+
+def test_a_fifo_in_the_menu_cannot_hang_a_thread(dash_app, tmp_path):
+    """What made one request block forever before: the same request now answers at once."""
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    done = threading.Event()
+    threading.Thread(target=lambda: (dash_app.call("preset.value", {"preset.value": f"file:{fifo}"}), done.set()),
+                     daemon=True).start()  # fmt: skip
+    assert done.wait(10)
