@@ -48,6 +48,7 @@ def test_read_only_install_then_corrupt_cache(tmp_path):
     assert "Traceback" not in first.stderr
     folder = tmp_path / f"handsynth-numba-{os.getuid()}"
     assert f"the package folder is read-only; caching the compiled kernels in {folder}" in first.stderr
+    assert first.stderr.count("compiling the fast engine's kernels") == 1  # a fresh cache: compiled
     counts = json.loads(first.stdout)
     index = list(folder.rglob("fast_kernels.kinematic_index-*.nbi"))
     assert len(index) == 1
@@ -60,6 +61,8 @@ def test_read_only_install_then_corrupt_cache(tmp_path):
     assert json.loads(second.stdout)["under_actuated"] == counts["under_actuated"]
     for line in second.stderr.strip().splitlines():
         assert line.startswith("handsynth: ")
+    third = _workspace_read_only(tmp_path)  # every kernel in the cache: loaded, and silent about it
+    assert third.returncode == 0 and "compiling" not in third.stderr, third.stderr
 
 
 def test_numba_cache_dir_is_honoured(tmp_path):
@@ -69,8 +72,10 @@ def test_numba_cache_dir_is_honoured(tmp_path):
     assert out.stdout.strip() == str(tmp_path)
 
 
-def test_a_slow_warm_up_says_once_that_it_compiles_and_how_long(monkeypatch, capsys):
+def test_the_compile_notice_comes_with_a_compile_only(monkeypatch, capsys):
     import time
+
+    import numba
 
     from handsynth.engines import fast_engine as fe
 
@@ -80,12 +85,19 @@ def test_a_slow_warm_up_says_once_that_it_compiles_and_how_long(monkeypatch, cap
     assert capsys.readouterr().err == ""  # loaded: silent
     real = fe.evaluate
 
-    def slow(*args, **kwargs):  # a compile, as far as the notice can tell
-        time.sleep(0.4)
+    def slow(*args, **kwargs):  # a slow load from the cache (a busy disk): still no compile
+        time.sleep(2.5)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(fe, "NOTICE_AFTER", 0.05)
     monkeypatch.setattr(fe, "evaluate", slow)
+    fe.warm_up()
+    assert capsys.readouterr().err == ""
+
+    def compiles(*args, **kwargs):  # a real compile, however short: Numba's compiler runs
+        numba.njit(lambda x: x * 3 + 1)(2)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(fe, "evaluate", compiles)
     fe.warm_up()
     err = capsys.readouterr().err
     assert err.count("compiling the fast engine's kernels") == 1 and f"about {fe.COMPILE_SECONDS} s" in err

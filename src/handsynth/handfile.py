@@ -135,7 +135,10 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
             raise HandFileError(f"hand: design: {exc}") from None
         return HandFile(texts["name"], texts["description"], texts["source"], hand, limits)
     fingers_raw = data["finger"]
-    if not isinstance(fingers_raw, list) or len(fingers_raw) != 3:
+    if not isinstance(fingers_raw, list) or not all(isinstance(t, dict) for t in fingers_raw):
+        got = "a list of values" if isinstance(fingers_raw, list) else f"a {type(fingers_raw).__name__}"
+        raise HandFileError(f"hand: finger = {fingers_raw!r:.40} must be three [[finger]] tables, not {got}")
+    if len(fingers_raw) != 3:
         raise HandFileError(f"hand: [[finger]] must appear exactly three times (found {len(fingers_raw)})")
     fingers = []
     for i, table in enumerate(fingers_raw):
@@ -156,7 +159,7 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
                     l=_num(f"{where}l", table["l"]),
                     d=_num(f"{where}d", table["d"]),
                     psi=psi,
-                    limits=_limits(where, table, f"finger{i + 1}") or limits,
+                    limits=_limits(where, table, f"{texts['name']}-finger{i + 1}") or limits,
                     **{k: _num(f"{where}{k}", table[k]) for k in _SCALES if k in table},
                 )
             )

@@ -10,11 +10,23 @@ from typing import Any
 
 from ..expr import parse_number
 
-__all__ = ["Parser", "EXIT_USAGE", "EXIT_INTERRUPTED", "number", "number_range", "count", "add_progress",
+__all__ = ["Parser", "HelpFormatter", "EXIT_USAGE", "EXIT_INTERRUPTED", "number", "number_range", "count",
+           "add_progress",
            "Interrupted", "resumable"]  # fmt: skip
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Help that shows each option's default once: not where the text already says it, and
+    not for options whose default is None (the text says what then happens)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if "(default" in text or action.default is None or action.default is argparse.SUPPRESS:
+            return text
+        return super()._get_help_string(action)
 
 
 class Parser(argparse.ArgumentParser):

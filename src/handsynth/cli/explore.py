@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..grid import NAMED_GRIDS
+from ._common import HelpFormatter
 
 __all__ = ["add", "run"]
 
@@ -24,7 +25,7 @@ def add(sub: argparse._SubParsersAction) -> None:
             "addressed to loopback or --host; a --host other than loopback is warned about, since "
             "there is no login. Uploads are capped at 256 KiB."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("--host", default="127.0.0.1", help="address to listen on")
     p.add_argument("--port", type=int, default=8050, help="port to listen on")

@@ -7,8 +7,8 @@ import json
 
 from ..design import ParameterError
 from ..grid import get_grid
-from ._common import count
-from .workspace import _json_safe, add_hand_arguments, finger_length_from, hand_from, options_from, params_from
+from ._common import HelpFormatter, count
+from .workspace import _json_safe, add_hand_arguments, finger_length_from, hand_and_options, params_from
 
 __all__ = ["add", "run"]
 
@@ -24,7 +24,7 @@ def add(sub: argparse._SubParsersAction) -> None:
             "Joint names finger{i}_joint{j} are the model's theta_ij with the same zeros and signs; "
             "tips are finger{i}_tip. Frames and units: docs/interop.md."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     g = p.add_argument_group("what to write")
     g.add_argument("--format", choices=("urdf", "mjcf"), required=True, help="the robot description format")
@@ -52,8 +52,7 @@ def run(args: argparse.Namespace) -> int:
     if args.samples_out is not None:
         check_output_file(args.samples_out, "--samples-out", (".json",))
     L = finger_length_from(args)
-    hand, file_limits = hand_from(args)
-    options = options_from(args, file_limits)
+    hand, options = hand_and_options(args)
     params = params_from(args)
     # Everything is computed before anything is written: a failure leaves no half of it.
     if args.format == "urdf":

@@ -7,7 +7,7 @@ import argparse
 import numpy as np
 
 from ..design import ParameterError
-from ._common import add_progress, add_workers, count, resumable
+from ._common import HelpFormatter, add_progress, add_workers, count, resumable
 
 __all__ = ["add", "run"]
 
@@ -33,7 +33,7 @@ def add(sub: argparse._SubParsersAction) -> None:
             "'handsynth workspace --hand'), DIR/summary.json, DIR/convergence.png or, for a front, "
             "DIR/pareto.png and DIR/front.parquet. Exit code 1 when no design satisfies the constraints."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("spec", metavar="SPEC", help="optimization spec: a .toml file or a shipped spec's name")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if it exists)")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..design import ParameterError
+from ._common import HelpFormatter
 
 __all__ = ["add", "run"]
 
@@ -21,7 +22,7 @@ def add(sub: argparse._SubParsersAction) -> None:
             "largest value over the other parameters), or one polygon per design over the "
             "swept parameters and the workspace centroid (--kind polygon)."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("dir", metavar="DIR", help="a sweep's result folder")
     p.add_argument("--kind", choices=("contour", "polygon"), default="contour")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from ._common import count
+from ._common import HelpFormatter, count
 
 __all__ = ["add", "run"]
 
@@ -22,7 +22,7 @@ def add(sub: argparse._SubParsersAction) -> None:
             "(about 30 s; its sweep numbers are not comparable with the paper's). OUT must be new, "
             "empty or an earlier reproduce output (use --force otherwise)."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("--out", required=True, metavar="DIR", help="report folder (created; sweeps resumed)")
     p.add_argument("--quick", action="store_true", help="coarse grid, reduced axes")

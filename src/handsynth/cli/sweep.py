@@ -6,7 +6,7 @@ import argparse
 import time
 
 from ..design import ParameterError
-from ._common import add_progress, add_workers, count, resumable
+from ._common import HelpFormatter, add_progress, add_workers, count, resumable
 
 __all__ = ["add", "run"]
 
@@ -25,7 +25,7 @@ def add(sub: argparse._SubParsersAction) -> None:
             "default a local Dask cluster (one worker process a core, loopback only) does the work; "
             "--scheduler sends it to a running Dask cluster instead."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     p.add_argument("spec", metavar="SPEC", help="sweep specification: a .toml file or a shipped spec's name")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if it exists)")

@@ -7,8 +7,8 @@ import math
 
 from ..design import ParameterError
 from ..grid import get_grid
-from ._common import add_progress, count, number
-from .workspace import add_hand_arguments, finger_length_from, hand_from, options_from, params_from
+from ._common import HelpFormatter, add_progress, count, number
+from .workspace import add_hand_arguments, finger_length_from, hand_and_options, params_from
 
 __all__ = ["add", "run"]
 
@@ -24,7 +24,7 @@ def add(sub: argparse._SubParsersAction) -> None:
             "the object stays put (drift under 1 %% of a finger length and under 2 deg) and the median drift. "
             "docs/interop.md explains the setup and the results."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     g = p.add_argument_group("check")
     g.add_argument("--mujoco", action="store_true", required=True, help="simulate in MuJoCo (the only check so far)")
@@ -49,8 +49,7 @@ def run(args: argparse.Namespace) -> int:
     L = finger_length_from(args)
     if not (math.isfinite(args.settle) and 0 < args.settle <= 10):
         raise ParameterError(f"--settle = {args.settle!r} is outside the allowed range (0, 10] (seconds)")
-    hand, file_limits = hand_from(args)
-    options = options_from(args, file_limits)
+    hand, options = hand_and_options(args)
     params = params_from(args)
     bar = ProgressBar("validate", "poses", enabled=args.progress)
     try:

@@ -7,6 +7,7 @@ import json
 import math
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from .._extras import require
 from .._version import __version__
@@ -27,9 +28,10 @@ from ..engines import ENGINES
 from ..grid import NAMED_GRIDS, PAPER_GRID, get_grid
 from ..hand import Hand
 from ..handfile import load_hand
-from ._common import add_progress, number, number_range
+from ._common import HelpFormatter, add_progress, number, number_range
 
-__all__ = ["add", "run", "add_hand_arguments", "hand_from", "options_from", "params_from"]
+__all__ = ["add", "run", "add_hand_arguments", "hand_from", "options_from", "hand_and_options", "limits_used",
+           "params_from"]  # fmt: skip
 
 
 def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
@@ -143,7 +145,7 @@ def add(sub: argparse._SubParsersAction) -> None:
             "(l + d = 1). Angles are in radians; expressions such as pi/3 and negative values "
             "such as --theta2 -0.3,1.2 are accepted. Defaults: the symmetric hand of §5.4."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     g = add_hand_arguments(p)
     g.add_argument(
@@ -193,14 +195,48 @@ def options_from(args: argparse.Namespace, file_limits: JointLimits | None = Non
     return ModelOptions(limits=base, contact_angle=args.contact_angle, theta1_mode=args.theta1_mode)
 
 
+def hand_and_options(args: argparse.Namespace) -> tuple[HandDesign | Hand, ModelOptions]:
+    """The hand and the model options, with the limit options applied to every finger.
+
+    docs/model.md's rule, for both forms of hand file: a file's limits (its ``[limits]``,
+    a general hand's per-finger ranges) apply unless ``--limits`` is given, which replaces
+    them all; ``--theta1..3`` then replace that joint's range on every finger.
+    """
+    hand, file_limits = hand_from(args)
+    options = options_from(args, file_limits)
+    ranges = {f"theta{j}": getattr(args, f"theta{j}") for j in (1, 2, 3) if getattr(args, f"theta{j}") is not None}
+    if isinstance(hand, Hand) and (args.limits is not None or ranges):
+        fingers = []
+        for f in hand.fingers:
+            own = f.limits if args.limits is None else None
+            if own is not None and ranges:
+                own = JointLimits(**{k: ranges.get(k, getattr(own, k)) for k in ("theta1", "theta2", "theta3")},
+                                  name=f"{own.name}+custom")  # fmt: skip
+            fingers.append(replace(f, limits=own))
+        hand = replace(hand, fingers=tuple(fingers))
+    return hand, options
+
+
+def limits_used(hand: HandDesign | Hand, options: ModelOptions) -> dict[str, Any]:
+    """The joint limits an evaluation applies, as ``--json`` reports them: ``limits`` (a name)
+    and ``theta1..3_limits`` (rad) where every finger has the same ranges; else ``limits``
+    holds each finger's name and ranges and the ``theta*_limits`` are None."""
+    used = [options.limits] * 3 if isinstance(hand, HandDesign) else [f.limits or options.limits for f in hand.fingers]
+    if len({(u.theta1, u.theta2, u.theta3) for u in used}) == 1:
+        u = used[0]
+        return {"limits": u.name, **{f"theta{j}_limits": list(getattr(u, f"theta{j}")) for j in (1, 2, 3)}}
+    per = {f"finger{i + 1}": {"name": u.name, **{f"theta{j}": list(getattr(u, f"theta{j}")) for j in (1, 2, 3)}}
+           for i, u in enumerate(used)}  # fmt: skip
+    return {"limits": per, "theta1_limits": None, "theta2_limits": None, "theta3_limits": None}
+
+
 def run(args: argparse.Namespace) -> int:
     from ..engines import workspace
     from ..io import atomic_path, check_output_file
     from ..progress import ProgressBar
 
-    design, file_limits = hand_from(args)
+    design, options = hand_and_options(args)
     params = params_from(args)
-    options = options_from(args, file_limits)
     grid = get_grid(args.grid)
     # Every output is checked before the computation, so that none is lost at the end.
     if args.plot is not None:
@@ -251,7 +287,8 @@ def run(args: argparse.Namespace) -> int:
         f"hand   {(args.hand + ': ') if args.hand else ''}{hand_line}\n"
         f"under  Kr {params.Kr:g}  Tr {params.Tr:g}  k2 {params.k2:g}  mu {params.mu:g}\n"
         f"grid   {grid.name}: {grid.n_poses:,} poses ({grid.n_positions:,} positions x "
-        f"{grid.n_orientations} orientations)   limits {options.limits.name}   engine {result.engine}\n"
+        f"{grid.n_orientations} orientations)   limits {_limits_text(limits_used(design, options))}   "
+        f"engine {result.engine}\n"
     )
     fa = result.fully_actuated
     rows = [
@@ -267,6 +304,11 @@ def run(args: argparse.Namespace) -> int:
         if path:
             print(f"wrote {path}")
     return 0
+
+
+def _limits_text(used: str | dict[str, str]) -> str:
+    name = used["limits"]
+    return name if isinstance(name, str) else ", ".join(f"{k} {v['name']}" for k, v in name.items())
 
 
 def json_summary(result, design, params, grid, options, hand_name: str | None) -> dict:
@@ -295,7 +337,7 @@ def json_summary(result, design, params, grid, options, hand_name: str | None) -
         "centroid": {"x": summary["centroid_x"], "z": summary["centroid_z"]},
         "torque": {"median": summary["torque_median"], "max": summary["torque_max"]},
         "grid": grid.describe(),
-        "options": options.describe(),
+        "options": {**options.describe(), **limits_used(design, options)},
         "version": __version__,
     }
 

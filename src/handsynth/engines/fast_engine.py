@@ -8,9 +8,9 @@ multiply-add (``aτ = k2 (u + Kr v)``).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import sys
-import threading
 import time
 from collections.abc import Callable, Sequence
 
@@ -201,34 +201,34 @@ def _kappa(hand: Hand, options: ModelOptions, grid: PoseGrid, pose_index: np.nda
 COMPILE_SECONDS = 10
 """About how long a first compile takes: 9 s uncached on the 2-core development VM
 (``benchmarks/bench_compile.py``); loading the compiled kernels from the cache, under 1 s."""
-NOTICE_AFTER = 2.0
-"""Seconds of silence after which :func:`warm_up` says that it is compiling."""
 
 
 def warm_up(notice: bool = True) -> float:
     """Compile (or load from the cache) the kernels; returns the seconds it took.
 
-    With ``notice``, a warm-up still running after ``NOTICE_AFTER`` seconds (a compile, not
-    a load from the cache) says so on stderr, once, with how long it takes.
+    With ``notice``, a warm-up that really compiles says so on stderr, once, with how long
+    it takes: the notice is sent by the first pass of Numba's compiler (its
+    ``numba:run_pass`` event), which a load from the cache never runs, however slow.
     """
+    from numba.core import event
+
     from ..grid import get_grid
 
+    class Notice(event.Listener):
+        said = False
+
+        def on_start(self, ev: event.Event) -> None:
+            if not self.said:
+                self.said = True
+                print(f"handsynth: compiling the fast engine's kernels (first run only, about {COMPILE_SECONDS} s) ...",
+                      file=sys.stderr, flush=True)  # fmt: skip
+
+        def on_end(self, ev: event.Event) -> None:
+            pass
+
     t0 = time.perf_counter()
-    timer = threading.Timer(
-        NOTICE_AFTER,
-        lambda: print(
-            f"handsynth: compiling the fast engine's kernels (first run only, about {COMPILE_SECONDS} s) ...",
-            file=sys.stderr,
-            flush=True,
-        ),
-    )
-    timer.daemon = True
-    if notice:
-        timer.start()
-    try:
+    with event.install_listener("numba:run_pass", Notice()) if notice else contextlib.nullcontext():
         evaluate(HandDesign(), [ManipulationParams()], get_grid("tiny"), ModelOptions(), detail=True)
-    finally:
-        timer.cancel()
     _WARM.append(True)
     return time.perf_counter() - t0
 

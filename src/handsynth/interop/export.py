@@ -17,6 +17,7 @@ the model produces lies in ``[-pi, pi]``, so the range is the same, and
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -112,6 +113,23 @@ def _vec(v) -> str:
     return " ".join(_num(x) for x in v)
 
 
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f\ud800-\udfff\ufffe\uffff]")
+
+
+def xml_name(text: str) -> str:
+    """``text`` with every character XML 1.0 cannot hold (control characters, lone
+    surrogates) as ``_``: names come from hand files and paths, and the file must stay
+    well-formed."""
+    return _NOT_XML.sub("_", text)
+
+
+ACTUATION_ELEMENT = "handsynth_actuation"
+"""The URDF extension element that carries a finger's spring and pulley scales
+(``<handsynth_actuation finger="1" k2_scale=".." kr_scale=".." tr_scale=".."/>``, a child of
+``<robot>``). URDF parsers ignore elements they do not know (urdfdom, Pinocchio, yourdfpy,
+as they do ``<gazebo>``); :func:`~handsynth.interop.load_urdf` reads it back."""
+
+
 def _pretty(root: ET.Element) -> str:
     ET.indent(root)
     return ET.tostring(root, encoding="unicode") + "\n"
@@ -144,7 +162,7 @@ def to_urdf(
     """
     h = as_hand(hand)
     L = check_finger_length(finger_length)
-    robot = ET.Element("robot", name=name or f"handsynth_{h.name}")
+    robot = ET.Element("robot", name=xml_name(name or f"handsynth_{h.name}"))
     robot.append(ET.Comment(
         f" written by handsynth; lengths in metres, finger_length {_num(L)} m per model unit; "
         "an unbounded joint range end is written as +-2pi "
@@ -190,6 +208,9 @@ def to_urdf(
         joint(f"finger{n}_joint3", "revolute", f"finger{n}_proximal", f"finger{n}_distal", (0, 0, f.l * L),
               axis=(0, 1, 0), limit=lims[2])  # fmt: skip
         joint(f"finger{n}_tip_joint", "fixed", f"finger{n}_distal", f"finger{n}_tip", (0, 0, f.d * L))
+        if (f.k2_scale, f.kr_scale, f.tr_scale) != (1.0, 1.0, 1.0):  # docs/interop.md: the extension element
+            ET.SubElement(robot, ACTUATION_ELEMENT, finger=str(n), k2_scale=_num(f.k2_scale), kr_scale=_num(f.kr_scale),
+                          tr_scale=_num(f.tr_scale))  # fmt: skip
     link("object", ET.Element("sphere", radius=_num(object_radius(h) * L)))
     joint("object_joint", "floating", "palm", "object", (0, 0, 0))
     for i in range(3):
@@ -249,7 +270,7 @@ def to_mjcf(
         raise ParameterError(f"tip_radius = {tip_radius!r} must be smaller than the object's radius {ro:.4g}")
     d2, d3 = options.spring_rest
     mu = params.mu
-    root = ET.Element("mujoco", model=name or f"handsynth_{h.name}")
+    root = ET.Element("mujoco", model=xml_name(name or f"handsynth_{h.name}"))
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
     ET.SubElement(root, "option", timestep="0.0002", gravity="0 0 -9.81" if gravity else "0 0 0", cone="elliptic",
                   integrator="implicitfast")  # fmt: skip

@@ -12,6 +12,11 @@ the palm (root) frame, lengths over ``finger_length``:
   the base and the tip ``d > 0`` straight above joint 3 (the finger points up at zero);
 - joint 1's axis is ``cos psi z + sin psi u`` with ``psi`` in ``[0, pi/2]``.
 
+Refused besides: a mimic joint on a finger's chain (the model's joints are independent), a
+tip named twice, a link that is two joints' child or a cycle of joints, malformed XML and
+any DOCTYPE (no lenient re-parse, no entities). Per-finger spring and pulley scales come
+from ``<handsynth_actuation>`` elements (:data:`~handsynth.interop.export.ACTUATION_ELEMENT`).
+
 The contacts come from fixed frames ``object_contact{i}`` of the object link (origin = the
 contact point, ``z`` = the outward normal, as :func:`~handsynth.interop.to_urdf` writes them),
 else from the ``contacts`` / ``normals`` arguments.
@@ -26,7 +31,7 @@ import numpy as np
 
 from ..design import JointLimits, ParameterError
 from ..hand import Finger, Hand
-from .export import DEFAULT_FINGER_LENGTH, UNBOUNDED, check_finger_length
+from .export import ACTUATION_ELEMENT, DEFAULT_FINGER_LENGTH, UNBOUNDED, check_finger_length
 
 __all__ = ["UrdfError", "load_urdf", "DEFAULT_TIPS"]
 
@@ -39,7 +44,33 @@ class UrdfError(ParameterError):
     """A URDF that cannot be read, or that lies outside the model's class (one line)."""
 
 
+MAX_URDF_BYTES = 16 * 1024 * 1024
+"""The largest URDF read (16 MiB; a hand's is a few KiB, meshes are files of their own)."""
+
+
+def _strict_xml(data: bytes, path: str | Path):
+    """``data`` parsed as plain XML, or :class:`UrdfError`: malformed XML, and any DOCTYPE (a
+    DTD, entities: a URDF has none) are refused, so that no lenient re-parse (yourdfpy's
+    ``recover`` fallback) or entity expansion ever changes what the file says."""
+    import xml.etree.ElementTree as ET
+    import xml.parsers.expat as expat
+
+    def doctype(*_: object) -> None:
+        raise UrdfError(f"URDF {str(path)!r} has a DOCTYPE (a DTD or entities); a URDF has none")
+
+    probe = expat.ParserCreate()
+    probe.StartDoctypeDeclHandler = doctype
+    try:
+        probe.Parse(data, True)
+        return ET.fromstring(data)
+    except (expat.ExpatError, ET.ParseError) as exc:
+        raise UrdfError(f"URDF {str(path)!r} cannot be read: {' '.join(str(exc).split())[:200]}") from None
+
+
 def _parse(path: str | Path):
+    """The yourdfpy robot and the plain XML root of a URDF file, read once."""
+    import io
+
     try:
         import yourdfpy
     except ImportError:  # pragma: no cover - the extra is installed by make test
@@ -47,20 +78,57 @@ def _parse(path: str | Path):
     p = Path(path)
     if not p.is_file():
         raise UrdfError(f"URDF {str(path)!r} is not a readable file")
-    # yourdfpy recovers from malformed XML (it reparses leniently): a truncated file must not pass
-    import xml.etree.ElementTree as ET
-
     try:
-        ET.parse(p)
-    except (ET.ParseError, OSError) as exc:
-        raise UrdfError(f"URDF {str(path)!r} cannot be read: {' '.join(str(exc).split())[:200]}") from None
+        with p.open("rb") as f:
+            data = f.read(MAX_URDF_BYTES + 1)
+    except OSError as exc:
+        raise UrdfError(f"URDF {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    if len(data) > MAX_URDF_BYTES:
+        raise UrdfError(f"URDF {str(path)!r} is over {MAX_URDF_BYTES:,} bytes")
+    root = _strict_xml(data, path)
     try:
-        urdf = yourdfpy.URDF.load(str(p), build_scene_graph=False, load_meshes=False,
+        urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
                                   build_collision_scene_graph=False, load_collision_meshes=False)  # fmt: skip
     except Exception as exc:  # lxml syntax errors, missing attributes, ...: all one line
         msg = " ".join(str(exc).split()) or type(exc).__name__
         raise UrdfError(f"URDF {str(path)!r} cannot be read: {msg[:200]}") from None
-    return urdf.robot
+    return urdf.robot, root
+
+
+def _actuation(root, path: str | Path) -> dict[int, dict[str, float]]:
+    """Per finger, the spring and pulley scales of ``<handsynth_actuation>`` elements."""
+    out: dict[int, dict[str, float]] = {}
+    for el in root.findall(ACTUATION_ELEMENT):
+        where = f"URDF {str(path)!r}: <{ACTUATION_ELEMENT} finger={el.get('finger')!r}>"
+        if el.get("finger") not in ("1", "2", "3") or int(el.get("finger")) in out:
+            raise UrdfError(f"{where}: finger must be 1, 2 or 3, once each")
+        scales = {}
+        for key in ("k2_scale", "kr_scale", "tr_scale"):
+            try:
+                scales[key] = float(el.get(key, "1"))
+            except ValueError:
+                raise UrdfError(f"{where}: {key} = {el.get(key)!r} is not a number") from None
+        out[int(el.get("finger"))] = scales
+    return out
+
+
+def _check_tree(robot, path: str | Path) -> dict:
+    """The joints by child link, after refusing a link that is two joints' child and a cycle
+    (either would make the walk up to the palm wrong or endless)."""
+    by_child: dict = {}
+    for j in robot.joints:
+        if j.child in by_child:
+            raise UrdfError(f"URDF {str(path)!r}: link {j.child!r} is the child of two joints "
+                            f"({by_child[j.child].name!r}, {j.name!r}); a URDF is a tree")  # fmt: skip
+        by_child[j.child] = j
+    for start in by_child:
+        seen, link = {start}, by_child[start].parent
+        while link in by_child:
+            if link in seen:
+                raise UrdfError(f"URDF {str(path)!r}: the joints form a cycle through link {link!r}; a URDF is a tree")
+            seen.add(link)
+            link = by_child[link].parent
+    return by_child
 
 
 def _limits(joint, name: str) -> tuple[float, float]:
@@ -113,11 +181,15 @@ def load_urdf(
         One line: the file, the joint and the assumption it breaks.
     """
     L = check_finger_length(finger_length)
-    robot = _parse(path)
+    robot, xml_root = _parse(path)
     if not isinstance(tips, list | tuple) or len(tips) != 3 or not all(isinstance(t, str) for t in tips):
         raise UrdfError(f"tips = {tips!r} must be three link names")
+    if len(set(tips)) != 3:
+        twice = next(t for t in tips if list(tips).count(t) > 1)
+        raise UrdfError(f"tips: {twice!r} is named twice; give three different tip links, finger 1 first")
     links = {lk.name for lk in robot.links}
-    by_child = {j.child: j for j in robot.joints}
+    by_child = _check_tree(robot, path)
+    scales = _actuation(xml_root, path)
     roots = [lk for lk in links if lk not in by_child]
     if len(roots) != 1:
         raise UrdfError(f"URDF {str(path)!r} has {len(roots)} root links; a hand has one (the palm)")
@@ -144,6 +216,9 @@ def load_urdf(
                 raise UrdfError(f"joint {j.name!r} on the chain of {tip!r} is {j.type}: the model's fingers have "
                                 "three revolute joints")  # fmt: skip
             if j.type in ("revolute", "continuous"):
+                if getattr(j, "mimic", None) is not None:
+                    raise UrdfError(f"joint {j.name!r} on the chain of {tip!r} mimics {j.mimic.joint!r}: the model's "
+                                    "fingers have three independent joints")  # fmt: skip
                 chain.append(j)
             link = j.parent
         chain.reverse()
@@ -155,6 +230,8 @@ def load_urdf(
         axes = []
         for j, t in zip(chain, T, strict=True):
             ax = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+            if ax.shape != (3,) or not np.isfinite(ax).all():
+                raise UrdfError(f"joint {j.name!r}: <axis xyz> must be three finite numbers (got {ax.size})")
             n = float(np.linalg.norm(ax))
             if not n > 0:
                 raise UrdfError(f"joint {j.name!r} has an axis of zero length")
@@ -195,7 +272,9 @@ def load_urdf(
         psi = math.atan2(max(float(k @ u), 0.0), max(float(k @ z), 0.0))
         try:
             limits = JointLimits(*(_limits(j, j.name) for j in chain), name="urdf")
-            fingers.append(Finger(gamma=gamma, radius=radius, l=l, d=d, psi=psi, limits=limits))
+            fingers.append(
+                Finger(gamma=gamma, radius=radius, l=l, d=d, psi=psi, limits=limits, **scales.get(i + 1, {}))
+            )
         except ParameterError as exc:
             raise UrdfError(f"finger {i + 1} ({j1}): {exc}") from None
         lims.append(limits)

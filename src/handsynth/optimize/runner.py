@@ -336,6 +336,33 @@ def _run_cma(spec: OptimizeSpec, evaluator: _Evaluator) -> None:
             pass
 
 
+SCAN_POINTS = 64
+"""Points of the first, uniform scan of a one-variable problem (at most half the budget)."""
+
+
+def _run_scalar(spec: OptimizeSpec, evaluator: _Evaluator) -> None:
+    """One variable (pycma needs two or more): a uniform scan of the range in one generation
+    (``[start]`` among it), then SciPy's bounded Brent method (``minimize_scalar``) within
+    the scan cells beside the best point, to ``xtol``, with the rest of the budget. The
+    counts are step functions of a design variable, so the scan, not Brent, finds the basin."""
+    from scipy.optimize import minimize_scalar
+
+    n = max(2, min(SCAN_POINTS, spec.budget // 2))
+    xs = [np.array([x]) for x in np.linspace(0.0, 1.0, n)]
+    if spec.start is not None:
+        xs.insert(0, np.asarray(spec.scaled(spec.start), dtype=float).reshape(1))
+    try:
+        values = [_cma_value(spec, row) for row in evaluator(xs)]
+        best = int(np.argmin(values))
+        x_best = float(xs[best][0])
+        cell = 1.0 / (n - 1)
+        lo, hi = max(0.0, x_best - cell), min(1.0, x_best + cell)
+        minimize_scalar(lambda x: _cma_value(spec, evaluator([np.array([x])])[0]), bounds=(lo, hi), method="bounded",
+                        options={"xatol": spec.xtol, "maxiter": max(1, spec.budget - len(xs))})  # fmt: skip
+    except _BudgetSpentError:
+        pass
+
+
 def _nsga_arrays(spec: OptimizeSpec, rows: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
     """Objectives (minimized) and constraints (``<= 0`` feasible) for pymoo."""
     labels = list(dict.fromkeys(name for name, _, _ in spec.linear))
@@ -476,7 +503,12 @@ def run(
                 evaluator = _Evaluator(spec, dask_client, threads, stored, root / HISTORY, progress)
                 baselines = _baselines(spec, evaluator)
                 try:
-                    (_run_cma if spec.method == "cma" else _run_nsga2)(spec, evaluator)
+                    if spec.method != "cma":
+                        _run_nsga2(spec, evaluator)
+                    elif len(spec.names) == 1:
+                        _run_scalar(spec, evaluator)
+                    else:
+                        _run_cma(spec, evaluator)
                 finally:
                     evaluator.flush(force=True)
             result = _finish(spec, root, evaluator, baselines, time.perf_counter() - t0, plots)

@@ -321,7 +321,7 @@ def _allowed_names(hand: Hand | None) -> tuple[str, ...]:
 
 def _check_known(name: str, where: str, allowed) -> None:
     """``name`` (at spec key ``where``) is one of the ``allowed`` parameters."""
-    if name not in allowed:
+    if not isinstance(name, str) or name not in allowed:
         raise OptimizeError(f"spec: unknown parameter {where}; allowed: {', '.join(allowed)}")
 
 
@@ -385,7 +385,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
             raise OptimizeError(f"spec: optimize.{key} = {opt[key]!r} must be a string")
     grid, engine, conventions = parse_conventions(opt, "optimize", OptimizeError)
     actuation = opt.get("actuation", "under")
-    if actuation not in ACTUATIONS:
+    if not isinstance(actuation, str) or actuation not in ACTUATIONS:
         raise OptimizeError(f"spec: optimize.actuation = {actuation!r}; allowed: {', '.join(ACTUATIONS)}")
 
     hand, hand_values, hand_digest = (None, {}, "")
@@ -451,7 +451,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         raise OptimizeError(f"spec: two objectives are both named {names[0]!r}; give each a name")
 
     method = opt.get("method", "cma" if len(objectives) == 1 else "nsga2")
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         raise OptimizeError(f"spec: optimize.method = {method!r}; allowed: {', '.join(METHODS)}")
     if (method == "cma") != (len(objectives) == 1):
         need = "one [objective]" if method == "cma" else "two [[objectives]]"
@@ -569,7 +569,7 @@ def _objective(raw, where, cases, variables, raw_fixed, allowed, actuation) -> O
         raise OptimizeError(f"spec: {where} needs maximize = METRIC or minimize = METRIC (one of them)")
     sense = "max" if "maximize" in raw else "min"
     metric = raw.get("maximize", raw.get("minimize"))
-    if metric not in METRICS:
+    if not isinstance(metric, str) or metric not in METRICS:
         raise OptimizeError(f"spec: {where}.{sense}imize = {metric!r}; allowed: {', '.join(METRICS)}")
     if actuation == "full" and metric in UNDER_METRICS:
         raise OptimizeError(
@@ -577,7 +577,7 @@ def _objective(raw, where, cases, variables, raw_fixed, allowed, actuation) -> O
             "allowed: kinematic, fully_actuated"
         )
     aggregate = raw.get("aggregate", "mean")
-    if aggregate not in AGGREGATES:
+    if not isinstance(aggregate, str) or aggregate not in AGGREGATES:
         raise OptimizeError(f"spec: {where}.aggregate = {aggregate!r}; allowed: {', '.join(AGGREGATES)}")
     table = raw.get("cases", {})
     if not isinstance(table, dict):

@@ -277,7 +277,7 @@ def _axis(key: str, raw: Any) -> tuple[Any, ...]:
         if not isinstance(raw, list) or not raw:
             raise SpecError(f"spec: {where} must be a non-empty list of grid names")
         for g in raw:
-            if g not in NAMED_GRIDS:
+            if not isinstance(g, str) or g not in NAMED_GRIDS:
                 raise SpecError(f"spec: {where}: {g!r} is not a named grid; allowed: {', '.join(NAMED_GRIDS)}")
         return tuple(raw)
     if isinstance(raw, list):
@@ -326,16 +326,16 @@ def parse_conventions(
         if key in table and not isinstance(table[key], str):
             raise error(f"spec: {where}.{key} = {table[key]!r} must be a string (got {type(table[key]).__name__})")
     grid = table.get("grid", PAPER_GRID.name)
-    if grid not in NAMED_GRIDS:
+    if not isinstance(grid, str) or grid not in NAMED_GRIDS:
         raise error(f"spec: {where}.grid = {grid!r} is not a named grid; allowed: {', '.join(NAMED_GRIDS)}")
     engine = table.get("engine", ENGINES[0])
-    if engine not in ENGINES:
+    if not isinstance(engine, str) or engine not in ENGINES:
         raise error(f"spec: {where}.engine = {engine!r}; allowed: {', '.join(ENGINES)}")
     limits = table.get("limits", DEFAULT_OPTIONS.limits.name)
-    if limits not in JOINT_LIMIT_PRESETS:
+    if not isinstance(limits, str) or limits not in JOINT_LIMIT_PRESETS:
         raise error(f"spec: {where}.limits = {limits!r}; allowed: {', '.join(sorted(JOINT_LIMIT_PRESETS))}")
     mode = table.get("theta1_mode", DEFAULT_OPTIONS.theta1_mode)
-    if mode not in THETA1_MODES:
+    if not isinstance(mode, str) or mode not in THETA1_MODES:
         raise error(f"spec: {where}.theta1_mode = {mode!r}; allowed: {', '.join(THETA1_MODES)}")
     try:
         contact = parse_number(table.get("contact_angle", DEFAULT_OPTIONS.contact_angle))

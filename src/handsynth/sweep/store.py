@@ -184,24 +184,26 @@ class Store:
         """The spec the folder's results belong to, or None; :class:`StoreError` if unreadable."""
         if not self.spec_path.exists():
             return None
+        if (self.root / "history.parquet").exists():
+            raise StoreError(f"{self.root} holds an optimization (history.parquet), not a sweep; its plots are "
+                             "in that folder, and handsynth explore --results opens its table")  # fmt: skip
         try:
             data = json.loads(self.spec_path.read_text(encoding="utf-8"))
             SweepSpec.from_dict(data)
         except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError, AttributeError) as exc:
-            raise StoreError(
-                f"{self.spec_path} is not a readable sweep spec ({type(exc).__name__}); "
-                "remove it, or rerun with --force to rewrite it"
-            ) from None
+            raise StoreError(f"{self.spec_path} is not a readable sweep spec ({type(exc).__name__})") from None
         return data
 
     def claim(self, spec: SweepSpec, *, force: bool = False) -> None:
         """Make ``spec`` the folder's spec; refuse a different one unless ``force``."""
         new = spec.to_dict()
+        if (self.root / "history.parquet").exists():  # never adopted, --force or not: its spec.json guards it
+            raise StoreError(f"{self.root} holds an optimization (history.parquet); give the sweep another --out")
         try:
             old = self.stored_spec()
-        except StoreError:
+        except StoreError as exc:
             if not force:
-                raise
+                raise StoreError(f"{exc}; use another --out, or --force to rewrite its spec.json") from None
             old = None
         if old is not None and old != new and not force:
             key = _first_difference(old, new)
