@@ -248,6 +248,11 @@ def main() -> None:
     print(f"  numpy  {t_np:8.4f} s (median {t_np_med:.4f})  {n / t_np / 1e6:7.2f} M poses/s")
     print(f"  fast   {t_fast:8.4f} s (median {t_fast_med:.4f})  {n / t_fast / 1e6:7.2f} M poses/s")
     print(f"  speed-up fast / numpy: {t_np / t_fast:.1f}x (medians {t_np_med / t_fast_med:.1f}x)")
+    # The default call (hs.workspace(), the CLI's workspace): detail=True, kappa left for first access.
+    t_detail, t_detail_med = best_of(lambda: hs.workspace(design, params, grid, engine="fast"), reps)
+    t_kappa, _ = best_of(lambda: hs.workspace(design, params, grid, engine="fast").kinematics.kappa, max(2, reps // 3))
+    print(f"  fast, detail=True (the default): {t_detail:.4f} s (median {t_detail_med:.4f}) = "
+          f"{t_detail / t_fast:.2f}x detail=False (target <= 1.5x); reading kappa too: {t_kappa:.4f} s")  # fmt: skip
 
     pairs = [
         hs.ManipulationParams(Kr=kr, Tr=tr) for kr in (4, 7, 10, 20, 35, 50, 70) for tr in (0.6, 0.8, 0.9, 1.0, 1.2)

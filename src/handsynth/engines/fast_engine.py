@@ -94,7 +94,7 @@ def evaluate(
 
     Parameters and returns as :func:`handsynth.engines.numpy_engine.evaluate`. ``kappa``
     (``detail=True`` only) is computed on the fully actuated poses by the reference
-    functions, the rest in the kernels.
+    functions when first read (``result.kinematics.kappa``), the rest in the kernels.
     """
     fk = kernels()
     t0 = time.perf_counter()
@@ -171,9 +171,10 @@ def evaluate(
                 q[sl], tau[:, sl], det[:, sl] = outs[0], outs[4], outs[5]
         if progress is not None:
             progress(int(total * (PASS1_SHARE + (1 - PASS1_SHARE) * (c + 1) / n_chunks)), total)
-    kappa = _kappa(hand, options, grid, pose_index, fully) if detail else None
+    # kappa in NumPy costs 20x the evaluation: computed when first asked for (Kinematics.kappa).
+    kappa = functools.partial(_kappa, hand, options, grid, pose_index, fully) if detail else None
     seconds = time.perf_counter() - t0
-    kinematics = Kinematics(pose_index=pose_index, fully=fully, q=q if detail else None, kappa=kappa)
+    kinematics = Kinematics(pose_index=pose_index, fully=fully, q=q if detail else None, kappa_source=kappa)
     return make_results(
         "fast", design, list(params_list), grid, options, kinematics, list(under), list(torque),
         list(tau) if detail else None, list(det) if detail else None, seconds,

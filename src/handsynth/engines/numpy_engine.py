@@ -103,7 +103,7 @@ def evaluate(
         pose_index=np.concatenate(idx_parts).astype(np.int64),
         fully=np.concatenate(fa_parts),
         q=np.concatenate(q_parts) if detail else None,
-        kappa=np.concatenate(kappa_parts) if detail else None,
+        kappa_source=np.concatenate(kappa_parts) if detail else None,
     )
     seconds = time.perf_counter() - t0
     cat = np.concatenate

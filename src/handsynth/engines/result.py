@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,15 +30,30 @@ class Kinematics:
         evaluated with ``detail=True``.
     kappa : (n_k,) array or None
         ``kappa(J^T)`` (§5.4), NaN where not fully actuated;
-        None unless ``detail=True``.
+        None unless ``detail=True``. Computed on first access where the engine
+        gave ``kappa_source`` as a function (the fast engine: it costs more than the
+        evaluation itself), then kept.
+    kappa_source : (n_k,) array or callable or None
+        ``kappa`` itself, or the function without arguments that computes it.
     """
 
     pose_index: np.ndarray
     fully: np.ndarray
     q: np.ndarray | None = None
-    kappa: np.ndarray | None = None
+    kappa_source: np.ndarray | Callable[[], np.ndarray] | None = field(default=None, repr=False)
     _memo: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     """What the results of every parameter set would otherwise compute again (counts, centroids)."""
+
+    @property
+    def kappa(self) -> np.ndarray | None:
+        source = self.kappa_source
+        if source is None or isinstance(source, np.ndarray):
+            return source
+        if "kappa" not in self._memo:
+            kappa = np.asarray(source())
+            kappa.flags.writeable = False
+            self._memo["kappa"] = kappa
+        return self._memo["kappa"]
 
 
 @dataclass(frozen=True, eq=False, repr=False)

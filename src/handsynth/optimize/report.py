@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from ..io import atomic_path
+from .result import OptimizeResult
 from .spec import TORQUE_METRICS
-
-if TYPE_CHECKING:
-    from .runner import OptimizeResult
 
 __all__ = ["summary_line", "describe", "format_value", "convergence_plot", "pareto_plot"]
 

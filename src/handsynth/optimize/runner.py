@@ -15,7 +15,6 @@ import time
 import uuid
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +26,8 @@ from .._version import __version__
 from ..design import ParameterError
 from ..io import atomic_path, write_text_atomic
 from .evaluate import evaluate_points
+from .report import convergence_plot, pareto_plot, summary_line
+from .result import OptimizeResult
 from .spec import METRICS, TORQUE_METRICS, OptimizeError, OptimizeSpec, load_spec, parse_spec
 
 __all__ = ["run", "load_history", "OptimizeResult", "HISTORY"]
@@ -41,43 +42,6 @@ _FLUSH_SECONDS = 1.0
 
 class _BudgetSpentError(Exception):
     """Raised inside the optimizer's objective when the budget is spent: ends the run."""
-
-
-@dataclass
-class OptimizeResult:
-    """What a run found.
-
-    Attributes
-    ----------
-    spec : OptimizeSpec
-    history : pandas.DataFrame
-        One row per evaluation asked for, in order (columns: see ``docs/optimization.md``).
-    best : dict
-        The best feasible row (for a front: the member best in the first objective); the
-        least-violating row when no design is feasible.
-    feasible : bool
-        Whether any evaluated design satisfied every constraint.
-    front : pandas.DataFrame or None
-        The non-dominated feasible rows (two objectives only).
-    baselines : list of dict
-        Each ``[[baseline]]``: label, values, objectives, counts.
-    evaluated : int
-        Designs evaluated by the engine in this session (the rest were replayed or repeated).
-    seconds : float
-    message : str
-        One-line summary of the outcome.
-    """
-
-    spec: OptimizeSpec
-    history: pd.DataFrame
-    best: dict[str, Any]
-    feasible: bool
-    front: pd.DataFrame | None
-    baselines: list[dict[str, Any]]
-    evaluated: int
-    seconds: float
-    message: str
-    out: Path = field(default_factory=Path)
 
 
 # -- rows ----------------------------------------------------------------------------------
@@ -578,7 +542,6 @@ def _best(spec: OptimizeSpec, df: pd.DataFrame, front: pd.DataFrame | None) -> t
 
 def _finish(spec, root, evaluator, baselines, seconds, plots) -> OptimizeResult:
     from ..handfile import dump_hand
-    from .report import convergence_plot, pareto_plot, summary_line
 
     df = _frame(spec, evaluator.rows)
     if df.empty:

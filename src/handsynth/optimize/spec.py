@@ -54,7 +54,6 @@ import hashlib
 import itertools
 import json
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -70,7 +69,6 @@ from ..sweep.spec import (
     MANIPULATION_KEYS,
     MAX_CPU_DAYS,
     PARAM_DEFAULTS,
-    model_options,
     parse_conventions,
     workspace_cost,
 )
@@ -87,202 +85,25 @@ __all__ = [
     "MAX_BUDGET",
 ]
 
-METRICS = {
-    "kinematic": "poses in the kinematic workspace",
-    "fully_actuated": "poses in the fully actuated workspace",
-    "under_actuated": "poses in the under-actuated workspace",
-    "under_share": "under-actuated / fully actuated poses",
-    "torque_max": "largest actuation torque over the under-actuated workspace (N m; NaN when it is empty)",
-    "torque_p95": "95th percentile of the actuation torque over the under-actuated workspace (N m)",
-    "torque_median": "median actuation torque over the under-actuated workspace (N m; Figure 9)",
-}
-"""What a design evaluation yields per case: objectives and constraints are made of these."""
-UNDER_METRICS = ("under_actuated", "under_share", "torque_max", "torque_p95", "torque_median")
-TORQUE_METRICS = ("torque_max", "torque_p95", "torque_median")
-AGGREGATES = ("mean", "min", "max")
-METHODS = ("cma", "nsga2")
-ACTUATIONS = ("under", "full")
-FINGER_KEYS = ("gamma", "radius", "l", "d", "k2_scale", "kr_scale", "tr_scale")
-MAX_BUDGET = 1_000_000
-"""Most evaluations one run may ask for."""
-_OPT_KEYS = {"name", "description", "grid", "limits", "theta1_mode", "contact_angle", "engine", "actuation",
-             "method", "budget", "seed", "popsize", "restarts", "sigma0", "xtol", "hand"}  # fmt: skip
-_TOP_KEYS = {"optimize", "variables", "fixed", "objective", "objectives", "constraints", "baseline", "start"}
-_CONSTRAINT_KEYS = {*TORQUE_METRICS, "palm_diameter", "d_over_l", "linear"}
-_DESIGN_NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
-_MANIP_NAMES = {"kr": "Kr", "tr": "Tr", "k2": "k2", "mu": "mu"}
-
-
-class OptimizeError(ParameterError):
-    """An optimization spec is malformed: the message names the key."""
-
-
-@dataclass(frozen=True)
-class Objective:
-    """One objective: a metric, its sense, and how it is aggregated over its cases.
-
-    Attributes
-    ----------
-    metric : str
-        A key of :data:`METRICS`.
-    sense : {"max", "min"}
-    aggregate : {"mean", "min", "max"}
-    cases : tuple of int
-        Indices into :attr:`OptimizeSpec.cases`.
-    name : str
-        Column of the history (``obj_<name>``).
-    """
-
-    metric: str
-    sense: str
-    aggregate: str
-    cases: tuple[int, ...]
-    name: str
-
-    def value(self, per_case: list[dict[str, float]]) -> float:
-        """The aggregate of the metric over this objective's cases."""
-        v = [per_case[k][self.metric] for k in self.cases]
-        return float({"mean": np.mean, "min": np.min, "max": np.max}[self.aggregate](v))
-
-
-@dataclass(frozen=True)
-class OptimizeSpec:
-    """A resolved optimization problem.
-
-    Attributes
-    ----------
-    name, description : str
-    grid, engine : str
-    options : dict
-        Model conventions (``limits``, ``theta1_mode``, ``contact_angle``).
-    actuation : {"under", "full"}
-    method : {"cma", "nsga2"}
-    budget, seed : int
-    popsize : int or None
-        First population (None: the library's default).
-    restarts : int
-        CMA-ES restarts, each with twice the population (IPOP).
-    sigma0 : float
-        CMA-ES initial step, in units of each variable's range.
-    xtol : float
-        CMA-ES stops (and restarts) when its steps are below this share of each range.
-    hand : Hand or None
-        The general hand the variables modify (None: the paper's shorthand).
-    variables : dict
-        Name -> ``(lower, upper)``, in the spec's order.
-    fixed : dict
-        Name -> value (defaults and the hand file's shorthand included).
-    cases : tuple of dict
-        Parameter overrides of each case (``({},)`` when there are none).
-    objectives : tuple of Objective
-    torque_bounds : dict
-        Metric -> largest allowed value (worst case over the cases).
-    linear : tuple of (str, tuple of float, float)
-        ``(name, a, b)``: ``a . x <= b`` over the variables, every design-independent
-        constraint (palm diameter, ``d/l``, ``linear``) in this form.
-    baselines : tuple of (str, dict)
-        Label and variable values.
-    start : dict or None
-        CMA-ES starting point (None: drawn from the seed).
-    identity : str
-        Content hash of everything that decides an evaluation's results (not the seed or
-        the budget): the key a resumed run checks.
-    """
-
-    name: str
-    description: str
-    grid: str
-    engine: str
-    options: dict[str, Any]
-    actuation: str
-    method: str
-    budget: int
-    seed: int
-    popsize: int | None
-    restarts: int
-    sigma0: float
-    xtol: float
-    hand: Hand | None
-    variables: dict[str, tuple[float, float]]
-    fixed: dict[str, float]
-    cases: tuple[dict[str, float], ...]
-    objectives: tuple[Objective, ...]
-    torque_bounds: dict[str, float]
-    linear: tuple[tuple[str, tuple[float, ...], float], ...]
-    baselines: tuple[tuple[str, dict[str, float]], ...]
-    start: dict[str, float] | None
-    identity: str = field(default="", compare=False)
-
-    # -- what a point means --------------------------------------------------------------
-    @property
-    def names(self) -> tuple[str, ...]:
-        return tuple(self.variables)
-
-    @property
-    def lower(self) -> np.ndarray:
-        return np.array([b[0] for b in self.variables.values()])
-
-    @property
-    def upper(self) -> np.ndarray:
-        return np.array([b[1] for b in self.variables.values()])
-
-    def point(self, x: np.ndarray) -> dict[str, float]:
-        """Variable values of ``x`` in [0, 1]^n (the optimizers' scaled coordinates)."""
-        x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
-        v = self.lower + x * (self.upper - self.lower)
-        return {k: float(round(val, 12)) for k, val in zip(self.names, v, strict=True)}
-
-    def scaled(self, point: dict[str, float]) -> np.ndarray:
-        """The inverse of :meth:`point`."""
-        v = np.array([point[k] for k in self.names])
-        return (v - self.lower) / (self.upper - self.lower)
-
-    def linear_violation(self, point: dict[str, float]) -> dict[str, float]:
-        """How far ``point`` lies outside each design-independent constraint (0 inside)."""
-        x = np.array([point[k] for k in self.names])
-        out: dict[str, float] = {}
-        for name, a, b in self.linear:
-            a_ = np.array(a)
-            gap = float(a_ @ x - b) / max(float(np.linalg.norm(a_)), 1e-300)
-            out[name] = max(out.get(name, 0.0), max(gap, 0.0))
-        return out
-
-    def values(self, point: dict[str, float], case: dict[str, float]) -> dict[str, float]:
-        """Every parameter of one case of one design."""
-        return {**self.fixed, **case, **point}
-
-    def build(self, values: dict[str, float]) -> tuple[HandDesign | Hand, ManipulationParams]:
-        """The hand and the manipulation parameters of a full set of values.
-
-        Raises :class:`ParameterError` when the combination is impossible (an object that
-        does not fit the palm, contacts the fingers cannot reach).
-        """
-        params = ManipulationParams(**{_MANIP_NAMES[k]: values[k] for k in MANIPULATION_KEYS})
-        if self.hand is None:
-            return HandDesign(**{_DESIGN_NAMES[k]: values[k] for k in GEOMETRY_KEYS}), params
-        fingers = []
-        for i, f in enumerate(self.hand.fingers):
-            changes = {k: values[f"finger{i + 1}.{k}"] for k in FINGER_KEYS if f"finger{i + 1}.{k}" in values}
-            fingers.append(Finger(**{**_finger_fields(f), **changes}))
-        hand = Hand(fingers=tuple(fingers), contacts=self.hand.contacts, normals=self.hand.normals,
-                    name=self.hand.name)  # fmt: skip
-        return hand, params
-
-    def geometry_key(self, values: dict[str, float]) -> tuple[Any, ...]:
-        """What decides the kinematics: cases that share it are evaluated in one call."""
-        return tuple(sorted((k, v) for k, v in values.items() if k not in MANIPULATION_KEYS))
-
-    def design_key(self, point: dict[str, float]) -> str:
-        """A design's identity in the history: its variable values, to 12 digits."""
-        text = json.dumps([f"{point[k]:.12g}" for k in self.names])
-        return hashlib.sha1(text.encode()).hexdigest()[:16]
-
-    def model_options(self):
-        return model_options(self.options)
-
-
-def _finger_fields(f: Finger) -> dict[str, Any]:
-    return {k: getattr(f, k) for k in ("gamma", "radius", "l", "d", "psi", "limits", *FINGER_KEYS[4:])}
+from .model import (  # noqa: F401 - the spec's data model, re-exported where it always was
+    _CONSTRAINT_KEYS,
+    _DESIGN_NAMES,
+    _MANIP_NAMES,
+    _OPT_KEYS,
+    _TOP_KEYS,
+    ACTUATIONS,
+    AGGREGATES,
+    FINGER_KEYS,
+    MAX_BUDGET,
+    METHODS,
+    METRICS,
+    TORQUE_METRICS,
+    UNDER_METRICS,
+    Objective,
+    OptimizeError,
+    OptimizeSpec,
+    _finger_fields,
+)
 
 
 def _number(where: str, value: Any) -> float:
