@@ -161,7 +161,7 @@ def _world(true: bool):
 
 @pytest.mark.parametrize("true", [True, False], ids=["all-hold", "none-holds"])
 def test_verdicts_on_synthetic_tables(true):
-    from handsynth.report.reproduce import _verdicts
+    from handsynth.report.tables import _verdicts
 
     sweeps, hand = _world(true)
     verdicts = _verdicts(sweeps, hand)

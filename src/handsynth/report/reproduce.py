@@ -29,15 +29,13 @@ from ..grid import NAMED_GRIDS, PAPER_GRID
 from ..io import write_text_atomic
 from ..sweep import SweepSpec, parse_spec, run
 from . import figures
-from .tables import (  # noqa: F401 - _verdicts: tests call it here
-    _best_per_geometry,
+from .tables import (
+    GEOMETRY,
     _best_tr,
     _comparisons,
     _discretization,
     _display,
-    _fmt,
     _md_table,
-    _saturation_kr,
     _table3,
     _table5,
     _top_fraction,
@@ -48,7 +46,6 @@ from .tables import (  # noqa: F401 - _verdicts: tests call it here
 __all__ = ["reproduce", "STUDIES", "study_spec"]
 
 STUDIES = ("paper-table1-ua", "paper-symmetry", "paper-stiffness", "paper-palm", "paper-discretization")
-GEOMETRY = ["pr", "l", "or", "alpha", "beta"]
 QUICK_GRIDS = ["tiny", "coarse", "fig5-1"]
 
 
