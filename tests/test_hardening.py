@@ -303,3 +303,18 @@ def test_kappa_is_computed_on_first_access_and_is_the_reference_engines(monkeypa
     import numpy as np
 
     assert np.allclose(k, ref, equal_nan=True, rtol=1e-9)
+
+
+def test_a_short_optimize_run_closes_its_cluster_quietly(tmp_path):
+    """The local cluster is closed so that no worker logs a lost heartbeat (it did, sometimes,
+    on short runs): a few runs, each with nothing at all on stderr."""
+    import subprocess
+    import sys
+
+    spec = tmp_path / "short.toml"
+    spec.write_text('[optimize]\nname = "short"\ngrid = "tiny"\nbudget = 8\nseed = 1\n[variables]\npr = [1.0, 2.0]\n'
+                    'l = [0.3, 0.6]\n[fixed]\nor = 0.5\n[objective]\nmaximize = "under_actuated"\n')  # fmt: skip
+    for k in range(3):
+        argv = ["optimize", str(spec), "--out", str(tmp_path / f"o{k}"), "--no-plots", "--no-progress"]
+        out = subprocess.run([sys.executable, "-m", "handsynth", *argv], capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0 and out.stderr == "", out.stderr[-2000:]
