@@ -83,28 +83,32 @@ def _on_a_cluster(spec, local: pd.DataFrame, local_seconds: float | None) -> Non
     sys.path.insert(0, str(ROOT))
     from tests.dask_processes import DaskProcesses
 
-    with tempfile.TemporaryDirectory() as tmp:
-        procs = DaskProcesses(Path(tmp) / "logs", n_workers=2)
-        killed: list[int] = []
-
-        def kill_at_half(done: int, total: int) -> None:
-            if done >= total // 2 and not killed:
-                killed.append(procs.kill_worker())
-                procs.add_worker()
-
-        try:
-            t0 = time.perf_counter()
-            df = run(spec, Path(tmp) / "out", client=procs.client, progress=kill_at_half)
-            seconds = time.perf_counter() - t0
-        finally:
-            procs.close()
     key = ["pr", "l", "or", "kr", "tr"]
     cols = [*key, "kinematic", "fully_actuated", "under_actuated", "ua_centroid_x", "ua_centroid_z"]
-    same = df.sort_values(key)[cols].reset_index(drop=True).equals(local.sort_values(key)[cols].reset_index(drop=True))
-    dup = df.duplicated(subset=key).sum()
-    beside = f"; local 2-worker run {local_seconds:.1f} s ({seconds / local_seconds:.2f}x)" if local_seconds else ""
-    print(f"dask scheduler + 2 dask workers, one SIGKILLed at half and another started: {seconds:.1f} s{beside}")
-    print(f"  rows {len(df):,} (expected {spec.n_workspaces:,}), duplicated {dup}, identical to the local run: {same}")
+    want = local.sort_values(key)[cols].reset_index(drop=True)
+    for kill in (False, True):
+        with tempfile.TemporaryDirectory() as tmp:
+            procs = DaskProcesses(Path(tmp) / "logs", n_workers=2)
+            killed: list[int] = []
+
+            def kill_at_half(done: int, total: int, kill=kill, killed=killed, procs=procs) -> None:
+                if kill and done >= total // 2 and not killed:
+                    killed.append(procs.kill_worker())
+                    procs.add_worker()
+
+            try:
+                t0 = time.perf_counter()
+                df = run(spec, Path(tmp) / "out", client=procs.client, progress=kill_at_half)
+                seconds = time.perf_counter() - t0
+            finally:
+                procs.close()
+        same = df.sort_values(key)[cols].reset_index(drop=True).equals(want)
+        dup = df.duplicated(subset=key).sum()
+        beside = f"; local 2-worker run {local_seconds:.1f} s ({seconds / local_seconds:.2f}x)" if local_seconds else ""
+        what = "one SIGKILLed at half and another started" if kill else "none killed"
+        print(f"dask scheduler + 2 dask workers, {what}: {seconds:.1f} s{beside}")
+        print(f"  rows {len(df):,} (expected {spec.n_workspaces:,}), duplicated {dup}, "
+              f"identical to the local run: {same}")  # fmt: skip
 
 
 if __name__ == "__main__":
