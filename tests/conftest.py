@@ -12,6 +12,8 @@ from hypothesis import settings
 from handsynth import HandDesign, ModelOptions, get_grid
 from handsynth.kinematics import solve_fingers
 
+from .dask_processes import free_port
+
 # CI runs every property test on the same examples: a red run can be rerun and debugged.
 settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI"):
@@ -35,14 +37,6 @@ def client(dask_processes):
     """The client of :func:`dask_processes`: never the process's default client, so code that
     looks for a default one fails here as it would for a user."""
     return dask_processes.client
-
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="session")

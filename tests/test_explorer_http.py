@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from .dask_processes import free_port
+
 pytest.importorskip("dash", reason="the viz extra (dash) is not installed")
 
 NOT_A_PRESET = "is not one of the menu's presets"
@@ -262,16 +264,10 @@ def test_a_host_other_than_loopback_is_warned_about(tmp_path, monkeypatch):
     for host, warned in (("127.0.0.1", False), ("0.0.0.0", True)):
         out = io.StringIO()
         with pytest.raises(StopError):
-            explore.serve(host, _free(), "coarse", results=(str(tmp_path),), out=out)
+            explore.serve(host, free_port(), "coarse", results=(str(tmp_path),), out=out)
         printed.append(out.getvalue())
         assert ("warning: --host 0.0.0.0 is not loopback" in out.getvalue()) == warned
     assert str(tmp_path) in printed[1] and "no login" in printed[1]
-
-
-def _free() -> int:
-    from tests.conftest import free_port
-
-    return free_port()
 
 
 def test_a_fifo_in_the_menu_cannot_hang_a_thread(dash_app, tmp_path):

@@ -5,7 +5,6 @@ from __future__ import annotations
 import errno
 import http.server
 import math
-import socket
 import threading
 import time
 
@@ -17,6 +16,7 @@ import handsynth as hs
 from handsynth.expr import parse_number
 
 from .conftest import run_cli
+from .dask_processes import free_port
 
 _run = run_cli
 
@@ -27,12 +27,6 @@ def _one_line(err: str) -> None:
 
 
 # -- the scheduler --------------------------------------------------------------------
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture
 def http_server():
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
@@ -48,7 +42,7 @@ def http_server():
 )
 def test_scheduler_failures_are_one_line_within_the_timeout(capsys, tmp_path, address, http_server):
     if address == "nothing-listening":
-        address = f"tcp://127.0.0.1:{_free_port()}"
+        address = f"tcp://127.0.0.1:{free_port()}"
     elif address == "http-server":
         address = http_server
     out = tmp_path / "o"
