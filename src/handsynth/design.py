@@ -296,6 +296,12 @@ class ModelOptions:
         ``cos angle(c - b, c - p) <= cos(contact_angle) + contact_tol``; default 1e-12,
         in [0, 1e-3]. On the cosine, because at ``contact_angle = pi`` a tolerance on the
         angle would vanish in rounding.
+    stability_tol : float
+        The boundary rules of holding (:mod:`handsynth.stability`, docs/model.md
+        "Stability"): an equilibrium is stable when the smallest eigenvalue of its reduced
+        Hessian, in units of ``k2``, exceeds ``stability_tol`` (a zero eigenvalue is not
+        stable); the critical servo stiffness ``kp*`` is the one at which it reaches it; a
+        disturbance margin is zero where the pose is not stable. Default 1e-9, in [0, 1e-3].
     """
 
     limits: JointLimits = field(default_factory=lambda: JOINT_LIMIT_PRESETS["paper"])
@@ -306,6 +312,7 @@ class ModelOptions:
     ja_tol: float = 1e-9
     limit_tol: float = 1e-9
     contact_tol: float = 1e-12
+    stability_tol: float = 1e-9
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -336,6 +343,8 @@ class ModelOptions:
         set_(self, "ja_tol", _check("ja_tol", self.ja_tol, 0.0, 1.0, lo_open=False, hi_open=True))
         set_(self, "limit_tol", _check("limit_tol", self.limit_tol, 0.0, 1e-3, lo_open=False, hi_open=False))
         set_(self, "contact_tol", _check("contact_tol", self.contact_tol, 0.0, 1e-3, lo_open=False, hi_open=False))
+        set_(self, "stability_tol", _check("stability_tol", self.stability_tol, 0.0, 1e-3, lo_open=False,
+                                           hi_open=False))  # fmt: skip
 
     @property
     def effective_limits(self) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
@@ -361,6 +370,7 @@ class ModelOptions:
             "ja_tol": self.ja_tol,
             "limit_tol": self.limit_tol,
             "contact_tol": self.contact_tol,
+            "stability_tol": self.stability_tol,
         }
 
 

@@ -1,0 +1,355 @@
+"""What the hand can hold: second-order stability, critical servo stiffness and disturbance
+margins of the under-actuated equilibria (docs/model.md, "Stability", eqs. S1-S12).
+
+The paper's conditions (eqs. 10-13) say that an equilibrium *exists*. This module says
+whether it is a minimum of the hand-object system's energy on the contact constraints:
+
+- coordinates ``x = (q, p, omega)``: the nine joint angles, the object centre and a rotation
+  vector, ``R = exp([omega]x) R0``; sticking point contacts ``phi_i = c_i(q) - p - R s~_i = 0``
+  (S1) with Jacobian ``A`` (9 x 15) and null space ``Z`` (15 x 6, the object twist
+  ``y = (dp, domega)`` as coordinates: ``Z = [J_p; I]``, S3);
+- under **force control** (the paper's actuation: tendon tensions and joint-1 torques held)
+  the potential is the springs' energy minus the actuators' work (S4); the equilibrium's
+  Lagrange multipliers are the fingertip forces (S5), and it is stable when the reduced
+  Hessian ``H_r = Z^T (grad^2 V + sum_i lambda_i . grad^2 phi_i) Z`` is positive definite (S6-S8);
+- under **position control** a servo of stiffness ``kp k2`` on each tendon's length and each
+  joint 1 adds ``kp P`` (S9); ``kp*`` is the smallest ``kp`` that makes ``H_r + kp P``
+  positive definite, a 6 x 6 generalized eigenvalue problem (S10);
+- the **disturbance margins** are the largest force at the object's centre, in any direction,
+  and the largest pure moment, that the linearized response keeps inside every friction cone
+  with every tendon pulling (S11-S12).
+
+Every torque and force is proportional to ``k2`` (eq. 13), and so is every term of ``H_r``:
+stability and ``kp*`` do not depend on ``k2``, and margins come in units of ``k2 / L``
+(``k2`` for the moment margin). Everything here is computed with ``k2 = 1``.
+
+This is the reference implementation (NumPy, pose by pose in batches).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import HandDesign, ManipulationParams, ModelOptions, ParameterError
+from .hand import Hand
+from .kinematics import as_hand, finger_axes
+
+__all__ = ["Stability", "grasp_stability", "reduced_hessian", "critical_stiffness", "held_curve", "CONE_ANGLES"]
+
+CONE_ANGLES = 720
+"""Tangent directions a friction cone's boundary is sampled at for the margins (S12): the
+margin is the minimum over them, within about ``(pi / CONE_ANGLES)^2 / 2`` of the exact one."""
+
+
+@dataclass(frozen=True, eq=False)
+class Stability:
+    """Holding properties of ``n`` poses (NaN / False where a pose has no equilibrium).
+
+    Attributes
+    ----------
+    equilibrium : (n,) bool
+        In the under-actuated workspace: the first-order conditions hold (eqs. 10-13).
+    stable : (n,) bool
+        Held under force control: ``lambda_min(H_r) > stability_tol`` (S8).
+    min_eigenvalue : (n,) array
+        Smallest eigenvalue of ``H_r`` (units of ``k2``).
+    mode : (n, 6) array
+        Its unit eigenvector, an object twist ``(dp, domega)``: the direction the object leaves in.
+    kp_star : (n,) array
+        Critical servo stiffness in units of ``k2`` (S10): 0 where stable under force
+        control, ``inf`` where no servo stiffness holds the pose.
+    force_margin, moment_margin : (n,) arrays
+        Under force control (S11-S12): the largest external force (units of ``k2 / L``) and
+        pure moment (units of ``k2``) at the object's centre, in any direction, that the pose
+        resists to first order; 0 where not stable.
+    force_margin_servo, moment_margin_servo : (n,) arrays or None
+        The same under position control at ``servo_stiffness``; 0 where not held there.
+    weakest_force : (n, 3) array
+        The unit direction of the force at which ``force_margin`` is reached.
+    servo_stiffness : float or None
+        The ``kp`` the servo margins are for.
+    """
+
+    equilibrium: np.ndarray
+    stable: np.ndarray
+    min_eigenvalue: np.ndarray
+    mode: np.ndarray
+    kp_star: np.ndarray
+    force_margin: np.ndarray
+    moment_margin: np.ndarray
+    weakest_force: np.ndarray
+    force_margin_servo: np.ndarray | None = None
+    moment_margin_servo: np.ndarray | None = None
+    servo_stiffness: float | None = None
+
+    def held(self, kp: float) -> np.ndarray:
+        """``(n,)`` bool: held with servos of stiffness ``kp`` (units of ``k2``): ``kp > kp*``."""
+        kp = check_servo_stiffness(kp, allow_zero=True)
+        return self.stable.copy() if kp == 0 else self.equilibrium & (self.kp_star < kp)
+
+
+def check_servo_stiffness(kp: object, allow_zero: bool = False) -> float:
+    """``kp`` as a float, or :class:`ParameterError` naming ``--servo-stiffness``."""
+    try:
+        x = float(kp)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(f"--servo-stiffness = {kp!r} is not a number") from None
+    if isinstance(kp, bool) or not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+        low = "[0" if allow_zero else "(0"
+        raise ParameterError(f"--servo-stiffness = {kp!r} is outside the allowed range {low}, inf) (units of k2)")
+    return x
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    """``[v]x`` for ``(..., 3)`` vectors: ``(..., 3, 3)``."""
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def reduced_hessian(
+    hand: Hand | HandDesign,
+    params: ManipulationParams,
+    options: ModelOptions,
+    st: dict[str, np.ndarray],
+    p: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """The second-order terms of ``n`` equilibria, with ``k2 = 1``.
+
+    Parameters
+    ----------
+    st : dict
+        :func:`handsynth.interop.samples.pose_statics` of the poses, all in the
+        under-actuated workspace (``q``, ``b``, ``c``, ``G``, ``f``, ``tau_a``).
+    p : (n, 3) array
+        Object centres.
+
+    Returns
+    -------
+    dict
+        ``H_r`` (n, 6, 6) the reduced Hessian under force control (S7); ``P`` (n, 6, 6) the
+        servo term per unit ``kp`` (S9); ``Jp`` (n, 9, 6) joint motion per object twist (S3);
+        ``Hqq`` (n, 9, 9) the joint block of the Lagrangian Hessian (S6); ``Bt`` (n, 6, 9)
+        the servo coordinates' gradients (joint 1 and tendon length of each finger);
+        ``lam`` (n, 3, 3) the fingertip forces; ``H_ww`` (n, 3, 3) the object block.
+    """
+    h = as_hand(hand)
+    k2 = params.k2
+    q, b, c, G = st["q"], st["b"], st["c"], st["G"]
+    lam = st["f"] / k2  # the Lagrange multipliers: fingertip forces on the object (S5)
+    n = len(q)
+    ks, krs, trs = h.spring_scales
+    a = h.bases
+    r = c - p[:, None, :]  # contact points about the object centre
+    # S3: dq_i = J_fi^-1 (dp + domega x r_i) = G_i^T [I, -[r_i]x] y.
+    Jp = np.zeros((n, 9, 6))
+    Hqq = np.zeros((n, 9, 9))
+    Bt = np.zeros((n, 6, 9))
+    for i in range(3):
+        Gi = G[:, i]  # (n, 3 xyz, 3 joints): columns g_ij
+        Jp[:, 3 * i : 3 * i + 3, :3] = np.swapaxes(Gi, 1, 2)
+        Jp[:, 3 * i : 3 * i + 3, 3:] = -np.swapaxes(Gi, 1, 2) @ _skew(r[:, i])
+        # S6: springs (joints 2, 3; none on joint 1) and lambda_i . d2 c_i / dq_j dq_k.
+        Hqq[:, 3 * i + 1, 3 * i + 1] = ks[i]
+        Hqq[:, 3 * i + 2, 3 * i + 2] = params.Kr * ks[i] * krs[i]
+        w = finger_axes(h, i, q[:, i, 0])[2]
+        axes = (np.broadcast_to(h.fingers[i].k, w.shape), w, w)
+        origins = (np.broadcast_to(a[i], w.shape), np.broadcast_to(a[i], w.shape), b[:, i])
+        for j in range(3):
+            for k in range(j, 3):  # joint j before joint k: d2c = u_j x (u_k x (c - o_k))
+                d2c = np.cross(axes[j], np.cross(axes[k], c[:, i] - origins[k]))
+                v = np.einsum("nx,nx->n", lam[:, i], d2c)
+                Hqq[:, 3 * i + j, 3 * i + k] += v
+                if k != j:
+                    Hqq[:, 3 * i + k, 3 * i + j] += v
+        # S9: servo coordinates y_i1 = theta_i1, L_i = theta_i2 + Tr t_i theta_i3.
+        Bt[:, 2 * i, 3 * i] = 1.0
+        Bt[:, 2 * i + 1, 3 * i + 1] = 1.0
+        Bt[:, 2 * i + 1, 3 * i + 2] = params.Tr * trs[i]
+    # S6: the object block, from R = exp([omega]x) R0: -lambda_i . d2(R s~_i)/domega^2.
+    lr = np.einsum("nix,nix->n", lam, r)
+    sym = 0.5 * (np.einsum("nix,niy->nxy", lam, r) + np.einsum("nix,niy->nxy", r, lam))
+    H_ww = lr[:, None, None] * np.eye(3) - sym
+    H_r = np.swapaxes(Jp, 1, 2) @ Hqq @ Jp
+    H_r[:, 3:, 3:] += H_ww
+    H_r = 0.5 * (H_r + np.swapaxes(H_r, 1, 2))  # symmetric by construction; rounding aside
+    BJ = Bt @ Jp  # (n, 6, 6): servo coordinate motion per object twist
+    P = np.swapaxes(BJ, 1, 2) @ BJ
+    return {"H_r": H_r, "P": P, "Jp": Jp, "Hqq": Hqq, "Bt": Bt, "lam": lam, "H_ww": H_ww}
+
+
+def critical_stiffness(H_r: np.ndarray, P: np.ndarray, tol: float) -> np.ndarray:
+    """``kp*`` (S10): the smallest ``kp >= 0`` with ``lambda_min(H_r + kp P) > tol``.
+
+    ``H_r + kp P - tol I`` is positive definite for every ``kp`` above the largest root of
+    ``det(H_r - tol I + kp P) = 0``, the largest eigenvalue ``mu`` of ``(tol I - H_r) v = mu P v``
+    (``P`` positive definite); 0 where ``H_r`` already passes; ``inf`` where ``P`` is
+    singular (the servos do not lock the object) and ``H_r`` does not pass.
+
+    Parameters
+    ----------
+    H_r, P : (n, 6, 6) arrays
+
+    Returns
+    -------
+    (n,) array
+    """
+    n = len(H_r)
+    out = np.full(n, np.inf)
+    if n == 0:
+        return out
+    lo = np.linalg.eigvalsh(H_r)[:, 0]
+    out[lo > tol] = 0.0
+    todo = np.flatnonzero(lo <= tol)
+    if len(todo):
+        Pt = P[todo]
+        scale = np.linalg.eigvalsh(Pt)
+        locks = scale[:, 0] > 1e-12 * np.maximum(scale[:, -1], 1e-300)
+        sel = todo[locks]
+        if len(sel):
+            L = np.linalg.cholesky(P[sel])
+            M = tol * np.eye(6) - H_r[sel]
+            Li = np.linalg.inv(L)
+            S = Li @ M @ np.swapaxes(Li, 1, 2)
+            mu = np.linalg.eigvalsh(0.5 * (S + np.swapaxes(S, 1, 2)))[:, -1]
+            out[sel] = np.maximum(mu, 0.0)
+    return out
+
+
+def _margins(
+    S: np.ndarray,
+    terms: dict[str, np.ndarray],
+    st: dict[str, np.ndarray],
+    k2: float,
+    mu: float,
+    kp: float,
+    tol: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Force and moment margins and the weakest force direction under stiffness ``S`` (S11-S12)."""
+    n = len(S)
+    force, moment = np.zeros(n), np.zeros(n)
+    weakest = np.full((n, 3), np.nan)
+    held = np.linalg.eigvalsh(S)[:, 0] > tol if n else np.zeros(0, bool)
+    k = np.flatnonzero(held)
+    if len(k) == 0:
+        return force, moment, weakest
+    Jp, Hqq, Bt, lam = terms["Jp"][k], terms["Hqq"][k], terms["Bt"][k], terms["lam"][k]
+    G, n_in = st["G"][k], st["n_in"][k]
+    tau_a = st["tau_a"][k] / k2
+    dy = np.linalg.solve(S[k], np.broadcast_to(np.eye(6), (len(k), 6, 6)))  # S11: y per unit load (columns)
+    dq = Jp @ dy  # (m, 9, 6)
+    # Joint generalized force the contacts must take: springs + preload terms + servos.
+    gen = (Hqq + kp * np.swapaxes(Bt, 1, 2) @ Bt) @ dq
+    dlam = np.empty((len(k), 3, 3, 6))
+    for i in range(3):
+        dlam[:, i] = -G[:, i] @ gen[:, 3 * i : 3 * i + 3]  # lambda_i = J_fi^-T tau_i: eq. 6
+    dtau = -kp * (Bt @ dq)  # actuator changes (position control); none under force control
+    # S12: the cone as the half-spaces h . f >= 0, h = mu n - cos(psi) t1 - sin(psi) t2.
+    psi = np.linspace(0.0, 2 * np.pi, CONE_ANGLES, endpoint=False)
+    t1 = np.cross(n_in, np.array([1.0, 0.0, 0.0]))
+    alt = np.cross(n_in, np.array([0.0, 1.0, 0.0]))
+    small = np.linalg.norm(t1, axis=-1, keepdims=True) < 0.5
+    t1 = np.where(small, alt, t1)
+    t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
+    t2 = np.cross(n_in, t1)
+    hs = (mu * n_in[:, :, None, :] - np.cos(psi)[None, None, :, None] * t1[:, :, None, :]
+          - np.sin(psi)[None, None, :, None] * t2[:, :, None, :])  # (m, 3, A, 3)  # fmt: skip
+    num = np.einsum("mias,mis->mia", hs, lam)  # distance numerators: h . lambda (>= 0 inside)
+    results = []
+    for cols in (slice(0, 3), slice(3, 6)):
+        D = dlam[..., cols]  # (m, 3 contacts, 3 xyz, 3 load)
+        den = np.linalg.norm(np.einsum("mias,misl->mial", hs, D), axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dist = np.where(den > 0, np.maximum(num, 0.0) / den, np.inf)
+        flat = dist.reshape(len(k), -1)
+        best = flat.min(axis=1)
+        T = dtau[:, 1::2, cols]  # tendon tension change per unit load (m, 3, 3)
+        tn = np.linalg.norm(T, axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tdist = np.where(tn > 0, np.maximum(tau_a[:, 1::2], 0.0) / tn, np.inf).min(axis=1)
+        results.append((np.minimum(best, tdist), flat.argmin(axis=1), best <= tdist, tdist))
+    (fm, farg, fcone, _), (mm, _, _, _) = results
+    force[k], moment[k] = fm, mm
+    # The weakest force direction: the normal of the binding half-space, mapped to the load.
+    m = np.arange(len(k))
+    ci, ai = np.divmod(farg, CONE_ANGLES)
+    h_bind = hs[m, ci, ai]  # (m, 3)
+    g = np.einsum("ms,msl->ml", h_bind, dlam[m, ci][..., :3])
+    direction = -g / np.maximum(np.linalg.norm(g, axis=-1, keepdims=True), 1e-300)
+    weakest[k] = np.where(fcone[:, None], direction, np.nan)
+    return force, moment, weakest
+
+
+def grasp_stability(
+    hand: Hand | HandDesign,
+    params: ManipulationParams,
+    options: ModelOptions,
+    p: np.ndarray,
+    R: np.ndarray,
+    servo_stiffness: float | None = None,
+) -> Stability:
+    """Stability, ``kp*`` and disturbance margins of the equilibria at ``n`` object poses.
+
+    Parameters
+    ----------
+    hand : Hand or HandDesign
+    params : ManipulationParams
+    options : ModelOptions
+        ``stability_tol`` is the boundary rule (a zero eigenvalue is not stable).
+    p : (n, 3) array
+    R : (n, 3, 3) array
+    servo_stiffness : float, optional
+        ``kp`` (units of ``k2``, > 0) for the position-control margins.
+
+    Returns
+    -------
+    Stability
+    """
+    from .interop.samples import pose_statics
+
+    if servo_stiffness is not None:
+        servo_stiffness = check_servo_stiffness(servo_stiffness)
+    p = np.asarray(p, dtype=float).reshape(-1, 3)
+    R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+    n = len(p)
+    tol = options.stability_tol
+    st = pose_statics(hand, params, options, p, R)
+    eq = st["under"].copy()
+    out = {
+        "stable": np.zeros(n, bool), "min_eigenvalue": np.full(n, np.nan), "mode": np.full((n, 6), np.nan),
+        "kp_star": np.full(n, np.nan), "force_margin": np.full(n, np.nan), "moment_margin": np.full(n, np.nan),
+        "weakest_force": np.full((n, 3), np.nan),
+    }  # fmt: skip
+    servo = {"force_margin_servo": None, "moment_margin_servo": None}
+    if servo_stiffness is not None:
+        servo = {"force_margin_servo": np.full(n, np.nan), "moment_margin_servo": np.full(n, np.nan)}
+    k = np.flatnonzero(eq)
+    if len(k):
+        sub = {key: v[k] for key, v in st.items()}
+        terms = reduced_hessian(hand, params, options, sub, p[k])
+        H_r, P = terms["H_r"], terms["P"]
+        vals, vecs = np.linalg.eigh(H_r)
+        out["min_eigenvalue"][k] = vals[:, 0]
+        out["mode"][k] = vecs[:, :, 0]
+        out["stable"][k] = vals[:, 0] > tol
+        out["kp_star"][k] = critical_stiffness(H_r, P, tol)
+        fm, mm, wf = _margins(H_r, terms, sub, params.k2, params.mu, 0.0, tol)
+        out["force_margin"][k], out["moment_margin"][k], out["weakest_force"][k] = fm, mm, wf
+        if servo_stiffness is not None:
+            fs, ms, _ = _margins(H_r + servo_stiffness * P, terms, sub, params.k2, params.mu, servo_stiffness, tol)
+            servo["force_margin_servo"][k], servo["moment_margin_servo"][k] = fs, ms
+    return Stability(equilibrium=eq, servo_stiffness=servo_stiffness, **out, **servo)
+
+
+def held_curve(kp_star: np.ndarray, kps: np.ndarray) -> np.ndarray:
+    """``held(kp)``: how many of the poses with critical stiffnesses ``kp_star`` are held at
+    each servo stiffness of ``kps`` (``kp > kp*``; at ``kp = 0``, the stable ones)."""
+    ks = np.sort(np.asarray(kp_star, float)[np.isfinite(kp_star) | np.isinf(kp_star)])
+    kps = np.asarray(kps, float)
+    counts = np.searchsorted(ks, kps, side="left")  # kp* < kp
+    stable0 = int((ks == 0).sum())
+    return np.where(kps > 0, counts, stable0)

@@ -1,0 +1,252 @@
+"""Stability of the equilibria (issue 20; docs/model.md "Stability"), checked by routes that
+are not the module's: central differences of the potential along the constraint manifold
+(the manifold found by Newton's method on the forward kinematics), brute-force load
+directions for the margins, and the k2 scaling."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+import handsynth as hs
+from handsynth import ManipulationParams, ModelOptions, get_grid
+from handsynth.handfile import load_hand
+from handsynth.interop.samples import pose_statics
+from handsynth.kinematics import as_hand, forward_kinematics
+from handsynth.stability import critical_stiffness, grasp_stability, held_curve, reduced_hessian
+
+COARSE = get_grid("coarse")
+
+
+def _abduction_hand() -> hs.Hand:
+    h = hs.Hand.from_design(hs.SYMMETRIC_HAND)
+    return dataclasses.replace(h, fingers=(dataclasses.replace(h.fingers[0], psi=math.pi / 2), *h.fingers[1:]),
+                               name="abduction-thumb")  # fmt: skip
+
+
+def _scaled_hand() -> hs.Hand:
+    h = hs.Hand.from_design(hs.HandDesign(Pr=1.25, l=0.5, Or=0.3))
+    f1, f2, f3 = h.fingers
+    return dataclasses.replace(h, fingers=(dataclasses.replace(f1, k2_scale=1.7, kr_scale=0.6, tr_scale=1.2), f2,
+                                           dataclasses.replace(f3, tr_scale=0.8)), name="scaled")  # fmt: skip
+
+
+HANDS = {
+    "symmetric": (hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS),
+    "table3-best": (hs.HandDesign(Pr=1.25, l=0.5, Or=0.3), ManipulationParams(Kr=4, Tr=0.8)),
+    "ihy-general": (load_hand("ihy-general").hand, ManipulationParams(Kr=4, Tr=0.8)),
+    "abduction-thumb": (_abduction_hand(), ManipulationParams(Kr=7, Tr=0.9)),
+    "scaled": (_scaled_hand(), ManipulationParams(Kr=4, Tr=0.9)),
+}
+
+
+def _ua_poses(hand, params, options=None, n=6, seed=0):
+    res = hs.workspace(hand, params, grid=COARSE, options=options or ModelOptions(), engine="numpy")
+    idx = res.kinematics.pose_index[res.under]
+    assert len(idx) >= n, "the test needs under-actuated poses"
+    pick = np.random.default_rng(seed).choice(idx, size=n, replace=False)
+    p, R = COARSE.poses(0, COARSE.n_poses)
+    return p[pick], R[pick]
+
+
+# -- the independent route: the potential along the constraint manifold ----------------------
+def _ik(hand, finger: int, target: np.ndarray, q0: np.ndarray) -> np.ndarray:
+    """Joint angles of one finger whose tip is at ``target``: Newton's method from ``q0`` on
+    the forward kinematics, with a central-difference Jacobian."""
+    q = q0.copy()
+    for _ in range(40):
+        c = forward_kinematics(hand, finger, q[None])[1][0]
+        err = target - c
+        if np.linalg.norm(err) < 1e-15:
+            break
+        J = np.empty((3, 3))
+        for j in range(3):
+            e = np.zeros(3)
+            e[j] = 1e-7
+            J[:, j] = (forward_kinematics(hand, finger, (q + e)[None])[1][0]
+                       - forward_kinematics(hand, finger, (q - e)[None])[1][0]) / 2e-7  # fmt: skip
+        q = q + np.linalg.solve(J, err)
+    return q
+
+
+def _potential_along(hand, params, options, p0, R0, q0, tau_a, y, t):
+    """``V / k2`` (S4, actuators held at ``tau_a / k2``) at the configuration on the contact
+    manifold whose object pose is ``(p0 + t dp, exp(t [domega]x) R0)``."""
+    h = as_hand(hand)
+    ks, krs, trs = h.spring_scales
+    d2, d3 = options.spring_rest
+    dp, dw = y[:3], y[3:]
+    W = np.array([[0, -dw[2], dw[1]], [dw[2], 0, -dw[0]], [-dw[1], dw[0], 0]])
+    p, R = p0 + t * dp, expm(t * W) @ R0
+    V = 0.0
+    for i in range(3):
+        target = p + R @ h.contact_array[i]  # eq. 1
+        q = _ik(h, i, target, q0[i])
+        V += 0.5 * ks[i] * (q[1] - d2) ** 2 + 0.5 * params.Kr * ks[i] * krs[i] * (q[2] - d3) ** 2
+        V -= tau_a[2 * i] * q[0] + tau_a[2 * i + 1] * (q[1] + params.Tr * trs[i] * q[2])
+    return V
+
+
+@pytest.mark.parametrize("name", sorted(HANDS))
+def test_reduced_hessian_is_the_second_difference_of_the_potential_on_the_manifold(name):
+    hand, params = HANDS[name]
+    options = ModelOptions()
+    p, R = _ua_poses(hand, params, options, n=3, seed=1)
+    st = pose_statics(hand, params, options, p, R)
+    assert st["under"].all()
+    terms = reduced_hessian(hand, params, options, st, p)
+    rng = np.random.default_rng(7)
+    h = 1e-3
+    for n in range(len(p)):
+        tau = st["tau_a"][n] / params.k2
+        scale = np.abs(np.linalg.eigvalsh(terms["H_r"][n])).max()
+        for _ in range(4):
+            y = rng.normal(size=6)
+            y /= np.linalg.norm(y)
+            V = {t: _potential_along(hand, params, options, p[n], R[n], st["q"][n], tau, y, t * h)
+                 for t in (-2, -1, 0, 1, 2)}  # fmt: skip
+            first = (8 * (V[1] - V[-1]) - (V[2] - V[-2])) / (12 * h)  # error O(h^4)
+            # Central second differences at h and 2h, Richardson-extrapolated: error O(h^4).
+            d1 = (V[1] - 2 * V[0] + V[-1]) / h**2
+            d2 = (V[2] - 2 * V[0] + V[-2]) / (2 * h) ** 2
+            second = (4 * d1 - d2) / 3
+            assert abs(first) < 1e-6 * scale  # an equilibrium: the potential is stationary on the manifold
+            model = y @ terms["H_r"][n] @ y
+            assert abs(second - model) < 1e-6 * scale, (name, n, second, model)
+
+
+def _servo_coordinates(hand, params, p0, R0, q0, y, t):
+    """Joint 1 and the tendon length ``theta_i2 + Tr t_i theta_i3`` of each finger (the tendon's
+    virtual work with eq. 8's torques ``tau_i2 = F``, ``tau_i3 = Tr t_i F``) on the manifold."""
+    h = as_hand(hand)
+    trs = h.spring_scales[2]
+    dp, dw = y[:3], y[3:]
+    W = np.array([[0, -dw[2], dw[1]], [dw[2], 0, -dw[0]], [-dw[1], dw[0], 0]])
+    p, R = p0 + t * dp, expm(t * W) @ R0
+    out = []
+    for i in range(3):
+        q = _ik(h, i, p + R @ h.contact_array[i], q0[i])
+        out += [q[0], q[1] + params.Tr * trs[i] * q[2]]
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["scaled", "ihy-general"])
+def test_servo_term_is_the_second_difference_of_the_servo_energy(name):
+    hand, params = HANDS[name]
+    options = ModelOptions()
+    p, R = _ua_poses(hand, params, options, n=2, seed=2)
+    st = pose_statics(hand, params, options, p, R)
+    terms = reduced_hessian(hand, params, options, st, p)
+    rng = np.random.default_rng(11)
+    h = 1e-3
+    for n in range(len(p)):
+        for _ in range(3):
+            y = rng.normal(size=6)
+            y /= np.linalg.norm(y)
+            s = {t: _servo_coordinates(hand, params, p[n], R[n], st["q"][n], y, t * h) for t in (-2, -1, 0, 1, 2)}
+            E = {t: 0.5 * np.sum((s[t] - s[0]) ** 2) for t in s}  # servos of unit stiffness, set at the pose
+            second = (4 * (E[1] + E[-1]) / h**2 - (E[2] + E[-2]) / (2 * h) ** 2) / 3
+            model = y @ terms["P"][n] @ y
+            assert abs(second - model) < 1e-6 * np.abs(np.linalg.eigvalsh(terms["P"][n])).max(), (second, model)
+
+
+def test_the_object_block_is_symmetric_at_equilibrium_by_moment_balance():
+    hand, params = HANDS["table3-best"]
+    p, R = _ua_poses(hand, params, n=8)
+    st = pose_statics(hand, params, ModelOptions(), p, R)
+    lam = st["f"] / params.k2
+    r = st["c"] - p[:, None, :]
+    raw = np.einsum("nix,niy->nxy", lam, r)  # sum_i lambda_i r_i^T: its antisymmetric part is [sum r x lambda]
+    anti = 0.5 * (raw - np.swapaxes(raw, 1, 2))
+    assert np.abs(anti).max() < 1e-9 * np.abs(raw).max()
+    assert np.abs(lam.sum(axis=1)).max() < 1e-9 * np.abs(lam).max()  # force balance
+
+
+def test_stability_and_kp_star_do_not_depend_on_k2():
+    hand, params = HANDS["symmetric"]
+    p, R = _ua_poses(hand, params, n=20)
+    a = grasp_stability(hand, params, ModelOptions(), p, R, servo_stiffness=80.0)
+    b = grasp_stability(hand, dataclasses.replace(params, k2=5.0), ModelOptions(), p, R, servo_stiffness=80.0)
+    assert (a.stable == b.stable).all()
+    assert np.allclose(a.kp_star, b.kp_star, rtol=1e-9)
+    assert np.allclose(a.min_eigenvalue, b.min_eigenvalue, rtol=1e-9)
+    # Margins are in units of k2 / L: the same numbers.
+    assert np.allclose(a.force_margin_servo, b.force_margin_servo, rtol=1e-9)
+
+
+def test_kp_star_is_where_the_servoed_hessian_turns_positive_definite():
+    hand, params = HANDS["table3-best"]
+    p, R = _ua_poses(hand, params, n=12)
+    s = grasp_stability(hand, params, ModelOptions(), p, R)
+    st = pose_statics(hand, params, ModelOptions(), p, R)
+    terms = reduced_hessian(hand, params, ModelOptions(), st, p)
+    for n in range(len(p)):
+        k = s.kp_star[n]
+        assert np.isfinite(k)
+        lo = np.linalg.eigvalsh(terms["H_r"][n] + 0.999 * k * terms["P"][n])[0]
+        hi = np.linalg.eigvalsh(terms["H_r"][n] + 1.001 * k * terms["P"][n])[0]
+        assert lo <= 1e-9 < hi or (k == 0 and s.stable[n])
+    assert critical_stiffness(np.eye(6)[None], np.eye(6)[None], 1e-9)[0] == 0.0  # stable already
+    assert critical_stiffness(-np.eye(6)[None], np.zeros((1, 6, 6)), 1e-9)[0] == np.inf  # no servo locks it
+    assert held_curve(np.array([0.0, 2.0, 5.0, np.inf]), np.array([0.0, 1.0, 3.0, 10.0])).tolist() == [1, 1, 2, 3]
+
+
+def test_force_margin_is_the_smallest_load_that_breaks_a_cone_or_a_tendon():
+    """Brute force: for many load directions, the largest load the linear response keeps
+    inside every cone with every tendon pulling, found by bisection; the module's margin
+    is their minimum (within the sampling of the directions)."""
+    hand, params = HANDS["symmetric"]
+    p, R = _ua_poses(hand, params, n=3, seed=4)
+    options = ModelOptions()
+    kp = 400.0
+    s = grasp_stability(hand, params, options, p, R, servo_stiffness=kp)
+    st = pose_statics(hand, params, options, p, R)
+    terms = reduced_hessian(hand, params, options, st, p)
+    mu = params.mu
+    rng = np.random.default_rng(3)
+    dirs = rng.normal(size=(1500, 3))
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    for n in range(len(p)):
+        assert s.kp_star[n] < kp
+        S = terms["H_r"][n] + kp * terms["P"][n]
+        Jp, Hqq, Bt, lam = terms["Jp"][n], terms["Hqq"][n], terms["Bt"][n], terms["lam"][n]
+        G, n_in, tau = st["G"][n], st["n_in"][n], st["tau_a"][n] / params.k2
+
+        def ok(load3, lam=lam, n_in=n_in, tau=tau, S=S, Jp=Jp, Hqq=Hqq, Bt=Bt, G=G):
+            y = np.linalg.solve(S, np.concatenate([load3, np.zeros(3)]))
+            dq = Jp @ y
+            gen = (Hqq + kp * Bt.T @ Bt) @ dq
+            f = lam + np.stack([-G[i] @ gen[3 * i : 3 * i + 3] for i in range(3)])
+            fn = np.einsum("ix,ix->i", f, n_in)
+            ft = np.linalg.norm(f - fn[:, None] * n_in, axis=1)
+            tendon = tau[1::2] - kp * (Bt @ dq)[1::2]
+            return bool((ft <= mu * fn).all() and (tendon > 0).all())
+
+        limits = []
+        for u in dirs:
+            lo, hi = 0.0, 1.0
+            while ok(hi * u):
+                hi *= 2
+            for _ in range(30):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if ok(mid * u) else (lo, mid)
+            limits.append(lo)
+        brute = min(limits)
+        margin = s.force_margin_servo[n]
+        assert margin > 0
+        assert margin <= brute * (1 + 1e-6)  # no direction breaks below the margin
+        assert brute <= margin * 1.05  # and the sampled directions come within 5 % of it
+
+
+def test_bad_servo_stiffness_is_one_line():
+    from handsynth.design import ParameterError
+
+    hand, params = HANDS["symmetric"]
+    p, R = _ua_poses(hand, params, n=1)
+    for bad in (-1.0, float("nan"), float("inf"), "x", 0.0):
+        with pytest.raises(ParameterError, match=r"--servo-stiffness = .* (is outside the allowed|is not a number)"):
+            grasp_stability(hand, params, ModelOptions(), p, R, servo_stiffness=bad)
