@@ -28,7 +28,8 @@ from ..kinematics import as_hand
 from .export import DEFAULT_FINGER_LENGTH, TIP_RADIUS, check_finger_length, to_mjcf
 from .samples import workspace_samples
 
-__all__ = ["HOLD_DRIFT", "HOLD_ANGLE", "GroupResult", "MujocoCheck", "check_mujoco", "simulate_pose"]
+__all__ = ["HOLD_DRIFT", "HOLD_ANGLE", "GroupResult", "MujocoCheck", "check_mujoco", "simulate_pose", "check_holding",
+           "HOLD_SECONDS"]  # fmt: skip
 
 HOLD_DRIFT = 0.01
 """A pose is held when the object moves less than this share of the finger length ..."""
@@ -36,6 +37,13 @@ HOLD_ANGLE = math.radians(2.0)
 """... and turns less than this (rad)."""
 SETTLE = 0.1
 """Simulated seconds per pose."""
+HOLD_SECONDS = 1.0
+"""Simulated seconds per pose of the stability check (:func:`check_holding`)."""
+PIN_SECONDS = 0.1
+"""... after this long with the object pinned and the hand servoed at ``PIN_SERVO kp*``."""
+PIN_SERVO = 10.0
+NOSLIP_ITERATIONS = 20
+"""MuJoCo's no-slip solver iterations in the stability check (``opt.noslip_iterations``)."""
 
 
 @dataclass
@@ -99,9 +107,45 @@ def _check_sphere(hand: Hand) -> None:
         )
 
 
-def simulate_pose(model, data, sample: dict, settle: float, finger_length: float) -> tuple[float, float]:
-    """Put the model in ``sample``'s pose, apply its actuation, run ``settle`` s; returns the
-    object's drift (finger lengths) and rotation (rad)."""
+_ARMATURE: dict[int, np.ndarray] = {}
+
+
+def _servo(model, stiffness: float | None) -> None:
+    """Make the six motors position servos of ``stiffness`` (N m/rad, on joint 1 and on the
+    tendon length; the tendon's force limited to pulling), or plain motors again (None).
+    MuJoCo's own affine actuator: force = K ctrl - K length.
+
+    A stiff servo on a light finger oscillates faster than the time step resolves (joint 1
+    of a vertical finger has almost no inertia about its axis), and explicit stiffness is
+    not integrated implicitly: the finger joints get armature ``25 K dt^2`` (so that
+    ``omega dt <= 0.2``) and damping ``sqrt(K I)``. Both change the dynamics, not the
+    equilibria or their stability (an energy minimum with damping stays one)."""
+    mujoco = _mujoco()
+    base = _ARMATURE.setdefault(id(model), (model.dof_armature.copy(), model.dof_damping.copy()))
+    model.dof_armature[:], model.dof_damping[:] = base[0], base[1]
+    if stiffness is not None:
+        fingers = [model.joint(f"finger{i}_joint{j}").dofadr[0] for i in (1, 2, 3) for j in (1, 2, 3)]
+        arm = max(25.0 * stiffness * model.opt.timestep**2, 0.0)
+        model.dof_armature[fingers] = np.maximum(base[0][fingers], arm)
+        model.dof_damping[fingers] = np.maximum(base[1][fingers], np.sqrt(stiffness * model.dof_armature[fingers]))
+    for a in range(model.nu):
+        name = model.actuator(a).name
+        if stiffness is None:
+            model.actuator_biastype[a] = mujoco.mjtBias.mjBIAS_NONE
+            model.actuator_gainprm[a, 0] = 1.0
+            model.actuator_biasprm[a, :3] = 0.0
+            model.actuator_forcelimited[a] = 0
+        else:
+            model.actuator_biastype[a] = mujoco.mjtBias.mjBIAS_AFFINE
+            model.actuator_gainprm[a, 0] = stiffness
+            model.actuator_biasprm[a, :3] = (0.0, -stiffness, 0.0)
+            if name.endswith("_tendon_motor"):
+                model.actuator_forcelimited[a] = 1
+                model.actuator_forcerange[a] = (0.0, 1e12)
+
+
+def _place(model, data, sample: dict) -> int:
+    """Joint angles and object pose of ``sample``; returns the object joint's qpos address."""
     mujoco = _mujoco()
     mujoco.mj_resetData(model, data)
     q = np.asarray(sample["q"]).reshape(3, 3)
@@ -109,16 +153,57 @@ def simulate_pose(model, data, sample: dict, settle: float, finger_length: float
         for j in range(3):
             data.qpos[model.joint(f"finger{i + 1}_joint{j + 1}").qposadr[0]] = q[i, j]
     adr = model.joint("object_joint").qposadr[0]
-    p0 = np.asarray(sample["p"], dtype=float)
-    quat0 = np.empty(4)
-    mujoco.mju_mat2Quat(quat0, np.asarray(sample["R"], dtype=float).reshape(9))
-    data.qpos[adr : adr + 3] = p0
-    data.qpos[adr + 3 : adr + 7] = quat0
-    ta = np.asarray(sample["actuation"], dtype=float)
-    for i in range(3):
-        data.ctrl[model.actuator(f"finger{i + 1}_motor1").id] = ta[2 * i]
-        data.ctrl[model.actuator(f"finger{i + 1}_tendon_motor").id] = max(ta[2 * i + 1], 0.0)  # a tendon pulls
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, np.asarray(sample["R"], dtype=float).reshape(9))
+    data.qpos[adr : adr + 3] = np.asarray(sample["p"], dtype=float)
+    data.qpos[adr + 3 : adr + 7] = quat
     mujoco.mj_forward(model, data)
+    return adr
+
+
+def _actuate(model, data, forces: np.ndarray, servo: float | None) -> None:
+    """Set the six actuators to give ``forces`` (joint-1 torques and tendon tensions, a tendon
+    only pulling) now: as constant torques (``servo`` None) or as the set point of servos of
+    stiffness ``servo`` at the present lengths."""
+    _servo(model, servo)
+    for i in range(3):
+        for a, f in ((model.actuator(f"finger{i + 1}_motor1").id, forces[2 * i]),
+                     (model.actuator(f"finger{i + 1}_tendon_motor").id, max(forces[2 * i + 1], 0.0))):  # fmt: skip
+            data.ctrl[a] = f if servo is None else data.actuator_length[a] + f / servo
+
+
+def simulate_pose(model, data, sample: dict, settle: float, finger_length: float, servo: float | None = None,
+                  pin: tuple[float, float] | None = None) -> tuple[float, float]:  # fmt: skip
+    """Put the model in ``sample``'s pose, apply its actuation, run ``settle`` s; returns the
+    object's drift (finger lengths) and rotation (rad).
+
+    ``servo``: position control instead of force control: servos of this stiffness (N m/rad)
+    on joint 1 and on each tendon's length, set to the pose, with the model's actuation as
+    their feed-forward (so that the pose is an equilibrium of both).
+
+    ``pin = (stiffness, seconds)``: first hold the object still for ``seconds`` with the hand
+    on servos of ``stiffness``, so that the soft contacts take up their load (they start at
+    zero penetration, that is, zero force); then release it, with the actuators giving the
+    forces they had at that moment (constant under force control, as servo set points
+    otherwise), and measure the drift from there.
+    """
+    mujoco = _mujoco()
+    adr = _place(model, data, sample)
+    forces = np.asarray(sample["actuation"], dtype=float)
+    if pin is not None:
+        _actuate(model, data, forces, pin[0])
+        vadr = model.joint("object_joint").dofadr[0]
+        held = data.qpos[adr : adr + 7].copy()
+        for _ in range(int(round(pin[1] / model.opt.timestep))):
+            mujoco.mj_step(model, data)
+            data.qpos[adr : adr + 7] = held
+            data.qvel[vadr : vadr + 6] = 0.0
+        mujoco.mj_forward(model, data)
+        ids = [model.actuator(f"finger{i + 1}_{m}").id for i in range(3) for m in ("motor1", "tendon_motor")]
+        forces = data.actuator_force[ids].copy()
+    _actuate(model, data, forces, servo)
+    p0 = data.qpos[adr : adr + 3].copy()
+    quat0 = data.qpos[adr + 3 : adr + 7].copy()
     for _ in range(int(round(settle / model.opt.timestep))):
         mujoco.mj_step(model, data)
     p1 = data.qpos[adr : adr + 3].copy()
@@ -184,6 +269,76 @@ def check_mujoco(
         margin = np.array([s["friction_margin"] for s in group], dtype=float)
         held = (drift < HOLD_DRIFT) & (angle < HOLD_ANGLE)
         out.groups.append(GroupResult(name, drift, angle, margin, held))
+    return out
+
+
+def check_holding(
+    hand: Hand | HandDesign,
+    params: ManipulationParams = SYMMETRIC_PARAMS,
+    options: ModelOptions = DEFAULT_OPTIONS,
+    grid: PoseGrid | str = "paper",
+    *,
+    samples: int = 50,
+    seed: int = 0,
+    finger_length: float = DEFAULT_FINGER_LENGTH,
+    settle: float = HOLD_SECONDS,
+    tip_radius: float = TIP_RADIUS,
+    factors: tuple[float, ...] = (0.5, 2.0),
+    progress=None,
+) -> MujocoCheck:
+    """The stability predictions (:mod:`handsynth.stability`) against MuJoCo, for ``samples``
+    under-actuated poses held for ``settle`` simulated seconds.
+
+    Groups: the poses predicted stable and those predicted unstable under force control
+    (the paper's actuation: constant joint-1 torques and tendon tensions), then, for each
+    factor ``f``, the poses with a finite ``kp*`` under position servos of stiffness
+    ``f kp* k2``. The prediction is "held" for the stable group and for ``f > 1``.
+
+    Returns
+    -------
+    MujocoCheck
+        Each group's ``margin`` holds the prediction (1 held, 0 gone).
+    """
+    mujoco = _mujoco()
+    from ..engines import workspace
+    from ..stability import grasp_stability
+
+    h = as_hand(hand)
+    _check_sphere(h)
+    L = check_finger_length(finger_length)
+    if not (isinstance(settle, int | float) and 0.0 < settle <= 10.0):
+        raise ParameterError(f"settle = {settle!r} is outside the allowed range (0, 10] (seconds)")
+    g = get_grid(grid) if isinstance(grid, str) else grid
+    res = workspace(h, params, g, options, detail=False)
+    ua = workspace_samples(h, samples, params, options, g, seed=seed, finger_length=L, result=res)
+    p = np.array([s["p"] for s in ua], dtype=float) / L
+    R = np.array([s["R"] for s in ua], dtype=float).reshape(-1, 3, 3)
+    st = grasp_stability(h, params, options, p, R)
+    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
+    # MuJoCo's friction is soft: under a steady tangential load a contact creeps (1-9 % L in
+    # 1 s even with servos at 100 kp*), which the model's sticking contacts do not. Its
+    # no-slip solver removes the creep (drift 1e-4 L at 1.05 kp*).
+    model.opt.noslip_iterations = NOSLIP_ITERATIONS
+    data = mujoco.MjData(model)
+    out = MujocoCheck(hand_name=h.name, settle=settle, finger_length=L)
+    runs = [("force control, predicted stable", np.flatnonzero(st.stable), None, 1.0),
+            ("force control, predicted unstable", np.flatnonzero(~st.stable), None, 0.0)]  # fmt: skip
+    finite = np.flatnonzero(np.isfinite(st.kp_star) & (st.kp_star > 0))
+    runs += [(f"servo {f:g} x kp*", finite, f, 1.0 if f > 1 else 0.0) for f in factors]
+    total, done = sum(len(r[1]) for r in runs), 0
+    for name, idx, factor, predicted in runs:
+        drift, angle = np.empty(len(idx)), np.empty(len(idx))
+        for m, k in enumerate(idx):
+            servo = None if factor is None else factor * st.kp_star[k] * params.k2
+            stiff = PIN_SERVO * (st.kp_star[k] if np.isfinite(st.kp_star[k]) and st.kp_star[k] > 0 else 100.0)
+            drift[m], angle[m] = simulate_pose(model, data, ua[k], settle, L, servo=servo,
+                                               pin=(stiff * params.k2, PIN_SECONDS))  # fmt: skip
+            done += 1
+            if progress is not None:
+                progress(done, total)
+        held = (drift < HOLD_DRIFT) & (angle < HOLD_ANGLE)
+        out.groups.append(GroupResult(name, drift, angle, np.full(len(idx), predicted), held))
+    _servo(model, None)
     return out
 
 

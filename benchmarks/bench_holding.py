@@ -1,0 +1,59 @@
+"""Benchmark of the stability predictions (issue 20) against MuJoCo: which poses are held.
+
+Usage: ``python benchmarks/bench_holding.py [--samples 50] [--grid paper] [--seconds 1]``.
+For the symmetric hand (§5.4), Table 3's best (eq. 15), the i-HY and the Yale Model O, it
+draws ``--samples`` under-actuated poses (seeded), computes each pose's stability and
+critical servo stiffness ``kp*`` (``handsynth.stability``), and holds each in MuJoCo for
+``--seconds`` (``handsynth.interop.mujoco_check.check_holding``): under force control, and
+under position servos at 0.5 and 2 times ``kp*``. A pose is held when the object drifts
+less than 1 % of the finger length and turns less than 2 degrees. Prints, per hand and
+group, the poses, the share held and the share that agrees with the prediction, and the
+model's stable shares, ``kp*`` quantiles and margins on the same poses.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import numpy as np
+
+import handsynth as hs
+from handsynth.handfile import load_hand
+from handsynth.interop.mujoco_check import check_holding
+
+HANDS = {
+    "symmetric (§5.4)": ("paper-symmetric", hs.SYMMETRIC_PARAMS),
+    "Table 3 best (eq. 15)": ("paper-table3-best", hs.ManipulationParams(Kr=4, Tr=0.8)),
+    "i-HY": ("ihy", hs.SYMMETRIC_PARAMS),
+    "Yale Model O": ("yale-model-o", hs.SYMMETRIC_PARAMS),
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--samples", type=int, default=50)
+    ap.add_argument("--grid", default="paper")
+    ap.add_argument("--seconds", type=float, default=1.0)
+    args = ap.parse_args()
+    import mujoco
+
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+          f"MuJoCo {mujoco.__version__}")  # fmt: skip
+    print(f"{args.samples} under-actuated poses a hand, grid {args.grid}, held for {args.seconds:g} s\n")
+    print(f"{'hand':<24}{'group':<36}{'poses':>6}{'held':>7}{'agrees':>8}")
+    for label, (name, params) in HANDS.items():
+        hf = load_hand(name)
+        options = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
+        t0 = time.perf_counter()
+        check = check_holding(hf.hand, params, options, args.grid, samples=args.samples, settle=args.seconds)
+        for g in check.groups:
+            agrees = float(np.mean(g.held == (g.margin == 1.0))) if g.n else float("nan")
+            print(f"{label:<24}{g.name:<36}{g.n:>6}{g.held_share:>7.0%}{agrees:>8.0%}")
+        print(f"{'':<24}({time.perf_counter() - t0:.1f} s)")
+
+
+if __name__ == "__main__":
+    main()
