@@ -37,6 +37,7 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=50)
     ap.add_argument("--grid", default="paper")
     ap.add_argument("--seconds", type=float, default=1.0)
+    ap.add_argument("--factors", type=float, nargs="+", default=[0.5, 0.8, 1.25, 2.0], help="servo stiffness / kp*")
     args = ap.parse_args()
     import mujoco
 
@@ -48,7 +49,9 @@ def main() -> None:
         hf = load_hand(name)
         options = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
         t0 = time.perf_counter()
-        check = check_holding(hf.hand, params, options, args.grid, samples=args.samples, settle=args.seconds)
+        check = check_holding(
+            hf.hand, params, options, args.grid, samples=args.samples, settle=args.seconds, factors=tuple(args.factors)
+        )
         for g in check.groups:
             agrees = float(np.mean(g.held == (g.margin == 1.0))) if g.n else float("nan")
             print(f"{label:<24}{g.name:<36}{g.n:>6}{g.held_share:>7.0%}{agrees:>8.0%}")

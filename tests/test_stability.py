@@ -250,3 +250,22 @@ def test_bad_servo_stiffness_is_one_line():
     for bad in (-1.0, float("nan"), float("inf"), "x", 0.0):
         with pytest.raises(ParameterError, match=r"--servo-stiffness = .* (is outside the allowed|is not a number)"):
             grasp_stability(hand, params, ModelOptions(), p, R, servo_stiffness=bad)
+
+
+# -- MuJoCo, a simulator we did not write ----------------------------------------------------------
+def test_mujoco_holds_exactly_the_poses_the_servo_stiffness_predicts():
+    """A few poses of the symmetric hand, 1 s each in MuJoCo: under force control and with
+    servos at 0.8 times the predicted kp* the object leaves, at 1.25 times kp* it stays
+    (benchmarks/bench_holding.py runs 50 poses of four hands)."""
+    pytest.importorskip("mujoco")
+    from handsynth.interop.mujoco_check import check_holding
+
+    check = check_holding(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid="coarse", samples=6, seed=2,
+                          factors=(0.8, 1.25))  # fmt: skip
+    groups = {g.name: g for g in check.groups}
+    print(check.table())
+    unstable = groups["force control, predicted unstable"]
+    assert unstable.n + groups["force control, predicted stable"].n == 6
+    assert unstable.held_share == 0.0 or unstable.n == 0
+    assert groups["servo 0.8 x kp*"].n == 6 and groups["servo 0.8 x kp*"].held_share <= 1 / 6
+    assert groups["servo 1.25 x kp*"].n == 6 and groups["servo 1.25 x kp*"].held_share >= 5 / 6
