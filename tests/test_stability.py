@@ -269,3 +269,44 @@ def test_mujoco_holds_exactly_the_poses_the_servo_stiffness_predicts():
     assert unstable.held_share == 0.0 or unstable.n == 0
     assert groups["servo 0.8 x kp*"].n == 6 and groups["servo 0.8 x kp*"].held_share <= 1 / 6
     assert groups["servo 1.25 x kp*"].n == 6 and groups["servo 1.25 x kp*"].held_share >= 5 / 6
+
+
+# -- the command line -------------------------------------------------------------------------------
+def test_cli_reports_holding_as_the_module_computes_it(capsys):
+    import json
+
+    from tests.conftest import run_cli
+
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--stability", "--servo-stiffness", "100",
+                             "--json")  # fmt: skip
+    assert code == 0, err
+    st = json.loads(out)["stability"]
+    hand, params = HANDS["symmetric"]
+    res = hs.workspace(hand, params, grid=COARSE, engine="numpy")  # the reference engine's poses
+    idx = res.kinematics.pose_index[res.under]
+    n_o = COARSE.n_orientations
+    s = grasp_stability(hand, params, ModelOptions(), COARSE.positions[idx // n_o], COARSE.rotations[idx % n_o],
+                        servo_stiffness=100.0)  # fmt: skip
+    assert st["equilibria"] == res.under_actuated == s.equilibrium.sum()
+    assert st["stable"] == int(s.stable.sum())
+    assert st["held"] == int((s.kp_star < 100).sum())
+    curve = dict(zip(st["held_curve"]["kp"], st["held_curve"]["held"], strict=True))
+    assert curve[100.0] == st["held"] and curve[0.0] == st["stable"]
+    assert list(curve.values()) == sorted(curve.values())  # more stiffness holds more
+    assert st["kp_for_50"] == pytest.approx(np.quantile(s.kp_star, 0.5, method="higher"))
+    assert (s.kp_star <= st["kp_for_90"]).mean() >= 0.9
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--stability")
+    assert code == 0 and "stable under force control" in out and "held(kp)" in out
+
+
+@pytest.mark.parametrize(("argv", "needle"), [
+    (["--servo-stiffness", "5"], "--servo-stiffness needs --stability"),
+    (["--stability", "--servo-stiffness", "-1"], "--servo-stiffness = -1.0 is outside the allowed range (0, inf)"),
+    (["--stability", "--servo-stiffness", "inf"], "--servo-stiffness = inf is outside the allowed range"),
+    (["--stability", "--servo-stiffness", "x"], "'x' is not a number"),
+])  # fmt: skip
+def test_cli_bad_servo_stiffness_is_one_line(capsys, argv, needle):
+    from tests.conftest import run_cli
+
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv)
+    assert code == 2 and needle in err and len(err.strip().splitlines()) == 1, err

@@ -36,11 +36,19 @@ from .design import HandDesign, ManipulationParams, ModelOptions, ParameterError
 from .hand import Hand
 from .kinematics import as_hand, finger_axes
 
-__all__ = ["Stability", "grasp_stability", "reduced_hessian", "critical_stiffness", "held_curve", "CONE_ANGLES"]
+__all__ = ["Stability", "grasp_stability", "reduced_hessian", "critical_stiffness", "held_curve", "summarize",
+           "CONE_ANGLES", "CURVE_KP"]  # fmt: skip
 
-CONE_ANGLES = 720
-"""Tangent directions a friction cone's boundary is sampled at for the margins (S12): the
-margin is the minimum over them, within about ``(pi / CONE_ANGLES)^2 / 2`` of the exact one."""
+CURVE_KP = (0.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
+"""Servo stiffnesses (units of ``k2``) of the ``held(kp)`` curve that summaries report."""
+
+CONE_ANGLES = 64
+"""Tangent directions a friction cone's boundary is first sampled at for the margins (S12);
+the best is then refined twice on a grid 16 times finer about it (``CONE_REFINE``), so the
+minimum is resolved to ``2 pi / (64 * 16 * 16)`` rad, about 4e-4 rad."""
+CONE_REFINE = 2
+MARGIN_CHUNK = 4096
+"""Poses a batch of the margin computation holds (memory: about 40 MB)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -249,39 +257,55 @@ def _margins(
         dlam[:, i] = -G[:, i] @ gen[:, 3 * i : 3 * i + 3]  # lambda_i = J_fi^-T tau_i: eq. 6
     dtau = -kp * (Bt @ dq)  # actuator changes (position control); none under force control
     # S12: the cone as the half-spaces h . f >= 0, h = mu n - cos(psi) t1 - sin(psi) t2.
-    psi = np.linspace(0.0, 2 * np.pi, CONE_ANGLES, endpoint=False)
     t1 = np.cross(n_in, np.array([1.0, 0.0, 0.0]))
     alt = np.cross(n_in, np.array([0.0, 1.0, 0.0]))
-    small = np.linalg.norm(t1, axis=-1, keepdims=True) < 0.5
-    t1 = np.where(small, alt, t1)
+    t1 = np.where(np.linalg.norm(t1, axis=-1, keepdims=True) < 0.5, alt, t1)
     t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
     t2 = np.cross(n_in, t1)
-    hs = (mu * n_in[:, :, None, :] - np.cos(psi)[None, None, :, None] * t1[:, :, None, :]
-          - np.sin(psi)[None, None, :, None] * t2[:, :, None, :])  # (m, 3, A, 3)  # fmt: skip
-    num = np.einsum("mias,mis->mia", hs, lam)  # distance numerators: h . lambda (>= 0 inside)
-    results = []
-    for cols in (slice(0, 3), slice(3, 6)):
-        D = dlam[..., cols]  # (m, 3 contacts, 3 xyz, 3 load)
-        den = np.linalg.norm(np.einsum("mias,misl->mial", hs, D), axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            dist = np.where(den > 0, np.maximum(num, 0.0) / den, np.inf)
-        flat = dist.reshape(len(k), -1)
-        best = flat.min(axis=1)
+    tdist = {}
+    for name, cols in (("force", slice(0, 3)), ("moment", slice(3, 6))):
         T = dtau[:, 1::2, cols]  # tendon tension change per unit load (m, 3, 3)
         tn = np.linalg.norm(T, axis=-1)
         with np.errstate(divide="ignore", invalid="ignore"):
-            tdist = np.where(tn > 0, np.maximum(tau_a[:, 1::2], 0.0) / tn, np.inf).min(axis=1)
-        results.append((np.minimum(best, tdist), flat.argmin(axis=1), best <= tdist, tdist))
-    (fm, farg, fcone, _), (mm, _, _, _) = results
-    force[k], moment[k] = fm, mm
-    # The weakest force direction: the normal of the binding half-space, mapped to the load.
+            tdist[name] = np.where(tn > 0, np.maximum(tau_a[:, 1::2], 0.0) / tn, np.inf).min(axis=1)
+    fdist, fpsi = _cone_distance(mu, n_in, t1, t2, lam, dlam[..., :3])
+    mdist, _ = _cone_distance(mu, n_in, t1, t2, lam, dlam[..., 3:])
+    fc, mc = fdist.min(axis=1), mdist.min(axis=1)
+    force[k], moment[k] = np.minimum(fc, tdist["force"]), np.minimum(mc, tdist["moment"])
+    # The weakest force direction: the binding half-space's normal, mapped to the load.
     m = np.arange(len(k))
-    ci, ai = np.divmod(farg, CONE_ANGLES)
-    h_bind = hs[m, ci, ai]  # (m, 3)
-    g = np.einsum("ms,msl->ml", h_bind, dlam[m, ci][..., :3])
+    ci = fdist.argmin(axis=1)
+    psi = fpsi[m, ci]
+    h = mu * n_in[m, ci] - np.cos(psi)[:, None] * t1[m, ci] - np.sin(psi)[:, None] * t2[m, ci]
+    g = np.einsum("ms,msl->ml", h, dlam[m, ci][..., :3])
     direction = -g / np.maximum(np.linalg.norm(g, axis=-1, keepdims=True), 1e-300)
-    weakest[k] = np.where(fcone[:, None], direction, np.nan)
+    weakest[k] = np.where((fc <= tdist["force"])[:, None], direction, np.nan)
     return force, moment, weakest
+
+
+def _cone_distance(mu, n_in, t1, t2, lam, D) -> tuple[np.ndarray, np.ndarray]:
+    """Per pose and contact, ``min over psi of (h_psi . lambda) / |D^T h_psi|`` (S12) and the
+    minimizing ``psi``: a grid of :data:`CONE_ANGLES`, then :data:`CONE_REFINE` finer grids
+    about the best. Shapes: ``(m, 3, 3)`` vectors, ``D`` ``(m, 3, 3, 3)``; returns ``(m, 3)``."""
+
+    def dist(psi):  # psi (m, 3, A)
+        c, s_ = np.cos(psi)[..., None], np.sin(psi)[..., None]
+        h = mu * n_in[:, :, None, :] - c * t1[:, :, None, :] - s_ * t2[:, :, None, :]  # (m, 3, A, 3)
+        num = np.einsum("mias,mis->mia", h, lam)
+        den = np.linalg.norm(np.einsum("mias,misl->mial", h, D), axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(den > 0, np.maximum(num, 0.0) / den, np.inf)
+
+    step = 2 * np.pi / CONE_ANGLES
+    psi = np.broadcast_to(np.arange(CONE_ANGLES) * step, lam.shape[:2] + (CONE_ANGLES,))
+    for _ in range(CONE_REFINE + 1):
+        d = dist(psi)
+        best = np.take_along_axis(psi, d.argmin(axis=-1)[..., None], axis=-1)
+        fine = np.linspace(-step, step, 33)
+        psi, step = best + fine, step / 16
+    d = dist(psi)
+    j = d.argmin(axis=-1)[..., None]
+    return np.take_along_axis(d, j, axis=-1)[..., 0], np.take_along_axis(psi, j, axis=-1)[..., 0]
 
 
 def grasp_stability(
@@ -337,11 +361,17 @@ def grasp_stability(
         out["mode"][k] = vecs[:, :, 0]
         out["stable"][k] = vals[:, 0] > tol
         out["kp_star"][k] = critical_stiffness(H_r, P, tol)
-        fm, mm, wf = _margins(H_r, terms, sub, params.k2, params.mu, 0.0, tol)
-        out["force_margin"][k], out["moment_margin"][k], out["weakest_force"][k] = fm, mm, wf
-        if servo_stiffness is not None:
-            fs, ms, _ = _margins(H_r + servo_stiffness * P, terms, sub, params.k2, params.mu, servo_stiffness, tol)
-            servo["force_margin_servo"][k], servo["moment_margin_servo"][k] = fs, ms
+        for c0 in range(0, len(k), MARGIN_CHUNK):
+            c = slice(c0, c0 + MARGIN_CHUNK)
+            part = {key: v[c] for key, v in terms.items()}
+            sub_c = {key: v[c] for key, v in sub.items()}
+            kc = k[c]
+            fm, mm, wf = _margins(H_r[c], part, sub_c, params.k2, params.mu, 0.0, tol)
+            out["force_margin"][kc], out["moment_margin"][kc], out["weakest_force"][kc] = fm, mm, wf
+            if servo_stiffness is not None:
+                S = H_r[c] + servo_stiffness * P[c]
+                fs, ms, _ = _margins(S, part, sub_c, params.k2, params.mu, servo_stiffness, tol)
+                servo["force_margin_servo"][kc], servo["moment_margin_servo"][kc] = fs, ms
     return Stability(equilibrium=eq, servo_stiffness=servo_stiffness, **out, **servo)
 
 
@@ -353,3 +383,32 @@ def held_curve(kp_star: np.ndarray, kps: np.ndarray) -> np.ndarray:
     counts = np.searchsorted(ks, kps, side="left")  # kp* < kp
     stable0 = int((ks == 0).sum())
     return np.where(kps > 0, counts, stable0)
+
+
+def summarize(s: Stability, kps: tuple[float, ...] = CURVE_KP) -> dict[str, object]:
+    """Plain-data summary of the equilibria's holding, for JSON and tables.
+
+    ``stable`` (force control), ``kp_star_median``, ``kp_for_50`` and ``kp_for_90`` (the
+    servo stiffness above which half / 90 % of the equilibria are held: quantiles of
+    ``kp*``), ``held_curve`` (``kp`` and ``held`` lists), and, with a servo stiffness, the
+    poses ``held`` there and the median margins there.
+    """
+    eq = s.equilibrium
+    k = s.kp_star[eq]
+    n = int(eq.sum())
+    finite = k[np.isfinite(k)]
+    out: dict[str, object] = {
+        "equilibria": n,
+        "stable": int(s.stable.sum()),
+        "kp_star_median": float(np.median(k)) if n else float("nan"),
+        "kp_for_50": float(np.quantile(k, 0.5, method="higher")) if n else float("nan"),
+        "kp_for_90": float(np.quantile(k, 0.9, method="higher")) if n else float("nan"),
+        "kp_star_unbounded": int(n - len(finite)),
+        "held_curve": {"kp": [float(x) for x in kps], "held": [int(x) for x in held_curve(k, np.array(kps))]},
+        "servo_stiffness": s.servo_stiffness,
+    }
+    if s.servo_stiffness is not None:
+        out["held"] = int(s.held(s.servo_stiffness).sum())
+        out["force_margin_median"] = float(np.median(s.force_margin_servo[eq])) if n else float("nan")
+        out["moment_margin_median"] = float(np.median(s.moment_margin_servo[eq])) if n else float("nan")
+    return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -154,6 +155,21 @@ def add(sub: argparse._SubParsersAction) -> None:
         default=ENGINES[0],
         help="fast = compiled Numba kernels; numpy = the plain reference implementation",
     )
+    g = p.add_argument_group("holding (docs/model.md 'Stability')")
+    g.add_argument(
+        "--stability",
+        action="store_true",
+        help="also say which under-actuated equilibria can be held: stable under force control, the critical "
+        "servo stiffness kp* (units of k2) that holds each, the workspace held as a function of kp",
+    )
+    g.add_argument(
+        "--servo-stiffness",
+        type=number,
+        default=None,
+        metavar="KP",
+        help="with --stability: the poses held by servos of stiffness KP k2 on each tendon and joint 1, and "
+        "their disturbance margins (force, units of k2/L; moment, k2); > 0",
+    )
     g = p.add_argument_group("output")
     g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     g.add_argument(
@@ -238,6 +254,12 @@ def run(args: argparse.Namespace) -> int:
     design, options = hand_and_options(args)
     params = params_from(args)
     grid = get_grid(args.grid)
+    if args.servo_stiffness is not None:
+        from ..stability import check_servo_stiffness
+
+        if not args.stability:
+            raise ParameterError("--servo-stiffness needs --stability (it sets the servos the holding is computed for)")
+        check_servo_stiffness(args.servo_stiffness)
     # Every output is checked before the computation, so that none is lost at the end.
     if args.plot is not None:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
@@ -264,6 +286,12 @@ def run(args: argparse.Namespace) -> int:
         with atomic_path(args.out) as tmp:
             df.to_parquet(tmp, index=False)
     out = json_summary(result, design, params, grid, options, args.hand)
+    if args.stability:
+        from ..stability import summarize
+
+        t0 = time.perf_counter()
+        holding = result.stability(args.servo_stiffness)
+        out["stability"] = {**summarize(holding), "seconds": time.perf_counter() - t0, "engine": "numpy"}
     if args.html:
         from ..viz.html import write_html
         from ..viz.views import workspace_views
@@ -299,11 +327,37 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'workspace':<16}{'poses':>10}")
     for name, n, note in rows:
         print(f"{name:<16}{n:>10,}  {note}")
+    if args.stability:
+        _print_holding(out["stability"], result.under_actuated)
     print(f"\n{result.seconds:.2f} s")
     for path in (args.plot, args.out, args.html):
         if path:
             print(f"wrote {path}")
     return 0
+
+
+def _print_holding(st: dict[str, Any], ua: int) -> None:
+    """The holding lines of the text output (``--stability``)."""
+
+    def share(n: int) -> str:
+        return f"{n / ua:6.1%}" if ua else "   n/a"
+
+    print("\nholding (docs/model.md 'Stability'; servo stiffness kp in units of k2)")
+    print(f"  stable under force control   {st['stable']:>10,}  {share(st['stable'])} of under-actuated")
+    if ua:
+        print(f"  critical servo stiffness kp*  median {st['kp_star_median']:.4g}; half held above kp = "
+              f"{st['kp_for_50']:.4g}, 90 % above {st['kp_for_90']:.4g}")  # fmt: skip
+    curve = st["held_curve"]
+    print(
+        "  held(kp)  "
+        + "  ".join(f"{k:g}: {share(h).strip()}" for k, h in zip(curve["kp"], curve["held"], strict=True))
+    )
+    if st["servo_stiffness"] is not None:
+        kp = st["servo_stiffness"]
+        print(f"  held at kp = {kp:g}        {st['held']:>10,}  {share(st['held'])} of under-actuated")
+        print(f"  median margins at kp = {kp:g}: force {st['force_margin_median']:.4g} k2/L, "
+              f"moment {st['moment_margin_median']:.4g} k2 (0 where not held)")  # fmt: skip
+    print(f"  ({st['seconds']:.2f} s, reference engine)")
 
 
 def _limits_text(used: str | dict[str, str]) -> str:

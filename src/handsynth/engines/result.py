@@ -273,6 +273,20 @@ class WorkspaceResult:
         data["under_actuated"] = self.under
         return pd.DataFrame(data)
 
+    def stability(self, servo_stiffness: float | None = None):
+        """Holding properties of every under-actuated pose (:func:`handsynth.stability.grasp_stability`,
+        docs/model.md "Stability"), in the order of ``kinematics.pose_index[under]``; computed
+        once per ``servo_stiffness`` (units of ``k2``; its margins) and kept."""
+        from ..stability import grasp_stability
+
+        def compute():
+            idx = self.kinematics.pose_index[self.under]
+            n_o = self.grid.n_orientations
+            return grasp_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],
+                                   self.grid.rotations[idx % n_o], servo_stiffness)  # fmt: skip
+
+        return self._memoized(f"stability:{servo_stiffness!r}", compute)
+
     def summary(self) -> dict[str, object]:
         """Plain-data summary (counts, centroid, torques), for JSON and tables."""
         mt = self.motor_torque()
