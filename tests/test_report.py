@@ -5,10 +5,23 @@ import pytest
 from handsynth.cli import main
 from handsynth.paper import paper_numbers
 
-TABLES = ["table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
+TABLES = ["holding", "table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
           "conclusions", "commercial", "published", "sensitivity", "sensitivity_per_design", "contact_angle_scan",
           "contact_angle_fit"]  # fmt: skip
-FIGURES = ["fig5", "fig6_fa", "fig6_ua", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig13", "fig_commercial"]
+FIGURES = [
+    "fig5",
+    "fig6_fa",
+    "fig6_ua",
+    "fig7",
+    "fig8",
+    "fig9",
+    "fig10",
+    "fig11",
+    "fig12",
+    "fig13",
+    "fig_commercial",
+    "fig_holding",
+]
 
 
 def _published_keys(obj, prefix=""):
@@ -219,3 +232,25 @@ def test_commercial_table_rows_hold_what_they_claim(monkeypatch):
             assert ua(closer) < max(2 * row.UA, grid.n_poses // 1000)
     sizes = [ua(hs.HandDesign(Pr=float(p), l=float(q), Or=0.3)) for p in cm.OPTIMUM_PR for q in cm.OPTIMUM_L]
     assert row["optimum UA"] == max(sizes)
+
+
+def test_the_holding_table_counts_what_the_stability_module_says(report):
+    """The report's holding table against the module on one published design (an
+    independent count from the kp* array), and its invariants on every row."""
+    import numpy as np
+    import pandas as pd
+
+    import handsynth as hs
+    from handsynth.paper import paper_cases
+
+    df = pd.read_csv(report / "tables" / "holding.csv")
+    assert len(df) == 15 + len(hs.handfile.presets())
+    assert (df["stable"] <= df["held_kp50"]).all() and (df["held_kp50"] <= df["held_kp100"]).all()
+    assert (df["held_kp100"] <= df["held_kp200"]).all() and (df["held_kp200"] <= df["under_actuated"]).all()
+    case = next(c for c in paper_cases() if c.label == "symmetric")
+    res = hs.workspace(case.design, case.params, grid=hs.get_grid("coarse"))
+    k = res.stability().kp_star
+    row = df[df.design == "paper symmetric"].iloc[0]
+    assert row["under_actuated"] == res.under_actuated
+    assert row["held_kp100"] == int((k < 100).sum()) and row["stable"] == int((k == 0).sum())
+    assert row["kp_star_median"] == pytest.approx(float(np.median(k)))

@@ -14,16 +14,25 @@ from .spec import OptimizeSpec
 __all__ = ["evaluate_point", "evaluate_points", "case_metrics"]
 
 
-def case_metrics(res: Any) -> dict[str, float]:
+def case_metrics(res: Any, stability: bool = False, servo_stiffness: float | None = None) -> dict[str, float]:
     """The :data:`~handsynth.optimize.spec.METRICS` of one workspace result.
 
     Torques are over the under-actuated workspace (``WorkspaceResult.motor_torque``, the
     largest of the six motors at each pose, N m at the case's ``k2``); NaN when it is empty
-    (such a design fails every torque constraint and torque objective).
+    (such a design fails every torque constraint and torque objective). ``stable`` and
+    ``held`` (at ``servo_stiffness``) only with ``stability``, else NaN.
     """
     mt = res.motor_torque()
     has = len(mt) > 0
+    stable = held = math.nan
+    if stability:
+        s = res.stability()
+        stable = float(s.stable.sum())
+        if servo_stiffness is not None:
+            held = float((s.kp_star[s.equilibrium] < servo_stiffness).sum())
     return {
+        "stable": stable,
+        "held": held,
         "kinematic": float(res.kinematic),
         "fully_actuated": float(res.fully_actuated),
         "under_actuated": float(res.under_actuated),
@@ -102,7 +111,7 @@ def evaluate_points(
     for m, (n, cases, _, _) in enumerate(jobs):
         if results[m] is not None and not errors[n]:
             for k, res in zip(cases, results[m], strict=True):
-                per_point[n][k] = case_metrics(res)
+                per_point[n][k] = case_metrics(res, spec.needs_stability, spec.servo_stiffness)
     seconds = (time.perf_counter() - t0) / max(1, len(points))  # wall time a design, as the batch ran
     return [
         {"cases": None, "seconds": seconds, "error": errors[n]}

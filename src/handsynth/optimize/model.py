@@ -18,7 +18,7 @@ from ..hand import Finger, Hand
 from ..sweep.spec import GEOMETRY_KEYS, MANIPULATION_KEYS, model_options
 
 __all__ = ["OptimizeError", "OptimizeSpec", "Objective", "METRICS", "UNDER_METRICS", "TORQUE_METRICS",
-           "AGGREGATES", "METHODS", "ACTUATIONS", "FINGER_KEYS", "MAX_BUDGET"]  # fmt: skip
+           "STABILITY_METRICS", "AGGREGATES", "METHODS", "ACTUATIONS", "FINGER_KEYS", "MAX_BUDGET"]  # fmt: skip
 
 METRICS = {
     "kinematic": "poses in the kinematic workspace",
@@ -28,9 +28,16 @@ METRICS = {
     "torque_max": "largest actuation torque over the under-actuated workspace (N m; NaN when it is empty)",
     "torque_p95": "95th percentile of the actuation torque over the under-actuated workspace (N m)",
     "torque_median": "median actuation torque over the under-actuated workspace (N m; Figure 9)",
+    "stable": "under-actuated poses stable under force control (docs/model.md 'Stability'; NaN unless asked for)",
+    "held": "under-actuated poses held by servos of stiffness optimize.servo_stiffness k2 (kp > kp*; NaN unless "
+    "asked for)",
 }
 """What a design evaluation yields per case: objectives and constraints are made of these."""
-UNDER_METRICS = ("under_actuated", "under_share", "torque_max", "torque_p95", "torque_median")
+UNDER_METRICS = ("under_actuated", "under_share", "torque_max", "torque_p95", "torque_median", "stable", "held")
+STABILITY_METRICS = ("stable", "held")
+"""Metrics that need the stability of every under-actuated pose (handsynth.stability, the
+reference engine: about a second a design on the paper grid): computed only for a spec whose
+objectives use them."""
 TORQUE_METRICS = ("torque_max", "torque_p95", "torque_median")
 AGGREGATES = ("mean", "min", "max")
 METHODS = ("cma", "nsga2")
@@ -39,7 +46,8 @@ FINGER_KEYS = ("gamma", "radius", "l", "d", "k2_scale", "kr_scale", "tr_scale")
 MAX_BUDGET = 1_000_000
 """Most evaluations one run may ask for."""
 _OPT_KEYS = {"name", "description", "grid", "limits", "theta1_mode", "contact_angle", "engine", "actuation",
-             "method", "budget", "seed", "popsize", "restarts", "sigma0", "xtol", "hand"}  # fmt: skip
+             "method", "budget", "seed", "popsize", "restarts", "sigma0", "xtol", "hand",
+             "servo_stiffness"}  # fmt: skip
 _TOP_KEYS = {"optimize", "variables", "fixed", "objective", "objectives", "constraints", "baseline", "start"}
 _CONSTRAINT_KEYS = {*TORQUE_METRICS, "palm_diameter", "d_over_l", "linear"}
 _DESIGN_NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
@@ -117,6 +125,8 @@ class OptimizeSpec:
         Label and variable values.
     start : dict or None
         CMA-ES starting point (None: drawn from the seed).
+    servo_stiffness : float or None
+        ``kp`` (units of ``k2``) of the ``held`` metric.
     identity : str
         Content hash of everything that decides an evaluation's results (not the seed or
         the budget): the key a resumed run checks.
@@ -144,7 +154,13 @@ class OptimizeSpec:
     linear: tuple[tuple[str, tuple[float, ...], float], ...]
     baselines: tuple[tuple[str, dict[str, float]], ...]
     start: dict[str, float] | None
+    servo_stiffness: float | None = None
     identity: str = field(default="", compare=False)
+
+    @property
+    def needs_stability(self) -> bool:
+        """Whether an objective uses a metric of :data:`STABILITY_METRICS`."""
+        return any(o.metric in STABILITY_METRICS for o in self.objectives)
 
     # -- what a point means --------------------------------------------------------------
     @property

@@ -306,6 +306,14 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     xtol = _number("optimize.xtol", opt.get("xtol", 1e-3))
     if not 0 < xtol < sigma0:
         raise OptimizeError(f"spec: optimize.xtol = {xtol:g} must be in (0, sigma0 = {sigma0:g})")
+    servo = None
+    if "servo_stiffness" in opt:
+        servo = _number("optimize.servo_stiffness", opt["servo_stiffness"])
+        if not (math.isfinite(servo) and servo > 0):
+            raise OptimizeError(f"spec: optimize.servo_stiffness = {servo:g} is outside the allowed range (0, inf) "
+                                "(units of k2)")  # fmt: skip
+    if any(o.metric == "held" for o in objectives) and servo is None:
+        raise OptimizeError("spec: the objective 'held' needs optimize.servo_stiffness = KP (units of k2)")
     start = None
     if "start" in data:
         if method != "cma":
@@ -348,6 +356,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         linear=tuple(rows),
         baselines=tuple(baselines),
         start=start,
+        servo_stiffness=servo,
     )
     _check_cost(spec)
     ident = {"data": _without(data, ("budget", "seed")), "hand": hand_digest, "version": __version__}

@@ -309,6 +309,16 @@ def reproduce(
         "workspace of each preset, the nearest design with twice its workspace, and the best of Table 1's grid, "
         "Kr 4, Tr 0.8")  # fmt: skip
 
+    from .holding import MARGIN_KP, holding_figure, holding_table
+
+    th = time.perf_counter()
+    holding, curves = holding_table(NAMED_GRIDS["coarse" if quick else "paper"])
+    _write_table(holding, out / "tables" / "holding")
+    fig("fig_holding", holding_figure(curves), "How much of the workspace can be held: the share of each design's "
+        "under-actuated workspace held by servos of stiffness kp on each tendon and joint 1 (docs/model.md "
+        "'Stability'); none is held under force control")  # fmt: skip
+    log(f"  holding (stability of every under-actuated pose, 21 designs): {time.perf_counter() - th:.1f} s")
+
     comparison = _comparisons(sweeps, specs, quick)
     _write_table(comparison, out / "tables" / "comparison")
     # Report v2: one row per published design, and what the unpublished details do to it.
@@ -398,6 +408,16 @@ def reproduce(
           "of the grid's poses). This tests "
           "§6: commercial hands have too small palms and distal links.")  # fmt: skip
     rep.table(commercial)
+    rep.h("How much of the workspace can be held")
+    rep.p("Every under-actuated pose's equilibrium tested to second order (docs/model.md 'Stability'): stable "
+          "under force control (the paper's actuation: constant tendon tensions and joint-1 torques), the critical "
+          "servo stiffness kp* (units of k2) above which position servos on each tendon and joint 1 hold it, the "
+          "poses held at three servo stiffnesses, the kp that holds half and 90 % of the workspace, and the median "
+          f"disturbance margins at kp = {MARGIN_KP:g} (force in k2 per finger length, moment in k2; 0 where not "
+          "held). Published designs at their published Kr, Tr; presets at Kr 4, Tr 0.8. MuJoCo agrees "
+          "(benchmarks/bench_holding.py: under force control and at 0.8 kp* the object leaves, at 1.25 kp* it "
+          "stays, in 88-100 % of 50 poses of each of four hands).")  # fmt: skip
+    rep.table(holding)
     rep.h("Figures")
     for name, caption in figs.items():
         rep.image(f"figures/{name}.png", caption)
