@@ -5,10 +5,13 @@ For the symmetric hand (§5.4), Table 3's best (eq. 15), the i-HY and the Yale M
 draws ``--samples`` under-actuated poses (seeded), computes each pose's stability and
 critical servo stiffness ``kp*`` (``handsynth.stability``), and holds each in MuJoCo for
 ``--seconds`` (``handsynth.interop.mujoco_check.check_holding``): under force control, and
-under position servos at 0.5 and 2 times ``kp*``. A pose is held when the object drifts
-less than 1 % of the finger length and turns less than 2 degrees. Prints, per hand and
-group, the poses, the share held and the share that agrees with the prediction, and the
-model's stable shares, ``kp*`` quantiles and margins on the same poses.
+under position servos at 0.5, 0.8, 1.25 and 2 times ``kp*``. A pose is held when the
+object drifts less than 1 % of the finger length and turns less than 2 degrees. Then the
+push test (``check_push``): ``--push`` poses held by servos of ``--push-kp`` k2 are pushed
+in the predicted weakest direction by 0.8 and 1.2 times the predicted force margin; the
+grasp fails when a contact reaches its friction limit or is lost, or a tendon goes slack.
+Prints, per hand and group, the poses, the share held (failed) and the share that agrees
+with the prediction.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numpy as np
 
 import handsynth as hs
 from handsynth.handfile import load_hand
-from handsynth.interop.mujoco_check import check_holding
+from handsynth.interop.mujoco_check import check_holding, check_push
 
 HANDS = {
     "symmetric (§5.4)": ("paper-symmetric", hs.SYMMETRIC_PARAMS),
@@ -38,6 +41,8 @@ def main() -> None:
     ap.add_argument("--grid", default="paper")
     ap.add_argument("--seconds", type=float, default=1.0)
     ap.add_argument("--factors", type=float, nargs="+", default=[0.5, 0.8, 1.25, 2.0], help="servo stiffness / kp*")
+    ap.add_argument("--push", type=int, default=20, help="poses a hand for the push test (0: none)")
+    ap.add_argument("--push-kp", type=float, default=400.0, help="servo stiffness of the push test (units of k2)")
     args = ap.parse_args()
     import mujoco
 
@@ -56,6 +61,17 @@ def main() -> None:
             agrees = float(np.mean(g.held == (g.margin == 1.0))) if g.n else float("nan")
             print(f"{label:<24}{g.name:<36}{g.n:>6}{g.held_share:>7.0%}{agrees:>8.0%}")
         print(f"{'':<24}({time.perf_counter() - t0:.1f} s)")
+        if args.push:
+            t0 = time.perf_counter()
+            pushed = check_push(hf.hand, params, options, args.grid, samples=args.push, servo_stiffness=args.push_kp,
+                                factors=(0.8, 1.2))  # fmt: skip
+            for f, failed in pushed.items():
+                want = f > 1
+                agrees = float(np.mean(failed == want)) if len(failed) else float("nan")
+                what = f"push {f:g} x margin (kp {args.push_kp:g}): failed"
+                print(f"{label:<24}{what:<36}{len(failed):>6}{failed.mean() if len(failed) else float('nan'):>7.0%}"
+                      f"{agrees:>8.0%}")  # fmt: skip
+            print(f"{'':<24}({time.perf_counter() - t0:.1f} s)")
 
 
 if __name__ == "__main__":

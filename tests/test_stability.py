@@ -240,6 +240,8 @@ def test_force_margin_is_the_smallest_load_that_breaks_a_cone_or_a_tendon():
         assert margin > 0
         assert margin <= brute * (1 + 1e-6)  # no direction breaks below the margin
         assert brute <= margin * 1.05  # and the sampled directions come within 5 % of it
+        u = s.weakest_force_servo[n]  # the weakest direction: the margin is exactly where it breaks
+        assert ok(0.999 * margin * u) and not ok(1.001 * margin * u)
 
 
 def test_bad_servo_stiffness_is_one_line():
@@ -310,3 +312,17 @@ def test_cli_bad_servo_stiffness_is_one_line(capsys, argv, needle):
 
     code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv)
     assert code == 2 and needle in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_mujoco_push_breaks_the_grasp_above_the_predicted_margin_only():
+    """Six servoed poses of the symmetric hand pushed in MuJoCo at the object's centre, in
+    the predicted weakest direction: at 0.8 times the predicted force margin the contacts
+    stay inside their cones and the tendons pull; at 1.2 times the grasp fails (each in at
+    least 5 of 6; benchmarks/bench_holding.py pushes 20 poses of four hands)."""
+    pytest.importorskip("mujoco")
+    from handsynth.interop.mujoco_check import check_push
+
+    out = check_push(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid="coarse", samples=6, seed=0)
+    assert len(out[0.8]) == 6
+    assert out[0.8].sum() <= 1
+    assert out[1.2].sum() >= 5

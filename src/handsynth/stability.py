@@ -74,8 +74,9 @@ class Stability:
         resists to first order; 0 where not stable.
     force_margin_servo, moment_margin_servo : (n,) arrays or None
         The same under position control at ``servo_stiffness``; 0 where not held there.
-    weakest_force : (n, 3) array
-        The unit direction of the force at which ``force_margin`` is reached.
+    weakest_force, weakest_force_servo : (n, 3) arrays
+        The unit direction of the force at which ``force_margin`` (``force_margin_servo``) is
+        reached: it brings a contact to its cone's boundary, or a tendon to zero tension.
     servo_stiffness : float or None
         The ``kp`` the servo margins are for.
     """
@@ -90,6 +91,7 @@ class Stability:
     weakest_force: np.ndarray
     force_margin_servo: np.ndarray | None = None
     moment_margin_servo: np.ndarray | None = None
+    weakest_force_servo: np.ndarray | None = None
     servo_stiffness: float | None = None
 
     def held(self, kp: float) -> np.ndarray:
@@ -262,24 +264,27 @@ def _margins(
     t1 = np.where(np.linalg.norm(t1, axis=-1, keepdims=True) < 0.5, alt, t1)
     t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
     t2 = np.cross(n_in, t1)
-    tdist = {}
+    tdist, targ = {}, {}
     for name, cols in (("force", slice(0, 3)), ("moment", slice(3, 6))):
         T = dtau[:, 1::2, cols]  # tendon tension change per unit load (m, 3, 3)
         tn = np.linalg.norm(T, axis=-1)
         with np.errstate(divide="ignore", invalid="ignore"):
-            tdist[name] = np.where(tn > 0, np.maximum(tau_a[:, 1::2], 0.0) / tn, np.inf).min(axis=1)
+            per = np.where(tn > 0, np.maximum(tau_a[:, 1::2], 0.0) / tn, np.inf)
+        tdist[name], targ[name] = per.min(axis=1), per.argmin(axis=1)
     fdist, fpsi = _cone_distance(mu, n_in, t1, t2, lam, dlam[..., :3])
     mdist, _ = _cone_distance(mu, n_in, t1, t2, lam, dlam[..., 3:])
     fc, mc = fdist.min(axis=1), mdist.min(axis=1)
     force[k], moment[k] = np.minimum(fc, tdist["force"]), np.minimum(mc, tdist["moment"])
-    # The weakest force direction: the binding half-space's normal, mapped to the load.
+    # The weakest force direction: the binding half-space's normal mapped to the load (a
+    # cone), or the load that slackens the binding tendon fastest.
     m = np.arange(len(k))
     ci = fdist.argmin(axis=1)
     psi = fpsi[m, ci]
     h = mu * n_in[m, ci] - np.cos(psi)[:, None] * t1[m, ci] - np.sin(psi)[:, None] * t2[m, ci]
     g = np.einsum("ms,msl->ml", h, dlam[m, ci][..., :3])
-    direction = -g / np.maximum(np.linalg.norm(g, axis=-1, keepdims=True), 1e-300)
-    weakest[k] = np.where((fc <= tdist["force"])[:, None], direction, np.nan)
+    g_tendon = dtau[m, 2 * targ["force"] + 1, :3]
+    g = np.where((fc <= tdist["force"])[:, None], g, g_tendon)
+    weakest[k] = -g / np.maximum(np.linalg.norm(g, axis=-1, keepdims=True), 1e-300)
     return force, moment, weakest
 
 
@@ -348,9 +353,10 @@ def grasp_stability(
         "kp_star": np.full(n, np.nan), "force_margin": np.full(n, np.nan), "moment_margin": np.full(n, np.nan),
         "weakest_force": np.full((n, 3), np.nan),
     }  # fmt: skip
-    servo = {"force_margin_servo": None, "moment_margin_servo": None}
+    servo = {"force_margin_servo": None, "moment_margin_servo": None, "weakest_force_servo": None}
     if servo_stiffness is not None:
-        servo = {"force_margin_servo": np.full(n, np.nan), "moment_margin_servo": np.full(n, np.nan)}
+        servo = {"force_margin_servo": np.full(n, np.nan), "moment_margin_servo": np.full(n, np.nan),
+                 "weakest_force_servo": np.full((n, 3), np.nan)}  # fmt: skip
     k = np.flatnonzero(eq)
     if len(k):
         sub = {key: v[k] for key, v in st.items()}
@@ -370,8 +376,9 @@ def grasp_stability(
             out["force_margin"][kc], out["moment_margin"][kc], out["weakest_force"][kc] = fm, mm, wf
             if servo_stiffness is not None:
                 S = H_r[c] + servo_stiffness * P[c]
-                fs, ms, _ = _margins(S, part, sub_c, params.k2, params.mu, servo_stiffness, tol)
+                fs, ms, ws = _margins(S, part, sub_c, params.k2, params.mu, servo_stiffness, tol)
                 servo["force_margin_servo"][kc], servo["moment_margin_servo"][kc] = fs, ms
+                servo["weakest_force_servo"][kc] = ws
     return Stability(equilibrium=eq, servo_stiffness=servo_stiffness, **out, **servo)
 
 

@@ -29,7 +29,7 @@ from .export import DEFAULT_FINGER_LENGTH, TIP_RADIUS, check_finger_length, to_m
 from .samples import workspace_samples
 
 __all__ = ["HOLD_DRIFT", "HOLD_ANGLE", "GroupResult", "MujocoCheck", "check_mujoco", "simulate_pose", "check_holding",
-           "HOLD_SECONDS"]  # fmt: skip
+           "check_push", "HOLD_SECONDS"]  # fmt: skip
 
 HOLD_DRIFT = 0.01
 """A pose is held when the object moves less than this share of the finger length ..."""
@@ -338,6 +338,106 @@ def check_holding(
                 progress(done, total)
         held = (drift < HOLD_DRIFT) & (angle < HOLD_ANGLE)
         out.groups.append(GroupResult(name, drift, angle, np.full(len(idx), predicted), held))
+    _servo(model, None)
+    return out
+
+
+PUSH_RAMP = 0.2
+"""Seconds over which the push of :func:`check_push` rises to its full force ..."""
+PUSH_HOLD = 0.3
+"""... and is then held."""
+
+
+def _push(model, data, sample: dict, servo: float, pin: tuple[float, float], force: np.ndarray, mu: float,
+          finger_length: float) -> bool:  # fmt: skip
+    """Servoed, pinned, released, then pushed at the object's centre by ``force`` (N, ramped);
+    returns whether the grasp failed: a contact reached its friction limit (``|f_t| >= 0.995
+    mu f_n``), a tendon went slack, a contact was lost, or the object drifted 1 % L beyond
+    where the linear response puts it."""
+    mujoco = _mujoco()
+    adr = _place(model, data, sample)
+    forces = np.asarray(sample["actuation"], dtype=float)
+    _actuate(model, data, forces, pin[0])
+    vadr = model.joint("object_joint").dofadr[0]
+    held = data.qpos[adr : adr + 7].copy()
+    for _ in range(int(round(pin[1] / model.opt.timestep))):
+        mujoco.mj_step(model, data)
+        data.qpos[adr : adr + 7] = held
+        data.qvel[vadr : vadr + 6] = 0.0
+    mujoco.mj_forward(model, data)
+    ids = [model.actuator(f"finger{i + 1}_{m}").id for i in range(3) for m in ("motor1", "tendon_motor")]
+    _actuate(model, data, data.actuator_force[ids].copy(), servo)
+    body = model.body("object").id
+    tendons = [model.actuator(f"finger{i + 1}_tendon_motor").id for i in range(3)]
+    ramp, hold = int(round(PUSH_RAMP / model.opt.timestep)), int(round(PUSH_HOLD / model.opt.timestep))
+    f6 = np.zeros(6)
+    failed = False
+    for step in range(ramp + hold):
+        data.xfrc_applied[body, :3] = force * min(1.0, (step + 1) / ramp)
+        mujoco.mj_step(model, data)
+        if step < ramp // 2:
+            continue
+        if data.ncon < 3 or (data.actuator_force[tendons] <= 1e-9).any():
+            failed = True
+        for c in range(data.ncon):
+            mujoco.mj_contactForce(model, data, c, f6)
+            if f6[0] > 0 and math.hypot(f6[1], f6[2]) >= 0.995 * mu * f6[0]:
+                failed = True
+        if failed:
+            break
+    data.xfrc_applied[body] = 0.0
+    return failed
+
+
+def check_push(
+    hand: Hand | HandDesign,
+    params: ManipulationParams = SYMMETRIC_PARAMS,
+    options: ModelOptions = DEFAULT_OPTIONS,
+    grid: PoseGrid | str = "paper",
+    *,
+    samples: int = 20,
+    servo_stiffness: float = 400.0,
+    seed: int = 0,
+    finger_length: float = DEFAULT_FINGER_LENGTH,
+    factors: tuple[float, ...] = (0.8, 1.2),
+    tip_radius: float = TIP_RADIUS,
+) -> dict[float, np.ndarray]:
+    """The disturbance margins (:mod:`handsynth.stability`, docs/model.md S11-S12) against
+    MuJoCo: each of ``samples`` under-actuated poses that servos of ``servo_stiffness`` k2
+    hold (``kp* < servo_stiffness``) is pushed at the object's centre, in the predicted
+    weakest direction, by ``factor`` times the predicted force margin.
+
+    Returns
+    -------
+    dict
+        Factor -> (m,) bool array: the grasp failed (a contact slipped or was lost, a tendon
+        went slack). The prediction: held below 1, failed above.
+    """
+    mujoco = _mujoco()
+    from ..engines import workspace
+    from ..stability import grasp_stability
+
+    h = as_hand(hand)
+    _check_sphere(h)
+    L = check_finger_length(finger_length)
+    g = get_grid(grid) if isinstance(grid, str) else grid
+    res = workspace(h, params, g, options, detail=False)
+    ua = workspace_samples(h, 4 * samples, params, options, g, seed=seed, finger_length=L, result=res)
+    p = np.array([s["p"] for s in ua], dtype=float) / L
+    R = np.array([s["R"] for s in ua], dtype=float).reshape(-1, 3, 3)
+    st = grasp_stability(h, params, options, p, R, servo_stiffness=servo_stiffness)
+    pick = np.flatnonzero(st.held(servo_stiffness) & (st.force_margin_servo > 0))[:samples]
+    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
+    model.opt.noslip_iterations = NOSLIP_ITERATIONS
+    data = mujoco.MjData(model)
+    K = servo_stiffness * params.k2
+    out = {}
+    for f in factors:
+        failed = np.empty(len(pick), bool)
+        for m, k in enumerate(pick):
+            push = f * st.force_margin_servo[k] * params.k2 / L * st.weakest_force_servo[k]  # N
+            failed[m] = _push(model, data, ua[k], K, (PIN_SERVO * K, PIN_SECONDS), push, params.mu, L)
+        out[f] = failed
     _servo(model, None)
     return out
 
