@@ -19,8 +19,8 @@ import numpy as np
 
 import handsynth as hs
 from handsynth.engines.fast_engine import warm_up
-from handsynth.interop.samples import pose_statics
 from handsynth.stability import _margins, critical_stiffness, grasp_stability, reduced_hessian
+from handsynth.statics import pose_statics
 
 
 def best(fn, n=3):

@@ -15,9 +15,9 @@ from scipy.linalg import expm
 import handsynth as hs
 from handsynth import ManipulationParams, ModelOptions, get_grid
 from handsynth.handfile import load_hand
-from handsynth.interop.samples import pose_statics
 from handsynth.kinematics import as_hand, forward_kinematics
 from handsynth.stability import critical_stiffness, grasp_stability, held_curve, reduced_hessian
+from handsynth.statics import pose_statics
 
 COARSE = get_grid("coarse")
 

@@ -338,7 +338,7 @@ def grasp_stability(
     -------
     Stability
     """
-    from .interop.samples import pose_statics
+    from .statics import pose_statics
 
     if servo_stiffness is not None:
         servo_stiffness = check_servo_stiffness(servo_stiffness)

@@ -14,15 +14,22 @@ to close). The right side is linear in ``Kr``: ``aτ = u + Kr v``.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from .design import ManipulationParams, ModelOptions
+from . import jacobian as jac
+from .design import HandDesign, ManipulationParams, ModelOptions
+from .hand import Hand
+from .kinematics import as_hand, solve_fingers
 
 __all__ = [
     "spring_rhs",
     "solve_actuation",
     "joint_torques",
     "fingertip_forces",
+    "under_actuated_statics",
+    "pose_statics",
     "friction_ok",
     "tendon_ok",
 ]
@@ -171,3 +178,103 @@ def tendon_ok(tau_a: np.ndarray) -> np.ndarray:
     (n,) bool array
     """
     return (tau_a[:, 1::2] > 0.0).all(axis=1)
+
+
+def under_actuated_statics(
+    params: ManipulationParams,
+    options: ModelOptions,
+    JT: np.ndarray,
+    G: np.ndarray,
+    q: np.ndarray,
+    n_in: np.ndarray,
+    scales: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> dict[str, np.ndarray]:
+    """Under-actuated test of fully actuated poses (§3.2 conditions a-c), with its statics.
+
+    The tests run with the normalized stiffness ``k2 = 1``: forces and torques are linear
+    in ``k2`` (eq. 13), so the workspace does not depend on it, and an extreme ``k2``
+    cannot change a decision through overflow or underflow. The torques and forces
+    returned are scaled by the real ``k2``. The one statics chain of the reference: the
+    engine and :func:`pose_statics` both call it.
+
+    Returns
+    -------
+    dict
+        ``ok`` (n,), ``tau_a`` (n, 6) (eq. 12; NaN where ``J_a`` is singular), ``det_Ja``
+        (n,), ``tau`` (n, 3, 3) joint torques (eq. 8) and ``f`` (n, 3, 3) fingertip forces
+        (eq. 6), NaN where ``J_a`` is singular.
+    """
+    unit = replace(params, k2=1.0)
+    ks, krs, trs = scales  # per-finger multipliers (Finger.k2_scale, kr_scale, tr_scale)
+    JaT = jac.actuation_jacobian_T(JT, params.Tr * trs)
+    rhs_u, rhs_v = spring_rhs(JT, q, 1.0, options, ks, krs)
+    tau_a, det = solve_actuation(JaT, rhs_u + params.Kr * rhs_v, options.ja_tol)
+    solved = ~np.isnan(tau_a).any(axis=1)
+    ok = solved.copy()
+    tau = np.full((len(q), 3, 3), np.nan)
+    f = np.full((len(q), 3, 3), np.nan)
+    if solved.any():
+        s = np.flatnonzero(solved)
+        tau[s] = joint_torques(tau_a[s], q[s], unit, options, scales)
+        f[s] = fingertip_forces(G[s], tau[s])
+        ok[s] = friction_ok(f[s], n_in[s], params.mu) & tendon_ok(tau_a[s])
+    k2 = params.k2
+    return {"ok": ok, "tau_a": k2 * tau_a, "det_Ja": det, "tau": k2 * tau, "f": k2 * f}
+
+
+def pose_statics(
+    hand: Hand | HandDesign,
+    params: ManipulationParams,
+    options: ModelOptions,
+    p: np.ndarray,
+    R: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """The model's statics at given object poses (model units; torques with ``params.k2``).
+
+    Parameters
+    ----------
+    p : (n, 3) array
+    R : (n, 3, 3) array
+
+    Returns
+    -------
+    dict of arrays, each with the poses first: ``q`` (n, 3, 3), ``c`` (n, 3, 3), ``b``,
+    ``G`` (n, 3, 3, 3) the force parts ``g_ij`` (eq. 5), ``tau_a`` (n, 6) (eq. 12; NaN where
+    ``J_a`` or a ``J_fi`` is singular), ``tau`` (n, 3, 3) (eq. 8), ``f`` (n, 3, 3) (eq. 6),
+    ``n_in`` (n, 3, 3) inward normals, and the flags ``kinematic``, ``fully``, ``under`` (n,)
+    and ``margin`` (n,).
+    """
+    h = as_hand(hand)
+    sol = solve_fingers(h, options, p, R)
+    n = len(p)
+    kin = sol.kinematic
+    q = np.where(kin[:, None, None], sol.q, np.nan)
+    out = {
+        "q": q, "c": sol.c, "b": sol.b, "n_in": -sol.normal, "kinematic": kin,
+        "G": np.full((n, 3, 3, 3), np.nan), "tau_a": np.full((n, 6), np.nan), "tau": np.full((n, 3, 3), np.nan),
+        "f": np.full((n, 3, 3), np.nan), "fully": np.zeros(n, bool), "under": np.zeros(n, bool),
+        "margin": np.full(n, -np.inf),
+    }  # fmt: skip
+    k = np.flatnonzero(kin)
+    if len(k) == 0:
+        return out
+    Jf = jac.finger_jacobians(h, sol.q[k], sol.b[k], sol.c[k], sol.w[k])
+    fully = (np.abs(np.linalg.det(Jf)) >= options.finger_tol).all(axis=1)
+    out["fully"][k] = fully
+    k = k[fully]
+    if len(k) == 0:
+        return out
+    G = jac.finger_wrenches(Jf[fully])
+    JT = jac.system_jacobian_T(G, sol.c[k])
+    n_in = -sol.normal[k]
+    st = under_actuated_statics(params, options, JT, G, sol.q[k], n_in, h.spring_scales)  # the engines' chain
+    f = st["f"]
+    fn = np.einsum("nik,nik->ni", f, n_in)
+    ft = np.linalg.norm(f - fn[..., None] * n_in, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        margin = np.where(fn > 0, params.mu - ft / fn, -np.inf).min(axis=1)
+    solved = ~np.isnan(st["tau_a"]).any(axis=1)
+    out["G"][k], out["tau_a"][k], out["tau"][k], out["f"][k] = G, st["tau_a"], st["tau"], f
+    out["under"][k] = st["ok"]
+    out["margin"][k] = np.where(solved, margin, -np.inf)
+    return out

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 
 import numpy as np
 
@@ -84,7 +83,7 @@ def evaluate(
             q_parts.append(q)
             kappa_parts.append(kappa)
         for k, prm in enumerate(params_list):
-            st = under_actuated_statics(prm, options, JT, G, q[fa], -n_out[fa], hand.spring_scales)
+            st = statics.under_actuated_statics(prm, options, JT, G, q[fa], -n_out[fa], hand.spring_scales)
             ua, tau, det = st["ok"], st["tau_a"], st["det_Ja"]
             ua_full = np.zeros(len(kin), dtype=bool)
             ua_full[fa] = ua
@@ -112,45 +111,3 @@ def evaluate(
         [cat(u) for u in ua_parts], [cat(t) for t in torque_parts],
         [cat(t) for t in tau_parts] if detail else None, [cat(d) for d in det_parts] if detail else None, seconds,
     )  # fmt: skip
-
-
-def under_actuated_statics(
-    params: ManipulationParams,
-    options: ModelOptions,
-    JT: np.ndarray,
-    G: np.ndarray,
-    q: np.ndarray,
-    n_in: np.ndarray,
-    scales: tuple[np.ndarray, np.ndarray, np.ndarray],
-) -> dict[str, np.ndarray]:
-    """Under-actuated test of fully actuated poses (§3.2 conditions a-c), with its statics.
-
-    The tests run with the normalized stiffness ``k2 = 1``: forces and torques are linear
-    in ``k2`` (eq. 13), so the workspace does not depend on it, and an extreme ``k2``
-    cannot change a decision through overflow or underflow. The torques and forces
-    returned are scaled by the real ``k2``. The one statics chain of the reference: the
-    engine and :func:`handsynth.interop.samples.pose_statics` both call it.
-
-    Returns
-    -------
-    dict
-        ``ok`` (n,), ``tau_a`` (n, 6) (eq. 12; NaN where ``J_a`` is singular), ``det_Ja``
-        (n,), ``tau`` (n, 3, 3) joint torques (eq. 8) and ``f`` (n, 3, 3) fingertip forces
-        (eq. 6), NaN where ``J_a`` is singular.
-    """
-    unit = replace(params, k2=1.0)
-    ks, krs, trs = scales  # per-finger multipliers (Finger.k2_scale, kr_scale, tr_scale)
-    JaT = jac.actuation_jacobian_T(JT, params.Tr * trs)
-    rhs_u, rhs_v = statics.spring_rhs(JT, q, 1.0, options, ks, krs)
-    tau_a, det = statics.solve_actuation(JaT, rhs_u + params.Kr * rhs_v, options.ja_tol)
-    solved = ~np.isnan(tau_a).any(axis=1)
-    ok = solved.copy()
-    tau = np.full((len(q), 3, 3), np.nan)
-    f = np.full((len(q), 3, 3), np.nan)
-    if solved.any():
-        s = np.flatnonzero(solved)
-        tau[s] = statics.joint_torques(tau_a[s], q[s], unit, options, scales)
-        f[s] = statics.fingertip_forces(G[s], tau[s])
-        ok[s] = statics.friction_ok(f[s], n_in[s], params.mu) & statics.tendon_ok(tau_a[s])
-    k2 = params.k2
-    return {"ok": ok, "tau_a": k2 * tau_a, "det_Ja": det, "tau": k2 * tau, "f": k2 * f}

@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import jacobian as jac
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
-from ..engines.numpy_engine import under_actuated_statics
 from ..grid import PoseGrid, get_grid
 from ..hand import Hand
-from ..kinematics import as_hand, solve_fingers
+from ..statics import pose_statics
 from .export import DEFAULT_FINGER_LENGTH, check_finger_length
 
 __all__ = ["pose_statics", "workspace_samples", "SAMPLE_KEYS"]
@@ -33,64 +31,6 @@ SAMPLE_KEYS = {
     "under_actuated": "in the under-actuated workspace",
     "friction_margin": "min over fingers of mu - |f_t| / f_n (negative: outside a cone; -inf: pulls)",
 }
-
-
-def pose_statics(
-    hand: Hand | HandDesign,
-    params: ManipulationParams,
-    options: ModelOptions,
-    p: np.ndarray,
-    R: np.ndarray,
-) -> dict[str, np.ndarray]:
-    """The model's statics at given object poses (model units; torques with ``params.k2``).
-
-    Parameters
-    ----------
-    p : (n, 3) array
-    R : (n, 3, 3) array
-
-    Returns
-    -------
-    dict of arrays, each with the poses first: ``q`` (n, 3, 3), ``c`` (n, 3, 3), ``b``,
-    ``G`` (n, 3, 3, 3) the force parts ``g_ij`` (eq. 5), ``tau_a`` (n, 6) (eq. 12; NaN where
-    ``J_a`` or a ``J_fi`` is singular), ``tau`` (n, 3, 3) (eq. 8), ``f`` (n, 3, 3) (eq. 6),
-    ``n_in`` (n, 3, 3) inward normals, and the flags ``kinematic``, ``fully``, ``under`` (n,)
-    and ``margin`` (n,).
-    """
-    h = as_hand(hand)
-    sol = solve_fingers(h, options, p, R)
-    n = len(p)
-    kin = sol.kinematic
-    q = np.where(kin[:, None, None], sol.q, np.nan)
-    out = {
-        "q": q, "c": sol.c, "b": sol.b, "n_in": -sol.normal, "kinematic": kin,
-        "G": np.full((n, 3, 3, 3), np.nan), "tau_a": np.full((n, 6), np.nan), "tau": np.full((n, 3, 3), np.nan),
-        "f": np.full((n, 3, 3), np.nan), "fully": np.zeros(n, bool), "under": np.zeros(n, bool),
-        "margin": np.full(n, -np.inf),
-    }  # fmt: skip
-    k = np.flatnonzero(kin)
-    if len(k) == 0:
-        return out
-    Jf = jac.finger_jacobians(h, sol.q[k], sol.b[k], sol.c[k], sol.w[k])
-    fully = (np.abs(np.linalg.det(Jf)) >= options.finger_tol).all(axis=1)
-    out["fully"][k] = fully
-    k = k[fully]
-    if len(k) == 0:
-        return out
-    G = jac.finger_wrenches(Jf[fully])
-    JT = jac.system_jacobian_T(G, sol.c[k])
-    n_in = -sol.normal[k]
-    st = under_actuated_statics(params, options, JT, G, sol.q[k], n_in, h.spring_scales)  # the engine's chain
-    f = st["f"]
-    fn = np.einsum("nik,nik->ni", f, n_in)
-    ft = np.linalg.norm(f - fn[..., None] * n_in, axis=-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        margin = np.where(fn > 0, params.mu - ft / fn, -np.inf).min(axis=1)
-    solved = ~np.isnan(st["tau_a"]).any(axis=1)
-    out["G"][k], out["tau_a"][k], out["tau"][k], out["f"][k] = G, st["tau_a"], st["tau"], f
-    out["under"][k] = st["ok"]
-    out["margin"][k] = np.where(solved, margin, -np.inf)
-    return out
 
 
 def workspace_samples(

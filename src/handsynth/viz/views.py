@@ -98,8 +98,8 @@ def workspace_views(
     hand, params, options
         What ``result`` was evaluated for.
     """
-    from ..interop.samples import pose_statics
     from ..kinematics import as_hand
+    from ..statics import pose_statics
 
     g = result.grid
     n_o = g.n_orientations
