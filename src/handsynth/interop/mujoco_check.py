@@ -172,6 +172,28 @@ def _actuate(model, data, forces: np.ndarray, servo: float | None) -> None:
             data.ctrl[a] = f if servo is None else data.actuator_length[a] + f / servo
 
 
+def _start(model, data, sample: dict, servo: float | None, pin: tuple[float, float] | None) -> int:
+    """Put the model in ``sample``'s pose and set the actuators (:func:`_actuate`), after the
+    pinned settling of :func:`simulate_pose` when ``pin`` is given; returns the object
+    joint's qpos address."""
+    mujoco = _mujoco()
+    adr = _place(model, data, sample)
+    forces = np.asarray(sample["actuation"], dtype=float)
+    if pin is not None:
+        _actuate(model, data, forces, pin[0])
+        vadr = model.joint("object_joint").dofadr[0]
+        held = data.qpos[adr : adr + 7].copy()
+        for _ in range(int(round(pin[1] / model.opt.timestep))):
+            mujoco.mj_step(model, data)
+            data.qpos[adr : adr + 7] = held
+            data.qvel[vadr : vadr + 6] = 0.0
+        mujoco.mj_forward(model, data)
+        ids = [model.actuator(f"finger{i + 1}_{m}").id for i in range(3) for m in ("motor1", "tendon_motor")]
+        forces = data.actuator_force[ids].copy()
+    _actuate(model, data, forces, servo)
+    return adr
+
+
 def simulate_pose(model, data, sample: dict, settle: float, finger_length: float, servo: float | None = None,
                   pin: tuple[float, float] | None = None) -> tuple[float, float]:  # fmt: skip
     """Put the model in ``sample``'s pose, apply its actuation, run ``settle`` s; returns the
@@ -188,20 +210,7 @@ def simulate_pose(model, data, sample: dict, settle: float, finger_length: float
     otherwise), and measure the drift from there.
     """
     mujoco = _mujoco()
-    adr = _place(model, data, sample)
-    forces = np.asarray(sample["actuation"], dtype=float)
-    if pin is not None:
-        _actuate(model, data, forces, pin[0])
-        vadr = model.joint("object_joint").dofadr[0]
-        held = data.qpos[adr : adr + 7].copy()
-        for _ in range(int(round(pin[1] / model.opt.timestep))):
-            mujoco.mj_step(model, data)
-            data.qpos[adr : adr + 7] = held
-            data.qvel[vadr : vadr + 6] = 0.0
-        mujoco.mj_forward(model, data)
-        ids = [model.actuator(f"finger{i + 1}_{m}").id for i in range(3) for m in ("motor1", "tendon_motor")]
-        forces = data.actuator_force[ids].copy()
-    _actuate(model, data, forces, servo)
+    adr = _start(model, data, sample, servo, pin)
     p0 = data.qpos[adr : adr + 3].copy()
     quat0 = data.qpos[adr + 3 : adr + 7].copy()
     for _ in range(int(round(settle / model.opt.timestep))):
@@ -214,6 +223,28 @@ def simulate_pose(model, data, sample: dict, settle: float, finger_length: float
     if not (math.isfinite(drift) and math.isfinite(angle)):  # the simulation blew up: not held
         return math.inf, math.pi
     return drift, angle
+
+
+def _prepare(hand, params, options, grid, samples, seed, finger_length, settle=None, oversample=1):
+    """What every check starts from: the hand (a sphere-object hand only), the finger length,
+    the grid, its workspace result and ``oversample * samples`` under-actuated samples."""
+    from ..engines import workspace
+
+    h = as_hand(hand)
+    _check_sphere(h)
+    L = check_finger_length(finger_length)
+    if settle is not None and not (isinstance(settle, int | float) and 0.0 < settle <= 10.0):
+        raise ParameterError(f"settle = {settle!r} is outside the allowed range (0, 10] (seconds)")
+    g = get_grid(grid) if isinstance(grid, str) else grid
+    res = workspace(h, params, g, options, detail=False)
+    ua = workspace_samples(h, oversample * samples, params, options, g, seed=seed, finger_length=L, result=res)
+    return h, L, g, res, ua
+
+
+def _model_poses(ua: list[dict], L: float) -> tuple[np.ndarray, np.ndarray]:
+    """The samples' object poses in model units."""
+    p = np.array([s["p"] for s in ua], dtype=float) / L
+    return p, np.array([s["R"] for s in ua], dtype=float).reshape(-1, 3, 3)
 
 
 def check_mujoco(
@@ -238,16 +269,7 @@ def check_mujoco(
         Groups ``under-actuated workspace`` and ``fully actuated, not under``.
     """
     mujoco = _mujoco()
-    from ..engines import workspace
-
-    h = as_hand(hand)
-    _check_sphere(h)
-    L = check_finger_length(finger_length)
-    if not (isinstance(settle, int | float) and 0.0 < settle <= 10.0):
-        raise ParameterError(f"settle = {settle!r} is outside the allowed range (0, 10] (seconds)")
-    g = get_grid(grid) if isinstance(grid, str) else grid
-    res = workspace(h, params, g, options, detail=False)
-    ua = workspace_samples(h, samples, params, options, g, seed=seed, finger_length=L, result=res)
+    h, L, g, res, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, settle)
     try:
         # oversample: poses whose J_a is singular have no actuation to apply
         pool = workspace_samples(h, 4 * samples, params, options, g, kind="fully_not_under", seed=seed,
@@ -300,20 +322,10 @@ def check_holding(
         Each group's ``margin`` holds the prediction (1 held, 0 gone).
     """
     mujoco = _mujoco()
-    from ..engines import workspace
     from ..stability import grasp_stability
 
-    h = as_hand(hand)
-    _check_sphere(h)
-    L = check_finger_length(finger_length)
-    if not (isinstance(settle, int | float) and 0.0 < settle <= 10.0):
-        raise ParameterError(f"settle = {settle!r} is outside the allowed range (0, 10] (seconds)")
-    g = get_grid(grid) if isinstance(grid, str) else grid
-    res = workspace(h, params, g, options, detail=False)
-    ua = workspace_samples(h, samples, params, options, g, seed=seed, finger_length=L, result=res)
-    p = np.array([s["p"] for s in ua], dtype=float) / L
-    R = np.array([s["R"] for s in ua], dtype=float).reshape(-1, 3, 3)
-    st = grasp_stability(h, params, options, p, R)
+    h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, settle)
+    st = grasp_stability(h, params, options, *_model_poses(ua, L))
     model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
     # MuJoCo's friction is soft: under a steady tangential load a contact creeps (1-9 % L in
     # 1 s even with servos at 100 kp*), which the model's sticking contacts do not. Its
@@ -350,23 +362,12 @@ PUSH_HOLD = 0.3
 
 def _push(model, data, sample: dict, servo: float, pin: tuple[float, float], force: np.ndarray, mu: float,
           finger_length: float) -> bool:  # fmt: skip
-    """Servoed, pinned, released, then pushed at the object's centre by ``force`` (N, ramped);
-    returns whether the grasp failed: a contact reached its friction limit (``|f_t| >= 0.995
-    mu f_n``), a tendon went slack, a contact was lost, or the object drifted 1 % L beyond
-    where the linear response puts it."""
+    """Servoed, pinned, released (:func:`_start`), then pushed at the object's centre by
+    ``force`` (N, ramped over ``PUSH_RAMP`` s, held ``PUSH_HOLD`` s); returns whether the grasp
+    failed: a contact reached its friction limit (``|f_t| >= 0.995 mu f_n``) or was lost, or
+    a tendon went slack."""
     mujoco = _mujoco()
-    adr = _place(model, data, sample)
-    forces = np.asarray(sample["actuation"], dtype=float)
-    _actuate(model, data, forces, pin[0])
-    vadr = model.joint("object_joint").dofadr[0]
-    held = data.qpos[adr : adr + 7].copy()
-    for _ in range(int(round(pin[1] / model.opt.timestep))):
-        mujoco.mj_step(model, data)
-        data.qpos[adr : adr + 7] = held
-        data.qvel[vadr : vadr + 6] = 0.0
-    mujoco.mj_forward(model, data)
-    ids = [model.actuator(f"finger{i + 1}_{m}").id for i in range(3) for m in ("motor1", "tendon_motor")]
-    _actuate(model, data, data.actuator_force[ids].copy(), servo)
+    _start(model, data, sample, servo, pin)
     body = model.body("object").id
     tendons = [model.actuator(f"finger{i + 1}_tendon_motor").id for i in range(3)]
     ramp, hold = int(round(PUSH_RAMP / model.opt.timestep)), int(round(PUSH_HOLD / model.opt.timestep))
@@ -414,18 +415,10 @@ def check_push(
         went slack). The prediction: held below 1, failed above.
     """
     mujoco = _mujoco()
-    from ..engines import workspace
     from ..stability import grasp_stability
 
-    h = as_hand(hand)
-    _check_sphere(h)
-    L = check_finger_length(finger_length)
-    g = get_grid(grid) if isinstance(grid, str) else grid
-    res = workspace(h, params, g, options, detail=False)
-    ua = workspace_samples(h, 4 * samples, params, options, g, seed=seed, finger_length=L, result=res)
-    p = np.array([s["p"] for s in ua], dtype=float) / L
-    R = np.array([s["R"] for s in ua], dtype=float).reshape(-1, 3, 3)
-    st = grasp_stability(h, params, options, p, R, servo_stiffness=servo_stiffness)
+    h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, oversample=4)
+    st = grasp_stability(h, params, options, *_model_poses(ua, L), servo_stiffness=servo_stiffness)
     pick = np.flatnonzero(st.held(servo_stiffness) & (st.force_margin_servo > 0))[:samples]
     model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
     model.opt.noslip_iterations = NOSLIP_ITERATIONS
