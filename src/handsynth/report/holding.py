@@ -74,9 +74,10 @@ def holding_table(grid: PoseGrid, cases=None, progress=None) -> tuple[pd.DataFra
     return pd.DataFrame(rows), curves
 
 
-def holding_figure(curves: dict[str, np.ndarray]):
+def holding_figure(curves: dict[str, np.ndarray], table: pd.DataFrame):
     """The ``held(kp)`` curves: the share of each design's under-actuated workspace held by
-    servos of stiffness ``kp`` (log axis); published designs grey, presets coloured."""
+    servos of stiffness ``kp`` (log axis); published designs grey (§5.4's and eq. 15's
+    black), presets coloured; the title counts the poses stable under force control."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -85,9 +86,9 @@ def holding_figure(curves: dict[str, np.ndarray]):
     fig, ax = plt.subplots(figsize=(7.0, 4.4), constrained_layout=True)
     for label, share in curves.items():
         if label.startswith("paper"):
-            special = label in ("paper symmetric", "paper table3[7]")  # §5.4 and eq. 15
-            ax.plot(CURVE, 100 * share, color="k" if special else "0.7", lw=1.6 if special else 0.8,
-                    label=label if special else None)  # fmt: skip
+            style = {"paper symmetric": "--", "paper table3[7]": "-"}.get(label)  # §5.4 and eq. 15
+            ax.plot(CURVE, 100 * share, color="k" if style else "0.7", lw=1.6 if style else 0.8, ls=style or "-",
+                    label=label if style else None)  # fmt: skip
         else:
             ax.plot(CURVE, 100 * share, lw=1.4, label=label)
     ax.set_xscale("log")
@@ -95,6 +96,7 @@ def holding_figure(curves: dict[str, np.ndarray]):
     ax.set_ylabel("under-actuated workspace held (%)")
     ax.set_ylim(0, 100)
     ax.grid(True, which="both", lw=0.3)
-    ax.set_title("held(kp): no pose is stable under force control (kp = 0)")
+    stable, ua = int(table["stable"].sum()), int(table["under_actuated"].sum())
+    ax.set_title(f"held(kp); stable under force control (kp = 0): {stable:,} of {ua:,} poses, all designs")
     ax.legend(fontsize=7, loc="lower right")
     return fig

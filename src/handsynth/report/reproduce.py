@@ -314,9 +314,9 @@ def reproduce(
     th = time.perf_counter()
     holding, curves = holding_table(NAMED_GRIDS["coarse" if quick else "paper"])
     _write_table(holding, out / "tables" / "holding")
-    fig("fig_holding", holding_figure(curves), "How much of the workspace can be held: the share of each design's "
-        "under-actuated workspace held by servos of stiffness kp on each tendon and joint 1 (docs/model.md "
-        "'Stability'); none is held under force control")  # fmt: skip
+    fig("fig_holding", holding_figure(curves, holding), "How much of the workspace can be held: the share of each "
+        "design's under-actuated workspace held by servos of stiffness kp on each tendon and joint 1 (docs/model.md "
+        "'Stability')")  # fmt: skip
     log(f"  holding (stability of every under-actuated pose, 21 designs): {time.perf_counter() - th:.1f} s")
 
     comparison = _comparisons(sweeps, specs, quick)
