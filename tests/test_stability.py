@@ -326,3 +326,20 @@ def test_mujoco_push_breaks_the_grasp_above_the_predicted_margin_only():
     assert len(out[0.8]) == 6
     assert out[0.8].sum() <= 1
     assert out[1.2].sum() >= 5
+
+
+def test_to_dataframe_carries_each_poses_holding():
+    hand, params = HANDS["table3-best"]
+    res = hs.workspace(hand, params, grid=COARSE)  # detail=True
+    df = res.to_dataframe(stability=True, servo_stiffness=150.0)
+    ua = df[df.under_actuated]
+    assert len(ua) == res.under_actuated and df.loc[~df.under_actuated, "kp_star"].isna().all()
+    # Row by row, the module's numbers for that pose (recomputed from its position and orientation).
+    pick = ua.sample(5, random_state=0)
+    p = pick[["x", "y", "z"]].to_numpy()
+    R = COARSE.rotations[pick["orientation"].to_numpy()]
+    s = grasp_stability(hand, params, ModelOptions(), p, R, servo_stiffness=150.0)
+    assert np.allclose(pick["kp_star"], s.kp_star, rtol=1e-9)
+    assert (pick["held"].to_numpy() == (s.kp_star < 150.0)).all()
+    assert np.allclose(pick["force_margin_servo"], s.force_margin_servo, rtol=1e-9)
+    assert "kp_star" not in res.to_dataframe().columns

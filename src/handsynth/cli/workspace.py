@@ -190,7 +190,7 @@ def add(sub: argparse._SubParsersAction) -> None:
         metavar="FILE.parquet",
         default=None,
         help="write one row per kinematic pose (position, orientation, joint angles, actuation torques, "
-        "the three workspace flags) as Parquet",
+        "the three workspace flags; with --stability each pose's holding) as Parquet",
     )
     add_progress(g)
     p.set_defaults(run=run)
@@ -282,7 +282,7 @@ def run(args: argparse.Namespace) -> int:
 
         plot_position_workspace(result, args.plot)
     if args.out:
-        df = result.to_dataframe()
+        df = result.to_dataframe(stability=args.stability, servo_stiffness=args.servo_stiffness)
         with atomic_path(args.out) as tmp:
             df.to_parquet(tmp, index=False)
     out = json_summary(result, design, params, grid, options, args.hand)

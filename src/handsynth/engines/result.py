@@ -224,11 +224,15 @@ class WorkspaceResult:
         pos = self.pose_indices(kind) // self.grid.n_orientations
         return np.unique(pos, return_counts=True)
 
-    def to_dataframe(self):
+    def to_dataframe(self, stability: bool = False, servo_stiffness: float | None = None):
         """One row per kinematic pose: where the object is, how the fingers hold it, and the
         three workspace flags.
 
-        Needs a result evaluated with ``detail=True`` (the joint angles and torques).
+        Needs a result evaluated with ``detail=True`` (the joint angles and torques). With
+        ``stability`` (:meth:`stability`, docs/model.md "Stability"), also ``stable``,
+        ``kp_star``, ``min_eigenvalue``, ``force_margin`` and ``moment_margin`` (force
+        control) and, with ``servo_stiffness``, ``held``, ``force_margin_servo`` and
+        ``moment_margin_servo``: NaN (False) outside the under-actuated workspace.
 
         Returns
         -------
@@ -271,6 +275,18 @@ class WorkspaceResult:
         data["kinematic"] = np.ones(len(idx), dtype=bool)
         data["fully_actuated"] = kin.fully
         data["under_actuated"] = self.under
+        if stability:
+            s = self.stability(servo_stiffness)
+            ua = np.flatnonzero(self.under)
+            cols = {"stable": s.stable, "kp_star": s.kp_star, "min_eigenvalue": s.min_eigenvalue,
+                    "force_margin": s.force_margin, "moment_margin": s.moment_margin}  # fmt: skip
+            if servo_stiffness is not None:
+                cols.update(held=s.held(servo_stiffness), force_margin_servo=s.force_margin_servo,
+                            moment_margin_servo=s.moment_margin_servo)  # fmt: skip
+            for name, values in cols.items():
+                full = np.zeros(len(idx), bool) if values.dtype == bool else np.full(len(idx), np.nan)
+                full[ua] = values
+                data[name] = full
         return pd.DataFrame(data)
 
     def stability(self, servo_stiffness: float | None = None):
