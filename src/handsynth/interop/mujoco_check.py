@@ -107,7 +107,16 @@ def _check_sphere(hand: Hand) -> None:
         )
 
 
-_ARMATURE: dict[int, np.ndarray] = {}
+_BASE: dict[int, tuple[object, np.ndarray, np.ndarray]] = {}
+"""Per model in use: the model itself (so that its id is not reused while it is listed), its
+compiled armature and damping (what :func:`_servo` raises and restores). :func:`_release`
+removes it."""
+
+
+def _release(model) -> None:
+    """Plain motors and the compiled armature and damping again; forget the model."""
+    _servo(model, None)
+    _BASE.pop(id(model), None)
 
 
 def _servo(model, stiffness: float | None) -> None:
@@ -121,13 +130,16 @@ def _servo(model, stiffness: float | None) -> None:
     ``omega dt <= 0.2``) and damping ``sqrt(K I)``. Both change the dynamics, not the
     equilibria or their stability (an energy minimum with damping stays one)."""
     mujoco = _mujoco()
-    base = _ARMATURE.setdefault(id(model), (model.dof_armature.copy(), model.dof_damping.copy()))
-    model.dof_armature[:], model.dof_damping[:] = base[0], base[1]
+    entry = _BASE.get(id(model))
+    if entry is None or entry[0] is not model:
+        entry = _BASE[id(model)] = (model, model.dof_armature.copy(), model.dof_damping.copy())
+    _, armature, damping = entry
+    model.dof_armature[:], model.dof_damping[:] = armature, damping
     if stiffness is not None:
         fingers = [model.joint(f"finger{i}_joint{j}").dofadr[0] for i in (1, 2, 3) for j in (1, 2, 3)]
         arm = max(25.0 * stiffness * model.opt.timestep**2, 0.0)
-        model.dof_armature[fingers] = np.maximum(base[0][fingers], arm)
-        model.dof_damping[fingers] = np.maximum(base[1][fingers], np.sqrt(stiffness * model.dof_armature[fingers]))
+        model.dof_armature[fingers] = np.maximum(armature[fingers], arm)
+        model.dof_damping[fingers] = np.maximum(damping[fingers], np.sqrt(stiffness * model.dof_armature[fingers]))
     for a in range(model.nu):
         name = model.actuator(a).name
         if stiffness is None:
@@ -291,6 +303,7 @@ def check_mujoco(
         margin = np.array([s["friction_margin"] for s in group], dtype=float)
         held = (drift < HOLD_DRIFT) & (angle < HOLD_ANGLE)
         out.groups.append(GroupResult(name, drift, angle, margin, held))
+    _release(model)
     return out
 
 
@@ -350,7 +363,7 @@ def check_holding(
                 progress(done, total)
         held = (drift < HOLD_DRIFT) & (angle < HOLD_ANGLE)
         out.groups.append(GroupResult(name, drift, angle, np.full(len(idx), predicted), held))
-    _servo(model, None)
+    _release(model)
     return out
 
 
@@ -431,7 +444,7 @@ def check_push(
             push = f * st.force_margin_servo[k] * params.k2 / L * st.weakest_force_servo[k]  # N
             failed[m] = _push(model, data, ua[k], K, (PIN_SERVO * K, PIN_SECONDS), push, params.mu, L)
         out[f] = failed
-    _servo(model, None)
+    _release(model)
     return out
 
 
