@@ -213,6 +213,8 @@ def test_deep_nesting_in_any_toml_is_one_line(tmp_path, capsys):
 
 def test_paths_that_are_no_hand_file_say_what_they_are(tmp_path, capsys):
     assert "the path is empty" in _one_line_exit_2(capsys, "workspace", "--hand", "")
+    assert "the path is empty" in _one_line_exit_2(capsys, "sweep", " ", "--out", str(tmp_path / "o"))
+    assert "'.' is a directory" in _one_line_exit_2(capsys, "workspace", "--hand", ".")  # not "empty"
     assert "not a regular file (a device, FIFO or socket)" in _one_line_exit_2(capsys, "workspace", "--hand",
                                                                                 "/dev/zero")  # fmt: skip
     import os

@@ -45,7 +45,7 @@ from typing import Any
 from .design import HandDesign, JointLimits, ParameterError
 from .expr import parse_number
 from .hand import Finger, Hand
-from .io import read_toml
+from .io import input_path, read_toml
 
 __all__ = ["HandFileError", "HandFile", "dump_hand", "load_hand", "parse_hand", "presets"]
 
@@ -200,7 +200,7 @@ def presets() -> dict[str, Path]:
 
 def load_hand(name_or_path: str | Path) -> HandFile:
     """Read a hand file, or a preset by name (``handsynth hands`` lists them)."""
-    p = Path(name_or_path)
+    p = input_path(name_or_path, "hand", HandFileError)
     if not p.exists():
         shipped = presets()
         if str(name_or_path) in shipped:

@@ -26,6 +26,7 @@ __all__ = [
     "default_mode",
     "read_toml",
     "parse_toml",
+    "input_path",
     "MAX_TOML_BYTES",
 ]
 
@@ -163,16 +164,22 @@ def parse_toml(text: str, what: str, where: str, error: type[ParameterError] = P
         raise error(f"{what}: {where}: a value cannot be read: {str(exc).splitlines()[0]}") from None
 
 
+def input_path(name_or_path: str | Path, what: str, error: type[ParameterError] = ParameterError) -> Path:
+    """``name_or_path`` as a path, or ``error`` in one line for an empty one (``Path("")`` is
+    ``.``, the current folder, which would otherwise be reported as a directory)."""
+    if isinstance(name_or_path, str) and not name_or_path.strip():
+        raise error(f"{what}: the path is empty; give a TOML file")
+    return Path(name_or_path)
+
+
 def read_toml(path: Path, what: str, error: type[ParameterError] = ParameterError) -> dict:
-    """A TOML file's table, or ``error`` in one line (``what: ...``) for an empty path, a
-    folder, anything but a regular file (a device such as ``/dev/zero``, a FIFO: never
-    opened), a file over :data:`MAX_TOML_BYTES`, one that is not UTF-8 or not readable, and
-    whatever :func:`parse_toml` refuses."""
+    """A TOML file's table, or ``error`` in one line (``what: ...``) for a folder, anything
+    but a regular file (a device such as ``/dev/zero``, a FIFO: never opened), a file over
+    :data:`MAX_TOML_BYTES`, one that is not UTF-8 or not readable, and whatever
+    :func:`parse_toml` refuses."""
     import stat
 
     text = str(path)
-    if not text.strip() or text == ".":
-        raise error(f"{what}: the path is empty; give a TOML file")
     try:
         st = path.stat()
         if stat.S_ISDIR(st.st_mode):

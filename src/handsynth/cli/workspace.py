@@ -360,7 +360,8 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
     print(f"  ({st['seconds']:.2f} s, reference engine)")
 
 
-def _limits_text(used: str | dict[str, str]) -> str:
+def _limits_text(used: dict[str, Any]) -> str:
+    """:func:`limits_used`'s ``limits`` as one line: the name, or each finger's."""
     name = used["limits"]
     return name if isinstance(name, str) else ", ".join(f"{k} {v['name']}" for k, v in name.items())
 

@@ -29,7 +29,7 @@ def case_metrics(res: Any, stability: bool = False, servo_stiffness: float | Non
         s = res.stability()
         stable = float(s.stable.sum())
         if servo_stiffness is not None:
-            held = float((s.kp_star[s.equilibrium] < servo_stiffness).sum())
+            held = float(s.held(servo_stiffness).sum())
     return {
         "stable": stable,
         "held": held,

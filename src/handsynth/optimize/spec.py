@@ -63,7 +63,7 @@ from .._version import __version__
 from ..design import HandDesign, ManipulationParams, ParameterError
 from ..expr import parse_number
 from ..hand import Finger, Hand
-from ..io import read_toml
+from ..io import input_path, read_toml
 from ..sweep.spec import (
     GEOMETRY_KEYS,
     MANIPULATION_KEYS,
@@ -557,7 +557,7 @@ def shipped_specs() -> dict[str, Path]:
 
 def find_spec(name_or_path: str | Path) -> Path:
     """A spec file: ``name_or_path`` itself if it exists, else a shipped spec of that name."""
-    p = Path(name_or_path)
+    p = input_path(name_or_path, "spec", OptimizeError)
     if p.exists():
         return p
     shipped = shipped_specs()

@@ -53,7 +53,7 @@ from ..design import (
 from ..engines import ENGINES
 from ..expr import parse_number
 from ..grid import NAMED_GRIDS, PAPER_GRID
-from ..io import read_toml
+from ..io import input_path, read_toml
 
 __all__ = [
     "SpecError",
@@ -486,7 +486,7 @@ def find_spec(name_or_path: str | Path) -> Path:
     ``paper-stiffness`` and ``paper-stiffness.toml`` both find the shipped file, so a user
     who installed the package needs no checkout of ``sweeps/``.
     """
-    p = Path(name_or_path)
+    p = input_path(name_or_path, "spec", SpecError)
     if p.exists():
         return p
     shipped = shipped_specs()
