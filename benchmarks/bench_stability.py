@@ -61,12 +61,12 @@ def main() -> None:
     t2 = time.perf_counter()
     np.linalg.eigh(terms["H_r"])
     t3 = time.perf_counter()
-    critical_stiffness(terms["H_r"], terms["P"], o.stability_tol)
+    kp_star = critical_stiffness(terms["H_r"], terms["P"], o.stability_tol)
     t4 = time.perf_counter()
     k = np.arange(min(len(p), 4096))
     part = {key: v[k] for key, v in terms.items()}
     sub = {key: v[k] for key, v in st.items()}
-    _margins(terms["H_r"][k] + args.servo * terms["P"][k], part, sub, m.k2, m.mu, args.servo, o.stability_tol)
+    _margins(terms["H_r"][k] + args.servo * terms["P"][k], part, sub, m.k2, m.mu, args.servo, kp_star[k] < args.servo)
     t5 = time.perf_counter()
     scale = len(p) / len(k)
     print("  where the time goes (one pass):")

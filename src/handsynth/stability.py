@@ -237,13 +237,13 @@ def _margins(
     k2: float,
     mu: float,
     kp: float,
-    tol: float,
+    held: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Force and moment margins and the weakest force direction under stiffness ``S`` (S11-S12)."""
+    """Force and moment margins and the weakest force direction under stiffness ``S`` (S11-S12),
+    on the poses ``held`` there (S8 under force control, ``kp > kp*`` under servos; 0 elsewhere)."""
     n = len(S)
     force, moment = np.zeros(n), np.zeros(n)
     weakest = np.full((n, 3), np.nan)
-    held = np.linalg.eigvalsh(S)[:, 0] > tol if n else np.zeros(0, bool)
     k = np.flatnonzero(held)
     if len(k) == 0:
         return force, moment, weakest
@@ -372,11 +372,12 @@ def grasp_stability(
             part = {key: v[c] for key, v in terms.items()}
             sub_c = {key: v[c] for key, v in sub.items()}
             kc = k[c]
-            fm, mm, wf = _margins(H_r[c], part, sub_c, params.k2, params.mu, 0.0, tol)
+            fm, mm, wf = _margins(H_r[c], part, sub_c, params.k2, params.mu, 0.0, out["stable"][kc])
             out["force_margin"][kc], out["moment_margin"][kc], out["weakest_force"][kc] = fm, mm, wf
             if servo_stiffness is not None:
                 S = H_r[c] + servo_stiffness * P[c]
-                fs, ms, ws = _margins(S, part, sub_c, params.k2, params.mu, servo_stiffness, tol)
+                held = out["kp_star"][kc] < servo_stiffness
+                fs, ms, ws = _margins(S, part, sub_c, params.k2, params.mu, servo_stiffness, held)
                 servo["force_margin_servo"][kc], servo["moment_margin_servo"][kc] = fs, ms
                 servo["weakest_force_servo"][kc] = ws
     return Stability(equilibrium=eq, servo_stiffness=servo_stiffness, **out, **servo)
