@@ -64,7 +64,9 @@ class Stability:
     min_eigenvalue : (n,) array
         Smallest eigenvalue of ``H_r`` (units of ``k2``).
     mode : (n, 6) array
-        Its unit eigenvector, an object twist ``(dp, domega)``: the direction the object leaves in.
+        Its unit eigenvector, an object twist ``(dp, domega)``: the direction the object leaves
+        in (signed so that its largest component is positive; not unique where the smallest
+        eigenvalue is repeated).
     kp_star : (n,) array
         Critical servo stiffness in units of ``k2`` (S10): 0 where stable under force
         control, ``inf`` where no servo stiffness holds the pose.
@@ -364,7 +366,9 @@ def grasp_stability(
         H_r, P = terms["H_r"], terms["P"]
         vals, vecs = np.linalg.eigh(H_r)
         out["min_eigenvalue"][k] = vals[:, 0]
-        out["mode"][k] = vecs[:, :, 0]
+        mode = vecs[:, :, 0]
+        big = np.take_along_axis(mode, np.abs(mode).argmax(axis=1)[:, None], axis=1)
+        out["mode"][k] = np.where(big < 0, -mode, mode)  # a sign convention: the largest component positive
         out["stable"][k] = vals[:, 0] > tol
         out["kp_star"][k] = critical_stiffness(H_r, P, tol)
         for c0 in range(0, len(k), MARGIN_CHUNK):

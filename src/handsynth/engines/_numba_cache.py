@@ -15,13 +15,14 @@ modules), and a cache file can be truncated by a full disk or a killed process. 
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["kernels", "call", "cache_dir"]
+__all__ = ["kernels", "stability_kernels", "call", "cache_dir", "compile_notice"]
 
 _STATE: dict[str, Any] = {}
 
@@ -90,6 +91,16 @@ def kernels():
     return _STATE["module"]
 
 
+def stability_kernels():
+    """The ``stability_kernels`` module (the fast engine's stability), its cache folder chosen first."""
+    if "stability" not in _STATE:
+        kernels()
+        from . import stability_kernels as module
+
+        _STATE["stability"] = module
+    return _STATE["stability"]
+
+
 def cache_dir() -> str | None:
     """The folder the kernels are cached in (None: not cached)."""
     kernels()
@@ -137,3 +148,26 @@ def call(dispatcher, *args):
             f"({type(exc).__name__}); removed {len(removed)} cache file(s) and compiling again"
         )
         return dispatcher(*args)
+
+
+@contextlib.contextmanager
+def compile_notice(what: str, seconds: float):
+    """Within: a kernel that really compiles says so on stderr, once (``handsynth: compiling
+    WHAT (first run only, about SECONDS s) ...``). The notice is sent by the first pass of
+    Numba's compiler (its ``numba:run_pass`` event), which a load from the cache never runs,
+    however slow."""
+    from numba.core import event
+
+    class Notice(event.Listener):
+        said = False
+
+        def on_start(self, ev: event.Event) -> None:
+            if not self.said:
+                self.said = True
+                _say(f"compiling {what} (first run only, about {seconds:g} s) ...")
+
+        def on_end(self, ev: event.Event) -> None:
+            pass
+
+    with event.install_listener("numba:run_pass", Notice()):
+        yield

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import sys
 import time
 from collections.abc import Callable, Sequence
 
@@ -20,7 +19,7 @@ from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
 from ..hand import Hand
 from ..kinematics import as_hand, contact_normals, contact_points
-from ._numba_cache import call, kernels
+from ._numba_cache import call, compile_notice, kernels
 from .result import Kinematics, WorkspaceResult, make_results
 
 __all__ = ["evaluate", "warm_up", "ensure_warm"]
@@ -208,27 +207,12 @@ def warm_up(notice: bool = True) -> float:
     """Compile (or load from the cache) the kernels; returns the seconds it took.
 
     With ``notice``, a warm-up that really compiles says so on stderr, once, with how long
-    it takes: the notice is sent by the first pass of Numba's compiler (its
-    ``numba:run_pass`` event), which a load from the cache never runs, however slow.
+    it takes (:func:`handsynth.engines._numba_cache.compile_notice`).
     """
-    from numba.core import event
-
     from ..grid import get_grid
 
-    class Notice(event.Listener):
-        said = False
-
-        def on_start(self, ev: event.Event) -> None:
-            if not self.said:
-                self.said = True
-                print(f"handsynth: compiling the fast engine's kernels (first run only, about {COMPILE_SECONDS} s) ...",
-                      file=sys.stderr, flush=True)  # fmt: skip
-
-        def on_end(self, ev: event.Event) -> None:
-            pass
-
     t0 = time.perf_counter()
-    with event.install_listener("numba:run_pass", Notice()) if notice else contextlib.nullcontext():
+    with compile_notice("the fast engine's kernels", COMPILE_SECONDS) if notice else contextlib.nullcontext():
         evaluate(HandDesign(), [ManipulationParams()], get_grid("tiny"), ModelOptions(), detail=True)
     _WARM.append(True)
     return time.perf_counter() - t0

@@ -276,7 +276,7 @@ class WorkspaceResult:
         data["fully_actuated"] = kin.fully
         data["under_actuated"] = self.under
         if stability:
-            s = self.stability(servo_stiffness)
+            s = self.stability(servo_stiffness, detail=True)
             ua = np.flatnonzero(self.under)
             cols = {"stable": s.stable, "kp_star": s.kp_star, "min_eigenvalue": s.min_eigenvalue,
                     "force_margin": s.force_margin, "moment_margin": s.moment_margin}  # fmt: skip
@@ -289,14 +289,40 @@ class WorkspaceResult:
                 data[name] = full
         return pd.DataFrame(data)
 
-    def stability(self, servo_stiffness: float | None = None):
-        """Holding properties of every under-actuated pose (:func:`handsynth.stability.grasp_stability`,
-        docs/model.md "Stability"), in the order of ``kinematics.pose_index[under]``; computed
-        once per ``servo_stiffness`` (units of ``k2``; its margins) and kept."""
-        from ..stability import grasp_stability
+    def stability(self, servo_stiffness: float | None = None, detail: bool = False):
+        """Holding properties of every under-actuated pose (docs/model.md "Stability"), in the
+        order of ``kinematics.pose_index[under]``, by this result's engine (the reference
+        :func:`handsynth.stability.grasp_stability`, or the fast engine's kernels: the same
+        decisions, the same numbers to rounding); computed once per ``servo_stiffness``
+        (units of ``k2``; its margins) and kept.
+
+        Parameters
+        ----------
+        servo_stiffness : float, optional
+            ``kp`` of the position-control margins (``Stability.force_margin_servo``, ...).
+        detail : bool
+            Also the smallest eigenvalue of ``H_r`` and its mode (the reference engine always
+            gives them; the fast engine only when asked, a second eigenproblem per pose).
+
+        Returns
+        -------
+        handsynth.stability.Stability
+        """
+        from ..stability import check_servo_stiffness, grasp_stability
+
+        if servo_stiffness is not None:
+            servo_stiffness = check_servo_stiffness(servo_stiffness)
+        idx = self.kinematics.pose_index[self.under]
+        if self.engine == "fast":
+            from .fast_stability import grasp_stability_fast
+
+            key = f"stability:{servo_stiffness!r}:{bool(detail)}"
+            if not detail and f"stability:{servo_stiffness!r}:True" in self._memo:
+                key = f"stability:{servo_stiffness!r}:True"
+            return self._memoized(key, lambda: grasp_stability_fast(
+                self.design, self.params, self.options, self.grid, idx, servo_stiffness, detail))  # fmt: skip
 
         def compute():
-            idx = self.kinematics.pose_index[self.under]
             n_o = self.grid.n_orientations
             return grasp_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],
                                    self.grid.rotations[idx % n_o], servo_stiffness)  # fmt: skip

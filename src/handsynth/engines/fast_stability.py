@@ -1,0 +1,97 @@
+"""The fast engine's stability: :func:`handsynth.stability.grasp_stability` on the
+under-actuated poses of a workspace result, in compiled kernels (``stability_kernels``).
+
+Same inputs, same decisions (``stable``, ``held``) and the same numbers to rounding as the
+reference; the smallest eigenvalue and its mode only with ``detail`` (a second 6 x 6
+eigenproblem per pose).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..design import HandDesign, ManipulationParams, ModelOptions
+from ..grid import PoseGrid
+from ..hand import Hand
+from ..kinematics import as_hand, contact_normals, contact_points
+from ..stability import CONE_ANGLES, CONE_REFINE, Stability, check_servo_stiffness
+from ._numba_cache import call, compile_notice, stability_kernels
+from .fast_engine import _MODES, pack_geometry
+
+__all__ = ["grasp_stability_fast", "COMPILE_SECONDS"]
+
+BLOCK = 32
+"""Poses per parallel task."""
+COMPILE_SECONDS = 15
+"""About how long the stability kernel's first compile takes on the 2-core development VM."""
+
+
+def _cone_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Cosines and sines of the cone search's first grid and of the finer grids' offsets,
+    as :func:`handsynth.stability._cone_distance` places them."""
+    step = 2 * np.pi / CONE_ANGLES
+    first = np.arange(CONE_ANGLES) * step
+    fine = np.array([np.linspace(-step / 16**k, step / 16**k, 33) for k in range(CONE_REFINE + 1)])
+    return np.cos(first), np.sin(first), np.cos(fine), np.sin(fine)
+
+
+def grasp_stability_fast(
+    hand: Hand | HandDesign,
+    params: ManipulationParams,
+    options: ModelOptions,
+    grid: PoseGrid,
+    pose_index: np.ndarray,
+    servo_stiffness: float | None = None,
+    detail: bool = True,
+) -> Stability:
+    """Stability, ``kp*`` and margins (docs/model.md S1-S12) of under-actuated poses.
+
+    Parameters
+    ----------
+    hand : Hand or HandDesign
+    params : ManipulationParams
+    options : ModelOptions
+    grid : PoseGrid
+    pose_index : (n,) int array
+        Grid indices of poses in the under-actuated workspace of ``params`` (the fast
+        engine's ``kinematics.pose_index[under]``).
+    servo_stiffness : float, optional
+        ``kp`` (units of ``k2``, > 0) for the position-control margins.
+    detail : bool
+        Also the smallest eigenvalue of ``H_r`` and its mode (else NaN).
+
+    Returns
+    -------
+    Stability
+        ``equilibrium`` all true; eigenvalues and ``kp*`` in units of ``k2``, margins in
+        units of ``k2 / L`` (forces) and ``k2`` (moments), as the reference gives them.
+    """
+    if servo_stiffness is not None:
+        servo_stiffness = check_servo_stiffness(servo_stiffness)
+    sk = stability_kernels()
+    h = as_hand(hand)
+    geo = pack_geometry(h, options)
+    offsets = np.ascontiguousarray(contact_points(h, np.zeros((grid.n_orientations, 3)), grid.rotations))
+    normals = np.ascontiguousarray(contact_normals(h, grid.rotations, offsets))
+    idx = np.ascontiguousarray(pose_index, dtype=np.int64)
+    n = len(idx)
+    stable = np.empty(n, dtype=np.bool_)
+    kp_star, eig = np.empty(n), np.empty(n)
+    mode = np.empty((n, 6))
+    margin = np.empty((n, 5))
+    kp = 0.0 if servo_stiffness is None else servo_stiffness
+    servo = np.empty((n if kp > 0 else 0, 5))
+    cos0, sin0, cosf, sinf = _cone_tables()
+    with compile_notice("the fast engine's stability kernel", COMPILE_SECONDS):
+        call(sk.stability, geo, _MODES[options.theta1_mode], np.ascontiguousarray(grid.positions), offsets,
+             normals, idx, float(params.Tr), float(params.Kr), float(params.mu), float(options.stability_tol),
+             kp, bool(detail), cos0, sin0, cosf, sinf, BLOCK, stable, kp_star, eig, mode, margin, servo)  # fmt: skip
+    out = {
+        "equilibrium": np.ones(n, bool), "stable": stable, "min_eigenvalue": eig, "mode": mode,
+        "kp_star": kp_star, "force_margin": margin[:, 0], "moment_margin": margin[:, 1],
+        "weakest_force": margin[:, 2:5].copy(),
+    }  # fmt: skip
+    if kp > 0:
+        out.update(force_margin_servo=servo[:, 0], moment_margin_servo=servo[:, 1],
+                   weakest_force_servo=servo[:, 2:5].copy())  # fmt: skip
+    return Stability(servo_stiffness=servo_stiffness, **out)
