@@ -288,7 +288,9 @@ def _dist2(a0, a1, a2, d0x, d0y, d0z, d1x, d1y, d1z, d2x, d2y, d2z, c, s):
 
 
 @njit(**_OPTS)
-def _margins(S, kp, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf, L, Y, dq, dlam, dtau, cone, out):
+def _margins(
+    S, kp, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf, L, Y, dq, dlam, dtau, cone, out
+):
     """Force and moment margins and the weakest force direction under stiffness ``S`` (S11-S12)
     into ``out`` (force, moment, wx, wy, wz); False where ``S`` is not positive definite.
     ``L``, ``Y``, ``dq``, ``dlam``, ``dtau`` and ``cone`` (2, 3) are scratch."""
@@ -533,7 +535,11 @@ def stability(
             for i in range(3):
                 for j in range(3):
                     for b in range(6):
-                        t = Hqq[i, j, 0] * Jp[3 * i, b] + Hqq[i, j, 1] * Jp[3 * i + 1, b] + Hqq[i, j, 2] * Jp[3 * i + 2, b]
+                        t = (
+                            Hqq[i, j, 0] * Jp[3 * i, b]
+                            + Hqq[i, j, 1] * Jp[3 * i + 1, b]
+                            + Hqq[i, j, 2] * Jp[3 * i + 2, b]
+                        )
                         for a in range(6):
                             H[a, b] += Jp[3 * i + j, a] * t
             lr = 0.0
