@@ -22,8 +22,8 @@ __all__ = ["grasp_stability_fast", "COMPILE_SECONDS"]
 
 BLOCK = 32
 """Poses per parallel task."""
-COMPILE_SECONDS = 15
-"""About how long the stability kernel's first compile takes on the 2-core development VM."""
+COMPILE_SECONDS = 20
+"""About how long the stability kernel's first compile takes on the 2-core development VM (17 s measured)."""
 
 
 def _cone_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

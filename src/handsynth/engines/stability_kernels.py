@@ -65,6 +65,9 @@ JACOBI_TOL = 1e-30
 """Jacobi stops when the off-diagonal sum of squares is below this share of the matrix's."""
 
 _OPTS = dict(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
+_CALLED = dict(cache=True, fastmath=False, error_model="numpy", _nrt=False)
+"""For the long helpers called at several places (the margins, the cone search): compiled
+once, called, not inlined at every call site (inlining them doubled the first compile)."""
 
 
 @njit(**_OPTS)
@@ -229,7 +232,7 @@ def _inverse_transpose(BJ, A, X):
     return True
 
 
-@njit(**_OPTS)
+@njit(**_CALLED)
 def _cone_distance(mu, N, T1, T2, i, lam, D, col, cos0, sin0, cosf, sinf):
     """Contact ``i``: ``min over psi of (h_psi . lambda_i) / |D^T h_psi|`` (S12) and its ``psi``,
     ``D[i, s, col + l]`` the contact force's change per unit load ``l``; the reference's search
@@ -287,7 +290,7 @@ def _dist2(a0, a1, a2, d0x, d0y, d0z, d1x, d1y, d1z, d2x, d2y, d2z, c, s):
     return num * num / den
 
 
-@njit(**_OPTS)
+@njit(**_CALLED)
 def _margins(
     S, kp, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf, L, Y, dq, dlam, dtau, cone, out
 ):
@@ -406,9 +409,6 @@ def stability(
         The same at ``kp`` (not written where ``kp`` is 0).
     """
     n = pose_index.shape[0]
-    n_or = offsets.shape[0]
-    ftol, jtol = geo[G_FINGER_TOL], geo[G_JA_TOL]
-    d2, d3 = geo[G_DELTA2], geo[G_DELTA3]
     n_blocks = (n + block - 1) // block
     for bk in prange(n_blocks):
         out = np.empty(NOUT)
@@ -442,193 +442,322 @@ def stability(
         tri_d, tri_e = np.empty(6), np.empty(6)
         cone = np.empty((2, 3))
         for k in range(bk * block, min(n, (bk + 1) * block)):
-            pk = pose_index[k]
-            ip, io = pk // n_or, pk % n_or
-            px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
-            Rc = offsets[io]
-            Nc = normals[io]
+            _pose(
+                k,
+                geo,
+                mode,
+                positions,
+                offsets,
+                normals,
+                pose_index,
+                tr,
+                kr,
+                mu,
+                tol,
+                kp,
+                detail,
+                cos0,
+                sin0,
+                cosf,
+                sinf,
+                stable_out,
+                kp_out,
+                eig_out,
+                mode_out,
+                margin_out,
+                servo_out,
+                out,
+                C,
+                B,
+                W,
+                G,
+                S,
+                th,
+                E,
+                M3,
+                u,
+                v,
+                u0,
+                v0,
+                ta,
+                lam,
+                R,
+                N,
+                T1,
+                T2,
+                Jp,
+                Hqq,
+                H,
+                BJ,
+                Sx,
+                L,
+                X,
+                A12,
+                V,
+                Y,
+                dq,
+                dlam,
+                dtau,
+                trs_tr,
+                res,
+                tri_d,
+                tri_e,
+                cone,
+            )
+
+
+@njit(**_CALLED)
+def _pose(
+    k,
+    geo,
+    mode,
+    positions,
+    offsets,
+    normals,
+    pose_index,
+    tr,
+    kr,
+    mu,
+    tol,
+    kp,
+    detail,
+    cos0,
+    sin0,
+    cosf,
+    sinf,
+    stable_out,
+    kp_out,
+    eig_out,
+    mode_out,
+    margin_out,
+    servo_out,
+    out,
+    C,
+    B,
+    W,
+    G,
+    S,
+    th,
+    E,
+    M3,
+    u,
+    v,
+    u0,
+    v0,
+    ta,
+    lam,
+    R,
+    N,
+    T1,
+    T2,
+    Jp,
+    Hqq,
+    H,
+    BJ,
+    Sx,
+    L,
+    X,
+    A12,
+    V,
+    Y,
+    dq,
+    dlam,
+    dtau,
+    trs_tr,
+    res,
+    tri_d,
+    tri_e,
+    cone,
+):
+    """One pose of :func:`stability` (``k``: its place in ``pose_index``); the rest scratch.
+    Called, not inlined: the parallel loop's analysis of a body this long took most of a
+    20 s first compile."""
+    n_or = offsets.shape[0]
+    ftol, jtol = geo[G_FINGER_TOL], geo[G_JA_TOL]
+    d2, d3 = geo[G_DELTA2], geo[G_DELTA3]
+    pk = pose_index[k]
+    ip, io = pk // n_or, pk % n_or
+    px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
+    Rc = offsets[io]
+    Nc = normals[io]
+    for i in range(3):
+        _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, 1, out)
+        for j in range(3):
+            C[i, j], B[i, j], th[i, j] = out[j], out[3 + j], out[12 + j]
+        W[i, 0] = out[10] * out[8] - out[11] * out[7]
+        W[i, 1] = out[11] * out[6] - out[9] * out[8]
+        W[i, 2] = out[9] * out[7] - out[10] * out[6]
+    ok = True
+    for i in range(3):
+        ok = ok and _finger_wrenches(geo, i, C, B, W, G, S, ftol)
+    if ok:
+        _spring_terms(geo, S, th, d2, d3, u0, v0)
+        det = _ja_solve(E, _ja_eliminate(geo, S, u0, v0, E), tr, M3, u, v)
+        ok = abs(det) >= jtol
+    stable_out[k] = False
+    kp_out[k] = eig_out[k] = np.nan
+    for a in range(5):
+        margin_out[k, a] = np.nan
+        if kp > 0.0:
+            servo_out[k, a] = np.nan
+    for a in range(6):
+        mode_out[k, a] = np.nan
+    if not ok:  # not an under-actuated pose of this parameter set: nothing to say
+        return
+    for a in range(6):
+        ta[a] = u[a] + kr * v[a]
+    # Fingertip forces (the Lagrange multipliers, S5) from the torques of eq. 8.
+    for i in range(3):
+        f = NGLOBAL + FSTRIDE * i
+        ks, krs, tri = geo[f + F_K2S], geo[f + F_KRS], tr * geo[f + F_TRS]
+        trs_tr[i] = tri
+        t0 = ta[2 * i]
+        t1 = ta[2 * i + 1] - ks * (th[i, 1] - d2)
+        t2 = tri * ta[2 * i + 1] - kr * ks * krs * (th[i, 2] - d3)
+        for x in range(3):
+            lam[i, x] = G[i, x, 0] * t0 + G[i, x, 1] * t1 + G[i, x, 2] * t2
+            R[i, x] = C[i, x] - positions[ip, x]
+            N[i, x] = -Nc[i, x]
+        # tangent directions of the cone, as the reference picks them
+        ax, ay, az = 0.0, N[i, 2], -N[i, 1]  # n x (1, 0, 0)
+        if math.sqrt(ax * ax + ay * ay + az * az) < 0.5:
+            ax, ay, az = -N[i, 2], 0.0, N[i, 0]  # n x (0, 1, 0)
+        nrm = math.sqrt(ax * ax + ay * ay + az * az)
+        T1[i, 0], T1[i, 1], T1[i, 2] = ax / nrm, ay / nrm, az / nrm
+        T2[i, 0] = N[i, 1] * T1[i, 2] - N[i, 2] * T1[i, 1]
+        T2[i, 1] = N[i, 2] * T1[i, 0] - N[i, 0] * T1[i, 2]
+        T2[i, 2] = N[i, 0] * T1[i, 1] - N[i, 1] * T1[i, 0]
+        # S3: Jp rows (g_ij, r_i x g_ij)
+        for j in range(3):
+            gx, gy, gz = G[i, 0, j], G[i, 1, j], G[i, 2, j]
+            r = 3 * i + j
+            Jp[r, 0], Jp[r, 1], Jp[r, 2] = gx, gy, gz
+            Jp[r, 3] = R[i, 1] * gz - R[i, 2] * gy
+            Jp[r, 4] = R[i, 2] * gx - R[i, 0] * gz
+            Jp[r, 5] = R[i, 0] * gy - R[i, 1] * gx
+        # S6: springs and lambda_i . d2 c_i / dq_j dq_k = lambda_i . u_j x (u_k x (c_i - o_k))
+        for j in range(3):
+            for m in range(3):
+                Hqq[i, j, m] = 0.0
+        Hqq[i, 1, 1] = ks
+        Hqq[i, 2, 2] = kr * ks * krs
+        for j in range(3):
+            if j == 0:
+                ujx, ujy, ujz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
+            else:
+                ujx, ujy, ujz = W[i, 0], W[i, 1], W[i, 2]
+            for m in range(j, 3):
+                if m == 0:
+                    ukx, uky, ukz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
+                else:
+                    ukx, uky, ukz = W[i, 0], W[i, 1], W[i, 2]
+                if m == 2:
+                    ex, ey, ez = C[i, 0] - B[i, 0], C[i, 1] - B[i, 1], C[i, 2] - B[i, 2]
+                else:
+                    ex, ey, ez = C[i, 0] - geo[f + F_AX], C[i, 1] - geo[f + F_AY], C[i, 2]
+                wx, wy, wz = uky * ez - ukz * ey, ukz * ex - ukx * ez, ukx * ey - uky * ex
+                dx, dy, dz = ujy * wz - ujz * wy, ujz * wx - ujx * wz, ujx * wy - ujy * wx
+                val = lam[i, 0] * dx + lam[i, 1] * dy + lam[i, 2] * dz
+                Hqq[i, j, m] += val
+                if m != j:
+                    Hqq[i, m, j] += val
+    # S7: H_r = sum_i Jp_i^T Hqq_i Jp_i, plus the object block.
+    for a in range(6):
+        for b in range(6):
+            H[a, b] = 0.0
+    for i in range(3):
+        for j in range(3):
+            for b in range(6):
+                t = Hqq[i, j, 0] * Jp[3 * i, b] + Hqq[i, j, 1] * Jp[3 * i + 1, b] + Hqq[i, j, 2] * Jp[3 * i + 2, b]
+                for a in range(6):
+                    H[a, b] += Jp[3 * i + j, a] * t
+    lr = 0.0
+    for i in range(3):
+        lr += lam[i, 0] * R[i, 0] + lam[i, 1] * R[i, 1] + lam[i, 2] * R[i, 2]
+    for x in range(3):
+        for y in range(3):
+            sym = 0.0
             for i in range(3):
-                _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, 1, out)
-                for j in range(3):
-                    C[i, j], B[i, j], th[i, j] = out[j], out[3 + j], out[12 + j]
-                W[i, 0] = out[10] * out[8] - out[11] * out[7]
-                W[i, 1] = out[11] * out[6] - out[9] * out[8]
-                W[i, 2] = out[9] * out[7] - out[10] * out[6]
-            ok = True
-            for i in range(3):
-                ok = ok and _finger_wrenches(geo, i, C, B, W, G, S, ftol)
-            if ok:
-                _spring_terms(geo, S, th, d2, d3, u0, v0)
-                det = _ja_solve(E, _ja_eliminate(geo, S, u0, v0, E), tr, M3, u, v)
-                ok = abs(det) >= jtol
-            stable_out[k] = False
-            kp_out[k] = eig_out[k] = np.nan
-            for a in range(5):
-                margin_out[k, a] = np.nan
-                if kp > 0.0:
-                    servo_out[k, a] = np.nan
-            for a in range(6):
-                mode_out[k, a] = np.nan
-            if not ok:  # not an under-actuated pose of this parameter set: nothing to say
-                continue
-            for a in range(6):
-                ta[a] = u[a] + kr * v[a]
-            # Fingertip forces (the Lagrange multipliers, S5) from the torques of eq. 8.
-            for i in range(3):
-                f = NGLOBAL + FSTRIDE * i
-                ks, krs, tri = geo[f + F_K2S], geo[f + F_KRS], tr * geo[f + F_TRS]
-                trs_tr[i] = tri
-                t0 = ta[2 * i]
-                t1 = ta[2 * i + 1] - ks * (th[i, 1] - d2)
-                t2 = tri * ta[2 * i + 1] - kr * ks * krs * (th[i, 2] - d3)
-                for x in range(3):
-                    lam[i, x] = G[i, x, 0] * t0 + G[i, x, 1] * t1 + G[i, x, 2] * t2
-                    R[i, x] = C[i, x] - positions[ip, x]
-                    N[i, x] = -Nc[i, x]
-                # tangent directions of the cone, as the reference picks them
-                ax, ay, az = 0.0, N[i, 2], -N[i, 1]  # n x (1, 0, 0)
-                if math.sqrt(ax * ax + ay * ay + az * az) < 0.5:
-                    ax, ay, az = -N[i, 2], 0.0, N[i, 0]  # n x (0, 1, 0)
-                nrm = math.sqrt(ax * ax + ay * ay + az * az)
-                T1[i, 0], T1[i, 1], T1[i, 2] = ax / nrm, ay / nrm, az / nrm
-                T2[i, 0] = N[i, 1] * T1[i, 2] - N[i, 2] * T1[i, 1]
-                T2[i, 1] = N[i, 2] * T1[i, 0] - N[i, 0] * T1[i, 2]
-                T2[i, 2] = N[i, 0] * T1[i, 1] - N[i, 1] * T1[i, 0]
-                # S3: Jp rows (g_ij, r_i x g_ij)
-                for j in range(3):
-                    gx, gy, gz = G[i, 0, j], G[i, 1, j], G[i, 2, j]
-                    r = 3 * i + j
-                    Jp[r, 0], Jp[r, 1], Jp[r, 2] = gx, gy, gz
-                    Jp[r, 3] = R[i, 1] * gz - R[i, 2] * gy
-                    Jp[r, 4] = R[i, 2] * gx - R[i, 0] * gz
-                    Jp[r, 5] = R[i, 0] * gy - R[i, 1] * gx
-                # S6: springs and lambda_i . d2 c_i / dq_j dq_k = lambda_i . u_j x (u_k x (c_i - o_k))
-                for j in range(3):
-                    for m in range(3):
-                        Hqq[i, j, m] = 0.0
-                Hqq[i, 1, 1] = ks
-                Hqq[i, 2, 2] = kr * ks * krs
-                for j in range(3):
-                    if j == 0:
-                        ujx, ujy, ujz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
-                    else:
-                        ujx, ujy, ujz = W[i, 0], W[i, 1], W[i, 2]
-                    for m in range(j, 3):
-                        if m == 0:
-                            ukx, uky, ukz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
-                        else:
-                            ukx, uky, ukz = W[i, 0], W[i, 1], W[i, 2]
-                        if m == 2:
-                            ex, ey, ez = C[i, 0] - B[i, 0], C[i, 1] - B[i, 1], C[i, 2] - B[i, 2]
-                        else:
-                            ex, ey, ez = C[i, 0] - geo[f + F_AX], C[i, 1] - geo[f + F_AY], C[i, 2]
-                        wx, wy, wz = uky * ez - ukz * ey, ukz * ex - ukx * ez, ukx * ey - uky * ex
-                        dx, dy, dz = ujy * wz - ujz * wy, ujz * wx - ujx * wz, ujx * wy - ujy * wx
-                        val = lam[i, 0] * dx + lam[i, 1] * dy + lam[i, 2] * dz
-                        Hqq[i, j, m] += val
-                        if m != j:
-                            Hqq[i, m, j] += val
-            # S7: H_r = sum_i Jp_i^T Hqq_i Jp_i, plus the object block.
+                sym += 0.5 * (lam[i, x] * R[i, y] + R[i, x] * lam[i, y])
+            H[3 + x, 3 + y] += (lr if x == y else 0.0) - sym
+    for a in range(6):
+        for b in range(a + 1, 6):
+            h = 0.5 * (H[a, b] + H[b, a])
+            H[a, b] = H[b, a] = h
+    # S9: servo coordinates theta_i1 and L_i = theta_i2 + Tr t_i theta_i3.
+    for i in range(3):
+        for a in range(6):
+            BJ[2 * i, a] = Jp[3 * i, a]
+            BJ[2 * i + 1, a] = Jp[3 * i + 1, a] + trs_tr[i] * Jp[3 * i + 2, a]
+    stable = _cholesky(H, tol, L)  # S8
+    stable_out[k] = stable
+    if detail:
+        for a in range(6):
+            for b in range(6):
+                Sx[a, b] = H[a, b]
+        _jacobi(Sx, V, True)
+        lo = 0
+        for a in range(1, 6):
+            if Sx[a, a] < Sx[lo, lo]:
+                lo = a
+        eig_out[k] = Sx[lo, lo]
+        sgn = 1.0
+        big = 0
+        for a in range(1, 6):  # a sign convention: the largest component positive
+            if abs(V[a, lo]) > abs(V[big, lo]):
+                big = a
+        if V[big, lo] < 0.0:
+            sgn = -1.0
+        for a in range(6):
+            mode_out[k, a] = sgn * V[a, lo]
+    # S10
+    if stable:
+        kp_out[k] = 0.0
+    elif not _inverse_transpose(BJ, A12, X):
+        kp_out[k] = np.inf
+    else:
+        for a in range(6):  # Sx = (tol I - H) BJ^-1 = (BJ^-T (tol I - H))^T
+            for b in range(6):
+                t = 0.0
+                for m in range(6):
+                    t += ((tol if a == m else 0.0) - H[a, m]) * X[b, m]
+                Y[a, b] = t
+        for a in range(6):
+            for b in range(6):
+                t = 0.0
+                for m in range(6):
+                    t += X[a, m] * Y[m, b]
+                Sx[a, b] = t
+        for a in range(6):
+            for b in range(a + 1, 6):
+                h = 0.5 * (Sx[a, b] + Sx[b, a])
+                Sx[a, b] = Sx[b, a] = h
+        kp_out[k] = max(_largest_eigenvalue(Sx, tri_d, tri_e), 0.0)
+    # S11-S12
+    for a in range(5):
+        margin_out[k, a] = 0.0
+        if kp > 0.0:
+            servo_out[k, a] = 0.0
+    if stable and _margins(H, 0.0, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf,
+                           L, Y, dq, dlam, dtau, cone, res):  # fmt: skip
+        for a in range(5):
+            margin_out[k, a] = res[a]
+    else:
+        for a in range(2, 5):
+            margin_out[k, a] = np.nan
+    if kp > 0.0:
+        held = kp_out[k] < kp
+        if held:
             for a in range(6):
                 for b in range(6):
-                    H[a, b] = 0.0
-            for i in range(3):
-                for j in range(3):
-                    for b in range(6):
-                        t = (
-                            Hqq[i, j, 0] * Jp[3 * i, b]
-                            + Hqq[i, j, 1] * Jp[3 * i + 1, b]
-                            + Hqq[i, j, 2] * Jp[3 * i + 2, b]
-                        )
-                        for a in range(6):
-                            H[a, b] += Jp[3 * i + j, a] * t
-            lr = 0.0
-            for i in range(3):
-                lr += lam[i, 0] * R[i, 0] + lam[i, 1] * R[i, 1] + lam[i, 2] * R[i, 2]
-            for x in range(3):
-                for y in range(3):
-                    sym = 0.0
-                    for i in range(3):
-                        sym += 0.5 * (lam[i, x] * R[i, y] + R[i, x] * lam[i, y])
-                    H[3 + x, 3 + y] += (lr if x == y else 0.0) - sym
-            for a in range(6):
-                for b in range(a + 1, 6):
-                    h = 0.5 * (H[a, b] + H[b, a])
-                    H[a, b] = H[b, a] = h
-            # S9: servo coordinates theta_i1 and L_i = theta_i2 + Tr t_i theta_i3.
-            for i in range(3):
-                for a in range(6):
-                    BJ[2 * i, a] = Jp[3 * i, a]
-                    BJ[2 * i + 1, a] = Jp[3 * i + 1, a] + trs_tr[i] * Jp[3 * i + 2, a]
-            stable = _cholesky(H, tol, L)  # S8
-            stable_out[k] = stable
-            if detail:
-                for a in range(6):
-                    for b in range(6):
-                        Sx[a, b] = H[a, b]
-                _jacobi(Sx, V, True)
-                lo = 0
-                for a in range(1, 6):
-                    if Sx[a, a] < Sx[lo, lo]:
-                        lo = a
-                eig_out[k] = Sx[lo, lo]
-                sgn = 1.0
-                big = 0
-                for a in range(1, 6):  # a sign convention: the largest component positive
-                    if abs(V[a, lo]) > abs(V[big, lo]):
-                        big = a
-                if V[big, lo] < 0.0:
-                    sgn = -1.0
-                for a in range(6):
-                    mode_out[k, a] = sgn * V[a, lo]
-            # S10
-            if stable:
-                kp_out[k] = 0.0
-            elif not _inverse_transpose(BJ, A12, X):
-                kp_out[k] = np.inf
-            else:
-                for a in range(6):  # Sx = (tol I - H) BJ^-1 = (BJ^-T (tol I - H))^T
-                    for b in range(6):
-                        t = 0.0
-                        for m in range(6):
-                            t += ((tol if a == m else 0.0) - H[a, m]) * X[b, m]
-                        Y[a, b] = t
-                for a in range(6):
-                    for b in range(6):
-                        t = 0.0
-                        for m in range(6):
-                            t += X[a, m] * Y[m, b]
-                        Sx[a, b] = t
-                for a in range(6):
-                    for b in range(a + 1, 6):
-                        h = 0.5 * (Sx[a, b] + Sx[b, a])
-                        Sx[a, b] = Sx[b, a] = h
-                kp_out[k] = max(_largest_eigenvalue(Sx, tri_d, tri_e), 0.0)
-            # S11-S12
+                    t = 0.0
+                    for m in range(6):
+                        t += BJ[m, a] * BJ[m, b]
+                    Sx[a, b] = H[a, b] + kp * t
+        if held and _margins(Sx, kp, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf,
+                             L, Y, dq, dlam, dtau, cone, res):  # fmt: skip
             for a in range(5):
-                margin_out[k, a] = 0.0
-                if kp > 0.0:
-                    servo_out[k, a] = 0.0
-            if stable and _margins(H, 0.0, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf,
-                                   L, Y, dq, dlam, dtau, cone, res):  # fmt: skip
-                for a in range(5):
-                    margin_out[k, a] = res[a]
-            else:
-                for a in range(2, 5):
-                    margin_out[k, a] = np.nan
-            if kp > 0.0:
-                held = kp_out[k] < kp
-                if held:
-                    for a in range(6):
-                        for b in range(6):
-                            t = 0.0
-                            for m in range(6):
-                                t += BJ[m, a] * BJ[m, b]
-                            Sx[a, b] = H[a, b] + kp * t
-                if held and _margins(Sx, kp, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf,
-                                     L, Y, dq, dlam, dtau, cone, res):  # fmt: skip
-                    for a in range(5):
-                        servo_out[k, a] = res[a]
-                else:
-                    for a in range(2, 5):
-                        servo_out[k, a] = np.nan
+                servo_out[k, a] = res[a]
+        else:
+            for a in range(2, 5):
+                servo_out[k, a] = np.nan
