@@ -42,7 +42,7 @@ def grasp_stability_fast(
     grid: PoseGrid,
     pose_index: np.ndarray,
     servo_stiffness: float | None = None,
-    detail: bool = True,
+    detail: bool = False,
 ) -> Stability:
     """Stability, ``kp*`` and margins (docs/model.md S1-S12) of under-actuated poses.
 
@@ -58,7 +58,8 @@ def grasp_stability_fast(
     servo_stiffness : float, optional
         ``kp`` (units of ``k2``, > 0) for the position-control margins.
     detail : bool
-        Also the smallest eigenvalue of ``H_r`` and its mode (else NaN).
+        Also the smallest eigenvalue of ``H_r`` and its mode (else NaN): a second 6 x 6
+        eigenproblem per pose, about as long as the rest.
 
     Returns
     -------
