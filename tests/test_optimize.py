@@ -99,6 +99,9 @@ def test_shipped_specs_parse_and_are_found_by_name(tmp_path, monkeypatch):
         ({"constraints": {"linear": [{"coefficients": {"kr": 1}, "upper": 1}]}}, "coefficients.kr is not a variable"),
         ({"constraints": {"torque_max": -1}}, "constraints.torque_max = -1 must be > 0"),
         ({"constraints": {"torque": 1}}, "unknown key constraints.torque"),
+        ({"constraints": {"force_margin_median": 0}}, "constraints.force_margin_median = 0 must be > 0"),
+        ({"objective__maximize": "held"}, "the objective 'held' needs optimize.servo_stiffness"),
+        ({"optimize__servo_stiffness": -5}, "optimize.servo_stiffness = -5 is outside the allowed range (0, inf)"),
         ({"optimize__method": "nsga2"}, "method = 'nsga2' needs two"),
         ({"optimize__budget": 0}, "optimize.budget = 0 must be a whole number in [1, "),
         ({"optimize__budget": 10**9}, "optimize.budget"),
@@ -232,6 +235,36 @@ def test_infeasible_torque_bound_ends_with_the_least_violating_design(tmp_path, 
     summary = json.loads((out / "summary.json").read_text())
     assert summary["feasible"] is False
     assert summary["best"]["violation"] == pytest.approx(expected.min(), rel=1e-12)
+
+
+def test_held_objective_and_margin_constraint_are_the_stability_modules(tmp_path, client):
+    """The optimizer's ``held`` objective and ``force_margin_median`` constraint: each row's
+    values are those of the reference engine's stability of that design (recomputed here),
+    and the violation is (bound - margin) / bound where the margin falls short."""
+    from handsynth.stability import grasp_stability
+
+    kp, bound = 100.0, 5.0  # k2 / L: about the median margin of the designs near Table 3's best
+    spec = parse_spec(_spec(**{"objective": {"maximize": "held"}, "optimize__servo_stiffness": kp,
+                               "constraints": {"force_margin_median": bound}, "optimize__budget": 10,
+                               "start": {"pr": 1.3, "l": 0.5, "tr": 0.8}}))  # fmt: skip
+    assert spec.needs_stability
+    df = run(spec, tmp_path / "held", client=client, plots=False).history
+    rows = df[df["evaluated"]].head(4)
+    for _, row in rows.iterrows():
+        d = HandDesign(Pr=row["pr"], l=row["l"], Or=0.3, alpha=math.pi / 3, beta=math.pi / 3)
+        m = ManipulationParams(Kr=4, Tr=row["tr"])
+        res = workspace(d, m, COARSE, OPTIONS, engine="numpy")
+        idx = res.kinematics.pose_index[res.under]
+        n_o = COARSE.n_orientations
+        s = grasp_stability(d, m, OPTIONS, COARSE.positions[idx // n_o], COARSE.rotations[idx % n_o], kp)
+        assert row["held"] == int((s.kp_star < kp).sum()) == row["obj_held"]
+        if len(idx):
+            margin = float(np.median(s.force_margin_servo))
+            assert row["force_margin_median"] == pytest.approx(margin, rel=1e-9)
+            assert row["con_force_margin_median"] == pytest.approx(margin, rel=1e-9)
+            assert row["violation"] == pytest.approx(max(0.0, (bound - margin) / bound), rel=1e-9, abs=1e-12)
+            assert row["feasible"] == (margin >= bound)
+    assert df["feasible"].any() and not df["feasible"].all(), "the bound should split the designs"
 
 
 def _toml(d: dict) -> str:

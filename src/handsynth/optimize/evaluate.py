@@ -19,20 +19,27 @@ def case_metrics(res: Any, stability: bool = False, servo_stiffness: float | Non
 
     Torques are over the under-actuated workspace (``WorkspaceResult.motor_torque``, the
     largest of the six motors at each pose, N m at the case's ``k2``); NaN when it is empty
-    (such a design fails every torque constraint and torque objective). ``stable`` and
-    ``held`` (at ``servo_stiffness``) only with ``stability``, else NaN.
+    (such a design fails every torque constraint and torque objective). ``stable``,
+    ``held`` (at ``servo_stiffness``) and the median margins (servos at ``servo_stiffness``,
+    force control without; NaN on an empty workspace) only with ``stability``, else NaN.
     """
     mt = res.motor_torque()
     has = len(mt) > 0
-    stable = held = math.nan
+    stable = held = force = moment = math.nan
     if stability:
-        s = res.stability()
+        s = res.stability(servo_stiffness)
         stable = float(s.stable.sum())
         if servo_stiffness is not None:
             held = float(s.held(servo_stiffness).sum())
+        fm, mm = (s.force_margin, s.moment_margin) if servo_stiffness is None else \
+            (s.force_margin_servo, s.moment_margin_servo)  # fmt: skip
+        if len(fm):
+            force, moment = float(np.median(fm)), float(np.median(mm))
     return {
         "stable": stable,
         "held": held,
+        "force_margin_median": force,
+        "moment_margin_median": moment,
         "kinematic": float(res.kinematic),
         "fully_actuated": float(res.fully_actuated),
         "under_actuated": float(res.under_actuated),

@@ -18,7 +18,8 @@ from ..hand import Finger, Hand
 from ..sweep.spec import GEOMETRY_KEYS, MANIPULATION_KEYS, model_options
 
 __all__ = ["OptimizeError", "OptimizeSpec", "Objective", "METRICS", "UNDER_METRICS", "TORQUE_METRICS",
-           "STABILITY_METRICS", "AGGREGATES", "METHODS", "ACTUATIONS", "FINGER_KEYS", "MAX_BUDGET"]  # fmt: skip
+           "STABILITY_METRICS", "MARGIN_METRICS", "AGGREGATES", "METHODS", "ACTUATIONS", "FINGER_KEYS",
+           "MAX_BUDGET"]  # fmt: skip
 
 METRICS = {
     "kinematic": "poses in the kinematic workspace",
@@ -31,13 +32,19 @@ METRICS = {
     "stable": "under-actuated poses stable under force control (docs/model.md 'Stability'; NaN unless asked for)",
     "held": "under-actuated poses held by servos of stiffness optimize.servo_stiffness k2 (kp > kp*; NaN unless "
     "asked for)",
+    "force_margin_median": "median force margin over the under-actuated workspace, servos at "
+    "optimize.servo_stiffness (force control without it; 0 where a pose is not held; units of k2 / finger length)",
+    "moment_margin_median": "median moment margin, as force_margin_median (units of k2)",
 }
 """What a design evaluation yields per case: objectives and constraints are made of these."""
-UNDER_METRICS = ("under_actuated", "under_share", "torque_max", "torque_p95", "torque_median", "stable", "held")
-STABILITY_METRICS = ("stable", "held")
-"""Metrics that need the stability of every under-actuated pose (handsynth.stability, the
-reference engine: about a second a design on the paper grid): computed only for a spec whose
-objectives use them."""
+MARGIN_METRICS = ("force_margin_median", "moment_margin_median")
+"""Disturbance margins (docs/model.md S11-S12): objectives, or constraints ``>=`` (the worst case counts)."""
+UNDER_METRICS = ("under_actuated", "under_share", "torque_max", "torque_p95", "torque_median", "stable", "held",
+                 *MARGIN_METRICS)  # fmt: skip
+STABILITY_METRICS = ("stable", "held", *MARGIN_METRICS)
+"""Metrics that need the stability of every under-actuated pose (the design's engine; the
+fast engine's kernels cost about 1.7 evaluations, 4.6 with the servo margins): computed
+only for a spec whose objectives or constraints use them."""
 TORQUE_METRICS = ("torque_max", "torque_p95", "torque_median")
 AGGREGATES = ("mean", "min", "max")
 METHODS = ("cma", "nsga2")
@@ -49,7 +56,7 @@ _OPT_KEYS = {"name", "description", "grid", "limits", "theta1_mode", "contact_an
              "method", "budget", "seed", "popsize", "restarts", "sigma0", "xtol", "hand",
              "servo_stiffness"}  # fmt: skip
 _TOP_KEYS = {"optimize", "variables", "fixed", "objective", "objectives", "constraints", "baseline", "start"}
-_CONSTRAINT_KEYS = {*TORQUE_METRICS, "palm_diameter", "d_over_l", "linear"}
+_CONSTRAINT_KEYS = {*TORQUE_METRICS, *MARGIN_METRICS, "palm_diameter", "d_over_l", "linear"}
 _DESIGN_NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
 _MANIP_NAMES = {"kr": "Kr", "tr": "Tr", "k2": "k2", "mu": "mu"}
 
@@ -118,6 +125,8 @@ class OptimizeSpec:
     objectives : tuple of Objective
     torque_bounds : dict
         Metric -> largest allowed value (worst case over the cases).
+    margin_bounds : dict
+        Margin metric (:data:`MARGIN_METRICS`) -> smallest allowed value (worst case).
     linear : tuple of (str, tuple of float, float)
         ``(name, a, b)``: ``a . x <= b`` over the variables, every design-independent
         constraint (palm diameter, ``d/l``, ``linear``) in this form.
@@ -155,12 +164,13 @@ class OptimizeSpec:
     baselines: tuple[tuple[str, dict[str, float]], ...]
     start: dict[str, float] | None
     servo_stiffness: float | None = None
+    margin_bounds: dict[str, float] = field(default_factory=dict)
     identity: str = field(default="", compare=False)
 
     @property
     def needs_stability(self) -> bool:
-        """Whether an objective uses a metric of :data:`STABILITY_METRICS`."""
-        return any(o.metric in STABILITY_METRICS for o in self.objectives)
+        """Whether an objective or a constraint uses a metric of :data:`STABILITY_METRICS`."""
+        return bool(self.margin_bounds) or any(o.metric in STABILITY_METRICS for o in self.objectives)
 
     # -- what a point means --------------------------------------------------------------
     @property

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..io import atomic_path
 from .result import OptimizeResult
-from .spec import TORQUE_METRICS
+from .spec import MARGIN_METRICS, TORQUE_METRICS
 
 __all__ = ["summary_line", "describe", "format_value", "convergence_plot", "pareto_plot"]
 
@@ -19,14 +19,14 @@ def _fmt(metric: str, v: float) -> str:
     v = float(v)
     if not np.isfinite(v):
         return "n/a"
-    if metric in TORQUE_METRICS or metric == "under_share":
+    if metric in TORQUE_METRICS or metric in MARGIN_METRICS or metric == "under_share":
         return f"{v:.4g}"
     return f"{v:,.0f}" if v == round(v) else f"{v:,.1f}"  # counts, and their means
 
 
 def format_value(column: str, v: float) -> str:
     """:func:`_fmt` for a history column (``under_actuated_case2``, ``obj_mean_torque_max``)."""
-    metric = next((m for m in (*TORQUE_METRICS, "under_share") if m in column), "count")
+    metric = next((m for m in (*TORQUE_METRICS, *MARGIN_METRICS, "under_share") if m in column), "count")
     return _fmt(metric, v)
 
 
@@ -49,7 +49,8 @@ def summary_line(result: OptimizeResult) -> str:
     objs = ", ".join(f"{o.name} = {_fmt(o.metric, float(best[f'obj_{o.name}']))}" for o in spec.objectives)
     head = f"{n:,} evaluations ({engine:,} distinct designs on the engine), {result.seconds:.1f} s"
     if not result.feasible:
-        why = best["error"] or ", ".join(f"{m} <= {b:g}" for m, b in spec.torque_bounds.items())
+        why = best["error"] or ", ".join([*(f"{m} <= {b:g}" for m, b in spec.torque_bounds.items()),
+                                          *(f"{m} >= {b:g}" for m, b in spec.margin_bounds.items())])  # fmt: skip
         return (f"no design satisfied the constraints in {head}; the least-violating design is "
                 f"{describe(result, best)} (violation {float(best['violation']):.3g}: {why})")  # fmt: skip
     if result.front is not None:

@@ -37,6 +37,9 @@ SPEC_FILE = "spec.json"
 INFEASIBLE = 1e15
 """What CMA-ES sees for a design that breaks a constraint: worse than any feasible value
 (plus the violation, so that the least-violating design still ranks first)."""
+_UNITS = {**dict.fromkeys(TORQUE_METRICS, "N m"), "under_share": "1", "force_margin_median": "k2 / finger length",
+          "moment_margin_median": "k2"}  # fmt: skip
+"""Units of the metrics other than pose counts."""
 _FLUSH_SECONDS = 1.0
 
 
@@ -53,7 +56,8 @@ def _case_columns(spec: OptimizeSpec) -> list[tuple[str, int, str]]:
 
 def _columns(spec: OptimizeSpec) -> list[str]:
     return ["eval", "generation", "key", *spec.names, *(f"obj_{o.name}" for o in spec.objectives), "feasible",
-            "violation", *(f"con_{m}" for m in spec.torque_bounds), *(c for c, _, _ in _case_columns(spec)),
+            "violation", *(f"con_{m}" for m in (*spec.torque_bounds, *spec.margin_bounds)),
+            *(c for c, _, _ in _case_columns(spec)),
             "seconds", "cached", "evaluated", "error", "session"]  # fmt: skip
 
 
@@ -73,6 +77,11 @@ def _make_row(spec: OptimizeSpec, point: dict[str, float], key: str, outcome: di
         row[f"con_{m}"] = v
         if cases:
             violation += max(0.0, (v - bound) / bound) if math.isfinite(v) else 1.0
+    for m, bound in spec.margin_bounds.items():
+        v = _weakest(c[m] for c in cases) if cases else math.nan
+        row[f"con_{m}"] = v
+        if cases:
+            violation += max(0.0, (bound - v) / bound) if math.isfinite(v) else 1.0
     if cases and any(not math.isfinite(row[f"obj_{o.name}"]) for o in spec.objectives):
         violation += 1.0
         why.append("an objective is undefined (an empty under-actuated workspace has no torques)")
@@ -92,6 +101,12 @@ def _worst(values) -> float:
     """The largest finite value (NaN when there is none)."""
     finite = [v for v in values if math.isfinite(v)]
     return max(finite) if finite else math.nan
+
+
+def _weakest(values) -> float:
+    """The smallest value, NaN when any is (an empty workspace has no margin)."""
+    values = list(values)
+    return math.nan if any(not math.isfinite(v) for v in values) else min(values)
 
 
 def _frame(spec: OptimizeSpec, rows: list[dict[str, Any]]) -> pd.DataFrame:
@@ -129,7 +144,7 @@ def _write_history(spec: OptimizeSpec, path: Path, rows: list[dict[str, Any]]) -
             for o in spec.objectives
         ],  # fmt: skip
         "cases": list(spec.cases),
-        "units": {m: ("N m" if m in TORQUE_METRICS else "poses" if m != "under_share" else "1") for m in METRICS},
+        "units": {m: _UNITS.get(m, "poses") for m in METRICS},
         "version": __version__,
     }
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"handsynth": json.dumps(meta).encode()})
@@ -343,6 +358,9 @@ def _nsga_arrays(spec: OptimizeSpec, rows: list[dict[str, Any]]) -> tuple[np.nda
         for m, bound in spec.torque_bounds.items():
             v = row[f"con_{m}"]
             g.append((v - bound) / bound if np.isfinite(v) else (1.0 if row["evaluated"] else 0.0))
+        for m, bound in spec.margin_bounds.items():
+            v = row[f"con_{m}"]
+            g.append((bound - v) / bound if np.isfinite(v) else (1.0 if row["evaluated"] else 0.0))
         # An impossible design, or an undefined objective (no torques in an empty workspace).
         g.append(-1.0 if valid or not row["evaluated"] else 1.0)
         G.append(g)
@@ -355,7 +373,8 @@ def _run_nsga2(spec: OptimizeSpec, evaluator: _Evaluator) -> None:
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize
 
-    n_con = len(dict.fromkeys(name for name, _, _ in spec.linear)) + len(spec.torque_bounds) + 1
+    n_con = len(dict.fromkeys(name for name, _, _ in spec.linear)) + len(spec.torque_bounds) + \
+        len(spec.margin_bounds) + 1  # fmt: skip
 
     class _Problem(Problem):
         def __init__(self) -> None:

@@ -31,6 +31,8 @@ A spec is TOML, with the conventions of sweep specs (:mod:`handsynth.sweep.spec`
     [constraints]
     torque_max = 2.0           # largest actuation torque over the workspace <= (N m); also
                                # torque_p95, torque_median; the worst case counts
+    force_margin_median = 5.0  # median disturbance margin >= (k2 / finger length; also
+                               # moment_margin_median, k2), servos at optimize.servo_stiffness
     palm_diameter = 2.0        # Pr <= (in finger lengths; general hands: 2 x the base radius)
     d_over_l = [0.4, 2.3]      # every finger's distal / proximal length in this range
     linear = [{ coefficients = { pr = 1, l = -1 }, lower = 0.5, upper = 1.5 }]
@@ -94,6 +96,7 @@ from .model import (  # noqa: F401 - the spec's data model, re-exported where it
     ACTUATIONS,
     AGGREGATES,
     FINGER_KEYS,
+    MARGIN_METRICS,
     MAX_BUDGET,
     METHODS,
     METRICS,
@@ -294,6 +297,15 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
             if not bound > 0:
                 raise OptimizeError(f"spec: constraints.{key} = {bound:g} must be > 0 (N m)")
             torque_bounds[key] = bound
+    margin_bounds = {}
+    for key in MARGIN_METRICS:
+        if key in cons:
+            bound = _number(f"constraints.{key}", cons[key])
+            if actuation == "full":
+                raise OptimizeError(f"spec: constraints.{key}: the margins are of the under-actuated workspace")
+            if not bound > 0:
+                raise OptimizeError(f"spec: constraints.{key} = {bound:g} must be > 0 (a margin of at least)")
+            margin_bounds[key] = bound
     rows = _linear_rows(cons, variables, fixed, hand)
 
     budget = _integer("optimize.budget", opt.get("budget", 600), 1, MAX_BUDGET)
@@ -357,6 +369,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         baselines=tuple(baselines),
         start=start,
         servo_stiffness=servo,
+        margin_bounds=margin_bounds,
     )
     _check_cost(spec)
     ident = {"data": _without(data, ("budget", "seed")), "hand": hand_digest, "version": __version__}
