@@ -74,6 +74,11 @@ def _with(**changes):
         ({"sweep__limits": {"a": 1}}, "sweep.limits = {'a': 1} must be a string"),
         ({"sweep__outputs": [["counts"]]}, "sweep.outputs = [['counts']]"),
         ({"sweep__outputs": ["counts", "counts"]}, "distinct names"),
+        ({"sweep__servo_stiffness": 100}, "sweep.servo_stiffness is for the 'stability' output"),
+        (
+            {"sweep__outputs": ["counts", "stability"], "sweep__servo_stiffness": -3},
+            "sweep.servo_stiffness = -3 is outside the allowed range (0, inf)",
+        ),
         # overflowing steps and bounds, over-long literals
         ({"axes__tr": {"start": -1e308, "stop": 1e308, "step": 1e-300}}, "axes.tr has more than 100,000 values"),
         ({"axes__tr": {"start": 0.5, "stop": 1e308, "step": 1e-3}}, "axes.tr has more than 100,000 values"),
@@ -163,6 +168,31 @@ def test_run_interrupt_resume(client, tmp_path):
     again = []
     run(spec, out, client=client, progress=lambda d, t: again.append(d))
     assert again == [6]  # nothing left to do
+
+
+def test_stability_output_is_the_stability_modules(client, tmp_path):
+    """A sweep with the ``stability`` output: each row's stable and held counts, kp* quantiles
+    and median margins are those of the reference engine's stability of that workspace."""
+    from handsynth import ModelOptions
+    from handsynth.stability import grasp_stability
+
+    kp = 80.0
+    spec = parse_spec(_with(**{"sweep__outputs": ["counts", "stability"], "sweep__servo_stiffness": kp,
+                               "axes__l": [0.5], "axes__or": [0.5], "axes__kr": [1, 4], "axes__tr": [1.3]}))  # fmt: skip
+    df = run(spec, tmp_path / "st", client=client)
+    assert len(df) == 4 and {"stable", "held", "kp_for_50", "force_margin_median"} <= set(df.columns)
+    grid = get_grid("coarse")
+    n_o = grid.n_orientations
+    for _, r in df.iterrows():
+        design = HandDesign(Pr=r.pr, l=r.l, Or=r["or"], alpha=r.alpha, beta=r.beta)
+        params = ManipulationParams(Kr=r.kr, Tr=r.tr)
+        res = evaluate(design, [params], grid, engine="numpy")[0]
+        idx = res.kinematics.pose_index[res.under]
+        s = grasp_stability(design, params, ModelOptions(), grid.positions[idx // n_o], grid.rotations[idx % n_o], kp)
+        assert r.stable == int(s.stable.sum()) and r.held == int((s.kp_star < kp).sum())
+        assert r.kp_for_50 == pytest.approx(np.quantile(s.kp_star, 0.5, method="higher"), rel=1e-9)
+        assert r.force_margin_median == pytest.approx(np.median(s.force_margin_servo), rel=1e-9)
+    assert df.stable.sum() > 0  # Kr 1, Tr 1.3 on the wide palm has force-control-stable poses
 
 
 def test_changed_spec_refused_unless_forced(client, tmp_path):

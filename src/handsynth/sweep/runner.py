@@ -97,9 +97,24 @@ def _rows(unit: Unit, spec: dict[str, Any], results: list[Any]) -> list[dict[str
         if "torque" in outputs:
             s = res.summary()
             row.update(torque_median=s["torque_median"], torque_max=s["torque_max"])
+        if "stability" in outputs:
+            row.update(_holding(res, spec.get("servo_stiffness")))
         row.update(seconds=seconds, engine=res.engine, version=__version__, unit=unit.key)
         rows.append(row)
     return rows
+
+
+def _holding(res: Any, kp: float | None) -> dict[str, Any]:
+    """The ``stability`` output's columns of one workspace (docs/model.md "Stability";
+    :func:`handsynth.stability.summarize`): NaN medians on an empty workspace."""
+    from ..stability import summarize
+
+    s = summarize(res.stability(kp), kps=())
+    out = {k: s[k] for k in ("stable", "kp_star_median", "kp_for_50", "kp_for_90")}
+    if kp is not None:
+        out.update(held=s["held"], force_margin_median=s["force_margin_median"],
+                   moment_margin_median=s["moment_margin_median"])  # fmt: skip
+    return out
 
 
 def run(

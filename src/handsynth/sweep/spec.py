@@ -9,7 +9,9 @@ A spec has four tables::
     theta1_mode = "toward"   # toward | front | any
     contact_angle = "2*pi/3"
     engine = "fast"          # fast | numpy
-    outputs = ["counts", "centroid", "torque"]
+    outputs = ["counts", "centroid", "torque"]   # the default; also "stability" (docs/model.md
+                             # "Stability": stable, kp* median and quantiles)
+    servo_stiffness = 100    # with "stability": held at this kp (units of k2) and the margins
 
     [fixed]            # parameters held at one value
     alpha = "pi/3"
@@ -76,8 +78,14 @@ __all__ = [
 GEOMETRY_KEYS = ("pr", "l", "or", "alpha", "beta")
 MANIPULATION_KEYS = ("kr", "tr", "k2", "mu")
 PARAM_KEYS = GEOMETRY_KEYS + MANIPULATION_KEYS
-OUTPUTS = ("counts", "centroid", "torque")
-_SWEEP_KEYS = {"name", "grid", "limits", "theta1_mode", "contact_angle", "engine", "outputs", "description"}
+OUTPUTS = ("counts", "centroid", "torque", "stability")
+DEFAULT_OUTPUTS = ("counts", "centroid", "torque")
+"""What ``sweep.outputs`` holds when not given (``stability`` costs 1.7 evaluations a unit, 4.6
+with a servo stiffness: asked for by name)."""
+STABILITY_COST = {False: 1.7, True: 4.6}
+"""The stability's cost in evaluations, without and with servo margins (benchmarks/bench_stability.py)."""
+_SWEEP_KEYS = {"name", "grid", "limits", "theta1_mode", "contact_angle", "engine", "outputs", "description",
+               "servo_stiffness"}  # fmt: skip
 _TOP_KEYS = {"sweep", "fixed", "axes"}
 _MAX_VALUES = 100_000
 MAX_UNITS = 1_000_000
@@ -147,6 +155,8 @@ class SweepSpec:
         Parameter (or ``grid``) -> tuple of values.
     grid : str
         The grid when ``grid`` is not an axis.
+    servo_stiffness : float or None
+        ``kp`` (units of ``k2``) of the ``stability`` output's ``held`` count and margins.
     """
 
     name: str
@@ -156,6 +166,7 @@ class SweepSpec:
     fixed: dict[str, float]
     axes: dict[str, tuple[Any, ...]]
     grid: str
+    servo_stiffness: float | None = None
 
     # -- what it expands to ------------------------------------------------------------
     def model_options(self) -> ModelOptions:
@@ -185,6 +196,8 @@ class SweepSpec:
                 # engine, the outputs (columns) and the package version.
                 ident = {"geometry": geometry, "grid": grid, "manipulation": manip, "options": self.options,
                          "engine": self.engine, "outputs": list(self.outputs), "version": __version__}  # fmt: skip
+                if self.servo_stiffness is not None:
+                    ident["servo_stiffness"] = self.servo_stiffness
                 key = hashlib.sha1(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
                 out.append(Unit(key, geometry, grid, manip))
         return out
@@ -220,6 +233,9 @@ class SweepSpec:
             n = get_grid(g).n_poses
             n_k = _KINEMATIC_SHARE * n
             seconds += n_geo * workspace_cost(g, self.engine, n_tr)
+            if "stability" in self.outputs:
+                seconds += n_geo * n_par * workspace_cost(g, self.engine, 1) * \
+                    STABILITY_COST[self.servo_stiffness is not None]  # fmt: skip
             # mask (1 B a pose), then per kinematic pose: index 8, fully 1, and per set under 1, torque 8
             peak = max(peak, n + n_k * (9 + 9 * n_par))
         return {"cpu_seconds": seconds, "unit_bytes": peak}
@@ -235,6 +251,7 @@ class SweepSpec:
             fixed=d["fixed"],
             axes={k: tuple(v) for k, v in d["axes"].items()},
             grid=d["grid"],
+            servo_stiffness=d.get("servo_stiffness"),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -247,6 +264,7 @@ class SweepSpec:
             "fixed": self.fixed,
             "axes": {k: list(v) for k, v in self.axes.items()},
             "grid": self.grid,
+            **({"servo_stiffness": self.servo_stiffness} if self.servo_stiffness is not None else {}),
         }
 
 
@@ -384,7 +402,7 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         if key in sweep and not isinstance(sweep[key], str):
             raise SpecError(f"spec: sweep.{key} = {sweep[key]!r} must be a string (got {type(sweep[key]).__name__})")
     grid, engine, conventions = parse_conventions(sweep, "sweep", SpecError)
-    outputs = sweep.get("outputs", list(OUTPUTS))
+    outputs = sweep.get("outputs", list(DEFAULT_OUTPUTS))
     if (
         not isinstance(outputs, list)
         or not outputs
@@ -395,6 +413,14 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
             f"spec: sweep.outputs = {outputs!r}; a non-empty list of distinct names from: {', '.join(OUTPUTS)}"
         )
 
+    servo = None
+    if "servo_stiffness" in sweep:
+        if "stability" not in outputs:
+            raise SpecError("spec: sweep.servo_stiffness is for the 'stability' output; add it to sweep.outputs")
+        servo = _number("sweep.servo_stiffness", sweep["servo_stiffness"])
+        if not servo > 0:
+            raise SpecError(f"spec: sweep.servo_stiffness = {servo:g} is outside the allowed range (0, inf) "
+                            "(units of k2)")  # fmt: skip
     fixed = {k: _number(f"fixed.{k}", v) for k, v in fixed_raw.items()}
     axes = {k: _axis(k, v) for k, v in axes_raw.items()}
     spec = SweepSpec(
@@ -405,6 +431,7 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         fixed=fixed,
         axes=axes,
         grid=grid,
+        servo_stiffness=servo,
     )
     _check_size(spec)
     _check_model_ranges(spec)

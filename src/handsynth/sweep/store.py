@@ -61,6 +61,10 @@ COLUMN_UNITS: dict[str, str] = {
     **{f"{w}_centroid_{x}": "finger lengths" for w in ("fa", "ua") for x in ("x", "z")},
     "torque_median": "torque (k2 x rad)",
     "torque_max": "torque (k2 x rad)",
+    "stable": "poses",
+    "held": "poses",
+    **{k: "k2" for k in ("kp_star_median", "kp_for_50", "kp_for_90", "moment_margin_median")},
+    "force_margin_median": "k2 / finger length",
     "seconds": "s (per parameter set)",
 }
 """The unit of every numeric column."""
@@ -97,6 +101,12 @@ def result_schema(spec: SweepSpec):
             fields += [pa.field(f"{w}_centroid_{x}", pa.float64()) for w in ("fa", "ua") for x in ("x", "z")]
         elif out == "torque":
             fields += [pa.field("torque_median", pa.float64()), pa.field("torque_max", pa.float64())]
+        elif out == "stability":
+            fields += [pa.field("stable", pa.int64())]
+            fields += [pa.field(k, pa.float64()) for k in ("kp_star_median", "kp_for_50", "kp_for_90")]
+            if spec.servo_stiffness is not None:
+                fields += [pa.field("held", pa.int64()), pa.field("force_margin_median", pa.float64()),
+                           pa.field("moment_margin_median", pa.float64())]  # fmt: skip
     fields += [pa.field("seconds", pa.float64())]
     fields += [pa.field(k, pa.string()) for k in ("engine", "version", "unit")]
     meta = {
