@@ -178,7 +178,8 @@ def test_stability_output_is_the_stability_modules(client, tmp_path):
 
     kp = 80.0
     spec = parse_spec(_with(**{"sweep__outputs": ["counts", "stability"], "sweep__servo_stiffness": kp,
-                               "axes__l": [0.5], "axes__or": [0.5], "axes__kr": [1, 4], "axes__tr": [1.3]}))  # fmt: skip
+                               "axes__l": [0.5], "axes__or": [0.5], "axes__kr": [1, 4],
+                               "axes__tr": [1.3]}))  # fmt: skip
     df = run(spec, tmp_path / "st", client=client)
     assert len(df) == 4 and {"stable", "held", "kp_for_50", "force_margin_median"} <= set(df.columns)
     grid = get_grid("coarse")
