@@ -167,6 +167,9 @@ def test_explorer_slider_updates_the_counts_to_the_command_line_ones(browser, ex
     browser.get(url)
     first = _wait(lambda: _count(browser), what="the first evaluation")
     assert first == _json(capsys)["under_actuated"]
+    # What servos of the kp box's stiffness hold: the command line's count (docs/model.md "Stability").
+    kp = browser.find_element("id", "in-kp").get_attribute("value")
+    assert _count(browser, "held") == _json(capsys, "--stability", "--servo-stiffness", kp)["stability"]["held"]
     browser.save_screenshot(str(SHOTS / "explorer.png"))
     # Release the Tr slider a third of the way along its rail.
     rail = browser.find_element("css selector", "#sl-tr .rc-slider-rail, #sl-tr .dash-slider-track, #sl-tr")
@@ -292,3 +295,43 @@ def test_uploaded_general_hand_file_is_evaluated(browser, explorer, capsys, tmp_
     _wait(lambda: _count(browser, "kinematic") == expected["kinematic"], what="the counts with the file's limits")
     assert _count(browser) == expected["under_actuated"]
     assert proc.poll() is None
+
+
+def test_html_page_colours_what_the_hand_holds(browser, tmp_path, capsys):
+    """``--html --stability``: the holding button shows every under-actuated position in its
+    class (stable / held by the servos / not held), the classes' orientation counts add up
+    to the command line's stable and held counts, and the hover carries the margin."""
+    page = tmp_path / "held.html"
+    args = ("--stability", "--servo-stiffness", "60")
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", *args, "--html", str(page))
+    assert code == 0, err
+    st = _json(capsys, *args)["stability"]
+    browser.get(page.as_uri())
+    _wait(lambda: browser.execute_script("return document.querySelector('.gtitle') !== null"), what="the plot")
+    data = browser.execute_script(
+        "return document.getElementById('handsynth-plot').data.map(function (d) {"
+        "return {name: d.name, n: (d.customdata || []).length, visible: d.visible, custom: d.customdata,"
+        " hover: d.hovertemplate || ''}; })"
+    )
+    hold = [d for d in data[13:16]]
+    assert [d["name"].split(" (")[0] for d in hold] == ["stable under force control", "held by the servos",
+                                                       "not held at this stiffness"]  # fmt: skip
+    assert all(d["visible"] is False for d in hold)
+    # Per position [k, stable, held, under, margin]: the orientation counts add up.
+    rows = [r for d in hold for r in d["custom"]]
+    assert sum(r[3] for r in rows) == st["equilibria"]
+    assert sum(r[1] for r in rows) == st["stable"] and sum(r[2] for r in rows) == st["held"]
+    assert all(r[2] == 0 for r in hold[2]["custom"]) and all(r[2] > 0 for r in hold[1]["custom"])
+    assert "median force margin" in hold[1]["hover"]
+    # The button shows them.
+    browser.execute_script(
+        "var b = Array.from(document.querySelectorAll('.updatemenu-button')).find("
+        "function (e) { return e.textContent.indexOf('held (kp 60)') >= 0; });"
+        "b.dispatchEvent(new MouseEvent('click', {bubbles: true}));"
+    )
+    _wait(lambda: browser.execute_script("return document.getElementById('handsynth-plot').data[14].visible === true"),
+          what="the holding traces")  # fmt: skip
+    assert browser.execute_script("return document.getElementById('handsynth-plot').data[2].visible") is False
+    time.sleep(1.0)
+    browser.save_screenshot(str(SHOTS / "html-page-held.png"))
+    assert _errors(browser) == []

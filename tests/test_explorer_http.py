@@ -191,12 +191,14 @@ def test_callbacks_that_raise_answer_with_a_message(dash_app, explorer):
         msg = dash_app.message("table.active_cell", values, box="folder-message.children")
         assert needle in msg, (values, msg)
     texts = {f"in-{k}.value": v for k, v in dict(pr="1.5", l="0.5", alpha="pi/3", beta="pi/3", kr="7", tr="0.9",
-                                                   k2="0.5", mu="0.7").items()}  # fmt: skip
+                                                   k2="0.5", mu="0.7", kp="100").items()}  # fmt: skip
     texts["in-or.value"] = ["0.5"]  # a list where a number's text goes
     update = "views.figure...torque"
     assert "or = " in dash_app.message("in-pr.value", {**texts, "grid.value": "coarse"}, output=update)
     texts["in-or.value"] = "0.5"
     for values, needle in (({"grid.value": ["coarse"]}, "is not a named grid"),
+                           ({"grid.value": "coarse", "in-kp.value": "-1"}, "kp = -1.0 is outside the allowed range"),
+                           ({"grid.value": "coarse", "in-kp.value": ["1"]}, "kp = "),
                            ({"grid.value": "coarse", "general-key.data": ["v1"]}, "no longer held"),
                            ({"grid.value": "coarse", "general-key.data": "v999"}, "no longer held")):  # fmt: skip
         assert needle in dash_app.message("in-pr.value", {**texts, **values}, output=update)

@@ -102,15 +102,15 @@ class Stability:
         return self.stable.copy() if kp == 0 else self.equilibrium & (self.kp_star < kp)
 
 
-def check_servo_stiffness(kp: object, allow_zero: bool = False) -> float:
-    """``kp`` as a float, or :class:`ParameterError` naming ``--servo-stiffness``."""
+def check_servo_stiffness(kp: object, allow_zero: bool = False, name: str = "--servo-stiffness") -> float:
+    """``kp`` as a float, or :class:`ParameterError` naming ``name``."""
     try:
         x = float(kp)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise ParameterError(f"--servo-stiffness = {kp!r} is not a number") from None
+        raise ParameterError(f"{name} = {kp!r} is not a number") from None
     if isinstance(kp, bool) or not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
         low = "[0" if allow_zero else "(0"
-        raise ParameterError(f"--servo-stiffness = {kp!r} is outside the allowed range {low}, inf) (units of k2)")
+        raise ParameterError(f"{name} = {kp!r} is outside the allowed range {low}, inf) (units of k2)")
     return x
 
 

@@ -34,6 +34,10 @@ from ._common import HelpFormatter, add_progress, number, number_range
 __all__ = ["add", "run", "add_hand_arguments", "hand_from", "options_from", "hand_and_options", "limits_used",
            "params_from"]  # fmt: skip
 
+VIEW_SERVO_STIFFNESS = 100.0
+"""The servo stiffness (units of ``k2``) ``--html`` colours what is held at, with
+``--stability`` and no ``--servo-stiffness``."""
+
 
 def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
     """The hand, under-actuation and model-convention options (shared by ``workspace``,
@@ -183,7 +187,9 @@ def add(sub: argparse._SubParsersAction) -> None:
         metavar="FILE.html",
         default=None,
         help="write one self-contained page (works offline): the 3-D position workspace, its x-z section "
-        "and the hand at any pose you click (Plotly; the viz extra)",
+        "and the hand at any pose you click (Plotly; the viz extra); with --stability also what is held, "
+        "position by position (stable / held by the servos / not held at --servo-stiffness, default 100 k2), "
+        "with the margin on hover",
     )
     g.add_argument(
         "--out",
@@ -291,12 +297,13 @@ def run(args: argparse.Namespace) -> int:
 
         t0 = time.perf_counter()
         holding = result.stability(args.servo_stiffness)
-        out["stability"] = {**summarize(holding), "seconds": time.perf_counter() - t0, "engine": "numpy"}
+        out["stability"] = {**summarize(holding), "seconds": time.perf_counter() - t0, "engine": result.engine}
     if args.html:
         from ..viz.html import write_html
         from ..viz.views import workspace_views
 
-        views = workspace_views(result, design, params, options)
+        kp = (args.servo_stiffness or VIEW_SERVO_STIFFNESS) if args.stability else None
+        views = workspace_views(result, design, params, options, servo_stiffness=kp)
         name = args.hand or (args.urdf and Path(args.urdf).name) or "the hand of the options"
         title = f"handsynth: {name}, Kr {params.Kr:g}, Tr {params.Tr:g}, grid {grid.name}"
         write_html(views, args.html, _json_safe(out), title=title)

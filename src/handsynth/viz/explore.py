@@ -69,8 +69,10 @@ PARAMETERS = {
     "tr": ("Tr (transmission ratio)", 0.5, 1.5, 0.01, 0.9),
     "k2": ("k2 (N m/rad)", 0.05, 5.0, 0.05, 0.5),
     "mu": ("mu (friction)", 0.1, 1.5, 0.01, 0.7),
+    "kp": ("kp (servo stiffness, k2)", 5.0, 500.0, 5.0, 100.0),
 }
-"""Every input of the explorer: label, slider range and step, default (the symmetric hand)."""
+"""Every input of the explorer: label, slider range and step, default (the symmetric hand;
+``kp``: the servos the holding view is for, docs/model.md "Stability")."""
 GEOMETRY = ("pr", "l", "or", "alpha", "beta")
 MANIPULATION = ("kr", "tr", "k2", "mu")
 _NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta",
@@ -171,6 +173,8 @@ def parse_inputs(values: dict[str, Any]) -> tuple[HandDesign, ManipulationParams
     """The design and parameters of the text boxes; :class:`ParameterError` names the box."""
     nums = {}
     for k, v in values.items():
+        if k not in _NAMES:
+            continue
         try:
             nums[k] = parse_number(v if not isinstance(v, str) else v.strip())
         except (ValueError, TypeError) as exc:
@@ -193,19 +197,37 @@ def published(design: HandDesign, params: ManipulationParams):
     return None, False
 
 
-def evaluate_design(hand: HandDesign | Hand, params: ManipulationParams, grid: str, options: ModelOptions):
-    """The whole update of one design: evaluation, views, figures. Returns a dict."""
+def parse_servo(text: Any) -> float:
+    """The ``kp`` box: a servo stiffness (units of ``k2``, > 0); :class:`ParameterError` names it."""
+    from ..stability import check_servo_stiffness
+
+    try:
+        value = parse_number(text.strip() if isinstance(text, str) else text)
+    except (ValueError, TypeError) as exc:
+        raise ParameterError(f"kp = {exc}") from None
+    return check_servo_stiffness(value, name="kp")
+
+
+def evaluate_design(
+    hand: HandDesign | Hand,
+    params: ManipulationParams,
+    grid: str,
+    options: ModelOptions,
+    servo_stiffness: float | None = None,
+):
+    """The whole update of one design: evaluation, views (with what servos of stiffness
+    ``servo_stiffness`` hold, when given), figures. Returns a dict."""
     from ..engines import workspace
     from .figures import torque_figure, workspace_figure
     from .views import workspace_views
 
     res = workspace(hand, params, get_grid(grid), options, engine="fast", detail=False)
-    views = workspace_views(res, hand, params, options)
+    views = workspace_views(res, hand, params, options, servo_stiffness=servo_stiffness)
     return {"result": res, "views": views, "figure": workspace_figure(views, title=""),
             "torque": torque_figure(views)}  # fmt: skip
 
 
-def _counts_table(res, case, same) -> Any:
+def _counts_table(res, case, same, views=None) -> Any:
     from dash import html
 
     rows = [html.Tr([html.Th("workspace"), html.Th("ours"), html.Th("paper"), html.Th("difference")])]
@@ -223,6 +245,12 @@ def _counts_table(res, case, same) -> Any:
         else:
             cells += [html.Td(f"{paper:,}"), html.Td(f"{(ours - paper) / paper:+.1%}")]
         rows.append(html.Tr(cells))
+    hold = getattr(views, "holding", None)
+    if hold is not None:  # docs/model.md "Stability": no published numbers to compare
+        kp = hold["servo_stiffness"]
+        for key, label in (("stable", "stable (force control)"), ("held", f"held at kp = {kp:g} k2")):
+            rows.append(html.Tr([html.Td(label), html.Td(f"{int(hold[key].sum()):,}", id=f"count-{key}"),
+                                 html.Td(""), html.Td("")]))  # fmt: skip
     note = (
         f"published design {case.label}"
         if case is not None
@@ -429,7 +457,8 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
             d, m = c.design, c.params
             values = {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta, "kr": m.Kr,
                       "tr": m.Tr, "k2": m.k2, "mu": m.mu}  # fmt: skip
-            return (*[show(values[k]) for k in PARAMETERS], None, f"{preset}: published FA {c.fa:,}, "
+            return (*[show(values[k]) if k in values else dash.no_update for k in PARAMETERS], None,
+                    f"{preset}: published FA {c.fa:,}, "
                     f"UA {c.ua:,}", "")  # fmt: skip
         if isinstance(preset, str) and preset.startswith("file:") and preset[5:] in shipped:
             return _hand_choice(load_hand(shipped[preset[5:]]), keep, hands)
@@ -448,19 +477,21 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
             raise ParameterError(f"grid = {str(grid_name)[:40]!r} is not a named grid; allowed: {allowed}")
         if general is not None and not isinstance(general, str):
             raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
-        design, params = parse_inputs(dict(zip(PARAMETERS, texts, strict=True)))
+        values = dict(zip(PARAMETERS, texts, strict=True))
+        design, params = parse_inputs(values)
+        kp = parse_servo(values["kp"])
         chosen = hands.get(general) if general else None  # a hand file: its hand and/or its limits
         if general and chosen is None:
             raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
         hand = chosen["hand"] if chosen and chosen["hand"] is not None else design
         limits = chosen["limits"] if chosen else None
-        out = evaluate_design(hand, params, grid_name, ModelOptions(limits=limits) if limits else ModelOptions())
+        out = evaluate_design(hand, params, grid_name, ModelOptions(limits=limits) if limits else ModelOptions(), kp)
         key = cache.put(out["views"])
         # The paper's counts are for its grid only: elsewhere there is nothing to compare.
         case, same = published(design, params) if isinstance(hand, HandDesign) and grid_name == "paper" and (
             limits is None) else (
             None, False)  # fmt: skip
-        return out["figure"], out["torque"], _counts_table(out["result"], case, same), "", key, key
+        return out["figure"], out["torque"], _counts_table(out["result"], case, same, out["views"]), "", key, key
 
     @app.callback(Output("views", "figure", allow_duplicate=True), Input("views", "clickData"),
                   State("views-key", "data"), prevent_initial_call=True)  # fmt: skip
@@ -470,7 +501,8 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
 
         views = cache.get(key) if isinstance(key, str) else None
         try:
-            k = int(data["points"][0]["customdata"])
+            custom = data["points"][0]["customdata"]
+            k = int(custom[0] if isinstance(custom, list) else custom)  # holding traces carry [k, counts...]
         except (TypeError, KeyError, IndexError, ValueError):
             return dash.no_update
         if views is None or not 0 <= k < views.n:

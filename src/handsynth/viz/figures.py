@@ -31,7 +31,14 @@ TRACES = {
     "forces": 11,
     "picked": 12,
 }
-"""Index of every trace of :func:`workspace_figure`."""
+"""Index of every trace of :func:`workspace_figure`; with ``views.holding``, the holding
+classes follow (:data:`HOLDING_TRACES`: cloud then section, one trace a class)."""
+HOLDING = (("stable", "stable under force control", "#2ca02c"),
+           ("servo", "held by the servos", "#1f77b4"),
+           ("unheld", "not held at this stiffness", "#d62728"))  # fmt: skip
+"""The holding classes of a position (its best orientation): name, legend, colour."""
+HOLDING_TRACES = {**{f"cloud_{c[0]}": 13 + i for i, c in enumerate(HOLDING)},
+                  **{f"section_{c[0]}": 16 + i for i, c in enumerate(HOLDING)}}  # fmt: skip
 HAND_TRACES = ("finger1", "finger2", "finger3", "object", "forces")
 _FORCE_LENGTH = 0.25  # the largest contact force drawn this long (finger lengths)
 
@@ -177,17 +184,28 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
     fig.add_trace(go.Scatter(x=px, y=pz, mode="markers", marker={"size": 13, "color": "rgba(0,0,0,0)",
                              "line": {"color": "red", "width": 2}}, name="picked", showlegend=False,
                              hoverinfo="skip"), row=1, col=2)  # fmt: skip
+    hold = views.holding is not None
+    if hold:
+        _holding_traces(fig, views, sec, idx)
+    switched = list(range(6)) + (list(HOLDING_TRACES.values()) if hold else [])
     buttons = []
     for kd in KINDS:
-        vis = [x == kd for x in KINDS] * 2
-        scale = [x == kd for x in KINDS]
-        style = {"visible": vis, "marker.showscale": scale + [False] * 3}
-        buttons.append({"label": LABELS[kd], "method": "restyle", "args": [style, list(range(6))]})
+        vis = [x == kd for x in KINDS] * 2 + [False] * (6 if hold else 0)
+        scale = [x == kd for x in KINDS] + [False] * (9 if hold else 3)
+        style = {"visible": vis, "marker.showscale": scale}
+        buttons.append({"label": LABELS[kd], "method": "restyle", "args": [style, switched]})
     totals = "   ".join(f"{LABELS[kd]} {views.totals[kd]:,}" for kd in KINDS)
+    if hold:
+        h = views.holding
+        kp = h["servo_stiffness"]
+        buttons.append({"label": f"held (kp {kp:g})", "method": "restyle",
+                        "args": [{"visible": [False] * 6 + [True] * 6, "marker.showscale": [False] * 12},
+                                 switched]})  # fmt: skip
+        totals += f"<br>stable {int(h['stable'].sum()):,}   held at kp = {kp:g} k2: {int(h['held'].sum()):,}"
     fig.update_layout(
         # Plotly reads its titles as markup: the caller's text (a hand's path) is escaped.
         title={"text": f"{html.escape(title, quote=False)}<br><sup>{totals}</sup>" if title else totals, "x": 0.01},
-        height=700, margin={"l": 10, "r": 10, "t": 110, "b": 70},
+        height=700, margin={"l": 10, "r": 10, "t": 130 if hold else 110, "b": 70},
         legend={"orientation": "h", "x": 0.0, "y": -0.09, "yanchor": "top"},
         updatemenus=[{"type": "buttons", "direction": "right", "x": 1.0, "xanchor": "right", "y": 1.07,
                       "yanchor": "bottom", "buttons": buttons, "active": KINDS.index(kind), "showactive": True}],
@@ -197,6 +215,37 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
     fig.update_xaxes(title_text="x (finger lengths)", row=1, col=2, scaleanchor="y", scaleratio=1)
     fig.update_yaxes(title_text="z (finger lengths)", row=1, col=2)
     return fig
+
+
+def _holding_traces(fig, views: WorkspaceViews, sec: np.ndarray, idx: np.ndarray) -> None:
+    """The holding classes (:data:`HOLDING`) of every under-actuated position, cloud and
+    section, hidden until their button is pressed; the counts and the margin on hover."""
+    import plotly.graph_objects as go
+
+    h = views.holding
+    kp = h["servo_stiffness"]
+    cls = np.where(h["stable"] > 0, 0, np.where(h["held"] > 0, 1, 2))
+    on = h["under"] > 0
+    margin = np.where(np.isnan(h["margin"]), -1.0, h["margin"])
+    # Plain lists, not Plotly's typed arrays: the page's click handler reads a row's first entry.
+    custom = np.stack([idx, h["stable"], h["held"], h["under"], np.round(margin, 4)], axis=1).astype(object)
+    hover = ("%{customdata[1]} stable, %{customdata[2]} held at kp " + f"{kp:g}" +
+             " k2, of %{customdata[3]} under-actuated orientations<br>median force margin of the held "
+             "%{customdata[4]:.3g} k2/L (-1: none held)<extra></extra>")  # fmt: skip
+    for c, (_, label, colour) in enumerate(HOLDING):
+        k = np.flatnonzero(on & (cls == c))
+        fig.add_trace(go.Scatter3d(x=views.positions[k, 0], y=views.positions[k, 1], z=views.positions[k, 2],
+                                   mode="markers", marker={"size": 2.6, "color": colour}, customdata=custom[k].tolist(),
+                                   name=f"{label} ({len(k):,} positions)", visible=False,
+                                   hovertemplate="x %{x:.2f}  y %{y:.2f}  z %{z:.2f}<br>" + hover),
+                      row=1, col=1)  # fmt: skip
+    for c, (_, label, colour) in enumerate(HOLDING):
+        k = sec[on[sec] & (cls[sec] == c)]
+        fig.add_trace(go.Scatter(x=views.positions[k, 0], y=views.positions[k, 2], mode="markers",
+                                 marker={"size": 7, "symbol": "square", "color": colour}, customdata=custom[k].tolist(),
+                                 name=f"section, {label}", visible=False, showlegend=False,
+                                 hovertemplate="x %{x:.2f}  z %{y:.2f}<br>" + hover),
+                      row=1, col=2)  # fmt: skip
 
 
 def torque_figure(views: WorkspaceViews):

@@ -72,7 +72,9 @@ _SCRIPT = """
   }
   gd.on('plotly_click', function (ev) {
     var pt = ev.points[0];
-    if (pt && pt.customdata !== undefined && pt.customdata !== null) { move(pt.customdata); }
+    if (pt && pt.customdata !== undefined && pt.customdata !== null) {
+      move(Array.isArray(pt.customdata) ? pt.customdata[0] : pt.customdata);  // holding traces: [k, counts...]
+    }
   });
   window.handsynthMove = move;
 })();

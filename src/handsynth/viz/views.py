@@ -54,6 +54,12 @@ class WorkspaceViews:
         Largest motor torque at every under-actuated pose (N m), for the distribution.
     step : float
         Grid step in x and z (for the section).
+    holding : dict or None
+        With a servo stiffness (docs/model.md "Stability"): per position the under-actuated
+        orientations ``stable`` under force control, ``held`` by servos of stiffness
+        ``servo_stiffness`` (``kp > kp*``, the stable ones among them) and ``under`` in all
+        ((m,) int arrays), the median force ``margin`` (units of ``k2 / L``) of the held ones
+        ((m,), NaN where none is held), and ``servo_stiffness``; None without.
     """
 
     positions: np.ndarray
@@ -68,6 +74,7 @@ class WorkspaceViews:
     object_radius: float | None
     torque: np.ndarray
     step: float
+    holding: dict | None = None
 
     @property
     def n(self) -> int:
@@ -86,7 +93,11 @@ class WorkspaceViews:
 
 
 def workspace_views(
-    result: WorkspaceResult, hand: HandDesign | Hand, params: ManipulationParams, options: ModelOptions
+    result: WorkspaceResult,
+    hand: HandDesign | Hand,
+    params: ManipulationParams,
+    options: ModelOptions,
+    servo_stiffness: float | None = None,
 ) -> WorkspaceViews:
     """Reduce ``result`` to what the views draw; the statics only at one pose a position.
 
@@ -97,6 +108,8 @@ def workspace_views(
         functions, :func:`handsynth.interop.samples.pose_statics`).
     hand, params, options
         What ``result`` was evaluated for.
+    servo_stiffness : float, optional
+        ``kp`` (units of ``k2``): also what the hand holds at each position (``holding``).
     """
     from ..kinematics import as_hand
     from ..statics import pose_statics
@@ -126,7 +139,11 @@ def workspace_views(
     radius = float(hand.Or / 2) if isinstance(hand, HandDesign) else None
     if isinstance(hand, Hand) and hand.design is not None:
         radius = float(hand.design.Or / 2)
+    holding = None
+    if servo_stiffness is not None:
+        holding = _holding(result, positions, servo_stiffness)
     return WorkspaceViews(
+        holding=holding,
         positions=g.positions[positions],
         counts=counts,
         totals={k: int(getattr(result, k)) for k in KINDS},
@@ -140,3 +157,26 @@ def workspace_views(
         torque=result.motor_torque(),
         step=float(g.step),
     )
+
+
+def _holding(result: WorkspaceResult, positions: np.ndarray, kp: float) -> dict:
+    """:attr:`WorkspaceViews.holding` from the result's stability (its engine's)."""
+    s = result.stability(kp)
+    m = len(positions)
+    where = np.searchsorted(positions, result.pose_indices("under_actuated") // result.grid.n_orientations)
+    held = s.held(kp)
+    margin = np.full(m, np.nan)
+    if held.any():  # the median of each position's held orientations
+        k, fm = where[held], s.force_margin_servo[held]
+        order = np.lexsort((fm, k))
+        k, fm = k[order], fm[order]
+        starts = np.r_[0, np.flatnonzero(np.diff(k)) + 1]
+        ends = np.r_[starts[1:], len(k)]
+        margin[k[starts]] = [float(np.median(fm[a:b])) for a, b in zip(starts, ends, strict=True)]
+    return {
+        "stable": np.bincount(where, weights=s.stable, minlength=m).astype(np.int64),
+        "held": np.bincount(where, weights=held, minlength=m).astype(np.int64),
+        "under": np.bincount(where, minlength=m).astype(np.int64),
+        "margin": margin,
+        "servo_stiffness": float(kp),
+    }
