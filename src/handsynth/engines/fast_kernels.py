@@ -21,7 +21,7 @@ made three quarters of a 25-33 s first compile, against 9 s now). They take no r
 counts (``_nrt=False``: they allocate nothing and return no array), without which every
 call would count its array arguments up and down atomically, 15-20 % of the second pass.
 
-The scalars come in one float64 array ``geo`` (built by ``fast_engine.pack_geometry``):
+The scalars come in one float64 array ``geo`` (built by ``packing.pack_geometry``):
 ``NGLOBAL`` global slots (``G_*``), then ``FSTRIDE`` slots per finger, finger ``i``'s at
 ``NGLOBAL + FSTRIDE * i`` (offsets ``F_*``). Joint ranges are stored widened by the
 boundary rule (``ModelOptions.limit_tol``), the contact bound with ``contact_tol`` applied.

@@ -16,7 +16,7 @@ from ..hand import Hand
 from ..kinematics import as_hand, contact_normals, contact_points
 from ..stability import CONE_ANGLES, CONE_REFINE, Stability, check_servo_stiffness
 from ._numba_cache import call, compile_notice, stability_kernels
-from .fast_engine import _MODES, pack_geometry
+from .packing import _MODES, pack_geometry
 
 __all__ = ["grasp_stability_fast", "COMPILE_SECONDS"]
 
