@@ -11,7 +11,11 @@ push test (``check_push``): ``--push`` poses held by servos of ``--push-kp`` k2 
 in the predicted weakest direction by 0.8 and 1.2 times the predicted force margin; the
 grasp fails when a contact reaches its friction limit or is lost, or a tendon goes slack.
 Prints, per hand and group, the poses, the share held (failed) and the share that agrees
-with the prediction.
+with the prediction. Then the growth test (``check_growth``): for ``--growth`` poses, the
+rate at which the predicted-unstable poses leave under force control (a least-squares fit of
+``ln`` drift between 1e-4 and 1e-2 finger lengths) against the growth rate of the negative
+eigenvalue with MuJoCo's own mass matrix and damping: the median and range of
+measured / predicted (the issue's target: median within 30 %).
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import numpy as np
 
 import handsynth as hs
 from handsynth.handfile import load_hand
-from handsynth.interop.mujoco_check import check_holding, check_push
+from handsynth.interop.mujoco_check import check_growth, check_holding, check_push
 
 HANDS = {
     "symmetric (§5.4)": ("paper-symmetric", hs.SYMMETRIC_PARAMS),
@@ -37,12 +41,13 @@ HANDS = {
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--samples", type=int, default=50)
+    ap.add_argument("--samples", type=int, default=50, help="poses a hand for the holding test (0: none)")
     ap.add_argument("--grid", default="paper")
     ap.add_argument("--seconds", type=float, default=1.0)
     ap.add_argument("--factors", type=float, nargs="+", default=[0.5, 0.8, 1.25, 2.0], help="servo stiffness / kp*")
     ap.add_argument("--push", type=int, default=20, help="poses a hand for the push test (0: none)")
     ap.add_argument("--push-kp", type=float, default=400.0, help="servo stiffness of the push test (units of k2)")
+    ap.add_argument("--growth", type=int, default=20, help="poses a hand for the growth-rate test (0: none)")
     args = ap.parse_args()
     import mujoco
 
@@ -54,13 +59,13 @@ def main() -> None:
         hf = load_hand(name)
         options = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
         t0 = time.perf_counter()
-        check = check_holding(
-            hf.hand, params, options, args.grid, samples=args.samples, settle=args.seconds, factors=tuple(args.factors)
-        )
-        for g in check.groups:
-            agrees = float(np.mean(g.held == (g.margin == 1.0))) if g.n else float("nan")
-            print(f"{label:<24}{g.name:<36}{g.n:>6}{g.held_share:>7.0%}{agrees:>8.0%}")
-        print(f"{'':<24}({time.perf_counter() - t0:.1f} s)")
+        if args.samples:
+            check = check_holding(hf.hand, params, options, args.grid, samples=args.samples, settle=args.seconds,
+                                  factors=tuple(args.factors))  # fmt: skip
+            for g in check.groups:
+                agrees = float(np.mean(g.held == (g.margin == 1.0))) if g.n else float("nan")
+                print(f"{label:<24}{g.name:<36}{g.n:>6}{g.held_share:>7.0%}{agrees:>8.0%}")
+            print(f"{'':<24}({time.perf_counter() - t0:.1f} s)")
         if args.push:
             t0 = time.perf_counter()
             pushed = check_push(hf.hand, params, options, args.grid, samples=args.push, servo_stiffness=args.push_kp,
@@ -72,6 +77,13 @@ def main() -> None:
                 print(f"{label:<24}{what:<36}{len(failed):>6}{failed.mean() if len(failed) else float('nan'):>7.0%}"
                       f"{agrees:>8.0%}")  # fmt: skip
             print(f"{'':<24}({time.perf_counter() - t0:.1f} s)")
+        if args.growth:
+            t0 = time.perf_counter()
+            g = check_growth(hf.hand, params, options, args.grid, samples=args.growth)
+            r = g["ratio"][np.isfinite(g["ratio"])]
+            print(f"{label:<24}{'growth rate, measured / predicted':<36}{len(r):>6}  median {np.median(r):.2f}, "
+                  f"range {r.min():.2f}-{r.max():.2f}; predicted {np.nanmin(g['predicted']):.0f}-"
+                  f"{np.nanmax(g['predicted']):.0f} /s ({time.perf_counter() - t0:.1f} s)")  # fmt: skip
 
 
 if __name__ == "__main__":

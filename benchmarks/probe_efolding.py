@@ -1,6 +1,7 @@
-"""Probe (issue 20, not finished): the growth rate of MuJoCo's drift under force control
-against the model's prediction, for eight predicted-unstable poses of the symmetric hand
-(coarse grid, finger length 0.1 m).
+"""Probe (issue 20): variations of the growth-rate check (``check_growth``, which
+``bench_holding.py --growth`` runs) on eight predicted-unstable poses of the symmetric hand
+(coarse grid, finger length 0.1 m): the fingertip radius, MuJoCo's contact model, and the
+model's own point constraint.
 
 Usage: ``python benchmarks/probe_efolding.py [--tip R] [--condim6 F] [--connect T]``:
 ``--tip`` the fingertip sphere's radius (finger lengths), ``--condim6`` contacts with
@@ -38,6 +39,7 @@ def main() -> None:
     ap.add_argument("--tip", type=float, default=TIP_RADIUS)
     ap.add_argument("--condim6", type=float, default=None)
     ap.add_argument("--connect", type=float, default=None)
+    ap.add_argument("--dt", type=float, default=None, help="MuJoCo's time step (default the export's)")
     args = ap.parse_args()
     hand, params, options = hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, hs.ModelOptions()
     h, L, _, _, ua = mc._prepare(hand, params, options, "coarse", 8, 0, 0.1)
@@ -51,34 +53,26 @@ def main() -> None:
         xml = xml.replace("</mujoco>", f"<equality>{eq}</equality></mujoco>")
     model = mujoco.MjModel.from_xml_string(xml)
     model.opt.noslip_iterations = mc.NOSLIP_ITERATIONS
+    if args.dt is not None:
+        model.opt.timestep = args.dt
     if args.connect is not None:
         model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     if args.condim6 is not None:
         model.geom_condim[:] = 6
         model.geom_friction[:, 1:3] = args.condim6
     data = mujoco.MjData(model)
-    fingers = [model.joint(f"finger{i}_joint{j}").dofadr[0] for i in (1, 2, 3) for j in (1, 2, 3)]
-    oadr = model.joint("object_joint").dofadr[0]
-    T = np.diag([1 / L] * 3 + [1.0] * 3)  # model units (finger lengths) per metre
     print(f"tip {args.tip:g} L, condim6 {args.condim6}, connect {args.connect}; dt {model.opt.timestep:g} s")
     for k in range(len(ua)):
         pin = None if args.connect is not None else (mc.PIN_SERVO * st.kp_star[k] * params.k2, mc.PIN_SECONDS)
         adr = mc._start(model, data, ua[k], None, pin)
         p0, q0 = data.qpos[adr : adr + 3].copy(), data.qpos[adr + 3 : adr + 7].copy()
-        M = np.zeros((model.nv, model.nv))
-        mujoco.mj_fullM(model, data, M)
-        Z = np.zeros((model.nv, 6))  # object twist (dp in metres, domega) -> MuJoCo's qvel
-        Z[fingers, :] = terms["Jp"][k] @ T
-        Z[oadr : oadr + 3, :3] = np.eye(3)
-        Z[oadr + 3 : oadr + 6, 3:] = np.asarray(ua[k]["R"]).reshape(3, 3).T  # the free joint's body-frame omega
-        Mr, Cr = Z.T @ M @ Z, Z.T @ np.diag(model.dof_damping) @ Z
-        Hm = params.k2 * T @ terms["H_r"][k] @ T
-        A = np.block([[np.zeros((6, 6)), np.eye(6)], [-np.linalg.solve(Mr, Hm), -np.linalg.solve(Mr, Cr)]])
-        damped = float(np.linalg.eigvals(A).real.max())
-        low = float(np.linalg.eigvals(np.linalg.solve(Mr, Hm)).real.min())
-        undamped = math.sqrt(-low) if low < 0 else 0.0
+        damped = mc.predicted_growth(model, data, terms["Jp"][k], terms["H_r"][k], R[k], L, params.k2)
+        saved = model.dof_damping.copy()
+        model.dof_damping[:] = 0.0
+        undamped = mc.predicted_growth(model, data, terms["Jp"][k], terms["H_r"][k], R[k], L, params.k2)
+        model.dof_damping[:] = saved
         ds, ts = [], []
-        for n in range(int(round(1.0 / model.opt.timestep))):
+        for n in range(int(round(min(1.0, 2e4 * model.opt.timestep) / model.opt.timestep))):
             mujoco.mj_step(model, data)
             dp = np.linalg.norm(data.qpos[adr : adr + 3] - p0) / L
             quat = data.qpos[adr + 3 : adr + 7]

@@ -297,6 +297,15 @@ def test_cli_reports_holding_as_the_module_computes_it(capsys):
     assert list(curve.values()) == sorted(curve.values())  # more stiffness holds more
     assert st["kp_for_50"] == pytest.approx(np.quantile(s.kp_star, 0.5, method="higher"))
     assert (s.kp_star <= st["kp_for_90"]).mean() >= 0.9
+    from handsynth.stability import fully_actuated_stiffness
+
+    fidx = res.pose_indices("fully_actuated")
+    fa = fully_actuated_stiffness(hand, params, ModelOptions(), COARSE.positions[fidx // n_o],
+                                  COARSE.rotations[fidx % n_o])  # fmt: skip
+    assert st["fully_actuated"]["poses"] == res.fully_actuated
+    assert st["fully_actuated"]["grasped"] == fa["grasped"].sum()
+    assert st["fully_actuated"]["kp_for_50"] == pytest.approx(np.quantile(fa["kp_star"][fa["grasped"]], 0.5,
+                                                                          method="higher"))  # fmt: skip
     code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--stability")
     assert code == 0 and "stable under force control" in out and "held(kp)" in out
 
@@ -343,3 +352,88 @@ def test_to_dataframe_carries_each_poses_holding():
     assert (pick["held"].to_numpy() == (s.kp_star < 150.0)).all()
     assert np.allclose(pick["force_margin_servo"], s.force_margin_servo, rtol=1e-9)
     assert "kp_star" not in res.to_dataframe().columns
+
+
+def test_mujoco_unstable_poses_leave_at_the_predicted_rate():
+    """Under force control the predicted-unstable poses of the symmetric hand leave MuJoCo at
+    the growth rate of their negative eigenvalue with MuJoCo's own mass matrix: the median of
+    measured / predicted within 30 % (the issue's target), each pose within a factor 2.5
+    (benchmarks/bench_holding.py --growth runs 20 poses of four hands)."""
+    pytest.importorskip("mujoco")
+    from handsynth.interop.mujoco_check import check_growth
+
+    out = check_growth(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid="coarse", samples=6, seed=0)
+    ratio = out["ratio"]
+    assert len(ratio) == 6 and np.isfinite(ratio).all(), out
+    assert 0.7 <= np.median(ratio) <= 1.3, out
+    assert ((ratio > 1 / 2.5) & (ratio < 2.5)).all(), out
+
+
+def _fa_potential(hand, p0, R0, q0, tau, y, t, kp):
+    """A fully actuated hand's potential along the manifold: joint torques ``tau`` held,
+    servos of stiffness ``kp`` set at ``q0`` on every joint, no springs."""
+    dp, dw = y[:3], y[3:]
+    W = np.array([[0, -dw[2], dw[1]], [dw[2], 0, -dw[0]], [-dw[1], dw[0], 0]])
+    p, R = p0 + t * dp, expm(t * W) @ R0
+    V = 0.0
+    for i in range(3):
+        q = _ik(hand, i, p + R @ hand.contact_array[i], q0[i])
+        V += -tau[i] @ q + 0.5 * kp * np.sum((q - q0[i]) ** 2)
+    return V
+
+
+@pytest.mark.parametrize("name", ["symmetric", "abduction-thumb"])
+def test_fully_actuated_kp_star_from_the_potential_of_the_squeeze(name):
+    """Fully actuated poses (a servo on every joint, no springs): the squeeze is an internal
+    force (no net force or moment on the object) that pushes at every contact; the servoed
+    potential ``-tau . q + kp/2 |q - q0|^2`` along the manifold (central differences, written
+    here) turns convex exactly at the module's kp*; kp* scales with the squeeze."""
+    from handsynth.stability import fully_actuated_stiffness
+
+    hand, params = HANDS[name]
+    options = ModelOptions()
+    res = hs.workspace(hand, params, grid=COARSE, engine="numpy")
+    pick = np.random.default_rng(3).choice(res.pose_indices("fully_actuated"), size=3, replace=False)
+    p, R = COARSE.positions[pick // COARSE.n_orientations], COARSE.rotations[pick % COARSE.n_orientations]
+    out = fully_actuated_stiffness(hand, params, options, p, R)
+    assert out["fully"].all() and out["grasped"].all()
+    st = pose_statics(hand, params, options, p, R)
+    h_ = as_hand(hand)
+    h = 1e-3
+    for n in range(len(p)):
+        lam, r = out["lam"][n], st["c"][n] - p[n]
+        assert np.abs(lam.sum(axis=0)).max() < 1e-9 and np.abs(np.cross(r, lam).sum(axis=0)).max() < 1e-9
+        assert (np.einsum("ix,ix->i", lam, st["n_in"][n]) >= 1 - 1e-9).all()
+        # Joint torques holding the squeeze: tau_i = J_fi^T lambda_i (eq. 6), by central differences.
+        tau = []
+        for i in range(3):
+            J = np.empty((3, 3))
+            for j in range(3):
+                e = np.zeros(3)
+                e[j] = 1e-7
+                J[:, j] = (forward_kinematics(h_, i, (st["q"][n, i] + e)[None])[1][0]
+                           - forward_kinematics(h_, i, (st["q"][n, i] - e)[None])[1][0]) / 2e-7  # fmt: skip
+            tau.append(J.T @ lam[i])
+        tau = np.array(tau)
+
+        def hessian(kp, n=n, tau=tau):
+            ys = np.eye(6)
+            H = np.empty((6, 6))
+            for a in range(6):
+                for b in range(a, 6):
+                    y = ys[a] + ys[b] if b != a else ys[a]
+                    v = {t: _fa_potential(h_, p[n], R[n], st["q"][n], tau, y, t * h, kp) for t in (-1, 0, 1)}
+                    H[a, b] = (v[1] - 2 * v[0] + v[-1]) / h**2
+            diag = np.diag(H).copy()
+            for a in range(6):
+                for b in range(a + 1, 6):
+                    H[a, b] = H[b, a] = 0.5 * (H[a, b] - diag[a] - diag[b])
+            return H
+
+        k = out["kp_star"][n]
+        assert np.isfinite(k) and k > 0
+        below, above = np.linalg.eigvalsh(hessian(0.97 * k))[0], np.linalg.eigvalsh(hessian(1.03 * k))[0]
+        assert below < 0 < above, (name, n, k, below, above)
+    # Twice the squeeze needs twice the stiffness: H_r is linear in lambda, the servo term is not.
+    twice = fully_actuated_stiffness(hand, params, options, p, R, squeeze=2.0)
+    assert np.allclose(twice["kp_star"], 2 * out["kp_star"], rtol=1e-9)

@@ -28,6 +28,7 @@ This is the reference implementation (NumPy, pose by pose in batches).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +38,7 @@ from .hand import Hand
 from .kinematics import as_hand, finger_axes
 
 __all__ = ["Stability", "grasp_stability", "reduced_hessian", "critical_stiffness", "held_curve", "summarize",
-           "CONE_ANGLES", "CURVE_KP"]  # fmt: skip
+           "fully_actuated_stiffness", "CONE_ANGLES", "CURVE_KP"]  # fmt: skip
 
 CURVE_KP = (0.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
 """Servo stiffnesses (units of ``k2``) of the ``held(kp)`` curve that summaries report."""
@@ -129,6 +130,8 @@ def reduced_hessian(
     options: ModelOptions,
     st: dict[str, np.ndarray],
     p: np.ndarray,
+    lam: np.ndarray | None = None,
+    springs: bool = True,
 ) -> dict[str, np.ndarray]:
     """The second-order terms of ``n`` equilibria, with ``k2 = 1``.
 
@@ -139,6 +142,12 @@ def reduced_hessian(
         under-actuated workspace (``q``, ``b``, ``c``, ``G``, ``f``, ``tau_a``).
     p : (n, 3) array
         Object centres.
+    lam : (n, 3, 3) array, optional
+        Fingertip forces to take as the multipliers instead of ``st["f"] / k2`` (a fully
+        actuated grasp's chosen internal force, :func:`fully_actuated_stiffness`).
+    springs : bool
+        Include the joint springs (S6's first term); False for a hand with a motor on every
+        joint and no springs.
 
     Returns
     -------
@@ -152,7 +161,7 @@ def reduced_hessian(
     h = as_hand(hand)
     k2 = params.k2
     q, b, c, G = st["q"], st["b"], st["c"], st["G"]
-    lam = st["f"] / k2  # the Lagrange multipliers: fingertip forces on the object (S5)
+    lam = st["f"] / k2 if lam is None else lam  # the Lagrange multipliers: fingertip forces on the object (S5)
     n = len(q)
     ks, krs, trs = h.spring_scales
     a = h.bases
@@ -166,8 +175,9 @@ def reduced_hessian(
         Jp[:, 3 * i : 3 * i + 3, :3] = np.swapaxes(Gi, 1, 2)
         Jp[:, 3 * i : 3 * i + 3, 3:] = -np.swapaxes(Gi, 1, 2) @ _skew(r[:, i])
         # S6: springs (joints 2, 3; none on joint 1) and lambda_i . d2 c_i / dq_j dq_k.
-        Hqq[:, 3 * i + 1, 3 * i + 1] = ks[i]
-        Hqq[:, 3 * i + 2, 3 * i + 2] = params.Kr * ks[i] * krs[i]
+        if springs:
+            Hqq[:, 3 * i + 1, 3 * i + 1] = ks[i]
+            Hqq[:, 3 * i + 2, 3 * i + 2] = params.Kr * ks[i] * krs[i]
         w = finger_axes(h, i, q[:, i, 0])[2]
         axes = (np.broadcast_to(h.fingers[i].k, w.shape), w, w)
         origins = (np.broadcast_to(a[i], w.shape), np.broadcast_to(a[i], w.shape), b[:, i])
@@ -423,4 +433,74 @@ def summarize(s: Stability, kps: tuple[float, ...] = CURVE_KP) -> dict[str, obje
         out["held"] = int(s.held(s.servo_stiffness).sum())
         out["force_margin_median"] = float(np.median(s.force_margin_servo[eq])) if n else float("nan")
         out["moment_margin_median"] = float(np.median(s.moment_margin_servo[eq])) if n else float("nan")
+    return out
+
+
+def fully_actuated_stiffness(
+    hand: Hand | HandDesign,
+    params: ManipulationParams,
+    options: ModelOptions,
+    p: np.ndarray,
+    R: np.ndarray,
+    squeeze: float = 1.0,
+) -> dict[str, np.ndarray]:
+    """The critical servo stiffness of fully actuated poses (a motor on every joint, no
+    springs; docs/model.md "Stability", S13-S14).
+
+    A fully actuated hand holds any internal force, so its ``kp*`` needs one chosen. Here the
+    **squeeze**: the inward contact normals projected onto the internal forces (the null
+    space of the grasp map, forces and moments about the object centre), scaled so that the
+    smallest normal component is ``squeeze`` (S13). With every joint on a servo of stiffness ``kp``
+    the reduced Hessian is ``H_r(lambda) + kp J_p^T J_p`` (S14; no spring terms), and ``kp*``
+    is :func:`critical_stiffness` of it. ``H_r`` is linear in ``lambda``: ``kp*`` is in units
+    of (squeeze force x finger length) per radian, and scales with the squeeze.
+
+    Parameters
+    ----------
+    p : (n, 3) array
+    R : (n, 3, 3) array
+    squeeze : float
+        The smallest normal force of the squeeze (> 0; ``kp*`` is proportional to it).
+
+    Returns
+    -------
+    dict
+        ``fully`` (n,) bool, the pose is in the fully actuated workspace; ``grasped`` (n,)
+        bool, its squeeze pushes at every contact inside the friction cone ``params.mu``;
+        ``kp_star`` (n,) (NaN where not grasped); ``lam`` (n, 3, 3) the squeeze forces.
+    """
+    from .statics import friction_ok, pose_statics
+
+    if not (isinstance(squeeze, int | float) and math.isfinite(squeeze) and squeeze > 0):
+        raise ParameterError(f"squeeze = {squeeze!r} is outside the allowed range (0, inf)")
+    p = np.asarray(p, dtype=float).reshape(-1, 3)
+    R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+    n = len(p)
+    st = pose_statics(hand, params, options, p, R)
+    out = {"fully": st["fully"].copy(), "grasped": np.zeros(n, bool), "kp_star": np.full(n, np.nan),
+           "lam": np.full((n, 3, 3), np.nan)}  # fmt: skip
+    k = np.flatnonzero(st["fully"])
+    if len(k) == 0:
+        return out
+    r = st["c"][k] - p[k, None, :]
+    n_in = st["n_in"][k]
+    W = np.zeros((len(k), 6, 9))  # S13: the grasp map, lambda -> (force, moment about p)
+    for i in range(3):
+        W[:, :3, 3 * i : 3 * i + 3] = np.eye(3)
+        W[:, 3:, 3 * i : 3 * i + 3] = _skew(r[:, i])
+    _, _, Vt = np.linalg.svd(W)
+    N = np.swapaxes(Vt[:, 6:, :], 1, 2)  # (m, 9, 3): the internal forces
+    u = n_in.reshape(-1, 9)
+    lam = (N @ (np.swapaxes(N, 1, 2) @ u[..., None]))[..., 0].reshape(-1, 3, 3)
+    push = np.einsum("mix,mix->mi", lam, n_in).min(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = lam * (squeeze / push)[:, None, None]
+    grasped = (push > 0) & friction_ok(lam, n_in, params.mu)
+    out["lam"][k], out["grasped"][k] = lam, grasped
+    g = k[grasped]
+    if len(g):
+        sub = {key: v[g] for key, v in st.items()}
+        terms = reduced_hessian(hand, params, options, sub, p[g], lam=lam[grasped], springs=False)
+        Jp = terms["Jp"]
+        out["kp_star"][g] = critical_stiffness(terms["H_r"], np.swapaxes(Jp, 1, 2) @ Jp, options.stability_tol)
     return out

@@ -298,6 +298,7 @@ def run(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         holding = result.stability(args.servo_stiffness)
         out["stability"] = {**summarize(holding), "seconds": time.perf_counter() - t0, "engine": result.engine}
+        out["stability"]["fully_actuated"] = _fully_actuated_holding(result, design, params, options)
     if args.html:
         from ..viz.html import write_html
         from ..viz.views import workspace_views
@@ -364,7 +365,29 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
         print(f"  held at kp = {kp:g}        {st['held']:>10,}  {share(st['held'])} of under-actuated")
         print(f"  median margins at kp = {kp:g}: force {st['force_margin_median']:.4g} k2/L, "
               f"moment {st['moment_margin_median']:.4g} k2 (0 where not held)")  # fmt: skip
-    print(f"  ({st['seconds']:.2f} s, reference engine)")
+    fa = st["fully_actuated"]
+    if fa["grasped"]:
+        print(f"  fully actuated, a servo on every joint, squeezed (kp* per unit squeeze force x L): median "
+              f"{fa['kp_star_median']:.4g}; half held above {fa['kp_for_50']:.4g}, 90 % above {fa['kp_for_90']:.4g} "
+              f"({fa['grasped']:,} of {fa['poses']:,} poses squeezed inside the cones)")  # fmt: skip
+    print(f"  ({st['seconds']:.2f} s, {st['engine']} engine)")
+
+
+def _fully_actuated_holding(result, design, params, options) -> dict[str, Any]:
+    """``--stability``'s fully actuated part (:func:`handsynth.stability.fully_actuated_stiffness`)."""
+    import numpy as np
+
+    from ..stability import fully_actuated_stiffness
+
+    idx = result.pose_indices("fully_actuated")
+    g = result.grid
+    fa = fully_actuated_stiffness(design, params, options, g.positions[idx // g.n_orientations],
+                                  g.rotations[idx % g.n_orientations])  # fmt: skip
+    k = fa["kp_star"][fa["grasped"]]
+    q = (lambda x: float(np.quantile(k, x, method="higher"))) if len(k) else (lambda x: float("nan"))
+    return {"poses": len(idx), "grasped": int(fa["grasped"].sum()), "kp_star_median": float(np.median(k)) if len(k)
+            else float("nan"), "kp_for_50": q(0.5), "kp_for_90": q(0.9),
+            "units": "squeeze force x finger length per rad (the squeeze's smallest normal force 1)"}  # fmt: skip
 
 
 def _limits_text(used: dict[str, Any]) -> str:

@@ -29,7 +29,7 @@ from .export import DEFAULT_FINGER_LENGTH, TIP_RADIUS, check_finger_length, to_m
 from .samples import workspace_samples
 
 __all__ = ["HOLD_DRIFT", "HOLD_ANGLE", "GroupResult", "MujocoCheck", "check_mujoco", "simulate_pose", "check_holding",
-           "check_push", "HOLD_SECONDS"]  # fmt: skip
+           "check_push", "check_growth", "predicted_growth", "HOLD_SECONDS"]  # fmt: skip
 
 HOLD_DRIFT = 0.01
 """A pose is held when the object moves less than this share of the finger length ..."""
@@ -365,6 +365,105 @@ def check_holding(
         out.groups.append(GroupResult(name, drift, angle, np.full(len(idx), predicted), held))
     _release(model)
     return out
+
+
+GROWTH_RANGE = (1e-4, 1e-2)
+"""The drift (finger lengths) between which :func:`check_growth` fits MuJoCo's growth rate:
+above the release's first steps, below where the motion is no longer small."""
+
+
+def predicted_growth(model, data, Jp: np.ndarray, H_r: np.ndarray, R: np.ndarray, L: float, k2: float) -> float:
+    """The growth rate (1/s) of a pose's fastest unstable mode in ``model``'s dynamics: the
+    largest real part of ``det(s^2 M_r + s C_r + H) = 0`` on the contact null space (S3),
+    ``M_r = Z^T M Z`` with MuJoCo's own mass matrix (``mj_fullM``, at ``data``'s state),
+    ``C_r`` the joints' damping, ``H`` the reduced Hessian (S7) in MuJoCo's units (metres,
+    N m; the free joint's angular velocity in the body frame); 0 where the pose is stable.
+
+    Parameters
+    ----------
+    Jp : (9, 6) array
+        Joint motion per object twist (model units), ``reduced_hessian``'s ``Jp``.
+    H_r : (6, 6) array
+        Reduced Hessian in units of ``k2``.
+    R : (3, 3) array
+        The object's orientation.
+    """
+    mujoco = _mujoco()
+    mujoco.mj_forward(model, data)  # the mass matrix with this model's present armature
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    fingers = [model.joint(f"finger{i}_joint{j}").dofadr[0] for i in (1, 2, 3) for j in (1, 2, 3)]
+    o = model.joint("object_joint").dofadr[0]
+    T = np.diag([1.0 / L] * 3 + [1.0] * 3)  # model units per metre (rotations unchanged)
+    Z = np.zeros((model.nv, 6))
+    Z[fingers] = Jp @ T
+    Z[o : o + 3, :3] = np.eye(3)
+    Z[o + 3 : o + 6, 3:] = np.asarray(R).reshape(3, 3).T
+    Mr, Cr, H = Z.T @ M @ Z, Z.T @ np.diag(model.dof_damping) @ Z, k2 * T @ H_r @ T
+    A = np.block([[np.zeros((6, 6)), np.eye(6)], [-np.linalg.solve(Mr, H), -np.linalg.solve(Mr, Cr)]])
+    return max(float(np.linalg.eigvals(A).real.max()), 0.0)
+
+
+def check_growth(
+    hand: Hand | HandDesign,
+    params: ManipulationParams = SYMMETRIC_PARAMS,
+    options: ModelOptions = DEFAULT_OPTIONS,
+    grid: PoseGrid | str = "paper",
+    *,
+    samples: int = 20,
+    seed: int = 0,
+    finger_length: float = DEFAULT_FINGER_LENGTH,
+    tip_radius: float = TIP_RADIUS,
+) -> dict[str, np.ndarray]:
+    """How fast MuJoCo's predicted-unstable poses leave under force control, against the
+    model's growth rate (:func:`predicted_growth`).
+
+    Each pose is started as in :func:`check_holding` (pinned 0.1 s with servos, then
+    released with constant actuator forces); its drift ``d(t)`` (object translation over the
+    finger length and rotation angle, combined) is recorded each step until it passes
+    ``GROWTH_RANGE[1]``, and the measured rate is the least-squares slope of ``ln d`` between
+    the two ends of ``GROWTH_RANGE``.
+
+    Returns
+    -------
+    dict
+        ``predicted``, ``measured`` (1/s) and ``ratio`` (measured / predicted) per pose, NaN
+        where the drift never reached the range's top within 1 s.
+    """
+    mujoco = _mujoco()
+    from ..stability import grasp_stability, reduced_hessian
+    from ..statics import pose_statics
+
+    h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length)
+    p, R = _model_poses(ua, L)
+    st = grasp_stability(h, params, options, p, R)
+    terms = reduced_hessian(h, params, options, pose_statics(h, params, options, p, R), p)
+    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
+    model.opt.noslip_iterations = NOSLIP_ITERATIONS
+    data = mujoco.MjData(model)
+    unstable = np.flatnonzero(~st.stable)
+    predicted, measured = np.full(len(unstable), np.nan), np.full(len(unstable), np.nan)
+    lo, hi = GROWTH_RANGE
+    for m, k in enumerate(unstable):
+        stiff = PIN_SERVO * (st.kp_star[k] if np.isfinite(st.kp_star[k]) else 100.0) * params.k2
+        adr = _start(model, data, ua[k], None, (stiff, PIN_SECONDS))
+        predicted[m] = predicted_growth(model, data, terms["Jp"][k], terms["H_r"][k], R[k], L, params.k2)
+        p0, q0 = data.qpos[adr : adr + 3].copy(), data.qpos[adr + 3 : adr + 7].copy()
+        t, d = [], []
+        for n in range(int(round(1.0 / model.opt.timestep))):
+            mujoco.mj_step(model, data)
+            quat = data.qpos[adr + 3 : adr + 7]
+            angle = 2.0 * math.acos(min(1.0, abs(float(np.dot(q0, quat))) / float(np.linalg.norm(quat))))
+            d.append(math.hypot(float(np.linalg.norm(data.qpos[adr : adr + 3] - p0)) / L, angle))
+            t.append((n + 1) * model.opt.timestep)
+            if not math.isfinite(d[-1]) or d[-1] > hi:
+                break
+        tt, dd = np.array(t), np.array(d)
+        inside = (dd >= lo) & (dd <= hi)
+        if d and d[-1] > hi and inside.sum() >= 3:
+            measured[m] = float(np.polyfit(tt[inside], np.log(dd[inside]), 1)[0])
+    _release(model)
+    return {"predicted": predicted, "measured": measured, "ratio": measured / predicted}
 
 
 PUSH_RAMP = 0.2
