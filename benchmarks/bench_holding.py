@@ -70,7 +70,10 @@ def main() -> None:
             t0 = time.perf_counter()
             pushed = check_push(hf.hand, params, options, args.grid, samples=args.push, servo_stiffness=args.push_kp,
                                 factors=(0.8, 1.2))  # fmt: skip
+            control = pushed.pop(0.0)
+            print(f"{label:<24}{'unpushed control: failed (left out)':<36}{len(control):>6}{control.mean():>7.0%}")
             for f, failed in pushed.items():
+                failed = failed[~control]
                 want = f > 1
                 agrees = float(np.mean(failed == want)) if len(failed) else float("nan")
                 what = f"push {f:g} x margin (kp {args.push_kp:g}): failed"

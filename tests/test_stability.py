@@ -332,7 +332,7 @@ def test_mujoco_push_breaks_the_grasp_above_the_predicted_margin_only():
     from handsynth.interop.mujoco_check import check_push
 
     out = check_push(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid="coarse", samples=6, seed=0)
-    assert len(out[0.8]) == 6
+    assert len(out[0.8]) == 6 and not out[0.0].any()  # the unpushed control holds
     assert out[0.8].sum() <= 1
     assert out[1.2].sum() >= 5
 

@@ -524,7 +524,10 @@ def check_push(
     -------
     dict
         Factor -> (m,) bool array: the grasp failed (a contact slipped or was lost, a tendon
-        went slack). The prediction: held below 1, failed above.
+        went slack). The prediction: held below 1, failed above. Key ``0.0`` is the control,
+        the same run without a push: a pose that fails it (MuJoCo's soft contacts put it past
+        ``0.995 mu`` unpushed, where the model leaves it a friction margin of a few per cent)
+        tests nothing, and callers leave it out.
     """
     mujoco = _mujoco()
     from ..stability import grasp_stability
@@ -537,7 +540,7 @@ def check_push(
     data = mujoco.MjData(model)
     K = servo_stiffness * params.k2
     out = {}
-    for f in factors:
+    for f in (0.0, *factors):
         failed = np.empty(len(pick), bool)
         for m, k in enumerate(pick):
             push = f * st.force_margin_servo[k] * params.k2 / L * st.weakest_force_servo[k]  # N
