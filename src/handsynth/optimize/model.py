@@ -172,6 +172,11 @@ class OptimizeSpec:
         """Whether an objective or a constraint uses a metric of :data:`STABILITY_METRICS`."""
         return bool(self.margin_bounds) or any(o.metric in STABILITY_METRICS for o in self.objectives)
 
+    @property
+    def needs_margins(self) -> bool:
+        """Whether an objective or a constraint is a margin (:data:`MARGIN_METRICS`)."""
+        return bool(self.margin_bounds) or any(o.metric in MARGIN_METRICS for o in self.objectives)
+
     # -- what a point means --------------------------------------------------------------
     @property
     def names(self) -> tuple[str, ...]:
