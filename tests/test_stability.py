@@ -437,3 +437,17 @@ def test_fully_actuated_kp_star_from_the_potential_of_the_squeeze(name):
     # Twice the squeeze needs twice the stiffness: H_r is linear in lambda, the servo term is not.
     twice = fully_actuated_stiffness(hand, params, options, p, R, squeeze=2.0)
     assert np.allclose(twice["kp_star"], 2 * out["kp_star"], rtol=1e-9)
+
+
+def test_fully_actuated_stiffness_in_chunks_is_the_same(monkeypatch):
+    import handsynth.stability as stab
+
+    hand, params = HANDS["table3-best"]
+    res = hs.workspace(hand, params, grid=COARSE)
+    idx = res.pose_indices("fully_actuated")[:700]
+    p, R = COARSE.positions[idx // COARSE.n_orientations], COARSE.rotations[idx % COARSE.n_orientations]
+    whole = stab.fully_actuated_stiffness(hand, params, ModelOptions(), p, R)
+    monkeypatch.setattr(stab, "FA_CHUNK", 64)
+    parts = stab.fully_actuated_stiffness(hand, params, ModelOptions(), p, R)
+    assert whole["grasped"].sum() > 100
+    assert all(np.array_equal(whole[k], parts[k], equal_nan=True) for k in whole)

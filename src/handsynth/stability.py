@@ -50,6 +50,8 @@ minimum is resolved to ``2 pi / (64 * 16 * 16)`` rad, about 4e-4 rad."""
 CONE_REFINE = 2
 MARGIN_CHUNK = 4096
 """Poses a batch of the margin computation holds (memory: about 40 MB)."""
+FA_CHUNK = 1 << 15
+"""Poses a batch of :func:`fully_actuated_stiffness` holds (memory: about 70 MB)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -476,6 +478,10 @@ def fully_actuated_stiffness(
     p = np.asarray(p, dtype=float).reshape(-1, 3)
     R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
     n = len(p)
+    if n > FA_CHUNK:  # memory stays flat: about 2 kB a pose in flight
+        parts = [fully_actuated_stiffness(hand, params, options, p[c : c + FA_CHUNK], R[c : c + FA_CHUNK], squeeze)
+                 for c in range(0, n, FA_CHUNK)]  # fmt: skip
+        return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
     st = pose_statics(hand, params, options, p, R)
     out = {"fully": st["fully"].copy(), "grasped": np.zeros(n, bool), "kp_star": np.full(n, np.nan),
            "lam": np.full((n, 3, 3), np.nan)}  # fmt: skip
