@@ -64,7 +64,8 @@ def grasp_stability_fast(
     Returns
     -------
     Stability
-        ``equilibrium`` all true; eigenvalues and ``kp*`` in units of ``k2``, margins in
+        ``equilibrium`` true where the pose solved (all, for under-actuated poses);
+        eigenvalues and ``kp*`` in units of ``k2``, margins in
         units of ``k2 / L`` (forces) and ``k2`` (moments), as the reference gives them.
     """
     if servo_stiffness is not None:
@@ -88,7 +89,7 @@ def grasp_stability_fast(
              normals, idx, float(params.Tr), float(params.Kr), float(params.mu), float(options.stability_tol),
              kp, bool(detail), cos0, sin0, cosf, sinf, BLOCK, stable, kp_star, eig, mode, margin, servo)  # fmt: skip
     out = {
-        "equilibrium": np.ones(n, bool), "stable": stable, "min_eigenvalue": eig, "mode": mode,
+        "equilibrium": ~np.isnan(kp_star), "stable": stable, "min_eigenvalue": eig, "mode": mode,
         "kp_star": kp_star, "force_margin": margin[:, 0], "moment_margin": margin[:, 1],
         "weakest_force": margin[:, 2:5].copy(),
     }  # fmt: skip
