@@ -143,3 +143,27 @@ def test_api_wrong_types_name_the_parameter(call, needle):
     with pytest.raises(hs.ParameterError) as err:
         call(hs)
     assert needle in str(err.value)
+
+
+def test_published_design_on_the_paper_grid_shows_the_papers_counts(capsys):
+    """``handsynth workspace`` for the symmetric hand on the paper grid prints the published
+    counts beside ours (from the paper's own table, read here) and the difference; the UA
+    count only at the published Kr, Tr; nothing on another grid."""
+    import tomllib
+    from importlib import resources
+
+    sym = tomllib.loads(resources.files("handsynth").joinpath("data/paper-numbers.toml").read_text())["symmetric"]
+    code, out, _ = run_cli(capsys, "workspace", "--json")
+    got = json.loads(out)
+    paper = got["paper"]
+    assert code == 0 and paper["case"] == "symmetric"
+    assert (paper["fully_actuated"], paper["under_actuated"]) == (sym["fa"], sym["ua"])
+    code, out, _ = run_cli(capsys, "workspace")
+    line = next(x for x in out.splitlines() if x.startswith("fully actuated"))
+    diff = (got["fully_actuated"] - paper["fully_actuated"]) / paper["fully_actuated"]
+    assert f"{paper['fully_actuated']:,}" in line and f"{diff:+.1%}" in line
+    assert f"{paper['under_actuated']:,}" in next(x for x in out.splitlines() if x.startswith("under-actuated"))
+    code, out, _ = run_cli(capsys, "workspace", "--kr", "4", "--json")
+    assert json.loads(out)["paper"]["under_actuated"] is None and "not these" in json.loads(out)["paper"]["note"]
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--json")
+    assert json.loads(out)["paper"] is None

@@ -100,8 +100,15 @@ def test_shipped_specs_parse_and_are_found_by_name(tmp_path, monkeypatch):
         ({"constraints": {"torque_max": -1}}, "constraints.torque_max = -1 must be > 0"),
         ({"constraints": {"torque": 1}}, "unknown key constraints.torque"),
         ({"constraints": {"force_margin_median": 0}}, "constraints.force_margin_median = 0 must be > 0"),
-        ({"optimize__actuation": "full", "variables__tr": None, "objective__maximize": "fully_actuated",
-          "constraints": {"force_margin_median": 1}}, "force_margin_median: the margins are of the under-actuated"),
+        (
+            {
+                "optimize__actuation": "full",
+                "variables__tr": None,
+                "objective__maximize": "fully_actuated",
+                "constraints": {"force_margin_median": 1},
+            },
+            "force_margin_median: the margins are of the under-actuated",
+        ),
         ({"objective__maximize": "held"}, "the objective 'held' needs optimize.servo_stiffness"),
         ({"optimize__servo_stiffness": -5}, "optimize.servo_stiffness = -5 is outside the allowed range (0, inf)"),
         ({"optimize__method": "nsga2"}, "method = 'nsga2' needs two"),

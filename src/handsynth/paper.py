@@ -14,7 +14,8 @@ from importlib import resources
 
 from .design import HandDesign, ManipulationParams
 
-__all__ = ["PaperCase", "Comparison", "paper_numbers", "paper_cases", "compare_with_paper", "format_comparison"]
+__all__ = ["PaperCase", "Comparison", "paper_numbers", "paper_cases", "published_case", "compare_with_paper",
+           "format_comparison"]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,21 @@ def paper_numbers() -> dict:
     """The parsed ``paper-numbers.toml``."""
     text = resources.files("handsynth").joinpath("data/paper-numbers.toml").read_text()
     return tomllib.loads(text)
+
+
+def published_case(design: object, params: ManipulationParams) -> tuple[PaperCase | None, bool]:
+    """The paper's case whose geometry ``design`` is (to 1e-9), if any, and whether ``params``
+    are its published ``Kr, Tr`` too (its under-actuated count is for those): ``(case, same)``.
+    ``(None, False)`` for a general hand or an unpublished geometry."""
+    if not isinstance(design, HandDesign):
+        return None, False
+    mine = [design.Pr, design.l, design.Or, design.alpha, design.beta]
+    for case in paper_cases():
+        d = case.design
+        if all(abs(a - b) <= 1e-9 for a, b in zip([d.Pr, d.l, d.Or, d.alpha, d.beta], mine, strict=True)):
+            same = abs(case.params.Kr - params.Kr) <= 1e-9 and abs(case.params.Tr - params.Tr) <= 1e-9
+            return case, same
+    return None, False
 
 
 def paper_cases() -> list[PaperCase]:

@@ -327,14 +327,21 @@ def run(args: argparse.Namespace) -> int:
         f"engine {result.engine}\n"
     )
     fa = result.fully_actuated
+    paper = out.get("paper")
+    published = {"fully actuated": paper and paper["fully_actuated"],
+                 "under-actuated": paper and paper["under_actuated"]}  # fmt: skip
     rows = [
         ("kinematic", result.kinematic, ""),
         ("fully actuated", fa, ""),
         ("under-actuated", result.under_actuated, f"{result.under_share:6.1%} of fully actuated"),
     ]
-    print(f"{'workspace':<16}{'poses':>10}")
+    print(f"{'workspace':<16}{'poses':>10}" + (f"{'paper':>10}{'ours vs paper':>15}" if paper else ""))
     for name, n, note in rows:
-        print(f"{name:<16}{n:>10,}  {note}")
+        ref = published.get(name)
+        cells = (f"{ref:>10,}{(n - ref) / ref:>+15.1%}" if ref else " " * 25) if paper else ""
+        print(f"{name:<16}{n:>10,}{cells}  {note}".rstrip())
+    if paper:
+        print(f"\npaper: {paper['note']}")
     if args.stability:
         _print_holding(out["stability"], result.under_actuated)
     print(f"\n{result.seconds:.2f} s")
@@ -423,8 +430,29 @@ def json_summary(result, design, params, grid, options, hand_name: str | None) -
         "torque": {"median": summary["torque_median"], "max": summary["torque_max"]},
         "grid": grid.describe(),
         "options": {**options.describe(), **limits_used(design, options)},
+        "paper": paper_counts(design, params, grid, options),
         "version": __version__,
     }
+
+
+def paper_counts(design, params, grid, options) -> dict[str, Any] | None:
+    """The paper's published counts for this evaluation, where it is a published design on
+    the paper's grid with the default conventions (docs/reproduction.md): ``case``,
+    ``fully_actuated``, ``under_actuated`` (None unless Kr and Tr are the published ones too)
+    and a ``note``; None elsewhere."""
+    from ..paper import published_case
+
+    case, same = published_case(design, params)
+    if case is None or grid.name != "paper" or options != ModelOptions():
+        return None
+    note = f"{case.label}, published fully actuated {case.fa:,}"
+    if same:
+        note += f", under-actuated {case.ua:,} (Kr {case.params.Kr:g}, Tr {case.params.Tr:g})"
+    else:
+        note += (f"; its under-actuated count {case.ua:,} is for Kr {case.params.Kr:g}, Tr {case.params.Tr:g}, "
+                 "not these")  # fmt: skip
+    note += "; the differences are the paper's engine against ours (docs/reproduction.md)"
+    return {"case": case.label, "fully_actuated": case.fa, "under_actuated": case.ua if same else None, "note": note}
 
 
 def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits | None]:

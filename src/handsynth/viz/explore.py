@@ -36,8 +36,6 @@ from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..design import HandDesign, ManipulationParams, ModelOptions, ParameterError
 from ..expr import parse_number
 from ..grid import NAMED_GRIDS, get_grid
@@ -185,16 +183,11 @@ def parse_inputs(values: dict[str, Any]) -> tuple[HandDesign, ManipulationParams
 
 
 def published(design: HandDesign, params: ManipulationParams):
-    """The paper's case this design is, if any: ``(case, same_params)``."""
-    from ..paper import paper_cases
+    """The paper's case this design is, if any: ``(case, same_params)``
+    (:func:`handsynth.paper.published_case`)."""
+    from ..paper import published_case
 
-    for case in paper_cases():
-        d = case.design
-        if np.allclose([d.Pr, d.l, d.Or, d.alpha, d.beta], [design.Pr, design.l, design.Or, design.alpha,
-                                                            design.beta], rtol=0, atol=1e-9):  # fmt: skip
-            same = np.allclose([case.params.Kr, case.params.Tr], [params.Kr, params.Tr], rtol=0, atol=1e-9)
-            return case, same
-    return None, False
+    return published_case(design, params)
 
 
 def parse_servo(text: Any) -> float:
