@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import handsynth as hs
+from handsynth.design import ParameterError
 from handsynth.handfile import HandFileError, load_hand, parse_hand, presets
 
 from .conftest import run_cli
@@ -177,3 +178,28 @@ def test_the_general_ihy_preset_has_the_reference_base_layout():
     hand = load_hand("ihy-general").hand
     assert np.allclose(hand.bases[:, :2], want, atol=1e-12)
     assert all(f.l == ref["normalized"]["l"] and f.d == ref["normalized"]["d"] for f in hand.fingers)
+
+
+def test_contacts_take_expressions_and_validate_says_the_radii_and_tolerance(tmp_path, capsys):
+    """Contacts written with ``cos``/``sin`` lie exactly on the sphere and pass the MuJoCo
+    check's sphere test; the same contacts rounded to 4 decimals are refused with the radii
+    found, the tolerance, and the way out (issue 21)."""
+    import math
+
+    from handsynth.handfile import load_hand
+    from handsynth.interop.mujoco_check import SPHERE_TOL, _check_sphere
+
+    fingers = "".join(f'[[finger]]\ngamma = "{g}"\nradius = 0.7\nl = 0.5\nd = 0.5\n' for g in ("pi", "pi/3", "-pi/3"))
+    exact = fingers + ('[object]\ncontacts = [[-0.15, 0, 0], ["0.15*cos(pi/3)", "0.15*sin(pi/3)", 0], '
+                       '["0.15*cos(pi/3)", "-0.15*sin(pi/3)", 0]]\n')  # fmt: skip
+    (tmp_path / "exact.toml").write_text(exact)
+    hand = load_hand(tmp_path / "exact.toml").hand
+    assert hand.contact_array[1] == pytest.approx([0.15 * math.cos(math.pi / 3), 0.15 * math.sin(math.pi / 3), 0])
+    _check_sphere(hand)  # passes
+    rounded = fingers + "[object]\ncontacts = [[-0.15, 0, 0], [0.075, 0.1299, 0], [0.075, -0.1299, 0]]\n"
+    (tmp_path / "rounded.toml").write_text(rounded)
+    with pytest.raises(ParameterError) as err:
+        _check_sphere(load_hand(tmp_path / "rounded.toml").hand)
+    msg = str(err.value)
+    r = math.hypot(0.075, 0.1299)
+    assert f"{r:.10g}" in msg and "0.15" in msg and f"{SPHERE_TOL:g}" in msg and "cos(pi/3)" in msg

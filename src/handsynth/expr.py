@@ -1,4 +1,5 @@
-"""Numbers written as the paper writes them: ``1.0472``, ``pi/3``, ``2*pi/30``, ``-pi/6``.
+"""Numbers written as the paper writes them: ``1.0472``, ``pi/3``, ``2*pi/30``, ``-pi/6``, and
+as a hand's geometry is worked out: ``0.15*cos(pi/3)``, ``sqrt(3)/2``, ``radians(30)``.
 
 Non-finite spellings (``nan``, ``inf``) parse, so that the model can reject them by name.
 """
@@ -13,6 +14,8 @@ __all__ = ["parse_number"]
 
 _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
 _NAMES = {"pi": math.pi}
+_FUNCS = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt, "radians": math.radians}
+"""The functions a number may call, each of one argument."""
 _ALLOWED = set("0123456789.eE+-*/() ")
 MAX_LENGTH = 200
 """Longest text read as a number: a longer one is a mistake, and Python refuses integer
@@ -22,7 +25,8 @@ literals past 4,300 digits anyway."""
 def parse_number(text: str | float | int) -> float:
     """Evaluate a number or a small arithmetic expression in ``pi``.
 
-    Only numbers, ``pi``, ``+ - * /``, unary minus and parentheses are accepted.
+    Only numbers, ``pi``, ``+ - * /``, unary minus, parentheses and the one-argument
+    functions ``sin, cos, tan, sqrt, radians`` are accepted.
 
     Raises
     ------
@@ -45,7 +49,10 @@ def parse_number(text: str | float | int) -> float:
         return float(text)  # plain numbers, "nan" and "inf" included: the model rejects those
     except ValueError:
         pass
-    if set(text.replace("pi", "")) - _ALLOWED:  # no hex, underscores, names or calls
+    bare = text
+    for name in sorted((*_FUNCS, *_NAMES), key=len, reverse=True):
+        bare = bare.replace(name, "")
+    if set(bare) - _ALLOWED:  # no hex, underscores, other names or calls
         raise ValueError(f"{_short(text)} is not a number")
     try:
         tree = ast.parse(text.strip(), mode="eval")
@@ -70,4 +77,7 @@ def _eval(node: ast.AST) -> float:
         return -v if isinstance(node.op, ast.USub) else v
     if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
         return _BINOPS[type(node.op)](_eval(node.left), _eval(node.right))
+    if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCS
+            and len(node.args) == 1 and not node.keywords):  # fmt: skip
+        return _FUNCS[node.func.id](_eval(node.args[0]))
     raise ValueError("not a number")

@@ -96,14 +96,30 @@ def _mujoco():
     return mujoco
 
 
+SPHERE_TOL = 1e-9
+"""How far (relative to the largest radius) the contacts' distances from the object's origin,
+and the normals from the radial directions, may differ for the MuJoCo check's sphere."""
+
+
 def _check_sphere(hand: Hand) -> None:
-    """The MJCF object is a sphere with central normals: refuse hands it cannot represent."""
+    """The MJCF object is a sphere with central normals: refuse hands it cannot represent,
+    saying the radii found, the tolerance and how to write contacts that meet it."""
     ct, nm = hand.contact_array, hand.normal_array
     r = np.linalg.norm(ct, axis=1)
-    if np.ptp(r) > 1e-9 * max(r.max(), 1.0) or not np.allclose(nm, ct / r[:, None], atol=1e-9):
+    radii = ", ".join(f"{x:.10g}" for x in r)
+    tol = f"{SPHERE_TOL:g} of the largest"
+    if np.ptp(r) > SPHERE_TOL * max(r.max(), 1.0):
         raise ParameterError(
             f"hand {hand.name!r}: the MuJoCo check models the object as a sphere, so its contacts must lie on one "
-            "sphere about the object's origin with normals through it"
+            f"sphere about the object's origin: their distances are {radii} (they may differ by {tol}); contacts "
+            'rounded to a few decimals miss that: write them as expressions, e.g. "0.15*cos(pi/3)"'
+        )
+    if not np.allclose(nm, ct / r[:, None], rtol=1e-5, atol=SPHERE_TOL):
+        bad = np.abs(nm - ct / r[:, None]).max()
+        raise ParameterError(
+            f"hand {hand.name!r}: the MuJoCo check models the object as a sphere, so its normals must point from "
+            f"the contacts to the object's origin: they differ from that by up to {bad:.3g} (allowed 1e-5 "
+            "relative); leave object.normals out to take the radial ones"
         )
 
 
