@@ -203,3 +203,32 @@ def test_contacts_take_expressions_and_validate_says_the_radii_and_tolerance(tmp
     msg = str(err.value)
     r = math.hypot(0.075, 0.1299)
     assert f"{r:.10g}" in msg and "0.15" in msg and f"{SPHERE_TOL:g}" in msg and "cos(pi/3)" in msg
+
+
+def test_manipulation_table_sets_the_defaults_and_options_win(tmp_path, capsys):
+    """``[manipulation]`` in a hand file: its Kr, Tr are what ``workspace --hand`` uses unless
+    ``--kr`` / ``--tr`` are given; mistakes name the key; dump_hand writes it back (issue 21)."""
+    f = tmp_path / "mine.toml"
+    f.write_text('[design]\npr = 1.25\nl = 0.5\nor = 0.3\n[manipulation]\nkr = 4\ntr = "0.8"\n')
+    code, out, err = run_cli(capsys, "workspace", "--hand", str(f), "--grid", "coarse", "--json")
+    assert code == 0, err
+    par = json.loads(out)["parameters"]
+    assert (par["kr"], par["tr"], par["k2"], par["mu"]) == (4.0, 0.8, 0.5, 0.7)
+    direct = hs.workspace(hs.HandDesign(Pr=1.25, l=0.5, Or=0.3), hs.ManipulationParams(Kr=4, Tr=0.8),
+                          grid=hs.get_grid("coarse"))  # fmt: skip
+    assert json.loads(out)["under_actuated"] == direct.under_actuated
+    code, out, _ = run_cli(capsys, "workspace", "--hand", str(f), "--grid", "coarse", "--kr", "7", "--json")
+    assert json.loads(out)["parameters"]["kr"] == 7.0 and json.loads(out)["parameters"]["tr"] == 0.8
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--json")  # no file: the symmetric hand's
+    assert json.loads(out)["parameters"]["kr"] == 7.0 and json.loads(out)["parameters"]["tr"] == 0.9
+    for bad, needle in (('krr = 4', "unknown key manipulation.krr; allowed: kr, tr, k2, mu"),
+                        ("kr = -1", "manipulation: Kr = -1 is outside the allowed range"),
+                        ('tr = "x"', "manipulation.tr = 'x' is not a number")):  # fmt: skip
+        f.write_text(f"[design]\npr = 1.25\nl = 0.5\nor = 0.3\n[manipulation]\n{bad}\n")
+        code, _, err = run_cli(capsys, "workspace", "--hand", str(f), "--grid", "coarse")
+        assert code == 2 and needle in err and len(err.strip().splitlines()) == 1, err
+    from handsynth.handfile import dump_hand
+
+    g = tmp_path / "dumped.toml"
+    g.write_text(dump_hand(hs.HandDesign(Pr=1.25), "d", params=hs.ManipulationParams(Kr=3.5, Tr=1.1)))
+    assert load_hand(g).manipulation == {"Kr": 3.5, "Tr": 1.1, "k2": 0.5, "mu": 0.7}

@@ -163,7 +163,7 @@ def test_a_worker_killed_mid_run_changes_nothing(first_run, tmp_path, dask_proce
     assert "handsynth: Dask worker tcp://127.0.0.1:" in capsys.readouterr().err
 
 
-def test_cma_improves_on_its_start_and_writes_its_outputs(first_run):
+def test_cma_improves_on_its_start_and_writes_its_outputs(first_run, capsys):
     result, out = first_run
     df = load_history(out)
     assert len(df) == SMALL["optimize"]["budget"] and list(df["eval"]) == list(range(len(df)))
@@ -183,7 +183,13 @@ def test_cma_improves_on_its_start_and_writes_its_outputs(first_run):
     # best.toml is a hand file that reads back as the best design.
     hf = load_hand(out / "best.toml")
     assert (hf.hand.Pr, hf.hand.l, hf.hand.Or) == pytest.approx((best["pr"], best["l"], 0.3), abs=1e-11)
-    assert "--tr" in (out / "best.toml").read_text().splitlines()[0]
+    # ... with its Kr and Tr: `workspace --hand best.toml` alone gives the optimizer's count (issue 21).
+    assert hf.manipulation["Tr"] == pytest.approx(best["tr"], abs=1e-12) and hf.manipulation["Kr"] == 4
+    first = (out / "best.toml").read_text().splitlines()[0]
+    assert first.startswith("# handsynth workspace --hand best.toml") and "--tr" not in first
+    code, text, _ = run_cli(capsys, "workspace", "--hand", str(out / "best.toml"), "--grid", "coarse",
+                            "--limits", "paper", "--json")  # fmt: skip
+    assert code == 0 and json.loads(text)["under_actuated"] == best["under_actuated"]
 
 
 def test_same_seed_same_history_and_interrupted_run_resumes_without_reevaluating(first_run, tmp_path, client):

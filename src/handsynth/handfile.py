@@ -13,6 +13,9 @@ Two forms. The paper's shorthand::
     beta = "pi/3"
     [limits]                 # optional: joint ranges of every finger (rad), else the options'
     theta2 = [-1.5708, 1.5708]
+    [manipulation]           # optional (both forms): the hand's own Kr, Tr, k2, mu, the defaults of
+    kr = 4                   #   --kr, --tr, --k2, --mu (given options still win)
+    tr = 0.8
 
 and a general hand (:class:`~handsynth.hand.Hand`)::
 
@@ -42,14 +45,15 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .design import HandDesign, JointLimits, ParameterError
+from .design import HandDesign, JointLimits, ManipulationParams, ParameterError
 from .expr import parse_number
 from .hand import Finger, Hand
 from .io import input_path, read_toml
 
 __all__ = ["HandFileError", "HandFile", "dump_hand", "load_hand", "parse_hand", "presets"]
 
-_TOP = {"name", "description", "source", "design", "limits", "finger", "object"}
+_TOP = {"name", "description", "source", "design", "limits", "finger", "object", "manipulation"}
+_MANIPULATION = {"kr": "Kr", "tr": "Tr", "k2": "k2", "mu": "mu"}
 _DESIGN = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
 _LIMITS = ("theta1", "theta2", "theta3")
 _SCALES = ("k2_scale", "kr_scale", "tr_scale")
@@ -71,6 +75,10 @@ class HandFile:
         The shorthand when the file has ``[design]``, else the general hand.
     limits : JointLimits or None
         ``[limits]``: every finger's ranges (None: the options' own).
+    manipulation : dict or None
+        ``[manipulation]``: the parameters it gives (``Kr``, ``Tr``, ``k2``, ``mu`` by their
+        :class:`~handsynth.design.ManipulationParams` names), the defaults of the command
+        line's options (None: none given).
     """
 
     name: str
@@ -78,6 +86,16 @@ class HandFile:
     source: str
     hand: HandDesign | Hand
     limits: JointLimits | None = None
+    manipulation: dict[str, float] | None = None
+
+    def params(self, base: ManipulationParams | None = None) -> ManipulationParams:
+        """``base`` (default :data:`~handsynth.design.SYMMETRIC_PARAMS`) with the file's
+        ``[manipulation]`` over it."""
+        from dataclasses import replace
+
+        from .design import SYMMETRIC_PARAMS
+
+        return replace(base or SYMMETRIC_PARAMS, **(self.manipulation or {}))
 
 
 def _num(where: str, value: Any) -> float:
@@ -121,6 +139,7 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
     if not isinstance(limits_table, dict) or set(limits_table) - set(_LIMITS):
         raise HandFileError(f"hand: [limits] holds {', '.join(_LIMITS)} only (pairs [lo, hi] in rad)")
     limits = _limits("limits.", limits_table, f"{texts['name']}-limits")
+    manipulation = _manipulation(data.get("manipulation"))
     if has_design:
         table = data["design"]
         if not isinstance(table, dict):
@@ -133,7 +152,7 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
             hand: HandDesign | Hand = HandDesign(**values)
         except ParameterError as exc:
             raise HandFileError(f"hand: design: {exc}") from None
-        return HandFile(texts["name"], texts["description"], texts["source"], hand, limits)
+        return HandFile(texts["name"], texts["description"], texts["source"], hand, limits, manipulation)
     fingers_raw = data["finger"]
     if not isinstance(fingers_raw, list) or not all(isinstance(t, dict) for t in fingers_raw):
         got = "a list of values" if isinstance(fingers_raw, list) else f"a {type(fingers_raw).__name__}"
@@ -189,7 +208,24 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
         raise
     except ParameterError as exc:
         raise HandFileError(f"hand: object: {exc}") from None
-    return HandFile(texts["name"], texts["description"], texts["source"], general, None)
+    return HandFile(texts["name"], texts["description"], texts["source"], general, None, manipulation)
+
+
+def _manipulation(table: Any) -> dict[str, float] | None:
+    """``[manipulation]``, checked as :class:`~handsynth.design.ManipulationParams` checks it."""
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise HandFileError("hand: [manipulation] must be a table (kr, tr, k2, mu)")
+    bad = set(table) - set(_MANIPULATION)
+    if bad:
+        raise HandFileError(f"hand: unknown key manipulation.{sorted(bad)[0]}; allowed: {', '.join(_MANIPULATION)}")
+    values = {_MANIPULATION[k]: _num(f"manipulation.{k}", v) for k, v in table.items()}
+    try:
+        ManipulationParams(**values)
+    except ParameterError as exc:
+        raise HandFileError(f"hand: manipulation: {exc}") from None
+    return values or None
 
 
 def presets() -> dict[str, Path]:
@@ -218,15 +254,20 @@ def _toml_text(value: str) -> str:
 
 
 def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source: str = "",
-              comments: tuple[str, ...] = ()) -> str:  # fmt: skip
+              comments: tuple[str, ...] = (), params: ManipulationParams | None = None) -> str:  # fmt: skip
     """A hand file (TOML text) that :func:`load_hand` reads back as ``hand``.
 
     Numbers are written with ``repr`` (they read back to the same float); ``comments``
-    become ``#`` lines at the top (what the file is for, how to run it).
+    become ``#`` lines at the top (what the file is for, how to run it); ``params``, when
+    given, become its ``[manipulation]`` (so that the file alone reproduces a result).
     """
     lines = [f"# {c}" for c in comments]
     lines += [f"name = {_toml_text(name)}", f"description = {_toml_text(description)}",
               f"source = {_toml_text(source)}", ""]  # fmt: skip
+    if params is not None:
+        lines.append("[manipulation]")
+        lines += [f"{key} = {float(getattr(params, attr))!r}" for key, attr in _MANIPULATION.items()]
+        lines.append("")
     if isinstance(hand, HandDesign):
         lines.append("[design]")
         lines += [f"{key} = {getattr(hand, attr)!r}" for key, attr in _DESIGN.items()]

@@ -89,17 +89,16 @@ def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
     g.add_argument("--beta", type=number, default=None, help="polar angle of contacts 2, 3 (rad), in (0, pi) "
                    "(default: pi/3)")  # fmt: skip
     g = p.add_argument_group("under-actuation (§3.2)")
-    g.add_argument("--kr", type=number, default=m.Kr, help=f"spring stiffness ratio k3/k2, in {b['Kr'].describe()}")
-    g.add_argument(
-        "--tr", type=number, default=m.Tr, help=f"transmission (pulley) ratio r3/r2, in {b['Tr'].describe()}"
-    )
-    g.add_argument(
-        "--k2",
-        type=number,
-        default=m.k2,
-        help=f"proximal spring stiffness, in {b['k2'].describe()} (scales torques, not the workspace)",
-    )
-    g.add_argument("--mu", type=number, default=m.mu, help=f"friction coefficient, in {b['mu'].describe()}")
+    own = "; default %s, or the hand file's [manipulation]"
+    g.add_argument("--kr", type=number, default=None,
+                   help=f"spring stiffness ratio k3/k2, in {b['Kr'].describe()}{own % f'{m.Kr:g}'}")  # fmt: skip
+    g.add_argument("--tr", type=number, default=None,
+                   help=f"transmission (pulley) ratio r3/r2, in {b['Tr'].describe()}{own % f'{m.Tr:g}'}")  # fmt: skip
+    g.add_argument("--k2", type=number, default=None,
+                   help=f"proximal spring stiffness, in {b['k2'].describe()} (scales torques, not the workspace)"
+                        f"{own % f'{m.k2:g}'}")  # fmt: skip
+    g.add_argument("--mu", type=number, default=None,
+                   help=f"friction coefficient, in {b['mu'].describe()}{own % f'{m.mu:g}'}")  # fmt: skip
     g = p.add_argument_group("model conventions (docs/model.md)")
     g.add_argument(
         "--limits",
@@ -468,6 +467,7 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
     if args.hand is None:
         return replace(SYMMETRIC_HAND, **given), None
     hf = load_hand(args.hand)
+    args.hand_manipulation = hf.manipulation  # the defaults of --kr, --tr, --k2, --mu (params_from)
     if isinstance(hf.hand, Hand):
         if given:
             opt = {"Pr": "--pr", "l": "--l", "Or": "--or", "alpha": "--alpha", "beta": "--beta"}[next(iter(given))]
@@ -504,8 +504,13 @@ def finger_length_from(args: argparse.Namespace) -> float:
 
 
 def params_from(args: argparse.Namespace) -> ManipulationParams:
-    """The manipulation parameters the options ask for."""
-    return ManipulationParams(Kr=args.kr, Tr=args.tr, k2=args.k2, mu=args.mu)
+    """The manipulation parameters the options ask for: each option given, else the hand
+    file's ``[manipulation]`` (read by :func:`hand_from`), else the symmetric hand's."""
+    from dataclasses import asdict
+
+    values = {**asdict(SYMMETRIC_PARAMS), **(getattr(args, "hand_manipulation", None) or {})}
+    given = {"Kr": args.kr, "Tr": args.tr, "k2": args.k2, "mu": args.mu}
+    return ManipulationParams(**{k: v if v is not None else values[k] for k, v in given.items()})
 
 
 def _finite(x: object) -> float | None:

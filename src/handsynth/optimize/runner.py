@@ -571,8 +571,7 @@ def _finish(spec, root, evaluator, baselines, seconds, plots) -> OptimizeResult:
     values = spec.values(point, spec.cases[0])
     hand, params = spec.build(values)
     conv = spec.options
-    manip = (
-        f"--kr {params.Kr:.12g} --tr {params.Tr:.12g} --k2 {params.k2:.12g} --mu {params.mu:.12g} "
+    manip = (  # Kr, Tr, k2, mu are the file's [manipulation]: the conventions remain to be given
         f"--limits {conv['limits']} --theta1-mode {conv['theta1_mode']} --contact-angle {conv['contact_angle']!r}"
     )
     text = dump_hand(
@@ -584,6 +583,7 @@ def _finish(spec, root, evaluator, baselines, seconds, plots) -> OptimizeResult:
             f"handsynth workspace --hand best.toml --grid {spec.grid} {manip}",
             "variables: " + ", ".join(f"{k} = {point[k]:.6g}" for k in spec.names),
         ),  # fmt: skip
+        params=params,
     )
     write_text_atomic(root / "best.toml", text)
     if front is not None:

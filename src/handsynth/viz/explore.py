@@ -595,6 +595,9 @@ def _uploaded_toml(contents: Any, filename: str) -> dict:
 def _hand_choice(hf, keep, cache):
     """Inputs and note for a hand file: the shorthand fills the boxes (its ``[limits]`` kept
     server side, as ``handsynth workspace --hand`` applies them), a general hand is cached."""
+    own = {k: v for k, v in (hf.manipulation or {}).items()}  # [manipulation] fills its boxes too
+    manip = {"kr": own.get("Kr"), "tr": own.get("Tr"), "k2": own.get("k2"), "mu": own.get("mu")}
+    keep = [show(manip[k]) if manip.get(k) is not None else v for k, v in zip(PARAMETERS, keep, strict=True)]
     if isinstance(hf.hand, HandDesign):
         d = hf.hand
         values = {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta}
