@@ -441,3 +441,21 @@ def test_a_design_asked_for_twice_in_one_generation_is_evaluated_once(tmp_path, 
     # A later generation asking again: from the memo, not the engine.
     again = ev([x])
     assert ev.evaluated == 2 and again[0]["cached"] and again[0]["eval"] == 3
+
+
+def test_a_run_that_finds_nothing_better_than_its_baseline_says_so(tmp_path, capsys):
+    """Six evaluations from a poor start cannot reach the paper's design: the summary says
+    plainly that no design better than the baseline was found; a robust spec's case columns
+    are printed with their values, not as ``_case2`` (issue 21)."""
+    spec = _spec(**{"optimize__budget": 6, "baseline": [{"label": "Table 3 best", "pr": 1.25, "l": 0.5, "tr": 0.8}]})
+    f = tmp_path / "short.toml"
+    f.write_text(_toml(spec))
+    code, out, _ = run_cli(capsys, "optimize", str(f), "--out", str(tmp_path / "o"), "--workers", "1", "--no-plots")
+    assert code == 0
+    best = json.loads((tmp_path / "o" / "summary.json").read_text())["best"]["obj_under_actuated"]
+    assert best < _ua(1.25, 0.5, 0.8)  # the premise: the baseline is better
+    assert "No design better than the baseline Table 3 best was found" in out and "optimize.budget, now 6" in out
+    robust = _spec(**{"fixed__or": None, "objective__cases": {"or": [0.2, 0.4]}, "optimize__budget": 4})
+    f.write_text(_toml(robust))
+    code, out, _ = run_cli(capsys, "optimize", str(f), "--out", str(tmp_path / "r"), "--workers", "1", "--no-plots")
+    assert code == 0 and "under_actuated [or = 0.4] = " in out and "_case2" not in out

@@ -50,7 +50,7 @@ def add(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..optimize import load_spec
     from ..optimize import run as run_optimize
-    from ..optimize.report import describe, format_value
+    from ..optimize.report import column_label, describe, format_value
     from ..progress import ProgressBar
     from ..sweep.cluster import connect
 
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"\nbest design: {describe(result, best)}")
     metric_cols = [c for c in result.history.columns if c.split("_case")[0] in
                    ("kinematic", "fully_actuated", "under_actuated", "torque_max")]  # fmt: skip
-    print("  " + ", ".join(f"{c} = {format_value(c, best[c])}" for c in metric_cols))
+    print("  " + ", ".join(f"{column_label(s, c)} = {format_value(c, best[c])}" for c in metric_cols))
     for b in result.baselines:
         objs = ", ".join(f"{o.name} = {format_value(o.name, b[f'obj_{o.name}'])}" for o in s.objectives)
         print(f"baseline {b['label']}: {objs}")

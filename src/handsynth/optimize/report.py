@@ -42,6 +42,16 @@ def describe(result: OptimizeResult, row: dict[str, Any]) -> str:
     return ", ".join(f"{k} = {float(row[k]):.4g}" for k in result.spec.names)
 
 
+def column_label(spec: Any, column: str) -> str:
+    """A history column as people read it: ``under_actuated_case3`` is ``under_actuated
+    [or = 0.5]`` (the case's values), other columns as they are."""
+    metric, sep, k = column.rpartition("_case")
+    if not sep or not k.isdigit() or not 1 <= int(k) <= len(spec.cases):
+        return column
+    values = spec.cases[int(k) - 1]
+    return f"{metric} [{', '.join(f'{key} = {v:g}' for key, v in values.items())}]" if values else metric
+
+
 def summary_line(result: OptimizeResult) -> str:
     """The outcome in one line: best value and design, evaluations, time, against the baselines."""
     spec, best = result.spec, result.best
@@ -59,10 +69,18 @@ def summary_line(result: OptimizeResult) -> str:
     else:
         text = f"best {objs} at {describe(result, best)} in {head}"
     o = spec.objectives[0]
+    beaten = []
     for b in result.baselines:
         v, mine = float(b[f"obj_{o.name}"]), float(best[f"obj_{o.name}"])
         if np.isfinite(v) and v:
             text += f"; vs {b['label']} {_fmt(o.metric, v)} ({(mine - v) / abs(v):+.1%})"
+        if result.front is None and np.isfinite(v) and (v >= mine if o.sense == "max" else v <= mine):
+            beaten.append(b["label"])
+    if beaten:
+        text += (
+            f". No design better than the baseline {beaten[0]} was found: that is the result of this run, "
+            f"not a better design (raise optimize.budget, now {spec.budget:,}, or start from the baseline)"
+        )
     return text
 
 
