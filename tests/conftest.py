@@ -24,7 +24,9 @@ if os.environ.get("CI"):
 def dask_processes(tmp_path_factory):
     """A Dask cluster as users run one: ``dask scheduler`` and two ``dask worker`` processes
     on loopback, shared by the sweep and optimizer tests (tests/dask_processes.py)."""
-    pytest.importorskip("distributed")
+    pytest.importorskip(
+        "distributed", reason="the Dask cluster tests need distributed (the base install has it; pip install -e .)"
+    )
     from .dask_processes import DaskProcesses
 
     cluster = DaskProcesses(tmp_path_factory.mktemp("dask-logs"), n_workers=2)
@@ -54,7 +56,9 @@ def explorer(explorer_results):
     import time
     import urllib.request
 
-    pytest.importorskip("dash", reason="the viz extra (dash) is not installed")
+    pytest.importorskip(
+        "dash", reason="Dash (the viz extra) is not installed: pip install -e '.[viz]' (make test installs it)"
+    )
     port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "handsynth", "explore", "--port", str(port), "--grid", "coarse",
                              "--results", str(explorer_results)],

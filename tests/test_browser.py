@@ -17,9 +17,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("plotly", reason="the viz extra (plotly) is not installed")
-pytest.importorskip("dash", reason="the viz extra (dash) is not installed")
-webdriver = pytest.importorskip("selenium.webdriver", reason="selenium (browser-test extra) is not installed")
+pytest.importorskip(
+    "plotly", reason="Plotly (the viz extra) is not installed: pip install -e '.[viz]' (make test installs it)"
+)
+pytest.importorskip(
+    "dash", reason="Dash (the viz extra) is not installed: pip install -e '.[viz]' (make test installs it)"
+)
+webdriver = pytest.importorskip(
+    "selenium.webdriver",
+    reason="Selenium (the browser-test extra) is not installed: pip install -e '.[browser-test]' "
+    "(make test installs it)",
+)
 
 from tests.conftest import run_cli  # noqa: E402
 
@@ -28,7 +36,9 @@ SHOTS = Path(os.environ.get("HANDSYNTH_SCREENSHOTS", ROOT / "build" / "screensho
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 DRIVER = shutil.which("chromedriver")
 pytestmark = pytest.mark.skipif(
-    CHROMIUM is None or DRIVER is None, reason="no chromium/chromedriver (apt-get install chromium chromium-driver)"
+    CHROMIUM is None or DRIVER is None,
+    reason="the browser tests need Chromium and its driver: apt-get install chromium chromium-driver "
+    "(.ci/run installs them when run as root)",
 )
 
 

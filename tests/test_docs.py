@@ -55,7 +55,10 @@ def test_optimization_snippet_runs_as_a_script(tmp_path):
 
 
 def test_interop_snippet_runs_as_a_script(tmp_path):
-    pytest.importorskip("pinocchio")
+    pytest.importorskip(
+        "pinocchio",
+        reason="Pinocchio (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+    )
     (block,) = _python_blocks("docs/interop.md")
     from handsynth.cli import main
 
@@ -65,7 +68,8 @@ def test_interop_snippet_runs_as_a_script(tmp_path):
 
 
 @pytest.mark.skipif(shutil.which("mkdocs") is None and not (Path(sys.executable).parent / "mkdocs").exists(),
-                    reason="the docs extra is not installed")  # fmt: skip
+                    reason="MkDocs (the docs extra) is not installed: pip install -e '.[docs]' "
+                    "(make test installs it)")  # fmt: skip
 def test_api_site_builds_strictly(tmp_path):
     mkdocs = shutil.which("mkdocs") or str(Path(sys.executable).parent / "mkdocs")
     out = subprocess.run([mkdocs, "build", "--strict", "--site-dir", str(tmp_path / "site")], cwd=ROOT,

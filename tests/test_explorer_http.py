@@ -18,7 +18,9 @@ import pytest
 
 from .dask_processes import free_port
 
-pytest.importorskip("dash", reason="the viz extra (dash) is not installed")
+pytest.importorskip(
+    "dash", reason="Dash (the viz extra) is not installed: pip install -e '.[viz]' (make test installs it)"
+)
 
 NOT_A_PRESET = "is not one of the menu's presets"
 NOT_UNDER_ROOTS = "is not a sweep or optimize folder under the explorer's --results folders"

@@ -146,9 +146,14 @@ def test_shorthand_file_bad_value():
 SHARED_HANDS = (
     __import__("pathlib").Path(__file__).resolve().parents[2] / "shared" / "reference" / "commercial-hands.toml"
 )
+SHARED_REASON = (
+    "the commercial hands' published dimensions (../shared/reference/commercial-hands.toml, the project's "
+    "reference data beside the developers' checkout) are not here: these two checks compare the presets with "
+    "them; the presets themselves ship with the package and are tested without it"
+)
 
 
-@pytest.mark.skipif(not SHARED_HANDS.exists(), reason="../shared is not beside this checkout")
+@pytest.mark.skipif(not SHARED_HANDS.exists(), reason=SHARED_REASON)
 @pytest.mark.parametrize(
     ("preset", "key", "pr_key", "alpha_key"),
     [
@@ -165,7 +170,7 @@ def test_commercial_presets_carry_the_reference_numbers(preset, key, pr_key, alp
     assert (d.Pr, d.l, d.alpha, d.beta) == (ref[pr_key], ref["l"], ref[alpha_key], ref[alpha_key])
 
 
-@pytest.mark.skipif(not SHARED_HANDS.exists(), reason="../shared is not beside this checkout")
+@pytest.mark.skipif(not SHARED_HANDS.exists(), reason=SHARED_REASON)
 def test_the_general_ihy_preset_has_the_reference_base_layout():
     """Bases from the raw millimetres of the shared reference, turned so that the thumb is
     the model's finger 1 (on -x), over the finger length."""

@@ -84,7 +84,10 @@ def test_limits_that_differ_by_finger_are_reported_per_finger(tmp_path, capsys):
 
 
 # -- 3. URDF --------------------------------------------------------------------------------------
-yourdfpy = pytest.importorskip("yourdfpy")
+yourdfpy = pytest.importorskip(
+    "yourdfpy",
+    reason="yourdfpy (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+)
 
 from handsynth.interop import load_urdf, to_mjcf, to_urdf  # noqa: E402
 from handsynth.interop.urdf_import import UrdfError  # noqa: E402
@@ -116,7 +119,10 @@ def test_urdf_round_trip_keeps_the_spring_and_pulley_scales(tmp_path):
 
 
 def test_pinocchio_reads_a_urdf_with_the_extension_element(tmp_path):
-    pin = pytest.importorskip("pinocchio")
+    pin = pytest.importorskip(
+        "pinocchio",
+        reason="Pinocchio (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+    )
     path = tmp_path / "scaled.urdf"
     path.write_text(to_urdf(_scaled_hand()))
     assert "handsynth_actuation" in path.read_text()

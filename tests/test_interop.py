@@ -33,7 +33,10 @@ from handsynth.interop import UrdfError, load_urdf, to_mjcf, to_urdf, workspace_
 from handsynth.interop.samples import pose_statics
 from handsynth.kinematics import as_hand
 
-yourdfpy = pytest.importorskip("yourdfpy")
+yourdfpy = pytest.importorskip(
+    "yourdfpy",
+    reason="yourdfpy (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+)
 
 L = 0.1  # finger length, m
 
@@ -181,7 +184,10 @@ PIN_HANDS = ["paper-symmetric", "schunk-sdh2", "ihy-general", "yale-model-o", "a
 
 @pytest.fixture(scope="module")
 def pin():
-    return pytest.importorskip("pinocchio")
+    return pytest.importorskip(
+        "pinocchio",
+        reason="Pinocchio (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+    )
 
 
 @pytest.mark.parametrize("name", PIN_HANDS)
@@ -245,7 +251,10 @@ def test_pinocchio_agrees_with_the_model(name, pin):
 def test_mjcf_loads_with_the_model_statics():
     """At a workspace pose, MuJoCo's actuator + spring joint torques equal the model's joint
     torques, and MuJoCo's tip Jacobians map the model's forces onto them (J^T f = tau)."""
-    mujoco = pytest.importorskip("mujoco")
+    mujoco = pytest.importorskip(
+        "mujoco",
+        reason="MuJoCo (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+    )
     hand = as_hand(SYMMETRIC_HAND)
     params = ManipulationParams(Kr=7.0, Tr=0.9, k2=0.01, mu=0.7)
     m = mujoco.MjModel.from_xml_string(to_mjcf(hand, params))
@@ -274,7 +283,10 @@ def test_mjcf_loads_with_the_model_statics():
 
 
 def test_mujoco_holds_under_actuated_poses_more_often():
-    pytest.importorskip("mujoco")
+    pytest.importorskip(
+        "mujoco",
+        reason="MuJoCo (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+    )
     from handsynth.interop.mujoco_check import check_mujoco
 
     check = check_mujoco(SYMMETRIC_HAND, ManipulationParams(k2=0.001), samples=8, seed=1)

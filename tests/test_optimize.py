@@ -8,8 +8,12 @@ import re
 import numpy as np
 import pytest
 
-pytest.importorskip("cma")
-pytest.importorskip("pymoo")
+pytest.importorskip(
+    "cma", reason="cma (the optimize extra) is not installed: pip install -e '.[optimize]' (make test installs it)"
+)
+pytest.importorskip(
+    "pymoo", reason="pymoo (the optimize extra) is not installed: pip install -e '.[optimize]' (make test installs it)"
+)
 
 from handsynth import HandDesign, ManipulationParams, get_grid, workspace  # noqa: E402
 from handsynth.design import JointLimits, ModelOptions, ParameterError  # noqa: E402

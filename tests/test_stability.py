@@ -259,7 +259,10 @@ def test_mujoco_holds_exactly_the_poses_the_servo_stiffness_predicts():
     """A few poses of the symmetric hand, 1 s each in MuJoCo: under force control and with
     servos at 0.8 times the predicted kp* the object leaves, at 1.25 times kp* it stays
     (benchmarks/bench_holding.py runs 50 poses of four hands)."""
-    pytest.importorskip("mujoco")
+    pytest.importorskip(
+        "mujoco",
+        reason="MuJoCo (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+    )
     from handsynth.interop.mujoco_check import check_holding
 
     check = check_holding(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid="coarse", samples=6, seed=2,
@@ -328,7 +331,10 @@ def test_mujoco_push_breaks_the_grasp_above_the_predicted_margin_only():
     the predicted weakest direction: at 0.8 times the predicted force margin the contacts
     stay inside their cones and the tendons pull; at 1.2 times the grasp fails (each in at
     least 5 of 6; benchmarks/bench_holding.py pushes 20 poses of four hands)."""
-    pytest.importorskip("mujoco")
+    pytest.importorskip(
+        "mujoco",
+        reason="MuJoCo (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+    )
     from handsynth.interop.mujoco_check import check_push
 
     out = check_push(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid="coarse", samples=6, seed=0)
@@ -359,7 +365,10 @@ def test_mujoco_unstable_poses_leave_at_the_predicted_rate():
     the growth rate of their negative eigenvalue with MuJoCo's own mass matrix: the median of
     measured / predicted within 30 % (the issue's target), each pose within a factor 2.5
     (benchmarks/bench_holding.py --growth runs 20 poses of four hands)."""
-    pytest.importorskip("mujoco")
+    pytest.importorskip(
+        "mujoco",
+        reason="MuJoCo (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+    )
     from handsynth.interop.mujoco_check import check_growth
 
     out = check_growth(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid="coarse", samples=6, seed=0)
