@@ -6,6 +6,7 @@ theme:
   name: readthedocs
 nav:
   - Home: index.md
+  - Getting started: getting-started.md
   - Tutorial: tutorial.md
   - The model: model.md
   - Reproducing the paper: reproduction.md

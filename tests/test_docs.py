@@ -79,3 +79,20 @@ def test_api_site_builds_strictly(tmp_path):
     # numpydoc sections rendered as tables, not as one-liners
     assert "HandDesign" in api and "Parameters:" in api
     assert "pose_index" in api and "Grid index of every kinematic pose" in api
+
+
+def test_getting_started_runs_in_a_shell(tmp_path):
+    """docs/getting-started.md's ``bash`` blocks run as a newcomer runs them: in a shell whose
+    PATH holds the environment's ``handsynth`` (after ``source .venv/bin/activate``), in an
+    empty folder, one after another (its ``sh`` blocks are the install, not run here)."""
+    text = (ROOT / "docs" / "getting-started.md").read_text()
+    blocks = re.findall(r"```bash\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 4 and "my-hand.toml" in blocks[2]
+    env = {**__import__("os").environ, "PATH": f"{Path(sys.executable).parent}:{__import__('os').environ['PATH']}"}
+    out = subprocess.run(["bash", "-e", "-c", "\n".join(blocks)], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=600, env=env, stdin=subprocess.DEVNULL)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "Traceback" not in out.stderr
+    # The page's claims: the paper's counts beside ours, the hand file's Kr and Tr used, the files written.
+    assert "ours vs paper" in out.stdout and "under  Kr 4  Tr 0.8" in out.stdout
+    assert (tmp_path / "my-hand.png").read_bytes()[:4] == b"\x89PNG" and (tmp_path / "best.html").stat().st_size > 1e6

@@ -63,8 +63,11 @@ def test_the_symmetric_preset_is_the_default_hand(capsys):
 def test_options_override_a_shorthand_file(capsys):
     over = json.loads(run_cli(capsys, "workspace", "--hand", "paper-table3-best", "--or", "0.5", "--grid", "coarse",
                               "--json")[1])  # fmt: skip
-    direct = hs.workspace(hs.HandDesign(Pr=1.25, l=0.5, Or=0.5), grid=hs.get_grid("coarse"), detail=False)
+    # The file's [manipulation] (the published Kr 4, Tr 0.8) applies; --or overrides its design.
+    direct = hs.workspace(hs.HandDesign(Pr=1.25, l=0.5, Or=0.5), hs.ManipulationParams(Kr=4, Tr=0.8),
+                          grid=hs.get_grid("coarse"), detail=False)  # fmt: skip
     assert over["parameters"]["or"] == 0.5 and over["parameters"]["pr"] == 1.25
+    assert (over["parameters"]["kr"], over["parameters"]["tr"]) == (4.0, 0.8)
     assert over["under_actuated"] == direct.under_actuated
 
 
