@@ -46,7 +46,7 @@ def test_every_preset_loads_and_runs(capsys):
     names = sorted(presets())
     assert {"paper-symmetric", "paper-table3-best", "schunk-sdh2", "ihy", "yale-model-o"} <= set(names)
     code, out, err = run_cli(capsys, "hands")
-    assert code == 0 and len(out.strip().splitlines()) == len(names)
+    assert code == 0 and sorted(x.split()[0] for x in out.splitlines()[1:] if x and x.split()[0] in names) == names
     for name in names:
         code, out, err = run_cli(capsys, "workspace", "--hand", name, "--grid", "tiny", "--json")
         assert code == 0, err
@@ -240,3 +240,18 @@ def test_manipulation_table_sets_the_defaults_and_options_win(tmp_path, capsys):
     g = tmp_path / "dumped.toml"
     g.write_text(dump_hand(hs.HandDesign(Pr=1.25), "d", params=hs.ManipulationParams(Kr=3.5, Tr=1.1)))
     assert load_hand(g).manipulation == {"Kr": 3.5, "Tr": 1.1, "k2": 0.5, "mu": 0.7}
+
+
+def test_hands_lists_each_presets_key_numbers(capsys):
+    """``handsynth hands``: the published design's row carries its paper numbers (Table 3,
+    eq. 15: Pr 1.25, l 0.5, d 0.5, Or 0.3 at Kr 4, Tr 0.8); ``--counts coarse`` the engine's
+    counts of each preset at its own parameters and limits (issue 21)."""
+    code, out, _ = run_cli(capsys, "hands", "--counts", "coarse")
+    assert code == 0
+    row = next(x for x in out.splitlines() if x.startswith("paper-table3-best"))
+    assert row.split()[1:9] == ["shorthand", "1.25", "0.5", "0.5", "0.3", "4", "0.8", "the"]
+    direct = hs.workspace(hs.HandDesign(Pr=1.25, l=0.5, Or=0.3), hs.ManipulationParams(Kr=4, Tr=0.8),
+                          grid=hs.get_grid("coarse"), detail=False)  # fmt: skip
+    assert f"{direct.fully_actuated:,} {direct.under_actuated:>8,}" in row
+    sdh = next(x for x in out.splitlines() if x.startswith("schunk-sdh2"))
+    assert "7* 0.9*" in sdh and "schunk-sdh2-limits" in sdh

@@ -1,27 +1,79 @@
-"""``handsynth hands``: the hand presets that ship, one line each."""
+"""``handsynth hands``: the hand presets that ship, with their key numbers."""
 
 from __future__ import annotations
 
 import argparse
 
-__all__ = ["add", "run"]
+from ._common import HelpFormatter
+
+__all__ = ["add", "run", "key_numbers"]
 
 
 def add(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "hands",
-        help="list the hand presets (handsynth workspace --hand NAME)",
-        description="List the hand presets that ship with handsynth, one line each: name and what it is. "
-        "Use one with handsynth workspace --hand NAME; write your own as a TOML hand file (docs/model.md).",
+        help="list the hand presets with their key numbers (handsynth workspace --hand NAME)",
+        description="List the hand presets that ship with handsynth: the form of the file, the palm (diameter, "
+        "or twice the largest base radius), the links l and d, the object diameter (in finger lengths), the "
+        "file's Kr and Tr (else the defaults 7, 0.9, marked *), its joint limits, and what it is. With --counts, "
+        "also the three workspaces on a grid. Use one with handsynth workspace --hand NAME; write your own as a "
+        "TOML hand file (docs/getting-started.md).",
+        formatter_class=HelpFormatter,
     )
+    p.add_argument("--counts", metavar="GRID", default=None,
+                   help="also evaluate each preset on this named grid (coarse: a second; paper: a few)")  # fmt: skip
     p.set_defaults(run=run)
 
 
+def key_numbers(hf) -> dict[str, object]:
+    """A hand file's key numbers (finger lengths; the file's Kr, Tr or the defaults)."""
+    import numpy as np
+
+    from ..design import SYMMETRIC_PARAMS, HandDesign
+    from ..kinematics import as_hand
+
+    h = as_hand(hf.hand)
+    shorthand = isinstance(hf.hand, HandDesign)
+    ls = sorted({round(float(f.l), 4) for f in h.fingers})
+    ds = sorted({round(float(f.d), 4) for f in h.fingers})
+    own = hf.manipulation or {}
+    return {
+        "form": "shorthand" if shorthand else "general",
+        "palm": float(hf.hand.Pr) if shorthand else float(2 * np.max(np.linalg.norm(h.bases[:, :2], axis=1))),
+        "l": ls,
+        "d": ds,
+        "object": float(2 * np.max(np.linalg.norm(h.contact_array, axis=1))),
+        "kr": own.get("Kr", SYMMETRIC_PARAMS.Kr),
+        "tr": own.get("Tr", SYMMETRIC_PARAMS.Tr),
+        "own_params": "Kr" in own or "Tr" in own,
+        "limits": hf.limits.name if hf.limits is not None else "the options'",
+    }
+
+
 def run(args: argparse.Namespace) -> int:
+    from ..design import ModelOptions
+    from ..engines import workspace
+    from ..grid import get_grid
     from ..handfile import load_hand, presets
 
+    grid = get_grid(args.counts) if args.counts is not None else None
+
+    def lengths(v: list[float]) -> str:
+        return "/".join(f"{x:g}" for x in v)
+
+    head = f"{'name':<18} {'form':<9} {'palm':>5} {'l':>9} {'d':>9} {'object':>6} {'Kr':>4} {'Tr':>5}  {'limits':<22}"
+    print(head + (f" {'FA':>8} {'UA':>8}" if grid else "") + "  what it is")
     for name in sorted(presets()):
         hf = load_hand(name)
-        kind = "shorthand" if hf.hand.__class__.__name__ == "HandDesign" else "general"
-        print(f"{name:<20} {kind:<9} {hf.description}")
+        k = key_numbers(hf)
+        mark = "" if k["own_params"] else "*"
+        line = (f"{name:<18} {k['form']:<9} {k['palm']:>5.3g} {lengths(k['l']):>9} {lengths(k['d']):>9} "
+                f"{k['object']:>6.3g} {k['kr']:>4g}{mark:1}{k['tr']:>4g}{mark:1} {k['limits']:<22}")  # fmt: skip
+        if grid is not None:
+            options = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()
+            res = workspace(hf.hand, hf.params(), grid, options, detail=False)
+            line += f" {res.fully_actuated:>8,} {res.under_actuated:>8,}"
+        print(f"{line}  {hf.description}")
+    print("\nlengths in finger lengths; * the defaults (the file has no [manipulation]); "
+          "a general hand's palm is twice its largest base radius")  # fmt: skip
     return 0
