@@ -167,3 +167,31 @@ def test_published_design_on_the_paper_grid_shows_the_papers_counts(capsys):
     assert json.loads(out)["paper"]["under_actuated"] is None and "not these" in json.loads(out)["paper"]["note"]
     code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--json")
     assert json.loads(out)["paper"] is None
+
+
+def test_compare_puts_hands_side_by_side(capsys, tmp_path):
+    """``handsynth compare``: each row the engine's counts for that hand at its own file's
+    Kr, Tr and limits; ``--or`` sets the object of the shorthand hands; the paper's counts
+    where published; a plot; bad input in one line (issue 21)."""
+    import handsynth as hs
+    from handsynth.handfile import load_hand
+
+    png = tmp_path / "cmp.png"
+    code, out, err = run_cli(capsys, "compare", "paper-table3-best", "ihy", "--grid", "coarse", "--or", "0.4",
+                             "--stability", "--json", "--plot", str(png))  # fmt: skip
+    assert code == 0, err
+    rows = {r["hand"]: r for r in json.loads(out)}
+    for name in ("paper-table3-best", "ihy"):
+        hf = load_hand(name)
+        opts = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
+        res = hs.workspace(hs.HandDesign(**{**hf.hand.__dict__, "Or": 0.4}), hf.params(), hs.get_grid("coarse"), opts)
+        r = rows[name]
+        assert (r["fully_actuated"], r["under_actuated"], r["or"]) == (res.fully_actuated, res.under_actuated, 0.4)
+        assert r["held"] == int((res.stability().kp_star < 100).sum()) and r["stable"] == 0
+    assert rows["paper-table3-best"]["kr"] == 4 and rows["ihy"]["kr"] == 7
+    assert rows["paper-table3-best"]["paper"] is None  # coarse grid: nothing to compare
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    code, out, _ = run_cli(capsys, "compare", "paper-symmetric", "paper-table3-best")  # the paper grid
+    assert code == 0 and "83,566 / 38,749" in out and "117,999 / 52,441" in out
+    code, _, err = run_cli(capsys, "compare", "no-such-hand")
+    assert code == 2 and "'no-such-hand' is neither a file nor a preset" in err and len(err.strip().splitlines()) == 1

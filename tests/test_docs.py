@@ -96,3 +96,4 @@ def test_getting_started_runs_in_a_shell(tmp_path):
     # The page's claims: the paper's counts beside ours, the hand file's Kr and Tr used, the files written.
     assert "ours vs paper" in out.stdout and "under  Kr 4  Tr 0.8" in out.stdout
     assert (tmp_path / "my-hand.png").read_bytes()[:4] == b"\x89PNG" and (tmp_path / "best.html").stat().st_size > 1e6
+    assert (tmp_path / "compare.png").read_bytes()[:4] == b"\x89PNG" and "my-hand.toml" in out.stdout
