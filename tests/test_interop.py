@@ -303,3 +303,30 @@ def test_samples_statics_match_the_engine_flags():
     assert all(s["under_actuated"] and s["fully_actuated"] and s["kinematic"] for s in s_ua)
     s_f = workspace_samples(SYMMETRIC_HAND, 30, SYMMETRIC_PARAMS, grid="coarse", kind="fully_not_under", seed=0)
     assert all(s["fully_actuated"] and not s["under_actuated"] for s in s_f)
+
+
+def test_exported_urdf_loads_in_mujoco_and_pinocchio_with_the_documented_masses(tmp_path):
+    """The URDF carries inertials (issue 21): MuJoCo's URDF import accepts it (it refuses
+    massless moving bodies) and both it and Pinocchio find the documented masses: per finger a
+    base of BASE_MASS and two links of LINK_MASS per 0.1 m, and a sphere of OBJECT_DENSITY.
+    Masses and inertias are written as people read them (6 digits); the geometry exactly."""
+    mujoco = pytest.importorskip("mujoco", reason="MuJoCo (the interop extra) is not installed")
+    pin = pytest.importorskip("pinocchio", reason="Pinocchio (the interop extra) is not installed")
+    import re
+
+    import handsynth as hs
+    from handsynth.interop.export import to_urdf
+
+    L = 0.12
+    hand = hs.HandDesign(Pr=1.25, l=0.45, Or=0.3)
+    path = tmp_path / "hand.urdf"
+    path.write_text(to_urdf(hand, finger_length=L))
+    r = 0.3 / 2 * L
+    expected = 3 * (0.002 * L / 0.1 + 0.02 * (0.45 * L) / 0.1 + 0.02 * (0.55 * L) / 0.1) + 500 * 4 / 3 * math.pi * r**3
+    m = mujoco.MjModel.from_xml_path(str(path))
+    assert m.body_mass.sum() == pytest.approx(expected, rel=1e-6)  # masses are written to 6 digits
+    model = pin.buildModelFromUrdf(str(path))
+    assert sum(i.mass for i in model.inertias) == pytest.approx(expected, rel=1e-6)
+    text = path.read_text()
+    masses = re.findall(r'<mass value="([^"]+)"', text) + re.findall(r'ixx="([^"]+)"', text)
+    assert masses and all(len(v.replace("-", "").replace(".", "").split("e")[0]) <= 7 for v in masses), masses

@@ -45,7 +45,13 @@ UNBOUNDED = 2 * math.pi
 TIP_RADIUS = 0.02
 """MJCF fingertip sphere radius, in reference finger lengths."""
 LINK_MASS = 0.02
-"""MJCF link mass, kg per 0.1 m of link."""
+"""Link mass (MJCF and URDF), kg per 0.1 m of link."""
+BASE_MASS = 0.002
+"""URDF mass of a finger's base link (between joints 1 and 2), kg per 0.1 m of finger length."""
+LINK_RADIUS = 0.02
+"""URDF link (and base) radius, in finger lengths: the visual cylinders and the inertias."""
+OBJECT_DENSITY = 500.0
+"""The object's density (kg/m^3), MJCF and URDF."""
 
 
 def check_finger_length(finger_length: float) -> float:
@@ -106,7 +112,25 @@ def _rpy(R: np.ndarray) -> tuple[float, float, float]:
 
 
 def _num(x: float) -> str:
+    """A float exactly (``repr``): the geometry the model reads back. Rounded to 15 digits,
+    0.07500000000000001 would read as 0.075, a neighbouring float, and on the coarse grid 7 of
+    the symmetric hand's 34,371 poses, on a boundary to rounding, change workspace in the round
+    trip (with the exact value: none beyond the import's own rounding)."""
     return repr(float(x))
+
+
+def _short(x: float) -> str:
+    """A float as people read it (6 significant digits): what the model never reads back
+    (masses, inertias, visual sizes)."""
+    return f"{float(x):.6g}"
+
+
+def _rod(length: float, radius: float) -> tuple[float, tuple[float, float, float], tuple[float, float, float]]:
+    """A link as a solid cylinder along its z axis from 0 to ``length`` (metres), of
+    :data:`LINK_MASS` per 0.1 m: mass, centre, principal inertias about the centre."""
+    m = LINK_MASS * length / 0.1
+    side = m * (3 * radius**2 + length**2) / 12
+    return m, (0.0, 0.0, length / 2), (side, side, m * radius**2 / 2)
 
 
 def _vec(v) -> str:
@@ -169,8 +193,15 @@ def to_urdf(
     ))  # fmt: skip
     palm_r = _palm_radius(h) * L
 
-    def link(nm: str, geometry: ET.Element | None = None, origin=None) -> ET.Element:
+    def link(nm: str, geometry: ET.Element | None = None, origin=None, inertial=None) -> ET.Element:
         el = ET.SubElement(robot, "link", name=nm)
+        if inertial is not None:  # (mass, centre of mass, (ixx, iyy, izz)) about the centre, link frame
+            mass, com, (ixx, iyy, izz) = inertial
+            ine = ET.SubElement(el, "inertial")
+            ET.SubElement(ine, "origin", xyz=_vec(com), rpy="0 0 0")
+            ET.SubElement(ine, "mass", value=_short(mass))
+            ET.SubElement(ine, "inertia", ixx=_short(ixx), ixy="0", ixz="0", iyy=_short(iyy), iyz="0",
+                          izz=_short(izz))  # fmt: skip
         if geometry is not None:
             vis = ET.SubElement(el, "visual")
             if origin is not None:
@@ -195,11 +226,13 @@ def to_urdf(
         n = i + 1
         a, R = finger_frame(h, i)
         lims = finger_limits(h, options, i)
-        link(f"finger{n}_base")
-        link(f"finger{n}_proximal", ET.Element("cylinder", radius=_num(0.02 * L), length=_num(f.l * L)),
-             origin=(0, 0, f.l * L / 2))  # fmt: skip
-        link(f"finger{n}_distal", ET.Element("cylinder", radius=_num(0.02 * L), length=_num(f.d * L)),
-             origin=(0, 0, f.d * L / 2))  # fmt: skip
+        rl = LINK_RADIUS * L
+        mb = BASE_MASS * L / 0.1
+        link(f"finger{n}_base", inertial=(mb, (0, 0, 0), (0.4 * mb * rl**2,) * 3))  # a small sphere
+        link(f"finger{n}_proximal", ET.Element("cylinder", radius=_short(rl), length=_num(f.l * L)),
+             origin=(0, 0, f.l * L / 2), inertial=_rod(f.l * L, rl))  # fmt: skip
+        link(f"finger{n}_distal", ET.Element("cylinder", radius=_short(rl), length=_num(f.d * L)),
+             origin=(0, 0, f.d * L / 2), inertial=_rod(f.d * L, rl))  # fmt: skip
         link(f"finger{n}_tip")
         axis1 = (math.sin(f.psi), 0.0, math.cos(f.psi))
         joint(f"finger{n}_joint1", "revolute", "palm", f"finger{n}_base", a * L, _rpy(R), axis1, lims[0])
@@ -211,7 +244,9 @@ def to_urdf(
         if (f.k2_scale, f.kr_scale, f.tr_scale) != (1.0, 1.0, 1.0):  # docs/interop.md: the extension element
             ET.SubElement(robot, ACTUATION_ELEMENT, finger=str(n), k2_scale=_num(f.k2_scale), kr_scale=_num(f.kr_scale),
                           tr_scale=_num(f.tr_scale))  # fmt: skip
-    link("object", ET.Element("sphere", radius=_num(object_radius(h) * L)))
+    ro = object_radius(h) * L
+    mo = OBJECT_DENSITY * 4.0 / 3.0 * math.pi * ro**3
+    link("object", ET.Element("sphere", radius=_num(ro)), inertial=(mo, (0, 0, 0), (0.4 * mo * ro**2,) * 3))
     joint("object_joint", "floating", "palm", "object", (0, 0, 0))
     for i in range(3):
         link(f"object_contact{i + 1}")
@@ -321,7 +356,8 @@ def to_mjcf(
     obj = ET.SubElement(world, "body", name="object", pos=_vec((0, 0, 0.5 * L)))
     ET.SubElement(obj, "freejoint", name="object_joint")
     ET.SubElement(obj, "geom", name="object", type="sphere", size=_num((ro - tip_radius) * L), contype="2",
-                  conaffinity="1", friction=f"{_num(mu)} 0 0", density="500", rgba="0.85 0.75 0.2 0.6")  # fmt: skip
+                  conaffinity="1", friction=f"{_num(mu)} 0 0", density=_num(OBJECT_DENSITY),
+                  rgba="0.85 0.75 0.2 0.6")  # fmt: skip
     for i in range(3):
         Rn = _frame_with_z(h.normal_array[i])
         ET.SubElement(obj, "site", name=f"object_contact{i + 1}", pos=_vec(h.contact_array[i] * L),
