@@ -329,4 +329,4 @@ def test_exported_urdf_loads_in_mujoco_and_pinocchio_with_the_documented_masses(
     assert sum(i.mass for i in model.inertias) == pytest.approx(expected, rel=1e-6)
     text = path.read_text()
     masses = re.findall(r'<mass value="([^"]+)"', text) + re.findall(r'ixx="([^"]+)"', text)
-    assert masses and all(len(v.replace("-", "").replace(".", "").split("e")[0]) <= 7 for v in masses), masses
+    assert masses and all(f"{float(v):.6g}" == v for v in masses), masses
