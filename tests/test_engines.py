@@ -110,3 +110,25 @@ def test_centroids_and_counts_kept_per_result_and_right(symmetric):
         many[0].under[0] = True  # what the memo was computed from cannot change under it
     with pytest.raises(ValueError, match="read-only"):
         many[0].kinematics.fully[0] = False
+
+
+def test_a_result_shows_and_plots_itself(tmp_path):
+    """In a notebook (issue 21): ``_repr_html_`` gives the design, the counts and, on the paper
+    grid for a published design, the paper's counts (from the paper's table) and the
+    difference; ``plot()`` the matplotlib figure (and a file), ``figure()`` the Plotly one."""
+    import tomllib
+    from importlib import resources
+
+    import handsynth as hs
+
+    sym = tomllib.loads(resources.files("handsynth").joinpath("data/paper-numbers.toml").read_text())["symmetric"]
+    res = hs.workspace(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS)  # the paper grid
+    page = res._repr_html_()
+    assert f"{sym['fa']:,}" in page and f"{sym['ua']:,}" in page and f"{res.under_actuated:,}" in page
+    assert f"{(res.fully_actuated - sym['fa']) / sym['fa']:+.1%}" in page and "published design symmetric" in page
+    coarse = hs.workspace(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid=hs.get_grid("coarse"))
+    assert "paper" not in coarse._repr_html_().replace("paper's", "")
+    fig = coarse.plot(tmp_path / "ws.png")
+    assert (tmp_path / "ws.png").read_bytes()[:4] == b"\x89PNG" and len(fig.axes) == 2  # the cloud and its colour bar
+    pytest.importorskip("plotly", reason="Plotly (the viz extra) is not installed: pip install -e '.[viz]'")
+    assert len(coarse.figure().data) == 13 and len(coarse.figure(servo_stiffness=80).data) == 19

@@ -18,13 +18,30 @@ def _modules() -> dict[str, Path]:
     return out
 
 
+def _runtime_nodes(tree: ast.AST):
+    """Every node of ``tree`` but those under ``if TYPE_CHECKING:`` (imports for annotations
+    only, never run: they cannot make an import cycle)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        yield node
+        for child in ast.iter_child_nodes(node):
+            test = getattr(child, "test", None) if isinstance(child, ast.If) else None
+            if test is not None and (getattr(test, "id", None) == "TYPE_CHECKING"
+                                     or getattr(test, "attr", None) == "TYPE_CHECKING"):  # fmt: skip
+                stack.extend(child.orelse)
+                continue
+            stack.append(child)
+
+
 def _imports(mods: dict[str, Path]) -> dict[str, set[str]]:
-    """Module -> the package modules it imports, anywhere in it (functions too). ``from . import
-    sub`` imports the submodule, not the package's ``__init__``."""
+    """Module -> the package modules it imports, anywhere in it (functions too), but for
+    annotations only (``if TYPE_CHECKING:``). ``from . import sub`` imports the submodule, not
+    the package's ``__init__``."""
     graph: dict[str, set[str]] = {m: set() for m in mods}
     for m, f in mods.items():
         pkg = m if f.name == "__init__.py" else m.rsplit(".", 1)[0]
-        for node in ast.walk(ast.parse(f.read_text())):
+        for node in _runtime_nodes(ast.parse(f.read_text())):
             if isinstance(node, ast.ImportFrom):
                 base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)] if node.level else []
                 target = ".".join(base + ([node.module] if node.module else []))

@@ -329,6 +329,59 @@ class WorkspaceResult:
 
         return self._memoized(f"stability:{servo_stiffness!r}", compute)
 
+    def plot(self, path=None):
+        """The position workspace in 3-D, like the paper's Figure 13 (a matplotlib ``Figure``;
+        ``handsynth workspace --plot``): fully actuated positions as dots, under-actuated ones
+        coloured by their orientations, the palm's circle. Written to ``path`` (.png, .pdf)
+        when given."""
+        from ..report.workspace_plot import plot_position_workspace, position_workspace_figure
+
+        if path is not None:
+            from ..io import check_output_file
+
+            check_output_file(path, "path", (".png", ".pdf"))
+            plot_position_workspace(self, path)
+        return position_workspace_figure(self)
+
+    def figure(self, servo_stiffness: float | None = None):
+        """The browser views' Plotly figure (``--html``, the explorer; the viz extra): the
+        cloud in 3-D with the hand at the richest position, the x-z section, and with
+        ``servo_stiffness`` (units of ``k2``) what servos of that stiffness hold."""
+        from .._extras import require
+        from ..viz.figures import workspace_figure
+        from ..viz.views import workspace_views
+
+        require("WorkspaceResult.figure", "viz", "plotly")
+        views = workspace_views(self, self.design, self.params, self.options, servo_stiffness=servo_stiffness)
+        return workspace_figure(views)
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: the design, the counts and, for a published design on the paper
+        grid with the default conventions, the paper's counts beside them."""
+        import html
+
+        from ..published import published_case
+
+        d, m = self.design, self.params
+        case, same = published_case(d, m)
+        if self.grid.name != "paper" or self.options != ModelOptions():
+            case = None
+        hand = (f"Pr {d.Pr:g}, l {d.l:g}, Or {d.Or:g}, alpha {d.alpha:.4g}, beta {d.beta:.4g}"
+                if isinstance(d, HandDesign) else f"general hand {getattr(d, 'name', '?')}")  # fmt: skip
+        paper = {"fully_actuated": case.fa if case else None, "under_actuated": case.ua if case and same else None}
+        rows = []
+        for key, label in (("kinematic", "kinematic"), ("fully_actuated", "fully actuated"),
+                           ("under_actuated", "under-actuated")):  # fmt: skip
+            ours, ref = getattr(self, key), paper.get(key)
+            extra = f"<td>{ref:,}</td><td>{(ours - ref) / ref:+.1%}</td>" if ref else ("<td></td><td></td>" if case
+                                                                                   else "")  # fmt: skip
+            rows.append(f"<tr><td>{label}</td><td>{ours:,}</td>{extra}</tr>")
+        head = "<tr><th>workspace</th><th>poses</th>" + ("<th>paper</th><th>ours vs paper</th>" if case else "")
+        note = f"<p>published design {html.escape(case.label)}</p>" if case else ""
+        return (f"<div><p><b>WorkspaceResult</b>: {html.escape(hand)}; Kr {m.Kr:g}, Tr {m.Tr:g}, k2 {m.k2:g}, "
+                f"mu {m.mu:g}; grid {html.escape(self.grid.name)} ({self.n_poses:,} poses), engine "
+                f"{html.escape(self.engine)}</p><table>{head}</tr>{''.join(rows)}</table>{note}</div>")  # fmt: skip
+
     def summary(self) -> dict[str, object]:
         """Plain-data summary (counts, centroid, torques), for JSON and tables."""
         mt = self.motor_torque()

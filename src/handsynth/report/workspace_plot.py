@@ -3,23 +3,38 @@
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..design import HandDesign
-from ..engines.result import WorkspaceResult
 from ..io import atomic_path
 
-__all__ = ["plot_position_workspace"]
+if TYPE_CHECKING:  # WorkspaceResult.plot draws with this module: no import back at run time
+    from ..engines.result import WorkspaceResult
+
+__all__ = ["plot_position_workspace", "position_workspace_figure"]
 
 
 def plot_position_workspace(result: WorkspaceResult, path: str | os.PathLike[str]) -> None:
-    """Write a 3-D picture of the position workspace to ``path`` (PNG or PDF, by suffix).
+    """Write :func:`position_workspace_figure` to ``path`` (PNG or PDF, by suffix)."""
+    fig = position_workspace_figure(result)
+    suffix = os.fspath(path).rsplit(".", 1)[-1].lower()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=suffix)
+
+
+def position_workspace_figure(result: WorkspaceResult):
+    """A 3-D picture of the position workspace (a matplotlib ``Figure``).
 
     Positions reached by the fully actuated hand are small black dots; positions reached
-    by the under-actuated hand are coloured by how many orientations it reaches there.
+    by the under-actuated hand are coloured by how many orientations it reaches there (the
+    colour scale runs to the largest such count); the palm is drawn as its circle through the
+    finger bases.
     """
     from matplotlib.figure import Figure  # heavy: import only when drawing
+
+    from ..kinematics import as_hand
 
     pos = result.grid.positions
     fa_idx, _ = result.positions_count("fully_actuated")
@@ -35,7 +50,7 @@ def plot_position_workspace(result: WorkspaceResult, path: str | os.PathLike[str
             c=ua_n,
             cmap="viridis",
             vmin=1,
-            vmax=result.grid.n_orientations,
+            vmax=max(int(ua_n.max()), 2),
             depthshade=False,
             label="under-actuated",
         )
@@ -54,11 +69,14 @@ def plot_position_workspace(result: WorkspaceResult, path: str | os.PathLike[str
     ax.set_xlabel("$x$ / finger length")
     ax.set_ylabel("$y$ / finger length")
     ax.set_zlabel("$z$ / finger length")
-    r = result.grid.radius
+    bases = as_hand(d).bases
+    palm = float(np.max(np.linalg.norm(bases[:, :2], axis=1)))
+    t = np.linspace(0, 2 * np.pi, 121)
+    ax.plot(palm * np.cos(t), palm * np.sin(t), 0 * t, color="0.45", lw=1.2, label="palm (finger bases' circle)")
+    ax.scatter(*bases.T, s=18, c="0.3", marker="s", depthshade=False)
+    r = max(result.grid.radius, palm) * 1.05
     ax.set_xlim(-r, r)
     ax.set_ylim(-r, r)
-    ax.set_zlim(result.grid.z_lo, result.grid.z_hi)
+    ax.set_zlim(0.0, result.grid.z_hi)  # from the palm plane up
     ax.legend(loc="upper left", fontsize=7, markerscale=2)
-    suffix = os.fspath(path).rsplit(".", 1)[-1].lower()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=suffix)
+    return fig

@@ -13,12 +13,15 @@ under-actuated poses only).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..design import HandDesign, ManipulationParams, ModelOptions
-from ..engines.result import WorkspaceResult
 from ..hand import Hand
+
+if TYPE_CHECKING:  # WorkspaceResult.figure draws with this module: no import back at run time
+    from ..engines.result import WorkspaceResult
 
 __all__ = ["KINDS", "WorkspaceViews", "workspace_views"]
 
