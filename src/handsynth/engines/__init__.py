@@ -20,7 +20,7 @@ ENGINES = ("fast", "numpy")
 
 
 def evaluate(
-    design: HandDesign,
+    design: HandDesign | Hand,
     params_list: Sequence[ManipulationParams],
     grid: PoseGrid = PAPER_GRID,
     options: ModelOptions | None = None,
@@ -81,7 +81,7 @@ def _check_inputs(design, params_list, grid, options, engine, detail) -> list[Ma
 
 
 def workspace(
-    design: HandDesign = SYMMETRIC_HAND,
+    design: HandDesign | Hand = SYMMETRIC_HAND,
     params: ManipulationParams = SYMMETRIC_PARAMS,
     grid: PoseGrid = PAPER_GRID,
     options: ModelOptions | None = None,

@@ -50,7 +50,7 @@ def _position_order(n_pos: int) -> np.ndarray:
 
 
 def evaluate(
-    design: HandDesign,
+    design: HandDesign | Hand,
     params_list: Sequence[ManipulationParams],
     grid: PoseGrid,
     options: ModelOptions,

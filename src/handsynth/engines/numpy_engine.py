@@ -16,6 +16,7 @@ from .. import jacobian as jac
 from .. import statics
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
+from ..hand import Hand
 from ..kinematics import as_hand, solve_fingers
 from .result import Kinematics, WorkspaceResult, make_results
 
@@ -26,7 +27,7 @@ DEFAULT_CHUNK = 1 << 16
 
 
 def evaluate(
-    design: HandDesign,
+    design: HandDesign | Hand,
     params_list: Sequence[ManipulationParams],
     grid: PoseGrid,
     options: ModelOptions,

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
+from ..hand import Hand
 
 __all__ = ["Kinematics", "WorkspaceResult", "make_results"]
 
@@ -94,7 +95,7 @@ class WorkspaceResult:
         Wall time of the evaluation (shared by all params of one call).
     """
 
-    design: HandDesign
+    design: HandDesign | Hand
     params: ManipulationParams
     grid: PoseGrid
     options: ModelOptions
@@ -400,7 +401,7 @@ class WorkspaceResult:
 
 def make_results(
     engine: str,
-    design: HandDesign,
+    design: HandDesign | Hand,
     params_list: list[ManipulationParams],
     grid: PoseGrid,
     options: ModelOptions,
