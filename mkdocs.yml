@@ -7,6 +7,7 @@ theme:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Hand files: hand-files.md
   - Tutorial: tutorial.md
   - The model: model.md
   - Reproducing the paper: reproduction.md

@@ -97,3 +97,20 @@ def test_getting_started_runs_in_a_shell(tmp_path):
     assert "ours vs paper" in out.stdout and "under  Kr 4  Tr 0.8" in out.stdout
     assert (tmp_path / "my-hand.png").read_bytes()[:4] == b"\x89PNG" and (tmp_path / "best.html").stat().st_size > 1e6
     assert (tmp_path / "compare.png").read_bytes()[:4] == b"\x89PNG" and "my-hand.toml" in out.stdout
+
+
+def test_hand_file_guide_runs_and_its_mm_hand_is_the_preset(tmp_path):
+    """docs/hand-files.md's ``bash`` blocks run in a shell; the i-HY written from its
+    millimetres there counts what the shipped ``ihy-general`` counts (its numbers were
+    derived apart, in that file's comments)."""
+    text = (ROOT / "docs" / "hand-files.md").read_text()
+    blocks = re.findall(r"```bash\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 3
+    env = {**__import__("os").environ, "PATH": f"{Path(sys.executable).parent}:{__import__('os').environ['PATH']}"}
+    out = subprocess.run(["bash", "-e", "-c", "\n".join(blocks)], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=600, env=env, stdin=subprocess.DEVNULL)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    rows = {line.split()[0]: line.split()[1:7] for line in out.stdout.splitlines()
+            if line.startswith(("my-ihy.toml", "ihy-general"))}  # fmt: skip
+    assert rows["my-ihy.toml"] == rows["ihy-general"] and int(rows["ihy-general"][-1].replace(",", "")) > 0
+    assert "abduction-thumb (general: l 0.5 d 0.5 psi 1.57" in out.stdout
