@@ -25,6 +25,7 @@ reproduce-check: $(STAMP)
 	$(BIN)/python -m pytest -m slow -s tests/slow
 
 docs: $(STAMP)
+	$(BIN)/python -m handsynth.cli.reference > docs/cli.md
 	$(BIN)/mkdocs build --strict
 	@echo "API reference and guides: build/site/index.html"
 

@@ -14,7 +14,10 @@ nav:
   - Robotics interop: interop.md
   - Design optimization: optimization.md
   - Seeing a workspace: explorer.md
+  - Command-line reference: cli.md
   - API reference: api.md
+  - Glossary: glossary.md
+  - Citing: citation.md
 plugins:
   - search
   - mkdocstrings:

@@ -114,3 +114,23 @@ def test_hand_file_guide_runs_and_its_mm_hand_is_the_preset(tmp_path):
             if line.startswith(("my-ihy.toml", "ihy-general"))}  # fmt: skip
     assert rows["my-ihy.toml"] == rows["ihy-general"] and int(rows["ihy-general"][-1].replace(",", "")) > 0
     assert "abduction-thumb (general: l 0.5 d 0.5 psi 1.57" in out.stdout
+
+
+def test_cli_reference_page_is_what_the_parsers_print():
+    """docs/cli.md is generated from the argparse parsers (``python -m handsynth.cli.reference``,
+    which ``make docs`` runs): an option added, removed or reworded without regenerating it
+    fails here (issue 21)."""
+    from handsynth.cli.reference import reference_markdown
+
+    page = (ROOT / "docs" / "cli.md").read_text()
+    assert page == reference_markdown(), "docs/cli.md is stale: run python -m handsynth.cli.reference > docs/cli.md"
+    assert page.count("\n## handsynth ") == 10 and "--servo-stiffness KP" in page
+
+
+def test_citation_page_names_the_papers_doi_and_this_version():
+    import handsynth
+
+    page = (ROOT / "docs" / "citation.md").read_text()
+    cff = (ROOT / "CITATION.cff").read_text()
+    doi = re.search(r'doi: "([^"]+)"', cff).group(1)
+    assert f"doi     = {{{doi}}}" in page and f"version = {{{handsynth.__version__}}}" in page
