@@ -282,3 +282,36 @@ def test_a_fifo_in_the_menu_cannot_hang_a_thread(dash_app, tmp_path):
     threading.Thread(target=lambda: (dash_app.call("preset.value", {"preset.value": f"file:{fifo}"}), done.set()),
                      daemon=True).start()  # fmt: skip
     assert done.wait(10)
+
+
+@pytest.mark.parametrize("verbose", [False, True])
+def test_the_server_is_quiet_unless_verbose(verbose):
+    """``handsynth explore`` prints its own line, not Flask's development-server warning nor a
+    line a request; ``--verbose`` brings both back (issue 21)."""
+    import subprocess
+    import sys
+    import urllib.request
+
+    from tests.dask_processes import free_port
+
+    port = free_port()
+    argv = [sys.executable, "-m", "handsynth", "explore", "--port", str(port), "--grid", "tiny"]
+    proc = subprocess.Popen(argv + (["--verbose"] if verbose else []), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        for _ in range(2):
+            while True:
+                try:
+                    with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2) as r:
+                        assert r.status == 200
+                        break
+                except OSError:
+                    assert proc.poll() is None and time.monotonic() < deadline
+                    time.sleep(0.25)
+    finally:
+        proc.terminate()
+        out = proc.communicate(timeout=30)[0]
+    assert "handsynth explorer on http://127.0.0.1" in out
+    noisy = ("development server" in out, '"GET / HTTP/1.1" 200' in out)
+    assert noisy == ((True, True) if verbose else (False, False)), out[-2000:]

@@ -38,6 +38,9 @@ def add(sub: argparse._SubParsersAction) -> None:
         help="folders whose sweep and optimize outputs (at any depth) the results browser may open "
         "(default: none, the results browser is off)",
     )
+    p.add_argument("--verbose", action="store_true",
+                   help="also the web server's own lines: its development-server warning, one line a "
+                        "request")  # fmt: skip
     p.set_defaults(run=run)
 
 
@@ -47,5 +50,5 @@ def run(args: argparse.Namespace) -> int:
     require("explore", "viz", "plotly", "dash")
     from ..viz.explore import serve
 
-    serve(args.host, args.port, args.grid, results=tuple(args.results))
+    serve(args.host, args.port, args.grid, results=tuple(args.results), verbose=args.verbose)
     return 0

@@ -613,9 +613,11 @@ def _hand_choice(hf, keep, cache):
 
 
 def serve(host: str = "127.0.0.1", port: int = 8050, grid: str = "paper", results: tuple[str | Path, ...] = (),
-          out: Any = None) -> None:  # fmt: skip
+          out: Any = None, verbose: bool = False) -> None:  # fmt: skip
     """Start the explorer (blocks). Refuses a port in use with one line; warns on stderr when
-    ``host`` is not loopback, saying what is then reachable."""
+    ``host`` is not loopback, saying what is then reachable. Quiet unless ``verbose``: no
+    development-server banner and no line a request from the web server (Werkzeug); the
+    explorer's own lines and errors still go to stderr."""
     import socket
     import sys
 
@@ -640,4 +642,11 @@ def serve(host: str = "127.0.0.1", port: int = 8050, grid: str = "paper", result
               f"folders under: {where}. There is no login; requests must name {host} as their host.",
               file=out or sys.stderr, flush=True)  # fmt: skip
     print(f"handsynth explorer on http://{host}:{port}/  (Ctrl-C stops it)", flush=True)
+    if not verbose:
+        import logging
+
+        import flask.cli
+
+        logging.getLogger("werkzeug").setLevel(logging.ERROR)  # the line a request, the banner's warning
+        flask.cli.show_server_banner = lambda *args, **kwargs: None  # " * Serving Flask app ..."
     app.run(host=host, port=port, debug=False)
