@@ -304,7 +304,13 @@ def run(args: argparse.Namespace) -> int:
 
         kp = (args.servo_stiffness or VIEW_SERVO_STIFFNESS) if args.stability else None
         views = workspace_views(result, design, params, options, servo_stiffness=kp)
-        name = args.hand or (args.urdf and Path(args.urdf).name) or "the hand of the options"
+        shorthand = f"Pr {design.Pr:g}, l {design.l:g}, Or {design.Or:g}, alpha {design.alpha:.4g}, " \
+            f"beta {design.beta:.4g}" if isinstance(design, HandDesign) else design.name  # fmt: skip
+        name = (
+            args.hand
+            or (args.urdf and Path(args.urdf).name)
+            or ("the paper's symmetric hand (§5.4)" if design == SYMMETRIC_HAND else shorthand)
+        )
         title = f"handsynth: {name}, Kr {params.Kr:g}, Tr {params.Tr:g}, grid {grid.name}"
         write_html(views, args.html, _json_safe(out), title=title)
     if args.json:

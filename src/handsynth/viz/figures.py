@@ -40,6 +40,9 @@ HOLDING = (("stable", "stable under force control", "#2ca02c"),
 HOLDING_TRACES = {**{f"cloud_{c[0]}": 13 + i for i, c in enumerate(HOLDING)},
                   **{f"section_{c[0]}": 16 + i for i, c in enumerate(HOLDING)}}  # fmt: skip
 HAND_TRACES = ("finger1", "finger2", "finger3", "object", "forces")
+CLOUD_OPACITY = 0.35
+"""The cloud's markers are this opaque, so that the hand, the object and the contacts drawn
+inside it stay visible."""
 _FORCE_LENGTH = 0.25  # the largest contact force drawn this long (finger lengths)
 
 
@@ -130,7 +133,7 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
     k0 = views.default_index() if index is None else index
     fig = make_subplots(rows=1, cols=2, column_widths=[0.62, 0.38], specs=[[{"type": "scene"}, {"type": "xy"}]],
                         subplot_titles=("position workspace (drag to turn; click a point to hold the object there)",
-                                        "x-z section through the palm centre (y = 0)"))  # fmt: skip
+                                        "x-z section: the grid's positions at y = 0 (its polar rays)"))  # fmt: skip
     idx = np.arange(views.n)
     sec = views.section()
     for kd in KINDS:
@@ -140,7 +143,8 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
             go.Scatter3d(
                 x=views.positions[on, 0], y=views.positions[on, 1], z=views.positions[on, 2], mode="markers",
                 marker={"size": 2.6, "color": c[on], "colorscale": "Viridis", "cmin": 0, "showscale": kd == kind,
-                        "colorbar": {"title": "orientations", "x": 0.0, "len": 0.7}},
+                        "colorbar": {"title": "orientations", "x": 0.0, "len": 0.7},
+                        "opacity": CLOUD_OPACITY},  # the hand and the object show through
                 customdata=idx[on], name=f"{LABELS[kd]} ({views.totals[kd]:,} poses)", visible=kd == kind,
                 hovertemplate="x %{x:.2f}  y %{y:.2f}  z %{z:.2f}<br>%{marker.color} orientations<extra></extra>",
             ),
@@ -163,7 +167,7 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
     for i in range(3):
         d = hd[f"finger{i + 1}"]
         fig.add_trace(go.Scatter3d(**d, mode="lines+markers", line={"width": 7, "color": colors[i]},
-                                   marker={"size": 3, "color": colors[i]}, name=f"finger {i + 1}",
+                                   marker={"size": 5, "color": colors[i]}, name=f"finger {i + 1}",
                                    hoverinfo="skip"), row=1, col=1)  # fmt: skip
     b = views.bases[0] if views.n else np.zeros((3, 3))
     r = float(np.max(np.linalg.norm(b[:, :2], axis=1))) if views.n else 0.0
@@ -235,7 +239,8 @@ def _holding_traces(fig, views: WorkspaceViews, sec: np.ndarray, idx: np.ndarray
     for c, (_, label, colour) in enumerate(HOLDING):
         k = np.flatnonzero(on & (cls == c))
         fig.add_trace(go.Scatter3d(x=views.positions[k, 0], y=views.positions[k, 1], z=views.positions[k, 2],
-                                   mode="markers", marker={"size": 2.6, "color": colour}, customdata=custom[k].tolist(),
+                                   mode="markers", marker={"size": 2.6, "color": colour, "opacity": CLOUD_OPACITY},
+                                   customdata=custom[k].tolist(),
                                    name=f"{label} ({len(k):,} positions)", visible=False,
                                    hovertemplate="x %{x:.2f}  y %{y:.2f}  z %{z:.2f}<br>" + hover),
                       row=1, col=1)  # fmt: skip

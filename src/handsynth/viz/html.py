@@ -146,7 +146,8 @@ td{{border:1px solid #ccc;padding:2px 8px}} #handsynth-picked{{margin:6px 0;colo
 <script>window.HANDSYNTH = {script_json(payload)};</script>
 </head><body>
 {body}
-<p id="handsynth-picked">click a point to draw the hand holding the object there</p>
+<p id="handsynth-picked">the hand holds the object at the position with the most under-actuated
+orientations; click a point to move it there</p>
 <table id="handsynth-counts"><tr><th>workspace</th><th>poses</th></tr>{rows}</table>
 <details><summary>the evaluation (same as <code>--json</code>)</summary>
 <pre id="handsynth-summary">{html.escape(json.dumps(summary, indent=1, allow_nan=False))}</pre></details>
