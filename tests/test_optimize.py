@@ -463,3 +463,19 @@ def test_a_run_that_finds_nothing_better_than_its_baseline_says_so(tmp_path, cap
     f.write_text(_toml(robust))
     code, out, _ = run_cli(capsys, "optimize", str(f), "--out", str(tmp_path / "r"), "--workers", "1", "--no-plots")
     assert code == 0 and "under_actuated [or = 0.4] = " in out and "_case2" not in out
+
+
+def test_convergence_labels_are_words_and_the_papers_count_is_named():
+    """The convergence plot's axis says what is optimized in words, and a baseline that is a
+    published design on the paper grid gets the paper's own count beside our engine's
+    (issue 21): Table 3's eq. 15 design is table3[7], 52,441 poses."""
+    from handsynth.optimize.report import _label, _published
+
+    spec = load_spec("paper-table1-ua-continuous")
+    assert _label(spec.objectives[0]) == "under-actuated workspace (poses)"
+    paper = next(b for label, b in spec.baselines if "Table 3" in label)
+    got = _published(spec, paper)
+    assert got == {"case": "table3[7]", "fully_actuated": 117999, "under_actuated": 52441}
+    assert _published(parse_spec(SMALL), {"pr": 1.25, "l": 0.5, "tr": 0.8}) is None  # the coarse grid
+    robust = load_spec("robust-objects")
+    assert _label(robust.objectives[0]).startswith("mean over the cases of the under-actuated workspace")

@@ -30,11 +30,29 @@ def format_value(column: str, v: float) -> str:
     return _fmt(metric, v)
 
 
+_WORDS = {
+    "kinematic": "kinematic workspace", "fully_actuated": "fully actuated workspace",
+    "under_actuated": "under-actuated workspace", "under_share": "under- / fully actuated",
+    "torque_max": "largest motor torque", "torque_p95": "95th-percentile motor torque",
+    "torque_median": "median motor torque", "stable": "poses stable under force control",
+    "held": "poses held by the servos", "force_margin_median": "median force margin",
+    "moment_margin_median": "median moment margin",
+}  # fmt: skip
+"""A metric in words, for axis labels."""
+_AGGREGATE = {"mean": "mean over the cases of the", "min": "smallest over the cases of the",
+              "max": "largest over the cases of the"}  # fmt: skip
+
+
 def _label(o, sense: str = "") -> str:
-    """Axis label: ``under_actuated (poses, maximized)``."""
-    unit = "N m" if o.metric in TORQUE_METRICS else "poses" if o.metric != "under_share" else ""
+    """Axis label in words: ``under-actuated workspace (poses, maximized)``, ``mean over the
+    cases of the under-actuated workspace (poses)``."""
+    unit = {**dict.fromkeys(TORQUE_METRICS, "N m"), "under_share": "", "force_margin_median": "k2 / L",
+            "moment_margin_median": "k2"}.get(o.metric, "poses")  # fmt: skip
     notes = [x for x in (unit, {"max": "maximized", "min": "minimized"}.get(sense, "")) if x]
-    return f"{o.name} ({', '.join(notes)})" if notes else o.name
+    words = _WORDS.get(o.metric, o.metric)
+    if len(o.cases) > 1:
+        words = f"{_AGGREGATE.get(o.aggregate, o.aggregate)} {words}"
+    return f"{words} ({', '.join(notes)})" if notes else words
 
 
 def describe(result: OptimizeResult, row: dict[str, Any]) -> str:
@@ -100,6 +118,7 @@ def convergence_plot(result: OptimizeResult, folder: Path) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     spec, df = result.spec, result.history
     o = spec.objectives[0]
@@ -115,13 +134,45 @@ def convergence_plot(result: OptimizeResult, folder: Path) -> Path:
     for k, b in enumerate(result.baselines):
         bv = float(b[f"obj_{o.name}"])
         if np.isfinite(bv):
-            ax.axhline(bv, color=f"C{k + 1}", ls="--", lw=1.2, label=f"{b['label']}: {_fmt(o.metric, bv)}")
+            ax.axhline(bv, color=f"C{k + 1}", ls="--", lw=1.2,
+                       label=f"{b['label']}: {_fmt(o.metric, bv)} (our engine)")  # fmt: skip
+            published = _published(spec, b) if o.metric in ("under_actuated", "fully_actuated") else None
+            if published is not None and published.get(o.metric):
+                pv = published[o.metric]
+                ax.axhline(pv, color=f"C{k + 1}", ls=":", lw=1.2,
+                           label=f"the paper's count for it: {pv:,} ({published['case']})")  # fmt: skip
     ax.set_xlabel("evaluations")
     ax.set_ylabel(_label(o))
+    ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: _fmt(o.metric, v)))
     ax.set_title(f"{spec.name} ({spec.method}, seed {spec.seed}, grid {spec.grid})", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     return _save(fig, folder / "convergence.png")
+
+
+def _published(spec, baseline: dict[str, Any]) -> dict[str, Any] | None:
+    """The paper's counts for a baseline that is a published design on the paper grid with
+    the default conventions (:func:`handsynth.cli.workspace.paper_counts`), else None."""
+    from ..design import ModelOptions
+    from ..grid import get_grid
+    from ..published import published_case
+
+    if spec.grid != "paper" or spec.hand is not None or len(spec.cases) != 1:
+        return None
+    try:
+        point = {k: float(baseline[k]) for k in spec.names}
+        hand, params = spec.build(spec.values(point, spec.cases[0]))
+    except (KeyError, TypeError, ValueError):
+        return None
+    default = ModelOptions()
+    same_conventions = (spec.options.get("limits") == default.limits.name
+                        and spec.options.get("theta1_mode") == default.theta1_mode
+                        and abs(float(spec.options.get("contact_angle", -1)) - default.contact_angle)
+                        < 1e-12)  # fmt: skip
+    case, same = published_case(hand, params)
+    if case is None or not same_conventions or get_grid(spec.grid).name != "paper":
+        return None
+    return {"case": case.label, "fully_actuated": case.fa, "under_actuated": case.ua if same else None}
 
 
 def pareto_plot(result: OptimizeResult, folder: Path) -> Path:
