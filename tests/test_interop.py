@@ -330,3 +330,19 @@ def test_exported_urdf_loads_in_mujoco_and_pinocchio_with_the_documented_masses(
     text = path.read_text()
     masses = re.findall(r'<mass value="([^"]+)"', text) + re.findall(r'ixx="([^"]+)"', text)
     assert masses and all(f"{float(v):.6g}" == v for v in masses), masses
+
+
+def test_drift_plot_keeps_far_outliers_at_its_left_edge():
+    """Poses far outside a cone (margin -30) are drawn at the floor, not stretching the axis
+    to -30 (issue 21)."""
+    import matplotlib.pyplot as plt
+
+    from handsynth.interop.mujoco_check import DRIFT_PLOT_FLOOR, GroupResult, MujocoCheck, drift_figure
+
+    g = GroupResult("g", np.array([0.001, 0.2, 0.5]), np.zeros(3), np.array([0.3, -30.0, -0.2]),
+                    np.array([True, False, False]))  # fmt: skip
+    fig = drift_figure(MujocoCheck(hand_name="h", groups=[g]))
+    lo, hi = fig.axes[0].get_xlim()
+    assert DRIFT_PLOT_FLOOR - 0.2 < lo < DRIFT_PLOT_FLOOR and hi < 1
+    assert any("margin below" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
+    plt.close(fig)

@@ -566,24 +566,48 @@ def check_push(
     return out
 
 
+DRIFT_PLOT_FLOOR = -1.0
+"""The drift plot's friction-margin axis starts here; poses further outside a cone (margins
+down to -20 and beyond) are drawn at it."""
+
+
 def plot_drift(check: MujocoCheck, path: str) -> None:
-    """Drift against friction margin, one colour per group (log drift), written atomically."""
+    """:func:`drift_figure`, written atomically to ``path`` (.png or .pdf)."""
+    import matplotlib.pyplot as plt
+
+    from ..io import atomic_path
+
+    fig = drift_figure(check)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=path.rsplit(".", 1)[-1], dpi=130)
+    plt.close(fig)
+
+
+def drift_figure(check: MujocoCheck):
+    """Drift against friction margin, one colour per group (log drift); margins below
+    :data:`DRIFT_PLOT_FLOOR` drawn at it. A matplotlib ``Figure``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..io import atomic_path
-
     fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
+    clipped = 0
     for g, colour in zip(check.groups, ("tab:blue", "tab:red"), strict=False):
         x = np.where(np.isfinite(g.margin), g.margin, np.nan)
         y = np.clip(g.drift, 1e-6, 10.0)
-        ax.scatter(x, y, s=14, c=colour, alpha=0.7, label=f"{g.name} ({g.held_share:.0%} held)")
+        low = x < DRIFT_PLOT_FLOOR  # far outside a cone: drawn at the left edge, not stretching the axis
+        clipped += int(low.sum())
+        xs = np.where(low, DRIFT_PLOT_FLOOR, x)
+        ax.scatter(xs[~low], y[~low], s=14, c=colour, alpha=0.7, label=f"{g.name} ({g.held_share:.0%} held)")
+        if low.any():
+            ax.scatter(xs[low], y[low], s=22, marker="<", c=colour, alpha=0.7)
         n_pull = int(np.sum(~np.isfinite(g.margin)))
         if n_pull:
-            ax.scatter(np.full(n_pull, np.nanmin(x) if np.isfinite(np.nanmin(x)) else -1.0), y[~np.isfinite(g.margin)],
-                       s=14, marker="x", c=colour, alpha=0.7)  # fmt: skip
+            ax.scatter(np.full(n_pull, DRIFT_PLOT_FLOOR), y[~np.isfinite(g.margin)], s=14, marker="x", c=colour,
+                       alpha=0.7)  # fmt: skip
+    if clipped:
+        ax.scatter([], [], s=22, marker="<", c="0.4", label=f"margin below {DRIFT_PLOT_FLOOR:g} ({clipped} poses)")
     ax.axhline(HOLD_DRIFT, color="k", lw=0.8, ls="--", label="held: drift < 1 % L (and < 2°)")
     ax.axvline(0.0, color="0.5", lw=0.8)
     ax.set_yscale("log")
@@ -591,6 +615,4 @@ def plot_drift(check: MujocoCheck, path: str) -> None:
     ax.set_ylabel(f"object drift after {check.settle:g} s / finger length")
     ax.set_title(f"MuJoCo: {check.hand_name}")
     ax.legend(fontsize=8, loc="best")
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.rsplit(".", 1)[-1], dpi=130)
-    plt.close(fig)
+    return fig
