@@ -345,3 +345,44 @@ def test_html_page_colours_what_the_hand_holds(browser, tmp_path, capsys):
     time.sleep(1.0)
     browser.save_screenshot(str(SHOTS / "html-page-held.png"))
     assert _errors(browser) == []
+
+
+_BOXES = """
+function box(el) { if (!el) return null; var r = el.getBoundingClientRect();
+  return (r.width > 0 && r.height > 0) ? [r.left, r.top, r.right, r.bottom] : null; }
+var q = function (s) { return document.querySelector(s); };
+var subtitles = Array.from(document.querySelectorAll('#views .annotation-text')).map(box);
+return {controls: box(q('#controls')), views: box(q('#views')), torque: box(q('#torque')),
+        counts: box(q('#counts')), title: box(q('#views .gtitle')), buttons: box(q('#views .updatemenu-container')),
+        legend: box(q('#views .legend')), x2title: box(q('#views .g-x2title')), sub1: subtitles[0], sub2: subtitles[1]};
+"""
+
+
+def _overlap(a, b) -> bool:
+    """Two boxes ``[left, top, right, bottom]`` share more than a pixel's edge."""
+    if a is None or b is None:
+        return False
+    return a[0] < b[2] - 1 and b[0] < a[2] - 1 and a[1] < b[3] - 1 and b[1] < a[3] - 1
+
+
+@pytest.mark.parametrize("size", [(1280, 800), (1920, 1080)])
+def test_explorer_panels_do_not_overlap(browser, explorer, size):
+    """At 1,280 x 800 and 1,920 x 1,080 no two of the explorer's panels overlap: the inputs,
+    the 3-D views, the torque plot, the counts; inside the figure the title and the view
+    buttons, the two subplot titles, the legend and the section's x-axis title (issue 21)."""
+    url, _ = explorer
+    browser.set_window_size(*size)
+    try:
+        browser.get(url)
+        _wait(lambda: _count(browser), what="the first evaluation")
+        time.sleep(1.0)
+        b = browser.execute_script(_BOXES)
+        browser.save_screenshot(str(SHOTS / f"explorer-{size[0]}x{size[1]}.png"))
+    finally:
+        browser.set_window_size(1500, 1250)
+    assert all(b[k] is not None for k in ("controls", "views", "title", "buttons", "legend", "sub1", "sub2")), b
+    pairs = [("controls", "views"), ("controls", "torque"), ("counts", "views"), ("views", "torque"),
+             ("title", "buttons"), ("sub1", "sub2"), ("legend", "x2title"), ("legend", "buttons"),
+             ("buttons", "sub2"), ("title", "sub1")]  # fmt: skip
+    bad = [(p, q) for p, q in pairs if _overlap(b[p], b[q])]
+    assert not bad, (bad, b)

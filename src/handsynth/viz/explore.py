@@ -366,10 +366,10 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
     def row(key: str):
         label, lo, hi, step, default = PARAMETERS[key]
         return html.Div([
-            html.Label(label, htmlFor=f"in-{key}", style={"width": "200px", "display": "inline-block"}),
+            html.Label(label, htmlFor=f"in-{key}", style={"width": "170px", "display": "inline-block"}),
             dcc.Input(id=f"in-{key}", type="text", value=show(default), debounce=True, size="8"),
             html.Div(dcc.Slider(lo, hi, step, value=default, id=f"sl-{key}", marks=None, updatemode="mouseup",
-                                tooltip={"placement": "bottom"}), style={"width": "260px", "display": "inline-block",
+                                tooltip={"placement": "bottom"}), style={"width": "180px", "display": "inline-block",
                                                                          "verticalAlign": "middle"}),
         ], style={"margin": "2px 0"})  # fmt: skip
 
@@ -390,12 +390,13 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
                 html.Div(id="message", style={"color": "#b00020", "minHeight": "1.2em", "whiteSpace": "pre-wrap"}),
                 html.Div(id="hand-note", style={"color": "#555"}),
                 html.Div(id="counts"),
-            ], style={"width": "500px", "display": "inline-block", "verticalAlign": "top"}),
+            ], id="controls", style={"flex": "0 0 400px", "maxWidth": "400px", "overflow": "hidden"}),
             html.Div([
-                dcc.Graph(id="views", style={"height": "700px"}),
+                dcc.Graph(id="views", style={"height": "720px"}),
                 dcc.Graph(id="torque", style={"height": "300px"}),
-            ], style={"width": "calc(100% - 520px)", "display": "inline-block", "verticalAlign": "top"}),
-        ]),
+            ], style={"flex": "1 1 720px", "minWidth": "720px"}),
+        ], style={"display": "flex", "flexWrap": "wrap", "gap": "16px", "alignItems": "flex-start"}),  # a narrow
+        # window puts the views under the inputs rather than over them
         html.H4("results browser"),
         html.Div([dcc.Input(id="folder", type="text", placeholder="a sweep or optimize --out folder", size="60"),
                   html.Button("open", id="open"), html.Span(id="folder-message", style={"color": "#b00020",

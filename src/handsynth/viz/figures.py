@@ -132,8 +132,8 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
 
     k0 = views.default_index() if index is None else index
     fig = make_subplots(rows=1, cols=2, column_widths=[0.62, 0.38], specs=[[{"type": "scene"}, {"type": "xy"}]],
-                        subplot_titles=("position workspace (drag to turn; click a point to hold the object there)",
-                                        "x-z section: the grid's positions at y = 0 (its polar rays)"))  # fmt: skip
+                        subplot_titles=("positions (drag to turn; click one to hold the object there)",
+                                        "x-z section (y = 0: the grid's polar rays)"))  # fmt: skip
     idx = np.arange(views.n)
     sec = views.section()
     for kd in KINDS:
@@ -209,10 +209,12 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
     fig.update_layout(
         # Plotly reads its titles as markup: the caller's text (a hand's path) is escaped.
         title={"text": f"{html.escape(title, quote=False)}<br><sup>{totals}</sup>" if title else totals, "x": 0.01},
-        height=700, margin={"l": 10, "r": 10, "t": 130 if hold else 110, "b": 70},
-        legend={"orientation": "h", "x": 0.0, "y": -0.09, "yanchor": "top"},
-        updatemenus=[{"type": "buttons", "direction": "right", "x": 1.0, "xanchor": "right", "y": 1.07,
-                      "yanchor": "bottom", "buttons": buttons, "active": KINDS.index(kind), "showactive": True}],
+        # The title and counts on top; under the plots, the section's axis title, then the legend,
+        # then the view buttons: nothing shares a row, at any width the explorer gives the figure.
+        height=720, margin={"l": 10, "r": 10, "t": 95 if hold else 75, "b": 150},
+        legend={"orientation": "h", "x": 0.0, "y": -0.1, "yanchor": "top"},
+        updatemenus=[{"type": "buttons", "direction": "right", "x": 0.0, "xanchor": "left", "y": -0.2,
+                      "yanchor": "top", "buttons": buttons, "active": KINDS.index(kind), "showactive": True}],
         scene={"aspectmode": "data", "xaxis_title": "x", "yaxis_title": "y", "zaxis_title": "z"},
         uirevision="keep",
     )  # fmt: skip
