@@ -254,3 +254,38 @@ def test_the_holding_table_counts_what_the_stability_module_says(report):
     assert row["under_actuated"] == res.under_actuated
     assert row["held_kp100"] == int((k < 100).sum()) and row["stable"] == int((k == 0).sum())
     assert row["kp_star_median"] == pytest.approx(float(np.median(k)))
+
+
+def test_contour_and_polygon_figures_say_what_they_show():
+    """Issue 21's reviewer: a 3 x 3 sample is drawn as its nine cells with their values (no
+    diamonds interpolated between them), a finer one as contours with the samples marked; the
+    axes name their parameter; a default title says what is reduced; polygon plots leave out a
+    parameter every design shares and say it is fixed."""
+    import itertools
+
+    import numpy as np
+    import pandas as pd
+    from matplotlib.collections import QuadMesh
+
+    from handsynth.report import figures
+
+    rows = [dict(pr=p, l=l_, tr=t, under_actuated=1000 * p * l_ + 100 * t) for p, l_, t in
+            itertools.product([1.0, 1.25, 1.5], [0.4, 0.5, 0.6], [0.8, 0.9])]  # fmt: skip
+    fig = figures.contour_panels(pd.DataFrame(rows), "pr", "l", "under_actuated")
+    ax = fig.axes[0]
+    assert any(isinstance(c, QuadMesh) for c in ax.collections)
+    assert len([t for t in ax.texts if t.get_text().replace(",", "").isdigit()]) == 9
+    assert "palm diameter" in ax.get_xlabel() and "proximal link" in ax.get_ylabel()
+    assert "the max over $T_r$" in fig._suptitle.get_text().replace("\n", " ")
+    grid = itertools.product(np.linspace(1, 2, 6), np.linspace(0.3, 0.7, 6))
+    fine = [dict(pr=p, l=l_, under_actuated=p * l_) for p, l_ in grid]
+    fig = figures.contour_panels(pd.DataFrame(fine), "pr", "l", "under_actuated")
+    assert not any(isinstance(c, QuadMesh) for c in fig.axes[0].collections)
+    assert any(len(line.get_xdata()) == 36 for line in fig.axes[0].lines)  # the samples, marked
+    poly = pd.DataFrame([dict(pr=p, l=0.5, **{"or": 0.3}, kr=4, tr=t, under_actuated=int(1e4 * p * t),
+                              ua_centroid_x=0.01 * p, ua_centroid_z=0.4 + 0.1 * t)
+                         for p, t in itertools.product([1.0, 1.5, 2.0], [0.8, 1.0])])  # fmt: skip
+    fig = figures.polygon_figure(poly)
+    labels = [t.get_text() for t in fig.axes[0].texts]
+    assert not any(lbl.startswith("$O_r$") for lbl in labels) and any(lbl.startswith("$P_r$") for lbl in labels)
+    assert "fixed:" in fig._suptitle.get_text() and "$O_r$ 0.3" in fig._suptitle.get_text()

@@ -44,6 +44,21 @@ SYMBOLS = {
     "fully_actuated": "fully actuated size (poses)",
     "under_actuated": "under-actuated size (poses)",
 }
+MEANINGS = {
+    "pr": "palm diameter", "l": "proximal link", "or": "object diameter", "alpha": "finger bases' angle",
+    "beta": "contacts' angle", "kr": "stiffness ratio", "tr": "transmission ratio",
+}  # fmt: skip
+"""What each parameter is, for axis labels (lengths in finger lengths)."""
+FEW_SAMPLES = 5
+"""A contour panel with fewer values than this along an axis shows its samples as cells (no
+interpolation between them)."""
+
+
+def axis_label(name: str) -> str:
+    """``$P_r$, palm diameter (finger lengths)``: the symbol, what it is, its unit."""
+    unit = "" if name in ("kr", "tr", "alpha", "beta") else " (finger lengths)" if name in ("pr", "l", "or") else ""
+    meaning = MEANINGS.get(name)
+    return f"{SYMBOLS.get(name, name)}, {meaning}{unit}" if meaning else SYMBOLS.get(name, name)
 
 
 def _figure(width: float, height: float):
@@ -76,7 +91,11 @@ def contour_panels(
     vmax: float | None = None,
 ):
     """A grid of filled contour plots of ``value`` over ``(x, y)``, one panel per
-    ``(rows, cols)`` value; ``value`` is reduced with ``reduce`` over the other columns."""
+    ``(rows, cols)`` value; ``value`` is reduced with ``reduce`` over the other columns.
+
+    The samples are marked (dots); a panel with fewer than :data:`FEW_SAMPLES` values along
+    an axis shows them as cells, one colour each, rather than interpolating between them.
+    Without ``title``, one says what is drawn and how it was reduced."""
     col_vals = sorted(df[cols].unique()) if cols else [None]
     row_vals = sorted(df[rows].unique()) if rows else [None]
     fig = _figure(1.9 * len(col_vals) + 1.2, 1.7 * len(row_vals) + 0.8)
@@ -94,8 +113,18 @@ def contour_panels(
             if rows:
                 sel = sel[sel[rows] == rv]
             grid = sel.groupby([y, x])[value].agg(reduce).unstack(x)
-            if grid.shape[0] >= 2 and grid.shape[1] >= 2:
+            if min(grid.shape) >= 2 and min(grid.shape) < FEW_SAMPLES:
+                mappable = ax.pcolormesh(grid.columns, grid.index, grid.values, cmap=CMAP, vmin=vmin, vmax=vmax,
+                                         shading="nearest")  # fmt: skip
+                for yi, yv in enumerate(grid.index):
+                    for xi, xv in enumerate(grid.columns):
+                        v = grid.values[yi, xi]
+                        if np.isfinite(v):
+                            ax.text(xv, yv, f"{v:,.0f}", ha="center", va="center", fontsize=5, color="w")
+            elif grid.shape[0] >= 2 and grid.shape[1] >= 2:
                 mappable = ax.contourf(grid.columns, grid.index, grid.values, levels=levels, cmap=CMAP, extend="max")
+                gx, gy = np.meshgrid(grid.columns.values, grid.index.values)
+                ax.plot(gx.ravel(), gy.ravel(), "k.", ms=1.5, alpha=0.6)
             elif len(grid):
                 mappable = ax.scatter(
                     np.repeat(grid.columns.values[None], len(grid), 0), np.repeat(grid.index.values[:, None],
@@ -109,22 +138,32 @@ def contour_panels(
             ax.set_title(", ".join(label), fontsize=7)
             ax.tick_params(labelsize=6)
             if i == len(row_vals) - 1:
-                ax.set_xlabel(SYMBOLS.get(x, x), fontsize=7)
+                ax.set_xlabel(axis_label(x), fontsize=7)
             if j == 0:
-                ax.set_ylabel(SYMBOLS.get(y, y), fontsize=7)
+                ax.set_ylabel(axis_label(y), fontsize=7)
     if mappable is not None:
         cb = fig.colorbar(mappable, ax=axs, shrink=0.8)
         cb.set_label(SYMBOLS.get(value, value), fontsize=7)
         cb.ax.tick_params(labelsize=6)
-    if title:
-        fig.suptitle(title, fontsize=8)
+    if not title:
+        others = [c for c in ("pr", "l", "or", "alpha", "beta", "kr", "tr") if c in df and c not in (x, y, cols, rows)
+                  and df[c].nunique() > 1]  # fmt: skip
+        how = f", the {reduce} over {', '.join(SYMBOLS.get(c, c) for c in others)}" if others else ""
+        title = f"{SYMBOLS.get(value, value)} over {SYMBOLS.get(x, x)} and {SYMBOLS.get(y, y)}{how}"
+    import textwrap
+
+    fig.suptitle(textwrap.fill(title, max(30, int(13 * fig.get_figwidth()))), fontsize=8)
     return fig
 
 
 def _polygons(ax, df: pd.DataFrame, axes: list[str], value: str, ranges: dict[str, tuple[float, float]]) -> object:
-    """Draw one closed polygon per row over radial parameter axes, coloured by ``value`` (0-100)."""
+    """Draw one closed polygon per row over radial parameter axes, coloured by ``value``
+    (0-100): the larger, the thicker and the more opaque, drawn last; the best in black.
+    Axes on which every row has the same value are left out (they would be spokes of one
+    value)."""
     from matplotlib.collections import LineCollection
 
+    axes = [a for a in axes if ranges[a][1] > ranges[a][0]]
     n = len(axes)
     ang = np.pi / 2 - 2 * np.pi * np.arange(n) / n
     df = df.sort_values(value)
@@ -135,9 +174,12 @@ def _polygons(ax, df: pd.DataFrame, axes: list[str], value: str, ranges: dict[st
     r = np.stack(radii, axis=1)
     pts = np.stack([r * np.cos(ang), r * np.sin(ang)], axis=-1)
     pts = np.concatenate([pts, pts[:, :1]], axis=1)
-    lc = LineCollection(pts, array=df[value].to_numpy(), cmap=CMAP, linewidths=0.4, alpha=0.7)
+    v = df[value].to_numpy()
+    lc = LineCollection(pts, array=v, cmap=CMAP, linewidths=0.3 + 1.5 * (v / 100.0) ** 4, alpha=0.8)
     lc.set_clim(0, 100)
     ax.add_collection(lc)
+    if len(pts):
+        ax.plot(pts[-1, :, 0], pts[-1, :, 1], color="k", lw=1.6, label="the largest")
     for a, t in zip(axes, ang, strict=True):
         ax.plot([0, 1.05 * math.cos(t)], [0, 1.05 * math.sin(t)], color="0.6", lw=0.5)
         lo, hi = ranges[a]
@@ -157,6 +199,11 @@ def polygon_figure(df: pd.DataFrame, *, split: str | None = None, title: str = "
     axes = ["pr", "l", "or", "kr", "tr", "ua_centroid_x", "ua_centroid_z"]
     df = df.dropna(subset=["ua_centroid_x", "ua_centroid_z"])
     ranges = {a: (float(df[a].min()), float(df[a].max())) for a in axes}
+    fixed = [f"{SYMBOLS.get(a, a)} {lo:g}" for a, (lo, hi) in ranges.items() if hi <= lo]
+    if fixed and not title:
+        title = "fixed: " + ", ".join(fixed)
+    elif fixed:
+        title += " (fixed: " + ", ".join(fixed) + ")"
     groups = [(None, df)] if split is None else list(df.groupby(split))
     fig = _figure(2.6 * len(groups) + 0.8, 5.2 if split else 3.6)
     overall = float(df["under_actuated"].max()) or 1.0
