@@ -346,3 +346,34 @@ def test_drift_plot_keeps_far_outliers_at_its_left_edge():
     assert DRIFT_PLOT_FLOOR - 0.2 < lo < DRIFT_PLOT_FLOOR and hi < 1
     assert any("margin below" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
     plt.close(fig)
+
+
+def test_mjcf_has_visible_geometry_a_floor_and_a_light_and_renders(tmp_path):
+    """The MJCF is fit to look at (issue 21): links drawn as capsules of VISUAL_LINK_RADIUS,
+    a floor, a light, a camera, none of it in the dynamics (each link body keeps the mass of
+    its thin geom); ``export --render`` writes a frame that is not the old dark stick hand."""
+    mujoco = pytest.importorskip("mujoco", reason="MuJoCo (the interop extra) is not installed")
+    import handsynth as hs
+    from handsynth.interop.export import LINK_MASS, VISUAL_LINK_RADIUS, to_mjcf
+
+    m = mujoco.MjModel.from_xml_string(to_mjcf(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, hs.ModelOptions(),
+                                               finger_length=0.1))  # fmt: skip
+    assert m.nlight >= 1 and m.ncam >= 1 and m.geom("floor").contype == 0 and m.geom("floor").conaffinity == 0
+    radii = [m.geom_size[g][0] for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE]
+    assert max(radii) == pytest.approx(VISUAL_LINK_RADIUS * 0.1)
+    assert m.body("finger1_proximal").mass == pytest.approx(LINK_MASS * 0.5 * 0.1 / 0.1)
+    # As a user runs it: a fresh process, which picks MuJoCo's GL back end when it imports it.
+    import subprocess
+    import sys
+
+    frame = tmp_path / "frame.png"
+    out = subprocess.run([sys.executable, "-m", "handsynth", "export", "--format", "mjcf", "--out",
+                          str(tmp_path / "h.xml"), "--grid", "coarse", "--render", str(frame)],
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    if out.returncode == 2 and "cannot render here" in out.stderr:
+        pytest.skip(f"no OpenGL context for MuJoCo on this machine: {out.stderr.strip()}")
+    assert out.returncode == 0, out.stderr
+    import matplotlib.image
+
+    image = matplotlib.image.imread(frame)
+    assert image.shape[:2] == (480, 640) and image[..., :3].mean() > 0.4  # a lit scene, not a dark one

@@ -36,6 +36,9 @@ def add(sub: argparse._SubParsersAction) -> None:
                    help="also write N poses drawn from the under-actuated workspace (needs --samples-out)")  # fmt: skip
     g.add_argument("--samples-out", metavar="FILE.json", default=None, help="where the samples go")
     g.add_argument("--seed", type=count(0), default=0, help="seed of the sample draw")
+    g.add_argument("--render", metavar="FILE.png", default=None,
+                   help="MJCF: also a rendered frame of the hand holding the object at a sampled under-actuated "
+                        "pose (MuJoCo's renderer; headless, set MUJOCO_GL=egl)")  # fmt: skip
     add_hand_arguments(p)
     p.set_defaults(run=run)
 
@@ -51,6 +54,10 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("--samples N and --samples-out FILE.json go together")
     if args.samples_out is not None:
         check_output_file(args.samples_out, "--samples-out", (".json",))
+    if args.render is not None:
+        if args.format != "mjcf":
+            raise ParameterError("--render draws the MJCF: give --format mjcf")
+        check_output_file(args.render, "--render", (".png",))
     L = finger_length_from(args)
     hand, options = hand_and_options(args)
     params = params_from(args)
@@ -66,6 +73,11 @@ def run(args: argparse.Namespace) -> int:
     with atomic_path(args.out) as tmp:
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(text)
+    if args.render is not None:
+        from ..interop.render import render_grasp
+
+        render_grasp(hand, args.render, params, options, grid=args.grid, finger_length=L, seed=args.seed)
+        print(f"wrote {args.render} (a rendered frame)")
     print(f"wrote {args.out} ({args.format.upper()}, finger length {L:g} m)")
     if samples is not None:
         doc = {

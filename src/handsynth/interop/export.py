@@ -52,6 +52,9 @@ LINK_RADIUS = 0.02
 """URDF link (and base) radius, in finger lengths: the visual cylinders and the inertias."""
 OBJECT_DENSITY = 500.0
 """The object's density (kg/m^3), MJCF and URDF."""
+VISUAL_LINK_RADIUS = 0.035
+"""MJCF: radius (finger lengths) of the massless, contact-free capsules that show the links
+(the geoms that carry the mass stay thin, so the dynamics do not depend on the looks)."""
 
 
 def check_finger_length(finger_length: float) -> float:
@@ -313,7 +316,24 @@ def to_mjcf(
     ET.SubElement(default, "joint", damping=_num(0.002 * params.k2), armature=_num(1e-6 * params.k2))
     ET.SubElement(default, "geom", contype="0", conaffinity="0", condim="3", friction=f"{_num(mu)} 0 0",
                   solref="0.002 1", solimp="0.99 0.999 0.0001")  # fmt: skip
+    # What a viewer shows: a headlight and a light over the hand, a checkered floor under the
+    # palm (visual only), a camera on the hand. None of it takes part in the dynamics.
+    vis = ET.SubElement(root, "visual")
+    ET.SubElement(vis, "headlight", ambient="0.35 0.35 0.35", diffuse="0.5 0.5 0.5", specular="0.1 0.1 0.1")
+    ET.SubElement(vis, "global", offwidth="1280", offheight="960")
+    asset = ET.SubElement(root, "asset")
+    ET.SubElement(asset, "texture", name="floor", type="2d", builtin="checker", rgb1="0.82 0.84 0.86",
+                  rgb2="0.68 0.7 0.74", width="256", height="256")  # fmt: skip
+    ET.SubElement(asset, "material", name="floor", texture="floor", texrepeat="8 8", reflectance="0.05")
+    ET.SubElement(asset, "texture", name="sky", type="skybox", builtin="gradient", rgb1="0.93 0.95 0.98",
+                  rgb2="0.75 0.8 0.88", width="64", height="64")  # fmt: skip
     world = ET.SubElement(root, "worldbody")
+    ET.SubElement(world, "light", name="key", pos=_vec((0.6 * L, -0.8 * L, 2.5 * L)), dir="-0.2 0.3 -1",
+                  diffuse="0.6 0.6 0.6", castshadow="true")  # fmt: skip
+    ET.SubElement(world, "geom", name="floor", type="plane", size=_vec((3 * L, 3 * L, 0.1 * L)),
+                  pos=_vec((0, 0, -0.03 * L)), material="floor", contype="0", conaffinity="0", group="1")  # fmt: skip
+    ET.SubElement(world, "camera", name="overview", pos=_vec((1.4 * L, -1.6 * L, 2.1 * L)), mode="targetbody",
+                  target="palm", fovy="40")  # fmt: skip
     palm_r = _palm_radius(h) * L
     palm = ET.SubElement(world, "body", name="palm", pos="0 0 0")
     ET.SubElement(palm, "geom", name="palm", type="cylinder", size=f"{_num(palm_r)} {_num(0.01 * L)}",
@@ -336,6 +356,8 @@ def to_mjcf(
                       **spring2)  # fmt: skip
         ET.SubElement(prox, "geom", type="capsule", fromto=_vec((0, 0, 0, 0, 0, f.l * L)), size=_num(lr),
                       mass=_num(LINK_MASS * f.l * L / 0.1), rgba="0.2 0.45 0.8 1")  # fmt: skip
+        ET.SubElement(prox, "geom", type="capsule", fromto=_vec((0, 0, 0, 0, 0, f.l * L)),
+                      size=_short(VISUAL_LINK_RADIUS * L), mass="0", group="1", rgba="0.25 0.5 0.85 1")  # fmt: skip
         dist = ET.SubElement(prox, "body", name=f"finger{n}_distal", pos=_vec((0, 0, f.l * L)))
         k3 = params.k2 * params.Kr * ks * krs
         spring3 = {"stiffness": _num(k3), "springref": _num(d3)} if actuation == "under" else {}
@@ -343,6 +365,9 @@ def to_mjcf(
                       **spring3)  # fmt: skip
         ET.SubElement(dist, "geom", type="capsule", fromto=_vec((0, 0, 0, 0, 0, f.d * L)), size=_num(lr),
                       mass=_num(LINK_MASS * f.d * L / 0.1), rgba="0.2 0.6 0.9 1")  # fmt: skip
+        ET.SubElement(dist, "geom", type="capsule", fromto=_vec((0, 0, 0, 0, 0, f.d * L)),
+                      size=_short(0.85 * VISUAL_LINK_RADIUS * L), mass="0", group="1",
+                      rgba="0.3 0.65 0.95 1")  # fmt: skip
         ET.SubElement(dist, "geom", name=f"finger{n}_tip", type="sphere", pos=_vec((0, 0, f.d * L)),
                       size=_num(tip_radius * L), contype="1", conaffinity="2", friction=f"{_num(mu)} 0 0",
                       rgba="0.9 0.4 0.2 1")  # fmt: skip
