@@ -15,9 +15,56 @@ nav:
   - Design optimization: optimization.md
   - Seeing a workspace: explorer.md
   - Command-line reference: cli.md
-  - API reference: api.md
+  - API reference:
+      - Overview: api/index.md
+      - "Designs and conventions":
+          - handsynth.design: api/handsynth.design.md
+      - "General hands":
+          - handsynth.hand: api/handsynth.hand.md
+          - handsynth.handfile: api/handsynth.handfile.md
+      - "Pose grids":
+          - handsynth.grid: api/handsynth.grid.md
+      - "Workspaces":
+          - handsynth.engines: api/handsynth.engines.md
+          - handsynth.engines.result: api/handsynth.engines.result.md
+      - "Kinematics, Jacobians and statics":
+          - handsynth.kinematics: api/handsynth.kinematics.md
+          - handsynth.jacobian: api/handsynth.jacobian.md
+          - handsynth.statics: api/handsynth.statics.md
+      - "Holding: stability, servo stiffness, margins":
+          - handsynth.stability: api/handsynth.stability.md
+      - "Sweeps":
+          - handsynth.sweep.spec: api/handsynth.sweep.spec.md
+          - handsynth.sweep.runner: api/handsynth.sweep.runner.md
+          - handsynth.sweep.cluster: api/handsynth.sweep.cluster.md
+          - handsynth.sweep.store: api/handsynth.sweep.store.md
+      - "Optimization":
+          - handsynth.optimize.spec: api/handsynth.optimize.spec.md
+          - handsynth.optimize.model: api/handsynth.optimize.model.md
+          - handsynth.optimize.result: api/handsynth.optimize.result.md
+          - handsynth.optimize.runner: api/handsynth.optimize.runner.md
+          - handsynth.optimize.report: api/handsynth.optimize.report.md
+      - "Browser views":
+          - handsynth.viz.views: api/handsynth.viz.views.md
+          - handsynth.viz.figures: api/handsynth.viz.figures.md
+          - handsynth.viz.html: api/handsynth.viz.html.md
+          - handsynth.viz.explore: api/handsynth.viz.explore.md
+      - "Report":
+          - handsynth.report.sensitivity: api/handsynth.report.sensitivity.md
+          - handsynth.report.holding: api/handsynth.report.holding.md
+      - "The paper's numbers":
+          - handsynth.paper: api/handsynth.paper.md
+      - "Files":
+          - handsynth.io: api/handsynth.io.md
+      - "Robotics interop (URDF, MJCF, samples, MuJoCo)":
+          - handsynth.interop.export: api/handsynth.interop.export.md
+          - handsynth.interop.urdf_import: api/handsynth.interop.urdf_import.md
+          - handsynth.interop.samples: api/handsynth.interop.samples.md
+          - handsynth.interop.mujoco_check: api/handsynth.interop.mujoco_check.md
   - Glossary: glossary.md
   - Citing: citation.md
+hooks:
+  - docs/hooks/roles.py
 plugins:
   - search
   - mkdocstrings:

@@ -75,10 +75,26 @@ def test_api_site_builds_strictly(tmp_path):
     out = subprocess.run([mkdocs, "build", "--strict", "--site-dir", str(tmp_path / "site")], cwd=ROOT,
                          capture_output=True, text=True)  # fmt: skip
     assert out.returncode == 0, out.stderr[-3000:]
-    api = (tmp_path / "site" / "api" / "index.html").read_text()
+    site = tmp_path / "site"
+    design = (site / "api" / "handsynth.design" / "index.html").read_text()
+    result = (site / "api" / "handsynth.engines.result" / "index.html").read_text()
     # numpydoc sections rendered as tables, not as one-liners
-    assert "HandDesign" in api and "Parameters:" in api
-    assert "pose_index" in api and "Grid index of every kinematic pose" in api
+    assert "HandDesign" in design and "Parameters:" in design
+    assert "pose_index" in result and "Grid index of every kinematic pose" in result
+    # One page per module; no Sphinx role left raw (the roles hook turned them into links or
+    # code); every such link lands on an anchor that exists (issue 21).
+    pages = sorted((site / "api").glob("*/index.html"))
+    assert len(pages) >= 30
+    raw = re.compile(r":(?:class|func|meth|attr|data|mod|obj|exc):(?:<code>|`)")
+    links = 0
+    for page in pages:
+        html = page.read_text()
+        assert not raw.search(html), (page, raw.search(html).group(0))
+        for href, anchor in re.findall(r'<a href="([^"#]+)#(handsynth[\w.]*)"><code>', html):
+            target = (page.parent / href).resolve()
+            assert f'id="{anchor}"' in target.read_text(), (page, href, anchor)
+            links += 1
+    assert links > 50
 
 
 def test_getting_started_runs_in_a_shell(tmp_path):
