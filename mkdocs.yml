@@ -9,6 +9,9 @@ nav:
   - Getting started: getting-started.md
   - Hand files: hand-files.md
   - Tutorial: tutorial.md
+  - Gallery:
+      - From a design to MuJoCo: gallery/design-to-mujoco.py
+      - Your hand against the presets: gallery/your-hand-vs-presets.py
   - The model: model.md
   - Reproducing the paper: reproduction.md
   - Robotics interop: interop.md
@@ -67,6 +70,11 @@ hooks:
   - docs/hooks/roles.py
 plugins:
   - search
+  - mkdocs-jupyter:
+      include: ["gallery/*.py"]
+      execute: true
+      allow_errors: false
+      include_source: true
   - mkdocstrings:
       handlers:
         python:

@@ -95,6 +95,11 @@ def test_api_site_builds_strictly(tmp_path):
             assert f'id="{anchor}"' in target.read_text(), (page, href, anchor)
             links += 1
     assert links > 50
+    # The gallery's notebooks ran in the build: their outputs are on the pages (issue 21).
+    first = (site / "gallery" / "design-to-mujoco" / "index.html").read_text()
+    assert "held at kp = 100 k2:" in first and "No design better than the baseline" in first and "actuators" in first
+    second = (site / "gallery" / "your-hand-vs-presets" / "index.html").read_text()
+    assert "my-hand.toml" in second and "schunk-sdh2" in second and "data:image/png;base64" in second
 
 
 def test_getting_started_runs_in_a_shell(tmp_path):
