@@ -155,3 +155,24 @@ def test_citation_page_names_the_papers_doi_and_this_version():
     cff = (ROOT / "CITATION.cff").read_text()
     doi = re.search(r'doi: "([^"]+)"', cff).group(1)
     assert f"doi     = {{{doi}}}" in page and f"version = {{{handsynth.__version__}}}" in page
+
+
+def test_every_code_block_names_its_language():
+    """Every fenced block of the guides and the README says what it holds (python, bash, toml,
+    text, ...), so the site highlights it (issue 21)."""
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    bare = []
+    for page in pages:
+        inside = False
+        for n, line in enumerate(page.read_text().splitlines(), 1):
+            if line.startswith("```"):
+                if not inside and line.strip() == "```":
+                    bare.append(f"{page.name}:{n}")
+                inside = not inside
+    assert not bare, bare
+
+
+def test_the_home_page_links_every_guide():
+    home = (ROOT / "docs" / "index.md").read_text()
+    guides = [p.name for p in (ROOT / "docs").glob("*.md") if p.name != "index.md"]
+    assert [g for g in guides if f"]({g})" not in home] == []
