@@ -479,3 +479,15 @@ def test_convergence_labels_are_words_and_the_papers_count_is_named():
     assert _published(parse_spec(SMALL), {"pr": 1.25, "l": 0.5, "tr": 0.8}) is None  # the coarse grid
     robust = load_spec("robust-objects")
     assert _label(robust.objectives[0]).startswith("mean over the cases of the under-actuated workspace")
+
+
+def test_a_spec_hand_files_manipulation_is_its_default():
+    """``optimize.hand`` naming a file with ``[manipulation]``: its Kr and Tr are the fixed
+    values the spec does not give, as on the command line; the spec's own still win."""
+    spec = parse_spec({"optimize": {"name": "h", "grid": "coarse", "hand": "paper-table3-best", "budget": 4},
+                       "variables": {"l": [0.4, 0.6]}, "objective": {"maximize": "under_actuated"}})  # fmt: skip
+    assert (spec.fixed["kr"], spec.fixed["tr"], spec.fixed["pr"]) == (4.0, 0.8, 1.25)
+    spec = parse_spec({"optimize": {"name": "h", "grid": "coarse", "hand": "paper-table3-best", "budget": 4},
+                       "variables": {"l": [0.4, 0.6]}, "fixed": {"tr": 1.0},
+                       "objective": {"maximize": "under_actuated"}})  # fmt: skip
+    assert (spec.fixed["kr"], spec.fixed["tr"]) == (4.0, 1.0)

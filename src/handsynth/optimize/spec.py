@@ -166,7 +166,8 @@ def _check_value(name: str, value: float, where: str) -> None:
 
 
 def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, float], str]:
-    """The ``hand`` key: a general hand, or a shorthand file's values; and its content hash."""
+    """The ``hand`` key: a general hand, or a shorthand file's values (with its
+    ``[manipulation]``'s, as defaults); and its content hash."""
     from ..handfile import HandFileError, load_hand, presets
 
     if not isinstance(raw, str) or not raw.strip():
@@ -183,10 +184,12 @@ def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, floa
         raise OptimizeError(
             "spec: optimize.hand: a hand file with [limits] is not supported here; give the limits per finger"
         )
+    # The file's [manipulation] (its Kr, Tr, k2, mu) stands in for the defaults, as on the command line.
+    own = {k.lower(): v for k, v in (hf.manipulation or {}).items()}
     if isinstance(hf.hand, Hand):
-        return hf.hand, {}, digest
+        return hf.hand, own, digest
     d = hf.hand
-    return None, {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta}, digest
+    return None, {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta, **own}, digest
 
 
 def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
@@ -240,7 +243,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     # -- fixed -------------------------------------------------------------------------
     raw_fixed = _flatten(data.get("fixed", {}), "fixed")
     fixed: dict[str, float] = {k: v for k, v in PARAM_DEFAULTS.items() if k in allowed}
-    fixed.update(hand_values)
+    fixed.update({k: v for k, v in hand_values.items() if k in allowed})
     if hand is not None:
         for i, f in enumerate(hand.fingers):
             fixed.update({f"finger{i + 1}.{k}": float(getattr(f, k)) for k in FINGER_KEYS})
