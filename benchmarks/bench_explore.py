@@ -33,19 +33,20 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def server_side(n: int, grid: str) -> np.ndarray:
-    """The update's work without the browser: evaluation, views, figures, JSON."""
+def server_side(n: int, grid: str, kp: float | None = None) -> np.ndarray:
+    """The update's work without the browser: evaluation, views, figures, JSON; with ``kp``,
+    the holding view too (the explorer's kp box filled)."""
     import plotly.io as pio
 
     from handsynth.design import HandDesign, ManipulationParams, ModelOptions
     from handsynth.viz.explore import evaluate_design
 
     design = HandDesign(Pr=1.5, l=0.5, Or=0.5)
-    evaluate_design(design, ManipulationParams(), grid, ModelOptions())  # compile / warm
+    evaluate_design(design, ManipulationParams(), grid, ModelOptions(), kp)  # compile / warm
     out = []
     for tr in np.linspace(0.6, 1.2, n):
         t0 = time.perf_counter()
-        res = evaluate_design(design, ManipulationParams(Kr=7, Tr=float(tr)), grid, ModelOptions())
+        res = evaluate_design(design, ManipulationParams(Kr=7, Tr=float(tr)), grid, ModelOptions(), kp)
         pio.to_json(res["figure"])
         pio.to_json(res["torque"])
         out.append(time.perf_counter() - t0)
@@ -128,6 +129,9 @@ def main() -> None:
     s = server_side(args.n, args.grid)
     print(f"server (evaluate + views + figures + JSON), {args.n} changes: p50 {np.percentile(s, 50):.3f} s, "
           f"p95 {np.percentile(s, 95):.3f} s, max {s.max():.3f} s")  # fmt: skip
+    h = server_side(args.n, args.grid, kp=100.0)
+    print(f"  the same with the holding view (kp box 100): p50 {np.percentile(h, 50):.3f} s, "
+          f"p95 {np.percentile(h, 95):.3f} s")  # fmt: skip
     e = end_to_end(args.n, args.grid)
     print(f"end to end in headless Chromium (change -> new 3-D plot drawn), {args.n} changes: "
           f"p50 {np.percentile(e, 50):.3f} s, p95 {np.percentile(e, 95):.3f} s, max {e.max():.3f} s")  # fmt: skip

@@ -177,9 +177,19 @@ def test_explorer_slider_updates_the_counts_to_the_command_line_ones(browser, ex
     browser.get(url)
     first = _wait(lambda: _count(browser), what="the first evaluation")
     assert first == _json(capsys)["under_actuated"]
-    # What servos of the kp box's stiffness hold: the command line's count (docs/model.md "Stability").
-    kp = browser.find_element("id", "in-kp").get_attribute("value")
-    assert _count(browser, "held") == _json(capsys, "--stability", "--servo-stiffness", kp)["stability"]["held"]
+    # The holding view is off until the kp box has a stiffness; then what servos of that stiffness
+    # hold is the command line's count (docs/model.md "Stability").
+    assert browser.find_element("id", "in-kp").get_attribute("value") == ""
+    assert not browser.find_elements("id", "count-held")
+    _set(browser, "kp", "100")
+    held = _json(capsys, "--stability", "--servo-stiffness", "100")["stability"]["held"]
+    _wait(lambda: _count(browser, "held") == held, what="the held count")
+    from selenium.webdriver.common.keys import Keys
+
+    box = browser.find_element("id", "in-kp")
+    box.send_keys(Keys.CONTROL, "a")
+    box.send_keys(Keys.DELETE, Keys.TAB)  # an emptied box: the view off again
+    _wait(lambda: not browser.find_elements("id", "count-held"), what="the holding view off")
     browser.save_screenshot(str(SHOTS / "explorer.png"))
     # Release the Tr slider a third of the way along its rail.
     rail = browser.find_element("css selector", "#sl-tr .rc-slider-rail, #sl-tr .dash-slider-track, #sl-tr")

@@ -67,10 +67,11 @@ PARAMETERS = {
     "tr": ("Tr (transmission ratio)", 0.5, 1.5, 0.01, 0.9),
     "k2": ("k2 (N m/rad)", 0.05, 5.0, 0.05, 0.5),
     "mu": ("mu (friction)", 0.1, 1.5, 0.01, 0.7),
-    "kp": ("kp (servo stiffness, k2)", 5.0, 500.0, 5.0, 100.0),
+    "kp": ("kp (servo stiffness, k2; empty: no holding view)", 5.0, 500.0, 5.0, 100.0),
 }
 """Every input of the explorer: label, slider range and step, default (the symmetric hand;
-``kp``: the servos the holding view is for, docs/model.md "Stability")."""
+``kp``: the servos the holding view is for, docs/model.md "Stability"; its box starts empty,
+the holding view off: it costs an update about 0.2 s on the paper grid)."""
 GEOMETRY = ("pr", "l", "or", "alpha", "beta")
 MANIPULATION = ("kr", "tr", "k2", "mu")
 _NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta",
@@ -190,10 +191,13 @@ def published(design: HandDesign, params: ManipulationParams):
     return published_case(design, params)
 
 
-def parse_servo(text: Any) -> float:
-    """The ``kp`` box: a servo stiffness (units of ``k2``, > 0); :class:`ParameterError` names it."""
+def parse_servo(text: Any) -> float | None:
+    """The ``kp`` box: a servo stiffness (units of ``k2``, > 0), or None where it is empty (no
+    holding view); :class:`ParameterError` names it."""
     from ..stability import check_servo_stiffness
 
+    if text is None or (isinstance(text, str) and not text.strip()):
+        return None
     try:
         value = parse_number(text.strip() if isinstance(text, str) else text)
     except (ValueError, TypeError) as exc:
@@ -215,7 +219,8 @@ def evaluate_design(
     from .views import workspace_views
 
     res = workspace(hand, params, get_grid(grid), options, engine="fast", detail=False)
-    views = workspace_views(res, hand, params, options, servo_stiffness=servo_stiffness)
+    # The counts of what is held, not the margins (2.7 evaluations more a change: --html has them).
+    views = workspace_views(res, hand, params, options, servo_stiffness=servo_stiffness, margins=False)
     return {"result": res, "views": views, "figure": workspace_figure(views, title=""),
             "torque": torque_figure(views)}  # fmt: skip
 
@@ -367,7 +372,8 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
         label, lo, hi, step, default = PARAMETERS[key]
         return html.Div([
             html.Label(label, htmlFor=f"in-{key}", style={"width": "170px", "display": "inline-block"}),
-            dcc.Input(id=f"in-{key}", type="text", value=show(default), debounce=True, size="8"),
+            dcc.Input(id=f"in-{key}", type="text", value="" if key == "kp" else show(default), debounce=True,
+                      size="8"),  # fmt: skip
             html.Div(dcc.Slider(lo, hi, step, value=default, id=f"sl-{key}", marks=None, updatemode="mouseup",
                                 tooltip={"placement": "bottom"}), style={"width": "180px", "display": "inline-block",
                                                                          "verticalAlign": "middle"}),

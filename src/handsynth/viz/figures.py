@@ -236,8 +236,10 @@ def _holding_traces(fig, views: WorkspaceViews, sec: np.ndarray, idx: np.ndarray
     # Plain lists, not Plotly's typed arrays: the page's click handler reads a row's first entry.
     custom = np.stack([idx, h["stable"], h["held"], h["under"], np.round(margin, 4)], axis=1).astype(object)
     hover = ("%{customdata[1]} stable, %{customdata[2]} held at kp " + f"{kp:g}" +
-             " k2, of %{customdata[3]} under-actuated orientations<br>median force margin of the held "
-             "%{customdata[4]:.3g} k2/L (-1: none held)<extra></extra>")  # fmt: skip
+             " k2, of %{customdata[3]} under-actuated orientations")  # fmt: skip
+    if h.get("margins", True):
+        hover += "<br>median force margin of the held %{customdata[4]:.3g} k2/L (-1: none held)"
+    hover += "<extra></extra>"
     for c, (_, label, colour) in enumerate(HOLDING):
         k = np.flatnonzero(on & (cls == c))
         fig.add_trace(go.Scatter3d(x=views.positions[k, 0], y=views.positions[k, 1], z=views.positions[k, 2],

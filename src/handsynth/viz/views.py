@@ -62,7 +62,8 @@ class WorkspaceViews:
         orientations ``stable`` under force control, ``held`` by servos of stiffness
         ``servo_stiffness`` (``kp > kp*``, the stable ones among them) and ``under`` in all
         ((m,) int arrays), the median force ``margin`` (units of ``k2 / L``) of the held ones
-        ((m,), NaN where none is held), and ``servo_stiffness``; None without.
+        ((m,), NaN where none is held, or where ``margins`` is False: not computed), and
+        ``servo_stiffness``; None without.
     """
 
     positions: np.ndarray
@@ -101,6 +102,7 @@ def workspace_views(
     params: ManipulationParams,
     options: ModelOptions,
     servo_stiffness: float | None = None,
+    margins: bool = True,
 ) -> WorkspaceViews:
     """Reduce ``result`` to what the views draw; the statics only at one pose a position.
 
@@ -113,6 +115,9 @@ def workspace_views(
         What ``result`` was evaluated for.
     servo_stiffness : float, optional
         ``kp`` (units of ``k2``): also what the hand holds at each position (``holding``).
+    margins : bool
+        With ``servo_stiffness``, also each position's median force margin (the servo margins
+        cost about 2.7 evaluations more; the explorer leaves them out to stay quick).
     """
     from ..kinematics import as_hand
     from ..statics import pose_statics
@@ -144,7 +149,7 @@ def workspace_views(
         radius = float(hand.design.Or / 2)
     holding = None
     if servo_stiffness is not None:
-        holding = _holding(result, positions, servo_stiffness)
+        holding = _holding(result, positions, servo_stiffness, margins)
     return WorkspaceViews(
         holding=holding,
         positions=g.positions[positions],
@@ -162,14 +167,14 @@ def workspace_views(
     )
 
 
-def _holding(result: WorkspaceResult, positions: np.ndarray, kp: float) -> dict:
+def _holding(result: WorkspaceResult, positions: np.ndarray, kp: float, margins: bool = True) -> dict:
     """:attr:`WorkspaceViews.holding` from the result's stability (its engine's)."""
-    s = result.stability(kp)
+    s = result.stability(kp if margins else None)
     m = len(positions)
     where = np.searchsorted(positions, result.pose_indices("under_actuated") // result.grid.n_orientations)
     held = s.held(kp)
     margin = np.full(m, np.nan)
-    if held.any():  # the median of each position's held orientations
+    if margins and held.any():  # the median of each position's held orientations
         k, fm = where[held], s.force_margin_servo[held]
         order = np.lexsort((fm, k))
         k, fm = k[order], fm[order]
@@ -181,5 +186,6 @@ def _holding(result: WorkspaceResult, positions: np.ndarray, kp: float) -> dict:
         "held": np.bincount(where, weights=held, minlength=m).astype(np.int64),
         "under": np.bincount(where, minlength=m).astype(np.int64),
         "margin": margin,
+        "margins": bool(margins),
         "servo_stiffness": float(kp),
     }
