@@ -288,7 +288,8 @@ def test_uploaded_general_hand_file_is_evaluated(browser, explorer, capsys, tmp_
     url, proc = explorer
     browser.get(url)
     first = _wait(lambda: _count(browser), what="the first evaluation")
-    upload = browser.find_element("css selector", "#upload input[type=file]")
+    upload = _wait(lambda: browser.find_elements("css selector", "#upload input[type=file]"),
+                   what="the upload's file input")[0]  # fmt: skip
     # Not a hand file: a message, the server up.
     bad = tmp_path / "bad.toml"
     bad.write_bytes(b"\xff\xfe not text")
