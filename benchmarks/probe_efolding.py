@@ -75,8 +75,7 @@ def main() -> None:
         for n in range(int(round(min(1.0, 2e4 * model.opt.timestep) / model.opt.timestep))):
             mujoco.mj_step(model, data)
             dp = np.linalg.norm(data.qpos[adr : adr + 3] - p0) / L
-            quat = data.qpos[adr + 3 : adr + 7]
-            angle = 2 * math.acos(min(1.0, abs(float(np.dot(q0, quat))) / np.linalg.norm(quat)))
+            angle = mc._turn(q0, data.qpos[adr + 3 : adr + 7])
             ds.append(math.hypot(dp, angle))
             ts.append((n + 1) * model.opt.timestep)
             if ds[-1] > 0.05:

@@ -245,8 +245,7 @@ def simulate_pose(model, data, sample: dict, settle: float, finger_length: float
         mujoco.mj_step(model, data)
     p1 = data.qpos[adr : adr + 3].copy()
     quat1 = data.qpos[adr + 3 : adr + 7].copy()
-    dot = abs(float(np.dot(quat0, quat1)) / (np.linalg.norm(quat0) * np.linalg.norm(quat1)))
-    angle = 2.0 * math.acos(min(1.0, dot))
+    angle = _turn(quat0, quat1)
     drift = float(np.linalg.norm(p1 - p0)) / finger_length
     if not (math.isfinite(drift) and math.isfinite(angle)):  # the simulation blew up: not held
         return math.inf, math.pi
@@ -267,6 +266,24 @@ def _prepare(hand, params, options, grid, samples, seed, finger_length, settle=N
     res = workspace(h, params, g, options, detail=False)
     ua = workspace_samples(h, oversample * samples, params, options, g, seed=seed, finger_length=L, result=res)
     return h, L, g, res, ua
+
+
+def _turn(quat0: np.ndarray, quat1: np.ndarray) -> float:
+    """The rotation angle (rad) between two orientation quaternions."""
+    dot = abs(float(np.dot(quat0, quat1)) / float(np.linalg.norm(quat0) * np.linalg.norm(quat1)))
+    return 2.0 * math.acos(min(1.0, dot))
+
+
+def _sticking_model(h, params, options, L: float, tip_radius: float):
+    """The stability checks' MJCF model and its data, with MuJoCo's no-slip solver on.
+
+    MuJoCo's friction is soft: under a steady tangential load a contact creeps (1-9 % L in
+    1 s even with servos at 100 kp*), which the model's sticking contacts do not. Its no-slip
+    solver removes the creep (drift 1e-4 L at 1.05 kp*)."""
+    mujoco = _mujoco()
+    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
+    model.opt.noslip_iterations = NOSLIP_ITERATIONS
+    return model, mujoco.MjData(model)
 
 
 def _model_poses(ua: list[dict], L: float) -> tuple[np.ndarray, np.ndarray]:
@@ -350,17 +367,12 @@ def check_holding(
     MujocoCheck
         Each group's ``margin`` holds the prediction (1 held, 0 gone).
     """
-    mujoco = _mujoco()
+    _mujoco()  # the interop extra, or one line saying what to install
     from ..stability import grasp_stability
 
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, settle)
     st = grasp_stability(h, params, options, *_model_poses(ua, L))
-    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
-    # MuJoCo's friction is soft: under a steady tangential load a contact creeps (1-9 % L in
-    # 1 s even with servos at 100 kp*), which the model's sticking contacts do not. Its
-    # no-slip solver removes the creep (drift 1e-4 L at 1.05 kp*).
-    model.opt.noslip_iterations = NOSLIP_ITERATIONS
-    data = mujoco.MjData(model)
+    model, data = _sticking_model(h, params, options, L, tip_radius)
     out = MujocoCheck(hand_name=h.name, settle=settle, finger_length=L)
     runs = [("force control, predicted stable", np.flatnonzero(st.stable), None, 1.0),
             ("force control, predicted unstable", np.flatnonzero(~st.stable), None, 0.0)]  # fmt: skip
@@ -447,29 +459,28 @@ def check_growth(
         where the drift never reached the range's top within 1 s.
     """
     mujoco = _mujoco()
-    from ..stability import grasp_stability, reduced_hessian
+    from ..stability import critical_stiffness, reduced_hessian
     from ..statics import pose_statics
 
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length)
     p, R = _model_poses(ua, L)
-    st = grasp_stability(h, params, options, p, R)
+    # The samples are under-actuated poses: their stability and kp* from the one reduced
+    # Hessian the prediction needs anyway (S8, S10).
     terms = reduced_hessian(h, params, options, pose_statics(h, params, options, p, R), p)
-    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
-    model.opt.noslip_iterations = NOSLIP_ITERATIONS
-    data = mujoco.MjData(model)
-    unstable = np.flatnonzero(~st.stable)
+    kp_star = critical_stiffness(terms["H_r"], terms["P"], options.stability_tol)
+    model, data = _sticking_model(h, params, options, L, tip_radius)
+    unstable = np.flatnonzero(np.linalg.eigvalsh(terms["H_r"])[:, 0] <= options.stability_tol)
     predicted, measured = np.full(len(unstable), np.nan), np.full(len(unstable), np.nan)
     lo, hi = GROWTH_RANGE
     for m, k in enumerate(unstable):
-        stiff = PIN_SERVO * (st.kp_star[k] if np.isfinite(st.kp_star[k]) else 100.0) * params.k2
+        stiff = PIN_SERVO * (kp_star[k] if np.isfinite(kp_star[k]) else 100.0) * params.k2
         adr = _start(model, data, ua[k], None, (stiff, PIN_SECONDS))
         predicted[m] = predicted_growth(model, data, terms["Jp"][k], terms["H_r"][k], R[k], L, params.k2)
         p0, q0 = data.qpos[adr : adr + 3].copy(), data.qpos[adr + 3 : adr + 7].copy()
         t, d = [], []
         for n in range(int(round(1.0 / model.opt.timestep))):
             mujoco.mj_step(model, data)
-            quat = data.qpos[adr + 3 : adr + 7]
-            angle = 2.0 * math.acos(min(1.0, abs(float(np.dot(q0, quat))) / float(np.linalg.norm(quat))))
+            angle = _turn(q0, data.qpos[adr + 3 : adr + 7])
             d.append(math.hypot(float(np.linalg.norm(data.qpos[adr : adr + 3] - p0)) / L, angle))
             t.append((n + 1) * model.opt.timestep)
             if not math.isfinite(d[-1]) or d[-1] > hi:
@@ -545,15 +556,13 @@ def check_push(
         ``0.995 mu`` unpushed, where the model leaves it a friction margin of a few per cent)
         tests nothing, and callers leave it out.
     """
-    mujoco = _mujoco()
+    _mujoco()  # the interop extra, or one line saying what to install
     from ..stability import grasp_stability
 
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, oversample=4)
     st = grasp_stability(h, params, options, *_model_poses(ua, L), servo_stiffness=servo_stiffness)
     pick = np.flatnonzero(st.held(servo_stiffness) & (st.force_margin_servo > 0))[:samples]
-    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
-    model.opt.noslip_iterations = NOSLIP_ITERATIONS
-    data = mujoco.MjData(model)
+    model, data = _sticking_model(h, params, options, L, tip_radius)
     K = servo_stiffness * params.k2
     out = {}
     for f in (0.0, *factors):
