@@ -17,6 +17,7 @@ nav:
   - Robotics interop: interop.md
   - Design optimization: optimization.md
   - Seeing a workspace: explorer.md
+  - Moving the object: manipulation.md
   - Command-line reference: cli.md
   - API reference:
       - Overview: api/index.md
@@ -36,6 +37,9 @@ nav:
           - handsynth.statics: api/handsynth.statics.md
       - "Holding: stability, servo stiffness, margins":
           - handsynth.stability: api/handsynth.stability.md
+      - "Moving the object: actuation, paths, reach":
+          - handsynth.actuation: api/handsynth.actuation.md
+          - handsynth.manipulate: api/handsynth.manipulate.md
       - "Sweeps":
           - handsynth.sweep.spec: api/handsynth.sweep.spec.md
           - handsynth.sweep.runner: api/handsynth.sweep.runner.md
@@ -52,6 +56,7 @@ nav:
           - handsynth.viz.figures: api/handsynth.viz.figures.md
           - handsynth.viz.html: api/handsynth.viz.html.md
           - handsynth.viz.explore: api/handsynth.viz.explore.md
+          - handsynth.viz.motion: api/handsynth.viz.motion.md
       - "Report":
           - handsynth.report.sensitivity: api/handsynth.report.sensitivity.md
           - handsynth.report.holding: api/handsynth.report.holding.md
@@ -64,6 +69,7 @@ nav:
           - handsynth.interop.urdf_import: api/handsynth.interop.urdf_import.md
           - handsynth.interop.samples: api/handsynth.interop.samples.md
           - handsynth.interop.mujoco_check: api/handsynth.interop.mujoco_check.md
+          - handsynth.interop.mujoco_replay: api/handsynth.interop.mujoco_replay.md
   - Glossary: glossary.md
   - Citing: citation.md
 hooks:

@@ -137,6 +137,29 @@ def test_hand_file_guide_runs_and_its_mm_hand_is_the_preset(tmp_path):
     assert "abduction-thumb (general: l 0.5 d 0.5 psi 1.57" in out.stdout
 
 
+def test_manipulation_guide_runs_in_a_shell_and_its_python_as_a_script(tmp_path):
+    """docs/manipulation.md's ``bash`` blocks run in a shell as a user runs them, and its Python
+    block as a script; the numbers they print are the library's (issue 22)."""
+    text = (ROOT / "docs" / "manipulation.md").read_text()
+    blocks = re.findall(r"```bash\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 4
+    env = {**__import__("os").environ, "PATH": f"{Path(sys.executable).parent}:{__import__('os').environ['PATH']}"}
+    out = subprocess.run(["bash", "-e", "-c", "\n".join(blocks)], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=600, env=env, stdin=subprocess.DEVNULL)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "Traceback" not in out.stderr
+    assert "200 of 200 steps, end of path" in out.stdout  # the first block's path, whole
+    assert "82 tendon 1 slack" in out.stdout  # the page's slack example
+    assert "reached" in out.stdout and "yale-model-o-coupled" in out.stdout
+    assert (tmp_path / "path.png").read_bytes()[:4] == b"\x89PNG" and (tmp_path / "reach.png").exists()
+    (block,) = _python_blocks("docs/manipulation.md")
+    stdout = _run_script(tmp_path, "manipulate.py", block)
+    lines = stdout.splitlines()
+    assert lines[0].startswith("100 end of path")
+    assert float(lines[1].split()[-1]) < 1e-9  # back at the start
+    assert "'tilt'" in lines[2]
+
+
 def test_cli_reference_page_is_what_the_parsers_print():
     """docs/cli.md is generated from the argparse parsers (``python -m handsynth.cli.reference``,
     which ``make docs`` runs): an option added, removed or reworded without regenerating it
@@ -145,7 +168,7 @@ def test_cli_reference_page_is_what_the_parsers_print():
 
     page = (ROOT / "docs" / "cli.md").read_text()
     assert page == reference_markdown(), "docs/cli.md is stale: run python -m handsynth.cli.reference > docs/cli.md"
-    assert page.count("\n## handsynth ") == 10 and "--servo-stiffness KP" in page
+    assert page.count("\n## handsynth ") == 12 and "--servo-stiffness KP" in page and "--path PATH" in page
 
 
 def test_citation_page_names_the_papers_doi_and_this_version():

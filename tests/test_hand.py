@@ -24,13 +24,13 @@ from handsynth.kinematics import contact_offsets, finger_bases, forward_kinemati
 from handsynth.paper import paper_cases
 
 
-def _general(psi=(0.0, 0.0, 0.0), tilt=0.0) -> Hand:
+def _general(psi=(0.0, 0.0, 0.0), tilt=0.0, offset=(0.0, 0.0, 0.0)) -> Hand:
     """A hand unlike the paper's: a longer thumb, a non-circular palm, off-equator contacts,
-    normals tilted by ``tilt`` from the radial direction."""
+    normals tilted by ``tilt`` from the radial direction, DH offsets ``offset``."""
     fingers = (
-        Finger(gamma=math.pi, radius=0.7, l=0.55, d=0.6, psi=psi[0]),  # thumb: longer
-        Finger(gamma=1.1, radius=0.6, l=0.5, d=0.5, psi=psi[1]),
-        Finger(gamma=-1.0, radius=0.65, l=0.45, d=0.5, psi=psi[2]),
+        Finger(gamma=math.pi, radius=0.7, l=0.55, d=0.6, psi=psi[0], offset=offset[0]),  # thumb: longer
+        Finger(gamma=1.1, radius=0.6, l=0.5, d=0.5, psi=psi[1], offset=offset[1]),
+        Finger(gamma=-1.0, radius=0.65, l=0.45, d=0.5, psi=psi[2], offset=offset[2]),
     )
     ro = 0.22
     eta = (math.pi, 1.0, -1.1)
@@ -51,6 +51,7 @@ GENERAL = {
     "abduction-all": _general(psi=("abduction", "abduction", "abduction")),
     "psi-0.6": _general(psi=(0.6, 0.3, 1.2)),
     "tilted-normals": _general(psi=(0.0, 0.4, 0.0), tilt=0.25),
+    "offsets": _general(psi=(0.0, 0.4, "abduction"), offset=(0.12, -0.2, 0.15)),  # the Barrett's knuckle (issue 22)
 }
 
 
@@ -151,7 +152,7 @@ def hs_free():
     return JointLimits(theta2=(-math.pi, math.pi), theta3=(0.0, math.pi))
 
 
-@pytest.mark.parametrize("name", ["abduction-thumb", "psi-0.6"])
+@pytest.mark.parametrize("name", ["abduction-thumb", "psi-0.6", "offsets"])
 def test_general_jacobians_against_finite_differences(name):
     hand = GENERAL[name]
     grid = get_grid("coarse")
@@ -383,3 +384,26 @@ def test_a_hand_turned_about_the_palm_normal_keeps_its_counts(name):
     assert a.counts() == b.counts()
     fast = workspace(turned, ManipulationParams(Kr=7, Tr=0.9), grid, engine="fast", detail=False)
     assert fast.counts() == b.counts()
+
+
+def test_a_dh_offset_moves_joint_2_along_the_common_normal():
+    """By hand: a vertical finger at gamma = 0 (base (0.5, 0, 0), u = -x) with offset 0.2 has joint 2
+    at (0.3, 0, 0) at theta1 = 0 (toward the palm centre) and at (0.5, 0.2, 0) at theta1 = pi/2
+    (v turns with the finger); upright, the tip is 1 above joint 2."""
+    from handsynth.kinematics import finger_axes, joint2_origin
+
+    f = Finger(gamma=0.0, radius=0.5, l=0.5, d=0.5, offset=0.2)
+    h = Hand(fingers=(f, Finger(gamma=2.0, radius=0.5, l=0.5, d=0.5), Finger(gamma=-2.0, radius=0.5, l=0.5, d=0.5)),
+             contacts=[[0.1, 0, 0], [-0.05, 0.08, 0], [-0.05, -0.08, 0]])  # fmt: skip
+    for th1, o2 in ((0.0, [0.3, 0.0, 0.0]), (math.pi / 2, [0.5, -0.2, 0.0])):
+        e_u, e_z, _ = finger_axes(h, 0, np.array([th1]))
+        np.testing.assert_allclose(joint2_origin(h, 0, e_u, e_z)[0], o2, atol=1e-15)
+        b, c = forward_kinematics(h, 0, np.array([[th1, 0.0, 0.0]]))
+        np.testing.assert_allclose(c[0], np.array(o2) + [0, 0, 1.0], atol=1e-15)
+    # and the inverse kinematics sees the target from joint 2: the contact at (0.3, 0, 0.9),
+    # straight above it at 0.9, takes theta1 = 0, theta3 = acos((0.81 - 0.5) / 0.5), theta2 = -theta3 / 2
+    sol = solve_fingers(h, ModelOptions(limits=hs_free()), np.array([[0.2, 0.0, 0.9]]), np.eye(3)[None])
+    t3 = math.acos(0.62)
+    np.testing.assert_allclose(sol.q[0, 0], [0.0, -t3 / 2, t3], atol=1e-12)
+    with pytest.raises(ParameterError, match="offset = 3 is outside the allowed range"):
+        Finger(gamma=0.0, radius=0.5, l=0.5, d=0.5, offset=3.0)

@@ -137,8 +137,9 @@ def test_malformed_hand_files_name_the_key(tmp_path, capsys, edit, needle):
 
 
 def test_unknown_preset_lists_the_presets():
-    with pytest.raises(HandFileError, match="neither a file nor a preset; presets: ihy, ihy-general, paper-symmetric"):
-        load_hand("barrett")
+    listed = "presets: barrett, barrett-coupled, ihy, ihy-general, ihy-general-coupled"
+    with pytest.raises(HandFileError, match=f"neither a file nor a preset; {listed}"):
+        load_hand("shadow-hand")
 
 
 def test_shorthand_file_bad_value():

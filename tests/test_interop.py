@@ -68,8 +68,8 @@ def test_urdf_round_trip_gives_the_same_hand(name, tmp_path):
     path.write_text(to_urdf(hand, opts, finger_length=0.07))
     back = load_urdf(path, finger_length=0.07)
     for a, b in zip(hand.fingers, back.fingers, strict=True):
-        np.testing.assert_allclose([b.gamma, b.radius, b.l, b.d, b.psi], [a.gamma, a.radius, a.l, a.d, a.psi],
-                                   atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose([b.gamma, b.radius, b.l, b.d, b.psi, b.offset],
+                                   [a.gamma, a.radius, a.l, a.d, a.psi, a.offset], atol=1e-12)  # fmt: skip
         lim = a.limits or opts.limits
         for j in ("theta1", "theta2", "theta3"):
             assert getattr(b.limits, j) == pytest.approx(getattr(lim, j), abs=1e-12), (name, j)
@@ -179,7 +179,7 @@ def test_cli_export_import_and_bad_input(tmp_path, capsys):
 
 
 # -- Pinocchio -----------------------------------------------------------------------------------
-PIN_HANDS = ["paper-symmetric", "schunk-sdh2", "ihy-general", "yale-model-o", "abduction"]
+PIN_HANDS = ["paper-symmetric", "schunk-sdh2", "ihy-general", "yale-model-o", "barrett", "abduction"]
 
 
 @pytest.fixture(scope="module")
@@ -197,7 +197,7 @@ def test_pinocchio_agrees_with_the_model(name, pin):
     joint torques; the forces balance the object and lie in cones about Pinocchio's normals."""
     hand, opts = (_abduction_hand(), ModelOptions()) if name == "abduction" else _preset(name)
     params = ManipulationParams(Kr=7.0, Tr=0.9, k2=0.5, mu=0.7)
-    n = 82 if name == "schunk-sdh2" else 250  # the SDH-2's under-actuated workspace holds 82 poses
+    n = {"schunk-sdh2": 82, "barrett": 91}.get(name, 250)  # their under-actuated workspaces hold 82 and 91 poses
     samples = workspace_samples(hand, n, params, opts, "paper", seed=3, finger_length=L)
     assert len(samples) == n
     model = pin.buildModelFromXML(to_urdf(hand, opts, finger_length=L))
@@ -248,19 +248,21 @@ def test_pinocchio_agrees_with_the_model(name, pin):
 
 
 # -- MuJoCo ----------------------------------------------------------------------------------------
-def test_mjcf_loads_with_the_model_statics():
+@pytest.mark.parametrize("name", ["symmetric", "barrett"])
+def test_mjcf_loads_with_the_model_statics(name):
     """At a workspace pose, MuJoCo's actuator + spring joint torques equal the model's joint
-    torques, and MuJoCo's tip Jacobians map the model's forces onto them (J^T f = tau)."""
+    torques, and MuJoCo's tip Jacobians map the model's forces onto them (J^T f = tau); the
+    Barrett's tips sit where the model's knuckle offset puts them."""
     mujoco = pytest.importorskip(
         "mujoco",
         reason="MuJoCo (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
     )
-    hand = as_hand(SYMMETRIC_HAND)
+    hand, opts = (as_hand(SYMMETRIC_HAND), ModelOptions()) if name == "symmetric" else _preset(name)
     params = ManipulationParams(Kr=7.0, Tr=0.9, k2=0.01, mu=0.7)
-    m = mujoco.MjModel.from_xml_string(to_mjcf(hand, params))
+    m = mujoco.MjModel.from_xml_string(to_mjcf(hand, params, opts))
     d = mujoco.MjData(m)
     assert (m.nu, m.ntendon, m.nq) == (6, 3, 16)
-    for s in workspace_samples(hand, 10, params, grid="coarse", seed=2):
+    for s in workspace_samples(hand, 10, params, opts, grid="coarse" if name == "symmetric" else "paper", seed=2):
         q = np.array(s["q"]).reshape(3, 3)
         dofs = []
         for i in range(3):

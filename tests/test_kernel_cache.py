@@ -103,3 +103,31 @@ def test_the_compile_notice_comes_with_a_compile_only(monkeypatch, capsys):
     assert err.count("compiling the fast engine's kernels") == 1 and f"about {fe.COMPILE_SECONDS} s" in err
     fe.warm_up(notice=False)
     assert capsys.readouterr().err == ""
+
+
+def test_a_dependent_kernels_cache_older_than_fast_kernels_is_dropped(tmp_path):
+    """The stability and manipulation kernels inline fast_kernels' helpers; Numba would load their
+    cache after fast_kernels.py changed (it keys a cache to its own file only), with the old layout
+    of the packed geometry. Their cache files older than fast_kernels.py are removed first."""
+    import os
+
+    from handsynth.engines._numba_cache import _drop_stale
+
+    dep = tmp_path / "fast_kernels.py"
+    dep.write_text("# helpers\n")
+    old = [
+        tmp_path / "manipulation_kernels.linearize-22.py311.nbi",
+        tmp_path / "manipulation_kernels.linearize-22.py311.1.nbc",
+    ]
+    for f in old:
+        f.write_bytes(b"x")
+        os.utime(f, (1.0, 1.0))  # written long before the helpers changed
+    fresh = tmp_path / "stability_kernels.stability-358.py311.nbi"
+    fresh.write_bytes(b"x")
+    other = tmp_path / "manipulation_kernels.linearize-22.py311.nbi.txt"
+    other.write_bytes(b"x")
+    os.utime(other, (1.0, 1.0))
+    removed = _drop_stale(tmp_path, "manipulation_kernels", dep)
+    assert sorted(removed) == sorted(f.name for f in old)
+    assert not any(f.exists() for f in old) and other.exists()
+    assert _drop_stale(tmp_path, "stability_kernels", dep) == [] and fresh.exists()  # newer than the helpers

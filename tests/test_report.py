@@ -7,7 +7,7 @@ from handsynth.paper import paper_numbers
 
 TABLES = ["holding", "table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
           "conclusions", "commercial", "published", "sensitivity", "sensitivity_per_design", "contact_angle_scan",
-          "contact_angle_fit"]  # fmt: skip
+          "contact_angle_fit", "reach"]  # fmt: skip
 FIGURES = [
     "fig5",
     "fig6_fa",
@@ -244,7 +244,8 @@ def test_the_holding_table_counts_what_the_stability_module_says(report):
     from handsynth.paper import paper_cases
 
     df = pd.read_csv(report / "tables" / "holding.csv")
-    assert len(df) == 15 + len(hs.handfile.presets())
+    free = [n for n in hs.handfile.presets() if not hs.handfile.load_hand(n).coupled]  # a coupled preset's static
+    assert len(df) == 15 + len(free) and not df.design.str.endswith("-coupled").any()  # workspace is its free one's
     assert (df["stable"] <= df["held_kp50"]).all() and (df["held_kp50"] <= df["held_kp100"]).all()
     assert (df["held_kp100"] <= df["held_kp200"]).all() and (df["held_kp200"] <= df["under_actuated"]).all()
     case = next(c for c in paper_cases() if c.label == "symmetric")
@@ -289,3 +290,26 @@ def test_contour_and_polygon_figures_say_what_they_show():
     labels = [t.get_text() for t in fig.axes[0].texts]
     assert not any(lbl.startswith("$O_r$") for lbl in labels) and any(lbl.startswith("$P_r$") for lbl in labels)
     assert "fixed:" in fig._suptitle.get_text() and "$O_r$ 0.3" in fig._suptitle.get_text()
+
+
+def test_the_reach_section_matches_the_library(report):
+    """The report's reachable workspaces are :func:`handsynth.manipulate.reachable`'s, row by row
+    for a six-input and a coupled hand, and its verdict names the optimum (issue 22)."""
+    import pandas as pd
+
+    from handsynth import get_grid
+    from handsynth.handfile import load_hand
+    from handsynth.manipulate import reachable
+    from handsynth.report.reach import PRESET_PARAMS
+
+    df = pd.read_csv(report / "tables" / "reach.csv").set_index("design")
+    assert (df.reached[df.method == "grid"] <= df.held[df.method == "grid"]).all()
+    for name in ("yale-model-o", "yale-model-o-coupled"):
+        hf = load_hand(name)
+        r = reachable(hf.hand, params=PRESET_PARAMS, actuation=hf.actuation, grid=get_grid("coarse"))
+        row = df.loc[f"preset {name}"]
+        assert row.reached == r.n and row.held == r.valid and row.method == r.method
+    assert df.loc["preset yale-model-o-coupled", "joint1"] == "coupled" and df.loc["preset yale-model-o", "inputs"] == 6
+    md = (report / "report.md").read_text()
+    section = md.split("## What the hands reach", 1)[1].split("\n## ", 1)[0]
+    assert "the paper's optimum reaches" in section and "yale-model-o-coupled: with its real couplings" in section

@@ -35,12 +35,27 @@ def _scaled_hand() -> hs.Hand:
                                            dataclasses.replace(f3, tr_scale=0.8)), name="scaled")  # fmt: skip
 
 
+def _offset_hand():
+    """The symmetric hand with DH offsets on fingers 2 and 3 (one of them on a tilted axis): their
+    knuckles where the paper's bases are (issue 22)."""
+    from dataclasses import replace
+
+    from handsynth.hand import Hand
+
+    base = Hand.from_design(hs.SYMMETRIC_HAND)
+    f = list(base.fingers)
+    f[1] = replace(f[1], radius=f[1].radius - 0.15, offset=-0.15)
+    f[2] = replace(f[2], radius=f[2].radius - 0.15, offset=-0.15, psi=0.3)
+    return Hand(fingers=tuple(f), contacts=base.contacts, normals=base.normals, name="offset")
+
+
 HANDS = {
     "symmetric": (hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS),
     "table3-best": (hs.HandDesign(Pr=1.25, l=0.5, Or=0.3), ManipulationParams(Kr=4, Tr=0.8)),
     "ihy-general": (load_hand("ihy-general").hand, ManipulationParams(Kr=4, Tr=0.8)),
     "abduction-thumb": (_abduction_hand(), ManipulationParams(Kr=7, Tr=0.9)),
     "scaled": (_scaled_hand(), ManipulationParams(Kr=4, Tr=0.9)),
+    "offset": (_offset_hand(), ManipulationParams(Kr=7, Tr=0.9)),
 }
 
 

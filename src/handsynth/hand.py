@@ -82,6 +82,12 @@ class Finger:
         ``Kr`` and ``Tr``, each in (0, 1e3]: its springs are ``k2 k2_scale`` and
         ``k2 k2_scale Kr kr_scale``, its pulley ratio ``Tr tr_scale``. Multipliers, so that a
         sweep over ``(Kr, Tr)`` still moves every finger; 1 is the paper's identical fingers.
+    offset : float
+        The DH ``a`` between joint 1 and joint 2, reference finger lengths, in [-2, 2]: joint 2's
+        axis passes through ``o2 = a - offset v(theta1)``, on the common normal ``v`` of the two
+        axes (``v = R_k(theta1) v0``, so ``-v`` points the way the finger flexes: toward the
+        palm centre at ``theta1 = 0`` on a vertical axis). 0 is the paper's (joint 2 on joint
+        1's axis); the Barrett's knuckle is ``-50 mm`` (outward).
     """
 
     gamma: float
@@ -93,6 +99,7 @@ class Finger:
     k2_scale: float = 1.0
     kr_scale: float = 1.0
     tr_scale: float = 1.0
+    offset: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -108,6 +115,7 @@ class Finger:
         set_(self, "d", _check("d", self.d, 0.01, 10.0, lo_open=False, hi_open=False))
         for name in ("k2_scale", "kr_scale", "tr_scale"):
             set_(self, name, _check(name, getattr(self, name), 0.0, 1e3, lo_open=True, hi_open=False))
+        set_(self, "offset", _check("offset", self.offset, -2.0, 2.0, lo_open=False, hi_open=False))
         if self.limits is not None and not isinstance(self.limits, JointLimits):
             raise ParameterError(f"limits = {self.limits!r:.60} is not a JointLimits or None")
 
@@ -196,15 +204,16 @@ class Hand:
         """Refuse contacts no pose can bring under the fingertips together.
 
         The contacts move as one rigid body, so fingers ``i`` and ``j`` can touch them only if
-        ``|c~_i - c~_j| <= |a_i - a_j| + (l_i + d_i) + (l_j + d_j)`` (the tips lie within their
-        finger's length of its base): a necessary condition, checked for every pair.
+        ``|c~_i - c~_j| <= |a_i - a_j| + (l_i + d_i + |o_i|) + (l_j + d_j + |o_j|)`` (the tips lie
+        within their finger's length and offset of its base): a necessary condition, checked for
+        every pair.
         """
         bases, ct = self.bases, np.array(self.contacts)
         for i in range(3):
             for j in range(i + 1, 3):
                 gap = float(np.linalg.norm(ct[i] - ct[j]))
                 span = float(np.linalg.norm(bases[i] - bases[j])) + sum(
-                    f.l + f.d for f in (self.fingers[i], self.fingers[j])
+                    f.l + f.d + abs(f.offset) for f in (self.fingers[i], self.fingers[j])
                 )
                 if gap > span:
                     raise ParameterError(
@@ -254,7 +263,8 @@ class Hand:
         for a, b in zip(self.fingers, other.fingers, strict=True):
             if a.limits != b.limits:
                 return False
-            if not np.allclose([a.gamma, a.radius, a.l, a.d, a.psi], [b.gamma, b.radius, b.l, b.d, b.psi], atol=tol):
+            if not np.allclose([a.gamma, a.radius, a.l, a.d, a.psi, a.offset], [b.gamma, b.radius, b.l, b.d, b.psi,
+                               b.offset], atol=tol):  # fmt: skip
                 return False
         return bool(np.allclose(self.contact_array, other.contact_array, atol=tol)
                     and np.allclose(self.normal_array, other.normal_array, atol=tol))  # fmt: skip

@@ -16,6 +16,12 @@ Two forms. The paper's shorthand::
     [manipulation]           # optional (both forms): the hand's own Kr, Tr, k2, mu, the defaults of
     kr = 4                   #   --kr, --tr, --k2, --mu (given options still win)
     tr = 0.8
+    [actuation]              # optional (both forms): how joint 1 is driven (handsynth.actuation);
+    fixed = {1 = 0.0}        #   finger 1's joint 1 fixed at 0 rad (no joint 1)
+    [[actuation.motor]]      #   one motor turning fingers 2 and 3 in opposite senses;
+    name = "spread"          #   fingers not named get a motor of their own, m1, m2, m3
+    fingers = [2, 3]
+    ratios = [1, -1]
 
 and a general hand (:class:`~handsynth.hand.Hand`)::
 
@@ -25,6 +31,7 @@ and a general hand (:class:`~handsynth.hand.Hand`)::
     l = 0.55
     d = 0.6
     axis = "abduction"       # "vertical" (default), "abduction" or the tilt psi in rad
+    offset = -0.4            # optional: the DH offset from joint 1 to joint 2 (the Barrett's knuckle)
     theta1 = [-0.5, 0.5]     # optional per-finger limits (rad)
     k2_scale = 2.0           # optional: this finger's springs are k2 k2_scale and k2 k2_scale Kr kr_scale,
     kr_scale = 1.0           #   its pulley ratio Tr tr_scale (default 1: the paper's identical fingers)
@@ -45,6 +52,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .actuation import Actuation, Motor
 from .design import HandDesign, JointLimits, ManipulationParams, ParameterError
 from .expr import parse_number
 from .hand import Finger, Hand
@@ -52,12 +60,12 @@ from .io import input_path, read_toml
 
 __all__ = ["HandFileError", "HandFile", "dump_hand", "load_hand", "parse_hand", "presets"]
 
-_TOP = {"name", "description", "source", "design", "limits", "finger", "object", "manipulation"}
+_TOP = {"name", "description", "source", "design", "limits", "finger", "object", "manipulation", "actuation"}
 _MANIPULATION = {"kr": "Kr", "tr": "Tr", "k2": "k2", "mu": "mu"}
 _DESIGN = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
 _LIMITS = ("theta1", "theta2", "theta3")
 _SCALES = ("k2_scale", "kr_scale", "tr_scale")
-_FINGER = {"gamma", "radius", "l", "d", "axis", *_LIMITS, *_SCALES}
+_FINGER = {"gamma", "radius", "l", "d", "axis", "offset", *_LIMITS, *_SCALES}
 
 
 class HandFileError(ParameterError):
@@ -79,6 +87,8 @@ class HandFile:
         ``[manipulation]``: the parameters it gives (``Kr``, ``Tr``, ``k2``, ``mu`` by their
         :class:`~handsynth.design.ManipulationParams` names), the defaults of the command
         line's options (None: none given).
+    actuation : Actuation or None
+        ``[actuation]``: the motors and fixed joints 1 (None: the paper's, a motor on each).
     """
 
     name: str
@@ -87,6 +97,12 @@ class HandFile:
     hand: HandDesign | Hand
     limits: JointLimits | None = None
     manipulation: dict[str, float] | None = None
+    actuation: Actuation | None = None
+
+    @property
+    def coupled(self) -> bool:
+        """The file gives gears or fixed joints 1 (not the paper's independent motors; its ``kp`` aside)."""
+        return self.actuation is not None and not self.actuation.is_independent
 
     def params(self, base: ManipulationParams | None = None) -> ManipulationParams:
         """``base`` (default :data:`~handsynth.design.SYMMETRIC_PARAMS`) with the file's
@@ -140,6 +156,7 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
         raise HandFileError(f"hand: [limits] holds {', '.join(_LIMITS)} only (pairs [lo, hi] in rad)")
     limits = _limits("limits.", limits_table, f"{texts['name']}-limits")
     manipulation = _manipulation(data.get("manipulation"))
+    actuation = _actuation(data.get("actuation"))
     if has_design:
         table = data["design"]
         if not isinstance(table, dict):
@@ -152,7 +169,7 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
             hand: HandDesign | Hand = HandDesign(**values)
         except ParameterError as exc:
             raise HandFileError(f"hand: design: {exc}") from None
-        return HandFile(texts["name"], texts["description"], texts["source"], hand, limits, manipulation)
+        return HandFile(texts["name"], texts["description"], texts["source"], hand, limits, manipulation, actuation)
     fingers_raw = data["finger"]
     if not isinstance(fingers_raw, list) or not all(isinstance(t, dict) for t in fingers_raw):
         got = "a list of values" if isinstance(fingers_raw, list) else f"a {type(fingers_raw).__name__}"
@@ -178,6 +195,7 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
                     l=_num(f"{where}l", table["l"]),
                     d=_num(f"{where}d", table["d"]),
                     psi=psi,
+                    offset=_num(f"{where}offset", table["offset"]) if "offset" in table else 0.0,
                     limits=_limits(where, table, f"{texts['name']}-finger{i + 1}") or limits,
                     **{k: _num(f"{where}{k}", table[k]) for k in _SCALES if k in table},
                 )
@@ -208,7 +226,7 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
         raise
     except ParameterError as exc:
         raise HandFileError(f"hand: object: {exc}") from None
-    return HandFile(texts["name"], texts["description"], texts["source"], general, None, manipulation)
+    return HandFile(texts["name"], texts["description"], texts["source"], general, None, manipulation, actuation)
 
 
 def _manipulation(table: Any) -> dict[str, float] | None:
@@ -226,6 +244,51 @@ def _manipulation(table: Any) -> dict[str, float] | None:
     except ParameterError as exc:
         raise HandFileError(f"hand: manipulation: {exc}") from None
     return values or None
+
+
+def _actuation(table: Any) -> Actuation | None:
+    """``[actuation]``: ``fixed = {finger = angle}`` and ``[[actuation.motor]]`` tables (name,
+    fingers, ratios); fingers not named get their own motor ``m<finger>``."""
+    if table is None:
+        return None
+    if not isinstance(table, dict) or set(table) - {"fixed", "motor", "kp"}:
+        raise HandFileError("hand: [actuation] holds fixed = {finger = angle}, kp (the servos' stiffness, units of "
+                            "k2) and [[actuation.motor]] tables only")  # fmt: skip
+    fixed_raw = table.get("fixed", {})
+    if not isinstance(fixed_raw, dict):
+        raise HandFileError(f"hand: actuation.fixed = {fixed_raw!r:.60} must be a table {{finger = angle (rad)}}")
+    fixed = []
+    for key, v in fixed_raw.items():
+        if key not in ("1", "2", "3"):
+            raise HandFileError(f"hand: actuation.fixed.{key} is not a finger (1, 2 or 3)")
+        fixed.append((int(key) - 1, _num(f"actuation.fixed.{key}", v)))
+    motors_raw = table.get("motor", [])
+    if not isinstance(motors_raw, list) or not all(isinstance(t, dict) for t in motors_raw):
+        raise HandFileError("hand: actuation.motor must be [[actuation.motor]] tables (name, fingers, ratios)")
+    motors = []
+    for k, t in enumerate(motors_raw):
+        where = f"actuation.motor[{k}]"
+        bad = set(t) - {"name", "fingers", "ratios"}
+        if bad or "fingers" not in t:
+            raise HandFileError(f"hand: {where} needs fingers = [...] and takes name, fingers, ratios only")
+        fingers = t["fingers"]
+        if not isinstance(fingers, list) or not all(isinstance(i, int) and 1 <= i <= 3 for i in fingers):
+            raise HandFileError(f"hand: {where}.fingers = {fingers!r:.40} must be a list of fingers 1-3")
+        ratios = t.get("ratios", [1.0] * len(fingers))
+        if not isinstance(ratios, list):
+            raise HandFileError(f"hand: {where}.ratios = {ratios!r:.40} must be a list, one per finger")
+        ratios = [_num(f"{where}.ratios[{j}]", r) for j, r in enumerate(ratios)]
+        try:
+            motors.append(Motor(str(t.get("name", f"motor{k + 1}")), tuple(i - 1 for i in fingers), tuple(ratios)))
+        except ParameterError as exc:
+            raise HandFileError(f"hand: {where}: {exc}") from None
+    named = {i for m in motors for i in m.fingers} | {i for i, _ in fixed}
+    motors += [Motor(f"m{i + 1}", (i,), (1.0,)) for i in range(3) if i not in named]
+    kp = _num("actuation.kp", table["kp"]) if "kp" in table else None
+    try:
+        return Actuation(tuple(motors), tuple(fixed), kp)
+    except ParameterError as exc:
+        raise HandFileError(f"hand: actuation: {exc}") from None
 
 
 def presets() -> dict[str, Path]:
@@ -254,12 +317,14 @@ def _toml_text(value: str) -> str:
 
 
 def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source: str = "",
-              comments: tuple[str, ...] = (), params: ManipulationParams | None = None) -> str:  # fmt: skip
+              comments: tuple[str, ...] = (), params: ManipulationParams | None = None,
+              actuation: Actuation | None = None) -> str:  # fmt: skip
     """A hand file (TOML text) that :func:`load_hand` reads back as ``hand``.
 
     Numbers are written with ``repr`` (they read back to the same float); ``comments``
     become ``#`` lines at the top (what the file is for, how to run it); ``params``, when
-    given, become its ``[manipulation]`` (so that the file alone reproduces a result).
+    given, become its ``[manipulation]`` (so that the file alone reproduces a result);
+    ``actuation``, when given and not the paper's, its ``[actuation]``.
     """
     lines = [f"# {c}" for c in comments]
     lines += [f"name = {_toml_text(name)}", f"description = {_toml_text(description)}",
@@ -267,6 +332,16 @@ def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source:
     if params is not None:
         lines.append("[manipulation]")
         lines += [f"{key} = {float(getattr(params, attr))!r}" for key, attr in _MANIPULATION.items()]
+        lines.append("")
+    if actuation is not None and (not actuation.is_independent or actuation.kp is not None):
+        lines.append("[actuation]")
+        if actuation.kp is not None:
+            lines.append(f"kp = {actuation.kp!r}")
+        if actuation.fixed:
+            lines.append("fixed = {" + ", ".join(f"{i + 1} = {v!r}" for i, v in actuation.fixed) + "}")
+        for m in actuation.motors:
+            lines += ["[[actuation.motor]]", f"name = {_toml_text(m.name)}",
+                      f"fingers = {[i + 1 for i in m.fingers]}", f"ratios = {list(m.ratios)!r}"]  # fmt: skip
         lines.append("")
     if isinstance(hand, HandDesign):
         lines.append("[design]")
@@ -276,6 +351,8 @@ def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source:
         lines.append("[[finger]]")
         lines += [f"{k} = {float(getattr(f, k))!r}" for k in ("gamma", "radius", "l", "d")]
         lines.append(f"axis = {float(f.psi)!r}")
+        if f.offset != 0.0:
+            lines.append(f"offset = {float(f.offset)!r}")
         if f.limits is not None:
             for k in _LIMITS:
                 lo, hi = getattr(f.limits, k)

@@ -12,7 +12,7 @@ import numpy as np
 
 from .design import HandDesign
 from .hand import Hand
-from .kinematics import as_hand, finger_axes
+from .kinematics import as_hand, finger_axes, joint2_origin
 
 __all__ = [
     "finger_jacobians",
@@ -28,8 +28,9 @@ def finger_jacobians(
 ) -> np.ndarray:
     """Fingertip-position Jacobians ``J_fi = d c_i / d q_i``.
 
-    Columns are ``k x (c - a)``, ``w x (c - a)``, ``w x (c - b)`` (joint axes ``k``, ``w``,
-    ``w`` through ``a``, ``a``, ``b``; ``k = z`` in the paper's hand). For the vertical axis
+    Columns are ``k x (c - a)``, ``w x (c - o2)``, ``w x (c - b)`` (joint axes ``k``, ``w``,
+    ``w`` through ``a``, ``o2``, ``b``; ``k = z`` in the paper's hand; ``o2 = a`` but for a
+    finger with a DH offset, :func:`~handsynth.kinematics.joint2_origin`). For the vertical axis
     ``det J_fi = r l d sin(theta_i3)``, ``r`` the horizontal reach.
 
     Parameters
@@ -56,7 +57,11 @@ def finger_jacobians(
         wi = w[:, i] if w is not None else finger_axes(h, i, q[:, i, 0])[2]
         ca = c[:, i] - a[i]
         Jf[:, i, :, 0] = np.cross(h.fingers[i].k, ca)
-        Jf[:, i, :, 1] = np.cross(wi, ca)
+        if h.fingers[i].offset == 0.0:
+            Jf[:, i, :, 1] = np.cross(wi, ca)
+        else:  # joint 2's axis through o2 = a - offset v (kinematics.joint2_origin)
+            e_u, e_z, _ = finger_axes(h, i, q[:, i, 0])
+            Jf[:, i, :, 1] = np.cross(wi, c[:, i] - joint2_origin(h, i, e_u, e_z))
         Jf[:, i, :, 2] = np.cross(wi, c[:, i] - b[:, i])
     return Jf
 

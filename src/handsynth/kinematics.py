@@ -23,6 +23,11 @@ which holds ``k`` and the turned direction ``v(theta1) = R_k(theta1) v0`` (``v0 
 and ``dz = h . e_z = cos psi H + s sin psi rho``, and the planar two-link solution
 (``theta3 >= 0``) gives ``theta2``, ``theta3``. For ``psi = 0`` these are the paper's
 (``r = -s rho``, ``dz = H``), to the last bit.
+
+A finger with a DH offset ``o`` between joints 1 and 2 (``Finger.offset``, the Barrett's
+knuckle) has joint 2 at ``o2 = a - o v`` in the same plane, so the target seen from joint 2 is
+``h - (-o v)``: ``s rho`` becomes ``s rho + o`` in ``r``, ``dz`` and ``D^2 = H^2 + (s rho + o)^2``,
+and the solution stays closed-form. ``o = 0`` takes the lines above, bit for bit.
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ __all__ = [
     "contact_normals",
     "forward_kinematics",
     "finger_axes",
+    "joint2_origin",
     "FingerSolution",
     "solve_fingers",
 ]
@@ -114,6 +120,28 @@ def finger_axes(hand: Hand | HandDesign, finger: int, theta1: np.ndarray) -> tup
     return e_u, e_z, np.broadcast_to(w, e_u.shape)
 
 
+def joint2_origin(hand: Hand | HandDesign, finger: int, e_u: np.ndarray, e_z: np.ndarray) -> np.ndarray:
+    """The point ``o2 = a - offset v`` joint 2's axis passes through, from the turned frame
+    (``v = sin psi e_z - cos psi e_u``); the base ``a`` itself where the offset is 0.
+
+    Parameters
+    ----------
+    e_u, e_z : (n, 3) arrays
+        :func:`finger_axes` of the finger.
+
+    Returns
+    -------
+    (3,) or (n, 3) array
+    """
+    h = as_hand(hand)
+    f = h.fingers[finger]
+    a = h.bases[finger]
+    if f.offset == 0.0:
+        return a
+    v = np.sin(f.psi) * e_z - np.cos(f.psi) * e_u
+    return a - f.offset * v
+
+
 def forward_kinematics(hand: Hand | HandDesign, finger: int, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distal joint ``b_i`` and fingertip ``c_i`` of one finger.
 
@@ -131,8 +159,8 @@ def forward_kinematics(hand: Hand | HandDesign, finger: int, q: np.ndarray) -> t
     """
     h = as_hand(hand)
     f = h.fingers[finger]
-    a = h.bases[finger]
     e_u, e_z, _ = finger_axes(h, finger, q[:, 0])
+    a = joint2_origin(h, finger, e_u, e_z)
     t2, t23 = q[:, 1], q[:, 1] + q[:, 2]
     b = a + f.l * (np.sin(t2)[:, None] * e_u + np.cos(t2)[:, None] * e_z)
     c = b + f.d * (np.sin(t23)[:, None] * e_u + np.cos(t23)[:, None] * e_z)
@@ -211,7 +239,7 @@ def _dot3(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def _branch_signs(hand: Hand, finger: int, mode: str, frame: tuple[np.ndarray, ...]) -> np.ndarray:
     """The branch ``s`` (``-1`` or ``+1``) ``mode`` takes at each pose (``any``: its first try).
 
-    From the in-plane reach ``r_s = sin psi H - s cos psi rho`` and ``cos theta1_s = v_s . v0``
+    From the in-plane reach ``r_s = sin psi H - cos psi (s rho + o)`` and ``cos theta1_s = v_s . v0``
     with ``v_s = s h_perp / rho`` (``v0`` where ``rho = 0``), before any angle is computed.
     """
     f = hand.fingers[finger]
@@ -220,7 +248,8 @@ def _branch_signs(hand: Hand, finger: int, mode: str, frame: tuple[np.ndarray, .
     safe = rho > 0.0
     cos_minus = np.where(safe, -_dot3(perp, f.v0) / np.where(safe, rho, 1.0), 1.0)
     cos_plus = np.where(safe, -cos_minus, 1.0)
-    ahead1, ahead2 = sp * H + cp * rho >= 0, sp * H - cp * rho >= 0
+    shift = cp * f.offset  # the DH offset moves joint 2 along -v: r_s = sin psi H - cos psi (s rho + o)
+    ahead1, ahead2 = sp * H + cp * rho - shift >= 0, sp * H - cp * rho - shift >= 0
     front1, front2 = cos_minus >= 0, cos_plus >= 0
     if mode == "front":
         use2 = np.where(front1 == front2, ~ahead1 & ahead2, front2 & ~front1)
@@ -245,15 +274,21 @@ def _branch(hand: Hand, options: ModelOptions, finger: int, c: np.ndarray, nrm: 
     sp, cp = np.sin(f.psi), np.cos(f.psi)
     e_u = sp * k - cp * v
     e_z = cp * k + sp * v
+    o = f.offset
     r = sp * H - s * cp * rho
     dz = cp * H + s * sp * rho
-    D2 = (delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1]) + delta[:, 2] * delta[:, 2]
+    if o == 0.0:
+        D2 = (delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1]) + delta[:, 2] * delta[:, 2]
+    else:  # seen from joint 2 at a - o v: s rho + o for s rho
+        r, dz = r - cp * o, dz + sp * o
+        D2 = H * H + (s * rho + o) * (s * rho + o)
     t2, t3, reach = _planar_ik(f.l, f.d, r, dz, D2)
     q = np.stack([theta1, t2, t3], axis=-1)
     # The boundary rule (ModelOptions.limit_tol): the ranges widened by the tolerance.
     lim1, lim2, lim3 = f.widened_limits(options)
     ok = reach & _within(theta1, lim1) & _within(t2, lim2) & _within(t3, lim3)
-    b = a + f.l * (np.sin(t2)[:, None] * e_u + np.cos(t2)[:, None] * e_z)
+    o2 = a if o == 0.0 else a - o * v
+    b = o2 + f.l * (np.sin(t2)[:, None] * e_u + np.cos(t2)[:, None] * e_z)
     # Contact angle (§3.2 condition 3): angle(c - b, n) >= contact_angle, n the outward
     # normal, on the cosine with the boundary rule (ModelOptions.contact_tol).
     cos_angle = np.einsum("ni,ni->n", c - b, nrm) / f.d

@@ -35,7 +35,7 @@ import numpy as np
 
 from .design import HandDesign, ManipulationParams, ModelOptions, ParameterError
 from .hand import Hand
-from .kinematics import as_hand, finger_axes
+from .kinematics import as_hand, finger_axes, joint2_origin
 
 __all__ = ["Stability", "grasp_stability", "reduced_hessian", "critical_stiffness", "held_curve", "summarize",
            "fully_actuated_stiffness", "CONE_ANGLES", "CURVE_KP"]  # fmt: skip
@@ -180,9 +180,10 @@ def reduced_hessian(
         if springs:
             Hqq[:, 3 * i + 1, 3 * i + 1] = ks[i]
             Hqq[:, 3 * i + 2, 3 * i + 2] = params.Kr * ks[i] * krs[i]
-        w = finger_axes(h, i, q[:, i, 0])[2]
+        e_u, e_z, w = finger_axes(h, i, q[:, i, 0])
         axes = (np.broadcast_to(h.fingers[i].k, w.shape), w, w)
-        origins = (np.broadcast_to(a[i], w.shape), np.broadcast_to(a[i], w.shape), b[:, i])
+        o2 = np.broadcast_to(joint2_origin(h, i, e_u, e_z), w.shape)  # a, but for a DH offset
+        origins = (np.broadcast_to(a[i], w.shape), o2, b[:, i])
         for j in range(3):
             for k in range(j, 3):  # joint j before joint k: d2c = u_j x (u_k x (c - o_k))
                 d2c = np.cross(axes[j], np.cross(axes[k], c[:, i] - origins[k]))

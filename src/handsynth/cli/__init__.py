@@ -1,7 +1,7 @@
 """Command line: ``handsynth COMMAND ...``. Thin: parses, calls the library, prints.
 
 One module per command (``workspace``, ``hands``, ``compare``, ``sweep``, ``reproduce``, ``plot``, ``export``,
-``validate``), each with an
+``validate``; ``manipulate`` holds ``manipulate`` and ``reach``), each with an
 ``add(subparsers)`` that declares its options and a ``run(args)`` that calls one library
 function. Every failure the user can cause ends in one line on stderr and exit code 2:
 argparse errors, :class:`~handsynth.design.ParameterError` from the library, and
@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from .._version import __version__
 from ..design import ParameterError
 from ..io import describe_os_error
-from . import compare, explore, export, hands, optimize, plot, reproduce, sweep, validate, workspace
+from . import compare, explore, export, hands, manipulate, optimize, plot, reproduce, sweep, validate, workspace
 from ._common import EXIT_INTERRUPTED, EXIT_USAGE, Interrupted, Parser
 
 __all__ = ["main", "build_parser"]
@@ -31,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"handsynth {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
-    for command in (workspace, hands, compare, sweep, optimize, reproduce, plot, export, validate, explore):
+    for command in (workspace, hands, compare, manipulate, sweep, optimize, reproduce, plot, export, validate, explore):
         command.add(sub)
     return parser
 

@@ -15,7 +15,9 @@ def add(sub: argparse._SubParsersAction) -> None:
         help="list the hand presets with their key numbers (handsynth workspace --hand NAME)",
         description="List the hand presets that ship with handsynth: the form of the file, the palm (diameter, "
         "or twice the largest base radius), the links l and d, the object diameter (in finger lengths), the "
-        "file's Kr and Tr (else the defaults 7, 0.9, marked *), its joint limits, and what it is. With --counts, "
+        "file's Kr and Tr (else the defaults 7, 0.9, marked *), its joint limits, its joint 1 (free: a motor on "
+        "each finger, the paper's; coupled: the hand's real gears and fixed joints, which handsynth manipulate and "
+        "reach use), and what it is. With --counts, "
         "also the three workspaces on a grid. Use one with handsynth workspace --hand NAME; write your own as a "
         "TOML hand file (docs/getting-started.md).",
         formatter_class=HelpFormatter,
@@ -47,6 +49,8 @@ def key_numbers(hf) -> dict[str, object]:
         "tr": own.get("Tr", SYMMETRIC_PARAMS.Tr),
         "own_params": "Kr" in own or "Tr" in own,
         "limits": hf.limits.name if hf.limits is not None else "the options'",
+        "joint1": "coupled" if hf.coupled else "free",
+        "actuation": hf.actuation.describe() if hf.actuation is not None else "joint 1: a motor on each finger",
     }
 
 
@@ -61,19 +65,22 @@ def run(args: argparse.Namespace) -> int:
     def lengths(v: list[float]) -> str:
         return "/".join(f"{x:g}" for x in v)
 
-    head = f"{'name':<18} {'form':<9} {'palm':>5} {'l':>9} {'d':>9} {'object':>6} {'Kr':>4} {'Tr':>5}  {'limits':<22}"
+    head = (f"{'name':<21} {'form':<9} {'palm':>5} {'l':>9} {'d':>9} {'object':>6} {'Kr':>4} {'Tr':>5}  "
+            f"{'limits':<26} {'joint 1':<7}")  # fmt: skip
     print(head + (f" {'FA':>8} {'UA':>8}" if grid else "") + "  what it is")
     for name in sorted(presets()):
         hf = load_hand(name)
         k = key_numbers(hf)
         mark = "" if k["own_params"] else "*"
-        line = (f"{name:<18} {k['form']:<9} {k['palm']:>5.3g} {lengths(k['l']):>9} {lengths(k['d']):>9} "
-                f"{k['object']:>6.3g} {k['kr']:>4g}{mark:1}{k['tr']:>4g}{mark:1} {k['limits']:<22}")  # fmt: skip
+        line = (f"{name:<21} {k['form']:<9} {k['palm']:>5.3g} {lengths(k['l']):>9} {lengths(k['d']):>9} "
+                f"{k['object']:>6.3g} {k['kr']:>4g}{mark:1}{k['tr']:>4g}{mark:1} {k['limits']:<26} "
+                f"{k['joint1']:<7}")  # fmt: skip
         if grid is not None:
             options = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()
             res = workspace(hf.hand, hf.params(), grid, options, detail=False)
             line += f" {res.fully_actuated:>8,} {res.under_actuated:>8,}"
         print(f"{line}  {hf.description}")
     print("\nlengths in finger lengths; * the defaults (the file has no [manipulation]); "
-          "a general hand's palm is twice its largest base radius")  # fmt: skip
+          "a general hand's palm is twice its largest base radius; the workspace counts (--counts) take joint 1 "
+          "free, a coupled hand's reachable poses are `handsynth reach --hand NAME`")  # fmt: skip
     return 0

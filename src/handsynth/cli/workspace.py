@@ -474,6 +474,7 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
         return replace(SYMMETRIC_HAND, **given), None
     hf = load_hand(args.hand)
     args.hand_manipulation = hf.manipulation  # the defaults of --kr, --tr, --k2, --mu (params_from)
+    args.hand_actuation = hf.actuation  # its couplings (manipulate, reach)
     if isinstance(hf.hand, Hand):
         if given:
             opt = {"Pr": "--pr", "l": "--l", "Or": "--or", "alpha": "--alpha", "beta": "--beta"}[next(iter(given))]

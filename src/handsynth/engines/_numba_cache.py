@@ -22,7 +22,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["kernels", "stability_kernels", "call", "cache_dir", "compile_notice"]
+__all__ = ["kernels", "stability_kernels", "manipulation_kernels", "call", "cache_dir", "compile_notice"]
 
 _STATE: dict[str, Any] = {}
 
@@ -93,12 +93,46 @@ def kernels():
 
 def stability_kernels():
     """The ``stability_kernels`` module (the fast engine's stability), its cache folder chosen first."""
-    if "stability" not in _STATE:
-        kernels()
-        from . import stability_kernels as module
+    return _submodule("stability_kernels")
 
-        _STATE["stability"] = module
-    return _STATE["stability"]
+
+def manipulation_kernels():
+    """The ``manipulation_kernels`` module (the manipulation solver's), its cache folder chosen first."""
+    return _submodule("manipulation_kernels")
+
+
+def _submodule(name: str):
+    if name not in _STATE:
+        kernels()
+        import importlib
+
+        if _STATE["dir"] is not None:
+            _drop_stale(Path(_STATE["dir"]), name, Path(__file__).with_name("fast_kernels.py"))
+
+        _STATE[name] = importlib.import_module(f"{__package__}.{name}")
+    return _STATE[name]
+
+
+def _drop_stale(folder: Path, name: str, dependency: Path) -> list[str]:
+    """Remove ``name``'s cache files older than ``dependency``; returns the names removed.
+
+    Numba keys a cached kernel to its own module's source file only: the stability and
+    manipulation kernels inline ``fast_kernels``' helpers, and a cache written before those
+    changed would still load, with the old layout of ``geo``. Where ``fast_kernels.py`` is newer
+    than a dependent's cache files, they are dropped and the kernels compiled again."""
+    try:
+        stamp = dependency.stat().st_mtime
+        stale = [f for f in folder.glob(f"{name}.*") if f.suffix in (".nbi", ".nbc") and f.stat().st_mtime < stamp]
+    except OSError:
+        return []
+    removed = []
+    for f in stale:
+        try:
+            f.unlink()
+            removed.append(f.name)
+        except OSError:
+            pass
+    return removed
 
 
 def cache_dir() -> str | None:

@@ -61,7 +61,8 @@ F_TH2_HALF = 20  # 1.0 if the theta2 range holds [-pi/2, pi/2]
 F_COS3_LO, F_COS3_HI = 21, 22  # cos of the theta3 range's ends (clipped to [0, pi])
 F_TH1_FREE = 23  # 1.0 if the theta1 range holds [-pi, pi]
 F_K2S, F_KRS, F_TRS = 24, 25, 26  # multipliers of k2, Kr and Tr (Finger.k2_scale, ...)
-FSTRIDE = 27
+F_OFF = 27  # the DH offset between joints 1 and 2 (Finger.offset): joint 2 at a - offset v
+FSTRIDE = 28
 NGEO = NGLOBAL + 3 * FSTRIDE
 NOUT = 15  # out: c (3), b (3), e_u (3), e_z (3), th1, th2, th3
 
@@ -71,11 +72,13 @@ def _branch_sign(geo, f, H, qx, qy, qz, rho, mode):
     """The branch ``s`` (``-1.0`` or ``+1.0``, ``h_perp = s rho v``) ``mode`` takes first.
 
     As :func:`handsynth.kinematics._branch_signs`: ``toward`` the branch whose in-plane
-    reach ``r = sin psi H - s cos psi rho`` is not negative, ``front`` the one with
-    ``cos theta1 >= 0``, each settling a tie by the other test. ``f`` is the finger's first slot.
+    reach ``r = sin psi H - cos psi (s rho + o)`` is not negative (``o`` the DH offset),
+    ``front`` the one with ``cos theta1 >= 0``, each settling a tie by the other test. ``f`` is
+    the finger's first slot.
     """
     sp, cp = geo[f + F_SPSI], geo[f + F_CPSI]
-    ahead1, ahead2 = sp * H + cp * rho >= 0.0, sp * H - cp * rho >= 0.0
+    shift = cp * geo[f + F_OFF]
+    ahead1, ahead2 = sp * H + cp * rho - shift >= 0.0, sp * H - cp * rho - shift >= 0.0
     if mode != MODE_FRONT and ahead1 != ahead2:  # toward, no tie: no need for cos theta1
         return 1.0 if ahead2 else -1.0
     if rho > 0.0:
@@ -102,8 +105,8 @@ def _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, angles, out):
     cx, cy, cz = px + Rc[i, 0], py + Rc[i, 1], pz + Rc[i, 2]
     hx, hy, hz = cx - geo[f + F_AX], cy - geo[f + F_AY], cz  # bases lie in the palm plane
     D2 = (hx * hx + hy * hy) + hz * hz
-    if D2 < (l - d) * (l - d) or D2 > (l + d) * (l + d):
-        return False
+    if geo[f + F_OFF] == 0.0 and (D2 < (l - d) * (l - d) or D2 > (l + d) * (l + d)):
+        return False  # (with a DH offset the reach depends on the branch: _finger tests it)
     # h = H k + h_perp; the flexion plane holds k and v = sign h_perp / rho
     if geo[f + F_SPSI] == 0.0:  # the vertical axis: the same numbers, fewer operations
         H, qx, qy, qz = hz, hx, hy, 0.0
@@ -151,6 +154,13 @@ def _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, out
         ezx, ezy, ezz = cp * kx + sp * vx, cp * ky + sp * vy, cp * kz + sp * vz
         r = sp * H - sign * cp * rho
         dz = cp * H + sign * sp * rho
+    off = geo[f + F_OFF]
+    if off != 0.0:  # joint 2 at a - off v: seen from it, s rho + off for s rho (kinematics._branch)
+        r, dz = r - cp * off, dz + sp * off
+        D2 = H * H + (sign * rho + off) * (sign * rho + off)
+        if D2 < (l - d) * (l - d) or D2 > (l + d) * (l + d):
+            return False
+        ax, ay = ax - off * vx, ay - off * vy
     D = math.sqrt(D2)
     if D == 0.0:
         return False
@@ -169,6 +179,8 @@ def _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, out
         bx = ax + l * (s2 * eux + c2 * ezx)
         by = ay + l * (s2 * euy + c2 * ezy)
         bz = l * (s2 * euz + c2 * ezz)
+    if off != 0.0:  # joint 2 off the palm plane where the joint-1 axis tilts
+        bz -= off * vz
     # Contact angle: (c - b) . n <= d cos(limit), n the outward unit normal
     if (cx - bx) * Nc[i, 0] + (cy - by) * Nc[i, 1] + (cz - bz) * Nc[i, 2] > d * geo[G_COS_CONTACT]:
         return False
@@ -228,8 +240,11 @@ def kinematic_mask(geo, mode, positions, offsets, offsets_t, normals, order, mas
     lo2, hi2, bx, by = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for i in range(3):
         f = NGLOBAL + FSTRIDE * i
-        l, d = geo[f + F_L], geo[f + F_D]
+        l, d, off = geo[f + F_L], geo[f + F_D], abs(geo[f + F_OFF])
         lo2[i], hi2[i] = (l - d) * (l - d), (l + d) * (l + d)
+        if off != 0.0:  # joint 2 within off of the base: a looser bound, the exact test in _finger
+            lo2[i] = max(0.0, abs(l - d) - off) ** 2
+            hi2[i] = (l + d + off) ** 2
         bx[i], by[i] = geo[f + F_AX], geo[f + F_AY]
     for kk in prange(order.shape[0]):
         ip = order[kk]
@@ -388,8 +403,12 @@ def _finger_wrenches(geo, i, C, B, W, G, S, ftol):
     wx, wy, wz = W[i, 0], W[i, 1], W[i, 2]
     rax, ray, raz = cx - geo[f + F_AX], cy - geo[f + F_AY], cz
     rbx, rby, rbz = cx - B[i, 0], cy - B[i, 1], cz - B[i, 2]
-    # Columns of J_fi: k x (c - a), w x (c - a), w x (c - b)
+    # Columns of J_fi: k x (c - a), w x (c - o2), w x (c - b); o2 = a but for a DH offset
     j1x, j1y, j1z = ky * raz - kz * ray, kz * rax - kx * raz, kx * ray - ky * rax
+    off = geo[f + F_OFF]
+    if off != 0.0:  # o2 = a - off v, v = k x w (the plane's direction off the joint-1 axis)
+        vx, vy, vz = ky * wz - kz * wy, kz * wx - kx * wz, kx * wy - ky * wx
+        rax, ray, raz = rax + off * vx, ray + off * vy, raz + off * vz
     j2x, j2y, j2z = wy * raz - wz * ray, wz * rax - wx * raz, wx * ray - wy * rax
     j3x, j3y, j3z = wy * rbz - wz * rby, wz * rbx - wx * rbz, wx * rby - wy * rbx
     # Rows of J_fi^{-1} (columns of J_fi^{-T}): cross products / det

@@ -43,4 +43,5 @@ def pack_geometry(hand: Hand | HandDesign, options: ModelOptions) -> np.ndarray:
         geo[o + fk.F_COS3_HI] = np.cos(max(min(lim3[1], np.pi), 0.0))
         geo[o + fk.F_TH1_FREE] = float(lim1[0] <= -np.pi and lim1[1] >= np.pi)
         geo[o + fk.F_K2S], geo[o + fk.F_KRS], geo[o + fk.F_TRS] = f.k2_scale, f.kr_scale, f.tr_scale
+        geo[o + fk.F_OFF] = f.offset
     return geo

@@ -43,6 +43,7 @@ from .fast_kernels import (
     F_KX,
     F_KY,
     F_KZ,
+    F_OFF,
     F_TRS,
     FSTRIDE,
     G_DELTA2,
@@ -655,6 +656,12 @@ def _pose(
                     ex, ey, ez = C[i, 0] - B[i, 0], C[i, 1] - B[i, 1], C[i, 2] - B[i, 2]
                 else:
                     ex, ey, ez = C[i, 0] - geo[f + F_AX], C[i, 1] - geo[f + F_AY], C[i, 2]
+                    off = geo[f + F_OFF]
+                    if m == 1 and off != 0.0:  # joint 2 through a - off v, v = k x w
+                        kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
+                        ex += off * (ky * W[i, 2] - kz * W[i, 1])
+                        ey += off * (kz * W[i, 0] - kx * W[i, 2])
+                        ez += off * (kx * W[i, 1] - ky * W[i, 0])
                 wx, wy, wz = uky * ez - ukz * ey, ukz * ex - ukx * ez, ukx * ey - uky * ex
                 dx, dy, dz = ujy * wz - ujz * wy, ujz * wx - ujx * wz, ujx * wy - ujy * wx
                 val = lam[i, 0] * dx + lam[i, 1] * dy + lam[i, 2] * dz

@@ -75,6 +75,13 @@ def finger_frame(hand: Hand | HandDesign, finger: int) -> tuple[np.ndarray, np.n
     return h.bases[finger].copy(), np.column_stack([f.u, f.w0, [0.0, 0.0, 1.0]])
 
 
+def knuckle(finger) -> np.ndarray:
+    """Joint 2's place in the finger's zero frame (:func:`finger_frame`, model units): the DH
+    offset along the common normal, ``-offset v0`` with ``v0 = sin psi z - cos psi u``; 0 but
+    for a finger with ``Finger.offset``."""
+    return np.array([finger.offset * math.cos(finger.psi), 0.0, -finger.offset * math.sin(finger.psi)])
+
+
 def finger_limits(hand: Hand, options: ModelOptions, finger: int) -> tuple[tuple[float, float], ...]:
     """The finger's three joint ranges (its own, else ``options.limits``), unbounded ends as ``±UNBOUNDED``."""
     lim = hand.fingers[finger].limits or options.limits
@@ -239,8 +246,8 @@ def to_urdf(
         link(f"finger{n}_tip")
         axis1 = (math.sin(f.psi), 0.0, math.cos(f.psi))
         joint(f"finger{n}_joint1", "revolute", "palm", f"finger{n}_base", a * L, _rpy(R), axis1, lims[0])
-        joint(f"finger{n}_joint2", "revolute", f"finger{n}_base", f"finger{n}_proximal", (0, 0, 0), axis=(0, 1, 0),
-              limit=lims[1])  # fmt: skip
+        joint(f"finger{n}_joint2", "revolute", f"finger{n}_base", f"finger{n}_proximal", knuckle(f) * L,
+              axis=(0, 1, 0), limit=lims[1])  # fmt: skip
         joint(f"finger{n}_joint3", "revolute", f"finger{n}_proximal", f"finger{n}_distal", (0, 0, f.l * L),
               axis=(0, 1, 0), limit=lims[2])  # fmt: skip
         joint(f"finger{n}_tip_joint", "fixed", f"finger{n}_distal", f"finger{n}_tip", (0, 0, f.d * L))
@@ -269,6 +276,7 @@ def to_mjcf(
     tip_radius: float = TIP_RADIUS,
     gravity: bool = False,
     name: str | None = None,
+    couplings=None,
 ) -> str:
     """The hand and its object as a MuJoCo model (MJCF text).
 
@@ -289,6 +297,13 @@ def to_mjcf(
         contact is, along the model's normal.
     gravity : bool
         Off by default (the paper's equilibria carry no external load).
+    couplings : handsynth.actuation.Actuation, optional
+        With ``actuation="under"``: the hand's joint-1 motors and fixed joints (its hand file's
+        ``[actuation]``). A motor on one joint with ratio 1 stays ``finger{i}_motor1``; any other
+        motor ``NAME`` becomes a fixed tendon ``NAME_coupling`` (coefficients ``r / |r|^2``, its
+        length the motor coordinate) with a motor ``NAME_motor`` on it, and its gear equality
+        constraints ``theta_j1 = (r_j / r_0) theta_01``; a fixed joint 1 an equality constraint
+        holding it at its value, and no motor.
 
     Returns
     -------
@@ -340,6 +355,12 @@ def to_mjcf(
                   pos=_vec((0, 0, -0.01 * L)), rgba="0.5 0.5 0.55 1")  # fmt: skip
     lr = 0.5 * tip_radius * L  # link radius (visual; the links carry their mass explicitly)
     tendons, motors = [], []
+    from ..actuation import INDEPENDENT, Actuation
+
+    acts = INDEPENDENT if couplings is None else couplings
+    if not isinstance(acts, Actuation):
+        raise ParameterError(f"couplings = {couplings!r:.60} is not an Actuation")
+    own_motor = {m.fingers[0] for m in acts.motors if len(m.fingers) == 1 and m.ratios == (1.0,)}
     for i, f in enumerate(h.fingers):
         n = i + 1
         a, R = finger_frame(h, i)
@@ -350,7 +371,11 @@ def to_mjcf(
         ET.SubElement(base, "joint", name=f"finger{n}_joint1", type="hinge",
                       axis=_vec((math.sin(f.psi), 0.0, math.cos(f.psi))), range=_vec(lims[0]))  # fmt: skip
         ET.SubElement(base, "geom", type="sphere", size=_num(lr), rgba="0.3 0.3 0.3 1")
-        prox = ET.SubElement(base, "body", name=f"finger{n}_proximal")
+        if f.offset != 0.0:  # the knuckle link, drawn (its mass is the base's)
+            ET.SubElement(base, "geom", type="capsule", fromto=_vec(np.r_[0, 0, 0, knuckle(f) * L]), size=_num(lr),
+                          mass="0", group="1", rgba="0.3 0.3 0.3 1")  # fmt: skip
+        prox = ET.SubElement(base, "body", name=f"finger{n}_proximal", **({"pos": _vec(knuckle(f) * L)}
+                                                                          if f.offset != 0.0 else {}))  # fmt: skip
         spring2 = {"stiffness": _num(params.k2 * ks), "springref": _num(d2)} if actuation == "under" else {}
         ET.SubElement(prox, "joint", name=f"finger{n}_joint2", type="hinge", axis="0 1 0", range=_vec(lims[1]),
                       **spring2)  # fmt: skip
@@ -373,8 +398,9 @@ def to_mjcf(
                       rgba="0.9 0.4 0.2 1")  # fmt: skip
         ET.SubElement(dist, "site", name=f"finger{n}_tip", pos=_vec((0, 0, f.d * L)), size=_num(0.5 * lr))
         if actuation == "under":
-            tendons.append((f"finger{n}_tendon", f"finger{n}_joint2", f"finger{n}_joint3", params.Tr * trs))
-            motors.append(("joint", f"finger{n}_motor1", f"finger{n}_joint1"))
+            tendons.append((f"finger{n}_tendon", ((f"finger{n}_joint2", 1.0), (f"finger{n}_joint3", params.Tr * trs))))
+            if i in own_motor:
+                motors.append(("joint", f"finger{n}_motor1", f"finger{n}_joint1"))
             motors.append(("tendon", f"finger{n}_tendon_motor", f"finger{n}_tendon"))
         else:
             motors += [("joint", f"finger{n}_motor{j}", f"finger{n}_joint{j}") for j in (1, 2, 3)]
@@ -387,12 +413,30 @@ def to_mjcf(
         Rn = _frame_with_z(h.normal_array[i])
         ET.SubElement(obj, "site", name=f"object_contact{i + 1}", pos=_vec(h.contact_array[i] * L),
                       xyaxes=_vec(np.r_[Rn[:, 0], Rn[:, 1]]), size=_num(0.5 * lr))  # fmt: skip
+    equalities = []
+    if actuation == "under":
+        for m in acts.motors:
+            joints = [f"finger{i + 1}_joint1" for i in m.fingers]
+            if len(joints) == 1 and m.ratios == (1.0,):
+                continue  # finger{i}_motor1, made with its finger
+            r = np.array(m.ratios)
+            tendons.append((f"{xml_name(m.name)}_coupling", tuple(zip(joints, r / (r @ r), strict=True))))
+            motors.append(("tendon", f"{xml_name(m.name)}_motor", f"{xml_name(m.name)}_coupling"))
+            equalities += [(joints[j], joints[0], (0.0, r[j] / r[0])) for j in range(1, len(joints))]
+        equalities += [(f"finger{i + 1}_joint1", None, (v, 0.0)) for i, v in acts.fixed]
     if tendons:
         ten = ET.SubElement(root, "tendon")
-        for nm, j2, j3, tr in tendons:
+        for nm, parts in tendons:
             fx = ET.SubElement(ten, "fixed", name=nm)
-            ET.SubElement(fx, "joint", joint=j2, coef="1")
-            ET.SubElement(fx, "joint", joint=j3, coef=_num(tr))
+            for joint, coef in parts:
+                ET.SubElement(fx, "joint", joint=joint, coef="1" if coef == 1.0 else _num(coef))
+    if equalities:  # joint1 = c0 + c1 joint2 (MuJoCo's polynomial joint equality), or fixed at c0
+        eq = ET.SubElement(root, "equality")
+        for j1, j2, (c0, c1) in equalities:
+            extra = {"joint2": j2} if j2 is not None else {}
+            ET.SubElement(eq, "joint", joint1=j1, polycoef=f"{_num(c0)} {_num(c1)} 0 0 0", solref="0.0005 1",
+                          solimp="0.9999 0.9999 0.001",
+                          **extra)  # fmt: skip
     act = ET.SubElement(root, "actuator")
     for kind, nm, target in motors:
         ET.SubElement(act, "motor", name=nm, gear="1", ctrllimited="false", **{kind: target})

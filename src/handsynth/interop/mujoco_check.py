@@ -274,14 +274,15 @@ def _turn(quat0: np.ndarray, quat1: np.ndarray) -> float:
     return 2.0 * math.acos(min(1.0, dot))
 
 
-def _sticking_model(h, params, options, L: float, tip_radius: float):
+def _sticking_model(h, params, options, L: float, tip_radius: float, couplings=None):
     """The stability checks' MJCF model and its data, with MuJoCo's no-slip solver on.
 
     MuJoCo's friction is soft: under a steady tangential load a contact creeps (1-9 % L in
     1 s even with servos at 100 kp*), which the model's sticking contacts do not. Its no-slip
     solver removes the creep (drift 1e-4 L at 1.05 kp*)."""
     mujoco = _mujoco()
-    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
+    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius,
+                                                   couplings=couplings))  # fmt: skip
     model.opt.noslip_iterations = NOSLIP_ITERATIONS
     return model, mujoco.MjData(model)
 

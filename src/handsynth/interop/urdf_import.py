@@ -242,8 +242,11 @@ def load_urdf(
         a, k, w0 = pos[0], axes[0], axes[1]
         if abs(a[2]) > TOL:
             raise UrdfError(f"joint {j1!r} sits {a[2] * L:.4g} m off the palm plane; the model's bases lie in it")
-        if np.linalg.norm(pos[1] - a) > TOL:
-            raise UrdfError(f"joint {j2!r} does not sit on joint {j1!r}: the model's joints 1 and 2 meet at the base")
+        v0 = np.cross(k, w0)  # the common normal of joints 1 and 2 at zero (hand.Finger.offset)
+        offset = -float((pos[1] - a) @ v0)
+        if np.linalg.norm(pos[1] - a + offset * v0) > TOL:
+            raise UrdfError(f"joint {j2!r} does not sit on joint {j1!r}'s axis or on the common normal of the two "
+                            "axes: the model's joint 2 is the base, or a DH offset along that normal")  # fmt: skip
         if abs(w0[2]) > TOL:
             raise UrdfError(f"joint {j2!r}'s axis is not horizontal at zero: the model's flexion axis is "
                             "z x u, u toward the palm centre")  # fmt: skip
@@ -256,7 +259,7 @@ def load_urdf(
             raise UrdfError(f"joint {j2!r}'s axis is not perpendicular to the direction from the base to the "
                             "palm centre (or flexes away from it): the model's fingers flex toward it")  # fmt: skip
         gamma = math.atan2(a[1], a[0]) if radius > TOL else math.atan2(-u[1], -u[0])
-        l_vec, d_vec = pos[2] - a, tip_pos - pos[2]
+        l_vec, d_vec = pos[2] - pos[1], tip_pos - pos[2]
         l, d = float(l_vec @ z), float(d_vec @ z)
         if np.linalg.norm(l_vec - l * z) > TOL or l <= 0:
             raise UrdfError(f"joint {j3!r} is not straight above joint {j2!r} at zero: the model's finger points "
@@ -273,7 +276,9 @@ def load_urdf(
         try:
             limits = JointLimits(*(_limits(j, j.name) for j in chain), name="urdf")
             fingers.append(
-                Finger(gamma=gamma, radius=radius, l=l, d=d, psi=psi, limits=limits, **scales.get(i + 1, {}))
+                Finger(
+                    gamma=gamma, radius=radius, l=l, d=d, psi=psi, limits=limits, offset=offset, **scales.get(i + 1, {})
+                )
             )
         except ParameterError as exc:
             raise UrdfError(f"finger {i + 1} ({j1}): {exc}") from None

@@ -31,10 +31,13 @@ PRESET_PARAMS = ManipulationParams(Kr=4.0, Tr=0.8)
 
 def design_cases() -> list[tuple[str, object, ManipulationParams, ModelOptions]]:
     """``(label, hand, params, options)``: the 15 published designs at their published
-    ``(Kr, Tr)``, then every shipped preset (its own limits) at :data:`PRESET_PARAMS`."""
+    ``(Kr, Tr)``, then every shipped preset (its own limits) at :data:`PRESET_PARAMS`, but the
+    ``-coupled`` ones (their static workspace is their free-joint-1 preset's)."""
     out = [(f"paper {c.label}", c.design, c.params, ModelOptions()) for c in paper_cases()]
     for name in sorted(presets()):
         hf = load_hand(name)
+        if hf.coupled:  # the same static workspace as its free-joint-1 preset (report/reach.py has them)
+            continue
         options = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()
         out.append((f"preset {name}", hf.hand, PRESET_PARAMS, options))
     return out

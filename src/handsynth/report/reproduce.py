@@ -319,6 +319,13 @@ def reproduce(
         "'Stability')")  # fmt: skip
     log(f"  holding (stability of every under-actuated pose, 21 designs): {time.perf_counter() - th:.1f} s")
 
+    from .reach import REACH_KP, reach_table, reach_verdict
+
+    tr_ = time.perf_counter()
+    reach = reach_table(NAMED_GRIDS["coarse" if quick else "paper"])
+    _write_table(reach, out / "tables" / "reach")
+    log(f"  reachable workspaces ({len(reach)} hands): {time.perf_counter() - tr_:.1f} s")
+
     comparison = _comparisons(sweeps, specs, quick)
     _write_table(comparison, out / "tables" / "comparison")
     # Report v2: one row per published design, and what the unpublished details do to it.
@@ -418,6 +425,17 @@ def reproduce(
           "(benchmarks/bench_holding.py: under force control and at 0.8 kp* the object leaves, at 1.25 kp* it "
           "stays, in 88-100 % of 50 poses of each of four hands).")  # fmt: skip
     rep.table(holding)
+    rep.h("What the hands reach")
+    rep.p("From the central grasp (the upright held pose nearest the centre of the upright held poses), the "
+          f"poses each hand reaches by moving its motors, with servos of kp = {REACH_KP:g} k2 on every tendon and "
+          "motor (docs/model.md 'Manipulation'): for a hand with six independent inputs, the grid poses of the "
+          "connected part of its held poses that holds the grasp; for a hand with its real couplings (the thumb's "
+          "joint 1 fixed, one spread motor: four inputs), continuation samples of its four-dimensional reachable "
+          "set and the grid cells they fall in. Ranges in finger lengths and degrees; runs_end: how the "
+          "continuation runs ended. The paper's designs at their published Kr, Tr; the presets at Kr 4, Tr 0.8, "
+          "at their file's kp where it has one (the Barrett: 10,000 k2, its worm drives).")  # fmt: skip
+    rep.table(reach)
+    rep.p(reach_verdict(reach))
     rep.h("Figures")
     for name, caption in figs.items():
         rep.image(f"figures/{name}.png", caption)

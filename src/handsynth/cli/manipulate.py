@@ -1,0 +1,240 @@
+"""``handsynth manipulate`` (follow a path of actuator commands from a grasp) and
+``handsynth reach`` (the reachable workspace from a grasp): docs/model.md "Manipulation"."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from typing import Any
+
+from .._extras import require
+from ..design import ParameterError
+from ._common import HelpFormatter, add_progress, count, number
+
+__all__ = ["add", "run_manipulate", "run_reach"]
+
+_PATH_HELP = (
+    "segments separated by ';', each NAME=CHANGE[,NAME=CHANGE...][@STEPS]: change those commands by CHANGE rad "
+    "(a tendon's excursion t1-t3, a motor's angle: m1-m3, or the hand file's motor names), linearly over STEPS "
+    "steps (default --steps); e.g. 't1=+0.02,t2=-0.01;m1=0.05@200'"
+)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    from .workspace import add_hand_arguments
+
+    add_hand_arguments(p)
+    g = p.add_argument_group("grasp and servos (docs/model.md 'Manipulation')")
+    g.add_argument("--start", default="auto", metavar="auto|X,Y,Z[,RX,RY,RZ]",
+                   help="the start grasp: auto (the upright held pose nearest the centre of the upright held "
+                        "poses on --grid), or the object centre (finger lengths) and a rotation vector (rad); a "
+                        "hand with couplings is moved to the nearest pose that meets them")  # fmt: skip
+    g.add_argument("--kp", type=number, default=None, metavar="KP",
+                   help="servo stiffness on every tendon and motor, units of k2 (> 0); default the hand file's "
+                        "[actuation] kp, else 100")  # fmt: skip
+    g.add_argument("--uncoupled", action="store_true",
+                   help="ignore the hand file's [actuation] couplings: a motor on every joint 1 (the paper's "
+                        "hand)")  # fmt: skip
+    g.add_argument("--engine", choices=("fast", "numpy"), default="fast",
+                   help="fast = the compiled solver kernel; numpy = the reference")  # fmt: skip
+
+
+def add(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "manipulate",
+        help="move the object by the actuators: follow a path of commands from a grasp",
+        description="Follow a path of actuator commands (tendon excursions, joint-1 motor angles) from a grasp, "
+        "by quasi-static continuation: at every step the object sits at the minimum of the springs' and servos' "
+        "energy on sticking contacts (Odhner & Dollar's energy minimization; docs/model.md 'Manipulation'), "
+        "and the path stops at the first step that slips, slackens a tendon, reaches a limit, loses stability "
+        "or becomes singular, saying which. A hand file's [actuation] gives its couplings (a fixed joint 1, "
+        "one motor turning two fingers): handsynth hands marks the coupled presets.",
+        formatter_class=HelpFormatter,
+    )
+    _common(p)
+    g = p.add_argument_group("path")
+    g.add_argument("--path", required=True, help=_PATH_HELP)
+    g.add_argument("--steps", type=count(1), default=100, help="steps of a segment without its own @STEPS")
+    g = p.add_argument_group("output")
+    g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    g.add_argument("--out", metavar="FILE.parquet", default=None,
+                   help="one row per step: commands, object pose, joint angles, actuator forces, margins")  # fmt: skip
+    g.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        default=None,
+        help="the path in the x-z plane with the hand, its pose, forces and margins; .png or .pdf",
+    )
+    g.add_argument(
+        "--html",
+        metavar="FILE.html",
+        default=None,
+        help="one self-contained page with the hand and the object moving (Plotly; the viz extra)",
+    )
+    p.set_defaults(run=run_manipulate)
+
+    p = sub.add_parser(
+        "reach",
+        help="the reachable workspace: the poses the hand reaches from a grasp by moving its motors",
+        description="The poses the hand reaches from a grasp along valid paths (docs/model.md 'Manipulation'). "
+        "A hand with six independent inputs (three tendons, a motor on each joint 1): the connected part of the "
+        "grid's poses held at --kp that holds the start, checked by continuation runs along --rays directions. "
+        "A hand with couplings has fewer inputs and reaches a set of fewer dimensions: it is sampled by "
+        "continuation along --rays directions of its commands, and reported as ranges and the grid cells its "
+        "samples fall in.",
+        formatter_class=HelpFormatter,
+    )
+    _common(p)
+    g = p.add_argument_group("continuation")
+    g.add_argument("--rays", type=count(0), default=None,
+                   help="continuation runs (default: 2 per input for a six-input hand, the check; 64 for a "
+                        "coupled hand, the samples)")  # fmt: skip
+    g.add_argument("--ray-length", type=number, default=1.0, help="each run's command excursion (rad)")
+    g.add_argument("--ray-step", type=number, default=0.01, help="each run's step (rad)")
+    g.add_argument("--seed", type=count(0), default=0, help="seed of the random directions")
+    g = p.add_argument_group("output")
+    g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    g.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        default=None,
+        help="the reached centres in the x-z and x-y planes and the orientations; .png or .pdf",
+    )
+    add_progress(g)
+    p.set_defaults(run=run_reach)
+
+
+def _setup(args: argparse.Namespace):
+    from ..actuation import INDEPENDENT
+    from ..grid import get_grid
+    from ..manipulate import DEFAULT_KP
+    from ..stability import check_servo_stiffness
+    from .workspace import hand_and_options, params_from
+
+    hand, options = hand_and_options(args)
+    params = params_from(args)
+    actuation = getattr(args, "hand_actuation", None) or INDEPENDENT
+    if args.uncoupled:
+        actuation = actuation.uncoupled()
+    kp = args.kp if args.kp is not None else (actuation.kp if actuation.kp is not None else DEFAULT_KP)
+    kp = check_servo_stiffness(kp, name="--kp")
+    grid = get_grid(args.grid)
+    start: Any = args.start
+    if start != "auto":
+        try:
+            start = [float(number(x)) for x in start.split(",")]
+        except argparse.ArgumentTypeError as exc:
+            raise ParameterError(f"--start = {args.start!r}: {exc}") from None
+        if len(start) not in (3, 6):
+            raise ParameterError(f"--start = {args.start!r} must be auto or 3 or 6 numbers X,Y,Z[,RX,RY,RZ]")
+    return hand, options, params, kp, actuation, grid, start
+
+
+def _name(args, hand) -> str:
+    return args.hand or getattr(hand, "name", "the symmetric hand")
+
+
+def run_manipulate(args: argparse.Namespace) -> int:
+    from .. import manipulate as mp
+    from ..io import atomic_path, check_output_file
+    from .workspace import _json_safe
+
+    hand, options, params, kp, actuation, grid, start = _setup(args)
+    mp.parse_path(args.path, actuation.names, args.steps)  # refused before any work
+    for opt, suffixes in (("plot", (".png", ".pdf")), ("out", (".parquet",)), ("html", (".html",))):
+        if getattr(args, opt) is not None:
+            check_output_file(getattr(args, opt), f"--{opt}", suffixes)
+    if args.html is not None:
+        require("--html", "viz", "plotly")
+    if args.out is not None:
+        require("--out", "test", "pandas", "pyarrow")
+    t0 = time.perf_counter()
+    grasp = mp.start_grasp(hand, start, params=params, options=options, kp=kp, actuation=actuation, grid=grid,
+                          engine=args.engine)  # fmt: skip
+    traj = mp.follow(hand, grasp, args.path, params=params, options=options, kp=kp, actuation=actuation,
+                    steps=args.steps, engine=args.engine)  # fmt: skip
+    seconds = time.perf_counter() - t0
+    title = f"handsynth manipulate: {_name(args, hand)}, kp {kp:g} k2, path {args.path}"
+    if args.out:
+        with atomic_path(args.out) as tmp:
+            traj.to_dataframe().to_parquet(tmp, index=False)
+    if args.plot:
+        from ..viz.motion import plot_trajectory
+
+        plot_trajectory(hand, traj, args.plot, title=title)
+    if args.html:
+        from ..viz.motion import write_trajectory_html
+
+        write_trajectory_html(hand, traj, args.html, title=title)
+    out = {"hand": _name(args, hand), "actuation": actuation.describe(), "actuators": list(traj.names), "kp": kp,
+           "path": args.path, **traj.summary(), "start_commands": traj.u[0].tolist(),
+           "end_commands": traj.u[-1].tolist(), "seconds": seconds, "engine": args.engine}  # fmt: skip
+    if args.json:
+        print(json.dumps(_json_safe(out), indent=2, allow_nan=False))
+        return 0
+    e, s = traj.p[-1], traj.p[0]
+    print(f"hand     {out['hand']}  ({actuation.describe()}; tendons t1-t3)\n"
+          f"servos   kp {kp:g} k2 on {', '.join(traj.names)}\n"
+          f"start    object at ({s[0]:.4f}, {s[1]:.4f}, {s[2]:.4f})  commands "
+          + ", ".join(f"{n} {v:.4f}" for n, v in zip(traj.names, traj.u[0], strict=True)) + "\n"
+          f"path     {args.path}: {traj.steps} of {traj.requested} steps, {traj.stop}\n"
+          f"end      object at ({e[0]:.4f}, {e[1]:.4f}, {e[2]:.4f}), turned {out['turn_deg']:.2f} deg, "
+          f"travel {out['travel']:.4f}\n"
+          f"holding  friction margin >= {out['min_margin']:.3g}, "
+          f"smallest eigenvalue >= {out['min_eigenvalue']:.3g} k2\n"
+          f"time     {seconds:.2f} s ({args.engine})")  # fmt: skip
+    for opt in ("out", "plot", "html"):
+        if getattr(args, opt):
+            print(f"wrote    {getattr(args, opt)}")
+    return 0
+
+
+def run_reach(args: argparse.Namespace) -> int:
+    from .. import manipulate as mp
+    from ..io import check_output_file
+    from ..progress import ProgressBar
+    from .workspace import _json_safe
+
+    hand, options, params, kp, actuation, grid, start = _setup(args)
+    if args.plot is not None:
+        check_output_file(args.plot, "--plot", (".png", ".pdf"))
+    t0 = time.perf_counter()
+    bar = ProgressBar("reach", "rays", enabled=args.progress)
+    try:
+        reach = mp.reachable(hand, start, params=params, options=options, kp=kp, actuation=actuation, grid=grid,
+                            rays=args.rays, ray_length=args.ray_length, ray_step=args.ray_step,
+                            engine=args.engine, seed=args.seed, progress=bar)  # fmt: skip
+    finally:
+        bar.close()
+    seconds = time.perf_counter() - t0
+    out = {"hand": _name(args, hand), "actuation": actuation.describe(), "kp": kp, "grid": grid.name,
+           **reach.summary(), "seconds": seconds}  # fmt: skip
+    if args.plot:
+        from ..viz.motion import plot_reach
+
+        plot_reach(reach, args.plot, title=f"handsynth reach: {out['hand']}, kp {kp:g} k2, grid {grid.name}")
+    if args.json:
+        print(json.dumps(_json_safe(out), indent=2, allow_nan=False))
+        return 0
+    rng = out["ranges"]
+    what = ("grid poses (the connected part of the held poses that holds the start)" if reach.method == "grid"
+            else "continuation samples (a coupled hand: fewer than six inputs)")  # fmt: skip
+    print(f"hand       {out['hand']}  ({actuation.describe()})\n"
+          f"grid       {grid.name}: under-actuated {reach.under_actuated:,}, stable {reach.stable:,}, "
+          f"held at kp {kp:g}: {reach.valid:,}\n"
+          f"reached    {reach.n:,} {what}; {out['grid_cells']:,} grid cells")  # fmt: skip
+    for k in ("x", "y", "z"):
+        print(f"  {k:<8} {rng[k][0]:+.4f} .. {rng[k][1]:+.4f} finger lengths")
+    for k in ("tilt", "spin"):
+        print(f"  {k:<8} {rng[k][0]:+.2f} .. {rng[k][1]:+.2f} deg")
+    if reach.agreement is not None:
+        print(
+            f"check      {len(reach.rays)} continuation runs: {100 * reach.agreement:.1f} % of their steps on a "
+            f"held grid pose are in the reached set ({100 * reach.off_grid:.1f} % fall between held grid poses)"
+        )
+    stops = ", ".join(f"{k} {v}" for k, v in out["ray_stops"].items())
+    print(f"runs ended {stops}\ntime       {seconds:.2f} s")
+    if args.plot:
+        print(f"wrote      {args.plot}")
+    return 0

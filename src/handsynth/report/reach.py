@@ -1,0 +1,117 @@
+"""What the hands reach (issue 22): for every preset and the paper's optimum, the static
+under-actuated workspace beside the part stable under force control, the part held by servos,
+the reachable workspace from the central grasp (docs/model.md "Manipulation", M5-M6) and its
+ranges of motion.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..actuation import INDEPENDENT
+from ..design import ManipulationParams, ModelOptions, ParameterError
+from ..grid import PoseGrid
+from ..handfile import load_hand, presets
+from ..manipulate import DEFAULT_KP, reachable
+
+__all__ = ["reach_cases", "reach_table", "REACH_KP", "reach_verdict"]
+
+REACH_KP = DEFAULT_KP
+"""The servo stiffness (units of ``k2``) the table's held and reached columns are for."""
+PRESET_PARAMS = ManipulationParams(Kr=4.0, Tr=0.8)
+"""The presets' manipulation parameters (those of the commercial and holding comparisons)."""
+
+
+def reach_cases() -> list[tuple[str, object, ManipulationParams, ModelOptions, object]]:
+    """``(label, hand, params, options, actuation)``: the paper's optimum (Table 3's best
+    under-actuated design, eq. 15) and the §5.4 hand at their published ``(Kr, Tr)``, then every
+    commercial preset (its own limits and actuation) at :data:`PRESET_PARAMS`."""
+    out = []
+    for preset, name in (("paper-table3-best", "the optimum, Table 3's best"), ("paper-symmetric", "the §5.4 hand")):
+        hf = load_hand(preset)  # at the published Kr and Tr, its [manipulation]
+        out.append((f"paper {name}", hf.hand, hf.params(), ModelOptions(), INDEPENDENT))
+    for name in sorted(presets()):
+        if name.startswith("paper-"):  # the two above, at their published Kr and Tr
+            continue
+        hf = load_hand(name)
+        options = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()
+        out.append((f"preset {name}", hf.hand, PRESET_PARAMS, options, hf.actuation or INDEPENDENT))
+    return out
+
+
+def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None) -> pd.DataFrame:
+    """One row per case.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``design, kr, tr, kp, joint1, inputs, under_actuated, stable, held, reached, method,
+        grid_cells, x_range, y_range, z_range, tilt_max, spin_range, runs_end`` (ranges in finger
+        lengths and degrees; ``reached``: grid poses for a six-input hand, continuation samples
+        for a coupled one).
+    """
+    rows = []
+    cases = reach_cases() if cases is None else cases
+    for n, (label, hand, params, options, act) in enumerate(cases):
+        kp_i = act.kp if act.kp is not None else kp  # a hand file's own servos (the Barrett's worm drives)
+        row = {"design": label, "kr": params.Kr, "tr": params.Tr, "kp": kp_i,
+               "joint1": "coupled" if not act.is_independent else "free", "inputs": act.n_inputs}  # fmt: skip
+        try:
+            r = reachable(hand, params=params, options=options, kp=kp_i, actuation=act, grid=grid)
+        except ParameterError as exc:  # no held upright pose to start from
+            row.update(under_actuated=None, stable=None, held=None, reached=0, method="none",
+                       runs_end=str(exc)[:80])  # fmt: skip
+            rows.append(row)
+            continue
+        rng = r.ranges()
+        stops = r.summary()["ray_stops"]
+        row.update(
+            under_actuated=r.under_actuated, stable=r.stable, held=r.valid, reached=r.n, method=r.method,
+            grid_cells=int(len(np.unique(r.grid_cells))),
+            x_range=rng["x"][1] - rng["x"][0], y_range=rng["y"][1] - rng["y"][0], z_range=rng["z"][1] - rng["z"][0],
+            tilt_max=rng["tilt"][1], spin_range=rng["spin"][1] - rng["spin"][0],
+            runs_end=", ".join(f"{k} {v}" for k, v in list(stops.items())[:3]),
+        )  # fmt: skip
+        rows.append(row)
+        if progress is not None:
+            progress(n + 1, len(cases))
+    return pd.DataFrame(rows)
+
+
+def reach_verdict(table: pd.DataFrame) -> str:
+    """A paragraph on §6's comparison when the designs are compared by what they reach."""
+    six = table[table.method == "grid"].set_index("design")
+    best = "paper the optimum, Table 3's best"
+    if best not in six.index or len(six) < 2:
+        return "Not enough six-input designs on this grid to compare."
+    top = int(six.loc[best, "reached"])
+    others = six.drop(index=best)
+    beaten = others[others.reached >= top]
+    share = (six.reached / six.held.where(six.held > 0)).dropna()
+    text = (
+        f"Six-input hands: the paper's optimum reaches {top:,} grid poses from its central grasp at kp {REACH_KP:g}"
+        + (f"; as many or more: {', '.join(b.removeprefix('paper ').removeprefix('preset ') for b in beaten.index)} "
+           "(a design of its own object size: the comparison is §6's only at the same Or). " if len(beaten) else
+           f", more than any other design here (next: {others.reached.max():,}), so §6's ranking survives. ")
+        + f"Each reaches {share.min():.1%}-{share.max():.1%} of the poses it holds: the held poses form one "
+        "connected set with the central grasp, so for these hands the comparison by reach is the comparison by "
+        "held poses (the held column), not by the static count."
+    )  # fmt: skip
+    coupled = table[table.method == "continuation"]
+    for _, row in coupled.iterrows():
+        free = six.loc[row.design.replace("-coupled", "")] if row.design.replace("-coupled", "") in six.index else None
+        if free is None:
+            continue
+        text += (
+            f" {row.design.split()[-1]}: with its real couplings it moves the object over y {row.y_range:.3f} and "
+            f"spin {row.spin_range:.1f}° (free joint 1: {free.y_range:.3f} and {free.spin_range:.0f}°), tilt up to "
+            f"{row.tilt_max:.0f}°."
+        )
+    if len(coupled):
+        text += (
+            " The couplings leave four inputs and a four-dimensional reachable set: across the plane of symmetry "
+            "and in spin the coupled hands barely move the object at all, which the static counts (with a free "
+            "joint 1) do not show."
+        )
+    return text

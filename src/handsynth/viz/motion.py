@@ -1,0 +1,187 @@
+"""Figures of a followed path (issue 22): the object and the hand moving, and the path's
+numbers step by step. matplotlib for the paper figure, Plotly for the page (the viz extra).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..design import HandDesign
+from ..hand import Hand
+from ..kinematics import as_hand, forward_kinematics
+
+__all__ = ["hand_points", "plot_trajectory", "write_trajectory_html", "plot_reach"]
+
+FRAMES = 60
+"""Frames of the page's animation (steps are sampled evenly)."""
+
+
+def hand_points(hand: Hand | HandDesign, q: np.ndarray) -> np.ndarray:
+    """Base, distal joint and tip of every finger at joint angles ``q`` ``(n, 3, 3)``:
+    ``(n, 3, 3, 3)`` (step, finger, point, xyz)."""
+    h = as_hand(hand)
+    out = np.empty(q.shape[:1] + (3, 3, 3))
+    for i in range(3):
+        b, c = forward_kinematics(h, i, q[:, i])
+        out[:, i, 0], out[:, i, 1], out[:, i, 2] = h.bases[i], b, c
+    return out
+
+
+def _object_radius(hand: Hand) -> float | None:
+    return None if hand.design is None else hand.design.ro
+
+
+def plot_trajectory(hand: Hand | HandDesign, traj, path: str | Path, title: str = "") -> None:
+    """Four panels: the object's path in the x-z plane with the hand at the start and the end,
+    its centre and rotation against the step, the actuator forces, the friction margin and the
+    holding eigenvalue. ``.png`` or ``.pdf``, written atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..io import atomic_path
+
+    h = as_hand(hand)
+    pts = hand_points(h, traj.q)
+    steps = np.arange(len(traj.p))
+    fig, ax = plt.subplots(2, 2, figsize=(11, 7.5))
+    a = ax[0, 0]
+    for k, style in ((0, ":"), (len(pts) - 1, "-")):
+        for i in range(3):
+            a.plot(pts[k, i, :, 0], pts[k, i, :, 2], style, color=f"C{i}", lw=2, label=f"finger {i + 1}" if k else None)
+    a.plot(traj.p[:, 0], traj.p[:, 2], "k-", lw=1.5, label="object centre")
+    a.plot(*traj.p[0, [0, 2]], "ko", ms=5)
+    a.plot(*traj.p[-1, [0, 2]], "ks", ms=5)
+    ro = _object_radius(h)
+    if ro is not None:
+        for k, ls in ((0, ":"), (-1, "-")):
+            a.add_patch(plt.Circle(traj.p[k, [0, 2]], ro, fill=False, ls=ls, color="0.4"))
+    a.set_aspect("equal")
+    a.set_xlabel("x (finger lengths)")
+    a.set_ylabel("z (finger lengths)")
+    a.set_title("x-z plane: start dotted, end solid")
+    a.legend(fontsize=8, loc="best")
+    a = ax[0, 1]
+    for k, nm in enumerate("xyz"):
+        a.plot(steps, traj.p[:, k] - traj.p[0, k], label=f"{nm} - {nm}0")
+    a.set_xlabel("step")
+    a.set_ylabel("displacement (finger lengths)")
+    b = a.twinx()
+    b.plot(steps, np.degrees(np.linalg.norm(traj.rotation_vectors, axis=1)), "k--", label="turn")
+    b.set_ylabel("turn from the start (deg)")
+    a.legend(fontsize=8, loc="upper left")
+    b.legend(fontsize=8, loc="upper right")
+    a.set_title("object centre and rotation")
+    a = ax[1, 0]
+    for k, nm in enumerate(traj.names):
+        a.plot(steps, traj.servo[:, k], label=nm)
+    a.axhline(0, color="0.6", lw=0.8)
+    a.set_xlabel("step")
+    a.set_ylabel("actuator force (units of k2)")
+    a.set_title("tendon tensions and motor torques")
+    a.legend(fontsize=8, ncol=2)
+    a = ax[1, 1]
+    a.plot(steps, traj.margin, "C0", label="friction margin (mu - |f_t|/f_n)")
+    a.set_ylim(bottom=0)
+    a.set_xlabel("step")
+    a.set_ylabel("friction margin", color="C0")
+    b = a.twinx()
+    b.plot(steps, traj.min_eigenvalue, "C3", label="smallest eigenvalue (holding)")
+    b.set_ylim(bottom=0)
+    b.set_ylabel("smallest eigenvalue of the servo Hessian (k2)", color="C3")
+    a.set_title(f"stopped: {traj.stop} after {traj.steps} of {traj.requested} steps")
+    fig.suptitle(title)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=150, format=Path(path).suffix[1:].lower())
+    plt.close(fig)
+
+
+def write_trajectory_html(hand: Hand | HandDesign, traj, path: str | Path, title: str = "") -> Path:
+    """One self-contained page (works offline): the hand and the object moving along the path,
+    with a slider over the steps and play/pause. Needs Plotly (the viz extra)."""
+    import plotly.graph_objects as go
+
+    from ..io import atomic_path
+    from .figures import unit_sphere
+
+    h = as_hand(hand)
+    pts = hand_points(h, traj.q)
+    n = len(pts)
+    ks = np.unique(np.linspace(0, n - 1, min(FRAMES, n)).round().astype(int))
+    ro = _object_radius(h)
+    sx, sy, sz, si, sj, sk = unit_sphere()
+
+    def traces(k: int) -> list:
+        out = [go.Scatter3d(x=pts[k, i, :, 0], y=pts[k, i, :, 1], z=pts[k, i, :, 2], mode="lines+markers",
+                            line={"width": 8, "color": f"hsl({120 * i},60%,45%)"}, marker={"size": 3},
+                            name=f"finger {i + 1}") for i in range(3)]  # fmt: skip
+        p = traj.p[k]
+        if ro is not None:
+            out.append(go.Mesh3d(x=p[0] + ro * sx, y=p[1] + ro * sy, z=p[2] + ro * sz, i=si, j=sj, k=sk,
+                                 color="gold", opacity=0.45, name="object"))  # fmt: skip
+        else:
+            tri = np.vstack([pts[k, :, 2], pts[k, :1, 2]])
+            out.append(go.Scatter3d(x=tri[:, 0], y=tri[:, 1], z=tri[:, 2], mode="lines", name="object",
+                                    line={"color": "goldenrod", "width": 5}))  # fmt: skip
+        out.append(go.Scatter3d(x=traj.p[: k + 1, 0], y=traj.p[: k + 1, 1], z=traj.p[: k + 1, 2], mode="lines",
+                                line={"color": "black", "width": 4}, name="object centre"))  # fmt: skip
+        return out
+
+    fig = go.Figure(data=traces(0), frames=[go.Frame(data=traces(int(k)), name=str(int(k))) for k in ks])
+    lo = np.minimum(pts.reshape(-1, 3).min(axis=0), traj.p.min(axis=0) - (ro or 0))
+    hi = np.maximum(pts.reshape(-1, 3).max(axis=0), traj.p.max(axis=0) + (ro or 0))
+    span = float((hi - lo).max()) / 2 + 0.05
+    mid = (hi + lo) / 2
+    axes = {f"{a}axis": {"range": [mid[i] - span, mid[i] + span], "title": a} for i, a in enumerate("xyz")}
+    fig.update_layout(
+        title=f"{title}<br><sub>stopped: {traj.stop} after {traj.steps} of {traj.requested} steps</sub>",
+        scene={**axes, "aspectmode": "cube"}, height=720,
+        updatemenus=[{"type": "buttons", "buttons": [
+            {"label": "play", "method": "animate", "args": [None, {"frame": {"duration": 60}, "fromcurrent": True}]},
+            {"label": "pause", "method": "animate", "args": [[None], {"mode": "immediate"}]}]}],
+        sliders=[{"currentvalue": {"prefix": "step "}, "steps": [
+            {"label": str(int(k)), "method": "animate", "args": [[str(int(k))], {"mode": "immediate"}]}
+            for k in ks]}],
+    )  # fmt: skip
+    with atomic_path(path) as tmp:
+        fig.write_html(tmp, include_plotlyjs=True, full_html=True)
+    return Path(path)
+
+
+def plot_reach(reach, path: str | Path, title: str = "") -> None:
+    """The reached poses' centres in the x-z and x-y planes (every orientation projected), and
+    their tilt against spin; ``.png`` or ``.pdf``, written atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..io import atomic_path
+    from ..manipulate import spin_angle
+
+    fig, ax = plt.subplots(1, 3, figsize=(13, 4.2))
+    p = reach.p
+    tilt = np.degrees(np.arccos(np.clip(reach.R[:, 2, 2], -1, 1)))
+    spin = np.degrees(spin_angle(reach.R))
+    for a, (i, j, nm) in zip(ax[:2], ((0, 2, "x-z"), (0, 1, "x-y")), strict=True):
+        a.scatter(p[:, i], p[:, j], s=4, c=tilt, cmap="viridis", alpha=0.5)
+        a.plot(reach.start.p[i], reach.start.p[j], "r*", ms=12, label="start")
+        a.set_xlabel("xyz"[i] + " (finger lengths)")
+        a.set_ylabel("xyz"[j] + " (finger lengths)")
+        a.set_aspect("equal")
+        a.set_title(f"{nm}: reached centres (colour: tilt)")
+        a.legend(fontsize=8)
+    ax[2].scatter(spin, tilt, s=4, alpha=0.4)
+    ax[2].set_xlabel("spin (deg)")
+    ax[2].set_ylabel("tilt (deg)")
+    ax[2].set_title("orientations reached")
+    what = "grid poses" if reach.method == "grid" else "continuation samples"
+    fig.suptitle(f"{title}\n{reach.n:,} {what} reached")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=150, format=Path(path).suffix[1:].lower())
+    plt.close(fig)
