@@ -397,3 +397,31 @@ def test_explorer_panels_do_not_overlap(browser, explorer, size):
              ("buttons", "sub2"), ("title", "sub1")]  # fmt: skip
     bad = [(p, q) for p, q in pairs if _overlap(b[p], b[q])]
     assert not bad, (bad, b)
+
+
+def test_explorer_moves_the_object_by_a_slider(browser, explorer):
+    """In the page: grasp, then the t1 slider released right of its middle moves the object; the
+    status names the steps and the stop, as the library does (issue 22)."""
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    url, _ = explorer
+    browser.get(url)
+    _wait(lambda: _count(browser), what="the first evaluation")
+    button = browser.find_element("id", "mv-start")
+    browser.execute_script("arguments[0].scrollIntoView({block: 'center'});", button)
+    button.click()
+    _wait(lambda: "move a slider" in browser.find_element("id", "mv-status").text, what="the grasp")
+    assert browser.find_element("id", "mv-label-0").text == "t1"
+    assert browser.find_element("id", "mv-row-5").is_displayed()  # six inputs: every slider shown
+    rail = browser.find_element("css selector", "#mv-0 .rc-slider-rail, #mv-0 .dash-slider-track, #mv-0")
+    width = rail.size["width"]
+    ActionChains(browser).move_to_element_with_offset(rail, width // 4, 0).click().perform()
+    def moved() -> str:
+        text = browser.find_element("id", "mv-status").text
+        return text if "steps" in text else ""
+
+    text = _wait(moved, what="the move")
+    assert text.startswith("t1 +") and "the object moved" in text
+    browser.execute_script("arguments[0].scrollIntoView({block: 'center'});", browser.find_element("id", "motion"))
+    time.sleep(0.5)
+    browser.save_screenshot(str(SHOTS / "explorer-move.png"))

@@ -315,3 +315,38 @@ def test_the_server_is_quiet_unless_verbose(verbose):
     assert "handsynth explorer on http://127.0.0.1" in out
     noisy = ("development server" in out, '"GET / HTTP/1.1" 200' in out)
     assert noisy == ((True, True) if verbose else (False, False)), out[-2000:]
+
+
+# -- the moving view (issue 22) ------------------------------------------------------------------------
+def test_the_moving_view_follows_the_library_and_refuses_bad_sliders(dash_app):
+    """The grasp button takes the central grasp; a slider's value follows the path there as
+    :func:`handsynth.manipulate.follow` does (the object's last position on the figure is the
+    library's); values the slider cannot send are a message."""
+    from handsynth import SYMMETRIC_HAND, get_grid
+    from handsynth import manipulate as mp
+
+    texts = {f"in-{k}.value": v for k, v in dict(pr="1.5", l="0.5", **{"or": "0.5"}, alpha="pi/3", beta="pi/3",
+                                                   kr="7", tr="0.9", k2="0.5", mu="0.7", kp="").items()}  # fmt: skip
+    status, out, _ = dash_app.call("mv-start.n_clicks", {**texts, "mv-start.n_clicks": 1, "grid.value": "coarse"})
+    assert status == 200, out
+    assert [out[f"mv-label-{j}.children"] for j in range(6)] == ["t1", "t2", "t3", "m1", "m2", "m3"]
+    key = out["mv-key.data"]
+    assert "servos kp 100 k2" in out["mv-status.children"]
+    moves = {f"mv-{j}.value": 0.0 for j in range(6)}
+    status, out, took = dash_app.call("mv-0.value", {**moves, "mv-0.value": 0.05, "mv-3.value": -0.02,
+                                                     "mv-key.data": key})  # fmt: skip
+    assert status == 200 and took < 5, out
+    g = mp.start_grasp(SYMMETRIC_HAND, grid=get_grid("coarse"))
+    n = 25  # 0.05 rad in steps of 0.002
+    U = g.u + np.outer(np.arange(1, n + 1) / n, [0.05, 0, 0, -0.02, 0, 0])
+    tr = mp.follow(SYMMETRIC_HAND, g, "", commands=U)
+    assert f"{tr.steps} of {n} steps, {tr.stop}" in out["mv-status.children"]
+    centre = [t for t in out["motion.figure"]["data"] if t.get("name") == "object centre"][0]
+    np.testing.assert_allclose([centre["x"][-1], centre["y"][-1], centre["z"][-1]], tr.p[-1], atol=1e-9)
+    for bad, needle in ((0.5, "outside the slider's range"), ("abc", "outside the slider's range"),
+                        (None, "outside the slider's range")):  # fmt: skip
+        msg = dash_app.message("mv-0.value", {**moves, "mv-0.value": bad, "mv-key.data": key},
+                               box="mv-status.children")  # fmt: skip
+        assert needle in msg, (bad, msg)
+    msg = dash_app.message("mv-0.value", {**moves, "mv-0.value": 0.01, "mv-key.data": "nope"}, box="mv-status.children")
+    assert "press grasp first" in msg

@@ -53,6 +53,12 @@ MAX_REQUEST_BYTES = 32 * 1024 * 1024
 413, unread). Larger than an upload needs, so that a file of up to 20 MB or so still gets
 the upload cap's message in the page."""
 PAGE_SIZE = 12
+MOVE_INPUTS = 6
+"""Actuator sliders of the moving view (a hand has at most six inputs)."""
+MOVE_RANGE = 0.2
+"""Each slider's range (rad of command from the grasp's)."""
+MOVE_STEP = 0.002
+"""Command change of one continuation step (rad): a slider at its end is 100 steps."""
 """Rows of the results table a page (one request each)."""
 LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")
 
@@ -358,6 +364,7 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
     cache = _Cache()  # the views of the last evaluations (a click needs them)
     hands = _Cache(size=64)  # uploaded or chosen hand files, apart: views never push one out
     tables = _Cache(size=8)  # opened results tables, paged from here
+    moves = _Cache(size=16)  # grasps the moving view starts from
     roots = ResultsRoots(tuple(results))
     app = dash.Dash(__name__, title="handsynth explorer", update_title=None)
     app.server.config["TRUSTED_HOSTS"] = sorted({*LOOPBACK, *hosts})  # any other Host header: 400
@@ -400,6 +407,16 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
             html.Div([
                 dcc.Graph(id="views", style={"height": "720px"}),
                 dcc.Graph(id="torque", style={"height": "300px"}),
+                html.H4("move the object by the actuators (docs/manipulation.md)", style={"margin": "4px 0"}),
+                html.Div([html.Button("grasp", id="mv-start"),
+                          html.Span(id="mv-status", style={"marginLeft": "8px", "whiteSpace": "pre-wrap"})]),
+                *[html.Div([html.Label(id=f"mv-label-{j}", htmlFor=f"mv-{j}",
+                                       style={"width": "90px", "display": "inline-block"}),
+                            html.Div(dcc.Slider(-MOVE_RANGE, MOVE_RANGE, 0.005, value=0.0, id=f"mv-{j}", marks=None,
+                                                updatemode="mouseup", tooltip={"placement": "bottom"}),
+                                     style={"width": "360px", "display": "inline-block", "verticalAlign": "middle"})],
+                           id=f"mv-row-{j}", style={"display": "none"}) for j in range(MOVE_INPUTS)],
+                dcc.Graph(id="motion", style={"height": "520px"}),
             ], style={"flex": "1 1 720px", "minWidth": "720px"}),
         ], style={"display": "flex", "flexWrap": "wrap", "gap": "16px", "alignItems": "flex-start"}),  # a narrow
         # window puts the views under the inputs rather than over them
@@ -412,6 +429,7 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
                              filter_query="", row_selectable=False, style_table={"overflowX": "auto"},
                              style_cell={"fontSize": "12px", "padding": "2px 6px"}),
         dcc.Store(id="views-key"),
+        dcc.Store(id="mv-key"),
         html.Div(id="update-id", style={"display": "none"}),  # changes with every evaluation (tests, benchmark)
         dcc.Store(id="general-key"),
         dcc.Store(id="table-fixed"),
@@ -464,14 +482,9 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
             return _hand_choice(load_hand(shipped[preset[5:]]), keep, hands)
         raise ParameterError(f"preset = {str(preset)[:80]!r} is not one of the menu's presets")
 
-    @app.callback(
-        Output("views", "figure"), Output("torque", "figure"), Output("counts", "children"),
-        Output("message", "children"), Output("views-key", "data"), Output("update-id", "children"),
-        *inputs, Input("grid", "value"), Input("general-key", "data"),
-    )  # fmt: skip
-    @guarded(6, 3, "the evaluation")
-    def update(*args):
-        *texts, grid_name, general = args
+    def resolve(texts, grid_name, general):
+        """The hand the boxes and the chosen hand file describe: ``(hand, design, params, limits,
+        kp, actuation)``."""
         if not isinstance(grid_name, str) or grid_name not in NAMED_GRIDS:
             allowed = ", ".join(NAMED_GRIDS)
             raise ParameterError(f"grid = {str(grid_name)[:40]!r} is not a named grid; allowed: {allowed}")
@@ -480,11 +493,22 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
         values = dict(zip(PARAMETERS, texts, strict=True))
         design, params = parse_inputs(values)
         kp = parse_servo(values["kp"])
-        chosen = hands.get(general) if general else None  # a hand file: its hand and/or its limits
+        chosen = hands.get(general) if general else None  # a hand file: its hand, limits, actuation
         if general and chosen is None:
             raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
         hand = chosen["hand"] if chosen and chosen["hand"] is not None else design
         limits = chosen["limits"] if chosen else None
+        return hand, design, params, limits, kp, (chosen or {}).get("actuation")
+
+    @app.callback(
+        Output("views", "figure"), Output("torque", "figure"), Output("counts", "children"),
+        Output("message", "children"), Output("views-key", "data"), Output("update-id", "children"),
+        *inputs, Input("grid", "value"), Input("general-key", "data"),
+    )  # fmt: skip
+    @guarded(6, 3, "the evaluation")
+    def update(*args):
+        *texts, grid_name, general = args
+        hand, design, params, limits, kp, _ = resolve(texts, grid_name, general)
         out = evaluate_design(hand, params, grid_name, ModelOptions(limits=limits) if limits else ModelOptions(), kp)
         key = cache.put(out["views"])
         # The paper's counts are for its grid only: elsewhere there is nothing to compare.
@@ -515,6 +539,79 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
         patch["data"][TRACES["picked"]]["x"] = px
         patch["data"][TRACES["picked"]]["y"] = pz
         return patch
+
+    @app.callback(
+        Output("motion", "figure"), Output("mv-status", "children"), Output("mv-key", "data"),
+        *[Output(f"mv-label-{j}", "children") for j in range(MOVE_INPUTS)],
+        *[Output(f"mv-row-{j}", "style") for j in range(MOVE_INPUTS)],
+        *[Output(f"mv-{j}", "value") for j in range(MOVE_INPUTS)],
+        Input("mv-start", "n_clicks"), *[State(f"in-{k}", "value") for k in PARAMETERS], State("grid", "value"),
+        State("general-key", "data"), prevent_initial_call=True,
+    )  # fmt: skip
+    @guarded(3 + 3 * MOVE_INPUTS, 1, "the grasp")
+    def grasp(_, *args):
+        import numpy as np
+
+        from ..actuation import INDEPENDENT
+        from ..manipulate import DEFAULT_KP, follow, start_grasp
+        from .motion import motion_figure
+
+        *texts, grid_name, general = args
+        hand, _, params, limits, kp, actuation = resolve(texts, grid_name, general)
+        act = actuation or INDEPENDENT
+        kp = kp if kp is not None else (act.kp if act.kp is not None else DEFAULT_KP)
+        options = ModelOptions(limits=limits) if limits else ModelOptions()
+        g = start_grasp(hand, "auto", params=params, options=options, kp=kp, actuation=act, grid=get_grid(grid_name))
+        traj = follow(hand, g, "", params=params, options=options, kp=kp, actuation=act,
+                      commands=np.empty((0, act.n_inputs)))  # fmt: skip
+        key = moves.put({"hand": hand, "params": params, "options": options, "kp": kp, "act": act, "grasp": g})
+        names = list(act.names)
+        shown = [{"margin": "2px 0"} if j < len(names) else {"display": "none"} for j in range(MOVE_INPUTS)]
+        labels = [names[j] if j < len(names) else "" for j in range(MOVE_INPUTS)]
+        p = g.p
+        status = (f"grasp at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}), servos kp {kp:g} k2 on {', '.join(names)} "
+                  f"({act.describe()}): move a slider")  # fmt: skip
+        return (motion_figure(hand, traj, title="the grasp"), status, key, *labels, *shown,
+                *([0.0] * MOVE_INPUTS))  # fmt: skip
+
+    @app.callback(
+        Output("motion", "figure", allow_duplicate=True), Output("mv-status", "children", allow_duplicate=True),
+        *[Input(f"mv-{j}", "value") for j in range(MOVE_INPUTS)], State("mv-key", "data"), prevent_initial_call=True,
+    )  # fmt: skip
+    @guarded(2, 1, "the move")
+    def move(*args):
+        import numpy as np
+
+        from ..manipulate import follow
+        from .motion import motion_figure
+
+        *values, key = args
+        entry = moves.get(key) if isinstance(key, str) else None
+        if entry is None:
+            raise ParameterError("press grasp first (the server no longer holds the grasp, or none was taken)")
+        act, g = entry["act"], entry["grasp"]
+        du = np.zeros(act.n_inputs)
+        for j, name in enumerate(act.names):
+            v = values[j]
+            if isinstance(v, bool) or not isinstance(v, int | float) or not -MOVE_RANGE <= v <= MOVE_RANGE:
+                raise ParameterError(f"{name} = {str(v)[:20]} is outside the slider's range [-{MOVE_RANGE:g}, "
+                                     f"{MOVE_RANGE:g}] (rad)")  # fmt: skip
+            du[j] = v
+        if not du.any():  # the sliders at the grasp's commands (the grasp button sets them so)
+            p = g.p
+            return dash.no_update, (f"at the grasp ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}), servos kp "
+                                    f"{entry['kp']:g} k2 ({act.describe()}): move a slider")  # fmt: skip
+        n = max(1, int(math.ceil(float(np.abs(du).max()) / MOVE_STEP)))
+        U = g.u + np.outer(np.arange(1, n + 1) / n, du)
+        traj = follow(entry["hand"], g, "", params=entry["params"], options=entry["options"], kp=entry["kp"],
+                      actuation=act, commands=U)  # fmt: skip
+        change = ", ".join(f"{nm} {d:+.3f}" for nm, d in zip(act.names, du, strict=True) if d) or "no change"
+        turn = float(np.degrees(np.linalg.norm(traj.rotation_vectors[-1])))
+        moved = float(np.linalg.norm(traj.p[-1] - traj.p[0]))
+        status = (f"{change}: {traj.steps} of {traj.requested} steps, {traj.stop}; the object moved {moved:.4f} "
+                  f"finger lengths and turned {turn:.2f} deg")  # fmt: skip
+        title = "the path's end" if traj.completed else f"stopped: {traj.stop}"
+        return motion_figure(entry["hand"], traj, title=title), status
 
     @app.callback(Output("table-key", "data"), Output("table", "columns"), Output("table-fixed", "data"),
                   Output("table", "page_current"), Output("folder-message", "children"), Input("open", "n_clicks"),
@@ -608,13 +705,14 @@ def _hand_choice(hf, keep, cache):
     if isinstance(hf.hand, HandDesign):
         d = hf.hand
         values = {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta}
-        key = cache.put({"hand": None, "limits": hf.limits}) if hf.limits is not None else None
+        key = (cache.put({"hand": None, "limits": hf.limits, "actuation": hf.actuation})
+               if hf.limits is not None or hf.actuation is not None else None)  # fmt: skip
         note = f"hand file {hf.name}: {hf.description}"
         if hf.limits is not None:
             note += "; its joint limits apply (preset 'custom' drops them)"
         return (*[show(values[k]) if k in values else v for k, v in zip(PARAMETERS, keep, strict=True)], key,
                 note, "")  # fmt: skip
-    key = cache.put({"hand": hf.hand, "limits": None})
+    key = cache.put({"hand": hf.hand, "limits": None, "actuation": hf.actuation})
     return (*keep, key, f"general hand {hf.name}: geometry from the file (the geometry boxes are ignored; "
             "the manipulation boxes apply)", "")  # fmt: skip
 

@@ -12,7 +12,7 @@ from ..design import HandDesign
 from ..hand import Hand
 from ..kinematics import as_hand, forward_kinematics
 
-__all__ = ["hand_points", "plot_trajectory", "write_trajectory_html", "plot_reach"]
+__all__ = ["hand_points", "plot_trajectory", "write_trajectory_html", "plot_reach", "motion_figure"]
 
 FRAMES = 60
 """Frames of the page's animation (steps are sampled evenly)."""
@@ -106,40 +106,16 @@ def write_trajectory_html(hand: Hand | HandDesign, traj, path: str | Path, title
     import plotly.graph_objects as go
 
     from ..io import atomic_path
-    from .figures import unit_sphere
 
     h = as_hand(hand)
     pts = hand_points(h, traj.q)
     n = len(pts)
     ks = np.unique(np.linspace(0, n - 1, min(FRAMES, n)).round().astype(int))
-    ro = _object_radius(h)
-    sx, sy, sz, si, sj, sk = unit_sphere()
-
-    def traces(k: int) -> list:
-        out = [go.Scatter3d(x=pts[k, i, :, 0], y=pts[k, i, :, 1], z=pts[k, i, :, 2], mode="lines+markers",
-                            line={"width": 8, "color": f"hsl({120 * i},60%,45%)"}, marker={"size": 3},
-                            name=f"finger {i + 1}") for i in range(3)]  # fmt: skip
-        p = traj.p[k]
-        if ro is not None:
-            out.append(go.Mesh3d(x=p[0] + ro * sx, y=p[1] + ro * sy, z=p[2] + ro * sz, i=si, j=sj, k=sk,
-                                 color="gold", opacity=0.45, name="object"))  # fmt: skip
-        else:
-            tri = np.vstack([pts[k, :, 2], pts[k, :1, 2]])
-            out.append(go.Scatter3d(x=tri[:, 0], y=tri[:, 1], z=tri[:, 2], mode="lines", name="object",
-                                    line={"color": "goldenrod", "width": 5}))  # fmt: skip
-        out.append(go.Scatter3d(x=traj.p[: k + 1, 0], y=traj.p[: k + 1, 1], z=traj.p[: k + 1, 2], mode="lines",
-                                line={"color": "black", "width": 4}, name="object centre"))  # fmt: skip
-        return out
-
-    fig = go.Figure(data=traces(0), frames=[go.Frame(data=traces(int(k)), name=str(int(k))) for k in ks])
-    lo = np.minimum(pts.reshape(-1, 3).min(axis=0), traj.p.min(axis=0) - (ro or 0))
-    hi = np.maximum(pts.reshape(-1, 3).max(axis=0), traj.p.max(axis=0) + (ro or 0))
-    span = float((hi - lo).max()) / 2 + 0.05
-    mid = (hi + lo) / 2
-    axes = {f"{a}axis": {"range": [mid[i] - span, mid[i] + span], "title": a} for i, a in enumerate("xyz")}
+    frames = [go.Frame(data=_motion_traces(h, traj, pts, int(k)), name=str(int(k))) for k in ks]
+    fig = go.Figure(data=_motion_traces(h, traj, pts, 0), frames=frames)
     fig.update_layout(
         title=f"{title}<br><sub>stopped: {traj.stop} after {traj.steps} of {traj.requested} steps</sub>",
-        scene={**axes, "aspectmode": "cube"}, height=720,
+        scene={**_motion_axes(h, traj, pts), "aspectmode": "cube"}, height=720,
         updatemenus=[{"type": "buttons", "buttons": [
             {"label": "play", "method": "animate", "args": [None, {"frame": {"duration": 60}, "fromcurrent": True}]},
             {"label": "pause", "method": "animate", "args": [[None], {"mode": "immediate"}]}]}],
@@ -185,3 +161,54 @@ def plot_reach(reach, path: str | Path, title: str = "") -> None:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=150, format=Path(path).suffix[1:].lower())
     plt.close(fig)
+
+
+def motion_figure(hand: Hand | HandDesign, traj, k: int | None = None, title: str = ""):
+    """The hand and the object at step ``k`` of a path (default its last), the object centre's
+    trail up to it, for the explorer's moving view. A Plotly figure (the viz extra)."""
+    import plotly.graph_objects as go
+
+    h = as_hand(hand)
+    pts = hand_points(h, traj.q)
+    k = len(pts) - 1 if k is None else k
+    fig = go.Figure(data=_motion_traces(h, traj, pts, k))
+    fig.update_layout(title=title, scene={**_motion_axes(h, traj, pts), "aspectmode": "cube"},
+                      margin={"l": 0, "r": 0, "t": 40, "b": 0}, legend={"orientation": "h"})  # fmt: skip
+    return fig
+
+
+def _motion_traces(h: Hand, traj, pts: np.ndarray, k: int) -> list:
+    """Plotly traces of the hand at step ``k``: three fingers, the object, the centre's trail."""
+    import plotly.graph_objects as go
+
+    from .figures import unit_sphere
+
+    ro = _object_radius(h)
+    # plain lists: the page and the explorer's JSON read them as numbers, not typed arrays
+    out = [go.Scatter3d(x=pts[k, i, :, 0].tolist(), y=pts[k, i, :, 1].tolist(), z=pts[k, i, :, 2].tolist(),
+                        mode="lines+markers", line={"width": 8, "color": f"hsl({120 * i},60%,45%)"},
+                        marker={"size": 3}, name=f"finger {i + 1}") for i in range(3)]  # fmt: skip
+    p = traj.p[k]
+    if ro is not None:
+        sx, sy, sz, si, sj, sk = unit_sphere()
+        out.append(go.Mesh3d(x=(p[0] + ro * sx).tolist(), y=(p[1] + ro * sy).tolist(), z=(p[2] + ro * sz).tolist(),
+                             i=si.tolist(), j=sj.tolist(), k=sk.tolist(), color="gold", opacity=0.45,
+                             name="object"))  # fmt: skip
+    else:
+        tri = np.vstack([pts[k, :, 2], pts[k, :1, 2]])
+        out.append(go.Scatter3d(x=tri[:, 0].tolist(), y=tri[:, 1].tolist(), z=tri[:, 2].tolist(), mode="lines",
+                                name="object", line={"color": "goldenrod", "width": 5}))  # fmt: skip
+    c = traj.p[: k + 1]
+    out.append(go.Scatter3d(x=c[:, 0].tolist(), y=c[:, 1].tolist(), z=c[:, 2].tolist(), mode="lines",
+                            line={"color": "black", "width": 4}, name="object centre"))  # fmt: skip
+    return out
+
+
+def _motion_axes(h: Hand, traj, pts: np.ndarray) -> dict:
+    """Equal axis ranges about the hand and the path."""
+    ro = _object_radius(h) or 0.0
+    lo = np.minimum(pts.reshape(-1, 3).min(axis=0), traj.p.min(axis=0) - ro)
+    hi = np.maximum(pts.reshape(-1, 3).max(axis=0), traj.p.max(axis=0) + ro)
+    span = float((hi - lo).max()) / 2 + 0.05
+    mid = (hi + lo) / 2
+    return {f"{a}axis": {"range": [mid[i] - span, mid[i] + span], "title": a} for i, a in enumerate("xyz")}
