@@ -416,6 +416,7 @@ def test_explorer_moves_the_object_by_a_slider(browser, explorer):
     rail = browser.find_element("css selector", "#mv-0 .rc-slider-rail, #mv-0 .dash-slider-track, #mv-0")
     width = rail.size["width"]
     ActionChains(browser).move_to_element_with_offset(rail, width // 4, 0).click().perform()
+
     def moved() -> str:
         text = browser.find_element("id", "mv-status").text
         return text if "steps" in text else ""
