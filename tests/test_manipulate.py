@@ -245,6 +245,12 @@ def test_path_errors_name_the_part():
         mp.follow(SYMMETRIC_HAND, "auto", "t1=0.1", kp=-1)
     with pytest.raises(ParameterError, match="start"):
         mp.start_grasp(SYMMETRIC_HAND, (0.0, 0.0))
+    with pytest.raises(ParameterError, match="start = 3 must be 'auto' or 3 or 6 numbers"):
+        mp.start_grasp(SYMMETRIC_HAND, 3)
+    with pytest.raises(ParameterError, match="path = 7 must be a string"):
+        mp.follow(SYMMETRIC_HAND, "auto", 7)
+    with pytest.raises(ParameterError, match=r"commands: shape \(2, 3\) must be \(steps, 6\)"):
+        mp.follow(SYMMETRIC_HAND, "auto", "", commands=np.zeros((2, 3)))
     with pytest.raises(ParameterError, match="no held equilibrium"):
         mp.start_grasp(SYMMETRIC_HAND, (0.0, 0.0, 3.0))
 

@@ -462,7 +462,10 @@ def start_grasp(
             raise ParameterError(f"start = {start!r} is not 'auto' or numbers x,y,z[,rx,ry,rz]")
         candidates = _central_candidates(sys, grid)
     else:
-        vals = [float(x) for x in start]
+        try:
+            vals = [float(x) for x in start]
+        except (TypeError, ValueError):
+            raise ParameterError(f"start = {start!r:.60} must be 'auto' or 3 or 6 numbers x,y,z[,rx,ry,rz]") from None
         if len(vals) not in (3, 6) or not all(math.isfinite(x) for x in vals):
             raise ParameterError(f"start = {list(start)!r} must be 3 or 6 finite numbers: x,y,z[,rx,ry,rz]")
         candidates = [_pose(vals)]
@@ -648,10 +651,16 @@ def follow(
     grasp = start if isinstance(start, Grasp) else start_grasp(hand, start, params=params, options=options, kp=kp,
                                                                  actuation=act, engine=engine)  # fmt: skip
     if commands is None:
+        if not isinstance(path, str | list | tuple):
+            raise ParameterError(f"path = {path!r:.60} must be a string 't1=+0.02;m1=0.05' or a list of (dict, steps)")
         segs = parse_path(path, act.names, steps) if isinstance(path, str) else list(path)
         U = _commands(segs, act.names, grasp.u)
     else:
-        U = np.vstack([grasp.u, np.asarray(commands, dtype=float).reshape(-1, act.n_inputs)])
+        C = np.asarray(commands, dtype=float)
+        if C.ndim != 2 or C.shape[1] != act.n_inputs or not np.isfinite(C).all():
+            raise ParameterError(f"commands: shape {C.shape} must be (steps, {act.n_inputs}) finite numbers, one "
+                                 f"column per actuator ({', '.join(act.names)})")  # fmt: skip
+        U = np.vstack([grasp.u, C])
     return _continue(sys, grasp, U)
 
 
