@@ -365,3 +365,13 @@ def test_cli_reach_reports_the_library_numbers(capsys, tmp_path):
     code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--hand", "schunk-sdh2-coupled", "--rays", "4",
                              "--ray-length", "0.2")  # fmt: skip
     assert code == 0 and "continuation samples (a coupled hand" in out and "tilt" in out
+
+
+def test_workspace_of_a_coupled_preset_says_what_it_counts(capsys):
+    from tests.conftest import run_cli
+
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "yale-model-o-coupled")
+    assert code == 0, err
+    assert "couples joint 1 (joint 1: spread (+1 f2, -1 f3), f1 fixed at 0)" in out and "handsynth reach" in out
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "yale-model-o")
+    assert code == 0 and "couples joint 1" not in out

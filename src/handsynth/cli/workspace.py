@@ -347,6 +347,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"{name:<16}{n:>10,}{cells}  {note}".rstrip())
     if paper:
         print(f"\npaper: {paper['note']}")
+    coupled = getattr(args, "hand_actuation", None)
+    if coupled is not None and not coupled.is_independent:
+        print(f"\nnote: this hand file couples joint 1 ({coupled.describe()}); the workspace counts poses with a "
+              "free joint 1 on every finger. What the couplings let the hand reach: handsynth reach --hand "
+              f"{args.hand}")  # fmt: skip
     if args.stability:
         _print_holding(out["stability"], result.under_actuated)
     print(f"\n{result.seconds:.2f} s")
