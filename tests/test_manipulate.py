@@ -375,3 +375,19 @@ def test_workspace_of_a_coupled_preset_says_what_it_counts(capsys):
     assert "couples joint 1 (joint 1: spread (+1 f2, -1 f3), f1 fixed at 0)" in out and "handsynth reach" in out
     code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "yale-model-o")
     assert code == 0 and "couples joint 1" not in out
+
+
+def test_export_writes_a_coupled_hand_files_gears_into_the_mjcf(capsys, tmp_path):
+    mujoco = pytest.importorskip(
+        "mujoco",
+        reason="MuJoCo (the interop extra) is not installed: pip install -e '.[interop]' (make test installs it)",
+    )
+    from tests.conftest import run_cli
+
+    out = tmp_path / "hand.xml"
+    code, _, err = run_cli(capsys, "export", "--format", "mjcf", "--hand", "yale-model-o-coupled", "--out", str(out))
+    assert code == 0, err
+    m = mujoco.MjModel.from_xml_path(str(out))
+    assert m.neq == 2 and m.actuator("spread_motor").id >= 0 and m.nu == 4
+    code, _, err = run_cli(capsys, "export", "--format", "mjcf", "--hand", "yale-model-o", "--out", str(out))
+    assert code == 0 and mujoco.MjModel.from_xml_path(str(out)).neq == 0

@@ -30,8 +30,9 @@ def add(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--format", choices=("urdf", "mjcf"), required=True, help="the robot description format")
     g.add_argument("--out", metavar="FILE", required=True, help="the file to write (.urdf, .xml or .mjcf)")
     g.add_argument("--actuation", choices=("under", "full"), default="under",
-                   help="MJCF: under = joint-1 motor + tendon motor per finger with springs; full = a motor "
-                   "per joint")  # fmt: skip
+                   help="MJCF: under = joint-1 motor + tendon motor per finger with springs (a hand file's "
+                   "[actuation] couplings as equality constraints and a coupling tendon per geared motor); full = a "
+                   "motor per joint")  # fmt: skip
     g.add_argument("--samples", type=count(1), default=None, metavar="N",
                    help="also write N poses drawn from the under-actuated workspace (needs --samples-out)")  # fmt: skip
     g.add_argument("--samples-out", metavar="FILE.json", default=None, help="where the samples go")
@@ -65,7 +66,10 @@ def run(args: argparse.Namespace) -> int:
     if args.format == "urdf":
         text = to_urdf(hand, options, finger_length=L)
     else:
-        text = to_mjcf(hand, params, options, finger_length=L, actuation=args.actuation)
+        coupled = getattr(args, "hand_actuation", None)  # a hand file's [actuation]: its gears in the MJCF
+        if coupled is not None and args.actuation == "full":
+            coupled = None  # a motor on every joint: no gears to carry
+        text = to_mjcf(hand, params, options, finger_length=L, actuation=args.actuation, couplings=coupled)
     samples = None
     if args.samples is not None:
         samples = workspace_samples(hand, args.samples, params, options, get_grid(args.grid), seed=args.seed,
