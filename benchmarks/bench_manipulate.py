@@ -10,7 +10,7 @@ Usage: ``python benchmarks/bench_manipulate.py [--repeat 5] [--grid paper]``.
   same poses to 1e-9.
 - The reachable workspace of the six-input symmetric hand on ``--grid`` (the static
   workspace, its stability, the neighbour graph and 12 check runs), and of the coupled Model O
-  (64 continuation runs of 1 rad in steps of 0.01).
+  (3 rounds of 64 continuation runs of 1 rad in steps of 0.01).
 Targets: the path under 1 s, the six-input reach under 10 s, the coupled one under 60 s.
 """
 
@@ -80,7 +80,7 @@ def main() -> None:
                 max(1, args.repeat // 2))  # fmt: skip
     r = cpl[2]
     steps = sum(t.steps for t in r.rays)
-    print(f"\nreachable, Yale Model O with its couplings (4 inputs), 64 runs: {cpl[0]:.2f} s [{cpl[1]:.2f}] "
+    print(f"\nreachable, Yale Model O with its couplings (4 inputs), 3 x 64 runs: {cpl[0]:.2f} s [{cpl[1]:.2f}] "
           f"(target < 60 s)")  # fmt: skip
     print(
         f"  {r.n:,} samples ({steps:,} steps), {len(np.unique(r.grid_cells)):,} grid cells; runs ended "

@@ -892,23 +892,39 @@ def _nearest_cells(grid, p: np.ndarray, R: np.ndarray) -> np.ndarray:
     return a * grid.n_orientations + b
 
 
-def _rays(sys: _System, grasp: Grasp, n_rays: int, length: float, step: float, seed: int, progress=None):
+def _rays(sys: _System, grasp: Grasp, n_rays: int, length: float, step: float, seed: int, progress=None,
+          generations: int = 1):  # fmt: skip
     """Continuation runs along ``n_rays`` directions of the command space (the ``2 m`` axes
-    first, then random unit directions), each ``length`` rad long in steps of ``step``."""
+    first, then random unit directions), each ``length`` rad long in steps of ``step``. Each
+    further generation starts ``n_rays`` runs in random directions from steps the previous one
+    reached (drawn at random), so that the samples spread over the reachable set rather than
+    along a star of lines through the start."""
     m = sys.actuation.n_inputs
     rng = np.random.default_rng(seed)
     dirs = [s * e for e in np.eye(m) for s in (1.0, -1.0)]
     while len(dirs) < n_rays:
         v = rng.normal(size=m)
         dirs.append(v / np.linalg.norm(v))
-    dirs = dirs[:n_rays]
+    jobs = [(grasp, d) for d in dirs[:n_rays]]
     n_steps = max(1, int(round(length / step)))
-    out = []
-    for j, d in enumerate(dirs):
-        U = grasp.u + np.outer(np.arange(n_steps + 1) * step, d)
-        out.append(_continue(sys, grasp, U))
-        if progress is not None:
-            progress(j + 1, len(dirs))
+    out: list[Trajectory] = []
+    total = n_rays * generations
+    for gen in range(generations):
+        done = []
+        for start, d in jobs:
+            U = start.u + np.outer(np.arange(n_steps + 1) * step, d)
+            done.append(_continue(sys, start, U))
+            if progress is not None:
+                progress(len(out) + len(done), total)
+        out += done
+        pool = [(t, k) for t in done for k in range(1, len(t.p))]
+        if gen + 1 == generations or not pool:
+            break
+        jobs = []
+        for _ in range(n_rays):
+            t, k = pool[int(rng.integers(len(pool)))]
+            v = rng.normal(size=m)
+            jobs.append((Grasp(p=t.p[k], R=t.R[k], u=t.u[k], nu=t.reaction[k]), v / np.linalg.norm(v)))
     return out
 
 
@@ -924,6 +940,7 @@ def reachable(
     rays: int | None = None,
     ray_length: float = 1.0,
     ray_step: float = 0.01,
+    generations: int | None = None,
     engine: str = "fast",
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
@@ -939,6 +956,10 @@ def reachable(
         a geared hand (default 64).
     ray_length, ray_step : float
         Each ray's command excursion and step (rad).
+    generations : int, optional
+        Rounds of runs: each round after the first starts ``rays`` runs from random steps the
+        last one reached (default 1 for a six-input hand, whose runs only check the grid; 3 for
+        a coupled one, whose runs are the samples).
     engine : {"fast", "numpy"}
         The static workspace's and the solver's engine.
 
@@ -966,7 +987,10 @@ def reachable(
     n_rays = rays if rays is not None else (2 * act.n_inputs if act.n_constraints == 0 else 64)
     if isinstance(n_rays, bool) or not isinstance(n_rays, int) or not 0 <= n_rays <= 10_000:
         raise ParameterError(f"rays = {n_rays!r} is outside the allowed range [0, 10000]")
-    traj = _rays(sys, grasp, n_rays, ray_length, ray_step, seed, progress)
+    gens = generations if generations is not None else (1 if act.n_constraints == 0 else 3)
+    if isinstance(gens, bool) or not isinstance(gens, int) or not 1 <= gens <= 100:
+        raise ParameterError(f"generations = {gens!r} is outside the allowed range [1, 100]")
+    traj = _rays(sys, grasp, n_rays, ray_length, ray_step, seed, progress, gens)
     common = {"start": grasp, "under_actuated": int(res.under_actuated), "stable": int(stab.stable.sum())}
     if act.n_constraints == 0:
         valid = np.zeros(g.n_poses, bool)

@@ -90,6 +90,9 @@ def add(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--rays", type=count(0), default=None,
                    help="continuation runs (default: 2 per input for a six-input hand, the check; 64 for a "
                         "coupled hand, the samples)")  # fmt: skip
+    g.add_argument("--generations", type=count(1), default=None,
+                   help="rounds of runs, each from random steps the last reached (default: 1 for a six-input "
+                        "hand, 3 for a coupled one)")  # fmt: skip
     g.add_argument("--ray-length", type=number, default=1.0, help="each run's command excursion (rad)")
     g.add_argument("--ray-step", type=number, default=0.01, help="each run's step (rad)")
     g.add_argument("--seed", type=count(0), default=0, help="seed of the random directions")
@@ -204,6 +207,7 @@ def run_reach(args: argparse.Namespace) -> int:
     try:
         reach = mp.reachable(hand, start, params=params, options=options, kp=kp, actuation=actuation, grid=grid,
                             rays=args.rays, ray_length=args.ray_length, ray_step=args.ray_step,
+                            generations=args.generations,
                             engine=args.engine, seed=args.seed, progress=bar)  # fmt: skip
     finally:
         bar.close()
