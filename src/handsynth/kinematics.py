@@ -26,8 +26,9 @@ and ``dz = h . e_z = cos psi H + s sin psi rho``, and the planar two-link soluti
 
 A finger with a DH offset ``o`` between joints 1 and 2 (``Finger.offset``, the Barrett's
 knuckle) has joint 2 at ``o2 = a - o v`` in the same plane, so the target seen from joint 2 is
-``h - (-o v)``: ``s rho`` becomes ``s rho + o`` in ``r``, ``dz`` and ``D^2 = H^2 + (s rho + o)^2``,
-and the solution stays closed-form. ``o = 0`` takes the lines above, bit for bit.
+``c - o2 = h + o v``: ``s rho`` becomes ``s rho + o`` in ``r``, ``dz`` and
+``D^2 = H^2 + (s rho + o)^2``, and the solution stays closed-form. ``o = 0`` takes the lines
+above, bit for bit.
 """
 
 from __future__ import annotations
