@@ -126,7 +126,8 @@ class _System:
         # still solve (the steps are checked against the real limits afterwards).
         from dataclasses import replace
 
-        self.solver_options = replace(options, limit_tol=SOLVER_SLACK, contact_tol=SOLVER_SLACK)
+        self.solver_options = replace(options, limit_tol=max(options.limit_tol, SOLVER_SLACK),
+                                      contact_tol=max(options.contact_tol, SOLVER_SLACK))  # fmt: skip
         self.actuation = actuation
         ks, krs, trs = self.h.spring_scales
         self.B, self.C, self.c0 = actuation.matrices(params, trs)
