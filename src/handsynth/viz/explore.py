@@ -59,6 +59,8 @@ MOVE_RANGE = 0.2
 """Each slider's range (rad of command from the grasp's)."""
 MOVE_STEP = 0.002
 """Command change of one continuation step (rad): a slider at its end is 100 steps."""
+MOVE_FRAMES = 25
+"""Frames of the moving view's "play the path" (the hand drawn step by step)."""
 """Rows of the results table a page (one request each)."""
 LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")
 
@@ -611,7 +613,7 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
         status = (f"{change}: {traj.steps} of {traj.requested} steps, {traj.stop}; the object moved {moved:.4f} "
                   f"finger lengths and turned {turn:.2f} deg")  # fmt: skip
         title = "the path's end" if traj.completed else f"stopped: {traj.stop}"
-        return motion_figure(entry["hand"], traj, title=title), status
+        return motion_figure(entry["hand"], traj, title=title, frames=MOVE_FRAMES), status
 
     @app.callback(Output("table-key", "data"), Output("table", "columns"), Output("table-fixed", "data"),
                   Output("table", "page_current"), Output("folder-message", "children"), Input("open", "n_clicks"),

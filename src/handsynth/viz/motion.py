@@ -163,17 +163,26 @@ def plot_reach(reach, path: str | Path, title: str = "") -> None:
     plt.close(fig)
 
 
-def motion_figure(hand: Hand | HandDesign, traj, k: int | None = None, title: str = ""):
+def motion_figure(hand: Hand | HandDesign, traj, k: int | None = None, title: str = "", frames: int = 0):
     """The hand and the object at step ``k`` of a path (default its last), the object centre's
-    trail up to it, for the explorer's moving view. A Plotly figure (the viz extra)."""
+    trail up to it, for the explorer's moving view. With ``frames``, also that many frames
+    from the start to ``k`` and a play button: the hand drawn step by step. A Plotly figure
+    (the viz extra)."""
     import plotly.graph_objects as go
 
     h = as_hand(hand)
     pts = hand_points(h, traj.q)
     k = len(pts) - 1 if k is None else k
     fig = go.Figure(data=_motion_traces(h, traj, pts, k))
-    fig.update_layout(title=title, scene={**_motion_axes(h, traj, pts), "aspectmode": "cube"},
-                      margin={"l": 0, "r": 0, "t": 40, "b": 0}, legend={"orientation": "h"})  # fmt: skip
+    layout = {"title": title, "scene": {**_motion_axes(h, traj, pts), "aspectmode": "cube"},
+              "margin": {"l": 0, "r": 0, "t": 40, "b": 0}, "legend": {"orientation": "h"}}  # fmt: skip
+    if frames and k > 0:
+        ks = np.unique(np.linspace(0, k, min(frames, k + 1)).round().astype(int))
+        fig.frames = [go.Frame(data=_motion_traces(h, traj, pts, int(j)), name=str(int(j))) for j in ks]
+        layout["updatemenus"] = [{"type": "buttons", "x": 0.0, "y": 1.0, "buttons": [
+            {"label": "play the path", "method": "animate",
+             "args": [None, {"frame": {"duration": 50, "redraw": True}, "fromcurrent": False}]}]}]  # fmt: skip
+    fig.update_layout(**layout)
     return fig
 
 
