@@ -58,6 +58,11 @@ class Motor:
         object.__setattr__(self, "fingers", f)
         object.__setattr__(self, "ratios", tuple(float(x) for x in r))
 
+    @property
+    def single(self) -> bool:
+        """One joint 1 with ratio 1: the paper's motor (the MJCF's ``finger{i}_motor1``)."""
+        return len(self.fingers) == 1 and self.ratios == (1.0,)
+
 
 @dataclass(frozen=True)
 class Actuation:
@@ -111,7 +116,7 @@ class Actuation:
     @property
     def is_independent(self) -> bool:
         """Three motors, each on one joint 1 with ratio 1 (the paper's hand; names and ``kp`` aside)."""
-        return not self.fixed and len(self.motors) == 3 and all(m.ratios == (1.0,) for m in self.motors)
+        return not self.fixed and len(self.motors) == 3 and all(m.single for m in self.motors)
 
     def uncoupled(self) -> Actuation:
         """The paper's actuation with this one's ``kp``: a motor on every joint 1."""
@@ -165,7 +170,7 @@ class Actuation:
         """One line: ``"joint 1: m1 (f1), m2 (f2), m3 (f3)"`` or the couplings."""
         parts = []
         for m in self.motors:
-            if len(m.fingers) == 1 and m.ratios == (1.0,):
+            if m.single:
                 parts.append(f"{m.name} (f{m.fingers[0] + 1})")
             else:
                 pairs = zip(m.fingers, m.ratios, strict=True)

@@ -56,7 +56,7 @@ from .actuation import INDEPENDENT, Actuation
 from .design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
 from .hand import Hand
 from .kinematics import as_hand, solve_fingers
-from .stability import _skew, check_servo_stiffness
+from .stability import _skew, check_servo_stiffness, object_jacobian
 
 __all__ = ["Grasp", "Trajectory", "Reach", "start_grasp", "follow", "reachable", "parse_path", "reverse_path",
            "DEFAULT_KP", "STEP_TOL"]  # fmt: skip
@@ -70,6 +70,8 @@ is of the order of its square."""
 MAX_NEWTON = 12
 FD_STEP = 1e-5
 """Twist step of the central differences that give the Newton Hessian."""
+_FD_TWISTS = np.vstack([np.zeros(6), FD_STEP * np.eye(6), -FD_STEP * np.eye(6)])
+"""The pose and its twelve neighbours of one linearization (the kernel's order)."""
 CHUNK = 64
 """Steps continued before they are checked together (batched statics and stability)."""
 BISECTIONS = 24
@@ -160,20 +162,13 @@ class _System:
         """Inverse kinematics and ``J_p`` (S3) of ``n`` poses; ``ok`` (n,) where every finger
         reaches within its limits (widened by ``SOLVER_SLACK``) and no finger Jacobian is singular."""
         sol = solve_fingers(self.h, self.solver_options, p, R)
-        n = len(p)
-        q = sol.q.reshape(n, 9)
-        Jf = jac.finger_jacobians(self.h, np.nan_to_num(sol.q), sol.b, sol.c, sol.w)
-        det = np.linalg.det(np.nan_to_num(Jf))
+        q = sol.q.reshape(len(p), 9)
+        Jf = np.nan_to_num(jac.finger_jacobians(self.h, np.nan_to_num(sol.q), sol.b, sol.c, sol.w))
+        det = np.linalg.det(Jf)
         regular = np.abs(det) >= self.options.finger_tol
         ok = sol.ok.all(axis=1) & regular.all(axis=1)
-        Jf = np.where(ok[:, None, None, None], np.nan_to_num(Jf), np.eye(3))
-        G = jac.finger_wrenches(Jf)
-        r = sol.c - p[:, None, :]
-        Jp = np.zeros((n, 9, 6))
-        for i in range(3):
-            GiT = np.swapaxes(G[:, i], 1, 2)
-            Jp[:, 3 * i : 3 * i + 3, :3] = GiT
-            Jp[:, 3 * i : 3 * i + 3, 3:] = -GiT @ _skew(r[:, i])
+        Jf = np.where(ok[:, None, None, None], Jf, np.eye(3))
+        Jp = object_jacobian(jac.finger_wrenches(Jf), sol.c - p[:, None, :])
         return {"q": q, "Jp": Jp, "ok": ok, "finger_ok": sol.ok, "regular": regular}
 
     def gradient(self, q: np.ndarray, Jp: np.ndarray, u: np.ndarray, nu: np.ndarray) -> np.ndarray:
@@ -220,10 +215,7 @@ class _System:
             if not ok:
                 return None
             return {"K": self._K.copy(), "rhs": self._rhs.copy(), "q": self._q0.copy(), "Jp": self._Jp0.copy()}
-        steps = np.zeros((13, 6))
-        steps[1:7] = FD_STEP * np.eye(6)
-        steps[7:] = -FD_STEP * np.eye(6)
-        kin = self.kinematics(p + steps[:, :3], _expm(steps[:, 3:]) @ R)
+        kin = self.kinematics(p + _FD_TWISTS[:, :3], _expm(_FD_TWISTS[:, 3:]) @ R)
         if not kin["ok"].all():
             return None
         g = self.gradient(kin["q"], kin["Jp"], u, nu)
@@ -381,11 +373,13 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict
         per = np.where(fn > 0, params.mu - ft / fn, -np.inf)
     margin = np.where(np.isnan(per), -np.inf, per).min(axis=1)
     min_eig = np.full(n, np.nan)
-    sol = solve_fingers(h, options, p, R)
-    for k in range(n - 1, -1, -1):  # the first failing test names the reason; filled backwards, kept forwards
-        if not st["kinematic"][k]:
-            reason[k] = f"limit at finger {int(np.flatnonzero(~sol.ok[k])[0]) + 1}"
-        elif not st["fully"][k]:
+    out = np.flatnonzero(~st["kinematic"])
+    if len(out):  # which finger: solved again at those poses only
+        sol = solve_fingers(h, options, p[out], R[out])
+        for k, fingers_ok in zip(out, sol.ok, strict=True):
+            reason[k] = f"limit at finger {int(np.flatnonzero(~fingers_ok)[0]) + 1}"
+    for k in np.flatnonzero(st["kinematic"]):  # the first failing test names the reason
+        if not st["fully"][k]:
             reason[k] = "singular finger"
         elif np.isnan(tau_a[k]).any():
             reason[k] = "singular (J_a)"
@@ -456,8 +450,14 @@ def start_grasp(
         Where the pose is not an equilibrium the hand holds at ``kp`` (the reason named).
     """
     kp = check_servo_stiffness(kp, name="kp")
-    act = _check_actuation(actuation)
-    sys = _System(hand, params, options, kp, act, engine)
+    return _grasp(_System(hand, params, options, kp, _check_actuation(actuation), engine), start, grid)
+
+
+def _grasp(sys: _System, start, grid=None) -> Grasp:
+    """:func:`start_grasp` on a built system (``follow`` and ``reachable`` pass theirs)."""
+    if isinstance(start, Grasp):
+        return start
+    act, kp = sys.actuation, sys.kp
     if isinstance(start, str):
         if start != "auto":
             raise ParameterError(f"start = {start!r} is not 'auto' or numbers x,y,z[,rx,ry,rz]")
@@ -649,8 +649,7 @@ def follow(
     kp = check_servo_stiffness(kp, name="kp")
     act = _check_actuation(actuation)
     sys = _System(hand, params, options, kp, act, engine)
-    grasp = start if isinstance(start, Grasp) else start_grasp(hand, start, params=params, options=options, kp=kp,
-                                                                 actuation=act, engine=engine)  # fmt: skip
+    grasp = _grasp(sys, start)
     if commands is None:
         if not isinstance(path, str | list | tuple):
             raise ParameterError(f"path = {path!r:.60} must be a string 't1=+0.02;m1=0.05' or a list of (dict, steps)")
@@ -689,7 +688,7 @@ def _continue(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
         p_pred, R_pred = p + d[:3], _expm(d[None, 3:6])[0] @ R
         p2, R2, nu2, lin2, it, err = sys.newton(U[k], p_pred, R_pred, nu + d[6:])
         if err is not None:
-            newton_fail = _failure_reason(sys, p, R, nu, lin, U[k - 1], U[k], err)
+            newton_fail = _failure_reason(sys, p, R, nu, lin, U[k - 1], U[k])
             break
         p, R, nu, lin = p2, R2, nu2, lin2
         ps.append(p)
@@ -717,7 +716,7 @@ def _continue(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
     )  # fmt: skip
 
 
-def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray, err: str) -> str:
+def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray) -> str:
     """Why the step from ``u0`` (solved at ``(p, R)``) to ``u1`` failed: bisect the command
     toward ``u1`` (``BISECTIONS`` halvings) to the last pose Newton reaches, and name what the
     static checks find there (a limit, a slip, a slack tendon, an instability). Where they find
@@ -737,13 +736,10 @@ def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray,
         else:
             hi = t
     u_end = u0 + (u1 - u0) * hi
-    steps = np.zeros((13, 6))
-    steps[1:7] = FD_STEP * np.eye(6)
-    steps[7:] = -FD_STEP * np.eye(6)
     # the first failing pose beyond the last reached one: the predictor's guess at hi
     d = sys.predictor(cur[3], (u1 - u0) * (hi - lo))
     pf, Rf = cur[0] + d[:3], _expm(d[None, 3:6])[0] @ cur[1]
-    sol = solve_fingers(sys.h, sys.options, pf + steps[:, :3], _expm(steps[:, 3:]) @ Rf)
+    sol = solve_fingers(sys.h, sys.options, pf + _FD_TWISTS[:, :3], _expm(_FD_TWISTS[:, 3:]) @ Rf)
     bad = np.flatnonzero(~sol.ok.all(axis=0))
     if len(bad):
         return f"limit at finger {int(bad[0]) + 1}"
@@ -770,8 +766,8 @@ class Reach:
         ``grid``: the connected part of the grid's valid poses that holds the start (six
         independent inputs); ``continuation``: samples of the reachable manifold (gears).
     start : Grasp
-    poses : (n, 3) array, (n, 3, 3) array
-        The reached poses (grid poses, or the continuation's samples): ``p`` and ``R``.
+    p, R : (n, 3) array, (n, 3, 3) array
+        The reached poses (grid poses, or the continuation's samples).
     grid_cells : (k,) int array
         Grid poses reached (``grid``), or the nearest grid pose of each sample (``continuation``).
     valid : int
@@ -980,8 +976,7 @@ def reachable(
             raise ParameterError(f"{name} = {v!r} is outside the allowed range ({lo:g}, {hi:g}] (rad)")
     g = grid or PAPER_GRID
     sys = _System(hand, params, options, kp, act, engine)
-    grasp = start if isinstance(start, Grasp) else start_grasp(hand, start, params=params, options=options, kp=kp,
-                                                                 actuation=act, grid=g, engine=engine)  # fmt: skip
+    grasp = _grasp(sys, start, g)
     res = workspace(sys.h, params, g, options, engine=engine, detail=False)
     stab = res.stability()
     ua_idx = res.kinematics.pose_index[res.under]

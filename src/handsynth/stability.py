@@ -37,8 +37,8 @@ from .design import HandDesign, ManipulationParams, ModelOptions, ParameterError
 from .hand import Hand
 from .kinematics import as_hand, finger_axes, joint2_origin
 
-__all__ = ["Stability", "grasp_stability", "reduced_hessian", "critical_stiffness", "held_curve", "summarize",
-           "fully_actuated_stiffness", "CONE_ANGLES", "CURVE_KP"]  # fmt: skip
+__all__ = ["Stability", "grasp_stability", "reduced_hessian", "object_jacobian", "critical_stiffness", "held_curve",
+           "summarize", "fully_actuated_stiffness", "CONE_ANGLES", "CURVE_KP"]  # fmt: skip
 
 CURVE_KP = (0.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
 """Servo stiffnesses (units of ``k2``) of the ``held(kp)`` curve that summaries report."""
@@ -126,6 +126,29 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return out
 
 
+def object_jacobian(G: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``J_p`` (S3): joint motion per object twist ``y = (dp, domega)``,
+    ``dq_i = J_fi^-1 (dp + domega x r_i) = G_i^T [I, -[r_i]x] y``.
+
+    Parameters
+    ----------
+    G : (n, 3, 3, 3) array
+        ``G[n, i, :, j] = g_ij`` (:func:`handsynth.jacobian.finger_wrenches`).
+    r : (n, 3, 3) array
+        Contact points about the object centre, ``c_i - p``.
+
+    Returns
+    -------
+    (n, 9, 6) array
+    """
+    Jp = np.zeros((len(G), 9, 6))
+    for i in range(3):
+        GiT = np.swapaxes(G[:, i], 1, 2)
+        Jp[:, 3 * i : 3 * i + 3, :3] = GiT
+        Jp[:, 3 * i : 3 * i + 3, 3:] = -GiT @ _skew(r[:, i])
+    return Jp
+
+
 def reduced_hessian(
     hand: Hand | HandDesign,
     params: ManipulationParams,
@@ -169,13 +192,10 @@ def reduced_hessian(
     a = h.bases
     r = c - p[:, None, :]  # contact points about the object centre
     # S3: dq_i = J_fi^-1 (dp + domega x r_i) = G_i^T [I, -[r_i]x] y.
-    Jp = np.zeros((n, 9, 6))
+    Jp = object_jacobian(G, r)
     Hqq = np.zeros((n, 9, 9))
     Bt = np.zeros((n, 6, 9))
     for i in range(3):
-        Gi = G[:, i]  # (n, 3 xyz, 3 joints): columns g_ij
-        Jp[:, 3 * i : 3 * i + 3, :3] = np.swapaxes(Gi, 1, 2)
-        Jp[:, 3 * i : 3 * i + 3, 3:] = -np.swapaxes(Gi, 1, 2) @ _skew(r[:, i])
         # S6: springs (joints 2, 3; none on joint 1) and lambda_i . d2 c_i / dq_j dq_k.
         if springs:
             Hqq[:, 3 * i + 1, 3 * i + 1] = ks[i]

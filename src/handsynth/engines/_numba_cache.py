@@ -125,8 +125,13 @@ def _drop_stale(folder: Path, name: str, dependency: Path) -> list[str]:
         stale = [f for f in folder.glob(f"{name}.*") if f.suffix in (".nbi", ".nbc") and f.stat().st_mtime < stamp]
     except OSError:
         return []
+    return _unlink(stale)
+
+
+def _unlink(files) -> list[str]:
+    """Remove each of ``files`` that can be removed; returns the names removed."""
     removed = []
-    for f in stale:
+    for f in files:
         try:
             f.unlink()
             removed.append(f.name)
@@ -158,15 +163,8 @@ def _purge(dispatcher) -> list[str]:
     if folder is None:
         return []
     stem = Path(dispatcher.py_func.__code__.co_filename).stem
-    removed = []
-    for f in Path(folder).glob(f"{stem}.{dispatcher.py_func.__qualname__}-*"):
-        if f.suffix in (".nbi", ".nbc"):
-            try:
-                f.unlink()
-                removed.append(f.name)
-            except OSError:
-                pass
-    return removed
+    return _unlink(f for f in Path(folder).glob(f"{stem}.{dispatcher.py_func.__qualname__}-*")
+                   if f.suffix in (".nbi", ".nbc"))  # fmt: skip
 
 
 def call(dispatcher, *args):

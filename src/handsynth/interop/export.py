@@ -360,7 +360,7 @@ def to_mjcf(
     acts = INDEPENDENT if couplings is None else couplings
     if not isinstance(acts, Actuation):
         raise ParameterError(f"couplings = {couplings!r:.60} is not an Actuation")
-    own_motor = {m.fingers[0] for m in acts.motors if len(m.fingers) == 1 and m.ratios == (1.0,)}
+    own_motor = {m.fingers[0] for m in acts.motors if m.single}
     for i, f in enumerate(h.fingers):
         n = i + 1
         a, R = finger_frame(h, i)
@@ -416,9 +416,9 @@ def to_mjcf(
     equalities = []
     if actuation == "under":
         for m in acts.motors:
-            joints = [f"finger{i + 1}_joint1" for i in m.fingers]
-            if len(joints) == 1 and m.ratios == (1.0,):
+            if m.single:
                 continue  # finger{i}_motor1, made with its finger
+            joints = [f"finger{i + 1}_joint1" for i in m.fingers]
             r = np.array(m.ratios)
             tendons.append((f"{xml_name(m.name)}_coupling", tuple(zip(joints, r / (r @ r), strict=True))))
             motors.append(("tendon", f"{xml_name(m.name)}_motor", f"{xml_name(m.name)}_coupling"))

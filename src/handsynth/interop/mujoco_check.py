@@ -204,22 +204,28 @@ def _start(model, data, sample: dict, servo: float | None, pin: tuple[float, flo
     """Put the model in ``sample``'s pose and set the actuators (:func:`_actuate`), after the
     pinned settling of :func:`simulate_pose` when ``pin`` is given; returns the object
     joint's qpos address."""
-    mujoco = _mujoco()
     adr = _place(model, data, sample)
     forces = np.asarray(sample["actuation"], dtype=float)
     if pin is not None:
         _actuate(model, data, forces, pin[0])
-        vadr = model.joint("object_joint").dofadr[0]
-        held = data.qpos[adr : adr + 7].copy()
-        for _ in range(int(round(pin[1] / model.opt.timestep))):
-            mujoco.mj_step(model, data)
-            data.qpos[adr : adr + 7] = held
-            data.qvel[vadr : vadr + 6] = 0.0
-        mujoco.mj_forward(model, data)
+        _pinned(model, data, adr, pin[1])
         ids = [model.actuator(f"finger{i + 1}_{m}").id for i in range(3) for m in ("motor1", "tendon_motor")]
         forces = data.actuator_force[ids].copy()
     _actuate(model, data, forces, servo)
     return adr
+
+
+def _pinned(model, data, adr: int, seconds: float) -> None:
+    """Run ``seconds`` with the object held still at its pose (qpos from ``adr``), so that the soft
+    contacts take up their load; then forward once."""
+    mujoco = _mujoco()
+    vadr = model.joint("object_joint").dofadr[0]
+    held = data.qpos[adr : adr + 7].copy()
+    for _ in range(int(round(seconds / model.opt.timestep))):
+        mujoco.mj_step(model, data)
+        data.qpos[adr : adr + 7] = held
+        data.qvel[vadr : vadr + 6] = 0.0
+    mujoco.mj_forward(model, data)
 
 
 def simulate_pose(model, data, sample: dict, settle: float, finger_length: float, servo: float | None = None,

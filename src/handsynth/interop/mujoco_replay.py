@@ -23,7 +23,7 @@ import numpy as np
 from ..design import ParameterError
 from ..kinematics import as_hand
 from .export import DEFAULT_FINGER_LENGTH, check_finger_length
-from .mujoco_check import PIN_SECONDS, _check_sphere, _mujoco, _place, _release, _servo, _sticking_model, _turn
+from .mujoco_check import PIN_SECONDS, _check_sphere, _mujoco, _pinned, _place, _release, _servo, _sticking_model, _turn
 
 __all__ = [
     "ReplayResult",
@@ -98,8 +98,7 @@ def _actuator_ids(model, actuation) -> list[int]:
 
     ids = [model.actuator(f"finger{i + 1}_tendon_motor").id for i in range(3)]
     for m in actuation.motors:
-        single = len(m.fingers) == 1 and m.ratios == (1.0,)
-        ids.append(model.actuator(f"finger{m.fingers[0] + 1}_motor1" if single else f"{xml_name(m.name)}_motor").id)
+        ids.append(model.actuator(f"finger{m.fingers[0] + 1}_motor1" if m.single else f"{xml_name(m.name)}_motor").id)
     return ids
 
 
@@ -146,15 +145,9 @@ def replay_path(
     if early and len(U) >= 2:
         U = np.vstack([U, U[-1] + np.outer(np.arange(1, extra + 1), U[-1] - U[-2])])
     adr = _place(model, data, {"q": traj.q[0], "p": traj.p[0] * L, "R": traj.R[0]})
-    vadr = model.joint("object_joint").dofadr[0]
     _servo(model, kp * params.k2)
     data.ctrl[ids] = U[0]
-    held = data.qpos[adr : adr + 7].copy()
-    for _ in range(int(round(PIN_SECONDS / model.opt.timestep))):
-        mujoco.mj_step(model, data)
-        data.qpos[adr : adr + 7] = held
-        data.qvel[vadr : vadr + 6] = 0.0
-    mujoco.mj_forward(model, data)
+    _pinned(model, data, adr, PIN_SECONDS)
     n_sub = max(1, int(round(seconds_per_step / model.opt.timestep)))
     quat = np.empty(4)
     pos, rot = [data.qpos[adr : adr + 3] / L], [data.qpos[adr + 3 : adr + 7].copy()]

@@ -6,7 +6,6 @@ ranges of motion.
 
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 
 from ..actuation import INDEPENDENT
@@ -64,11 +63,11 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None)
                        runs_end=str(exc)[:80])  # fmt: skip
             rows.append(row)
             continue
-        rng = r.ranges()
-        stops = r.summary()["ray_stops"]
+        summary = r.summary()  # the ranges, grid cells and how the runs ended, computed once
+        rng, stops = summary["ranges"], summary["ray_stops"]
         row.update(
             under_actuated=r.under_actuated, stable=r.stable, held=r.valid, reached=r.n, method=r.method,
-            grid_cells=int(len(np.unique(r.grid_cells))),
+            grid_cells=summary["grid_cells"],
             x_range=rng["x"][1] - rng["x"][0], y_range=rng["y"][1] - rng["y"][0], z_range=rng["z"][1] - rng["z"][0],
             tilt_max=rng["tilt"][1], spin_range=rng["spin"][1] - rng["spin"][0],
             runs_end=", ".join(f"{k} {v}" for k, v in list(stops.items())[:3]),
