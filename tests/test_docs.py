@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -102,16 +103,26 @@ def test_api_site_builds_strictly(tmp_path):
     assert "my-hand.toml" in second and "schunk-sdh2" in second and "data:image/png;base64" in second
 
 
+def _bash_blocks(page: str) -> list[str]:
+    """A page's ``bash`` blocks, in order."""
+    return re.findall(r"```bash\n(.*?)```", (ROOT / page).read_text(), flags=re.S)
+
+
+def _run_bash(blocks: list[str], folder: Path) -> subprocess.CompletedProcess:
+    """The blocks one after another in ``bash -e``, in ``folder``, as a newcomer runs them: the
+    environment's ``handsynth`` on the PATH (after ``source .venv/bin/activate``)."""
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"}
+    return subprocess.run(["bash", "-e", "-c", "\n".join(blocks)], cwd=folder, capture_output=True, text=True,
+                          timeout=600, env=env, stdin=subprocess.DEVNULL)  # fmt: skip
+
+
 def test_getting_started_runs_in_a_shell(tmp_path):
     """docs/getting-started.md's ``bash`` blocks run as a newcomer runs them: in a shell whose
     PATH holds the environment's ``handsynth`` (after ``source .venv/bin/activate``), in an
     empty folder, one after another (its ``sh`` blocks are the install, not run here)."""
-    text = (ROOT / "docs" / "getting-started.md").read_text()
-    blocks = re.findall(r"```bash\n(.*?)```", text, flags=re.S)
+    blocks = _bash_blocks("docs/getting-started.md")
     assert len(blocks) >= 4 and "my-hand.toml" in blocks[2]
-    env = {**__import__("os").environ, "PATH": f"{Path(sys.executable).parent}:{__import__('os').environ['PATH']}"}
-    out = subprocess.run(["bash", "-e", "-c", "\n".join(blocks)], cwd=tmp_path, capture_output=True, text=True,
-                         timeout=600, env=env, stdin=subprocess.DEVNULL)  # fmt: skip
+    out = _run_bash(blocks, tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "Traceback" not in out.stderr
     # The page's claims: the paper's counts beside ours, the hand file's Kr and Tr used, the files written.
@@ -124,12 +135,9 @@ def test_hand_file_guide_runs_and_its_mm_hand_is_the_preset(tmp_path):
     """docs/hand-files.md's ``bash`` blocks run in a shell; the i-HY written from its
     millimetres there counts what the shipped ``ihy-general`` counts (its numbers were
     derived apart, in that file's comments)."""
-    text = (ROOT / "docs" / "hand-files.md").read_text()
-    blocks = re.findall(r"```bash\n(.*?)```", text, flags=re.S)
+    blocks = _bash_blocks("docs/hand-files.md")
     assert len(blocks) == 3
-    env = {**__import__("os").environ, "PATH": f"{Path(sys.executable).parent}:{__import__('os').environ['PATH']}"}
-    out = subprocess.run(["bash", "-e", "-c", "\n".join(blocks)], cwd=tmp_path, capture_output=True, text=True,
-                         timeout=600, env=env, stdin=subprocess.DEVNULL)  # fmt: skip
+    out = _run_bash(blocks, tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     rows = {line.split()[0]: line.split()[1:7] for line in out.stdout.splitlines()
             if line.startswith(("my-ihy.toml", "ihy-general"))}  # fmt: skip
@@ -140,12 +148,9 @@ def test_hand_file_guide_runs_and_its_mm_hand_is_the_preset(tmp_path):
 def test_manipulation_guide_runs_in_a_shell_and_its_python_as_a_script(tmp_path):
     """docs/manipulation.md's ``bash`` blocks run in a shell as a user runs them, and its Python
     block as a script; the numbers they print are the library's (issue 22)."""
-    text = (ROOT / "docs" / "manipulation.md").read_text()
-    blocks = re.findall(r"```bash\n(.*?)```", text, flags=re.S)
+    blocks = _bash_blocks("docs/manipulation.md")
     assert len(blocks) == 4
-    env = {**__import__("os").environ, "PATH": f"{Path(sys.executable).parent}:{__import__('os').environ['PATH']}"}
-    out = subprocess.run(["bash", "-e", "-c", "\n".join(blocks)], cwd=tmp_path, capture_output=True, text=True,
-                         timeout=600, env=env, stdin=subprocess.DEVNULL)  # fmt: skip
+    out = _run_bash(blocks, tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "Traceback" not in out.stderr
     assert "200 of 200 steps, end of path" in out.stdout  # the first block's path, whole
