@@ -423,6 +423,8 @@ def test_explorer_moves_the_object_by_a_slider(browser, explorer):
 
     text = _wait(moved, what="the move")
     assert text.startswith("t1 +") and "the object moved" in text
-    browser.execute_script("arguments[0].scrollIntoView({block: 'center'});", browser.find_element("id", "motion"))
-    time.sleep(0.5)
+    motion = browser.find_element("id", "motion")
+    browser.execute_script("arguments[0].scrollIntoView({block: 'center'});", motion)
+    # the path's figure drawn (its title is the stop), before the screenshot
+    _wait(lambda: "stopped:" in motion.text or "the path's end" in motion.text, what="the moved hand drawn")
     browser.save_screenshot(str(SHOTS / "explorer-move.png"))

@@ -346,7 +346,8 @@ def test_the_moving_view_follows_the_library_and_refuses_bad_sliders(dash_app):
     # "play the path": frames from the grasp to the last valid step, the hand drawn at each
     frames = out["motion.figure"]["frames"]
     assert 2 <= len(frames) <= 25 and frames[0]["name"] == "0" and frames[-1]["name"] == str(tr.steps)
-    first = [t for t in frames[0]["data"] if t.get("name") == "object centre"][0]
+    names = [t.get("name") for t in out["motion.figure"]["data"]]
+    first = frames[0]["data"][names.index("object centre")]
     np.testing.assert_allclose([first["x"][-1], first["y"][-1], first["z"][-1]], tr.p[0], atol=1e-9)
     for bad, needle in ((0.5, "outside the slider's range"), ("abc", "outside the slider's range"),
                         (None, "outside the slider's range")):  # fmt: skip

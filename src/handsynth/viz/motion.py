@@ -111,8 +111,7 @@ def write_trajectory_html(hand: Hand | HandDesign, traj, path: str | Path, title
     pts = hand_points(h, traj.q)
     n = len(pts)
     ks = np.unique(np.linspace(0, n - 1, min(FRAMES, n)).round().astype(int))
-    frames = [go.Frame(data=_motion_traces(h, traj, pts, int(k)), name=str(int(k))) for k in ks]
-    fig = go.Figure(data=_motion_traces(h, traj, pts, 0), frames=frames)
+    fig = go.Figure(data=_motion_traces(h, traj, pts, 0), frames=_motion_frames(h, traj, pts, ks))
     fig.update_layout(
         title=f"{title}<br><sub>stopped: {traj.stop} after {traj.steps} of {traj.requested} steps</sub>",
         scene={**_motion_axes(h, traj, pts), "aspectmode": "cube"}, height=720,
@@ -178,12 +177,34 @@ def motion_figure(hand: Hand | HandDesign, traj, k: int | None = None, title: st
               "margin": {"l": 0, "r": 0, "t": 40, "b": 0}, "legend": {"orientation": "h"}}  # fmt: skip
     if frames and k > 0:
         ks = np.unique(np.linspace(0, k, min(frames, k + 1)).round().astype(int))
-        fig.frames = [go.Frame(data=_motion_traces(h, traj, pts, int(j)), name=str(int(j))) for j in ks]
+        fig.frames = _motion_frames(h, traj, pts, ks)
         layout["updatemenus"] = [{"type": "buttons", "x": 0.0, "y": 1.0, "buttons": [
             {"label": "play the path", "method": "animate",
              "args": [None, {"frame": {"duration": 50, "redraw": True}, "fromcurrent": False}]}]}]  # fmt: skip
     fig.update_layout(**layout)
     return fig
+
+
+def _motion_coords(h: Hand, traj, pts: np.ndarray, k: int) -> list[np.ndarray]:
+    """The points of each moving trace at step ``k``, ``(m, 3)`` each: three fingers, the object
+    (a sphere's vertices, or the contacts' triangle), the centre's trail."""
+    from .figures import unit_sphere
+
+    out = [pts[k, i] for i in range(3)]
+    ro = _object_radius(h)
+    if ro is not None:
+        sx, sy, sz, *_ = unit_sphere()
+        out.append(traj.p[k] + ro * np.stack([sx, sy, sz], axis=-1))
+    else:
+        out.append(np.vstack([pts[k, :, 2], pts[k, :1, 2]]))
+    out.append(traj.p[: k + 1])
+    return out
+
+
+def _xyz(points: np.ndarray) -> dict[str, list]:
+    """``x``, ``y``, ``z`` as plain lists: the page and the explorer's JSON read them as numbers,
+    not typed arrays."""
+    return {a: points[:, j].tolist() for j, a in enumerate("xyz")}
 
 
 def _motion_traces(h: Hand, traj, pts: np.ndarray, k: int) -> list:
@@ -192,25 +213,31 @@ def _motion_traces(h: Hand, traj, pts: np.ndarray, k: int) -> list:
 
     from .figures import unit_sphere
 
-    ro = _object_radius(h)
-    # plain lists: the page and the explorer's JSON read them as numbers, not typed arrays
-    out = [go.Scatter3d(x=pts[k, i, :, 0].tolist(), y=pts[k, i, :, 1].tolist(), z=pts[k, i, :, 2].tolist(),
-                        mode="lines+markers", line={"width": 8, "color": f"hsl({120 * i},60%,45%)"},
+    c = _motion_coords(h, traj, pts, k)
+    out = [go.Scatter3d(**_xyz(c[i]), mode="lines+markers", line={"width": 8, "color": f"hsl({120 * i},60%,45%)"},
                         marker={"size": 3}, name=f"finger {i + 1}") for i in range(3)]  # fmt: skip
-    p = traj.p[k]
-    if ro is not None:
-        sx, sy, sz, si, sj, sk = unit_sphere()
-        out.append(go.Mesh3d(x=(p[0] + ro * sx).tolist(), y=(p[1] + ro * sy).tolist(), z=(p[2] + ro * sz).tolist(),
-                             i=si.tolist(), j=sj.tolist(), k=sk.tolist(), color="gold", opacity=0.45,
+    if _object_radius(h) is not None:
+        *_, si, sj, sk = unit_sphere()
+        out.append(go.Mesh3d(**_xyz(c[3]), i=si.tolist(), j=sj.tolist(), k=sk.tolist(), color="gold", opacity=0.45,
                              name="object"))  # fmt: skip
     else:
-        tri = np.vstack([pts[k, :, 2], pts[k, :1, 2]])
-        out.append(go.Scatter3d(x=tri[:, 0].tolist(), y=tri[:, 1].tolist(), z=tri[:, 2].tolist(), mode="lines",
-                                name="object", line={"color": "goldenrod", "width": 5}))  # fmt: skip
-    c = traj.p[: k + 1]
-    out.append(go.Scatter3d(x=c[:, 0].tolist(), y=c[:, 1].tolist(), z=c[:, 2].tolist(), mode="lines",
-                            line={"color": "black", "width": 4}, name="object centre"))  # fmt: skip
+        out.append(go.Scatter3d(**_xyz(c[3]), mode="lines", name="object", line={"color": "goldenrod", "width": 5}))
+    out.append(go.Scatter3d(**_xyz(c[4]), mode="lines", line={"color": "black", "width": 4}, name="object centre"))
     return out
+
+
+def _motion_frames(h: Hand, traj, pts: np.ndarray, ks) -> list:
+    """Animation frames at the steps ``ks``: only the moving points of each trace (Plotly keeps
+    the rest, the sphere's triangles and the styles, from the figure's traces)."""
+    import plotly.graph_objects as go
+
+    kinds = ["scatter3d"] * 3 + ["mesh3d" if _object_radius(h) is not None else "scatter3d", "scatter3d"]
+    frames = []
+    for k in ks:
+        coords = _motion_coords(h, traj, pts, int(k))
+        frames.append(go.Frame(data=[{"type": t, **_xyz(c)} for t, c in zip(kinds, coords, strict=True)],
+                               name=str(int(k))))  # fmt: skip
+    return frames
 
 
 def _motion_axes(h: Hand, traj, pts: np.ndarray) -> dict:
