@@ -24,21 +24,21 @@ nav:
       - "Designs and conventions":
           - handsynth.design: api/handsynth.design.md
       - "General hands":
-          - handsynth.hand: api/handsynth.hand.md
-          - handsynth.handfile: api/handsynth.handfile.md
+          - handsynth.hands.hand: api/handsynth.hands.hand.md
+          - handsynth.hands.handfile: api/handsynth.hands.handfile.md
       - "Pose grids":
           - handsynth.grid: api/handsynth.grid.md
       - "Workspaces":
           - handsynth.engines: api/handsynth.engines.md
           - handsynth.engines.result: api/handsynth.engines.result.md
       - "Kinematics, Jacobians and statics":
-          - handsynth.kinematics: api/handsynth.kinematics.md
-          - handsynth.jacobian: api/handsynth.jacobian.md
-          - handsynth.statics: api/handsynth.statics.md
+          - handsynth.model.kinematics: api/handsynth.model.kinematics.md
+          - handsynth.model.jacobian: api/handsynth.model.jacobian.md
+          - handsynth.model.statics: api/handsynth.model.statics.md
       - "Holding: stability, servo stiffness, margins":
-          - handsynth.stability: api/handsynth.stability.md
+          - handsynth.model.stability: api/handsynth.model.stability.md
       - "Moving the object: actuation, paths, reach":
-          - handsynth.actuation: api/handsynth.actuation.md
+          - handsynth.hands.actuation: api/handsynth.hands.actuation.md
           - handsynth.manipulate: api/handsynth.manipulate.md
       - "Sweeps":
           - handsynth.sweep.spec: api/handsynth.sweep.spec.md
@@ -61,7 +61,7 @@ nav:
           - handsynth.report.sensitivity: api/handsynth.report.sensitivity.md
           - handsynth.report.holding: api/handsynth.report.holding.md
       - "The paper's numbers":
-          - handsynth.paper: api/handsynth.paper.md
+          - handsynth.report.paper: api/handsynth.report.paper.md
       - "Files":
           - handsynth.io: api/handsynth.io.md
       - "Robotics interop (URDF, MJCF, samples, MuJoCo)":

@@ -3,7 +3,7 @@
 Usage: ``python benchmarks/bench_holding.py [--samples 50] [--grid paper] [--seconds 1]``.
 For the symmetric hand (§5.4), Table 3's best (eq. 15), the i-HY and the Yale Model O, it
 draws ``--samples`` under-actuated poses (seeded), computes each pose's stability and
-critical servo stiffness ``kp*`` (``handsynth.stability``), and holds each in MuJoCo for
+critical servo stiffness ``kp*`` (``handsynth.model.stability``), and holds each in MuJoCo for
 ``--seconds`` (``handsynth.interop.mujoco_check.check_holding``): under force control, and
 under position servos at 0.5, 0.8, 1.25 and 2 times ``kp*``. A pose is held when the
 object drifts less than 1 % of the finger length and turns less than 2 degrees. Then the
@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 import handsynth as hs
-from handsynth.handfile import load_hand
+from handsynth.hands.handfile import load_hand
 from handsynth.interop.mujoco_check import check_growth, check_holding, check_push
 
 HANDS = {

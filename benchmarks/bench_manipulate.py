@@ -26,8 +26,8 @@ import numpy as np
 
 import handsynth as hs
 from handsynth import manipulate as mp
-from handsynth.actuation import INDEPENDENT
-from handsynth.handfile import load_hand
+from handsynth.hands.actuation import INDEPENDENT
+from handsynth.hands.handfile import load_hand
 
 PATH = "t1=0.1,t2=-0.05,m1=0.05@1000"
 
@@ -57,8 +57,8 @@ def main() -> None:
     assert a.steps == b.steps == 1000 and a.stop == b.stop, (a.stop, b.stop)
     gap = float(np.abs(a.p - b.p).max())
     assert gap < 1e-9, gap
-    sys_ = mp._System(hand, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), mp.DEFAULT_KP, INDEPENDENT, "fast")
-    checks = timed(lambda: mp._validate(sys_, a.p, a.R, a.u), args.repeat)[0]
+    sys_ = mp.system._System(hand, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), mp.DEFAULT_KP, INDEPENDENT, "fast")
+    checks = timed(lambda: mp.checks._validate(sys_, a.p, a.R, a.u), args.repeat)[0]
     print(f"\n1,000-step path ({PATH}), {a.steps} steps, stop: {a.stop}, Newton iterations "
           f"{a.iterations[1:].mean():.2f} a step")  # fmt: skip
     print(f"  fast solver      {fast[0]:.3f} s [{fast[1]:.3f}]   (target < 1 s)")

@@ -5,7 +5,7 @@ For the symmetric hand (§5.4) on the paper grid, in one run: the fast engine's 
 (``detail=False``) and its stability (``WorkspaceResult.stability``: stable, ``kp*``,
 force-control margins; then with the mode, ``detail=True``; then with the servo margins),
 timed alternately, min of ``--repeat`` (median in brackets), as ratios to the evaluation;
-then the reference engine (:func:`handsynth.stability.grasp_stability`, one run) and where
+then the reference engine (:func:`handsynth.model.stability.grasp_stability`, one run) and where
 its time goes. It also **asserts** that both engines take the same decisions pose by pose
 (stable, held at five servo stiffnesses) and give ``kp*`` to 1e-9 on the paper grid for the
 symmetric hand, Table 3's best and a low-``Kr`` design with force-control-stable poses.
@@ -23,8 +23,8 @@ import numpy as np
 import handsynth as hs
 from handsynth.engines.fast_engine import warm_up
 from handsynth.engines.fast_stability import grasp_stability_fast
-from handsynth.stability import _margins, critical_stiffness, grasp_stability, reduced_hessian
-from handsynth.statics import pose_statics
+from handsynth.model.stability import _margins, critical_stiffness, grasp_stability, reduced_hessian
+from handsynth.model.statics import pose_statics
 
 
 def best(fn, n=3):

@@ -34,8 +34,8 @@ import numpy as np
 import handsynth as hs
 from handsynth.engines import fast_engine as fe
 from handsynth.engines import fast_kernels as fk
-from handsynth.kinematics import contact_normals, contact_points
-from handsynth.paper import paper_cases
+from handsynth.model.kinematics import contact_normals, contact_points
+from handsynth.report.paper import paper_cases
 
 PEAK_SNIPPET = """
 import sys, handsynth as hs

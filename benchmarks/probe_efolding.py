@@ -25,8 +25,8 @@ import numpy as np
 import handsynth as hs
 from handsynth.interop import mujoco_check as mc
 from handsynth.interop.export import TIP_RADIUS, to_mjcf
-from handsynth.stability import grasp_stability, reduced_hessian
-from handsynth.statics import pose_statics
+from handsynth.model.stability import grasp_stability, reduced_hessian
+from handsynth.model.statics import pose_statics
 
 
 def _crossing(ts: np.ndarray, ds: np.ndarray, level: float) -> float:

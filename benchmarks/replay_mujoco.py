@@ -21,8 +21,8 @@ import math
 
 import handsynth as hs
 from handsynth import manipulate as mp
-from handsynth.actuation import INDEPENDENT
-from handsynth.handfile import load_hand
+from handsynth.hands.actuation import INDEPENDENT
+from handsynth.hands.handfile import load_hand
 from handsynth.interop.mujoco_replay import replay_path, replay_table
 
 CASES = {

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import settings
 
 from handsynth import HandDesign, ModelOptions, get_grid
-from handsynth.kinematics import solve_fingers
+from handsynth.model.kinematics import solve_fingers
 
 from .dask_processes import free_port
 
@@ -18,6 +18,22 @@ from .dask_processes import free_port
 settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
+
+
+HEAVY_FIXTURES = {"dask_processes", "client", "explorer", "explorer_results"}
+"""Fixtures that start other processes: a Dask cluster (a scheduler and two workers), the
+explorer's server, Chromium."""
+HEAVY_FILES = {"test_browser.py", "test_explorer_http.py", "test_robustness.py", "test_store.py"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under ``pytest -n 2 --dist loadgroup`` (``make test``): every test that starts processes of
+    its own (a cluster, the explorer, a browser) runs in one xdist worker, one after the other, so
+    that on two cores they do not fight each other; the other worker takes the rest. The session
+    fixtures (the cluster, the explorer) are then started once, in that worker."""
+    for item in items:
+        if HEAVY_FIXTURES & set(getattr(item, "fixturenames", ())) or item.path.name in HEAVY_FILES:
+            item.add_marker(pytest.mark.xdist_group("processes"))
 
 
 @pytest.fixture(scope="session")

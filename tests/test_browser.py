@@ -283,7 +283,7 @@ def test_results_browser_opens_a_sweep_and_loads_a_row(browser, explorer, explor
 
 
 def test_uploaded_general_hand_file_is_evaluated(browser, explorer, capsys, tmp_path):
-    from handsynth.handfile import presets
+    from handsynth.hands.handfile import presets
 
     url, proc = explorer
     browser.get(url)

@@ -81,7 +81,7 @@ def test_out_parquet_one_row_per_kinematic_pose(capsys, tmp_path):
 
     from handsynth import SYMMETRIC_HAND
     from handsynth.grid import rotation_tilt, rotation_z
-    from handsynth.kinematics import contact_offsets, forward_kinematics
+    from handsynth.model.kinematics import contact_offsets, forward_kinematics
 
     target = tmp_path / "poses.parquet"
     code, out, _ = _run(capsys, "workspace", "--grid", "coarse", "--json", "--out", str(target))
@@ -174,7 +174,7 @@ def test_compare_puts_hands_side_by_side(capsys, tmp_path):
     Kr, Tr and limits; ``--or`` sets the object of the shorthand hands; the paper's counts
     where published; a plot; bad input in one line (issue 21)."""
     import handsynth as hs
-    from handsynth.handfile import load_hand
+    from handsynth.hands.handfile import load_hand
 
     png = tmp_path / "cmp.png"
     code, out, err = run_cli(capsys, "compare", "paper-table3-best", "ihy", "--grid", "coarse", "--or", "0.4",

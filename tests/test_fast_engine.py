@@ -17,7 +17,7 @@ from handsynth import (
     evaluate,
     get_grid,
 )
-from handsynth.paper import paper_cases
+from handsynth.report.paper import paper_cases
 
 PARAMS = [ManipulationParams(Kr=kr, Tr=tr, mu=mu) for kr, tr, mu in [(4, 0.8, 0.7), (7, 0.9, 0.7), (70, 1.2, 0.3)]]
 
@@ -151,8 +151,8 @@ def test_fast_equals_reference_with_a_binding_singularity_threshold(which):
     if which == "ja_tol":
         dets = np.abs(ref0.det_Ja[ref0.kinematics.fully])
     else:
-        from handsynth import jacobian as jac
-        from handsynth.kinematics import solve_fingers
+        from handsynth.model import jacobian as jac
+        from handsynth.model.kinematics import solve_fingers
 
         idx = ref0.kinematics.pose_index
         p, R = grid.positions[idx // grid.n_orientations], grid.rotations[idx % grid.n_orientations]

@@ -11,7 +11,7 @@ import pytest
 import handsynth as hs
 from handsynth import ModelOptions
 from handsynth.engines.fast_stability import grasp_stability_fast
-from handsynth.stability import grasp_stability
+from handsynth.model.stability import grasp_stability
 from tests.test_stability import COARSE, HANDS
 
 KP = 120.0
@@ -65,8 +65,8 @@ def ref_poses(hand, params) -> np.ndarray:
 
 
 def _two_smallest(hand, params, idx) -> np.ndarray:
-    from handsynth.stability import reduced_hessian
-    from handsynth.statics import pose_statics
+    from handsynth.model.stability import reduced_hessian
+    from handsynth.model.statics import pose_statics
 
     n_o = COARSE.n_orientations
     p, R = COARSE.positions[idx // n_o], COARSE.rotations[idx % n_o]
@@ -76,14 +76,27 @@ def _two_smallest(hand, params, idx) -> np.ndarray:
 
 @pytest.mark.parametrize("name", ["abduction-thumb", "scaled"])
 def test_fast_weakest_direction_is_the_references(name):
-    """On hands with no mirror symmetry (no two contacts tie for the binding cone), the
-    weakest force direction is the reference's, pose by pose."""
+    """The weakest force direction is the reference's, pose by pose, except where two directions
+    tie exactly: the abduction-thumb hand is mirror-symmetric about the x-z plane (thumb at
+    gamma = pi, the fingers at +-60 deg), so at a mirror-symmetric pose (``y = 0``, ``M R M = R``,
+    ``M = diag(1, -1, 1)``) a weakest direction's mirror image is one too, and which of the two
+    an engine names depends on rounding (numpy's and LAPACK's builds). There either one must be
+    the reference's."""
     hand, params = HANDS[name]
     ref, fast = _both(hand, params)
     held = ref.force_margin_servo > 0
     assert held.sum() > 10
-    d = np.abs(fast.weakest_force_servo[held] - ref.weakest_force_servo[held]).max(axis=1)
-    assert (d < 1e-6).mean() >= 0.98, np.sort(d)[-5:]
+    a, b = fast.weakest_force_servo[held], ref.weakest_force_servo[held]
+    d = np.abs(a - b).max(axis=1)
+    mirror = np.array([1.0, -1.0, 1.0])
+    idx = hs.workspace(hand, params, grid=COARSE, engine="fast", detail=False)
+    idx = idx.kinematics.pose_index[idx.under][held]
+    n_o = COARSE.n_orientations
+    p, R = COARSE.positions[idx // n_o], COARSE.rotations[idx % n_o]
+    symmetric = (np.abs(p[:, 1]) < 1e-12) & np.all(np.abs(R * np.outer(mirror, mirror) - R) < 1e-12, axis=(1, 2))
+    assert (d[~symmetric] < 1e-6).mean() >= 0.98, np.sort(d[~symmetric])[-5:]
+    d_mirror = np.abs(a * mirror - b).max(axis=1)
+    assert (np.minimum(d, d_mirror)[symmetric] < 1e-6).all()
 
 
 def test_fast_force_control_margins_where_a_pose_is_stable():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from handsynth import PAPER_GRID, ParameterError, PoseGrid, get_grid
-from handsynth.paper import paper_numbers
+from handsynth.report.paper import paper_numbers
 
 
 def test_paper_grid_counts_exact():

@@ -15,13 +15,13 @@ from handsynth import (
     ParameterError,
     evaluate,
     get_grid,
-    statics,
     workspace,
 )
-from handsynth import jacobian as jac
-from handsynth.hand import AXIS_TYPES, Finger, Hand
-from handsynth.kinematics import contact_offsets, finger_bases, forward_kinematics, solve_fingers
-from handsynth.paper import paper_cases
+from handsynth.hands.hand import AXIS_TYPES, Finger, Hand
+from handsynth.model import jacobian as jac
+from handsynth.model import statics
+from handsynth.model.kinematics import contact_offsets, finger_bases, forward_kinematics, solve_fingers
+from handsynth.report.paper import paper_cases
 
 
 def _general(psi=(0.0, 0.0, 0.0), tilt=0.0, offset=(0.0, 0.0, 0.0)) -> Hand:
@@ -390,7 +390,7 @@ def test_a_dh_offset_moves_joint_2_along_the_common_normal():
     """By hand: a vertical finger at gamma = 0 (base (0.5, 0, 0), u = -x) with offset 0.2 has joint 2
     at (0.3, 0, 0) at theta1 = 0 (toward the palm centre) and at (0.5, 0.2, 0) at theta1 = pi/2
     (v turns with the finger); upright, the tip is 1 above joint 2."""
-    from handsynth.kinematics import finger_axes, joint2_origin
+    from handsynth.model.kinematics import finger_axes, joint2_origin
 
     f = Finger(gamma=0.0, radius=0.5, l=0.5, d=0.5, offset=0.2)
     h = Hand(fingers=(f, Finger(gamma=2.0, radius=0.5, l=0.5, d=0.5), Finger(gamma=-2.0, radius=0.5, l=0.5, d=0.5)),

@@ -10,7 +10,7 @@ import pytest
 
 import handsynth as hs
 from handsynth.design import ParameterError
-from handsynth.handfile import HandFileError, load_hand, parse_hand, presets
+from handsynth.hands.handfile import HandFileError, load_hand, parse_hand, presets
 
 from .conftest import run_cli
 
@@ -195,7 +195,7 @@ def test_contacts_take_expressions_and_validate_says_the_radii_and_tolerance(tmp
     found, the tolerance, and the way out (issue 21)."""
     import math
 
-    from handsynth.handfile import load_hand
+    from handsynth.hands.handfile import load_hand
     from handsynth.interop.mujoco_check import SPHERE_TOL, _check_sphere
 
     fingers = "".join(f'[[finger]]\ngamma = "{g}"\nradius = 0.7\nl = 0.5\nd = 0.5\n' for g in ("pi", "pi/3", "-pi/3"))
@@ -236,7 +236,7 @@ def test_manipulation_table_sets_the_defaults_and_options_win(tmp_path, capsys):
         f.write_text(f"[design]\npr = 1.25\nl = 0.5\nor = 0.3\n[manipulation]\n{bad}\n")
         code, _, err = run_cli(capsys, "workspace", "--hand", str(f), "--grid", "coarse")
         assert code == 2 and needle in err and len(err.strip().splitlines()) == 1, err
-    from handsynth.handfile import dump_hand
+    from handsynth.hands.handfile import dump_hand
 
     g = tmp_path / "dumped.toml"
     g.write_text(dump_hand(hs.HandDesign(Pr=1.25), "d", params=hs.ManipulationParams(Kr=3.5, Tr=1.1)))

@@ -14,7 +14,8 @@ import pytest
 
 import handsynth as hs
 from handsynth import JointLimits, ModelOptions, get_grid, workspace
-from handsynth.handfile import load_hand
+from handsynth.hands import handfile
+from handsynth.hands.handfile import load_hand
 
 from .conftest import run_cli
 
@@ -72,7 +73,7 @@ def test_limit_options_apply_to_a_general_hand_and_are_reported(capsys):
 
 def test_limits_that_differ_by_finger_are_reported_per_finger(tmp_path, capsys):
     text = load_hand("ihy-general")
-    src = (hs.handfile.presets()["ihy-general"]).read_text()
+    src = (handfile.presets()["ihy-general"]).read_text()
     src = src.replace("theta2 = [-1.5708, 1.1775]", "theta2 = [-1.0, 1.0]", 1)  # finger 1 only
     f = tmp_path / "mixed.toml"
     f.write_text(src)

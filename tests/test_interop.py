@@ -26,12 +26,12 @@ from handsynth import (
     get_grid,
     workspace,
 )
-from handsynth import jacobian as jac
 from handsynth.cli import main
-from handsynth.handfile import load_hand, presets
+from handsynth.hands.handfile import load_hand, presets
 from handsynth.interop import UrdfError, load_urdf, to_mjcf, to_urdf, workspace_samples
 from handsynth.interop.samples import pose_statics
-from handsynth.kinematics import as_hand
+from handsynth.model import jacobian as jac
+from handsynth.model.kinematics import as_hand
 
 yourdfpy = pytest.importorskip(
     "yourdfpy",

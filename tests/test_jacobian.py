@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from handsynth import ModelOptions
-from handsynth import jacobian as jac
-from handsynth.kinematics import finger_axes, finger_bases, forward_kinematics, solve_fingers
+from handsynth.model import jacobian as jac
+from handsynth.model.kinematics import finger_axes, finger_bases, forward_kinematics, solve_fingers
 
 from .conftest import kinematic_poses
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from handsynth import HandDesign, JointLimits, ModelOptions, get_grid
-from handsynth.kinematics import contact_points, forward_kinematics, solve_fingers
+from handsynth.model.kinematics import contact_points, forward_kinematics, solve_fingers
 
 from .conftest import kinematic_poses
 
@@ -28,7 +28,7 @@ def test_ik_flexes_inward_checked_by_forward_kinematics(symmetric):
     positions forward kinematics give back, not on the angles themselves."""
     p, R = kinematic_poses(symmetric, n=500)
     sol = solve_fingers(symmetric, ModelOptions(), p, R)
-    from handsynth.kinematics import finger_bases
+    from handsynth.model.kinematics import finger_bases
 
     a = finger_bases(symmetric)
     for i in range(3):

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from handsynth import manipulate as mp
-from handsynth.actuation import INDEPENDENT, Actuation, Motor
 from handsynth.design import DEFAULT_OPTIONS, SYMMETRIC_HAND, SYMMETRIC_PARAMS, ModelOptions, ParameterError
 from handsynth.grid import get_grid
-from handsynth.handfile import dump_hand, load_hand, parse_hand
-from handsynth.kinematics import as_hand
-from handsynth.stability import grasp_stability, reduced_hessian
-from handsynth.statics import pose_statics
+from handsynth.hands.actuation import INDEPENDENT, Actuation, Motor
+from handsynth.hands.handfile import dump_hand, load_hand, parse_hand
+from handsynth.model.kinematics import as_hand
+from handsynth.model.stability import grasp_stability, reduced_hessian
+from handsynth.model.statics import pose_statics
 
 KP = 100.0
 PATH = "t1=0.06,t2=-0.03@60;m1=0.05@40;t3=0.04,m2=-0.04@50"
@@ -73,7 +73,7 @@ def test_the_newton_hessian_is_the_stability_models_servo_hessian(symmetric_path
     """At an equilibrium the central-difference Hessian of the energy (M1) along the twist is
     H_r + kp P of the stability model (S7, S9), computed analytically there."""
     _, tr = symmetric_path
-    sys = mp._System(SYMMETRIC_HAND, SYMMETRIC_PARAMS, DEFAULT_OPTIONS, KP, INDEPENDENT, "numpy")
+    sys = mp.system._System(SYMMETRIC_HAND, SYMMETRIC_PARAMS, DEFAULT_OPTIONS, KP, INDEPENDENT, "numpy")
     unit = SYMMETRIC_PARAMS.__class__(Kr=SYMMETRIC_PARAMS.Kr, Tr=SYMMETRIC_PARAMS.Tr, k2=1.0, mu=SYMMETRIC_PARAMS.mu)
     for k in (0, 75, 150):
         lin = sys._linearize(tr.u[k], tr.p[k], tr.R[k], np.zeros(0))
@@ -120,7 +120,7 @@ def test_coupled_hands_keep_their_gears_and_balance_at_every_step(name):
     assert st["under"].all()
     # the holding test on the gears' tangent space (the stability model's H_r + kp P restricted,
     # M3) is the central-difference Hessian of the energy restricted there
-    sys = mp._System(hand, params, options, KP, hf.actuation, "numpy")
+    sys = mp.system._System(hand, params, options, KP, hf.actuation, "numpy")
     for k in (0, tr.steps // 2, tr.steps):
         lin = sys._linearize(tr.u[k], tr.p[k], tr.R[k], tr.reaction[k])
         A = lin["K"][6:, :6]
@@ -137,16 +137,16 @@ def test_a_coupled_hand_with_its_couplings_removed_is_todays_hand():
     assert free.actuation is None and as_hand(free.hand).close_to(as_hand(hand))
     grid = get_grid("coarse")
     p, R = grid.poses(0, grid.n_poses)
-    sys = mp._System(hand, params, options, KP, INDEPENDENT)
+    sys = mp.system._System(hand, params, options, KP, INDEPENDENT)
     st = pose_statics(hand, params, options, p, R)
     k = np.flatnonzero(st["kinematic"])
-    v = mp._validate(sys, p[k], R[k], np.zeros(6))
+    v = mp.checks._validate(sys, p[k], R[k], np.zeros(6))
     s = grasp_stability(hand, params, options, p[k], R[k])
     assert s.held(KP).sum() > 100
     np.testing.assert_array_equal(v["reason"] == "", s.held(KP))
     # and the coupled validity is stricter only through the gears' tangent space
-    sys_c = mp._System(hand, params, options, KP, coupled.actuation)
-    vc = mp._validate(sys_c, p[k], R[k], np.zeros(4))
+    sys_c = mp.system._System(hand, params, options, KP, coupled.actuation)
+    vc = mp.checks._validate(sys_c, p[k], R[k], np.zeros(4))
     assert not ((vc["reason"] == "") & ~st["under"][k]).any()
 
 

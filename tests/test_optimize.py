@@ -17,7 +17,7 @@ pytest.importorskip(
 
 from handsynth import HandDesign, ManipulationParams, get_grid, workspace  # noqa: E402
 from handsynth.design import JointLimits, ModelOptions, ParameterError  # noqa: E402
-from handsynth.handfile import dump_hand, load_hand  # noqa: E402
+from handsynth.hands.handfile import dump_hand, load_hand  # noqa: E402
 from handsynth.optimize import OptimizeError, load_history, load_spec, parse_spec, run, shipped_specs  # noqa: E402
 from tests.conftest import run_cli  # noqa: E402
 
@@ -260,7 +260,7 @@ def test_held_objective_and_margin_constraint_are_the_stability_modules(tmp_path
     """The optimizer's ``held`` objective and ``force_margin_median`` constraint: each row's
     values are those of the reference engine's stability of that design (recomputed here),
     and the violation is (bound - margin) / bound where the margin falls short."""
-    from handsynth.stability import grasp_stability
+    from handsynth.model.stability import grasp_stability
 
     kp, bound = 100.0, 5.0  # k2 / L: about the median margin of the designs near Table 3's best
     spec = parse_spec(_spec(**{"objective": {"maximize": "held"}, "optimize__servo_stiffness": kp,

@@ -2,7 +2,7 @@ import hashlib
 from importlib import resources
 from pathlib import Path
 
-from handsynth.paper import paper_cases, paper_numbers
+from handsynth.report.paper import paper_cases, paper_numbers
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "reference" / "paper-numbers.toml"
 SHA256 = "d0fc71d1ad7e4ad1b575cfd534721e24c079594dd367817531468b72b5f7d158"

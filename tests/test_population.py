@@ -8,7 +8,7 @@ import pytest
 from handsynth import HandDesign, ManipulationParams, get_grid
 from handsynth.design import ParameterError
 from handsynth.engines import evaluate, evaluate_population
-from handsynth.handfile import load_hand
+from handsynth.hands.handfile import load_hand
 
 GRID = get_grid("coarse")
 

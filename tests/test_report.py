@@ -3,7 +3,8 @@
 import pytest
 
 from handsynth.cli import main
-from handsynth.paper import paper_numbers
+from handsynth.hands import handfile
+from handsynth.report.paper import paper_numbers
 
 TABLES = ["holding", "table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
           "conclusions", "commercial", "published", "sensitivity", "sensitivity_per_design", "contact_angle_scan",
@@ -189,7 +190,7 @@ def test_report_ours_column_equals_direct_evaluations(report):
     import pandas as pd
 
     from handsynth import PAPER_GRID, workspace
-    from handsynth.paper import paper_cases
+    from handsynth.report.paper import paper_cases
 
     cmp_ = pd.read_csv(report / "tables" / "comparison.csv").set_index("number")
     for case in paper_cases():
@@ -210,7 +211,7 @@ def test_commercial_table_rows_hold_what_they_claim(monkeypatch):
     from dataclasses import replace
 
     import handsynth as hs
-    from handsynth.handfile import load_hand
+    from handsynth.hands.handfile import load_hand
     from handsynth.report import commercial as cm
 
     monkeypatch.setattr(cm, "COMMERCIAL", ("yale-model-o",))
@@ -241,10 +242,10 @@ def test_the_holding_table_counts_what_the_stability_module_says(report):
     import pandas as pd
 
     import handsynth as hs
-    from handsynth.paper import paper_cases
+    from handsynth.report.paper import paper_cases
 
     df = pd.read_csv(report / "tables" / "holding.csv")
-    free = [n for n in hs.handfile.presets() if not hs.handfile.load_hand(n).coupled]  # a coupled preset's static
+    free = [n for n in handfile.presets() if not handfile.load_hand(n).coupled]  # a coupled preset's static
     assert len(df) == 15 + len(free) and not df.design.str.endswith("-coupled").any()  # workspace is its free one's
     assert (df["stable"] <= df["held_kp50"]).all() and (df["held_kp50"] <= df["held_kp100"]).all()
     assert (df["held_kp100"] <= df["held_kp200"]).all() and (df["held_kp200"] <= df["under_actuated"]).all()
@@ -298,7 +299,7 @@ def test_the_reach_section_matches_the_library(report):
     import pandas as pd
 
     from handsynth import get_grid
-    from handsynth.handfile import load_hand
+    from handsynth.hands.handfile import load_hand
     from handsynth.manipulate import reachable
     from handsynth.report.reach import PRESET_PARAMS
 

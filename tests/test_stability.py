@@ -14,10 +14,10 @@ from scipy.linalg import expm
 
 import handsynth as hs
 from handsynth import ManipulationParams, ModelOptions, get_grid
-from handsynth.handfile import load_hand
-from handsynth.kinematics import as_hand, forward_kinematics
-from handsynth.stability import critical_stiffness, grasp_stability, held_curve, reduced_hessian
-from handsynth.statics import pose_statics
+from handsynth.hands.handfile import load_hand
+from handsynth.model.kinematics import as_hand, forward_kinematics
+from handsynth.model.stability import critical_stiffness, grasp_stability, held_curve, reduced_hessian
+from handsynth.model.statics import pose_statics
 
 COARSE = get_grid("coarse")
 
@@ -40,7 +40,7 @@ def _offset_hand():
     knuckles where the paper's bases are (issue 22)."""
     from dataclasses import replace
 
-    from handsynth.hand import Hand
+    from handsynth.hands.hand import Hand
 
     base = Hand.from_design(hs.SYMMETRIC_HAND)
     f = list(base.fingers)
@@ -315,7 +315,7 @@ def test_cli_reports_holding_as_the_module_computes_it(capsys):
     assert list(curve.values()) == sorted(curve.values())  # more stiffness holds more
     assert st["kp_for_50"] == pytest.approx(np.quantile(s.kp_star, 0.5, method="higher"))
     assert (s.kp_star <= st["kp_for_90"]).mean() >= 0.9
-    from handsynth.stability import fully_actuated_stiffness
+    from handsynth.model.stability import fully_actuated_stiffness
 
     fidx = res.pose_indices("fully_actuated")
     fa = fully_actuated_stiffness(hand, params, ModelOptions(), COARSE.positions[fidx // n_o],
@@ -412,7 +412,7 @@ def test_fully_actuated_kp_star_from_the_potential_of_the_squeeze(name):
     force (no net force or moment on the object) that pushes at every contact; the servoed
     potential ``-tau . q + kp/2 |q - q0|^2`` along the manifold (central differences, written
     here) turns convex exactly at the module's kp*; kp* scales with the squeeze."""
-    from handsynth.stability import fully_actuated_stiffness
+    from handsynth.model.stability import fully_actuated_stiffness
 
     hand, params = HANDS[name]
     options = ModelOptions()
@@ -464,7 +464,7 @@ def test_fully_actuated_kp_star_from_the_potential_of_the_squeeze(name):
 
 
 def test_fully_actuated_stiffness_in_chunks_is_the_same(monkeypatch):
-    import handsynth.stability as stab
+    import handsynth.model.stability as stab
 
     hand, params = HANDS["table3-best"]
     res = hs.workspace(hand, params, grid=COARSE)

@@ -3,9 +3,10 @@ import math
 import numpy as np
 import pytest
 
-from handsynth import HandDesign, ManipulationParams, ModelOptions, get_grid, statics, workspace
-from handsynth import jacobian as jac
-from handsynth.kinematics import solve_fingers
+from handsynth import HandDesign, ManipulationParams, ModelOptions, get_grid, workspace
+from handsynth.model import jacobian as jac
+from handsynth.model import statics
+from handsynth.model.kinematics import solve_fingers
 
 
 def _jacobians(design, p, R):

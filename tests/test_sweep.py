@@ -174,7 +174,7 @@ def test_stability_output_is_the_stability_modules(client, tmp_path):
     """A sweep with the ``stability`` output: each row's stable and held counts, kp* quantiles
     and median margins are those of the reference engine's stability of that workspace."""
     from handsynth import ModelOptions
-    from handsynth.stability import grasp_stability
+    from handsynth.model.stability import grasp_stability
 
     kp = 80.0
     spec = parse_spec(_with(**{"sweep__outputs": ["counts", "stability"], "sweep__servo_stiffness": kp,

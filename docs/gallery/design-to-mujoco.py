@@ -35,7 +35,7 @@ result.plot()
 # stiffness:
 
 # %%
-from handsynth.stability import summarize
+from handsynth.model.stability import summarize
 
 holding = summarize(result.stability(100.0))
 print("stable under force control:", holding["stable"])

@@ -53,7 +53,7 @@ pd.DataFrame(rows)[["hand", "kr", "tr", "fully_actuated", "under_actuated", "hel
 # Your hand's workspace, drawn:
 
 # %%
-from handsynth.handfile import load_hand
+from handsynth.hands.handfile import load_hand
 
 mine = load_hand("my-hand.toml")
 hs.workspace(mine.hand, mine.params(), grid=hs.get_grid("coarse")).plot()

@@ -6,6 +6,7 @@ maximal precision manipulation workspace" (IJRR). See ``docs/model.md``.
 
 from __future__ import annotations
 
+from . import _presenters  # noqa: F401 - registers WorkspaceResult.plot() and .figure() (engines.result)
 from ._version import __version__
 from .design import (
     BOUNDS,
@@ -21,7 +22,7 @@ from .design import (
 )
 from .engines import evaluate, workspace
 from .grid import NAMED_GRIDS, PAPER_GRID, PoseGrid, get_grid
-from .hand import AXIS_TYPES, Finger, Hand
+from .hands.hand import AXIS_TYPES, Finger, Hand
 
 __all__ = [
     "HandDesign",

@@ -297,7 +297,7 @@ class ModelOptions:
         in [0, 1e-3]. On the cosine, because at ``contact_angle = pi`` a tolerance on the
         angle would vanish in rounding.
     stability_tol : float
-        The boundary rules of holding (:mod:`handsynth.stability`, docs/model.md
+        The boundary rules of holding (:mod:`handsynth.model.stability`, docs/model.md
         "Stability"): an equilibrium is stable when the smallest eigenvalue of its reduced
         Hessian, in units of ``k2``, exceeds ``stability_tol`` (a zero eigenvalue is not
         stable); the critical servo stiffness ``kp*`` is the one at which it reaches it; a

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import math
 import os
 import tempfile
 import threading
@@ -19,6 +20,7 @@ from pathlib import Path
 from .design import ParameterError
 
 __all__ = [
+    "json_safe",
     "atomic_path",
     "write_text_atomic",
     "check_output_file",
@@ -198,3 +200,21 @@ def read_toml(path: Path, what: str, error: type[ParameterError] = ParameterErro
     except OSError as exc:
         raise error(f"{what}: {text!r} cannot be read: {exc.strerror or exc}") from None
     return parse_toml(body, what, text, error)
+
+
+def _finite(x: object) -> float | None:
+    """JSON has no NaN or inf: an undefined value (an empty workspace's centroid) or an
+    unbounded joint limit is null."""
+    v = float(x)  # type: ignore[arg-type]
+    return v if math.isfinite(v) else None
+
+
+def json_safe(obj: object) -> object:
+    """``obj`` with numpy scalars made plain and non-finite floats made null."""
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, bool | int | str) or obj is None:
+        return obj
+    return _finite(obj)

@@ -17,7 +17,7 @@ import pytest
 
 from handsynth import JointLimits, ModelOptions, get_grid
 from handsynth.engines import ENGINES
-from handsynth.paper import compare_with_paper, format_comparison
+from handsynth.report.paper import compare_with_paper, format_comparison
 
 pytestmark = pytest.mark.slow
 

@@ -47,13 +47,13 @@ def add(sub: argparse._SubParsersAction) -> None:
 def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr: float | None = None,
                   tr: float | None = None, servo_stiffness: float | None = None) -> list[dict[str, Any]]:  # fmt: skip
     """One row per hand: its parameters, counts, holding (with ``servo_stiffness``) and the
-    paper's counts where published (:func:`handsynth.cli.workspace.paper_counts`)."""
+    paper's counts where published (:func:`handsynth.report.summary.paper_counts`)."""
     from ..design import HandDesign, ModelOptions, ParameterError
     from ..engines import workspace
     from ..grid import get_grid
-    from ..handfile import load_hand
-    from ..stability import check_servo_stiffness, summarize
-    from .workspace import paper_counts
+    from ..hands.handfile import load_hand
+    from ..model.stability import check_servo_stiffness, summarize
+    from ..report.summary import paper_counts
 
     grid = get_grid(grid_name)
     if servo_stiffness is not None:
@@ -143,9 +143,9 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         _plot(rows, args.plot, args.grid, args.or_)
     if args.json:
-        from .workspace import _json_safe
+        from ..io import json_safe
 
-        print(json.dumps(_json_safe(rows), indent=2, allow_nan=False))
+        print(json.dumps(json_safe(rows), indent=2, allow_nan=False))
         return 0
     hold = f" {'stable':>7} {'held':>8}" if kp is not None else ""
     print(f"{'hand':<20} {'Or':>5} {'Kr':>4} {'Tr':>5} {'kinematic':>10} {'fully act.':>10} {'under-act.':>10}"

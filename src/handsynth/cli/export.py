@@ -7,8 +7,9 @@ import json
 
 from ..design import ParameterError
 from ..grid import get_grid
+from ..io import json_safe
 from ._common import HelpFormatter, count
-from .workspace import _json_safe, add_hand_arguments, finger_length_from, hand_and_options, params_from
+from .workspace import add_hand_arguments, finger_length_from, hand_and_options, params_from
 
 __all__ = ["add", "run"]
 
@@ -96,6 +97,6 @@ def run(args: argparse.Namespace) -> int:
         }
         with atomic_path(args.samples_out) as tmp:
             with open(tmp, "w", encoding="utf-8") as fh:
-                json.dump(_json_safe(doc), fh, indent=1, allow_nan=False)
+                json.dump(json_safe(doc), fh, indent=1, allow_nan=False)
         print(f"wrote {args.samples_out} ({len(samples)} poses of the under-actuated workspace)")
     return 0

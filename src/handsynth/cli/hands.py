@@ -32,7 +32,7 @@ def key_numbers(hf) -> dict[str, object]:
     import numpy as np
 
     from ..design import SYMMETRIC_PARAMS, HandDesign
-    from ..kinematics import as_hand
+    from ..model.kinematics import as_hand
 
     h = as_hand(hf.hand)
     shorthand = isinstance(hf.hand, HandDesign)
@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from ..design import ModelOptions
     from ..engines import workspace
     from ..grid import get_grid
-    from ..handfile import load_hand, presets
+    from ..hands.handfile import load_hand, presets
 
     grid = get_grid(args.counts) if args.counts is not None else None
 

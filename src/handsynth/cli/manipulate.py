@@ -109,10 +109,10 @@ def add(sub: argparse._SubParsersAction) -> None:
 
 
 def _setup(args: argparse.Namespace):
-    from ..actuation import INDEPENDENT
     from ..grid import get_grid
+    from ..hands.actuation import INDEPENDENT
     from ..manipulate import DEFAULT_KP
-    from ..stability import check_servo_stiffness
+    from ..model.stability import check_servo_stiffness
     from .workspace import hand_and_options, params_from
 
     hand, options = hand_and_options(args)
@@ -140,8 +140,7 @@ def _name(args, hand) -> str:
 
 def run_manipulate(args: argparse.Namespace) -> int:
     from .. import manipulate as mp
-    from ..io import atomic_path, check_output_file
-    from .workspace import _json_safe
+    from ..io import atomic_path, check_output_file, json_safe
 
     hand, options, params, kp, actuation, grid, start = _setup(args)
     mp.parse_path(args.path, actuation.names, args.steps)  # refused before any work
@@ -174,7 +173,7 @@ def run_manipulate(args: argparse.Namespace) -> int:
            "path": args.path, **traj.summary(), "start_commands": traj.u[0].tolist(),
            "end_commands": traj.u[-1].tolist(), "seconds": seconds, "engine": args.engine}  # fmt: skip
     if args.json:
-        print(json.dumps(_json_safe(out), indent=2, allow_nan=False))
+        print(json.dumps(json_safe(out), indent=2, allow_nan=False))
         return 0
     e, s = traj.p[-1], traj.p[0]
     print(f"hand     {out['hand']}  ({actuation.describe()}; tendons t1-t3)\n"
@@ -195,9 +194,8 @@ def run_manipulate(args: argparse.Namespace) -> int:
 
 def run_reach(args: argparse.Namespace) -> int:
     from .. import manipulate as mp
-    from ..io import check_output_file
+    from ..io import check_output_file, json_safe
     from ..progress import ProgressBar
-    from .workspace import _json_safe
 
     hand, options, params, kp, actuation, grid, start = _setup(args)
     if args.plot is not None:
@@ -219,7 +217,7 @@ def run_reach(args: argparse.Namespace) -> int:
 
         plot_reach(reach, args.plot, title=f"handsynth reach: {out['hand']}, kp {kp:g} k2, grid {grid.name}")
     if args.json:
-        print(json.dumps(_json_safe(out), indent=2, allow_nan=False))
+        print(json.dumps(json_safe(out), indent=2, allow_nan=False))
         return 0
     rng = out["ranges"]
     what = ("grid poses (the connected part of the held poses that holds the start)" if reach.method == "grid"

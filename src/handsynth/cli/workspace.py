@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from .._extras import require
-from .._version import __version__
 from ..design import (
     BOUNDS,
     DEFAULT_OPTIONS,
@@ -27,11 +25,13 @@ from ..design import (
 )
 from ..engines import ENGINES
 from ..grid import NAMED_GRIDS, PAPER_GRID, get_grid
-from ..hand import Hand
-from ..handfile import load_hand
+from ..hands.hand import Hand
+from ..hands.handfile import load_hand
+from ..io import json_safe
+from ..report.summary import json_summary, limits_used
 from ._common import HelpFormatter, add_progress, number, number_range
 
-__all__ = ["add", "run", "add_hand_arguments", "hand_from", "options_from", "hand_and_options", "limits_used",
+__all__ = ["add", "run", "add_hand_arguments", "hand_from", "options_from", "hand_and_options",
            "params_from"]  # fmt: skip
 
 VIEW_SERVO_STIFFNESS = 100.0
@@ -238,19 +238,6 @@ def hand_and_options(args: argparse.Namespace) -> tuple[HandDesign | Hand, Model
     return hand, options
 
 
-def limits_used(hand: HandDesign | Hand, options: ModelOptions) -> dict[str, Any]:
-    """The joint limits an evaluation applies, as ``--json`` reports them: ``limits`` (a name)
-    and ``theta1..3_limits`` (rad) where every finger has the same ranges; else ``limits``
-    holds each finger's name and ranges and the ``theta*_limits`` are None."""
-    used = [options.limits] * 3 if isinstance(hand, HandDesign) else [f.limits or options.limits for f in hand.fingers]
-    if len({(u.theta1, u.theta2, u.theta3) for u in used}) == 1:
-        u = used[0]
-        return {"limits": u.name, **{f"theta{j}_limits": list(getattr(u, f"theta{j}")) for j in (1, 2, 3)}}
-    per = {f"finger{i + 1}": {"name": u.name, **{f"theta{j}": list(getattr(u, f"theta{j}")) for j in (1, 2, 3)}}
-           for i, u in enumerate(used)}  # fmt: skip
-    return {"limits": per, "theta1_limits": None, "theta2_limits": None, "theta3_limits": None}
-
-
 def run(args: argparse.Namespace) -> int:
     from ..engines import workspace
     from ..io import atomic_path, check_output_file
@@ -260,7 +247,7 @@ def run(args: argparse.Namespace) -> int:
     params = params_from(args)
     grid = get_grid(args.grid)
     if args.servo_stiffness is not None:
-        from ..stability import check_servo_stiffness
+        from ..model.stability import check_servo_stiffness
 
         if not args.stability:
             raise ParameterError("--servo-stiffness needs --stability (it sets the servos the holding is computed for)")
@@ -292,7 +279,7 @@ def run(args: argparse.Namespace) -> int:
             df.to_parquet(tmp, index=False)
     out = json_summary(result, design, params, grid, options, args.hand)
     if args.stability:
-        from ..stability import summarize
+        from ..model.stability import summarize
 
         t0 = time.perf_counter()
         holding = result.stability(args.servo_stiffness)
@@ -312,9 +299,9 @@ def run(args: argparse.Namespace) -> int:
             or ("the paper's symmetric hand (§5.4)" if design == SYMMETRIC_HAND else shorthand)
         )
         title = f"handsynth: {name}, Kr {params.Kr:g}, Tr {params.Tr:g}, grid {grid.name}"
-        write_html(views, args.html, _json_safe(out), title=title)
+        write_html(views, args.html, json_safe(out), title=title)
     if args.json:
-        print(json.dumps(_json_safe(out), indent=2, allow_nan=False))
+        print(json.dumps(json_safe(out), indent=2, allow_nan=False))
         return 0
     hand_line = (
         f"Pr {design.Pr:g}  l {design.l:g}  Or {design.Or:g}  alpha {design.alpha:.4g}  "
@@ -391,10 +378,10 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
 
 
 def _fully_actuated_holding(result, design, params, options) -> dict[str, Any]:
-    """``--stability``'s fully actuated part (:func:`handsynth.stability.fully_actuated_stiffness`)."""
+    """``--stability``'s fully actuated part (:func:`handsynth.model.stability.fully_actuated_stiffness`)."""
     import numpy as np
 
-    from ..stability import fully_actuated_stiffness
+    from ..model.stability import fully_actuated_stiffness
 
     idx = result.pose_indices("fully_actuated")
     g = result.grid
@@ -408,61 +395,9 @@ def _fully_actuated_holding(result, design, params, options) -> dict[str, Any]:
 
 
 def _limits_text(used: dict[str, Any]) -> str:
-    """:func:`limits_used`'s ``limits`` as one line: the name, or each finger's."""
+    """:func:`~handsynth.report.summary.limits_used`'s ``limits`` as one line: the name, or each finger's."""
     name = used["limits"]
     return name if isinstance(name, str) else ", ".join(f"{k} {v['name']}" for k, v in name.items())
-
-
-def json_summary(result, design, params, grid, options, hand_name: str | None) -> dict:
-    """What ``--json`` prints (and ``--html`` embeds) for one evaluation."""
-    summary = result.summary()
-    return {
-        "poses": result.n_poses,
-        "kinematic": result.kinematic,
-        "fully_actuated": result.fully_actuated,
-        "under_actuated": result.under_actuated,
-        "under_share": summary["under_share"],
-        "seconds": result.seconds,
-        "engine": result.engine,
-        "hand": hand_name,
-        "parameters": {
-            **(
-                {"pr": design.Pr, "l": design.l, "or": design.Or, "alpha": design.alpha, "beta": design.beta}
-                if isinstance(design, HandDesign)
-                else {}
-            ),
-            "kr": params.Kr,
-            "tr": params.Tr,
-            "k2": params.k2,
-            "mu": params.mu,
-        },
-        "centroid": {"x": summary["centroid_x"], "z": summary["centroid_z"]},
-        "torque": {"median": summary["torque_median"], "max": summary["torque_max"]},
-        "grid": grid.describe(),
-        "options": {**options.describe(), **limits_used(design, options)},
-        "paper": paper_counts(design, params, grid, options),
-        "version": __version__,
-    }
-
-
-def paper_counts(design, params, grid, options) -> dict[str, Any] | None:
-    """The paper's published counts for this evaluation, where it is a published design on
-    the paper's grid with the default conventions (docs/reproduction.md): ``case``,
-    ``fully_actuated``, ``under_actuated`` (None unless Kr and Tr are the published ones too)
-    and a ``note``; None elsewhere."""
-    from ..paper import published_case
-
-    case, same = published_case(design, params)
-    if case is None or grid.name != "paper" or options != ModelOptions():
-        return None
-    note = f"{case.label}, published fully actuated {case.fa:,}"
-    if same:
-        note += f", under-actuated {case.ua:,} (Kr {case.params.Kr:g}, Tr {case.params.Tr:g})"
-    else:
-        note += (f"; its under-actuated count {case.ua:,} is for Kr {case.params.Kr:g}, Tr {case.params.Tr:g}, "
-                 "not these")  # fmt: skip
-    note += "; the differences are the paper's engine against ours (docs/reproduction.md)"
-    return {"case": case.label, "fully_actuated": case.fa, "under_actuated": case.ua if same else None, "note": note}
 
 
 def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits | None]:
@@ -490,7 +425,7 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
 
 def _hand_from_urdf(args: argparse.Namespace, given: dict) -> Hand:
     """--urdf: the URDF's fingers; its contacts, or the paper's from --or/--beta where it has none."""
-    from ..hand import contact_offsets
+    from ..hands.hand import contact_offsets
     from ..interop import load_urdf
 
     if set(given) & {"Pr", "l", "alpha"}:
@@ -523,21 +458,3 @@ def params_from(args: argparse.Namespace) -> ManipulationParams:
     values = {**asdict(SYMMETRIC_PARAMS), **(getattr(args, "hand_manipulation", None) or {})}
     given = {"Kr": args.kr, "Tr": args.tr, "k2": args.k2, "mu": args.mu}
     return ManipulationParams(**{k: v if v is not None else values[k] for k, v in given.items()})
-
-
-def _finite(x: object) -> float | None:
-    """JSON has no NaN or inf: an undefined value (an empty workspace's centroid) or an
-    unbounded joint limit is null."""
-    v = float(x)  # type: ignore[arg-type]
-    return v if math.isfinite(v) else None
-
-
-def _json_safe(obj: object) -> object:
-    """``obj`` with numpy scalars made plain and non-finite floats made null."""
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, bool | int | str) or obj is None:
-        return obj
-    return _finite(obj)

@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 
 from ..design import SYMMETRIC_HAND, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
 from ..grid import PAPER_GRID, PoseGrid
-from ..hand import Hand
+from ..hands.hand import Hand
 from .result import Kinematics, WorkspaceResult
 
 __all__ = ["ENGINES", "evaluate", "evaluate_population", "workspace", "Kinematics", "WorkspaceResult"]
@@ -95,7 +95,7 @@ def workspace(
     Parameters
     ----------
     design : HandDesign or Hand
-        Default the symmetric hand of §5.4, or any general :class:`~handsynth.hand.Hand`.
+        Default the symmetric hand of §5.4, or any general :class:`~handsynth.hands.hand.Hand`.
     params : ManipulationParams
         Default ``Kr = 7, Tr = 0.9``.
     grid : PoseGrid

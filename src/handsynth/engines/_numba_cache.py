@@ -85,6 +85,8 @@ def kernels():
             import numba
 
             numba.config.DISABLE_CACHING = True  # pragma: no cover - exotic read-only systems
+        if _STATE["dir"] is not None:
+            _drop_stale(Path(_STATE["dir"]), "fast_kernels", *_dependencies("fast_kernels"))
         from . import fast_kernels
 
         _STATE["module"] = fast_kernels
@@ -107,21 +109,34 @@ def _submodule(name: str):
         import importlib
 
         if _STATE["dir"] is not None:
-            _drop_stale(Path(_STATE["dir"]), name, Path(__file__).with_name("fast_kernels.py"))
+            _drop_stale(Path(_STATE["dir"]), name, *_dependencies(name))
 
         _STATE[name] = importlib.import_module(f"{__package__}.{name}")
     return _STATE[name]
 
 
-def _drop_stale(folder: Path, name: str, dependency: Path) -> list[str]:
-    """Remove ``name``'s cache files older than ``dependency``; returns the names removed.
+_COMPILED_WITH = {
+    "fast_kernels": ("pose_kernel",),
+    "stability_kernels": ("pose_kernel", "fast_kernels"),
+    "manipulation_kernels": ("pose_kernel",),
+}
+"""The kernel modules whose helpers each kernel module compiles into its own code."""
 
-    Numba keys a cached kernel to its own module's source file only: the stability and
-    manipulation kernels inline ``fast_kernels``' helpers, and a cache written before those
-    changed would still load, with the old layout of ``geo``. Where ``fast_kernels.py`` is newer
-    than a dependent's cache files, they are dropped and the kernels compiled again."""
+
+def _dependencies(name: str) -> list[Path]:
+    return [Path(__file__).with_name(f"{dep}.py") for dep in _COMPILED_WITH[name]]
+
+
+def _drop_stale(folder: Path, name: str, *dependencies: Path) -> list[str]:
+    """Remove ``name``'s cache files older than any of ``dependencies``; returns the names removed.
+
+    Numba keys a cached kernel to its own module's source file only: the kernels inline the
+    pose routine (``pose_kernel``) and the stability kernel ``fast_kernels``' helpers, and a
+    cache written before those changed would still load, with the old contact model or the old
+    layout of ``geo``. Where a dependency is newer than a kernel module's cache files, they are
+    dropped and the kernels compiled again."""
     try:
-        stamp = dependency.stat().st_mtime
+        stamp = max(dep.stat().st_mtime for dep in dependencies)
         stale = [f for f in folder.glob(f"{name}.*") if f.suffix in (".nbi", ".nbc") and f.stat().st_mtime < stamp]
     except OSError:
         return []

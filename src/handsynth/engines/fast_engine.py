@@ -17,8 +17,8 @@ import numpy as np
 
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
-from ..hand import Hand
-from ..kinematics import as_hand, contact_normals, contact_points
+from ..hands.hand import Hand
+from ..model.kinematics import as_hand, contact_normals, contact_points
 from ._numba_cache import call, compile_notice, kernels
 from .packing import _MODES, pack_geometry
 from .result import Kinematics, WorkspaceResult, make_results
@@ -151,8 +151,8 @@ def evaluate(
 
 def _kappa(hand: Hand, options: ModelOptions, grid: PoseGrid, pose_index: np.ndarray, fully: np.ndarray) -> np.ndarray:
     """``kappa(J^T)`` on the fully actuated poses (NaN elsewhere), in chunks."""
-    from .. import jacobian as jac
-    from ..kinematics import solve_fingers
+    from ..model import jacobian as jac
+    from ..model.kinematics import solve_fingers
 
     kappa = np.full(len(pose_index), np.nan)
     fa = np.flatnonzero(fully)

@@ -1,4 +1,4 @@
-"""The fast engine's stability: :func:`handsynth.stability.grasp_stability` on the
+"""The fast engine's stability: :func:`handsynth.model.stability.grasp_stability` on the
 under-actuated poses of a workspace result, in compiled kernels (``stability_kernels``).
 
 Same inputs, same decisions (``stable``, ``held``) and the same numbers to rounding as the
@@ -12,9 +12,9 @@ import numpy as np
 
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
-from ..hand import Hand
-from ..kinematics import as_hand, contact_normals, contact_points
-from ..stability import CONE_ANGLES, CONE_REFINE, Stability, check_servo_stiffness
+from ..hands.hand import Hand
+from ..model.kinematics import as_hand, contact_normals, contact_points
+from ..model.stability import CONE_ANGLES, CONE_REFINE, Stability, check_servo_stiffness
 from ._numba_cache import call, compile_notice, stability_kernels
 from .packing import _MODES, pack_geometry
 
@@ -28,7 +28,7 @@ COMPILE_SECONDS = 20
 
 def _cone_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Cosines and sines of the cone search's first grid and of the finer grids' offsets,
-    as :func:`handsynth.stability._cone_distance` places them."""
+    as :func:`handsynth.model.stability._cone_distance` places them."""
     step = 2 * np.pi / CONE_ANGLES
     first = np.arange(CONE_ANGLES) * step
     fine = np.array([np.linspace(-step / 16**k, step / 16**k, 33) for k in range(CONE_REFINE + 1)])
@@ -76,24 +76,24 @@ def grasp_stability_fast(
     offsets = np.ascontiguousarray(contact_points(h, np.zeros((grid.n_orientations, 3)), grid.rotations))
     normals = np.ascontiguousarray(contact_normals(h, grid.rotations, offsets))
     idx = np.ascontiguousarray(pose_index, dtype=np.int64)
-    n = len(idx)
-    stable = np.empty(n, dtype=np.bool_)
-    kp_star, eig = np.empty(n), np.empty(n)
-    mode = np.empty((n, 6))
-    margin = np.empty((n, 5))
     kp = 0.0 if servo_stiffness is None else servo_stiffness
-    servo = np.empty((n if kp > 0 else 0, 5))
+    par = np.zeros(sk.NPAR)
+    par[sk.P_TR], par[sk.P_KR], par[sk.P_MU] = params.Tr, params.Kr, params.mu
+    par[sk.P_TOL], par[sk.P_KP], par[sk.P_DETAIL] = options.stability_tol, kp, float(bool(detail))
+    res = np.empty((len(idx), sk.NRES))
     cos0, sin0, cosf, sinf = _cone_tables()
     with compile_notice("the fast engine's stability kernel", COMPILE_SECONDS):
         call(sk.stability, geo, _MODES[options.theta1_mode], np.ascontiguousarray(grid.positions), offsets,
-             normals, idx, float(params.Tr), float(params.Kr), float(params.mu), float(options.stability_tol),
-             kp, bool(detail), cos0, sin0, cosf, sinf, BLOCK, stable, kp_star, eig, mode, margin, servo)  # fmt: skip
+             normals, idx, par, cos0, sin0, cosf, sinf, BLOCK, res)  # fmt: skip
+    margin, servo = res[:, sk.R_MARGIN : sk.R_MARGIN + 5], res[:, sk.R_SERVO : sk.R_SERVO + 5]
+    kp_star = res[:, sk.R_KP].copy()
     out = {
-        "equilibrium": ~np.isnan(kp_star), "stable": stable, "min_eigenvalue": eig, "mode": mode,
-        "kp_star": kp_star, "force_margin": margin[:, 0], "moment_margin": margin[:, 1],
+        "equilibrium": ~np.isnan(kp_star), "stable": res[:, sk.R_STABLE] == 1.0,
+        "min_eigenvalue": res[:, sk.R_EIG].copy(), "mode": res[:, sk.R_MODE : sk.R_MODE + 6].copy(),
+        "kp_star": kp_star, "force_margin": margin[:, 0].copy(), "moment_margin": margin[:, 1].copy(),
         "weakest_force": margin[:, 2:5].copy(),
     }  # fmt: skip
     if kp > 0:
-        out.update(force_margin_servo=servo[:, 0], moment_margin_servo=servo[:, 1],
+        out.update(force_margin_servo=servo[:, 0].copy(), moment_margin_servo=servo[:, 1].copy(),
                    weakest_force_servo=servo[:, 2:5].copy())  # fmt: skip
     return Stability(servo_stiffness=servo_stiffness, **out)

@@ -1,12 +1,12 @@
 """Numba kernel of the manipulation solver's linearization (docs/model.md "Manipulation", M2):
 the gradient of the energy (M1) along the object twist at a pose and at its twelve central
 difference neighbours, the Newton/KKT matrix from them, in one call with no allocation per
-pose. The reference is :meth:`handsynth.manipulate._System.newton` (NumPy); the tests hold
+pose. The reference is :meth:`handsynth.manipulate.system._System.newton` (NumPy); the tests hold
 the two to the same trajectories.
 
-The fingers are solved by the workspace kernels' own :func:`_solve_finger` and
-:func:`_finger_wrenches`, so the branch choices, limits and contact-angle decisions are the
-fast engine's.
+The pose is solved by :func:`handsynth.engines.pose_kernel.solve_pose`, the routine of the
+workspace and stability kernels, so the branch choices, limits and contact-angle decisions are
+the fast engine's.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .fast_kernels import _finger_wrenches, _solve_finger
+from .pose_kernel import J_P, NJ_POSE, NV_POSE, POSE_OK, V_TH, solve_pose
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", nogil=True)
@@ -28,13 +28,9 @@ def linearize(geo, mode, p, R, ct, nt, u, nu, Bm, Cm, c0, kdiag, rest, kp, h, K,
     gradients.
     """
     m, nc = Bm.shape[0], Cm.shape[0]
-    out = np.empty(15)
     Rs = np.empty(9)
-    Rc, Nc, C = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
-    Bp, W, th = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
-    G = np.empty((3, 3, 3))
-    S = np.empty((3, 3, 6))
-    Jp = np.empty((9, 6))
+    Rc, Nc = np.empty((3, 3)), np.empty((3, 3))
+    V, J = np.empty((NV_POSE, 3)), np.empty((NJ_POSE, 6))  # the pose (pose_kernel's slots)
     q, gq, y = np.empty(9), np.empty(9), np.empty(m)
     for s in range(13):
         # the perturbed pose: p + h e_k or exp(h [e_k]x) R (s = 1..6 plus, 7..12 minus)
@@ -58,28 +54,11 @@ def linearize(geo, mode, p, R, ct, nt, u, nu, Bm, Cm, c0, kdiag, rest, kp, h, K,
             for a in range(3):
                 Rc[i, a] = Rs[3 * a] * ct[i, 0] + Rs[3 * a + 1] * ct[i, 1] + Rs[3 * a + 2] * ct[i, 2]
                 Nc[i, a] = Rs[3 * a] * nt[i, 0] + Rs[3 * a + 1] * nt[i, 1] + Rs[3 * a + 2] * nt[i, 2]
+        if solve_pose(geo, mode, px, py, pz, Rc, Nc, 2, True, V, J) != POSE_OK:
+            return False
         for i in range(3):
-            if not _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, 2, out):
-                return False
             for j in range(3):
-                C[i, j], Bp[i, j], th[i, j] = out[j], out[3 + j], out[12 + j]
-            W[i, 0] = out[10] * out[8] - out[11] * out[7]
-            W[i, 1] = out[11] * out[6] - out[9] * out[8]
-            W[i, 2] = out[9] * out[7] - out[10] * out[6]
-        for i in range(3):
-            if not _finger_wrenches(geo, i, C, Bp, W, G, S, geo[3]):
-                return False
-        # S3: Jp rows (g_ij, r_i x g_ij), r_i = c_i - p
-        for i in range(3):
-            rx, ry, rz = C[i, 0] - px, C[i, 1] - py, C[i, 2] - pz
-            for j in range(3):
-                gx, gy, gz = G[i, 0, j], G[i, 1, j], G[i, 2, j]
-                r = 3 * i + j
-                Jp[r, 0], Jp[r, 1], Jp[r, 2] = gx, gy, gz
-                Jp[r, 3] = ry * gz - rz * gy
-                Jp[r, 4] = rz * gx - rx * gz
-                Jp[r, 5] = rx * gy - ry * gx
-                q[r] = th[i, j]
+                q[3 * i + j] = V[V_TH + i, j]
         # grad_q E + C^T nu (M2)
         for a in range(m):
             t = -u[a]
@@ -96,13 +75,13 @@ def linearize(geo, mode, p, R, ct, nt, u, nu, Bm, Cm, c0, kdiag, rest, kp, h, K,
         for a in range(6):
             t = 0.0
             for r in range(9):
-                t += Jp[r, a] * gq[r]
+                t += J[J_P + r, a] * gq[r]
             scratch[s, a] = t
         if s == 0:
             for r in range(9):
                 q0[r] = q[r]
                 for a in range(6):
-                    Jp0[r, a] = Jp[r, a]
+                    Jp0[r, a] = J[J_P + r, a]
     n = 6 + nc
     for a in range(n):
         rhs[a] = 0.0

@@ -12,12 +12,12 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from .. import jacobian as jac
-from .. import statics
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
-from ..hand import Hand
-from ..kinematics import as_hand, solve_fingers
+from ..hands.hand import Hand
+from ..model import jacobian as jac
+from ..model import statics
+from ..model.kinematics import as_hand, solve_fingers
 from .result import Kinematics, WorkspaceResult, make_results
 
 __all__ = ["evaluate", "DEFAULT_CHUNK"]

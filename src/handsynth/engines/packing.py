@@ -1,4 +1,4 @@
-"""The scalars the compiled kernels read (``fast_kernels``' module docstring): one float64
+"""The scalars the compiled kernels read (``pose_kernel``'s module docstring): one float64
 array per hand and options, shared by the workspace and the stability kernels."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..design import HandDesign, ModelOptions
-from ..hand import Hand
-from ..kinematics import as_hand
+from ..hands.hand import Hand
+from ..model.kinematics import as_hand
 from ._numba_cache import kernels
 
 __all__ = ["pack_geometry"]
@@ -16,9 +16,11 @@ _MODES = {"toward": 0, "front": 1, "any": 2}
 
 
 def pack_geometry(hand: Hand | HandDesign, options: ModelOptions) -> np.ndarray:
-    """The scalars of ``fast_kernels``, ``(NGEO,)``: the global slots ``G_*``, then ``FSTRIDE``
+    """The scalars of the compiled kernels, ``(NGEO,)``: the global slots ``G_*``, then ``FSTRIDE``
     slots per finger (offsets ``F_*``), as the kernels' module docstring describes."""
-    fk = kernels()
+    kernels()  # the cache folder chosen before the kernel modules are imported
+    from . import pose_kernel as fk
+
     hand = as_hand(hand)
     geo = np.zeros(fk.NGEO)
     geo[fk.G_COS_CONTACT] = options.contact_cos_bound

@@ -4,16 +4,35 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..grid import PoseGrid
-from ..hand import Hand
+from ..hands.hand import Hand
 
-__all__ = ["Kinematics", "WorkspaceResult", "make_results"]
+__all__ = ["Kinematics", "WorkspaceResult", "make_results", "register_presenter"]
 
 _KINDS = ("kinematic", "fully_actuated", "under_actuated")
+
+_PRESENTERS: dict[str, Callable[..., Any]] = {}
+"""How a result is drawn (``plot``, ``figure``): the drawing lives above the engines (in
+``report`` and ``viz``), which register it here (:func:`register_presenter`, called when
+:mod:`handsynth` is imported), so that the engines never import what draws their results."""
+
+
+def register_presenter(name: str, draw: Callable[..., Any]) -> None:
+    """Make ``draw(result, *args)`` what :meth:`WorkspaceResult.plot` (``name = "plot"``) or
+    :meth:`WorkspaceResult.figure` (``"figure"``) calls."""
+    _PRESENTERS[name] = draw
+
+
+def _presenter(name: str) -> Callable[..., Any]:
+    try:
+        return _PRESENTERS[name]
+    except KeyError:  # only where handsynth/__init__ did not run, which Python never allows
+        raise RuntimeError(f"no drawing registered for WorkspaceResult.{name}()") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -293,7 +312,7 @@ class WorkspaceResult:
     def stability(self, servo_stiffness: float | None = None, detail: bool = False):
         """Holding properties of every under-actuated pose (docs/model.md "Stability"), in the
         order of ``kinematics.pose_index[under]``, by this result's engine (the reference
-        :func:`handsynth.stability.grasp_stability`, or the fast engine's kernels: the same
+        :func:`handsynth.model.stability.grasp_stability`, or the fast engine's kernels: the same
         decisions, the same numbers to rounding); computed once per ``servo_stiffness``
         (units of ``k2``; its margins) and kept.
 
@@ -307,9 +326,9 @@ class WorkspaceResult:
 
         Returns
         -------
-        handsynth.stability.Stability
+        handsynth.model.stability.Stability
         """
-        from ..stability import check_servo_stiffness, grasp_stability
+        from ..model.stability import check_servo_stiffness, grasp_stability
 
         if servo_stiffness is not None:
             servo_stiffness = check_servo_stiffness(servo_stiffness)
@@ -334,34 +353,22 @@ class WorkspaceResult:
         """The position workspace in 3-D, like the paper's Figure 13 (a matplotlib ``Figure``;
         ``handsynth workspace --plot``): fully actuated positions as dots, under-actuated ones
         coloured by their orientations, the palm's circle. Written to ``path`` (.png, .pdf)
-        when given."""
-        from ..report.workspace_plot import plot_position_workspace, position_workspace_figure
-
-        if path is not None:
-            from ..io import check_output_file
-
-            check_output_file(path, "path", (".png", ".pdf"))
-            plot_position_workspace(self, path)
-        return position_workspace_figure(self)
+        when given. Drawn by :func:`handsynth.report.workspace_plot.plot_result`."""
+        return _presenter("plot")(self, path)
 
     def figure(self, servo_stiffness: float | None = None):
         """The browser views' Plotly figure (``--html``, the explorer; the viz extra): the
         cloud in 3-D with the hand at the richest position, the x-z section, and with
-        ``servo_stiffness`` (units of ``k2``) what servos of that stiffness hold."""
-        from .._extras import require
-        from ..viz.figures import workspace_figure
-        from ..viz.views import workspace_views
-
-        require("WorkspaceResult.figure", "viz", "plotly")
-        views = workspace_views(self, self.design, self.params, self.options, servo_stiffness=servo_stiffness)
-        return workspace_figure(views)
+        ``servo_stiffness`` (units of ``k2``) what servos of that stiffness hold. Drawn by
+        :func:`handsynth.viz.figures.result_figure`."""
+        return _presenter("figure")(self, servo_stiffness)
 
     def _repr_html_(self) -> str:
         """A notebook's view: the design, the counts and, for a published design on the paper
         grid with the default conventions, the paper's counts beside them."""
         import html
 
-        from ..published import published_case
+        from ..hands.published import published_case
 
         d, m = self.design, self.params
         case, same = published_case(d, m)

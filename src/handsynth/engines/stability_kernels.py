@@ -1,12 +1,10 @@
 """Numba kernels of the fast engine's stability (docs/model.md "Stability", S1-S12): the
-arithmetic of :mod:`handsynth.stability`, pose by pose, with no per-pose allocation.
+arithmetic of :mod:`handsynth.model.stability`, pose by pose, with no per-pose allocation.
 
-For every under-actuated pose of one parameter set, :func:`stability` solves the fingers
-and the ``J_a`` system again with ``fast_kernels``' own helpers (so the statics are those
-the workspace decision used), then builds
-
-- the joint motion per object twist ``Jp`` (9 x 6, S3): row ``3i + j`` is the wrench
-  ``(g_ij, r_i x g_ij)`` with its moment about the object centre;
+For every under-actuated pose of one parameter set, :func:`stability` solves the pose with
+:func:`handsynth.engines.pose_kernel.solve_pose` (the fingers, their wrenches and the joint
+motion per object twist ``J_p``, 9 x 6, S3) and the ``J_a`` system with ``fast_kernels``' own
+helpers (so the statics are those the workspace decision used), then builds
 - the joint block of the Lagrangian Hessian ``Hqq`` (S6, three 3 x 3 blocks), the reduced
   Hessian ``H_r = Jp^T Hqq Jp + H_ww`` (S7) and the servo coordinates' motion per twist
   ``BJ`` (6 x 6, S9; ``P = BJ^T BJ``);
@@ -19,7 +17,7 @@ the workspace decision used), then builds
 - with ``detail``, the smallest eigenvalue of ``H_r`` and its unit eigenvector (cyclic
   Jacobi, :func:`_jacobi`);
 - the margins (S11-S12) on the poses held under each actuation, with the reference's own
-  search over the cone (:data:`handsynth.stability.CONE_ANGLES` angles, then
+  search over the cone (:data:`handsynth.model.stability.CONE_ANGLES` angles, then
   ``CONE_REFINE`` grids of 33 about the best), on squared distances (no square root per
   angle: the minimum is the same).
 
@@ -35,7 +33,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .fast_kernels import (
+from .fast_kernels import _eliminate, _ja_eliminate, _ja_solve, _spring_terms
+from .pose_kernel import (
     F_AX,
     F_AY,
     F_K2S,
@@ -48,22 +47,53 @@ from .fast_kernels import (
     FSTRIDE,
     G_DELTA2,
     G_DELTA3,
-    G_FINGER_TOL,
     G_JA_TOL,
+    J_P,
     NGLOBAL,
-    NOUT,
-    _eliminate,
-    _finger_wrenches,
-    _ja_eliminate,
-    _ja_solve,
-    _solve_finger,
-    _spring_terms,
+    NJ_POSE,
+    NV_POSE,
+    POSE_SINGULAR,
+    V_B,
+    V_C,
+    V_G,
+    V_N,
+    V_R,
+    V_TH,
+    V_W,
+    solve_pose,
 )
 
 JACOBI_SWEEPS = 60
 """Most sweeps of the cyclic Jacobi method (a 6 x 6 matrix needs 6-10)."""
 JACOBI_TOL = 1e-30
 """Jacobi stops when the off-diagonal sum of squares is below this share of the matrix's."""
+
+# The scratch of one pose, in four packed arrays with named slots. V and J extend the pose's
+# own (pose_kernel's V_*, J_*): rows of 3-vectors (finger i's at V_* + i) and of 6-vectors.
+V_LAM, V_T1, V_T2 = NV_POSE, NV_POSE + 3, NV_POSE + 6  # fingertip forces, the cone's tangents
+V_HQQ = NV_POSE + 9  # the joint Hessian: Hqq[i, j, m] at V[V_HQQ + 3 i + j, m]
+V_TRS = NV_POSE + 18  # Tr tr_scale_i at V[V_TRS, i]
+V_CONE = NV_POSE + 19  # (distance, psi) of the force-load cone search of finger i at V[V_CONE + a, i]
+NV = NV_POSE + 21
+J_U, J_V, J_U0, J_V0, J_TA = NJ_POSE, NJ_POSE + 1, NJ_POSE + 2, NJ_POSE + 3, NJ_POSE + 4  # eq. 12's parts, aτ
+J_DQ = NJ_POSE + 5  # the joint motion per unit load (9 rows)
+J_DLAM = NJ_POSE + 14  # the contact force per unit load: finger i, axis x at J_DLAM + 3 i + x
+J_DTAU = NJ_POSE + 23  # the tendon tension per unit load (3 rows)
+J_RES = NJ_POSE + 26  # one margin result (5 of 6)
+J_TRI = NJ_POSE + 27  # the tridiagonal's d and e (2 rows)
+NJ = NJ_POSE + 29
+# 6 x 6 matrices: H_r, BJ, a work copy, a Cholesky factor, an inverse, eigenvectors, a product
+K_H, K_BJ, K_SX, K_L, K_X, K_EV, K_Y = 0, 1, 2, 3, 4, 5, 6
+NK = 7
+# eliminations: the J_a system (6 x 11), its Schur complement (3 x 5), BJ^T | I (6 x 12)
+X_E, X_M3, X_INV = 0, 1, 2
+NX = 3
+# a pose's results, one row of the (n, NRES) output
+R_STABLE, R_KP, R_EIG, R_MODE, R_MARGIN, R_SERVO = 0, 1, 2, 3, 9, 14
+NRES = 19
+# the parameter set
+P_TR, P_KR, P_MU, P_TOL, P_KP, P_DETAIL = 0, 1, 2, 3, 4, 5
+NPAR = 6
 
 _OPTS = dict(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 _CALLED = dict(cache=True, fastmath=False, error_model="numpy", _nrt=False)
@@ -234,25 +264,27 @@ def _inverse_transpose(BJ, A, X):
 
 
 @njit(**_CALLED)
-def _cone_distance(mu, N, T1, T2, i, lam, D, col, cos0, sin0, cosf, sinf):
+def _cone_distance(mu, V, J, i, col, cos0, sin0, cosf, sinf):
     """Contact ``i``: ``min over psi of (h_psi . lambda_i) / |D^T h_psi|`` (S12) and its ``psi``,
-    ``D[i, s, col + l]`` the contact force's change per unit load ``l``; the reference's search
-    (:func:`handsynth.stability._cone_distance`) on squared distances. ``cos0``, ``sin0``: the
-    first grid; ``cosf``, ``sinf`` (levels, 33): the offsets of the finer ones."""
-    nx, ny, nz = N[i, 0], N[i, 1], N[i, 2]
-    a0 = mu * (lam[i, 0] * nx + lam[i, 1] * ny + lam[i, 2] * nz)
-    a1 = lam[i, 0] * T1[i, 0] + lam[i, 1] * T1[i, 1] + lam[i, 2] * T1[i, 2]
-    a2 = lam[i, 0] * T2[i, 0] + lam[i, 1] * T2[i, 1] + lam[i, 2] * T2[i, 2]
+    ``D[s, l] = J[J_DLAM + 3 i + s, col + l]`` the contact force's change per unit load ``l``;
+    the reference's search (:func:`handsynth.model.stability._cone_distance`) on squared distances.
+    ``cos0``, ``sin0``: the first grid; ``cosf``, ``sinf`` (levels, 33): the offsets of the
+    finer ones."""
+    n, t1, t2, lm, d = V_N + i, V_T1 + i, V_T2 + i, V_LAM + i, J_DLAM + 3 * i
+    nx, ny, nz = V[n, 0], V[n, 1], V[n, 2]
+    a0 = mu * (V[lm, 0] * nx + V[lm, 1] * ny + V[lm, 2] * nz)
+    a1 = V[lm, 0] * V[t1, 0] + V[lm, 1] * V[t1, 1] + V[lm, 2] * V[t1, 2]
+    a2 = V[lm, 0] * V[t2, 0] + V[lm, 1] * V[t2, 1] + V[lm, 2] * V[t2, 2]
     # D^T h = d0 - cos(psi) d1 - sin(psi) d2
-    d0x = mu * (nx * D[i, 0, col] + ny * D[i, 1, col] + nz * D[i, 2, col])
-    d0y = mu * (nx * D[i, 0, col + 1] + ny * D[i, 1, col + 1] + nz * D[i, 2, col + 1])
-    d0z = mu * (nx * D[i, 0, col + 2] + ny * D[i, 1, col + 2] + nz * D[i, 2, col + 2])
-    d1x = T1[i, 0] * D[i, 0, col] + T1[i, 1] * D[i, 1, col] + T1[i, 2] * D[i, 2, col]
-    d1y = T1[i, 0] * D[i, 0, col + 1] + T1[i, 1] * D[i, 1, col + 1] + T1[i, 2] * D[i, 2, col + 1]
-    d1z = T1[i, 0] * D[i, 0, col + 2] + T1[i, 1] * D[i, 1, col + 2] + T1[i, 2] * D[i, 2, col + 2]
-    d2x = T2[i, 0] * D[i, 0, col] + T2[i, 1] * D[i, 1, col] + T2[i, 2] * D[i, 2, col]
-    d2y = T2[i, 0] * D[i, 0, col + 1] + T2[i, 1] * D[i, 1, col + 1] + T2[i, 2] * D[i, 2, col + 1]
-    d2z = T2[i, 0] * D[i, 0, col + 2] + T2[i, 1] * D[i, 1, col + 2] + T2[i, 2] * D[i, 2, col + 2]
+    d0x = mu * (nx * J[d, col] + ny * J[d + 1, col] + nz * J[d + 2, col])
+    d0y = mu * (nx * J[d, col + 1] + ny * J[d + 1, col + 1] + nz * J[d + 2, col + 1])
+    d0z = mu * (nx * J[d, col + 2] + ny * J[d + 1, col + 2] + nz * J[d + 2, col + 2])
+    d1x = V[t1, 0] * J[d, col] + V[t1, 1] * J[d + 1, col] + V[t1, 2] * J[d + 2, col]
+    d1y = V[t1, 0] * J[d, col + 1] + V[t1, 1] * J[d + 1, col + 1] + V[t1, 2] * J[d + 2, col + 1]
+    d1z = V[t1, 0] * J[d, col + 2] + V[t1, 1] * J[d + 1, col + 2] + V[t1, 2] * J[d + 2, col + 2]
+    d2x = V[t2, 0] * J[d, col] + V[t2, 1] * J[d + 1, col] + V[t2, 2] * J[d + 2, col]
+    d2y = V[t2, 0] * J[d, col + 1] + V[t2, 1] * J[d + 1, col + 1] + V[t2, 2] * J[d + 2, col + 1]
+    d2z = V[t2, 0] * J[d, col + 2] + V[t2, 1] * J[d + 1, col + 2] + V[t2, 2] * J[d + 2, col + 2]
     n0 = cos0.shape[0]
     best, bc, bs, bpsi = np.inf, 1.0, 0.0, 0.0
     for a in range(n0):
@@ -292,12 +324,12 @@ def _dist2(a0, a1, a2, d0x, d0y, d0z, d1x, d1y, d1z, d2x, d2y, d2z, c, s):
 
 
 @njit(**_CALLED)
-def _margins(
-    S, kp, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf, L, Y, dq, dlam, dtau, cone, out
-):
+def _margins(S, kp, mu, V, J, L, Y, cos0, sin0, cosf, sinf):
     """Force and moment margins and the weakest force direction under stiffness ``S`` (S11-S12)
-    into ``out`` (force, moment, wx, wy, wz); False where ``S`` is not positive definite.
-    ``L``, ``Y``, ``dq``, ``dlam``, ``dtau`` and ``cone`` (2, 3) are scratch."""
+    into ``J[J_RES]`` (force, moment, wx, wy, wz); False where ``S`` is not positive definite.
+    Reads the pose's ``J_p``, ``g_ij``, normals, the forces ``V_LAM``, the cone's tangents,
+    ``Tr tr_scale_i`` and ``aτ``; ``L``, ``Y`` and the rows ``J_DQ``, ``J_DLAM``, ``J_DTAU``,
+    ``V_CONE`` are scratch."""
     if not _cholesky(S, 0.0, L):
         return False
     _cholesky_inverse(L, Y)  # S11: the twist per unit load, one column per load
@@ -305,304 +337,127 @@ def _margins(
         for c in range(6):
             t = 0.0
             for k in range(6):
-                t += Jp[r, k] * Y[k, c]
-            dq[r, c] = t
+                t += J[J_P + r, k] * Y[k, c]
+            J[J_DQ + r, c] = t
     for i in range(3):
-        tri = trs_tr[i]
+        tri = V[V_TRS, i]
+        hq, gq = V_HQQ + 3 * i, V_G + 3 * i
         for c in range(6):
             # Joint generalized force the contacts must take: springs + preload + servos.
-            q0, q1, q2 = dq[3 * i, c], dq[3 * i + 1, c], dq[3 * i + 2, c]
+            q0, q1, q2 = J[J_DQ + 3 * i, c], J[J_DQ + 3 * i + 1, c], J[J_DQ + 3 * i + 2, c]
             lt = q1 + tri * q2  # the tendon length's change
-            g0 = Hqq[i, 0, 0] * q0 + Hqq[i, 0, 1] * q1 + Hqq[i, 0, 2] * q2 + kp * q0
-            g1 = Hqq[i, 1, 0] * q0 + Hqq[i, 1, 1] * q1 + Hqq[i, 1, 2] * q2 + kp * lt
-            g2 = Hqq[i, 2, 0] * q0 + Hqq[i, 2, 1] * q1 + Hqq[i, 2, 2] * q2 + kp * tri * lt
+            g0 = V[hq, 0] * q0 + V[hq, 1] * q1 + V[hq, 2] * q2 + kp * q0
+            g1 = V[hq + 1, 0] * q0 + V[hq + 1, 1] * q1 + V[hq + 1, 2] * q2 + kp * lt
+            g2 = V[hq + 2, 0] * q0 + V[hq + 2, 1] * q1 + V[hq + 2, 2] * q2 + kp * tri * lt
             for x in range(3):  # lambda_i = J_fi^-T tau_i (eq. 6)
-                dlam[i, x, c] = -(G[i, x, 0] * g0 + G[i, x, 1] * g1 + G[i, x, 2] * g2)
-            dtau[i, c] = -kp * lt  # the tendon's tension change (position control)
+                J[J_DLAM + 3 * i + x, c] = -(V[gq, x] * g0 + V[gq + 1, x] * g1 + V[gq + 2, x] * g2)
+            J[J_DTAU + i, c] = -kp * lt  # the tendon's tension change (position control)
     tendon_force, tendon_arg = np.inf, 0
     for load in range(2):
         col = 3 * load
         tb, targ = np.inf, 0
         for i in range(3):
-            tn = math.sqrt(dtau[i, col] ** 2 + dtau[i, col + 1] ** 2 + dtau[i, col + 2] ** 2)
-            per = max(ta[2 * i + 1], 0.0) / tn if tn > 0.0 else np.inf
+            dt = J_DTAU + i
+            tn = math.sqrt(J[dt, col] ** 2 + J[dt, col + 1] ** 2 + J[dt, col + 2] ** 2)
+            per = max(J[J_TA, 2 * i + 1], 0.0) / tn if tn > 0.0 else np.inf
             if per < tb:
                 tb, targ = per, i
         if load == 0:
             tendon_force, tendon_arg = tb, targ
         cb = np.inf
         for i in range(3):
-            d, psi = _cone_distance(mu, N, T1, T2, i, lam, dlam, col, cos0, sin0, cosf, sinf)
+            d, psi = _cone_distance(mu, V, J, i, col, cos0, sin0, cosf, sinf)
             if load == 0:
-                cone[0, i], cone[1, i] = d, psi
+                V[V_CONE, i], V[V_CONE + 1, i] = d, psi
             cb = min(cb, d)
-        out[load] = min(cb, tb)
+        J[J_RES, load] = min(cb, tb)
     ci = 0
     for i in range(1, 3):
-        if cone[0, i] < cone[0, ci]:
+        if V[V_CONE, i] < V[V_CONE, ci]:
             ci = i
-    if cone[0, ci] <= tendon_force:  # the binding half-space's normal mapped to the load
-        c, s = math.cos(cone[1, ci]), math.sin(cone[1, ci])
-        h0 = mu * N[ci, 0] - c * T1[ci, 0] - s * T2[ci, 0]
-        h1 = mu * N[ci, 1] - c * T1[ci, 1] - s * T2[ci, 1]
-        h2 = mu * N[ci, 2] - c * T1[ci, 2] - s * T2[ci, 2]
-        gx = h0 * dlam[ci, 0, 0] + h1 * dlam[ci, 1, 0] + h2 * dlam[ci, 2, 0]
-        gy = h0 * dlam[ci, 0, 1] + h1 * dlam[ci, 1, 1] + h2 * dlam[ci, 2, 1]
-        gz = h0 * dlam[ci, 0, 2] + h1 * dlam[ci, 1, 2] + h2 * dlam[ci, 2, 2]
+    if V[V_CONE, ci] <= tendon_force:  # the binding half-space's normal mapped to the load
+        c, s = math.cos(V[V_CONE + 1, ci]), math.sin(V[V_CONE + 1, ci])
+        n, t1, t2, dl = V_N + ci, V_T1 + ci, V_T2 + ci, J_DLAM + 3 * ci
+        h0 = mu * V[n, 0] - c * V[t1, 0] - s * V[t2, 0]
+        h1 = mu * V[n, 1] - c * V[t1, 1] - s * V[t2, 1]
+        h2 = mu * V[n, 2] - c * V[t1, 2] - s * V[t2, 2]
+        gx = h0 * J[dl, 0] + h1 * J[dl + 1, 0] + h2 * J[dl + 2, 0]
+        gy = h0 * J[dl, 1] + h1 * J[dl + 1, 1] + h2 * J[dl + 2, 1]
+        gz = h0 * J[dl, 2] + h1 * J[dl + 1, 2] + h2 * J[dl + 2, 2]
     else:  # the load that slackens the binding tendon fastest
-        gx, gy, gz = dtau[tendon_arg, 0], dtau[tendon_arg, 1], dtau[tendon_arg, 2]
+        dt = J_DTAU + tendon_arg
+        gx, gy, gz = J[dt, 0], J[dt, 1], J[dt, 2]
     g = max(math.sqrt(gx * gx + gy * gy + gz * gz), 1e-300)
-    out[2], out[3], out[4] = -gx / g, -gy / g, -gz / g
+    J[J_RES, 2], J[J_RES, 3], J[J_RES, 4] = -gx / g, -gy / g, -gz / g
     return True
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
-def stability(
-    geo,
-    mode,
-    positions,
-    offsets,
-    normals,
-    pose_index,
-    tr,
-    kr,
-    mu,
-    tol,
-    kp,
-    detail,
-    cos0,
-    sin0,
-    cosf,
-    sinf,
-    block,
-    stable_out,
-    kp_out,
-    eig_out,
-    mode_out,
-    margin_out,
-    servo_out,
-):
+def stability(geo, mode, positions, offsets, normals, pose_index, par, cos0, sin0, cosf, sinf, block, res):
     """Stability, ``kp*`` and margins of under-actuated poses, with ``k2 = 1``.
 
     Parameters
     ----------
+    geo, mode, positions, offsets, normals
+        As :func:`handsynth.engines.fast_kernels.evaluate_kinematic`.
     pose_index : (n,) int64
         Grid indices of under-actuated poses of this parameter set.
-    tr, kr, mu : float
-        The parameter set.
-    tol : float
-        ``ModelOptions.stability_tol``.
-    kp : float
-        Servo stiffness of the position-control margins; 0 for none.
-    detail : bool
-        Fill ``eig_out`` and ``mode_out``.
+    par : (NPAR,) float64
+        The parameter set at ``P_TR``, ``P_KR``, ``P_MU``; ``P_TOL`` the
+        ``ModelOptions.stability_tol``; ``P_KP`` the servo stiffness of the position-control
+        margins (0 for none); ``P_DETAIL`` 1.0 to fill the eigenvalue and its mode.
     cos0, sin0 : (CONE_ANGLES,) float64
         The cone search's first grid.
     cosf, sinf : (CONE_REFINE + 1, 33) float64
         Cosines and sines of the finer grids' offsets.
-    stable_out : (n,) bool
-    kp_out : (n,) float64
-    eig_out : (n,) float64
-    mode_out : (n, 6) float64
-    margin_out : (n, 5) float64
-        Force control: force margin, moment margin, weakest force direction (NaN where not stable).
-    servo_out : (n, 5) float64
-        The same at ``kp`` (not written where ``kp`` is 0).
+    block : int
+        Poses per parallel task.
+    res : (n, NRES) float64
+        Out, one row a pose: ``R_STABLE`` (1.0 or 0.0), ``R_KP`` (``kp*``), ``R_EIG`` and
+        ``R_MODE`` (6: the smallest eigenvalue and its mode, with ``P_DETAIL``), ``R_MARGIN``
+        (5: force control's force margin, moment margin, weakest force direction; NaN where not
+        stable) and ``R_SERVO`` (5: the same at ``P_KP``, not written where it is 0).
     """
     n = pose_index.shape[0]
     n_blocks = (n + block - 1) // block
     for bk in prange(n_blocks):
-        out = np.empty(NOUT)
-        C = np.empty((3, 3))
-        B = np.empty((3, 3))
-        W = np.empty((3, 3))
-        G = np.empty((3, 3, 3))
-        S = np.empty((3, 3, 6))
-        th = np.empty((3, 3))
-        E = np.empty((6, 11))
-        M3 = np.empty((3, 5))
-        u, v, u0, v0, ta = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
-        lam = np.empty((3, 3))
-        R = np.empty((3, 3))
-        N, T1, T2 = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
-        Jp = np.empty((9, 6))
-        Hqq = np.empty((3, 3, 3))
-        H = np.empty((6, 6))
-        BJ = np.empty((6, 6))
-        Sx = np.empty((6, 6))
-        L = np.empty((6, 6))
-        X = np.empty((6, 6))
-        A12 = np.empty((6, 12))
-        V = np.empty((6, 6))
-        Y = np.empty((6, 6))
-        dq = np.empty((9, 6))
-        dlam = np.empty((3, 3, 6))
-        dtau = np.empty((3, 6))
-        trs_tr = np.empty(3)
-        res = np.empty(5)
-        tri_d, tri_e = np.empty(6), np.empty(6)
-        cone = np.empty((2, 3))
+        V = np.empty((NV, 3))
+        J = np.empty((NJ, 6))
+        M = np.empty((NK, 6, 6))
+        X = np.empty((NX, 6, 12))
         for k in range(bk * block, min(n, (bk + 1) * block)):
-            _pose(
-                k,
-                geo,
-                mode,
-                positions,
-                offsets,
-                normals,
-                pose_index,
-                tr,
-                kr,
-                mu,
-                tol,
-                kp,
-                detail,
-                cos0,
-                sin0,
-                cosf,
-                sinf,
-                stable_out,
-                kp_out,
-                eig_out,
-                mode_out,
-                margin_out,
-                servo_out,
-                out,
-                C,
-                B,
-                W,
-                G,
-                S,
-                th,
-                E,
-                M3,
-                u,
-                v,
-                u0,
-                v0,
-                ta,
-                lam,
-                R,
-                N,
-                T1,
-                T2,
-                Jp,
-                Hqq,
-                H,
-                BJ,
-                Sx,
-                L,
-                X,
-                A12,
-                V,
-                Y,
-                dq,
-                dlam,
-                dtau,
-                trs_tr,
-                res,
-                tri_d,
-                tri_e,
-                cone,
-            )
+            pk = pose_index[k]
+            _pose(geo, mode, positions, offsets, normals, pk, par, cos0, sin0, cosf, sinf, res[k], V, J, M, X)
 
 
 @njit(**_CALLED)
-def _pose(
-    k,
-    geo,
-    mode,
-    positions,
-    offsets,
-    normals,
-    pose_index,
-    tr,
-    kr,
-    mu,
-    tol,
-    kp,
-    detail,
-    cos0,
-    sin0,
-    cosf,
-    sinf,
-    stable_out,
-    kp_out,
-    eig_out,
-    mode_out,
-    margin_out,
-    servo_out,
-    out,
-    C,
-    B,
-    W,
-    G,
-    S,
-    th,
-    E,
-    M3,
-    u,
-    v,
-    u0,
-    v0,
-    ta,
-    lam,
-    R,
-    N,
-    T1,
-    T2,
-    Jp,
-    Hqq,
-    H,
-    BJ,
-    Sx,
-    L,
-    X,
-    A12,
-    V,
-    Y,
-    dq,
-    dlam,
-    dtau,
-    trs_tr,
-    res,
-    tri_d,
-    tri_e,
-    cone,
-):
-    """One pose of :func:`stability` (``k``: its place in ``pose_index``); the rest scratch.
-    Called, not inlined: the parallel loop's analysis of a body this long took most of a
-    20 s first compile."""
+def _pose(geo, mode, positions, offsets, normals, pk, par, cos0, sin0, cosf, sinf, out, V, J, M, X):
+    """One pose of :func:`stability` (``pk``: its grid index) into ``out`` (NRES,); ``V``,
+    ``J``, ``M``, ``X`` the scratch (slots above). Called, not inlined: the parallel loop's
+    analysis of a body this long took most of a 20 s first compile."""
+    tr, kr, mu, tol, kp = par[P_TR], par[P_KR], par[P_MU], par[P_TOL], par[P_KP]
+    detail = par[P_DETAIL] > 0.0
+    H, BJ, Sx, L, Xi, Ve, Y = M[K_H], M[K_BJ], M[K_SX], M[K_L], M[K_X], M[K_EV], M[K_Y]
     n_or = offsets.shape[0]
-    ftol, jtol = geo[G_FINGER_TOL], geo[G_JA_TOL]
+    jtol = geo[G_JA_TOL]
     d2, d3 = geo[G_DELTA2], geo[G_DELTA3]
-    pk = pose_index[k]
     ip, io = pk // n_or, pk % n_or
     px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
-    Rc = offsets[io]
-    Nc = normals[io]
-    for i in range(3):
-        _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, 1, out)
-        for j in range(3):
-            C[i, j], B[i, j], th[i, j] = out[j], out[3 + j], out[12 + j]
-        W[i, 0] = out[10] * out[8] - out[11] * out[7]
-        W[i, 1] = out[11] * out[6] - out[9] * out[8]
-        W[i, 2] = out[9] * out[7] - out[10] * out[6]
-    ok = True
-    for i in range(3):
-        ok = ok and _finger_wrenches(geo, i, C, B, W, G, S, ftol)
+    # under-actuated poses: every finger passes (the workspace's decisions)
+    ok = solve_pose(geo, mode, px, py, pz, offsets[io], normals[io], 1, True, V, J) != POSE_SINGULAR
+    u, v, ta = J[J_U], J[J_V], J[J_TA]
     if ok:
-        _spring_terms(geo, S, th, d2, d3, u0, v0)
-        det = _ja_solve(E, _ja_eliminate(geo, S, u0, v0, E), tr, M3, u, v)
+        _spring_terms(geo, V, J, d2, d3, J[J_U0], J[J_V0])
+        det = _ja_solve(X[X_E], _ja_eliminate(geo, J, J[J_U0], J[J_V0], X[X_E]), tr, X[X_M3], u, v)
         ok = abs(det) >= jtol
-    stable_out[k] = False
-    kp_out[k] = eig_out[k] = np.nan
+    out[R_STABLE] = 0.0
+    out[R_KP] = out[R_EIG] = np.nan
     for a in range(5):
-        margin_out[k, a] = np.nan
+        out[R_MARGIN + a] = np.nan
         if kp > 0.0:
-            servo_out[k, a] = np.nan
+            out[R_SERVO + a] = np.nan
     for a in range(6):
-        mode_out[k, a] = np.nan
+        out[R_MODE + a] = np.nan
     if not ok:  # not an under-actuated pose of this parameter set: nothing to say
         return
     for a in range(6):
@@ -611,63 +466,57 @@ def _pose(
     for i in range(3):
         f = NGLOBAL + FSTRIDE * i
         ks, krs, tri = geo[f + F_K2S], geo[f + F_KRS], tr * geo[f + F_TRS]
-        trs_tr[i] = tri
+        V[V_TRS, i] = tri
+        th, g, lm, n = V_TH + i, V_G + 3 * i, V_LAM + i, V_N + i
         t0 = ta[2 * i]
-        t1 = ta[2 * i + 1] - ks * (th[i, 1] - d2)
-        t2 = tri * ta[2 * i + 1] - kr * ks * krs * (th[i, 2] - d3)
+        t1 = ta[2 * i + 1] - ks * (V[th, 1] - d2)
+        t2 = tri * ta[2 * i + 1] - kr * ks * krs * (V[th, 2] - d3)
         for x in range(3):
-            lam[i, x] = G[i, x, 0] * t0 + G[i, x, 1] * t1 + G[i, x, 2] * t2
-            R[i, x] = C[i, x] - positions[ip, x]
-            N[i, x] = -Nc[i, x]
+            V[lm, x] = V[g, x] * t0 + V[g + 1, x] * t1 + V[g + 2, x] * t2
         # tangent directions of the cone, as the reference picks them
-        ax, ay, az = 0.0, N[i, 2], -N[i, 1]  # n x (1, 0, 0)
+        ax, ay, az = 0.0, V[n, 2], -V[n, 1]  # n x (1, 0, 0)
         if math.sqrt(ax * ax + ay * ay + az * az) < 0.5:
-            ax, ay, az = -N[i, 2], 0.0, N[i, 0]  # n x (0, 1, 0)
+            ax, ay, az = -V[n, 2], 0.0, V[n, 0]  # n x (0, 1, 0)
         nrm = math.sqrt(ax * ax + ay * ay + az * az)
-        T1[i, 0], T1[i, 1], T1[i, 2] = ax / nrm, ay / nrm, az / nrm
-        T2[i, 0] = N[i, 1] * T1[i, 2] - N[i, 2] * T1[i, 1]
-        T2[i, 1] = N[i, 2] * T1[i, 0] - N[i, 0] * T1[i, 2]
-        T2[i, 2] = N[i, 0] * T1[i, 1] - N[i, 1] * T1[i, 0]
-        # S3: Jp rows (g_ij, r_i x g_ij)
-        for j in range(3):
-            gx, gy, gz = G[i, 0, j], G[i, 1, j], G[i, 2, j]
-            r = 3 * i + j
-            Jp[r, 0], Jp[r, 1], Jp[r, 2] = gx, gy, gz
-            Jp[r, 3] = R[i, 1] * gz - R[i, 2] * gy
-            Jp[r, 4] = R[i, 2] * gx - R[i, 0] * gz
-            Jp[r, 5] = R[i, 0] * gy - R[i, 1] * gx
+        t1r, t2r = V_T1 + i, V_T2 + i
+        V[t1r, 0], V[t1r, 1], V[t1r, 2] = ax / nrm, ay / nrm, az / nrm
+        V[t2r, 0] = V[n, 1] * V[t1r, 2] - V[n, 2] * V[t1r, 1]
+        V[t2r, 1] = V[n, 2] * V[t1r, 0] - V[n, 0] * V[t1r, 2]
+        V[t2r, 2] = V[n, 0] * V[t1r, 1] - V[n, 1] * V[t1r, 0]
         # S6: springs and lambda_i . d2 c_i / dq_j dq_k = lambda_i . u_j x (u_k x (c_i - o_k))
+        hq = V_HQQ + 3 * i
         for j in range(3):
             for m in range(3):
-                Hqq[i, j, m] = 0.0
-        Hqq[i, 1, 1] = ks
-        Hqq[i, 2, 2] = kr * ks * krs
+                V[hq + j, m] = 0.0
+        V[hq + 1, 1] = ks
+        V[hq + 2, 2] = kr * ks * krs
+        vc, vb, w = V_C + i, V_B + i, V_W + i
         for j in range(3):
             if j == 0:
                 ujx, ujy, ujz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
             else:
-                ujx, ujy, ujz = W[i, 0], W[i, 1], W[i, 2]
+                ujx, ujy, ujz = V[w, 0], V[w, 1], V[w, 2]
             for m in range(j, 3):
                 if m == 0:
                     ukx, uky, ukz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
                 else:
-                    ukx, uky, ukz = W[i, 0], W[i, 1], W[i, 2]
+                    ukx, uky, ukz = V[w, 0], V[w, 1], V[w, 2]
                 if m == 2:
-                    ex, ey, ez = C[i, 0] - B[i, 0], C[i, 1] - B[i, 1], C[i, 2] - B[i, 2]
+                    ex, ey, ez = V[vc, 0] - V[vb, 0], V[vc, 1] - V[vb, 1], V[vc, 2] - V[vb, 2]
                 else:
-                    ex, ey, ez = C[i, 0] - geo[f + F_AX], C[i, 1] - geo[f + F_AY], C[i, 2]
+                    ex, ey, ez = V[vc, 0] - geo[f + F_AX], V[vc, 1] - geo[f + F_AY], V[vc, 2]
                     off = geo[f + F_OFF]
                     if m == 1 and off != 0.0:  # joint 2 through a - off v, v = k x w
                         kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
-                        ex += off * (ky * W[i, 2] - kz * W[i, 1])
-                        ey += off * (kz * W[i, 0] - kx * W[i, 2])
-                        ez += off * (kx * W[i, 1] - ky * W[i, 0])
+                        ex += off * (ky * V[w, 2] - kz * V[w, 1])
+                        ey += off * (kz * V[w, 0] - kx * V[w, 2])
+                        ez += off * (kx * V[w, 1] - ky * V[w, 0])
                 wx, wy, wz = uky * ez - ukz * ey, ukz * ex - ukx * ez, ukx * ey - uky * ex
                 dx, dy, dz = ujy * wz - ujz * wy, ujz * wx - ujx * wz, ujx * wy - ujy * wx
-                val = lam[i, 0] * dx + lam[i, 1] * dy + lam[i, 2] * dz
-                Hqq[i, j, m] += val
+                val = V[lm, 0] * dx + V[lm, 1] * dy + V[lm, 2] * dz
+                V[hq + j, m] += val
                 if m != j:
-                    Hqq[i, m, j] += val
+                    V[hq + m, j] += val
     # S7: H_r = sum_i Jp_i^T Hqq_i Jp_i, plus the object block.
     for a in range(6):
         for b in range(6):
@@ -675,17 +524,18 @@ def _pose(
     for i in range(3):
         for j in range(3):
             for b in range(6):
-                t = Hqq[i, j, 0] * Jp[3 * i, b] + Hqq[i, j, 1] * Jp[3 * i + 1, b] + Hqq[i, j, 2] * Jp[3 * i + 2, b]
+                hq, jr = V_HQQ + 3 * i + j, J_P + 3 * i
+                t = V[hq, 0] * J[jr, b] + V[hq, 1] * J[jr + 1, b] + V[hq, 2] * J[jr + 2, b]
                 for a in range(6):
-                    H[a, b] += Jp[3 * i + j, a] * t
+                    H[a, b] += J[jr + j, a] * t
     lr = 0.0
     for i in range(3):
-        lr += lam[i, 0] * R[i, 0] + lam[i, 1] * R[i, 1] + lam[i, 2] * R[i, 2]
+        lr += V[V_LAM + i, 0] * V[V_R + i, 0] + V[V_LAM + i, 1] * V[V_R + i, 1] + V[V_LAM + i, 2] * V[V_R + i, 2]
     for x in range(3):
         for y in range(3):
             sym = 0.0
             for i in range(3):
-                sym += 0.5 * (lam[i, x] * R[i, y] + R[i, x] * lam[i, y])
+                sym += 0.5 * (V[V_LAM + i, x] * V[V_R + i, y] + V[V_R + i, x] * V[V_LAM + i, y])
             H[3 + x, 3 + y] += (lr if x == y else 0.0) - sym
     for a in range(6):
         for b in range(a + 1, 6):
@@ -694,66 +544,65 @@ def _pose(
     # S9: servo coordinates theta_i1 and L_i = theta_i2 + Tr t_i theta_i3.
     for i in range(3):
         for a in range(6):
-            BJ[2 * i, a] = Jp[3 * i, a]
-            BJ[2 * i + 1, a] = Jp[3 * i + 1, a] + trs_tr[i] * Jp[3 * i + 2, a]
+            BJ[2 * i, a] = J[J_P + 3 * i, a]
+            BJ[2 * i + 1, a] = J[J_P + 3 * i + 1, a] + V[V_TRS, i] * J[J_P + 3 * i + 2, a]
     stable = _cholesky(H, tol, L)  # S8
-    stable_out[k] = stable
+    out[R_STABLE] = 1.0 if stable else 0.0
     if detail:
         for a in range(6):
             for b in range(6):
                 Sx[a, b] = H[a, b]
-        _jacobi(Sx, V, True)
+        _jacobi(Sx, Ve, True)
         lo = 0
         for a in range(1, 6):
             if Sx[a, a] < Sx[lo, lo]:
                 lo = a
-        eig_out[k] = Sx[lo, lo]
+        out[R_EIG] = Sx[lo, lo]
         sgn = 1.0
         big = 0
         for a in range(1, 6):  # a sign convention: the largest component positive
-            if abs(V[a, lo]) > abs(V[big, lo]):
+            if abs(Ve[a, lo]) > abs(Ve[big, lo]):
                 big = a
-        if V[big, lo] < 0.0:
+        if Ve[big, lo] < 0.0:
             sgn = -1.0
         for a in range(6):
-            mode_out[k, a] = sgn * V[a, lo]
+            out[R_MODE + a] = sgn * Ve[a, lo]
     # S10
     if stable:
-        kp_out[k] = 0.0
-    elif not _inverse_transpose(BJ, A12, X):
-        kp_out[k] = np.inf
+        out[R_KP] = 0.0
+    elif not _inverse_transpose(BJ, X[X_INV], Xi):
+        out[R_KP] = np.inf
     else:
         for a in range(6):  # Sx = (tol I - H) BJ^-1 = (BJ^-T (tol I - H))^T
             for b in range(6):
                 t = 0.0
                 for m in range(6):
-                    t += ((tol if a == m else 0.0) - H[a, m]) * X[b, m]
+                    t += ((tol if a == m else 0.0) - H[a, m]) * Xi[b, m]
                 Y[a, b] = t
         for a in range(6):
             for b in range(6):
                 t = 0.0
                 for m in range(6):
-                    t += X[a, m] * Y[m, b]
+                    t += Xi[a, m] * Y[m, b]
                 Sx[a, b] = t
         for a in range(6):
             for b in range(a + 1, 6):
                 h = 0.5 * (Sx[a, b] + Sx[b, a])
                 Sx[a, b] = Sx[b, a] = h
-        kp_out[k] = max(_largest_eigenvalue(Sx, tri_d, tri_e), 0.0)
+        out[R_KP] = max(_largest_eigenvalue(Sx, J[J_TRI], J[J_TRI + 1]), 0.0)
     # S11-S12
     for a in range(5):
-        margin_out[k, a] = 0.0
+        out[R_MARGIN + a] = 0.0
         if kp > 0.0:
-            servo_out[k, a] = 0.0
-    if stable and _margins(H, 0.0, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf,
-                           L, Y, dq, dlam, dtau, cone, res):  # fmt: skip
+            out[R_SERVO + a] = 0.0
+    if stable and _margins(H, 0.0, mu, V, J, L, Y, cos0, sin0, cosf, sinf):
         for a in range(5):
-            margin_out[k, a] = res[a]
+            out[R_MARGIN + a] = J[J_RES, a]
     else:
         for a in range(2, 5):
-            margin_out[k, a] = np.nan
+            out[R_MARGIN + a] = np.nan
     if kp > 0.0:
-        held = kp_out[k] < kp
+        held = out[R_KP] < kp
         if held:
             for a in range(6):
                 for b in range(6):
@@ -761,10 +610,9 @@ def _pose(
                     for m in range(6):
                         t += BJ[m, a] * BJ[m, b]
                     Sx[a, b] = H[a, b] + kp * t
-        if held and _margins(Sx, kp, Jp, Hqq, G, lam, N, T1, T2, ta, trs_tr, mu, cos0, sin0, cosf, sinf,
-                             L, Y, dq, dlam, dtau, cone, res):  # fmt: skip
+        if held and _margins(Sx, kp, mu, V, J, L, Y, cos0, sin0, cosf, sinf):
             for a in range(5):
-                servo_out[k, a] = res[a]
+                out[R_SERVO + a] = J[J_RES, a]
         else:
             for a in range(2, 5):
-                servo_out[k, a] = np.nan
+                out[R_SERVO + a] = np.nan

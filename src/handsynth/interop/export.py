@@ -6,7 +6,7 @@ the fingertip. Each finger's chain starts in its **zero frame** at the base ``a_
 ``u_i`` (toward the palm centre), ``y`` is ``w0_i = z x u_i`` (the flexion axis at zero),
 ``z`` the palm normal. In it joint 1 turns about ``(sin psi, 0, cos psi)``, joints 2 and 3
 about ``y``; joint 3 sits ``l`` up the proximal link and the tip ``d`` up the distal one, so
-at ``q = 0`` the finger points straight up, as in :mod:`handsynth.hand`.
+at ``q = 0`` the finger points straight up, as in :mod:`handsynth.hands.hand`.
 
 Lengths are the model's (reference finger lengths) times ``finger_length`` metres. A joint
 range end that is unbounded in the model is written as ``±UNBOUNDED`` (``2 pi``): every angle
@@ -23,8 +23,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
-from ..hand import Hand
-from ..kinematics import as_hand
+from ..hands.hand import Hand
+from ..model.kinematics import as_hand
 
 __all__ = [
     "DEFAULT_FINGER_LENGTH",
@@ -297,7 +297,7 @@ def to_mjcf(
         contact is, along the model's normal.
     gravity : bool
         Off by default (the paper's equilibria carry no external load).
-    couplings : handsynth.actuation.Actuation, optional
+    couplings : handsynth.hands.actuation.Actuation, optional
         With ``actuation="under"``: the hand's joint-1 motors and fixed joints (its hand file's
         ``[actuation]``). A motor on one joint with ratio 1 stays ``finger{i}_motor1``; any other
         motor ``NAME`` becomes a fixed tendon ``NAME_coupling`` (coefficients ``r / |r|^2``, its
@@ -355,7 +355,7 @@ def to_mjcf(
                   pos=_vec((0, 0, -0.01 * L)), rgba="0.5 0.5 0.55 1")  # fmt: skip
     lr = 0.5 * tip_radius * L  # link radius (visual; the links carry their mass explicitly)
     tendons, motors = [], []
-    from ..actuation import INDEPENDENT, Actuation
+    from ..hands.actuation import INDEPENDENT, Actuation
 
     acts = INDEPENDENT if couplings is None else couplings
     if not isinstance(acts, Actuation):

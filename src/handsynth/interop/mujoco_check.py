@@ -23,8 +23,8 @@ import numpy as np
 
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
 from ..grid import PoseGrid, get_grid
-from ..hand import Hand
-from ..kinematics import as_hand
+from ..hands.hand import Hand
+from ..model.kinematics import as_hand
 from .export import DEFAULT_FINGER_LENGTH, TIP_RADIUS, check_finger_length, to_mjcf
 from .samples import workspace_samples
 
@@ -361,7 +361,7 @@ def check_holding(
     factors: tuple[float, ...] = (0.5, 2.0),
     progress=None,
 ) -> MujocoCheck:
-    """The stability predictions (:mod:`handsynth.stability`) against MuJoCo, for ``samples``
+    """The stability predictions (:mod:`handsynth.model.stability`) against MuJoCo, for ``samples``
     under-actuated poses held for ``settle`` simulated seconds.
 
     Groups: the poses predicted stable and those predicted unstable under force control
@@ -375,7 +375,7 @@ def check_holding(
         Each group's ``margin`` holds the prediction (1 held, 0 gone).
     """
     _mujoco()  # the interop extra, or one line saying what to install
-    from ..stability import grasp_stability
+    from ..model.stability import grasp_stability
 
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, settle)
     st = grasp_stability(h, params, options, *_model_poses(ua, L))
@@ -466,8 +466,8 @@ def check_growth(
         where the drift never reached the range's top within 1 s.
     """
     mujoco = _mujoco()
-    from ..stability import critical_stiffness, reduced_hessian
-    from ..statics import pose_statics
+    from ..model.stability import critical_stiffness, reduced_hessian
+    from ..model.statics import pose_statics
 
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length)
     p, R = _model_poses(ua, L)
@@ -549,7 +549,7 @@ def check_push(
     factors: tuple[float, ...] = (0.8, 1.2),
     tip_radius: float = TIP_RADIUS,
 ) -> dict[float, np.ndarray]:
-    """The disturbance margins (:mod:`handsynth.stability`, docs/model.md S11-S12) against
+    """The disturbance margins (:mod:`handsynth.model.stability`, docs/model.md S11-S12) against
     MuJoCo: each of ``samples`` under-actuated poses that servos of ``servo_stiffness`` k2
     hold (``kp* < servo_stiffness``) is pushed at the object's centre, in the predicted
     weakest direction, by ``factor`` times the predicted force margin.
@@ -564,7 +564,7 @@ def check_push(
         tests nothing, and callers leave it out.
     """
     _mujoco()  # the interop extra, or one line saying what to install
-    from ..stability import grasp_stability
+    from ..model.stability import grasp_stability
 
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, oversample=4)
     st = grasp_stability(h, params, options, *_model_poses(ua, L), servo_stiffness=servo_stiffness)

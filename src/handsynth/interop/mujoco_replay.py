@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import ParameterError
-from ..kinematics import as_hand
+from ..model.kinematics import as_hand
 from .export import DEFAULT_FINGER_LENGTH, check_finger_length
 from .mujoco_check import PIN_SECONDS, _check_sphere, _mujoco, _pinned, _place, _release, _servo, _sticking_model, _turn
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
-from ..hand import Hand
+from ..hands.hand import Hand
 from .export import DEFAULT_FINGER_LENGTH
 
 __all__ = ["render_grasp"]

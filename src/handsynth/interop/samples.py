@@ -12,8 +12,8 @@ import numpy as np
 
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
 from ..grid import PoseGrid, get_grid
-from ..hand import Hand
-from ..statics import pose_statics
+from ..hands.hand import Hand
+from ..model.statics import pose_statics
 from .export import DEFAULT_FINGER_LENGTH, check_finger_length
 
 __all__ = ["pose_statics", "workspace_samples", "SAMPLE_KEYS"]

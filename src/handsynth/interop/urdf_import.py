@@ -1,5 +1,5 @@
 """A URDF hand in: three chains of three revolute joints off one palm link become a
-:class:`~handsynth.hand.Hand`, or one line says which joint breaks which assumption.
+:class:`~handsynth.hands.hand.Hand`, or one line says which joint breaks which assumption.
 
 Parsed with ``yourdfpy`` (the ``interop`` extra). The model's class, checked at ``q = 0`` in
 the palm (root) frame, lengths over ``finger_length``:
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..design import JointLimits, ParameterError
-from ..hand import Finger, Hand
+from ..hands.hand import Finger, Hand
 from .export import ACTUATION_ELEMENT, DEFAULT_FINGER_LENGTH, UNBOUNDED, check_finger_length
 
 __all__ = ["UrdfError", "load_urdf", "DEFAULT_TIPS"]

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..design import HandDesign, ManipulationParams, ParameterError
-from ..hand import Finger, Hand
+from ..hands.hand import Finger, Hand
 from ..sweep.spec import GEOMETRY_KEYS, MANIPULATION_KEYS, model_options
 
 __all__ = ["OptimizeError", "OptimizeSpec", "Objective", "METRICS", "UNDER_METRICS", "TORQUE_METRICS",

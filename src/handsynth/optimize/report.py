@@ -152,10 +152,10 @@ def convergence_plot(result: OptimizeResult, folder: Path) -> Path:
 
 def _published(spec, baseline: dict[str, Any]) -> dict[str, Any] | None:
     """The paper's counts for a baseline that is a published design on the paper grid with
-    the default conventions (:func:`handsynth.cli.workspace.paper_counts`), else None."""
+    the default conventions (:func:`handsynth.report.summary.paper_counts`), else None."""
     from ..design import ModelOptions
     from ..grid import get_grid
-    from ..published import published_case
+    from ..hands.published import published_case
 
     if spec.grid != "paper" or spec.hand is not None or len(spec.cases) != 1:
         return None

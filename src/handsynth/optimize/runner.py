@@ -560,7 +560,7 @@ def _best(spec: OptimizeSpec, df: pd.DataFrame, front: pd.DataFrame | None) -> t
 
 
 def _finish(spec, root, evaluator, baselines, seconds, plots) -> OptimizeResult:
-    from ..handfile import dump_hand
+    from ..hands.handfile import dump_hand
 
     df = _frame(spec, evaluator.rows)
     if df.empty:

@@ -64,7 +64,7 @@ import numpy as np
 from .._version import __version__
 from ..design import HandDesign, ManipulationParams, ParameterError
 from ..expr import parse_number
-from ..hand import Finger, Hand
+from ..hands.hand import Finger, Hand
 from ..io import input_path, read_toml
 from ..sweep.spec import (
     GEOMETRY_KEYS,
@@ -168,7 +168,7 @@ def _check_value(name: str, value: float, where: str) -> None:
 def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, float], str]:
     """The ``hand`` key: a general hand, or a shorthand file's values (with its
     ``[manipulation]``'s, as defaults); and its content hash."""
-    from ..handfile import HandFileError, load_hand, presets
+    from ..hands.handfile import HandFileError, load_hand, presets
 
     if not isinstance(raw, str) or not raw.strip():
         raise OptimizeError(f"spec: optimize.hand = {raw!r} must be a hand file or a preset name")

@@ -16,7 +16,7 @@ import pandas as pd
 from ..design import HandDesign, ManipulationParams, ModelOptions
 from ..engines import evaluate
 from ..grid import PoseGrid
-from ..handfile import load_hand
+from ..hands.handfile import load_hand
 
 __all__ = ["COMMERCIAL", "OBJECTS", "commercial_table", "commercial_figure"]
 

@@ -15,7 +15,7 @@ import pandas as pd
 from ..design import HandDesign
 from ..engines.result import WorkspaceResult
 from ..io import atomic_path
-from ..kinematics import contact_offsets, finger_bases
+from ..model.kinematics import contact_offsets, finger_bases
 
 __all__ = [
     "save",
@@ -316,8 +316,8 @@ def joint_axes_figure(theta: tuple[float, float, float] = (0.6, 0.5, 0.9)):
     Draws the joint-1 axis ``k``, the flexion axis at zero ``w0`` and turned ``w``, and the
     flexion plane's ``e_u``, ``e_z``, all through the base.
     """
-    from ..hand import Finger, Hand
-    from ..kinematics import finger_axes, forward_kinematics
+    from ..hands.hand import Finger, Hand
+    from ..model.kinematics import finger_axes, forward_kinematics
 
     fig = _figure(10, 4.8)
     for col, axis in enumerate(("vertical", "abduction")):

@@ -13,9 +13,9 @@ import pandas as pd
 from ..design import ManipulationParams, ModelOptions
 from ..engines import workspace
 from ..grid import PoseGrid
-from ..handfile import load_hand, presets
-from ..paper import paper_cases
-from ..stability import held_curve
+from ..hands.handfile import load_hand, presets
+from ..model.stability import held_curve
+from .paper import paper_cases
 
 __all__ = ["HELD_KP", "MARGIN_KP", "CURVE", "holding_table", "holding_figure", "design_cases"]
 

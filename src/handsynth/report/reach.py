@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ..actuation import INDEPENDENT
 from ..design import ManipulationParams, ModelOptions, ParameterError
 from ..grid import PoseGrid
-from ..handfile import load_hand, presets
+from ..hands.actuation import INDEPENDENT
+from ..hands.handfile import load_hand, presets
 from ..manipulate import DEFAULT_KP, reachable
 
 __all__ = ["reach_cases", "reach_table", "REACH_KP", "reach_verdict"]

@@ -149,16 +149,17 @@ def _interactive_view(path: Path, quick: bool) -> str | None:
 
     if missing("plotly"):
         return None
-    from ..cli.workspace import _json_safe, json_summary
+    from ..io import json_safe
     from ..viz.html import write_html
     from ..viz.views import workspace_views
+    from .summary import json_summary
 
     grid = NAMED_GRIDS["coarse" if quick else "paper"]
     options = ModelOptions()
     res = workspace(SYMMETRIC_HAND, SYMMETRIC_PARAMS, grid, options, detail=False)
     summary = json_summary(res, SYMMETRIC_HAND, SYMMETRIC_PARAMS, grid, options, "paper-symmetric")
     views = workspace_views(res, SYMMETRIC_HAND, SYMMETRIC_PARAMS, options)
-    write_html(views, path, _json_safe(summary), title=f"§5.4 symmetric hand, Kr 7, Tr 0.9, grid {grid.name}")
+    write_html(views, path, json_safe(summary), title=f"§5.4 symmetric hand, Kr 7, Tr 0.9, grid {grid.name}")
     return f"figures/{path.name}"
 
 

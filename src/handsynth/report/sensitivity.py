@@ -20,7 +20,7 @@ import pandas as pd
 from ..design import JointLimits, ManipulationParams, ModelOptions
 from ..engines import evaluate
 from ..grid import NAMED_GRIDS, PoseGrid
-from ..paper import PaperCase, paper_cases
+from .paper import PaperCase, paper_cases
 
 __all__ = ["compact_table", "sensitivity", "fit_contact_angle", "VARIANTS"]
 

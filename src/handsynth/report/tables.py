@@ -19,8 +19,8 @@ from ..design import HandDesign, ManipulationParams
 from ..engines import evaluate
 from ..grid import NAMED_GRIDS, PAPER_GRID
 from ..io import write_text_atomic
-from ..paper import compare_with_paper, paper_cases, paper_numbers
 from ..sweep import SweepSpec
+from .paper import compare_with_paper, paper_cases, paper_numbers
 
 GEOMETRY = ["pr", "l", "or", "alpha", "beta"]
 

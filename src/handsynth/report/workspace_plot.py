@@ -34,7 +34,7 @@ def position_workspace_figure(result: WorkspaceResult):
     """
     from matplotlib.figure import Figure  # heavy: import only when drawing
 
-    from ..kinematics import as_hand
+    from ..model.kinematics import as_hand
 
     pos = result.grid.positions
     fa_idx, _ = result.positions_count("fully_actuated")
@@ -80,3 +80,14 @@ def position_workspace_figure(result: WorkspaceResult):
     ax.set_zlim(0.0, result.grid.z_hi)  # from the palm plane up
     ax.legend(loc="upper left", fontsize=7, markerscale=2)
     return fig
+
+
+def plot_result(result: WorkspaceResult, path=None):
+    """:meth:`handsynth.engines.result.WorkspaceResult.plot`: the figure,
+    written to ``path`` (.png, .pdf) when given."""
+    if path is not None:
+        from ..io import check_output_file
+
+        check_output_file(path, "path", (".png", ".pdf"))
+        plot_position_workspace(result, path)
+    return position_workspace_figure(result)

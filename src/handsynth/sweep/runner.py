@@ -106,8 +106,8 @@ def _rows(unit: Unit, spec: dict[str, Any], results: list[Any]) -> list[dict[str
 
 def _holding(res: Any, kp: float | None) -> dict[str, Any]:
     """The ``stability`` output's columns of one workspace (docs/model.md "Stability";
-    :func:`handsynth.stability.summarize`): NaN medians on an empty workspace."""
-    from ..stability import summarize
+    :func:`handsynth.model.stability.summarize`): NaN medians on an empty workspace."""
+    from ..model.stability import summarize
 
     s = summarize(res.stability(kp), kps=())
     out = {k: s[k] for k in ("stable", "kp_star_median", "kp_for_50", "kp_for_90")}

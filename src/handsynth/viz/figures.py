@@ -271,3 +271,14 @@ def torque_figure(views: WorkspaceViews):
         height=300, margin={"l": 50, "r": 10, "t": 60, "b": 40},
     )  # fmt: skip
     return fig
+
+
+def result_figure(result, servo_stiffness: float | None = None):
+    """:meth:`handsynth.engines.result.WorkspaceResult.figure`: the
+    browser views of ``result`` (with ``servo_stiffness``, what servos of that stiffness hold)."""
+    from .._extras import require
+    from .views import workspace_views
+
+    require("WorkspaceResult.figure", "viz", "plotly")
+    views = workspace_views(result, result.design, result.params, result.options, servo_stiffness=servo_stiffness)
+    return workspace_figure(views)

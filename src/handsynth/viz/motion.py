@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from ..design import HandDesign
-from ..hand import Hand
-from ..kinematics import as_hand, forward_kinematics
+from ..hands.hand import Hand
+from ..model.kinematics import as_hand, forward_kinematics
 
 __all__ = ["hand_points", "plot_trajectory", "write_trajectory_html", "plot_reach", "motion_figure"]
 

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..design import HandDesign, ManipulationParams, ModelOptions
-from ..hand import Hand
+from ..hands.hand import Hand
 
 if TYPE_CHECKING:  # WorkspaceResult.figure draws with this module: no import back at run time
     from ..engines.result import WorkspaceResult
@@ -119,8 +119,8 @@ def workspace_views(
         With ``servo_stiffness``, also each position's median force margin (the servo margins
         cost about 2.7 evaluations more; the explorer leaves them out to stay quick).
     """
-    from ..kinematics import as_hand
-    from ..statics import pose_statics
+    from ..model.kinematics import as_hand
+    from ..model.statics import pose_statics
 
     g = result.grid
     n_o = g.n_orientations

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import HandDesign, JointLimits, ParameterError, _check, _real
+from ..design import HandDesign, JointLimits, ParameterError, _check, _real
 
 __all__ = ["AXIS_TYPES", "Finger", "Hand", "finger_bases", "contact_offsets", "base_angles"]
 

@@ -33,8 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import HandDesign, ManipulationParams, ModelOptions, ParameterError
-from .hand import Hand
+from ..design import HandDesign, ManipulationParams, ModelOptions, ParameterError
+from ..hands.hand import Hand
 from .kinematics import as_hand, finger_axes, joint2_origin
 
 __all__ = ["Stability", "grasp_stability", "reduced_hessian", "object_jacobian", "critical_stiffness", "held_curve",
@@ -133,7 +133,7 @@ def object_jacobian(G: np.ndarray, r: np.ndarray) -> np.ndarray:
     Parameters
     ----------
     G : (n, 3, 3, 3) array
-        ``G[n, i, :, j] = g_ij`` (:func:`handsynth.jacobian.finger_wrenches`).
+        ``G[n, i, :, j] = g_ij`` (:func:`handsynth.model.jacobian.finger_wrenches`).
     r : (n, 3, 3) array
         Contact points about the object centre, ``c_i - p``.
 

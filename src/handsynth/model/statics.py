@@ -18,9 +18,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..design import HandDesign, ManipulationParams, ModelOptions
+from ..hands.hand import Hand
 from . import jacobian as jac
-from .design import HandDesign, ManipulationParams, ModelOptions
-from .hand import Hand
 from .kinematics import as_hand, solve_fingers
 
 __all__ = [

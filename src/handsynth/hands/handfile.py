@@ -16,14 +16,14 @@ Two forms. The paper's shorthand::
     [manipulation]           # optional (both forms): the hand's own Kr, Tr, k2, mu, the defaults of
     kr = 4                   #   --kr, --tr, --k2, --mu (given options still win)
     tr = 0.8
-    [actuation]              # optional (both forms): how joint 1 is driven (handsynth.actuation);
+    [actuation]              # optional (both forms): how joint 1 is driven (handsynth.hands.actuation);
     fixed = {1 = 0.0}        #   finger 1's joint 1 fixed at 0 rad (no joint 1)
     [[actuation.motor]]      #   one motor turning fingers 2 and 3 in opposite senses;
     name = "spread"          #   fingers not named get a motor of their own, m1, m2, m3
     fingers = [2, 3]
     ratios = [1, -1]
 
-and a general hand (:class:`~handsynth.hand.Hand`)::
+and a general hand (:class:`~handsynth.hands.hand.Hand`)::
 
     [[finger]]               # exactly three, finger 1 first
     gamma = "pi"             # polar angle of the base (rad)
@@ -52,11 +52,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from ..design import HandDesign, JointLimits, ManipulationParams, ParameterError
+from ..expr import parse_number
+from ..io import input_path, read_toml
 from .actuation import Actuation, Motor
-from .design import HandDesign, JointLimits, ManipulationParams, ParameterError
-from .expr import parse_number
 from .hand import Finger, Hand
-from .io import input_path, read_toml
 
 __all__ = ["HandFileError", "HandFile", "dump_hand", "load_hand", "parse_hand", "presets"]
 
@@ -109,7 +109,7 @@ class HandFile:
         ``[manipulation]`` over it."""
         from dataclasses import replace
 
-        from .design import SYMMETRIC_PARAMS
+        from ..design import SYMMETRIC_PARAMS
 
         return replace(base or SYMMETRIC_PARAMS, **(self.manipulation or {}))
 

@@ -1,5 +1,5 @@
 """The numbers the paper publishes, against the engines (the numbers and their designs live in
-:mod:`handsynth.published`, re-exported here).
+:mod:`handsynth.hands.published`, re-exported here).
 
 The package ships a copy of ``shared/reference/paper-numbers.toml`` (``data/``), so
 nothing here needs the source tree at run time.
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .published import PaperCase, paper_cases, paper_numbers, published_case  # noqa: F401 - re-exported
+from ..hands.published import PaperCase, paper_cases, paper_numbers, published_case  # noqa: F401 - re-exported
 
 __all__ = ["PaperCase", "Comparison", "paper_numbers", "paper_cases", "published_case", "compare_with_paper",
            "format_comparison"]  # fmt: skip
@@ -48,8 +48,8 @@ def compare_with_paper(grid=None, options=None, *, engine: str | None = None, pr
     progress : callable(done, total), optional
         Called after each design.
     """
-    from .engines import ENGINES, workspace
-    from .grid import PAPER_GRID
+    from ..engines import ENGINES, workspace
+    from ..grid import PAPER_GRID
 
     out = []
     cases = paper_cases()

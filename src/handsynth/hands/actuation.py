@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import ManipulationParams, ParameterError
+from ..design import ManipulationParams, ParameterError
 
 __all__ = ["Motor", "Actuation", "INDEPENDENT", "TENDON_NAMES"]
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .design import HandDesign
-from .hand import Hand
+from ..design import HandDesign
+from ..hands.hand import Hand
 from .kinematics import as_hand, finger_axes, joint2_origin
 
 __all__ = [
@@ -30,7 +30,7 @@ def finger_jacobians(
 
     Columns are ``k x (c - a)``, ``w x (c - o2)``, ``w x (c - b)`` (joint axes ``k``, ``w``,
     ``w`` through ``a``, ``o2``, ``b``; ``k = z`` in the paper's hand; ``o2 = a`` but for a
-    finger with a DH offset, :func:`~handsynth.kinematics.joint2_origin`). For the vertical axis
+    finger with a DH offset, :func:`~handsynth.model.kinematics.joint2_origin`). For the vertical axis
     ``det J_fi = r l d sin(theta_i3)``, ``r`` the horizontal reach.
 
     Parameters

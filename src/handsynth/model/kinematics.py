@@ -1,5 +1,5 @@
 """Geometry and inverse kinematics of the three fingers (paper §3, §3.2 conditions 1-3),
-for the paper's hand and for general hands (:mod:`handsynth.hand`).
+for the paper's hand and for general hands (:mod:`handsynth.hands.hand`).
 
 Palm frame: origin at the palm centre, ``z`` along the palm normal. Finger ``i`` has its
 base ``a_i`` in the palm plane and touches the object at ``c_i = p + R c~_i`` (eq. 1); the
@@ -37,8 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import HandDesign, ModelOptions
-from .hand import Hand, base_angles, contact_offsets, finger_bases
+from ..design import HandDesign, ModelOptions
+from ..hands.hand import Hand, base_angles, contact_offsets, finger_bases
 
 __all__ = [
     "as_hand",
@@ -56,7 +56,7 @@ __all__ = [
 
 
 def as_hand(hand: Hand | HandDesign) -> Hand:
-    """A :class:`~handsynth.hand.Hand` (the paper's shorthand converted, exactly)."""
+    """A :class:`~handsynth.hands.hand.Hand` (the paper's shorthand converted, exactly)."""
     return hand if isinstance(hand, Hand) else Hand.from_design(hand)
 
 

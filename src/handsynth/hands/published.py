@@ -1,5 +1,5 @@
 """The numbers the paper publishes and the designs they belong to (no evaluation here:
-:mod:`handsynth.paper` compares them with the engines; a result's own view looks them up).
+:mod:`handsynth.report.paper` compares them with the engines; a result's own view looks them up).
 
 The package ships a copy of ``shared/reference/paper-numbers.toml`` (``data/``), so
 nothing here needs the source tree at run time.
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 
-from .design import HandDesign, ManipulationParams
+from ..design import HandDesign, ManipulationParams
 
 __all__ = ["PaperCase", "paper_numbers", "paper_cases", "published_case"]
 

@@ -1,0 +1,104 @@
+"""The checks of every step of a path (M3-M4): the static workspace's tests, the held test, and
+why a step failed."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..design import ManipulationParams
+from ..model.kinematics import solve_fingers
+from .system import _FD_TWISTS, _expm, _System
+
+BISECTIONS = 24
+"""Halvings of a failed step's command change (:func:`_failure_reason`)."""
+FOLD_EIG = 0.05
+"""Where Newton stops converging and the smallest eigenvalue of the restricted servo Hessian
+has fallen below this share of its value a step before, the minimum ends in a fold."""
+
+
+def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict[str, np.ndarray]:
+    """The static workspace's tests at ``n`` poses (M3-M4), and the stop reason of each
+    (``""`` where valid)."""
+    from ..model.stability import reduced_hessian
+    from ..model.statics import pose_statics
+
+    h, params, options = sys.h, sys.params, sys.options
+    unit = ManipulationParams(Kr=params.Kr, Tr=params.Tr, k2=1.0, mu=params.mu)
+    st = pose_statics(h, unit, options, p, R)
+    n = len(p)
+    reason = np.full(n, "", dtype=object)
+    f, n_in, tau_a = st["f"], st["n_in"], st["tau_a"]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fn = np.einsum("nik,nik->ni", f, n_in)
+        ft = np.linalg.norm(f - fn[..., None] * n_in, axis=-1)
+        per = np.where(fn > 0, params.mu - ft / fn, -np.inf)
+    margin = np.where(np.isnan(per), -np.inf, per).min(axis=1)
+    min_eig = np.full(n, np.nan)
+    out = np.flatnonzero(~st["kinematic"])
+    if len(out):  # which finger: solved again at those poses only
+        sol = solve_fingers(h, options, p[out], R[out])
+        for k, fingers_ok in zip(out, sol.ok, strict=True):
+            reason[k] = f"limit at finger {int(np.flatnonzero(~fingers_ok)[0]) + 1}"
+    for k in np.flatnonzero(st["kinematic"]):  # the first failing test names the reason
+        if not st["fully"][k]:
+            reason[k] = "singular finger"
+        elif np.isnan(tau_a[k]).any():
+            reason[k] = "singular (J_a)"
+        elif (per[k] < 0).any():
+            reason[k] = f"slip at finger {int(np.argmin(per[k])) + 1}"
+        elif (tau_a[k, 1::2] <= 0).any():
+            reason[k] = f"tendon {int(np.argmin(tau_a[k, 1::2])) + 1} slack"
+    ok = reason == ""
+    if ok.any():
+        k = np.flatnonzero(ok)
+        sub = {key: v[k] for key, v in st.items()}
+        terms = reduced_hessian(h, unit, options, sub, p[k])
+        BJ = sys.B @ terms["Jp"]  # (m, m_act x 6)
+        S = terms["H_r"] + sys.kp * np.swapaxes(BJ, 1, 2) @ BJ
+        if len(sys.c0):
+            A = sys.C @ terms["Jp"]
+            _, _, Vt = np.linalg.svd(A)
+            Z = np.swapaxes(Vt[:, A.shape[1] :, :], 1, 2)
+            S = np.swapaxes(Z, 1, 2) @ S @ Z
+        min_eig[k] = np.linalg.eigvalsh(0.5 * (S + np.swapaxes(S, 1, 2)))[:, 0]
+        unstable = min_eig[k] <= options.stability_tol
+        reason[k[unstable]] = "unstable"
+    return {"reason": reason, "margin": margin, "min_eigenvalue": min_eig, "tau_a": tau_a, "f": f,
+            "q": st["q"]}  # fmt: skip
+
+
+def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray) -> str:
+    """Why the step from ``u0`` (solved at ``(p, R)``) to ``u1`` failed: bisect the command
+    toward ``u1`` (``BISECTIONS`` halvings) to the last pose Newton reaches, and name what the
+    static checks find there (a limit, a slip, a slack tendon, an instability). Where they find
+    nothing and the restricted servo Hessian's smallest eigenvalue has fallen below
+    ``FOLD_EIG`` times its value at ``u0``, the minimum ends in a fold: ``unstable``."""
+    lo, hi = 0.0, 1.0
+    best = (p, R)
+    cur = (p, R, nu, lin)
+    for _ in range(BISECTIONS):
+        t = 0.5 * (lo + hi)
+        pc, Rc, nuc, linc = cur
+        du = (u1 - u0) * (t - lo)
+        d = sys.predictor(linc, du)
+        p2, R2, nu2, lin2, _, e = sys.newton(u0 + (u1 - u0) * t, pc + d[:3], _expm(d[None, 3:6])[0] @ Rc, nuc + d[6:])
+        if e is None:
+            lo, best, cur = t, (p2, R2), (p2, R2, nu2, lin2)
+        else:
+            hi = t
+    u_end = u0 + (u1 - u0) * hi
+    # the first failing pose beyond the last reached one: the predictor's guess at hi
+    d = sys.predictor(cur[3], (u1 - u0) * (hi - lo))
+    pf, Rf = cur[0] + d[:3], _expm(d[None, 3:6])[0] @ cur[1]
+    sol = solve_fingers(sys.h, sys.options, pf + _FD_TWISTS[:, :3], _expm(_FD_TWISTS[:, 3:]) @ Rf)
+    bad = np.flatnonzero(~sol.ok.all(axis=0))
+    if len(bad):
+        return f"limit at finger {int(bad[0]) + 1}"
+    end = _validate(sys, np.array([p, best[0]]), np.array([R, best[1]]), np.array([u0, u_end]))
+    why = str(end["reason"][1])
+    if why:
+        return why
+    e0, e1 = end["min_eigenvalue"]
+    if e1 < FOLD_EIG * e0:
+        return "unstable"
+    return "no convergence"  # Newton's own failure (a step out of reach, a singular system)

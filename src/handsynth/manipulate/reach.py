@@ -1,0 +1,278 @@
+"""The reachable workspace from a grasp (M5-M6): the grid's neighbour graph for six-input hands,
+continuation samples for coupled ones."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
+from ..hands.actuation import Actuation
+from ..hands.hand import Hand
+from ..model.stability import check_servo_stiffness
+from .paths import Grasp, Trajectory, _continue, _grasp
+from .system import DEFAULT_KP, _check_actuation, _System
+
+
+@dataclass(frozen=True, eq=False)
+class Reach:
+    """The reachable workspace from a grasp (M5-M6).
+
+    Attributes
+    ----------
+    method : {"grid", "continuation"}
+        ``grid``: the connected part of the grid's valid poses that holds the start (six
+        independent inputs); ``continuation``: samples of the reachable manifold (gears).
+    start : Grasp
+    p, R : (n, 3) array, (n, 3, 3) array
+        The reached poses (grid poses, or the continuation's samples).
+    grid_cells : (k,) int array
+        Grid poses reached (``grid``), or the nearest grid pose of each sample (``continuation``).
+    valid : int
+        Grid poses the hand holds at ``kp`` (``grid``; the static under-actuated workspace held).
+    under_actuated, stable : int
+        The static under-actuated workspace and its poses stable under force control, on the grid.
+    rays : list of Trajectory
+        The continuation runs (for ``grid``: the check; for ``continuation``: the samples).
+    agreement : float or None
+        ``grid``: of the rays' steps whose nearest grid pose is valid, the share whose nearest
+        grid pose is in the reached set (the check of M5: 1 where the graph connects what the
+        continuation connects).
+    off_grid : float or None
+        ``grid``: the share of the rays' steps whose nearest grid pose is not valid (they run
+        along the valid set's boundary, between grid poses).
+    """
+
+    method: str
+    start: Grasp
+    p: np.ndarray
+    R: np.ndarray
+    grid_cells: np.ndarray
+    valid: int
+    under_actuated: int
+    stable: int
+    rays: list = field(default_factory=list)
+    agreement: float | None = None
+    off_grid: float | None = None
+
+    @property
+    def n(self) -> int:
+        return len(self.p)
+
+    def ranges(self) -> dict[str, tuple[float, float]]:
+        """Ranges of ``x, y, z`` (finger lengths), ``tilt`` (deg, of the object's ``z`` axis from
+        the palm normal) and ``spin`` (deg, about its ``z`` axis; :func:`spin_angle`)."""
+        if self.n == 0:
+            return {}
+        tilt = np.degrees(np.arccos(np.clip(self.R[:, 2, 2], -1, 1)))
+        spin = np.degrees(spin_angle(self.R))
+        out = {nm: (float(self.p[:, k].min()), float(self.p[:, k].max())) for k, nm in enumerate("xyz")}
+        out["tilt"] = (float(tilt.min()), float(tilt.max()))
+        out["spin"] = (float(spin.min()), float(spin.max()))
+        return out
+
+    def summary(self) -> dict[str, object]:
+        return {
+            "method": self.method, "reached": self.n, "grid_cells": int(len(np.unique(self.grid_cells))),
+            "valid": self.valid, "under_actuated": self.under_actuated, "stable": self.stable,
+            "ranges": self.ranges(), "agreement": self.agreement, "off_grid": self.off_grid, "rays": len(self.rays),
+            "ray_stops": _count([t.stop for t in self.rays]), "start": self.start.p.tolist(),
+        }  # fmt: skip
+
+
+def _count(items) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for x in items:
+        out[x] = out.get(x, 0) + 1
+    return dict(sorted(out.items(), key=lambda kv: -kv[1]))
+
+
+def spin_angle(R: np.ndarray) -> np.ndarray:
+    """The spin ``psi`` of ``R = T(theta, phi) Rz(psi)`` (the grid's parametrization, grid.py):
+    ``T`` takes ``z`` to ``R z`` about a horizontal axis, so ``Rz(psi) = T^T R``. ``(n,)`` rad."""
+    k = R[:, :, 2]
+    theta = np.arccos(np.clip(k[:, 2], -1, 1))
+    phi = np.arctan2(k[:, 1], k[:, 0])
+    from ..grid import rotation_tilt
+
+    T = rotation_tilt(theta, phi)
+    Rz = np.swapaxes(T, 1, 2) @ R
+    return np.arctan2(Rz[:, 1, 0], Rz[:, 0, 0])
+
+
+def neighbour_graph(grid, valid: np.ndarray):
+    """The grid's neighbour graph on its ``valid`` poses (M5), as a scipy sparse matrix.
+
+    Two poses are neighbours when they share the orientation and their positions lie within
+    ``2.1 step`` (the ring points of a layer are about ``2 step`` apart along the ring, ``step``
+    across rings and layers), or share the position and their orientations differ by at most
+    1.1 times the grid's largest orientation spacing (tilt rings, azimuths, spins).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.spatial import cKDTree
+
+    pos, rot = grid.positions, grid.rotations
+    n_o = grid.n_orientations
+    V = valid.reshape(len(pos), n_o)
+    pairs = cKDTree(pos).query_pairs(2.1 * grid.step, output_type="ndarray")
+    cos = (np.einsum("aij,bij->ab", rot, rot) - 1) / 2
+    ang = np.arccos(np.clip(cos, -1, 1))
+    spacing = max(grid.max_tilt / max(grid.n_tilt, 1), 2 * grid.max_spin / max(grid.n_spin - 1, 1))
+    oa, ob = np.nonzero(np.triu(ang <= 1.1 * spacing + 1e-9, k=1))
+    rows, cols = [], []
+    if len(pairs):
+        both = V[pairs[:, 0]] & V[pairs[:, 1]]  # (pairs, n_o)
+        e, o = np.nonzero(both)
+        rows.append(pairs[e, 0] * n_o + o)
+        cols.append(pairs[e, 1] * n_o + o)
+    if len(oa):
+        both = V[:, oa] & V[:, ob]
+        a, e = np.nonzero(both)
+        rows.append(a * n_o + oa[e])
+        cols.append(a * n_o + ob[e])
+    r = np.concatenate(rows) if rows else np.empty(0, int)
+    c = np.concatenate(cols) if cols else np.empty(0, int)
+    n = grid.n_poses
+    return coo_matrix((np.ones(len(r), bool), (r, c)), shape=(n, n)).tocsr()
+
+
+def _nearest_cells(grid, p: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """The grid pose nearest each pose: the nearest position and the nearest orientation."""
+    from scipy.spatial import cKDTree
+
+    _, a = cKDTree(grid.positions).query(p)
+    rot = grid.rotations
+    cos = (np.einsum("nij,bij->nb", R, rot) - 1) / 2
+    b = np.argmax(cos, axis=1)
+    return a * grid.n_orientations + b
+
+
+def _rays(sys: _System, grasp: Grasp, n_rays: int, length: float, step: float, seed: int, progress=None,
+          generations: int = 1):  # fmt: skip
+    """Continuation runs along ``n_rays`` directions of the command space (the ``2 m`` axes
+    first, then random unit directions), each ``length`` rad long in steps of ``step``. Each
+    further generation starts ``n_rays`` runs in random directions from steps the previous one
+    reached (drawn at random), so that the samples spread over the reachable set rather than
+    along a star of lines through the start."""
+    m = sys.actuation.n_inputs
+    rng = np.random.default_rng(seed)
+    dirs = [s * e for e in np.eye(m) for s in (1.0, -1.0)]
+    while len(dirs) < n_rays:
+        v = rng.normal(size=m)
+        dirs.append(v / np.linalg.norm(v))
+    jobs = [(grasp, d) for d in dirs[:n_rays]]
+    n_steps = max(1, int(round(length / step)))
+    out: list[Trajectory] = []
+    total = n_rays * generations
+    for gen in range(generations):
+        done = []
+        for start, d in jobs:
+            U = start.u + np.outer(np.arange(n_steps + 1) * step, d)
+            done.append(_continue(sys, start, U))
+            if progress is not None:
+                progress(len(out) + len(done), total)
+        out += done
+        pool = [(t, k) for t in done for k in range(1, len(t.p))]
+        if gen + 1 == generations or not pool:
+            break
+        jobs = []
+        for _ in range(n_rays):
+            t, k = pool[int(rng.integers(len(pool)))]
+            v = rng.normal(size=m)
+            jobs.append((Grasp(p=t.p[k], R=t.R[k], u=t.u[k], nu=t.reaction[k]), v / np.linalg.norm(v)))
+    return out
+
+
+def reachable(
+    hand: Hand | HandDesign,
+    start: Grasp | Sequence[float] | str = "auto",
+    *,
+    params: ManipulationParams = SYMMETRIC_PARAMS,
+    options: ModelOptions = DEFAULT_OPTIONS,
+    kp: float = DEFAULT_KP,
+    actuation: Actuation | None = None,
+    grid=None,
+    rays: int | None = None,
+    ray_length: float = 1.0,
+    ray_step: float = 0.01,
+    generations: int | None = None,
+    engine: str = "fast",
+    seed: int = 0,
+    progress: Callable[[int, int], None] | None = None,
+) -> Reach:
+    """The reachable workspace from a start grasp (M5-M6).
+
+    Parameters
+    ----------
+    grid : PoseGrid, optional
+        Default the paper grid.
+    rays : int, optional
+        Continuation runs: the check of a six-input hand (default 12, its axes), the samples of
+        a geared hand (default 64).
+    ray_length, ray_step : float
+        Each ray's command excursion and step (rad).
+    generations : int, optional
+        Rounds of runs: each round after the first starts ``rays`` runs from random steps the
+        last one reached (default 1 for a six-input hand, whose runs only check the grid; 3 for
+        a coupled one, whose runs are the samples).
+    engine : {"fast", "numpy"}
+        The static workspace's and the solver's engine.
+
+    Returns
+    -------
+    Reach
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    from ..engines import workspace
+    from ..grid import PAPER_GRID
+
+    kp = check_servo_stiffness(kp, name="kp")
+    act = _check_actuation(actuation)
+    for name, v, lo, hi in (("ray_length", ray_length, 0.0, 10.0), ("ray_step", ray_step, 1e-5, 1.0)):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not (lo < v <= hi):
+            raise ParameterError(f"{name} = {v!r} is outside the allowed range ({lo:g}, {hi:g}] (rad)")
+    g = grid or PAPER_GRID
+    sys = _System(hand, params, options, kp, act, engine)
+    grasp = _grasp(sys, start, g)
+    res = workspace(sys.h, params, g, options, engine=engine, detail=False)
+    stab = res.stability()
+    ua_idx = res.kinematics.pose_index[res.under]
+    n_rays = rays if rays is not None else (2 * act.n_inputs if act.n_constraints == 0 else 64)
+    if isinstance(n_rays, bool) or not isinstance(n_rays, int) or not 0 <= n_rays <= 10_000:
+        raise ParameterError(f"rays = {n_rays!r} is outside the allowed range [0, 10000]")
+    gens = generations if generations is not None else (1 if act.n_constraints == 0 else 3)
+    if isinstance(gens, bool) or not isinstance(gens, int) or not 1 <= gens <= 100:
+        raise ParameterError(f"generations = {gens!r} is outside the allowed range [1, 100]")
+    traj = _rays(sys, grasp, n_rays, ray_length, ray_step, seed, progress, gens)
+    common = {"start": grasp, "under_actuated": int(res.under_actuated), "stable": int(stab.stable.sum())}
+    if act.n_constraints == 0:
+        valid = np.zeros(g.n_poses, bool)
+        valid[ua_idx[stab.held(kp)]] = True
+        A = neighbour_graph(g, valid)
+        _, labels = connected_components(A, directed=False)
+        start_cell = _nearest_cells(g, grasp.p[None], grasp.R[None])[0]
+        if not valid[start_cell]:  # the start is between grid poses: its nearest valid neighbour
+            near = np.flatnonzero(valid)
+            pos = g.positions[near // g.n_orientations]
+            start_cell = near[np.argmin(np.linalg.norm(pos - grasp.p, axis=1))]
+        cells = np.flatnonzero(valid & (labels == labels[start_cell]))
+        P, RR = g.positions[cells // g.n_orientations], g.rotations[cells % g.n_orientations]
+        agreement, off_grid = None, None
+        samples = [t for t in traj if t.steps > 0]
+        if samples:
+            sp = np.concatenate([t.p[1:] for t in samples])
+            sR = np.concatenate([t.R[1:] for t in samples])
+            near = _nearest_cells(g, sp, sR)
+            on_valid = valid[near]
+            off_grid = float(1.0 - on_valid.mean())
+            agreement = float(np.isin(near[on_valid], cells).mean()) if on_valid.any() else None
+        return Reach(method="grid", p=P, R=RR, grid_cells=cells, valid=int(valid.sum()), rays=traj,
+                     agreement=agreement, off_grid=off_grid, **common)  # fmt: skip
+    P = np.concatenate([t.p for t in traj]) if traj else grasp.p[None]
+    RR = np.concatenate([t.R for t in traj]) if traj else grasp.R[None]
+    cells = _nearest_cells(g, P, RR)
+    return Reach(method="continuation", p=P, R=RR, grid_cells=cells, valid=int(stab.held(kp).sum()), rays=traj,
+                 **common)  # fmt: skip

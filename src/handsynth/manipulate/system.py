@@ -1,0 +1,187 @@
+"""The solver system of quasi-static manipulation (docs/model.md "Manipulation", M1-M3): the
+energy's gradient and Hessian along the object twist, Newton's method on the KKT system and the
+continuation's predictor, by the compiled linearization or the NumPy reference."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..design import ManipulationParams, ModelOptions, ParameterError
+from ..hands.actuation import INDEPENDENT, Actuation
+from ..model import jacobian as jac
+from ..model.kinematics import as_hand, solve_fingers
+from ..model.stability import _skew, object_jacobian
+
+DEFAULT_KP = 100.0
+"""Servo stiffness (units of ``k2``) when none is given: 100 k2 holds 80-85 % of the paper's
+under-actuated poses (the stability issue's held counts)."""
+STEP_TOL = 1e-9
+"""Newton stops when its step is shorter than this (finger lengths and rad): the error left
+is of the order of its square."""
+MAX_NEWTON = 12
+FD_STEP = 1e-5
+"""Twist step of the central differences that give the Newton Hessian."""
+_FD_TWISTS = np.vstack([np.zeros(6), FD_STEP * np.eye(6), -FD_STEP * np.eye(6)])
+"""The pose and its twelve neighbours of one linearization (the kernel's order)."""
+COMPILE_SECONDS = 8
+"""About how long the kernel's first compile takes (2-core VM)."""
+SOLVER_SLACK = 1e-3
+"""How far (rad; cosine for the contact angle) the solver's inverse kinematics reaches past the
+limits (``ModelOptions.limit_tol``, ``contact_tol``): only the linearization's neighbours use it."""
+
+
+def _expm(w: np.ndarray) -> np.ndarray:
+    """Rotation matrices ``exp([w]x)`` of rotation vectors ``w`` ``(n, 3)`` (Rodrigues)."""
+    th = np.linalg.norm(w, axis=-1)
+    small = th < 1e-12
+    safe = np.where(small, 1.0, th)
+    K = _skew(w / safe[:, None])
+    s, c = np.sin(th)[:, None, None], np.cos(th)[:, None, None]
+    R = np.eye(3) + s * K + (1 - c) * (K @ K)
+    return np.where(small[:, None, None], np.eye(3) + _skew(w), R)
+
+
+def _log(R: np.ndarray) -> np.ndarray:
+    """Rotation vector of one rotation matrix ``(3, 3)``."""
+    c = np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)
+    th = math.acos(c)
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if th < 1e-9:
+        return 0.5 * v
+    if th > math.pi - 1e-6:  # near pi: from the symmetric part
+        M = 0.5 * (R + np.eye(3))
+        axis = M[np.argmax(np.diag(M))]
+        return th * axis / np.linalg.norm(axis)
+    return th / (2 * math.sin(th)) * v
+
+
+class _System:
+    """The hand, its actuation and servos as the energy (M1) and its derivatives."""
+
+    def __init__(self, hand, params: ManipulationParams, options: ModelOptions, kp: float, actuation: Actuation,
+                 engine: str = "numpy"):  # fmt: skip
+        if engine not in ("numpy", "fast"):
+            raise ParameterError(f"engine = {engine!r} is not one of: fast, numpy")
+        self.engine = engine
+        self.h = as_hand(hand)
+        self.params, self.options, self.kp = params, options, kp
+        # The solver's inverse kinematics: the model's, with the joint limits and the contact
+        # angle widened by SOLVER_SLACK, so that the difference neighbours of a pose on a limit
+        # still solve (the steps are checked against the real limits afterwards).
+        from dataclasses import replace
+
+        self.solver_options = replace(options, limit_tol=max(options.limit_tol, SOLVER_SLACK),
+                                      contact_tol=max(options.contact_tol, SOLVER_SLACK))  # fmt: skip
+        self.actuation = actuation
+        ks, krs, trs = self.h.spring_scales
+        self.B, self.C, self.c0 = actuation.matrices(params, trs)
+        self.kdiag = np.zeros(9)
+        self.kdiag[1::3], self.kdiag[2::3] = ks, params.Kr * ks * krs
+        d2, d3 = options.spring_rest
+        self.rest = np.zeros(9)
+        self.rest[1::3], self.rest[2::3] = d2, d3
+        if engine == "fast":
+            from ..engines._numba_cache import manipulation_kernels
+            from ..engines.packing import _MODES, pack_geometry
+
+            self._mk = manipulation_kernels()
+            self._geo = pack_geometry(self.h, self.solver_options)
+            self._mode = _MODES[options.theta1_mode]
+            self._ct = np.ascontiguousarray(self.h.contact_array)
+            self._nt = np.ascontiguousarray(self.h.normal_array)
+            if self.h.design is not None:  # the paper's sphere: normals as the engines form them
+                self._nt = self._ct / self.h.design.ro
+            nc = len(self.c0)
+            self._K, self._rhs = np.empty((6 + nc, 6 + nc)), np.empty(6 + nc)
+            self._q0, self._Jp0, self._scratch = np.empty(9), np.empty((9, 6)), np.empty((13, 6))
+            self._Bc, self._Cc = np.ascontiguousarray(self.B), np.ascontiguousarray(self.C.reshape(-1, 9))
+            from ..engines._numba_cache import compile_notice
+
+            with compile_notice("the manipulation kernel", COMPILE_SECONDS):  # once; cached after that
+                self._linearize(np.zeros(len(self.B)), np.array([0.0, 0.0, 0.5]), np.eye(3), np.zeros(nc))
+
+    def kinematics(self, p: np.ndarray, R: np.ndarray) -> dict[str, np.ndarray]:
+        """Inverse kinematics and ``J_p`` (S3) of ``n`` poses; ``ok`` (n,) where every finger
+        reaches within its limits (widened by ``SOLVER_SLACK``) and no finger Jacobian is singular."""
+        sol = solve_fingers(self.h, self.solver_options, p, R)
+        q = sol.q.reshape(len(p), 9)
+        Jf = np.nan_to_num(jac.finger_jacobians(self.h, np.nan_to_num(sol.q), sol.b, sol.c, sol.w))
+        det = np.linalg.det(Jf)
+        regular = np.abs(det) >= self.options.finger_tol
+        ok = sol.ok.all(axis=1) & regular.all(axis=1)
+        Jf = np.where(ok[:, None, None, None], Jf, np.eye(3))
+        Jp = object_jacobian(jac.finger_wrenches(Jf), sol.c - p[:, None, :])
+        return {"q": q, "Jp": Jp, "ok": ok, "finger_ok": sol.ok, "regular": regular}
+
+    def gradient(self, q: np.ndarray, Jp: np.ndarray, u: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """``J_p^T (grad_q E + C^T nu)`` (M2) of ``n`` poses, ``(n, 6)``."""
+        gq = self.kdiag * (q - self.rest) + self.kp * ((q @ self.B.T - u) @ self.B)
+        if len(nu):
+            gq = gq + nu @ self.C
+        return np.einsum("nkj,nk->nj", Jp, gq)
+
+    def servo_forces(self, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The actuator forces ``kp (u - B q)`` (tendon tensions, motor torques), ``(n, m)``."""
+        return self.kp * (u - q @ self.B.T)
+
+    def newton(self, u: np.ndarray, p: np.ndarray, R: np.ndarray, nu: np.ndarray):
+        """Newton's method on (M2) from ``(p, R, nu)``. Returns ``(p, R, nu, lin, iterations, reason)``:
+        ``lin`` the last linearization (``K`` the KKT matrix, ``q`` and ``Jp`` there), ``reason``
+        None on convergence."""
+        lin = None
+        for it in range(1, MAX_NEWTON + 1):
+            lin = self._linearize(u, p, R, nu)
+            if lin is None:
+                return p, R, nu, lin, it, "out of reach"  # the check names the finger
+            K, rhs = lin["K"], lin["rhs"]
+            try:
+                d = np.linalg.solve(K, rhs)
+            except np.linalg.LinAlgError:
+                return p, R, nu, lin, it, "singular"
+            p = p + d[:3]
+            R = _expm(d[None, 3:6])[0] @ R
+            nu = nu + d[6:]
+            if np.abs(d[:6]).max() < STEP_TOL:
+                return p, R, nu, lin, it, None
+        return p, R, nu, lin, MAX_NEWTON, "no convergence"
+
+    def _linearize(self, u: np.ndarray, p: np.ndarray, R: np.ndarray, nu: np.ndarray) -> dict | None:
+        """The Newton/KKT system of (M2) at ``(p, R)``: ``K``, ``rhs``, and ``q``, ``Jp`` there
+        (None where a finger fails at the pose or a difference neighbour). One batch of 13
+        poses (NumPy), or one kernel call (fast)."""
+        nc = len(self.c0)
+        if self.engine == "fast":
+            ok = self._mk.linearize(self._geo, self._mode, p, R, self._ct, self._nt, u, nu, self._Bc, self._Cc,
+                                    self.c0, self.kdiag, self.rest, float(self.kp), FD_STEP, self._K, self._rhs,
+                                    self._q0, self._Jp0, self._scratch)  # fmt: skip
+            if not ok:
+                return None
+            return {"K": self._K.copy(), "rhs": self._rhs.copy(), "q": self._q0.copy(), "Jp": self._Jp0.copy()}
+        kin = self.kinematics(p + _FD_TWISTS[:, :3], _expm(_FD_TWISTS[:, 3:]) @ R)
+        if not kin["ok"].all():
+            return None
+        g = self.gradient(kin["q"], kin["Jp"], u, nu)
+        H = (g[1:7] - g[7:]).T / (2 * FD_STEP)
+        H = 0.5 * (H + H.T)
+        A = self.C @ kin["Jp"][0]
+        K = np.zeros((6 + nc, 6 + nc))
+        K[:6, :6], K[:6, 6:], K[6:, :6] = H, A.T, A
+        rhs = -np.concatenate([g[0], kin["q"][0] @ self.C.T - self.c0])
+        return {"K": K, "rhs": rhs, "q": kin["q"][0], "Jp": kin["Jp"][0]}
+
+    def predictor(self, lin: dict, du: np.ndarray) -> np.ndarray:
+        """The tangent step ``(dy, dnu)`` for a command change ``du`` (M4), from a linearization."""
+        K = lin["K"]
+        rhs = np.zeros(len(K))
+        rhs[:6] = self.kp * (lin["Jp"].T @ (self.B.T @ du))
+        return np.linalg.solve(K, rhs)
+
+
+def _check_actuation(actuation: Actuation | None) -> Actuation:
+    if actuation is None:
+        return INDEPENDENT
+    if not isinstance(actuation, Actuation):
+        raise ParameterError(f"actuation = {actuation!r:.60} is not an Actuation")
+    return actuation

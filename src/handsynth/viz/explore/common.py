@@ -1,0 +1,224 @@
+"""What the explorer's views share: its inputs, their parsing, the server-side caches and the
+guard that keeps a callback from raising."""
+
+from __future__ import annotations
+
+import base64
+import functools
+import logging
+import math
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from typing import Any
+
+from ...design import HandDesign, ManipulationParams, ParameterError
+from ...expr import parse_number
+from ...grid import NAMED_GRIDS
+
+log = logging.getLogger("handsynth.explore")
+
+MAX_UPLOAD_BYTES = 256 * 1024
+"""The largest hand file the explorer takes (256 KiB; a hand file is a few KiB), which also
+bounds the time to parse one."""
+MAX_REQUEST_BYTES = 32 * 1024 * 1024
+"""The largest request body the server reads (Flask's ``MAX_CONTENT_LENGTH``; larger: HTTP
+413, unread). Larger than an upload needs, so that a file of up to 20 MB or so still gets
+the upload cap's message in the page."""
+PAGE_SIZE = 12
+"""Rows of the results table a page (one request each)."""
+MOVE_INPUTS = 6
+"""Actuator sliders of the moving view (a hand has at most six inputs)."""
+MOVE_RANGE = 0.2
+"""Each slider's range (rad of command from the grasp's)."""
+MOVE_STEP = 0.002
+"""Command change of one continuation step (rad): a slider at its end is 100 steps."""
+MOVE_FRAMES = 25
+"""Frames of the moving view's "play the path" (the hand drawn step by step)."""
+LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")
+
+PARAMETERS = {
+    # key: (label, slider min, slider max, step, default)
+    "pr": ("Pr (palm diameter)", 0.5, 2.5, 0.01, 1.5),
+    "l": ("l (proximal link)", 0.2, 0.8, 0.01, 0.5),
+    "or": ("Or (object diameter)", 0.1, 1.5, 0.01, 0.5),
+    "alpha": ("alpha (finger bases, rad)", 0.3, 1.6, 0.01, math.pi / 3),
+    "beta": ("beta (contacts, rad)", 0.3, 1.6, 0.01, math.pi / 3),
+    "kr": ("Kr (stiffness ratio)", 0.0, 20.0, 0.1, 7.0),
+    "tr": ("Tr (transmission ratio)", 0.5, 1.5, 0.01, 0.9),
+    "k2": ("k2 (N m/rad)", 0.05, 5.0, 0.05, 0.5),
+    "mu": ("mu (friction)", 0.1, 1.5, 0.01, 0.7),
+    "kp": ("kp (servo stiffness, k2; empty: no holding view)", 5.0, 500.0, 5.0, 100.0),
+}
+"""Every input of the explorer: label, slider range and step, default (the symmetric hand;
+``kp``: the servos the holding view is for, docs/model.md "Stability"; its box starts empty,
+the holding view off: it costs an update about 0.2 s on the paper grid)."""
+GEOMETRY = ("pr", "l", "or", "alpha", "beta")
+MANIPULATION = ("kr", "tr", "k2", "mu")
+_NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta",
+          "kr": "Kr", "tr": "Tr", "k2": "k2", "mu": "mu"}  # fmt: skip
+
+
+class _Cache:
+    """The last few evaluations' views, server side (a click needs them, a browser need not)."""
+
+    def __init__(self, size: int = 16):
+        self.size, self.items, self.lock, self.n = size, OrderedDict(), threading.Lock(), 0
+
+    def put(self, value: Any) -> str:
+        with self.lock:
+            self.n += 1
+            key = f"v{self.n}"
+            self.items[key] = value
+            while len(self.items) > self.size:
+                self.items.popitem(last=False)
+            return key
+
+    def get(self, key: str | None) -> Any:
+        with self.lock:
+            return self.items.get(key) if key else None
+
+
+def guarded(n_outputs: int, message: int | None, what: str):
+    """A callback that never raises: a :class:`ParameterError` (or any exception: a crafted
+    request, a bug) becomes its message in output ``message`` (``None``: nowhere) and no
+    change in the others; a bug is logged."""
+    import dash
+
+    def wrap(fn):
+        @functools.wraps(fn)
+        def inner(*args):
+            try:
+                return fn(*args)
+            except ParameterError as exc:
+                text = str(exc)
+            except Exception as exc:  # noqa: BLE001 - a request must not take the server down
+                log.exception("%s failed", what)
+                text = f"internal error in {what}: {type(exc).__name__}: {str(exc)[:200]}"
+            out = [dash.no_update] * n_outputs
+            if message is not None:
+                out[message] = text
+            return out[0] if n_outputs == 1 else tuple(out)
+
+        return inner
+
+    return wrap
+
+
+def show(v: float) -> str:
+    """A value for a text box, exactly: ``pi/3`` for pi/3, else 12 significant digits."""
+    for text, x in (("pi/3", math.pi / 3), ("pi/6", math.pi / 6), ("pi/4", math.pi / 4), ("pi/2", math.pi / 2)):
+        if abs(v - x) < 1e-12:
+            return text
+    return f"{v:.12g}"
+
+
+def parse_inputs(values: dict[str, Any]) -> tuple[HandDesign, ManipulationParams]:
+    """The design and parameters of the text boxes; :class:`ParameterError` names the box."""
+    nums = {}
+    for k, v in values.items():
+        if k not in _NAMES:
+            continue
+        try:
+            nums[k] = parse_number(v if not isinstance(v, str) else v.strip())
+        except (ValueError, TypeError) as exc:
+            raise ParameterError(f"{k} = {exc}") from None
+    design = HandDesign(**{_NAMES[k]: nums[k] for k in GEOMETRY})
+    params = ManipulationParams(**{_NAMES[k]: nums[k] for k in MANIPULATION})
+    return design, params
+
+
+def published(design: HandDesign, params: ManipulationParams):
+    """The paper's case this design is, if any: ``(case, same_params)``
+    (:func:`handsynth.report.paper.published_case`)."""
+    from ...report.paper import published_case
+
+    return published_case(design, params)
+
+
+def parse_servo(text: Any) -> float | None:
+    """The ``kp`` box: a servo stiffness (units of ``k2``, > 0), or None where it is empty (no
+    holding view); :class:`ParameterError` names it."""
+    from ...model.stability import check_servo_stiffness
+
+    if text is None or (isinstance(text, str) and not text.strip()):
+        return None
+    try:
+        value = parse_number(text.strip() if isinstance(text, str) else text)
+    except (ValueError, TypeError) as exc:
+        raise ParameterError(f"kp = {exc}") from None
+    return check_servo_stiffness(value, name="kp")
+
+
+def _uploaded_toml(contents: Any, filename: str) -> dict:
+    """An upload's TOML table; :class:`ParameterError` for one over :data:`MAX_UPLOAD_BYTES`
+    (checked before it is decoded), not base64, not UTF-8 or not TOML."""
+    from ...io import parse_toml
+
+    if not isinstance(contents, str) or "," not in contents:
+        raise ParameterError(f"hand file {filename[:100]}: the upload is not a file's contents")
+    body = contents.split(",", 1)[1]
+    size = len(body) * 3 // 4
+    if size > MAX_UPLOAD_BYTES + 3:
+        raise ParameterError(f"hand file {filename[:100]}: {size:,} bytes is over the explorer's upload cap of "
+                             f"{MAX_UPLOAD_BYTES:,} bytes ({MAX_UPLOAD_BYTES // 1024} KiB)")  # fmt: skip
+    try:
+        text = base64.b64decode(body, validate=True).decode("utf-8")
+    except UnicodeDecodeError:
+        raise ParameterError(f"hand file {filename[:100]}: not a text (UTF-8) file") from None
+    except ValueError:
+        raise ParameterError(f"hand file {filename[:100]}: the upload is not base64") from None
+    return parse_toml(text, "hand file", filename[:100], ParameterError)
+
+
+def _hand_choice(hf, keep, cache):
+    """Inputs and note for a hand file: the shorthand fills the boxes (its ``[limits]`` kept
+    server side, as ``handsynth workspace --hand`` applies them), a general hand is cached."""
+    own = {k: v for k, v in (hf.manipulation or {}).items()}  # [manipulation] fills its boxes too
+    manip = {"kr": own.get("Kr"), "tr": own.get("Tr"), "k2": own.get("k2"), "mu": own.get("mu")}
+    keep = [show(manip[k]) if manip.get(k) is not None else v for k, v in zip(PARAMETERS, keep, strict=True)]
+    if isinstance(hf.hand, HandDesign):
+        d = hf.hand
+        values = {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta}
+        key = (cache.put({"hand": None, "limits": hf.limits, "actuation": hf.actuation})
+               if hf.limits is not None or hf.actuation is not None else None)  # fmt: skip
+        note = f"hand file {hf.name}: {hf.description}"
+        if hf.limits is not None:
+            note += "; its joint limits apply (preset 'custom' drops them)"
+        return (*[show(values[k]) if k in values else v for k, v in zip(PARAMETERS, keep, strict=True)], key,
+                note, "")  # fmt: skip
+    key = cache.put({"hand": hf.hand, "limits": None, "actuation": hf.actuation})
+    return (*keep, key, f"general hand {hf.name}: geometry from the file (the geometry boxes are ignored; "
+            "the manipulation boxes apply)", "")  # fmt: skip
+
+
+@dataclass
+class Server:
+    """One explorer's state, held on the server: the caches of its views, hand files, results
+    tables and grasps, the folders the results browser may open, the menu's presets."""
+
+    roots: Any
+    cases: dict
+    shipped: dict
+    cache: _Cache = field(default_factory=_Cache)  # the views of the last evaluations (a click needs them)
+    hands: _Cache = field(default_factory=lambda: _Cache(size=64))  # hand files, apart: views never push one out
+    tables: _Cache = field(default_factory=lambda: _Cache(size=8))  # opened results tables, paged from here
+    moves: _Cache = field(default_factory=lambda: _Cache(size=16))  # grasps the moving view starts from
+
+    def resolve(self, texts, grid_name, general):
+        """The hand the boxes and the chosen hand file describe: ``(hand, design, params, limits,
+        kp, actuation)``."""
+        if not isinstance(grid_name, str) or grid_name not in NAMED_GRIDS:
+            allowed = ", ".join(NAMED_GRIDS)
+            raise ParameterError(f"grid = {str(grid_name)[:40]!r} is not a named grid; allowed: {allowed}")
+        if general is not None and not isinstance(general, str):
+            raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
+        values = dict(zip(PARAMETERS, texts, strict=True))
+        design, params = parse_inputs(values)
+        kp = parse_servo(values["kp"])
+        chosen = self.hands.get(general) if general else None  # a hand file: its hand, limits, actuation
+        if general and chosen is None:
+            raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
+        hand = chosen["hand"] if chosen and chosen["hand"] is not None else design
+        limits = chosen["limits"] if chosen else None
+        return hand, design, params, limits, kp, (chosen or {}).get("actuation")
