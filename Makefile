@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test lint docs sdist-check reproduce-check bench bench-sweep clean
+.PHONY: run test test-all lint docs sdist-check reproduce-check bench bench-sweep clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -17,9 +17,22 @@ $(STAMP): $(BIN)/python pyproject.toml
 run: $(STAMP)
 	$(BIN)/handsynth workspace
 
+# The suite on two xdist workers (tests/conftest.py groups the tests that start processes of
+# their own); the kernels are compiled once first and shared through their cache.
+PYTEST_PARALLEL := -n 2 --dist loadgroup --durations=25
+
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest
+	$(BIN)/python -m tests.compile_kernels
+	$(BIN)/python -m pytest $(PYTEST_PARALLEL)
+
+# Everything make test runs, and the long reproductions and full-length doc snippets behind
+# the "slow" marker (the paper's tables on the full grid, the 600-evaluation optimization, the
+# full Table 1 sweep).
+test-all: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/python -m tests.compile_kernels
+	$(BIN)/python -m pytest $(PYTEST_PARALLEL) -m "slow or not slow"
 
 reproduce-check: $(STAMP)
 	$(BIN)/python -m pytest -m slow -s tests/slow

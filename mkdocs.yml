@@ -23,23 +23,29 @@ nav:
       - Overview: api/index.md
       - "Designs and conventions":
           - handsynth.design: api/handsynth.design.md
-      - "General hands":
-          - handsynth.hands.hand: api/handsynth.hands.hand.md
-          - handsynth.hands.handfile: api/handsynth.hands.handfile.md
-      - "Pose grids":
           - handsynth.grid: api/handsynth.grid.md
-      - "Workspaces":
-          - handsynth.engines: api/handsynth.engines.md
-          - handsynth.engines.result: api/handsynth.engines.result.md
-      - "Kinematics, Jacobians and statics":
+      - "Hands: geometry, actuation, files":
+          - handsynth.hands: api/handsynth.hands.md
+          - handsynth.hands.hand: api/handsynth.hands.hand.md
+          - handsynth.hands.actuation: api/handsynth.hands.actuation.md
+          - handsynth.hands.handfile: api/handsynth.hands.handfile.md
+          - handsynth.hands.published: api/handsynth.hands.published.md
+      - "The model: kinematics, Jacobians, statics, stability":
+          - handsynth.model: api/handsynth.model.md
           - handsynth.model.kinematics: api/handsynth.model.kinematics.md
           - handsynth.model.jacobian: api/handsynth.model.jacobian.md
           - handsynth.model.statics: api/handsynth.model.statics.md
-      - "Holding: stability, servo stiffness, margins":
           - handsynth.model.stability: api/handsynth.model.stability.md
-      - "Moving the object: actuation, paths, reach":
-          - handsynth.hands.actuation: api/handsynth.hands.actuation.md
+      - "Workspaces: the engines":
+          - handsynth.engines: api/handsynth.engines.md
+          - handsynth.engines.result: api/handsynth.engines.result.md
+          - handsynth.engines.pose_kernel: api/handsynth.engines.pose_kernel.md
+      - "Moving the object: paths, reach":
           - handsynth.manipulate: api/handsynth.manipulate.md
+          - handsynth.manipulate.paths: api/handsynth.manipulate.paths.md
+          - handsynth.manipulate.reach: api/handsynth.manipulate.reach.md
+          - handsynth.manipulate.system: api/handsynth.manipulate.system.md
+          - handsynth.manipulate.checks: api/handsynth.manipulate.checks.md
       - "Sweeps":
           - handsynth.sweep.spec: api/handsynth.sweep.spec.md
           - handsynth.sweep.runner: api/handsynth.sweep.runner.md
@@ -57,10 +63,10 @@ nav:
           - handsynth.viz.html: api/handsynth.viz.html.md
           - handsynth.viz.explore: api/handsynth.viz.explore.md
           - handsynth.viz.motion: api/handsynth.viz.motion.md
-      - "Report":
+      - "Report and the paper's numbers":
+          - handsynth.report.summary: api/handsynth.report.summary.md
           - handsynth.report.sensitivity: api/handsynth.report.sensitivity.md
           - handsynth.report.holding: api/handsynth.report.holding.md
-      - "The paper's numbers":
           - handsynth.report.paper: api/handsynth.report.paper.md
       - "Files":
           - handsynth.io: api/handsynth.io.md

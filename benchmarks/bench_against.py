@@ -12,10 +12,12 @@ the minimum over rounds of each and the ratio, and asserts that both give the sa
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 SNIPPET = """
@@ -42,38 +44,43 @@ def run(src: Path, cache: Path, pairs: int = 1) -> tuple[float, tuple[int, ...]]
     return float(t), tuple(int(c) for c in counts)
 
 
+@contextlib.contextmanager
+def trees_against(rev: str) -> Iterator[tuple[dict[str, Path], Path]]:
+    """``({"before": REV's src, "now": this tree's src}, a scratch folder)``: ``rev`` checked out
+    into a temporary git worktree for the time of the block."""
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "before"
+        subprocess.run(["git", "-C", str(root), "worktree", "add", "--detach", str(tree), rev], check=True,
+                       capture_output=True)  # fmt: skip
+        try:
+            yield {"before": tree / "src", "now": root / "src"}, Path(tmp)
+        finally:
+            subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force", str(tree)], capture_output=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("rev", help="the earlier revision (a commit, a tag, HEAD~1)")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--pairs", type=int, choices=(1, 35), default=1, help="(Kr, Tr) sets: 1, or Table 1's 35")
     args = ap.parse_args()
-    root = Path(__file__).resolve().parents[1]
-    with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(tmp) / "before"
-        subprocess.run(["git", "-C", str(root), "worktree", "add", "--detach", str(tree), args.rev], check=True,
-                       capture_output=True)  # fmt: skip
-        try:
-            trees = {"before": tree / "src", "now": root / "src"}
-            caches = {k: Path(tmp) / f"cache-{k}" for k in trees}
-            for k in trees:  # compile both first
-                run(trees[k], caches[k])
-            best = {k: float("inf") for k in trees}
-            counts = {}
-            for _ in range(args.rounds):
-                for k in trees:
-                    t, counts[k] = run(trees[k], caches[k], args.pairs)
-                    best[k] = min(best[k], t)
-            assert counts["before"] == counts["now"], counts
-            print(f"revision {args.rev} against the working tree, {args.pairs} (Kr, Tr) set(s), {args.rounds} rounds, "
-                  "min of 10 calls each:")  # fmt: skip
-            ratio = best["now"] / best["before"]
-            print(f"  before {best['before']:.4f} s   now {best['now']:.4f} s   ratio now / before {ratio:.2f}")
-            print(
-                f"  counts (kinematic, fully, under per set) identical: {counts['now'][:6]}{' ...' * (args.pairs > 4)}"
-            )
-        finally:
-            subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force", str(tree)], capture_output=True)
+    with trees_against(args.rev) as (trees, tmp):
+        caches = {k: Path(tmp) / f"cache-{k}" for k in trees}
+        for k in trees:  # compile both first
+            run(trees[k], caches[k])
+        best = {k: float("inf") for k in trees}
+        counts = {}
+        for _ in range(args.rounds):
+            for k in trees:
+                t, counts[k] = run(trees[k], caches[k], args.pairs)
+                best[k] = min(best[k], t)
+        assert counts["before"] == counts["now"], counts
+        print(f"revision {args.rev} against the working tree, {args.pairs} (Kr, Tr) set(s), {args.rounds} rounds, "
+              "min of 10 calls each:")  # fmt: skip
+        ratio = best["now"] / best["before"]
+        print(f"  before {best['before']:.4f} s   now {best['now']:.4f} s   ratio now / before {ratio:.2f}")
+        print(f"  counts (kinematic, fully, under per set) identical: {counts['now'][:6]}{' ...' * (args.pairs > 4)}")
 
 
 if __name__ == "__main__":

@@ -68,7 +68,7 @@ def main() -> None:
             print(f"{'':<24}({time.perf_counter() - t0:.1f} s)")
         if args.push:
             t0 = time.perf_counter()
-            pushed = check_push(hf.hand, params, options, args.grid, samples=args.push, servo_stiffness=args.push_kp,
+            pushed = check_push(hf.hand, params, options, args.grid, samples=args.push, kp=args.push_kp,
                                 factors=(0.8, 1.2))  # fmt: skip
             control = pushed.pop(0.0)
             print(f"{label:<24}{'unpushed control: failed (left out)':<36}{len(control):>6}{control.mean():>7.0%}")

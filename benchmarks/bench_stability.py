@@ -78,7 +78,7 @@ def main() -> None:
     n_o = grid.n_orientations
     p, R = grid.positions[idx // n_o], grid.rotations[idx % n_o]
     t_s, s = best(lambda: grasp_stability(d, m, o, p, R), 1)
-    t_m, _ = best(lambda: grasp_stability(d, m, o, p, R, servo_stiffness=args.servo), 1)
+    t_m, _ = best(lambda: grasp_stability(d, m, o, p, R, kp=args.servo), 1)
     print(f"  reference engine: stability + kp* (+ force-control margins) {t_s:.3f} s = {t_s / t_ua:.1f}x; "
           f"with margins at kp = {args.servo:g}: {t_m:.3f} s = {t_m / t_ua:.1f}x")  # fmt: skip
     _same_decisions(grid, args.servo)

@@ -24,6 +24,8 @@ HEAVY_FIXTURES = {"dask_processes", "client", "explorer", "explorer_results"}
 """Fixtures that start other processes: a Dask cluster (a scheduler and two workers), the
 explorer's server, Chromium."""
 HEAVY_FILES = {"test_browser.py", "test_explorer_http.py", "test_robustness.py", "test_store.py"}
+ONE_WORKER_FILES = {"test_report.py"}
+"""Files whose module-scoped fixtures write a whole report (about 40 s): one worker runs them."""
 
 
 def pytest_collection_modifyitems(config, items):
@@ -34,6 +36,8 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if HEAVY_FIXTURES & set(getattr(item, "fixturenames", ())) or item.path.name in HEAVY_FILES:
             item.add_marker(pytest.mark.xdist_group("processes"))
+        elif item.path.name in ONE_WORKER_FILES:  # module fixtures that take a while: built once
+            item.add_marker(pytest.mark.xdist_group(item.path.stem))
 
 
 @pytest.fixture(scope="session")

@@ -182,7 +182,7 @@ def test_explorer_slider_updates_the_counts_to_the_command_line_ones(browser, ex
     assert browser.find_element("id", "in-kp").get_attribute("value") == ""
     assert not browser.find_elements("id", "count-held")
     _set(browser, "kp", "100")
-    held = _json(capsys, "--stability", "--servo-stiffness", "100")["stability"]["held"]
+    held = _json(capsys, "--stability", "--kp", "100")["stability"]["held"]
     _wait(lambda: _count(browser, "held") == held, what="the held count")
     from selenium.webdriver.common.keys import Keys
 
@@ -323,7 +323,7 @@ def test_html_page_colours_what_the_hand_holds(browser, tmp_path, capsys):
     class (stable / held by the servos / not held), the classes' orientation counts add up
     to the command line's stable and held counts, and the hover carries the margin."""
     page = tmp_path / "held.html"
-    args = ("--stability", "--servo-stiffness", "60")
+    args = ("--stability", "--kp", "60")
     code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", *args, "--html", str(page))
     assert code == 0, err
     st = _json(capsys, *args)["stability"]

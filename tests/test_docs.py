@@ -39,7 +39,10 @@ def test_tutorial_runs_as_a_script(tmp_path):
     assert stdout.splitlines()[-1] == "rows: 18"
 
 
+@pytest.mark.slow
 def test_readme_python_runs_as_a_script(tmp_path):
+    """The README's snippet as it stands: the full Table 1 under-actuated sweep on the paper
+    grid (``make test-all``; ``make test`` runs it on the coarse grid below)."""
     cluster, api = _python_blocks("README.md")
     assert "SLURMCluster" in cluster  # needs a SLURM site: not runnable here
     stdout = _run_script(tmp_path, "readme.py", api + '\nprint("rows:", len(df), len(poses))\n')
@@ -48,10 +51,40 @@ def test_readme_python_runs_as_a_script(tmp_path):
     assert n_poses > 0
 
 
+def test_readme_python_runs_as_a_script_on_the_coarse_grid(tmp_path):
+    """The README's snippet with the shipped sweep given as the dict it allows ("a shipped spec,
+    a TOML file or a dict"): the same spec on the coarse grid, every one of its 6,125 rows."""
+    _, api = _python_blocks("README.md")
+    call = 'sweep.run("paper-table1-ua", "out/table1-ua")'
+    assert api.count(call) == 1
+    spec = ("import tomllib\nfrom importlib import resources\n"
+            "coarse = tomllib.loads(resources.files('handsynth').joinpath('data/sweeps/paper-table1-ua.toml')"
+            ".read_text())\ncoarse['sweep']['grid'] = 'coarse'\n")  # fmt: skip
+    short = api.replace(call, 'sweep.run(coarse, "out/table1-ua")')
+    stdout = _run_script(tmp_path, "readme.py", spec + short + '\nprint("rows:", len(df), len(poses))\n')
+    rows, n_poses = (int(v) for v in stdout.split()[-2:])
+    assert rows == 6125
+    assert n_poses > 0
+
+
+@pytest.mark.slow
 def test_optimization_snippet_runs_as_a_script(tmp_path):
+    """The page's snippet as it stands: the spec's whole budget of 600 evaluations (about a
+    minute on two cores; ``make test-all``). ``make test`` runs it with a smaller budget below."""
     (block,) = _python_blocks("docs/optimization.md")
     stdout = _run_script(tmp_path, "optimize.py", block + '\nprint("evaluations:", len(result.history))\n')
     assert stdout.splitlines()[-1] == "evaluations: 600"
+    assert (tmp_path / "out" / "t1" / "best.toml").exists()
+
+
+def test_optimization_snippet_runs_as_a_script_on_a_small_budget(tmp_path):
+    """The page's snippet with one change, ``budget=40`` passed to ``run`` (the same spec, the
+    same cluster of two workers, the same outputs), so that ``make test`` runs it in seconds."""
+    (block,) = _python_blocks("docs/optimization.md")
+    assert block.count("workers=2)") == 1
+    short = block.replace("workers=2)", "workers=2, budget=40)")
+    stdout = _run_script(tmp_path, "optimize.py", short + '\nprint("evaluations:", len(result.history))\n')
+    assert stdout.splitlines()[-1] == "evaluations: 40"
     assert (tmp_path / "out" / "t1" / "best.toml").exists()
 
 
@@ -173,7 +206,7 @@ def test_cli_reference_page_is_what_the_parsers_print():
 
     page = (ROOT / "docs" / "cli.md").read_text()
     assert page == reference_markdown(), "docs/cli.md is stale: run python -m handsynth.cli.reference > docs/cli.md"
-    assert page.count("\n## handsynth ") == 12 and "--servo-stiffness KP" in page and "--path PATH" in page
+    assert page.count("\n## handsynth ") == 12 and "--kp KP" in page and "--path PATH" in page
 
 
 def test_citation_page_names_the_papers_doi_and_this_version():

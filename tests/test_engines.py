@@ -131,4 +131,4 @@ def test_a_result_shows_and_plots_itself(tmp_path):
     fig = coarse.plot(tmp_path / "ws.png")
     assert (tmp_path / "ws.png").read_bytes()[:4] == b"\x89PNG" and len(fig.axes) == 2  # the cloud and its colour bar
     pytest.importorskip("plotly", reason="Plotly (the viz extra) is not installed: pip install -e '.[viz]'")
-    assert len(coarse.figure().data) == 13 and len(coarse.figure(servo_stiffness=80).data) == 19
+    assert len(coarse.figure().data) == 13 and len(coarse.figure(kp=80).data) == 19

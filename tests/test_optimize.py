@@ -113,8 +113,8 @@ def test_shipped_specs_parse_and_are_found_by_name(tmp_path, monkeypatch):
             },
             "force_margin_median: the margins are of the under-actuated",
         ),
-        ({"objective__maximize": "held"}, "the objective 'held' needs optimize.servo_stiffness"),
-        ({"optimize__servo_stiffness": -5}, "optimize.servo_stiffness = -5 is outside the allowed range (0, inf)"),
+        ({"objective__maximize": "held"}, "the objective 'held' needs optimize.kp"),
+        ({"optimize__kp": -5}, "optimize.kp = -5 is outside the allowed range (0, inf)"),
         ({"optimize__method": "nsga2"}, "method = 'nsga2' needs two"),
         ({"optimize__budget": 0}, "optimize.budget = 0 must be a whole number in [1, "),
         ({"optimize__budget": 10**9}, "optimize.budget"),
@@ -263,7 +263,7 @@ def test_held_objective_and_margin_constraint_are_the_stability_modules(tmp_path
     from handsynth.model.stability import grasp_stability
 
     kp, bound = 100.0, 5.0  # k2 / L: about the median margin of the designs near Table 3's best
-    spec = parse_spec(_spec(**{"objective": {"maximize": "held"}, "optimize__servo_stiffness": kp,
+    spec = parse_spec(_spec(**{"objective": {"maximize": "held"}, "optimize__kp": kp,
                                "constraints": {"force_margin_median": bound}, "optimize__budget": 10,
                                "start": {"pr": 1.3, "l": 0.5, "tr": 0.8}}))  # fmt: skip
     assert spec.needs_stability

@@ -184,8 +184,8 @@ def test_the_object_block_is_symmetric_at_equilibrium_by_moment_balance():
 def test_stability_and_kp_star_do_not_depend_on_k2():
     hand, params = HANDS["symmetric"]
     p, R = _ua_poses(hand, params, n=20)
-    a = grasp_stability(hand, params, ModelOptions(), p, R, servo_stiffness=80.0)
-    b = grasp_stability(hand, dataclasses.replace(params, k2=5.0), ModelOptions(), p, R, servo_stiffness=80.0)
+    a = grasp_stability(hand, params, ModelOptions(), p, R, kp=80.0)
+    b = grasp_stability(hand, dataclasses.replace(params, k2=5.0), ModelOptions(), p, R, kp=80.0)
     assert (a.stable == b.stable).all()
     assert np.allclose(a.kp_star, b.kp_star, rtol=1e-9)
     assert np.allclose(a.min_eigenvalue, b.min_eigenvalue, rtol=1e-9)
@@ -218,7 +218,7 @@ def test_force_margin_is_the_smallest_load_that_breaks_a_cone_or_a_tendon():
     p, R = _ua_poses(hand, params, n=3, seed=4)
     options = ModelOptions()
     kp = 400.0
-    s = grasp_stability(hand, params, options, p, R, servo_stiffness=kp)
+    s = grasp_stability(hand, params, options, p, R, kp=kp)
     st = pose_statics(hand, params, options, p, R)
     terms = reduced_hessian(hand, params, options, st, p)
     mu = params.mu
@@ -265,8 +265,8 @@ def test_bad_servo_stiffness_is_one_line():
     hand, params = HANDS["symmetric"]
     p, R = _ua_poses(hand, params, n=1)
     for bad in (-1.0, float("nan"), float("inf"), "x", 0.0):
-        with pytest.raises(ParameterError, match=r"--servo-stiffness = .* (is outside the allowed|is not a number)"):
-            grasp_stability(hand, params, ModelOptions(), p, R, servo_stiffness=bad)
+        with pytest.raises(ParameterError, match=r"--kp = .* (is outside the allowed|is not a number)"):
+            grasp_stability(hand, params, ModelOptions(), p, R, kp=bad)
 
 
 # -- MuJoCo, a simulator we did not write ----------------------------------------------------------
@@ -297,7 +297,7 @@ def test_cli_reports_holding_as_the_module_computes_it(capsys):
 
     from tests.conftest import run_cli
 
-    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--stability", "--servo-stiffness", "100",
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--stability", "--kp", "100",
                              "--json")  # fmt: skip
     assert code == 0, err
     st = json.loads(out)["stability"]
@@ -306,7 +306,7 @@ def test_cli_reports_holding_as_the_module_computes_it(capsys):
     idx = res.kinematics.pose_index[res.under]
     n_o = COARSE.n_orientations
     s = grasp_stability(hand, params, ModelOptions(), COARSE.positions[idx // n_o], COARSE.rotations[idx % n_o],
-                        servo_stiffness=100.0)  # fmt: skip
+                        kp=100.0)  # fmt: skip
     assert st["equilibria"] == res.under_actuated == s.equilibrium.sum()
     assert st["stable"] == int(s.stable.sum())
     assert st["held"] == int((s.kp_star < 100).sum())
@@ -329,10 +329,10 @@ def test_cli_reports_holding_as_the_module_computes_it(capsys):
 
 
 @pytest.mark.parametrize(("argv", "needle"), [
-    (["--servo-stiffness", "5"], "--servo-stiffness needs --stability"),
-    (["--stability", "--servo-stiffness", "-1"], "--servo-stiffness = -1.0 is outside the allowed range (0, inf)"),
-    (["--stability", "--servo-stiffness", "inf"], "--servo-stiffness = inf is outside the allowed range"),
-    (["--stability", "--servo-stiffness", "x"], "'x' is not a number"),
+    (["--kp", "5"], "--kp needs --stability"),
+    (["--stability", "--kp", "-1"], "--kp = -1.0 is outside the allowed range (0, inf)"),
+    (["--stability", "--kp", "inf"], "--kp = inf is outside the allowed range"),
+    (["--stability", "--kp", "x"], "'x' is not a number"),
 ])  # fmt: skip
 def test_cli_bad_servo_stiffness_is_one_line(capsys, argv, needle):
     from tests.conftest import run_cli
@@ -361,14 +361,14 @@ def test_mujoco_push_breaks_the_grasp_above_the_predicted_margin_only():
 def test_to_dataframe_carries_each_poses_holding():
     hand, params = HANDS["table3-best"]
     res = hs.workspace(hand, params, grid=COARSE)  # detail=True
-    df = res.to_dataframe(stability=True, servo_stiffness=150.0)
+    df = res.to_dataframe(stability=True, kp=150.0)
     ua = df[df.under_actuated]
     assert len(ua) == res.under_actuated and df.loc[~df.under_actuated, "kp_star"].isna().all()
     # Row by row, the module's numbers for that pose (recomputed from its position and orientation).
     pick = ua.sample(5, random_state=0)
     p = pick[["x", "y", "z"]].to_numpy()
     R = COARSE.rotations[pick["orientation"].to_numpy()]
-    s = grasp_stability(hand, params, ModelOptions(), p, R, servo_stiffness=150.0)
+    s = grasp_stability(hand, params, ModelOptions(), p, R, kp=150.0)
     assert np.allclose(pick["kp_star"], s.kp_star, rtol=1e-9)
     assert (pick["held"].to_numpy() == (s.kp_star < 150.0)).all()
     assert np.allclose(pick["force_margin_servo"], s.force_margin_servo, rtol=1e-9)

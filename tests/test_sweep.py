@@ -74,10 +74,10 @@ def _with(**changes):
         ({"sweep__limits": {"a": 1}}, "sweep.limits = {'a': 1} must be a string"),
         ({"sweep__outputs": [["counts"]]}, "sweep.outputs = [['counts']]"),
         ({"sweep__outputs": ["counts", "counts"]}, "distinct names"),
-        ({"sweep__servo_stiffness": 100}, "sweep.servo_stiffness is for the 'stability' output"),
+        ({"sweep__kp": 100}, "sweep.kp is for the 'stability' output"),
         (
-            {"sweep__outputs": ["counts", "stability"], "sweep__servo_stiffness": -3},
-            "sweep.servo_stiffness = -3 is outside the allowed range (0, inf)",
+            {"sweep__outputs": ["counts", "stability"], "sweep__kp": -3},
+            "sweep.kp = -3 is outside the allowed range (0, inf)",
         ),
         # overflowing steps and bounds, over-long literals
         ({"axes__tr": {"start": -1e308, "stop": 1e308, "step": 1e-300}}, "axes.tr has more than 100,000 values"),
@@ -177,7 +177,7 @@ def test_stability_output_is_the_stability_modules(client, tmp_path):
     from handsynth.model.stability import grasp_stability
 
     kp = 80.0
-    spec = parse_spec(_with(**{"sweep__outputs": ["counts", "stability"], "sweep__servo_stiffness": kp,
+    spec = parse_spec(_with(**{"sweep__outputs": ["counts", "stability"], "sweep__kp": kp,
                                "axes__l": [0.5], "axes__or": [0.5], "axes__kr": [1, 4],
                                "axes__tr": [1.3]}))  # fmt: skip
     df = run(spec, tmp_path / "st", client=client)

@@ -41,7 +41,7 @@ d = 0.5
 contacts = [[-0.15, 0, 0], ["0.15*cos(pi/3)", "0.15*sin(pi/3)", 0], ["0.15*cos(pi/3)", "-0.15*sin(pi/3)", 0]]
 ''')
 rows = compare_hands(["my-hand.toml", "paper-table3-best", "paper-symmetric", "ihy", "schunk-sdh2"], "coarse",
-                     servo_stiffness=100.0)
+                     kp=100.0)
 import pandas as pd
 
 pd.DataFrame(rows)[["hand", "kr", "tr", "fully_actuated", "under_actuated", "held"]]

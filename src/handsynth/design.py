@@ -8,13 +8,18 @@ before any work is done.
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal, TypeVar
 
 __all__ = [
     "ParameterError",
+    "RENAMED",
+    "refuse_renamed",
+    "renamed_keywords",
     "HandDesign",
     "ManipulationParams",
     "JointLimits",
@@ -31,6 +36,40 @@ __all__ = [
 
 class ParameterError(ValueError):
     """A model parameter is non-finite, out of range or otherwise impossible."""
+
+
+RENAMED = {"servo_stiffness": "kp"}
+"""Old spellings of a quantity's name and the one name that replaced each (docs/glossary.md,
+"One name per quantity"). An old spelling is refused everywhere with one line that names the new
+one: as a Python keyword (:func:`renamed_keywords`), a spec or hand-file key
+(:func:`refuse_renamed`) and a command-line option (``--servo-stiffness``: ``--kp``)."""
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def refuse_renamed(keys: Iterable[str], where: str = "", error: type[Exception] = ParameterError,
+                   lead: str = "") -> None:  # fmt: skip
+    """Raise ``error`` naming the new key where ``keys`` holds an old spelling of :data:`RENAMED`
+    (``where``: the table's prefix, ``"sweep."``; ``lead``: what the message starts with)."""
+    for key in keys:
+        if key in RENAMED:
+            raise error(f"{lead}{where}{key} is now {where}{RENAMED[key]} (docs/glossary.md: one name per "
+                        "quantity)")  # fmt: skip
+
+
+def renamed_keywords(fn: _F) -> _F:
+    """``fn`` refusing the old spellings of :data:`RENAMED` as keywords, with one line that names
+    the new keyword (rather than Python's "unexpected keyword argument")."""
+
+    @functools.wraps(fn)
+    def inner(*args: Any, **kwargs: Any) -> Any:
+        for old, new in RENAMED.items():
+            if old in kwargs:
+                raise ParameterError(f"{fn.__qualname__}({old}=...) is now {new}=... (docs/glossary.md: one name "
+                                     "per quantity)")  # fmt: skip
+        return fn(*args, **kwargs)
+
+    return inner  # type: ignore[return-value]
 
 
 def _real(name: str, value: object) -> float:

@@ -11,7 +11,7 @@ from typing import Any
 from ..expr import parse_number
 
 __all__ = ["Parser", "HelpFormatter", "EXIT_USAGE", "EXIT_INTERRUPTED", "number", "number_range", "count",
-           "add_progress",
+           "add_progress", "add_renamed",
            "Interrupted", "resumable"]  # fmt: skip
 
 EXIT_USAGE = 2
@@ -34,6 +34,22 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
+
+
+class _Renamed(argparse.Action):
+    """An option that was renamed: using it is a one-line error naming the new one."""
+
+    def __init__(self, option_strings, dest, new: str, **kwargs):
+        super().__init__(option_strings, dest, nargs="?", help=argparse.SUPPRESS, **kwargs)
+        self.new = new
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.error(f"{option_string} is now {self.new} (docs/glossary.md: one name per quantity)")
+
+
+def add_renamed(group: Any, old: str, new: str) -> None:
+    """Refuse the old spelling ``old`` of option ``new`` with one line that names ``new``."""
+    group.add_argument(old, action=_Renamed, new=new, dest=f"_renamed_{old.strip('-').replace('-', '_')}")
 
 
 def number(text: str) -> float:

@@ -7,7 +7,8 @@ import json
 from dataclasses import replace
 from typing import Any
 
-from ._common import HelpFormatter, number
+from ..design import renamed_keywords
+from ._common import HelpFormatter, add_renamed, number
 
 __all__ = ["add", "run", "compare_hands"]
 
@@ -22,7 +23,7 @@ def add(sub: argparse._SubParsersAction) -> None:
         description="Evaluate several hands (presets of handsynth hands, or hand files) on one grid and, with "
         "--or, one object size, each at its own file's Kr, Tr and joint limits (--kr, --tr override them all), "
         "and print one row each: kinematic, fully and under-actuated poses, with --stability the poses stable "
-        "under force control and held by servos of --servo-stiffness, and the paper's counts where the hand is "
+        "under force control and held by servos of --kp, and the paper's counts where the hand is "
         "a published design on the paper grid.",
         formatter_class=HelpFormatter,
     )
@@ -36,17 +37,19 @@ def add(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--stability", action="store_true",
                    help="also the poses stable under force control and held by servos (docs/model.md "
                         "'Stability')")  # fmt: skip
-    p.add_argument("--servo-stiffness", type=number, default=DEFAULT_SERVO, metavar="KP",
+    p.add_argument("--kp", type=number, default=DEFAULT_SERVO, metavar="KP",
                    help=f"the held column's servo stiffness, units of k2 (default {DEFAULT_SERVO:g})")  # fmt: skip
+    add_renamed(p, "--servo-stiffness", "--kp")
     p.add_argument("--json", action="store_true", help="print one JSON list instead of a table")
     p.add_argument("--plot", metavar="FILE.png", default=None,
                    help="a bar chart of the workspaces (and the paper's counts as marks); .png or .pdf")  # fmt: skip
     p.set_defaults(run=run)
 
 
+@renamed_keywords
 def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr: float | None = None,
-                  tr: float | None = None, servo_stiffness: float | None = None) -> list[dict[str, Any]]:  # fmt: skip
-    """One row per hand: its parameters, counts, holding (with ``servo_stiffness``) and the
+                  tr: float | None = None, kp: float | None = None) -> list[dict[str, Any]]:  # fmt: skip
+    """One row per hand: its parameters, counts, holding (with ``kp``) and the
     paper's counts where published (:func:`handsynth.report.summary.paper_counts`)."""
     from ..design import HandDesign, ModelOptions, ParameterError
     from ..engines import workspace
@@ -56,8 +59,8 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
     from ..report.summary import paper_counts
 
     grid = get_grid(grid_name)
-    if servo_stiffness is not None:
-        servo_stiffness = check_servo_stiffness(servo_stiffness)
+    if kp is not None:
+        kp = check_servo_stiffness(kp)
     if len(set(names)) != len(names):
         raise ParameterError(f"HAND: {sorted({n for n in names if names.count(n) > 1})[0]!r} is named twice")
     rows = []
@@ -89,9 +92,9 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
             "note": note,
             "paper": paper_counts(hand, params, grid, options),
         }
-        if servo_stiffness is not None:
-            s = summarize(res.stability(), kps=(servo_stiffness,))
-            row.update(stable=s["stable"], held=s["held_curve"]["held"][0], servo_stiffness=servo_stiffness)
+        if kp is not None:
+            s = summarize(res.stability(), kps=(kp,))
+            row.update(stable=s["stable"], held=s["held_curve"]["held"][0], kp=kp)
         rows.append(row)
     return rows
 
@@ -108,7 +111,7 @@ def _plot(rows: list[dict[str, Any]], path: str, grid_name: str, Or: float | Non
 
     kinds = [("fully_actuated", "fully actuated"), ("under_actuated", "under-actuated")]
     if "held" in rows[0]:
-        kinds.append(("held", f"held at kp = {rows[0]['servo_stiffness']:g} k2"))
+        kinds.append(("held", f"held at kp = {rows[0]['kp']:g} k2"))
     x = np.arange(len(rows))
     w = 0.8 / len(kinds)
     fig, ax = plt.subplots(figsize=(max(6.0, 1.3 * len(rows) + 2), 4.2))
@@ -138,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.plot:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
-    kp = args.servo_stiffness if args.stability else None
+    kp = args.kp if args.stability else None
     rows = compare_hands(args.hands, args.grid, args.or_, args.kr, args.tr, kp)
     if args.plot:
         _plot(rows, args.plot, args.grid, args.or_)

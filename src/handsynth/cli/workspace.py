@@ -29,14 +29,14 @@ from ..hands.hand import Hand
 from ..hands.handfile import load_hand
 from ..io import json_safe
 from ..report.summary import json_summary, limits_used
-from ._common import HelpFormatter, add_progress, number, number_range
+from ._common import HelpFormatter, add_progress, add_renamed, number, number_range
 
 __all__ = ["add", "run", "add_hand_arguments", "hand_from", "options_from", "hand_and_options",
            "params_from"]  # fmt: skip
 
 VIEW_SERVO_STIFFNESS = 100.0
 """The servo stiffness (units of ``k2``) ``--html`` colours what is held at, with
-``--stability`` and no ``--servo-stiffness``."""
+``--stability`` and no ``--kp``."""
 
 
 def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
@@ -166,13 +166,14 @@ def add(sub: argparse._SubParsersAction) -> None:
         "servo stiffness kp* (units of k2) that holds each, the workspace held as a function of kp",
     )
     g.add_argument(
-        "--servo-stiffness",
+        "--kp",
         type=number,
         default=None,
         metavar="KP",
         help="with --stability: the poses held by servos of stiffness KP k2 on each tendon and joint 1, and "
         "their disturbance margins (force, units of k2/L; moment, k2); > 0",
     )
+    add_renamed(g, "--servo-stiffness", "--kp")
     g = p.add_argument_group("output")
     g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     g.add_argument(
@@ -187,7 +188,7 @@ def add(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="write one self-contained page (works offline): the 3-D position workspace, its x-z section "
         "and the hand at any pose you click (Plotly; the viz extra); with --stability also what is held, "
-        "position by position (stable / held by the servos / not held at --servo-stiffness, default 100 k2), "
+        "position by position (stable / held by the servos / not held at --kp, default 100 k2), "
         "with the margin on hover",
     )
     g.add_argument(
@@ -246,12 +247,12 @@ def run(args: argparse.Namespace) -> int:
     design, options = hand_and_options(args)
     params = params_from(args)
     grid = get_grid(args.grid)
-    if args.servo_stiffness is not None:
+    if args.kp is not None:
         from ..model.stability import check_servo_stiffness
 
         if not args.stability:
-            raise ParameterError("--servo-stiffness needs --stability (it sets the servos the holding is computed for)")
-        check_servo_stiffness(args.servo_stiffness)
+            raise ParameterError("--kp needs --stability (it sets the servos the holding is computed for)")
+        check_servo_stiffness(args.kp)
     # Every output is checked before the computation, so that none is lost at the end.
     if args.plot is not None:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
@@ -274,7 +275,7 @@ def run(args: argparse.Namespace) -> int:
 
         plot_position_workspace(result, args.plot)
     if args.out:
-        df = result.to_dataframe(stability=args.stability, servo_stiffness=args.servo_stiffness)
+        df = result.to_dataframe(stability=args.stability, kp=args.kp)
         with atomic_path(args.out) as tmp:
             df.to_parquet(tmp, index=False)
     out = json_summary(result, design, params, grid, options, args.hand)
@@ -282,15 +283,15 @@ def run(args: argparse.Namespace) -> int:
         from ..model.stability import summarize
 
         t0 = time.perf_counter()
-        holding = result.stability(args.servo_stiffness)
+        holding = result.stability(args.kp)
         out["stability"] = {**summarize(holding), "seconds": time.perf_counter() - t0, "engine": result.engine}
         out["stability"]["fully_actuated"] = _fully_actuated_holding(result, design, params, options)
     if args.html:
         from ..viz.html import write_html
         from ..viz.views import workspace_views
 
-        kp = (args.servo_stiffness or VIEW_SERVO_STIFFNESS) if args.stability else None
-        views = workspace_views(result, design, params, options, servo_stiffness=kp)
+        kp = (args.kp or VIEW_SERVO_STIFFNESS) if args.stability else None
+        views = workspace_views(result, design, params, options, kp=kp)
         shorthand = f"Pr {design.Pr:g}, l {design.l:g}, Or {design.Or:g}, alpha {design.alpha:.4g}, " \
             f"beta {design.beta:.4g}" if isinstance(design, HandDesign) else design.name  # fmt: skip
         name = (
@@ -364,8 +365,8 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
         "  held(kp)  "
         + "  ".join(f"{k:g}: {share(h).strip()}" for k, h in zip(curve["kp"], curve["held"], strict=True))
     )
-    if st["servo_stiffness"] is not None:
-        kp = st["servo_stiffness"]
+    if st["kp"] is not None:
+        kp = st["kp"]
         print(f"  held at kp = {kp:g}        {st['held']:>10,}  {share(st['held'])} of under-actuated")
         print(f"  median margins at kp = {kp:g}: force {st['force_margin_median']:.4g} k2/L, "
               f"moment {st['moment_margin_median']:.4g} k2 (0 where not held)")  # fmt: skip

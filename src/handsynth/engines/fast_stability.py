@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..design import HandDesign, ManipulationParams, ModelOptions
+from ..design import HandDesign, ManipulationParams, ModelOptions, renamed_keywords
 from ..grid import PoseGrid
 from ..hands.hand import Hand
 from ..model.kinematics import as_hand, contact_normals, contact_points
@@ -35,13 +35,14 @@ def _cone_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return np.cos(first), np.sin(first), np.cos(fine), np.sin(fine)
 
 
+@renamed_keywords
 def grasp_stability_fast(
     hand: Hand | HandDesign,
     params: ManipulationParams,
     options: ModelOptions,
     grid: PoseGrid,
     pose_index: np.ndarray,
-    servo_stiffness: float | None = None,
+    kp: float | None = None,
     detail: bool = False,
 ) -> Stability:
     """Stability, ``kp*`` and margins (docs/model.md S1-S12) of under-actuated poses.
@@ -55,7 +56,7 @@ def grasp_stability_fast(
     pose_index : (n,) int array
         Grid indices of poses in the under-actuated workspace of ``params`` (the fast
         engine's ``kinematics.pose_index[under]``).
-    servo_stiffness : float, optional
+    kp : float, optional
         ``kp`` (units of ``k2``, > 0) for the position-control margins.
     detail : bool
         Also the smallest eigenvalue of ``H_r`` and its mode (else NaN): a second 6 x 6
@@ -68,24 +69,24 @@ def grasp_stability_fast(
         eigenvalues and ``kp*`` in units of ``k2``, margins in
         units of ``k2 / L`` (forces) and ``k2`` (moments), as the reference gives them.
     """
-    if servo_stiffness is not None:
-        servo_stiffness = check_servo_stiffness(servo_stiffness)
+    if kp is not None:
+        kp = check_servo_stiffness(kp)
     sk = stability_kernels()
     h = as_hand(hand)
     geo = pack_geometry(h, options)
     offsets = np.ascontiguousarray(contact_points(h, np.zeros((grid.n_orientations, 3)), grid.rotations))
     normals = np.ascontiguousarray(contact_normals(h, grid.rotations, offsets))
     idx = np.ascontiguousarray(pose_index, dtype=np.int64)
-    kp = 0.0 if servo_stiffness is None else servo_stiffness
+    servo = 0.0 if kp is None else kp  # the kernel's: 0 for none
     par = np.zeros(sk.NPAR)
     par[sk.P_TR], par[sk.P_KR], par[sk.P_MU] = params.Tr, params.Kr, params.mu
-    par[sk.P_TOL], par[sk.P_KP], par[sk.P_DETAIL] = options.stability_tol, kp, float(bool(detail))
+    par[sk.P_TOL], par[sk.P_KP], par[sk.P_DETAIL] = options.stability_tol, servo, float(bool(detail))
     res = np.empty((len(idx), sk.NRES))
     cos0, sin0, cosf, sinf = _cone_tables()
     with compile_notice("the fast engine's stability kernel", COMPILE_SECONDS):
         call(sk.stability, geo, _MODES[options.theta1_mode], np.ascontiguousarray(grid.positions), offsets,
              normals, idx, par, cos0, sin0, cosf, sinf, BLOCK, res)  # fmt: skip
-    margin, servo = res[:, sk.R_MARGIN : sk.R_MARGIN + 5], res[:, sk.R_SERVO : sk.R_SERVO + 5]
+    margin, held = res[:, sk.R_MARGIN : sk.R_MARGIN + 5], res[:, sk.R_SERVO : sk.R_SERVO + 5]
     kp_star = res[:, sk.R_KP].copy()
     out = {
         "equilibrium": ~np.isnan(kp_star), "stable": res[:, sk.R_STABLE] == 1.0,
@@ -93,7 +94,7 @@ def grasp_stability_fast(
         "kp_star": kp_star, "force_margin": margin[:, 0].copy(), "moment_margin": margin[:, 1].copy(),
         "weakest_force": margin[:, 2:5].copy(),
     }  # fmt: skip
-    if kp > 0:
-        out.update(force_margin_servo=servo[:, 0].copy(), moment_margin_servo=servo[:, 1].copy(),
-                   weakest_force_servo=servo[:, 2:5].copy())  # fmt: skip
-    return Stability(servo_stiffness=servo_stiffness, **out)
+    if servo > 0:
+        out.update(force_margin_servo=held[:, 0].copy(), moment_margin_servo=held[:, 1].copy(),
+                   weakest_force_servo=held[:, 2:5].copy())  # fmt: skip
+    return Stability(kp=kp, **out)

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..design import HandDesign, ManipulationParams, ModelOptions
+from ..design import HandDesign, ManipulationParams, ModelOptions, renamed_keywords
 from ..grid import PoseGrid
 from ..hands.hand import Hand
 
@@ -244,14 +244,15 @@ class WorkspaceResult:
         pos = self.pose_indices(kind) // self.grid.n_orientations
         return np.unique(pos, return_counts=True)
 
-    def to_dataframe(self, stability: bool = False, servo_stiffness: float | None = None):
+    @renamed_keywords
+    def to_dataframe(self, stability: bool = False, kp: float | None = None):
         """One row per kinematic pose: where the object is, how the fingers hold it, and the
         three workspace flags.
 
         Needs a result evaluated with ``detail=True`` (the joint angles and torques). With
         ``stability`` (:meth:`stability`, docs/model.md "Stability"), also ``stable``,
         ``kp_star``, ``min_eigenvalue``, ``force_margin`` and ``moment_margin`` (force
-        control) and, with ``servo_stiffness``, ``held``, ``force_margin_servo`` and
+        control) and, with ``kp``, ``held``, ``force_margin_servo`` and
         ``moment_margin_servo``: NaN (False) outside the under-actuated workspace.
 
         Returns
@@ -296,12 +297,12 @@ class WorkspaceResult:
         data["fully_actuated"] = kin.fully
         data["under_actuated"] = self.under
         if stability:
-            s = self.stability(servo_stiffness, detail=True)
+            s = self.stability(kp, detail=True)
             ua = np.flatnonzero(self.under)
             cols = {"stable": s.stable, "kp_star": s.kp_star, "min_eigenvalue": s.min_eigenvalue,
                     "force_margin": s.force_margin, "moment_margin": s.moment_margin}  # fmt: skip
-            if servo_stiffness is not None:
-                cols.update(held=s.held(servo_stiffness), force_margin_servo=s.force_margin_servo,
+            if kp is not None:
+                cols.update(held=s.held(kp), force_margin_servo=s.force_margin_servo,
                             moment_margin_servo=s.moment_margin_servo)  # fmt: skip
             for name, values in cols.items():
                 full = np.zeros(len(idx), bool) if values.dtype == bool else np.full(len(idx), np.nan)
@@ -309,16 +310,17 @@ class WorkspaceResult:
                 data[name] = full
         return pd.DataFrame(data)
 
-    def stability(self, servo_stiffness: float | None = None, detail: bool = False):
+    @renamed_keywords
+    def stability(self, kp: float | None = None, detail: bool = False):
         """Holding properties of every under-actuated pose (docs/model.md "Stability"), in the
         order of ``kinematics.pose_index[under]``, by this result's engine (the reference
         :func:`handsynth.model.stability.grasp_stability`, or the fast engine's kernels: the same
-        decisions, the same numbers to rounding); computed once per ``servo_stiffness``
+        decisions, the same numbers to rounding); computed once per ``kp``
         (units of ``k2``; its margins) and kept.
 
         Parameters
         ----------
-        servo_stiffness : float, optional
+        kp : float, optional
             ``kp`` of the position-control margins (``Stability.force_margin_servo``, ...).
         detail : bool
             Also the smallest eigenvalue of ``H_r`` and its mode (the reference engine always
@@ -330,24 +332,24 @@ class WorkspaceResult:
         """
         from ..model.stability import check_servo_stiffness, grasp_stability
 
-        if servo_stiffness is not None:
-            servo_stiffness = check_servo_stiffness(servo_stiffness)
+        if kp is not None:
+            kp = check_servo_stiffness(kp)
         idx = self.kinematics.pose_index[self.under]
         if self.engine == "fast":
             from .fast_stability import grasp_stability_fast
 
-            key = f"stability:{servo_stiffness!r}:{bool(detail)}"
-            if not detail and f"stability:{servo_stiffness!r}:True" in self._memo:
-                key = f"stability:{servo_stiffness!r}:True"
+            key = f"stability:{kp!r}:{bool(detail)}"
+            if not detail and f"stability:{kp!r}:True" in self._memo:
+                key = f"stability:{kp!r}:True"
             return self._memoized(key, lambda: grasp_stability_fast(
-                self.design, self.params, self.options, self.grid, idx, servo_stiffness, detail))  # fmt: skip
+                self.design, self.params, self.options, self.grid, idx, kp, detail))  # fmt: skip
 
         def compute():
             n_o = self.grid.n_orientations
             return grasp_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],
-                                   self.grid.rotations[idx % n_o], servo_stiffness)  # fmt: skip
+                                   self.grid.rotations[idx % n_o], kp)  # fmt: skip
 
-        return self._memoized(f"stability:{servo_stiffness!r}", compute)
+        return self._memoized(f"stability:{kp!r}", compute)
 
     def plot(self, path=None):
         """The position workspace in 3-D, like the paper's Figure 13 (a matplotlib ``Figure``;
@@ -356,12 +358,13 @@ class WorkspaceResult:
         when given. Drawn by :func:`handsynth.report.workspace_plot.plot_result`."""
         return _presenter("plot")(self, path)
 
-    def figure(self, servo_stiffness: float | None = None):
+    @renamed_keywords
+    def figure(self, kp: float | None = None):
         """The browser views' Plotly figure (``--html``, the explorer; the viz extra): the
         cloud in 3-D with the hand at the richest position, the x-z section, and with
-        ``servo_stiffness`` (units of ``k2``) what servos of that stiffness hold. Drawn by
+        ``kp`` (units of ``k2``) what servos of that stiffness hold. Drawn by
         :func:`handsynth.viz.figures.result_figure`."""
-        return _presenter("figure")(self, servo_stiffness)
+        return _presenter("figure")(self, kp)
 
     def _repr_html_(self) -> str:
         """A notebook's view: the design, the counts and, for a published design on the paper

@@ -52,7 +52,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..design import HandDesign, JointLimits, ManipulationParams, ParameterError
+from ..design import HandDesign, JointLimits, ManipulationParams, ParameterError, refuse_renamed
 from ..expr import parse_number
 from ..io import input_path, read_toml
 from .actuation import Actuation, Motor
@@ -235,6 +235,7 @@ def _manipulation(table: Any) -> dict[str, float] | None:
         return None
     if not isinstance(table, dict):
         raise HandFileError("hand: [manipulation] must be a table (kr, tr, k2, mu)")
+    refuse_renamed(table, "manipulation.", HandFileError, lead="hand: ")
     bad = set(table) - set(_MANIPULATION)
     if bad:
         raise HandFileError(f"hand: unknown key manipulation.{sorted(bad)[0]}; allowed: {', '.join(_MANIPULATION)}")
@@ -251,6 +252,8 @@ def _actuation(table: Any) -> Actuation | None:
     fingers, ratios); fingers not named get their own motor ``m<finger>``."""
     if table is None:
         return None
+    if isinstance(table, dict):
+        refuse_renamed(table, "actuation.", HandFileError, lead="hand: ")
     if not isinstance(table, dict) or set(table) - {"fixed", "motor", "kp"}:
         raise HandFileError("hand: [actuation] holds fixed = {finger = angle}, kp (the servos' stiffness, units of "
                             "k2) and [[actuation.motor]] tables only")  # fmt: skip

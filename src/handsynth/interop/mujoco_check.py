@@ -543,15 +543,15 @@ def check_push(
     grid: PoseGrid | str = "paper",
     *,
     samples: int = 20,
-    servo_stiffness: float = 400.0,
+    kp: float = 400.0,
     seed: int = 0,
     finger_length: float = DEFAULT_FINGER_LENGTH,
     factors: tuple[float, ...] = (0.8, 1.2),
     tip_radius: float = TIP_RADIUS,
 ) -> dict[float, np.ndarray]:
     """The disturbance margins (:mod:`handsynth.model.stability`, docs/model.md S11-S12) against
-    MuJoCo: each of ``samples`` under-actuated poses that servos of ``servo_stiffness`` k2
-    hold (``kp* < servo_stiffness``) is pushed at the object's centre, in the predicted
+    MuJoCo: each of ``samples`` under-actuated poses that servos of ``kp`` k2
+    hold (``kp* < kp``) is pushed at the object's centre, in the predicted
     weakest direction, by ``factor`` times the predicted force margin.
 
     Returns
@@ -567,10 +567,10 @@ def check_push(
     from ..model.stability import grasp_stability
 
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, oversample=4)
-    st = grasp_stability(h, params, options, *_model_poses(ua, L), servo_stiffness=servo_stiffness)
-    pick = np.flatnonzero(st.held(servo_stiffness) & (st.force_margin_servo > 0))[:samples]
+    st = grasp_stability(h, params, options, *_model_poses(ua, L), kp=kp)
+    pick = np.flatnonzero(st.held(kp) & (st.force_margin_servo > 0))[:samples]
     model, data = _sticking_model(h, params, options, L, tip_radius)
-    K = servo_stiffness * params.k2
+    K = kp * params.k2
     out = {}
     for f in (0.0, *factors):
         failed = np.empty(len(pick), bool)

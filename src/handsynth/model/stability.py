@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..design import HandDesign, ManipulationParams, ModelOptions, ParameterError
+from ..design import HandDesign, ManipulationParams, ModelOptions, ParameterError, renamed_keywords
 from ..hands.hand import Hand
 from .kinematics import as_hand, finger_axes, joint2_origin
 
@@ -78,11 +78,11 @@ class Stability:
         pure moment (units of ``k2``) at the object's centre, in any direction, that the pose
         resists to first order; 0 where not stable.
     force_margin_servo, moment_margin_servo : (n,) arrays or None
-        The same under position control at ``servo_stiffness``; 0 where not held there.
+        The same under position control at ``kp``; 0 where not held there.
     weakest_force, weakest_force_servo : (n, 3) arrays
         The unit direction of the force at which ``force_margin`` (``force_margin_servo``) is
         reached: it brings a contact to its cone's boundary, or a tendon to zero tension.
-    servo_stiffness : float or None
+    kp : float or None
         The ``kp`` the servo margins are for.
     """
 
@@ -97,7 +97,7 @@ class Stability:
     force_margin_servo: np.ndarray | None = None
     moment_margin_servo: np.ndarray | None = None
     weakest_force_servo: np.ndarray | None = None
-    servo_stiffness: float | None = None
+    kp: float | None = None
 
     def held(self, kp: float) -> np.ndarray:
         """``(n,)`` bool: held with servos of stiffness ``kp`` (units of ``k2``): ``kp > kp*``."""
@@ -105,7 +105,7 @@ class Stability:
         return self.stable.copy() if kp == 0 else self.equilibrium & (self.kp_star < kp)
 
 
-def check_servo_stiffness(kp: object, allow_zero: bool = False, name: str = "--servo-stiffness") -> float:
+def check_servo_stiffness(kp: object, allow_zero: bool = False, name: str = "--kp") -> float:
     """``kp`` as a float, or :class:`ParameterError` naming ``name``."""
     try:
         x = float(kp)  # type: ignore[arg-type]
@@ -348,13 +348,14 @@ def _cone_distance(mu, n_in, t1, t2, lam, D) -> tuple[np.ndarray, np.ndarray]:
     return np.take_along_axis(d, j, axis=-1)[..., 0], np.take_along_axis(psi, j, axis=-1)[..., 0]
 
 
+@renamed_keywords
 def grasp_stability(
     hand: Hand | HandDesign,
     params: ManipulationParams,
     options: ModelOptions,
     p: np.ndarray,
     R: np.ndarray,
-    servo_stiffness: float | None = None,
+    kp: float | None = None,
 ) -> Stability:
     """Stability, ``kp*`` and disturbance margins of the equilibria at ``n`` object poses.
 
@@ -366,7 +367,7 @@ def grasp_stability(
         ``stability_tol`` is the boundary rule (a zero eigenvalue is not stable).
     p : (n, 3) array
     R : (n, 3, 3) array
-    servo_stiffness : float, optional
+    kp : float, optional
         ``kp`` (units of ``k2``, > 0) for the position-control margins.
 
     Returns
@@ -375,8 +376,8 @@ def grasp_stability(
     """
     from .statics import pose_statics
 
-    if servo_stiffness is not None:
-        servo_stiffness = check_servo_stiffness(servo_stiffness)
+    if kp is not None:
+        kp = check_servo_stiffness(kp)
     p = np.asarray(p, dtype=float).reshape(-1, 3)
     R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
     n = len(p)
@@ -389,7 +390,7 @@ def grasp_stability(
         "weakest_force": np.full((n, 3), np.nan),
     }  # fmt: skip
     servo = {"force_margin_servo": None, "moment_margin_servo": None, "weakest_force_servo": None}
-    if servo_stiffness is not None:
+    if kp is not None:
         servo = {"force_margin_servo": np.full(n, np.nan), "moment_margin_servo": np.full(n, np.nan),
                  "weakest_force_servo": np.full((n, 3), np.nan)}  # fmt: skip
     k = np.flatnonzero(eq)
@@ -411,13 +412,13 @@ def grasp_stability(
             kc = k[c]
             fm, mm, wf = _margins(H_r[c], part, sub_c, params.k2, params.mu, 0.0, out["stable"][kc])
             out["force_margin"][kc], out["moment_margin"][kc], out["weakest_force"][kc] = fm, mm, wf
-            if servo_stiffness is not None:
-                S = H_r[c] + servo_stiffness * P[c]
-                held = out["kp_star"][kc] < servo_stiffness
-                fs, ms, ws = _margins(S, part, sub_c, params.k2, params.mu, servo_stiffness, held)
+            if kp is not None:
+                S = H_r[c] + kp * P[c]
+                held = out["kp_star"][kc] < kp
+                fs, ms, ws = _margins(S, part, sub_c, params.k2, params.mu, kp, held)
                 servo["force_margin_servo"][kc], servo["moment_margin_servo"][kc] = fs, ms
                 servo["weakest_force_servo"][kc] = ws
-    return Stability(equilibrium=eq, servo_stiffness=servo_stiffness, **out, **servo)
+    return Stability(equilibrium=eq, kp=kp, **out, **servo)
 
 
 def held_curve(kp_star: np.ndarray, kps: np.ndarray) -> np.ndarray:
@@ -450,10 +451,10 @@ def summarize(s: Stability, kps: tuple[float, ...] = CURVE_KP) -> dict[str, obje
         "kp_for_90": float(np.quantile(k, 0.9, method="higher")) if n else float("nan"),
         "kp_star_unbounded": int(n - len(finite)),
         "held_curve": {"kp": [float(x) for x in kps], "held": [int(x) for x in held_curve(k, np.array(kps))]},
-        "servo_stiffness": s.servo_stiffness,
+        "kp": s.kp,
     }
-    if s.servo_stiffness is not None:
-        out["held"] = int(s.held(s.servo_stiffness).sum())
+    if s.kp is not None:
+        out["held"] = int(s.held(s.kp).sum())
         out["force_margin_median"] = float(np.median(s.force_margin_servo[eq])) if n else float("nan")
         out["moment_margin_median"] = float(np.median(s.moment_margin_servo[eq])) if n else float("nan")
     return out

@@ -14,15 +14,13 @@ from .spec import OptimizeSpec
 __all__ = ["evaluate_point", "evaluate_points", "case_metrics"]
 
 
-def case_metrics(
-    res: Any, stability: bool = False, servo_stiffness: float | None = None, margins: bool = True
-) -> dict[str, float]:
+def case_metrics(res: Any, stability: bool = False, kp: float | None = None, margins: bool = True) -> dict[str, float]:
     """The :data:`~handsynth.optimize.spec.METRICS` of one workspace result.
 
     Torques are over the under-actuated workspace (``WorkspaceResult.motor_torque``, the
     largest of the six motors at each pose, N m at the case's ``k2``); NaN when it is empty
     (such a design fails every torque constraint and torque objective). ``stable``,
-    ``held`` (at ``servo_stiffness``) and the median margins (servos at ``servo_stiffness``,
+    ``held`` (at ``kp``) and the median margins (servos at ``kp``,
     force control without; NaN on an empty workspace) only with ``stability``, else NaN;
     the margins only with ``margins`` too (the servo margins cost 2.7 evaluations more).
     """
@@ -30,11 +28,11 @@ def case_metrics(
     has = len(mt) > 0
     stable = held = force = moment = math.nan
     if stability:
-        s = res.stability(servo_stiffness if margins else None)
+        s = res.stability(kp if margins else None)
         stable = float(s.stable.sum())
-        if servo_stiffness is not None:
-            held = float(s.held(servo_stiffness).sum())
-        fm, mm = (s.force_margin, s.moment_margin) if servo_stiffness is None else \
+        if kp is not None:
+            held = float(s.held(kp).sum())
+        fm, mm = (s.force_margin, s.moment_margin) if kp is None else \
             (s.force_margin_servo, s.moment_margin_servo)  # fmt: skip
         if margins and len(fm):
             force, moment = float(np.median(fm)), float(np.median(mm))
@@ -121,7 +119,7 @@ def evaluate_points(
     for m, (n, cases, _, _) in enumerate(jobs):
         if results[m] is not None and not errors[n]:
             for k, res in zip(cases, results[m], strict=True):
-                per_point[n][k] = case_metrics(res, spec.needs_stability, spec.servo_stiffness, spec.needs_margins)
+                per_point[n][k] = case_metrics(res, spec.needs_stability, spec.kp, spec.needs_margins)
     seconds = (time.perf_counter() - t0) / max(1, len(points))  # wall time a design, as the batch ran
     return [
         {"cases": None, "seconds": seconds, "error": errors[n]}

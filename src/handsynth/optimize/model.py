@@ -30,10 +30,9 @@ METRICS = {
     "torque_p95": "95th percentile of the actuation torque over the under-actuated workspace (N m)",
     "torque_median": "median actuation torque over the under-actuated workspace (N m; Figure 9)",
     "stable": "under-actuated poses stable under force control (docs/model.md 'Stability'; NaN unless asked for)",
-    "held": "under-actuated poses held by servos of stiffness optimize.servo_stiffness k2 (kp > kp*; NaN unless "
-    "asked for)",
+    "held": "under-actuated poses held by servos of stiffness optimize.kp k2 (kp > kp*; NaN unless asked for)",
     "force_margin_median": "median force margin over the under-actuated workspace, servos at "
-    "optimize.servo_stiffness (force control without it; 0 where a pose is not held; units of k2 / finger length)",
+    "optimize.kp (force control without it; 0 where a pose is not held; units of k2 / finger length)",
     "moment_margin_median": "median moment margin, as force_margin_median (units of k2)",
 }
 """What a design evaluation yields per case: objectives and constraints are made of these."""
@@ -54,7 +53,7 @@ MAX_BUDGET = 1_000_000
 """Most evaluations one run may ask for."""
 _OPT_KEYS = {"name", "description", "grid", "limits", "theta1_mode", "contact_angle", "engine", "actuation",
              "method", "budget", "seed", "popsize", "restarts", "sigma0", "xtol", "hand",
-             "servo_stiffness"}  # fmt: skip
+             "kp"}  # fmt: skip
 _TOP_KEYS = {"optimize", "variables", "fixed", "objective", "objectives", "constraints", "baseline", "start"}
 _CONSTRAINT_KEYS = {*TORQUE_METRICS, *MARGIN_METRICS, "palm_diameter", "d_over_l", "linear"}
 _DESIGN_NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
@@ -134,7 +133,7 @@ class OptimizeSpec:
         Label and variable values.
     start : dict or None
         CMA-ES starting point (None: drawn from the seed).
-    servo_stiffness : float or None
+    kp : float or None
         ``kp`` (units of ``k2``) of the ``held`` metric.
     identity : str
         Content hash of everything that decides an evaluation's results (not the seed or
@@ -163,7 +162,7 @@ class OptimizeSpec:
     linear: tuple[tuple[str, tuple[float, ...], float], ...]
     baselines: tuple[tuple[str, dict[str, float]], ...]
     start: dict[str, float] | None
-    servo_stiffness: float | None = None
+    kp: float | None = None
     margin_bounds: dict[str, float] = field(default_factory=dict)
     identity: str = field(default="", compare=False)
 

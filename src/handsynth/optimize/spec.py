@@ -32,7 +32,7 @@ A spec is TOML, with the conventions of sweep specs (:mod:`handsynth.sweep.spec`
     torque_max = 2.0           # largest actuation torque over the workspace <= (N m); also
                                # torque_p95, torque_median; the worst case counts
     force_margin_median = 5.0  # median disturbance margin >= (k2 / finger length; also
-                               # moment_margin_median, k2), servos at optimize.servo_stiffness
+                               # moment_margin_median, k2), servos at optimize.kp
     palm_diameter = 2.0        # Pr <= (in finger lengths; general hands: 2 x the base radius)
     d_over_l = [0.4, 2.3]      # every finger's distal / proximal length in this range
     linear = [{ coefficients = { pr = 1, l = -1 }, lower = 0.5, upper = 1.5 }]
@@ -62,7 +62,7 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
-from ..design import HandDesign, ManipulationParams, ParameterError
+from ..design import HandDesign, ManipulationParams, ParameterError, refuse_renamed
 from ..expr import parse_number
 from ..hands.hand import Finger, Hand
 from ..io import input_path, read_toml
@@ -204,6 +204,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         if key in data and not isinstance(data[key], dict):
             raise OptimizeError(f"spec: [{key}] must be a table")
     opt = data.get("optimize", {})
+    refuse_renamed(opt, "optimize.", OptimizeError, lead="spec: ")
     bad = set(opt) - _OPT_KEYS
     if bad:
         raise OptimizeError(f"spec: unknown key optimize.{sorted(bad)[0]}; allowed: {', '.join(sorted(_OPT_KEYS))}")
@@ -322,13 +323,13 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     if not 0 < xtol < sigma0:
         raise OptimizeError(f"spec: optimize.xtol = {xtol:g} must be in (0, sigma0 = {sigma0:g})")
     servo = None
-    if "servo_stiffness" in opt:
-        servo = _number("optimize.servo_stiffness", opt["servo_stiffness"])
+    if "kp" in opt:
+        servo = _number("optimize.kp", opt["kp"])
         if not (math.isfinite(servo) and servo > 0):
-            raise OptimizeError(f"spec: optimize.servo_stiffness = {servo:g} is outside the allowed range (0, inf) "
+            raise OptimizeError(f"spec: optimize.kp = {servo:g} is outside the allowed range (0, inf) "
                                 "(units of k2)")  # fmt: skip
     if any(o.metric == "held" for o in objectives) and servo is None:
-        raise OptimizeError("spec: the objective 'held' needs optimize.servo_stiffness = KP (units of k2)")
+        raise OptimizeError("spec: the objective 'held' needs optimize.kp = KP (units of k2)")
     start = None
     if "start" in data:
         if method != "cma":
@@ -371,7 +372,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         linear=tuple(rows),
         baselines=tuple(baselines),
         start=start,
-        servo_stiffness=servo,
+        kp=servo,
         margin_bounds=margin_bounds,
     )
     _check_cost(spec)

@@ -98,7 +98,7 @@ def _rows(unit: Unit, spec: dict[str, Any], results: list[Any]) -> list[dict[str
             s = res.summary()
             row.update(torque_median=s["torque_median"], torque_max=s["torque_max"])
         if "stability" in outputs:
-            row.update(_holding(res, spec.get("servo_stiffness")))
+            row.update(_holding(res, spec.get("kp")))
         row.update(seconds=seconds, engine=res.engine, version=__version__, unit=unit.key)
         rows.append(row)
     return rows

@@ -11,7 +11,7 @@ A spec has four tables::
     engine = "fast"          # fast | numpy
     outputs = ["counts", "centroid", "torque"]   # the default; also "stability" (docs/model.md
                              # "Stability": stable, kp* median and quantiles)
-    servo_stiffness = 100    # with "stability": held at this kp (units of k2) and the margins
+    kp = 100    # with "stability": held at this kp (units of k2) and the margins
 
     [fixed]            # parameters held at one value
     alpha = "pi/3"
@@ -51,6 +51,7 @@ from ..design import (
     ManipulationParams,
     ModelOptions,
     ParameterError,
+    refuse_renamed,
 )
 from ..engines import ENGINES
 from ..expr import parse_number
@@ -85,7 +86,7 @@ with a servo stiffness: asked for by name)."""
 STABILITY_COST = {False: 1.7, True: 4.6}
 """The stability's cost in evaluations, without and with servo margins (benchmarks/bench_stability.py)."""
 _SWEEP_KEYS = {"name", "grid", "limits", "theta1_mode", "contact_angle", "engine", "outputs", "description",
-               "servo_stiffness"}  # fmt: skip
+               "kp"}  # fmt: skip
 _TOP_KEYS = {"sweep", "fixed", "axes"}
 _MAX_VALUES = 100_000
 MAX_UNITS = 1_000_000
@@ -155,7 +156,7 @@ class SweepSpec:
         Parameter (or ``grid``) -> tuple of values.
     grid : str
         The grid when ``grid`` is not an axis.
-    servo_stiffness : float or None
+    kp : float or None
         ``kp`` (units of ``k2``) of the ``stability`` output's ``held`` count and margins.
     """
 
@@ -166,7 +167,7 @@ class SweepSpec:
     fixed: dict[str, float]
     axes: dict[str, tuple[Any, ...]]
     grid: str
-    servo_stiffness: float | None = None
+    kp: float | None = None
 
     # -- what it expands to ------------------------------------------------------------
     def model_options(self) -> ModelOptions:
@@ -196,8 +197,8 @@ class SweepSpec:
                 # engine, the outputs (columns) and the package version.
                 ident = {"geometry": geometry, "grid": grid, "manipulation": manip, "options": self.options,
                          "engine": self.engine, "outputs": list(self.outputs), "version": __version__}  # fmt: skip
-                if self.servo_stiffness is not None:
-                    ident["servo_stiffness"] = self.servo_stiffness
+                if self.kp is not None:
+                    ident["kp"] = self.kp
                 key = hashlib.sha1(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
                 out.append(Unit(key, geometry, grid, manip))
         return out
@@ -235,7 +236,7 @@ class SweepSpec:
             seconds += n_geo * workspace_cost(g, self.engine, n_tr)
             if "stability" in self.outputs:
                 seconds += n_geo * n_par * workspace_cost(g, self.engine, 1) * \
-                    STABILITY_COST[self.servo_stiffness is not None]  # fmt: skip
+                    STABILITY_COST[self.kp is not None]  # fmt: skip
             # mask (1 B a pose), then per kinematic pose: index 8, fully 1, and per set under 1, torque 8
             peak = max(peak, n + n_k * (9 + 9 * n_par))
         return {"cpu_seconds": seconds, "unit_bytes": peak}
@@ -251,7 +252,7 @@ class SweepSpec:
             fixed=d["fixed"],
             axes={k: tuple(v) for k, v in d["axes"].items()},
             grid=d["grid"],
-            servo_stiffness=d.get("servo_stiffness"),
+            kp=d.get("kp"),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -264,7 +265,7 @@ class SweepSpec:
             "fixed": self.fixed,
             "axes": {k: list(v) for k, v in self.axes.items()},
             "grid": self.grid,
-            **({"servo_stiffness": self.servo_stiffness} if self.servo_stiffness is not None else {}),
+            **({"kp": self.kp} if self.kp is not None else {}),
         }
 
 
@@ -387,6 +388,7 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
     for name, table in (("sweep", sweep), ("fixed", fixed_raw), ("axes", axes_raw)):
         if not isinstance(table, dict):
             raise SpecError(f"spec: [{name}] must be a table")
+    refuse_renamed(sweep, "sweep.", SpecError, lead="spec: ")
     unknown = set(sweep) - _SWEEP_KEYS
     if unknown:
         raise SpecError(f"spec: unknown key sweep.{sorted(unknown)[0]}; allowed: {', '.join(sorted(_SWEEP_KEYS))}")
@@ -414,12 +416,12 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         )
 
     servo = None
-    if "servo_stiffness" in sweep:
+    if "kp" in sweep:
         if "stability" not in outputs:
-            raise SpecError("spec: sweep.servo_stiffness is for the 'stability' output; add it to sweep.outputs")
-        servo = _number("sweep.servo_stiffness", sweep["servo_stiffness"])
+            raise SpecError("spec: sweep.kp is for the 'stability' output; add it to sweep.outputs")
+        servo = _number("sweep.kp", sweep["kp"])
         if not servo > 0:
-            raise SpecError(f"spec: sweep.servo_stiffness = {servo:g} is outside the allowed range (0, inf) "
+            raise SpecError(f"spec: sweep.kp = {servo:g} is outside the allowed range (0, inf) "
                             "(units of k2)")  # fmt: skip
     fixed = {k: _number(f"fixed.{k}", v) for k, v in fixed_raw.items()}
     axes = {k: _axis(k, v) for k, v in axes_raw.items()}
@@ -431,7 +433,7 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         fixed=fixed,
         axes=axes,
         grid=grid,
-        servo_stiffness=servo,
+        kp=servo,
     )
     _check_size(spec)
     _check_model_ranges(spec)

@@ -104,7 +104,7 @@ def result_schema(spec: SweepSpec):
         elif out == "stability":
             fields += [pa.field("stable", pa.int64())]
             fields += [pa.field(k, pa.float64()) for k in ("kp_star_median", "kp_for_50", "kp_for_90")]
-            if spec.servo_stiffness is not None:
+            if spec.kp is not None:
                 fields += [pa.field("held", pa.int64()), pa.field("force_margin_median", pa.float64()),
                            pa.field("moment_margin_median", pa.float64())]  # fmt: skip
     fields += [pa.field("seconds", pa.float64())]

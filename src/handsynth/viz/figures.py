@@ -201,7 +201,7 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
     totals = "   ".join(f"{LABELS[kd]} {views.totals[kd]:,}" for kd in KINDS)
     if hold:
         h = views.holding
-        kp = h["servo_stiffness"]
+        kp = h["kp"]
         buttons.append({"label": f"held (kp {kp:g})", "method": "restyle",
                         "args": [{"visible": [False] * 6 + [True] * 6, "marker.showscale": [False] * 12},
                                  switched]})  # fmt: skip
@@ -229,7 +229,7 @@ def _holding_traces(fig, views: WorkspaceViews, sec: np.ndarray, idx: np.ndarray
     import plotly.graph_objects as go
 
     h = views.holding
-    kp = h["servo_stiffness"]
+    kp = h["kp"]
     cls = np.where(h["stable"] > 0, 0, np.where(h["held"] > 0, 1, 2))
     on = h["under"] > 0
     margin = np.where(np.isnan(h["margin"]), -1.0, h["margin"])
@@ -273,12 +273,12 @@ def torque_figure(views: WorkspaceViews):
     return fig
 
 
-def result_figure(result, servo_stiffness: float | None = None):
+def result_figure(result, kp: float | None = None):
     """:meth:`handsynth.engines.result.WorkspaceResult.figure`: the
-    browser views of ``result`` (with ``servo_stiffness``, what servos of that stiffness hold)."""
+    browser views of ``result`` (with ``kp``, what servos of that stiffness hold)."""
     from .._extras import require
     from .views import workspace_views
 
     require("WorkspaceResult.figure", "viz", "plotly")
-    views = workspace_views(result, result.design, result.params, result.options, servo_stiffness=servo_stiffness)
+    views = workspace_views(result, result.design, result.params, result.options, kp=kp)
     return workspace_figure(views)

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..design import HandDesign, ManipulationParams, ModelOptions
+from ..design import HandDesign, ManipulationParams, ModelOptions, renamed_keywords
 from ..hands.hand import Hand
 
 if TYPE_CHECKING:  # WorkspaceResult.figure draws with this module: no import back at run time
@@ -60,10 +60,10 @@ class WorkspaceViews:
     holding : dict or None
         With a servo stiffness (docs/model.md "Stability"): per position the under-actuated
         orientations ``stable`` under force control, ``held`` by servos of stiffness
-        ``servo_stiffness`` (``kp > kp*``, the stable ones among them) and ``under`` in all
+        ``kp`` (``kp > kp*``, the stable ones among them) and ``under`` in all
         ((m,) int arrays), the median force ``margin`` (units of ``k2 / L``) of the held ones
         ((m,), NaN where none is held, or where ``margins`` is False: not computed), and
-        ``servo_stiffness``; None without.
+        ``kp``; None without.
     """
 
     positions: np.ndarray
@@ -96,12 +96,13 @@ class WorkspaceViews:
         return np.flatnonzero(np.abs(self.positions[:, 1]) < self.step / 2)
 
 
+@renamed_keywords
 def workspace_views(
     result: WorkspaceResult,
     hand: HandDesign | Hand,
     params: ManipulationParams,
     options: ModelOptions,
-    servo_stiffness: float | None = None,
+    kp: float | None = None,
     margins: bool = True,
 ) -> WorkspaceViews:
     """Reduce ``result`` to what the views draw; the statics only at one pose a position.
@@ -113,10 +114,10 @@ def workspace_views(
         functions, :func:`handsynth.interop.samples.pose_statics`).
     hand, params, options
         What ``result`` was evaluated for.
-    servo_stiffness : float, optional
+    kp : float, optional
         ``kp`` (units of ``k2``): also what the hand holds at each position (``holding``).
     margins : bool
-        With ``servo_stiffness``, also each position's median force margin (the servo margins
+        With ``kp``, also each position's median force margin (the servo margins
         cost about 2.7 evaluations more; the explorer leaves them out to stay quick).
     """
     from ..model.kinematics import as_hand
@@ -148,8 +149,8 @@ def workspace_views(
     if isinstance(hand, Hand) and hand.design is not None:
         radius = float(hand.design.Or / 2)
     holding = None
-    if servo_stiffness is not None:
-        holding = _holding(result, positions, servo_stiffness, margins)
+    if kp is not None:
+        holding = _holding(result, positions, kp, margins)
     return WorkspaceViews(
         holding=holding,
         positions=g.positions[positions],
@@ -187,5 +188,5 @@ def _holding(result: WorkspaceResult, positions: np.ndarray, kp: float, margins:
         "under": np.bincount(where, minlength=m).astype(np.int64),
         "margin": margin,
         "margins": bool(margins),
-        "servo_stiffness": float(kp),
+        "kp": float(kp),
     }

@@ -6,29 +6,30 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from ...design import HandDesign, ManipulationParams, ModelOptions, ParameterError
+from ...design import HandDesign, ManipulationParams, ModelOptions, ParameterError, renamed_keywords
 from ...expr import parse_number
 from ...grid import get_grid
 from ...hands.hand import Hand
 from .common import PARAMETERS, Server, _hand_choice, _uploaded_toml, guarded, published, show
 
 
+@renamed_keywords
 def evaluate_design(
     hand: HandDesign | Hand,
     params: ManipulationParams,
     grid: str,
     options: ModelOptions,
-    servo_stiffness: float | None = None,
+    kp: float | None = None,
 ):
     """The whole update of one design: evaluation, views (with what servos of stiffness
-    ``servo_stiffness`` hold, when given), figures. Returns a dict."""
+    ``kp`` hold, when given), figures. Returns a dict."""
     from ...engines import workspace
     from ..figures import torque_figure, workspace_figure
     from ..views import workspace_views
 
     res = workspace(hand, params, get_grid(grid), options, engine="fast", detail=False)
     # The counts of what is held, not the margins (2.7 evaluations more a change: --html has them).
-    views = workspace_views(res, hand, params, options, servo_stiffness=servo_stiffness, margins=False)
+    views = workspace_views(res, hand, params, options, kp=kp, margins=False)
     return {"result": res, "views": views, "figure": workspace_figure(views, title=""),
             "torque": torque_figure(views)}  # fmt: skip
 
@@ -53,7 +54,7 @@ def _counts_table(res, case, same, views=None) -> Any:
         rows.append(html.Tr(cells))
     hold = getattr(views, "holding", None)
     if hold is not None:  # docs/model.md "Stability": no published numbers to compare
-        kp = hold["servo_stiffness"]
+        kp = hold["kp"]
         for key, label in (("stable", "stable (force control)"), ("held", f"held at kp = {kp:g} k2")):
             rows.append(html.Tr([html.Td(label), html.Td(f"{int(hold[key].sum()):,}", id=f"count-{key}"),
                                  html.Td(""), html.Td("")]))  # fmt: skip

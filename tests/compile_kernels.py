@@ -1,0 +1,24 @@
+"""Compile (or load) every compiled kernel once, before the test workers start (``make test``):
+the workers then share the cache instead of each compiling the same kernels at once."""
+
+from __future__ import annotations
+
+import time
+
+import handsynth as hs
+from handsynth import manipulate as mp
+from handsynth.engines.fast_engine import warm_up
+
+
+def main() -> None:
+    t0 = time.perf_counter()
+    warm_up(notice=False)
+    grid = hs.get_grid("coarse")
+    res = hs.workspace(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid=grid)
+    res.stability(kp=100.0)
+    mp.follow(hs.SYMMETRIC_HAND, mp.start_grasp(hs.SYMMETRIC_HAND, grid=grid), "t1=0.01@2")
+    print(f"kernels ready in {time.perf_counter() - t0:.1f} s (compiled once, or loaded from the cache)")
+
+
+if __name__ == "__main__":
+    main()
