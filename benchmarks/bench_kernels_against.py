@@ -87,8 +87,8 @@ t0 = time.perf_counter(); warm_up(notice=False); t1 = time.perf_counter()
 grid = hs.get_grid("coarse")
 res = hs.workspace(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid=grid)
 t2 = time.perf_counter(); res.stability(100.0); t3 = time.perf_counter()
-g = mp.start_grasp(hs.SYMMETRIC_HAND, grid=grid)
-t4 = time.perf_counter(); mp.follow(hs.SYMMETRIC_HAND, g, "t1=0.01@2"); t5 = time.perf_counter()
+t4 = time.perf_counter()  # the solver compiles its kernel when it is built (start_grasp)
+mp.follow(hs.SYMMETRIC_HAND, mp.start_grasp(hs.SYMMETRIC_HAND, grid=grid), "t1=0.01@2"); t5 = time.perf_counter()
 print(t1 - t0, t3 - t2, t5 - t4)
 """
 
@@ -106,11 +106,12 @@ def main() -> None:
     ap.add_argument("rev", help="the earlier revision (a commit, a tag, HEAD~1)")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--compile-rounds", type=int, default=1)
+    ap.add_argument("--compile-only", action="store_true", help="only the first compile")
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     with trees_against(args.rev) as (trees, tmp):
         caches = {k: Path(tmp) / f"cache-{k}" for k in trees}
-        for name, code in SNIPPETS.items():
+        for name, code in {} if args.compile_only else SNIPPETS.items():
             best = {k: float("inf") for k in trees}
             digest = {}
             for _ in range(args.rounds):

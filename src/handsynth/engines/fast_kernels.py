@@ -372,7 +372,7 @@ def evaluate_kinematic(
             Rc = offsets[io]
             Nc = normals[io]
             # kinematic poses: every finger passes (the mask's decisions), only singularity is new
-            singular = solve_pose(geo, mode, px, py, pz, Rc, Nc, angles, False, V, J) == POSE_SINGULAR
+            singular = solve_pose(geo, mode, px, py, pz, Rc, Nc, angles, V, J) == POSE_SINGULAR
             if detail:
                 for i in range(3):
                     for j in range(3):

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .pose_kernel import J_P, NJ_POSE, NV_POSE, POSE_OK, V_TH, solve_pose
+from .pose_kernel import J_P, NJ_POSE, NV_POSE, POSE_OK, V_TH, pose_jacobian, solve_pose
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", nogil=True)
@@ -54,8 +54,9 @@ def linearize(geo, mode, p, R, ct, nt, u, nu, Bm, Cm, c0, kdiag, rest, kp, h, K,
             for a in range(3):
                 Rc[i, a] = Rs[3 * a] * ct[i, 0] + Rs[3 * a + 1] * ct[i, 1] + Rs[3 * a + 2] * ct[i, 2]
                 Nc[i, a] = Rs[3 * a] * nt[i, 0] + Rs[3 * a + 1] * nt[i, 1] + Rs[3 * a + 2] * nt[i, 2]
-        if solve_pose(geo, mode, px, py, pz, Rc, Nc, 2, True, V, J) != POSE_OK:
+        if solve_pose(geo, mode, px, py, pz, Rc, Nc, 2, V, J) != POSE_OK:
             return False
+        pose_jacobian(px, py, pz, V, J)
         for i in range(3):
             for j in range(3):
                 q[3 * i + j] = V[V_TH + i, j]

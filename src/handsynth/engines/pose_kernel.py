@@ -2,8 +2,9 @@
 
 :func:`solve_pose` solves the three fingers at an object pose and fills what every compiled
 kernel builds on: the contacts, the distal joints, the joint axes, the joint angles, the
-inward normals, the finger Jacobians' inverse transposes ``g_ij``, the joint wrenches
-``s_ij`` and, on request, the joint motion per object twist ``J_p``. The workspace kernels
+inward normals, the finger Jacobians' inverse transposes ``g_ij`` and the joint wrenches
+``s_ij``; :func:`pose_jacobian` then the joint motion per object twist ``J_p`` (the
+stability and manipulation kernels). The workspace kernels
 (``fast_kernels``), the stability kernel (``stability_kernels``) and the manipulation
 solver's linearization (``manipulation_kernels``) all call it, so a change of the contact
 model is made here once. The NumPy reference of the same arithmetic is
@@ -279,7 +280,7 @@ def _wrench(V, g, ox, oy, oz, J, row):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
-def solve_pose(geo, mode, px, py, pz, Rc, Nc, angles, jp, V, J):
+def solve_pose(geo, mode, px, py, pz, Rc, Nc, angles, V, J):
     """Solve the three fingers at the object pose and fill the pose's ``V`` and ``J``.
 
     Parameters
@@ -297,8 +298,6 @@ def solve_pose(geo, mode, px, py, pz, Rc, Nc, angles, jp, V, J):
     angles : int
         1: the joint angles ``theta_i2``, ``theta_i3`` (``theta_i1`` only where its range is
         limited, else NaN); 2: all three.
-    jp : bool
-        Also ``V_R`` and ``J_p`` (``J_P`` rows).
     V : (>= NV_POSE, 3) float64
     J : (>= NJ_POSE, 6) float64
         Filled as the module docstring lays them out.
@@ -310,7 +309,11 @@ def solve_pose(geo, mode, px, py, pz, Rc, Nc, angles, jp, V, J):
         joint-limit test (that finger's rows keep what they held; the others and the
         wrenches are still filled, so a kernel that solves only kinematic poses may ignore
         it); ``POSE_SINGULAR`` where a finger Jacobian is singular (``|det J_fi| <
-        G_FINGER_TOL``; ``g``, ``s`` and ``J_p`` not filled from that finger on).
+        G_FINGER_TOL``; ``g`` and ``s`` not filled from that finger on).
+
+    See Also
+    --------
+    pose_jacobian : ``J_p`` from what this fills (the stability and manipulation kernels).
     """
     status = POSE_OK
     for i in range(3):
@@ -326,10 +329,16 @@ def solve_pose(geo, mode, px, py, pz, Rc, Nc, angles, jp, V, J):
     for i in range(3):
         if not _finger_wrenches(geo, i, V, J, ftol):
             return POSE_SINGULAR
-    if jp:  # S3: J_p rows (g_ij, r_i x g_ij), r_i = c_i - p
-        for i in range(3):
-            rx, ry, rz = V[V_C + i, 0] - px, V[V_C + i, 1] - py, V[V_C + i, 2] - pz
-            V[V_R + i, 0], V[V_R + i, 1], V[V_R + i, 2] = rx, ry, rz
-            for j in range(3):
-                _wrench(V, V_G + 3 * i + j, rx, ry, rz, J, J_P + 3 * i + j)
     return status
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
+def pose_jacobian(px, py, pz, V, J):
+    """The joint motion per object twist ``J_p`` (docs/model.md S3) of a pose :func:`solve_pose`
+    solved at the object centre ``p``: row ``3 i + j`` is ``(g_ij, r_i x g_ij)``, ``r_i = c_i - p``,
+    into ``J[J_P + 3 i + j]``, and ``r_i`` into ``V[V_R + i]``."""
+    for i in range(3):
+        rx, ry, rz = V[V_C + i, 0] - px, V[V_C + i, 1] - py, V[V_C + i, 2] - pz
+        V[V_R + i, 0], V[V_R + i, 1], V[V_R + i, 2] = rx, ry, rz
+        for j in range(3):
+            _wrench(V, V_G + 3 * i + j, rx, ry, rz, J, J_P + 3 * i + j)

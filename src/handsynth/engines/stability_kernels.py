@@ -60,6 +60,7 @@ from .pose_kernel import (
     V_R,
     V_TH,
     V_W,
+    pose_jacobian,
     solve_pose,
 )
 
@@ -444,7 +445,9 @@ def _pose(geo, mode, positions, offsets, normals, pk, par, cos0, sin0, cosf, sin
     ip, io = pk // n_or, pk % n_or
     px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
     # under-actuated poses: every finger passes (the workspace's decisions)
-    ok = solve_pose(geo, mode, px, py, pz, offsets[io], normals[io], 1, True, V, J) != POSE_SINGULAR
+    ok = solve_pose(geo, mode, px, py, pz, offsets[io], normals[io], 1, V, J) != POSE_SINGULAR
+    if ok:
+        pose_jacobian(px, py, pz, V, J)
     u, v, ta = J[J_U], J[J_V], J[J_TA]
     if ok:
         _spring_terms(geo, V, J, d2, d3, J[J_U0], J[J_V0])
