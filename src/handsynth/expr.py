@@ -45,6 +45,8 @@ def parse_number(text: str | float | int) -> float:
         return text
     if len(text) > MAX_LENGTH:
         raise ValueError(f"{_short(text)} is not a number (longer than {MAX_LENGTH} characters)")
+    if "_" in text:  # float() reads "0_5" as 5 and "1_0" as 10: a slip, never meant
+        raise ValueError(f"{_short(text)} is not a number (no digit separators: write 0.5, not 0_5)")
     try:
         return float(text)  # plain numbers, "nan" and "inf" included: the model rejects those
     except ValueError:

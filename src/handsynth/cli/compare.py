@@ -7,7 +7,7 @@ import json
 from dataclasses import replace
 from typing import Any
 
-from ..design import renamed_keywords
+from ..design import ParameterError, renamed_keywords
 from ._common import HelpFormatter, add_renamed, number
 
 __all__ = ["add", "run", "compare_hands"]
@@ -37,8 +37,9 @@ def add(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--stability", action="store_true",
                    help="also the poses stable under force control and held by servos (docs/model.md "
                         "'Stability')")  # fmt: skip
-    p.add_argument("--kp", type=number, default=DEFAULT_SERVO, metavar="KP",
-                   help=f"the held column's servo stiffness, units of k2 (default {DEFAULT_SERVO:g})")  # fmt: skip
+    p.add_argument("--kp", type=number, default=None, metavar="KP",
+                   help=f"with --stability: the held column's servo stiffness, units of k2 (default "
+                        f"{DEFAULT_SERVO:g})")  # fmt: skip
     add_renamed(p, "--servo-stiffness", "--kp")
     p.add_argument("--json", action="store_true", help="print one JSON list instead of a table")
     p.add_argument("--plot", metavar="FILE.png", default=None,
@@ -141,7 +142,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.plot:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
-    kp = args.kp if args.stability else None
+    if args.kp is not None and not args.stability:  # as workspace refuses it
+        raise ParameterError("--kp needs --stability (it sets the servos the held column is for)")
+    kp = (args.kp if args.kp is not None else DEFAULT_SERVO) if args.stability else None
     rows = compare_hands(args.hands, args.grid, args.or_, args.kr, args.tr, kp)
     if args.plot:
         _plot(rows, args.plot, args.grid, args.or_)

@@ -48,7 +48,9 @@ def key_numbers(hf) -> dict[str, object]:
         "kr": own.get("Kr", SYMMETRIC_PARAMS.Kr),
         "tr": own.get("Tr", SYMMETRIC_PARAMS.Tr),
         "own_params": "Kr" in own or "Tr" in own,
-        "limits": hf.limits.name if hf.limits is not None else "the options'",
+        "limits": hf.limits.name
+        if hf.limits is not None
+        else ("each finger's own" if any(f.limits is not None for f in h.fingers) else "the options'"),  # fmt: skip
         "joint1": "coupled" if hf.coupled else "free",
         "actuation": hf.actuation.describe() if hf.actuation is not None else "joint 1: a motor on each finger",
     }

@@ -34,9 +34,17 @@ def add(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--plot", metavar="FILE.png", default=None, help="drift against friction margin (.png or .pdf)")
     add_progress(g)
     add_hand_arguments(p)
-    # A small hand's spring (0.1 m fingers): the equilibria are force-controlled and unstable, and
-    # they diverge on a time scale that shrinks with the forces (docs/interop.md).
-    p.set_defaults(run=run, k2=0.001)
+    for action in p._actions:  # validate's own default of --k2 (the hand file's still comes first)
+        if "--k2" in action.option_strings:
+            action.help = (f"proximal spring stiffness, N m/rad (default: the hand file's [manipulation] k2, else "
+                           f"{VALIDATE_K2:g}: a small hand's spring)")  # fmt: skip
+    p.set_defaults(run=run)
+
+
+VALIDATE_K2 = 0.001
+"""``validate``'s ``k2`` (N m/rad) where neither ``--k2`` nor the hand file gives one: a small hand's
+spring (0.1 m fingers). The equilibria are force-controlled and unstable, and they diverge on a
+time scale that shrinks with the forces (docs/interop.md)."""
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.settle) and 0 < args.settle <= 10):
         raise ParameterError(f"--settle = {args.settle!r} is outside the allowed range (0, 10] (seconds)")
     hand, options = hand_and_options(args)
+    if args.k2 is None and "k2" not in (getattr(args, "hand_manipulation", None) or {}):
+        args.k2 = VALIDATE_K2
     params = params_from(args)
     bar = ProgressBar("validate", "poses", enabled=args.progress)
     try:

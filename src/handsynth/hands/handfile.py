@@ -275,7 +275,9 @@ def _actuation(table: Any) -> Actuation | None:
         if bad or "fingers" not in t:
             raise HandFileError(f"hand: {where} needs fingers = [...] and takes name, fingers, ratios only")
         fingers = t["fingers"]
-        if not isinstance(fingers, list) or not all(isinstance(i, int) and 1 <= i <= 3 for i in fingers):
+        if not isinstance(fingers, list) or not all(  # a bool is an int to Python: true is no finger
+            isinstance(i, int) and not isinstance(i, bool) and 1 <= i <= 3 for i in fingers
+        ):
             raise HandFileError(f"hand: {where}.fingers = {fingers!r:.40} must be a list of fingers 1-3")
         ratios = t.get("ratios", [1.0] * len(fingers))
         if not isinstance(ratios, list):
@@ -313,6 +315,12 @@ def load_hand(name_or_path: str | Path) -> HandFile:
             )
     data = read_toml(p, "hand", HandFileError)
     return parse_hand(data, default_name=p.stem)
+
+
+def _toml_float(x: float) -> str:
+    """``x`` as TOML writes a float: ``inf`` and ``-inf`` as they are (TOML has them), the
+    rest by ``repr`` (it reads back to the same float)."""
+    return "inf" if x == math.inf else "-inf" if x == -math.inf else repr(float(x))
 
 
 def _toml_text(value: str) -> str:
@@ -356,11 +364,10 @@ def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source:
         lines.append(f"axis = {float(f.psi)!r}")
         if f.offset != 0.0:
             lines.append(f"offset = {float(f.offset)!r}")
-        if f.limits is not None:
+        if f.limits is not None:  # every range, unbounded ones too (a range left out reads as the options')
             for k in _LIMITS:
                 lo, hi = getattr(f.limits, k)
-                if (lo, hi) != (-math.inf, math.inf):  # unbounded is the default
-                    lines.append(f"{k} = [{lo!r}, {hi!r}]")
+                lines.append(f"{k} = [{_toml_float(lo)}, {_toml_float(hi)}]")
         lines += [f"{k} = {float(getattr(f, k))!r}" for k in _SCALES if getattr(f, k) != 1.0]
         lines.append("")
 

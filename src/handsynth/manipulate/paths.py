@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
+from ..expr import parse_number
 from ..hands.actuation import Actuation
 from ..hands.hand import Hand
 from ..model.stability import check_servo_stiffness
@@ -292,10 +293,9 @@ def parse_path(text: str, names: Sequence[str], steps: int = 100) -> list[tuple[
         n = steps
         if "@" in seg:
             seg, _, tail = seg.partition("@")
-            try:
-                n = int(tail)
-            except ValueError:
-                raise ParameterError(f"path: '@{tail}' must be a step count, e.g. '@200'") from None
+            if not tail.strip().isdecimal() or not tail.strip().isascii():  # int() would read '1_0' as 10
+                raise ParameterError(f"path: '@{tail}' must be a step count, e.g. '@200'")
+            n = int(tail)
             if not 1 <= n <= 1_000_000:
                 raise ParameterError(f"path: step count {n} is outside the allowed range [1, 1000000]")
         changes: dict[str, float] = {}
@@ -305,7 +305,7 @@ def parse_path(text: str, names: Sequence[str], steps: int = 100) -> list[tuple[
             if not eq or name not in names:
                 raise ParameterError(f"path: {item.strip()!r} must be NAME=CHANGE with NAME one of: {', '.join(names)}")
             try:
-                x = float(val)
+                x = parse_number(val.strip())  # the command line's numbers: no '1_0' read as 10
             except ValueError:
                 raise ParameterError(f"path: {item.strip()!r}: {val.strip()!r} is not a number (rad)") from None
             if not math.isfinite(x) or abs(x) > 10:

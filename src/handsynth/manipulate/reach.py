@@ -256,6 +256,9 @@ def reachable(
         start_cell = _nearest_cells(g, grasp.p[None], grasp.R[None])[0]
         if not valid[start_cell]:  # the start is between grid poses: its nearest valid neighbour
             near = np.flatnonzero(valid)
+            if len(near) == 0:
+                raise ParameterError(f"no pose of the grid {g.name!r} is held at kp = {kp:g} (the start is held, "
+                                     "between grid poses): a stiffer --kp or a finer --grid")  # fmt: skip
             pos = g.positions[near // g.n_orientations]
             start_cell = near[np.argmin(np.linalg.norm(pos - grasp.p, axis=1))]
         cells = np.flatnonzero(valid & (labels == labels[start_cell]))

@@ -138,6 +138,8 @@ class OptimizeSpec:
     identity : str
         Content hash of everything that decides an evaluation's results (not the seed or
         the budget): the key a resumed run checks.
+    hand_actuation : Actuation or None
+        The base hand file's ``[actuation]`` (couplings, ``kp``), written into ``best.toml``.
     """
 
     name: str
@@ -165,6 +167,7 @@ class OptimizeSpec:
     kp: float | None = None
     margin_bounds: dict[str, float] = field(default_factory=dict)
     identity: str = field(default="", compare=False)
+    hand_actuation: Any = None
 
     @property
     def needs_stability(self) -> bool:
@@ -245,4 +248,8 @@ class OptimizeSpec:
 
 
 def _finger_fields(f: Finger) -> dict[str, Any]:
-    return {k: getattr(f, k) for k in ("gamma", "radius", "l", "d", "psi", "limits", *FINGER_KEYS[4:])}
+    """Every field a :class:`Finger` is made from (its ``offset`` too: a finger rebuilt from a
+    subset lost the Barrett's knuckle and scored 0 kinematic poses)."""
+    import dataclasses
+
+    return {fl.name: getattr(f, fl.name) for fl in dataclasses.fields(f) if fl.init}

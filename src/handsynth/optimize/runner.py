@@ -560,6 +560,7 @@ def _best(spec: OptimizeSpec, df: pd.DataFrame, front: pd.DataFrame | None) -> t
 
 
 def _finish(spec, root, evaluator, baselines, seconds, plots) -> OptimizeResult:
+    from ..hands.hand import Hand
     from ..hands.handfile import dump_hand
 
     df = _frame(spec, evaluator.rows)
@@ -571,9 +572,14 @@ def _finish(spec, root, evaluator, baselines, seconds, plots) -> OptimizeResult:
     values = spec.values(point, spec.cases[0])
     hand, params = spec.build(values)
     conv = spec.options
-    manip = (  # Kr, Tr, k2, mu are the file's [manipulation]: the conventions remain to be given
-        f"--limits {conv['limits']} --theta1-mode {conv['theta1_mode']} --contact-angle {conv['contact_angle']!r}"
+    # Kr, Tr, k2, mu are the file's [manipulation]: the conventions remain to be given, but not
+    # --limits where every finger carries its own (the option would replace them).
+    own_limits = isinstance(hand, Hand) and all(f.limits is not None for f in hand.fingers)
+    manip = ("" if own_limits else f"--limits {conv['limits']} ") + (
+        f"--theta1-mode {conv['theta1_mode']} --contact-angle {conv['contact_angle']!r}"
     )
+    if spec.kp is not None:  # a held optimization: its count is --stability's at this kp
+        manip += f" --stability --kp {spec.kp:g}"
     text = dump_hand(
         hand,
         name=f"{spec.name}-best",
@@ -584,6 +590,7 @@ def _finish(spec, root, evaluator, baselines, seconds, plots) -> OptimizeResult:
             "variables: " + ", ".join(f"{k} = {point[k]:.6g}" for k in spec.names),
         ),  # fmt: skip
         params=params,
+        actuation=spec.hand_actuation,
     )
     write_text_atomic(root / "best.toml", text)
     if front is not None:

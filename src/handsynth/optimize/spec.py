@@ -165,9 +165,9 @@ def _check_value(name: str, value: float, where: str) -> None:
         raise OptimizeError(f"spec: {where}: {exc}") from None
 
 
-def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, float], str]:
+def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, float], str, Any]:
     """The ``hand`` key: a general hand, or a shorthand file's values (with its
-    ``[manipulation]``'s, as defaults); and its content hash."""
+    ``[manipulation]``'s, as defaults); its content hash; its ``[actuation]``."""
     from ..hands.handfile import HandFileError, load_hand, presets
 
     if not isinstance(raw, str) or not raw.strip():
@@ -187,9 +187,9 @@ def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, floa
     # The file's [manipulation] (its Kr, Tr, k2, mu) stands in for the defaults, as on the command line.
     own = {k.lower(): v for k, v in (hf.manipulation or {}).items()}
     if isinstance(hf.hand, Hand):
-        return hf.hand, own, digest
+        return hf.hand, own, digest, hf.actuation
     d = hf.hand
-    return None, {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta, **own}, digest
+    return None, {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta, **own}, digest, hf.actuation
 
 
 def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
@@ -216,9 +216,9 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     if not isinstance(actuation, str) or actuation not in ACTUATIONS:
         raise OptimizeError(f"spec: optimize.actuation = {actuation!r}; allowed: {', '.join(ACTUATIONS)}")
 
-    hand, hand_values, hand_digest = (None, {}, "")
+    hand, hand_values, hand_digest, hand_actuation = (None, {}, "", None)
     if "hand" in opt:
-        hand, hand_values, hand_digest = _load_base_hand(opt["hand"], Path(folder))
+        hand, hand_values, hand_digest, hand_actuation = _load_base_hand(opt["hand"], Path(folder))
     allowed = _allowed_names(hand)
     manip_only = "kr, tr, k2 (they do not change a fully actuated hand)"
 
@@ -350,6 +350,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         baselines.append((label, values))
 
     spec = OptimizeSpec(
+        hand_actuation=hand_actuation,
         name=str(opt.get("name", "optimize")),
         description=str(opt.get("description", "")),
         grid=grid,

@@ -1,0 +1,138 @@
+"""The defects of the audit of issue 28, one test each (each failed before its fix)."""
+
+from __future__ import annotations
+
+import pytest
+
+import handsynth as hs
+from handsynth.expr import parse_number
+
+from .conftest import run_cli
+
+ACT = ["t1", "t2", "t3", "m1", "m2", "m3"]
+
+
+# 8. Digit separators: float() reads "0_5" as 5 and int() "1_0" as 10.
+@pytest.mark.parametrize("text", ["0_5", "1_0", "1_000.5", "pi_"])
+def test_digit_separators_are_not_numbers(text):
+    with pytest.raises(ValueError, match="not a number"):
+        parse_number(text)
+
+
+def test_digit_separators_are_refused_on_the_command_line_and_in_paths(capsys):
+    from handsynth.manipulate import parse_path
+
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--kr", "0_5")
+    assert code == 2 and "'0_5' is not a number" in err and err.count("\n") == 1
+    for path in ("t1=1_0", "t1=0.1@1_0"):
+        with pytest.raises(hs.ParameterError):
+            parse_path(path, ACT)
+    assert parse_path("t1=pi/100@10", ACT)[0][0]["t1"] == pytest.approx(0.0314159265)
+
+
+# 2. The optimizer rebuilt a general hand's fingers without their DH offset.
+def test_the_optimizer_keeps_a_fingers_offset():
+    pytest.importorskip("cma", reason="the optimize extra is not installed (make test installs it)")
+    from handsynth.hands.handfile import load_hand
+    from handsynth.optimize import parse_spec
+
+    base = load_hand("barrett")
+    spec = parse_spec({"optimize": {"name": "b", "grid": "coarse", "hand": "barrett"},
+                       "variables": {"finger2.gamma": [0.5, 1.5]}, "objective": {"maximize": "kinematic"}})  # fmt: skip
+    hand, params = spec.build(spec.values({"finger2.gamma": base.hand.fingers[1].gamma}, spec.cases[0]))
+    assert [f.offset for f in hand.fingers] == [f.offset for f in base.hand.fingers] != [0.0, 0.0, 0.0]
+    grid = hs.get_grid("coarse")
+    assert hs.workspace(hand, params, grid).kinematic == hs.workspace(base.hand, params, grid).kinematic > 0
+
+
+# 3. best.toml gives back the optimum: every field of the base hand file survives it.
+def test_best_toml_gives_back_every_field_of_the_hand_file(tmp_path, client, capsys):
+    pytest.importorskip("cma", reason="the optimize extra is not installed (make test installs it)")
+    import dataclasses
+    import math
+
+    from handsynth.hands.handfile import load_hand, presets
+    from handsynth.optimize import parse_spec, run
+
+    src = tmp_path / "mine.toml"  # the coupled Barrett with an unbounded theta2 on finger 1
+    raw = presets()["barrett-coupled"].read_text()
+    raw = raw.replace("theta2 = [0.0, 2.44]", 'theta2 = ["-inf", "inf"]', 1)
+    src.write_text(raw)
+    base = load_hand(src)
+    assert base.hand.fingers[0].limits.theta2 == (-math.inf, math.inf) and base.actuation.kp == 10000
+    spec = parse_spec({"optimize": {"name": "b", "grid": "coarse", "hand": str(src), "budget": 4, "seed": 1},
+                       "variables": {"finger2.gamma": [0.9, 1.2]}, "objective": {"maximize": "kinematic"}})  # fmt: skip
+    result = run(spec, tmp_path / "out", client=client, plots=False)
+    best = load_hand(tmp_path / "out" / "best.toml")
+    want, _ = spec.build(spec.values({"finger2.gamma": result.best["finger2.gamma"]}, spec.cases[0]))
+
+    def fields(f):  # the limits' names are the file's
+        d = dataclasses.asdict(f)
+        d["limits"] = {k: v for k, v in d["limits"].items() if k != "name"}
+        return d
+
+    assert [fields(f) for f in best.hand.fingers] == [fields(f) for f in want.fingers]
+    assert best.actuation == base.actuation  # the spread motor and kp
+    # The file's first line reproduces the optimizer's count, the finger's own limits applied.
+    first = (tmp_path / "out" / "best.toml").read_text().splitlines()[0]
+    argv = first.lstrip("# ").split()[1:]
+    assert "--limits" not in argv
+    argv[argv.index("best.toml")] = str(tmp_path / "out" / "best.toml")
+    code, out, _ = run_cli(capsys, *argv, "--json")
+    assert code == 0
+    import json
+
+    assert json.loads(out)["kinematic"] == result.best["kinematic"]
+
+
+# 7. validate had a k2 default of its own, so a hand file's [manipulation] k2 never applied.
+def test_validate_takes_the_hand_files_k2(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    import handsynth.interop.mujoco_check as mc
+
+    seen = []
+
+    def fake(hand, params, *args, **kwargs):
+        seen.append(params.k2)
+        raise hs.ParameterError("stop here")  # the parameters are what this test is about
+
+    monkeypatch.setattr(mc, "check_mujoco", fake)
+    f = tmp_path / "h.toml"
+    f.write_text('name = "h"\n[design]\npr = 1.5\n[manipulation]\nk2 = 0.25\n')
+    assert run_cli(capsys, "validate", "--mujoco", "--grid", "coarse", "--hand", str(f))[0] == 2
+    assert run_cli(capsys, "validate", "--mujoco", "--grid", "coarse")[0] == 2
+    assert run_cli(capsys, "validate", "--mujoco", "--grid", "coarse", "--hand", str(f), "--k2", "0.5")[0] == 2
+    assert seen == [0.25, 0.001, 0.5]
+
+
+# 11. reach on a grid with no held pose ended in "argmin of an empty sequence".
+def test_reach_with_no_held_grid_pose_says_so(capsys):
+    code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--kp", "10", "--start", "0,0,0.85")
+    assert code == 2 and "Traceback" not in err and err.count("\n") == 1
+    assert "no pose of the grid 'coarse' is held at kp = 10" in err
+
+
+# 14. compare took --kp without --stability silently; workspace refuses it.
+def test_compare_refuses_kp_without_stability(capsys):
+    code, _, err = run_cli(capsys, "compare", "paper-symmetric", "--grid", "coarse", "--kp", "50")
+    assert code == 2 and "--kp needs --stability" in err
+
+
+# 15. hands said "the options'" for presets whose fingers carry their own limits.
+def test_hands_names_each_fingers_own_limits(capsys):
+    code, out, _ = run_cli(capsys, "hands")
+    assert code == 0
+    rows = {line.split()[0]: line for line in out.splitlines()[1:] if line.strip()}
+    for name in ("barrett", "barrett-coupled", "ihy-general", "ihy-general-coupled"):
+        assert "each finger's own" in rows[name] and "the options'" not in rows[name]
+    assert "the options'" in rows["paper-symmetric"]
+
+
+# 16. fingers = [true] ran as finger 1 (a bool is an int to Python).
+def test_a_motor_on_finger_true_is_refused():
+    from handsynth.hands.handfile import HandFileError, parse_hand
+
+    for fingers in ([True], [2, False]):
+        data = {"design": {"pr": 1.5}, "actuation": {"motor": [{"name": "m", "fingers": fingers}]}}
+        with pytest.raises(HandFileError, match=r"fingers = .* must be a list of fingers 1-3"):
+            parse_hand(data)
