@@ -136,3 +136,39 @@ def test_a_motor_on_finger_true_is_refused():
         data = {"design": {"pr": 1.5}, "actuation": {"motor": [{"name": "m", "fingers": fingers}]}}
         with pytest.raises(HandFileError, match=r"fingers = .* must be a list of fingers 1-3"):
             parse_hand(data)
+
+
+# 9, 10, 12. A servo stiffness past any real servo: the margins came out 0 at 1e308, the solver
+# ended in a LinAlgError traceback at 1e307, a sweep spec took "inf" and failed on the worker.
+# Every route now refuses it at the documented bound (BOUNDS["kp"], a million k2).
+@pytest.mark.parametrize("argv", [
+    ("workspace", "--grid", "coarse", "--stability", "--kp", "1e308"),
+    ("manipulate", "--grid", "coarse", "--path", "t1=0.01@2", "--kp", "1e307"),
+    ("reach", "--grid", "coarse", "--kp", "1e307"),
+    ("compare", "paper-symmetric", "--grid", "coarse", "--stability", "--kp", "1e307"),
+])  # fmt: skip
+def test_an_extreme_servo_stiffness_is_one_line(capsys, argv):
+    code, _, err = run_cli(capsys, *argv)
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert "outside the allowed range (0, 1e+06]" in err
+
+
+def test_an_extreme_servo_stiffness_is_refused_in_files_specs_and_the_explorer():
+    from handsynth.design import BOUNDS
+    from handsynth.hands.handfile import HandFileError, parse_hand
+    from handsynth.sweep.spec import SpecError, parse_spec
+
+    assert BOUNDS["kp"].hi == 1e6
+    with pytest.raises(HandFileError, match=r"kp = 1e\+308 is outside the allowed range \(0, 1e\+06\]"):
+        parse_hand({"design": {"pr": 1.5}, "actuation": {"kp": 1e308}})
+    for bad in ("inf", "1e308*10", 2e6):
+        spec = {"sweep": {"name": "s", "grid": "coarse", "outputs": ["counts", "stability"], "kp": bad},
+                "axes": {"pr": [1.5]}}  # fmt: skip
+        with pytest.raises(SpecError, match=r"^spec: sweep\.kp = .* is outside the allowed range \(0, 1e\+06\]"):
+            parse_spec(spec)
+    pytest.importorskip("dash", reason="the viz extra is not installed (make test installs it)")
+    from handsynth.viz.explore import parse_servo
+
+    with pytest.raises(hs.ParameterError, match="outside the allowed range"):
+        parse_servo("1e307")
+    assert parse_servo("1e6") == 1e6

@@ -122,6 +122,12 @@ class Bound:
         top = self.hi if hi is None else min(self.hi, hi)
         return _check(name, value, self.lo, top, lo_open=self.lo_open, hi_open=self.hi_open)
 
+    def contains(self, value: float) -> bool:
+        """Whether ``value`` (a finite number) lies within the range."""
+        x = float(value)
+        return math.isfinite(x) and (x > self.lo if self.lo_open else x >= self.lo) and (
+            x < self.hi if self.hi_open else x <= self.hi)  # fmt: skip
+
     def describe(self, hi: str | None = None) -> str:
         """``[lo, hi]`` / ``(lo, hi)`` as in the error messages."""
         top = hi if hi is not None else _fmt(self.hi)
@@ -138,9 +144,13 @@ BOUNDS: dict[str, Bound] = {
     "Tr": Bound(1e-3, 1e3),
     "k2": Bound(1e-9, 1e9),
     "mu": Bound(0.0, 1e3),
+    "kp": Bound(0.0, 1e6, lo_open=True),
 }
 """Allowed range of every design and manipulation parameter: the one place the command
-line, the spec reader and the dataclasses take them from."""
+line, the spec reader and the dataclasses take them from. ``kp``, the servo stiffness (units of
+``k2``), stops at a million as ``Kr`` does: stiffer servos hold every pose the way rigid ones
+do, and past it the servo term swamps the springs' in the Hessian (at 1e308 the margins came
+out 0 and the solver's linear algebra failed)."""
 
 
 @dataclass(frozen=True)

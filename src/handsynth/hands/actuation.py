@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..design import ManipulationParams, ParameterError
+from ..design import BOUNDS, ManipulationParams, ParameterError
 
 __all__ = ["Motor", "Actuation", "INDEPENDENT", "TENDON_NAMES"]
 
@@ -104,8 +104,10 @@ class Actuation:
         object.__setattr__(self, "fixed", tuple(sorted(fixed)))
         if self.kp is not None:
             kp = self.kp
-            if isinstance(kp, bool) or not isinstance(kp, int | float) or not (math.isfinite(kp) and kp > 0):
-                raise ParameterError(f"kp = {kp!r} is outside the allowed range (0, inf) (units of k2)")
+            if isinstance(kp, bool) or not isinstance(kp, int | float) or not BOUNDS["kp"].contains(kp):
+                raise ParameterError(
+                    f"kp = {kp!r} is outside the allowed range {BOUNDS['kp'].describe()} (units of k2)"
+                )
             object.__setattr__(self, "kp", float(kp))
 
     @classmethod

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..design import HandDesign, ManipulationParams, ModelOptions, ParameterError, renamed_keywords
+from ..design import BOUNDS, HandDesign, ManipulationParams, ModelOptions, ParameterError, renamed_keywords
 from ..hands.hand import Hand
 from .kinematics import as_hand, finger_axes, joint2_origin
 
@@ -106,14 +106,16 @@ class Stability:
 
 
 def check_servo_stiffness(kp: object, allow_zero: bool = False, name: str = "--kp") -> float:
-    """``kp`` as a float, or :class:`ParameterError` naming ``name``."""
+    """``kp`` as a float within ``BOUNDS["kp"]`` (units of ``k2``; 0 too with ``allow_zero``), or
+    :class:`ParameterError` naming ``name`` and the range."""
     try:
         x = float(kp)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise ParameterError(f"{name} = {kp!r} is not a number") from None
-    if isinstance(kp, bool) or not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+    top = BOUNDS["kp"].hi
+    if isinstance(kp, bool) or not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero) or x > top:
         low = "[0" if allow_zero else "(0"
-        raise ParameterError(f"{name} = {kp!r} is outside the allowed range {low}, inf) (units of k2)")
+        raise ParameterError(f"{name} = {kp!r} is outside the allowed range {low}, {top:g}] (units of k2)")
     return x
 
 

@@ -62,7 +62,7 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
-from ..design import HandDesign, ManipulationParams, ParameterError, refuse_renamed
+from ..design import BOUNDS, HandDesign, ManipulationParams, ParameterError, refuse_renamed
 from ..expr import parse_number
 from ..hands.hand import Finger, Hand
 from ..io import input_path, read_toml
@@ -325,9 +325,9 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     servo = None
     if "kp" in opt:
         servo = _number("optimize.kp", opt["kp"])
-        if not (math.isfinite(servo) and servo > 0):
-            raise OptimizeError(f"spec: optimize.kp = {servo:g} is outside the allowed range (0, inf) "
-                                "(units of k2)")  # fmt: skip
+        if not BOUNDS["kp"].contains(servo):  # inf and 1e308*10 too, before any work
+            raise OptimizeError(f"spec: optimize.kp = {servo:g} is outside the allowed range {BOUNDS['kp'].describe()} "
+                        "(units of k2)")  # fmt: skip
     if any(o.metric == "held" for o in objectives) and servo is None:
         raise OptimizeError("spec: the objective 'held' needs optimize.kp = KP (units of k2)")
     start = None

@@ -41,6 +41,7 @@ from typing import Any
 
 from .._version import __version__
 from ..design import (
+    BOUNDS,
     DEFAULT_OPTIONS,
     JOINT_LIMIT_PRESETS,
     SYMMETRIC_HAND,
@@ -420,9 +421,9 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         if "stability" not in outputs:
             raise SpecError("spec: sweep.kp is for the 'stability' output; add it to sweep.outputs")
         servo = _number("sweep.kp", sweep["kp"])
-        if not servo > 0:
-            raise SpecError(f"spec: sweep.kp = {servo:g} is outside the allowed range (0, inf) "
-                            "(units of k2)")  # fmt: skip
+        if not BOUNDS["kp"].contains(servo):  # inf and 1e308*10 too, before any work
+            raise SpecError(f"spec: sweep.kp = {servo:g} is outside the allowed range {BOUNDS['kp'].describe()} "
+                        "(units of k2)")  # fmt: skip
     fixed = {k: _number(f"fixed.{k}", v) for k, v in fixed_raw.items()}
     axes = {k: _axis(k, v) for k, v in axes_raw.items()}
     spec = SweepSpec(
