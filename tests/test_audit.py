@@ -172,3 +172,34 @@ def test_an_extreme_servo_stiffness_is_refused_in_files_specs_and_the_explorer()
     with pytest.raises(hs.ParameterError, match="outside the allowed range"):
         parse_servo("1e307")
     assert parse_servo("1e6") == 1e6
+
+
+# 13. A motor named finger1_tendon exported an MJCF with two actuators finger1_tendon_motor.
+@pytest.mark.parametrize("name", ["finger1_tendon", "finger2_motor1", "finger3"])
+def test_a_motor_named_as_the_exports_own_parts_is_refused(name):
+    from handsynth.hands.handfile import HandFileError, parse_hand
+
+    data = {"design": {"pr": 1.5}, "actuation": {"motor": [{"name": name, "fingers": [2, 3], "ratios": [1, -1]}]}}
+    with pytest.raises(HandFileError, match="are the exports' own"):
+        parse_hand(data)
+    ok = {"design": {"pr": 1.5}, "actuation": {"motor": [{"name": "spread", "fingers": [2, 3], "ratios": [1, -1]}]}}
+    assert "spread" in parse_hand(ok).actuation.names
+
+
+# 17. NumPy's RuntimeWarnings reached stderr before the one-line error. Run as users run it (a
+# process of its own: in this one pytest would catch the warnings before they reach stderr).
+def test_overflowing_inputs_are_one_line_without_warnings(tmp_path):
+    import subprocess
+    import sys
+
+    def cli(*argv):
+        out = subprocess.run([sys.executable, "-m", "handsynth", *argv], capture_output=True, text=True)
+        return out.returncode, out.stderr
+
+    code, err = cli("manipulate", "--grid", "coarse", "--start=0,0,1e308", "--path", "t1=0.01@2")
+    assert code == 2 and err.count("\n") == 1 and "Warning" not in err and "must lie in [-100, 100]" in err
+    f = tmp_path / "g.toml"
+    f.write_text('name = "g"\n[design]\npr = 1.5\n[[actuation.motor]]\nname = "spread"\nfingers = [2, 3]\n'
+                 'ratios = ["1e308", "-1e308"]\n')  # fmt: skip
+    code, err = cli("manipulate", "--grid", "coarse", "--hand", str(f), "--path", "spread=0.01@2")
+    assert code == 2 and err.count("\n") == 1 and "Warning" not in err and "1e-6 <= |ratio| <= 1e6" in err

@@ -35,14 +35,31 @@ def _get(url: str, host: str | None = None) -> int:
         return exc.code
 
 
+def _component(tree, ident: str) -> dict:
+    """The component ``ident`` of a Dash layout (its JSON)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, dict):
+            if node.get("props", {}).get("id") == ident:
+                return node
+            stack.extend(node.values())
+        elif isinstance(node, list):
+            stack.extend(node)
+    raise KeyError(ident)
+
+
 class Dash:
     """Requests to the explorer's callbacks, built from its ``/_dash-dependencies``, as the
-    page's JavaScript sends them (any value, including ones the page never would)."""
+    page's JavaScript sends them (any value, including ones the page never would), with the
+    client token of the page it loaded (``/_dash-layout``): one instance, one browser page."""
 
     def __init__(self, url: str):
         self.url = url
         with urllib.request.urlopen(url + "_dash-dependencies", timeout=10) as r:
             self.deps = json.load(r)
+        with urllib.request.urlopen(url + "_dash-layout", timeout=10) as r:  # a page load, as a browser's
+            self.client = _component(json.load(r), "client")["props"]["data"]
 
     @staticmethod
     def _outputs(spec: str):
@@ -55,7 +72,7 @@ class Dash:
         """Fire the callback whose input ``trigger`` (``id.property``) changed (the first whose
         outputs name ``output``); every other input and state is ``values``' or None.
         Returns (status, the outputs it set, seconds)."""
-        values = {trigger: None, **(values or {})}
+        values = {"client.data": self.client, trigger: None, **(values or {})}
         cb = next(c for c in self.deps if output in c["output"] and
                   any(f"{i['id']}.{i['property']}" == trigger for i in c["inputs"]))  # fmt: skip
 
@@ -238,6 +255,41 @@ def test_uploads_are_capped_and_their_parsing_bounded(dash_app, explorer):
     status, out, _ = dash_app.call("upload.contents", _upload(good, "mine.toml"))
     assert status == 200 and out["in-pr.value"] == "1.25" and out["message.children"] == ""
     assert proc.poll() is None
+
+
+# -- whose is an entry --------------------------------------------------------------------
+def test_a_pages_entries_are_its_own_and_their_keys_cannot_be_guessed(explorer):
+    """Issue 28, item 1: the keys were v1, v2, ... and any page could use any: page B sending
+    page A's key was drawn A's uploaded hand. Keys are random now, and an entry is the page's
+    that made it (its client token, from its own page load)."""
+    url, _ = explorer
+    a, b = Dash(url), Dash(url)
+    assert a.client != b.client and len(a.client) == 24
+    mine = b"name = 'private'\n[[finger]]\ngamma = 3.14159\nradius = 0.4\nl = 0.55\nd = 0.45\n" \
+           b"[[finger]]\ngamma = 1.0\nradius = 0.4\nl = 0.55\nd = 0.45\n" \
+           b"[[finger]]\ngamma = -1.0\nradius = 0.4\nl = 0.55\nd = 0.45\n" \
+           b"[object]\ncontacts = [[-0.15, 0, 0], [0.075, 0.13, 0], [0.075, -0.13, 0]]\n" \
+           b"normals = [[-1, 0, 0], [0.5, 0.866, 0], [0.5, -0.866, 0]]\n"  # fmt: skip
+    keys = []
+    for _ in range(2):
+        status, out, _ = a.call("upload.contents", _upload(mine, "private.toml"))
+        assert status == 200 and "general hand private" in out["hand-note.children"], out
+        keys.append(out["general-key.data"])
+    assert keys[0] != keys[1] and all(len(k) == 24 and not k.startswith("v") for k in keys)
+    grid = {"grid.value": "coarse", **{f"in-{k}.value": v for k, v in dict(
+        pr="1.5", l="0.5", alpha="pi/3", beta="pi/3", kr="7", tr="0.9", k2="0.5", mu="0.7", kp="",
+        **{"or": "0.5"}).items()}}  # fmt: skip
+    update = "views.figure...torque"
+    status, out, _ = a.call("grid.value", {**grid, "general-key.data": keys[0]}, output=update)
+    assert status == 200 and out.get("message.children") == "", out.get("message.children")
+    # page B, with A's key: nothing of A's
+    status, out, _ = b.call("grid.value", {**grid, "general-key.data": keys[0]}, output=update)
+    assert status == 200 and "no longer held" in out["message.children"] and "views.figure" not in out
+    # a request with no client token, or a made-up one, gets nothing either
+    for client in (None, "", "v1", "x" * 24 + "y", keys[0] + "!"):
+        status, out, _ = a.call("grid.value", {**grid, "general-key.data": keys[0], "client.data": client},
+                                output=update)  # fmt: skip
+        assert status == 200 and "views.figure" not in out, client
 
 
 # -- the Host header ----------------------------------------------------------------------

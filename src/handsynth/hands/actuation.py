@@ -22,6 +22,7 @@ stability model's ``B`` (S9).
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +47,11 @@ class Motor:
             raise ParameterError(
                 f"motor name = {self.name!r} must be a word of letters, digits and _ (not t1, t2, t3: the tendons)"
             )
+        if re.match(r"finger\d", self.name):
+            raise ParameterError(  # the exports name the fingers' own joints, tendons and motors so
+                f"motor name = {self.name!r}: names starting finger1, finger2, finger3 are the exports' own "
+                "(their joints, tendons and motors); choose another"
+            )
         f, r = tuple(self.fingers), tuple(self.ratios)
         if not f or len(f) != len(r) or len(set(f)) != len(f) or not all(isinstance(i, int) and 0 <= i < 3 for i in f):
             raise ParameterError(
@@ -53,8 +59,10 @@ class Motor:
                 f"and ratios = {list(r)!r} must be distinct fingers 1-3, one ratio each"
             )
         for x in r:
-            if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x) or abs(x) < 1e-6:
-                raise ParameterError(f"motor {self.name!r}: ratio {x!r} must be a finite number, |ratio| >= 1e-6")
+            number = not isinstance(x, bool) and isinstance(x, int | float) and math.isfinite(x)
+            if not (number and 1e-6 <= abs(x) <= 1e6):  # past 1e6 the gear's arithmetic overflows
+                raise ParameterError(f"motor {self.name!r}: ratio {x!r} must be a finite number, "
+                                     "1e-6 <= |ratio| <= 1e6")  # fmt: skip
         object.__setattr__(self, "fingers", f)
         object.__setattr__(self, "ratios", tuple(float(x) for x in r))
 

@@ -21,6 +21,9 @@ CHUNK = 64
 """Steps continued before they are checked together (batched statics and stability)."""
 MAX_STEP = 0.05
 """Largest command change of one step (rad): longer segments are split."""
+START_BOUND = 100.0
+"""Largest ``|x|`` of a start's numbers (finger lengths for the centre, rad for the rotation
+vector): a hand reaches no farther than its fingers, and 1e308 overflowed into warnings."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -198,6 +201,9 @@ def _grasp(sys: _System, start, grid=None) -> Grasp:
             raise ParameterError(f"start = {start!r:.60} must be 'auto' or 3 or 6 numbers x,y,z[,rx,ry,rz]") from None
         if len(vals) not in (3, 6) or not all(math.isfinite(x) for x in vals):
             raise ParameterError(f"start = {list(start)!r} must be 3 or 6 finite numbers: x,y,z[,rx,ry,rz]")
+        if not all(abs(x) <= START_BOUND for x in vals):  # past it the poses' arithmetic overflows
+            raise ParameterError(f"start = {list(start)!r}: every number must lie in [-{START_BOUND:g}, "
+                                 f"{START_BOUND:g}] (finger lengths, rad)")  # fmt: skip
         candidates = [_pose(vals)]
     why = "no candidate"
     for p, R in candidates:

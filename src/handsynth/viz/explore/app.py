@@ -8,7 +8,7 @@ from typing import Any
 from ...design import ParameterError
 from ...grid import NAMED_GRIDS
 from . import design_view, motion_view, results_view
-from .common import LOOPBACK, MAX_REQUEST_BYTES, Server
+from .common import LOOPBACK, MAX_REQUEST_BYTES, Server, new_client
 from .layout import page_layout
 from .results_view import ResultsRoots
 
@@ -42,7 +42,7 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
     options = [{"label": "custom", "value": "custom"}] + [{"label": k, "value": k} for k in cases] + [
         {"label": f"hand file {k}", "value": f"file:{k}"} for k in sorted(shipped)]  # fmt: skip
     srv = Server(roots=roots, cases=cases, shipped=shipped)
-    app.layout = page_layout(grid, options)
+    app.layout = lambda: page_layout(grid, options, new_client())  # a client token per page load
     design_view.register(app, srv)
     motion_view.register(app, srv)
     results_view.register(app, srv)

@@ -7,6 +7,8 @@ import base64
 import functools
 import logging
 import math
+import re
+import secrets
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -60,23 +62,47 @@ _NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta",
 
 
 class _Cache:
-    """The last few evaluations' views, server side (a click needs them, a browser need not)."""
+    """What the server holds for its pages (views, hand files, tables, grasps), each under a key
+    that cannot be guessed and that only the page that made it may use: an entry is stored with
+    its page's client token (:func:`new_client`) and a request carrying another page's token, or
+    none, gets nothing."""
 
     def __init__(self, size: int = 16):
-        self.size, self.items, self.lock, self.n = size, OrderedDict(), threading.Lock(), 0
+        self.size, self.items, self.lock = size, OrderedDict(), threading.Lock()
 
-    def put(self, value: Any) -> str:
+    def put(self, value: Any, client: Any) -> str:
+        owner = check_client(client)
         with self.lock:
-            self.n += 1
-            key = f"v{self.n}"
-            self.items[key] = value
+            key = secrets.token_urlsafe(KEY_BYTES)
+            self.items[key] = (owner, value)
             while len(self.items) > self.size:
                 self.items.popitem(last=False)
             return key
 
-    def get(self, key: str | None) -> Any:
+    def get(self, key: Any, client: Any) -> Any:
+        owner = check_client(client)
         with self.lock:
-            return self.items.get(key) if key else None
+            item = self.items.get(key) if isinstance(key, str) and key else None
+        return item[1] if item is not None and secrets.compare_digest(item[0], owner) else None
+
+
+KEY_BYTES = 18
+"""Random bytes of a cache key and of a page's client token (24 characters of URL-safe base64)."""
+_CLIENT = re.compile(r"[A-Za-z0-9_-]{24}")
+
+
+def new_client() -> str:
+    """A page's client token: made by the layout each time the page is loaded, sent back with
+    every request of that page (a ``dcc.Store``), so that the server's entries are the page's."""
+    return secrets.token_urlsafe(KEY_BYTES)
+
+
+def check_client(client: Any) -> str:
+    """``client`` if it is a client token, else :class:`ParameterError` (the page is not one this
+    server made, or was made before it started: reload it)."""
+    if not isinstance(client, str) or not _CLIENT.fullmatch(client):
+        raise ParameterError("this page is not one the explorer served (no client token): reload the page")
+    return client
 
 
 def guarded(n_outputs: int, message: int | None, what: str):
@@ -171,7 +197,7 @@ def _uploaded_toml(contents: Any, filename: str) -> dict:
     return parse_toml(text, "hand file", filename[:100], ParameterError)
 
 
-def _hand_choice(hf, keep, cache):
+def _hand_choice(hf, keep, cache, client):
     """Inputs and note for a hand file: the shorthand fills the boxes (its ``[limits]`` kept
     server side, as ``handsynth workspace --hand`` applies them), a general hand is cached."""
     own = {k: v for k, v in (hf.manipulation or {}).items()}  # [manipulation] fills its boxes too
@@ -180,14 +206,14 @@ def _hand_choice(hf, keep, cache):
     if isinstance(hf.hand, HandDesign):
         d = hf.hand
         values = {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta}
-        key = (cache.put({"hand": None, "limits": hf.limits, "actuation": hf.actuation})
+        key = (cache.put({"hand": None, "limits": hf.limits, "actuation": hf.actuation}, client)
                if hf.limits is not None or hf.actuation is not None else None)  # fmt: skip
         note = f"hand file {hf.name}: {hf.description}"
         if hf.limits is not None:
             note += "; its joint limits apply (preset 'custom' drops them)"
         return (*[show(values[k]) if k in values else v for k, v in zip(PARAMETERS, keep, strict=True)], key,
                 note, "")  # fmt: skip
-    key = cache.put({"hand": hf.hand, "limits": None, "actuation": hf.actuation})
+    key = cache.put({"hand": hf.hand, "limits": None, "actuation": hf.actuation}, client)
     return (*keep, key, f"general hand {hf.name}: geometry from the file (the geometry boxes are ignored; "
             "the manipulation boxes apply)", "")  # fmt: skip
 
@@ -205,7 +231,7 @@ class Server:
     tables: _Cache = field(default_factory=lambda: _Cache(size=8))  # opened results tables, paged from here
     moves: _Cache = field(default_factory=lambda: _Cache(size=16))  # grasps the moving view starts from
 
-    def resolve(self, texts, grid_name, general):
+    def resolve(self, texts, grid_name, general, client):
         """The hand the boxes and the chosen hand file describe: ``(hand, design, params, limits,
         kp, actuation)``."""
         if not isinstance(grid_name, str) or grid_name not in NAMED_GRIDS:
@@ -216,7 +242,7 @@ class Server:
         values = dict(zip(PARAMETERS, texts, strict=True))
         design, params = parse_inputs(values)
         kp = parse_servo(values["kp"])
-        chosen = self.hands.get(general) if general else None  # a hand file: its hand, limits, actuation
+        chosen = self.hands.get(general, client) if general else None  # a hand file: its hand, limits, actuation
         if general and chosen is None:
             raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
         hand = chosen["hand"] if chosen and chosen["hand"] is not None else design

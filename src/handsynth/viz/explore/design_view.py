@@ -102,16 +102,16 @@ def register(app: Any, srv: Server) -> None:
         *[Output(f"in-{k}", "value", allow_duplicate=True) for k in PARAMETERS],
         Output("general-key", "data"), Output("hand-note", "children"), Output("message", "children",
                                                                                 allow_duplicate=True),
-        Input("preset", "value"), Input("upload", "contents"), State("upload", "filename"),
+        Input("preset", "value"), Input("upload", "contents"), State("upload", "filename"), State("client", "data"),
         prevent_initial_call=True,
     )  # fmt: skip
     @guarded(len(PARAMETERS) + 3, len(PARAMETERS) + 2, "choosing a hand")
-    def choose(preset, contents, filename):
+    def choose(preset, contents, filename, client):
         keep = [dash.no_update] * len(PARAMETERS)
         name = filename if isinstance(filename, str) else "uploaded"
         if ctx.triggered_id == "upload" and contents:
             hf = parse_hand(_uploaded_toml(contents, name), default_name=Path(name).stem[:100] or "uploaded")
-            return _hand_choice(hf, keep, hands)
+            return _hand_choice(hf, keep, hands, client)
         if preset == "custom" or preset is None:
             return (*keep, None, "", "")
         if isinstance(preset, str) and preset in cases:
@@ -123,20 +123,20 @@ def register(app: Any, srv: Server) -> None:
                     f"{preset}: published FA {c.fa:,}, "
                     f"UA {c.ua:,}", "")  # fmt: skip
         if isinstance(preset, str) and preset.startswith("file:") and preset[5:] in shipped:
-            return _hand_choice(load_hand(shipped[preset[5:]]), keep, hands)
+            return _hand_choice(load_hand(shipped[preset[5:]]), keep, hands, client)
         raise ParameterError(f"preset = {str(preset)[:80]!r} is not one of the menu's presets")
 
     @app.callback(
         Output("views", "figure"), Output("torque", "figure"), Output("counts", "children"),
         Output("message", "children"), Output("views-key", "data"), Output("update-id", "children"),
-        *inputs, Input("grid", "value"), Input("general-key", "data"),
+        *inputs, Input("grid", "value"), Input("general-key", "data"), State("client", "data"),
     )  # fmt: skip
     @guarded(6, 3, "the evaluation")
     def update(*args):
-        *texts, grid_name, general = args
-        hand, design, params, limits, kp, _ = resolve(texts, grid_name, general)
+        *texts, grid_name, general, client = args
+        hand, design, params, limits, kp, _ = resolve(texts, grid_name, general, client)
         out = evaluate_design(hand, params, grid_name, ModelOptions(limits=limits) if limits else ModelOptions(), kp)
-        key = cache.put(out["views"])
+        key = cache.put(out["views"], client)
         # The paper's counts are for its grid only: elsewhere there is nothing to compare.
         case, same = published(design, params) if isinstance(hand, HandDesign) and grid_name == "paper" and (
             limits is None) else (
@@ -144,12 +144,12 @@ def register(app: Any, srv: Server) -> None:
         return out["figure"], out["torque"], _counts_table(out["result"], case, same, out["views"]), "", key, key
 
     @app.callback(Output("views", "figure", allow_duplicate=True), Input("views", "clickData"),
-                  State("views-key", "data"), prevent_initial_call=True)  # fmt: skip
+                  State("views-key", "data"), State("client", "data"), prevent_initial_call=True)  # fmt: skip
     @guarded(1, None, "the click")
-    def click(data, key):
+    def click(data, key, client):
         from ..figures import TRACES, section_marker
 
-        views = cache.get(key) if isinstance(key, str) else None
+        views = cache.get(key, client)
         try:
             custom = data["points"][0]["customdata"]
             k = int(custom[0] if isinstance(custom, list) else custom)  # holding traces carry [k, counts...]

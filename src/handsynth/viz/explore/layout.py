@@ -9,8 +9,9 @@ from ...grid import NAMED_GRIDS
 from .common import MOVE_INPUTS, MOVE_RANGE, PAGE_SIZE, PARAMETERS, show
 
 
-def page_layout(grid: str, options: list[dict]) -> Any:
-    """The page's component tree: ``grid`` the grid selected at start, ``options`` the preset menu."""
+def page_layout(grid: str, options: list[dict], client: str) -> Any:
+    """The page's component tree: ``grid`` the grid selected at start, ``options`` the preset menu,
+    ``client`` this page load's client token (:func:`~handsynth.viz.explore.common.new_client`)."""
     from dash import dash_table, dcc, html
 
     def row(key: str):
@@ -66,6 +67,7 @@ def page_layout(grid: str, options: list[dict]) -> Any:
                              sort_action="custom", sort_mode="multi", sort_by=[], filter_action="custom",
                              filter_query="", row_selectable=False, style_table={"overflowX": "auto"},
                              style_cell={"fontSize": "12px", "padding": "2px 6px"}),
+        dcc.Store(id="client", data=client),  # sent back with the requests: the server's entries are this page's
         dcc.Store(id="views-key"),
         dcc.Store(id="mv-key"),
         html.Div(id="update-id", style={"display": "none"}),  # changes with every evaluation (tests, benchmark)

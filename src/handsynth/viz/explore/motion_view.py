@@ -24,7 +24,7 @@ def register(app: Any, srv: Server) -> None:
         *[Output(f"mv-row-{j}", "style") for j in range(MOVE_INPUTS)],
         *[Output(f"mv-{j}", "value") for j in range(MOVE_INPUTS)],
         Input("mv-start", "n_clicks"), *[State(f"in-{k}", "value") for k in PARAMETERS], State("grid", "value"),
-        State("general-key", "data"), prevent_initial_call=True,
+        State("general-key", "data"), State("client", "data"), prevent_initial_call=True,
     )  # fmt: skip
     @guarded(3 + 3 * MOVE_INPUTS, 1, "the grasp")
     def grasp(_, *args):
@@ -34,15 +34,15 @@ def register(app: Any, srv: Server) -> None:
         from ...manipulate import DEFAULT_KP, follow, start_grasp
         from ..motion import motion_figure
 
-        *texts, grid_name, general = args
-        hand, _, params, limits, kp, actuation = resolve(texts, grid_name, general)
+        *texts, grid_name, general, client = args
+        hand, _, params, limits, kp, actuation = resolve(texts, grid_name, general, client)
         act = actuation or INDEPENDENT
         kp = kp if kp is not None else (act.kp if act.kp is not None else DEFAULT_KP)
         options = ModelOptions(limits=limits) if limits else ModelOptions()
         g = start_grasp(hand, "auto", params=params, options=options, kp=kp, actuation=act, grid=get_grid(grid_name))
         traj = follow(hand, g, "", params=params, options=options, kp=kp, actuation=act,
                       commands=np.empty((0, act.n_inputs)))  # fmt: skip
-        key = moves.put({"hand": hand, "params": params, "options": options, "kp": kp, "act": act, "grasp": g})
+        key = moves.put({"hand": hand, "params": params, "options": options, "kp": kp, "act": act, "grasp": g}, client)
         names = list(act.names)
         shown = [{"margin": "2px 0"} if j < len(names) else {"display": "none"} for j in range(MOVE_INPUTS)]
         labels = [names[j] if j < len(names) else "" for j in range(MOVE_INPUTS)]
@@ -54,7 +54,8 @@ def register(app: Any, srv: Server) -> None:
 
     @app.callback(
         Output("motion", "figure", allow_duplicate=True), Output("mv-status", "children", allow_duplicate=True),
-        *[Input(f"mv-{j}", "value") for j in range(MOVE_INPUTS)], State("mv-key", "data"), prevent_initial_call=True,
+        *[Input(f"mv-{j}", "value") for j in range(MOVE_INPUTS)], State("mv-key", "data"), State("client", "data"),
+        prevent_initial_call=True,
     )  # fmt: skip
     @guarded(2, 1, "the move")
     def move(*args):
@@ -63,8 +64,8 @@ def register(app: Any, srv: Server) -> None:
         from ...manipulate import follow
         from ..motion import motion_figure
 
-        *values, key = args
-        entry = moves.get(key) if isinstance(key, str) else None
+        *values, key, client = args
+        entry = moves.get(key, client)
         if entry is None:
             raise ParameterError("press grasp first (the server no longer holds the grasp, or none was taken)")
         act, g = entry["act"], entry["grasp"]

@@ -11,7 +11,7 @@ from typing import Any
 from ...design import ParameterError
 from ...expr import parse_number
 from ...grid import NAMED_GRIDS
-from .common import PAGE_SIZE, PARAMETERS, Server, guarded, show
+from .common import PAGE_SIZE, PARAMETERS, Server, check_client, guarded, show
 
 
 class ResultsRoots:
@@ -132,9 +132,10 @@ def register(app: Any, srv: Server) -> None:
 
     @app.callback(Output("table-key", "data"), Output("table", "columns"), Output("table-fixed", "data"),
                   Output("table", "page_current"), Output("folder-message", "children"), Input("open", "n_clicks"),
-                  State("folder", "value"), prevent_initial_call=True)  # fmt: skip
+                  State("folder", "value"), State("client", "data"), prevent_initial_call=True)  # fmt: skip
     @guarded(5, 4, "opening results")
-    def open_folder(_, folder):
+    def open_folder(_, folder, client):
+        check_client(client)
         try:
             df, fixed = _load_results(folder, roots)
         except ParameterError:
@@ -144,15 +145,15 @@ def register(app: Any, srv: Server) -> None:
         keep = [c for c in df.columns if df[c].dtype.kind in "biufO" and c not in ("session", "key", "unit")]
         df = df[keep].reset_index(drop=True)
         cols = [{"name": c, "id": c, "type": "numeric" if df[c].dtype.kind in "biuf" else "text"} for c in keep]
-        return tables.put(df), cols, fixed, 0, f"{len(df):,} rows"
+        return tables.put(df, client), cols, fixed, 0, f"{len(df):,} rows"
 
     @app.callback(Output("table", "data"), Output("table", "page_count"),
                   Output("folder-message", "children", allow_duplicate=True), Input("table-key", "data"),
                   Input("table", "page_current"), Input("table", "page_size"), Input("table", "sort_by"),
-                  Input("table", "filter_query"), prevent_initial_call=True)  # fmt: skip
+                  Input("table", "filter_query"), State("client", "data"), prevent_initial_call=True)  # fmt: skip
     @guarded(3, 2, "the results table")
-    def page(key, current, size, sort_by, filter_query):
-        df = tables.get(key) if isinstance(key, str) else None
+    def page(key, current, size, sort_by, filter_query, client):
+        df = tables.get(key, client)
         if df is None:
             raise ParameterError("the results table is no longer held by the server: open the folder again")
         rows, pages = table_page(df, current, size, sort_by, filter_query)
