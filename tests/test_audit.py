@@ -203,3 +203,37 @@ def test_overflowing_inputs_are_one_line_without_warnings(tmp_path):
                  'ratios = ["1e308", "-1e308"]\n')  # fmt: skip
     code, err = cli("manipulate", "--grid", "coarse", "--hand", str(f), "--path", "spread=0.01@2")
     assert code == 2 and err.count("\n") == 1 and "Warning" not in err and "1e-6 <= |ratio| <= 1e6" in err
+
+
+# 6. export --render drew a coupled hand without its couplings, at a free-joint-1 pose.
+def test_a_coupled_hand_is_rendered_with_its_couplings_at_a_pose_that_meets_them(tmp_path):
+    mujoco = pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    import subprocess
+    import sys
+
+    from handsynth.hands.handfile import load_hand
+    from handsynth.interop.export import to_mjcf
+    from handsynth.interop.mujoco_check import _place
+    from handsynth.interop.render import _coupled_grasp
+
+    hf = load_hand("yale-model-o-coupled")  # the thumb's joint 1 fixed at 0, theta21 = -theta31
+    h = hs.Hand.from_design(hf.hand)
+    options = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
+    sample = _coupled_grasp(h, hf.params(), options, "coarse", 0.1, hf.actuation)
+    q = sample["q"]
+    assert abs(q[0, 0]) < 1e-9 and abs(q[1, 0] + q[2, 0]) < 1e-9
+    model = mujoco.MjModel.from_xml_string(to_mjcf(h, hf.params(), options, finger_length=0.1,
+                                                   couplings=hf.actuation))  # fmt: skip
+    assert model.neq == 2  # the fixed thumb and the spread gear
+    data = mujoco.MjData(model)
+    _place(model, data, sample)
+    assert abs(data.qpos[model.joint("finger1_joint1").qposadr[0]]) < 1e-9
+    # As a user runs it: export --render --hand yale-model-o-coupled, in a process of its own.
+    frame = tmp_path / "frame.png"
+    out = subprocess.run([sys.executable, "-m", "handsynth", "export", "--format", "mjcf", "--hand",
+                          "yale-model-o-coupled", "--out", str(tmp_path / "h.xml"), "--grid", "coarse", "--render",
+                          str(frame)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    if out.returncode == 2 and "cannot render here" in out.stderr:
+        pytest.skip(f"no OpenGL context for MuJoCo on this machine: {out.stderr.strip()}")
+    assert out.returncode == 0, out.stderr
+    assert frame.read_bytes()[:4] == b"\x89PNG"

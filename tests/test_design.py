@@ -69,9 +69,16 @@ def test_bad_params(kwargs, needle):
 
 def test_every_bound_is_enforced_at_both_ends():
     """Each range of BOUNDS admits its ends (where closed) and refuses just past them."""
+    from handsynth.model.stability import check_servo_stiffness
+
     design_keys = {"Pr", "l", "Or", "alpha", "beta"}
     for name, b in BOUNDS.items():
         make = HandDesign if name in design_keys else ManipulationParams
+        if name == "kp":  # the servo stiffness: not a ManipulationParams, checked where it is given
+
+            def make(kp, **_):
+                return check_servo_stiffness(kp, name="kp")
+
         extra = {"Pr": 100.0} if name == "Or" else {}
         for end, is_open, past in ((b.lo, b.lo_open, b.lo - max(abs(b.lo), 1) * 1e-6),
                                    (b.hi, b.hi_open, b.hi + abs(b.hi) * 1e-6)):  # fmt: skip

@@ -339,7 +339,7 @@ def test_cli_manipulate_prints_writes_and_refuses(capsys, tmp_path):
     code, out, err = run_cli(capsys, "manipulate", "--hand", "yale-model-o-coupled", "--path", "spread=0.1@20")
     assert code == 0 and "spread (+1 f2, -1 f3), f1 fixed at 0" in out and "20 of 20 steps, end of path" in out
     for argv, needle in ((["--path", "m9=1"], "NAME=CHANGE with NAME one of: t1, t2, t3, m1, m2, m3"),
-                         (["--path", "t1=1", "--kp", "0"], "--kp = 0.0 is outside the allowed range (0, inf)"),
+                         (["--path", "t1=1", "--kp", "0"], "--kp = 0.0 is outside the allowed range (0, 1e+06]"),
                          (["--path", "t1=1", "--start", "0,0"], "--start = '0,0' must be auto or 3 or 6 numbers"),
                          (["--hand", "yale-model-o-coupled", "--path", "m2=0.1"], "one of: t1, t2, t3, spread"),
                          (["--path", "t1=1", "--plot", "x.gif"], "must end in .png or .pdf")):  # fmt: skip

@@ -114,7 +114,7 @@ def test_shipped_specs_parse_and_are_found_by_name(tmp_path, monkeypatch):
             "force_margin_median: the margins are of the under-actuated",
         ),
         ({"objective__maximize": "held"}, "the objective 'held' needs optimize.kp"),
-        ({"optimize__kp": -5}, "optimize.kp = -5 is outside the allowed range (0, inf)"),
+        ({"optimize__kp": -5}, "optimize.kp = -5 is outside the allowed range (0, 1e+06]"),
         ({"optimize__method": "nsga2"}, "method = 'nsga2' needs two"),
         ({"optimize__budget": 0}, "optimize.budget = 0 must be a whole number in [1, "),
         ({"optimize__budget": 10**9}, "optimize.budget"),

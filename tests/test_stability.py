@@ -330,7 +330,7 @@ def test_cli_reports_holding_as_the_module_computes_it(capsys):
 
 @pytest.mark.parametrize(("argv", "needle"), [
     (["--kp", "5"], "--kp needs --stability"),
-    (["--stability", "--kp", "-1"], "--kp = -1.0 is outside the allowed range (0, inf)"),
+    (["--stability", "--kp", "-1"], "--kp = -1.0 is outside the allowed range (0, 1e+06]"),
     (["--stability", "--kp", "inf"], "--kp = inf is outside the allowed range"),
     (["--stability", "--kp", "x"], "'x' is not a number"),
 ])  # fmt: skip

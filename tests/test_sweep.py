@@ -77,7 +77,7 @@ def _with(**changes):
         ({"sweep__kp": 100}, "sweep.kp is for the 'stability' output"),
         (
             {"sweep__outputs": ["counts", "stability"], "sweep__kp": -3},
-            "sweep.kp = -3 is outside the allowed range (0, inf)",
+            "sweep.kp = -3 is outside the allowed range (0, 1e+06]",
         ),
         # overflowing steps and bounds, over-long literals
         ({"axes__tr": {"start": -1e308, "stop": 1e308, "step": 1e-300}}, "axes.tr has more than 100,000 values"),

@@ -81,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
     if args.render is not None:
         from ..interop.render import render_grasp
 
-        render_grasp(hand, args.render, params, options, grid=args.grid, finger_length=L, seed=args.seed)
+        render_grasp(hand, args.render, params, options, grid=args.grid, finger_length=L, seed=args.seed,
+                     couplings=getattr(args, "hand_actuation", None))  # fmt: skip
         print(f"wrote {args.render} (a rendered frame)")
     print(f"wrote {args.out} ({args.format.upper()}, finger length {L:g} m)")
     if samples is not None:

@@ -28,9 +28,15 @@ def render_grasp(
     finger_length: float = DEFAULT_FINGER_LENGTH,
     seed: int = 0,
     size: tuple[int, int] = (640, 480),
+    couplings=None,
 ) -> str:
     """Render the MJCF of ``hand`` holding the object at one under-actuated pose (drawn with
     ``seed`` from ``grid``) to ``path`` (.png); returns the path.
+
+    With ``couplings`` (an :class:`~handsynth.hands.actuation.Actuation` with gears or fixed
+    joints 1, a hand file's ``[actuation]``) the model carries them (:func:`to_mjcf`) and the
+    pose is the coupled hand's central grasp (:func:`handsynth.manipulate.start_grasp`), which
+    meets them: a free-joint-1 sample would not.
 
     Raises
     ------
@@ -45,14 +51,22 @@ def render_grasp(
     import mujoco
 
     from ..io import atomic_path, check_output_file
-    from .export import to_mjcf
+    from ..model.kinematics import as_hand
+    from .export import check_finger_length, to_mjcf
     from .mujoco_check import _place, _prepare
 
     check_output_file(path, "--render", (".png",))
-    h, L, _, _, samples = _prepare(hand, params, options, grid, 1, seed, finger_length)
-    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L))
+    coupled = couplings is not None and not couplings.is_independent
+    if coupled:
+        h, L = as_hand(hand), check_finger_length(finger_length)
+        sample = _coupled_grasp(h, params, options, grid, L, couplings)
+    else:
+        h, L, _, _, samples = _prepare(hand, params, options, grid, 1, seed, finger_length)
+        sample = samples[0]
+    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L,
+                                                   couplings=couplings if coupled else None))  # fmt: skip
     data = mujoco.MjData(model)
-    _place(model, data, samples[0])
+    _place(model, data, sample)
     width, height = size
     try:
         renderer = mujoco.Renderer(model, height, width)
@@ -72,3 +86,17 @@ def render_grasp(
     with atomic_path(path) as tmp:
         plt.imsave(tmp, image, format="png")
     return os.fspath(path)
+
+
+def _coupled_grasp(hand, params, options, grid, L: float, couplings) -> dict:
+    """The coupled hand's central grasp as a sample :func:`~handsynth.interop.mujoco_check._place`
+    takes: joint angles, and the object pose in metres (``L`` the finger length)."""
+    from ..grid import get_grid
+    from ..manipulate import DEFAULT_KP, start_grasp
+    from ..model.kinematics import solve_fingers
+
+    kp = couplings.kp if couplings.kp is not None else DEFAULT_KP
+    g = start_grasp(hand, "auto", params=params, options=options, kp=kp, actuation=couplings,
+                    grid=get_grid(grid) if isinstance(grid, str) else grid)  # fmt: skip
+    q = solve_fingers(hand, options, g.p[None], g.R[None]).q[0]
+    return {"q": q, "R": g.R, "p": g.p * L}
