@@ -237,3 +237,15 @@ def test_a_coupled_hand_is_rendered_with_its_couplings_at_a_pose_that_meets_them
         pytest.skip(f"no OpenGL context for MuJoCo on this machine: {out.stderr.strip()}")
     assert out.returncode == 0, out.stderr
     assert frame.read_bytes()[:4] == b"\x89PNG"
+
+
+# 4. manipulate named the wrong stop at coarse steps: "limit at finger 1" at 10 steps, where
+# steps of 1e-4 rad stop on "tendon 1 slack" at +0.1646, inside the failed coarse step.
+def test_the_stop_reason_does_not_depend_on_the_step_size():
+    from handsynth import manipulate as mp
+
+    g = mp.start_grasp(hs.SYMMETRIC_HAND, grid=hs.get_grid("coarse"))
+    fine = mp.follow(hs.SYMMETRIC_HAND, g, "t1=0.2@2000")  # every step checked: no bisection decides
+    assert fine.stop == "tendon 1 slack" and 0.164 < fine.u[-1, 0] - g.u[0] < 0.165
+    for n in (10, 40):
+        assert mp.follow(hs.SYMMETRIC_HAND, g, f"t1=0.2@{n}").stop == fine.stop, n

@@ -69,24 +69,30 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict
 
 def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray) -> str:
     """Why the step from ``u0`` (solved at ``(p, R)``) to ``u1`` failed: bisect the command
-    toward ``u1`` (``BISECTIONS`` halvings) to the last pose Newton reaches, and name what the
-    static checks find there (a limit, a slip, a slack tendon, an instability). Where they find
-    nothing and the restricted servo Hessian's smallest eigenvalue has fallen below
-    ``FOLD_EIG`` times its value at ``u0``, the minimum ends in a fold: ``unstable``."""
+    toward ``u1`` (``BISECTIONS`` halvings) to the first pose that Newton does not reach or that
+    the static checks refuse (a limit, a slip, a slack tendon, an instability), and name it. A
+    check's failure inside the step is named as a finer step would name it: the reason does not
+    depend on the step size. Where Newton's failure comes first and the reach test finds nothing,
+    and the restricted servo Hessian's smallest eigenvalue has fallen below ``FOLD_EIG`` times
+    its value at ``u0``, the minimum ends in a fold: ``unstable``."""
     lo, hi = 0.0, 1.0
     best = (p, R)
     cur = (p, R, nu, lin)
+    checked = ""  # the static checks' reason at hi, where Newton reached it
     for _ in range(BISECTIONS):
         t = 0.5 * (lo + hi)
         pc, Rc, nuc, linc = cur
         du = (u1 - u0) * (t - lo)
         d = sys.predictor(linc, du)
-        p2, R2, nu2, lin2, _, e = sys.newton(u0 + (u1 - u0) * t, pc + d[:3], _expm(d[None, 3:6])[0] @ Rc, nuc + d[6:])
-        if e is None:
+        ut = u0 + (u1 - u0) * t
+        p2, R2, nu2, lin2, _, e = sys.newton(ut, pc + d[:3], _expm(d[None, 3:6])[0] @ Rc, nuc + d[6:])
+        why = str(_validate(sys, p2[None], R2[None], ut[None])["reason"][0]) if e is None else ""
+        if e is None and not why:
             lo, best, cur = t, (p2, R2), (p2, R2, nu2, lin2)
         else:
-            hi = t
-    u_end = u0 + (u1 - u0) * hi
+            hi, checked = t, why
+    if checked:  # the step fails at a pose Newton reaches: what the checks find there
+        return checked
     # the first failing pose beyond the last reached one: the predictor's guess at hi
     d = sys.predictor(cur[3], (u1 - u0) * (hi - lo))
     pf, Rf = cur[0] + d[:3], _expm(d[None, 3:6])[0] @ cur[1]
@@ -94,10 +100,7 @@ def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray)
     bad = np.flatnonzero(~sol.ok.all(axis=0))
     if len(bad):
         return f"limit at finger {int(bad[0]) + 1}"
-    end = _validate(sys, np.array([p, best[0]]), np.array([R, best[1]]), np.array([u0, u_end]))
-    why = str(end["reason"][1])
-    if why:
-        return why
+    end = _validate(sys, np.array([p, best[0]]), np.array([R, best[1]]), np.array([u0, u0 + (u1 - u0) * lo]))
     e0, e1 = end["min_eigenvalue"]
     if e1 < FOLD_EIG * e0:
         return "unstable"
