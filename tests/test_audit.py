@@ -249,3 +249,30 @@ def test_the_stop_reason_does_not_depend_on_the_step_size():
     assert fine.stop == "tendon 1 slack" and 0.164 < fine.u[-1, 0] - g.u[0] < 0.165
     for n in (10, 40):
         assert mp.follow(hs.SYMMETRIC_HAND, g, f"t1=0.2@{n}").stop == fine.stop, n
+
+
+# 5. reach took a geared hand's held set from the paper hand's stability model: of 60 reached
+# poses, start_grasp (the hand's own actuation) found 19 unstable.
+def test_every_pose_reach_reports_is_held_under_the_hands_own_gears(tmp_path):
+    import numpy as np
+
+    from handsynth import manipulate as mp
+    from handsynth.hands.handfile import load_hand
+    from handsynth.manipulate.system import _log
+
+    f = tmp_path / "geared.toml"
+    f.write_text('name = "geared"\n[design]\npr = 1.5\n' + "".join(
+        f'[[actuation.motor]]\nname = "g{i}"\nfingers = [{i}]\nratios = [2]\n' for i in (1, 2, 3)))  # fmt: skip
+    hf = load_hand(f)
+    grid = hs.get_grid("coarse")
+    reach = mp.reachable(hf.hand, actuation=hf.actuation, kp=300.0, grid=grid)
+    assert reach.method == "grid" and reach.n > 100
+    pick = np.random.default_rng(0).choice(reach.n, size=30, replace=False)
+    refused = []
+    for k in pick:
+        start = [*reach.p[k], *_log(reach.R[k])]
+        try:
+            mp.start_grasp(hf.hand, start, actuation=hf.actuation, kp=300.0)
+        except hs.ParameterError as exc:
+            refused.append(str(exc))
+    assert refused == []

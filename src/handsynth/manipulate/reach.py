@@ -12,6 +12,7 @@ from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, Manipulation
 from ..hands.actuation import Actuation
 from ..hands.hand import Hand
 from ..model.stability import check_servo_stiffness
+from .checks import _validate
 from .paths import Grasp, Trajectory, _continue, _grasp
 from .system import DEFAULT_KP, _check_actuation, _System
 
@@ -149,6 +150,17 @@ def _nearest_cells(grid, p: np.ndarray, R: np.ndarray) -> np.ndarray:
     return a * grid.n_orientations + b
 
 
+def _held(sys: _System, g, idx: np.ndarray, stab) -> np.ndarray:
+    """Which of the grid's under-actuated poses ``idx`` the hand holds at its ``kp`` under its own
+    actuation: the stability model's ``held`` for the paper's (a motor of ratio 1 on every joint
+    1, its ``B``), else the step checks' held test with the hand's ``B`` (geared motors change
+    the servos' stiffness on the joints: ``kp / r^2`` on a joint 1 geared ``r``)."""
+    if sys.actuation.is_independent:
+        return stab.held(sys.kp)
+    P, R = g.positions[idx // g.n_orientations], g.rotations[idx % g.n_orientations]
+    return _validate(sys, P, R, np.zeros(sys.actuation.n_inputs))["reason"] == ""
+
+
 def _rays(sys: _System, grasp: Grasp, n_rays: int, length: float, step: float, seed: int, progress=None,
           generations: int = 1):  # fmt: skip
     """Continuation runs along ``n_rays`` directions of the command space (the ``2 m`` axes
@@ -250,7 +262,7 @@ def reachable(
     common = {"start": grasp, "under_actuated": int(res.under_actuated), "stable": int(stab.stable.sum())}
     if act.n_constraints == 0:
         valid = np.zeros(g.n_poses, bool)
-        valid[ua_idx[stab.held(kp)]] = True
+        valid[ua_idx[_held(sys, g, ua_idx, stab)]] = True
         A = neighbour_graph(g, valid)
         _, labels = connected_components(A, directed=False)
         start_cell = _nearest_cells(g, grasp.p[None], grasp.R[None])[0]
