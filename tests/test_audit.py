@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 import handsynth as hs
@@ -276,3 +278,32 @@ def test_every_pose_reach_reports_is_held_under_the_hands_own_gears(tmp_path):
         except hs.ParameterError as exc:
             refused.append(str(exc))
     assert refused == []
+
+
+# Newcomer 9: wording. "half held above kp = 59.63" read backwards; --no-plots said "(default: True)".
+def test_the_holding_line_says_what_the_quantiles_mean(capsys):
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--stability")
+    assert code == 0 and "half held above" not in out
+    assert "servos stiffer than kp = " in out and " hold half the poses, stiffer than " in out
+
+
+def test_no_flag_says_default_true_or_false():
+    from handsynth.cli.reference import reference_markdown  # every command's --help, as docs/cli.md
+
+    text = reference_markdown()
+    assert "--no-plots" in text and "(default: True)" not in text and "(default: False)" not in text
+
+
+# Newcomer 4: the tendon's sign. A positive command takes the tendon in and flexes the finger: its
+# excursion L = theta_2 + Tr theta_3 (the joint angles of the path, not the command) grows.
+def test_a_positive_tendon_command_flexes_the_finger():
+    from handsynth import manipulate as mp
+
+    g = mp.start_grasp(hs.SYMMETRIC_HAND, grid=hs.get_grid("coarse"))
+    tr = hs.SYMMETRIC_PARAMS.Tr
+    for change, sign in ((0.05, 1.0), (-0.05, -1.0)):
+        t = mp.follow(hs.SYMMETRIC_HAND, g, f"t1={change}@20")
+        excursion = t.q[:, 0, 1] + tr * t.q[:, 0, 2]
+        assert t.steps == 20 and sign * (excursion[-1] - excursion[0]) > 0.01
+    text = (Path(__file__).resolve().parents[1] / "docs" / "manipulation.md").read_text()
+    assert "`t1` is let out by 0.05" not in text and "`t1` is taken in by 0.05" in text

@@ -26,6 +26,8 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         text = action.help or ""
         if "(default" in text or action.default is None or action.default is argparse.SUPPRESS:
             return text
+        if isinstance(action, argparse._StoreTrueAction | argparse._StoreFalseAction):
+            return text  # a flag's "default: True" reads as if the flag were on (--no-plots)
         return super()._get_help_string(action)
 
 

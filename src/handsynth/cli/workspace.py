@@ -358,8 +358,8 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
     print("\nholding (docs/model.md 'Stability'; servo stiffness kp in units of k2)")
     print(f"  stable under force control   {st['stable']:>10,}  {share(st['stable'])} of under-actuated")
     if ua:
-        print(f"  critical servo stiffness kp*  median {st['kp_star_median']:.4g}; half held above kp = "
-              f"{st['kp_for_50']:.4g}, 90 % above {st['kp_for_90']:.4g}")  # fmt: skip
+        print(f"  critical servo stiffness kp*  median {st['kp_star_median']:.4g}; servos stiffer than kp = "
+              f"{st['kp_for_50']:.4g} hold half the poses, stiffer than {st['kp_for_90']:.4g} hold 90 %")  # fmt: skip
     curve = st["held_curve"]
     print(
         "  held(kp)  "
@@ -373,7 +373,8 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
     fa = st["fully_actuated"]
     if fa["grasped"]:
         print(f"  fully actuated, a servo on every joint, squeezed (kp* per unit squeeze force x L): median "
-              f"{fa['kp_star_median']:.4g}; half held above {fa['kp_for_50']:.4g}, 90 % above {fa['kp_for_90']:.4g} "
+              f"{fa['kp_star_median']:.4g}; servos stiffer than {fa['kp_for_50']:.4g} hold half the poses, "
+              f"stiffer than {fa['kp_for_90']:.4g} hold 90 % "
               f"({fa['grasped']:,} of {fa['poses']:,} poses squeezed inside the cones)")  # fmt: skip
     print(f"  ({st['seconds']:.2f} s, {st['engine']} engine)")
 
