@@ -307,3 +307,14 @@ def test_a_positive_tendon_command_flexes_the_finger():
         assert t.steps == 20 and sign * (excursion[-1] - excursion[0]) > 0.01
     text = (Path(__file__).resolve().parents[1] / "docs" / "manipulation.md").read_text()
     assert "`t1` is let out by 0.05" not in text and "`t1` is taken in by 0.05" in text
+
+
+# Newcomer 7: a misread alpha was never shown. The base and contact angles in degrees.
+def test_the_base_and_contact_angles_are_shown_in_degrees(capsys):
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--alpha", "2*pi/3")
+    assert code == 0 and "bases at 180/120/-120 deg, contacts at 180/60/-60 deg" in out
+    code, out, _ = run_cli(capsys, "hands")
+    assert "bases (deg)" in out and "180/90/-90" in out.split("barrett ", 1)[1].splitlines()[0]
+    code, out, _ = run_cli(capsys, "compare", "paper-symmetric", "barrett", "--grid", "coarse")
+    rows = {line.split()[0]: line for line in out.splitlines()[1:3]}
+    assert "180/60/-60" in rows["paper-symmetric"] and "180/90/-90" in rows["barrett"]

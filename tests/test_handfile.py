@@ -250,7 +250,7 @@ def test_hands_lists_each_presets_key_numbers(capsys):
     code, out, _ = run_cli(capsys, "hands", "--counts", "coarse")
     assert code == 0
     row = next(x for x in out.splitlines() if x.startswith("paper-table3-best"))
-    assert row.split()[1:9] == ["shorthand", "1.25", "0.5", "0.5", "0.3", "4", "0.8", "the"]
+    assert row.split()[1:10] == ["shorthand", "1.25", "0.5", "0.5", "0.3", "180/60/-60", "4", "0.8", "the"]
     direct = hs.workspace(hs.HandDesign(Pr=1.25, l=0.5, Or=0.3), hs.ManipulationParams(Kr=4, Tr=0.8),
                           grid=hs.get_grid("coarse"), detail=False)  # fmt: skip
     assert f"{direct.fully_actuated:,} {direct.under_actuated:>8,}" in row

@@ -55,7 +55,9 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
     from ..design import HandDesign, ModelOptions, ParameterError
     from ..engines import workspace
     from ..grid import get_grid
+    from ..hands.hand import angles_in_degrees
     from ..hands.handfile import load_hand
+    from ..model.kinematics import as_hand
     from ..model.stability import check_servo_stiffness, summarize
     from ..report.summary import paper_counts
 
@@ -87,6 +89,7 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
             "kr": params.Kr,
             "tr": params.Tr,
             "limits": options.limits.name if isinstance(hand, HandDesign) else "the file's",
+            "bases_deg": angles_in_degrees(as_hand(hand))[0],
             "kinematic": res.kinematic,
             "fully_actuated": res.fully_actuated,
             "under_actuated": res.under_actuated,
@@ -154,10 +157,11 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(json_safe(rows), indent=2, allow_nan=False))
         return 0
     hold = f" {'stable':>7} {'held':>8}" if kp is not None else ""
-    print(f"{'hand':<20} {'Or':>5} {'Kr':>4} {'Tr':>5} {'kinematic':>10} {'fully act.':>10} {'under-act.':>10}"
-          f"{hold}  paper (FA / UA)")  # fmt: skip
+    print(f"{'hand':<20} {'bases (deg)':>12} {'Or':>5} {'Kr':>4} {'Tr':>5} {'kinematic':>10} {'fully act.':>10} "
+          f"{'under-act.':>10}{hold}  paper (FA / UA)")  # fmt: skip
     for r in rows:
-        line = (f"{r['hand']:<20} {r['or'] if r['or'] is not None else 'own':>5} {r['kr']:>4g} {r['tr']:>5g} "
+        line = (f"{r['hand']:<20} {r['bases_deg']:>12} {r['or'] if r['or'] is not None else 'own':>5} {r['kr']:>4g} "
+                f"{r['tr']:>5g} "
                 f"{r['kinematic']:>10,} {r['fully_actuated']:>10,} {r['under_actuated']:>10,}")  # fmt: skip
         if kp is not None:
             line += f" {r['stable']:>7,} {r['held']:>8,}"

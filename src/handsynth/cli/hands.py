@@ -32,6 +32,7 @@ def key_numbers(hf) -> dict[str, object]:
     import numpy as np
 
     from ..design import SYMMETRIC_PARAMS, HandDesign
+    from ..hands.hand import angles_in_degrees
     from ..model.kinematics import as_hand
 
     h = as_hand(hf.hand)
@@ -52,6 +53,7 @@ def key_numbers(hf) -> dict[str, object]:
         if hf.limits is not None
         else ("each finger's own" if any(f.limits is not None for f in h.fingers) else "the options'"),  # fmt: skip
         "joint1": "coupled" if hf.coupled else "free",
+        "bases": angles_in_degrees(h)[0],
         "actuation": hf.actuation.describe() if hf.actuation is not None else "joint 1: a motor on each finger",
     }
 
@@ -67,15 +69,15 @@ def run(args: argparse.Namespace) -> int:
     def lengths(v: list[float]) -> str:
         return "/".join(f"{x:g}" for x in v)
 
-    head = (f"{'name':<21} {'form':<9} {'palm':>5} {'l':>9} {'d':>9} {'object':>6} {'Kr':>4} {'Tr':>5}  "
-            f"{'limits':<26} {'joint 1':<7}")  # fmt: skip
+    head = (f"{'name':<21} {'form':<9} {'palm':>5} {'l':>9} {'d':>9} {'object':>6} {'bases (deg)':>12} "
+            f"{'Kr':>4} {'Tr':>5}  {'limits':<26} {'joint 1':<7}")  # fmt: skip
     print(head + (f" {'FA':>8} {'UA':>8}" if grid else "") + "  what it is")
     for name in sorted(presets()):
         hf = load_hand(name)
         k = key_numbers(hf)
         mark = "" if k["own_params"] else "*"
         line = (f"{name:<21} {k['form']:<9} {k['palm']:>5.3g} {lengths(k['l']):>9} {lengths(k['d']):>9} "
-                f"{k['object']:>6.3g} {k['kr']:>4g}{mark:1}{k['tr']:>4g}{mark:1} {k['limits']:<26} "
+                f"{k['object']:>6.3g} {k['bases']:>12} {k['kr']:>4g}{mark:1}{k['tr']:>4g}{mark:1} {k['limits']:<26} "
                 f"{k['joint1']:<7}")  # fmt: skip
         if grid is not None:
             options = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()

@@ -304,6 +304,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(json_safe(out), indent=2, allow_nan=False))
         return 0
+    from ..hands.hand import angles_in_degrees
+    from ..model.kinematics import as_hand
+
+    bases, contacts = angles_in_degrees(as_hand(design))
     hand_line = (
         f"Pr {design.Pr:g}  l {design.l:g}  Or {design.Or:g}  alpha {design.alpha:.4g}  "
         f"beta {design.beta:.4g}   (radians)"
@@ -311,7 +315,7 @@ def run(args: argparse.Namespace) -> int:
         else f"{design.name} (general: "
         + ", ".join(f"l {f.l:g} d {f.d:g} psi {f.psi:.3g}" for f in design.fingers)
         + ")"
-    )
+    ) + f"\n       bases at {bases} deg, contacts at {contacts} deg (fingers 1/2/3, about the palm normal)"
     print(
         f"hand   {(args.hand + ': ') if args.hand else ''}{hand_line}\n"
         f"under  Kr {params.Kr:g}  Tr {params.Tr:g}  k2 {params.k2:g}  mu {params.mu:g}\n"
