@@ -134,6 +134,10 @@ def test_api_site_builds_strictly(tmp_path):
     assert "held at kp = 100 k2:" in first and "No design better than the baseline" in first and "actuators" in first
     second = (site / "gallery" / "your-hand-vs-presets" / "index.html").read_text()
     assert "my-hand.toml" in second and "schunk-sdh2" in second and "data:image/png;base64" in second
+    # Every figure is an image on the page, not its repr (issue 28: "<Figure size 960x780 with 2
+    # Axes>" stood where three plots belong): two plots and the MuJoCo frame, and the hand's plot.
+    for page, images in ((first, 3), (second, 2)):
+        assert "Figure size" not in page and page.count("data:image/png;base64") >= images
 
 
 def _bash_blocks(page: str) -> list[str]:

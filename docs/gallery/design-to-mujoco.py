@@ -7,6 +7,9 @@
 # documentation build runs, so every output below is what the code gives today.
 
 # %%
+# %matplotlib inline
+
+# %%
 import os
 import tempfile
 

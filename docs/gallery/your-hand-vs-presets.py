@@ -4,6 +4,9 @@
 # A hand file of your own, beside the paper's designs and the commercial hands, on one grid.
 
 # %%
+# %matplotlib inline
+
+# %%
 import os
 import tempfile
 
