@@ -318,3 +318,28 @@ def test_the_base_and_contact_angles_are_shown_in_degrees(capsys):
     code, out, _ = run_cli(capsys, "compare", "paper-symmetric", "barrett", "--grid", "coarse")
     rows = {line.split()[0]: line for line in out.splitlines()[1:3]}
     assert "180/60/-60" in rows["paper-symmetric"] and "180/90/-90" in rows["barrett"]
+
+
+# Newcomer 6: manipulate's numbers had no units, and "limit at finger 1" named neither the joint,
+# its angle nor the limit (nor did --json).
+def test_manipulate_says_units_and_which_limit(capsys):
+    import json
+    import math
+
+    code, out, _ = run_cli(capsys, "manipulate", "--grid", "coarse", "--hand", "schunk-sdh2", "--path", "t2=0.8@200")
+    assert code == 0 and "finger lengths" in out and "commands (rad)" in out
+    line = next(x for x in out.splitlines() if x.startswith("path"))
+    assert "limit at finger 2 (joint 3 of finger 2 reached its upper limit 90.00 deg" in line
+    code, out, _ = run_cli(capsys, "manipulate", "--grid", "coarse", "--hand", "schunk-sdh2", "--path", "t2=0.8@200",
+                           "--json")  # fmt: skip
+    doc = json.loads(out)
+    assert doc["stop"] == "limit at finger 2" and doc["stop_detail"].startswith("joint 3 of finger 2 reached")
+    # the joint angle of the path's last step is at that limit (the schunk-sdh2 preset's theta3 <= pi/2)
+    from handsynth import manipulate as mp
+    from handsynth.hands.handfile import load_hand
+
+    hf = load_hand("schunk-sdh2")
+    options = hs.ModelOptions(limits=hf.limits)
+    g = mp.start_grasp(hf.hand, params=hf.params(), options=options, grid=hs.get_grid("coarse"))
+    t = mp.follow(hf.hand, g, "t2=0.8@200", params=hf.params(), options=options)
+    assert t.stop_detail == doc["stop_detail"] and abs(t.q[-1, 1, 2] - math.pi / 2) < 0.02

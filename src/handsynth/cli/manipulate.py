@@ -179,11 +179,12 @@ def run_manipulate(args: argparse.Namespace) -> int:
     e, s = traj.p[-1], traj.p[0]
     print(f"hand     {out['hand']}  ({actuation.describe()}; tendons t1-t3)\n"
           f"servos   kp {kp:g} k2 on {', '.join(traj.names)}\n"
-          f"start    object at ({s[0]:.4f}, {s[1]:.4f}, {s[2]:.4f})  commands "
+          f"start    object at ({s[0]:.4f}, {s[1]:.4f}, {s[2]:.4f}) finger lengths  commands (rad) "
           + ", ".join(f"{n} {v:.4f}" for n, v in zip(traj.names, traj.u[0], strict=True)) + "\n"
-          f"path     {args.path}: {traj.steps} of {traj.requested} steps, {traj.stop}\n"
-          f"end      object at ({e[0]:.4f}, {e[1]:.4f}, {e[2]:.4f}), turned {out['turn_deg']:.2f} deg, "
-          f"travel {out['travel']:.4f}\n"
+          f"path     {args.path}: {traj.steps} of {traj.requested} steps, {traj.stop}"
+          + (f" ({traj.stop_detail})" if traj.stop_detail else "") + "\n"
+          f"end      object at ({e[0]:.4f}, {e[1]:.4f}, {e[2]:.4f}) finger lengths, turned {out['turn_deg']:.2f} deg, "
+          f"travel {out['travel']:.4f} finger lengths\n"
           f"holding  friction margin >= {out['min_margin']:.3g}, "
           f"smallest eigenvalue >= {out['min_eigenvalue']:.3g} k2\n"
           f"time     {seconds:.2f} s ({args.engine})")  # fmt: skip

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..design import ManipulationParams
-from ..model.kinematics import solve_fingers
+from ..model.kinematics import finger_failure, solve_fingers
 from .system import _FD_TWISTS, _expm, _System
 
 BISECTIONS = 24
@@ -17,8 +17,8 @@ has fallen below this share of its value a step before, the minimum ends in a fo
 
 
 def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict[str, np.ndarray]:
-    """The static workspace's tests at ``n`` poses (M3-M4), and the stop reason of each
-    (``""`` where valid)."""
+    """The static workspace's tests at ``n`` poses (M3-M4), the stop reason of each (``""`` where
+    valid) and, for a limit, its ``detail`` (the joint, its angle and its limit, in degrees)."""
     from ..model.stability import reduced_hessian
     from ..model.statics import pose_statics
 
@@ -34,11 +34,14 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict
         per = np.where(fn > 0, params.mu - ft / fn, -np.inf)
     margin = np.where(np.isnan(per), -np.inf, per).min(axis=1)
     min_eig = np.full(n, np.nan)
+    detail = np.full(n, "", dtype=object)
     out = np.flatnonzero(~st["kinematic"])
-    if len(out):  # which finger: solved again at those poses only
+    if len(out):  # which finger, and which of its conditions: solved again at those poses only
         sol = solve_fingers(h, options, p[out], R[out])
-        for k, fingers_ok in zip(out, sol.ok, strict=True):
-            reason[k] = f"limit at finger {int(np.flatnonzero(~fingers_ok)[0]) + 1}"
+        for j, (k, fingers_ok) in enumerate(zip(out, sol.ok, strict=True)):
+            i = int(np.flatnonzero(~fingers_ok)[0])
+            reason[k] = f"limit at finger {i + 1}"
+            detail[k] = finger_failure(h, options, sol, j, i)
     for k in np.flatnonzero(st["kinematic"]):  # the first failing test names the reason
         if not st["fully"][k]:
             reason[k] = "singular finger"
@@ -63,22 +66,23 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict
         min_eig[k] = np.linalg.eigvalsh(0.5 * (S + np.swapaxes(S, 1, 2)))[:, 0]
         unstable = min_eig[k] <= options.stability_tol
         reason[k[unstable]] = "unstable"
-    return {"reason": reason, "margin": margin, "min_eigenvalue": min_eig, "tau_a": tau_a, "f": f,
-            "q": st["q"]}  # fmt: skip
+    return {"reason": reason, "detail": detail, "margin": margin, "min_eigenvalue": min_eig, "tau_a": tau_a,
+            "f": f, "q": st["q"]}  # fmt: skip
 
 
-def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray) -> str:
+def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray) -> tuple[str, str]:
     """Why the step from ``u0`` (solved at ``(p, R)``) to ``u1`` failed: bisect the command
     toward ``u1`` (``BISECTIONS`` halvings) to the first pose that Newton does not reach or that
     the static checks refuse (a limit, a slip, a slack tendon, an instability), and name it. A
     check's failure inside the step is named as a finer step would name it: the reason does not
     depend on the step size. Where Newton's failure comes first and the reach test finds nothing,
     and the restricted servo Hessian's smallest eigenvalue has fallen below ``FOLD_EIG`` times
-    its value at ``u0``, the minimum ends in a fold: ``unstable``."""
+    its value at ``u0``, the minimum ends in a fold: ``unstable``. Returns ``(reason, detail)``
+    (:func:`_validate`'s ``detail``: a limit's joint, angle and limit)."""
     lo, hi = 0.0, 1.0
     best = (p, R)
     cur = (p, R, nu, lin)
-    checked = ""  # the static checks' reason at hi, where Newton reached it
+    checked = ("", "")  # the static checks' reason and detail at hi, where Newton reached it
     for _ in range(BISECTIONS):
         t = 0.5 * (lo + hi)
         pc, Rc, nuc, linc = cur
@@ -86,12 +90,13 @@ def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray)
         d = sys.predictor(linc, du)
         ut = u0 + (u1 - u0) * t
         p2, R2, nu2, lin2, _, e = sys.newton(ut, pc + d[:3], _expm(d[None, 3:6])[0] @ Rc, nuc + d[6:])
-        why = str(_validate(sys, p2[None], R2[None], ut[None])["reason"][0]) if e is None else ""
-        if e is None and not why:
+        v = _validate(sys, p2[None], R2[None], ut[None]) if e is None else None
+        why = (str(v["reason"][0]), str(v["detail"][0])) if v is not None else ("", "")
+        if e is None and not why[0]:
             lo, best, cur = t, (p2, R2), (p2, R2, nu2, lin2)
         else:
             hi, checked = t, why
-    if checked:  # the step fails at a pose Newton reaches: what the checks find there
+    if checked[0]:  # the step fails at a pose Newton reaches: what the checks find there
         return checked
     # the first failing pose beyond the last reached one: the predictor's guess at hi
     d = sys.predictor(cur[3], (u1 - u0) * (hi - lo))
@@ -99,9 +104,11 @@ def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray)
     sol = solve_fingers(sys.h, sys.options, pf + _FD_TWISTS[:, :3], _expm(_FD_TWISTS[:, 3:]) @ Rf)
     bad = np.flatnonzero(~sol.ok.all(axis=0))
     if len(bad):
-        return f"limit at finger {int(bad[0]) + 1}"
+        i = int(bad[0])
+        k = int(np.flatnonzero(~sol.ok[:, i])[0])  # the first of the 13 difference poses it fails at
+        return f"limit at finger {i + 1}", finger_failure(sys.h, sys.options, sol, k, i)
     end = _validate(sys, np.array([p, best[0]]), np.array([R, best[1]]), np.array([u0, u0 + (u1 - u0) * lo]))
     e0, e1 = end["min_eigenvalue"]
     if e1 < FOLD_EIG * e0:
-        return "unstable"
-    return "no convergence"  # Newton's own failure (a step out of reach, a singular system)
+        return "unstable", ""
+    return "no convergence", ""  # Newton's own failure (a step out of reach, a singular system)

@@ -74,6 +74,9 @@ class Trajectory:
         ``"singular finger i"``, ``"singular (J_a)"``, ``"unstable"``, ``"no convergence"``.
     requested : int
         Steps the path asked for.
+    stop_detail : str
+        For a limit, which condition: the joint, its angle and its limit in degrees (or the reach,
+        or the contact angle); ``""`` otherwise.
     """
 
     names: tuple[str, ...]
@@ -90,6 +93,7 @@ class Trajectory:
     reaction: np.ndarray
     stop: str
     requested: int
+    stop_detail: str = ""
 
     @property
     def steps(self) -> int:
@@ -130,7 +134,7 @@ class Trajectory:
     def summary(self) -> dict[str, object]:
         rv = self.rotation_vectors
         return {
-            "steps": self.steps, "requested": self.requested, "stop": self.stop,
+            "steps": self.steps, "requested": self.requested, "stop": self.stop, "stop_detail": self.stop_detail,
             "start": {"p": self.p[0].tolist()}, "end": {"p": self.p[-1].tolist(), "rotation": rv[-1].tolist()},
             "travel": float(np.linalg.norm(np.diff(self.p, axis=0), axis=1).sum()),
             "turn_deg": float(np.degrees(np.linalg.norm(rv[-1]))),
@@ -404,7 +408,8 @@ def _continue(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
     if err is not None:
         raise ParameterError(f"the start is not an equilibrium of its commands ({err})")
     ps, Rs, its, nus = [p], [R], [0], [nu]
-    rows: dict[str, list] = {"reason": [], "margin": [], "min_eigenvalue": [], "tau_a": [], "f": [], "q": []}
+    rows: dict[str, list] = {"reason": [], "detail": [], "margin": [], "min_eigenvalue": [], "tau_a": [], "f": [],
+                             "q": []}  # fmt: skip
     checked, first_bad, newton_fail = 0, None, None
 
     def check() -> None:
@@ -438,7 +443,10 @@ def _continue(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
     if first_bad == 0:
         raise ParameterError(f"the start is not a grasp the hand holds ({rows['reason'][0]})")
     n = len(ps) if first_bad is None else first_bad
-    stop = rows["reason"][first_bad] if first_bad is not None else newton_fail or "end of path"
+    if first_bad is not None:
+        stop, detail = rows["reason"][first_bad], rows["detail"][first_bad]
+    else:
+        stop, detail = newton_fail or ("end of path", "")
     q = np.array(rows["q"][:n]).reshape(n, 9)
     uu = U[:n]
     return Trajectory(
@@ -446,5 +454,5 @@ def _continue(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
         servo=sys.servo_forces(q, uu), tau_a=np.array(rows["tau_a"][:n]), f=np.array(rows["f"][:n]),
         margin=np.array(rows["margin"][:n]), min_eigenvalue=np.array(rows["min_eigenvalue"][:n]),
         iterations=np.array(its[:n]), reaction=np.array(nus[:n]).reshape(n, -1), stop=str(stop),
-        requested=len(U) - 1,
+        requested=len(U) - 1, stop_detail=str(detail),
     )  # fmt: skip

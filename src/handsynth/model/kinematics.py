@@ -42,6 +42,7 @@ from ..hands.hand import Hand, base_angles, contact_offsets, finger_bases
 
 __all__ = [
     "as_hand",
+    "finger_failure",
     "finger_bases",
     "contact_offsets",
     "base_angles",
@@ -341,3 +342,26 @@ def solve_fingers(hand: Hand | HandDesign, options: ModelOptions, p: np.ndarray,
             oki = oki | okj
         q[:, i], b[:, i], w[:, i], ok[:, i] = qi, bi, wi, oki
     return FingerSolution(c=c, b=b, q=q, ok=ok, w=w, normal=nrm)
+
+
+def finger_failure(hand: Hand | HandDesign, options: ModelOptions, sol: FingerSolution, k: int, i: int) -> str:
+    """Which of §3.2's conditions finger ``i`` fails at pose ``k`` of ``sol`` (the joint, its
+    angle and its limit; or the reach; or the contact angle), in words and degrees; ``""``
+    where it passes."""
+    h = as_hand(hand)
+    f = h.fingers[i]
+    q = sol.q[k, i]
+    if not np.isfinite(q[1:]).all():
+        return f"finger {i + 1} cannot reach its contact (the object is beyond its links)"
+    for j, (lo, hi) in enumerate(f.widened_limits(options)):
+        if np.isfinite(q[j]) and not (lo <= q[j] <= hi):
+            side, lim = ("upper", hi) if q[j] > hi else ("lower", lo)
+            return (f"joint {j + 1} of finger {i + 1} reached its {side} limit {np.degrees(lim):.2f} deg "
+                    f"(at {np.degrees(q[j]):.2f} deg)")  # fmt: skip
+    cos_angle = float(np.dot(sol.c[k, i] - sol.b[k, i], sol.normal[k, i]) / f.d)
+    if cos_angle > options.contact_cos_bound:
+        bound = np.degrees(np.arccos(np.clip(options.contact_cos_bound, -1, 1)))
+        angle = np.degrees(np.arccos(np.clip(cos_angle, -1, 1)))
+        return (f"the distal link of finger {i + 1} reached the contact-angle bound {bound:.2f} deg from the "
+                f"outward normal (at {angle:.2f} deg)")  # fmt: skip
+    return ""
