@@ -343,3 +343,36 @@ def test_manipulate_says_units_and_which_limit(capsys):
     g = mp.start_grasp(hf.hand, params=hf.params(), options=options, grid=hs.get_grid("coarse"))
     t = mp.follow(hf.hand, g, "t2=0.8@200", params=hf.params(), options=options)
     assert t.stop_detail == doc["stop_detail"] and abs(t.q[-1, 1, 2] - math.pi / 2) < 0.02
+
+
+# Newcomer 8: finger 2 was blue in the workspace view and green in the motion view and the
+# manipulate --html page. One colour a finger in every view.
+def test_each_finger_has_one_colour_in_every_view(tmp_path, monkeypatch):
+    pytest.importorskip("plotly", reason="the viz extra is not installed (make test installs it)")
+    from handsynth import manipulate as mp
+    from handsynth.viz.figures import result_figure
+    from handsynth.viz.motion import motion_figure
+
+    grid = hs.get_grid("coarse")
+    ws = result_figure(hs.workspace(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid=grid))
+    t = mp.follow(hs.SYMMETRIC_HAND, mp.start_grasp(hs.SYMMETRIC_HAND, grid=grid), "t1=0.02@4")
+    mv = motion_figure(hs.SYMMETRIC_HAND, t)
+
+    def colours(fig):
+        return [next(tr.line.color for tr in fig.data if tr.name == f"finger {i}") for i in (1, 2, 3)]
+
+    assert colours(ws) == colours(mv) and len(set(colours(ws))) == 3
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.colors as mc
+    import matplotlib.pyplot as plt
+
+    from handsynth.viz.motion import plot_trajectory
+
+    kept = []
+    monkeypatch.setattr(plt, "close", kept.append)  # keep the figure plot_trajectory drew
+    plot_trajectory(hs.SYMMETRIC_HAND, t, tmp_path / "path.png")
+    (fig,) = kept
+    lines = {ln.get_label(): mc.to_hex(ln.get_color()) for ln in fig.axes[0].lines}
+    assert [lines[f"finger {i}"] for i in (1, 2, 3)] == colours(ws)

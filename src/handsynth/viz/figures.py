@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .views import KINDS, LABELS, WorkspaceViews
+from .views import FINGER_COLOURS, KINDS, LABELS, WorkspaceViews
 
 __all__ = ["TRACES", "workspace_figure", "hand_data", "section_marker", "torque_figure", "force_scale", "unit_sphere"]
 
@@ -163,11 +163,11 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
             row=1, col=2,
         )  # fmt: skip
     hd = hand_data(views, k0)
-    colors = ("#d62728", "#1f77b4", "#2ca02c")
     for i in range(3):
         d = hd[f"finger{i + 1}"]
-        fig.add_trace(go.Scatter3d(**d, mode="lines+markers", line={"width": 7, "color": colors[i]},
-                                   marker={"size": 5, "color": colors[i]}, name=f"finger {i + 1}",
+        colour = FINGER_COLOURS[i]
+        fig.add_trace(go.Scatter3d(**d, mode="lines+markers", line={"width": 7, "color": colour},
+                                   marker={"size": 5, "color": colour}, name=f"finger {i + 1}",
                                    hoverinfo="skip"), row=1, col=1)  # fmt: skip
     b = views.bases[0] if views.n else np.zeros((3, 3))
     r = float(np.max(np.linalg.norm(b[:, :2], axis=1))) if views.n else 0.0

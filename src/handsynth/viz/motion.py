@@ -11,6 +11,7 @@ import numpy as np
 from ..design import HandDesign
 from ..hands.hand import Hand
 from ..model.kinematics import as_hand, forward_kinematics
+from .views import FINGER_COLOURS
 
 __all__ = ["hand_points", "plot_trajectory", "write_trajectory_html", "plot_reach", "motion_figure"]
 
@@ -51,7 +52,8 @@ def plot_trajectory(hand: Hand | HandDesign, traj, path: str | Path, title: str 
     a = ax[0, 0]
     for k, style in ((0, ":"), (len(pts) - 1, "-")):
         for i in range(3):
-            a.plot(pts[k, i, :, 0], pts[k, i, :, 2], style, color=f"C{i}", lw=2, label=f"finger {i + 1}" if k else None)
+            a.plot(pts[k, i, :, 0], pts[k, i, :, 2], style, color=FINGER_COLOURS[i], lw=2,
+                   label=f"finger {i + 1}" if k else None)  # fmt: skip
     a.plot(traj.p[:, 0], traj.p[:, 2], "k-", lw=1.5, label="object centre")
     a.plot(*traj.p[0, [0, 2]], "ko", ms=5)
     a.plot(*traj.p[-1, [0, 2]], "ks", ms=5)
@@ -214,7 +216,7 @@ def _motion_traces(h: Hand, traj, pts: np.ndarray, k: int) -> list:
     from .figures import unit_sphere
 
     c = _motion_coords(h, traj, pts, k)
-    out = [go.Scatter3d(**_xyz(c[i]), mode="lines+markers", line={"width": 8, "color": f"hsl({120 * i},60%,45%)"},
+    out = [go.Scatter3d(**_xyz(c[i]), mode="lines+markers", line={"width": 8, "color": FINGER_COLOURS[i]},
                         marker={"size": 3}, name=f"finger {i + 1}") for i in range(3)]  # fmt: skip
     if _object_radius(h) is not None:
         *_, si, sj, sk = unit_sphere()

@@ -30,6 +30,11 @@ KINDS = ("kinematic", "fully_actuated", "under_actuated")
 LABELS = {"kinematic": "kinematic", "fully_actuated": "fully actuated", "under_actuated": "under-actuated"}
 
 
+FINGER_COLOURS = ("#d62728", "#1f77b4", "#2ca02c")
+"""Fingers 1, 2, 3 in every view (the workspace's hand, the moving view, the path figures):
+red, blue, green."""
+
+
 @dataclass(frozen=True, eq=False)
 class WorkspaceViews:
     """A workspace as the views draw it (``m`` kinematic positions).
