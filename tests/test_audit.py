@@ -376,3 +376,27 @@ def test_each_finger_has_one_colour_in_every_view(tmp_path, monkeypatch):
     (fig,) = kept
     lines = {ln.get_label(): mc.to_hex(ln.get_color()) for ln in fig.axes[0].lines}
     assert [lines[f"finger {i}"] for i in (1, 2, 3)] == colours(ws)
+
+
+# Newcomer 10: compare --plot hid the small hands on a linear axis, had no value labels and
+# labelled hands by file name; reach.png had no colour bar.
+def test_the_compare_and_reach_figures_say_what_they_show(tmp_path, capsys, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kept = []
+    monkeypatch.setattr(plt, "close", kept.append)
+    f = tmp_path / "my-file.toml"
+    f.write_text('name = "my hand"\n[design]\npr = 1.25\nl = 0.5\nor = 0.3\n')
+    code, out, _ = run_cli(capsys, "compare", str(f), "barrett", "--grid", "coarse", "--plot", str(tmp_path / "c.png"))
+    assert code == 0
+    (ax,) = kept[-1].axes
+    assert ax.get_yscale() == "log"
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["my hand", "barrett"]
+    labels = {t.get_text() for t in ax.texts}
+    assert {"99", "14"} <= labels  # the barrett's coarse-grid counts, written on their bars
+    code, _, _ = run_cli(capsys, "reach", "--grid", "coarse", "--plot", str(tmp_path / "r.png"))
+    assert code == 0
+    assert [a.get_ylabel() for a in kept[-1].axes].count("tilt (deg)") >= 3  # two colour bars and the panel

@@ -84,6 +84,7 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
         res = workspace(hand, params, grid, options, detail=False)
         row: dict[str, Any] = {
             "hand": name,
+            "name": hf.name,
             "form": "shorthand" if isinstance(hand, HandDesign) else "general",
             "or": float(hand.Or) if isinstance(hand, HandDesign) else None,
             "kr": params.Kr,
@@ -120,18 +121,23 @@ def _plot(rows: list[dict[str, Any]], path: str, grid_name: str, Or: float | Non
     w = 0.8 / len(kinds)
     fig, ax = plt.subplots(figsize=(max(6.0, 1.3 * len(rows) + 2), 4.2))
     for k, (key, label) in enumerate(kinds):
-        ax.bar(x + (k - (len(kinds) - 1) / 2) * w, [r[key] for r in rows], w, label=label, color=f"C{k}")
+        at = x + (k - (len(kinds) - 1) / 2) * w
+        values = [r[key] for r in rows]
+        bars = ax.bar(at, [max(v, 0.5) for v in values], w, label=label, color=f"C{k}")  # 0 drawn as 0.5 (log)
+        ax.bar_label(bars, labels=[f"{v:,}" for v in values], fontsize=7, rotation=90, padding=2)
         for i, r in enumerate(rows):
             ref = (r["paper"] or {}).get(key)
             if ref:
                 ax.plot(x[i] + (k - (len(kinds) - 1) / 2) * w, ref, "k_", ms=16, mew=2,
                         label="the paper's count" if not ax.get_legend_handles_labels()[1].count(
                             "the paper's count") else None)  # fmt: skip
-    ax.set_xticks(x, [r["hand"] for r in rows], rotation=20, ha="right")
-    ax.set_ylabel(f"poses ({grid_name} grid)")
+    ax.set_xticks(x, [r["name"] for r in rows], rotation=20, ha="right")  # the files' own names
+    ax.set_yscale("log")  # a small hand's few poses beside a large hand's many
+    ax.set_ylabel(f"poses ({grid_name} grid, log scale)")
     obj = f"object diameter {Or:g}" if Or is not None else "each hand with its own object"
-    ax.set_title(f"workspaces side by side ({obj}; each at its own Kr, Tr)")
-    ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:,.0f}"))
+    ax.set_title(f"workspaces side by side\n({obj}; each at its own Kr, Tr)", fontsize=10)
+    ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:,.0f}" if v >= 1 else ""))
+    ax.set_ylim(0.5, 4 * max(max(r[key] for r in rows) for key, _ in kinds) + 1)
     ax.legend(frameon=False, fontsize=8)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()

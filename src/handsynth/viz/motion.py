@@ -145,7 +145,8 @@ def plot_reach(reach, path: str | Path, title: str = "") -> None:
     tilt = np.degrees(np.arccos(np.clip(reach.R[:, 2, 2], -1, 1)))
     spin = np.degrees(spin_angle(reach.R))
     for a, (i, j, nm) in zip(ax[:2], ((0, 2, "x-z"), (0, 1, "x-y")), strict=True):
-        a.scatter(p[:, i], p[:, j], s=4, c=tilt, cmap="viridis", alpha=0.5)
+        dots = a.scatter(p[:, i], p[:, j], s=4, c=tilt, cmap="viridis", alpha=0.5)
+        fig.colorbar(dots, ax=a, label="tilt (deg)", shrink=0.8)
         a.plot(reach.start.p[i], reach.start.p[j], "r*", ms=12, label="start")
         a.set_xlabel("xyz"[i] + " (finger lengths)")
         a.set_ylabel("xyz"[j] + " (finger lengths)")
