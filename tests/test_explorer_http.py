@@ -292,6 +292,24 @@ def test_a_pages_entries_are_its_own_and_their_keys_cannot_be_guessed(explorer):
         assert status == 200 and "views.figure" not in out, client
 
 
+def test_a_loaded_row_drops_the_hand_file_chosen_before_and_the_moving_view_says_what_to_do(explorer):
+    """Issue 28, newcomer item 8: after a results row was loaded the hand-file note stayed, and
+    with it the chosen file's hand, which the evaluation kept using; the moving view was an empty
+    chart before the first grasp."""
+    url, _ = explorer
+    page = Dash(url)
+    status, out, _ = page.call("preset.value", {"preset.value": "file:ihy-general"})
+    assert status == 200 and out["general-key.data"] and "general hand ihy-general" in out["hand-note.children"]
+    row = {"pr": 1.4, "l": 0.45, "or": 0.4, "alpha": 1.0, "beta": 1.0, "kr": 4, "tr": 0.8}
+    status, out, _ = page.call("table.active_cell", {"table.active_cell": {"row": 0, "column": 0},
+                                                     "table.derived_viewport_data": [row]})  # fmt: skip
+    assert status == 200 and out["in-pr.value"] == "1.4" and "loaded row 1" in out["folder-message.children"]
+    assert out["general-key.data"] is None and out["hand-note.children"] == ""
+    with urllib.request.urlopen(url + "_dash-layout", timeout=10) as r:
+        motion = _component(json.load(r), "motion")["props"]["figure"]
+    assert "press grasp" in motion["layout"]["annotations"][0]["text"]
+
+
 # -- the Host header ----------------------------------------------------------------------
 def test_only_the_servers_own_host_names_are_answered(explorer):
     url, _ = explorer

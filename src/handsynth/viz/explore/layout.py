@@ -55,7 +55,7 @@ def page_layout(grid: str, options: list[dict], client: str) -> Any:
                                                 updatemode="mouseup", tooltip={"placement": "bottom"}),
                                      style={"width": "360px", "display": "inline-block", "verticalAlign": "middle"})],
                            id=f"mv-row-{j}", style={"display": "none"}) for j in range(MOVE_INPUTS)],
-                dcc.Graph(id="motion", style={"height": "520px"}),
+                dcc.Graph(id="motion", style={"height": "520px"}, figure=_waiting()),
             ], style={"flex": "1 1 720px", "minWidth": "720px"}),
         ], style={"display": "flex", "flexWrap": "wrap", "gap": "16px", "alignItems": "flex-start"}),  # a narrow
         # window puts the views under the inputs rather than over them
@@ -75,3 +75,12 @@ def page_layout(grid: str, options: list[dict], client: str) -> Any:
         dcc.Store(id="table-fixed"),
         dcc.Store(id="table-key"),
     ], style={"fontFamily": "sans-serif", "margin": "8px"})  # fmt: skip
+
+
+def _waiting() -> dict:
+    """The moving view before a grasp: a note where the hand will be drawn, not an empty chart."""
+    return {"data": [], "layout": {
+        "xaxis": {"visible": False}, "yaxis": {"visible": False}, "height": 520,
+        "annotations": [{"text": "press grasp: the hand takes the object at its central grasp, then a slider per "
+                                 "actuator moves it", "showarrow": False, "x": 0.5, "y": 0.5, "xref": "paper",
+                         "yref": "paper", "font": {"size": 14, "color": "#555"}}]}}  # fmt: skip

@@ -161,13 +161,16 @@ def register(app: Any, srv: Server) -> None:
 
     @app.callback(*[Output(f"in-{k}", "value", allow_duplicate=True) for k in PARAMETERS],
                   Output("grid", "value"), Output("folder-message", "children", allow_duplicate=True),
+                  Output("general-key", "data", allow_duplicate=True),
+                  Output("hand-note", "children", allow_duplicate=True),
                   Input("table", "active_cell"), State("table", "derived_viewport_data"), State("table-fixed", "data"),
                   prevent_initial_call=True)  # fmt: skip
-    @guarded(len(PARAMETERS) + 2, len(PARAMETERS) + 1, "loading a row")
+    @guarded(len(PARAMETERS) + 4, len(PARAMETERS) + 1, "loading a row")
     def load_row(cell, rows, fixed):
         keep = [dash.no_update] * len(PARAMETERS)
+        unchanged = (dash.no_update, dash.no_update)  # the hand chosen before: kept where no row loads
         if not cell or not rows:
-            return (*keep, dash.no_update, dash.no_update)
+            return (*keep, dash.no_update, dash.no_update, *unchanged)
         k = cell.get("row") if isinstance(cell, dict) else None
         if not isinstance(rows, list) or isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < len(rows):
             raise ParameterError(f"row {str(k)[:20]} is not a row of this page of the table")
@@ -176,7 +179,8 @@ def register(app: Any, srv: Server) -> None:
             raise ParameterError(f"row {k + 1} of the table cannot be read")
         r = {**(fixed or {}), **row}
         if any(str(c).startswith("finger") for c in r):
-            return (*keep, dash.no_update, "a general hand's design loads through its best.toml (upload it above)")
+            return (*keep, dash.no_update, "a general hand's design loads through its best.toml (upload it above)",
+                    *unchanged)  # fmt: skip
         values = []
         for p in PARAMETERS:
             v = r.get(p)
@@ -188,4 +192,6 @@ def register(app: Any, srv: Server) -> None:
             except (ValueError, TypeError):
                 raise ParameterError(f"row {k + 1}: {p} = {str(v)[:40]!r} is not a number") from None
         grid_value = r["grid"] if isinstance(r.get("grid"), str) and r["grid"] in NAMED_GRIDS else dash.no_update
-        return (*values, grid_value, f"loaded row {k + 1} (on its grid, {r.get('grid') or 'unknown'})")
+        # The row is a shorthand design: the hand file chosen before (its general hand, limits,
+        # actuation) no longer applies, and neither does its note.
+        return (*values, grid_value, f"loaded row {k + 1} (on its grid, {r.get('grid') or 'unknown'})", None, "")
