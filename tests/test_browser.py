@@ -356,6 +356,17 @@ def test_html_page_colours_what_the_hand_holds(browser, tmp_path, capsys):
     time.sleep(1.0)
     browser.save_screenshot(str(SHOTS / "html-page-held.png"))
     assert _errors(browser) == []
+    # The title's three lines (the counts, the holding counts and how a position is classified)
+    # clear the panels' titles (issue 28: the holding line was overprinted by the 3-D panel's).
+    boxes = browser.execute_script(
+        "function box(el) { var r = el.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }"
+        "var p = document.getElementById('handsynth-plot');"
+        "return {title: box(p.querySelector('.gtitle')),"
+        " subs: Array.from(p.querySelectorAll('.annotation-text')).map(box)};"
+    )
+    assert boxes["subs"] and not any(_overlap(boxes["title"], sub) for sub in boxes["subs"]), boxes
+    text = browser.execute_script("return document.querySelector('#handsynth-plot .gtitle').textContent")
+    assert "colours a position by its best orientation" in text
 
 
 _BOXES = """

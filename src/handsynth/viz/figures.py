@@ -205,13 +205,17 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
         buttons.append({"label": f"held (kp {kp:g})", "method": "restyle",
                         "args": [{"visible": [False] * 6 + [True] * 6, "marker.showscale": [False] * 12},
                                  switched]})  # fmt: skip
-        totals += f"<br>stable {int(h['stable'].sum()):,}   held at kp = {kp:g} k2: {int(h['held'].sum()):,}"
+        totals += (
+            f"<br>stable {int(h['stable'].sum()):,}   held at kp = {kp:g} k2: {int(h['held'].sum()):,} poses"
+            "   (the held view colours a position by its best orientation: stable, else held, else not)"
+        )
     fig.update_layout(
         # Plotly reads its titles as markup: the caller's text (a hand's path) is escaped.
         title={"text": f"{html.escape(title, quote=False)}<br><sup>{totals}</sup>" if title else totals, "x": 0.01},
         # The title and counts on top; under the plots, the section's axis title, then the legend,
         # then the view buttons: nothing shares a row, at any width the explorer gives the figure.
-        height=720, margin={"l": 10, "r": 10, "t": 95 if hold else 75, "b": 150},
+        # Three title lines with the holding counts: a top margin they fit in, above the panels' titles.
+        height=720, margin={"l": 10, "r": 10, "t": 125 if hold else 75, "b": 150},
         legend={"orientation": "h", "x": 0.0, "y": -0.1, "yanchor": "top"},
         updatemenus=[{"type": "buttons", "direction": "right", "x": 0.0, "xanchor": "left", "y": -0.2,
                       "yanchor": "top", "buttons": buttons, "active": KINDS.index(kind), "showactive": True}],
