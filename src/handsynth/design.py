@@ -86,12 +86,15 @@ def _real(name: str, value: object) -> float:
 def _check(name: str, value: object, lo: float, hi: float, *, lo_open: bool, hi_open: bool) -> float:
     """Return ``value`` as a float, or raise :class:`ParameterError` naming the range."""
     x = _real(name, value)
-    lo_ok = x > lo if lo_open else x >= lo
-    hi_ok = x < hi if hi_open else x <= hi
-    if not math.isfinite(x) or not (lo_ok and hi_ok):
+    if not _inside(x, lo, hi, lo_open, hi_open):
         interval = f"{'(' if lo_open else '['}{_fmt(lo)}, {_fmt(hi)}{')' if hi_open else ']'}"
         raise ParameterError(f"{name} = {_fmt(x)} is outside the allowed range {interval}")
     return x
+
+
+def _inside(x: float, lo: float, hi: float, lo_open: bool, hi_open: bool) -> bool:
+    """Whether ``x`` is finite and within ``[lo, hi]`` (an end excluded where open)."""
+    return math.isfinite(x) and (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
 
 
 def _fmt(x: float) -> str:
@@ -124,9 +127,7 @@ class Bound:
 
     def contains(self, value: float) -> bool:
         """Whether ``value`` (a finite number) lies within the range."""
-        x = float(value)
-        return math.isfinite(x) and (x > self.lo if self.lo_open else x >= self.lo) and (
-            x < self.hi if self.hi_open else x <= self.hi)  # fmt: skip
+        return _inside(float(value), self.lo, self.hi, self.lo_open, self.hi_open)
 
     def describe(self, hi: str | None = None) -> str:
         """``[lo, hi]`` / ``(lo, hi)`` as in the error messages."""

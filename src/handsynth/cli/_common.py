@@ -8,6 +8,7 @@ import sys
 from collections.abc import Iterator
 from typing import Any
 
+from ..design import RENAMED
 from ..expr import parse_number
 
 __all__ = ["Parser", "HelpFormatter", "EXIT_USAGE", "EXIT_INTERRUPTED", "number", "number_range", "count",
@@ -49,9 +50,13 @@ class _Renamed(argparse.Action):
         parser.error(f"{option_string} is now {self.new} (docs/glossary.md: one name per quantity)")
 
 
-def add_renamed(group: Any, old: str, new: str) -> None:
-    """Refuse the old spelling ``old`` of option ``new`` with one line that names ``new``."""
-    group.add_argument(old, action=_Renamed, new=new, dest=f"_renamed_{old.strip('-').replace('-', '_')}")
+def add_renamed(group: Any, option: str) -> None:
+    """Refuse every old spelling of ``option`` (``--kp``) that :data:`handsynth.design.RENAMED`
+    lists (the dashed form of each old key) with one line that names ``option``."""
+    for old, new in RENAMED.items():
+        if "--" + new.replace("_", "-") == option:
+            flag = "--" + old.replace("_", "-")
+            group.add_argument(flag, action=_Renamed, new=option, dest=f"_renamed_{old}")
 
 
 def number(text: str) -> float:

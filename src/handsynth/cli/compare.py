@@ -40,7 +40,7 @@ def add(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--kp", type=number, default=None, metavar="KP",
                    help=f"with --stability: the held column's servo stiffness, units of k2 (default "
                         f"{DEFAULT_SERVO:g})")  # fmt: skip
-    add_renamed(p, "--servo-stiffness", "--kp")
+    add_renamed(p, "--kp")
     p.add_argument("--json", action="store_true", help="print one JSON list instead of a table")
     p.add_argument("--plot", metavar="FILE.png", default=None,
                    help="a bar chart of the workspaces (and the paper's counts as marks); .png or .pdf")  # fmt: skip

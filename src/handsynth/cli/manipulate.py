@@ -33,7 +33,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     g.add_argument("--kp", type=number, default=None, metavar="KP",
                    help="servo stiffness on every tendon and motor, units of k2 (> 0); default the hand file's "
                         "[actuation] kp, else 100")  # fmt: skip
-    add_renamed(g, "--servo-stiffness", "--kp")
+    add_renamed(g, "--kp")
     g.add_argument("--uncoupled", action="store_true",
                    help="ignore the hand file's [actuation] couplings: a motor on every joint 1 (the paper's "
                         "hand)")  # fmt: skip

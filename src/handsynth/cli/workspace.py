@@ -173,7 +173,7 @@ def add(sub: argparse._SubParsersAction) -> None:
         help="with --stability: the poses held by servos of stiffness KP k2 on each tendon and joint 1, and "
         "their disturbance margins (force, units of k2/L; moment, k2); > 0",
     )
-    add_renamed(g, "--servo-stiffness", "--kp")
+    add_renamed(g, "--kp")
     g = p.add_argument_group("output")
     g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     g.add_argument(

@@ -23,8 +23,7 @@ counts (``_nrt=False``: they allocate nothing and return no array), without whic
 call would count its array arguments up and down atomically, 15-20 % of the second pass.
 
 The scalars of the hand come in one float64 array ``geo``, and a pose in the packed ``V``
-and ``J``, as ``pose_kernel``'s module docstring lays them out (its slot names are
-re-exported here).
+and ``J``, as ``pose_kernel``'s module docstring lays them out (the slot names are its).
 
 In the first pass the joint limits are tested on cosines (``theta2`` in ``[-pi/2, pi/2]``
 iff ``cos theta2 >= 0``; ``theta3 = acos(c3)`` against ``cos`` of its limits) and the exact
