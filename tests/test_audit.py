@@ -241,6 +241,74 @@ def test_a_coupled_hand_is_rendered_with_its_couplings_at_a_pose_that_meets_them
     assert frame.read_bytes()[:4] == b"\x89PNG"
 
 
+# 6. validate --mujoco drew a coupled hand's poses from the grid (free joints 1) and drove its
+# MJCF without the couplings.
+def test_validate_holds_a_coupled_hand_on_its_couplings():
+    mujoco = pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    import numpy as np
+
+    from handsynth.hands.handfile import load_hand
+    from handsynth.interop import mujoco_check as mc
+    from handsynth.interop.export import to_mjcf
+    from handsynth.interop.samples import workspace_samples
+
+    hf = load_hand("yale-model-o-coupled")  # the thumb's joint 1 fixed at 0, theta21 = -theta31
+    h, params = hs.Hand.from_design(hf.hand), hs.ManipulationParams(k2=0.001)
+    pool = workspace_samples(h, 40, params, grid="coarse", kind="fully_actuated", seed=0)
+    under, fail = mc._coupled_samples(h, params, hs.ModelOptions(), hf.actuation, pool, 0.1)
+    assert len(under) >= 5 and len(fail) >= 5
+    for s in under + fail:  # on the couplings, as the hand file states them
+        q = np.asarray(s["q"]).reshape(3, 3)
+        assert abs(q[0, 0]) < 1e-9 and abs(q[1, 0] + q[2, 0]) < 1e-9
+    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, finger_length=0.1, couplings=hf.actuation))
+    assert model.neq == 2 and model.actuator("spread_motor").id >= 0
+    # The model's equilibria are MuJoCo's: 5 ms after the start the under-actuated poses have
+    # hardly moved, where the poses without an equilibrium (a cone, a pushing tendon) already
+    # move ten times as far (2026-12-20: 7e-5 L against 9e-4 L; with the spread motor's force
+    # left out, 8e-4 L against 1e-3 L).
+    check = mc.check_mujoco(h, params, grid="coarse", samples=10, settle=0.005, couplings=hf.actuation)
+    ua, out = check.groups
+    assert ua.n == out.n == 10
+    assert ua.median_drift < 0.25 * out.median_drift, check.table()
+
+
+# Newcomer 2: validate --mujoco ran force control only (without saying so), labelled a user's
+# hand by its path, and let MuJoCo's warnings through to the terminal.
+def test_validate_reports_both_controls_by_name_and_no_warnings(tmp_path):
+    pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    import subprocess
+    import sys
+
+    f = tmp_path / "mine.toml"
+    f.write_text('name = "my hand"\n[design]\npr = 1.5\n')
+    out = subprocess.run([sys.executable, "-m", "handsynth", "validate", "--mujoco", "--hand", str(f), "--grid",
+                          "coarse", "--samples", "3", "--k2", "0.5"], capture_output=True, text=True,
+                         timeout=300)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "MuJoCo check of my hand:" in out.stdout and "mine.toml" not in out.stdout
+    assert "force control: under-actuated workspace" in out.stdout
+    assert "servos kp = 100 k2: under-actuated" in out.stdout
+    assert "WARNING" not in out.stderr + out.stdout and "blew up" in out.stdout  # k2 0.5: they do blow up
+
+
+def test_mujocos_servo_holding_agrees_with_the_models_prediction():
+    """The servo group of validate against the model's held test, on a coupled hand (2026-12-20: 8
+    of 10 poses predicted held and held, 2 predicted gone and gone)."""
+    pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    import numpy as np
+
+    from handsynth.hands.handfile import load_hand
+    from handsynth.interop.mujoco_check import check_mujoco
+
+    hf = load_hand("yale-model-o-coupled")
+    check = check_mujoco(hf.hand, hs.ManipulationParams(k2=0.001), grid="coarse", samples=10, couplings=hf.actuation,
+                         kp=100.0)  # fmt: skip
+    servo = check.groups[2]
+    assert servo.name == "servos kp = 100 k2: under-actuated" and servo.n == 10
+    assert 0 < servo.predicted.sum() < servo.n  # both outcomes predicted: the test can tell them apart
+    assert np.mean(servo.held == servo.predicted) >= 0.9, check.table()
+
+
 # 4. manipulate named the wrong stop at coarse steps: "limit at finger 1" at 10 steps, where
 # steps of 1e-4 rad stop on "tendon 1 slack" at +0.1646, inside the failed coarse step.
 def test_the_stop_reason_does_not_depend_on_the_step_size():

@@ -421,6 +421,7 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
     hf = load_hand(args.hand)
     args.hand_manipulation = hf.manipulation  # the defaults of --kr, --tr, --k2, --mu (params_from)
     args.hand_actuation = hf.actuation  # its couplings (manipulate, reach)
+    args.hand_name = hf.name  # its own name, for the outputs' titles
     if isinstance(hf.hand, Hand):
         if given:
             opt = {"Pr": "--pr", "l": "--l", "Or": "--or", "alpha": "--alpha", "beta": "--beta"}[next(iter(given))]

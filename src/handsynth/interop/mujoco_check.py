@@ -48,13 +48,16 @@ NOSLIP_ITERATIONS = 20
 
 @dataclass
 class GroupResult:
-    """One group's poses: drift (finger lengths), rotation (rad), friction margin, held flags."""
+    """One group's poses: drift (finger lengths), rotation (rad), friction margin, held flags (and
+    the model's prediction of them)."""
 
     name: str
     drift: np.ndarray
     angle: np.ndarray
     margin: np.ndarray
     held: np.ndarray
+    predicted: np.ndarray | None = None
+    """The model's held test of the same poses under the same control, where the check made one."""
 
     @property
     def n(self) -> int:
@@ -75,15 +78,23 @@ class GroupResult:
 
 @dataclass
 class MujocoCheck:
+    """The groups of a check, and how many MuJoCo warnings (a simulation that blew up) it counted."""
+
     hand_name: str
     groups: list[GroupResult] = field(default_factory=list)
     settle: float = SETTLE
     finger_length: float = DEFAULT_FINGER_LENGTH
+    unstable_simulations: int = 0
+    hold: float | None = None
+    """Simulated seconds of the servo group, where there is one."""
 
     def table(self) -> str:
-        rows = [f"{'group':<34}{'poses':>6}{'held':>8}{'median drift':>15}{'median turn':>13}"]
+        """One row per group: poses, MuJoCo's held share, the model's predicted share, the median
+        drift and turn."""
+        rows = [f"{'group':<42}{'poses':>6}{'held':>7}{'model':>7}{'median drift':>15}{'median turn':>13}"]
         for g in self.groups:
-            rows.append(f"{g.name:<34}{g.n:>6}{g.held_share:>8.0%}{g.median_drift:>14.2%}L"
+            model = f"{g.predicted.mean():.0%}" if g.predicted is not None and g.n else "-"
+            rows.append(f"{g.name:<42}{g.n:>6}{g.held_share:>7.0%}{model:>7}{g.median_drift:>14.2%}L"
                         f"{math.degrees(g.median_angle):>12.2f}°")  # fmt: skip
         return "\n".join(rows)
 
@@ -167,7 +178,7 @@ def _servo(model, stiffness: float | None) -> None:
             model.actuator_biastype[a] = mujoco.mjtBias.mjBIAS_AFFINE
             model.actuator_gainprm[a, 0] = stiffness
             model.actuator_biasprm[a, :3] = (0.0, -stiffness, 0.0)
-            if name.endswith("_tendon_motor"):
+            if name in _TENDON_MOTORS:
                 model.actuator_forcelimited[a] = 1
                 model.actuator_forcerange[a] = (0.0, 1e12)
 
@@ -189,28 +200,53 @@ def _place(model, data, sample: dict) -> int:
     return adr
 
 
-def _actuate(model, data, forces: np.ndarray, servo: float | None) -> None:
-    """Set the six actuators to give ``forces`` (joint-1 torques and tendon tensions, a tendon
-    only pulling) now: as constant torques (``servo`` None) or as the set point of servos of
-    stiffness ``servo`` at the present lengths."""
-    _servo(model, servo)
+_TENDON_MOTORS = tuple(f"finger{i}_tendon_motor" for i in (1, 2, 3))
+"""The MJCF's tendon motors (:func:`~handsynth.interop.export.to_mjcf`): they only pull."""
+
+
+def _targets(model, sample: dict, couplings=None) -> np.ndarray:
+    """The force of each of ``model``'s actuators (``model.nu``) that gives ``sample``'s actuation:
+    each tendon's tension (a tendon only pulling: a negative one as 0), and for each joint-1
+    motor ``r . tau_1`` over its fingers' joint-1 torques (``r`` its ratios). The MJCF drives a
+    geared motor through a coupling tendon of coefficients ``r / |r|^2``, so that force gives
+    the joints the part of ``tau_1`` along ``r``; the gears' and fixed joints' equality
+    constraints carry the rest, as the reactions ``nu`` (M2) do in the model.
+
+    ``couplings``: the :class:`~handsynth.hands.actuation.Actuation` the MJCF was written with
+    (None: the paper's, a motor on every joint 1)."""
+    from ..hands.actuation import INDEPENDENT
+    from .export import xml_name
+
+    a = np.asarray(sample["actuation"], dtype=float).reshape(3, 2)  # (tau_i1, tendon tension_i)
+    out = np.zeros(model.nu)
     for i in range(3):
-        for a, f in ((model.actuator(f"finger{i + 1}_motor1").id, forces[2 * i]),
-                     (model.actuator(f"finger{i + 1}_tendon_motor").id, max(forces[2 * i + 1], 0.0))):  # fmt: skip
-            data.ctrl[a] = f if servo is None else data.actuator_length[a] + f / servo
+        out[model.actuator(_TENDON_MOTORS[i]).id] = max(a[i, 1], 0.0)
+    for m in (INDEPENDENT if couplings is None else couplings).motors:
+        name = f"finger{m.fingers[0] + 1}_motor1" if m.single else f"{xml_name(m.name)}_motor"
+        out[model.actuator(name).id] = sum(r * a[i, 0] for i, r in zip(m.fingers, m.ratios, strict=True))
+    return out
 
 
-def _start(model, data, sample: dict, servo: float | None, pin: tuple[float, float] | None) -> int:
+def _actuate(model, data, forces: np.ndarray, servo: float | None) -> None:
+    """Set the actuators to give ``forces`` (one per actuator, :func:`_targets`) now: as constant
+    forces (``servo`` None) or as the set point of servos of stiffness ``servo`` at the present
+    lengths."""
+    _servo(model, servo)
+    for a in range(model.nu):
+        data.ctrl[a] = forces[a] if servo is None else data.actuator_length[a] + forces[a] / servo
+
+
+def _start(model, data, sample: dict, servo: float | None, pin: tuple[float, float] | None,
+           couplings=None) -> int:  # fmt: skip
     """Put the model in ``sample``'s pose and set the actuators (:func:`_actuate`), after the
     pinned settling of :func:`simulate_pose` when ``pin`` is given; returns the object
-    joint's qpos address."""
+    joint's qpos address. ``couplings`` as in :func:`_targets`."""
     adr = _place(model, data, sample)
-    forces = np.asarray(sample["actuation"], dtype=float)
+    forces = _targets(model, sample, couplings)
     if pin is not None:
         _actuate(model, data, forces, pin[0])
         _pinned(model, data, adr, pin[1])
-        ids = [model.actuator(f"finger{i + 1}_{m}").id for i in range(3) for m in ("motor1", "tendon_motor")]
-        forces = data.actuator_force[ids].copy()
+        forces = data.actuator_force.copy()
     _actuate(model, data, forces, servo)
     return adr
 
@@ -229,7 +265,7 @@ def _pinned(model, data, adr: int, seconds: float) -> None:
 
 
 def simulate_pose(model, data, sample: dict, settle: float, finger_length: float, servo: float | None = None,
-                  pin: tuple[float, float] | None = None) -> tuple[float, float]:  # fmt: skip
+                  pin: tuple[float, float] | None = None, couplings=None) -> tuple[float, float]:  # fmt: skip
     """Put the model in ``sample``'s pose, apply its actuation, run ``settle`` s; returns the
     object's drift (finger lengths) and rotation (rad).
 
@@ -242,9 +278,12 @@ def simulate_pose(model, data, sample: dict, settle: float, finger_length: float
     zero penetration, that is, zero force); then release it, with the actuators giving the
     forces they had at that moment (constant under force control, as servo set points
     otherwise), and measure the drift from there.
+
+    ``couplings``: the hand's :class:`~handsynth.hands.actuation.Actuation`, as the MJCF was
+    written with it (None: the paper's).
     """
     mujoco = _mujoco()
-    adr = _start(model, data, sample, servo, pin)
+    adr = _start(model, data, sample, servo, pin, couplings)
     p0 = data.qpos[adr : adr + 3].copy()
     quat0 = data.qpos[adr + 3 : adr + 7].copy()
     for _ in range(int(round(settle / model.opt.timestep))):
@@ -310,41 +349,162 @@ def check_mujoco(
     finger_length: float = DEFAULT_FINGER_LENGTH,
     settle: float = SETTLE,
     tip_radius: float = TIP_RADIUS,
+    couplings=None,
+    kp: float | None = None,
+    hold: float = HOLD_SECONDS,
     progress=None,
 ) -> MujocoCheck:
     """Simulate ``samples`` under-actuated poses and as many fully actuated poses outside the
-    under-actuated workspace (where ``J_a`` is solvable), and measure the drift of each.
+    under-actuated workspace (where ``J_a`` is solvable) under force control, and, with ``kp``,
+    the under-actuated poses again under servos; measure the drift of each.
+
+    Parameters
+    ----------
+    couplings : handsynth.hands.actuation.Actuation, optional
+        The hand's motors and fixed joints 1 (a hand file's ``[actuation]``): the MJCF carries
+        them (:func:`~handsynth.interop.export.to_mjcf`), the actuators give the motors' forces
+        (:func:`_targets`), and where the hand has gears or fixed joints the poses are the
+        grid's fully actuated samples moved to the nearest pose that meets them (M6,
+        :func:`_coupled_samples`): a grid pose does not.
+    kp : float, optional
+        The servo group: position servos of stiffness ``kp k2`` on every tendon and motor, set
+        to the pose with the model's actuation as feed-forward, after the contacts took their
+        load (pinned ``PIN_SECONDS`` at ``PIN_SERVO kp``), in the no-slip model of
+        :func:`check_holding`, for ``hold`` simulated seconds: near ``kp*`` an unstable mode
+        grows slowly, and 0.1 s does not show it (docs/interop.md).
 
     Returns
     -------
     MujocoCheck
-        Groups ``under-actuated workspace`` and ``fully actuated, not under``.
+        Groups ``force control: under-actuated workspace``, ``force control: fully actuated,
+        not under-actuated`` and, with ``kp``, ``servos kp = ... k2: under-actuated
+        workspace``. Each group's ``predicted`` is the model's held test of its poses under the
+        same control (:func:`_predicted_held`).
     """
     mujoco = _mujoco()
-    h, L, g, res, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, settle)
-    try:
-        # oversample: poses whose J_a is singular have no actuation to apply
-        pool = workspace_samples(h, 4 * samples, params, options, g, kind="fully_not_under", seed=seed,
-                                 finger_length=L, result=res)  # fmt: skip
-    except ParameterError:
-        pool = []
-    fail = [s for s in pool if all(math.isfinite(x) for x in s["actuation"])][:samples]
-    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius))
+    coupled = couplings is not None and couplings.n_constraints > 0
+    if kp is not None:
+        from ..model.stability import check_servo_stiffness
+
+        kp = check_servo_stiffness(kp, name="kp")
+    if not (isinstance(hold, int | float) and 0.0 < hold <= 10.0):
+        raise ParameterError(f"hold = {hold!r} is outside the allowed range (0, 10] (seconds)")
+    h, L, g, res, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, settle,
+                                oversample=8 if coupled else 1)  # fmt: skip
+    if coupled:  # the grid's poses moved onto the gears: the under-actuated and the failing ones
+        try:
+            pool = workspace_samples(h, 8 * samples, params, options, g, kind="fully_actuated", seed=seed,
+                                     finger_length=L, result=res)  # fmt: skip
+        except ParameterError:
+            pool = []
+        ua, fail = _coupled_samples(h, params, options, couplings, pool, L)
+        ua, fail = ua[:samples], fail[:samples]
+        if not ua:
+            raise ParameterError(f"hand {h.name!r}: no pose of the grid {g.name!r} moved onto its couplings "
+                                 "is in the under-actuated workspace; a finer --grid")  # fmt: skip
+    else:
+        try:
+            # oversample: poses whose J_a is singular have no actuation to apply
+            pool = workspace_samples(h, 4 * samples, params, options, g, kind="fully_not_under", seed=seed,
+                                     finger_length=L, result=res)  # fmt: skip
+        except ParameterError:
+            pool = []
+        fail = [s for s in pool if all(math.isfinite(x) for x in s["actuation"])][:samples]
+    model = mujoco.MjModel.from_xml_string(to_mjcf(h, params, options, finger_length=L, tip_radius=tip_radius,
+                                                   couplings=couplings))  # fmt: skip
     data = mujoco.MjData(model)
-    out = MujocoCheck(hand_name=h.name, settle=settle, finger_length=L)
-    total, done = len(ua) + len(fail), 0
-    for name, group in (("under-actuated workspace", ua), ("fully actuated, not under-actuated", fail)):
-        drift, angle = np.empty(len(group)), np.empty(len(group))
-        for m, s in enumerate(group):
-            drift[m], angle[m] = simulate_pose(model, data, s, settle, L)
-            done += 1
-            if progress is not None:
-                progress(done, total)
-        margin = np.array([s["friction_margin"] for s in group], dtype=float)
-        held = (drift < HOLD_DRIFT) & (angle < HOLD_ANGLE)
-        out.groups.append(GroupResult(name, drift, angle, margin, held))
-    _release(model)
+    runs = [("force control: under-actuated workspace", ua, None, settle, model, data),
+            ("force control: fully actuated, not under", fail, None, settle, model, data)]  # fmt: skip
+    if kp is not None:
+        sticking = _sticking_model(h, params, options, L, tip_radius, couplings)
+        runs.append((f"servos kp = {kp:g} k2: under-actuated", ua, kp, hold, *sticking))
+    out = MujocoCheck(hand_name=h.name, settle=settle, finger_length=L, hold=hold if kp is not None else None)
+    total, done = sum(len(r[1]) for r in runs), 0
+    with _quiet_warnings() as warned:
+        for name, group, servo_kp, seconds, mdl, dat in runs:
+            drift, angle = np.empty(len(group)), np.empty(len(group))
+            K = None if servo_kp is None else servo_kp * params.k2
+            pin = None if K is None else (PIN_SERVO * K, PIN_SECONDS)
+            for m, s in enumerate(group):
+                drift[m], angle[m] = simulate_pose(mdl, dat, s, seconds, L, servo=K, pin=pin, couplings=couplings)
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+            margin = np.array([s["friction_margin"] for s in group], dtype=float)
+            held = (drift < HOLD_DRIFT) & (angle < HOLD_ANGLE)
+            predicted = _predicted_held(h, params, options, couplings, servo_kp, group, L)
+            out.groups.append(GroupResult(name, drift, angle, margin, held, predicted))
+    out.unstable_simulations = warned[0]
+    for mdl in {id(r[4]): r[4] for r in runs}.values():
+        _release(mdl)
     return out
+
+
+def _coupled_samples(h, params, options, couplings, pool: list[dict], L: float) -> tuple[list[dict], list[dict]]:
+    """``pool``'s poses (samples in metres) moved to the nearest pose that meets the hand's gears
+    and fixed joints (M6, :func:`handsynth.manipulate.paths._project`), with the static model's
+    statics there: those in the under-actuated workspace, and those that fail only its
+    conditions (a cone, a tendon that would push) with a solvable ``J_a``. The samples of
+    :func:`~handsynth.interop.samples.workspace_samples` (``q``, ``p``, ``R``,
+    ``actuation`` in N m, ``friction_margin``)."""
+    from ..manipulate.checks import _validate
+    from ..manipulate.paths import _project
+    from ..manipulate.system import _System
+
+    sys = _System(h, params, options, 1.0, couplings)  # the static checks only: kp plays no part
+    under, fail = [], []
+    for s in pool:
+        p, R, why = _project(sys, np.asarray(s["p"], dtype=float) / L, np.asarray(s["R"], dtype=float))
+        if why:
+            continue
+        v = _validate(sys, p[None], R[None], np.zeros(couplings.n_inputs))
+        reason, tau = str(v["reason"][0]), v["tau_a"][0]
+        if not np.isfinite(tau).all():
+            continue
+        sample = {"p": p * L, "R": R, "q": np.asarray(v["q"][0]).reshape(9), "actuation": tau * params.k2,
+                  "friction_margin": float(v["margin"][0])}  # fmt: skip
+        if reason in ("", "unstable"):
+            under.append(sample)
+        elif reason.startswith(("slip", "tendon")):
+            fail.append(sample)
+    return under, fail
+
+
+def _predicted_held(h, params, options, couplings, kp: float | None, group: list[dict], L: float) -> np.ndarray:
+    """The model's held test of ``group``'s poses under the hand's own actuation: stable under
+    force control (``kp`` None: the restricted Hessian alone, S7-S8, M3 at zero servo
+    stiffness), or held by servos of ``kp`` (M3), with the gears' constraints where the hand
+    has them; False outside the under-actuated workspace. ``(n,)`` bool."""
+    from ..hands.actuation import INDEPENDENT
+    from ..manipulate.checks import _validate
+    from ..manipulate.system import _System
+
+    if not group:
+        return np.zeros(0, bool)
+    acts = INDEPENDENT if couplings is None else couplings
+    sys = _System(h, params, options, 0.0 if kp is None else kp, acts)
+    p, R = _model_poses(group, L)
+    return _validate(sys, p, R, np.zeros(acts.n_inputs))["reason"] == ""
+
+
+class _quiet_warnings:
+    """MuJoCo's warnings (``Nan, Inf or huge value in QACC``: a simulation that blew up) counted
+    rather than printed: ``with _quiet_warnings() as n:`` leaves the count in ``n[0]``. A pose
+    whose simulation blew up is not held (:func:`simulate_pose`)."""
+
+    def __enter__(self) -> list[int]:
+        mujoco = _mujoco()
+        self.count = [0]
+        self.before = mujoco.get_mju_user_warning()
+
+        def warn(message: str) -> None:
+            self.count[0] += 1
+
+        mujoco.set_mju_user_warning(warn)
+        return self.count
+
+    def __exit__(self, *exc) -> None:
+        _mujoco().set_mju_user_warning(self.before)
 
 
 def check_holding(
@@ -609,7 +769,7 @@ def drift_figure(check: MujocoCheck):
 
     fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
     clipped = 0
-    for g, colour in zip(check.groups, ("tab:blue", "tab:red"), strict=False):
+    for g, colour in zip(check.groups, ("tab:blue", "tab:red", "tab:green", "tab:purple"), strict=False):
         x = np.where(np.isfinite(g.margin), g.margin, np.nan)
         y = np.clip(g.drift, 1e-6, 10.0)
         low = x < DRIFT_PLOT_FLOOR  # far outside a cone: drawn at the left edge, not stretching the axis
@@ -628,7 +788,8 @@ def drift_figure(check: MujocoCheck):
     ax.axvline(0.0, color="0.5", lw=0.8)
     ax.set_yscale("log")
     ax.set_xlabel("friction margin  min_i (mu - |f_t| / f_n)")
-    ax.set_ylabel(f"object drift after {check.settle:g} s / finger length")
+    after = f"{check.settle:g} s" + (f" (servos {check.hold:g} s)" if check.hold is not None else "")
+    ax.set_ylabel(f"object drift after {after} / finger length")
     ax.set_title(f"MuJoCo: {check.hand_name}")
     ax.legend(fontsize=8, loc="best")
     return fig
