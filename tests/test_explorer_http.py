@@ -388,6 +388,30 @@ def test_the_server_is_quiet_unless_verbose(verbose):
 
 
 # -- the moving view (issue 22) ------------------------------------------------------------------------
+def test_each_slider_reaches_the_stop_of_its_actuator(dash_app):
+    """Issue 28 (newcomer 8): sliders of +-0.2 rad could not reach a stop at 0.3 rad. Each slider
+    now runs to one step past the stop its actuator meets alone: at its end the path stops, a
+    few steps short of it the path completes."""
+    texts = {f"in-{k}.value": v for k, v in dict(pr="1.5", l="0.5", **{"or": "0.5"}, alpha="pi/3", beta="pi/3",
+                                                   kr="7", tr="0.9", k2="0.5", mu="0.7", kp="").items()}  # fmt: skip
+    status, out, _ = dash_app.call("mv-start.n_clicks", {**texts, "mv-start.n_clicks": 1, "grid.value": "coarse"})
+    assert status == 200, out
+    key = out["mv-key.data"]
+    assert "each slider runs to one step past the stop" in out["mv-status.children"]
+    lows, highs = [out[f"mv-{j}.min"] for j in range(6)], [out[f"mv-{j}.max"] for j in range(6)]
+    assert max(highs) > 0.2 and min(lows) < -0.2  # past the old +-0.2
+    moves = {f"mv-{j}.value": 0.0 for j in range(6)}
+    for j, end in ((0, highs[0]), (3, highs[3]), (3, lows[3])):
+        _, at_end, _ = dash_app.call(f"mv-{j}.value", {**moves, f"mv-{j}.value": end, "mv-key.data": key})
+        assert "end of path" not in at_end["mv-status.children"], (j, end, at_end["mv-status.children"])
+        short = end - 0.02 if end > 0 else end + 0.02
+        _, before, _ = dash_app.call(f"mv-{j}.value", {**moves, f"mv-{j}.value": short, "mv-key.data": key})
+        assert "end of path" in before["mv-status.children"], (j, short, before["mv-status.children"])
+    msg = dash_app.message("mv-0.value", {**moves, "mv-0.value": highs[0] + 0.01, "mv-key.data": key},
+                           box="mv-status.children")  # fmt: skip
+    assert "outside the slider's range" in msg
+
+
 def test_the_moving_view_follows_the_library_and_refuses_bad_sliders(dash_app):
     """The grasp button takes the central grasp; a slider's value follows the path there as
     :func:`handsynth.manipulate.follow` does (the object's last position on the figure is the

@@ -41,8 +41,11 @@ def add(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--hold", type=number, default=HOLD_SECONDS, metavar="SECONDS",
                    help="simulated time per pose of the servo group, (0, 10]: near kp* an unstable mode grows "
                         "slowly, and --settle's 0.1 s does not show it")  # fmt: skip
-    g.add_argument("--uncoupled", action="store_true",
-                   help="ignore the hand file's [actuation] couplings: a motor on every joint 1 (the paper's hand)")
+    g.add_argument(
+        "--uncoupled",
+        action="store_true",
+        help="ignore the hand file's [actuation] couplings: a motor on every joint 1 (the paper's hand)",
+    )
     g.add_argument("--plot", metavar="FILE.png", default=None, help="drift against friction margin (.png or .pdf)")
     add_progress(g)
     add_hand_arguments(p)

@@ -17,6 +17,7 @@ unstable drifts away (the paper only asks that an equilibrium exists).
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -487,24 +488,22 @@ def _predicted_held(h, params, options, couplings, kp: float | None, group: list
     return _validate(sys, p, R, np.zeros(acts.n_inputs))["reason"] == ""
 
 
-class _quiet_warnings:
+@contextmanager
+def _quiet_warnings():
     """MuJoCo's warnings (``Nan, Inf or huge value in QACC``: a simulation that blew up) counted
     rather than printed: ``with _quiet_warnings() as n:`` leaves the count in ``n[0]``. A pose
     whose simulation blew up is not held (:func:`simulate_pose`)."""
+    mujoco = _mujoco()
+    count, before = [0], mujoco.get_mju_user_warning()
 
-    def __enter__(self) -> list[int]:
-        mujoco = _mujoco()
-        self.count = [0]
-        self.before = mujoco.get_mju_user_warning()
+    def warn(message: str) -> None:
+        count[0] += 1
 
-        def warn(message: str) -> None:
-            self.count[0] += 1
-
-        mujoco.set_mju_user_warning(warn)
-        return self.count
-
-    def __exit__(self, *exc) -> None:
-        _mujoco().set_mju_user_warning(self.before)
+    mujoco.set_mju_user_warning(warn)
+    try:
+        yield count
+    finally:
+        mujoco.set_mju_user_warning(before)
 
 
 def check_holding(

@@ -31,8 +31,12 @@ PAGE_SIZE = 12
 """Rows of the results table a page (one request each)."""
 MOVE_INPUTS = 6
 """Actuator sliders of the moving view (a hand has at most six inputs)."""
-MOVE_RANGE = 0.2
-"""Each slider's range (rad of command from the grasp's)."""
+AXIS_REACH = 1.0
+"""The farthest a slider reaches (rad of command from the grasp's). Each slider's range is its
+actuator's own: from the grasp along that actuator alone, in each direction, to one step past
+the stop it meets there (:func:`~handsynth.viz.explore.motion_view.axis_ranges`), up to this."""
+AXIS_STEP = 0.01
+"""Command step of the runs that find the sliders' ranges (rad)."""
 MOVE_STEP = 0.002
 """Command change of one continuation step (rad): a slider at its end is 100 steps."""
 MOVE_FRAMES = 25

@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from ...grid import NAMED_GRIDS
-from .common import MOVE_INPUTS, MOVE_RANGE, PAGE_SIZE, PARAMETERS, show
+from .common import AXIS_REACH, MOVE_INPUTS, PAGE_SIZE, PARAMETERS, show
 
 
 def page_layout(grid: str, options: list[dict], client: str) -> Any:
@@ -51,7 +51,7 @@ def page_layout(grid: str, options: list[dict], client: str) -> Any:
                           html.Span(id="mv-status", style={"marginLeft": "8px", "whiteSpace": "pre-wrap"})]),
                 *[html.Div([html.Label(id=f"mv-label-{j}", htmlFor=f"mv-{j}",
                                        style={"width": "90px", "display": "inline-block"}),
-                            html.Div(dcc.Slider(-MOVE_RANGE, MOVE_RANGE, 0.005, value=0.0, id=f"mv-{j}", marks=None,
+                            html.Div(dcc.Slider(-AXIS_REACH, AXIS_REACH, 0.005, value=0.0, id=f"mv-{j}", marks=None,
                                                 updatemode="mouseup", tooltip={"placement": "bottom"}),
                                      style={"width": "360px", "display": "inline-block", "verticalAlign": "middle"})],
                            id=f"mv-row-{j}", style={"display": "none"}) for j in range(MOVE_INPUTS)],
