@@ -59,7 +59,7 @@ def test_best_toml_gives_back_every_field_of_the_hand_file(tmp_path, client, cap
     src = tmp_path / "mine.toml"  # the coupled Barrett with an unbounded theta2 on finger 1
     raw = presets()["barrett-coupled"].read_text()
     raw = raw.replace("theta2 = [0.0, 2.44]", 'theta2 = ["-inf", "inf"]', 1)
-    src.write_text(raw)
+    src.write_text(raw + "\n[units]\nfinger_length = 0.14\npulley_radius = [0.06, 0.07, 0.08]\n")
     base = load_hand(src)
     assert base.hand.fingers[0].limits.theta2 == (-math.inf, math.inf) and base.actuation.kp == 10000
     spec = parse_spec({"optimize": {"name": "b", "grid": "coarse", "hand": str(src), "budget": 4, "seed": 1},
@@ -75,6 +75,7 @@ def test_best_toml_gives_back_every_field_of_the_hand_file(tmp_path, client, cap
 
     assert [fields(f) for f in best.hand.fingers] == [fields(f) for f in want.fingers]
     assert best.actuation == base.actuation  # the spread motor and kp
+    assert best.units == base.units == {"finger_length": 0.14, "pulley_radius": (0.06, 0.07, 0.08)}
     # The file's first line reproduces the optimizer's count, the finger's own limits applied.
     first = (tmp_path / "out" / "best.toml").read_text().splitlines()[0]
     argv = first.lstrip("# ").split()[1:]
@@ -468,3 +469,88 @@ def test_the_compare_and_reach_figures_say_what_they_show(tmp_path, capsys, monk
     code, _, _ = run_cli(capsys, "reach", "--grid", "coarse", "--plot", str(tmp_path / "r.png"))
     assert code == 0
     assert [a.get_ylabel() for a in kept[-1].axes].count("tilt (deg)") >= 3  # two colour bars and the panel
+
+
+# Newcomer 3: no physical units. kp was only "in units of k2"; nothing turned 110 k2 into a
+# servo setting (the pulley radius was not in the model), forces and margins had no newtons.
+def test_physical_scale_by_hand():
+    """The conversions of docs/glossary.md "SI units", derived by hand: a tendon of tension T on a
+    pulley of radius r puts T r on joint 2 (the model's tendon force, units of k2), and a servo
+    of kp k2 per rad of the tendon coordinate L_i = x / r is kp k2 / r^2 per metre of tendon."""
+    from handsynth.hands.units import PhysicalScale
+
+    s = PhysicalScale(finger_length=0.11, k2=0.02, pulley_radius=(0.08, 0.08, 0.1))
+    r1, r3 = 0.08 * 0.11, 0.1 * 0.11  # m
+    assert s.mm(0.5) == pytest.approx(55.0)
+    assert s.motor_stiffness(110) == pytest.approx(2.2)  # N m/rad
+    assert s.tendon_stiffness(110, 0) == pytest.approx(110 * 0.02 / r1**2 / 1000)  # N/mm: 28.4
+    assert s.tendon_stiffness(110, 2) == pytest.approx(110 * 0.02 / r3**2 / 1000)
+    assert s.tension(3.0, 0) == pytest.approx(3.0 * 0.02 / r1)  # N: the joint-2 torque over r
+    assert s.force(2.0) == pytest.approx(2.0 * 0.02 / 0.11)  # N: units of k2 / L
+    assert s.torque(2.0) == pytest.approx(0.04)  # N m
+    assert PhysicalScale(0.11, 0.02).tendon_stiffness(110, 0) is None  # no radius: no N/mm
+
+
+def test_si_outputs_of_workspace_manipulate_and_reach(capsys, tmp_path):
+    import json
+
+    import numpy as np
+
+    argv = ("--grid", "coarse", "--si", "--finger-length", "0.11", "--pulley-radius", "0.08", "--json")
+    code, out, err = run_cli(capsys, "workspace", "--stability", "--kp", "110", *argv)
+    assert code == 0, err
+    d = json.loads(out)
+    si, st = d["si"], d["stability"]
+    assert si["kp"]["kp_motor_Nm_per_rad"] == pytest.approx(110 * 0.5)
+    assert si["kp"]["kp_tendon_N_per_mm"] == pytest.approx([110 * 0.5 / (0.08 * 0.11) ** 2 / 1000] * 3)
+    assert si["force_margin_median_N"] == pytest.approx(st["force_margin_median"] * 0.5 / 0.11)
+    assert si["moment_margin_median_Nm"] == pytest.approx(st["moment_margin_median"] * 0.5)
+    z = si["under_actuated_extent_mm"]["z"]
+    grid = hs.get_grid("coarse")
+    assert grid.positions[:, 2].min() * 110 - 1e-9 <= z[0] <= z[1] <= grid.positions[:, 2].max() * 110 + 1e-9
+    code, out, err = run_cli(capsys, "manipulate", "--path", "t1=0.05@20", *argv)
+    assert code == 0, err
+    d = json.loads(out)
+    np.testing.assert_allclose(d["si"]["end_mm"], np.array(d["end"]["p"]) * 110)
+    assert d["si"]["travel_mm"] == pytest.approx(d["travel"] * 110)
+    traj = hs.manipulate.follow(hs.SYMMETRIC_HAND, hs.manipulate.start_grasp(hs.SYMMETRIC_HAND, grid=grid),
+                                "t1=0.05@20")  # fmt: skip
+    assert d["si"]["end_forces"]["t1"] == pytest.approx(traj.servo[-1, 0] * 0.5 / (0.08 * 0.11), rel=1e-6)
+    assert d["si"]["end_forces"]["m2"] == pytest.approx(traj.servo[-1, 4] * 0.5, rel=1e-6, abs=1e-12)
+    code, out, err = run_cli(capsys, "reach", *argv)
+    assert code == 0, err
+    d = json.loads(out)
+    np.testing.assert_allclose(d["si"]["ranges_mm"]["x"], np.array(d["ranges"]["x"]) * 110)
+    # the text output says it, in one block
+    code, out, _ = run_cli(capsys, "workspace", "--stability", "--kp", "110", *argv[:-1])
+    assert "in SI (finger length 110 mm, k2 0.5 N m/rad, pulley radius 8.8 mm)" in out
+    assert "55 N m/rad on a joint-1 motor, 710.2 N/mm of tendon" in out
+
+
+def test_units_in_hand_files_and_their_errors(tmp_path, capsys):
+    from handsynth.hands.handfile import dump_hand, load_hand
+
+    f = tmp_path / "h.toml"
+    f.write_text('name = "h"\n[design]\npr = 1.5\n[units]\nfinger_length = 0.11\npulley_radius = 0.08\n')
+    hf = load_hand(f)
+    assert hf.units == {"finger_length": 0.11, "pulley_radius": (0.08, 0.08, 0.08)}
+    again = tmp_path / "again.toml"
+    again.write_text(dump_hand(hf.hand, "h", units=hf.units))
+    assert load_hand(again).units == hf.units
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", str(f), "--si")
+    assert code == 0 and "finger length 110 mm" in out and "pulley radius 8.8 mm" in out, err
+    for units, needle in (("pulley_radius = 0", "units.pulley_radius = 0.0 is outside the allowed range (0, 1]"),
+                          ("pulley_radius = [0.1, 0.2]", "one radius, or three"),
+                          ("pulley_radius = 2", "(0, 1] (finger lengths)"),
+                          ('pulley_radius = "x"', "units.pulley_radius"),
+                          ("finger_length = -1", "finger_length = -1.0 is outside the allowed range (0, 100]"),
+                          ("mass = 3", "[units] holds finger_length")):  # fmt: skip
+        f.write_text(f'name = "h"\n[design]\npr = 1.5\n[units]\n{units}\n')
+        code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", str(f))
+        assert code == 2 and needle in err and err.count("\n") == 1, (units, err)
+    for argv, needle in ((("--pulley-radius", "0.08"), "--pulley-radius needs --si"),
+                         (("--si", "--pulley-radius", "0.1,0.2"), "one radius, or three"),
+                         (("--si", "--pulley-radius", "abc"), "--pulley-radius = 'abc'"),
+                         (("--si", "--pulley-radius", "1.5"), "--pulley-radius = 1.5 is outside")):  # fmt: skip
+        code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv)
+        assert code == 2 and needle in err and err.count("\n") == 1, (argv, err)

@@ -22,9 +22,10 @@ _PATH_HELP = (
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    from .workspace import add_hand_arguments
+    from .workspace import add_hand_arguments, add_si_arguments
 
     add_hand_arguments(p)
+    add_si_arguments(p)
     g = p.add_argument_group("grasp and servos (docs/model.md 'Manipulation')")
     g.add_argument("--start", default="auto", metavar="auto|X,Y,Z[,RX,RY,RZ]",
                    help="the start grasp: auto (the upright held pose nearest the centre of the upright held "
@@ -114,10 +115,11 @@ def _setup(args: argparse.Namespace):
     from ..hands.actuation import INDEPENDENT
     from ..manipulate import DEFAULT_KP
     from ..model.stability import check_servo_stiffness
-    from .workspace import hand_and_options, params_from
+    from .workspace import hand_and_options, params_from, scale_from
 
     hand, options = hand_and_options(args)
     params = params_from(args)
+    args.scale = scale_from(args, params)
     actuation = getattr(args, "hand_actuation", None) or INDEPENDENT
     if args.uncoupled:
         actuation = actuation.uncoupled()
@@ -173,6 +175,8 @@ def run_manipulate(args: argparse.Namespace) -> int:
     out = {"hand": _name(args, hand), "actuation": actuation.describe(), "actuators": list(traj.names), "kp": kp,
            "path": args.path, **traj.summary(), "start_commands": traj.u[0].tolist(),
            "end_commands": traj.u[-1].tolist(), "seconds": seconds, "engine": args.engine}  # fmt: skip
+    if args.scale is not None:
+        out["si"] = _path_si(args.scale, traj, kp, out)
     if args.json:
         print(json.dumps(json_safe(out), indent=2, allow_nan=False))
         return 0
@@ -188,10 +192,40 @@ def run_manipulate(args: argparse.Namespace) -> int:
           f"holding  friction margin >= {out['min_margin']:.3g}, "
           f"smallest eigenvalue >= {out['min_eigenvalue']:.3g} k2\n"
           f"time     {seconds:.2f} s ({args.engine})")  # fmt: skip
+    if args.scale is not None:
+        _print_path_si(args.scale, out["si"])
     for opt in ("out", "plot", "html"):
         if getattr(args, opt):
             print(f"wrote    {getattr(args, opt)}")
     return 0
+
+
+def _path_si(scale, traj, kp: float, out: dict[str, Any]) -> dict[str, Any]:
+    """``--si``'s numbers of a path (:class:`~handsynth.hands.units.PhysicalScale`): the object's
+    start and end in mm, its travel, the servos as servo settings, and the actuators' forces at
+    the end (tendon tensions in N, motor torques in N m; the model's are in units of ``k2``)."""
+    forces: dict[str, float | None] = {}
+    for k, name in enumerate(traj.names):
+        a = float(traj.servo[-1, k])
+        forces[name] = scale.tension(a, k) if k < 3 else scale.torque(a)
+    return {"scale": scale.summary(kp), "start_mm": [scale.mm(x) for x in traj.p[0]],
+            "end_mm": [scale.mm(x) for x in traj.p[-1]], "travel_mm": scale.mm(out["travel"]),
+            "end_forces": forces,
+            "end_forces_units": "tendons N (None without a pulley radius), motors N m"}  # fmt: skip
+
+
+def _print_path_si(scale, si: dict[str, Any]) -> None:
+    from .workspace import _kp_text
+
+    s, e = si["start_mm"], si["end_mm"]
+    forces = si["end_forces"]
+    parts = [f"{n} {v:.4g} N" if k < 3 and v is not None else f"{n} {v:.4g} N m" if v is not None else f"{n} -"
+             for k, (n, v) in enumerate(forces.items())]  # fmt: skip
+    print(f"\nin SI    {scale.describe()}\n"
+          f"servos   {_kp_text(scale, si['scale'])}\n"
+          f"object   from ({s[0]:.2f}, {s[1]:.2f}, {s[2]:.2f}) mm to ({e[0]:.2f}, {e[1]:.2f}, {e[2]:.2f}) mm, "
+          f"travel {si['travel_mm']:.2f} mm\n"
+          f"forces   at the end: {', '.join(parts)} (tendon tensions, motor torques)")  # fmt: skip
 
 
 def run_reach(args: argparse.Namespace) -> int:
@@ -218,6 +252,9 @@ def run_reach(args: argparse.Namespace) -> int:
         from ..viz.motion import plot_reach
 
         plot_reach(reach, args.plot, title=f"handsynth reach: {out['hand']}, kp {kp:g} k2, grid {grid.name}")
+    if args.scale is not None:
+        mm = {k: [args.scale.mm(v) for v in out["ranges"][k]] for k in ("x", "y", "z")}
+        out["si"] = {"scale": args.scale.summary(kp), "ranges_mm": mm}
     if args.json:
         print(json.dumps(json_safe(out), indent=2, allow_nan=False))
         return 0
@@ -229,7 +266,8 @@ def run_reach(args: argparse.Namespace) -> int:
           f"held at kp {kp:g}: {reach.valid:,}\n"
           f"reached    {reach.n:,} {what}; {out['grid_cells']:,} grid cells")  # fmt: skip
     for k in ("x", "y", "z"):
-        print(f"  {k:<8} {rng[k][0]:+.4f} .. {rng[k][1]:+.4f} finger lengths")
+        mm = f"  ({out['si']['ranges_mm'][k][0]:+.1f} .. {out['si']['ranges_mm'][k][1]:+.1f} mm)" if "si" in out else ""
+        print(f"  {k:<8} {rng[k][0]:+.4f} .. {rng[k][1]:+.4f} finger lengths{mm}")
     for k in ("tilt", "spin"):
         print(f"  {k:<8} {rng[k][0]:+.2f} .. {rng[k][1]:+.2f} deg")
     if reach.agreement is not None:
@@ -239,6 +277,10 @@ def run_reach(args: argparse.Namespace) -> int:
         )
     stops = ", ".join(f"{k} {v}" for k, v in out["ray_stops"].items())
     print(f"runs ended {stops}\ntime       {seconds:.2f} s")
+    if args.scale is not None:
+        from .workspace import _kp_text
+
+        print(f"in SI      {args.scale.describe()}; servos {_kp_text(args.scale, out['si']['scale'])}")
     if args.plot:
         print(f"wrote      {args.plot}")
     return 0

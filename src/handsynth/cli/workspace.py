@@ -68,9 +68,10 @@ def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
     g.add_argument(
         "--finger-length",
         type=number,
-        default=0.1,
+        default=None,
         metavar="METRES",
-        help="metres per model length unit (URDF/MJCF lengths, --samples); > 0",
+        help="metres per model length unit (URDF/MJCF lengths, --samples, --si), (0, 100]; default the hand "
+        "file's [units] finger_length, else 0.1",
     )
     g.add_argument("--pr", type=number, default=None, help=f"palm diameter / finger length, in {b['Pr'].describe()} "
                    f"(default: {d.Pr:g})")  # fmt: skip
@@ -199,6 +200,7 @@ def add(sub: argparse._SubParsersAction) -> None:
         "the three workspace flags; with --stability each pose's holding) as Parquet",
     )
     add_progress(g)
+    add_si_arguments(p)
     p.set_defaults(run=run)
 
 
@@ -253,6 +255,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.stability:
             raise ParameterError("--kp needs --stability (it sets the servos the holding is computed for)")
         check_servo_stiffness(args.kp)
+    scale = scale_from(args, params)
     # Every output is checked before the computation, so that none is lost at the end.
     if args.plot is not None:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
@@ -286,6 +289,8 @@ def run(args: argparse.Namespace) -> int:
         holding = result.stability(args.kp)
         out["stability"] = {**summarize(holding), "seconds": time.perf_counter() - t0, "engine": result.engine}
         out["stability"]["fully_actuated"] = _fully_actuated_holding(result, design, params, options)
+    if scale is not None:
+        out["si"] = _si_summary(scale, result, out)
     if args.html:
         from ..viz.html import write_html
         from ..viz.views import workspace_views
@@ -346,6 +351,8 @@ def run(args: argparse.Namespace) -> int:
               f"{args.hand}")  # fmt: skip
     if args.stability:
         _print_holding(out["stability"], result.under_actuated)
+    if scale is not None:
+        _print_si(scale, out["si"])
     print(f"\n{result.seconds:.2f} s")
     for path in (args.plot, args.out, args.html):
         if path:
@@ -381,6 +388,56 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
               f"stiffer than {fa['kp_for_90']:.4g} hold 90 % "
               f"({fa['grasped']:,} of {fa['poses']:,} poses squeezed inside the cones)")  # fmt: skip
     print(f"  ({st['seconds']:.2f} s, {st['engine']} engine)")
+
+
+def _si_summary(scale, result, out: dict[str, Any]) -> dict[str, Any]:
+    """``--si``'s numbers (:class:`~handsynth.hands.units.PhysicalScale`): the under-actuated
+    positions' extent in mm, and with ``--stability`` the servo stiffnesses as servo settings
+    and the margins in N and N m. (The motor torques are N m already: ``k2`` is.)"""
+    import numpy as np
+
+    si: dict[str, Any] = {"scale": scale.summary()}
+    idx = result.pose_indices("under_actuated")
+    if len(idx):
+        pos = result.grid.positions[idx // result.grid.n_orientations]
+        si["under_actuated_extent_mm"] = {k: [scale.mm(float(pos[:, j].min())), scale.mm(float(pos[:, j].max()))]
+                                          for j, k in enumerate("xyz")}  # fmt: skip
+    st = out.get("stability")
+    if st is not None:
+        for key in ("kp_star_median", "kp_for_50", "kp_for_90", "kp"):
+            if st.get(key) is not None and np.isfinite(st[key]):
+                si[key] = scale.summary(st[key])
+        if st.get("kp") is not None:
+            si["force_margin_median_N"] = scale.force(st["force_margin_median"])
+            si["moment_margin_median_Nm"] = scale.torque(st["moment_margin_median"])
+    return si
+
+
+def _print_si(scale, si: dict[str, Any]) -> None:
+    """``--si``'s lines of the text output."""
+    print(f"\nin SI ({scale.describe()})")
+    if "under_actuated_extent_mm" in si:
+        ext = si["under_actuated_extent_mm"]
+        print("  under-actuated positions  " + ", ".join(f"{k} {lo:+.1f}..{hi:+.1f}" for k, (lo, hi) in ext.items())
+              + " mm")  # fmt: skip
+    for key, label in (("kp_star_median", "kp* median"), ("kp_for_90", "kp holding 90 %"), ("kp", "kp")):
+        if key in si:
+            kp = si[key]
+            print(f"  {label:<24}  {_kp_text(scale, kp)}")
+    if "force_margin_median_N" in si:
+        print(f"  median margins at kp      force {si['force_margin_median_N']:.4g} N, "
+              f"moment {si['moment_margin_median_Nm']:.4g} N m")  # fmt: skip
+
+
+def _kp_text(scale, summary: dict[str, Any]) -> str:
+    """A servo stiffness's ``summary`` (:meth:`PhysicalScale.summary`) as one line."""
+    text = f"{summary['kp_motor_Nm_per_rad']:.4g} N m/rad on a joint-1 motor"
+    tendon = summary["kp_tendon_N_per_mm"]
+    if tendon is None:
+        return text + " and per rad of tendon coordinate (no pulley radius)"
+    if len(set(tendon)) == 1:
+        return text + f", {tendon[0]:.4g} N/mm of tendon"
+    return text + ", " + "/".join(f"{x:.4g}" for x in tendon) + " N/mm of tendons 1/2/3"
 
 
 def _fully_actuated_holding(result, design, params, options) -> dict[str, Any]:
@@ -422,6 +479,7 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
     args.hand_manipulation = hf.manipulation  # the defaults of --kr, --tr, --k2, --mu (params_from)
     args.hand_actuation = hf.actuation  # its couplings (manipulate, reach)
     args.hand_name = hf.name  # its own name, for the outputs' titles
+    args.hand_units = hf.units  # the defaults of --finger-length and --pulley-radius
     if isinstance(hf.hand, Hand):
         if given:
             opt = {"Pr": "--pr", "l": "--l", "Or": "--or", "alpha": "--alpha", "beta": "--beta"}[next(iter(given))]
@@ -442,19 +500,52 @@ def _hand_from_urdf(args: argparse.Namespace, given: dict) -> Hand:
     obj = {k: v for k, v in given.items() if k in ("Or", "beta")}
     ct = contact_offsets(replace(SYMMETRIC_HAND, **obj))
     if obj:  # asked for: refused where the URDF has its own contact frames
-        return load_urdf(args.urdf, tips, finger_length=args.finger_length, contacts=ct)
-    return load_urdf(args.urdf, tips, finger_length=args.finger_length, default_contacts=ct)
+        return load_urdf(args.urdf, tips, finger_length=finger_length_from(args), contacts=ct)
+    return load_urdf(args.urdf, tips, finger_length=finger_length_from(args), default_contacts=ct)
 
 
 def finger_length_from(args: argparse.Namespace) -> float:
-    """--finger-length in metres, or a ParameterError naming the option."""
-    from ..interop.export import check_finger_length
+    """--finger-length in metres (default the hand file's [units], else 0.1), or a ParameterError
+    naming the option."""
+    from ..hands.units import DEFAULT_FINGER_LENGTH, check_finger_length
 
+    if args.finger_length is None:
+        return (getattr(args, "hand_units", None) or {}).get("finger_length", DEFAULT_FINGER_LENGTH)
     try:
         return check_finger_length(args.finger_length)
     except ParameterError:
         raise ParameterError(f"--finger-length = {args.finger_length!r} is outside the allowed range (0, 100] "
                              "(metres)") from None  # fmt: skip
+
+
+def add_si_arguments(p: argparse.ArgumentParser) -> None:
+    """``--si`` and ``--pulley-radius``: the outputs in SI (docs/glossary.md "SI units")."""
+    g = p.add_argument_group("SI units (docs/glossary.md 'SI units')")
+    g.add_argument("--si", action="store_true",
+                   help="also give the results in SI: lengths in mm (--finger-length), torques in N m (k2), forces "
+                        "and force margins in N, servo stiffness in N m/rad on a joint-1 motor and in N/mm of "
+                        "tendon (--pulley-radius)")  # fmt: skip
+    g.add_argument("--pulley-radius", default=None, metavar="R|R1,R2,R3",
+                   help="with --si: each tendon's pulley radius at joint 2, in finger lengths, (0, 1]; one for "
+                        "every finger or three; default the hand file's [units] pulley_radius")  # fmt: skip
+
+
+def scale_from(args: argparse.Namespace, params: ManipulationParams):
+    """The :class:`~handsynth.hands.units.PhysicalScale` of ``--si`` (None without it)."""
+    from ..hands.units import PhysicalScale, parse_pulley_radius
+
+    if not args.si:
+        if args.pulley_radius is not None:
+            raise ParameterError("--pulley-radius needs --si (it turns the tendons' numbers into N and N/mm)")
+        return None
+    radius = (getattr(args, "hand_units", None) or {}).get("pulley_radius")
+    if args.pulley_radius is not None:
+        try:
+            values = [float(number(x)) for x in args.pulley_radius.split(",")]
+        except argparse.ArgumentTypeError as exc:
+            raise ParameterError(f"--pulley-radius = {args.pulley_radius!r}: {exc}") from None
+        radius = parse_pulley_radius(values, "--pulley-radius")
+    return PhysicalScale(finger_length=finger_length_from(args), k2=params.k2, pulley_radius=radius)
 
 
 def params_from(args: argparse.Namespace) -> ManipulationParams:

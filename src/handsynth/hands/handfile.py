@@ -60,7 +60,7 @@ from .hand import Finger, Hand
 
 __all__ = ["HandFileError", "HandFile", "dump_hand", "load_hand", "parse_hand", "presets"]
 
-_TOP = {"name", "description", "source", "design", "limits", "finger", "object", "manipulation", "actuation"}
+_TOP = {"name", "description", "source", "design", "limits", "finger", "object", "manipulation", "actuation", "units"}
 _MANIPULATION = {"kr": "Kr", "tr": "Tr", "k2": "k2", "mu": "mu"}
 _DESIGN = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
 _LIMITS = ("theta1", "theta2", "theta3")
@@ -89,6 +89,11 @@ class HandFile:
         line's options (None: none given).
     actuation : Actuation or None
         ``[actuation]``: the motors and fixed joints 1 (None: the paper's, a motor on each).
+    units : dict or None
+        ``[units]``: ``finger_length`` (metres per finger length, the default of
+        ``--finger-length``) and ``pulley_radius`` (each tendon's pulley at joint 2, finger
+        lengths; three values), what ``--si`` turns the model's numbers into SI with
+        (:class:`~handsynth.hands.units.PhysicalScale`). None: not given.
     """
 
     name: str
@@ -98,6 +103,7 @@ class HandFile:
     limits: JointLimits | None = None
     manipulation: dict[str, float] | None = None
     actuation: Actuation | None = None
+    units: dict[str, Any] | None = None
 
     @property
     def coupled(self) -> bool:
@@ -157,6 +163,7 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
     limits = _limits("limits.", limits_table, f"{texts['name']}-limits")
     manipulation = _manipulation(data.get("manipulation"))
     actuation = _actuation(data.get("actuation"))
+    units = _units(data.get("units"))
     if has_design:
         table = data["design"]
         if not isinstance(table, dict):
@@ -169,7 +176,8 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
             hand: HandDesign | Hand = HandDesign(**values)
         except ParameterError as exc:
             raise HandFileError(f"hand: design: {exc}") from None
-        return HandFile(texts["name"], texts["description"], texts["source"], hand, limits, manipulation, actuation)
+        return HandFile(texts["name"], texts["description"], texts["source"], hand, limits, manipulation, actuation,
+                        units)  # fmt: skip
     fingers_raw = data["finger"]
     if not isinstance(fingers_raw, list) or not all(isinstance(t, dict) for t in fingers_raw):
         got = "a list of values" if isinstance(fingers_raw, list) else f"a {type(fingers_raw).__name__}"
@@ -226,7 +234,8 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
         raise
     except ParameterError as exc:
         raise HandFileError(f"hand: object: {exc}") from None
-    return HandFile(texts["name"], texts["description"], texts["source"], general, None, manipulation, actuation)
+    return HandFile(texts["name"], texts["description"], texts["source"], general, None, manipulation, actuation,
+                    units)  # fmt: skip
 
 
 def _manipulation(table: Any) -> dict[str, float] | None:
@@ -245,6 +254,31 @@ def _manipulation(table: Any) -> dict[str, float] | None:
     except ParameterError as exc:
         raise HandFileError(f"hand: manipulation: {exc}") from None
     return values or None
+
+
+def _units(table: Any) -> dict[str, Any] | None:
+    """``[units]``: ``finger_length`` (m) and ``pulley_radius`` (finger lengths: one, or three)."""
+    from .units import check_finger_length, parse_pulley_radius
+
+    if table is None:
+        return None
+    if not isinstance(table, dict) or set(table) - {"finger_length", "pulley_radius"}:
+        raise HandFileError("hand: [units] holds finger_length (metres per finger length) and pulley_radius (each "
+                            "tendon's pulley at joint 2, finger lengths: one, or three) only")  # fmt: skip
+    out: dict[str, Any] = {}
+    try:
+        if "finger_length" in table:
+            out["finger_length"] = check_finger_length(_num("units.finger_length", table["finger_length"]))
+        if "pulley_radius" in table:
+            raw = table["pulley_radius"]
+            values = [_num("units.pulley_radius", v) for v in raw] if isinstance(raw, list) else \
+                _num("units.pulley_radius", raw)  # fmt: skip
+            out["pulley_radius"] = parse_pulley_radius(values, "units.pulley_radius")
+    except HandFileError:
+        raise
+    except ParameterError as exc:
+        raise HandFileError(f"hand: {exc}") from None
+    return out or None
 
 
 def _actuation(table: Any) -> Actuation | None:
@@ -329,13 +363,14 @@ def _toml_text(value: str) -> str:
 
 def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source: str = "",
               comments: tuple[str, ...] = (), params: ManipulationParams | None = None,
-              actuation: Actuation | None = None) -> str:  # fmt: skip
+              actuation: Actuation | None = None, units: dict[str, Any] | None = None) -> str:  # fmt: skip
     """A hand file (TOML text) that :func:`load_hand` reads back as ``hand``.
 
     Numbers are written with ``repr`` (they read back to the same float); ``comments``
     become ``#`` lines at the top (what the file is for, how to run it); ``params``, when
     given, become its ``[manipulation]`` (so that the file alone reproduces a result);
-    ``actuation``, when given and not the paper's, its ``[actuation]``.
+    ``actuation``, when given and not the paper's, its ``[actuation]``; ``units`` (a
+    :attr:`HandFile.units`), its ``[units]``.
     """
     lines = [f"# {c}" for c in comments]
     lines += [f"name = {_toml_text(name)}", f"description = {_toml_text(description)}",
@@ -353,6 +388,13 @@ def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source:
         for m in actuation.motors:
             lines += ["[[actuation.motor]]", f"name = {_toml_text(m.name)}",
                       f"fingers = {[i + 1 for i in m.fingers]}", f"ratios = {list(m.ratios)!r}"]  # fmt: skip
+        lines.append("")
+    if units:
+        lines.append("[units]")
+        if "finger_length" in units:
+            lines.append(f"finger_length = {float(units['finger_length'])!r}")
+        if "pulley_radius" in units:
+            lines.append(f"pulley_radius = {[float(r) for r in units['pulley_radius']]!r}")
         lines.append("")
     if isinstance(hand, HandDesign):
         lines.append("[design]")

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
 from ..hands.hand import Hand
+from ..hands.units import DEFAULT_FINGER_LENGTH, check_finger_length
 from ..model.kinematics import as_hand
 
 __all__ = [
@@ -38,8 +39,6 @@ __all__ = [
     "check_finger_length",
 ]
 
-DEFAULT_FINGER_LENGTH = 0.1
-"""Metres per reference finger length when none is given."""
 UNBOUNDED = 2 * math.pi
 """What an unbounded joint-range end is written as (URDF revolute joints need finite limits)."""
 TIP_RADIUS = 0.02
@@ -55,16 +54,6 @@ OBJECT_DENSITY = 500.0
 VISUAL_LINK_RADIUS = 0.035
 """MJCF: radius (finger lengths) of the massless, contact-free capsules that show the links
 (the geoms that carry the mass stay thin, so the dynamics do not depend on the looks)."""
-
-
-def check_finger_length(finger_length: float) -> float:
-    """``finger_length`` as a float, or ParameterError unless it is finite and > 0 (metres)."""
-    if isinstance(finger_length, bool) or not isinstance(finger_length, int | float | np.floating):
-        raise ParameterError(f"finger_length = {finger_length!r} is not a number (metres)")
-    v = float(finger_length)
-    if not (math.isfinite(v) and 0.0 < v <= 100.0):
-        raise ParameterError(f"finger_length = {v!r} is outside the allowed range (0, 100] (metres)")
-    return v
 
 
 def finger_frame(hand: Hand | HandDesign, finger: int) -> tuple[np.ndarray, np.ndarray]:

@@ -140,6 +140,8 @@ class OptimizeSpec:
         the budget): the key a resumed run checks.
     hand_actuation : Actuation or None
         The base hand file's ``[actuation]`` (couplings, ``kp``), written into ``best.toml``.
+    hand_units : dict or None
+        The base hand file's ``[units]``, written into ``best.toml``.
     """
 
     name: str
@@ -168,6 +170,7 @@ class OptimizeSpec:
     margin_bounds: dict[str, float] = field(default_factory=dict)
     identity: str = field(default="", compare=False)
     hand_actuation: Any = None
+    hand_units: dict[str, Any] | None = None
 
     @property
     def needs_stability(self) -> bool:

@@ -591,6 +591,7 @@ def _finish(spec, root, evaluator, baselines, seconds, plots) -> OptimizeResult:
         ),  # fmt: skip
         params=params,
         actuation=spec.hand_actuation,
+        units=spec.hand_units,
     )
     write_text_atomic(root / "best.toml", text)
     if front is not None:

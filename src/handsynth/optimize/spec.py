@@ -57,9 +57,12 @@ import itertools
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..hands.handfile import HandFile
 
 from .._version import __version__
 from ..design import BOUNDS, HandDesign, ManipulationParams, ParameterError, refuse_renamed
@@ -165,9 +168,10 @@ def _check_value(name: str, value: float, where: str) -> None:
         raise OptimizeError(f"spec: {where}: {exc}") from None
 
 
-def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, float], str, Any]:
+def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, float], str, HandFile]:
     """The ``hand`` key: a general hand, or a shorthand file's values (with its
-    ``[manipulation]``'s, as defaults); its content hash; its ``[actuation]``."""
+    ``[manipulation]``'s, as defaults); its content hash; the file itself (its ``[actuation]``
+    and ``[units]`` go into ``best.toml``)."""
     from ..hands.handfile import HandFileError, load_hand, presets
 
     if not isinstance(raw, str) or not raw.strip():
@@ -187,9 +191,9 @@ def _load_base_hand(raw: Any, folder: Path) -> tuple[Hand | None, dict[str, floa
     # The file's [manipulation] (its Kr, Tr, k2, mu) stands in for the defaults, as on the command line.
     own = {k.lower(): v for k, v in (hf.manipulation or {}).items()}
     if isinstance(hf.hand, Hand):
-        return hf.hand, own, digest, hf.actuation
+        return hf.hand, own, digest, hf
     d = hf.hand
-    return None, {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta, **own}, digest, hf.actuation
+    return None, {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta, **own}, digest, hf
 
 
 def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
@@ -216,9 +220,10 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     if not isinstance(actuation, str) or actuation not in ACTUATIONS:
         raise OptimizeError(f"spec: optimize.actuation = {actuation!r}; allowed: {', '.join(ACTUATIONS)}")
 
-    hand, hand_values, hand_digest, hand_actuation = (None, {}, "", None)
+    hand, hand_values, hand_digest, hand_actuation, hand_units = (None, {}, "", None, None)
     if "hand" in opt:
-        hand, hand_values, hand_digest, hand_actuation = _load_base_hand(opt["hand"], Path(folder))
+        hand, hand_values, hand_digest, base = _load_base_hand(opt["hand"], Path(folder))
+        hand_actuation, hand_units = base.actuation, base.units
     allowed = _allowed_names(hand)
     manip_only = "kr, tr, k2 (they do not change a fully actuated hand)"
 
@@ -351,6 +356,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
 
     spec = OptimizeSpec(
         hand_actuation=hand_actuation,
+        hand_units=hand_units,
         name=str(opt.get("name", "optimize")),
         description=str(opt.get("description", "")),
         grid=grid,

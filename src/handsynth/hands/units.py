@@ -1,0 +1,160 @@
+"""The model's numbers in SI, on request (``--si``, a hand file's ``[units]``; docs/glossary.md "SI units").
+
+The model measures lengths in finger lengths ``L`` and torques in units of the proximal spring
+``k2`` (N·m/rad; a torque "in units of k2" is ``k2 × rad``). Three numbers turn its results
+into a servo setting and forces a designer can order parts for:
+
+- ``finger_length``: ``L`` in metres;
+- ``k2`` (N·m/rad, :class:`~handsynth.design.ManipulationParams`);
+- ``pulley_radius``: each tendon's pulley radius ``r_i`` at joint 2, in finger lengths (its
+  pulley at joint 3 is ``Tr tr_scale`` times it, eq. 8). A tendon's coordinate in the model is
+  its excursion over that radius, ``L_i = theta_i2 + Tr t_i theta_i3`` (rad), and its force
+  the torque it puts on joint 2, ``a_i2 = T_i r_i L``.
+
+Conversions (model value -> SI):
+
+=========================  =============================  ==================
+quantity                   model unit                     SI
+=========================  =============================  ==================
+length, position           ``L``                          ``x L`` (m)
+torque, motor torque       ``k2``                         ``t k2`` (N·m)
+force, force margin        ``k2 / L``                     ``f k2 / L`` (N)
+moment margin              ``k2``                         ``m k2`` (N·m)
+tendon tension             ``k2`` (its joint-2 torque)    ``a k2 / (r_i L)`` (N)
+servo stiffness, motor     ``k2``                         ``kp k2`` (N·m/rad)
+servo stiffness, tendon    ``k2`` per rad of ``L_i``      ``kp k2 / (r_i L)^2`` (N/m)
+=========================  =============================  ==================
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from ..design import ParameterError
+
+__all__ = ["PhysicalScale", "DEFAULT_FINGER_LENGTH", "check_finger_length", "parse_pulley_radius"]
+
+DEFAULT_FINGER_LENGTH = 0.1
+"""Metres per finger length where none is given (the exports' and MuJoCo's default)."""
+MAX_FINGER_LENGTH = 100.0
+"""The largest finger length (m) accepted."""
+MAX_PULLEY_RADIUS = 1.0
+"""The largest pulley radius (finger lengths): a pulley no larger than the finger."""
+
+
+def check_finger_length(finger_length: float) -> float:
+    """``finger_length`` as a float, or ParameterError unless it is finite and in (0, 100] (metres)."""
+    import numpy as np
+
+    if isinstance(finger_length, bool) or not isinstance(finger_length, int | float | np.floating):
+        raise ParameterError(f"finger_length = {finger_length!r} is not a number (metres)")
+    v = float(finger_length)
+    if not (math.isfinite(v) and 0.0 < v <= MAX_FINGER_LENGTH):
+        raise ParameterError(f"finger_length = {v!r} is outside the allowed range (0, {MAX_FINGER_LENGTH:g}] (metres)")
+    return v
+
+
+def _positive(name: str, value: Any, hi: float, unit: str) -> float:
+    ok = not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value) and 0 < value <= hi
+    if not ok:
+        raise ParameterError(f"{name} = {value!r} is outside the allowed range (0, {hi:g}] ({unit})")
+    return float(value)
+
+
+def parse_pulley_radius(value: Any, name: str = "pulley_radius") -> tuple[float, float, float]:
+    """One radius for every finger, or three (finger lengths), each in (0, 1]."""
+    values = list(value) if isinstance(value, list | tuple) else [value]
+    if len(values) not in (1, 3):
+        raise ParameterError(f"{name} = {value!r}: one radius, or three (fingers 1-3), in finger lengths")
+    radii = [_positive(name, v, MAX_PULLEY_RADIUS, "finger lengths") for v in values]
+    return (radii[0],) * 3 if len(radii) == 1 else (radii[0], radii[1], radii[2])
+
+
+@dataclass(frozen=True)
+class PhysicalScale:
+    """What one finger length, one ``k2`` and each pulley are in SI (module docstring).
+
+    Parameters
+    ----------
+    finger_length : float
+        Metres per finger length, (0, 100].
+    k2 : float
+        The proximal spring, N·m/rad, > 0.
+    pulley_radius : (3,) tuple of float or None
+        Each tendon's pulley radius at joint 2, finger lengths, (0, 1]; None: not given (the
+        tendons' forces stay joint-2 torques, their servos N·m/rad).
+    """
+
+    finger_length: float = DEFAULT_FINGER_LENGTH
+    k2: float = 0.5
+    pulley_radius: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "finger_length", check_finger_length(self.finger_length))
+        object.__setattr__(self, "k2", _positive("k2", self.k2, math.inf, "N m/rad"))
+        if self.pulley_radius is not None:
+            object.__setattr__(self, "pulley_radius", parse_pulley_radius(self.pulley_radius))
+
+    def mm(self, x: float) -> float:
+        """A length in finger lengths, in millimetres."""
+        return x * self.finger_length * 1e3
+
+    def torque(self, t: float) -> float:
+        """A torque (or a moment margin) in units of ``k2``, in N·m."""
+        return t * self.k2
+
+    def force(self, f: float) -> float:
+        """A force (or a force margin) in units of ``k2 / L``, in N."""
+        return f * self.k2 / self.finger_length
+
+    def tension(self, a: float, finger: int) -> float | None:
+        """Tendon ``finger``'s (0-based) force in units of ``k2`` (its joint-2 torque), in N;
+        None without pulley radii."""
+        if self.pulley_radius is None:
+            return None
+        return a * self.k2 / (self.pulley_radius[finger] * self.finger_length)
+
+    def motor_stiffness(self, kp: float) -> float:
+        """A servo stiffness in units of ``k2`` on a joint-1 motor, in N·m/rad."""
+        return kp * self.k2
+
+    def tendon_stiffness(self, kp: float, finger: int) -> float | None:
+        """A servo stiffness in units of ``k2`` on tendon ``finger``'s (0-based) coordinate, in
+        N/mm of tendon; None without pulley radii."""
+        if self.pulley_radius is None:
+            return None
+        r = self.pulley_radius[finger] * self.finger_length
+        return kp * self.k2 / r**2 * 1e-3
+
+    def describe(self) -> str:
+        """One line: the finger length in mm, ``k2`` and the pulley radii in mm."""
+        text = f"finger length {self.mm(1.0):.4g} mm, k2 {self.k2:g} N m/rad"
+        if self.pulley_radius is None:
+            return text + ", no pulley radius (--pulley-radius for the tendons in N and N/mm)"
+        radii = sorted(set(self.pulley_radius))
+        if len(radii) == 1:
+            return text + f", pulley radius {self.mm(radii[0]):.4g} mm"
+        return text + ", pulley radii " + "/".join(f"{self.mm(r):.4g}" for r in self.pulley_radius) + " mm"
+
+    def servo_text(self, kp: float) -> str:
+        """``kp`` (units of ``k2``) as a servo setting: N·m/rad on a joint-1 motor, N/mm of tendon."""
+        text = f"{self.motor_stiffness(kp):.4g} N m/rad on a joint-1 motor"
+        if self.pulley_radius is None:
+            return text + " and on a tendon's coordinate (its joint-2 torque per rad)"
+        per = [self.tendon_stiffness(kp, i) for i in range(3)]
+        if len(set(self.pulley_radius)) == 1:
+            return text + f", {per[0]:.4g} N/mm of tendon"
+        return text + ", " + "/".join(f"{x:.4g}" for x in per) + " N/mm of tendons 1/2/3"
+
+    def summary(self, kp: float | None = None) -> dict[str, Any]:
+        """The scale and, with ``kp``, the servo setting, for ``--json``."""
+        out: dict[str, Any] = {"finger_length_m": self.finger_length, "k2_Nm_per_rad": self.k2,
+                               "pulley_radius_mm": None if self.pulley_radius is None
+                               else [self.mm(r) for r in self.pulley_radius]}  # fmt: skip
+        if kp is not None:
+            out["kp_motor_Nm_per_rad"] = self.motor_stiffness(kp)
+            out["kp_tendon_N_per_mm"] = (None if self.pulley_radius is None
+                                         else [self.tendon_stiffness(kp, i) for i in range(3)])  # fmt: skip
+        return out
