@@ -73,6 +73,22 @@ def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
         help="metres per model length unit (URDF/MJCF lengths, --samples, --si), (0, 100]; default the hand "
         "file's [units] finger_length, else 0.1",
     )
+    g.add_argument(
+        "--tip-radius",
+        default=None,
+        metavar="R|R1,R2,R3",
+        help="fingertip pads: each pad's radius in finger lengths, [0, 1] and below the object's radius, one "
+        "for every finger or three (docs/model.md 'Pads'; default: the hand file's, else 0, the paper's point "
+        "contact). The static workspace only, so far",
+    )
+    g.add_argument(
+        "--tip-arc",
+        type=number,
+        default=None,
+        metavar="RAD",
+        help="with --tip-radius: the pads' usable arc about the distal link, rad, (0, pi] (default: pi minus "
+        "--contact-angle, the paper's test)",
+    )
     g.add_argument("--pr", type=number, default=None, help=f"palm diameter / finger length, in {b['Pr'].describe()} "
                    f"(default: {d.Pr:g})")  # fmt: skip
     g.add_argument("--l", type=number, default=None, help=f"proximal link length, in {b['l'].describe()}; distal "
@@ -227,6 +243,7 @@ def hand_and_options(args: argparse.Namespace) -> tuple[HandDesign | Hand, Model
     them all; ``--theta1..3`` then replace that joint's range on every finger.
     """
     hand, file_limits = hand_from(args)
+    hand = _with_pads(args, hand)
     options = options_from(args, file_limits)
     ranges = {f"theta{j}": getattr(args, f"theta{j}") for j in (1, 2, 3) if getattr(args, f"theta{j}") is not None}
     if isinstance(hand, Hand) and (args.limits is not None or ranges):
@@ -239,6 +256,27 @@ def hand_and_options(args: argparse.Namespace) -> tuple[HandDesign | Hand, Model
             fingers.append(replace(f, limits=own))
         hand = replace(hand, fingers=tuple(fingers))
     return hand, options
+
+
+def _with_pads(args: argparse.Namespace, hand: HandDesign | Hand) -> HandDesign | Hand:
+    """The hand with ``--tip-radius`` and ``--tip-arc`` applied (a general hand: a shorthand has
+    no pads)."""
+    if args.tip_radius is None:
+        if args.tip_arc is not None:
+            raise ParameterError("--tip-arc needs --tip-radius (it is the pads' arc)")
+        return hand
+    try:
+        radii = [float(number(x)) for x in args.tip_radius.split(",")]
+    except argparse.ArgumentTypeError as exc:
+        raise ParameterError(f"--tip-radius = {args.tip_radius!r}: {exc}") from None
+    if len(radii) not in (1, 3):
+        raise ParameterError(f"--tip-radius = {args.tip_radius!r}: one radius, or three (fingers 1-3)")
+    from ..model.kinematics import as_hand
+
+    try:
+        return as_hand(hand).with_pads(tuple(radii) if len(radii) == 3 else radii[0], args.tip_arc)
+    except ParameterError as exc:
+        raise ParameterError(f"--tip-radius/--tip-arc: {exc}") from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -318,7 +356,10 @@ def run(args: argparse.Namespace) -> int:
         f"beta {design.beta:.4g}   (radians)"
         if isinstance(design, HandDesign)
         else f"{design.name} (general: "
-        + ", ".join(f"l {f.l:g} d {f.d:g} psi {f.psi:.3g}" for f in design.fingers)
+        + ", ".join(
+            f"l {f.l:g} d {f.d:g} psi {f.psi:.3g}" + (f" pad {f.tip_radius:g}" if f.tip_radius else "")
+            for f in design.fingers
+        )
         + ")"
     ) + f"\n       bases at {bases} deg, contacts at {contacts} deg (fingers 1/2/3, about the palm normal)"
     print(

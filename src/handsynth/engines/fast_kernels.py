@@ -46,6 +46,7 @@ from .pose_kernel import (
     F_KRS,
     F_L,
     F_OFF,
+    F_TIP,
     F_TRS,
     FSTRIDE,
     G_DELTA2,
@@ -89,9 +90,10 @@ def kinematic_mask(geo, mode, positions, offsets, offsets_t, normals, order, mas
     """
     n_or = offsets.shape[0]
     # reach bounds and bases of the three fingers, hoisted out of the pose loops
-    lo2, hi2, bx, by = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    lo2, hi2, bx, by, tip = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for i in range(3):
         f = NGLOBAL + FSTRIDE * i
+        tip[i] = geo[f + F_TIP]
         l, d, off = geo[f + F_L], geo[f + F_D], abs(geo[f + F_OFF])
         lo2[i], hi2[i] = (l - d) * (l - d), (l + d) * (l + d)
         if off != 0.0:  # joint 2 within off of the base: a looser bound, the exact test in _finger
@@ -109,12 +111,21 @@ def kinematic_mask(geo, mode, positions, offsets, offsets_t, normals, order, mas
         for i in range(3):
             ox, oy, oz = offsets_t[3 * i], offsets_t[3 * i + 1], offsets_t[3 * i + 2]
             ax, ay, lo, hi = bx[i], by[i], lo2[i], hi2[i]
-            for io in range(n_or):  # the arithmetic of _solve_finger's reach test, exactly
-                hx = (px + ox[io]) - ax
-                hy = (py + oy[io]) - ay
-                dz = pz + oz[io]
-                D2 = hx * hx + hy * hy + dz * dz
-                reach[io] &= (D2 >= lo) & (D2 <= hi)
+            r = tip[i]
+            if r == 0.0:
+                for io in range(n_or):  # the arithmetic of _solve_finger's reach test, exactly
+                    hx = (px + ox[io]) - ax
+                    hy = (py + oy[io]) - ay
+                    dz = pz + oz[io]
+                    D2 = hx * hx + hy * hy + dz * dz
+                    reach[io] &= (D2 >= lo) & (D2 <= hi)
+            else:  # a pad: its centre t = c + r n, as _solve_finger forms it
+                for io in range(n_or):
+                    hx = ((px + ox[io]) + r * normals[io, i, 0]) - ax
+                    hy = ((py + oy[io]) + r * normals[io, i, 1]) - ay
+                    dz = (pz + oz[io]) + r * normals[io, i, 2]
+                    D2 = hx * hx + hy * hy + dz * dz
+                    reach[io] &= (D2 >= lo) & (D2 <= hi)
         n_ok = 0
         for io in range(n_or):
             if reach[io]:

@@ -73,6 +73,7 @@ def grasp_stability_fast(
         kp = check_servo_stiffness(kp)
     sk = stability_kernels()
     h = as_hand(hand)
+    h.refuse_pads("the stability model")
     geo = pack_geometry(h, options)
     offsets = np.ascontiguousarray(contact_points(h, np.zeros((grid.n_orientations, 3)), grid.rotations))
     normals = np.ascontiguousarray(contact_normals(h, grid.rotations, offsets))

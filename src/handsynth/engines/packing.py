@@ -46,4 +46,6 @@ def pack_geometry(hand: Hand | HandDesign, options: ModelOptions) -> np.ndarray:
         geo[o + fk.F_TH1_FREE] = float(lim1[0] <= -np.pi and lim1[1] >= np.pi)
         geo[o + fk.F_K2S], geo[o + fk.F_KRS], geo[o + fk.F_TRS] = f.k2_scale, f.kr_scale, f.tr_scale
         geo[o + fk.F_OFF] = f.offset
+        geo[o + fk.F_TIP] = f.tip_radius
+        geo[o + fk.F_COSC] = f.contact_cos_bound(options)
     return geo

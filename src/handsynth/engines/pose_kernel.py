@@ -64,7 +64,9 @@ F_COS3_LO, F_COS3_HI = 21, 22  # cos of the theta3 range's ends (clipped to [0, 
 F_TH1_FREE = 23  # 1.0 if the theta1 range holds [-pi, pi]
 F_K2S, F_KRS, F_TRS = 24, 25, 26  # multipliers of k2, Kr and Tr (Finger.k2_scale, ...)
 F_OFF = 27  # the DH offset between joints 1 and 2 (Finger.offset): joint 2 at a - offset v
-FSTRIDE = 28
+F_TIP = 28  # the pad's radius (Finger.tip_radius): the finger reaches t = c + r n (P1)
+F_COSC = 29  # the contact-angle bound on the cosine (Finger.contact_cos_bound: the pad's arc, P2)
+FSTRIDE = 30
 NGEO = NGLOBAL + 3 * FSTRIDE
 
 
@@ -113,12 +115,19 @@ def _branch_sign(geo, f, H, qx, qy, qz, rho, mode):
 def _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, angles, V):
     """Finger ``i`` on the branch(es) of ``mode`` into ``V``'s rows; True when it passes.
 
-    The reach test and the split ``h = H k + h_perp`` are done once for both branches.
+    The finger reaches its contact ``c_i = p + R c~_i``, or with a pad of radius ``r`` (slot
+    ``F_TIP``) the pad's centre ``t_i = c_i + r n_i``; ``V_C + i`` receives ``c_i`` either way
+    (the forces act there, so the Jacobian is the contact point's). The reach test and the
+    split ``h = H k + h_perp`` are done once for both branches.
     """
     f = NGLOBAL + FSTRIDE * i
     l, d = geo[f + F_L], geo[f + F_D]
     cx, cy, cz = px + Rc[i, 0], py + Rc[i, 1], pz + Rc[i, 2]
-    hx, hy, hz = cx - geo[f + F_AX], cy - geo[f + F_AY], cz  # bases lie in the palm plane
+    r = geo[f + F_TIP]
+    tx, ty, tz = cx, cy, cz  # the point the finger reaches: the contact, or its pad's centre (P1)
+    if r != 0.0:
+        tx, ty, tz = cx + r * Nc[i, 0], cy + r * Nc[i, 1], cz + r * Nc[i, 2]
+    hx, hy, hz = tx - geo[f + F_AX], ty - geo[f + F_AY], tz  # bases lie in the palm plane
     D2 = (hx * hx + hy * hy) + hz * hz
     if geo[f + F_OFF] == 0.0 and (D2 < (l - d) * (l - d) or D2 > (l + d) * (l + d)):
         return False  # (with a DH offset the reach depends on the branch: _finger tests it)
@@ -132,17 +141,19 @@ def _solve_finger(geo, i, px, py, pz, Rc, Nc, mode, angles, V):
         qx, qy, qz = hx - H * kx, hy - H * ky, hz - H * kz
         rho = math.sqrt(qx * qx + qy * qy + qz * qz)
     sign = _branch_sign(geo, f, H, qx, qy, qz, rho, mode)
-    if _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, V):
-        return True
-    if mode == MODE_ANY:
-        return _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, -sign, angles, V)
-    return False
+    ok = _finger(geo, f, tx, ty, tz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, V)
+    if not ok and mode == MODE_ANY:
+        ok = _finger(geo, f, tx, ty, tz, D2, H, qx, qy, qz, rho, i, Nc, -sign, angles, V)
+    if ok and r != 0.0 and angles > 0:  # the force acts at the contact, not at the pad's centre
+        V[V_C + i, 0], V[V_C + i, 1], V[V_C + i, 2] = cx, cy, cz
+    return ok
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", forceinline=True, _nrt=False)
 def _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, V):
     """Solve the finger whose slots start at ``f`` on the branch ``sign`` and test it, from
-    its contact ``c``, ``D2 = |c - a|^2`` and the split ``h = H k + h_perp`` (``rho = |h_perp|``).
+    the point ``c`` it reaches (the contact, or a pad's centre), ``D2 = |c - a|^2`` and the
+    split ``h = H k + h_perp`` (``rho = |h_perp|``).
 
     ``Nc`` (3, 3): the outward unit normals at the contacts for this orientation.
     ``angles``: 0 tests only, computing an angle only where a limit is too close to decide
@@ -197,8 +208,8 @@ def _finger(geo, f, cx, cy, cz, D2, H, qx, qy, qz, rho, i, Nc, sign, angles, V):
         bz = l * (s2 * euz + c2 * ezz)
     if off != 0.0:  # joint 2 off the palm plane where the joint-1 axis tilts
         bz -= off * vz
-    # Contact angle: (c - b) . n <= d cos(limit), n the outward unit normal
-    if (cx - bx) * Nc[i, 0] + (cy - by) * Nc[i, 1] + (cz - bz) * Nc[i, 2] > d * geo[G_COS_CONTACT]:
+    # Contact angle: (c - b) . n <= d cos(limit), n the outward unit normal (a pad: its arc, P2)
+    if (cx - bx) * Nc[i, 0] + (cy - by) * Nc[i, 1] + (cz - bz) * Nc[i, 2] > d * geo[f + F_COSC]:
         return False
     th2 = th3 = th1 = np.nan
     if angles > 0 or not (geo[f + F_TH2_HALF] > 0.0 and c2 > MARGIN):

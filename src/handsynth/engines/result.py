@@ -330,8 +330,10 @@ class WorkspaceResult:
         -------
         handsynth.model.stability.Stability
         """
+        from ..model.kinematics import as_hand
         from ..model.stability import check_servo_stiffness, grasp_stability
 
+        as_hand(self.design).refuse_pads("the stability model")
         if kp is not None:
             kp = check_servo_stiffness(kp)
         idx = self.kinematics.pose_index[self.under]

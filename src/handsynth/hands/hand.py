@@ -88,6 +88,16 @@ class Finger:
         axes (``v = R_k(theta1) v0``, so ``-v`` points the way the finger flexes: toward the
         palm centre at ``theta1 = 0`` on a vertical axis). 0 is the paper's (joint 2 on joint
         1's axis); the Barrett's knuckle is ``-50 mm`` (outward).
+    tip_radius : float
+        The fingertip pad's radius, reference finger lengths, in [0, 1] (and smaller than the
+        object's radius at the contact, :class:`Hand` checks): the pad is a sphere about the
+        distal link's end, so the finger reaches ``t_i = c_i + r_i n_i`` to touch the object at
+        ``c_i`` (docs/model.md "Pads"). 0 is the paper's point contact.
+    tip_arc : float or None
+        The pad's usable arc, rad, in (0, pi]: the contact is allowed where the direction from
+        the pad's centre to the contact, ``-n_i``, lies within this angle of the distal link's
+        direction (the paper's contact-angle test, §3.2 condition 3, is this test with the arc
+        ``pi - contact_angle``). None takes ``pi - ModelOptions.contact_angle``.
     """
 
     gamma: float
@@ -100,6 +110,8 @@ class Finger:
     kr_scale: float = 1.0
     tr_scale: float = 1.0
     offset: float = 0.0
+    tip_radius: float = 0.0
+    tip_arc: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -116,8 +128,19 @@ class Finger:
         for name in ("k2_scale", "kr_scale", "tr_scale"):
             set_(self, name, _check(name, getattr(self, name), 0.0, 1e3, lo_open=True, hi_open=False))
         set_(self, "offset", _check("offset", self.offset, -2.0, 2.0, lo_open=False, hi_open=False))
+        set_(self, "tip_radius", _check("tip_radius", self.tip_radius, 0.0, 1.0, lo_open=False, hi_open=False))
+        if self.tip_arc is not None:
+            set_(self, "tip_arc", _check("tip_arc", self.tip_arc, 0.0, math.pi, lo_open=True, hi_open=False))
         if self.limits is not None and not isinstance(self.limits, JointLimits):
             raise ParameterError(f"limits = {self.limits!r:.60} is not a JointLimits or None")
+
+    def contact_cos_bound(self, options) -> float:
+        """The contact-angle test passes where ``cos angle(t - b, n) <= `` this (``n`` the outward
+        normal, ``t - b`` the distal link): ``options.contact_cos_bound`` without an arc of
+        its own, else ``cos(pi - tip_arc)`` with ``options.contact_tol`` applied."""
+        if self.tip_arc is None:
+            return options.contact_cos_bound
+        return math.cos(math.pi - self.tip_arc) + options.contact_tol
 
     def widened_limits(self, options) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
         """This finger's joint ranges (its own, else ``options.limits``) with the boundary rule
@@ -198,7 +221,10 @@ class Hand:
             raise ParameterError(f"name = {self.name!r} is not a string")
         if self.design is not None and not isinstance(self.design, HandDesign):
             raise ParameterError(f"design = {self.design!r:.60} is not a HandDesign or None")
+        if self.design is not None and any(f.tip_radius or f.tip_arc is not None for f in fingers):
+            set_(self, "design", None)  # pads: no longer the paper's hand
         self._check_reach()
+        self._check_pads()
 
     def _check_reach(self) -> None:
         """Refuse contacts no pose can bring under the fingertips together.
@@ -220,6 +246,51 @@ class Hand:
                         f"contacts[{i}] and contacts[{j}] are {gap:.4g} apart, but fingers {i + 1} and {j + 1} "
                         f"can bring their tips at most {span:.4g} apart: no pose touches both"
                     )
+
+    def _check_pads(self) -> None:
+        """A pad must be smaller than the object at its contact (its distance from the object's
+        reference point, the sphere's radius): a pad as large would touch the object's far side."""
+        for i, f in enumerate(self.fingers):
+            rho = float(np.linalg.norm(self.contacts[i]))
+            if f.tip_radius >= rho:
+                raise ParameterError(
+                    f"finger {i + 1}: tip_radius = {f.tip_radius:g} must be smaller than the object's radius at its "
+                    f"contact ({rho:.4g} finger lengths)"
+                )
+
+    def with_pads(self, tip_radius: float | tuple[float, ...], tip_arc: float | None = None) -> Hand:
+        """This hand with fingertip pads: one radius for every finger or three (finger lengths),
+        and the pads' arc (rad; None: the options'). Radii 0 and no arc give this hand back."""
+        from dataclasses import replace
+
+        radii = tuple(tip_radius) if isinstance(tip_radius, list | tuple) else (tip_radius,) * 3
+        if len(radii) != 3:
+            raise ParameterError(f"tip_radius = {tip_radius!r}: one radius, or three (fingers 1-3)")
+        if all(r == 0 for r in radii) and tip_arc is None:
+            return self
+        fingers = tuple(replace(f, tip_radius=r, tip_arc=tip_arc) for f, r in zip(self.fingers, radii, strict=True))
+        return replace(self, fingers=fingers, design=None)
+
+    @property
+    def tip_radii(self) -> np.ndarray:
+        """The pads' radii ``r_i``, ``(3,)``, finger lengths (0: a point contact)."""
+        return np.array([f.tip_radius for f in self.fingers])
+
+    @property
+    def has_pads(self) -> bool:
+        """Some finger has a pad (``tip_radius > 0``)."""
+        return any(f.tip_radius > 0 for f in self.fingers)
+
+    def refuse_pads(self, what: str) -> None:
+        """One line where ``what`` does not model pads yet: with a rolling contact the object's
+        motion, and the second-order terms of holding, need the contact's curvature (issue 29,
+        items 3 and 4), which the point contact's formulas leave out."""
+        if self.has_pads:
+            radii = ", ".join(f"{r:g}" for r in self.tip_radii)
+            raise ParameterError(
+                f"hand {self.name!r} has fingertip pads (tip_radius {radii}): {what} does not model a rolling "
+                "contact yet (the static workspace does); give tip_radius 0 for the point contact"
+            )
 
     # -- the paper's shorthand -------------------------------------------------------
     @classmethod
@@ -263,8 +334,8 @@ class Hand:
         for a, b in zip(self.fingers, other.fingers, strict=True):
             if a.limits != b.limits:
                 return False
-            if not np.allclose([a.gamma, a.radius, a.l, a.d, a.psi, a.offset], [b.gamma, b.radius, b.l, b.d, b.psi,
-                               b.offset], atol=tol):  # fmt: skip
+            if not np.allclose([a.gamma, a.radius, a.l, a.d, a.psi, a.offset, a.tip_radius], [b.gamma, b.radius, b.l,
+                               b.d, b.psi, b.offset, b.tip_radius], atol=tol) or a.tip_arc != b.tip_arc:  # fmt: skip
                 return False
         return bool(np.allclose(self.contact_array, other.contact_array, atol=tol)
                     and np.allclose(self.normal_array, other.normal_array, atol=tol))  # fmt: skip

@@ -65,7 +65,8 @@ _MANIPULATION = {"kr": "Kr", "tr": "Tr", "k2": "k2", "mu": "mu"}
 _DESIGN = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
 _LIMITS = ("theta1", "theta2", "theta3")
 _SCALES = ("k2_scale", "kr_scale", "tr_scale")
-_FINGER = {"gamma", "radius", "l", "d", "axis", "offset", *_LIMITS, *_SCALES}
+_PADS = ("tip_radius", "tip_arc")
+_FINGER = {"gamma", "radius", "l", "d", "axis", "offset", *_LIMITS, *_SCALES, *_PADS}
 
 
 class HandFileError(ParameterError):
@@ -205,7 +206,7 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
                     psi=psi,
                     offset=_num(f"{where}offset", table["offset"]) if "offset" in table else 0.0,
                     limits=_limits(where, table, f"{texts['name']}-finger{i + 1}") or limits,
-                    **{k: _num(f"{where}{k}", table[k]) for k in _SCALES if k in table},
+                    **{k: _num(f"{where}{k}", table[k]) for k in (*_SCALES, *_PADS) if k in table},
                 )
             )
         except HandFileError:
@@ -411,6 +412,10 @@ def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source:
                 lo, hi = getattr(f.limits, k)
                 lines.append(f"{k} = [{_toml_float(lo)}, {_toml_float(hi)}]")
         lines += [f"{k} = {float(getattr(f, k))!r}" for k in _SCALES if getattr(f, k) != 1.0]
+        if f.tip_radius != 0.0:
+            lines.append(f"tip_radius = {float(f.tip_radius)!r}")
+        if f.tip_arc is not None:
+            lines.append(f"tip_arc = {float(f.tip_arc)!r}")
         lines.append("")
 
     def points(rows) -> str:

@@ -280,10 +280,12 @@ def to_mjcf(
         (``finger{i}_tendon_motor``): a tendon force ``F`` gives ``tau_2 = F``,
         ``tau_3 = Tr F`` (eq. 8). ``full``: a motor on every joint, no springs.
     tip_radius : float
-        Fingertip sphere radius, reference finger lengths, in (0, 0.2]. The sphere is centred on
-        the model's fingertip point and the object's collision sphere is ``tip_radius`` smaller
-        than the object, so that at a model pose each tip touches the object where the model's
-        contact is, along the model's normal.
+        Fingertip sphere radius of a hand without pads, reference finger lengths, in (0, 0.2].
+        The sphere is centred on the model's fingertip point and the object's collision sphere
+        is ``tip_radius`` smaller than the object, so that at a model pose each tip touches the
+        object where the model's contact is, along the model's normal. A hand with pads
+        (``Finger.tip_radius``, every finger) is exported as it is: each tip sphere is its pad,
+        centred on the distal link's end, and the object's sphere has the object's radius.
     gravity : bool
         Off by default (the paper's equilibria carry no external load).
     couplings : handsynth.hands.actuation.Actuation, optional
@@ -310,6 +312,10 @@ def to_mjcf(
     ro = object_radius(h)
     if tip_radius >= ro:
         raise ParameterError(f"tip_radius = {tip_radius!r} must be smaller than the object's radius {ro:.4g}")
+    pads = h.has_pads
+    if pads and not all(f.tip_radius > 0 for f in h.fingers):
+        raise ParameterError(f"hand {h.name!r}: the MJCF's object is one sphere, so either every finger has a pad "
+                             f"or none (tip_radius {', '.join(f'{r:g}' for r in h.tip_radii)})")  # fmt: skip
     d2, d3 = options.spring_rest
     mu = params.mu
     root = ET.Element("mujoco", model=xml_name(name or f"handsynth_{h.name}"))
@@ -383,7 +389,8 @@ def to_mjcf(
                       size=_short(0.85 * VISUAL_LINK_RADIUS * L), mass="0", group="1",
                       rgba="0.3 0.65 0.95 1")  # fmt: skip
         ET.SubElement(dist, "geom", name=f"finger{n}_tip", type="sphere", pos=_vec((0, 0, f.d * L)),
-                      size=_num(tip_radius * L), contype="1", conaffinity="2", friction=f"{_num(mu)} 0 0",
+                      size=_num((f.tip_radius if pads else tip_radius) * L), contype="1", conaffinity="2",
+                      friction=f"{_num(mu)} 0 0",
                       rgba="0.9 0.4 0.2 1")  # fmt: skip
         ET.SubElement(dist, "site", name=f"finger{n}_tip", pos=_vec((0, 0, f.d * L)), size=_num(0.5 * lr))
         if actuation == "under":
@@ -395,7 +402,8 @@ def to_mjcf(
             motors += [("joint", f"finger{n}_motor{j}", f"finger{n}_joint{j}") for j in (1, 2, 3)]
     obj = ET.SubElement(world, "body", name="object", pos=_vec((0, 0, 0.5 * L)))
     ET.SubElement(obj, "freejoint", name="object_joint")
-    ET.SubElement(obj, "geom", name="object", type="sphere", size=_num((ro - tip_radius) * L), contype="2",
+    ET.SubElement(obj, "geom", name="object", type="sphere", size=_num((ro if pads else ro - tip_radius) * L),
+                  contype="2",
                   conaffinity="1", friction=f"{_num(mu)} 0 0", density=_num(OBJECT_DENSITY),
                   rgba="0.85 0.75 0.2 0.6")  # fmt: skip
     for i in range(3):

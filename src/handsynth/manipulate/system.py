@@ -66,6 +66,7 @@ class _System:
             raise ParameterError(f"engine = {engine!r} is not one of: fast, numpy")
         self.engine = engine
         self.h = as_hand(hand)
+        self.h.refuse_pads("manipulation")
         self.params, self.options, self.kp = params, options, kp
         # The solver's inverse kinematics: the model's, with the joint limits and the contact
         # angle widened by SOLVER_SLACK, so that the difference neighbours of a pose on a limit

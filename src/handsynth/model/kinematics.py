@@ -176,7 +176,7 @@ class FingerSolution:
     Attributes
     ----------
     c : (n, 3, 3) array
-        Contact points (pose, finger, xyz).
+        Contact points (pose, finger, xyz): where the forces act.
     b : (n, 3, 3) array
         Distal joints.
     q : (n, 3, 3) array
@@ -188,6 +188,9 @@ class FingerSolution:
         Flexion axis of each finger (pose, finger, xyz).
     normal : (n, 3, 3) array
         Outward unit normal of the object at each contact.
+    tip : (n, 3, 3) array
+        The distal links' ends, which the fingers reach: the pads' centres ``t_i = c_i + r_i
+        n_i`` (docs/model.md P1), ``c`` itself where a finger has no pad.
     """
 
     c: np.ndarray
@@ -196,6 +199,7 @@ class FingerSolution:
     ok: np.ndarray
     w: np.ndarray
     normal: np.ndarray
+    tip: np.ndarray
 
     @property
     def kinematic(self) -> np.ndarray:
@@ -261,7 +265,8 @@ def _branch_signs(hand: Hand, finger: int, mode: str, frame: tuple[np.ndarray, .
 
 
 def _branch(hand: Hand, options: ModelOptions, finger: int, c: np.ndarray, nrm: np.ndarray, s: np.ndarray, frame):
-    """Solve one finger on branch ``s`` (``h_perp = s rho v``, see the module docstring).
+    """Solve one finger on branch ``s`` (``h_perp = s rho v``, see the module docstring) to the
+    point ``c`` its distal link's end reaches (the contact, or a pad's centre).
 
     Returns ``(q (n, 3), b (n, 3), w (n, 3), ok (n,))``.
     """
@@ -291,10 +296,10 @@ def _branch(hand: Hand, options: ModelOptions, finger: int, c: np.ndarray, nrm: 
     ok = reach & _within(theta1, lim1) & _within(t2, lim2) & _within(t3, lim3)
     o2 = a if o == 0.0 else a - o * v
     b = o2 + f.l * (np.sin(t2)[:, None] * e_u + np.cos(t2)[:, None] * e_z)
-    # Contact angle (§3.2 condition 3): angle(c - b, n) >= contact_angle, n the outward
-    # normal, on the cosine with the boundary rule (ModelOptions.contact_tol).
+    # Contact angle (§3.2 condition 3; with a pad, the contact within its arc, P2): angle(t - b,
+    # n) >= the bound, n the outward normal, on the cosine with the boundary rule (contact_tol).
     cos_angle = np.einsum("ni,ni->n", c - b, nrm) / f.d
-    ok &= cos_angle <= options.contact_cos_bound
+    ok &= cos_angle <= f.contact_cos_bound(options)
     return q, b, np.cross(e_z, e_u), ok
 
 
@@ -324,24 +329,30 @@ def solve_fingers(hand: Hand | HandDesign, options: ModelOptions, p: np.ndarray,
     h = as_hand(hand)
     c = contact_points(h, p, R)
     nrm = contact_normals(h, R)
+    tip = c
+    if h.has_pads:  # the fingers reach the pads' centres t = c + r n (P1); c where r = 0, as it is
+        tip = c.copy()
+        for i, r in enumerate(h.tip_radii):
+            if r > 0:
+                tip[:, i] = c[:, i] + r * nrm[:, i]
     n = len(p)
     q = np.empty((n, 3, 3))
     b = np.empty((n, 3, 3))
     w = np.empty((n, 3, 3))
     ok = np.empty((n, 3), dtype=bool)
     for i in range(3):
-        frame = _frame(h, i, c[:, i])
+        frame = _frame(h, i, tip[:, i])
         s = _branch_signs(h, i, options.theta1_mode, frame)
-        qi, bi, wi, oki = _branch(h, options, i, c[:, i], nrm[:, i], s, frame)
+        qi, bi, wi, oki = _branch(h, options, i, tip[:, i], nrm[:, i], s, frame)
         if options.theta1_mode == "any":  # the other branch where the first fails
-            qj, bj, wj, okj = _branch(h, options, i, c[:, i], nrm[:, i], -s, frame)
+            qj, bj, wj, okj = _branch(h, options, i, tip[:, i], nrm[:, i], -s, frame)
             use_j = ~oki & okj
             qi = np.where(use_j[:, None], qj, qi)
             bi = np.where(use_j[:, None], bj, bi)
             wi = np.where(use_j[:, None], wj, wi)
             oki = oki | okj
         q[:, i], b[:, i], w[:, i], ok[:, i] = qi, bi, wi, oki
-    return FingerSolution(c=c, b=b, q=q, ok=ok, w=w, normal=nrm)
+    return FingerSolution(c=c, b=b, q=q, ok=ok, w=w, normal=nrm, tip=tip)
 
 
 def finger_failure(hand: Hand | HandDesign, options: ModelOptions, sol: FingerSolution, k: int, i: int) -> str:
@@ -358,9 +369,9 @@ def finger_failure(hand: Hand | HandDesign, options: ModelOptions, sol: FingerSo
             side, lim = ("upper", hi) if q[j] > hi else ("lower", lo)
             return (f"joint {j + 1} of finger {i + 1} reached its {side} limit {np.degrees(lim):.2f} deg "
                     f"(at {np.degrees(q[j]):.2f} deg)")  # fmt: skip
-    cos_angle = float(np.dot(sol.c[k, i] - sol.b[k, i], sol.normal[k, i]) / f.d)
-    if cos_angle > options.contact_cos_bound:
-        bound = np.degrees(np.arccos(np.clip(options.contact_cos_bound, -1, 1)))
+    cos_angle = float(np.dot(sol.tip[k, i] - sol.b[k, i], sol.normal[k, i]) / f.d)
+    if cos_angle > f.contact_cos_bound(options):
+        bound = np.degrees(np.arccos(np.clip(f.contact_cos_bound(options), -1, 1)))
         angle = np.degrees(np.arccos(np.clip(cos_angle, -1, 1)))
         return (f"the distal link of finger {i + 1} reached the contact-angle bound {bound:.2f} deg from the "
                 f"outward normal (at {angle:.2f} deg)")  # fmt: skip

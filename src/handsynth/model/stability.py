@@ -186,6 +186,7 @@ def reduced_hessian(
         ``lam`` (n, 3, 3) the fingertip forces; ``H_ww`` (n, 3, 3) the object block.
     """
     h = as_hand(hand)
+    h.refuse_pads("the stability model")
     k2 = params.k2
     q, b, c, G = st["q"], st["b"], st["c"], st["G"]
     lam = st["f"] / k2 if lam is None else lam  # the Lagrange multipliers: fingertip forces on the object (S5)
@@ -497,6 +498,7 @@ def fully_actuated_stiffness(
     """
     from .statics import friction_ok, pose_statics
 
+    as_hand(hand).refuse_pads("the stability model")
     if not (isinstance(squeeze, int | float) and math.isfinite(squeeze) and squeeze > 0):
         raise ParameterError(f"squeeze = {squeeze!r} is outside the allowed range (0, inf)")
     p = np.asarray(p, dtype=float).reshape(-1, 3)
