@@ -230,6 +230,36 @@ def test_callbacks_that_raise_answer_with_a_message(dash_app, explorer):
     assert proc.poll() is None
 
 
+def test_the_pad_box_evaluates_the_padded_hand_as_the_command_line_does(dash_app, capsys):
+    """Issue 29 (item 1): the explorer's pad box gives every finger a pad of that radius; its
+    counts are ``workspace --tip-radius``'s, and a pad too large is one message."""
+    import json
+
+    from .conftest import run_cli
+
+    texts = {f"in-{k}.value": v for k, v in dict(pr="1.5", l="0.5", **{"or": "0.5"}, alpha="pi/3", beta="pi/3",
+                                                   kr="7", tr="0.9", k2="0.5", mu="0.7", kp="").items()}  # fmt: skip
+    update = "views.figure...torque"
+    counts = {}
+    for tip in ("0", "0.05"):
+        status, out, _ = dash_app.call("in-tip.value", {**texts, "in-tip.value": tip, "grid.value": "coarse"},
+                                       output=update)  # fmt: skip
+        assert status == 200 and out["message.children"] == "", out.get("message.children")
+        counts[tip] = json.dumps(out["counts.children"])
+        code, cli, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--tip-radius", tip, "--json")
+        d = json.loads(cli)
+        for n in (d["kinematic"], d["fully_actuated"], d["under_actuated"]):
+            assert f"{n:,}" in counts[tip], (tip, n)
+    assert counts["0"] != counts["0.05"]
+    for tip, needle in (("0.3", "must be smaller than the object's radius"), ("-1", "tip = -1.0 is outside"),
+                        ("abc", "tip = ")):  # fmt: skip
+        msg = dash_app.message("in-tip.value", {**texts, "in-tip.value": tip, "grid.value": "coarse"}, output=update)
+        assert needle in msg, (tip, msg)
+    msg = dash_app.message("in-tip.value", {**texts, "in-tip.value": "0.05", "in-kp.value": "100",
+                                            "grid.value": "coarse"}, output=update)  # fmt: skip
+    assert "does not model a rolling contact yet" in msg
+
+
 # -- uploads ------------------------------------------------------------------------------
 def _upload(text: bytes, name: str = "h.toml") -> dict:
     return {"upload.contents": "data:application/octet-stream;base64," + base64.b64encode(text).decode(),

@@ -238,7 +238,8 @@ def pose_statics(
 
     Returns
     -------
-    dict of arrays, each with the poses first: ``q`` (n, 3, 3), ``c`` (n, 3, 3), ``b``,
+    dict of arrays, each with the poses first: ``q`` (n, 3, 3), ``c`` (n, 3, 3) the contacts,
+    ``t`` (n, 3, 3) the distal links' ends (the pads' centres, P1; ``c`` without pads), ``b``,
     ``G`` (n, 3, 3, 3) the force parts ``g_ij`` (eq. 5), ``tau_a`` (n, 6) (eq. 12; NaN where
     ``J_a`` or a ``J_fi`` is singular), ``tau`` (n, 3, 3) (eq. 8), ``f`` (n, 3, 3) (eq. 6),
     ``n_in`` (n, 3, 3) inward normals, and the flags ``kinematic``, ``fully``, ``under`` (n,)
@@ -250,7 +251,7 @@ def pose_statics(
     kin = sol.kinematic
     q = np.where(kin[:, None, None], sol.q, np.nan)
     out = {
-        "q": q, "c": sol.c, "b": sol.b, "n_in": -sol.normal, "kinematic": kin,
+        "q": q, "c": sol.c, "t": sol.tip, "b": sol.b, "n_in": -sol.normal, "kinematic": kin,
         "G": np.full((n, 3, 3, 3), np.nan), "tau_a": np.full((n, 6), np.nan), "tau": np.full((n, 3, 3), np.nan),
         "f": np.full((n, 3, 3), np.nan), "fully": np.zeros(n, bool), "under": np.zeros(n, bool),
         "margin": np.full(n, -np.inf),

@@ -148,7 +148,7 @@ def workspace_views(
     st = pose_statics(h, params, options, p, R) if m else None
     bases = np.broadcast_to(h.bases, (m, 3, 3)).copy()
     joints = st["b"] if m else np.zeros((0, 3, 3))
-    tips = st["c"] if m else np.zeros((0, 3, 3))
+    tips = st["t"] if m else np.zeros((0, 3, 3))  # the distal links' ends (a pad's centre)
     forces = np.where(st["under"][:, None, None], st["f"], np.nan) if m else np.zeros((0, 3, 3))
     radius = float(hand.Or / 2) if isinstance(hand, HandDesign) else None
     if isinstance(hand, Hand) and hand.design is not None:

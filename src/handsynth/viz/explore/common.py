@@ -55,10 +55,12 @@ PARAMETERS = {
     "k2": ("k2 (N m/rad)", 0.05, 5.0, 0.05, 0.5),
     "mu": ("mu (friction)", 0.1, 1.5, 0.01, 0.7),
     "kp": ("kp (servo stiffness, k2; empty: no holding view)", 5.0, 500.0, 5.0, 100.0),
+    "tip": ("pad radius (tip_radius, finger lengths; 0: point contact)", 0.0, 0.2, 0.005, 0.0),
 }
 """Every input of the explorer: label, slider range and step, default (the symmetric hand;
 ``kp``: the servos the holding view is for, docs/model.md "Stability"; its box starts empty,
-the holding view off: it costs an update about 0.2 s on the paper grid)."""
+the holding view off: it costs an update about 0.2 s on the paper grid; ``tip``: every
+finger's pad radius, docs/model.md "Pads", added to a hand file's own)."""
 GEOMETRY = ("pr", "l", "or", "alpha", "beta")
 MANIPULATION = ("kr", "tr", "k2", "mu")
 _NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta",
@@ -180,6 +182,20 @@ def parse_servo(text: Any) -> float | None:
     return check_servo_stiffness(value, name="kp")
 
 
+def parse_pad(text: Any) -> float:
+    """The pad box: every finger's ``tip_radius`` (finger lengths, >= 0; empty: 0);
+    :class:`ParameterError` names it."""
+    if text is None or (isinstance(text, str) and not text.strip()):
+        return 0.0
+    try:
+        value = parse_number(text.strip() if isinstance(text, str) else text)
+    except (ValueError, TypeError) as exc:
+        raise ParameterError(f"tip = {exc}") from None
+    if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+        raise ParameterError(f"tip = {value!r} is outside the allowed range [0, 1] (finger lengths)")
+    return value
+
+
 def _uploaded_toml(contents: Any, filename: str) -> dict:
     """An upload's TOML table; :class:`ParameterError` for one over :data:`MAX_UPLOAD_BYTES`
     (checked before it is decoded), not base64, not UTF-8 or not TOML."""
@@ -250,5 +266,13 @@ class Server:
         if general and chosen is None:
             raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
         hand = chosen["hand"] if chosen and chosen["hand"] is not None else design
+        pad = parse_pad(values["tip"])
+        if pad > 0:  # every finger's pad (a hand file's own stay where the box is 0)
+            from ...model.kinematics import as_hand
+
+            try:
+                hand = as_hand(hand).with_pads(pad)
+            except ParameterError as exc:
+                raise ParameterError(f"tip: {exc}") from None
         limits = chosen["limits"] if chosen else None
         return hand, design, params, limits, kp, (chosen or {}).get("actuation")

@@ -1,0 +1,58 @@
+"""The workspace with fingertip pads against the point contact, alternately in one run (issue 29,
+item 8: the workspace with pads at most 1.3 times the point-contact evaluation).
+
+Usage: ``python benchmarks/bench_pads.py [--rounds 5] [--grid paper] [--radius 0.05]``.
+
+Both hands are the symmetric hand of §5.4 as a general hand (``Hand.from_design``), one with
+pads of ``--radius`` on every finger. The workload is ``bench_workspace.py``'s: kinematics,
+the fully actuated and Table 1's 35 under-actuated ``(Kr, Tr)`` sets on one geometry, fast
+engine, ``detail=False``. The two run alternately in one process, ``--rounds`` times, and the
+minimum of each is kept; the ratio is pads over point. The counts of both are printed, and the
+point hand's are checked against the shorthand's (the r = 0 case: the same numbers).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+
+import handsynth as hs
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--grid", default="paper")
+    ap.add_argument("--radius", type=float, default=0.05)
+    args = ap.parse_args()
+    grid = hs.get_grid(args.grid)
+    params = [hs.ManipulationParams(Kr=k, Tr=round(0.6 + 0.1 * t, 10)) for t in range(7) for k in (0.5, 1, 2, 3, 4)]
+    point = hs.Hand.from_design(hs.SYMMETRIC_HAND)
+    pads = point.with_pads(args.radius)
+    hands = {"point": point, f"pads {args.radius:g} L": pads}
+    for h in hands.values():  # compile and warm
+        hs.evaluate(h, params[:1], grid, detail=False)
+    best = dict.fromkeys(hands, float("inf"))
+    counts = {}
+    for _ in range(args.rounds):
+        for name, h in hands.items():
+            t0 = time.perf_counter()
+            res = hs.evaluate(h, params, grid, detail=False)
+            best[name] = min(best[name], time.perf_counter() - t0)
+            counts[name] = (res[0].kinematic, res[0].fully_actuated, [r.under_actuated for r in res])
+    shorthand = hs.evaluate(hs.SYMMETRIC_HAND, params, grid, detail=False)
+    assert counts["point"] == (shorthand[0].kinematic, shorthand[0].fully_actuated,
+                               [r.under_actuated for r in shorthand])  # fmt: skip
+    print(f"machine: {platform.machine()}, Python {platform.python_version()}; grid {grid.name} "
+          f"({grid.n_poses:,} poses), 35 (Kr, Tr) sets, min of {args.rounds} alternating rounds")  # fmt: skip
+    for name in hands:
+        k, fa, ua = counts[name]
+        print(f"  {name:<14} {best[name] * 1e3:8.1f} ms   kinematic {k:,}, fully {fa:,}, under (Kr 4, Tr 0.9) "
+              f"{ua[params.index(hs.ManipulationParams(Kr=4, Tr=0.9))]:,}")  # fmt: skip
+    names = list(hands)
+    print(f"  ratio pads / point: {best[names[1]] / best[names[0]]:.3f} (target <= 1.3)")
+
+
+if __name__ == "__main__":
+    main()
