@@ -1,7 +1,7 @@
 """The workspace with fingertip pads against the point contact, alternately in one run (issue 29,
 item 8: the workspace with pads at most 1.3 times the point-contact evaluation).
 
-Usage: ``python benchmarks/bench_pads.py [--rounds 5] [--grid paper] [--radius 0.05]``.
+Usage: ``python benchmarks/bench_pads.py [--rounds 5] [--grid paper] [--radius 0.05] [--path-rounds 3]``.
 
 Both hands are the symmetric hand of §5.4 as a general hand (``Hand.from_design``), one with
 pads of ``--radius`` on every finger. The workload is ``bench_workspace.py``'s: kinematics,
@@ -9,6 +9,12 @@ the fully actuated and Table 1's 35 under-actuated ``(Kr, Tr)`` sets on one geom
 engine, ``detail=False``. The two run alternately in one process, ``--rounds`` times, and the
 minimum of each is kept; the ratio is pads over point. The counts of both are printed, and the
 point hand's are checked against the shorthand's (the r = 0 case: the same numbers).
+
+Then the paths (item 8's other targets: a 1,000-step rolling path under 1.5 s and at most 2x the
+point contact's): ``bench_manipulate.py``'s path ``t1=0.1,t2=-0.05,m1=0.05@1000`` of the
+symmetric hand by the compiled solver, from the coarse grid's central grasp, with point
+contacts and with rolling pads of ``--radius`` (``interop.mujoco_replay.padded_like``: the same
+start), min of ``--path-rounds`` alternating.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--grid", default="paper")
     ap.add_argument("--radius", type=float, default=0.05)
+    ap.add_argument("--path-rounds", type=int, default=3)
     args = ap.parse_args()
     grid = hs.get_grid(args.grid)
     params = [hs.ManipulationParams(Kr=k, Tr=round(0.6 + 0.1 * t, 10)) for t in range(7) for k in (0.5, 1, 2, 3, 4)]
@@ -52,6 +59,36 @@ def main() -> None:
               f"{ua[params.index(hs.ManipulationParams(Kr=4, Tr=0.9))]:,}")  # fmt: skip
     names = list(hands)
     print(f"  ratio pads / point: {best[names[1]] / best[names[0]]:.3f} (target <= 1.3)")
+    paths(args.radius, args.path_rounds)
+
+
+def paths(radius: float, rounds: int) -> None:
+    """The 1,000-step path with point contacts and with rolling pads."""
+    from handsynth import manipulate as mp
+    from handsynth.interop.mujoco_replay import padded_like
+    from handsynth.manipulate.system import _log
+
+    path = "t1=0.1,t2=-0.05,m1=0.05@1000"
+    point = hs.Hand.from_design(hs.SYMMETRIC_HAND)
+    g = mp.start_grasp(point, grid=hs.get_grid("coarse"))
+    pads = padded_like(point, radius)
+    gp = mp.start_grasp(pads, list(g.p) + list(_log(g.R)))
+    runs = {"point": (point, g), f"rolling {radius:g} L": (pads, gp)}
+    for h, start in runs.values():
+        mp.follow(h, start, "t1=0.01@5")  # compile and warm
+    best = dict.fromkeys(runs, float("inf"))
+    steps = {}
+    for _ in range(rounds):
+        for name, (h, start) in runs.items():
+            t0 = time.perf_counter()
+            tr = mp.follow(h, start, path)
+            best[name] = min(best[name], time.perf_counter() - t0)
+            steps[name] = (tr.steps, tr.stop)
+    print(f"path {path}, compiled solver, min of {rounds} alternating")
+    for name in runs:
+        print(f"  {name:<14} {best[name]:7.3f} s   {steps[name][0]} steps, {steps[name][1]}")
+    names = list(runs)
+    print(f"  ratio rolling / point: {best[names[1]] / best[names[0]]:.2f} (targets: < 1.5 s, <= 2)")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The manipulation model's paths replayed in MuJoCo (issue 22): 3 hands x 5 paths.
 
-Usage: ``MUJOCO_GL=egl python benchmarks/replay_mujoco.py [--kp 100] [--tips]``.
+Usage: ``MUJOCO_GL=egl python benchmarks/replay_mujoco.py [--kp 100] [--tips] [--rolling] [--pace 0.03]``.
 
 For the symmetric hand (six inputs) and two hands with their real couplings (the Yale Model O,
 the i-HY with its real base layout: the thumb's joint 1 fixed, one motor spreading the other two),
@@ -12,6 +12,13 @@ position (finger lengths) and rotation (deg) error over the path, and, where the
 ends for a slack tendon or an instability, the steps after which MuJoCo's object departs from
 the extrapolated path. ``--tips`` also prints the rotation error's dependence on the fingertip
 radius (MuJoCo's tip sphere rolls where the model's point contact sticks).
+
+``--rolling`` (issue 29 item 5): at pad radii 0.02, 0.05 and 0.08 L, each path by the point
+contact and by the rolling model (:func:`handsynth.interop.mujoco_replay.padded_like`: pads of
+``r`` on an object ``r`` smaller, started from the point contact's grasp pose), both replayed
+on the same MuJoCo model at ``--pace`` simulated seconds a step. Prints the table side by side
+and the count within issue 29's bounds: rotation within max(1 deg, 10 % of the path's turn)
+and position within 0.5 % L.
 """
 
 from __future__ import annotations
@@ -19,11 +26,14 @@ from __future__ import annotations
 import argparse
 import math
 
+import numpy as np
+
 import handsynth as hs
 from handsynth import manipulate as mp
 from handsynth.hands.actuation import INDEPENDENT
 from handsynth.hands.handfile import load_hand
-from handsynth.interop.mujoco_replay import replay_path, replay_table
+from handsynth.interop.mujoco_replay import padded_like, replay_path, replay_table
+from handsynth.manipulate.system import _log
 
 CASES = {
     "paper-symmetric": [
@@ -54,7 +64,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--kp", type=float, default=100.0)
     ap.add_argument("--tips", action="store_true")
+    ap.add_argument("--rolling", action="store_true", help="the rolling model against the point contact")
+    ap.add_argument("--pace", type=float, default=0.03, help="with --rolling: simulated seconds a step")
     args = ap.parse_args()
+    if args.rolling:
+        rolling(args.kp, args.pace)
+        return
     results, paths = [], {}
     for name, cases in CASES.items():
         hf = load_hand(name)
@@ -78,6 +93,43 @@ def main() -> None:
                 r = replay_path(hf.hand, tr, hf.params(), opt, args.kp, act, tip_radius=tip)
                 row.append(f"{tip:g}: {math.degrees(r.max_angle_error):.2f}")
             print(f"  {key[0]} {key[1]} (model turns {turn:.1f} deg): " + ", ".join(row))
+
+
+def rolling(kp: float, pace: float) -> None:
+    """``--rolling``: the table of issue 29 item 5."""
+    print(f"MuJoCo {pace:g} s a step, servos kp {kp:g} k2, paper-grid start")
+    print("| hand | path | r (L) | point: steps, turn, err | rolling: steps, stop, turn, err "
+          "| pos err point / rolling (% L) | rolling within |\n|---|---|---|---|---|---|---|")  # fmt: skip
+    ok = total = 0
+    for name, cases in CASES.items():
+        hf = load_hand(name)
+        opt = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
+        act, params = hf.actuation or INDEPENDENT, hf.params()
+        point = hs.Hand.from_design(hf.hand) if isinstance(hf.hand, hs.HandDesign) else hf.hand
+        g = mp.start_grasp(point, params=params, options=opt, actuation=act, kp=kp)
+        start = list(g.p) + list(_log(g.R))
+        for path in cases:
+            tr0 = mp.follow(point, g, path, params=params, options=opt, actuation=act, kp=kp)
+            for r in (0.02, 0.05, 0.08):
+                try:
+                    padded = padded_like(point, r)
+                except hs.ParameterError as exc:
+                    print(f"| {name} | `{path}` | {r:g} | — | refused: {exc} | | |")
+                    continue
+                a = replay_path(point, tr0, params, opt, kp, act, path=path, tip_radius=r, seconds_per_step=pace)
+                gr = mp.start_grasp(padded, start, params=params, options=opt, actuation=act, kp=kp)
+                tr = mp.follow(padded, gr, path, params=params, options=opt, actuation=act, kp=kp)
+                b = replay_path(padded, tr, params, opt, kp, act, path=path, seconds_per_step=pace)
+                turn0 = math.degrees(float(np.linalg.norm(_log(tr0.R[-1] @ tr0.R[0].T))))
+                turn = math.degrees(float(np.linalg.norm(_log(tr.R[-1] @ tr.R[0].T))))
+                inside = math.degrees(b.max_angle_error) <= max(1.0, 0.1 * turn) and b.max_pos_error <= 0.005
+                ok, total = ok + inside, total + 1
+                err0 = math.degrees(a.max_angle_error)
+                print(f"| {name} | `{path}` | {r:g} | {tr0.steps}, {turn0:.2f}°, {err0:.2f}° | "
+                      f"{tr.steps}, {tr.stop}, {turn:.2f}°, {math.degrees(b.max_angle_error):.2f}° | "
+                      f"{100 * a.max_pos_error:.2f} / {100 * b.max_pos_error:.2f} | {'yes' if inside else 'no'} |",
+                      flush=True)  # fmt: skip
+    print(f"\nrolling model within max(1 deg, 10 % of its turn) and 0.5 % L: {ok} of {total}")
 
 
 if __name__ == "__main__":

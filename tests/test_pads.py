@@ -191,8 +191,6 @@ def test_pads_in_hand_files_and_their_errors(tmp_path, capsys):
     for argv, needle in bad:
         code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv)
         assert code == 2 and needle in err and err.count("\n") == 1, (argv, err)
-    code, _, err = run_cli(capsys, "manipulate", "--grid", "coarse", "--tip-radius", "0.05", "--path", "t1=0.01@2")
-    assert code == 2 and "manipulation does not model a rolling contact yet" in err and err.count("\n") == 1
     text = f.read_text().replace("tip_radius = 0.05", "tip_radius = 0.5")
     f.write_text(text)
     code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", str(f))

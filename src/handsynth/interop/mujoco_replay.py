@@ -33,6 +33,7 @@ __all__ = [
     "DEPART_ANGLE",
     "SECONDS_PER_STEP",
     "REPLAY_TIP_RADIUS",
+    "padded_like",
 ]
 
 SECONDS_PER_STEP = 0.004
@@ -176,6 +177,21 @@ def replay_path(
                 break
     return ReplayResult(hand=name or h.name, path=path, stop=traj.stop, steps=traj.steps, pos_error=pe, angle_error=ae,
                         depart_after=depart, extra=extra if early else 0)  # fmt: skip
+
+
+def padded_like(hand, tip_radius: float):
+    """The hand whose MuJoCo model is the replay of ``hand`` (point contacts) with tip spheres of
+    ``tip_radius``: pads of that radius (finger lengths) on an object ``tip_radius`` smaller, its
+    contacts moved in along their normals, so that the pads' centres are ``hand``'s fingertips
+    (the same joint angles at every pose). A :class:`~handsynth.hands.hand.Hand` whose pads roll
+    (docs/model.md M7-M8)."""
+    from dataclasses import replace
+
+    h = as_hand(hand)
+    _check_sphere(h)
+    rho = float(np.linalg.norm(h.contact_array[0]))
+    ct = h.contact_array * (rho - tip_radius) / rho
+    return replace(h, contacts=tuple(map(tuple, ct)), design=None).with_pads(tip_radius)
 
 
 def replay_table(results: list[ReplayResult]) -> str:

@@ -18,7 +18,10 @@ has fallen below this share of its value a step before, the minimum ends in a fo
 
 def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict[str, np.ndarray]:
     """The static workspace's tests at ``n`` poses (M3-M4), the stop reason of each (``""`` where
-    valid) and, for a limit, its ``detail`` (the joint, its angle and its limit, in degrees)."""
+    valid) and, for a limit, its ``detail`` (the joint, its angle and its limit, in degrees).
+
+    A rolling system (pads, M7) is checked without the held test: its second-order terms with
+    the contacts' curvature are not built yet (``min_eigenvalue`` NaN)."""
     from ..model.stability import reduced_hessian
     from ..model.statics import pose_statics
 
@@ -52,7 +55,7 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict
         elif (tau_a[k, 1::2] <= 0).any():
             reason[k] = f"tendon {int(np.argmin(tau_a[k, 1::2])) + 1} slack"
     ok = reason == ""
-    if ok.any():
+    if ok.any() and not sys.rolling:
         k = np.flatnonzero(ok)
         sub = {key: v[k] for key, v in st.items()}
         terms = reduced_hessian(h, unit, options, sub, p[k])

@@ -77,6 +77,9 @@ class Trajectory:
     stop_detail : str
         For a limit, which condition: the joint, its angle and its limit in degrees (or the reach,
         or the contact angle); ``""`` otherwise.
+    contacts : (n, 3, 3) array or None
+        With rolling pads (M7-M8): the contacts' unit directions on the object at every step,
+        object frame (they move as the pads roll); None for point contacts, whose contacts stay.
     """
 
     names: tuple[str, ...]
@@ -94,6 +97,7 @@ class Trajectory:
     stop: str
     requested: int
     stop_detail: str = ""
+    contacts: np.ndarray | None = None
 
     @property
     def steps(self) -> int:
@@ -139,6 +143,9 @@ class Trajectory:
             "travel": float(np.linalg.norm(np.diff(self.p, axis=0), axis=1).sum()),
             "turn_deg": float(np.degrees(np.linalg.norm(rv[-1]))),
             "min_margin": float(self.margin.min()), "min_eigenvalue": float(self.min_eigenvalue.min()),
+            "contacts_rolled_deg": None if self.contacts is None else [
+                float(np.degrees(np.arccos(np.clip(self.contacts[0, i] @ self.contacts[-1, i], -1, 1))))
+                for i in range(3)],
         }  # fmt: skip
 
 
@@ -186,7 +193,7 @@ def start_grasp(
         Where the pose is not an equilibrium the hand holds at ``kp`` (the reason named).
     """
     kp = check_servo_stiffness(kp, name="kp")
-    return _grasp(_System(hand, params, options, kp, _check_actuation(actuation), engine), start, grid)
+    return _grasp(_System(hand, params, options, kp, _check_actuation(actuation), engine, rolling=True), start, grid)
 
 
 def _grasp(sys: _System, start, grid=None) -> Grasp:
@@ -386,7 +393,7 @@ def follow(
     """
     kp = check_servo_stiffness(kp, name="kp")
     act = _check_actuation(actuation)
-    sys = _System(hand, params, options, kp, act, engine)
+    sys = _System(hand, params, options, kp, act, engine, rolling=True)
     grasp = _grasp(sys, start)
     if commands is None:
         if not isinstance(path, str | list | tuple):
@@ -404,6 +411,8 @@ def follow(
 
 def _continue(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
     """Continuation (M4) through the commands ``U`` (row 0 the start's), checked in chunks."""
+    if sys.rolling:
+        return _continue_rolling(sys, grasp, U)
     p, R, nu, lin, _, err = sys.newton(U[0], grasp.p.copy(), grasp.R.copy(), grasp.nu.copy())
     if err is not None:
         raise ParameterError(f"the start is not an equilibrium of its commands ({err})")
@@ -455,4 +464,114 @@ def _continue(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
         margin=np.array(rows["margin"][:n]), min_eigenvalue=np.array(rows["min_eigenvalue"][:n]),
         iterations=np.array(its[:n]), reaction=np.array(nus[:n]).reshape(n, -1), stop=str(stop),
         requested=len(U) - 1, stop_detail=str(detail),
+    )  # fmt: skip
+
+
+ROLL_TOL = 1e-10
+"""The rolling step's fixed point (M8) stops when the contacts' directions move less than this
+(the contacts then stand within ``1e-10 rho`` of their rolled place; Newton's own poses are good
+to about its ``STEP_TOL`` squared, and the fixed point's last changes are of order 1e-11)."""
+MAX_ROLL = 30
+"""... or after this many equilibria; a step that does not settle ends the path ("no convergence")."""
+
+
+def _roll(sys: _System, nu: np.ndarray, q0: np.ndarray, q1: np.ndarray, R0: np.ndarray, R1: np.ndarray) -> np.ndarray:
+    """The contacts' directions ``nu`` (object frame, ``(3, 3)``) after a step from joint angles
+    ``q0`` and orientation ``R0`` to ``q1``, ``R1``, by rolling without slipping (M7):
+    ``d nu_i = R^T (r_i (dtheta_f,i - dtheta_o) x n_i) / (rho_i + r_i)``, with the object's turn
+    ``dtheta_o = log(R1 R0^T)``, finger ``i``'s distal link's ``dtheta_f,i = k_i dtheta_i1 + w_i
+    (dtheta_i2 + dtheta_i3)`` and ``R``, ``n_i`` and ``w_i = R_k(theta_i1) w0_i`` at the step's
+    midpoint (second order). A finger without a pad keeps its contact."""
+    d_o = _log(R1 @ R0.T)
+    Rm = _expm(0.5 * d_o[None])[0] @ R0
+    q0, q1 = q0.reshape(3, 3), q1.reshape(3, 3)
+    out = nu.copy()
+    for i, (r, k, w0, v0) in enumerate(sys.pad_frames):
+        if r == 0.0:
+            continue
+        t1 = 0.5 * (q0[i, 0] + q1[i, 0])
+        w = math.cos(t1) * w0 + math.sin(t1) * v0  # R_k(theta1) w0 (kinematics.finger_axes)
+        d = k * (q1[i, 0] - q0[i, 0]) + w * ((q1[i, 1] + q1[i, 2]) - (q0[i, 1] + q0[i, 2])) - d_o
+        n = Rm @ nu[i]
+        c = np.array([d[1] * n[2] - d[2] * n[1], d[2] * n[0] - d[0] * n[2], d[0] * n[1] - d[1] * n[0]])
+        v = nu[i] + Rm.T @ (r / (sys.rho[i] + r) * c)
+        out[i] = v / math.sqrt(v @ v)
+    return out
+
+
+def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
+    """Continuation with rolling pads (M8): at each step the equilibrium at the contacts' present
+    directions, the contacts rolled by the step's motion (:func:`_roll`), the equilibrium again
+    at the rolled contacts, to a fixed point; every step checked as it is taken."""
+    nu_c = sys.contact_dirs
+    p, R, nu, lin, _, err = sys.newton(U[0], grasp.p.copy(), grasp.R.copy(), grasp.nu.copy())
+    if err is not None:
+        raise ParameterError(f"the start is not an equilibrium of its commands ({err})")
+    v = _validate(sys, p[None], R[None], U[:1])
+    if v["reason"][0]:
+        raise ParameterError(f"the start is not a grasp the hand holds ({v['reason'][0]})")
+    rows = {key: [v[key][0]] for key in ("reason", "detail", "margin", "min_eigenvalue", "tau_a", "f", "q")}
+    ps, Rs, its, nus, dirs = [p], [R], [0], [nu], [nu_c]
+    stop, detail = "end of path", ""
+    rolled_last = np.zeros_like(nu_c)  # the last step's roll: the next one's first guess
+    for k in range(1, len(U)):
+        d = sys.predictor(lin, U[k] - U[k - 1])
+        p_try, R_try = p + d[:3], _expm(d[None, 3:6])[0] @ R
+        guess = nu_c + rolled_last
+        guess /= np.linalg.norm(guess, axis=1)[:, None]
+        total, settled, step, last = 0, False, None, None
+        for _ in range(MAX_ROLL):
+            sys.set_contacts(guess, hand=False)
+            p2, R2, nu2, lin2, it, err = sys.newton(U[k], p_try, R_try, nu + d[6:])
+            total += it
+            if err is not None:
+                break
+            rolled = _roll(sys, nu_c, lin["q"], lin2["q"], R, R2)
+            step = (p2, R2, nu2, lin2)
+            change = rolled - guess
+            if np.abs(change).max() < ROLL_TOL:
+                settled = True
+                break
+            # The fixed point contracts by a steady factor (about r / (rho + r)): Aitken's
+            # extrapolation along the last two changes removes most of what is left.
+            nxt = rolled
+            if last is not None:
+                lam = float(np.vdot(change, last) / np.vdot(last, last))
+                if abs(lam) < 0.9:
+                    nxt = rolled + lam / (1.0 - lam) * change
+            last = change
+            guess, p_try, R_try = nxt / np.linalg.norm(nxt, axis=1)[:, None], p2, R2
+        if not settled:
+            sys.set_contacts(nu_c)
+            if err is not None:
+                stop, detail = _failure_reason(sys, p, R, nu, lin, U[k - 1], U[k])
+            else:
+                stop, detail = "no convergence", "the contacts' rolling did not settle within the step"
+            break
+        sys.set_contacts(guess)
+        v = _validate(sys, step[0][None], step[1][None], U[k : k + 1])
+        if v["reason"][0]:
+            stop, detail = str(v["reason"][0]), str(v["detail"][0])
+            sys.set_contacts(nu_c)
+            break
+        p, R, nu, lin = step
+        rolled_last = guess - nu_c if np.abs(U[k] - U[k - 1] - (U[k - 1] - U[k - 2] if k > 1 else 0)).max() < 1e-12 \
+            else np.zeros_like(nu_c)  # fmt: skip
+        nu_c = guess
+        ps.append(p)
+        Rs.append(R)
+        its.append(total)
+        nus.append(nu)
+        dirs.append(nu_c)
+        for key in rows:
+            rows[key].append(v[key][0])
+    n = len(ps)
+    q = np.array(rows["q"]).reshape(n, 9)
+    uu = U[:n]
+    return Trajectory(
+        names=sys.actuation.names, u=uu, p=np.array(ps), R=np.array(Rs), q=q.reshape(n, 3, 3),
+        servo=sys.servo_forces(q, uu), tau_a=np.array(rows["tau_a"]), f=np.array(rows["f"]),
+        margin=np.array(rows["margin"]), min_eigenvalue=np.array(rows["min_eigenvalue"], dtype=float),
+        iterations=np.array(its), reaction=np.array(nus).reshape(n, -1), stop=str(stop), requested=len(U) - 1,
+        stop_detail=str(detail), contacts=np.array(dirs),
     )  # fmt: skip

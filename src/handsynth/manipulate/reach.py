@@ -11,6 +11,7 @@ import numpy as np
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
 from ..hands.actuation import Actuation
 from ..hands.hand import Hand
+from ..model.kinematics import as_hand
 from ..model.stability import check_servo_stiffness
 from .checks import _validate
 from .paths import Grasp, Trajectory, _continue, _grasp
@@ -243,6 +244,7 @@ def reachable(
 
     kp = check_servo_stiffness(kp, name="kp")
     act = _check_actuation(actuation)
+    as_hand(hand).refuse_pads("reach")
     for name, v, lo, hi in (("ray_length", ray_length, 0.0, 10.0), ("ray_step", ray_step, 1e-5, 1.0)):
         if isinstance(v, bool) or not isinstance(v, int | float) or not (lo < v <= hi):
             raise ParameterError(f"{name} = {v!r} is outside the allowed range ({lo:g}, {hi:g}] (rad)")

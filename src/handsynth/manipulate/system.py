@@ -61,12 +61,18 @@ class _System:
     """The hand, its actuation and servos as the energy (M1) and its derivatives."""
 
     def __init__(self, hand, params: ManipulationParams, options: ModelOptions, kp: float, actuation: Actuation,
-                 engine: str = "numpy"):  # fmt: skip
+                 engine: str = "numpy", rolling: bool = False):  # fmt: skip
         if engine not in ("numpy", "fast"):
             raise ParameterError(f"engine = {engine!r} is not one of: fast, numpy")
         self.engine = engine
         self.h = as_hand(hand)
-        self.h.refuse_pads("manipulation")
+        self.rolling = rolling and self.h.has_pads
+        """Pads roll (M7-M8): the contacts move on the object, ``set_contacts`` between steps."""
+        if self.h.has_pads and not rolling:
+            self.h.refuse_pads("the manipulation model")
+        if self.rolling:
+            self.rho = _sphere_radii(self.h)
+            self.pad_frames = [(f.tip_radius, f.k, f.w0, f.v0) for f in self.h.fingers]
         self.params, self.options, self.kp = params, options, kp
         # The solver's inverse kinematics: the model's, with the joint limits and the contact
         # angle widened by SOLVER_SLACK, so that the difference neighbours of a pose on a limit
@@ -102,6 +108,26 @@ class _System:
 
             with compile_notice("the manipulation kernel", COMPILE_SECONDS):  # once; cached after that
                 self._linearize(np.zeros(len(self.B)), np.array([0.0, 0.0, 0.5]), np.eye(3), np.zeros(nc))
+
+    @property
+    def contact_dirs(self) -> np.ndarray:
+        """The contacts' unit directions on the object, object frame, ``(3, 3)`` (M7's ``nu_i``)."""
+        return self.h.normal_array.copy()
+
+    def set_contacts(self, nu: np.ndarray, hand: bool = True) -> None:
+        """Move the contacts on the object to the directions ``nu`` ``(3, 3)`` (object frame, unit):
+        the contacts ``rho_i nu_i`` and their normals, for both engines' linearizations.
+        ``hand=False``: the compiled linearization's arrays only (the fast engine's inner loop;
+        the reference's ``Hand`` is rebuilt with ``hand=True`` before a step is checked)."""
+        from dataclasses import replace
+
+        nu = np.asarray(nu, dtype=float)
+        if hand or self.engine != "fast":
+            self.h = replace(self.h, contacts=tuple(map(tuple, self.rho[:, None] * nu)),
+                             normals=tuple(map(tuple, nu)))  # fmt: skip
+        if self.engine == "fast":
+            self._ct = np.ascontiguousarray(self.rho[:, None] * nu)
+            self._nt = np.ascontiguousarray(nu)
 
     def kinematics(self, p: np.ndarray, R: np.ndarray) -> dict[str, np.ndarray]:
         """Inverse kinematics and ``J_p`` (S3) of ``n`` poses; ``ok`` (n,) where every finger
@@ -178,6 +204,25 @@ class _System:
         rhs = np.zeros(len(K))
         rhs[:6] = self.kp * (lin["Jp"].T @ (self.B.T @ du))
         return np.linalg.solve(K, rhs)
+
+
+SPHERE_TOL = 1e-9
+"""How far the contacts of a rolling hand may be from one sphere about the object's origin, and
+its normals from the radial directions (relative)."""
+
+
+def _sphere_radii(h) -> np.ndarray:
+    """The object's radius at each contact of a hand whose pads roll: the contacts must lie on one
+    sphere about the object's origin with radial normals (rolling on another surface needs its
+    curvature, which a hand file does not give)."""
+    ct, nm = h.contact_array, h.normal_array
+    rho = np.linalg.norm(ct, axis=1)
+    if np.ptp(rho) > SPHERE_TOL * rho.max() or not np.allclose(nm, ct / rho[:, None], atol=1e-9):
+        raise ParameterError(
+            f"hand {h.name!r}: pads roll on a sphere here (contacts on one sphere about the object's origin, radial "
+            f"normals); its contacts are {', '.join(f'{x:.6g}' for x in rho)} from the origin"
+        )
+    return rho
 
 
 def _check_actuation(actuation: Actuation | None) -> Actuation:

@@ -1,0 +1,150 @@
+"""Rolling pads in motion (issue 29, item 3; docs/model.md M7-M8): the contacts roll without
+slipping, a closed command loop turns the object, both engines agree, and MuJoCo's pads do what
+the model says where the point contact misses."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import handsynth as hs
+from handsynth import manipulate as mp
+from handsynth.hands.hand import Hand
+from handsynth.manipulate.system import _log
+from handsynth.model import jacobian as jac
+from handsynth.model.kinematics import solve_fingers
+
+from .conftest import run_cli
+
+COARSE = hs.get_grid("coarse")
+PATH = "t1=0.05,t2=-0.03@100"
+
+
+def _padded_as_replayed(r: float) -> Hand:
+    """The symmetric hand with pads ``r`` on an object ``r`` smaller: the geometry of MuJoCo's
+    replay of the point-contact hand with tip spheres of radius ``r`` (same joint angles)."""
+    h = Hand.from_design(dataclasses.replace(hs.SYMMETRIC_HAND, Or=0.5 - 2 * r)).with_pads(r)
+    if r >= 1e-3:  # the library's own construction of it (interop.mujoco_replay.padded_like) agrees
+        from handsynth.interop.mujoco_replay import padded_like
+
+        assert padded_like(Hand.from_design(hs.SYMMETRIC_HAND), r).close_to(h, 1e-12)
+    return h
+
+
+@pytest.fixture(scope="module")
+def point_path():
+    point = Hand.from_design(hs.SYMMETRIC_HAND)
+    grasp = mp.start_grasp(point, grid=COARSE)
+    return point, grasp, mp.follow(point, grasp, PATH)
+
+
+def _rolling(r: float, grasp, path: str = PATH, engine: str = "fast"):
+    h = _padded_as_replayed(r)
+    start = mp.start_grasp(h, list(grasp.p) + list(_log(grasp.R)), grid=COARSE, engine=engine)
+    return h, mp.follow(h, start, path, engine=engine)
+
+
+def test_tiny_pads_follow_the_point_contacts_path(point_path):
+    """r -> 0: the rolling path tends to the point contact's (and r = 0 is the point contact's
+    own loop: the hand has no pads, its contacts do not move)."""
+    _, grasp, ref = point_path
+    assert ref.contacts is None
+    _, tr = _rolling(1e-6, grasp)
+    assert tr.completed and tr.steps == ref.steps
+    assert np.abs(tr.p - ref.p).max() < 1e-7
+    assert np.abs(tr.contacts - tr.contacts[0]).max() < 1e-5  # they hardly roll
+
+
+def test_the_pads_roll_without_slipping(point_path):
+    """Along the path the pad's material point at the contact moves with the object's material
+    point there (M7): over each step the two displacements agree to second order in the step,
+    while the contact itself moves on the object (it rolls)."""
+    _, grasp, _ = point_path
+    h, tr = _rolling(0.05, grasp)
+    assert tr.completed
+    moved = np.linalg.norm(tr.contacts[-1] - tr.contacts[0], axis=1)
+    assert (moved > 1e-3).all()  # every contact rolled along the object
+    worst = 0.0
+    for k in range(0, tr.steps, 10):
+        hk = dataclasses.replace(h, contacts=tuple(map(tuple, 0.2 * tr.contacts[k])),
+                                 normals=tuple(map(tuple, tr.contacts[k])))  # fmt: skip
+        sol = solve_fingers(hk, hs.ModelOptions(), tr.p[k : k + 1], tr.R[k : k + 1])
+        Jf = jac.finger_jacobians(hk, sol.q, sol.b, sol.c, sol.w)[0]
+        dq = tr.q[k + 1] - tr.q[k]
+        w = _log(tr.R[k + 1] @ tr.R[k].T)
+        for i in range(3):
+            c = sol.c[0, i]
+            obj = (tr.p[k + 1] - tr.p[k]) + np.cross(w, c - tr.p[k])  # the object's point at c
+            pad = Jf[i] @ dq[i]  # the pad's point at c
+            worst = max(worst, float(np.linalg.norm(obj - pad) / np.linalg.norm(obj)))
+    assert worst < 0.02, worst  # first-order displacements agree; the rest is the step's square
+
+
+@pytest.mark.parametrize("side", [0.04])
+def test_a_closed_command_loop_turns_the_object_as_the_theory_says(side):
+    """Rolling is non-holonomic: a closed loop of commands (t1 up, t2 up, t1 down, t2 down) need
+    not bring the object back. The point contact's loop closes (its poses are a function of the
+    commands). With pads the net turn is second order in the loop (a Lie bracket of the two
+    command directions): halving the loop's side quarters it, and a finer step does not change
+    it."""
+    point = Hand.from_design(hs.SYMMETRIC_HAND)
+    turns = {}
+    for r in (0.0, 0.05):
+        h = point.with_pads(r)
+        grasp = mp.start_grasp(h, grid=COARSE)
+        for a, per in ((side, 0.001), (side / 2, 0.001), (side, 0.0005)):
+            n = int(round(a / per))
+            tr = mp.follow(h, grasp, f"t1=+{a}@{n};t2=+{a}@{n};t1=-{a}@{n};t2=-{a}@{n}")
+            assert tr.completed, tr.stop
+            turns[r, a, per] = float(np.linalg.norm(_log(tr.R[-1] @ tr.R[0].T)))
+            if r == 0.0:
+                assert np.linalg.norm(tr.p[-1] - tr.p[0]) < 1e-12
+    assert turns[0.0, side, 0.001] < 1e-12
+    big, small, fine = turns[0.05, side, 0.001], turns[0.05, side / 2, 0.001], turns[0.05, side, 0.0005]
+    assert big > math.radians(0.05)  # 0.116 deg on 2026-12-20
+    assert big / small == pytest.approx(4.0, rel=0.02)
+    assert fine == pytest.approx(big, rel=0.01)
+
+
+def test_both_engines_follow_the_same_rolling_path(point_path):
+    _, grasp, _ = point_path
+    _, fast = _rolling(0.05, grasp, engine="fast")
+    _, ref = _rolling(0.05, grasp, engine="numpy")
+    assert fast.steps == ref.steps == 100
+    assert np.abs(fast.p - ref.p).max() < 1e-9 and np.abs(fast.contacts - ref.contacts).max() < 1e-8
+
+
+@pytest.mark.parametrize("r", [0.02, 0.05, 0.08])
+def test_mujocos_pads_turn_the_object_as_the_rolling_model_says(point_path, r):
+    """MuJoCo replays the same commands (position servos, quasi-static: 4 ms a step; 12 ms changes
+    the errors by under 0.03 deg). Its object follows the rolling path within max(1 deg, 10 % of
+    the turn) and 0.5 % L, where the point contact's path misses its rotation by more
+    (2026-12-20: 0.04 deg against 1.27 / 3.66 / 6.90 deg at r = 0.02 / 0.05 / 0.08)."""
+    pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    from handsynth.hands.actuation import INDEPENDENT
+    from handsynth.interop.mujoco_replay import replay_path
+
+    point, grasp, ref = point_path
+    h, tr = _rolling(r, grasp)
+    rolling = replay_path(h, tr, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), 100.0, INDEPENDENT, path=PATH)
+    fixed = replay_path(point, ref, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), 100.0, INDEPENDENT, path=PATH,
+                        tip_radius=r)  # fmt: skip
+    turn = float(np.linalg.norm(_log(tr.R[-1] @ tr.R[0].T)))
+    assert rolling.max_angle_error <= max(math.radians(1.0), 0.1 * turn), math.degrees(rolling.max_angle_error)
+    assert rolling.max_pos_error <= 0.005
+    assert fixed.max_angle_error > 5 * rolling.max_angle_error  # the point contact misses
+
+
+def test_manipulate_rolls_pads_on_the_command_line(capsys):
+    import json
+
+    code, out, err = run_cli(capsys, "manipulate", "--grid", "coarse", "--tip-radius", "0.05", "--path", "t1=0.02@20",
+                             "--json")  # fmt: skip
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["steps"] == 20 and d["stop"] == "end of path"
+    code, _, err = run_cli(capsys, "reach", "--grid", "coarse", "--tip-radius", "0.05")
+    assert code == 2 and "reach does not model a rolling contact yet" in err and err.count("\n") == 1
