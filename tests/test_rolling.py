@@ -148,3 +148,117 @@ def test_manipulate_rolls_pads_on_the_command_line(capsys):
     assert d["steps"] == 20 and d["stop"] == "end of path"
     code, _, err = run_cli(capsys, "reach", "--grid", "coarse", "--tip-radius", "0.05")
     assert code == 2 and "reach does not model a rolling contact yet" in err and err.count("\n") == 1
+
+
+# -- holding with rolling (M9, issue 29 item 4) -----------------------------------------------------
+def _equilibrium(h, k):
+    """The ``k``-th under-actuated pose of the coarse grid, and its static actuation (k2 = 1)."""
+    from handsynth.model.statics import pose_statics
+
+    res = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE)
+    idx = res.kinematics.pose_index[res.under][k]
+    p, R = COARSE.positions[idx // COARSE.n_orientations], COARSE.rotations[idx % COARSE.n_orientations]
+    unit = hs.ManipulationParams(Kr=7.0, Tr=0.9, k2=1.0)
+    return p, R, unit, pose_statics(h, unit, hs.ModelOptions(), p[None], R[None])
+
+
+def test_the_rolling_hessian_of_point_contacts_is_the_reduced_hessian():
+    """M9 at r = 0: nothing rolls, and the central differences along the motion give S7's
+    analytic ``H_r`` and ``kp*``."""
+    from handsynth.model.rolling import rolling_hessian, rolling_holding
+    from handsynth.model.stability import grasp_stability, reduced_hessian
+
+    h = Hand.from_design(hs.SYMMETRIC_HAND)
+    for k in (0, 40, 200):
+        p, R, unit, st = _equilibrium(h, k)
+        H_r = reduced_hessian(h, unit, hs.ModelOptions(), st, p[None])["H_r"][0]
+        t = rolling_hessian(h, unit, hs.ModelOptions(), p, R, st["tau_a"][0])
+        assert np.abs(t["rate"]).max() == 0.0
+        np.testing.assert_allclose(t["H"], H_r, atol=1e-6 * np.abs(H_r).max())
+        ref = grasp_stability(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p[None], R[None]).kp_star[0]
+        assert rolling_holding(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p, R).kp_star == pytest.approx(ref, rel=1e-8)
+
+
+def test_the_rolling_hessian_is_the_energys_curvature_along_rolling_paths():
+    """M9 by a second route: the energy under force control (springs, constant actuator forces)
+    along a path that rolls (M7 integrated in 40 substeps from the equilibrium, both ways), its
+    second difference against ``v^T K v``, for random twists ``v``. Without the rolling terms the
+    curvature is another."""
+    from scipy.spatial.transform import Rotation
+
+    from handsynth.model.rolling import _at, _forces, _kinematics, rolling_hessian, rolling_rate
+
+    h = _padded_as_replayed(0.05)
+    p0, R0, unit, st = _equilibrium(h, 30)
+    t = rolling_hessian(h, unit, hs.ModelOptions(), p0, R0, st["tau_a"][0])
+    from handsynth.hands.actuation import INDEPENDENT
+
+    B, _, _ = INDEPENDENT.matrices(unit, np.ones(3))
+    load = B.T @ _forces(INDEPENDENT, st["tau_a"][0])
+    kdiag = np.tile([0.0, 1.0, 7.0], 3)
+    rho = np.full(3, 0.2)
+
+    def energy(v: np.ndarray, s: float, sub: int = 40) -> float:
+        p, R, nu = p0.copy(), R0.copy(), h.normal_array.copy()
+        ds = s / sub
+        for _ in range(sub):  # midpoint steps of the rolling motion
+            hh = _at(h, rho, nu)
+            q, Jp, _ = _kinematics(hh, hs.ModelOptions(), p, R)
+            rate = np.einsum("j,jik->ik", v, rolling_rate(hh, q, Jp, R, nu, rho))
+            pm, Rm = p + 0.5 * ds * v[:3], Rotation.from_rotvec(0.5 * ds * v[3:]).as_matrix() @ R
+            num = nu + 0.5 * ds * rate
+            num /= np.linalg.norm(num, axis=1)[:, None]
+            hm = _at(h, rho, num)
+            qm, Jpm, _ = _kinematics(hm, hs.ModelOptions(), pm, Rm)
+            rate = np.einsum("j,jik->ik", v, rolling_rate(hm, qm, Jpm, Rm, num, rho))
+            p, R = p + ds * v[:3], Rotation.from_rotvec(ds * v[3:]).as_matrix() @ R
+            nu = nu + ds * rate
+            nu /= np.linalg.norm(nu, axis=1)[:, None]
+        q, _, _ = _kinematics(_at(h, rho, nu), hs.ModelOptions(), p, R)
+        return 0.5 * float(kdiag @ q**2) - float(load @ q)
+
+    rng = np.random.default_rng(1)
+    s = 2e-3
+    for _ in range(3):
+        v = rng.normal(size=6)
+        v /= np.linalg.norm(v)
+        curvature = (energy(v, s) - 2 * energy(v, 0.0, 1) + energy(v, -s)) / s**2
+        assert curvature == pytest.approx(v @ t["K"] @ v, rel=2e-3, abs=1e-3), (curvature, v @ t["K"] @ v)
+        assert abs(curvature - v @ _no_rolling_hessian(h, unit, p0, R0, st) @ v) > 0.05 * abs(curvature)
+
+
+def _no_rolling_hessian(h, unit, p, R, st):
+    """``K`` with the contacts held still on the object (no rolling terms): what M9 would be
+    without the rolling kinematics."""
+    import handsynth.model.rolling as rolling
+
+    keep = rolling.rolling_rate
+    rolling.rolling_rate = lambda *a: np.zeros((6, 3, 3))
+    try:
+        return rolling.rolling_hessian(h, unit, hs.ModelOptions(), p, R, st["tau_a"][0])["K"]
+    finally:
+        rolling.rolling_rate = keep
+
+
+def test_mujoco_holds_padded_grasps_above_the_rolling_kp_star_only():
+    """Servos of 1.25 kp* hold, 0.8 kp* do not, with kp* from M9 (pads of 0.05 L, 6 poses, 1 s
+    each in MuJoCo's no-slip model, as the point contact's check). Without the rolling terms
+    kp* comes out 28-33 % higher (2026-12-20), and MuJoCo holds at 0.8 of that."""
+    pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    from handsynth.interop import mujoco_check as mc
+    from handsynth.interop.samples import workspace_samples
+    from handsynth.model.rolling import rolling_holding
+
+    h = Hand.from_design(hs.SYMMETRIC_HAND).with_pads(0.05)
+    params, L = hs.ManipulationParams(k2=0.5), 0.1
+    samples = workspace_samples(h, 6, params, grid="coarse", seed=0, finger_length=L)
+    kp = [rolling_holding(h, params, hs.ModelOptions(), np.asarray(s["p"]) / L, np.asarray(s["R"])).kp_star
+          for s in samples]  # fmt: skip
+    model, data = mc._sticking_model(h, params, hs.ModelOptions(), L, 0.02)
+    try:
+        held = {f: [mc.simulate_pose(model, data, s, 1.0, L, servo=f * k * params.k2, pin=(10 * k * params.k2, 0.1))
+                    for s, k in zip(samples, kp, strict=True)] for f in (0.8, 1.25)}  # fmt: skip
+    finally:
+        mc._release(model)
+    ok = {f: [d < mc.HOLD_DRIFT and a < mc.HOLD_ANGLE for d, a in v] for f, v in held.items()}
+    assert sum(ok[1.25]) >= 5 and sum(ok[0.8]) <= 1, (kp, ok)

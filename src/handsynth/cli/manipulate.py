@@ -181,14 +181,12 @@ def run_manipulate(args: argparse.Namespace) -> int:
         print(json.dumps(json_safe(out), indent=2, allow_nan=False))
         return 0
     e, s = traj.p[-1], traj.p[0]
-    if traj.contacts is None:
-        holding = (f"holding  friction margin >= {out['min_margin']:.3g}, smallest eigenvalue >= "
-                   f"{out['min_eigenvalue']:.3g} k2\n")  # fmt: skip
-    else:  # rolling pads (M7-M8): where the contacts went; the held test with curvature is to come
+    holding = (f"holding  friction margin >= {out['min_margin']:.3g}, smallest eigenvalue >= "
+               f"{out['min_eigenvalue']:.3g} k2" + (" (along the rolling motion, M9)" if traj.contacts is not None
+                                                   else "") + "\n")  # fmt: skip
+    if traj.contacts is not None:  # rolling pads (M7-M8): where the contacts went
         rolled = "/".join(f"{x:.2f}" for x in out["contacts_rolled_deg"])
-        holding = (f"holding  friction margin >= {out['min_margin']:.3g} (the held test with rolling pads is not "
-                   f"built yet)\nrolling  the contacts rolled {rolled} deg over the object "
-                   "(fingers 1/2/3)\n")  # fmt: skip
+        holding += f"rolling  the contacts rolled {rolled} deg over the object (fingers 1/2/3)\n"
     print(f"hand     {out['hand']}  ({actuation.describe()}; tendons t1-t3)\n"
           f"servos   kp {kp:g} k2 on {', '.join(traj.names)}\n"
           f"start    object at ({s[0]:.4f}, {s[1]:.4f}, {s[2]:.4f}) finger lengths  commands (rad) "

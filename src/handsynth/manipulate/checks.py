@@ -20,8 +20,8 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict
     """The static workspace's tests at ``n`` poses (M3-M4), the stop reason of each (``""`` where
     valid) and, for a limit, its ``detail`` (the joint, its angle and its limit, in degrees).
 
-    A rolling system (pads, M7) is checked without the held test: its second-order terms with
-    the contacts' curvature are not built yet (``min_eigenvalue`` NaN)."""
+    A rolling system (pads, M7) takes the held test along the rolling motion (M9,
+    :func:`handsynth.model.rolling.rolling_hessian`)."""
     from ..model.stability import reduced_hessian
     from ..model.statics import pose_statics
 
@@ -55,7 +55,21 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict
         elif (tau_a[k, 1::2] <= 0).any():
             reason[k] = f"tendon {int(np.argmin(tau_a[k, 1::2])) + 1} slack"
     ok = reason == ""
-    if ok.any() and not sys.rolling:
+    if ok.any() and sys.rolling:  # the held test along the rolling motion (M9)
+        from ..model.rolling import rolling_hessian
+
+        for k in np.flatnonzero(ok):
+            # unit k2; the solver's widened limits, so that a pose on a limit keeps its difference neighbours
+            terms = rolling_hessian(h, unit, sys.solver_options, p[k], R[k], tau_a[k], sys.actuation)
+            S = terms["H"] + sys.kp * terms["P"]
+            if len(sys.c0):
+                _, _, Vt = np.linalg.svd(sys.C @ terms["Jp"])
+                Z = Vt[len(sys.c0) :].T
+                S = Z.T @ S @ Z
+            min_eig[k] = np.linalg.eigvalsh(0.5 * (S + S.T))[0]
+            if min_eig[k] <= options.stability_tol:
+                reason[k] = "unstable"
+    elif ok.any():
         k = np.flatnonzero(ok)
         sub = {key: v[k] for key, v in st.items()}
         terms = reduced_hessian(h, unit, options, sub, p[k])

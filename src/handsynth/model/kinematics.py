@@ -303,7 +303,8 @@ def _branch(hand: Hand, options: ModelOptions, finger: int, c: np.ndarray, nrm: 
     return q, b, np.cross(e_z, e_u), ok
 
 
-def solve_fingers(hand: Hand | HandDesign, options: ModelOptions, p: np.ndarray, R: np.ndarray) -> FingerSolution:
+def solve_fingers(hand: Hand | HandDesign, options: ModelOptions, p: np.ndarray, R: np.ndarray,
+                  contacts: tuple[np.ndarray, np.ndarray] | None = None) -> FingerSolution:  # fmt: skip
     """Inverse kinematics of all fingers for a batch of object poses.
 
     Branches (``ModelOptions.theta1_mode``): ``toward`` takes the branch whose in-plane reach
@@ -321,14 +322,22 @@ def solve_fingers(hand: Hand | HandDesign, options: ModelOptions, p: np.ndarray,
         Object centre, palm frame.
     R : (n, 3, 3) array
         Object orientation.
+    contacts : ((n, 3, 3), (n, 3, 3)) arrays, optional
+        Each pose's own contact points and outward normals in the object frame, instead of the
+        hand's (the rolling model's perturbed contacts, :mod:`handsynth.model.rolling`).
 
     Returns
     -------
     FingerSolution
     """
     h = as_hand(hand)
-    c = contact_points(h, p, R)
-    nrm = contact_normals(h, R)
+    if contacts is None:
+        c = contact_points(h, p, R)
+        nrm = contact_normals(h, R)
+    else:
+        ct, nt = contacts
+        c = p[:, None, :] + np.einsum("nxy,niy->nix", R, ct)
+        nrm = np.einsum("nxy,niy->nix", R, nt)
     tip = c
     if h.has_pads:  # the fingers reach the pads' centres t = c + r n (P1); c where r = 0, as it is
         tip = c.copy()
