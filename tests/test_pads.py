@@ -203,3 +203,37 @@ def test_an_mjcf_needs_a_pad_on_every_finger_or_none():
     with pytest.raises(hs.ParameterError, match="either every finger has a pad or none"):
         to_mjcf(_padded((0.05, 0.0, 0.05)))
     assert as_hand(_padded(0.05)).has_pads
+
+
+def test_the_optimizer_takes_pad_radii_as_variables(capsys):
+    """Issue 29 item 7: ``tip_radius`` (every finger's) and ``fingerN.tip_radius`` (a general
+    hand's) are optimizer parameters; a design with pads is the hand ``--tip-radius`` gives."""
+    pytest.importorskip("cma", reason="the optimize extra is not installed (make test installs it)")
+    import json
+
+    from handsynth.optimize import OptimizeError, parse_spec
+
+    spec = parse_spec({"optimize": {"name": "p", "grid": "coarse", "budget": 4},
+                       "variables": {"tip_radius": [0.0, 0.1], "pr": [1.0, 2.0]},
+                       "objective": {"maximize": "under_actuated"}})  # fmt: skip
+    hand, params = spec.build(spec.values({"tip_radius": 0.05, "pr": 1.5}, spec.cases[0]))
+    assert list(hand.tip_radii) == [0.05] * 3
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--tip-radius", "0.05", "--json")
+    assert hs.workspace(hand, params, COARSE).under_actuated == json.loads(out)["under_actuated"] == 502
+    point, _ = spec.build(spec.values({"tip_radius": 0.0, "pr": 1.5}, spec.cases[0]))
+    assert isinstance(point, hs.HandDesign)  # no pad: the paper's shorthand, as before
+    general = parse_spec({"optimize": {"name": "g", "grid": "coarse", "budget": 4, "hand": "ihy-general"},
+                          "variables": {"finger2.tip_radius": [0.0, 0.05]},
+                          "objective": {"maximize": "kinematic"}})  # fmt: skip
+    h2, _ = general.build(general.values({"finger2.tip_radius": 0.04}, general.cases[0]))
+    assert list(h2.tip_radii) == [0.0, 0.04, 0.0]
+    for data, needle in (
+        ({"variables": {"tip_radius": [0.0, 0.1]}, "objective": {"maximize": "held"}}, "no workspace-wide stability"),
+        ({"variables": {"tip_radius": [-0.1, 0.1]}, "objective": {"maximize": "kinematic"}}, "outside the allowed"),
+    ):
+        with pytest.raises(OptimizeError, match=needle):
+            parse_spec({"optimize": {"name": "x", "grid": "coarse", "budget": 4, "kp": 100}, **data})
+    with pytest.raises(OptimizeError, match="not both"):
+        parse_spec({"optimize": {"name": "x", "grid": "coarse", "budget": 4, "hand": "ihy-general"},
+                    "variables": {"tip_radius": [0.0, 0.05], "finger1.tip_radius": [0.0, 0.05]},
+                    "objective": {"maximize": "kinematic"}})  # fmt: skip

@@ -227,11 +227,16 @@ class OptimizeSpec:
         does not fit the palm, contacts the fingers cannot reach).
         """
         params = ManipulationParams(**{_MANIP_NAMES[k]: values[k] for k in MANIPULATION_KEYS})
+        pad = values.get("tip_radius", 0.0)  # every finger's pad (docs/model.md "Pads")
         if self.hand is None:
-            return HandDesign(**{_DESIGN_NAMES[k]: values[k] for k in GEOMETRY_KEYS}), params
+            design = HandDesign(**{_DESIGN_NAMES[k]: values[k] for k in GEOMETRY_KEYS})
+            return (Hand.from_design(design).with_pads(pad) if pad else design), params
         fingers = []
         for i, f in enumerate(self.hand.fingers):
-            changes = {k: values[f"finger{i + 1}.{k}"] for k in FINGER_KEYS if f"finger{i + 1}.{k}" in values}
+            keys = (*FINGER_KEYS, "tip_radius")
+            changes = {k: values[f"finger{i + 1}.{k}"] for k in keys if f"finger{i + 1}.{k}" in values}
+            if "tip_radius" in values:
+                changes["tip_radius"] = pad
             fingers.append(Finger(**{**_finger_fields(f), **changes}))
         hand = Hand(fingers=tuple(fingers), contacts=self.hand.contacts, normals=self.hand.normals,
                     name=self.hand.name)  # fmt: skip

@@ -140,10 +140,16 @@ def _flatten(table: dict[str, Any], where: str) -> dict[str, Any]:
     return out
 
 
+PAD_KEY = "tip_radius"
+"""Every finger's pad radius (finger lengths, docs/model.md "Pads"): a variable or a fixed value
+of any spec; ``fingerN.tip_radius`` one finger's, of a general hand's."""
+
+
 def _allowed_names(hand: Hand | None) -> tuple[str, ...]:
     if hand is None:
-        return GEOMETRY_KEYS + MANIPULATION_KEYS
-    return tuple(f"finger{i}.{k}" for i in (1, 2, 3) for k in FINGER_KEYS) + MANIPULATION_KEYS
+        return GEOMETRY_KEYS + (PAD_KEY,) + MANIPULATION_KEYS
+    per_finger = tuple(f"finger{i}.{k}" for i in (1, 2, 3) for k in (*FINGER_KEYS, PAD_KEY))
+    return per_finger + (PAD_KEY,) + MANIPULATION_KEYS
 
 
 def _check_known(name: str, where: str, allowed) -> None:
@@ -161,6 +167,8 @@ def _check_value(name: str, value: float, where: str) -> None:
             HandDesign(Pr=max(value, 1.0), Or=value)
         elif name in _MANIP_NAMES:
             ManipulationParams(**{_MANIP_NAMES[name]: value})
+        elif name == PAD_KEY:
+            Finger(gamma=0.0, radius=0.5, l=0.5, d=0.5, tip_radius=value)
         else:
             key = name.split(".", 1)[1]
             Finger(**{"gamma": 0.0, "radius": 0.5, "l": 0.5, "d": 0.5, key: value})
@@ -253,6 +261,8 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     if hand is not None:
         for i, f in enumerate(hand.fingers):
             fixed.update({f"finger{i + 1}.{k}": float(getattr(f, k)) for k in FINGER_KEYS})
+            if f.tip_radius:  # a pad of the file's (kept out of the spec's identity where there is none)
+                fixed[f"finger{i + 1}.{PAD_KEY}"] = float(f.tip_radius)
     for name, value in raw_fixed.items():
         where = f"fixed.{name}"
         _check_known(name, where, allowed)
@@ -262,6 +272,9 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         _check_value(name, fixed[name], where)
     for name in variables:
         fixed.pop(name, None)
+    pads = {k for k in (*variables, *raw_fixed) if k.endswith(PAD_KEY)}
+    if PAD_KEY in pads and len(pads) > 1:
+        raise OptimizeError(f"spec: give {PAD_KEY} (every finger's pad) or fingerN.{PAD_KEY}, not both")
 
     # -- objectives and their cases ----------------------------------------------------
     if ("objective" in data) == ("objectives" in data):
@@ -383,6 +396,10 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         margin_bounds=margin_bounds,
     )
     _check_cost(spec)
+    padded = any(k.endswith(PAD_KEY) and (k in variables or fixed.get(k, 0.0)) for k in (*variables, *fixed))
+    if padded and spec.needs_stability:
+        raise OptimizeError("spec: a hand with pads (tip_radius) has no workspace-wide stability yet (issue 29); "
+                            "optimize its static counts, or drop the pads")  # fmt: skip
     ident = {"data": _without(data, ("budget", "seed")), "hand": hand_digest, "version": __version__}
     key = hashlib.sha1(json.dumps(ident, sort_keys=True, default=str).encode()).hexdigest()[:16]
     object.__setattr__(spec, "identity", key)
