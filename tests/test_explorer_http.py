@@ -258,6 +258,13 @@ def test_the_pad_box_evaluates_the_padded_hand_as_the_command_line_does(dash_app
     msg = dash_app.message("in-tip.value", {**texts, "in-tip.value": "0.05", "in-kp.value": "100",
                                             "grid.value": "coarse"}, output=update)  # fmt: skip
     assert "does not model a rolling contact yet" in msg
+    # The moving view rolls the pads (docs/model.md M7-M8): a grasp, its sliders' ranges, a move.
+    status, out, took = dash_app.call("mv-start.n_clicks", {**texts, "in-tip.value": "0.05", "mv-start.n_clicks": 1,
+                                                            "grid.value": "coarse"})  # fmt: skip
+    assert status == 200 and "move a slider" in out["mv-status.children"] and took < 15, (took, out)
+    moves = {f"mv-{j}.value": 0.0 for j in range(6)}
+    status, out, _ = dash_app.call("mv-0.value", {**moves, "mv-0.value": 0.05, "mv-key.data": out["mv-key.data"]})
+    assert status == 200 and "25 of 25 steps, end of path" in out["mv-status.children"], out["mv-status.children"]
 
 
 # -- uploads ------------------------------------------------------------------------------

@@ -36,7 +36,9 @@ AXIS_REACH = 1.0
 actuator's own: from the grasp along that actuator alone, in each direction, to one step past
 the stop it meets there (:func:`~handsynth.viz.explore.motion_view.axis_ranges`), up to this."""
 AXIS_STEP = 0.01
-"""Command step of the runs that find the sliders' ranges (rad)."""
+"""Command step of the runs that find the sliders' ranges (rad) ..."""
+AXIS_STEP_PADS = 0.05
+"""... and with rolling pads, whose steps cost some 50 times a point contact's (docs/model.md M8-M9)."""
 MOVE_STEP = 0.002
 """Command change of one continuation step (rad): a slider at its end is 100 steps."""
 MOVE_FRAMES = 25

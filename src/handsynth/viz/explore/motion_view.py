@@ -8,7 +8,17 @@ from typing import Any
 
 from ...design import ModelOptions, ParameterError
 from ...grid import get_grid
-from .common import AXIS_REACH, AXIS_STEP, MOVE_FRAMES, MOVE_INPUTS, MOVE_STEP, PARAMETERS, Server, guarded
+from .common import (
+    AXIS_REACH,
+    AXIS_STEP,
+    AXIS_STEP_PADS,
+    MOVE_FRAMES,
+    MOVE_INPUTS,
+    MOVE_STEP,
+    PARAMETERS,
+    Server,
+    guarded,
+)
 
 
 def register(app: Any, srv: Server) -> None:
@@ -106,28 +116,31 @@ def register(app: Any, srv: Server) -> None:
 
 def axis_ranges(hand, grasp, params, options, kp: float, act) -> list[tuple[float, float, str, str]]:
     """Each actuator's slider range: the path from ``grasp`` along that actuator alone, in each
-    direction, in steps of ``AXIS_STEP`` up to ``AXIS_REACH`` (:func:`handsynth.manipulate.follow`),
-    and the range's end one step past the last step reached, where the stop lies (rounded out
-    to the slider's 0.005 rad; ``AXIS_REACH`` where the run met no stop). Returns ``(low, high,
-    stop below, stop above)`` per actuator, in the order of ``act.names``."""
+    direction, in steps of ``AXIS_STEP`` (``AXIS_STEP_PADS`` with rolling pads) up to
+    ``AXIS_REACH`` (:func:`handsynth.manipulate.follow`), and the range's end one step past the
+    last step reached, where the stop lies (rounded out to the slider's 0.005 rad;
+    ``AXIS_REACH`` where the run met no stop). Returns ``(low, high, stop below, stop above)``
+    per actuator, in the order of ``act.names``."""
     import numpy as np
 
     from ...manipulate import follow
+    from ...model.kinematics import as_hand
 
-    n = int(round(AXIS_REACH / AXIS_STEP))
+    step = AXIS_STEP_PADS if as_hand(hand).has_pads else AXIS_STEP
+    n = int(round(AXIS_REACH / step))
     out = []
     for j in range(act.n_inputs):
         ends, whys = [], []
         for sign in (-1.0, 1.0):
             du = np.zeros(act.n_inputs)
             du[j] = sign
-            U = grasp.u + np.outer(np.arange(1, n + 1) * AXIS_STEP, du)
+            U = grasp.u + np.outer(np.arange(1, n + 1) * step, du)
             traj = follow(hand, grasp, "", params=params, options=options, kp=kp, actuation=act, commands=U)
             if traj.completed:
                 ends.append(AXIS_REACH)
                 whys.append(f"no stop within {AXIS_REACH:g}")
             else:
-                end = math.ceil(round((traj.steps + 1) * AXIS_STEP / 0.005, 9)) * 0.005
+                end = math.ceil(round((traj.steps + 1) * step / 0.005, 9)) * 0.005
                 ends.append(round(min(AXIS_REACH, end), 6))
                 whys.append(traj.stop)
         out.append((-ends[0], ends[1], whys[0], whys[1]))
