@@ -8,7 +8,7 @@ from handsynth.report.paper import paper_numbers
 
 TABLES = ["holding", "table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
           "conclusions", "commercial", "published", "sensitivity", "sensitivity_per_design", "contact_angle_scan",
-          "contact_angle_fit", "reach"]  # fmt: skip
+          "contact_angle_fit", "reach", "pads"]  # fmt: skip
 FIGURES = [
     "fig5",
     "fig6_fa",
@@ -314,3 +314,32 @@ def test_the_reach_section_matches_the_library(report):
     md = (report / "report.md").read_text()
     section = md.split("## What the hands reach", 1)[1].split("\n## ", 1)[0]
     assert "the paper's optimum reaches" in section and "yale-model-o-coupled: with its real couplings" in section
+
+
+def test_the_pads_section_is_the_workspace_with_pads(report, capsys):
+    """Issue 29 item 7: the report's pad table is the library's workspace with pads (here by the
+    command line, ``workspace --tip-radius``), its r = 0 column the point contact's, and its
+    verdict names the best design it shows."""
+    import json
+
+    import pandas as pd
+
+    from handsynth.hands.published import paper_cases
+
+    from .conftest import run_cli
+
+    df = pd.read_csv(report / "tables" / "pads.csv").set_index("design")
+    case = paper_cases()[7]
+    row = df.loc[case.label]
+    d = case.design
+    for r in ("0", "0.05"):
+        code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--pr", repr(d.Pr), "--l", repr(d.l), "--or",
+                               repr(d.Or), "--kr", str(row.kr), "--tr", str(row.tr), "--tip-radius", r,
+                               "--json")  # fmt: skip
+        assert code == 0
+        assert json.loads(out)["under_actuated"] == row[f"under r={r}"]
+    assert (df["kinematic r=0.05"] < df["kinematic r=0"]).all()  # pads push the fingertips out
+    md = (report / "report.md").read_text()
+    assert "## What round fingertips change" in md
+    t3 = df[df.index.str.startswith("table3")]
+    assert f"at r = 0.05 L the best is {t3['under r=0.05'].idxmax()}" in md

@@ -327,6 +327,13 @@ def reproduce(
     _write_table(reach, out / "tables" / "reach")
     log(f"  reachable workspaces ({len(reach)} hands): {time.perf_counter() - tr_:.1f} s")
 
+    from .pads import pads_table, pads_verdict
+
+    tp = time.perf_counter()
+    pads = pads_table(NAMED_GRIDS["coarse" if quick else "paper"])
+    _write_table(pads, out / "tables" / "pads")
+    log(f"  round fingertips ({len(pads)} designs, 3 pad radii): {time.perf_counter() - tp:.1f} s")
+
     comparison = _comparisons(sweeps, specs, quick)
     _write_table(comparison, out / "tables" / "comparison")
     # Report v2: one row per published design, and what the unpublished details do to it.
@@ -437,6 +444,15 @@ def reproduce(
           "at their file's kp where it has one (the Barrett: 10,000 k2, its worm drives).")  # fmt: skip
     rep.table(reach)
     rep.p(reach_verdict(reach))
+    rep.h("What round fingertips change")
+    rep.p("The published designs at their published Kr, Tr with fingertip pads of radius r on every finger "
+          "(docs/model.md 'Pads': the finger reaches the pad's centre, the force acts at the contact), the static "
+          "counts at the grasp's contact points, and each Table 3 design's rank by its under-actuated count. "
+          "The held share and the rotation reached with rolling pads are not in this table yet: the workspace-wide "
+          "stability and the reach of a rolling hand are still to be built (a single path rolls, docs/model.md "
+          "M7-M9).")  # fmt: skip
+    rep.table(pads)
+    rep.p(pads_verdict(pads))
     rep.h("Figures")
     for name, caption in figs.items():
         rep.image(f"figures/{name}.png", caption)

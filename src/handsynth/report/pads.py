@@ -1,0 +1,72 @@
+"""What round fingertips change (issue 29, item 7): the published designs' workspaces with pads
+of a few radii (docs/model.md "Pads"), and whether §6's ranking survives.
+
+The static model only, so far: the held share with pads needs the workspace-wide rolling
+stability, and the rotation reached needs ``reach`` with rolling pads (both to come), so the
+section compares the kinematic and under-actuated counts at the grasp's contact points.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from ..engines import workspace
+from ..grid import PoseGrid
+from ..hands.hand import Hand
+from ..hands.published import paper_cases
+
+__all__ = ["PAD_RADII", "pads_table", "pads_verdict"]
+
+PAD_RADII = (0.0, 0.02, 0.05)
+"""The pad radii of the section (finger lengths): the point contact, and pads of 2 and 5 % of a
+finger (the Model O's pads are 4.5 mm on a 110 mm finger: 0.04)."""
+
+
+def pads_table(grid: PoseGrid, radii: tuple[float, ...] = PAD_RADII) -> pd.DataFrame:
+    """One row per published design (Tables 3 and 5, §5.4) at its published ``(Kr, Tr)``: the
+    kinematic and under-actuated counts with pads of each radius on every finger, and the
+    design's rank among Table 3's by its under-actuated count.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``design, kr, tr``, then ``kinematic r=R``, ``under r=R`` and ``rank r=R`` (Table 3's
+        rows only, "-" elsewhere; 1 the largest) for each radius.
+    """
+    rows = []
+    for case in paper_cases():
+        hand = Hand.from_design(case.design)
+        row = {"design": case.label, "kr": case.params.Kr, "tr": case.params.Tr}
+        for r in radii:
+            res = workspace(hand.with_pads(r), case.params, grid, detail=False)
+            row[f"kinematic r={r:g}"], row[f"under r={r:g}"] = res.kinematic, res.under_actuated
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    t3 = df.design.str.startswith("table3")
+    for r in radii:  # Table 3's rows only (its designs are the ones §6 ranks); the others "-"
+        ranks = df.loc[t3, f"under r={r:g}"].rank(ascending=False, method="min").astype(int)
+        df[f"rank r={r:g}"] = [str(ranks[k]) if k in ranks.index else "-" for k in df.index]
+    return df
+
+
+def pads_verdict(table: pd.DataFrame, radii: tuple[float, ...] = PAD_RADII) -> str:
+    """A paragraph: Table 3's best design at each radius, and the rank correlation (Spearman)
+    of Table 3's under-actuated counts with the point contact's."""
+    t3 = table[table.design.str.startswith("table3")].set_index("design")
+    base = f"under r={radii[0]:g}"
+    parts = []
+    for r in radii[1:]:
+        col = f"under r={r:g}"
+        rho = t3[base].rank().corr(t3[col].rank())
+        best = t3[col].idxmax()
+        parts.append(f"at r = {r:g} L the best is {best} ({int(t3.loc[best, col]):,} under-actuated poses; its "
+                     f"point-contact count {int(t3.loc[best, base]):,}), rank correlation {rho:.2f}")  # fmt: skip
+    best0 = t3[base].idxmax()
+    same = all(t3[f"under r={r:g}"].idxmax() == best0 for r in radii[1:])
+    return (
+        f"With point contacts Table 3's best under-actuated design is {best0}; " + "; ".join(parts) + ". "
+        + ("§6's best survives the pads." if same else "§6's best does not survive the largest pads: the order of "
+           "the top designs changes, while the rest of the ranking mostly holds.")
+        + " Pads push the fingertips out by r along the contact normals, as an object 2r larger would (docs/model.md "
+        "P1)."
+    )  # fmt: skip
