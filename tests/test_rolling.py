@@ -233,7 +233,7 @@ def _no_rolling_hessian(h, unit, p, R, st):
     import handsynth.model.rolling as rolling
 
     keep = rolling.rolling_rate
-    rolling.rolling_rate = lambda *a: np.zeros((6, 3, 3))
+    rolling.rolling_rate = lambda h, q, Jp, *rest: np.zeros(np.shape(Jp)[:-2] + (6, 3, 3))
     try:
         return rolling.rolling_hessian(h, unit, hs.ModelOptions(), p, R, st["tau_a"][0])["K"]
     finally:

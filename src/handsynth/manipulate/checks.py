@@ -16,18 +16,21 @@ FOLD_EIG = 0.05
 has fallen below this share of its value a step before, the minimum ends in a fold."""
 
 
-def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict[str, np.ndarray]:
+def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray,
+              contacts: np.ndarray | None = None) -> dict[str, np.ndarray]:  # fmt: skip
     """The static workspace's tests at ``n`` poses (M3-M4), the stop reason of each (``""`` where
     valid) and, for a limit, its ``detail`` (the joint, its angle and its limit, in degrees).
 
     A rolling system (pads, M7) takes the held test along the rolling motion (M9,
-    :func:`handsynth.model.rolling.rolling_hessian`)."""
+    :func:`handsynth.model.rolling.rolling_hessian`); ``contacts`` ``(n, 3, 3)``: each pose's
+    contact directions on the object (a rolling path's steps), instead of the hand's."""
     from ..model.stability import reduced_hessian
     from ..model.statics import pose_statics
 
     h, params, options = sys.h, sys.params, sys.options
     unit = ManipulationParams(Kr=params.Kr, Tr=params.Tr, k2=1.0, mu=params.mu)
-    st = pose_statics(h, unit, options, p, R)
+    own = None if contacts is None else (sys.rho[None, :, None] * contacts, contacts)
+    st = pose_statics(h, unit, options, p, R, contacts=own)
     n = len(p)
     reason = np.full(n, "", dtype=object)
     f, n_in, tau_a = st["f"], st["n_in"], st["tau_a"]
@@ -40,7 +43,8 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict
     detail = np.full(n, "", dtype=object)
     out = np.flatnonzero(~st["kinematic"])
     if len(out):  # which finger, and which of its conditions: solved again at those poses only
-        sol = solve_fingers(h, options, p[out], R[out])
+        sub_ct = None if own is None else (own[0][out], own[1][out])
+        sol = solve_fingers(h, options, p[out], R[out], contacts=sub_ct)
         for j, (k, fingers_ok) in enumerate(zip(out, sol.ok, strict=True)):
             i = int(np.flatnonzero(~fingers_ok)[0])
             reason[k] = f"limit at finger {i + 1}"
@@ -58,17 +62,17 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray) -> dict
     if ok.any() and sys.rolling:  # the held test along the rolling motion (M9)
         from ..model.rolling import rolling_hessian
 
-        for k in np.flatnonzero(ok):
-            # unit k2; the solver's widened limits, so that a pose on a limit keeps its difference neighbours
-            terms = rolling_hessian(h, unit, sys.solver_options, p[k], R[k], tau_a[k], sys.actuation)
-            S = terms["H"] + sys.kp * terms["P"]
-            if len(sys.c0):
-                _, _, Vt = np.linalg.svd(sys.C @ terms["Jp"])
-                Z = Vt[len(sys.c0) :].T
-                S = Z.T @ S @ Z
-            min_eig[k] = np.linalg.eigvalsh(0.5 * (S + S.T))[0]
-            if min_eig[k] <= options.stability_tol:
-                reason[k] = "unstable"
+        k = np.flatnonzero(ok)
+        # unit k2; the solver's widened limits, so that a pose on a limit keeps its difference neighbours
+        terms = rolling_hessian(h, unit, sys.solver_options, p[k], R[k], tau_a[k], sys.actuation,
+                                contacts=None if contacts is None else contacts[k])  # fmt: skip
+        S = terms["H"] + sys.kp * terms["P"]
+        if len(sys.c0):
+            _, _, Vt = np.linalg.svd(sys.C @ terms["Jp"])
+            Z = np.swapaxes(Vt[:, len(sys.c0) :, :], 1, 2)
+            S = np.swapaxes(Z, 1, 2) @ S @ Z
+        min_eig[k] = np.linalg.eigvalsh(0.5 * (S + np.swapaxes(S, 1, 2)))[:, 0]
+        reason[k[min_eig[k] <= options.stability_tol]] = "unstable"
     elif ok.any():
         k = np.flatnonzero(ok)
         sub = {key: v[k] for key, v in st.items()}

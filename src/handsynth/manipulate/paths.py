@@ -502,7 +502,8 @@ def _roll(sys: _System, nu: np.ndarray, q0: np.ndarray, q1: np.ndarray, R0: np.n
 def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
     """Continuation with rolling pads (M8): at each step the equilibrium at the contacts' present
     directions, the contacts rolled by the step's motion (:func:`_roll`), the equilibrium again
-    at the rolled contacts, to a fixed point; every step checked as it is taken."""
+    at the rolled contacts, to a fixed point; the steps checked ``CHUNK`` at a time, each at its
+    own contacts, and the path cut at the first one refused."""
     nu_c = sys.contact_dirs
     p, R, nu, lin, _, err = sys.newton(U[0], grasp.p.copy(), grasp.R.copy(), grasp.nu.copy())
     if err is not None:
@@ -513,6 +514,17 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
     rows = {key: [v[key][0]] for key in ("reason", "detail", "margin", "min_eigenvalue", "tau_a", "f", "q")}
     ps, Rs, its, nus, dirs = [p], [R], [0], [nu], [nu_c]
     stop, detail = "end of path", ""
+    checked, first_bad = 1, None
+
+    def check(start: int) -> tuple[int, int | None]:
+        """The checks of steps ``start:`` in one batch, each at its own contacts."""
+        v = _validate(sys, np.array(ps[start:]), np.array(Rs[start:]), U[start : len(ps)],
+                      contacts=np.array(dirs[start:]))  # fmt: skip
+        for key in rows:
+            rows[key].extend(list(v[key]))
+        bad = np.flatnonzero(v["reason"] != "")
+        return len(ps), (start + int(bad[0]) if len(bad) else None)
+
     rolled_last = np.zeros_like(nu_c)  # the last step's roll: the next one's first guess
     for k in range(1, len(U)):
         d = sys.predictor(lin, U[k] - U[k - 1])
@@ -548,12 +560,6 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
             else:
                 stop, detail = "no convergence", "the contacts' rolling did not settle within the step"
             break
-        sys.set_contacts(guess)
-        v = _validate(sys, step[0][None], step[1][None], U[k : k + 1])
-        if v["reason"][0]:
-            stop, detail = str(v["reason"][0]), str(v["detail"][0])
-            sys.set_contacts(nu_c)
-            break
         p, R, nu, lin = step
         rolled_last = guess - nu_c if np.abs(U[k] - U[k - 1] - (U[k - 1] - U[k - 2] if k > 1 else 0)).max() < 1e-12 \
             else np.zeros_like(nu_c)  # fmt: skip
@@ -563,8 +569,18 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
         its.append(total)
         nus.append(nu)
         dirs.append(nu_c)
+        if len(ps) - checked >= CHUNK:
+            checked, first_bad = check(checked)
+            if first_bad is not None:
+                break
+    if first_bad is None and checked < len(ps):
+        checked, first_bad = check(checked)
+    if first_bad is not None:  # the first step the checks refuse ends the path
+        stop, detail = str(rows["reason"][first_bad]), str(rows["detail"][first_bad])
+        for seq in (ps, Rs, its, nus, dirs):
+            del seq[first_bad:]
         for key in rows:
-            rows[key].append(v[key][0])
+            del rows[key][first_bad:]
     n = len(ps)
     q = np.array(rows["q"]).reshape(n, 9)
     uu = U[:n]

@@ -62,7 +62,7 @@ def _at(h: Hand, rho: np.ndarray, nu: np.ndarray) -> Hand:
     return replace(h, contacts=tuple(map(tuple, rho[:, None] * nu)), normals=tuple(map(tuple, nu)))
 
 
-def _kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndarray):
+def _kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndarray):  # one pose (the tests' paths)
     """``q`` (9,), ``J_pc`` (9, 6) and whether every finger reaches, at one pose."""
     sol = solve_fingers(h, options, p[None], R[None])
     Jf = jac.finger_jacobians(h, np.nan_to_num(sol.q), sol.b, sol.c, sol.w)
@@ -71,21 +71,27 @@ def _kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndarray):
 
 
 def rolling_rate(h: Hand, q: np.ndarray, Jp: np.ndarray, R: np.ndarray, nu: np.ndarray, rho: np.ndarray) -> np.ndarray:
-    """How the contacts' directions move per object twist (M7): ``(6, 3, 3)``, ``[j, i]`` the rate
-    of ``nu_i`` (object frame) for the unit twist ``j``, ``R^T (r_i (w_f,i - w_o) x n_i) / (rho_i +
-    r_i)`` with the joints moving by ``J_pc`` of the twist."""
-    qd = Jp.T.reshape(6, 3, 3)  # (twist, finger, joint)
+    """How the contacts' directions move per object twist (M7), at ``n`` poses: ``(n, 6, 3, 3)``,
+    ``[k, j, i]`` the rate of ``nu_i`` (object frame) for the unit twist ``j`` at pose ``k``,
+    ``R^T (r_i (w_f,i - w_o) x n_i) / (rho_i + r_i)`` with the joints moving by ``J_pc`` of the
+    twist. One pose's arrays without the leading axis give ``(6, 3, 3)``."""
+    single = np.ndim(q) == 1
+    q, Jp, R, nu = (np.asarray(x, dtype=float)[None] if single else np.asarray(x, dtype=float)
+                    for x in (q, Jp, R, nu))  # fmt: skip
+    n = len(q)
+    qd = np.swapaxes(Jp, 1, 2).reshape(n, 6, 3, 3)  # (pose, twist, finger, joint)
     w_o = np.zeros((6, 3))
     w_o[3:] = np.eye(3)
-    out = np.zeros((6, 3, 3))
+    out = np.zeros((n, 6, 3, 3))
     for i, f in enumerate(h.fingers):
         if f.tip_radius == 0.0:
             continue
-        w = finger_axes(h, i, q[3 * i : 3 * i + 1])[2][0]
-        rel = qd[:, i, :1] * f.k + (qd[:, i, 1:2] + qd[:, i, 2:3]) * w - w_o  # (6, 3): w_f - w_o per twist
-        cross = np.cross(rel, R @ nu[i])
-        out[:, i] = (f.tip_radius / (rho[i] + f.tip_radius)) * cross @ R  # R^T applied to each row
-    return out
+        w = finger_axes(h, i, q[:, 3 * i])[2]  # (n, 3)
+        rel = (qd[:, :, i, :1] * f.k + (qd[:, :, i, 1:2] + qd[:, :, i, 2:3]) * w[:, None, :]) - w_o  # w_f - w_o
+        nrm = np.einsum("nxy,ny->nx", R, nu[:, i])
+        cross = np.cross(rel, nrm[:, None, :])
+        out[:, :, i] = (f.tip_radius / (rho[i] + f.tip_radius)) * np.einsum("njx,nxy->njy", cross, R)  # R^T each
+    return out[0] if single else out
 
 
 def _forces(act: Actuation, tau_a: np.ndarray) -> np.ndarray:
@@ -107,28 +113,38 @@ def rolling_hessian(
     tau_a: np.ndarray,
     actuation: Actuation | None = None,
     h: float = FD_STEP,
+    contacts: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
-    """``K`` of M9 under force control at one equilibrium, and the servos' ``P``.
+    """``K`` of M9 under force control at ``n`` equilibria, and the servos' ``P``.
 
     Parameters
     ----------
-    p : (3,) array
-    R : (3, 3) array
-    tau_a : (6,) array
-        The static model's actuation at the equilibrium (eq. 12, units of ``k2``): held constant
+    p : (n, 3) array, or (3,) for one pose (the results then without the leading axis)
+    R : (n, 3, 3) array
+    tau_a : (n, 6) array
+        The static model's actuation at the equilibria (eq. 12, units of ``k2``): held constant
         on every joint 1 and tendon (a gear's reaction included, as in S7).
     actuation : Actuation, optional
         The hand's motors, whose servos give ``P`` (default the paper's).
+    contacts : (n, 3, 3) array, optional
+        Each pose's contact directions on the object (object frame; a rolling path's), instead
+        of the hand's.
 
     Returns
     -------
     dict
-        ``K`` (6, 6) (not symmetrized), ``H`` its symmetric part, ``P`` (6, 6), ``Jp`` (9, 6)
-        the contact points' ``J_pc``, ``rate`` (6, 3, 3) the contacts' rolling (M7), all in
-        units of ``k2`` (``params.k2 = 1``).
+        ``K`` (n, 6, 6) (not symmetrized), ``H`` its symmetric part, ``P`` (n, 6, 6), ``Jp``
+        (n, 9, 6) the contact points' ``J_pc``, ``rate`` (n, 6, 3, 3) the contacts' rolling
+        (M7), in units of ``k2`` (``params.k2 = 1``).
     """
     hd = as_hand(hand)
     rho = _radii(hd)
+    single = np.ndim(p) == 1
+    p = np.asarray(p, dtype=float).reshape(-1, 3)
+    R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+    n = len(p)
+    tau_a = np.asarray(tau_a, dtype=float).reshape(n, 6)
+    nu = np.broadcast_to(hd.normal_array, (n, 3, 3)) if contacts is None else np.asarray(contacts).reshape(n, 3, 3)
     act = INDEPENDENT if actuation is None else actuation
     ks, krs, trs = hd.spring_scales
     B, _, _ = act.matrices(params, trs)
@@ -137,29 +153,33 @@ def rolling_hessian(
     kdiag[1::3], kdiag[2::3] = ks, params.Kr * ks * krs
     rest = np.zeros(9)
     rest[1::3], rest[2::3] = options.spring_rest
-    load = B_own.T @ _forces(INDEPENDENT, np.asarray(tau_a, dtype=float))  # the constant joint torques
+    load = np.array([B_own.T @ _forces(INDEPENDENT, t) for t in tau_a])  # (n, 9): the constant joint torques
 
-    nu = hd.normal_array
-    q0, Jp0, ok = _kinematics(hd, options, p, R)
-    if not ok:
-        raise ParameterError("the pose is not in the kinematic workspace")
-    rate = rolling_rate(hd, q0, Jp0, R, nu, rho)
-    # The twelve neighbours along the rolling motion, solved in one batch (each its own contacts).
+    def solve(pp, RR, nn):
+        sol = solve_fingers(hd, options, pp, RR, contacts=(rho[None, :, None] * nn, nn))
+        Jf = jac.finger_jacobians(hd, np.nan_to_num(sol.q), sol.b, sol.c, sol.w)
+        Jp = object_jacobian(jac.finger_wrenches(Jf), sol.c - pp[:, None, :])
+        return sol.q.reshape(len(pp), 9), Jp, sol.kinematic
+
+    q0, Jp0, ok = solve(p, R, nu)
+    if not ok.all():
+        raise ParameterError("a pose is not in the kinematic workspace")
+    rate = rolling_rate(hd, q0, Jp0, R, nu, rho)  # (n, 6, 3, 3)
+    # The twelve neighbours of every pose along the rolling motion, in one batch, each with its
+    # own contacts: pose k's +twist j at row 12 k + j, its -twist j at 12 k + 6 + j.
     steps = h * np.vstack([np.eye(6), -np.eye(6)])  # (12, 6)
-    P_n = p + steps[:, :3]
-    R_n = Rotation.from_rotvec(steps[:, 3:]).as_matrix() @ R
-    nu_n = nu + np.concatenate([rate, -rate]) * h  # (12, 3, 3)
-    nu_n /= np.linalg.norm(nu_n, axis=2)[..., None]
-    sol = solve_fingers(hd, options, P_n, R_n, contacts=(rho[None, :, None] * nu_n, nu_n))
-    if not sol.kinematic.all():
+    P_n = (p[:, None, :] + steps[None, :, :3]).reshape(-1, 3)
+    R_n = (Rotation.from_rotvec(steps[:, 3:]).as_matrix()[None] @ R[:, None]).reshape(-1, 3, 3)
+    nu_n = (nu[:, None] + h * np.concatenate([rate, -rate], axis=1)).reshape(-1, 3, 3)
+    nu_n = nu_n / np.linalg.norm(nu_n, axis=2)[..., None]
+    q_n, Jp_n, ok = solve(P_n, R_n, nu_n)
+    if not ok.all():
         raise ParameterError("a finger leaves its reach within the rolling difference step")
-    Jf = jac.finger_jacobians(hd, sol.q, sol.b, sol.c, sol.w)
-    Jp_n = object_jacobian(jac.finger_wrenches(Jf), sol.c - P_n[:, None, :])
-    q_n = sol.q.reshape(12, 9)
-    g = np.einsum("nkj,nk->nj", Jp_n, kdiag * (q_n - rest) - load)
-    K = ((g[:6] - g[6:]) / (2 * h)).T
+    g = np.einsum("mkj,mk->mj", Jp_n, kdiag * (q_n - rest) - np.repeat(load, 12, axis=0)).reshape(n, 12, 6)
+    K = np.swapaxes((g[:, :6] - g[:, 6:]) / (2 * h), 1, 2)  # column j: the difference along twist j
     BJ = B @ Jp0
-    return {"K": K, "H": 0.5 * (K + K.T), "P": BJ.T @ BJ, "Jp": Jp0, "rate": rate}
+    out = {"K": K, "H": 0.5 * (K + np.swapaxes(K, 1, 2)), "P": np.swapaxes(BJ, 1, 2) @ BJ, "Jp": Jp0, "rate": rate}
+    return {key: v[0] for key, v in out.items()} if single else out
 
 
 @dataclass(frozen=True)

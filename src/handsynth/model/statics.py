@@ -228,6 +228,7 @@ def pose_statics(
     options: ModelOptions,
     p: np.ndarray,
     R: np.ndarray,
+    contacts: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> dict[str, np.ndarray]:
     """The model's statics at given object poses (model units; torques with ``params.k2``).
 
@@ -235,6 +236,9 @@ def pose_statics(
     ----------
     p : (n, 3) array
     R : (n, 3, 3) array
+    contacts : ((n, 3, 3), (n, 3, 3)) arrays, optional
+        Each pose's own contacts and normals in the object frame (rolling pads whose contacts
+        have moved, docs/model.md M8), instead of the hand's.
 
     Returns
     -------
@@ -246,7 +250,7 @@ def pose_statics(
     and ``margin`` (n,).
     """
     h = as_hand(hand)
-    sol = solve_fingers(h, options, p, R)
+    sol = solve_fingers(h, options, p, R, contacts=contacts)
     n = len(p)
     kin = sol.kinematic
     q = np.where(kin[:, None, None], sol.q, np.nan)
