@@ -128,6 +128,7 @@ def test_mujoco_pads_touch_the_object_and_balance_the_models_forces():
     (``J_c^T f = tau``), which a force at the pad's centre would not (the moment ``r n x f``)."""
     mujoco = pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
     from handsynth.interop import to_mjcf, workspace_samples
+    from handsynth.interop.mujoco_check import _place
 
     h = _padded(0.05)
     params = hs.ManipulationParams(k2=0.01)
@@ -136,19 +137,9 @@ def test_mujoco_pads_touch_the_object_and_balance_the_models_forces():
     assert m.geom("object").size[0] == pytest.approx(0.25 * 0.1)  # the object's own radius, not shrunk
     assert m.geom("finger1_tip").size[0] == pytest.approx(0.05 * 0.1)  # the pad
     worst_tangent = 0.0
+    dofs = [m.joint(f"finger{i + 1}_joint{j + 1}").dofadr[0] for i in range(3) for j in range(3)]
     for s in workspace_samples(h, 10, params, grid="coarse", seed=3):
-        q = np.array(s["q"]).reshape(3, 3)
-        dofs = []
-        for i in range(3):
-            for j in range(3):
-                jn = m.joint(f"finger{i + 1}_joint{j + 1}")
-                d.qpos[jn.qposadr[0]] = q[i, j]
-                dofs.append(jn.dofadr[0])
-        adr = m.joint("object_joint").qposadr[0]
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, np.asarray(s["R"], dtype=float).reshape(9))
-        d.qpos[adr : adr + 3], d.qpos[adr + 3 : adr + 7] = s["p"], quat
-        mujoco.mj_forward(m, d)
+        _place(m, d, s)  # the sample's joint angles and object pose, then mj_forward
         for i in range(3):
             c = np.asarray(s["contacts"][i])
             fromto = np.zeros(6)

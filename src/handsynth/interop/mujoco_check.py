@@ -452,7 +452,7 @@ def _coupled_samples(h, params, options, couplings, pool: list[dict], L: float) 
     from ..manipulate.paths import _project
     from ..manipulate.system import _System
 
-    sys = _System(h, params, options, 1.0, couplings)  # the static checks only: kp plays no part
+    sys = _System(h, params, options, 1.0, couplings, rolling=True)  # the static checks only: kp plays no part
     under, fail = [], []
     for s in pool:
         p, R, why = _project(sys, np.asarray(s["p"], dtype=float) / L, np.asarray(s["R"], dtype=float))
@@ -483,7 +483,7 @@ def _predicted_held(h, params, options, couplings, kp: float | None, group: list
     if not group:
         return np.zeros(0, bool)
     acts = INDEPENDENT if couplings is None else couplings
-    sys = _System(h, params, options, 0.0 if kp is None else kp, acts)
+    sys = _System(h, params, options, 0.0 if kp is None else kp, acts, rolling=True)  # pads: M9
     p, R = _model_poses(group, L)
     return _validate(sys, p, R, np.zeros(acts.n_inputs))["reason"] == ""
 

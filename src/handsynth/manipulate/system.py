@@ -71,7 +71,9 @@ class _System:
         if self.h.has_pads and not rolling:
             self.h.refuse_pads("the manipulation model")
         if self.rolling:
-            self.rho = _sphere_radii(self.h)
+            from ..model.rolling import _radii
+
+            self.rho = _radii(self.h)  # the object's sphere at the contacts (pads roll on a sphere)
             self.pad_frames = [(f.tip_radius, f.k, f.w0, f.v0) for f in self.h.fingers]
         self.params, self.options, self.kp = params, options, kp
         # The solver's inverse kinematics: the model's, with the joint limits and the contact
@@ -204,25 +206,6 @@ class _System:
         rhs = np.zeros(len(K))
         rhs[:6] = self.kp * (lin["Jp"].T @ (self.B.T @ du))
         return np.linalg.solve(K, rhs)
-
-
-SPHERE_TOL = 1e-9
-"""How far the contacts of a rolling hand may be from one sphere about the object's origin, and
-its normals from the radial directions (relative)."""
-
-
-def _sphere_radii(h) -> np.ndarray:
-    """The object's radius at each contact of a hand whose pads roll: the contacts must lie on one
-    sphere about the object's origin with radial normals (rolling on another surface needs its
-    curvature, which a hand file does not give)."""
-    ct, nm = h.contact_array, h.normal_array
-    rho = np.linalg.norm(ct, axis=1)
-    if np.ptp(rho) > SPHERE_TOL * rho.max() or not np.allclose(nm, ct / rho[:, None], atol=1e-9):
-        raise ParameterError(
-            f"hand {h.name!r}: pads roll on a sphere here (contacts on one sphere about the object's origin, radial "
-            f"normals); its contacts are {', '.join(f'{x:.6g}' for x in rho)} from the origin"
-        )
-    return rho
 
 
 def _check_actuation(actuation: Actuation | None) -> Actuation:
