@@ -255,9 +255,14 @@ def test_the_pad_box_evaluates_the_padded_hand_as_the_command_line_does(dash_app
                         ("abc", "tip = ")):  # fmt: skip
         msg = dash_app.message("in-tip.value", {**texts, "in-tip.value": tip, "grid.value": "coarse"}, output=update)
         assert needle in msg, (tip, msg)
-    msg = dash_app.message("in-tip.value", {**texts, "in-tip.value": "0.05", "in-kp.value": "100",
-                                            "grid.value": "coarse"}, output=update)  # fmt: skip
-    assert "does not model a rolling contact yet" in msg
+    # The holding view with rolling pads (docs/model.md M9): the held count is the command line's.
+    status, out, _ = dash_app.call("in-tip.value", {**texts, "in-tip.value": "0.05", "in-kp.value": "100",
+                                                    "grid.value": "coarse"}, output=update)  # fmt: skip
+    assert status == 200 and out["message.children"] == "", out.get("message.children")
+    code, cli, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--tip-radius", "0.05", "--stability", "--kp",
+                           "100", "--json")  # fmt: skip
+    held = json.loads(cli)["stability"]["held"]
+    assert 0 < held < json.loads(cli)["under_actuated"] and f"{held:,}" in json.dumps(out["counts.children"])
     # The moving view rolls the pads (docs/model.md M7-M8): a grasp, its sliders' ranges, a move.
     status, out, took = dash_app.call("mv-start.n_clicks", {**texts, "in-tip.value": "0.05", "mv-start.n_clicks": 1,
                                                             "grid.value": "coarse"})  # fmt: skip

@@ -177,7 +177,6 @@ def test_pads_in_hand_files_and_their_errors(tmp_path, capsys):
         (("--tip-arc", "1"), "--tip-arc needs --tip-radius"),
         (("--tip-radius", "0.1,0.2"), "one radius, or three"),
         (("--tip-radius", "abc"), "--tip-radius = 'abc'"),
-        (("--tip-radius", "0.05", "--stability"), "does not model a rolling contact yet"),
     ]
     for argv, needle in bad:
         code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv)
@@ -219,7 +218,10 @@ def test_the_optimizer_takes_pad_radii_as_variables(capsys):
     h2, _ = general.build(general.values({"finger2.tip_radius": 0.04}, general.cases[0]))
     assert list(h2.tip_radii) == [0.0, 0.04, 0.0]
     for data, needle in (
-        ({"variables": {"tip_radius": [0.0, 0.1]}, "objective": {"maximize": "held"}}, "no workspace-wide stability"),
+        (
+            {"variables": {"tip_radius": [0.0, 0.1]}, "objective": {"maximize": "force_margin_median"}},
+            "margins with rolling pads",
+        ),
         ({"variables": {"tip_radius": [-0.1, 0.1]}, "objective": {"maximize": "kinematic"}}, "outside the allowed"),
     ):
         with pytest.raises(OptimizeError, match=needle):

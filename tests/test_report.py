@@ -334,10 +334,11 @@ def test_the_pads_section_is_the_workspace_with_pads(report, capsys):
     d = case.design
     for r in ("0", "0.05"):
         code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--pr", repr(d.Pr), "--l", repr(d.l), "--or",
-                               repr(d.Or), "--kr", str(row.kr), "--tr", str(row.tr), "--tip-radius", r,
-                               "--json")  # fmt: skip
+                               repr(d.Or), "--kr", str(row.kr), "--tr", str(row.tr), "--tip-radius", r, "--stability",
+                               "--kp", "100", "--json")  # fmt: skip
         assert code == 0
         assert json.loads(out)["under_actuated"] == row[f"under r={r}"]
+        assert json.loads(out)["stability"]["held"] == row[f"held r={r}"]  # with r > 0 the rolling stability
     assert (df["kinematic r=0.05"] < df["kinematic r=0"]).all()  # pads push the fingertips out
     md = (report / "report.md").read_text()
     assert "## What round fingertips change" in md

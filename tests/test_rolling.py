@@ -262,3 +262,28 @@ def test_mujoco_holds_padded_grasps_above_the_rolling_kp_star_only():
         mc._release(model)
     ok = {f: [d < mc.HOLD_DRIFT and a < mc.HOLD_ANGLE for d, a in v] for f, v in held.items()}
     assert sum(ok[1.25]) >= 5 and sum(ok[0.8]) <= 1, (kp, ok)
+
+
+def test_the_workspace_wide_stability_with_pads_is_m9_pose_by_pose(capsys):
+    """``WorkspaceResult.stability`` of a padded hand (both engines: the rolling reference) gives
+    each pose :func:`rolling_holding`'s kp*; ``workspace --stability`` counts the held ones."""
+    import json
+
+    from handsynth.model.rolling import rolling_holding
+
+    h = Hand.from_design(hs.SYMMETRIC_HAND).with_pads(0.05)
+    fast = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE, engine="fast")
+    ref = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE, engine="numpy")
+    sf, sr = fast.stability(100.0), ref.stability(100.0)
+    np.testing.assert_array_equal(sf.kp_star, sr.kp_star)
+    assert np.isnan(sf.force_margin).all()  # the margins with rolling are not built: said, not faked
+    idx = fast.kinematics.pose_index[fast.under]
+    for j in (0, 100, 300):
+        k = idx[j]
+        p, R = COARSE.positions[k // COARSE.n_orientations], COARSE.rotations[k % COARSE.n_orientations]
+        assert sf.kp_star[j] == pytest.approx(rolling_holding(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p, R).kp_star,
+                                              rel=1e-9)  # fmt: skip
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--tip-radius", "0.05", "--stability", "--kp",
+                             "100", "--json")  # fmt: skip
+    assert code == 0, err
+    assert json.loads(out)["stability"]["held"] == int((sf.kp_star < 100).sum())

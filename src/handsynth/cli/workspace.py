@@ -325,7 +325,10 @@ def run(args: argparse.Namespace) -> int:
 
         t0 = time.perf_counter()
         holding = result.stability(args.kp)
-        out["stability"] = {**summarize(holding), "seconds": time.perf_counter() - t0, "engine": result.engine}
+        from ..model.kinematics import as_hand
+
+        engine = result.engine if not as_hand(design).has_pads else "numpy (rolling pads, docs/model.md M9)"
+        out["stability"] = {**summarize(holding), "seconds": time.perf_counter() - t0, "engine": engine}
         out["stability"]["fully_actuated"] = _fully_actuated_holding(result, design, params, options)
     if scale is not None:
         out["si"] = _si_summary(scale, result, out)
@@ -420,8 +423,11 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
     if st["kp"] is not None:
         kp = st["kp"]
         print(f"  held at kp = {kp:g}        {st['held']:>10,}  {share(st['held'])} of under-actuated")
-        print(f"  median margins at kp = {kp:g}: force {st['force_margin_median']:.4g} k2/L, "
-              f"moment {st['moment_margin_median']:.4g} k2 (0 where not held)")  # fmt: skip
+        if st["force_margin_median"] == st["force_margin_median"]:  # not NaN
+            print(f"  median margins at kp = {kp:g}: force {st['force_margin_median']:.4g} k2/L, "
+                  f"moment {st['moment_margin_median']:.4g} k2 (0 where not held)")  # fmt: skip
+        else:
+            print("  margins: not built with rolling pads yet (docs/model.md M9)")
     fa = st["fully_actuated"]
     if fa["grasped"]:
         print(f"  fully actuated, a servo on every joint, squeezed (kp* per unit squeeze force x L): median "
@@ -485,9 +491,14 @@ def _fully_actuated_holding(result, design, params, options) -> dict[str, Any]:
     """``--stability``'s fully actuated part (:func:`handsynth.model.stability.fully_actuated_stiffness`)."""
     import numpy as np
 
+    from ..model.kinematics import as_hand
     from ..model.stability import fully_actuated_stiffness
 
     idx = result.pose_indices("fully_actuated")
+    if as_hand(design).has_pads:  # the squeeze's kp* with rolling pads is not built (docs/model.md M9)
+        nan = float("nan")
+        return {"poses": len(idx), "grasped": 0, "kp_star_median": nan, "kp_for_50": nan, "kp_for_90": nan,
+                "units": "not computed: the fully actuated kp* with rolling pads is not built yet"}  # fmt: skip
     g = result.grid
     fa = fully_actuated_stiffness(design, params, options, g.positions[idx // g.n_orientations],
                                   g.rotations[idx % g.n_orientations])  # fmt: skip

@@ -333,11 +333,11 @@ class WorkspaceResult:
         from ..model.kinematics import as_hand
         from ..model.stability import check_servo_stiffness, grasp_stability
 
-        as_hand(self.design).refuse_pads("the stability model")
         if kp is not None:
             kp = check_servo_stiffness(kp)
         idx = self.kinematics.pose_index[self.under]
-        if self.engine == "fast":
+        # Pads roll (docs/model.md M9): both engines take the reference's rolling stability.
+        if self.engine == "fast" and not as_hand(self.design).has_pads:
             from .fast_stability import grasp_stability_fast
 
             key = f"stability:{kp!r}:{bool(detail)}"

@@ -41,10 +41,16 @@ from . import jacobian as jac
 from .kinematics import as_hand, finger_axes, solve_fingers
 from .stability import critical_stiffness, object_jacobian
 
-__all__ = ["RollingHolding", "rolling_hessian", "rolling_holding", "rolling_rate", "FD_STEP"]
+__all__ = ["RollingHolding", "rolling_hessian", "rolling_holding", "rolling_rate", "rolling_stability", "FD_STEP",
+           "CHUNK"]  # fmt: skip
 
 FD_STEP = 1e-5
 """Twist step of the central differences along the rolling motion."""
+CHUNK = 2048
+"""Poses a batch of :func:`rolling_stability` (12 neighbours each in one inverse-kinematics call)."""
+SLACK = 1e-3
+"""How far (rad; cosine for the contact angle) the differences' neighbours may pass a limit: a
+pose on a limit keeps its neighbours (the manipulation solver's ``SOLVER_SLACK``)."""
 
 
 def _radii(h: Hand) -> np.ndarray:
@@ -233,3 +239,49 @@ def rolling_holding(
     lo = float(np.linalg.eigvalsh(terms["H"])[0])
     kp_star = float(critical_stiffness(terms["H"][None], terms["P"][None], tol)[0])
     return RollingHolding(min_eigenvalue=lo, stable=lo > tol, kp_star=kp_star)
+
+
+def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, options: ModelOptions, p: np.ndarray,
+                      R: np.ndarray, kp: float | None = None):  # fmt: skip
+    """:func:`handsynth.model.stability.grasp_stability` for a hand whose pads roll (M9): the
+    stability, ``kp*`` and the softest mode of the equilibria at ``n`` poses, with ``K``'s
+    symmetric part for ``H_r`` and the paper's servos (a motor on every joint 1 and the tendons)
+    for ``P``. The disturbance margins (S11-S12) with rolling are not built: NaN.
+
+    Returns
+    -------
+    handsynth.model.stability.Stability
+    """
+    from .stability import Stability, check_servo_stiffness
+    from .statics import pose_statics
+
+    if kp is not None:
+        kp = check_servo_stiffness(kp)
+    p = np.asarray(p, dtype=float).reshape(-1, 3)
+    R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+    n = len(p)
+    unit = ManipulationParams(Kr=params.Kr, Tr=params.Tr, k2=1.0, mu=params.mu)
+    st = pose_statics(hand, unit, options, p, R)
+    eq = st["under"].copy()
+    nan = np.full(n, np.nan)
+    out = {"stable": np.zeros(n, bool), "min_eigenvalue": nan.copy(), "mode": np.full((n, 6), np.nan),
+           "kp_star": nan.copy(), "force_margin": nan.copy(), "moment_margin": nan.copy(),
+           "weakest_force": np.full((n, 3), np.nan)}  # fmt: skip
+    wide = replace(options, limit_tol=max(options.limit_tol, SLACK), contact_tol=max(options.contact_tol, SLACK))
+    tol = options.stability_tol
+    k_all = np.flatnonzero(eq)
+    for c0 in range(0, len(k_all), CHUNK):
+        k = k_all[c0 : c0 + CHUNK]
+        terms = rolling_hessian(hand, unit, wide, p[k], R[k], st["tau_a"][k])
+        vals, vecs = np.linalg.eigh(terms["H"])
+        out["min_eigenvalue"][k] = vals[:, 0]
+        mode = vecs[:, :, 0]
+        big = np.take_along_axis(mode, np.abs(mode).argmax(axis=1)[:, None], axis=1)
+        out["mode"][k] = np.where(big < 0, -mode, mode)
+        out["stable"][k] = vals[:, 0] > tol
+        out["kp_star"][k] = critical_stiffness(terms["H"], terms["P"], tol)
+    servo = {}
+    if kp is not None:
+        servo = {"force_margin_servo": nan.copy(), "moment_margin_servo": nan.copy(),
+                 "weakest_force_servo": np.full((n, 3), np.nan)}  # fmt: skip
+    return Stability(equilibrium=eq, kp=kp, **out, **servo)

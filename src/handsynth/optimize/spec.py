@@ -397,9 +397,9 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     )
     _check_cost(spec)
     padded = any(k.endswith(PAD_KEY) and (k in variables or fixed.get(k, 0.0)) for k in (*variables, *fixed))
-    if padded and spec.needs_stability:
-        raise OptimizeError("spec: a hand with pads (tip_radius) has no workspace-wide stability yet (issue 29); "
-                            "optimize its static counts, or drop the pads")  # fmt: skip
+    if padded and (spec.margin_bounds or any(o.metric in MARGIN_METRICS for o in spec.objectives)):
+        raise OptimizeError("spec: the disturbance margins with rolling pads (tip_radius) are not built yet "
+                            "(docs/model.md M9); use held or stable, or drop the pads")  # fmt: skip
     ident = {"data": _without(data, ("budget", "seed")), "hand": hand_digest, "version": __version__}
     key = hashlib.sha1(json.dumps(ident, sort_keys=True, default=str).encode()).hexdigest()[:16]
     object.__setattr__(spec, "identity", key)

@@ -1,9 +1,9 @@
 """What round fingertips change (issue 29, item 7): the published designs' workspaces with pads
 of a few radii (docs/model.md "Pads"), and whether §6's ranking survives.
 
-The static model only, so far: the held share with pads needs the workspace-wide rolling
-stability, and the rotation reached needs ``reach`` with rolling pads (both to come), so the
-section compares the kinematic and under-actuated counts at the grasp's contact points.
+The kinematic and under-actuated counts at the grasp's contact points, and the poses held by
+servos of ``HELD_KP`` with the pads rolling (docs/model.md M9). The rotation reached needs
+``reach`` with rolling pads, which is still to come.
 """
 
 from __future__ import annotations
@@ -15,23 +15,28 @@ from ..grid import PoseGrid
 from ..hands.hand import Hand
 from ..hands.published import paper_cases
 
-__all__ = ["PAD_RADII", "pads_table", "pads_verdict"]
+__all__ = ["PAD_RADII", "HELD_KP", "pads_table", "pads_verdict"]
 
 PAD_RADII = (0.0, 0.02, 0.05)
 """The pad radii of the section (finger lengths): the point contact, and pads of 2 and 5 % of a
 finger (the Model O's pads are 4.5 mm on a 110 mm finger: 0.04)."""
 
 
-def pads_table(grid: PoseGrid, radii: tuple[float, ...] = PAD_RADII) -> pd.DataFrame:
+HELD_KP = 100.0
+"""The servo stiffness (units of ``k2``) of the held columns (the reach table's)."""
+
+
+def pads_table(grid: PoseGrid, radii: tuple[float, ...] = PAD_RADII, kp: float = HELD_KP) -> pd.DataFrame:
     """One row per published design (Tables 3 and 5, §5.4) at its published ``(Kr, Tr)``: the
-    kinematic and under-actuated counts with pads of each radius on every finger, and the
-    design's rank among Table 3's by its under-actuated count.
+    kinematic and under-actuated counts with pads of each radius on every finger, the poses
+    held by servos of ``kp`` (the rolling stability, M9), and the design's rank among Table 3's
+    by its under-actuated count.
 
     Returns
     -------
     pandas.DataFrame
-        ``design, kr, tr``, then ``kinematic r=R``, ``under r=R`` and ``rank r=R`` (Table 3's
-        rows only, "-" elsewhere; 1 the largest) for each radius.
+        ``design, kr, tr``, then ``kinematic r=R``, ``under r=R``, ``held r=R`` and ``rank r=R``
+        (Table 3's rows only, "-" elsewhere; 1 the largest) for each radius.
     """
     rows = []
     for case in paper_cases():
@@ -40,6 +45,7 @@ def pads_table(grid: PoseGrid, radii: tuple[float, ...] = PAD_RADII) -> pd.DataF
         for r in radii:
             res = workspace(hand.with_pads(r), case.params, grid, detail=False)
             row[f"kinematic r={r:g}"], row[f"under r={r:g}"] = res.kinematic, res.under_actuated
+            row[f"held r={r:g}"] = int(res.stability().held(kp).sum())
         rows.append(row)
     df = pd.DataFrame(rows)
     t3 = df.design.str.startswith("table3")

@@ -447,10 +447,10 @@ def reproduce(
     rep.h("What round fingertips change")
     rep.p("The published designs at their published Kr, Tr with fingertip pads of radius r on every finger "
           "(docs/model.md 'Pads': the finger reaches the pad's centre, the force acts at the contact), the static "
-          "counts at the grasp's contact points, and each Table 3 design's rank by its under-actuated count. "
-          "The held share and the rotation reached with rolling pads are not in this table yet: the workspace-wide "
-          "stability and the reach of a rolling hand are still to be built (a single path rolls, docs/model.md "
-          "M7-M9).")  # fmt: skip
+          "counts at the grasp's contact points, the poses held by servos of 100 k2 with the pads rolling "
+          "(docs/model.md M9), and each Table 3 design's rank by its under-actuated count. The rotation reached "
+          "with rolling pads is not in this table yet: the reach of a rolling hand is still to be built (a single "
+          "path rolls, docs/model.md M7-M8).")  # fmt: skip
     rep.table(pads)
     rep.p(pads_verdict(pads))
     rep.h("Figures")
