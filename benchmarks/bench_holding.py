@@ -16,6 +16,11 @@ rate at which the predicted-unstable poses leave under force control (a least-sq
 ``ln`` drift between 1e-4 and 1e-2 finger lengths) against the growth rate of the negative
 eigenvalue with MuJoCo's own mass matrix and damping: the median and range of
 measured / predicted (the issue's target: median within 30 %).
+
+``--pads R`` (issue 29, item 5): every hand with fingertip pads of radius ``R`` (finger lengths)
+on every finger, the predictions from the rolling stability (docs/model.md M9) and MuJoCo's
+exported model with the pads as its tip spheres. The push and growth tests take point contacts
+only (their rolling versions are not built): give ``--push 0 --growth 0``.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ import numpy as np
 import handsynth as hs
 from handsynth.hands.handfile import load_hand
 from handsynth.interop.mujoco_check import check_growth, check_holding, check_push
+from handsynth.model.kinematics import as_hand
 
 HANDS = {
     "symmetric (§5.4)": ("paper-symmetric", hs.SYMMETRIC_PARAMS),
@@ -48,19 +54,24 @@ def main() -> None:
     ap.add_argument("--push", type=int, default=20, help="poses a hand for the push test (0: none)")
     ap.add_argument("--push-kp", type=float, default=400.0, help="servo stiffness of the push test (units of k2)")
     ap.add_argument("--growth", type=int, default=20, help="poses a hand for the growth-rate test (0: none)")
+    ap.add_argument("--pads", type=float, default=0.0, help="fingertip pads of this radius on every finger (L)")
     args = ap.parse_args()
+    if args.pads and (args.push or args.growth):
+        ap.error("--pads takes the holding test only: give --push 0 --growth 0")
     import mujoco
 
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"MuJoCo {mujoco.__version__}")  # fmt: skip
-    print(f"{args.samples} under-actuated poses a hand, grid {args.grid}, held for {args.seconds:g} s\n")
+    print(f"{args.samples} under-actuated poses a hand, grid {args.grid}, held for {args.seconds:g} s"
+          + (f", pads of {args.pads:g} L (the rolling stability, M9)" if args.pads else "") + "\n")  # fmt: skip
     print(f"{'hand':<24}{'group':<36}{'poses':>6}{'held':>7}{'agrees':>8}")
     for label, (name, params) in HANDS.items():
         hf = load_hand(name)
         options = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
+        hand = as_hand(hf.hand).with_pads(args.pads) if args.pads else hf.hand
         t0 = time.perf_counter()
         if args.samples:
-            check = check_holding(hf.hand, params, options, args.grid, samples=args.samples, settle=args.seconds,
+            check = check_holding(hand, params, options, args.grid, samples=args.samples, settle=args.seconds,
                                   factors=tuple(args.factors))  # fmt: skip
             for g in check.groups:
                 agrees = float(np.mean(g.held == (g.margin == 1.0))) if g.n else float("nan")

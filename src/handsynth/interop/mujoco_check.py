@@ -545,18 +545,20 @@ def check_holding(
     finite = np.flatnonzero(np.isfinite(st.kp_star) & (st.kp_star > 0))
     runs += [(f"servo {f:g} x kp*", finite, f, 1.0 if f > 1 else 0.0) for f in factors]
     total, done = sum(len(r[1]) for r in runs), 0
-    for name, idx, factor, predicted in runs:
-        drift, angle = np.empty(len(idx)), np.empty(len(idx))
-        for m, k in enumerate(idx):
-            servo = None if factor is None else factor * st.kp_star[k] * params.k2
-            stiff = PIN_SERVO * (st.kp_star[k] if np.isfinite(st.kp_star[k]) and st.kp_star[k] > 0 else 100.0)
-            drift[m], angle[m] = simulate_pose(model, data, ua[k], settle, L, servo=servo,
-                                               pin=(stiff * params.k2, PIN_SECONDS))  # fmt: skip
-            done += 1
-            if progress is not None:
-                progress(done, total)
-        held = (drift < HOLD_DRIFT) & (angle < HOLD_ANGLE)
-        out.groups.append(GroupResult(name, drift, angle, np.full(len(idx), predicted), held))
+    with _quiet_warnings() as warned:  # a blown-up simulation is a pose not held, counted not printed
+        for name, idx, factor, predicted in runs:
+            drift, angle = np.empty(len(idx)), np.empty(len(idx))
+            for m, k in enumerate(idx):
+                servo = None if factor is None else factor * st.kp_star[k] * params.k2
+                stiff = PIN_SERVO * (st.kp_star[k] if np.isfinite(st.kp_star[k]) and st.kp_star[k] > 0 else 100.0)
+                drift[m], angle[m] = simulate_pose(model, data, ua[k], settle, L, servo=servo,
+                                                   pin=(stiff * params.k2, PIN_SECONDS))  # fmt: skip
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+            held = (drift < HOLD_DRIFT) & (angle < HOLD_ANGLE)
+            out.groups.append(GroupResult(name, drift, angle, np.full(len(idx), predicted), held))
+    out.unstable_simulations = warned[0]
     _release(model)
     return out
 
