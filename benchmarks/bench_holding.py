@@ -19,8 +19,8 @@ measured / predicted (the issue's target: median within 30 %).
 
 ``--pads R`` (issue 29, item 5): every hand with fingertip pads of radius ``R`` (finger lengths)
 on every finger, the predictions from the rolling stability (docs/model.md M9) and MuJoCo's
-exported model with the pads as its tip spheres. The push and growth tests take point contacts
-only (their rolling versions are not built): give ``--push 0 --growth 0``.
+exported model with the pads as its tip spheres, for the holding and the growth tests. The push
+test takes point contacts only (the margins with rolling are not built): give ``--push 0``.
 """
 
 from __future__ import annotations
@@ -56,8 +56,8 @@ def main() -> None:
     ap.add_argument("--growth", type=int, default=20, help="poses a hand for the growth-rate test (0: none)")
     ap.add_argument("--pads", type=float, default=0.0, help="fingertip pads of this radius on every finger (L)")
     args = ap.parse_args()
-    if args.pads and (args.push or args.growth):
-        ap.error("--pads takes the holding test only: give --push 0 --growth 0")
+    if args.pads and args.push:
+        ap.error("--pads takes the holding and growth tests: give --push 0 (the margins with rolling are not built)")
     import mujoco
 
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
@@ -93,7 +93,7 @@ def main() -> None:
             print(f"{'':<24}({time.perf_counter() - t0:.1f} s)")
         if args.growth:
             t0 = time.perf_counter()
-            g = check_growth(hf.hand, params, options, args.grid, samples=args.growth)
+            g = check_growth(hand, params, options, args.grid, samples=args.growth)
             r = g["ratio"][np.isfinite(g["ratio"])]
             print(f"{label:<24}{'growth rate, measured / predicted':<36}{len(r):>6}  median {np.median(r):.2f}, "
                   f"range {r.min():.2f}-{r.max():.2f}; predicted {np.nanmin(g['predicted']):.0f}-"

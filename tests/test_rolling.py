@@ -287,3 +287,19 @@ def test_the_workspace_wide_stability_with_pads_is_m9_pose_by_pose(capsys):
                              "100", "--json")  # fmt: skip
     assert code == 0, err
     assert json.loads(out)["stability"]["held"] == int((sf.kp_star < 100).sum())
+
+
+def test_mujocos_padded_grasps_leave_at_the_rolling_growth_rate():
+    """Under force control the padded grasps are unstable (M9), and MuJoCo's object leaves at
+    the rate M9's Hessian and MuJoCo's own mass matrix predict: issue 29 item 5's median within
+    30 % (2026-12-20: 0.96 on these 10 poses, 0.92 on 20). The growth rate goes as the square
+    root of the eigenvalue, so this check does not tell the rolling terms apart (without them
+    the median is 0.83); the holding test above does."""
+    pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    from handsynth.interop.mujoco_check import check_growth
+
+    h = Hand.from_design(hs.SYMMETRIC_HAND).with_pads(0.05)
+    g = check_growth(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), "paper", samples=10)
+    ratio = g["ratio"][np.isfinite(g["ratio"])]
+    assert len(ratio) >= 8
+    assert 0.7 <= float(np.median(ratio)) <= 1.3, ratio

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -633,8 +633,18 @@ def check_growth(
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length)
     p, R = _model_poses(ua, L)
     # The samples are under-actuated poses: their stability and kp* from the one reduced
-    # Hessian the prediction needs anyway (S8, S10).
-    terms = reduced_hessian(h, params, options, pose_statics(h, params, options, p, R), p)
+    # Hessian the prediction needs anyway (S8, S10); with pads the rolling one (M9: K's symmetric
+    # part, the contact points' J_pc).
+    if h.has_pads:
+        from ..model.rolling import SLACK, rolling_hessian
+
+        unit = ManipulationParams(Kr=params.Kr, Tr=params.Tr, k2=1.0, mu=params.mu)
+        st = pose_statics(h, unit, options, p, R)
+        wide = replace(options, limit_tol=max(options.limit_tol, SLACK), contact_tol=max(options.contact_tol, SLACK))
+        rt = rolling_hessian(h, unit, wide, p, R, st["tau_a"])
+        terms = {"H_r": rt["H"], "P": rt["P"], "Jp": rt["Jp"]}
+    else:
+        terms = reduced_hessian(h, params, options, pose_statics(h, params, options, p, R), p)
     kp_star = critical_stiffness(terms["H_r"], terms["P"], options.stability_tol)
     model, data = _sticking_model(h, params, options, L, tip_radius)
     unstable = np.flatnonzero(np.linalg.eigvalsh(terms["H_r"])[:, 0] <= options.stability_tol)
