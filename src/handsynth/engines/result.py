@@ -348,6 +348,11 @@ class WorkspaceResult:
 
         def compute():
             n_o = self.grid.n_orientations
+            if as_hand(self.design).has_pads:  # the contacts roll: M9 (model.rolling)
+                from ..model.rolling import rolling_stability
+
+                return rolling_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],
+                                         self.grid.rotations[idx % n_o], kp)  # fmt: skip
             return grasp_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],
                                    self.grid.rotations[idx % n_o], kp)  # fmt: skip
 

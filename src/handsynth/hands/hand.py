@@ -282,14 +282,15 @@ class Hand:
         return any(f.tip_radius > 0 for f in self.fingers)
 
     def refuse_pads(self, what: str) -> None:
-        """One line where ``what`` does not model pads yet: with a rolling contact the object's
-        motion, and the second-order terms of holding, need the contact's curvature (issue 29,
-        items 3 and 4), which the point contact's formulas leave out."""
+        """One line where ``what`` does not model pads: with a rolling contact the object's
+        motion and the second-order terms of holding need the contact's curvature (docs/model.md
+        M7-M9), which the point contact's formulas leave out."""
         if self.has_pads:
             radii = ", ".join(f"{r:g}" for r in self.tip_radii)
             raise ParameterError(
                 f"hand {self.name!r} has fingertip pads (tip_radius {radii}): {what} does not model a rolling "
-                "contact yet (the static workspace does); give tip_radius 0 for the point contact"
+                "contact yet (the workspace, its stability and manipulate do); give tip_radius 0 for the point "
+                "contact"
             )
 
     # -- the paper's shorthand -------------------------------------------------------

@@ -537,7 +537,10 @@ def check_holding(
     from ..model.stability import grasp_stability
 
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, settle)
-    st = grasp_stability(h, params, options, *_model_poses(ua, L))
+    from ..model.rolling import rolling_stability
+
+    holding = rolling_stability if h.has_pads else grasp_stability  # pads roll: docs/model.md M9
+    st = holding(h, params, options, *_model_poses(ua, L))
     model, data = _sticking_model(h, params, options, L, tip_radius)
     out = MujocoCheck(hand_name=h.name, settle=settle, finger_length=L)
     runs = [("force control, predicted stable", np.flatnonzero(st.stable), None, 1.0),

@@ -379,10 +379,6 @@ def grasp_stability(
     """
     from .statics import pose_statics
 
-    if as_hand(hand).has_pads:  # the contacts roll: the energy's curvature along the rolling motion (M9)
-        from .rolling import rolling_stability
-
-        return rolling_stability(hand, params, options, p, R, kp)
     if kp is not None:
         kp = check_servo_stiffness(kp)
     p = np.asarray(p, dtype=float).reshape(-1, 3)
