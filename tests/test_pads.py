@@ -230,3 +230,23 @@ def test_the_optimizer_takes_pad_radii_as_variables(capsys):
         parse_spec({"optimize": {"name": "x", "grid": "coarse", "budget": 4, "hand": "ihy-general"},
                     "variables": {"tip_radius": [0.0, 0.05], "finger1.tip_radius": [0.0, 0.05]},
                     "objective": {"maximize": "kinematic"}})  # fmt: skip
+
+
+def test_the_urdf_carries_the_pads_as_massless_collision_spheres(tmp_path):
+    """Item 1: the URDF export's tip frames carry the pads (a sphere of ``r L``, for viewers and
+    contact), massless, so that MuJoCo and Pinocchio find the point hand's documented masses."""
+    mujoco = pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    pin = pytest.importorskip("pinocchio", reason="the interop extra is not installed (make test installs it)")
+    from handsynth.interop.export import to_urdf
+
+    padded, point = tmp_path / "padded.urdf", tmp_path / "point.urdf"
+    padded.write_text(to_urdf(_padded((0.05, 0.03, 0.04)), finger_length=0.1))
+    point.write_text(to_urdf(Hand.from_design(hs.SYMMETRIC_HAND), finger_length=0.1))
+    m = mujoco.MjModel.from_xml_path(str(padded))
+    tips = sorted(m.geom_size[:, 0])
+    np.testing.assert_allclose(tips, [0.003, 0.004, 0.005], rtol=1e-12)
+    assert m.body_mass.sum() == pytest.approx(mujoco.MjModel.from_xml_path(str(point)).body_mass.sum(), rel=1e-12)
+    model = pin.buildModelFromUrdf(str(padded))
+    geoms = pin.buildGeomFromUrdf(model, str(padded), pin.GeometryType.COLLISION)
+    assert sorted(g.geometry.radius for g in geoms.geometryObjects) == pytest.approx([0.003, 0.004, 0.005])
+    assert model.nq == pin.buildModelFromUrdf(str(point)).nq  # the same chains

@@ -192,7 +192,8 @@ def to_urdf(
     ))  # fmt: skip
     palm_r = _palm_radius(h) * L
 
-    def link(nm: str, geometry: ET.Element | None = None, origin=None, inertial=None) -> ET.Element:
+    def link(nm: str, geometry: ET.Element | None = None, origin=None, inertial=None,
+             collision: bool = False) -> ET.Element:  # fmt: skip
         el = ET.SubElement(robot, "link", name=nm)
         if inertial is not None:  # (mass, centre of mass, (ixx, iyy, izz)) about the centre, link frame
             mass, com, (ixx, iyy, izz) = inertial
@@ -207,6 +208,9 @@ def to_urdf(
                 ET.SubElement(vis, "origin", xyz=_vec(origin), rpy="0 0 0")
             g = ET.SubElement(vis, "geometry")
             g.append(geometry)
+        if geometry is not None and collision:  # the same shape for contact (a pad)
+            col = ET.SubElement(el, "collision")
+            ET.SubElement(ET.SubElement(col, "geometry"), geometry.tag, dict(geometry.attrib))
         return el
 
     def joint(nm: str, kind: str, parent: str, child: str, xyz, rpy=(0.0, 0.0, 0.0), axis=None, limit=None):
@@ -232,7 +236,11 @@ def to_urdf(
              origin=(0, 0, f.l * L / 2), inertial=_rod(f.l * L, rl))  # fmt: skip
         link(f"finger{n}_distal", ET.Element("cylinder", radius=_short(rl), length=_num(f.d * L)),
              origin=(0, 0, f.d * L / 2), inertial=_rod(f.d * L, rl))  # fmt: skip
-        link(f"finger{n}_tip")
+        # the fingertip frame; with a pad (docs/model.md "Pads") its sphere, for viewers and contact
+        # (massless: MuJoCo would give a shape without an inertial the density's mass)
+        link(f"finger{n}_tip", ET.Element("sphere", radius=_num(f.tip_radius * L)) if f.tip_radius else None,
+             inertial=(0.0, (0, 0, 0), (0.0, 0.0, 0.0)) if f.tip_radius else None,
+             collision=bool(f.tip_radius))  # fmt: skip
         axis1 = (math.sin(f.psi), 0.0, math.cos(f.psi))
         joint(f"finger{n}_joint1", "revolute", "palm", f"finger{n}_base", a * L, _rpy(R), axis1, lims[0])
         joint(f"finger{n}_joint2", "revolute", f"finger{n}_base", f"finger{n}_proximal", knuckle(f) * L,
