@@ -336,8 +336,8 @@ class WorkspaceResult:
         if kp is not None:
             kp = check_servo_stiffness(kp)
         idx = self.kinematics.pose_index[self.under]
-        # Pads roll (docs/model.md M9): both engines take the reference's rolling stability.
-        if self.engine == "fast" and not as_hand(self.design).has_pads:
+        pads = as_hand(self.design).has_pads  # pads roll (docs/model.md M9): both engines take the reference's
+        if self.engine == "fast" and not pads:
             from .fast_stability import grasp_stability_fast
 
             key = f"stability:{kp!r}:{bool(detail)}"
@@ -348,7 +348,7 @@ class WorkspaceResult:
 
         def compute():
             n_o = self.grid.n_orientations
-            if as_hand(self.design).has_pads:  # the contacts roll: M9 (model.rolling)
+            if pads:  # the contacts roll: M9 (model.rolling)
                 from ..model.rolling import rolling_stability
 
                 return rolling_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],

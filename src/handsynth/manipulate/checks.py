@@ -58,35 +58,26 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray,
             reason[k] = f"slip at finger {int(np.argmin(per[k])) + 1}"
         elif (tau_a[k, 1::2] <= 0).any():
             reason[k] = f"tendon {int(np.argmin(tau_a[k, 1::2])) + 1} slack"
-    ok = reason == ""
-    if ok.any() and sys.rolling:  # the held test along the rolling motion (M9)
-        from ..model.rolling import rolling_hessian
+    k = np.flatnonzero(reason == "")
+    if len(k):  # the held test (M3): the restricted servo Hessian positive definite
+        if sys.rolling:  # along the rolling motion (M9)
+            from ..model.rolling import rolling_hessian
 
-        k = np.flatnonzero(ok)
-        # unit k2; the solver's widened limits, so that a pose on a limit keeps its difference neighbours
-        terms = rolling_hessian(h, unit, sys.solver_options, p[k], R[k], tau_a[k], sys.actuation,
-                                contacts=None if contacts is None else contacts[k])  # fmt: skip
-        S = terms["H"] + sys.kp * terms["P"]
+            # the solver's widened limits, so that a pose on a limit keeps its difference neighbours
+            terms = rolling_hessian(h, unit, sys.solver_options, p[k], R[k], tau_a[k], sys.actuation,
+                                    contacts=None if contacts is None else contacts[k])  # fmt: skip
+            H = terms["H"]
+        else:
+            terms = reduced_hessian(h, unit, options, {key: v[k] for key, v in st.items()}, p[k])
+            H = terms["H_r"]
+        BJ = sys.B @ terms["Jp"]  # (m, m_act x 6)
+        S = H + sys.kp * np.swapaxes(BJ, 1, 2) @ BJ
         if len(sys.c0):
             _, _, Vt = np.linalg.svd(sys.C @ terms["Jp"])
             Z = np.swapaxes(Vt[:, len(sys.c0) :, :], 1, 2)
             S = np.swapaxes(Z, 1, 2) @ S @ Z
         min_eig[k] = np.linalg.eigvalsh(0.5 * (S + np.swapaxes(S, 1, 2)))[:, 0]
         reason[k[min_eig[k] <= options.stability_tol]] = "unstable"
-    elif ok.any():
-        k = np.flatnonzero(ok)
-        sub = {key: v[k] for key, v in st.items()}
-        terms = reduced_hessian(h, unit, options, sub, p[k])
-        BJ = sys.B @ terms["Jp"]  # (m, m_act x 6)
-        S = terms["H_r"] + sys.kp * np.swapaxes(BJ, 1, 2) @ BJ
-        if len(sys.c0):
-            A = sys.C @ terms["Jp"]
-            _, _, Vt = np.linalg.svd(A)
-            Z = np.swapaxes(Vt[:, A.shape[1] :, :], 1, 2)
-            S = np.swapaxes(Z, 1, 2) @ S @ Z
-        min_eig[k] = np.linalg.eigvalsh(0.5 * (S + np.swapaxes(S, 1, 2)))[:, 0]
-        unstable = min_eig[k] <= options.stability_tol
-        reason[k[unstable]] = "unstable"
     return {"reason": reason, "detail": detail, "margin": margin, "min_eigenvalue": min_eig, "tau_a": tau_a,
             "f": f, "q": st["q"]}  # fmt: skip
 
