@@ -186,35 +186,36 @@ def test_the_rolling_hessian_is_the_energys_curvature_along_rolling_paths():
     curvature is another."""
     from scipy.spatial.transform import Rotation
 
-    from handsynth.model.rolling import _at, _forces, _kinematics, rolling_hessian, rolling_rate
+    from handsynth.hands.actuation import INDEPENDENT
+    from handsynth.model.rolling import contact_kinematics, rolling_hessian, rolling_rate
 
     h = _padded_as_replayed(0.05)
     p0, R0, unit, st = _equilibrium(h, 30)
     t = rolling_hessian(h, unit, hs.ModelOptions(), p0, R0, st["tau_a"][0])
-    from handsynth.hands.actuation import INDEPENDENT
-
     B, _, _ = INDEPENDENT.matrices(unit, np.ones(3))
-    load = B.T @ _forces(INDEPENDENT, st["tau_a"][0])
+    load = B.T @ INDEPENDENT.forces(st["tau_a"][0])
     kdiag = np.tile([0.0, 1.0, 7.0], 3)
     rho = np.full(3, 0.2)
+
+    def kinematics(p, R, nu):  # one pose: q, J_pc
+        q, Jp, _ = contact_kinematics(h, hs.ModelOptions(), p[None], R[None], nu[None], rho)
+        return q[0], Jp[0]
 
     def energy(v: np.ndarray, s: float, sub: int = 40) -> float:
         p, R, nu = p0.copy(), R0.copy(), h.normal_array.copy()
         ds = s / sub
         for _ in range(sub):  # midpoint steps of the rolling motion
-            hh = _at(h, rho, nu)
-            q, Jp, _ = _kinematics(hh, hs.ModelOptions(), p, R)
-            rate = np.einsum("j,jik->ik", v, rolling_rate(hh, q, Jp, R, nu, rho))
+            q, Jp = kinematics(p, R, nu)
+            rate = np.einsum("j,jik->ik", v, rolling_rate(h, q, Jp, R, nu, rho))
             pm, Rm = p + 0.5 * ds * v[:3], Rotation.from_rotvec(0.5 * ds * v[3:]).as_matrix() @ R
             num = nu + 0.5 * ds * rate
             num /= np.linalg.norm(num, axis=1)[:, None]
-            hm = _at(h, rho, num)
-            qm, Jpm, _ = _kinematics(hm, hs.ModelOptions(), pm, Rm)
-            rate = np.einsum("j,jik->ik", v, rolling_rate(hm, qm, Jpm, Rm, num, rho))
+            qm, Jpm = kinematics(pm, Rm, num)
+            rate = np.einsum("j,jik->ik", v, rolling_rate(h, qm, Jpm, Rm, num, rho))
             p, R = p + ds * v[:3], Rotation.from_rotvec(ds * v[3:]).as_matrix() @ R
             nu = nu + ds * rate
             nu /= np.linalg.norm(nu, axis=1)[:, None]
-        q, _, _ = _kinematics(_at(h, rho, nu), hs.ModelOptions(), p, R)
+        q, _ = kinematics(p, R, nu)
         return 0.5 * float(kdiag @ q**2) - float(load @ q)
 
     rng = np.random.default_rng(1)

@@ -384,8 +384,6 @@ def angles_in_degrees(hand: Hand) -> tuple[str, str]:
     """The fingers' base angles ``gamma_i`` and the contacts' polar angles on the object, in
     degrees, each as ``"180/60/-60"`` (finger 1, 2, 3): what ``workspace``, ``hands`` and
     ``compare`` print, so that a misread angle (``--alpha 2*pi/3`` for bases "at 120 deg") shows."""
-    import numpy as np
-
     bases = "/".join(f"{math.degrees(f.gamma):.0f}" for f in hand.fingers)
     c = np.asarray(hand.contact_array)
     contacts = "/".join(f"{math.degrees(math.atan2(y, x)):.0f}" for x, y in c[:, :2])

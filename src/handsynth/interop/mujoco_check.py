@@ -218,13 +218,13 @@ def _targets(model, sample: dict, couplings=None) -> np.ndarray:
     from ..hands.actuation import INDEPENDENT
     from .export import xml_name
 
-    a = np.asarray(sample["actuation"], dtype=float).reshape(3, 2)  # (tau_i1, tendon tension_i)
+    act = INDEPENDENT if couplings is None else couplings
+    forces = act.forces(sample["actuation"])  # tendons t1-t3, then the motors
     out = np.zeros(model.nu)
     for i in range(3):
-        out[model.actuator(_TENDON_MOTORS[i]).id] = max(a[i, 1], 0.0)
-    for m in (INDEPENDENT if couplings is None else couplings).motors:
-        name = f"finger{m.fingers[0] + 1}_motor1" if m.single else f"{xml_name(m.name)}_motor"
-        out[model.actuator(name).id] = sum(r * a[i, 0] for i, r in zip(m.fingers, m.ratios, strict=True))
+        out[model.actuator(_TENDON_MOTORS[i]).id] = max(forces[i], 0.0)
+    for m, f in zip(act.motors, forces[3:], strict=True):
+        out[model.actuator(f"finger{m.fingers[0] + 1}_motor1" if m.single else f"{xml_name(m.name)}_motor").id] = f
     return out
 
 

@@ -228,11 +228,7 @@ def _grasp(sys: _System, start, grid=None) -> Grasp:
             continue
         q = v["q"][0].reshape(9)
         tau_a = v["tau_a"][0]
-        forces = np.empty(act.n_inputs)
-        forces[:3] = tau_a[1::2]
-        for a, m in enumerate(act.motors):
-            forces[3 + a] = sum(r * tau_a[2 * i] for i, r in zip(m.fingers, m.ratios, strict=True))
-        u = q @ sys.B.T + forces / kp
+        u = q @ sys.B.T + act.forces(tau_a) / kp
         # The gears' reactions: (M2) solved for nu, least squares (exact at an equilibrium).
         nu = np.zeros(len(sys.c0))
         if len(sys.c0):

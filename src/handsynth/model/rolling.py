@@ -41,8 +41,8 @@ from . import jacobian as jac
 from .kinematics import as_hand, finger_axes, solve_fingers
 from .stability import critical_stiffness, object_jacobian
 
-__all__ = ["RollingHolding", "rolling_hessian", "rolling_holding", "rolling_rate", "rolling_stability", "FD_STEP",
-           "CHUNK"]  # fmt: skip
+__all__ = ["RollingHolding", "contact_kinematics", "rolling_hessian", "rolling_holding", "rolling_rate",
+           "rolling_stability", "FD_STEP", "CHUNK"]  # fmt: skip
 
 FD_STEP = 1e-5
 """Twist step of the central differences along the rolling motion."""
@@ -63,17 +63,15 @@ def _radii(h: Hand) -> np.ndarray:
     return rho
 
 
-def _at(h: Hand, rho: np.ndarray, nu: np.ndarray) -> Hand:
-    """The hand with its contacts at the directions ``nu`` (object frame, ``(3, 3)``)."""
-    return replace(h, contacts=tuple(map(tuple, rho[:, None] * nu)), normals=tuple(map(tuple, nu)))
-
-
-def _kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndarray):  # one pose (the tests' paths)
-    """``q`` (9,), ``J_pc`` (9, 6) and whether every finger reaches, at one pose."""
-    sol = solve_fingers(h, options, p[None], R[None])
+def contact_kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndarray, nu: np.ndarray,
+                       rho: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """At ``n`` poses ``p`` ``(n, 3)``, ``R`` ``(n, 3, 3)`` with the contacts at the directions ``nu``
+    ``(n, 3, 3)`` (object frame) on the sphere of radii ``rho``: the joint angles ``(n, 9)``, the
+    contact points' ``J_pc`` ``(n, 9, 6)`` (P3) and whether every finger reaches ``(n,)``."""
+    sol = solve_fingers(h, options, p, R, contacts=(rho[None, :, None] * nu, nu))
     Jf = jac.finger_jacobians(h, np.nan_to_num(sol.q), sol.b, sol.c, sol.w)
-    Jp = object_jacobian(jac.finger_wrenches(Jf), sol.c - p[None, None, :])[0]
-    return sol.q[0].reshape(9), Jp, bool(sol.kinematic[0])
+    Jp = object_jacobian(jac.finger_wrenches(Jf), sol.c - p[:, None, :])
+    return sol.q.reshape(len(p), 9), Jp, sol.kinematic
 
 
 def rolling_rate(h: Hand, q: np.ndarray, Jp: np.ndarray, R: np.ndarray, nu: np.ndarray, rho: np.ndarray) -> np.ndarray:
@@ -98,16 +96,6 @@ def rolling_rate(h: Hand, q: np.ndarray, Jp: np.ndarray, R: np.ndarray, nu: np.n
         cross = np.cross(rel, nrm[:, None, :])
         out[:, :, i] = (f.tip_radius / (rho[i] + f.tip_radius)) * np.einsum("njx,nxy->njy", cross, R)  # R^T each
     return out[0] if single else out
-
-
-def _forces(act: Actuation, tau_a: np.ndarray) -> np.ndarray:
-    """The actuators' forces (tendons, then motors, in ``act.names``' order) of the static model's
-    actuation ``tau_a`` (6,): the tendon tensions and each motor's ``r . tau_1``."""
-    out = np.empty(act.n_inputs)
-    out[:3] = tau_a[1::2]
-    for a, m in enumerate(act.motors):
-        out[3 + a] = sum(r * tau_a[2 * i] for i, r in zip(m.fingers, m.ratios, strict=True))
-    return out
 
 
 def rolling_hessian(
@@ -159,15 +147,9 @@ def rolling_hessian(
     kdiag[1::3], kdiag[2::3] = ks, params.Kr * ks * krs
     rest = np.zeros(9)
     rest[1::3], rest[2::3] = options.spring_rest
-    load = np.array([B_own.T @ _forces(INDEPENDENT, t) for t in tau_a])  # (n, 9): the constant joint torques
+    load = np.array([B_own.T @ INDEPENDENT.forces(t) for t in tau_a])  # (n, 9): the constant joint torques
 
-    def solve(pp, RR, nn):
-        sol = solve_fingers(hd, options, pp, RR, contacts=(rho[None, :, None] * nn, nn))
-        Jf = jac.finger_jacobians(hd, np.nan_to_num(sol.q), sol.b, sol.c, sol.w)
-        Jp = object_jacobian(jac.finger_wrenches(Jf), sol.c - pp[:, None, :])
-        return sol.q.reshape(len(pp), 9), Jp, sol.kinematic
-
-    q0, Jp0, ok = solve(p, R, nu)
+    q0, Jp0, ok = contact_kinematics(hd, options, p, R, nu, rho)
     if not ok.all():
         raise ParameterError("a pose is not in the kinematic workspace")
     rate = rolling_rate(hd, q0, Jp0, R, nu, rho)  # (n, 6, 3, 3)
@@ -178,7 +160,7 @@ def rolling_hessian(
     R_n = (Rotation.from_rotvec(steps[:, 3:]).as_matrix()[None] @ R[:, None]).reshape(-1, 3, 3)
     nu_n = (nu[:, None] + h * np.concatenate([rate, -rate], axis=1)).reshape(-1, 3, 3)
     nu_n = nu_n / np.linalg.norm(nu_n, axis=2)[..., None]
-    q_n, Jp_n, ok = solve(P_n, R_n, nu_n)
+    q_n, Jp_n, ok = contact_kinematics(hd, options, P_n, R_n, nu_n, rho)
     if not ok.all():
         raise ParameterError("a finger leaves its reach within the rolling difference step")
     g = np.einsum("mkj,mk->mj", Jp_n, kdiag * (q_n - rest) - np.repeat(load, 12, axis=0)).reshape(n, 12, 6)
