@@ -401,6 +401,14 @@ class ModelOptions:
         """Joint ranges with the boundary rule applied (``limit_tol``), as both engines test them."""
         return self.limits.widened(self.limit_tol)
 
+    def widened(self, slack: float) -> ModelOptions:
+        """These options with the joint limits and the contact angle's boundary rule widened to at
+        least ``slack`` (rad; on the cosine for the contact angle): what a solver's difference
+        neighbours of a pose on a limit are solved with (the steps are checked against these)."""
+        from dataclasses import replace
+
+        return replace(self, limit_tol=max(self.limit_tol, slack), contact_tol=max(self.contact_tol, slack))
+
     @property
     def contact_cos_bound(self) -> float:
         """The contact test passes when ``cos angle <= contact_cos_bound`` (``contact_tol`` applied)."""

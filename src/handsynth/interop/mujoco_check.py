@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from contextlib import contextmanager
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -643,8 +643,7 @@ def check_growth(
 
         unit = ManipulationParams(Kr=params.Kr, Tr=params.Tr, k2=1.0, mu=params.mu)
         st = pose_statics(h, unit, options, p, R)
-        wide = replace(options, limit_tol=max(options.limit_tol, SLACK), contact_tol=max(options.contact_tol, SLACK))
-        rt = rolling_hessian(h, unit, wide, p, R, st["tau_a"])
+        rt = rolling_hessian(h, unit, options.widened(SLACK), p, R, st["tau_a"])
         terms = {"H_r": rt["H"], "P": rt["P"], "Jp": rt["Jp"]}
     else:
         terms = reduced_hessian(h, params, options, pose_statics(h, params, options, p, R), p)

@@ -79,10 +79,7 @@ class _System:
         # The solver's inverse kinematics: the model's, with the joint limits and the contact
         # angle widened by SOLVER_SLACK, so that the difference neighbours of a pose on a limit
         # still solve (the steps are checked against the real limits afterwards).
-        from dataclasses import replace
-
-        self.solver_options = replace(options, limit_tol=max(options.limit_tol, SOLVER_SLACK),
-                                      contact_tol=max(options.contact_tol, SOLVER_SLACK))  # fmt: skip
+        self.solver_options = options.widened(SOLVER_SLACK)
         self.actuation = actuation
         ks, krs, trs = self.h.spring_scales
         self.B, self.C, self.c0 = actuation.matrices(params, trs)

@@ -29,7 +29,7 @@ This is the NumPy reference, pose by pose; the object must be a sphere with radi
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -249,7 +249,7 @@ def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, optio
     out = {"stable": np.zeros(n, bool), "min_eigenvalue": nan.copy(), "mode": np.full((n, 6), np.nan),
            "kp_star": nan.copy(), "force_margin": nan.copy(), "moment_margin": nan.copy(),
            "weakest_force": np.full((n, 3), np.nan)}  # fmt: skip
-    wide = replace(options, limit_tol=max(options.limit_tol, SLACK), contact_tol=max(options.contact_tol, SLACK))
+    wide = options.widened(SLACK)
     tol = options.stability_tol
     k_all = np.flatnonzero(eq)
     for c0 in range(0, len(k_all), CHUNK):
