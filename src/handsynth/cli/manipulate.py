@@ -198,7 +198,7 @@ def run_manipulate(args: argparse.Namespace) -> int:
           + holding
           + f"time     {seconds:.2f} s ({args.engine})")  # fmt: skip
     if args.scale is not None:
-        _print_path_si(args.scale, out["si"])
+        _print_path_si(args.scale, out["si"], kp)
     for opt in ("out", "plot", "html"):
         if getattr(args, opt):
             print(f"wrote    {getattr(args, opt)}")
@@ -219,15 +219,13 @@ def _path_si(scale, traj, kp: float, out: dict[str, Any]) -> dict[str, Any]:
             "end_forces_units": "tendons N (None without a pulley radius), motors N m"}  # fmt: skip
 
 
-def _print_path_si(scale, si: dict[str, Any]) -> None:
-    from .workspace import _kp_text
-
+def _print_path_si(scale, si: dict[str, Any], kp: float) -> None:
     s, e = si["start_mm"], si["end_mm"]
     forces = si["end_forces"]
     parts = [f"{n} {v:.4g} N" if k < 3 and v is not None else f"{n} {v:.4g} N m" if v is not None else f"{n} -"
              for k, (n, v) in enumerate(forces.items())]  # fmt: skip
     print(f"\nin SI    {scale.describe()}\n"
-          f"servos   {_kp_text(scale, si['scale'])}\n"
+          f"servos   {scale.servo_text(kp)}\n"
           f"object   from ({s[0]:.2f}, {s[1]:.2f}, {s[2]:.2f}) mm to ({e[0]:.2f}, {e[1]:.2f}, {e[2]:.2f}) mm, "
           f"travel {si['travel_mm']:.2f} mm\n"
           f"forces   at the end: {', '.join(parts)} (tendon tensions, motor torques)")  # fmt: skip
@@ -283,9 +281,7 @@ def run_reach(args: argparse.Namespace) -> int:
     stops = ", ".join(f"{k} {v}" for k, v in out["ray_stops"].items())
     print(f"runs ended {stops}\ntime       {seconds:.2f} s")
     if args.scale is not None:
-        from .workspace import _kp_text
-
-        print(f"in SI      {args.scale.describe()}; servos {_kp_text(args.scale, out['si']['scale'])}")
+        print(f"in SI      {args.scale.describe()}; servos {args.scale.servo_text(kp)}")
     if args.plot:
         print(f"wrote      {args.plot}")
     return 0

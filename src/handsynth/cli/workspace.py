@@ -396,7 +396,7 @@ def run(args: argparse.Namespace) -> int:
     if args.stability:
         _print_holding(out["stability"], result.under_actuated)
     if scale is not None:
-        _print_si(scale, out["si"])
+        _print_si(scale, out["si"], out.get("stability"))
     print(f"\n{result.seconds:.2f} s")
     for path in (args.plot, args.out, args.html):
         if path:
@@ -460,8 +460,8 @@ def _si_summary(scale, result, out: dict[str, Any]) -> dict[str, Any]:
     return si
 
 
-def _print_si(scale, si: dict[str, Any]) -> None:
-    """``--si``'s lines of the text output."""
+def _print_si(scale, si: dict[str, Any], st: dict[str, Any] | None) -> None:
+    """``--si``'s lines of the text output (``st``: ``--stability``'s numbers, if any)."""
     print(f"\nin SI ({scale.describe()})")
     if "under_actuated_extent_mm" in si:
         ext = si["under_actuated_extent_mm"]
@@ -469,22 +469,10 @@ def _print_si(scale, si: dict[str, Any]) -> None:
               + " mm")  # fmt: skip
     for key, label in (("kp_star_median", "kp* median"), ("kp_for_90", "kp holding 90 %"), ("kp", "kp")):
         if key in si:
-            kp = si[key]
-            print(f"  {label:<24}  {_kp_text(scale, kp)}")
+            print(f"  {label:<24}  {scale.servo_text(st[key])}")
     if "force_margin_median_N" in si:
         print(f"  median margins at kp      force {si['force_margin_median_N']:.4g} N, "
               f"moment {si['moment_margin_median_Nm']:.4g} N m")  # fmt: skip
-
-
-def _kp_text(scale, summary: dict[str, Any]) -> str:
-    """A servo stiffness's ``summary`` (:meth:`PhysicalScale.summary`) as one line."""
-    text = f"{summary['kp_motor_Nm_per_rad']:.4g} N m/rad on a joint-1 motor"
-    tendon = summary["kp_tendon_N_per_mm"]
-    if tendon is None:
-        return text + " and per rad of tendon coordinate (no pulley radius)"
-    if len(set(tendon)) == 1:
-        return text + f", {tendon[0]:.4g} N/mm of tendon"
-    return text + ", " + "/".join(f"{x:.4g}" for x in tendon) + " N/mm of tendons 1/2/3"
 
 
 def _fully_actuated_holding(result, design, params, options) -> dict[str, Any]:

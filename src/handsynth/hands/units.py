@@ -142,7 +142,7 @@ class PhysicalScale:
         """``kp`` (units of ``k2``) as a servo setting: N·m/rad on a joint-1 motor, N/mm of tendon."""
         text = f"{self.motor_stiffness(kp):.4g} N m/rad on a joint-1 motor"
         if self.pulley_radius is None:
-            return text + " and on a tendon's coordinate (its joint-2 torque per rad)"
+            return text + " and per rad of tendon coordinate (no pulley radius)"
         per = [self.tendon_stiffness(kp, i) for i in range(3)]
         if len(set(self.pulley_radius)) == 1:
             return text + f", {per[0]:.4g} N/mm of tendon"
