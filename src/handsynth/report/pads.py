@@ -14,6 +14,7 @@ from ..engines import workspace
 from ..grid import PoseGrid
 from ..hands.hand import Hand
 from ..hands.published import paper_cases
+from .reach import REACH_KP
 
 __all__ = ["PAD_RADII", "HELD_KP", "pads_table", "pads_verdict"]
 
@@ -22,8 +23,8 @@ PAD_RADII = (0.0, 0.02, 0.05)
 finger (the Model O's pads are 4.5 mm on a 110 mm finger: 0.04)."""
 
 
-HELD_KP = 100.0
-"""The servo stiffness (units of ``k2``) of the held columns (the reach table's)."""
+HELD_KP = REACH_KP
+"""The servo stiffness (units of ``k2``) of the held columns: the reach table's."""
 
 
 def pads_table(grid: PoseGrid, radii: tuple[float, ...] = PAD_RADII, kp: float = HELD_KP) -> pd.DataFrame:
