@@ -454,7 +454,7 @@ def _si_summary(scale, result, out: dict[str, Any]) -> dict[str, Any]:
         for key in ("kp_star_median", "kp_for_50", "kp_for_90", "kp"):
             if st.get(key) is not None and np.isfinite(st[key]):
                 si[key] = scale.summary(st[key])
-        if st.get("kp") is not None:
+        if st.get("kp") is not None and np.isfinite(st["force_margin_median"]):  # NaN with rolling pads
             si["force_margin_median_N"] = scale.force(st["force_margin_median"])
             si["moment_margin_median_Nm"] = scale.torque(st["moment_margin_median"])
     return si
