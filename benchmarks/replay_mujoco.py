@@ -1,6 +1,11 @@
 """The manipulation model's paths replayed in MuJoCo (issue 22): 3 hands x 5 paths.
 
-Usage: ``MUJOCO_GL=egl python benchmarks/replay_mujoco.py [--kp 100] [--tips] [--rolling] [--pace 0.03]``.
+Usage: ``MUJOCO_GL=egl python benchmarks/replay_mujoco.py [--kp 100] [--tips] [--rolling] [--pace 0.03]
+[--own-params]``.
+
+Every hand runs at the paper's Kr 7, Tr 0.9, at which benchmarks/README.md's tables were measured;
+``--own-params`` takes each hand file's ``[manipulation]`` instead (since issue 29 the Model O's
+presets carry their lab's Kr 2.5, Tr 1.0).
 
 For the symmetric hand (six inputs) and two hands with their real couplings (the Yale Model O,
 the i-HY with its real base layout: the thumb's joint 1 fixed, one motor spreading the other two),
@@ -66,20 +71,22 @@ def main() -> None:
     ap.add_argument("--tips", action="store_true")
     ap.add_argument("--rolling", action="store_true", help="the rolling model against the point contact")
     ap.add_argument("--pace", type=float, default=0.03, help="with --rolling: simulated seconds a step")
+    ap.add_argument("--own-params", action="store_true", help="each hand file's Kr, Tr (default: the paper's 7, 0.9)")
     args = ap.parse_args()
+    params_of = (lambda hf: hf.params()) if args.own_params else (lambda hf: hs.SYMMETRIC_PARAMS)
     if args.rolling:
-        rolling(args.kp, args.pace)
+        rolling(args.kp, args.pace, params_of)
         return
     results, paths = [], {}
     for name, cases in CASES.items():
         hf = load_hand(name)
         opt = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
-        act = hf.actuation or INDEPENDENT
-        g = mp.start_grasp(hf.hand, params=hf.params(), options=opt, actuation=act, kp=args.kp)
+        act, params = hf.actuation or INDEPENDENT, params_of(hf)
+        g = mp.start_grasp(hf.hand, params=params, options=opt, actuation=act, kp=args.kp)
         for path in cases:
-            tr = mp.follow(hf.hand, g, path, params=hf.params(), options=opt, actuation=act, kp=args.kp)
+            tr = mp.follow(hf.hand, g, path, params=params, options=opt, actuation=act, kp=args.kp)
             paths[(name, path)] = (hf, opt, act, tr)
-            results.append(replay_path(hf.hand, tr, hf.params(), opt, args.kp, act, path=path, name=name))
+            results.append(replay_path(hf.hand, tr, params, opt, args.kp, act, path=path, name=name))
     print(replay_table(results))
     ok = sum(r.within() for r in results)
     print(f"\nwithin 2 % L and 2 deg over the whole path: {ok} of {len(results)}")
@@ -90,13 +97,13 @@ def main() -> None:
             turn = math.degrees(float(abs(tr.rotation_vectors[-1]).max()))
             row = []
             for tip in (0.02, 0.01, 0.005):
-                r = replay_path(hf.hand, tr, hf.params(), opt, args.kp, act, tip_radius=tip)
+                r = replay_path(hf.hand, tr, params_of(hf), opt, args.kp, act, tip_radius=tip)
                 row.append(f"{tip:g}: {math.degrees(r.max_angle_error):.2f}")
             print(f"  {key[0]} {key[1]} (model turns {turn:.1f} deg): " + ", ".join(row))
 
 
-def rolling(kp: float, pace: float) -> None:
-    """``--rolling``: the table of issue 29 item 5."""
+def rolling(kp: float, pace: float, params_of) -> None:
+    """``--rolling``: the table of issue 29 item 5 (``params_of(hand_file)``: the hand's Kr, Tr)."""
     print(f"MuJoCo {pace:g} s a step, servos kp {kp:g} k2, paper-grid start")
     print("| hand | path | r (L) | point: steps, turn, err | rolling: steps, stop, turn, err "
           "| pos err point / rolling (% L) | rolling within |\n|---|---|---|---|---|---|---|")  # fmt: skip
@@ -104,7 +111,7 @@ def rolling(kp: float, pace: float) -> None:
     for name, cases in CASES.items():
         hf = load_hand(name)
         opt = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
-        act, params = hf.actuation or INDEPENDENT, hf.params()
+        act, params = hf.actuation or INDEPENDENT, params_of(hf)
         point = hs.Hand.from_design(hf.hand) if isinstance(hf.hand, hs.HandDesign) else hf.hand
         g = mp.start_grasp(point, params=params, options=opt, actuation=act, kp=kp)
         start = list(g.p) + list(_log(g.R))

@@ -293,27 +293,49 @@ def test_contour_and_polygon_figures_say_what_they_show():
     assert "fixed:" in fig._suptitle.get_text() and "$O_r$ 0.3" in fig._suptitle.get_text()
 
 
-def test_the_reach_section_matches_the_library(report):
-    """The report's reachable workspaces are :func:`handsynth.manipulate.reachable`'s, row by row
-    for a six-input and a coupled hand, and its verdict names the optimum (issue 22)."""
+def test_the_reach_section_matches_the_library(report, capsys):
+    """The report's reachable workspaces are ``handsynth reach --hand NAME``'s and its held poses
+    ``handsynth compare NAME --stability``'s, each hand at its file's own Kr and Tr (issue 29 item
+    6: the Model O at its lab's 2.5 / 1.0); its common-transmission columns are
+    :func:`handsynth.manipulate.reachable`'s at Kr 4, Tr 0.8; its verdict names the optimum (issue 22)."""
+    import json
+
     import pandas as pd
 
     from handsynth import get_grid
     from handsynth.hands.handfile import load_hand
     from handsynth.manipulate import reachable
-    from handsynth.report.reach import PRESET_PARAMS
+    from handsynth.report.reach import COMMON_PARAMS
+
+    from .conftest import run_cli
 
     df = pd.read_csv(report / "tables" / "reach.csv").set_index("design")
+    holding = pd.read_csv(report / "tables" / "holding.csv").set_index("design")
     assert (df.reached[df.method == "grid"] <= df.held[df.method == "grid"]).all()
     for name in ("yale-model-o", "yale-model-o-coupled"):
-        hf = load_hand(name)
-        r = reachable(hf.hand, params=PRESET_PARAMS, actuation=hf.actuation, grid=get_grid("coarse"))
         row = df.loc[f"preset {name}"]
-        assert row.reached == r.n and row.held == r.valid and row.method == r.method
+        code, out, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", "--json")
+        assert code == 0
+        cli = json.loads(out)
+        assert (row.kr, row.tr) == (cli["kr"], cli["tr"]) == (2.5, 1.0)  # the lab's design table
+        assert row.reached == cli["reached"] and row.held == cli["valid"] and row.method == cli["method"]
+        assert row.under_actuated == cli["under_actuated"]
+        hf = load_hand(name)
+        common = reachable(hf.hand, params=COMMON_PARAMS, actuation=hf.actuation, grid=get_grid("coarse"))
+        assert row.reached_common == common.n and row.held_common == common.valid
+    code, out, _ = run_cli(capsys, "compare", "yale-model-o", "--grid", "coarse", "--stability", "--json")
+    assert code == 0
+    (cmp,) = json.loads(out)
+    assert cmp["held"] == df.loc["preset yale-model-o", "held"] == holding.loc["preset yale-model-o", "held_kp100"]
+    assert cmp["under_actuated"] == holding.loc["preset yale-model-o", "under_actuated"]
+    assert df.loc["preset yale-model-o", "reached_common"] != df.loc["preset yale-model-o", "reached"]
+    own = df[(df.kr == COMMON_PARAMS.Kr) & (df.tr == COMMON_PARAMS.Tr)]
+    assert len(own) and (own.reached_common == own.reached).all()  # the optimum: its own is the common one
     assert df.loc["preset yale-model-o-coupled", "joint1"] == "coupled" and df.loc["preset yale-model-o", "inputs"] == 6
     md = (report / "report.md").read_text()
     section = md.split("## What the hands reach", 1)[1].split("\n## ", 1)[0]
     assert "the paper's optimum reaches" in section and "yale-model-o-coupled: with its real couplings" in section
+    assert "yale-model-o and yale-model-o-coupled at Kr 2.5, Tr 1" in section and "Kr 4, Tr 0.8" in section
 
 
 def test_the_pads_section_is_the_workspace_with_pads(report, capsys):

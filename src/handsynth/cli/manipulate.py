@@ -249,8 +249,8 @@ def run_reach(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     seconds = time.perf_counter() - t0
-    out = {"hand": _name(args, hand), "actuation": actuation.describe(), "kp": kp, "grid": grid.name,
-           **reach.summary(), "seconds": seconds}  # fmt: skip
+    out = {"hand": _name(args, hand), "actuation": actuation.describe(), "kr": params.Kr, "tr": params.Tr, "kp": kp,
+           "grid": grid.name, **reach.summary(), "seconds": seconds}  # fmt: skip
     if args.plot:
         from ..viz.motion import plot_reach
 
@@ -264,7 +264,7 @@ def run_reach(args: argparse.Namespace) -> int:
     rng = out["ranges"]
     what = ("grid poses (the connected part of the held poses that holds the start)" if reach.method == "grid"
             else "continuation samples (a coupled hand: fewer than six inputs)")  # fmt: skip
-    print(f"hand       {out['hand']}  ({actuation.describe()})\n"
+    print(f"hand       {out['hand']}  ({actuation.describe()}; Kr {params.Kr:g}, Tr {params.Tr:g})\n"
           f"grid       {grid.name}: under-actuated {reach.under_actuated:,}, stable {reach.stable:,}, "
           f"held at kp {kp:g}: {reach.valid:,}\n"
           f"reached    {reach.n:,} {what}; {out['grid_cells']:,} grid cells")  # fmt: skip

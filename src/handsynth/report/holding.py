@@ -25,21 +25,20 @@ MARGIN_KP = 200.0
 """The servo stiffness the table's margins are for."""
 CURVE = tuple(float(x) for x in np.geomspace(5.0, 2000.0, 40))
 """Servo stiffnesses of the ``held(kp)`` curves."""
-PRESET_PARAMS = ManipulationParams(Kr=4.0, Tr=0.8)
-"""The presets' manipulation parameters (those of the commercial comparison)."""
 
 
 def design_cases() -> list[tuple[str, object, ManipulationParams, ModelOptions]]:
     """``(label, hand, params, options)``: the 15 published designs at their published
-    ``(Kr, Tr)``, then every shipped preset (its own limits) at :data:`PRESET_PARAMS`, but the
-    ``-coupled`` ones (their static workspace is their free-joint-1 preset's)."""
+    ``(Kr, Tr)``, then every shipped preset (its own limits) at its hand file's ``[manipulation]``
+    (else the paper's defaults, as ``handsynth compare`` runs it), but the ``-coupled`` ones (their
+    static workspace is their free-joint-1 preset's)."""
     out = [(f"paper {c.label}", c.design, c.params, ModelOptions()) for c in paper_cases()]
     for name in sorted(presets()):
         hf = load_hand(name)
         if hf.coupled:  # the same static workspace as its free-joint-1 preset (report/reach.py has them)
             continue
         options = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()
-        out.append((f"preset {name}", hf.hand, PRESET_PARAMS, options))
+        out.append((f"preset {name}", hf.hand, hf.params(), options))
     return out
 
 

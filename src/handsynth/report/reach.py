@@ -6,49 +6,79 @@ ranges of motion.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pandas as pd
 
-from ..design import ManipulationParams, ModelOptions, ParameterError
+from ..design import SYMMETRIC_PARAMS, ManipulationParams, ModelOptions, ParameterError
 from ..grid import PoseGrid
 from ..hands.actuation import INDEPENDENT
 from ..hands.handfile import load_hand, presets
 from ..manipulate import DEFAULT_KP, reachable
 
-__all__ = ["reach_cases", "reach_table", "REACH_KP", "reach_verdict"]
+__all__ = ["reach_cases", "reach_table", "REACH_KP", "COMMON_PARAMS", "reach_verdict", "own_transmissions"]
 
 REACH_KP = DEFAULT_KP
 """The servo stiffness (units of ``k2``) the table's held and reached columns are for."""
-PRESET_PARAMS = ManipulationParams(Kr=4.0, Tr=0.8)
-"""The presets' manipulation parameters (those of the commercial and holding comparisons)."""
+COMMON_PARAMS = ManipulationParams(Kr=4.0, Tr=0.8)
+"""The common transmission of the paper's comparison (Table 3's Kr with its best design's Tr, as in
+the commercial comparison): the table's ``*_common`` columns."""
 
 
 def reach_cases() -> list[tuple[str, object, ManipulationParams, ModelOptions, object]]:
     """``(label, hand, params, options, actuation)``: the paper's optimum (Table 3's best
-    under-actuated design, eq. 15) and the §5.4 hand at their published ``(Kr, Tr)``, then every
-    commercial preset (its own limits and actuation) at :data:`PRESET_PARAMS`."""
+    under-actuated design, eq. 15) and the §5.4 hand, then every commercial preset (its own limits
+    and actuation), each at its hand file's ``[manipulation]`` (else the paper's defaults): what
+    ``handsynth reach --hand NAME`` and ``handsynth compare NAME`` run (issue 29 item 6)."""
     out = []
     for preset, name in (("paper-table3-best", "the optimum, Table 3's best"), ("paper-symmetric", "the §5.4 hand")):
         hf = load_hand(preset)  # at the published Kr and Tr, its [manipulation]
         out.append((f"paper {name}", hf.hand, hf.params(), ModelOptions(), INDEPENDENT))
     for name in sorted(presets()):
-        if name.startswith("paper-"):  # the two above, at their published Kr and Tr
+        if name.startswith("paper-"):  # the two above
             continue
         hf = load_hand(name)
         options = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()
-        out.append((f"preset {name}", hf.hand, PRESET_PARAMS, options, hf.actuation or INDEPENDENT))
+        out.append((f"preset {name}", hf.hand, hf.params(), options, hf.actuation or INDEPENDENT))
     return out
 
 
+def own_transmissions() -> str:
+    """The commercial presets whose hand file gives its own ``(Kr, Tr)``, for the report's text:
+    e.g. ``"yale-model-o and yale-model-o-coupled at Kr 2.5, Tr 1; the others at the paper's
+    defaults, Kr 7, Tr 0.9"``."""
+    own: dict[tuple[float, float], list[str]] = {}
+    for name in sorted(presets()):
+        hf = load_hand(name)
+        if not name.startswith("paper-") and hf.manipulation:
+            p = hf.params()
+            own.setdefault((p.Kr, p.Tr), []).append(name)
+    text = "; ".join(f"{' and '.join(names)} at Kr {kr:g}, Tr {tr:g}" for (kr, tr), names in own.items())
+    d = SYMMETRIC_PARAMS
+    return f"{text or 'no preset has its own'}; the others at the paper's defaults, Kr {d.Kr:g}, Tr {d.Tr:g}"
+
+
+def _reach(hand, params, options, kp, act, grid):
+    """:func:`~handsynth.manipulate.reachable`, or None where no held upright pose starts it (with
+    the reason)."""
+    try:
+        return reachable(hand, params=params, options=options, kp=kp, actuation=act, grid=grid), ""
+    except ParameterError as exc:  # no held upright pose to start from
+        return None, str(exc)
+
+
 def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None) -> pd.DataFrame:
-    """One row per case.
+    """One row per case, at the case's own ``(Kr, Tr)`` and again at :data:`COMMON_PARAMS`.
 
     Returns
     -------
     pandas.DataFrame
         ``design, kr, tr, kp, joint1, inputs, under_actuated, stable, held, reached, method,
-        grid_cells, x_range, y_range, z_range, tilt_max, spin_range, runs_end`` (ranges in finger
-        lengths and degrees; ``reached``: grid poses for a six-input hand, continuation samples
-        for a coupled one).
+        grid_cells, x_range, y_range, z_range, tilt_max, spin_range, runs_end, held_common,
+        reached_common`` (ranges in finger lengths and degrees; ``reached``: grid poses for a
+        six-input hand, continuation samples for a coupled one; ``*_common``: the held and reached
+        poses at the common transmission, the same as ``held`` and ``reached`` where the case's own
+        is it).
     """
     rows = []
     cases = reach_cases() if cases is None else cases
@@ -56,22 +86,25 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None)
         kp_i = act.kp if act.kp is not None else kp  # a hand file's own servos (the Barrett's worm drives)
         row = {"design": label, "kr": params.Kr, "tr": params.Tr, "kp": kp_i,
                "joint1": "coupled" if not act.is_independent else "free", "inputs": act.n_inputs}  # fmt: skip
-        try:
-            r = reachable(hand, params=params, options=options, kp=kp_i, actuation=act, grid=grid)
-        except ParameterError as exc:  # no held upright pose to start from
-            row.update(under_actuated=None, stable=None, held=None, reached=0, method="none",
-                       runs_end=str(exc)[:80])  # fmt: skip
-            rows.append(row)
-            continue
-        summary = r.summary()  # the ranges, grid cells and how the runs ended, computed once
-        rng, stops = summary["ranges"], summary["ray_stops"]
+        r, why = _reach(hand, params, options, kp_i, act, grid)
+        if r is None:
+            row.update(under_actuated=None, stable=None, held=None, reached=0, method="none", runs_end=why[:80])
+        else:
+            summary = r.summary()  # the ranges, grid cells and how the runs ended, computed once
+            rng, stops = summary["ranges"], summary["ray_stops"]
+            row.update(
+                under_actuated=r.under_actuated, stable=r.stable, held=r.valid, reached=r.n, method=r.method,
+                grid_cells=summary["grid_cells"],
+                x_range=rng["x"][1] - rng["x"][0], y_range=rng["y"][1] - rng["y"][0],
+                z_range=rng["z"][1] - rng["z"][0], tilt_max=rng["tilt"][1], spin_range=rng["spin"][1] - rng["spin"][0],
+                runs_end=", ".join(f"{k} {v}" for k, v in list(stops.items())[:3]),
+            )  # fmt: skip
+        same = (params.Kr, params.Tr) == (COMMON_PARAMS.Kr, COMMON_PARAMS.Tr)
+        common = r if same else _reach(hand, replace(params, Kr=COMMON_PARAMS.Kr, Tr=COMMON_PARAMS.Tr), options,
+                                       kp_i, act, grid)[0]  # fmt: skip
         row.update(
-            under_actuated=r.under_actuated, stable=r.stable, held=r.valid, reached=r.n, method=r.method,
-            grid_cells=summary["grid_cells"],
-            x_range=rng["x"][1] - rng["x"][0], y_range=rng["y"][1] - rng["y"][0], z_range=rng["z"][1] - rng["z"][0],
-            tilt_max=rng["tilt"][1], spin_range=rng["spin"][1] - rng["spin"][0],
-            runs_end=", ".join(f"{k} {v}" for k, v in list(stops.items())[:3]),
-        )  # fmt: skip
+            held_common=None if common is None else common.valid, reached_common=0 if common is None else common.n
+        )
         rows.append(row)
         if progress is not None:
             progress(n + 1, len(cases))

@@ -320,7 +320,7 @@ def reproduce(
         "'Stability')")  # fmt: skip
     log(f"  holding (stability of every under-actuated pose, 21 designs): {time.perf_counter() - th:.1f} s")
 
-    from .reach import REACH_KP, reach_table, reach_verdict
+    from .reach import COMMON_PARAMS, REACH_KP, own_transmissions, reach_table, reach_verdict
 
     tr_ = time.perf_counter()
     reach = reach_table(NAMED_GRIDS["coarse" if quick else "paper"])
@@ -429,7 +429,8 @@ def reproduce(
           "servo stiffness kp* (units of k2) above which position servos on each tendon and joint 1 hold it, the "
           "poses held at three servo stiffnesses, the kp that holds half and 90 % of the workspace, and the median "
           f"disturbance margins at kp = {MARGIN_KP:g} (force in k2 per finger length, moment in k2; 0 where not "
-          "held). Published designs at their published Kr, Tr; presets at Kr 4, Tr 0.8. MuJoCo agrees "
+          "held). Published designs at their published Kr, Tr; presets at their hand file's, as handsynth "
+          f"compare runs them ({own_transmissions()}). MuJoCo agrees "
           "(benchmarks/bench_holding.py: under force control and at 0.8 kp* the object leaves, at 1.25 kp* it "
           "stays, in 88-100 % of 50 poses of each of four hands).")  # fmt: skip
     rep.table(holding)
@@ -440,8 +441,11 @@ def reproduce(
           "connected part of its held poses that holds the grasp; for a hand with its real couplings (the thumb's "
           "joint 1 fixed, one spread motor: four inputs), continuation samples of its four-dimensional reachable "
           "set and the grid cells they fall in. Ranges in finger lengths and degrees; runs_end: how the "
-          "continuation runs ended. The paper's designs at their published Kr, Tr; the presets at Kr 4, Tr 0.8, "
-          "at their file's kp where it has one (the Barrett: 10,000 k2, its worm drives).")  # fmt: skip
+          "continuation runs ended. Every hand at its hand file's Kr, Tr (the paper's designs at their published "
+          f"ones; {own_transmissions()}) and kp where it has one (the Barrett: 10,000 k2, its worm drives): "
+          "what handsynth reach --hand NAME gives. The held_common and reached_common columns are the paper's "
+          f"comparison at one common transmission, Kr {COMMON_PARAMS.Kr:g}, Tr {COMMON_PARAMS.Tr:g}, for every "
+          "hand.")  # fmt: skip
     rep.table(reach)
     rep.p(reach_verdict(reach))
     rep.h("What round fingertips change")
