@@ -19,8 +19,8 @@ measured / predicted (the issue's target: median within 30 %).
 
 ``--pads R`` (issue 29, item 5): every hand with fingertip pads of radius ``R`` (finger lengths)
 on every finger, the predictions from the rolling stability (docs/model.md M9) and MuJoCo's
-exported model with the pads as its tip spheres, for the holding and the growth tests. The push
-test takes point contacts only (the margins with rolling are not built): give ``--push 0``.
+exported model with the pads as its tip spheres, for the holding, the push (the margins with
+rolling, M10) and the growth tests.
 """
 
 from __future__ import annotations
@@ -56,14 +56,13 @@ def main() -> None:
     ap.add_argument("--growth", type=int, default=20, help="poses a hand for the growth-rate test (0: none)")
     ap.add_argument("--pads", type=float, default=0.0, help="fingertip pads of this radius on every finger (L)")
     args = ap.parse_args()
-    if args.pads and args.push:
-        ap.error("--pads takes the holding and growth tests: give --push 0 (the margins with rolling are not built)")
     import mujoco
 
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"MuJoCo {mujoco.__version__}")  # fmt: skip
     print(f"{args.samples} under-actuated poses a hand, grid {args.grid}, held for {args.seconds:g} s"
-          + (f", pads of {args.pads:g} L (the rolling stability, M9)" if args.pads else "") + "\n")  # fmt: skip
+          + (f", pads of {args.pads:g} L (the rolling stability and margins, M9-M10)" if args.pads else "")
+          + "\n")  # fmt: skip
     print(f"{'hand':<24}{'group':<36}{'poses':>6}{'held':>7}{'agrees':>8}")
     for label, (name, params) in HANDS.items():
         hf = load_hand(name)
@@ -79,7 +78,7 @@ def main() -> None:
             print(f"{'':<24}({time.perf_counter() - t0:.1f} s)")
         if args.push:
             t0 = time.perf_counter()
-            pushed = check_push(hf.hand, params, options, args.grid, samples=args.push, kp=args.push_kp,
+            pushed = check_push(hand, params, options, args.grid, samples=args.push, kp=args.push_kp,
                                 factors=(0.8, 1.2))  # fmt: skip
             control = pushed.pop(0.0)
             print(f"{label:<24}{'unpushed control: failed (left out)':<36}{len(control):>6}{control.mean():>7.0%}")

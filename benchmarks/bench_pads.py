@@ -10,6 +10,12 @@ engine, ``detail=False``. The two run alternately in one process, ``--rounds`` t
 minimum of each is kept; the ratio is pads over point. The counts of both are printed, and the
 point hand's are checked against the shorthand's (the r = 0 case: the same numbers).
 
+Then the stability (item 8: with pads at most 1.3 times today's): ``WorkspaceResult.stability``
+at kp 100 (stability, kp*, the margins under force control and servos) of both hands at Kr 7,
+Tr 0.9: the point contact by the fast engine's compiled kernels and by the NumPy reference, the
+pads by theirs (M9-M10, NumPy), min of ``--rounds`` alternating; per under-actuated pose, since
+the padded hand has fewer.
+
 Then the paths (item 8's other targets: a 1,000-step rolling path under 1.5 s and at most 2x the
 point contact's): ``bench_manipulate.py``'s path ``t1=0.1,t2=-0.05,m1=0.05@1000`` of the
 symmetric hand by the compiled solver, from the coarse grid's central grasp, with point
@@ -59,7 +65,34 @@ def main() -> None:
               f"{ua[params.index(hs.ManipulationParams(Kr=4, Tr=0.9))]:,}")  # fmt: skip
     names = list(hands)
     print(f"  ratio pads / point: {best[names[1]] / best[names[0]]:.3f} (target <= 1.3)")
+    stability(hands, grid, args.rounds)
     paths(args.radius, args.path_rounds)
+
+
+def stability(hands: dict, grid, rounds: int) -> None:
+    """The workspace-wide stability at kp 100 of the point hand (fast engine, and the NumPy
+    reference) and the padded hand."""
+    (pn, point), (padn, pads) = hands.items()
+    results = {f"{pn} (fast)": hs.workspace(point, hs.SYMMETRIC_PARAMS, grid),
+               f"{pn} (NumPy)": hs.workspace(point, hs.SYMMETRIC_PARAMS, grid, engine="numpy"),
+               padn: hs.workspace(pads, hs.SYMMETRIC_PARAMS, grid)}  # fmt: skip
+    for r in results.values():
+        r.stability(100.0)  # compile and warm
+    best = dict.fromkeys(results, float("inf"))
+    for _ in range(rounds):
+        for name, r in results.items():
+            r._memo.clear()  # computed once per kp and kept: time the computation
+            t0 = time.perf_counter()
+            s = r.stability(100.0)
+            best[name] = min(best[name], time.perf_counter() - t0)
+            assert s.force_margin_servo is not None and len(s.force_margin_servo) == r.under_actuated
+    print(f"stability at kp 100 (Kr 7, Tr 0.9; with the margins), min of {rounds} alternating")
+    for name, r in results.items():
+        print(f"  {name:<16} {best[name]:7.3f} s   {r.under_actuated:,} under-actuated poses "
+              f"({1e6 * best[name] / max(r.under_actuated, 1):.1f} us a pose)")  # fmt: skip
+    fast, ref, padded = (best[k] / results[k].under_actuated for k in results)
+    print(f"  per pose, pads / point: {padded / fast:.2f} against the fast engine, {padded / ref:.2f} against the "
+          "NumPy reference (target <= 1.3)")  # fmt: skip
 
 
 def paths(radius: float, rounds: int) -> None:

@@ -525,10 +525,14 @@ def test_si_outputs_of_workspace_manipulate_and_reach(capsys, tmp_path):
     code, out, _ = run_cli(capsys, "workspace", "--stability", "--kp", "110", *argv[:-1])
     assert "in SI (finger length 110 mm, k2 0.5 N m/rad, pulley radius 8.8 mm)" in out
     assert "55 N m/rad on a joint-1 motor, 710.2 N/mm of tendon" in out
-    # with rolling pads the margins are not built (NaN): the SI block leaves them out, as the plain one does
-    code, out, err = run_cli(capsys, "workspace", "--stability", "--kp", "110", "--tip-radius", "0.05", *argv[:-1])
+    # with rolling pads (M10) the margins in SI are the same conversion
+    code, out, err = run_cli(capsys, "workspace", "--stability", "--kp", "110", "--tip-radius", "0.05", *argv)
     assert code == 0, err
-    assert "margins: not built with rolling pads" in out and "nan" not in out.lower() and "in SI" in out
+    d = json.loads(out)
+    assert d["si"]["force_margin_median_N"] == pytest.approx(d["stability"]["force_margin_median"] * 0.5 / 0.11)
+    assert d["stability"]["force_margin_median"] > 0
+    code, out, err = run_cli(capsys, "workspace", "--stability", "--kp", "110", "--tip-radius", "0.05", *argv[:-1])
+    assert "median margins at kp      force" in out and "nan" not in out.lower()
 
 
 def test_units_in_hand_files_and_their_errors(tmp_path, capsys):

@@ -212,16 +212,22 @@ def test_the_optimizer_takes_pad_radii_as_variables(capsys):
     assert hs.workspace(hand, params, COARSE).under_actuated == json.loads(out)["under_actuated"] == 502
     point, _ = spec.build(spec.values({"tip_radius": 0.0, "pr": 1.5}, spec.cases[0]))
     assert isinstance(point, hs.HandDesign)  # no pad: the paper's shorthand, as before
+    # the margins with the pads rolling (M10) are a metric like any other
+    from handsynth.optimize.evaluate import evaluate_point
+
+    margin = parse_spec({"optimize": {"name": "m", "grid": "coarse", "budget": 4, "kp": 100},
+                         "variables": {"tip_radius": [0.0, 0.1]},
+                         "objective": {"maximize": "force_margin_median"}})  # fmt: skip
+    got = evaluate_point(margin, {"tip_radius": 0.05})["cases"][0]["force_margin_median"]
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--tip-radius", "0.05", "--stability", "--kp",
+                           "100", "--json")  # fmt: skip
+    assert code == 0 and got == pytest.approx(json.loads(out)["stability"]["force_margin_median"]) and got > 0
     general = parse_spec({"optimize": {"name": "g", "grid": "coarse", "budget": 4, "hand": "ihy-general"},
                           "variables": {"finger2.tip_radius": [0.0, 0.05]},
                           "objective": {"maximize": "kinematic"}})  # fmt: skip
     h2, _ = general.build(general.values({"finger2.tip_radius": 0.04}, general.cases[0]))
     assert list(h2.tip_radii) == [0.0, 0.04, 0.0]
     for data, needle in (
-        (
-            {"variables": {"tip_radius": [0.0, 0.1]}, "objective": {"maximize": "force_margin_median"}},
-            "margins with rolling pads",
-        ),
         ({"variables": {"tip_radius": [-0.1, 0.1]}, "objective": {"maximize": "kinematic"}}, "outside the allowed"),
     ):
         with pytest.raises(OptimizeError, match=needle):

@@ -277,7 +277,8 @@ def test_the_workspace_wide_stability_with_pads_is_m9_pose_by_pose(capsys):
     ref = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE, engine="numpy")
     sf, sr = fast.stability(100.0), ref.stability(100.0)
     np.testing.assert_array_equal(sf.kp_star, sr.kp_star)
-    assert np.isnan(sf.force_margin).all()  # the margins with rolling are not built: said, not faked
+    np.testing.assert_array_equal(sf.force_margin_servo, sr.force_margin_servo)
+    assert (sf.force_margin_servo[sf.kp_star < 100] > 0).all() and (sf.force_margin_servo[sf.kp_star >= 100] == 0).all()
     idx = fast.kinematics.pose_index[fast.under]
     for j in (0, 100, 300):
         k = idx[j]
@@ -304,3 +305,114 @@ def test_mujocos_padded_grasps_leave_at_the_rolling_growth_rate():
     ratio = g["ratio"][np.isfinite(g["ratio"])]
     assert len(ratio) >= 8
     assert 0.7 <= float(np.median(ratio)) <= 1.3, ratio
+
+
+# -- the disturbance margins with rolling (M10) ------------------------------------------------------
+def test_rolling_margins_of_point_contacts_are_s12s():
+    """M10 at r = 0: the contact forces' change taken by differences along the (still) rolling
+    motion, and the load response through ``K``, give S11-S12's analytic margins (the point
+    contact's, checked by a brute-force search over load directions in test_stability), on every
+    under-actuated pose of the coarse grid, a symmetric and a general hand, under force control
+    and servos."""
+    from handsynth.model.rolling import rolling_stability
+    from handsynth.model.stability import grasp_stability
+
+    other = Hand.from_design(hs.HandDesign(Pr=1.25, l=0.5, Or=0.3, alpha=1.0, beta=0.9))
+    for h, kp in ((Hand.from_design(hs.SYMMETRIC_HAND), 100.0), (other, 200.0)):
+        res = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE)
+        idx = res.kinematics.pose_index[res.under]
+        p, R = COARSE.positions[idx // COARSE.n_orientations], COARSE.rotations[idx % COARSE.n_orientations]
+        a = grasp_stability(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p, R, kp=kp)
+        b = rolling_stability(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p, R, kp=kp)
+        for key in ("force_margin", "moment_margin", "force_margin_servo", "moment_margin_servo"):
+            x, y = getattr(a, key), getattr(b, key)
+            np.testing.assert_array_equal(x > 0, y > 0)
+            np.testing.assert_allclose(y, x, rtol=1e-4, atol=0)
+        assert (a.force_margin_servo > 0).sum() > 100
+
+
+def test_rolling_contact_forces_follow_the_integrated_rolling_motion():
+    """M10's contact-force change along a twist by a second route: the forces ``G_i tau_i`` at the
+    end of a rolling path (M7 integrated in 40 midpoint substeps, both ways, under force control),
+    their difference quotient against ``dlam v``, the equilibrium's residual's against ``K v`` (the
+    load response takes ``K`` whole, not its symmetric part), and the servos' part against the
+    servo torques of the joints' displacement along the same path. With the contacts held still
+    the change is another."""
+    from scipy.spatial.transform import Rotation
+
+    from handsynth.hands.actuation import INDEPENDENT
+    from handsynth.model.rolling import SERVO_ORDER, contact_kinematics, rolling_hessian, rolling_rate
+
+    h = _padded_as_replayed(0.05)
+    p0, R0, unit, st = _equilibrium(h, 30)
+    t = rolling_hessian(h, unit, hs.ModelOptions(), p0, R0, st["tau_a"][0], forces=True)
+    B, _, _ = INDEPENDENT.matrices(unit, np.ones(3))
+    load = B.T @ INDEPENDENT.forces(st["tau_a"][0])
+    kdiag = np.tile([0.0, 1.0, 7.0], 3)
+    rho = np.full(3, 0.2)
+    np.testing.assert_allclose(t["lam"], st["f"][0], atol=1e-9)  # the static model's forces (eq. 6)
+
+    def state(v: np.ndarray, s: float, sub: int = 40):  # q and G at the end of the rolling path
+        p, R, nu = p0.copy(), R0.copy(), h.normal_array.copy()
+        ds = s / sub
+        for _ in range(sub):
+            q, Jp, _ = contact_kinematics(h, hs.ModelOptions(), p[None], R[None], nu[None], rho)
+            pm, Rm = p + 0.5 * ds * v[:3], Rotation.from_rotvec(0.5 * ds * v[3:]).as_matrix() @ R
+            num = nu + 0.5 * ds * np.einsum("j,jik->ik", v, rolling_rate(h, q[0], Jp[0], R, nu, rho))
+            num /= np.linalg.norm(num, axis=1)[:, None]
+            qm, Jpm, _ = contact_kinematics(h, hs.ModelOptions(), pm[None], Rm[None], num[None], rho)
+            p, R = p + ds * v[:3], Rotation.from_rotvec(ds * v[3:]).as_matrix() @ R
+            nu = nu + ds * np.einsum("j,jik->ik", v, rolling_rate(h, qm[0], Jpm[0], Rm, num, rho))
+            nu /= np.linalg.norm(nu, axis=1)[:, None]
+        q, Jp, _, G = contact_kinematics(h, hs.ModelOptions(), p[None], R[None], nu[None], rho, wrenches=True)
+        return q[0], G[0], Jp[0]
+
+    q0, G0, _ = state(np.zeros(6), 0.0, 1)
+    Bt = B[SERVO_ORDER]
+    rng = np.random.default_rng(2)
+    s = 1e-3
+    for _ in range(3):
+        v = rng.normal(size=6)
+        v /= np.linalg.norm(v)
+        (qa, Ga, Ja), (qb, Gb, Jb) = state(v, s), state(v, -s)
+        # The load response takes K whole (M10): its action on v, not only v^T K v (M9's test).
+        residual = (Ja.T @ (kdiag * qa - load) - Jb.T @ (kdiag * qb - load)) / (2 * s)
+        np.testing.assert_allclose(t["K"] @ v, residual, atol=2e-3 * np.abs(residual).max())
+        lam = [np.einsum("ixy,iy->ix", G, (load - kdiag * q).reshape(3, 3)) for q, G in ((qa, Ga), (qb, Gb))]
+        want = (lam[0] - lam[1]) / (2 * s)
+        got = t["dlam"] @ v
+        np.testing.assert_allclose(got, want, atol=2e-3 * np.abs(want).max())
+        servo = -(Bt.T @ Bt @ (qa - qb) / (2 * s)).reshape(3, 3)  # per unit kp
+        np.testing.assert_allclose(
+            t["dlam_servo"] @ v, np.einsum("ixy,iy->ix", G0, servo), atol=1e-3 * np.abs(servo).max()
+        )
+    held_still = _no_rolling_forces(h, unit, p0, R0, st)
+    assert np.abs(held_still @ v - got).max() > 0.02 * np.abs(got).max()
+
+
+def _no_rolling_forces(h, unit, p, R, st):
+    """``dlam`` with the contacts held still on the object (no rolling terms)."""
+    import handsynth.model.rolling as rolling
+
+    keep = rolling.rolling_rate
+    rolling.rolling_rate = lambda h, q, Jp, *rest: np.zeros(np.shape(Jp)[:-2] + (6, 3, 3))
+    try:
+        return rolling.rolling_hessian(h, unit, hs.ModelOptions(), p, R, st["tau_a"][0], forces=True)["dlam"]
+    finally:
+        rolling.rolling_rate = keep
+
+
+def test_mujoco_push_breaks_a_padded_grasp_above_the_rolling_margin_only():
+    """M10 against MuJoCo: six poses of the symmetric hand with pads of 0.05 L, servoed at 400 k2
+    and pushed at the object's centre in the predicted weakest direction (``check_push`` on the
+    exported model, the pads as its tip spheres): at 0.8 times the rolling force margin the
+    contacts stay inside their cones and the tendons pull, at 1.2 times the grasp fails (each in
+    at least 5 of 6; benchmarks/bench_holding.py --pads 0.05 pushes 20 poses of four hands)."""
+    pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    from handsynth.interop.mujoco_check import check_push
+
+    h = Hand.from_design(hs.SYMMETRIC_HAND).with_pads(0.05)
+    out = check_push(h, hs.SYMMETRIC_PARAMS, grid="paper", samples=6, seed=0)
+    assert len(out[0.8]) == 6 and not out[0.0].any()  # the unpushed control holds
+    assert out[0.8].sum() <= 1
+    assert out[1.2].sum() >= 5

@@ -426,8 +426,6 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
         if st["force_margin_median"] == st["force_margin_median"]:  # not NaN
             print(f"  median margins at kp = {kp:g}: force {st['force_margin_median']:.4g} k2/L, "
                   f"moment {st['moment_margin_median']:.4g} k2 (0 where not held)")  # fmt: skip
-        else:
-            print("  margins: not built with rolling pads yet (docs/model.md M9)")
     fa = st["fully_actuated"]
     if fa["grasped"]:
         print(f"  fully actuated, a servo on every joint, squeezed (kp* per unit squeeze force x L): median "
@@ -454,7 +452,7 @@ def _si_summary(scale, result, out: dict[str, Any]) -> dict[str, Any]:
         for key in ("kp_star_median", "kp_for_50", "kp_for_90", "kp"):
             if st.get(key) is not None and np.isfinite(st[key]):
                 si[key] = scale.summary(st[key])
-        if st.get("kp") is not None and np.isfinite(st["force_margin_median"]):  # NaN with rolling pads
+        if st.get("kp") is not None and np.isfinite(st["force_margin_median"]):
             si["force_margin_median_N"] = scale.force(st["force_margin_median"])
             si["moment_margin_median_Nm"] = scale.torque(st["moment_margin_median"])
     return si

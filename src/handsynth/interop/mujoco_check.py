@@ -722,10 +722,10 @@ def check_push(
     factors: tuple[float, ...] = (0.8, 1.2),
     tip_radius: float = TIP_RADIUS,
 ) -> dict[float, np.ndarray]:
-    """The disturbance margins (:mod:`handsynth.model.stability`, docs/model.md S11-S12) against
-    MuJoCo: each of ``samples`` under-actuated poses that servos of ``kp`` k2
-    hold (``kp* < kp``) is pushed at the object's centre, in the predicted
-    weakest direction, by ``factor`` times the predicted force margin.
+    """The disturbance margins (:mod:`handsynth.model.stability`, docs/model.md S11-S12; with pads
+    :func:`handsynth.model.rolling.rolling_stability`, M10) against MuJoCo: each of ``samples``
+    under-actuated poses that servos of ``kp`` k2 hold (``kp* < kp``) is pushed at the object's
+    centre, in the predicted weakest direction, by ``factor`` times the predicted force margin.
 
     Returns
     -------
@@ -737,10 +737,12 @@ def check_push(
         tests nothing, and callers leave it out.
     """
     _mujoco()  # the interop extra, or one line saying what to install
+    from ..model.rolling import rolling_stability
     from ..model.stability import grasp_stability
 
     h, L, _, _, ua = _prepare(hand, params, options, grid, samples, seed, finger_length, oversample=4)
-    st = grasp_stability(h, params, options, *_model_poses(ua, L), kp=kp)
+    margins = rolling_stability if h.has_pads else grasp_stability  # with pads: M10
+    st = margins(h, params, options, *_model_poses(ua, L), kp=kp)
     pick = np.flatnonzero(st.held(kp) & (st.force_margin_servo > 0))[:samples]
     model, data = _sticking_model(h, params, options, L, tip_radius)
     K = kp * params.k2

@@ -48,6 +48,8 @@ FD_STEP = 1e-5
 """Twist step of the central differences along the rolling motion."""
 CHUNK = 2048
 """Poses a batch of :func:`rolling_stability` (12 neighbours each in one inverse-kinematics call)."""
+SERVO_ORDER = np.array([3, 0, 4, 1, 5, 2])
+"""The rows of the paper's actuation matrix (tendons 1-3, then joints 1) in S9's servo order."""
 SLACK = 1e-3
 """How far (rad; cosine for the contact angle) the differences' neighbours may pass a limit: a
 pose on a limit keeps its neighbours (the manipulation solver's ``SOLVER_SLACK``)."""
@@ -64,14 +66,18 @@ def _radii(h: Hand) -> np.ndarray:
 
 
 def contact_kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndarray, nu: np.ndarray,
-                       rho: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+                       rho: np.ndarray, wrenches: bool = False) -> tuple[np.ndarray, ...]:  # fmt: skip
     """At ``n`` poses ``p`` ``(n, 3)``, ``R`` ``(n, 3, 3)`` with the contacts at the directions ``nu``
     ``(n, 3, 3)`` (object frame) on the sphere of radii ``rho``: the joint angles ``(n, 9)``, the
-    contact points' ``J_pc`` ``(n, 9, 6)`` (P3) and whether every finger reaches ``(n,)``."""
+    contact points' ``J_pc`` ``(n, 9, 6)`` (P3) and whether every finger reaches ``(n,)``; with
+    ``wrenches``, also the force parts ``G`` ``(n, 3, 3, 3)`` (eq. 5 at the contact points: a
+    finger's contact force is ``G_i tau_i``)."""
     sol = solve_fingers(h, options, p, R, contacts=(rho[None, :, None] * nu, nu))
     Jf = jac.finger_jacobians(h, np.nan_to_num(sol.q), sol.b, sol.c, sol.w)
-    Jp = object_jacobian(jac.finger_wrenches(Jf), sol.c - p[:, None, :])
-    return sol.q.reshape(len(p), 9), Jp, sol.kinematic
+    G = jac.finger_wrenches(Jf)
+    Jp = object_jacobian(G, sol.c - p[:, None, :])
+    out = (sol.q.reshape(len(p), 9), Jp, sol.kinematic)
+    return out + (G,) if wrenches else out
 
 
 def rolling_rate(h: Hand, q: np.ndarray, Jp: np.ndarray, R: np.ndarray, nu: np.ndarray, rho: np.ndarray) -> np.ndarray:
@@ -108,8 +114,10 @@ def rolling_hessian(
     actuation: Actuation | None = None,
     h: float = FD_STEP,
     contacts: np.ndarray | None = None,
+    forces: bool = False,
 ) -> dict[str, np.ndarray]:
-    """``K`` of M9 under force control at ``n`` equilibria, and the servos' ``P``.
+    """``K`` of M9 under force control at ``n`` equilibria, and the servos' ``P``; with
+    ``forces``, the contact forces' change along the rolling motion (M10).
 
     Parameters
     ----------
@@ -129,7 +137,11 @@ def rolling_hessian(
     dict
         ``K`` (n, 6, 6) (not symmetrized), ``H`` its symmetric part, ``P`` (n, 6, 6), ``Jp``
         (n, 9, 6) the contact points' ``J_pc``, ``rate`` (n, 6, 3, 3) the contacts' rolling
-        (M7), in units of ``k2`` (``params.k2 = 1``).
+        (M7), in units of ``k2`` (``params.k2 = 1``). With ``forces``: ``lam`` (n, 3, 3) the
+        contact forces on the object, ``dlam`` (n, 3, 3, 6) their change per unit twist under
+        force control (central differences of ``G_i tau_i`` along the rolling motion) and
+        ``dlam_servo`` (n, 3, 3, 6) the servos' part per unit ``kp`` (``-G_i (B^T B J_pc)_i``
+        with the paper's servos), and ``BJ`` (n, 6, 6) the servo coordinates per twist.
     """
     hd = as_hand(hand)
     rho = _radii(hd)
@@ -149,7 +161,7 @@ def rolling_hessian(
     rest[1::3], rest[2::3] = options.spring_rest
     load = np.array([B_own.T @ INDEPENDENT.forces(t) for t in tau_a])  # (n, 9): the constant joint torques
 
-    q0, Jp0, ok = contact_kinematics(hd, options, p, R, nu, rho)
+    q0, Jp0, ok, G0 = contact_kinematics(hd, options, p, R, nu, rho, wrenches=True)
     if not ok.all():
         raise ParameterError("a pose is not in the kinematic workspace")
     rate = rolling_rate(hd, q0, Jp0, R, nu, rho)  # (n, 6, 3, 3)
@@ -160,13 +172,26 @@ def rolling_hessian(
     R_n = (Rotation.from_rotvec(steps[:, 3:]).as_matrix()[None] @ R[:, None]).reshape(-1, 3, 3)
     nu_n = (nu[:, None] + h * np.concatenate([rate, -rate], axis=1)).reshape(-1, 3, 3)
     nu_n = nu_n / np.linalg.norm(nu_n, axis=2)[..., None]
-    q_n, Jp_n, ok = contact_kinematics(hd, options, P_n, R_n, nu_n, rho)
+    q_n, Jp_n, ok, G_n = contact_kinematics(hd, options, P_n, R_n, nu_n, rho, wrenches=True)
     if not ok.all():
         raise ParameterError("a finger leaves its reach within the rolling difference step")
-    g = np.einsum("mkj,mk->mj", Jp_n, kdiag * (q_n - rest) - np.repeat(load, 12, axis=0)).reshape(n, 12, 6)
+    torque = np.repeat(load, 12, axis=0) - kdiag * (q_n - rest)  # (12 n, 9): the joints' torques on the fingers
+    g = np.einsum("mkj,mk->mj", Jp_n, -torque).reshape(n, 12, 6)
     K = np.swapaxes((g[:, :6] - g[:, 6:]) / (2 * h), 1, 2)  # column j: the difference along twist j
     BJ = B @ Jp0
     out = {"K": K, "H": 0.5 * (K + np.swapaxes(K, 1, 2)), "P": np.swapaxes(BJ, 1, 2) @ BJ, "Jp": Jp0, "rate": rate}
+    if forces:  # M10: lambda_i = G_i tau_i (eq. 6 at the contact point), along the same neighbours
+        lam_n = np.einsum("mixy,miy->mix", G_n, torque.reshape(-1, 3, 3)).reshape(n, 12, 3, 3)
+        out["dlam"] = np.moveaxis((lam_n[:, :6] - lam_n[:, 6:]) / (2 * h), 1, -1)  # (n, 3, 3, 6)
+        t0 = load - kdiag * (q0 - rest)
+        out["lam"] = np.einsum("nixy,niy->nix", G0, t0.reshape(n, 3, 3))
+        # The paper's servos (one on every joint 1 and tendon), as S11 takes them, in S9's order
+        # (theta_i1, L_i of each finger; INDEPENDENT's rows are the three tendons, then the joints 1).
+        Bt = B_own[SERVO_ORDER]
+        BJo = Bt @ Jp0
+        servo = -(Bt.T @ BJo).reshape(n, 3, 3, 6)  # servo torques per unit kp and twist
+        out["dlam_servo"] = np.einsum("nixy,niyj->nixj", G0, servo)
+        out["BJ"] = BJo
     return {key: v[0] for key, v in out.items()} if single else out
 
 
@@ -225,10 +250,10 @@ def rolling_holding(
 
 def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, options: ModelOptions, p: np.ndarray,
                       R: np.ndarray, kp: float | None = None):  # fmt: skip
-    """:func:`handsynth.model.stability.grasp_stability` for a hand whose pads roll (M9): the
-    stability, ``kp*`` and the softest mode of the equilibria at ``n`` poses, with ``K``'s
-    symmetric part for ``H_r`` and the paper's servos (a motor on every joint 1 and the tendons)
-    for ``P``. The disturbance margins (S11-S12) with rolling are not built: NaN.
+    """:func:`handsynth.model.stability.grasp_stability` for a hand whose pads roll (M9-M10): the
+    stability, ``kp*``, the softest mode and the disturbance margins of the equilibria at ``n``
+    poses, with ``K``'s symmetric part for ``H_r`` and the paper's servos (a motor on every joint 1
+    and the tendons) for ``P``.
 
     Returns
     -------
@@ -249,21 +274,47 @@ def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, optio
     out = {"stable": np.zeros(n, bool), "min_eigenvalue": nan.copy(), "mode": np.full((n, 6), np.nan),
            "kp_star": nan.copy(), "force_margin": nan.copy(), "moment_margin": nan.copy(),
            "weakest_force": np.full((n, 3), np.nan)}  # fmt: skip
+    servo = {}
+    if kp is not None:
+        servo = {"force_margin_servo": nan.copy(), "moment_margin_servo": nan.copy(),
+                 "weakest_force_servo": np.full((n, 3), np.nan)}  # fmt: skip
     wide = options.widened(SLACK)
     tol = options.stability_tol
     k_all = np.flatnonzero(eq)
     for c0 in range(0, len(k_all), CHUNK):
         k = k_all[c0 : c0 + CHUNK]
-        terms = rolling_hessian(hand, unit, wide, p[k], R[k], st["tau_a"][k])
+        terms = rolling_hessian(hand, unit, wide, p[k], R[k], st["tau_a"][k], forces=True)
         vals, vecs = np.linalg.eigh(terms["H"])
         out["min_eigenvalue"][k] = vals[:, 0]
         mode = vecs[:, :, 0]
         big = np.take_along_axis(mode, np.abs(mode).argmax(axis=1)[:, None], axis=1)
         out["mode"][k] = np.where(big < 0, -mode, mode)
-        out["stable"][k] = vals[:, 0] > tol
+        stable = vals[:, 0] > tol
+        out["stable"][k] = stable
         out["kp_star"][k] = critical_stiffness(terms["H"], terms["P"], tol)
-    servo = {}
-    if kp is not None:
-        servo = {"force_margin_servo": nan.copy(), "moment_margin_servo": nan.copy(),
-                 "weakest_force_servo": np.full((n, 3), np.nan)}  # fmt: skip
+        margins = {"": (0.0, stable)}
+        if kp is not None:
+            margins["_servo"] = (kp, out["kp_star"][k] < kp)
+        for suffix, (kp_m, held) in margins.items():
+            fm, mm, wf = _rolling_margins(terms, st, k, kp_m, unit.mu, held)
+            target = servo if suffix else out
+            target[f"force_margin{suffix}"][k], target[f"moment_margin{suffix}"][k] = fm, mm
+            target[f"weakest_force{suffix}"][k] = wf
     return Stability(equilibrium=eq, kp=kp, **out, **servo)
+
+
+def _rolling_margins(terms: dict[str, np.ndarray], st: dict[str, np.ndarray], k: np.ndarray, kp: float, mu: float,
+                     held: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """M10: S11-S12 with the pads rolling, at the poses ``k`` of ``st`` (``terms``: theirs, from
+    :func:`rolling_hessian` with ``forces``). The load moves the object by ``y = (K + kp P)^-1 w``
+    (``K`` whole: the equilibrium's residual along the rolling motion is ``K y``), the contact
+    forces by ``(dlam + kp dlam_servo) y`` and the actuators by ``-kp B J_pc y``."""
+    from .stability import load_margins
+
+    m = np.flatnonzero(held)
+    S = terms["K"][m] + kp * terms["P"][m]
+    dy = np.linalg.solve(S, np.broadcast_to(np.eye(6), (len(m), 6, 6)))  # (S11) y per unit load, columns
+    dlam = (terms["dlam"][m] + kp * terms["dlam_servo"][m]) @ dy[:, None]  # (m, 3, 3, 6)
+    dtau = -kp * terms["BJ"][m] @ dy
+    km = k[m]
+    return load_margins(dlam, dtau, st["f"][km], st["n_in"][km], st["tau_a"][km], mu, held)

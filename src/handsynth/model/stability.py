@@ -38,6 +38,7 @@ from ..hands.hand import Hand
 from .kinematics import as_hand, finger_axes, joint2_origin
 
 __all__ = ["Stability", "grasp_stability", "reduced_hessian", "object_jacobian", "critical_stiffness", "held_curve",
+           "load_margins",
            "summarize", "fully_actuated_stiffness", "CONE_ANGLES", "CURVE_KP"]  # fmt: skip
 
 CURVE_KP = (0.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
@@ -280,14 +281,11 @@ def _margins(
     """Force and moment margins and the weakest force direction under stiffness ``S`` (S11-S12),
     on the poses ``held`` there (S8 under force control, ``kp > kp*`` under servos; 0 elsewhere)."""
     n = len(S)
-    force, moment = np.zeros(n), np.zeros(n)
-    weakest = np.full((n, 3), np.nan)
     k = np.flatnonzero(held)
     if len(k) == 0:
-        return force, moment, weakest
-    Jp, Hqq, Bt, lam = terms["Jp"][k], terms["Hqq"][k], terms["Bt"][k], terms["lam"][k]
-    G, n_in = st["G"][k], st["n_in"][k]
-    tau_a = st["tau_a"][k] / k2
+        return np.zeros(n), np.zeros(n), np.full((n, 3), np.nan)
+    Jp, Hqq, Bt = terms["Jp"][k], terms["Hqq"][k], terms["Bt"][k]
+    G = st["G"][k]
     dy = np.linalg.solve(S[k], np.broadcast_to(np.eye(6), (len(k), 6, 6)))  # S11: y per unit load (columns)
     dq = Jp @ dy  # (m, 9, 6)
     # Joint generalized force the contacts must take: springs + preload terms + servos.
@@ -296,6 +294,43 @@ def _margins(
     for i in range(3):
         dlam[:, i] = -G[:, i] @ gen[:, 3 * i : 3 * i + 3]  # lambda_i = J_fi^-T tau_i: eq. 6
     dtau = -kp * (Bt @ dq)  # actuator changes (position control); none under force control
+    return load_margins(dlam, dtau, terms["lam"][k], st["n_in"][k], st["tau_a"][k] / k2, mu, held)
+
+
+def load_margins(
+    dlam: np.ndarray,
+    dtau: np.ndarray,
+    lam: np.ndarray,
+    n_in: np.ndarray,
+    tau_a: np.ndarray,
+    mu: float,
+    held: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """S12 from the linear response to a load, at the ``m`` poses ``held`` marks (of ``n``).
+
+    Parameters
+    ----------
+    dlam : (m, 3, 3, 6) array
+        The contact forces' change per unit load (finger, xyz, load ``(f_e, m_e)``).
+    dtau : (m, 6, 6) array
+        The actuators' change per unit load (rows ``theta_i1, L_i`` of each finger).
+    lam : (m, 3, 3) array
+        The contact forces, ``n_in`` (m, 3, 3) the inward normals, ``tau_a`` (m, 6) the actuation.
+    held : (n,) bool array
+
+    Returns
+    -------
+    force, moment : (n,) arrays
+        The margins (units of the forces per unit load), 0 where not held.
+    weakest : (n, 3) array
+        The weakest force direction, NaN where not held.
+    """
+    n = len(held)
+    force, moment = np.zeros(n), np.zeros(n)
+    weakest = np.full((n, 3), np.nan)
+    k = np.flatnonzero(held)
+    if len(k) == 0:
+        return force, moment, weakest
     # S12: the cone as the half-spaces h . f >= 0, h = mu n - cos(psi) t1 - sin(psi) t2.
     t1 = np.cross(n_in, np.array([1.0, 0.0, 0.0]))
     alt = np.cross(n_in, np.array([0.0, 1.0, 0.0]))

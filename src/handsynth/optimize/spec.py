@@ -396,10 +396,6 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         margin_bounds=margin_bounds,
     )
     _check_cost(spec)
-    padded = any(k.endswith(PAD_KEY) and (k in variables or fixed.get(k, 0.0)) for k in (*variables, *fixed))
-    if padded and (spec.margin_bounds or any(o.metric in MARGIN_METRICS for o in spec.objectives)):
-        raise OptimizeError("spec: the disturbance margins with rolling pads (tip_radius) are not built yet "
-                            "(docs/model.md M9); use held or stable, or drop the pads")  # fmt: skip
     ident = {"data": _without(data, ("budget", "seed")), "hand": hand_digest, "version": __version__}
     key = hashlib.sha1(json.dumps(ident, sort_keys=True, default=str).encode()).hexdigest()[:16]
     object.__setattr__(spec, "identity", key)
