@@ -361,6 +361,14 @@ def test_the_pads_section_is_the_workspace_with_pads(report, capsys):
         assert code == 0
         assert json.loads(out)["under_actuated"] == row[f"under r={r}"]
         assert json.loads(out)["stability"]["held"] == row[f"held r={r}"]  # with r > 0 the rolling stability
+    # a preset: at its own file's Kr, Tr (the Model O's 2.5 / 1.0) and limits, as workspace --hand runs it
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "yale-model-o", "--tip-radius", "0.05",
+                           "--stability", "--kp", "100", "--json")  # fmt: skip
+    got = json.loads(out)
+    row = df.loc["preset yale-model-o"]
+    assert (row.kr, row.tr) == (2.5, 1.0) and got["under_actuated"] == row["under r=0.05"]
+    assert got["stability"]["held"] == row["held r=0.05"]
+    assert pd.isna(df.loc["preset ihy-general", "held r=0.05"])  # its rounded contacts: rolling refused
     assert (df["kinematic r=0.05"] < df["kinematic r=0"]).all()  # pads push the fingertips out
     md = (report / "report.md").read_text()
     assert "## What round fingertips change" in md

@@ -1,5 +1,5 @@
-"""What round fingertips change (issue 29, item 7): the published designs' workspaces with pads
-of a few radii (docs/model.md "Pads"), and whether §6's ranking survives.
+"""What round fingertips change (issue 29, item 7): the published designs' and the presets'
+workspaces with pads of a few radii (docs/model.md "Pads"), and whether §6's ranking survives.
 
 The kinematic and under-actuated counts at the grasp's contact points, and the poses held by
 servos of ``HELD_KP`` with the pads rolling (docs/model.md M9). The rotation reached needs
@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import pandas as pd
 
+from ..design import ParameterError
 from ..engines import workspace
 from ..grid import PoseGrid
-from ..hands.hand import Hand
-from ..hands.published import paper_cases
+from ..model.kinematics import as_hand
+from .holding import design_cases
 from .reach import REACH_KP
 
 __all__ = ["PAD_RADII", "HELD_KP", "pads_table", "pads_verdict"]
@@ -28,27 +29,36 @@ HELD_KP = REACH_KP
 
 
 def pads_table(grid: PoseGrid, radii: tuple[float, ...] = PAD_RADII, kp: float = HELD_KP) -> pd.DataFrame:
-    """One row per published design (Tables 3 and 5, §5.4) at its published ``(Kr, Tr)``: the
-    kinematic and under-actuated counts with pads of each radius on every finger, the poses
-    held by servos of ``kp`` (the rolling stability, M9), and the design's rank among Table 3's
-    by its under-actuated count.
+    """One row per published design (Tables 3 and 5, §5.4) at its published ``(Kr, Tr)``, then
+    per shipped preset (its own limits, its file's Kr and Tr; :func:`.holding.design_cases`): the
+    kinematic and under-actuated counts with pads of each radius on every finger, the poses held
+    by servos of ``kp`` (the rolling stability, M9), and the design's rank among Table 3's by
+    its under-actuated count.
 
     Returns
     -------
     pandas.DataFrame
-        ``design, kr, tr``, then ``kinematic r=R``, ``under r=R``, ``held r=R`` and ``rank r=R``
-        (Table 3's rows only, "-" elsewhere; 1 the largest) for each radius.
+        ``design, kr, tr``, then ``kinematic r=R``, ``under r=R``, ``held r=R`` (empty where the
+        rolling model refuses the hand: contacts off one sphere) and ``rank r=R`` (Table 3's rows
+        only, "-" elsewhere; 1 the largest) for each radius.
     """
     rows = []
-    for case in paper_cases():
-        hand = Hand.from_design(case.design)
-        row = {"design": case.label, "kr": case.params.Kr, "tr": case.params.Tr}
+    for label, design, params, options in design_cases():
+        if label.startswith("preset paper-"):  # the published designs again
+            continue
+        hand = as_hand(design)
+        row = {"design": label.removeprefix("paper "), "kr": params.Kr, "tr": params.Tr}
         for r in radii:
-            res = workspace(hand.with_pads(r), case.params, grid, detail=False)
+            res = workspace(hand.with_pads(r), params, grid, options, detail=False)
             row[f"kinematic r={r:g}"], row[f"under r={r:g}"] = res.kinematic, res.under_actuated
-            row[f"held r={r:g}"] = int(res.stability().held(kp).sum())
+            try:
+                row[f"held r={r:g}"] = int(res.stability().held(kp).sum())
+            except ParameterError:  # rolling needs the contacts on one sphere (a preset's rounded ones)
+                row[f"held r={r:g}"] = None
         rows.append(row)
     df = pd.DataFrame(rows)
+    for r in radii:
+        df[f"held r={r:g}"] = df[f"held r={r:g}"].astype("Int64")
     t3 = df.design.str.startswith("table3")
     for r in radii:  # Table 3's rows only (its designs are the ones §6 ranks); the others "-"
         ranks = df.loc[t3, f"under r={r:g}"].rank(ascending=False, method="min").astype(int)

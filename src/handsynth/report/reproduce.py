@@ -327,12 +327,13 @@ def reproduce(
     _write_table(reach, out / "tables" / "reach")
     log(f"  reachable workspaces ({len(reach)} hands): {time.perf_counter() - tr_:.1f} s")
 
+    from .pads import HELD_KP as PADS_KP
     from .pads import pads_table, pads_verdict
 
     tp = time.perf_counter()
     pads = pads_table(NAMED_GRIDS["coarse" if quick else "paper"])
     _write_table(pads, out / "tables" / "pads")
-    log(f"  round fingertips ({len(pads)} designs, 3 pad radii): {time.perf_counter() - tp:.1f} s")
+    log(f"  round fingertips ({len(pads)} designs and presets, 3 pad radii): {time.perf_counter() - tp:.1f} s")
 
     comparison = _comparisons(sweeps, specs, quick)
     _write_table(comparison, out / "tables" / "comparison")
@@ -449,10 +450,12 @@ def reproduce(
     rep.table(reach)
     rep.p(reach_verdict(reach))
     rep.h("What round fingertips change")
-    rep.p("The published designs at their published Kr, Tr with fingertip pads of radius r on every finger "
+    rep.p("The published designs at their published Kr, Tr, and the presets at their hand file's (their own "
+          "limits), with fingertip pads of radius r on every finger "
           "(docs/model.md 'Pads': the finger reaches the pad's centre, the force acts at the contact), the static "
-          "counts at the grasp's contact points, the poses held by servos of 100 k2 with the pads rolling "
-          "(docs/model.md M9), and each Table 3 design's rank by its under-actuated count. The rotation reached "
+          f"counts at the grasp's contact points, the poses held by servos of {PADS_KP:g} k2 with the pads rolling "
+          "(docs/model.md M9; empty where the rolling model refuses a hand whose contacts are rounded off one "
+          "sphere), and each Table 3 design's rank by its under-actuated count. The rotation reached "
           "with rolling pads is not in this table yet: the reach of a rolling hand is still to be built (a single "
           "path rolls, docs/model.md M7-M8).")  # fmt: skip
     rep.table(pads)
