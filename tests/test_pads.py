@@ -185,6 +185,14 @@ def test_pads_in_hand_files_and_their_errors(tmp_path, capsys):
     f.write_text(text)
     code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", str(f))
     assert code == 2 and "finger 3: tip_radius = 0.5 must be smaller" in err and err.count("\n") == 1, err
+    # rolling needs the object's sphere: contacts rounded to 6 decimals (the free ihy-general preset,
+    # 5e-7 off it) are refused in one line that says how to write them; the expressions' preset runs
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "ihy-general", "--tip-radius", "0.05",
+                           "--stability")  # fmt: skip
+    assert code == 2 and "0.1500005" in err and "write them as expressions" in err and err.count("\n") == 1, err
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "ihy-general-coupled", "--tip-radius",
+                           "0.05", "--stability")  # fmt: skip
+    assert code == 0, err
 
 
 def test_an_mjcf_needs_a_pad_on_every_finger_or_none():

@@ -60,8 +60,11 @@ def _radii(h: Hand) -> np.ndarray:
     ct, nm = h.contact_array, h.normal_array
     rho = np.linalg.norm(ct, axis=1)
     if np.ptp(rho) > 1e-9 * rho.max() or not np.allclose(nm, ct / rho[:, None], atol=1e-9):
-        raise ParameterError(f"hand {h.name!r}: rolling holding needs the contacts on one sphere about the object's "
-                             "origin, with radial normals")  # fmt: skip
+        radii = ", ".join(f"{x:.10g}" for x in rho)
+        raise ParameterError(f"hand {h.name!r}: rolling pads need the contacts on one sphere about the object's "
+                             f"origin, with radial normals: their distances are {radii} (they may differ by 1e-09 "
+                             "of the largest); contacts rounded to a few decimals miss that: write them as "
+                             'expressions, e.g. "0.15*cos(pi/3)"')  # fmt: skip
     return rho
 
 
