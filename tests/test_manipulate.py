@@ -364,7 +364,7 @@ def test_cli_reach_reports_the_library_numbers(capsys, tmp_path):
     assert (tmp_path / "r.png").read_bytes()[:4] == b"\x89PNG"
     code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--hand", "schunk-sdh2-coupled", "--rays", "4",
                              "--ray-length", "0.2")  # fmt: skip
-    assert code == 0 and "continuation samples (a coupled hand" in out and "tilt" in out
+    assert code == 0 and "continuation samples, a lower bound (a coupled hand" in out and "tilt" in out
 
 
 def test_workspace_of_a_coupled_preset_says_what_it_counts(capsys):

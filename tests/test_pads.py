@@ -264,3 +264,38 @@ def test_the_urdf_carries_the_pads_as_massless_collision_spheres(tmp_path):
     geoms = pin.buildGeomFromUrdf(model, str(padded), pin.GeometryType.COLLISION)
     assert sorted(g.geometry.radius for g in geoms.geometryObjects) == pytest.approx([0.003, 0.004, 0.005])
     assert model.nq == pin.buildModelFromUrdf(str(point)).nq  # the same chains
+
+
+def test_the_urdf_import_reads_the_pads_back_from_the_tip_spheres(tmp_path, capsys):
+    """Item 1: ``workspace --urdf`` of a padded hand's export has the same pads (the tip links'
+    collision spheres, centred on the tip frames) and the same counts pose by pose; a tip sphere
+    off the tip frame is refused in one line naming the link and the offset."""
+    pytest.importorskip("yourdfpy", reason="the interop extra is not installed (make test installs it)")
+    import json
+
+    from handsynth.interop.export import to_urdf
+    from handsynth.interop.urdf_import import UrdfError, load_urdf
+
+    hand = _padded((0.05, 0.03, 0.04))
+    f = tmp_path / "padded.urdf"
+    f.write_text(to_urdf(hand, finger_length=0.1))
+    back = load_urdf(f, finger_length=0.1)
+    np.testing.assert_allclose(back.tip_radii, [0.05, 0.03, 0.04], rtol=1e-12)
+    a = hs.workspace(hand, hs.SYMMETRIC_PARAMS, COARSE, detail=True)
+    b = hs.workspace(back, hs.SYMMETRIC_PARAMS, COARSE, detail=True)
+    assert np.array_equal(a.kinematics.pose_index, b.kinematics.pose_index) and a.under_actuated == b.under_actuated
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--urdf", str(f), "--finger-length", "0.1",
+                             "--json")  # fmt: skip
+    assert code == 0 and json.loads(out)["under_actuated"] == a.under_actuated, err
+    point = tmp_path / "point.urdf"
+    point.write_text(to_urdf(Hand.from_design(hs.SYMMETRIC_HAND), finger_length=0.1))
+    assert not load_urdf(point, finger_length=0.1).has_pads  # no tip sphere, no pad
+    import re
+
+    text = f.read_text()
+    moved = re.sub(r'(<link name="finger2_tip">.*?<collision>)', r'\g<1><origin xyz="0.001 0 0" rpy="0 0 0"/>', text,
+                   count=1, flags=re.S)  # fmt: skip
+    assert moved != text
+    f.write_text(moved)
+    with pytest.raises(UrdfError, match="finger2_tip.*off the tip frame by 0.001 m"):
+        load_urdf(f, finger_length=0.1)

@@ -8,7 +8,7 @@ from handsynth.report.paper import paper_numbers
 
 TABLES = ["holding", "table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
           "conclusions", "commercial", "published", "sensitivity", "sensitivity_per_design", "contact_angle_scan",
-          "contact_angle_fit", "reach", "pads"]  # fmt: skip
+          "contact_angle_fit", "reach", "pads", "pads_reach"]  # fmt: skip
 FIGURES = [
     "fig5",
     "fig6_fa",
@@ -369,6 +369,18 @@ def test_the_pads_section_is_the_workspace_with_pads(report, capsys):
     assert (row.kr, row.tr) == (2.5, 1.0) and got["under_actuated"] == row["under r=0.05"]
     assert got["stability"]["held"] == row["held r=0.05"]
     assert pd.isna(df.loc["preset ihy-general", "held r=0.05"])  # its rounded contacts: rolling refused
+    # the rotation reached with the pads rolling: reach --method continuation, as a user runs it
+    reach = pd.read_csv(report / "tables" / "pads_reach.csv").set_index("design")
+    for r in ("0", "0.05"):
+        code, out, _ = run_cli(capsys, "reach", "--grid", "coarse", "--hand", "yale-model-o", "--tip-radius", r,
+                               "--method", "continuation", "--rays", "8", "--generations", "1", "--json")  # fmt: skip
+        assert code == 0
+        got = json.loads(out)
+        row = reach.loc["preset yale-model-o"]
+        assert got["reached"] == row[f"samples r={r}"]
+        assert got["ranges"]["tilt"][1] == pytest.approx(row[f"tilt r={r}"], abs=1e-9)
+        assert got["ranges"]["spin"][1] - got["ranges"]["spin"][0] == pytest.approx(row[f"spin r={r}"], abs=1e-9)
+    assert "table3[7]" in reach.index and pd.isna(reach.loc["preset ihy-general", "tilt r=0.05"])
     assert (df["kinematic r=0.05"] < df["kinematic r=0"]).all()  # pads push the fingertips out
     md = (report / "report.md").read_text()
     assert "## What round fingertips change" in md

@@ -146,8 +146,41 @@ def test_manipulate_rolls_pads_on_the_command_line(capsys):
     assert code == 0, err
     d = json.loads(out)
     assert d["steps"] == 20 and d["stop"] == "end of path"
-    code, _, err = run_cli(capsys, "reach", "--grid", "coarse", "--tip-radius", "0.05")
-    assert code == 2 and "reach does not model a rolling contact yet" in err and err.count("\n") == 1
+    code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--tip-radius", "0.05", "--rays", "6",
+                             "--generations", "1", "--json")  # fmt: skip
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["method"] == "continuation" and d["rays"] == 6 and d["reached"] > 6
+    code, _, err = run_cli(capsys, "reach", "--grid", "coarse", "--tip-radius", "0.05", "--method", "grid")
+    assert code == 2 and "method = 'grid' needs six independent inputs and point contacts" in err
+    assert err.count("\n") == 1
+
+
+def test_reach_with_rolling_pads_samples_rolling_paths_from_their_own_contacts():
+    """``reachable`` with pads (the continuation method): every run is ``follow``'s rolling path from
+    its start, the first round's from the grasp with the hand's own contacts (each run, not where
+    the last one left them), a later round's from a step of an earlier run with the contacts where
+    they had rolled (which differs from starting there at the hand's own); the held count is M9's."""
+    from handsynth.manipulate.paths import Grasp
+
+    h = Hand.from_design(hs.SYMMETRIC_HAND).with_pads(0.05)
+    for engine in ("fast", "numpy"):
+        r = mp.reachable(h, grid=COARSE, rays=4, generations=2, ray_length=0.1, ray_step=0.01, engine=engine)
+        assert r.method == "continuation" and len(r.rays) == 8
+        assert r.valid == int(hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE).stability().held(100.0).sum())
+        g = r.start
+        for k, t in enumerate(r.rays[:4]):  # the first round: the axes, from the grasp
+            d = np.zeros(6)
+            d[k // 2] = 1.0 if k % 2 == 0 else -1.0
+            U = g.u + np.outer(np.arange(11) * 0.01, d)
+            ref = mp.follow(h, g, "", commands=U[1:], engine=engine)
+            np.testing.assert_allclose(t.p, ref.p, atol=1e-12)
+            np.testing.assert_allclose(t.contacts, ref.contacts, atol=1e-12)
+        later = r.rays[4]
+        start = Grasp(p=later.p[0], R=later.R[0], u=later.u[0], nu=later.reaction[0], contacts=later.contacts[0])
+        ref = mp.follow(h, start, "", commands=later.u[1:], engine=engine)
+        np.testing.assert_allclose(later.p, ref.p, atol=1e-12)
+        assert np.abs(later.contacts[0] - h.normal_array).max() > 1e-4  # it starts where the contacts had rolled
 
 
 # -- holding with rolling (M9, issue 29 item 4) -----------------------------------------------------
@@ -416,3 +449,55 @@ def test_mujoco_push_breaks_a_padded_grasp_above_the_rolling_margin_only():
     assert len(out[0.8]) == 6 and not out[0.0].any()  # the unpushed control holds
     assert out[0.8].sum() <= 1
     assert out[1.2].sum() >= 5
+
+
+def test_the_squeeze_with_rolling_pads_is_s14_at_r0_and_differs_with_pads(capsys):
+    """S13-S14 with the pads rolling (``rolling_squeeze_stiffness``): at r = 0 it is S14's kp*
+    (whose own check is the servoed potential by central differences, test_stability), on every
+    fully actuated pose of the coarse grid of two hands; with pads of 0.05 L it scales with the
+    squeeze, and the rolling terms move it; ``workspace --stability`` gives it."""
+    import json
+
+    from handsynth.model.rolling import rolling_squeeze_stiffness
+    from handsynth.model.stability import fully_actuated_stiffness
+
+    other = Hand.from_design(hs.HandDesign(Pr=1.25, l=0.5, Or=0.3, alpha=1.0, beta=0.9))
+    for h in (Hand.from_design(hs.SYMMETRIC_HAND), other):
+        res = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE)
+        idx = res.pose_indices("fully_actuated")
+        p, R = COARSE.positions[idx // COARSE.n_orientations], COARSE.rotations[idx % COARSE.n_orientations]
+        a = fully_actuated_stiffness(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p, R)
+        b = rolling_squeeze_stiffness(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p, R)
+        np.testing.assert_array_equal(a["grasped"], b["grasped"])
+        assert a["grasped"].sum() > 500
+        np.testing.assert_allclose(b["kp_star"], a["kp_star"], rtol=1e-4)
+    h = Hand.from_design(hs.SYMMETRIC_HAND).with_pads(0.05)
+    res = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE)
+    idx = res.pose_indices("fully_actuated")[::10]
+    p, R = COARSE.positions[idx // COARSE.n_orientations], COARSE.rotations[idx % COARSE.n_orientations]
+    one = rolling_squeeze_stiffness(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p, R)
+    two = rolling_squeeze_stiffness(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p, R, squeeze=2.0)
+    assert one["grasped"].sum() > 50
+    np.testing.assert_allclose(two["kp_star"], 2 * one["kp_star"], rtol=1e-6)
+    import handsynth.model.rolling as rolling
+
+    keep = rolling.rolling_rate
+    rolling.rolling_rate = lambda h, q, Jp, *rest: np.zeros(np.shape(Jp)[:-2] + (6, 3, 3))  # contacts held still
+    try:
+        still = rolling_squeeze_stiffness(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), p, R)
+    finally:
+        rolling.rolling_rate = keep
+    g = one["grasped"]
+    assert np.median(np.abs(still["kp_star"][g] / one["kp_star"][g] - 1)) > 0.05
+    code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--tip-radius", "0.05", "--stability", "--json")
+    assert code == 0, err
+    fa = json.loads(out)["stability"]["fully_actuated"]
+    full = rolling_squeeze_stiffness(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), *_fa_poses(res))
+    assert fa["grasped"] == int(full["grasped"].sum()) and fa["kp_star_median"] == pytest.approx(
+        float(np.median(full["kp_star"][full["grasped"]]))
+    )
+
+
+def _fa_poses(res):
+    idx = res.pose_indices("fully_actuated")
+    return COARSE.positions[idx // COARSE.n_orientations], COARSE.rotations[idx % COARSE.n_orientations]

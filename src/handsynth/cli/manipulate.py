@@ -82,19 +82,23 @@ def add(sub: argparse._SubParsersAction) -> None:
         description="The poses the hand reaches from a grasp along valid paths (docs/model.md 'Manipulation'). "
         "A hand with six independent inputs (three tendons, a motor on each joint 1): the connected part of the "
         "grid's poses held at --kp that holds the start, checked by continuation runs along --rays directions. "
-        "A hand with couplings has fewer inputs and reaches a set of fewer dimensions: it is sampled by "
-        "continuation along --rays directions of its commands, and reported as ranges and the grid cells its "
-        "samples fall in.",
+        "A hand with couplings has fewer inputs and reaches a set of fewer dimensions, and a hand whose pads roll "
+        "(--tip-radius) has a state that a pose does not fix: each is sampled by continuation along --rays "
+        "directions of its commands, and reported as ranges and the grid cells its samples fall in (a lower "
+        "bound of the set). --method continuation samples a six-input hand the same way.",
         formatter_class=HelpFormatter,
     )
     _common(p)
     g = p.add_argument_group("continuation")
+    g.add_argument("--method", choices=("auto", "grid", "continuation"), default="auto",
+                   help="grid: the held grid poses connected to the start (six inputs, point contacts); "
+                        "continuation: samples of continuation runs; auto: grid where it applies")  # fmt: skip
     g.add_argument("--rays", type=count(0), default=None,
-                   help="continuation runs (default: 2 per input for a six-input hand, the check; 64 for a "
-                        "coupled hand, the samples)")  # fmt: skip
+                   help="continuation runs (default: 2 per input with the grid method, the check; 64 with the "
+                        "continuation method, the samples)")  # fmt: skip
     g.add_argument("--generations", type=count(1), default=None,
-                   help="rounds of runs, each from random steps the last reached (default: 1 for a six-input "
-                        "hand, 3 for a coupled one)")  # fmt: skip
+                   help="rounds of runs, each from random steps the last reached (default: 1 with the grid "
+                        "method, 3 with the continuation method)")  # fmt: skip
     g.add_argument("--ray-length", type=number, default=1.0, help="each run's command excursion (rad)")
     g.add_argument("--ray-step", type=number, default=0.01, help="each run's step (rad)")
     g.add_argument("--seed", type=count(0), default=0, help="seed of the random directions")
@@ -244,7 +248,7 @@ def run_reach(args: argparse.Namespace) -> int:
     try:
         reach = mp.reachable(hand, start, params=params, options=options, kp=kp, actuation=actuation, grid=grid,
                             rays=args.rays, ray_length=args.ray_length, ray_step=args.ray_step,
-                            generations=args.generations,
+                            generations=args.generations, method=args.method,
                             engine=args.engine, seed=args.seed, progress=bar)  # fmt: skip
     finally:
         bar.close()
@@ -262,8 +266,17 @@ def run_reach(args: argparse.Namespace) -> int:
         print(json.dumps(json_safe(out), indent=2, allow_nan=False))
         return 0
     rng = out["ranges"]
+    from ..model.kinematics import as_hand
+
+    why = (
+        "rolling pads: a pose does not fix the contacts"
+        if as_hand(hand).has_pads
+        else "a coupled hand: fewer than six inputs"
+        if not actuation.is_independent
+        else "--method continuation"
+    )
     what = ("grid poses (the connected part of the held poses that holds the start)" if reach.method == "grid"
-            else "continuation samples (a coupled hand: fewer than six inputs)")  # fmt: skip
+            else f"continuation samples, a lower bound ({why})")  # fmt: skip
     print(f"hand       {out['hand']}  ({actuation.describe()}; Kr {params.Kr:g}, Tr {params.Tr:g})\n"
           f"grid       {grid.name}: under-actuated {reach.under_actuated:,}, stable {reach.stable:,}, "
           f"held at kp {kp:g}: {reach.valid:,}\n"

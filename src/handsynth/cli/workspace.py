@@ -474,20 +474,18 @@ def _print_si(scale, si: dict[str, Any], st: dict[str, Any] | None) -> None:
 
 
 def _fully_actuated_holding(result, design, params, options) -> dict[str, Any]:
-    """``--stability``'s fully actuated part (:func:`handsynth.model.stability.fully_actuated_stiffness`)."""
+    """``--stability``'s fully actuated part (:func:`handsynth.model.stability.fully_actuated_stiffness`; with
+    pads :func:`handsynth.model.rolling.rolling_squeeze_stiffness`)."""
     import numpy as np
 
     from ..model.kinematics import as_hand
+    from ..model.rolling import rolling_squeeze_stiffness
     from ..model.stability import fully_actuated_stiffness
 
     idx = result.pose_indices("fully_actuated")
-    if as_hand(design).has_pads:  # the squeeze's kp* with rolling pads is not built (docs/model.md M9)
-        nan = float("nan")
-        return {"poses": len(idx), "grasped": 0, "kp_star_median": nan, "kp_for_50": nan, "kp_for_90": nan,
-                "units": "not computed: the fully actuated kp* with rolling pads is not built yet"}  # fmt: skip
+    squeeze = rolling_squeeze_stiffness if as_hand(design).has_pads else fully_actuated_stiffness  # pads roll
     g = result.grid
-    fa = fully_actuated_stiffness(design, params, options, g.positions[idx // g.n_orientations],
-                                  g.rotations[idx % g.n_orientations])  # fmt: skip
+    fa = squeeze(design, params, options, g.positions[idx // g.n_orientations], g.rotations[idx % g.n_orientations])
     k = fa["kp_star"][fa["grasped"]]
     q = (lambda x: float(np.quantile(k, x, method="higher"))) if len(k) else (lambda x: float("nan"))
     return {"poses": len(idx), "grasped": int(fa["grasped"].sum()), "kp_star_median": float(np.median(k)) if len(k)

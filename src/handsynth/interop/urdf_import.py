@@ -17,6 +17,9 @@ tip named twice, a link that is two joints' child or a cycle of joints, malforme
 any DOCTYPE (no lenient re-parse, no entities). Per-finger spring and pulley scales come
 from ``<handsynth_actuation>`` elements (:data:`~handsynth.interop.export.ACTUATION_ELEMENT`).
 
+A tip link's collision sphere, centred on the tip frame, is the finger's pad (``tip_radius``,
+docs/model.md "Pads"), as the export writes it.
+
 The contacts come from fixed frames ``object_contact{i}`` of the object link (origin = the
 contact point, ``z`` = the outward normal, as :func:`~handsynth.interop.to_urdf` writes them),
 else from the ``contacts`` / ``normals`` arguments.
@@ -188,6 +191,7 @@ def load_urdf(
         twice = next(t for t in tips if list(tips).count(t) > 1)
         raise UrdfError(f"tips: {twice!r} is named twice; give three different tip links, finger 1 first")
     links = {lk.name for lk in robot.links}
+    link_by_name = {lk.name: lk for lk in robot.links}
     by_child = _check_tree(robot, path)
     scales = _actuation(xml_root, path)
     roots = [lk for lk in links if lk not in by_child]
@@ -273,11 +277,13 @@ def load_urdf(
                             "in [0, pi/2] (u toward the palm centre): neither vertical nor tilted toward the centre "
                             "in the palm-normal plane")  # fmt: skip
         psi = math.atan2(max(float(k @ u), 0.0), max(float(k @ z), 0.0))
+        pad = _pad(link_by_name[tip], L)
         try:
             limits = JointLimits(*(_limits(j, j.name) for j in chain), name="urdf")
             fingers.append(
                 Finger(
-                    gamma=gamma, radius=radius, l=l, d=d, psi=psi, limits=limits, offset=offset, **scales.get(i + 1, {})
+                    gamma=gamma, radius=radius, l=l, d=d, psi=psi, limits=limits, offset=offset, tip_radius=pad,
+                    **scales.get(i + 1, {}),
                 )
             )
         except ParameterError as exc:
@@ -295,6 +301,23 @@ def load_urdf(
     return Hand(fingers=tuple(fingers), contacts=tuple(map(tuple, np.asarray(ct, float))),
                 normals=None if nm is None else tuple(map(tuple, np.asarray(nm, float))),
                 name=name or robot.name)  # fmt: skip
+
+
+def _pad(link, L: float) -> float:
+    """The fingertip pad of a tip link (docs/model.md "Pads"): the radius of its collision sphere,
+    in finger lengths, as :func:`~handsynth.interop.to_urdf` writes it (centred on the tip frame);
+    0 where it has none."""
+    spheres = [c for c in (link.collisions or []) if c.geometry is not None and c.geometry.sphere is not None]
+    if not spheres:
+        return 0.0
+    if len(spheres) > 1:
+        raise UrdfError(f"tip link {link.name!r} has {len(spheres)} collision spheres; a pad is one")
+    c = spheres[0]
+    off = 0.0 if c.origin is None else float(np.linalg.norm(np.asarray(c.origin)[:3, 3]))
+    if off > TOL * L:
+        raise UrdfError(f"tip link {link.name!r}: its collision sphere sits off the tip frame by {off:.4g} m; a pad "
+                        "is centred on the distal link's end (the tip frame)")  # fmt: skip
+    return float(c.geometry.sphere.radius) / L
 
 
 def _contacts(robot, by_child, world, L):

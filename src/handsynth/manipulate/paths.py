@@ -29,12 +29,15 @@ vector): a hand reaches no farther than its fingers, and 1e308 overflowed into w
 @dataclass(frozen=True, eq=False)
 class Grasp:
     """An equilibrium of the hand: the object pose, the commands that hold it there, the gears'
-    reactions. ``u`` is in the order of ``Actuation.names``."""
+    reactions. ``u`` is in the order of ``Actuation.names``. ``contacts`` ``(3, 3)``: with rolling
+    pads, the contacts' directions on the object (object frame) where the grasp holds it, None
+    for the hand's own (a pose alone does not fix a rolling hand's state, M8)."""
 
     p: np.ndarray
     R: np.ndarray
     u: np.ndarray
     nu: np.ndarray
+    contacts: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -495,11 +498,29 @@ def _roll(sys: _System, nu: np.ndarray, q0: np.ndarray, q1: np.ndarray, R0: np.n
     return out
 
 
+def _extrapolate(rolled: list[np.ndarray]) -> np.ndarray | float:
+    """The next step's roll of the contacts on a steady command path, from the last (up to three)
+    steps' rolls ``(3, 3)`` each: cubic extrapolation of a smooth sequence, ``3 a - 3 b + c``
+    (the fixed point's first guess: 4.9 equilibria a step on bench_pads.py's path, against 8.6
+    with the last roll alone); zero at a path's start or corner."""
+    if not rolled:
+        return 0.0
+    if len(rolled) == 1:
+        return rolled[-1]
+    if len(rolled) == 2:
+        return 2 * rolled[-1] - rolled[-2]
+    return 3 * rolled[-1] - 3 * rolled[-2] + rolled[-3]
+
+
 def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
     """Continuation with rolling pads (M8): at each step the equilibrium at the contacts' present
     directions, the contacts rolled by the step's motion (:func:`_roll`), the equilibrium again
     at the rolled contacts, to a fixed point; the steps checked ``CHUNK`` at a time, each at its
     own contacts, and the path cut at the first one refused."""
+    if grasp.contacts is None:  # the start's own contacts: the hand's, or where a rolling path left them
+        sys.reset_contacts()
+    else:
+        sys.set_contacts(grasp.contacts)
     nu_c = sys.contact_dirs
     p, R, nu, lin, _, err = sys.newton(U[0], grasp.p.copy(), grasp.R.copy(), grasp.nu.copy())
     if err is not None:
@@ -521,11 +542,11 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
         bad = np.flatnonzero(v["reason"] != "")
         return len(ps), (start + int(bad[0]) if len(bad) else None)
 
-    rolled_last = np.zeros_like(nu_c)  # the last step's roll: the next one's first guess
+    history: list[np.ndarray] = []  # the last steps' rolls on a steady command path (newest last)
     for k in range(1, len(U)):
         d = sys.predictor(lin, U[k] - U[k - 1])
         p_try, R_try = p + d[:3], _expm(d[None, 3:6])[0] @ R
-        guess = nu_c + rolled_last
+        guess = nu_c + _extrapolate(history)
         guess /= np.linalg.norm(guess, axis=1)[:, None]
         total, settled, step, last = 0, False, None, None
         for _ in range(MAX_ROLL):
@@ -557,8 +578,8 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
                 stop, detail = "no convergence", "the contacts' rolling did not settle within the step"
             break
         p, R, nu, lin = step
-        rolled_last = guess - nu_c if np.abs(U[k] - U[k - 1] - (U[k - 1] - U[k - 2] if k > 1 else 0)).max() < 1e-12 \
-            else np.zeros_like(nu_c)  # fmt: skip
+        steady = np.abs(U[k] - U[k - 1] - (U[k - 1] - U[k - 2] if k > 1 else 0)).max() < 1e-12
+        history = [*history[-2:], guess - nu_c] if steady else []
         nu_c = guess
         ps.append(p)
         Rs.append(R)

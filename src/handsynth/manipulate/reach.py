@@ -1,5 +1,5 @@
-"""The reachable workspace from a grasp (M5-M6): the grid's neighbour graph for six-input hands,
-continuation samples for coupled ones."""
+"""The reachable workspace from a grasp (M5-M6): the grid's neighbour graph for six-input hands
+with point contacts, continuation samples for coupled hands and rolling pads."""
 
 from __future__ import annotations
 
@@ -26,7 +26,9 @@ class Reach:
     ----------
     method : {"grid", "continuation"}
         ``grid``: the connected part of the grid's valid poses that holds the start (six
-        independent inputs); ``continuation``: samples of the reachable manifold (gears).
+        independent inputs, point contacts); ``continuation``: samples of continuation runs (gears,
+        whose reachable poses are a lower-dimensional set; rolling pads, whose state a pose does
+        not fix).
     start : Grasp
     p, R : (n, 3) array, (n, 3, 3) array
         The reached poses (grid poses, or the continuation's samples).
@@ -194,8 +196,13 @@ def _rays(sys: _System, grasp: Grasp, n_rays: int, length: float, step: float, s
         for _ in range(n_rays):
             t, k = pool[int(rng.integers(len(pool)))]
             v = rng.normal(size=m)
-            jobs.append((Grasp(p=t.p[k], R=t.R[k], u=t.u[k], nu=t.reaction[k]), v / np.linalg.norm(v)))
+            at = None if t.contacts is None else t.contacts[k]  # rolling pads: where the contacts had rolled
+            jobs.append((Grasp(p=t.p[k], R=t.R[k], u=t.u[k], nu=t.reaction[k], contacts=at), v / np.linalg.norm(v)))
     return out
+
+
+METHODS = ("auto", "grid", "continuation")
+"""How :func:`reachable` finds the set."""
 
 
 def reachable(
@@ -214,22 +221,29 @@ def reachable(
     engine: str = "fast",
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
+    method: str = "auto",
 ) -> Reach:
     """The reachable workspace from a start grasp (M5-M6).
 
     Parameters
     ----------
+    method : {"auto", "grid", "continuation"}
+        ``grid``: the grid's neighbour graph of the held poses (six independent inputs, point
+        contacts); ``continuation``: samples of continuation runs (a lower bound of the set);
+        ``auto``: ``grid`` where it applies, else ``continuation`` (coupled hands, whose reachable
+        poses are a lower-dimensional set, and rolling pads, whose state a pose does not fix).
     grid : PoseGrid, optional
         Default the paper grid.
     rays : int, optional
-        Continuation runs: the check of a six-input hand (default 12, its axes), the samples of
-        a geared hand (default 64).
+        Continuation runs: the check of the grid method (default 12, the axes of six inputs), the
+        samples of the continuation method (default 64).
     ray_length, ray_step : float
         Each ray's command excursion and step (rad).
     generations : int, optional
         Rounds of runs: each round after the first starts ``rays`` runs from random steps the
-        last one reached (default 1 for a six-input hand, whose runs only check the grid; 3 for
-        a coupled one, whose runs are the samples).
+        last one reached (default 1 for the grid method, whose runs only check the grid; 3 for
+        the continuation method, whose runs are the samples). With rolling pads a run starts
+        from a step with the contacts where they had rolled to.
     engine : {"fast", "numpy"}
         The static workspace's and the solver's engine.
 
@@ -244,25 +258,32 @@ def reachable(
 
     kp = check_servo_stiffness(kp, name="kp")
     act = _check_actuation(actuation)
-    as_hand(hand).refuse_pads("reach")
+    pads = as_hand(hand).has_pads
+    if method not in METHODS:
+        raise ParameterError(f"method = {method!r} is not one of: {', '.join(METHODS)}")
+    if method == "grid" and (pads or act.n_constraints):
+        why = "rolling pads (a pose does not fix the contacts)" if pads else "a coupled hand (fewer than six inputs)"
+        raise ParameterError(f"method = 'grid' needs six independent inputs and point contacts, not {why}: "
+                             "use 'continuation' or 'auto'")  # fmt: skip
+    on_grid = method == "grid" or (method == "auto" and not pads and act.n_constraints == 0)
     for name, v, lo, hi in (("ray_length", ray_length, 0.0, 10.0), ("ray_step", ray_step, 1e-5, 1.0)):
         if isinstance(v, bool) or not isinstance(v, int | float) or not (lo < v <= hi):
             raise ParameterError(f"{name} = {v!r} is outside the allowed range ({lo:g}, {hi:g}] (rad)")
     g = grid or PAPER_GRID
-    sys = _System(hand, params, options, kp, act, engine)
+    sys = _System(hand, params, options, kp, act, engine, rolling=pads)
     grasp = _grasp(sys, start, g)
     res = workspace(sys.h, params, g, options, engine=engine, detail=False)
     stab = res.stability()
     ua_idx = res.kinematics.pose_index[res.under]
-    n_rays = rays if rays is not None else (2 * act.n_inputs if act.n_constraints == 0 else 64)
+    n_rays = rays if rays is not None else (2 * act.n_inputs if on_grid else 64)
     if isinstance(n_rays, bool) or not isinstance(n_rays, int) or not 0 <= n_rays <= 10_000:
         raise ParameterError(f"rays = {n_rays!r} is outside the allowed range [0, 10000]")
-    gens = generations if generations is not None else (1 if act.n_constraints == 0 else 3)
+    gens = generations if generations is not None else (1 if on_grid else 3)
     if isinstance(gens, bool) or not isinstance(gens, int) or not 1 <= gens <= 100:
         raise ParameterError(f"generations = {gens!r} is outside the allowed range [1, 100]")
     traj = _rays(sys, grasp, n_rays, ray_length, ray_step, seed, progress, gens)
     common = {"start": grasp, "under_actuated": int(res.under_actuated), "stable": int(stab.stable.sum())}
-    if act.n_constraints == 0:
+    if on_grid:
         valid = np.zeros(g.n_poses, bool)
         valid[ua_idx[_held(sys, g, ua_idx, stab)]] = True
         A = neighbour_graph(g, valid)

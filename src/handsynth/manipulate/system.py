@@ -75,6 +75,7 @@ class _System:
 
             self.rho = _radii(self.h)  # the object's sphere at the contacts (pads roll on a sphere)
             self.pad_frames = [(f.tip_radius, f.k, f.w0, f.v0) for f in self.h.fingers]
+        self._own = self.h  # the hand as described: reset_contacts restores it
         self.params, self.options, self.kp = params, options, kp
         # The solver's inverse kinematics: the model's, with the joint limits and the contact
         # angle widened by SOLVER_SLACK, so that the difference neighbours of a pose on a limit
@@ -99,6 +100,7 @@ class _System:
             self._nt = np.ascontiguousarray(self.h.normal_array)
             if self.h.design is not None:  # the paper's sphere: normals as the engines form them
                 self._nt = self._ct / self.h.design.ro
+            self._ct0, self._nt0 = self._ct.copy(), self._nt.copy()
             nc = len(self.c0)
             self._K, self._rhs = np.empty((6 + nc, 6 + nc)), np.empty(6 + nc)
             self._q0, self._Jp0, self._scratch = np.empty(9), np.empty((9, 6)), np.empty((13, 6))
@@ -107,6 +109,14 @@ class _System:
 
             with compile_notice("the manipulation kernel", COMPILE_SECONDS):  # once; cached after that
                 self._linearize(np.zeros(len(self.B)), np.array([0.0, 0.0, 0.5]), np.eye(3), np.zeros(nc))
+
+    def reset_contacts(self) -> None:
+        """Put the contacts back where the hand's description has them (a rolling path's start
+        at the hand's own grasp), exactly as the system was built."""
+        self.h = self._own
+        if self.engine == "fast":
+            self._ct = self._ct0.copy()
+            self._nt = self._nt0.copy()
 
     @property
     def contact_dirs(self) -> np.ndarray:

@@ -42,7 +42,7 @@ from .kinematics import as_hand, finger_axes, solve_fingers
 from .stability import critical_stiffness, object_jacobian
 
 __all__ = ["RollingHolding", "contact_kinematics", "rolling_hessian", "rolling_holding", "rolling_rate",
-           "rolling_stability", "FD_STEP", "CHUNK"]  # fmt: skip
+           "rolling_stability", "rolling_squeeze_stiffness", "FD_STEP", "CHUNK"]  # fmt: skip
 
 FD_STEP = 1e-5
 """Twist step of the central differences along the rolling motion."""
@@ -118,6 +118,7 @@ def rolling_hessian(
     h: float = FD_STEP,
     contacts: np.ndarray | None = None,
     forces: bool = False,
+    torques: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """``K`` of M9 under force control at ``n`` equilibria, and the servos' ``P``; with
     ``forces``, the contact forces' change along the rolling motion (M10).
@@ -134,6 +135,9 @@ def rolling_hessian(
     contacts : (n, 3, 3) array, optional
         Each pose's contact directions on the object (object frame; a rolling path's), instead
         of the hand's.
+    torques : (n, 9) array, optional
+        Constant joint torques instead of the static actuation's and the springs (``tau_a`` is
+        then ignored): a fully actuated grasp's squeeze (S13-S14 with rolling).
 
     Returns
     -------
@@ -162,7 +166,10 @@ def rolling_hessian(
     kdiag[1::3], kdiag[2::3] = ks, params.Kr * ks * krs
     rest = np.zeros(9)
     rest[1::3], rest[2::3] = options.spring_rest
-    load = np.array([B_own.T @ INDEPENDENT.forces(t) for t in tau_a])  # (n, 9): the constant joint torques
+    if torques is None:
+        load = np.array([B_own.T @ INDEPENDENT.forces(t) for t in tau_a])  # (n, 9): the constant joint torques
+    else:  # a squeeze held by a servo on every joint: no springs
+        load, kdiag = np.asarray(torques, dtype=float).reshape(n, 9), np.zeros(9)
 
     q0, Jp0, ok, G0 = contact_kinematics(hd, options, p, R, nu, rho, wrenches=True)
     if not ok.all():
@@ -321,3 +328,53 @@ def _rolling_margins(terms: dict[str, np.ndarray], st: dict[str, np.ndarray], k:
     dtau = -kp * terms["BJ"][m] @ dy
     km = k[m]
     return load_margins(dlam, dtau, st["f"][km], st["n_in"][km], st["tau_a"][km], mu, held)
+
+
+def rolling_squeeze_stiffness(
+    hand: Hand | HandDesign,
+    params: ManipulationParams,
+    options: ModelOptions,
+    p: np.ndarray,
+    R: np.ndarray,
+    squeeze: float = 1.0,
+) -> dict[str, np.ndarray]:
+    """:func:`handsynth.model.stability.fully_actuated_stiffness` with the pads rolling (S13-S14
+    with M9): the squeeze of S13 at the contact points, held by constant joint torques
+    ``tau_i = J_ci^T lambda_i`` and a servo of stiffness ``kp`` on every joint; ``kp*`` is
+    S10's with ``K``'s symmetric part along the rolling motion (no springs) and
+    ``P = J_pc^T J_pc``.
+
+    Returns
+    -------
+    dict
+        As :func:`~handsynth.model.stability.fully_actuated_stiffness`: ``fully``, ``grasped``,
+        ``kp_star`` (NaN where not grasped) and ``lam``.
+    """
+    from .stability import FA_CHUNK, check_squeeze, squeeze_forces
+    from .statics import pose_statics
+
+    squeeze = check_squeeze(squeeze)
+    hd = as_hand(hand)
+    rho = _radii(hd)
+    p = np.asarray(p, dtype=float).reshape(-1, 3)
+    R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+    n = len(p)
+    st = pose_statics(hd, params, options, p, R)
+    out = {"fully": st["fully"].copy(), "grasped": np.zeros(n, bool), "kp_star": np.full(n, np.nan),
+           "lam": np.full((n, 3, 3), np.nan)}  # fmt: skip
+    k = np.flatnonzero(st["fully"])
+    if len(k) == 0:
+        return out
+    lam, grasped = squeeze_forces(st["c"][k] - p[k, None, :], st["n_in"][k], params.mu, squeeze)
+    out["lam"][k], out["grasped"][k] = lam, grasped
+    wide = options.widened(SLACK)
+    g_all, lam_g = k[grasped], lam[grasped]
+    for c0 in range(0, len(g_all), FA_CHUNK):
+        g, lg = g_all[c0 : c0 + FA_CHUNK], lam_g[c0 : c0 + FA_CHUNK]
+        nu = np.broadcast_to(hd.normal_array, (len(g), 3, 3))
+        _, _, _, G = contact_kinematics(hd, wide, p[g], R[g], nu, rho, wrenches=True)
+        torques = np.linalg.solve(G, lg[..., None])[..., 0].reshape(-1, 9)  # lambda_i = G_i tau_i (eq. 6)
+        terms = rolling_hessian(hd, params, wide, p[g], R[g], np.zeros((len(g), 6)), torques=torques)
+        Jp = terms["Jp"]
+        out["kp_star"][g] = critical_stiffness(terms["H"], np.swapaxes(Jp, 1, 2) @ Jp, options.stability_tol)
+    return out

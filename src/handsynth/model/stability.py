@@ -38,7 +38,7 @@ from ..hands.hand import Hand
 from .kinematics import as_hand, finger_axes, joint2_origin
 
 __all__ = ["Stability", "grasp_stability", "reduced_hessian", "object_jacobian", "critical_stiffness", "held_curve",
-           "load_margins",
+           "load_margins", "squeeze_forces", "check_squeeze",
            "summarize", "fully_actuated_stiffness", "CONE_ANGLES", "CURVE_KP"]  # fmt: skip
 
 CURVE_KP = (0.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
@@ -498,6 +498,45 @@ def summarize(s: Stability, kps: tuple[float, ...] = CURVE_KP) -> dict[str, obje
     return out
 
 
+def squeeze_forces(r: np.ndarray, n_in: np.ndarray, mu: float, squeeze: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """S13's squeeze at ``m`` grasps: the inward normals projected onto the internal forces, scaled
+    so that the smallest normal component is ``squeeze``.
+
+    Parameters
+    ----------
+    r : (m, 3, 3) array
+        The contact points about the object's centre; ``n_in`` (m, 3, 3) the inward normals.
+
+    Returns
+    -------
+    lam : (m, 3, 3) array
+        The squeeze forces on the object.
+    grasped : (m,) bool array
+        The squeeze pushes at every contact, inside the friction cones of ``mu``.
+    """
+    from .statics import friction_ok
+
+    W = np.zeros((len(r), 6, 9))  # S13: the grasp map, lambda -> (force, moment about p)
+    for i in range(3):
+        W[:, :3, 3 * i : 3 * i + 3] = np.eye(3)
+        W[:, 3:, 3 * i : 3 * i + 3] = _skew(r[:, i])
+    _, _, Vt = np.linalg.svd(W)
+    N = np.swapaxes(Vt[:, 6:, :], 1, 2)  # (m, 9, 3): the internal forces
+    u = n_in.reshape(-1, 9)
+    lam = (N @ (np.swapaxes(N, 1, 2) @ u[..., None]))[..., 0].reshape(-1, 3, 3)
+    push = np.einsum("mix,mix->mi", lam, n_in).min(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = lam * (squeeze / push)[:, None, None]
+    return lam, (push > 0) & friction_ok(lam, n_in, mu)
+
+
+def check_squeeze(squeeze: float) -> float:
+    """``squeeze`` of S13, checked: finite and > 0."""
+    if not (isinstance(squeeze, int | float) and math.isfinite(squeeze) and squeeze > 0):
+        raise ParameterError(f"squeeze = {squeeze!r} is outside the allowed range (0, inf)")
+    return float(squeeze)
+
+
 def fully_actuated_stiffness(
     hand: Hand | HandDesign,
     params: ManipulationParams,
@@ -531,11 +570,10 @@ def fully_actuated_stiffness(
         bool, its squeeze pushes at every contact inside the friction cone ``params.mu``;
         ``kp_star`` (n,) (NaN where not grasped); ``lam`` (n, 3, 3) the squeeze forces.
     """
-    from .statics import friction_ok, pose_statics
+    from .statics import pose_statics
 
     as_hand(hand).refuse_pads("the stability model")
-    if not (isinstance(squeeze, int | float) and math.isfinite(squeeze) and squeeze > 0):
-        raise ParameterError(f"squeeze = {squeeze!r} is outside the allowed range (0, inf)")
+    squeeze = check_squeeze(squeeze)
     p = np.asarray(p, dtype=float).reshape(-1, 3)
     R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
     n = len(p)
@@ -549,20 +587,7 @@ def fully_actuated_stiffness(
     k = np.flatnonzero(st["fully"])
     if len(k) == 0:
         return out
-    r = st["c"][k] - p[k, None, :]
-    n_in = st["n_in"][k]
-    W = np.zeros((len(k), 6, 9))  # S13: the grasp map, lambda -> (force, moment about p)
-    for i in range(3):
-        W[:, :3, 3 * i : 3 * i + 3] = np.eye(3)
-        W[:, 3:, 3 * i : 3 * i + 3] = _skew(r[:, i])
-    _, _, Vt = np.linalg.svd(W)
-    N = np.swapaxes(Vt[:, 6:, :], 1, 2)  # (m, 9, 3): the internal forces
-    u = n_in.reshape(-1, 9)
-    lam = (N @ (np.swapaxes(N, 1, 2) @ u[..., None]))[..., 0].reshape(-1, 3, 3)
-    push = np.einsum("mix,mix->mi", lam, n_in).min(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lam = lam * (squeeze / push)[:, None, None]
-    grasped = (push > 0) & friction_ok(lam, n_in, params.mu)
+    lam, grasped = squeeze_forces(st["c"][k] - p[k, None, :], st["n_in"][k], params.mu, squeeze)
     out["lam"][k], out["grasped"][k] = lam, grasped
     g = k[grasped]
     if len(g):

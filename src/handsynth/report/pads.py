@@ -2,8 +2,9 @@
 workspaces with pads of a few radii (docs/model.md "Pads"), and whether §6's ranking survives.
 
 The kinematic and under-actuated counts at the grasp's contact points, and the poses held by
-servos of ``HELD_KP`` with the pads rolling (docs/model.md M9). The rotation reached needs
-``reach`` with rolling pads, which is still to come.
+servos of ``HELD_KP`` with the pads rolling (docs/model.md M9); then the rotation reached from
+the central grasp (``reachable``'s continuation samples, M8's rolling paths) for the optimum and
+the presets.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from ..model.kinematics import as_hand
 from .holding import design_cases
 from .reach import REACH_KP
 
-__all__ = ["PAD_RADII", "HELD_KP", "pads_table", "pads_verdict"]
+__all__ = ["PAD_RADII", "HELD_KP", "pads_table", "pads_verdict", "pads_reach_table", "pads_reach_verdict", "REACH_RAYS"]
 
 PAD_RADII = (0.0, 0.02, 0.05)
 """The pad radii of the section (finger lengths): the point contact, and pads of 2 and 5 % of a
@@ -26,6 +27,8 @@ finger (the Model O's pads are 4.5 mm on a 110 mm finger: 0.04)."""
 
 HELD_KP = REACH_KP
 """The servo stiffness (units of ``k2``) of the held columns: the reach table's."""
+REACH_RAYS = (64, 3)
+"""Continuation runs and rounds of the reached rotation (``reachable``'s defaults for samples)."""
 
 
 def pads_table(grid: PoseGrid, radii: tuple[float, ...] = PAD_RADII, kp: float = HELD_KP) -> pd.DataFrame:
@@ -87,3 +90,64 @@ def pads_verdict(table: pd.DataFrame, radii: tuple[float, ...] = PAD_RADII) -> s
         + " Pads push the fingertips out by r along the contact normals, as an object 2r larger would (docs/model.md "
         "P1)."
     )  # fmt: skip
+
+
+def pads_reach_table(grid: PoseGrid, radii: tuple[float, ...] = PAD_RADII, kp: float = HELD_KP,
+                     rays: tuple[int, int] = REACH_RAYS) -> pd.DataFrame:  # fmt: skip
+    """The rotation reached with pads: for Table 3's best design (the optimum, eq. 15) and every
+    shipped preset (not the coupled ones; their file's Kr, Tr and limits), the largest tilt and the
+    spin range (deg) of the poses reached from the central grasp, sampled by ``rays = (runs,
+    rounds)`` continuation runs with servos of ``kp``, the pads rolling (M8). The point contact
+    (r = 0) is sampled the same way (``method="continuation"``), so the columns compare like with
+    like; every value is a lower bound of the reachable set's.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``design, kr, tr``, then ``samples r=R``, ``tilt r=R`` and ``spin r=R`` for each radius
+        (empty where no held upright grasp starts it, or the rolling model refuses the hand).
+    """
+    from ..manipulate import reachable
+
+    runs, rounds = rays
+    rows = []
+    cases = [c for c in design_cases() if c[0] == "paper table3[7]" or
+             (c[0].startswith("preset ") and not c[0].startswith("preset paper-"))]  # fmt: skip
+    for label, design, params, options in cases:
+        hand = as_hand(design)
+        row = {"design": label.removeprefix("paper "), "kr": params.Kr, "tr": params.Tr}
+        for r in radii:
+            try:
+                got = reachable(hand.with_pads(r), params=params, options=options, kp=kp, grid=grid, rays=runs,
+                                generations=rounds, method="continuation")  # fmt: skip
+            except ParameterError:  # no held upright pose to start from, or contacts off one sphere
+                got = None
+            rng = got.ranges() if got is not None else {}
+            row[f"samples r={r:g}"] = got.n if got is not None else None
+            row[f"tilt r={r:g}"] = rng["tilt"][1] if rng else None
+            row[f"spin r={r:g}"] = rng["spin"][1] - rng["spin"][0] if rng else None
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    for r in radii:
+        df[f"samples r={r:g}"] = df[f"samples r={r:g}"].astype("Int64")
+    return df
+
+
+def pads_reach_verdict(table: pd.DataFrame, radii: tuple[float, ...] = PAD_RADII) -> str:
+    """A sentence per design of :func:`pads_reach_table`: the tilt and spin reached with the point
+    contact and with the largest pads."""
+    a, b = radii[0], radii[-1]
+    parts, grows = [], 0
+    for _, row in table.iterrows():
+        if pd.isna(row[f"tilt r={a:g}"]) or pd.isna(row[f"tilt r={b:g}"]):
+            continue
+        grows += row[f"tilt r={b:g}"] > row[f"tilt r={a:g}"] and row[f"spin r={b:g}"] > row[f"spin r={a:g}"]
+        parts.append(f"{row.design.removeprefix('preset ')}: tilt {row[f'tilt r={a:g}']:.0f}° to "
+                     f"{row[f'tilt r={b:g}']:.0f}°, spin range {row[f'spin r={a:g}']:.0f}° to "
+                     f"{row[f'spin r={b:g}']:.0f}°")  # fmt: skip
+    if not parts:
+        return "No design here is sampled both with point contacts and with pads."
+    return (f"From the point contact to pads of {b:g} L (the same runs, lower bounds): " + "; ".join(parts) + ". "
+            f"Both the tilt and the spin grow for {grows} of these {len(parts)}: a rolling pad adds the contact's "
+            "roll to the fingers' motion (docs/model.md M7), while the pads also shrink the workspace the runs move "
+            "in (the static counts above).")  # fmt: skip

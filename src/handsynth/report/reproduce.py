@@ -328,11 +328,14 @@ def reproduce(
     log(f"  reachable workspaces ({len(reach)} hands): {time.perf_counter() - tr_:.1f} s")
 
     from .pads import HELD_KP as PADS_KP
-    from .pads import pads_table, pads_verdict
+    from .pads import REACH_RAYS, pads_reach_table, pads_reach_verdict, pads_table, pads_verdict
 
     tp = time.perf_counter()
     pads = pads_table(NAMED_GRIDS["coarse" if quick else "paper"])
     _write_table(pads, out / "tables" / "pads")
+    pads_rays = (8, 1) if quick else REACH_RAYS
+    pads_reach = pads_reach_table(NAMED_GRIDS["coarse" if quick else "paper"], rays=pads_rays)
+    _write_table(pads_reach, out / "tables" / "pads_reach")
     log(f"  round fingertips ({len(pads)} designs and presets, 3 pad radii): {time.perf_counter() - tp:.1f} s")
 
     comparison = _comparisons(sweeps, specs, quick)
@@ -455,11 +458,17 @@ def reproduce(
           "(docs/model.md 'Pads': the finger reaches the pad's centre, the force acts at the contact), the static "
           f"counts at the grasp's contact points, the poses held by servos of {PADS_KP:g} k2 with the pads rolling "
           "(docs/model.md M9; empty where the rolling model refuses a hand whose contacts are rounded off one "
-          "sphere), and each Table 3 design's rank by its under-actuated count. The rotation reached "
-          "with rolling pads is not in this table yet: the reach of a rolling hand is still to be built (a single "
-          "path rolls, docs/model.md M7-M8).")  # fmt: skip
+          "sphere), and each Table 3 design's rank by its under-actuated count.")  # fmt: skip
     rep.table(pads)
     rep.p(pads_verdict(pads))
+    rep.p(f"The rotation reached with the pads rolling: for the optimum (Table 3's best) and the presets, the "
+          "largest tilt and the spin range (deg) of the poses reached from the central grasp, sampled by "
+          f"{pads_rays[0]} continuation runs in {pads_rays[1]} round(s) with servos of {PADS_KP:g} k2 (handsynth "
+          "reach --method continuation; the point contact, r = 0, sampled the same way). Samples are a lower bound "
+          "of the reachable set (docs/model.md M5-M8); empty where no held upright grasp starts the runs or the "
+          "rolling model refuses the hand.")  # fmt: skip
+    rep.table(pads_reach)
+    rep.p(pads_reach_verdict(pads_reach))
     rep.h("Figures")
     for name, caption in figs.items():
         rep.image(f"figures/{name}.png", caption)
