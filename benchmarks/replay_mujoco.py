@@ -1,7 +1,7 @@
 """The manipulation model's paths replayed in MuJoCo (issue 22): 3 hands x 5 paths.
 
 Usage: ``MUJOCO_GL=egl python benchmarks/replay_mujoco.py [--kp 100] [--tips] [--rolling] [--pace 0.03]
-[--own-params]``.
+[--own-params] [--stiff-contacts]``.
 
 Every hand runs at the paper's Kr 7, Tr 0.9, at which benchmarks/README.md's tables were measured;
 ``--own-params`` takes each hand file's ``[manipulation]`` instead (since issue 29 the Model O's
@@ -72,10 +72,12 @@ def main() -> None:
     ap.add_argument("--rolling", action="store_true", help="the rolling model against the point contact")
     ap.add_argument("--pace", type=float, default=0.03, help="with --rolling: simulated seconds a step")
     ap.add_argument("--own-params", action="store_true", help="each hand file's Kr, Tr (default: the paper's 7, 0.9)")
+    ap.add_argument("--stiff-contacts", action="store_true",
+                    help="with --rolling: stiffer MuJoCo contacts (replay_path(stiff_contacts=True))")  # fmt: skip
     args = ap.parse_args()
     params_of = (lambda hf: hf.params()) if args.own_params else (lambda hf: hs.SYMMETRIC_PARAMS)
     if args.rolling:
-        rolling(args.kp, args.pace, params_of)
+        rolling(args.kp, args.pace, params_of, args.stiff_contacts)
         return
     results, paths = [], {}
     for name, cases in CASES.items():
@@ -102,9 +104,11 @@ def main() -> None:
             print(f"  {key[0]} {key[1]} (model turns {turn:.1f} deg): " + ", ".join(row))
 
 
-def rolling(kp: float, pace: float, params_of) -> None:
-    """``--rolling``: the table of issue 29 item 5 (``params_of(hand_file)``: the hand's Kr, Tr)."""
-    print(f"MuJoCo {pace:g} s a step, servos kp {kp:g} k2, paper-grid start")
+def rolling(kp: float, pace: float, params_of, stiff: bool = False) -> None:
+    """``--rolling``: the table of issue 29 item 5 (``params_of(hand_file)``: the hand's Kr, Tr;
+    ``stiff``: stiffer MuJoCo contacts)."""
+    print(f"MuJoCo {pace:g} s a step, servos kp {kp:g} k2, paper-grid start"
+          + (", stiff contacts (STIFF_SOLREF, STIFF_SOLIMP)" if stiff else ""))  # fmt: skip
     print("| hand | path | r (L) | point: steps, turn, err | rolling: steps, stop, turn, err "
           "| pos err point / rolling (% L) | rolling within |\n|---|---|---|---|---|---|---|")  # fmt: skip
     ok = total = 0
@@ -123,10 +127,12 @@ def rolling(kp: float, pace: float, params_of) -> None:
                 except hs.ParameterError as exc:
                     print(f"| {name} | `{path}` | {r:g} | — | refused: {exc} | | |")
                     continue
-                a = replay_path(point, tr0, params, opt, kp, act, path=path, tip_radius=r, seconds_per_step=pace)
+                a = replay_path(point, tr0, params, opt, kp, act, path=path, tip_radius=r, seconds_per_step=pace,
+                                stiff_contacts=stiff)  # fmt: skip
                 gr = mp.start_grasp(padded, start, params=params, options=opt, actuation=act, kp=kp)
                 tr = mp.follow(padded, gr, path, params=params, options=opt, actuation=act, kp=kp)
-                b = replay_path(padded, tr, params, opt, kp, act, path=path, seconds_per_step=pace)
+                b = replay_path(padded, tr, params, opt, kp, act, path=path, seconds_per_step=pace,
+                                stiff_contacts=stiff)  # fmt: skip
                 turn0 = math.degrees(float(np.linalg.norm(_log(tr0.R[-1] @ tr0.R[0].T))))
                 turn = math.degrees(float(np.linalg.norm(_log(tr.R[-1] @ tr.R[0].T))))
                 inside = math.degrees(b.max_angle_error) <= max(1.0, 0.1 * turn) and b.max_pos_error <= 0.005

@@ -501,3 +501,31 @@ def test_the_squeeze_with_rolling_pads_is_s14_at_r0_and_differs_with_pads(capsys
 def _fa_poses(res):
     idx = res.pose_indices("fully_actuated")
     return COARSE.positions[idx // COARSE.n_orientations], COARSE.rotations[idx % COARSE.n_orientations]
+
+
+def test_the_model_os_miss_near_its_fold_is_mujocos_soft_contacts():
+    """Item 5's two misses (the Model O's ``t1=0.05@100``, benchmarks/README.md): near the fold
+    where the rolling grasp's servo Hessian loses its last positive eigenvalue, MuJoCo's soft
+    contacts move its equilibrium off the rigid model's. With stiffer MuJoCo contacts
+    (``stiff_contacts``) the same replay follows the rolling path (0.08° against 1.89°, r = 0.02,
+    2026-12-20), while the point contact still misses."""
+    pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    from handsynth.hands.handfile import load_hand
+    from handsynth.interop.mujoco_replay import padded_like, replay_path
+
+    hf = load_hand("yale-model-o-coupled")
+    params, opt, act = hs.SYMMETRIC_PARAMS, hs.ModelOptions(), hf.actuation
+    point = Hand.from_design(hf.hand)
+    g = mp.start_grasp(point, params=params, actuation=act)
+    padded = padded_like(point, 0.02)
+    gr = mp.start_grasp(padded, list(g.p) + list(_log(g.R)), params=params, actuation=act)
+    tr = mp.follow(padded, gr, "t1=0.05@100", params=params, actuation=act)
+    assert tr.stop == "unstable" and tr.min_eigenvalue[-1] < 0.01 * tr.min_eigenvalue[0]  # at the fold
+    soft = replay_path(padded, tr, params, opt, 100.0, act, seconds_per_step=0.03)
+    stiff = replay_path(padded, tr, params, opt, 100.0, act, seconds_per_step=0.03, stiff_contacts=True)
+    tr0 = mp.follow(point, g, "t1=0.05@100", params=params, actuation=act)
+    point_stiff = replay_path(point, tr0, params, opt, 100.0, act, tip_radius=0.02, seconds_per_step=0.03,
+                              stiff_contacts=True)  # fmt: skip
+    assert math.degrees(soft.max_angle_error) > 1.0
+    assert math.degrees(stiff.max_angle_error) < 0.5 and stiff.max_pos_error < 0.005
+    assert math.degrees(point_stiff.max_angle_error) > 1.0  # the point contact's miss is its own

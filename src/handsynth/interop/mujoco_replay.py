@@ -103,6 +103,13 @@ def _actuator_ids(model, actuation) -> list[int]:
     return ids
 
 
+STIFF_SOLREF = (0.0004, 1.0)
+"""``replay_path(stiff_contacts=True)``'s contact ``solref``: the time constant at MuJoCo's floor of
+two time steps (the export's is 0.002 s)."""
+STIFF_SOLIMP = (0.999, 0.9999, 0.0001)
+"""... and its ``solimp`` (the export's 0.99 0.999 0.0001)."""
+
+
 def replay_path(
     hand,
     traj,
@@ -117,6 +124,7 @@ def replay_path(
     seconds_per_step: float = SECONDS_PER_STEP,
     extra: int = 40,
     name: str | None = None,
+    stiff_contacts: bool = False,
 ) -> ReplayResult:
     """Replay one followed path (:func:`handsynth.manipulate.follow`) in MuJoCo.
 
@@ -132,6 +140,11 @@ def replay_path(
         Steps past the model's end where it ended early (not at the path's end or a limit).
     name : str, optional
         The hand's name in the result (default the hand's own).
+    stiff_contacts : bool
+        Stiffer MuJoCo contacts (:data:`STIFF_SOLREF`, :data:`STIFF_SOLIMP` on every geom) than
+        the export's: near a fold, where the grasp's restoring stiffness goes to zero, the soft
+        contacts' compliance moves MuJoCo's equilibrium off the rigid model's and its fold
+        earlier (benchmarks/README.md, the Model O's ``t1=0.05@100``).
     """
     mujoco = _mujoco()
     h = as_hand(hand)
@@ -140,6 +153,9 @@ def replay_path(
     if not (isinstance(seconds_per_step, int | float) and 0 < seconds_per_step <= 1):
         raise ParameterError(f"seconds_per_step = {seconds_per_step!r} is outside the allowed range (0, 1]")
     model, data = _sticking_model(h, params, options, L, tip_radius, couplings=actuation)
+    if stiff_contacts:
+        model.geom_solref[:] = STIFF_SOLREF
+        model.geom_solimp[:, :3] = STIFF_SOLIMP
     ids = _actuator_ids(model, actuation)
     early = traj.stop != "end of path" and not traj.stop.startswith("limit")
     U = traj.u

@@ -282,7 +282,14 @@ def load_urdf(
             limits = JointLimits(*(_limits(j, j.name) for j in chain), name="urdf")
             fingers.append(
                 Finger(
-                    gamma=gamma, radius=radius, l=l, d=d, psi=psi, limits=limits, offset=offset, tip_radius=pad,
+                    gamma=gamma,
+                    radius=radius,
+                    l=l,
+                    d=d,
+                    psi=psi,
+                    limits=limits,
+                    offset=offset,
+                    tip_radius=pad,
                     **scales.get(i + 1, {}),
                 )
             )
