@@ -288,9 +288,9 @@ class Hand:
         if self.has_pads:
             radii = ", ".join(f"{r:g}" for r in self.tip_radii)
             raise ParameterError(
-                f"hand {self.name!r} has fingertip pads (tip_radius {radii}): {what} does not model a rolling "
-                "contact yet (the workspace, its stability and manipulate do); give tip_radius 0 for the point "
-                "contact"
+                f"hand {self.name!r} has fingertip pads (tip_radius {radii}): {what} is the point contact's; "
+                "with rolling pads use handsynth.model.rolling (WorkspaceResult.stability, manipulate and reach "
+                "take pads), or give tip_radius 0 for the point contact"
             )
 
     # -- the paper's shorthand -------------------------------------------------------

@@ -350,25 +350,15 @@ def rolling_squeeze_stiffness(
         As :func:`~handsynth.model.stability.fully_actuated_stiffness`: ``fully``, ``grasped``,
         ``kp_star`` (NaN where not grasped) and ``lam``.
     """
-    from .stability import FA_CHUNK, check_squeeze, squeeze_forces
-    from .statics import pose_statics
+    from .stability import FA_CHUNK, check_squeeze, squeezed_grasps
 
     squeeze = check_squeeze(squeeze)
     hd = as_hand(hand)
     rho = _radii(hd)
     p = np.asarray(p, dtype=float).reshape(-1, 3)
     R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
-    n = len(p)
-    st = pose_statics(hd, params, options, p, R)
-    out = {"fully": st["fully"].copy(), "grasped": np.zeros(n, bool), "kp_star": np.full(n, np.nan),
-           "lam": np.full((n, 3, 3), np.nan)}  # fmt: skip
-    k = np.flatnonzero(st["fully"])
-    if len(k) == 0:
-        return out
-    lam, grasped = squeeze_forces(st["c"][k] - p[k, None, :], st["n_in"][k], params.mu, squeeze)
-    out["lam"][k], out["grasped"][k] = lam, grasped
+    _, out, g_all, lam_g = squeezed_grasps(hd, params, options, p, R, squeeze)
     wide = options.widened(SLACK)
-    g_all, lam_g = k[grasped], lam[grasped]
     for c0 in range(0, len(g_all), FA_CHUNK):
         g, lg = g_all[c0 : c0 + FA_CHUNK], lam_g[c0 : c0 + FA_CHUNK]
         nu = np.broadcast_to(hd.normal_array, (len(g), 3, 3))

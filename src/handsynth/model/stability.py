@@ -38,7 +38,7 @@ from ..hands.hand import Hand
 from .kinematics import as_hand, finger_axes, joint2_origin
 
 __all__ = ["Stability", "grasp_stability", "reduced_hessian", "object_jacobian", "critical_stiffness", "held_curve",
-           "load_margins", "squeeze_forces", "check_squeeze",
+           "load_margins", "squeeze_forces", "squeezed_grasps", "check_squeeze",
            "summarize", "fully_actuated_stiffness", "CONE_ANGLES", "CURVE_KP"]  # fmt: skip
 
 CURVE_KP = (0.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
@@ -530,6 +530,25 @@ def squeeze_forces(r: np.ndarray, n_in: np.ndarray, mu: float, squeeze: float = 
     return lam, (push > 0) & friction_ok(lam, n_in, mu)
 
 
+def squeezed_grasps(hand, params: ManipulationParams, options: ModelOptions, p: np.ndarray, R: np.ndarray,
+                    squeeze: float) -> tuple[dict, dict, np.ndarray, np.ndarray]:  # fmt: skip
+    """S13 at ``n`` poses: the static model there, the output of :func:`fully_actuated_stiffness`
+    with ``fully``, ``grasped`` and ``lam`` filled (``kp_star`` NaN), and the grasped poses'
+    indices ``(m,)`` with their squeeze forces ``(m, 3, 3)``."""
+    from .statics import pose_statics
+
+    n = len(p)
+    st = pose_statics(hand, params, options, p, R)
+    out = {"fully": st["fully"].copy(), "grasped": np.zeros(n, bool), "kp_star": np.full(n, np.nan),
+           "lam": np.full((n, 3, 3), np.nan)}  # fmt: skip
+    k = np.flatnonzero(st["fully"])
+    if len(k) == 0:
+        return st, out, k, np.empty((0, 3, 3))
+    lam, grasped = squeeze_forces(st["c"][k] - p[k, None, :], st["n_in"][k], params.mu, squeeze)
+    out["lam"][k], out["grasped"][k] = lam, grasped
+    return st, out, k[grasped], lam[grasped]
+
+
 def check_squeeze(squeeze: float) -> float:
     """``squeeze`` of S13, checked: finite and > 0."""
     if not (isinstance(squeeze, int | float) and math.isfinite(squeeze) and squeeze > 0):
@@ -570,7 +589,6 @@ def fully_actuated_stiffness(
         bool, its squeeze pushes at every contact inside the friction cone ``params.mu``;
         ``kp_star`` (n,) (NaN where not grasped); ``lam`` (n, 3, 3) the squeeze forces.
     """
-    from .statics import pose_statics
 
     as_hand(hand).refuse_pads("the stability model")
     squeeze = check_squeeze(squeeze)
@@ -581,18 +599,10 @@ def fully_actuated_stiffness(
         parts = [fully_actuated_stiffness(hand, params, options, p[c : c + FA_CHUNK], R[c : c + FA_CHUNK], squeeze)
                  for c in range(0, n, FA_CHUNK)]  # fmt: skip
         return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
-    st = pose_statics(hand, params, options, p, R)
-    out = {"fully": st["fully"].copy(), "grasped": np.zeros(n, bool), "kp_star": np.full(n, np.nan),
-           "lam": np.full((n, 3, 3), np.nan)}  # fmt: skip
-    k = np.flatnonzero(st["fully"])
-    if len(k) == 0:
-        return out
-    lam, grasped = squeeze_forces(st["c"][k] - p[k, None, :], st["n_in"][k], params.mu, squeeze)
-    out["lam"][k], out["grasped"][k] = lam, grasped
-    g = k[grasped]
+    st, out, g, lam_g = squeezed_grasps(hand, params, options, p, R, squeeze)
     if len(g):
         sub = {key: v[g] for key, v in st.items()}
-        terms = reduced_hessian(hand, params, options, sub, p[g], lam=lam[grasped], springs=False)
+        terms = reduced_hessian(hand, params, options, sub, p[g], lam=lam_g, springs=False)
         Jp = terms["Jp"]
         out["kp_star"][g] = critical_stiffness(terms["H_r"], np.swapaxes(Jp, 1, 2) @ Jp, options.stability_tol)
     return out
