@@ -16,6 +16,8 @@ def main() -> None:
     grid = hs.get_grid("coarse")
     res = hs.workspace(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid=grid)
     res.stability(kp=100.0)
+    padded = hs.Hand.from_design(hs.SYMMETRIC_HAND).with_pads(0.05)  # the rolling kernels
+    hs.workspace(padded, hs.SYMMETRIC_PARAMS, grid=grid).stability(kp=100.0)
     mp.follow(hs.SYMMETRIC_HAND, mp.start_grasp(hs.SYMMETRIC_HAND, grid=grid), "t1=0.01@2")
     print(f"kernels ready in {time.perf_counter() - t0:.1f} s (compiled once, or loaded from the cache)")
 

@@ -299,8 +299,10 @@ def test_mujoco_holds_padded_grasps_above_the_rolling_kp_star_only():
 
 
 def test_the_workspace_wide_stability_with_pads_is_m9_pose_by_pose(capsys):
-    """``WorkspaceResult.stability`` of a padded hand (both engines: the rolling reference) gives
-    each pose :func:`rolling_holding`'s kp*; ``workspace --stability`` counts the held ones."""
+    """``WorkspaceResult.stability`` of a padded hand gives each pose :func:`rolling_holding`'s kp*,
+    by the NumPy reference and by the fast engine's compiled terms and cone search (the same
+    decisions, the numbers to the differences' rounding); ``workspace --stability`` counts the
+    held ones."""
     import json
 
     from handsynth.model.rolling import rolling_holding
@@ -309,8 +311,12 @@ def test_the_workspace_wide_stability_with_pads_is_m9_pose_by_pose(capsys):
     fast = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE, engine="fast")
     ref = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE, engine="numpy")
     sf, sr = fast.stability(100.0), ref.stability(100.0)
-    np.testing.assert_array_equal(sf.kp_star, sr.kp_star)
-    np.testing.assert_array_equal(sf.force_margin_servo, sr.force_margin_servo)
+    # the fast engine's compiled terms (engines.rolling_kernels) against the NumPy reference
+    np.testing.assert_array_equal(sf.held(100.0), sr.held(100.0))
+    np.testing.assert_allclose(sf.kp_star, sr.kp_star, rtol=1e-8)
+    np.testing.assert_allclose(sf.min_eigenvalue, sr.min_eigenvalue, rtol=1e-8, atol=1e-12)
+    for key in ("force_margin_servo", "moment_margin_servo"):
+        np.testing.assert_allclose(getattr(sf, key), getattr(sr, key), rtol=1e-7, atol=1e-12)
     assert (sf.force_margin_servo[sf.kp_star < 100] > 0).all() and (sf.force_margin_servo[sf.kp_star >= 100] == 0).all()
     idx = fast.kinematics.pose_index[fast.under]
     for j in (0, 100, 300):

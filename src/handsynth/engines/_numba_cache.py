@@ -22,7 +22,15 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["kernels", "stability_kernels", "manipulation_kernels", "call", "cache_dir", "compile_notice"]
+__all__ = [
+    "kernels",
+    "stability_kernels",
+    "manipulation_kernels",
+    "rolling_kernels",
+    "call",
+    "cache_dir",
+    "compile_notice",
+]
 
 _STATE: dict[str, Any] = {}
 
@@ -103,6 +111,11 @@ def manipulation_kernels():
     return _submodule("manipulation_kernels")
 
 
+def rolling_kernels():
+    """The ``rolling_kernels`` module (the fast engine's holding with rolling pads), its cache folder chosen first."""
+    return _submodule("rolling_kernels")
+
+
 def _submodule(name: str):
     if name not in _STATE:
         kernels()
@@ -119,6 +132,7 @@ _COMPILED_WITH = {
     "fast_kernels": ("pose_kernel",),
     "stability_kernels": ("pose_kernel", "fast_kernels"),
     "manipulation_kernels": ("pose_kernel",),
+    "rolling_kernels": ("pose_kernel", "fast_kernels", "stability_kernels", "manipulation_kernels"),
 }
 """The kernel modules whose helpers each kernel module compiles into its own code."""
 

@@ -336,7 +336,7 @@ class WorkspaceResult:
         if kp is not None:
             kp = check_servo_stiffness(kp)
         idx = self.kinematics.pose_index[self.under]
-        pads = as_hand(self.design).has_pads  # pads roll (docs/model.md M9): both engines take the reference's
+        pads = as_hand(self.design).has_pads  # pads roll (docs/model.md M9-M10)
         if self.engine == "fast" and not pads:
             from .fast_stability import grasp_stability_fast
 
@@ -348,11 +348,16 @@ class WorkspaceResult:
 
         def compute():
             n_o = self.grid.n_orientations
-            if pads:  # the contacts roll: M9 (model.rolling)
+            if pads:  # the contacts roll: M9-M10 (model.rolling), the fast engine's terms compiled
                 from ..model.rolling import rolling_stability
 
+                fast = {}
+                if self.engine == "fast":
+                    from .fast_rolling import load_margins_fast, rolling_terms_fast
+
+                    fast = {"terms": rolling_terms_fast, "margins": load_margins_fast}
                 return rolling_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],
-                                         self.grid.rotations[idx % n_o], kp)  # fmt: skip
+                                         self.grid.rotations[idx % n_o], kp, **fast)  # fmt: skip
             return grasp_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],
                                    self.grid.rotations[idx % n_o], kp)  # fmt: skip
 

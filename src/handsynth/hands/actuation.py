@@ -180,12 +180,13 @@ class Actuation:
         """The actuators' forces, in the order of :attr:`names`, that give the static model's
         actuation ``tau_a`` ``(6,)`` (``(aτ_11, aτ_12, aτ_21, ...)``, eq. 12): each tendon's
         tension ``aτ_i2`` and each motor's ``r . tau_1`` over its fingers' joint-1 torques (the
-        part along its gear; the gears' and fixed joints' reactions carry the rest)."""
+        part along its gear; the gears' and fixed joints' reactions carry the rest). A batch
+        ``(n, 6)`` gives ``(n, n_inputs)``."""
         tau_a = np.asarray(tau_a, dtype=float)
-        out = np.empty(self.n_inputs)
-        out[:3] = tau_a[1::2]
+        out = np.empty(tau_a.shape[:-1] + (self.n_inputs,))
+        out[..., :3] = tau_a[..., 1::2]
         for a, m in enumerate(self.motors):
-            out[3 + a] = sum(r * tau_a[2 * i] for i, r in zip(m.fingers, m.ratios, strict=True))
+            out[..., 3 + a] = sum(r * tau_a[..., 2 * i] for i, r in zip(m.fingers, m.ratios, strict=True))
         return out
 
     def describe(self) -> str:
