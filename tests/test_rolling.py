@@ -317,6 +317,14 @@ def test_the_workspace_wide_stability_with_pads_is_m9_pose_by_pose(capsys):
     np.testing.assert_allclose(sf.min_eigenvalue, sr.min_eigenvalue, rtol=1e-8, atol=1e-12)
     for key in ("force_margin_servo", "moment_margin_servo"):
         np.testing.assert_allclose(getattr(sf, key), getattr(sr, key), rtol=1e-7, atol=1e-12)
+    # the softest mode, on a hand without the symmetric hand's repeated eigenvalues (whose
+    # eigenvectors are a plane's, not a direction)
+    other = Hand.from_design(hs.HandDesign(Pr=1.25, l=0.5, Or=0.3, alpha=1.0, beta=0.9)).with_pads(0.03)
+    of = hs.workspace(other, hs.SYMMETRIC_PARAMS, COARSE, engine="fast").stability(100.0)
+    orf = hs.workspace(other, hs.SYMMETRIC_PARAMS, COARSE, engine="numpy").stability(100.0)
+    np.testing.assert_allclose(of.mode, orf.mode, atol=1e-6)
+    np.testing.assert_allclose(of.kp_star, orf.kp_star, rtol=1e-8)
+    np.testing.assert_array_equal(of.stable, orf.stable)
     assert (sf.force_margin_servo[sf.kp_star < 100] > 0).all() and (sf.force_margin_servo[sf.kp_star >= 100] == 0).all()
     idx = fast.kinematics.pose_index[fast.under]
     for j in (0, 100, 300):

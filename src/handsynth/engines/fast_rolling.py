@@ -27,7 +27,8 @@ def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, opti
                        R: np.ndarray, tau_a: np.ndarray) -> dict[str, np.ndarray]:  # fmt: skip
     """:func:`handsynth.model.rolling.rolling_hessian` with ``forces`` (the hand's own contacts,
     the static actuation ``tau_a`` (n, 6) held), by the compiled kernel: the same keys but
-    ``rate``."""
+    ``rate``, and ``kp_star`` (n,), S10 in the kernel (the point contact's kernel's arithmetic,
+    with ``options.stability_tol``)."""
     hd = as_hand(hand)
     rho = _radii(hd)
     p = np.ascontiguousarray(p, dtype=float).reshape(-1, 3)
@@ -46,18 +47,21 @@ def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, opti
     ok = np.zeros(n, np.bool_)
     K, dlam = np.empty((n, 6, 6)), np.empty((n, 3, 3, 6))
     lam, Jp0, G0 = np.empty((n, 3, 3)), np.empty((n, 9, 6)), np.empty((n, 3, 3, 3))
+    kps, stb, eig, mode = np.empty(n), np.empty(n), np.empty(n), np.empty((n, 6))
     mk = rolling_kernels()
     with compile_notice("the rolling kernels", COMPILE_SECONDS):
         call(mk.rolling_terms, pack_geometry(hd, options), _MODES[options.theta1_mode], p, R,
-             np.ascontiguousarray(hd.normal_array), rho, coef, kax, load, kdiag, rest, FD_STEP, ok, K, dlam, lam, Jp0,
-             G0)  # fmt: skip
+             np.ascontiguousarray(hd.normal_array), rho, coef, kax, load, kdiag, rest, FD_STEP,
+             np.ascontiguousarray(params.Tr * np.asarray(trs, dtype=float)), float(options.stability_tol), ok, K, dlam,
+             lam, Jp0, G0, kps, stb, eig, mode)  # fmt: skip
     if not ok.all():
         raise ParameterError("a finger leaves its reach within the rolling difference step")
     Bt = B_own[SERVO_ORDER]
     BJ = Bt @ Jp0
     servo = -(Bt.T @ BJ).reshape(n, 3, 3, 6)
     return {"K": K, "H": 0.5 * (K + np.swapaxes(K, 1, 2)), "P": np.swapaxes(BJ, 1, 2) @ BJ, "Jp": Jp0,
-            "dlam": dlam, "lam": lam, "dlam_servo": np.einsum("nixy,niyj->nixj", G0, servo), "BJ": BJ}  # fmt: skip
+            "dlam": dlam, "lam": lam, "dlam_servo": np.einsum("nixy,niyj->nixj", G0, servo), "BJ": BJ,
+            "kp_star": kps, "stable": stb > 0.0, "min_eigenvalue": eig, "mode": mode}  # fmt: skip
 
 
 def load_margins_fast(dlam: np.ndarray, dtau: np.ndarray, lam: np.ndarray, n_in: np.ndarray, tau_a: np.ndarray,

@@ -21,15 +21,33 @@ from numba import njit, prange
 
 from .manipulation_kernels import _rotate
 from .pose_kernel import J_P, NJ_POSE, NV_POSE, POSE_OK, V_G, V_TH, V_W, pose_jacobian, solve_pose
-from .stability_kernels import J_DLAM, NJ, NV, V_LAM, V_N, V_T1, V_T2, _cone_distance
+from .stability_kernels import (
+    J_DLAM,
+    NJ,
+    NV,
+    V_LAM,
+    V_N,
+    V_T1,
+    V_T2,
+    _cholesky,
+    _cone_distance,
+    _inverse_transpose,
+    _jacobi,
+    _largest_eigenvalue,
+)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
-def rolling_terms(geo, mode, P, R, nu, rho, coef, kax, load, kdiag, rest, h, ok, K, dlam, lam, Jp0, G0):
+def rolling_terms(geo, mode, P, R, nu, rho, coef, kax, load, kdiag, rest, h, trs, tol,
+                  ok, K, dlam, lam, Jp0, G0, kps, stb, eig, soft):  # fmt: skip
     """Fill, per pose ``n`` of ``P`` (n, 3), ``R`` (n, 3, 3): ``K[n]`` (6, 6, column ``j`` the
     difference along twist ``j``), ``dlam[n]`` (3, 3, 6), ``lam[n]`` (3, 3), ``Jp0[n]`` (9, 6) and
-    ``G0[n]`` (3, 3, 3: finger, force axis, joint; eq. 5 at the contact points); ``ok[n]`` False
-    where a finger fails at the pose or a neighbour.
+    ``G0[n]`` (3, 3, 3: finger, force axis, joint; eq. 5 at the contact points) and ``kps[n]`` the
+    critical servo stiffness (S10 with ``K``'s symmetric part and the paper's servos, ``trs`` (3)
+    each tendon's ``Tr t_i``; 0 where it passes ``tol`` under force control, the point contact's
+    kernel's arithmetic), ``stb[n]`` 1.0 where it passes, ``eig[n]`` and ``soft[n]`` (6) the
+    smallest eigenvalue of ``K``'s symmetric part and its unit eigenvector (the largest component
+    positive); ``ok[n]`` False where a finger fails at the pose or a neighbour.
 
     ``nu`` (3, 3): the contacts' directions (object frame); ``rho`` (3): the object's radius at
     them; ``coef`` (3): ``r_i / (rho_i + r_i)`` of each pad (0 without); ``kax`` (3, 3): the
@@ -42,6 +60,9 @@ def rolling_terms(geo, mode, P, R, nu, rho, coef, kax, load, kdiag, rest, h, ok,
         rate = np.empty((6, 3, 3))
         nus = np.empty((3, 3))
         gS, lS = np.empty((13, 6)), np.empty((13, 3, 3))
+        H, BJ, L = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
+        Xi, Y, Sx = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
+        A, d, e = np.empty((6, 12)), np.empty(6), np.empty(6)
         good = True
         for s in range(13):
             for a in range(3):
@@ -119,6 +140,53 @@ def rolling_terms(geo, mode, P, R, nu, rho, coef, kax, load, kdiag, rest, h, ok,
             for x in range(3):
                 for j in range(6):
                     dlam[n, i, x, j] = (lS[1 + j, i, x] - lS[7 + j, i, x]) / (2.0 * h)
+        # S10 with K's symmetric part (stability_kernels' route): BJ, the servo coordinates per twist
+        for a in range(6):
+            for b in range(6):
+                H[a, b] = 0.5 * (K[n, a, b] + K[n, b, a])
+        for i in range(3):
+            for a in range(6):
+                BJ[2 * i, a] = Jp0[n, 3 * i, a]
+                BJ[2 * i + 1, a] = Jp0[n, 3 * i + 1, a] + trs[i] * Jp0[n, 3 * i + 2, a]
+        for a in range(6):  # the softest mode (the reference's eigh, by cyclic Jacobi)
+            for b in range(6):
+                Sx[a, b] = H[a, b]
+        _jacobi(Sx, Y, True)
+        lo = 0
+        for a in range(1, 6):
+            if Sx[a, a] < Sx[lo, lo]:
+                lo = a
+        eig[n] = Sx[lo, lo]
+        big = 0
+        for a in range(1, 6):
+            if abs(Y[a, lo]) > abs(Y[big, lo]):
+                big = a
+        sgn = -1.0 if Y[big, lo] < 0.0 else 1.0
+        for a in range(6):
+            soft[n, a] = sgn * Y[a, lo]
+        stb[n] = 1.0 if _cholesky(H, tol, L) else 0.0  # S8
+        if stb[n] > 0.0:
+            kps[n] = 0.0
+        elif not _inverse_transpose(BJ, A, Xi):
+            kps[n] = np.inf
+        else:
+            for a in range(6):  # Sx = BJ^-T (tol I - H) BJ^-1
+                for b in range(6):
+                    t = 0.0
+                    for m in range(6):
+                        t += ((tol if a == m else 0.0) - H[a, m]) * Xi[b, m]
+                    Y[a, b] = t
+            for a in range(6):
+                for b in range(6):
+                    t = 0.0
+                    for m in range(6):
+                        t += Xi[a, m] * Y[m, b]
+                    Sx[a, b] = t
+            for a in range(6):
+                for b in range(a + 1, 6):
+                    s = 0.5 * (Sx[a, b] + Sx[b, a])
+                    Sx[a, b] = Sx[b, a] = s
+            kps[n] = max(_largest_eigenvalue(Sx, d, e), 0.0)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)

@@ -266,7 +266,8 @@ def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, optio
     and the tendons) for ``P``.
 
     ``terms(hand, params, options, p, R, tau_a)`` gives :func:`rolling_hessian`'s dict with
-    ``forces`` (default that NumPy reference) and ``margins`` is
+    ``forces`` (default that NumPy reference; with ``kp_star``, ``stable``, ``min_eigenvalue`` and
+    ``mode`` of its own, those) and ``margins`` is
     :func:`~handsynth.model.stability.load_margins` (default): the fast engine passes its
     compiled ones (``engines.fast_rolling``).
 
@@ -305,14 +306,18 @@ def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, optio
     for c0 in range(0, len(k_all), CHUNK):
         k = k_all[c0 : c0 + CHUNK]
         t = terms(hand, unit, wide, p[k], R[k], st["tau_a"][k])
-        vals, vecs = np.linalg.eigh(t["H"])
-        out["min_eigenvalue"][k] = vals[:, 0]
-        mode = vecs[:, :, 0]
-        big = np.take_along_axis(mode, np.abs(mode).argmax(axis=1)[:, None], axis=1)
-        out["mode"][k] = np.where(big < 0, -mode, mode)
-        stable = vals[:, 0] > tol
+        if "min_eigenvalue" in t:  # the fast engine's own
+            vals, out["min_eigenvalue"][k], out["mode"][k] = None, t["min_eigenvalue"], t["mode"]
+        else:
+            vals, vecs = np.linalg.eigh(t["H"])
+            out["min_eigenvalue"][k] = vals[:, 0]
+            mode = vecs[:, :, 0]
+            big = np.take_along_axis(mode, np.abs(mode).argmax(axis=1)[:, None], axis=1)
+            out["mode"][k] = np.where(big < 0, -mode, mode)
+        kps = t["kp_star"] if "kp_star" in t else critical_stiffness(t["H"], t["P"], tol)  # the fast engine's own
+        stable = t["stable"] if "stable" in t else vals[:, 0] > tol
         out["stable"][k] = stable
-        out["kp_star"][k] = critical_stiffness(t["H"], t["P"], tol)
+        out["kp_star"][k] = kps
         cases = {"": (0.0, stable)}
         if kp is not None:
             cases["_servo"] = (kp, out["kp_star"][k] < kp)
