@@ -13,6 +13,7 @@ from ..hands.actuation import INDEPENDENT
 from ..hands.hand import Hand
 from ..model.kinematics import as_hand
 from ..model.rolling import FD_STEP, SERVO_ORDER, _radii
+from ..model.stability import margin_arrays
 from ._numba_cache import call, compile_notice, rolling_kernels
 from .fast_stability import _cone_tables
 from .packing import _MODES, pack_geometry
@@ -67,10 +68,7 @@ def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, opti
 def load_margins_fast(dlam: np.ndarray, dtau: np.ndarray, lam: np.ndarray, n_in: np.ndarray, tau_a: np.ndarray,
                       mu: float, held: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """:func:`handsynth.model.stability.load_margins` by the compiled cone search."""
-    n = len(held)
-    force, moment = np.zeros(n), np.zeros(n)
-    weakest = np.full((n, 3), np.nan)
-    k = np.flatnonzero(held)
+    force, moment, weakest, k = margin_arrays(held)
     if len(k) == 0:
         return force, moment, weakest
     res = np.empty((len(k), 5))

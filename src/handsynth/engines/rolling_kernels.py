@@ -31,9 +31,8 @@ from .stability_kernels import (
     V_T2,
     _cholesky,
     _cone_distance,
-    _inverse_transpose,
+    _critical_stiffness,
     _jacobi,
-    _largest_eigenvalue,
 )
 
 
@@ -165,28 +164,7 @@ def rolling_terms(geo, mode, P, R, nu, rho, coef, kax, load, kdiag, rest, h, trs
         for a in range(6):
             soft[n, a] = sgn * Y[a, lo]
         stb[n] = 1.0 if _cholesky(H, tol, L) else 0.0  # S8
-        if stb[n] > 0.0:
-            kps[n] = 0.0
-        elif not _inverse_transpose(BJ, A, Xi):
-            kps[n] = np.inf
-        else:
-            for a in range(6):  # Sx = BJ^-T (tol I - H) BJ^-1
-                for b in range(6):
-                    t = 0.0
-                    for m in range(6):
-                        t += ((tol if a == m else 0.0) - H[a, m]) * Xi[b, m]
-                    Y[a, b] = t
-            for a in range(6):
-                for b in range(6):
-                    t = 0.0
-                    for m in range(6):
-                        t += Xi[a, m] * Y[m, b]
-                    Sx[a, b] = t
-            for a in range(6):
-                for b in range(a + 1, 6):
-                    s = 0.5 * (Sx[a, b] + Sx[b, a])
-                    Sx[a, b] = Sx[b, a] = s
-            kps[n] = max(_largest_eigenvalue(Sx, d, e), 0.0)
+        kps[n] = 0.0 if stb[n] > 0.0 else _critical_stiffness(H, BJ, tol, A, Xi, Y, Sx, d, e)  # S10
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)

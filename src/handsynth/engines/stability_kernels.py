@@ -264,6 +264,32 @@ def _inverse_transpose(BJ, A, X):
     return True
 
 
+@njit(**_OPTS)
+def _critical_stiffness(H, BJ, tol, A, Xi, Y, Sx, d, e):
+    """S10 where S8 fails: the largest eigenvalue of ``BJ^-T (tol I - H) BJ^-1`` (0 at least), inf
+    where ``BJ`` is singular. ``A`` (6, 12), ``Xi``, ``Y``, ``Sx`` (6, 6), ``d``, ``e`` (6) are
+    scratch."""
+    if not _inverse_transpose(BJ, A, Xi):
+        return np.inf
+    for a in range(6):  # Sx = (tol I - H) BJ^-1 = (BJ^-T (tol I - H))^T
+        for b in range(6):
+            t = 0.0
+            for m in range(6):
+                t += ((tol if a == m else 0.0) - H[a, m]) * Xi[b, m]
+            Y[a, b] = t
+    for a in range(6):
+        for b in range(6):
+            t = 0.0
+            for m in range(6):
+                t += Xi[a, m] * Y[m, b]
+            Sx[a, b] = t
+    for a in range(6):
+        for b in range(a + 1, 6):
+            h = 0.5 * (Sx[a, b] + Sx[b, a])
+            Sx[a, b] = Sx[b, a] = h
+    return max(_largest_eigenvalue(Sx, d, e), 0.0)
+
+
 @njit(**_CALLED)
 def _cone_distance(mu, V, J, i, col, cos0, sin0, cosf, sinf):
     """Contact ``i``: ``min over psi of (h_psi . lambda_i) / |D^T h_psi|`` (S12) and its ``psi``,
@@ -573,26 +599,8 @@ def _pose(geo, mode, positions, offsets, normals, pk, par, cos0, sin0, cosf, sin
     # S10
     if stable:
         out[R_KP] = 0.0
-    elif not _inverse_transpose(BJ, X[X_INV], Xi):
-        out[R_KP] = np.inf
     else:
-        for a in range(6):  # Sx = (tol I - H) BJ^-1 = (BJ^-T (tol I - H))^T
-            for b in range(6):
-                t = 0.0
-                for m in range(6):
-                    t += ((tol if a == m else 0.0) - H[a, m]) * Xi[b, m]
-                Y[a, b] = t
-        for a in range(6):
-            for b in range(6):
-                t = 0.0
-                for m in range(6):
-                    t += Xi[a, m] * Y[m, b]
-                Sx[a, b] = t
-        for a in range(6):
-            for b in range(a + 1, 6):
-                h = 0.5 * (Sx[a, b] + Sx[b, a])
-                Sx[a, b] = Sx[b, a] = h
-        out[R_KP] = max(_largest_eigenvalue(Sx, J[J_TRI], J[J_TRI + 1]), 0.0)
+        out[R_KP] = _critical_stiffness(H, BJ, tol, X[X_INV], Xi, Y, Sx, J[J_TRI], J[J_TRI + 1])
     # S11-S12
     for a in range(5):
         out[R_MARGIN + a] = 0.0
