@@ -32,7 +32,7 @@ from .stability_kernels import (
     _cholesky,
     _cone_distance,
     _critical_stiffness,
-    _jacobi,
+    _softest_mode,
 )
 
 
@@ -147,20 +147,8 @@ def rolling_terms(geo, mode, P, R, nu, rho, coef, kax, load, kdiag, rest, h, trs
             for a in range(6):
                 BJ[2 * i, a] = Jp0[n, 3 * i, a]
                 BJ[2 * i + 1, a] = Jp0[n, 3 * i + 1, a] + trs[i] * Jp0[n, 3 * i + 2, a]
-        for a in range(6):  # the softest mode (the reference's eigh, by cyclic Jacobi)
-            for b in range(6):
-                Sx[a, b] = H[a, b]
-        _jacobi(Sx, Y, True)
-        lo = 0
-        for a in range(1, 6):
-            if Sx[a, a] < Sx[lo, lo]:
-                lo = a
+        lo, sgn = _softest_mode(H, Sx, Y)  # the reference's eigh, by cyclic Jacobi
         eig[n] = Sx[lo, lo]
-        big = 0
-        for a in range(1, 6):
-            if abs(Y[a, lo]) > abs(Y[big, lo]):
-                big = a
-        sgn = -1.0 if Y[big, lo] < 0.0 else 1.0
         for a in range(6):
             soft[n, a] = sgn * Y[a, lo]
         stb[n] = 1.0 if _cholesky(H, tol, L) else 0.0  # S8

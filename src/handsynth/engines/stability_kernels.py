@@ -265,6 +265,27 @@ def _inverse_transpose(BJ, A, X):
 
 
 @njit(**_OPTS)
+def _softest_mode(H, Sx, Ve):
+    """The smallest eigenvalue of the symmetric ``H`` (6 x 6) and its eigenvector, by cyclic Jacobi
+    into ``Sx`` (the eigenvalues on its diagonal) and ``Ve`` (the vectors in its columns): returns
+    ``(lo, sgn)``, the eigenvalue ``Sx[lo, lo]`` and the mode ``sgn Ve[:, lo]`` (a sign convention:
+    its largest component positive)."""
+    for a in range(6):
+        for b in range(6):
+            Sx[a, b] = H[a, b]
+    _jacobi(Sx, Ve, True)
+    lo = 0
+    for a in range(1, 6):
+        if Sx[a, a] < Sx[lo, lo]:
+            lo = a
+    big = 0
+    for a in range(1, 6):
+        if abs(Ve[a, lo]) > abs(Ve[big, lo]):
+            big = a
+    return lo, (-1.0 if Ve[big, lo] < 0.0 else 1.0)
+
+
+@njit(**_OPTS)
 def _critical_stiffness(H, BJ, tol, A, Xi, Y, Sx, d, e):
     """S10 where S8 fails: the largest eigenvalue of ``BJ^-T (tol I - H) BJ^-1`` (0 at least), inf
     where ``BJ`` is singular. ``A`` (6, 12), ``Xi``, ``Y``, ``Sx`` (6, 6), ``d``, ``e`` (6) are
@@ -578,22 +599,8 @@ def _pose(geo, mode, positions, offsets, normals, pk, par, cos0, sin0, cosf, sin
     stable = _cholesky(H, tol, L)  # S8
     out[R_STABLE] = 1.0 if stable else 0.0
     if detail:
-        for a in range(6):
-            for b in range(6):
-                Sx[a, b] = H[a, b]
-        _jacobi(Sx, Ve, True)
-        lo = 0
-        for a in range(1, 6):
-            if Sx[a, a] < Sx[lo, lo]:
-                lo = a
+        lo, sgn = _softest_mode(H, Sx, Ve)
         out[R_EIG] = Sx[lo, lo]
-        sgn = 1.0
-        big = 0
-        for a in range(1, 6):  # a sign convention: the largest component positive
-            if abs(Ve[a, lo]) > abs(Ve[big, lo]):
-                big = a
-        if Ve[big, lo] < 0.0:
-            sgn = -1.0
         for a in range(6):
             out[R_MODE + a] = sgn * Ve[a, lo]
     # S10
