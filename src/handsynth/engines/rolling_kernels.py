@@ -23,6 +23,9 @@ from .manipulation_kernels import _rotate
 from .pose_kernel import J_P, NJ_POSE, NV_POSE, POSE_OK, V_G, V_TH, V_W, pose_jacobian, solve_pose
 from .stability_kernels import (
     J_DLAM,
+    J_DTAU,
+    J_RES,
+    J_TA,
     NJ,
     NV,
     V_LAM,
@@ -30,8 +33,8 @@ from .stability_kernels import (
     V_T1,
     V_T2,
     _cholesky,
-    _cone_distance,
     _critical_stiffness,
+    _load_margins,
     _softest_mode,
 )
 
@@ -157,15 +160,15 @@ def rolling_terms(geo, mode, P, R, nu, rho, coef, kax, load, kdiag, rest, h, trs
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
 def cone_margins(dlam, dtau, lam, n_in, tau_a, mu, cos0, sin0, cosf, sinf, res):
-    """S12 from a load response, per pose (the NumPy ``model.stability.load_margins``): ``res[m]``
-    (5) the force margin, the moment margin and the weakest force direction.
+    """S12 from a load response, per pose (the NumPy ``model.stability.load_margins``; the point
+    contact's kernel's ``_load_margins`` on the pose's rows): ``res[m]`` (5) the force margin, the
+    moment margin and the weakest force direction.
 
     ``dlam`` (m, 3, 3, 6): the contact forces' change per unit load; ``dtau`` (m, 6, 6): the
     actuators' (rows ``theta_i1, L_i``); ``lam``, ``n_in`` (m, 3, 3); ``tau_a`` (m, 6).
     """
     for m in prange(dlam.shape[0]):
         V, J = np.zeros((NV, 3)), np.zeros((NJ, 6))
-        cone = np.empty((2, 3))
         for i in range(3):
             nx, ny, nz = n_in[m, i, 0], n_in[m, i, 1], n_in[m, i, 2]
             V[V_N + i, 0], V[V_N + i, 1], V[V_N + i, 2] = nx, ny, nz
@@ -181,39 +184,11 @@ def cone_margins(dlam, dtau, lam, n_in, tau_a, mu, cos0, sin0, cosf, sinf, res):
                 V[V_LAM + i, x] = lam[m, i, x]
                 for c in range(6):
                     J[J_DLAM + 3 * i + x, c] = dlam[m, i, x, c]
-        tendon_force, tendon_arg = np.inf, 0
-        for load in range(2):
-            col = 3 * load
-            tb, targ = np.inf, 0
-            for i in range(3):
-                r = 2 * i + 1
-                tn = math.sqrt(dtau[m, r, col] ** 2 + dtau[m, r, col + 1] ** 2 + dtau[m, r, col + 2] ** 2)
-                per = max(tau_a[m, r], 0.0) / tn if tn > 0.0 else np.inf
-                if per < tb:
-                    tb, targ = per, i
-            if load == 0:
-                tendon_force, tendon_arg = tb, targ
-            cb = np.inf
-            for i in range(3):
-                d, psi = _cone_distance(mu, V, J, i, col, cos0, sin0, cosf, sinf)
-                if load == 0:
-                    cone[0, i], cone[1, i] = d, psi
-                cb = min(cb, d)
-            res[m, load] = min(cb, tb)
-        ci = 0
-        for i in range(1, 3):
-            if cone[0, i] < cone[0, ci]:
-                ci = i
-        if cone[0, ci] <= tendon_force:  # the binding half-space's normal mapped to the load
-            c, s = math.cos(cone[1, ci]), math.sin(cone[1, ci])
-            h0 = mu * V[V_N + ci, 0] - c * V[V_T1 + ci, 0] - s * V[V_T2 + ci, 0]
-            h1 = mu * V[V_N + ci, 1] - c * V[V_T1 + ci, 1] - s * V[V_T2 + ci, 1]
-            h2 = mu * V[V_N + ci, 2] - c * V[V_T1 + ci, 2] - s * V[V_T2 + ci, 2]
-            gx = h0 * dlam[m, ci, 0, 0] + h1 * dlam[m, ci, 1, 0] + h2 * dlam[m, ci, 2, 0]
-            gy = h0 * dlam[m, ci, 0, 1] + h1 * dlam[m, ci, 1, 1] + h2 * dlam[m, ci, 2, 1]
-            gz = h0 * dlam[m, ci, 0, 2] + h1 * dlam[m, ci, 1, 2] + h2 * dlam[m, ci, 2, 2]
-        else:  # the load that slackens the binding tendon fastest
-            r = 2 * tendon_arg + 1
-            gx, gy, gz = dtau[m, r, 0], dtau[m, r, 1], dtau[m, r, 2]
-        g = max(math.sqrt(gx * gx + gy * gy + gz * gz), 1e-300)
-        res[m, 2], res[m, 3], res[m, 4] = -gx / g, -gy / g, -gz / g
+        for i in range(3):  # the tendons: their tension change per unit load, and their tensions
+            for c in range(6):
+                J[J_DTAU + i, c] = dtau[m, 2 * i + 1, c]
+        for a in range(6):
+            J[J_TA, a] = tau_a[m, a]
+        _load_margins(mu, V, J, cos0, sin0, cosf, sinf)
+        for a in range(5):
+            res[m, a] = J[J_RES, a]

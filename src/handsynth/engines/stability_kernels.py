@@ -400,6 +400,16 @@ def _margins(S, kp, mu, V, J, L, Y, cos0, sin0, cosf, sinf):
             for x in range(3):  # lambda_i = J_fi^-T tau_i (eq. 6)
                 J[J_DLAM + 3 * i + x, c] = -(V[gq, x] * g0 + V[gq + 1, x] * g1 + V[gq + 2, x] * g2)
             J[J_DTAU + i, c] = -kp * lt  # the tendon's tension change (position control)
+    _load_margins(mu, V, J, cos0, sin0, cosf, sinf)
+    return True
+
+
+@njit(**_CALLED)
+def _load_margins(mu, V, J, cos0, sin0, cosf, sinf):
+    """S12 from a load response into ``J[J_RES]`` (force, moment, wx, wy, wz): the contact forces'
+    change per unit load at ``J_DLAM``, the tendons' at ``J_DTAU``, the forces ``V_LAM``, the
+    normals and the cone's tangents, and the tendon tensions in ``J[J_TA]``; ``V_CONE`` is
+    scratch. Shared by the point contact's margins and the rolling kernels'."""
     tendon_force, tendon_arg = np.inf, 0
     for load in range(2):
         col = 3 * load
@@ -437,7 +447,6 @@ def _margins(S, kp, mu, V, J, L, Y, cos0, sin0, cosf, sinf):
         gx, gy, gz = J[dt, 0], J[dt, 1], J[dt, 2]
     g = max(math.sqrt(gx * gx + gy * gy + gz * gz), 1e-300)
     J[J_RES, 2], J[J_RES, 3], J[J_RES, 4] = -gx / g, -gy / g, -gz / g
-    return True
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
