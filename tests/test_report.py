@@ -314,14 +314,16 @@ def test_the_reach_section_matches_the_library(report, capsys):
     assert (df.reached[df.method == "grid"] <= df.held[df.method == "grid"]).all()
     for name in ("yale-model-o", "yale-model-o-coupled"):
         row = df.loc[f"preset {name}"]
-        code, out, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", "--json")
+        code, out, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", "--generations", "1",
+                               "--json")  # fmt: skip
         assert code == 0
         cli = json.loads(out)
         assert (row.kr, row.tr) == (cli["kr"], cli["tr"]) == (2.5, 1.0)  # the lab's design table
         assert row.reached == cli["reached"] and row.held == cli["valid"] and row.method == cli["method"]
         assert row.under_actuated == cli["under_actuated"]
         hf = load_hand(name)
-        common = reachable(hf.hand, params=COMMON_PARAMS, actuation=hf.actuation, grid=get_grid("coarse"))
+        common = reachable(hf.hand, params=COMMON_PARAMS, actuation=hf.actuation, grid=get_grid("coarse"),
+                           generations=1)  # fmt: skip
         assert row.reached_common == common.n and row.held_common == common.valid
     code, out, _ = run_cli(capsys, "compare", "yale-model-o", "--grid", "coarse", "--stability", "--json")
     assert code == 0

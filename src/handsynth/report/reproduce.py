@@ -323,7 +323,7 @@ def reproduce(
     from .reach import COMMON_PARAMS, REACH_KP, own_transmissions, reach_table, reach_verdict
 
     tr_ = time.perf_counter()
-    reach = reach_table(NAMED_GRIDS["coarse" if quick else "paper"])
+    reach = reach_table(NAMED_GRIDS["coarse" if quick else "paper"], generations=1 if quick else None)
     _write_table(reach, out / "tables" / "reach")
     log(f"  reachable workspaces ({len(reach)} hands): {time.perf_counter() - tr_:.1f} s")
 
