@@ -12,7 +12,7 @@ from ..design import HandDesign, ManipulationParams, ModelOptions, ParameterErro
 from ..hands.actuation import INDEPENDENT
 from ..hands.hand import Hand
 from ..model.kinematics import as_hand
-from ..model.rolling import FD_STEP, SERVO_ORDER, _radii
+from ..model.rolling import FD_STEP, SERVO_ORDER, _radii, springs
 from ..model.stability import margin_arrays
 from ._numba_cache import call, compile_notice, rolling_kernels
 from .fast_stability import _cone_tables
@@ -35,12 +35,9 @@ def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, opti
     p = np.ascontiguousarray(p, dtype=float).reshape(-1, 3)
     R = np.ascontiguousarray(R, dtype=float).reshape(-1, 3, 3)
     n = len(p)
-    ks, krs, trs = hd.spring_scales
+    _, _, trs = hd.spring_scales
     B_own, _, _ = INDEPENDENT.matrices(params, trs)
-    kdiag = np.zeros(9)
-    kdiag[1::3], kdiag[2::3] = ks, params.Kr * ks * krs
-    rest = np.zeros(9)
-    rest[1::3], rest[2::3] = options.spring_rest
+    kdiag, rest = springs(hd, params, options)
     load = np.ascontiguousarray(INDEPENDENT.forces(np.asarray(tau_a, dtype=float).reshape(n, 6)) @ B_own)
     radii = hd.tip_radii
     coef = np.where(radii > 0, radii / (rho + radii), 0.0)

@@ -68,6 +68,16 @@ def _radii(h: Hand) -> np.ndarray:
     return rho
 
 
+def springs(h: Hand, params: ManipulationParams, options: ModelOptions) -> tuple[np.ndarray, np.ndarray]:
+    """The joints' spring stiffnesses ``(9,)`` (none on joint 1; ``k2`` = 1) and rest angles ``(9,)``
+    (eq. 13), in the order ``theta_i1, theta_i2, theta_i3`` of each finger."""
+    ks, krs, _ = h.spring_scales
+    kdiag, rest = np.zeros(9), np.zeros(9)
+    kdiag[1::3], kdiag[2::3] = ks, params.Kr * ks * krs
+    rest[1::3], rest[2::3] = options.spring_rest
+    return kdiag, rest
+
+
 def contact_kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndarray, nu: np.ndarray,
                        rho: np.ndarray, wrenches: bool = False) -> tuple[np.ndarray, ...]:  # fmt: skip
     """At ``n`` poses ``p`` ``(n, 3)``, ``R`` ``(n, 3, 3)`` with the contacts at the directions ``nu``
@@ -159,13 +169,10 @@ def rolling_hessian(
     tau_a = np.asarray(tau_a, dtype=float).reshape(n, 6)
     nu = np.broadcast_to(hd.normal_array, (n, 3, 3)) if contacts is None else np.asarray(contacts).reshape(n, 3, 3)
     act = INDEPENDENT if actuation is None else actuation
-    ks, krs, trs = hd.spring_scales
+    _, _, trs = hd.spring_scales
     B, _, _ = act.matrices(params, trs)
     B_own, _, _ = INDEPENDENT.matrices(params, trs)
-    kdiag = np.zeros(9)
-    kdiag[1::3], kdiag[2::3] = ks, params.Kr * ks * krs
-    rest = np.zeros(9)
-    rest[1::3], rest[2::3] = options.spring_rest
+    kdiag, rest = springs(hd, params, options)
     if torques is None:
         load = np.array([B_own.T @ INDEPENDENT.forces(t) for t in tau_a])  # (n, 9): the constant joint torques
     else:  # a squeeze held by a servo on every joint: no springs
