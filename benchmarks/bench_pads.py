@@ -12,9 +12,9 @@ point hand's are checked against the shorthand's (the r = 0 case: the same numbe
 
 Then the stability (item 8: with pads at most 1.3 times today's): ``WorkspaceResult.stability``
 at kp 100 (stability, kp*, the margins under force control and servos) of both hands at Kr 7,
-Tr 0.9: the point contact by the fast engine's compiled kernels and by the NumPy reference, the
-pads by theirs (M9-M10, NumPy), min of ``--rounds`` alternating; per under-actuated pose, since
-the padded hand has fewer.
+Tr 0.9: the point contact by the fast engine's compiled kernel and by the NumPy reference, the
+pads by the fast engine's rolling kernel (M9-M10 with M9a's closed-form terms), min of
+``--rounds`` alternating; per under-actuated pose, since the padded hand has fewer.
 
 Then the paths (item 8's other targets: a 1,000-step rolling path under 1.5 s and at most 2x the
 point contact's): ``bench_manipulate.py``'s path ``t1=0.1,t2=-0.05,m1=0.05@1000`` of the

@@ -19,6 +19,7 @@ def main() -> None:
     padded = hs.Hand.from_design(hs.SYMMETRIC_HAND).with_pads(0.05)  # the rolling kernels
     hs.workspace(padded, hs.SYMMETRIC_PARAMS, grid=grid).stability(kp=100.0)
     mp.follow(hs.SYMMETRIC_HAND, mp.start_grasp(hs.SYMMETRIC_HAND, grid=grid), "t1=0.01@2")
+    mp.follow(padded, mp.start_grasp(padded, grid=grid), "t1=0.01@2")  # a rolling path's checks (M9a)
     print(f"kernels ready in {time.perf_counter() - t0:.1f} s (compiled once, or loaded from the cache)")
 
 

@@ -306,6 +306,7 @@ def test_the_reach_section_matches_the_library(report, capsys):
     from handsynth.hands.handfile import load_hand
     from handsynth.manipulate import reachable
     from handsynth.report.reach import COMMON_PARAMS
+    from handsynth.report.reproduce import QUICK_REACH_RAYS
 
     from .conftest import run_cli
 
@@ -314,7 +315,8 @@ def test_the_reach_section_matches_the_library(report, capsys):
     assert (df.reached[df.method == "grid"] <= df.held[df.method == "grid"]).all()
     for name in ("yale-model-o", "yale-model-o-coupled"):
         row = df.loc[f"preset {name}"]
-        code, out, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", "--generations", "1",
+        rays = ["--rays", str(QUICK_REACH_RAYS)] if name.endswith("-coupled") else []  # the quick report's
+        code, out, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", "--generations", "1", *rays,
                                "--json")  # fmt: skip
         assert code == 0
         cli = json.loads(out)
@@ -323,7 +325,7 @@ def test_the_reach_section_matches_the_library(report, capsys):
         assert row.under_actuated == cli["under_actuated"]
         hf = load_hand(name)
         common = reachable(hf.hand, params=COMMON_PARAMS, actuation=hf.actuation, grid=get_grid("coarse"),
-                           generations=1)  # fmt: skip
+                           generations=1, rays=QUICK_REACH_RAYS if rays else None)  # fmt: skip
         assert row.reached_common == common.n and row.held_common == common.valid
     code, out, _ = run_cli(capsys, "compare", "yale-model-o", "--grid", "coarse", "--stability", "--json")
     assert code == 0

@@ -110,11 +110,14 @@ def test_a_closed_command_loop_turns_the_object_as_the_theory_says(side):
 
 
 def test_both_engines_follow_the_same_rolling_path(point_path):
+    """The same steps, and the same held test at each: the fast engine's M9a in closed form, the
+    NumPy engine's M9 by differences (their smallest eigenvalues to 1e-6 relative)."""
     _, grasp, _ = point_path
     _, fast = _rolling(0.05, grasp, engine="fast")
     _, ref = _rolling(0.05, grasp, engine="numpy")
     assert fast.steps == ref.steps == 100
     assert np.abs(fast.p - ref.p).max() < 1e-9 and np.abs(fast.contacts - ref.contacts).max() < 1e-8
+    np.testing.assert_allclose(fast.min_eigenvalue, ref.min_eigenvalue, rtol=1e-6)
 
 
 @pytest.mark.parametrize("r", [0.02, 0.05, 0.08])
@@ -300,9 +303,10 @@ def test_mujoco_holds_padded_grasps_above_the_rolling_kp_star_only():
 
 def test_the_workspace_wide_stability_with_pads_is_m9_pose_by_pose(capsys):
     """``WorkspaceResult.stability`` of a padded hand gives each pose :func:`rolling_holding`'s kp*,
-    by the NumPy reference and by the fast engine's compiled terms and cone search (the same
-    decisions, the numbers to the differences' rounding); ``workspace --stability`` counts the
-    held ones."""
+    by the NumPy reference (M9's terms by central differences) and by the fast engine's kernel
+    (M9a, closed form): the same decisions, the numbers to the differences' error (measured
+    2026-12-20: kp* 2.4e-9, the smallest eigenvalue 8.6e-8, the servo margins 6.4e-8 relative at
+    most); ``workspace --stability`` counts the held ones."""
     import json
 
     from handsynth.model.rolling import rolling_holding
@@ -310,17 +314,18 @@ def test_the_workspace_wide_stability_with_pads_is_m9_pose_by_pose(capsys):
     h = Hand.from_design(hs.SYMMETRIC_HAND).with_pads(0.05)
     fast = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE, engine="fast")
     ref = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE, engine="numpy")
-    sf, sr = fast.stability(100.0), ref.stability(100.0)
-    # the fast engine's compiled terms (engines.rolling_kernels) against the NumPy reference
+    sf, sr = fast.stability(100.0, detail=True), ref.stability(100.0)
     np.testing.assert_array_equal(sf.held(100.0), sr.held(100.0))
+    np.testing.assert_array_equal(sf.stable, sr.stable)
     np.testing.assert_allclose(sf.kp_star, sr.kp_star, rtol=1e-8)
-    np.testing.assert_allclose(sf.min_eigenvalue, sr.min_eigenvalue, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(sf.min_eigenvalue, sr.min_eigenvalue, rtol=1e-6, atol=1e-12)
     for key in ("force_margin_servo", "moment_margin_servo"):
-        np.testing.assert_allclose(getattr(sf, key), getattr(sr, key), rtol=1e-7, atol=1e-12)
-    # the softest mode, on a hand without the symmetric hand's repeated eigenvalues (whose
-    # eigenvectors are a plane's, not a direction)
+        np.testing.assert_allclose(getattr(sf, key), getattr(sr, key), rtol=1e-6, atol=1e-12)
+    plain = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE, engine="fast").stability(100.0)
+    assert np.isnan(plain.min_eigenvalue).all()  # as the point kernel's: only with detail
+    np.testing.assert_array_equal(plain.kp_star, sf.kp_star)
     other = Hand.from_design(hs.HandDesign(Pr=1.25, l=0.5, Or=0.3, alpha=1.0, beta=0.9)).with_pads(0.03)
-    of = hs.workspace(other, hs.SYMMETRIC_PARAMS, COARSE, engine="fast").stability(100.0)
+    of = hs.workspace(other, hs.SYMMETRIC_PARAMS, COARSE, engine="fast").stability(100.0, detail=True)
     orf = hs.workspace(other, hs.SYMMETRIC_PARAMS, COARSE, engine="numpy").stability(100.0)
     np.testing.assert_allclose(of.mode, orf.mode, atol=1e-6)
     np.testing.assert_allclose(of.kp_star, orf.kp_star, rtol=1e-8)
@@ -336,6 +341,58 @@ def test_the_workspace_wide_stability_with_pads_is_m9_pose_by_pose(capsys):
                              "100", "--json")  # fmt: skip
     assert code == 0, err
     assert json.loads(out)["stability"]["held"] == int((sf.kp_star < 100).sum())
+
+
+def test_the_rolling_kernel_at_r0_gives_the_point_contacts_s7_to_s12():
+    """M9a at r = 0 (nothing rolls) against S7-S12's kernel, an independent closed form (the
+    Lagrangian's Hessian ``Jp^T Hqq Jp + H_ww``, S6-S7): the same decisions, and kp*, the
+    smallest eigenvalue and the servo margins to 1e-11 relative on every under-actuated pose of
+    the coarse grid, for two hands (measured 2026-12-20: 2e-15, 1.4e-14 and 1.5e-13)."""
+    from handsynth.engines.fast_stability import grasp_stability_fast
+
+    for design in (hs.SYMMETRIC_HAND, hs.HandDesign(Pr=1.25, l=0.5, Or=0.3, alpha=1.0, beta=0.9)):
+        h = Hand.from_design(design)
+        res = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE)
+        idx = res.kinematics.pose_index[res.under]
+        a, b = (grasp_stability_fast(h, hs.SYMMETRIC_PARAMS, hs.ModelOptions(), COARSE, idx, 100.0, detail=True,
+                                     rolling=r) for r in (False, True))  # fmt: skip
+        assert len(idx) > 500
+        np.testing.assert_array_equal(a.stable, b.stable)
+        np.testing.assert_array_equal(a.held(100.0), b.held(100.0))
+        for key in ("kp_star", "min_eigenvalue", "force_margin_servo", "moment_margin_servo"):
+            np.testing.assert_allclose(getattr(b, key), getattr(a, key), rtol=1e-11, atol=1e-13, err_msg=key)
+
+
+def test_the_closed_form_rolling_terms_are_the_differences_limit():
+    """M9a against the NumPy reference's central differences along the rolling motion, on a hand
+    with pads, a tilted joint-1 axis and a DH offset (every term of M9a): the differences' error
+    falls as h^2 (by 100 for a tenth of the step, within 10 %; measured 95-101), so M9a is their limit, not an
+    approximation of them. The kernel's forces and actuation are the static model's."""
+    from handsynth.engines.fast_stability import rolling_terms_fast
+    from handsynth.model.rolling import SLACK, rolling_hessian
+    from handsynth.model.statics import pose_statics
+
+    base = Hand.from_design(hs.SYMMETRIC_HAND)
+    h = dataclasses.replace(base, fingers=tuple(dataclasses.replace(f, psi=0.5, offset=-0.1)
+                                                 for f in base.fingers)).with_pads(0.05)  # fmt: skip
+    res = hs.workspace(h, hs.SYMMETRIC_PARAMS, COARSE)
+    idx = res.kinematics.pose_index[res.under][::4]
+    p, R = COARSE.positions[idx // COARSE.n_orientations], COARSE.rotations[idx % COARSE.n_orientations]
+    unit, opts = hs.ManipulationParams(Kr=7.0, Tr=0.9, k2=1.0), hs.ModelOptions().widened(SLACK)
+    st = pose_statics(h, unit, opts, p, R)
+    fast = rolling_terms_fast(h, unit, opts, p, R)
+    assert fast["ok"].all() and len(p) >= 40
+    np.testing.assert_allclose(fast["tau_a"], st["tau_a"], rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(fast["lam"], st["f"], rtol=1e-10, atol=1e-12)
+    err = {}
+    for step in (1e-4, 1e-5):
+        fd = rolling_hessian(h, unit, opts, p, R, st["tau_a"], h=step, forces=True)
+        for key in ("K", "dlam"):
+            err[key, step] = np.abs(fd[key] - fast[key]).max(axis=(1, 2) if key == "K" else (1, 2, 3))
+    for key in ("K", "dlam"):
+        ratio = err[key, 1e-4] / err[key, 1e-5]
+        big = err[key, 1e-4] > 1e-7  # where the differences' error is above their rounding
+        assert big.sum() >= 10 and np.all(np.abs(ratio[big] / 100 - 1) < 0.1), (key, ratio[big])
 
 
 def test_mujocos_padded_grasps_leave_at_the_rolling_growth_rate():

@@ -132,7 +132,7 @@ _COMPILED_WITH = {
     "fast_kernels": ("pose_kernel",),
     "stability_kernels": ("pose_kernel", "fast_kernels"),
     "manipulation_kernels": ("pose_kernel",),
-    "rolling_kernels": ("pose_kernel", "fast_kernels", "stability_kernels", "manipulation_kernels"),
+    "rolling_kernels": ("pose_kernel", "fast_kernels", "stability_kernels"),
 }
 """The kernel modules whose helpers each kernel module compiles into its own code."""
 

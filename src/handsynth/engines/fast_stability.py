@@ -1,9 +1,11 @@
 """The fast engine's stability: :func:`handsynth.model.stability.grasp_stability` on the
-under-actuated poses of a workspace result, in compiled kernels (``stability_kernels``).
+under-actuated poses of a workspace result, in compiled kernels (``stability_kernels``), and for
+a hand with pads :func:`handsynth.model.rolling.rolling_stability` (M9-M10, ``rolling_kernels``).
 
 Same inputs, same decisions (``stable``, ``held``) and the same numbers to rounding as the
-reference; the smallest eigenvalue and its mode only with ``detail`` (a second 6 x 6
-eigenproblem per pose).
+reference (with pads, to the reference's differences' error: it takes M9's terms by central
+differences, the kernel in closed form, M9a); the smallest eigenvalue and its mode only with
+``detail`` (a second 6 x 6 eigenproblem per pose).
 """
 
 from __future__ import annotations
@@ -14,16 +16,19 @@ from ..design import HandDesign, ManipulationParams, ModelOptions, renamed_keywo
 from ..grid import PoseGrid
 from ..hands.hand import Hand
 from ..model.kinematics import as_hand, contact_normals, contact_points
+from ..model.rolling import _radii
 from ..model.stability import CONE_ANGLES, CONE_REFINE, Stability, check_servo_stiffness
-from ._numba_cache import call, compile_notice, stability_kernels
+from ._numba_cache import call, compile_notice, rolling_kernels, stability_kernels
 from .packing import _MODES, pack_geometry
 
-__all__ = ["grasp_stability_fast", "COMPILE_SECONDS"]
+__all__ = ["grasp_stability_fast", "rolling_terms_fast", "COMPILE_SECONDS"]
 
 BLOCK = 32
 """Poses per parallel task."""
 COMPILE_SECONDS = 20
 """About how long the stability kernel's first compile takes on the 2-core development VM (17 s measured)."""
+ROLLING_COMPILE_SECONDS = 15
+"""The same for the rolling pads' kernel."""
 
 
 def _cone_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -44,6 +49,7 @@ def grasp_stability_fast(
     pose_index: np.ndarray,
     kp: float | None = None,
     detail: bool = False,
+    rolling: bool | None = None,
 ) -> Stability:
     """Stability, ``kp*`` and margins (docs/model.md S1-S12) of under-actuated poses.
 
@@ -61,19 +67,23 @@ def grasp_stability_fast(
     detail : bool
         Also the smallest eigenvalue of ``H_r`` and its mode (else NaN): a second 6 x 6
         eigenproblem per pose, about as long as the rest.
+    rolling : bool, optional
+        M9-M10's kernel (the contacts roll), default where the hand has pads; at ``r = 0`` it
+        gives S7-S12's numbers (the tests' check of M9a).
 
     Returns
     -------
     Stability
         ``equilibrium`` true where the pose solved (all, for under-actuated poses);
         eigenvalues and ``kp*`` in units of ``k2``, margins in
-        units of ``k2 / L`` (forces) and ``k2`` (moments), as the reference gives them.
+        units of ``k2 / L`` (forces) and ``k2`` (moments), as the reference gives them
+        (:func:`~handsynth.model.stability.grasp_stability`, or with pads
+        :func:`~handsynth.model.rolling.rolling_stability`).
     """
     if kp is not None:
         kp = check_servo_stiffness(kp)
     sk = stability_kernels()
     h = as_hand(hand)
-    h.refuse_pads("the stability model")
     geo = pack_geometry(h, options)
     offsets = np.ascontiguousarray(contact_points(h, np.zeros((grid.n_orientations, 3)), grid.rotations))
     normals = np.ascontiguousarray(contact_normals(h, grid.rotations, offsets))
@@ -84,9 +94,16 @@ def grasp_stability_fast(
     par[sk.P_TOL], par[sk.P_KP], par[sk.P_DETAIL] = options.stability_tol, servo, float(bool(detail))
     res = np.empty((len(idx), sk.NRES))
     cos0, sin0, cosf, sinf = _cone_tables()
-    with compile_notice("the fast engine's stability kernel", COMPILE_SECONDS):
-        call(sk.stability, geo, _MODES[options.theta1_mode], np.ascontiguousarray(grid.positions), offsets,
-             normals, idx, par, cos0, sin0, cosf, sinf, BLOCK, res)  # fmt: skip
+    positions = np.ascontiguousarray(grid.positions)
+    if h.has_pads if rolling is None else rolling:  # the contacts roll (M9-M10)
+        rho, coef = _rolling_coefficients(h)
+        with compile_notice("the fast engine's rolling stability kernel", ROLLING_COMPILE_SECONDS):
+            call(rolling_kernels().rolling_stability, geo, _MODES[options.theta1_mode], positions, offsets, normals,
+                 idx, rho, coef, par, cos0, sin0, cosf, sinf, BLOCK, res)  # fmt: skip
+    else:
+        with compile_notice("the fast engine's stability kernel", COMPILE_SECONDS):
+            call(sk.stability, geo, _MODES[options.theta1_mode], positions, offsets, normals, idx, par, cos0, sin0,
+                 cosf, sinf, BLOCK, res)  # fmt: skip
     margin, held = res[:, sk.R_MARGIN : sk.R_MARGIN + 5], res[:, sk.R_SERVO : sk.R_SERVO + 5]
     kp_star = res[:, sk.R_KP].copy()
     out = {
@@ -99,3 +116,36 @@ def grasp_stability_fast(
         out.update(force_margin_servo=held[:, 0].copy(), moment_margin_servo=held[:, 1].copy(),
                    weakest_force_servo=held[:, 2:5].copy())  # fmt: skip
     return Stability(kp=kp, **out)
+
+
+def _rolling_coefficients(h: Hand) -> tuple[np.ndarray, np.ndarray]:
+    """The object's radius at each contact and each pad's ``r / (rho + r)`` (M7), (3,) each."""
+    rho = _radii(h)
+    radii = h.tip_radii
+    return rho, np.ascontiguousarray(np.where(radii > 0, radii / (rho + radii), 0.0))
+
+
+def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, options: ModelOptions, p: np.ndarray,
+                       R: np.ndarray, contacts: np.ndarray | None = None) -> dict[str, np.ndarray]:  # fmt: skip
+    """M9a's closed-form terms at ``n`` poses ``p`` (n, 3), ``R`` (n, 3, 3) of a hand (pads or
+    none), at the static actuation (eq. 12, units of ``k2``), by the rolling kernel: ``K``
+    (n, 6, 6), ``H`` its symmetric part, ``dlam`` (n, 3, 3, 6), ``lam`` (n, 3, 3), ``tau_a``
+    (n, 6) and ``Jp`` (n, 9, 6) as :func:`handsynth.model.rolling.rolling_hessian` with
+    ``forces`` gives them, and ``ok`` (n,) where the fingers solved and ``J_a`` is regular.
+    ``contacts`` (n, 3, 3): each pose's contact directions (object frame), default the hand's."""
+    sk, h = stability_kernels(), as_hand(hand)
+    p = np.ascontiguousarray(p, dtype=float).reshape(-1, 3)
+    R = np.ascontiguousarray(R, dtype=float).reshape(-1, 3, 3)
+    n = len(p)
+    nu = np.broadcast_to(h.normal_array, (n, 3, 3)) if contacts is None else np.reshape(contacts, (n, 3, 3))
+    par = np.zeros(sk.NPAR)
+    par[sk.P_TR], par[sk.P_KR], par[sk.P_MU], par[sk.P_TOL] = params.Tr, params.Kr, params.mu, options.stability_tol
+    rho, coef = _rolling_coefficients(h)
+    out = {"ok": np.zeros(n, bool), "K": np.empty((n, 6, 6)), "dlam": np.empty((n, 3, 3, 6)),
+           "lam": np.empty((n, 3, 3)), "tau_a": np.empty((n, 6)), "Jp": np.empty((n, 9, 6))}  # fmt: skip
+    with compile_notice("the fast engine's rolling stability kernel", ROLLING_COMPILE_SECONDS):
+        call(rolling_kernels().rolling_terms, pack_geometry(h, options), _MODES[options.theta1_mode], p, R,
+             np.array(nu, dtype=float, order="C"), rho, coef, par, *_cone_tables(), out["ok"], out["K"], out["dlam"],
+             out["lam"], out["tau_a"], out["Jp"])  # fmt: skip
+    out["H"] = 0.5 * (out["K"] + np.swapaxes(out["K"], 1, 2))
+    return out

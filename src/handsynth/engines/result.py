@@ -336,8 +336,7 @@ class WorkspaceResult:
         if kp is not None:
             kp = check_servo_stiffness(kp)
         idx = self.kinematics.pose_index[self.under]
-        pads = as_hand(self.design).has_pads  # pads roll (docs/model.md M9-M10)
-        if self.engine == "fast" and not pads:
+        if self.engine == "fast":  # with pads, M9-M10 in the rolling kernel
             from .fast_stability import grasp_stability_fast
 
             key = f"stability:{kp!r}:{bool(detail)}"
@@ -348,18 +347,12 @@ class WorkspaceResult:
 
         def compute():
             n_o = self.grid.n_orientations
-            if pads:  # the contacts roll: M9-M10 (model.rolling), the fast engine's terms compiled
+            p, R = self.grid.positions[idx // n_o], self.grid.rotations[idx % n_o]
+            if as_hand(self.design).has_pads:  # the contacts roll: M9-M10 (model.rolling)
                 from ..model.rolling import rolling_stability
 
-                fast = {}
-                if self.engine == "fast":
-                    from .fast_rolling import load_margins_fast, rolling_terms_fast
-
-                    fast = {"terms": rolling_terms_fast, "margins": load_margins_fast}
-                return rolling_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],
-                                         self.grid.rotations[idx % n_o], kp, **fast)  # fmt: skip
-            return grasp_stability(self.design, self.params, self.options, self.grid.positions[idx // n_o],
-                                   self.grid.rotations[idx % n_o], kp)  # fmt: skip
+                return rolling_stability(self.design, self.params, self.options, p, R, kp)
+            return grasp_stability(self.design, self.params, self.options, p, R, kp)
 
         return self._memoized(f"stability:{kp!r}", compute)
 

@@ -1,15 +1,15 @@
 """Numba kernels of the rolling pads' holding (docs/model.md M9-M10): the fast engine's version of
-:func:`handsynth.model.rolling.rolling_hessian` with ``forces`` and of the margins' cone search,
-one pose per parallel task and no allocation per pose.
+:func:`handsynth.model.rolling.rolling_stability`, pose by pose, with no allocation per pose.
 
-For each pose: the pose solved at the contacts' directions ``nu`` (the pose routine of the
-workspace, stability and manipulation kernels, :func:`~handsynth.engines.pose_kernel.solve_pose`,
-so the branch choices, limits and contact-angle decisions are the fast engine's); the contacts'
-rolling rate per object twist (M7); the twelve neighbours along the rolling motion (the object
-moved by ``+-h`` of a twist, the contacts by ``+-h`` of the rate), each solved at its own
-contacts; the residual ``g = J_pc^T grad_q E`` and the contact forces ``G_i tau_i`` there. The
-central differences give ``K`` and ``dlam``. The reference is the NumPy ``rolling_hessian``; the
-tests hold the two to the same numbers.
+For each under-actuated pose, as the point contact's :func:`~handsynth.engines.stability_kernels.stability`:
+the pose solved by the one pose routine (:func:`~handsynth.engines.pose_kernel.solve_pose`, the
+pads' centres reached, the forces at the contacts) and the ``J_a`` system of eq. 12 by the
+workspace kernels' own helpers; the contact forces ``lambda_i = G_i tau_i``. Then M9a (docs/model.md):
+``K`` and ``dlambda/dy``, the residual's and the forces' derivatives along the rolling motion, in
+closed form from the pose's own kinematics (the NumPy reference takes them by central differences
+of twelve rolled neighbours, each solved by inverse kinematics). S8 and S10 with ``K``'s symmetric
+part, the softest mode with ``detail``, and M10's margins (the load response through ``K`` whole,
+S12's cone search of the point contact's kernel).
 """
 
 from __future__ import annotations
@@ -19,176 +19,340 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .manipulation_kernels import _rotate
-from .pose_kernel import J_P, NJ_POSE, NV_POSE, POSE_OK, V_G, V_TH, V_W, pose_jacobian, solve_pose
+from .fast_kernels import _ja_eliminate, _ja_solve, _spring_terms
+from .pose_kernel import (
+    F_AX,
+    F_AY,
+    F_K2S,
+    F_KRS,
+    F_KX,
+    F_KY,
+    F_KZ,
+    F_OFF,
+    F_TRS,
+    FSTRIDE,
+    G_DELTA2,
+    G_DELTA3,
+    G_JA_TOL,
+    J_P,
+    NGLOBAL,
+    POSE_SINGULAR,
+    V_B,
+    V_C,
+    V_G,
+    V_N,
+    V_R,
+    V_TH,
+    V_W,
+    pose_jacobian,
+    solve_pose,
+)
 from .stability_kernels import (
+    _CALLED,
     J_DLAM,
     J_DTAU,
     J_RES,
     J_TA,
+    J_TRI,
+    J_U,
+    J_U0,
+    J_V,
+    J_V0,
+    K_BJ,
+    K_EV,
+    K_H,
+    K_L,
+    K_SX,
+    K_X,
+    K_Y,
     NJ,
+    NRES,
     NV,
+    NX,
+    P_DETAIL,
+    P_KP,
+    P_KR,
+    P_MU,
+    P_TOL,
+    P_TR,
+    R_EIG,
+    R_KP,
+    R_MARGIN,
+    R_MODE,
+    R_SERVO,
+    R_STABLE,
     V_LAM,
-    V_N,
     V_T1,
     V_T2,
+    V_TRS,
+    X_E,
+    X_INV,
+    X_M3,
     _cholesky,
     _critical_stiffness,
+    _inverse_transpose,
     _load_margins,
     _softest_mode,
 )
 
+# 6 x 6 matrices beyond the point kernel's: K whole, the load response S^-1
+K_K, K_DY = 7, 8
+NK = 9
+# W: rows of 6-vectors, per twist (columns): dlambda_i/dy at W_DLAM + 3 i + x, and the servos'
+# part per unit kp at W_SERVO + 3 i + x
+W_DLAM, W_SERVO = 0, 9
+NW = 18
+
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
-def rolling_terms(geo, mode, P, R, nu, rho, coef, kax, load, kdiag, rest, h, trs, tol,
-                  ok, K, dlam, lam, Jp0, G0, kps, stb, eig, soft):  # fmt: skip
-    """Fill, per pose ``n`` of ``P`` (n, 3), ``R`` (n, 3, 3): ``K[n]`` (6, 6, column ``j`` the
-    difference along twist ``j``), ``dlam[n]`` (3, 3, 6), ``lam[n]`` (3, 3), ``Jp0[n]`` (9, 6) and
-    ``G0[n]`` (3, 3, 3: finger, force axis, joint; eq. 5 at the contact points) and ``kps[n]`` the
-    critical servo stiffness (S10 with ``K``'s symmetric part and the paper's servos, ``trs`` (3)
-    each tendon's ``Tr t_i``; 0 where it passes ``tol`` under force control, the point contact's
-    kernel's arithmetic), ``stb[n]`` 1.0 where it passes, ``eig[n]`` and ``soft[n]`` (6) the
-    smallest eigenvalue of ``K``'s symmetric part and its unit eigenvector (the largest component
-    positive); ``ok[n]`` False where a finger fails at the pose or a neighbour.
+def rolling_stability(geo, mode, positions, offsets, normals, pose_index, rho, coef, par, cos0, sin0, cosf, sinf,
+                      block, res):  # fmt: skip
+    """Stability, ``kp*`` and margins of under-actuated poses of a hand with pads, with ``k2 = 1``:
+    the point contact's :func:`~handsynth.engines.stability_kernels.stability` with M9-M10 for
+    S7-S12.
 
-    ``nu`` (3, 3): the contacts' directions (object frame); ``rho`` (3): the object's radius at
-    them; ``coef`` (3): ``r_i / (rho_i + r_i)`` of each pad (0 without); ``kax`` (3, 3): the
-    joint-1 axes; ``load`` (n, 9): the joints' constant torques; ``kdiag``, ``rest`` (9): the
-    springs.
+    Parameters
+    ----------
+    geo, mode, positions, offsets, normals, pose_index, par, cos0, sin0, cosf, sinf, block
+        As :func:`handsynth.engines.stability_kernels.stability` (``offsets``: the contacts on the
+        object, ``rho n_i``).
+    rho : (3,) float64
+        The object's radius at each contact.
+    coef : (3,) float64
+        ``r_i / (rho_i + r_i)`` of each pad (M7; 0 without).
+    res : (n, NRES) float64
+        Out, the point kernel's rows.
     """
-    for n in prange(P.shape[0]):
-        V, J = np.empty((NV_POSE, 3)), np.empty((NJ_POSE, 6))
-        Rc, Nc, Rs = np.empty((3, 3)), np.empty((3, 3)), np.empty(9)
-        rate = np.empty((6, 3, 3))
-        nus = np.empty((3, 3))
-        gS, lS = np.empty((13, 6)), np.empty((13, 3, 3))
-        H, BJ, L = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
-        Xi, Y, Sx = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
-        A, d, e = np.empty((6, 12)), np.empty(6), np.empty(6)
-        good = True
-        for s in range(13):
+    n = pose_index.shape[0]
+    n_blocks = (n + block - 1) // block
+    for bk in prange(n_blocks):
+        V, J = np.empty((NV, 3)), np.empty((NJ, 6))
+        M, X, W = np.empty((NK, 6, 6)), np.empty((NX, 6, 12)), np.empty((NW, 6))
+        n_or = offsets.shape[0]
+        for k in range(bk * block, min(n, (bk + 1) * block)):
+            pk = pose_index[k]
+            ip, io = pk // n_or, pk % n_or
+            _rolling_pose(geo, mode, positions[ip, 0], positions[ip, 1], positions[ip, 2], offsets[io], normals[io],
+                          rho, coef, par, cos0, sin0, cosf, sinf, res[k], V, J, M, X, W)  # fmt: skip
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
+def rolling_terms(geo, mode, P, R, nu, rho, coef, par, cos0, sin0, cosf, sinf, ok, K, dlam, lam, tau_a, Jp):
+    """M9a's terms at arbitrary poses (a rolling path's checks, and the tests' comparison with the
+    NumPy reference's differences): per pose ``m`` of ``P`` (n, 3), ``R`` (n, 3, 3) with the
+    contacts at the directions ``nu[m]`` (3, 3, object frame): ``K[m]`` (6, 6; column ``j`` the
+    derivative along twist ``j``), ``dlam[m]`` (3, 3, 6), ``lam[m]`` (3, 3), ``tau_a[m]`` (6,
+    eq. 12 at ``k2 = 1``, in the order ``theta_i1, L_i``), ``Jp[m]`` (9, 6) and ``ok[m]`` (the
+    fingers solved and ``J_a`` regular)."""
+    for m in prange(P.shape[0]):
+        V, J = np.empty((NV, 3)), np.empty((NJ, 6))
+        M, X, W = np.empty((NK, 6, 6)), np.empty((NX, 6, 12)), np.empty((NW, 6))
+        Rc, Nc, out = np.empty((3, 3)), np.empty((3, 3)), np.empty(NRES)
+        for i in range(3):
             for a in range(3):
-                for b in range(3):
-                    Rs[3 * a + b] = R[n, a, b]
-            px, py, pz = P[n, 0], P[n, 1], P[n, 2]
-            k = (s - 1) % 6
-            sg = h if s <= 6 else -h
-            if s > 0:
-                if k == 0:
-                    px += sg
-                elif k == 1:
-                    py += sg
-                elif k == 2:
-                    pz += sg
-                else:
-                    _rotate(Rs, k - 3, sg)
-            for i in range(3):  # the contacts rolled by the neighbour's step (none at the pose)
-                t = 0.0
-                for x in range(3):
-                    v = nu[i, x] + (sg * rate[k, i, x] if s > 0 else 0.0)
-                    nus[i, x] = v
-                    t += v * v
-                t = math.sqrt(t)
-                for x in range(3):
-                    nus[i, x] /= t
-            for i in range(3):
-                for a in range(3):
-                    nx = Rs[3 * a] * nus[i, 0] + Rs[3 * a + 1] * nus[i, 1] + Rs[3 * a + 2] * nus[i, 2]
-                    Nc[i, a] = nx
-                    Rc[i, a] = rho[i] * nx
-            if solve_pose(geo, mode, px, py, pz, Rc, Nc, 2, V, J) != POSE_OK:
-                good = False
-                break
-            pose_jacobian(px, py, pz, V, J)
-            for i in range(3):  # the joints' torques, and the contact forces G_i tau_i (eq. 6)
-                t0 = load[n, 3 * i] - kdiag[3 * i] * (V[V_TH + i, 0] - rest[3 * i])
-                t1 = load[n, 3 * i + 1] - kdiag[3 * i + 1] * (V[V_TH + i, 1] - rest[3 * i + 1])
-                t2 = load[n, 3 * i + 2] - kdiag[3 * i + 2] * (V[V_TH + i, 2] - rest[3 * i + 2])
-                gq = V_G + 3 * i
-                for x in range(3):
-                    lS[s, i, x] = V[gq, x] * t0 + V[gq + 1, x] * t1 + V[gq + 2, x] * t2
-                for a in range(6):
-                    if i == 0:
-                        gS[s, a] = 0.0
-                    gS[s, a] -= J[J_P + 3 * i, a] * t0 + J[J_P + 3 * i + 1, a] * t1 + J[J_P + 3 * i + 2, a] * t2
-            if s == 0:  # the pose: J_pc, the forces, the rolling rate per twist (M7)
-                for r in range(9):
-                    for a in range(6):
-                        Jp0[n, r, a] = J[J_P + r, a]
-                for i in range(3):
-                    for x in range(3):
-                        lam[n, i, x] = lS[0, i, x]
-                        for j in range(3):
-                            G0[n, i, x, j] = V[V_G + 3 * i + j, x]
-                for j in range(6):
-                    for i in range(3):
-                        qa, qb = J[J_P + 3 * i, j], J[J_P + 3 * i + 1, j] + J[J_P + 3 * i + 2, j]
-                        w0 = kax[i, 0] * qa + V[V_W + i, 0] * qb - (1.0 if j == 3 else 0.0)
-                        w1 = kax[i, 1] * qa + V[V_W + i, 1] * qb - (1.0 if j == 4 else 0.0)
-                        w2 = kax[i, 2] * qa + V[V_W + i, 2] * qb - (1.0 if j == 5 else 0.0)
-                        # n_i = R nu_i: Nc at the pose
-                        c0 = w1 * Nc[i, 2] - w2 * Nc[i, 1]
-                        c1 = w2 * Nc[i, 0] - w0 * Nc[i, 2]
-                        c2 = w0 * Nc[i, 1] - w1 * Nc[i, 0]
-                        for y in range(3):  # R^T (w_f - w_o) x n, scaled
-                            rate[j, i, y] = coef[i] * (Rs[y] * c0 + Rs[3 + y] * c1 + Rs[6 + y] * c2)
-        ok[n] = good
-        if not good:
-            continue
+                x = R[m, a, 0] * nu[m, i, 0] + R[m, a, 1] * nu[m, i, 1] + R[m, a, 2] * nu[m, i, 2]
+                Nc[i, a], Rc[i, a] = x, rho[i] * x
+        _rolling_pose(geo, mode, P[m, 0], P[m, 1], P[m, 2], Rc, Nc, rho, coef, par, cos0, sin0, cosf, sinf, out, V,
+                      J, M, X, W)  # fmt: skip
+        ok[m] = not math.isnan(out[R_KP])
         for a in range(6):
-            for j in range(6):
-                K[n, a, j] = (gS[1 + j, a] - gS[7 + j, a]) / (2.0 * h)
+            tau_a[m, a] = J[J_TA, a]
+            for b in range(6):
+                K[m, a, b] = M[K_K, a, b]
+            for r in range(9):
+                Jp[m, r, a] = J[J_P + r, a]
         for i in range(3):
             for x in range(3):
+                lam[m, i, x] = V[V_LAM + i, x]
                 for j in range(6):
-                    dlam[n, i, x, j] = (lS[1 + j, i, x] - lS[7 + j, i, x]) / (2.0 * h)
-        # S10 with K's symmetric part (stability_kernels' route): BJ, the servo coordinates per twist
+                    dlam[m, i, x, j] = W[W_DLAM + 3 * i + x, j]
+
+
+@njit(**_CALLED)
+def _rolling_pose(geo, mode, px, py, pz, Rc, Nc, rho, coef, par, cos0, sin0, cosf, sinf, out, V, J, M, X, W):
+    """One pose of :func:`rolling_stability` into ``out`` (NRES,): the object at ``p``, the
+    contacts' offsets ``Rc`` and outward normals ``Nc`` (3, 3); ``V``, ``J``, ``M``, ``X``, ``W``
+    the scratch (``M[K_K]`` and ``W`` keep ``K`` and ``dlambda/dy``)."""
+    tr, kr, mu, tol, kp = par[P_TR], par[P_KR], par[P_MU], par[P_TOL], par[P_KP]
+    detail = par[P_DETAIL] > 0.0
+    H, BJ, Sx, L, Xi, Ve, Y, K, Dy = M[K_H], M[K_BJ], M[K_SX], M[K_L], M[K_X], M[K_EV], M[K_Y], M[K_K], M[K_DY]
+    d2, d3 = geo[G_DELTA2], geo[G_DELTA3]
+    # under-actuated poses: every finger passes (the workspace's decisions)
+    ok = solve_pose(geo, mode, px, py, pz, Rc, Nc, 1, V, J) != POSE_SINGULAR
+    if ok:
+        pose_jacobian(px, py, pz, V, J)
+    u, v, ta = J[J_U], J[J_V], J[J_TA]
+    if ok:
+        _spring_terms(geo, V, J, d2, d3, J[J_U0], J[J_V0])
+        det = _ja_solve(X[X_E], _ja_eliminate(geo, J, J[J_U0], J[J_V0], X[X_E]), tr, X[X_M3], u, v)
+        ok = abs(det) >= geo[G_JA_TOL]
+    out[R_STABLE] = 0.0
+    out[R_KP] = out[R_EIG] = np.nan
+    for a in range(5):
+        out[R_MARGIN + a] = np.nan
+        if kp > 0.0:
+            out[R_SERVO + a] = np.nan
+    for a in range(6):
+        out[R_MODE + a] = np.nan
+    if not ok:  # not an under-actuated pose of this parameter set: nothing to say
+        return
+    for a in range(6):
+        ta[a] = u[a] + kr * v[a]
+    for i in range(3):  # the joints' torques (eq. 8) and the contact forces G_i tau_i (eq. 6)
+        f = NGLOBAL + FSTRIDE * i
+        ks, krs, tri = geo[f + F_K2S], geo[f + F_KRS], tr * geo[f + F_TRS]
+        V[V_TRS, i] = tri
+        t0 = ta[2 * i]
+        t1 = ta[2 * i + 1] - ks * (V[V_TH + i, 1] - d2)
+        t2 = tri * ta[2 * i + 1] - kr * ks * krs * (V[V_TH + i, 2] - d3)
+        g = V_G + 3 * i
+        for x in range(3):
+            V[V_LAM + i, x] = V[g, x] * t0 + V[g + 1, x] * t1 + V[g + 2, x] * t2
+        # tangent directions of the cone, as the reference picks them
+        nx, ny, nz = V[V_N + i, 0], V[V_N + i, 1], V[V_N + i, 2]
+        ax, ay, az = 0.0, nz, -ny  # n x (1, 0, 0)
+        if math.sqrt(ax * ax + ay * ay + az * az) < 0.5:
+            ax, ay, az = -nz, 0.0, nx  # n x (0, 1, 0)
+        nrm = math.sqrt(ax * ax + ay * ay + az * az)
+        ax, ay, az = ax / nrm, ay / nrm, az / nrm
+        V[V_T1 + i, 0], V[V_T1 + i, 1], V[V_T1 + i, 2] = ax, ay, az
+        V[V_T2 + i, 0], V[V_T2 + i, 1], V[V_T2 + i, 2] = ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax
+        _rolling_derivatives(geo, i, V, J, Nc, rho[i], coef[i], ks, kr * ks * krs, K, W)
+    for i in range(3):  # S9: servo coordinates theta_i1 and L_i = theta_i2 + Tr t_i theta_i3
+        tri = V[V_TRS, i]
+        for a in range(6):
+            BJ[2 * i, a] = J[J_P + 3 * i, a]
+            BJ[2 * i + 1, a] = J[J_P + 3 * i + 1, a] + tri * J[J_P + 3 * i + 2, a]
+        g = V_G + 3 * i
+        for a in range(6):  # the servos' torques per unit kp and twist, -B^T B J_pc, as forces
+            s0, s1 = -BJ[2 * i, a], -BJ[2 * i + 1, a]
+            for x in range(3):
+                W[W_SERVO + 3 * i + x, a] = V[g, x] * s0 + (V[g + 1, x] + tri * V[g + 2, x]) * s1
+    for a in range(6):
+        for b in range(6):
+            H[a, b] = 0.5 * (K[a, b] + K[b, a])
+    stable = _cholesky(H, tol, L)  # S8 with K's symmetric part (M9)
+    out[R_STABLE] = 1.0 if stable else 0.0
+    if detail:
+        lo, sgn = _softest_mode(H, Sx, Ve)
+        out[R_EIG] = Sx[lo, lo]
+        for a in range(6):
+            out[R_MODE + a] = sgn * Ve[a, lo]
+    out[R_KP] = 0.0 if stable else _critical_stiffness(H, BJ, tol, X[X_INV], Xi, Y, Sx, J[J_TRI], J[J_TRI + 1])
+    for a in range(5):  # M10: the margins of the poses held under each actuation
+        out[R_MARGIN + a] = 0.0
+        if kp > 0.0:
+            out[R_SERVO + a] = 0.0
+    for case in range(2):
+        kc = 0.0 if case == 0 else kp
+        row = R_MARGIN if case == 0 else R_SERVO
+        if case == 1 and kp <= 0.0:
+            break
+        held = stable if case == 0 else out[R_KP] < kp
+        if held and _load_response(K, BJ, W, kc, X[X_INV], Sx, Dy, J):
+            _load_margins(mu, V, J, cos0, sin0, cosf, sinf)
+            for a in range(5):
+                out[row + a] = J[J_RES, a]
+        else:
+            for a in range(2, 5):
+                out[row + a] = np.nan
+
+
+@njit(**_CALLED)
+def _load_response(K, BJ, W, kp, A, S, Dy, J):
+    """M10's response to a unit load into ``J``'s rows for S12: the object's motion
+    ``y = S^-1 w``, ``S = K + kp BJ^T BJ`` (``K`` whole), the contact forces'
+    ``(dlambda/dy + kp dlambda_s/dy) y`` at ``J_DLAM`` and the tendons' ``-kp (B J_pc y)_L``
+    at ``J_DTAU``. False where ``S`` is singular. ``A`` (6, 12) and ``S`` are scratch."""
+    for a in range(6):
+        for b in range(6):
+            t = 0.0
+            for m in range(6):
+                t += BJ[m, a] * BJ[m, b]
+            S[a, b] = K[a, b] + kp * t
+    if not _inverse_transpose(S, A, Dy):  # Dy = S^-T: the load response is its transpose
+        return False
+    for r in range(9):
+        for c in range(6):
+            t = 0.0
+            for j in range(6):
+                t += (W[W_DLAM + r, j] + kp * W[W_SERVO + r, j]) * Dy[c, j]
+            J[J_DLAM + r, c] = t
+    for i in range(3):
+        for c in range(6):
+            t = 0.0
+            for j in range(6):
+                t += BJ[2 * i + 1, j] * Dy[c, j]
+            J[J_DTAU + i, c] = -kp * t
+    return True
+
+
+@njit(**_CALLED)
+def _rolling_derivatives(geo, i, V, J, Nc, rho, coef, k2, k3, K, W):
+    """M9a for finger ``i``: its contact force's change per twist into ``W[W_DLAM + 3 i + x]``
+    and its part of the residual's into ``K`` (6, 6; zeroed by finger 0), from the pose's
+    kinematics (``V``, ``J``: the contact, the distal joint, the flexion axis, ``g_ij``, ``J_pc``,
+    the force ``V_LAM``), its outward normal ``Nc[i]``, the object's radius ``rho``, the pad's
+    ``coef = r / (rho + r)`` and the springs ``k2``, ``k3`` of joints 2 and 3."""
+    f = NGLOBAL + FSTRIDE * i
+    if i == 0:
         for a in range(6):
             for b in range(6):
-                H[a, b] = 0.5 * (K[n, a, b] + K[n, b, a])
-        for i in range(3):
-            for a in range(6):
-                BJ[2 * i, a] = Jp0[n, 3 * i, a]
-                BJ[2 * i + 1, a] = Jp0[n, 3 * i + 1, a] + trs[i] * Jp0[n, 3 * i + 2, a]
-        lo, sgn = _softest_mode(H, Sx, Y)  # the reference's eigh, by cyclic Jacobi
-        eig[n] = Sx[lo, lo]
-        for a in range(6):
-            soft[n, a] = sgn * Y[a, lo]
-        stb[n] = 1.0 if _cholesky(H, tol, L) else 0.0  # S8
-        kps[n] = 0.0 if stb[n] > 0.0 else _critical_stiffness(H, BJ, tol, A, Xi, Y, Sx, d, e)  # S10
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
-def cone_margins(dlam, dtau, lam, n_in, tau_a, mu, cos0, sin0, cosf, sinf, res):
-    """S12 from a load response, per pose (the NumPy ``model.stability.load_margins``; the point
-    contact's kernel's ``_load_margins`` on the pose's rows): ``res[m]`` (5) the force margin, the
-    moment margin and the weakest force direction.
-
-    ``dlam`` (m, 3, 3, 6): the contact forces' change per unit load; ``dtau`` (m, 6, 6): the
-    actuators' (rows ``theta_i1, L_i``); ``lam``, ``n_in`` (m, 3, 3); ``tau_a`` (m, 6).
-    """
-    for m in prange(dlam.shape[0]):
-        V, J = np.zeros((NV, 3)), np.zeros((NJ, 6))
-        for i in range(3):
-            nx, ny, nz = n_in[m, i, 0], n_in[m, i, 1], n_in[m, i, 2]
-            V[V_N + i, 0], V[V_N + i, 1], V[V_N + i, 2] = nx, ny, nz
-            # t1 = n x e_x (or n x e_y where that is short), t2 = n x t1: the reference's tangents
-            ax, ay, az = 0.0, nz, -ny
-            if math.sqrt(ax * ax + ay * ay + az * az) < 0.5:
-                ax, ay, az = -nz, 0.0, nx
-            t = math.sqrt(ax * ax + ay * ay + az * az)
-            ax, ay, az = ax / t, ay / t, az / t
-            V[V_T1 + i, 0], V[V_T1 + i, 1], V[V_T1 + i, 2] = ax, ay, az
-            V[V_T2 + i, 0], V[V_T2 + i, 1], V[V_T2 + i, 2] = ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax
-            for x in range(3):
-                V[V_LAM + i, x] = lam[m, i, x]
-                for c in range(6):
-                    J[J_DLAM + 3 * i + x, c] = dlam[m, i, x, c]
-        for i in range(3):  # the tendons: their tension change per unit load, and their tensions
-            for c in range(6):
-                J[J_DTAU + i, c] = dtau[m, 2 * i + 1, c]
-        for a in range(6):
-            J[J_TA, a] = tau_a[m, a]
-        _load_margins(mu, V, J, cos0, sin0, cosf, sinf)
-        for a in range(5):
-            res[m, a] = J[J_RES, a]
+                K[a, b] = 0.0
+    lx0, ly0, lz0 = V[V_LAM + i, 0], V[V_LAM + i, 1], V[V_LAM + i, 2]
+    kx, ky, kz = geo[f + F_KX], geo[f + F_KY], geo[f + F_KZ]
+    wx, wy, wz = V[V_W + i, 0], V[V_W + i, 1], V[V_W + i, 2]
+    cx, cy, cz = V[V_C + i, 0], V[V_C + i, 1], V[V_C + i, 2]
+    bx, by, bz = V[V_B + i, 0], V[V_B + i, 1], V[V_B + i, 2]
+    rx, ry, rz = V[V_R + i, 0], V[V_R + i, 1], V[V_R + i, 2]
+    nx, ny, nz = Nc[i, 0], Nc[i, 1], Nc[i, 2]
+    off, ax, ay = geo[f + F_OFF], geo[f + F_AX], geo[f + F_AY]
+    vx, vy, vz = ky * wz - kz * wy, kz * wx - kx * wz, kx * wy - ky * wx  # v = k x w
+    ox, oy, oz = ax - off * vx, ay - off * vy, -off * vz  # joint 2's origin, a - off v
+    g = V_G + 3 * i
+    for j in range(6):  # twist j
+        q0, q1, q2 = J[J_P + 3 * i, j], J[J_P + 3 * i + 1, j], J[J_P + 3 * i + 2, j]
+        # the contact's turn (M7): Omega = (1 - coef) w_o + coef w_f, w_f = k q0' + w (q1' + q2')
+        q12 = q1 + q2
+        gx, gy, gz = coef * (kx * q0 + wx * q12), coef * (ky * q0 + wy * q12), coef * (kz * q0 + wz * q12)
+        if j == 3:
+            gx += 1.0 - coef
+        elif j == 4:
+            gy += 1.0 - coef
+        elif j == 5:
+            gz += 1.0 - coef
+        # r_i' = rho Omega x n (the contact about the centre), c_i' = v + r_i'
+        drx, dry, drz = rho * (gy * nz - gz * ny), rho * (gz * nx - gx * nz), rho * (gx * ny - gy * nx)
+        dcx = drx + (1.0 if j == 0 else 0.0)
+        dcy = dry + (1.0 if j == 1 else 0.0)
+        dcz = drz + (1.0 if j == 2 else 0.0)
+        # joint 1 turns the flexion axis, w' = q0' k x w = q0' v; joint 2's origin moves along w
+        # (o2' = -off k x w' = off q0' w), which leaves w x (c - o2) as it is
+        dwx, dwy, dwz = q0 * vx, q0 * vy, q0 * vz
+        # b' = q0' k x (b - a) + q1' w x (b - o2)
+        ex, ey, ez, hx, hy, hz = bx - ax, by - ay, bz, bx - ox, by - oy, bz - oz
+        dbx = q0 * (ky * ez - kz * ey) + q1 * (wy * hz - wz * hy)
+        dby = q0 * (kz * ex - kx * ez) + q1 * (wz * hx - wx * hz)
+        dbz = q0 * (kx * ey - ky * ex) + q1 * (wx * hy - wy * hx)
+        # J_ci's columns' change dotted with lambda_i: k x c', w' x (c - o2) + w x c',
+        # w' x (c - b) + w x (c' - b')
+        a0 = lx0 * (ky * dcz - kz * dcy) + ly0 * (kz * dcx - kx * dcz) + lz0 * (kx * dcy - ky * dcx)
+        ex, ey, ez, hx, hy, hz = cx - ox, cy - oy, cz - oz, dcx, dcy, dcz
+        a1 = (lx0 * (dwy * ez - dwz * ey + wy * hz - wz * hy) + ly0 * (dwz * ex - dwx * ez + wz * hx - wx * hz)
+              + lz0 * (dwx * ey - dwy * ex + wx * hy - wy * hx))  # fmt: skip
+        ex, ey, ez, hx, hy, hz = cx - bx, cy - by, cz - bz, dcx - dbx, dcy - dby, dcz - dbz
+        a2 = (lx0 * (dwy * ez - dwz * ey + wy * hz - wz * hy) + ly0 * (dwz * ex - dwx * ez + wz * hx - wx * hz)
+              + lz0 * (dwx * ey - dwy * ex + wx * hy - wy * hx))  # fmt: skip
+        # lambda_i' = G_i (tau_i' - J_ci'^T lambda_i), tau_i' = -(0, k2 q1', k3 q2') (the springs)
+        s0, s1, s2 = -a0, -k2 * q1 - a1, -k3 * q2 - a2
+        lx = V[g, 0] * s0 + V[g + 1, 0] * s1 + V[g + 2, 0] * s2
+        ly = V[g, 1] * s0 + V[g + 1, 1] * s1 + V[g + 2, 1] * s2
+        lz = V[g, 2] * s0 + V[g + 1, 2] * s1 + V[g + 2, 2] * s2
+        W[W_DLAM + 3 * i, j], W[W_DLAM + 3 * i + 1, j], W[W_DLAM + 3 * i + 2, j] = lx, ly, lz
+        # the residual -sum_i (lambda_i, r_i x lambda_i): its change
+        K[0, j] -= lx
+        K[1, j] -= ly
+        K[2, j] -= lz
+        K[3, j] -= dry * lz0 - drz * ly0 + ry * lz - rz * ly
+        K[4, j] -= drz * lx0 - drx * lz0 + rz * lx - rx * lz
+        K[5, j] -= drx * ly0 - dry * lx0 + rx * ly - ry * lx

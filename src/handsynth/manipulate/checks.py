@@ -21,9 +21,10 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray,
     """The static workspace's tests at ``n`` poses (M3-M4), the stop reason of each (``""`` where
     valid) and, for a limit, its ``detail`` (the joint, its angle and its limit, in degrees).
 
-    A rolling system (pads, M7) takes the held test along the rolling motion (M9,
-    :func:`handsynth.model.rolling.rolling_hessian`); ``contacts`` ``(n, 3, 3)``: each pose's
-    contact directions on the object (a rolling path's steps), instead of the hand's."""
+    A rolling system (pads, M7) takes the held test along the rolling motion (M9: the NumPy
+    engine by :func:`handsynth.model.rolling.rolling_hessian`'s differences, the fast engine by
+    the rolling kernel's closed form, M9a); ``contacts`` ``(n, 3, 3)``: each pose's contact
+    directions on the object (a rolling path's steps), instead of the hand's."""
     from ..model.stability import reduced_hessian
     from ..model.statics import pose_statics
 
@@ -60,7 +61,13 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray,
             reason[k] = f"tendon {int(np.argmin(tau_a[k, 1::2])) + 1} slack"
     k = np.flatnonzero(reason == "")
     if len(k):  # the held test (M3): the restricted servo Hessian positive definite
-        if sys.rolling:  # along the rolling motion (M9)
+        if sys.rolling and sys.engine == "fast":  # along the rolling motion, M9a's closed form
+            from ..engines.fast_stability import rolling_terms_fast
+
+            terms = rolling_terms_fast(h, unit, sys.solver_options, p[k], R[k],
+                                       None if contacts is None else contacts[k])  # fmt: skip
+            H = terms["H"]
+        elif sys.rolling:  # along the rolling motion (M9)
             from ..model.rolling import rolling_hessian
 
             # the solver's widened limits, so that a pose on a limit keeps its difference neighbours

@@ -15,7 +15,7 @@ from ..hands.actuation import Actuation
 from ..hands.hand import Hand
 from ..model.stability import check_servo_stiffness
 from .checks import _failure_reason, _validate
-from .system import DEFAULT_KP, _check_actuation, _expm, _log, _System
+from .system import DEFAULT_KP, _check_actuation, _expm, _expm1, _log, _System
 
 CHUNK = 64
 """Steps continued before they are checked together (batched statics and stability)."""
@@ -482,19 +482,28 @@ def _roll(sys: _System, nu: np.ndarray, q0: np.ndarray, q1: np.ndarray, R0: np.n
     (dtheta_i2 + dtheta_i3)`` and ``R``, ``n_i`` and ``w_i = R_k(theta_i1) w0_i`` at the step's
     midpoint (second order). A finger without a pad keeps its contact."""
     d_o = _log(R1 @ R0.T)
-    Rm = _expm(0.5 * d_o[None])[0] @ R0
-    q0, q1 = q0.reshape(3, 3), q1.reshape(3, 3)
+    Rm = _expm1(0.5 * d_o) @ R0
+    n_all = (nu @ Rm.T).tolist()  # the normals at the midpoint, one a row
+    a, b, M, nus = q0.reshape(3, 3).tolist(), q1.reshape(3, 3).tolist(), Rm.tolist(), nu.tolist()
+    ox, oy, oz = d_o.tolist()
     out = nu.copy()
     for i, (r, k, w0, v0) in enumerate(sys.pad_frames):
         if r == 0.0:
             continue
-        t1 = 0.5 * (q0[i, 0] + q1[i, 0])
-        w = math.cos(t1) * w0 + math.sin(t1) * v0  # R_k(theta1) w0 (kinematics.finger_axes)
-        d = k * (q1[i, 0] - q0[i, 0]) + w * ((q1[i, 1] + q1[i, 2]) - (q0[i, 1] + q0[i, 2])) - d_o
-        n = Rm @ nu[i]
-        c = np.array([d[1] * n[2] - d[2] * n[1], d[2] * n[0] - d[0] * n[2], d[0] * n[1] - d[1] * n[0]])
-        v = nu[i] + Rm.T @ (r / (sys.rho[i] + r) * c)
-        out[i] = v / math.sqrt(v @ v)
+        t1 = 0.5 * (a[i][0] + b[i][0])
+        c1, s1 = math.cos(t1), math.sin(t1)  # w = R_k(theta1) w0 (kinematics.finger_axes)
+        d1, d23 = b[i][0] - a[i][0], (b[i][1] + b[i][2]) - (a[i][1] + a[i][2])
+        dx = k[0] * d1 + (c1 * w0[0] + s1 * v0[0]) * d23 - ox
+        dy = k[1] * d1 + (c1 * w0[1] + s1 * v0[1]) * d23 - oy
+        dz = k[2] * d1 + (c1 * w0[2] + s1 * v0[2]) * d23 - oz
+        nx, ny, nz = n_all[i]
+        f = r / (float(sys.rho[i]) + r)
+        cx, cy, cz = f * (dy * nz - dz * ny), f * (dz * nx - dx * nz), f * (dx * ny - dy * nx)
+        vx = nus[i][0] + cx * M[0][0] + cy * M[1][0] + cz * M[2][0]  # + Rm^T c
+        vy = nus[i][1] + cx * M[0][1] + cy * M[1][1] + cz * M[2][1]
+        vz = nus[i][2] + cx * M[0][2] + cy * M[1][2] + cz * M[2][2]
+        t = math.sqrt(vx * vx + vy * vy + vz * vz)
+        out[i] = (vx / t, vy / t, vz / t)
     return out
 
 
@@ -545,7 +554,7 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
     history: list[np.ndarray] = []  # the last steps' rolls on a steady command path (newest last)
     for k in range(1, len(U)):
         d = sys.predictor(lin, U[k] - U[k - 1])
-        p_try, R_try = p + d[:3], _expm(d[None, 3:6])[0] @ R
+        p_try, R_try = p + d[:3], _expm1(d[3:6]) @ R
         guess = nu_c + _extrapolate(history)
         guess /= np.linalg.norm(guess, axis=1)[:, None]
         total, settled, step, last = 0, False, None, None

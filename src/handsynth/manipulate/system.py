@@ -43,6 +43,21 @@ def _expm(w: np.ndarray) -> np.ndarray:
     return np.where(small[:, None, None], np.eye(3) + _skew(w), R)
 
 
+def _expm1(w: np.ndarray) -> np.ndarray:
+    """``exp([w]x)`` of one rotation vector ``w`` ``(3,)`` (Rodrigues, in scalars: the rolling
+    path's many small turns; the point-contact path keeps :func:`_expm`'s arithmetic)."""
+    x, y, z = float(w[0]), float(w[1]), float(w[2])
+    th = math.sqrt(x * x + y * y + z * z)
+    if th < 1e-12:
+        return np.array([[1.0, -z, y], [z, 1.0, -x], [-y, x, 1.0]])
+    s, c = math.sin(th), math.cos(th)
+    x, y, z = x / th, y / th, z / th
+    t = 1.0 - c
+    return np.array([[c + t * x * x, t * x * y - s * z, t * x * z + s * y],
+                     [t * x * y + s * z, c + t * y * y, t * y * z - s * x],
+                     [t * x * z - s * y, t * y * z + s * x, c + t * z * z]])  # fmt: skip
+
+
 def _log(R: np.ndarray) -> np.ndarray:
     """Rotation vector of one rotation matrix ``(3, 3)``."""
     c = np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)
@@ -74,7 +89,8 @@ class _System:
             from ..model.rolling import _radii
 
             self.rho = _radii(self.h)  # the object's sphere at the contacts (pads roll on a sphere)
-            self.pad_frames = [(f.tip_radius, f.k, f.w0, f.v0) for f in self.h.fingers]
+            self.pad_frames = [(f.tip_radius, *map(tuple, np.array([f.k, f.w0, f.v0], dtype=float).tolist()))
+                               for f in self.h.fingers]  # (r, k, w0, v0) of each finger, in floats  # fmt: skip
         self._own = self.h  # the hand as described: reset_contacts restores it
         self.params, self.options, self.kp = params, options, kp
         # The solver's inverse kinematics: the model's, with the joint limits and the contact
@@ -177,7 +193,7 @@ class _System:
             except np.linalg.LinAlgError:
                 return p, R, nu, lin, it, "singular"
             p = p + d[:3]
-            R = _expm(d[None, 3:6])[0] @ R
+            R = (_expm1(d[3:6]) if self.rolling else _expm(d[None, 3:6])[0]) @ R
             nu = nu + d[6:]
             if np.abs(d[:6]).max() < STEP_TOL:
                 return p, R, nu, lin, it, None

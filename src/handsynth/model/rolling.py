@@ -266,31 +266,23 @@ def rolling_holding(
 
 
 def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, options: ModelOptions, p: np.ndarray,
-                      R: np.ndarray, kp: float | None = None, *, terms=None, margins=None):  # fmt: skip
+                      R: np.ndarray, kp: float | None = None):  # fmt: skip
     """:func:`handsynth.model.stability.grasp_stability` for a hand whose pads roll (M9-M10): the
     stability, ``kp*``, the softest mode and the disturbance margins of the equilibria at ``n``
     poses, with ``K``'s symmetric part for ``H_r`` and the paper's servos (a motor on every joint 1
     and the tendons) for ``P``.
 
-    ``terms(hand, params, options, p, R, tau_a)`` gives :func:`rolling_hessian`'s dict with
-    ``forces`` (default that NumPy reference; with ``kp_star``, ``stable``, ``min_eigenvalue`` and
-    ``mode`` of its own, those) and ``margins`` is
-    :func:`~handsynth.model.stability.load_margins` (default): the fast engine passes its
-    compiled ones (``engines.fast_rolling``).
+    The NumPy reference: :func:`rolling_hessian`'s central differences. The fast engine's
+    kernel (``engines.rolling_kernels``, through ``WorkspaceResult.stability``) takes the same
+    terms in closed form (M9a).
 
     Returns
     -------
     handsynth.model.stability.Stability
     """
-    from .stability import Stability, check_servo_stiffness, load_margins
+    from .stability import Stability, check_servo_stiffness
     from .statics import pose_statics
 
-    if terms is None:
-
-        def terms(hand, params, options, p, R, tau_a):
-            return rolling_hessian(hand, params, options, p, R, tau_a, forces=True)
-
-    margins_of = load_margins if margins is None else margins
     if kp is not None:
         kp = check_servo_stiffness(kp)
     p = np.asarray(p, dtype=float).reshape(-1, 3)
@@ -312,24 +304,20 @@ def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, optio
     k_all = np.flatnonzero(eq)
     for c0 in range(0, len(k_all), CHUNK):
         k = k_all[c0 : c0 + CHUNK]
-        t = terms(hand, unit, wide, p[k], R[k], st["tau_a"][k])
-        if "min_eigenvalue" in t:  # the fast engine's own
-            vals, out["min_eigenvalue"][k], out["mode"][k] = None, t["min_eigenvalue"], t["mode"]
-        else:
-            vals, vecs = np.linalg.eigh(t["H"])
-            out["min_eigenvalue"][k] = vals[:, 0]
-            mode = vecs[:, :, 0]
-            big = np.take_along_axis(mode, np.abs(mode).argmax(axis=1)[:, None], axis=1)
-            out["mode"][k] = np.where(big < 0, -mode, mode)
-        kps = t["kp_star"] if "kp_star" in t else critical_stiffness(t["H"], t["P"], tol)  # the fast engine's own
-        stable = t["stable"] if "stable" in t else vals[:, 0] > tol
+        t = rolling_hessian(hand, unit, wide, p[k], R[k], st["tau_a"][k], forces=True)
+        vals, vecs = np.linalg.eigh(t["H"])
+        out["min_eigenvalue"][k] = vals[:, 0]
+        mode = vecs[:, :, 0]
+        big = np.take_along_axis(mode, np.abs(mode).argmax(axis=1)[:, None], axis=1)
+        out["mode"][k] = np.where(big < 0, -mode, mode)
+        stable = vals[:, 0] > tol
         out["stable"][k] = stable
-        out["kp_star"][k] = kps
+        out["kp_star"][k] = critical_stiffness(t["H"], t["P"], tol)
         cases = {"": (0.0, stable)}
         if kp is not None:
             cases["_servo"] = (kp, out["kp_star"][k] < kp)
         for suffix, (kp_m, held) in cases.items():
-            fm, mm, wf = _rolling_margins(t, st, k, kp_m, unit.mu, held, margins_of)
+            fm, mm, wf = _rolling_margins(t, st, k, kp_m, unit.mu, held)
             target = servo if suffix else out
             target[f"force_margin{suffix}"][k], target[f"moment_margin{suffix}"][k] = fm, mm
             target[f"weakest_force{suffix}"][k] = wf
@@ -337,19 +325,21 @@ def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, optio
 
 
 def _rolling_margins(terms: dict[str, np.ndarray], st: dict[str, np.ndarray], k: np.ndarray, kp: float, mu: float,
-                     held: np.ndarray, margins) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+                     held: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """M10: S11-S12 with the pads rolling, at the poses ``k`` of ``st`` (``terms``: theirs, from
     :func:`rolling_hessian` with ``forces``). The load moves the object by ``y = (K + kp P)^-1 w``
     (``K`` whole: the equilibrium's residual along the rolling motion is ``K y``), the contact
     forces by ``(dlam + kp dlam_servo) y`` and the actuators by ``-kp B J_pc y``; S12 by
-    ``margins`` (:func:`~handsynth.model.stability.load_margins` or the fast engine's)."""
+    :func:`~handsynth.model.stability.load_margins`."""
+    from .stability import load_margins
+
     m = np.flatnonzero(held)
     S = terms["K"][m] + kp * terms["P"][m]
     dy = np.linalg.solve(S, np.broadcast_to(np.eye(6), (len(m), 6, 6)))  # (S11) y per unit load, columns
     dlam = (terms["dlam"][m] + kp * terms["dlam_servo"][m]) @ dy[:, None]  # (m, 3, 3, 6)
     dtau = -kp * terms["BJ"][m] @ dy
     km = k[m]
-    return margins(dlam, dtau, st["f"][km], st["n_in"][km], st["tau_a"][km], mu, held)
+    return load_margins(dlam, dtau, st["f"][km], st["n_in"][km], st["tau_a"][km], mu, held)
 
 
 def rolling_squeeze_stiffness(

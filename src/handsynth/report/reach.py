@@ -58,20 +58,21 @@ def own_transmissions() -> str:
     return f"{text or 'no preset has its own'}; the others at the paper's defaults, Kr {d.Kr:g}, Tr {d.Tr:g}"
 
 
-def _reach(hand, params, options, kp, act, grid, generations=None):
+def _reach(hand, params, options, kp, act, grid, generations=None, rays=None):
     """:func:`~handsynth.manipulate.reachable`, or None where no held upright pose starts it (with
-    the reason)."""
+    the reason); ``rays`` only for a hand with fewer than six inputs (its continuation samples)."""
     try:
         return reachable(hand, params=params, options=options, kp=kp, actuation=act, grid=grid,
-                         generations=generations), ""  # fmt: skip
+                         generations=generations, rays=rays if act.n_inputs < 6 else None), ""  # fmt: skip
     except ParameterError as exc:  # no held upright pose to start from
         return None, str(exc)
 
 
-def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
-                generations: int | None = None) -> pd.DataFrame:  # fmt: skip
+def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None, generations: int | None = None,
+                rays: int | None = None) -> pd.DataFrame:  # fmt: skip
     """One row per case, at the case's own ``(Kr, Tr)`` and again at :data:`COMMON_PARAMS`
-    (``generations``: the continuation's rounds, default ``reachable``'s).
+    (``generations`` and ``rays``: the continuation's rounds and runs for a hand with fewer than
+    six inputs, default ``reachable``'s).
 
     Returns
     -------
@@ -89,7 +90,7 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
         kp_i = act.kp if act.kp is not None else kp  # a hand file's own servos (the Barrett's worm drives)
         row = {"design": label, "kr": params.Kr, "tr": params.Tr, "kp": kp_i,
                "joint1": "coupled" if not act.is_independent else "free", "inputs": act.n_inputs}  # fmt: skip
-        r, why = _reach(hand, params, options, kp_i, act, grid, generations)
+        r, why = _reach(hand, params, options, kp_i, act, grid, generations, rays)
         if r is None:
             row.update(under_actuated=None, stable=None, held=None, reached=0, method="none", runs_end=why[:80])
         else:
@@ -104,7 +105,7 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
             )  # fmt: skip
         same = (params.Kr, params.Tr) == (COMMON_PARAMS.Kr, COMMON_PARAMS.Tr)
         common = r if same else _reach(hand, replace(params, Kr=COMMON_PARAMS.Kr, Tr=COMMON_PARAMS.Tr), options,
-                                       kp_i, act, grid, generations)[0]  # fmt: skip
+                                       kp_i, act, grid, generations, rays)[0]  # fmt: skip
         row.update(
             held_common=None if common is None else common.valid, reached_common=0 if common is None else common.n
         )

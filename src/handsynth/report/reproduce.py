@@ -47,6 +47,8 @@ __all__ = ["reproduce", "STUDIES", "study_spec"]
 
 STUDIES = ("paper-table1-ua", "paper-symmetry", "paper-stiffness", "paper-palm", "paper-discretization")
 QUICK_GRIDS = ["tiny", "coarse", "fig5-1"]
+QUICK_REACH_RAYS = 16
+"""The quick report's continuation runs a coupled hand's reach takes (one round; 64 in the full one)."""
 
 
 def study_spec(name: str, quick: bool = False) -> SweepSpec:
@@ -323,7 +325,8 @@ def reproduce(
     from .reach import COMMON_PARAMS, REACH_KP, own_transmissions, reach_table, reach_verdict
 
     tr_ = time.perf_counter()
-    reach = reach_table(NAMED_GRIDS["coarse" if quick else "paper"], generations=1 if quick else None)
+    reach = reach_table(NAMED_GRIDS["coarse" if quick else "paper"], generations=1 if quick else None,
+                        rays=QUICK_REACH_RAYS if quick else None)  # fmt: skip
     _write_table(reach, out / "tables" / "reach")
     log(f"  reachable workspaces ({len(reach)} hands): {time.perf_counter() - tr_:.1f} s")
 
