@@ -90,9 +90,14 @@ def add(sub: argparse._SubParsersAction) -> None:
     )
     _common(p)
     g = p.add_argument_group("continuation")
-    g.add_argument("--method", choices=("auto", "grid", "continuation"), default="auto",
+    g.add_argument("--method", choices=("auto", "grid", "lattice", "continuation"), default="auto",
                    help="grid: the held grid poses connected to the start (six inputs, point contacts); "
-                        "continuation: samples of continuation runs; auto: grid where it applies")  # fmt: skip
+                        "lattice: the same without the grid's walls, on the grid extended at its own spacing "
+                        "while the set touches its sides (tilt to 180, spin to +-180 deg); continuation: "
+                        "samples of continuation runs; auto: grid where it applies")  # fmt: skip
+    g.add_argument("--check", type=_check_count, default=1000,
+                   help="--method lattice: cells checked by a continuation path, outward from the start in the "
+                        "search's order (a number, or 'all'; 0 none)")  # fmt: skip
     g.add_argument("--rays", type=count(0), default=None,
                    help="continuation runs (default: 2 per input with the grid method, the check; 64 with the "
                         "continuation method, the samples)")  # fmt: skip
@@ -235,6 +240,34 @@ def _print_path_si(scale, si: dict[str, Any], kp: float) -> None:
           f"forces   at the end: {', '.join(parts)} (tendon tensions, motor torques)")  # fmt: skip
 
 
+def _check_count(text: str) -> int | None:
+    """``--check``: a whole number >= 0, or ``all`` (None)."""
+    if text.strip().lower() == "all":
+        return None
+    try:
+        return count(0)(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"{text[:60]!r} is not a whole number >= 0 or 'all'") from None
+
+
+def _print_lattice(lat: dict[str, Any], grid_name: str) -> None:
+    """The lattice method's lines of ``reach``."""
+    d = lat["lattice"]
+    print(f"lattice    {d['positions']:,} positions x {d['orientations']:,} orientations (the {grid_name} grid "
+          f"extended by {d['rings']} rings, {d['below']} layers below, {d['above']} above, {d['tilt_rings']} tilt "
+          f"rings, {d['spins']} spins each side; {lat['rounds']} rounds)\n"
+          f"inside     {lat['inside_base_grid']:,} of the reached cells are the {grid_name} grid's poses\n"
+          f"volume     {lat['position_volume']:.4f} L^3 of positions; at most {100 * lat['orientation_share_max']:.1f} "
+          "% of all orientations at one position")  # fmt: skip
+    for d_, reasons in lat["limits"].items():
+        print(f"  ends {d_:<6} {', '.join(f'{k} {v}' for k, v in reasons.items()) or '-'}")
+    if lat["capped"]:
+        print(f"capped     the lattice's own cap on: {', '.join(lat['capped'])} (the set may go on there)")
+    if lat["checked"]:
+        print(f"check      continuation paths to {lat['checked']:,} cells: {lat['confirmed']:,} reached "
+              f"({100 * lat['confirmed'] / lat['checked']:.1f} %)")  # fmt: skip
+
+
 def run_reach(args: argparse.Namespace) -> int:
     from .. import manipulate as mp
     from ..io import check_output_file, json_safe
@@ -248,7 +281,7 @@ def run_reach(args: argparse.Namespace) -> int:
     try:
         reach = mp.reachable(hand, start, params=params, options=options, kp=kp, actuation=actuation, grid=grid,
                             rays=args.rays, ray_length=args.ray_length, ray_step=args.ray_step,
-                            generations=args.generations, method=args.method,
+                            generations=args.generations, method=args.method, check=args.check,
                             engine=args.engine, seed=args.seed, progress=bar)  # fmt: skip
     finally:
         bar.close()
@@ -276,23 +309,29 @@ def run_reach(args: argparse.Namespace) -> int:
         else "--method continuation"
     )
     what = ("grid poses (the connected part of the held poses that holds the start)" if reach.method == "grid"
-            else f"continuation samples, a lower bound ({why})")  # fmt: skip
+            else "lattice cells (the held poses connected to the start, without the grid's walls)"
+            if reach.method == "lattice" else f"continuation samples, a lower bound ({why})")  # fmt: skip
     print(f"hand       {out['hand']}  ({actuation.describe()}; Kr {params.Kr:g}, Tr {params.Tr:g})\n"
           f"grid       {grid.name}: under-actuated {reach.under_actuated:,}, stable {reach.stable:,}, "
           f"held at kp {kp:g}: {reach.valid:,}\n"
-          f"reached    {reach.n:,} {what}; {out['grid_cells']:,} grid cells")  # fmt: skip
+          f"reached    {reach.n:,} {what}"
+          + ("" if reach.lattice is not None else f"; {out['grid_cells']:,} grid cells"))  # fmt: skip
     for k in ("x", "y", "z"):
         mm = f"  ({out['si']['ranges_mm'][k][0]:+.1f} .. {out['si']['ranges_mm'][k][1]:+.1f} mm)" if "si" in out else ""
         print(f"  {k:<8} {rng[k][0]:+.4f} .. {rng[k][1]:+.4f} finger lengths{mm}")
     for k in ("tilt", "spin"):
         print(f"  {k:<8} {rng[k][0]:+.2f} .. {rng[k][1]:+.2f} deg")
+    if reach.lattice is not None:
+        _print_lattice(out["lattice"], grid.name)
     if reach.agreement is not None:
         print(
             f"check      {len(reach.rays)} continuation runs: {100 * reach.agreement:.1f} % of their steps on a "
             f"held grid pose are in the reached set ({100 * reach.off_grid:.1f} % fall between held grid poses)"
         )
     stops = ", ".join(f"{k} {v}" for k, v in out["ray_stops"].items())
-    print(f"runs ended {stops}\ntime       {seconds:.2f} s")
+    if stops:
+        print(f"runs ended {stops}")
+    print(f"time       {seconds:.2f} s")
     if args.scale is not None:
         print(f"in SI      {args.scale.describe()}; servos {args.scale.servo_text(kp)}")
     if args.plot:

@@ -24,11 +24,12 @@ class Reach:
 
     Attributes
     ----------
-    method : {"grid", "continuation"}
+    method : {"grid", "lattice", "continuation"}
         ``grid``: the connected part of the grid's valid poses that holds the start (six
-        independent inputs, point contacts); ``continuation``: samples of continuation runs (gears,
-        whose reachable poses are a lower-dimensional set; rolling pads, whose state a pose does
-        not fix).
+        independent inputs, point contacts); ``lattice``: the same on a lattice of the grid's
+        spacing that extends past the grid's bounds while the set touches them (M11: reach
+        without walls); ``continuation``: samples of continuation runs (gears, whose reachable
+        poses are a lower-dimensional set; rolling pads, whose state a pose does not fix).
     start : Grasp
     p, R : (n, 3) array, (n, 3, 3) array
         The reached poses (grid poses, or the continuation's samples).
@@ -60,6 +61,9 @@ class Reach:
     rays: list = field(default_factory=list)
     agreement: float | None = None
     off_grid: float | None = None
+    lattice: object | None = None
+    """``lattice``: the :class:`~handsynth.manipulate.lattice.LatticeReach` (the lattice, the
+    cells, what ended the set, the continuation check)."""
 
     @property
     def n(self) -> int:
@@ -78,12 +82,15 @@ class Reach:
         return out
 
     def summary(self) -> dict[str, object]:
-        return {
+        out = {
             "method": self.method, "reached": self.n, "grid_cells": int(len(np.unique(self.grid_cells))),
             "valid": self.valid, "under_actuated": self.under_actuated, "stable": self.stable,
             "ranges": self.ranges(), "agreement": self.agreement, "off_grid": self.off_grid, "rays": len(self.rays),
             "ray_stops": _count([t.stop for t in self.rays]), "start": self.start.p.tolist(),
         }  # fmt: skip
+        if self.lattice is not None:
+            out["lattice"] = self.lattice.summary()
+        return out
 
 
 def _count(items) -> dict[str, int]:
@@ -153,6 +160,39 @@ def _nearest_cells(grid, p: np.ndarray, R: np.ndarray) -> np.ndarray:
     return a * grid.n_orientations + b
 
 
+def _start_cell(g, valid: np.ndarray, grasp: Grasp, kp: float) -> int:
+    """The grid pose the search starts from: the grasp's nearest, or where that is not held the
+    held pose nearest its position."""
+    start_cell = _nearest_cells(g, grasp.p[None], grasp.R[None])[0]
+    if valid[start_cell]:
+        return int(start_cell)
+    near = np.flatnonzero(valid)
+    if len(near) == 0:
+        raise ParameterError(f"no pose of the grid {g.name!r} is held at kp = {kp:g} (the start is held, "
+                             "between grid poses): a stiffer --kp or a finer --grid")  # fmt: skip
+    pos = g.positions[near // g.n_orientations]
+    return int(near[np.argmin(np.linalg.norm(pos - grasp.p, axis=1))])
+
+
+def _lattice(sys: _System, grasp: Grasp, g, params, options, engine, progress, check, seed, traj, common) -> Reach:
+    """``reachable(method="lattice")``: M11 (:mod:`handsynth.manipulate.lattice`)."""
+    from ..engines import workspace
+    from .lattice import lattice_reach
+
+    def held_of(lat):
+        r = workspace(sys.h, params, lat, options, engine=engine, detail=False)
+        idx = r.kinematics.pose_index[r.under]
+        valid = np.zeros(lat.n_poses, bool)
+        valid[idx[_held(sys, lat, idx, r.stability())]] = True
+        return valid
+
+    lat = lattice_reach(sys, grasp, g, held_of, lambda lat, valid: _start_cell(lat, valid, grasp, sys.kp),
+                        progress=progress, check=check, seed=seed)  # fmt: skip
+    L = lat.lattice
+    P, RR = L.positions[lat.cells // L.n_orientations], L.rotations[lat.cells % L.n_orientations]
+    return Reach(method="lattice", p=P, R=RR, grid_cells=lat.cells, rays=traj, lattice=lat, **common)
+
+
 def _held(sys: _System, g, idx: np.ndarray, stab) -> np.ndarray:
     """Which of the grid's under-actuated poses ``idx`` the hand holds at its ``kp`` under its own
     actuation: the stability model's ``held`` for the paper's (a motor of ratio 1 on every joint
@@ -201,7 +241,7 @@ def _rays(sys: _System, grasp: Grasp, n_rays: int, length: float, step: float, s
     return out
 
 
-METHODS = ("auto", "grid", "continuation")
+METHODS = ("auto", "grid", "lattice", "continuation")
 """How :func:`reachable` finds the set."""
 
 
@@ -222,16 +262,22 @@ def reachable(
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
     method: str = "auto",
+    check: int | None = 1000,
 ) -> Reach:
     """The reachable workspace from a start grasp (M5-M6).
 
     Parameters
     ----------
-    method : {"auto", "grid", "continuation"}
+    method : {"auto", "grid", "lattice", "continuation"}
         ``grid``: the grid's neighbour graph of the held poses (six independent inputs, point
-        contacts); ``continuation``: samples of continuation runs (a lower bound of the set);
-        ``auto``: ``grid`` where it applies, else ``continuation`` (coupled hands, whose reachable
-        poses are a lower-dimensional set, and rolling pads, whose state a pose does not fix).
+        contacts); ``lattice``: the same without the grid's walls (M11), the grid extended at its
+        own spacing for as long as the set touches its sides; ``continuation``: samples of
+        continuation runs (a lower bound of the set); ``auto``: ``grid`` where it applies, else
+        ``continuation`` (coupled hands, whose reachable poses are a lower-dimensional set, and
+        rolling pads, whose state a pose does not fix).
+    check : int or None
+        ``lattice``: the cells checked by a continuation path, the first of the search's order
+        (nearest the start; None: all of them).
     grid : PoseGrid, optional
         Default the paper grid.
     rays : int, optional
@@ -261,11 +307,13 @@ def reachable(
     pads = as_hand(hand).has_pads
     if method not in METHODS:
         raise ParameterError(f"method = {method!r} is not one of: {', '.join(METHODS)}")
-    if method == "grid" and (pads or act.n_constraints):
+    if method in ("grid", "lattice") and (pads or act.n_constraints):
         why = "rolling pads (a pose does not fix the contacts)" if pads else "a coupled hand (fewer than six inputs)"
-        raise ParameterError(f"method = 'grid' needs six independent inputs and point contacts, not {why}: "
+        raise ParameterError(f"method = {method!r} needs six independent inputs and point contacts, not {why}: "
                              "use 'continuation' or 'auto'")  # fmt: skip
-    on_grid = method == "grid" or (method == "auto" and not pads and act.n_constraints == 0)
+    if check is not None and (isinstance(check, bool) or not isinstance(check, int) or check < 0):
+        raise ParameterError(f"check = {check!r} is outside the allowed range: whole numbers >= 0")
+    on_grid = method in ("grid", "lattice") or (method == "auto" and not pads and act.n_constraints == 0)
     for name, v, lo, hi in (("ray_length", ray_length, 0.0, 10.0), ("ray_step", ray_step, 1e-5, 1.0)):
         if isinstance(v, bool) or not isinstance(v, int | float) or not (lo < v <= hi):
             raise ParameterError(f"{name} = {v!r} is outside the allowed range ({lo:g}, {hi:g}] (rad)")
@@ -275,7 +323,7 @@ def reachable(
     res = workspace(sys.h, params, g, options, engine=engine, detail=False)
     stab = res.stability()
     ua_idx = res.kinematics.pose_index[res.under]
-    n_rays = rays if rays is not None else (2 * act.n_inputs if on_grid else 64)
+    n_rays = rays if rays is not None else (0 if method == "lattice" else 2 * act.n_inputs if on_grid else 64)
     if isinstance(n_rays, bool) or not isinstance(n_rays, int) or not 0 <= n_rays <= 10_000:
         raise ParameterError(f"rays = {n_rays!r} is outside the allowed range [0, 10000]")
     gens = generations if generations is not None else (1 if on_grid else 3)
@@ -283,19 +331,15 @@ def reachable(
         raise ParameterError(f"generations = {gens!r} is outside the allowed range [1, 100]")
     traj = _rays(sys, grasp, n_rays, ray_length, ray_step, seed, progress, gens)
     common = {"start": grasp, "under_actuated": int(res.under_actuated), "stable": int(stab.stable.sum())}
+    if method == "lattice":  # valid: the base grid's held poses, as the grid method counts them
+        common["valid"] = int(_held(sys, g, ua_idx, stab).sum())
+        return _lattice(sys, grasp, g, params, options, engine, progress, check, seed, traj, common)
     if on_grid:
         valid = np.zeros(g.n_poses, bool)
         valid[ua_idx[_held(sys, g, ua_idx, stab)]] = True
         A = neighbour_graph(g, valid)
         _, labels = connected_components(A, directed=False)
-        start_cell = _nearest_cells(g, grasp.p[None], grasp.R[None])[0]
-        if not valid[start_cell]:  # the start is between grid poses: its nearest valid neighbour
-            near = np.flatnonzero(valid)
-            if len(near) == 0:
-                raise ParameterError(f"no pose of the grid {g.name!r} is held at kp = {kp:g} (the start is held, "
-                                     "between grid poses): a stiffer --kp or a finer --grid")  # fmt: skip
-            pos = g.positions[near // g.n_orientations]
-            start_cell = near[np.argmin(np.linalg.norm(pos - grasp.p, axis=1))]
+        start_cell = _start_cell(g, valid, grasp, kp)  # between grid poses: the nearest held one
         cells = np.flatnonzero(valid & (labels == labels[start_cell]))
         P, RR = g.positions[cells // g.n_orientations], g.rotations[cells % g.n_orientations]
         agreement, off_grid = None, None

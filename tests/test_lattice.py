@@ -1,0 +1,141 @@
+"""Reach without walls (issue 30 item 1; docs/model.md M11): the lattice, the search, the set's
+end in each direction, its measures and the continuation check."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from handsynth import manipulate as mp
+from handsynth.design import DEFAULT_OPTIONS, SYMMETRIC_HAND, SYMMETRIC_PARAMS, ParameterError
+from handsynth.grid import PoseGrid, get_grid
+from handsynth.manipulate.lattice import LIMIT_KINDS, LatticeGrid, LatticeReach, _orientation_weights
+from handsynth.model.stability import grasp_stability
+from handsynth.model.statics import pose_statics
+
+from .conftest import run_cli
+
+KP = 100.0
+COARSE = get_grid("coarse")
+
+
+@pytest.fixture(scope="module")
+def lattice_reach():
+    return mp.reachable(SYMMETRIC_HAND, grid=COARSE, kp=KP, method="lattice", check=None)
+
+
+def test_the_lattice_is_its_grid_extended_at_the_grids_own_spacing():
+    """With no extension the lattice is its grid, array for array; extended, its first positions
+    and orientations are still the grid's, bit for bit, and its poses are those of the grid
+    built by PoseGrid's own rule with the wider bounds (the same set, to rounding)."""
+    plain = LatticeGrid.around(COARSE)
+    assert np.array_equal(plain.positions, COARSE.positions) and np.array_equal(plain.rotations, COARSE.rotations)
+    lat = LatticeGrid.around(COARSE, rings=2, below=3, above=1, tilt_rings=2, spins=2)
+    assert np.array_equal(lat.positions[: COARSE.n_positions], COARSE.positions)
+    assert np.array_equal(lat.rotations[: COARSE.n_orientations], COARSE.rotations)
+    wide = PoseGrid("wide", step=0.1, radius=0.85, z_lo=-0.1, z_hi=1.1, n_tilt=4, max_tilt=math.pi / 2, n_spin=7,
+                    max_spin=math.pi / 2)  # fmt: skip
+    assert (lat.n_positions, lat.n_orientations) == (wide.n_positions, wide.n_orientations)
+    key = np.round(lat.positions, 9)
+    assert {tuple(r) for r in key} == {tuple(r) for r in np.round(wide.positions, 9)}
+    assert np.abs(np.sort(lat.rotations.reshape(len(lat.rotations), -1), axis=0)
+                  - np.sort(wide.rotations.reshape(len(wide.rotations), -1), axis=0)).max() < 1e-12  # fmt: skip
+    cells = np.array([0, 5 * lat.n_orientations + 3, lat.n_poses - 1])
+    assert lat.base_index(cells).tolist() == [0, 5 * COARSE.n_orientations + 3, -1]
+
+
+def test_the_lattices_measures_tile_space_and_the_rotation_group():
+    """Each position's cell is its ring's annulus shared by its points, ``step`` high: one layer
+    of the lattice tiles the disc of radius ``(rings + 1/2) step``. The orientations' cells, with
+    tilt to 180 degrees and spin around the circle, tile the rotations: their shares sum to 1."""
+    lat = LatticeGrid.around(COARSE, rings=1)
+    layer = np.flatnonzero(np.isclose(lat.positions[:, 2], lat.positions[0, 2]))
+    r = LatticeReach(lattice=lat, cells=layer * lat.n_orientations, parents=np.full(len(layer), -1), inside=0)
+    n_ring = int(lat.ring_index.max())
+    assert r.position_volume() == pytest.approx(math.pi * ((n_ring + 0.5) * lat.step) ** 2 * lat.step, rel=1e-12)
+    full = LatticeGrid.around(COARSE, tilt_rings=6, spins=5)
+    assert full.max_tilt == pytest.approx(math.pi) and full.max_spin == pytest.approx(math.pi)
+    assert _orientation_weights(full).sum() == pytest.approx(1.0, rel=1e-12)
+
+
+def test_reach_without_walls_is_the_grids_answer_inside_the_grid_and_goes_past_its_bounds(lattice_reach):
+    """The symmetric hand on the coarse lattice: the reached cells inside the grid are the grid
+    method's, pose by pose; the set goes below the grid's lowest layer (z 0.2), as `manipulate`
+    takes the ball there; every cell is held by the NumPy reference (the static model's
+    under-actuated test and S10's held test at the pose)."""
+    r = lattice_reach
+    grid = mp.reachable(SYMMETRIC_HAND, grid=COARSE, kp=KP, method="grid", rays=0)
+    lat = r.lattice
+    inside = lat.lattice.base_index(lat.cells)
+    assert set(inside[inside >= 0].tolist()) == set(grid.grid_cells.tolist())
+    assert lat.inside == grid.n and r.valid == grid.valid
+    assert r.ranges()["z"][0] < COARSE.z_lo - 0.05
+    st = pose_statics(SYMMETRIC_HAND, SYMMETRIC_PARAMS, DEFAULT_OPTIONS, r.p, r.R)
+    assert st["under"].all()
+    assert grasp_stability(SYMMETRIC_HAND, SYMMETRIC_PARAMS, DEFAULT_OPTIONS, r.p, r.R).held(KP).all()
+
+
+def test_reach_without_walls_is_a_whole_connected_part_of_the_held_lattice(lattice_reach):
+    """By a second route: the held cells of the final lattice, the grid method's neighbour graph
+    (scipy's connected components on the dense relation) and the start's component are the
+    reached cells; and the set touches no side of the lattice it could have grown past."""
+    from scipy.sparse.csgraph import connected_components
+
+    from handsynth.engines import workspace
+
+    r = lattice_reach
+    L = r.lattice.lattice
+    res = workspace(SYMMETRIC_HAND, SYMMETRIC_PARAMS, L, DEFAULT_OPTIONS)
+    idx = res.kinematics.pose_index[res.under]
+    valid = np.zeros(L.n_poses, bool)
+    valid[idx[res.stability().held(KP)]] = True
+    _, labels = connected_components(mp.neighbour_graph(L, valid), directed=False)
+    start = r.lattice.cells[0]
+    assert set(np.flatnonzero(valid & (labels == labels[start])).tolist()) == set(r.lattice.cells.tolist())
+    pos, o = r.lattice.cells // L.n_orientations, r.lattice.cells % L.n_orientations
+    tilt, _, spin = L.orientation_angles
+    assert L.ring_index[pos].max() < L.ring_index.max()
+    z = L.positions[pos, 2]
+    assert L.positions[:, 2].min() < z.min() and z.max() < L.positions[:, 2].max()
+    assert tilt[o].max() < tilt.max() and np.abs(spin[o]).max() < np.abs(spin).max()
+    assert r.lattice.capped == [] and r.lattice.rounds >= 2
+
+
+def test_every_reached_cell_is_reached_by_a_continuation_path_and_the_ends_are_named(lattice_reach):
+    """check=None: a continuation path to every cell, outward from the start (issue 30 item 1);
+    each direction's end is named by the path checks' reasons one lattice step beyond."""
+    lat = lattice_reach.lattice
+    assert lat.checked == len(lat.cells) and lat.confirmed == lat.checked
+    assert set(lat.limits) == {"+x", "-x", "+y", "-y", "+z", "-z", "tilt", "+spin", "-spin"}
+    for d, reasons in lat.limits.items():
+        assert reasons and set(reasons) <= set(LIMIT_KINDS), (d, reasons)
+    per = lat.per_position()
+    assert len(per["p"]) == len(np.unique(lat.cells // lat.lattice.n_orientations))
+    assert per["tilt_max"].max() == pytest.approx(lattice_reach.ranges()["tilt"][1])
+    assert (per["spin_min"] <= per["spin_max"]).all() and (per["orientation_share"] > 0).all()
+
+
+def test_cli_reach_without_walls_reports_the_librarys_numbers(capsys, lattice_reach):
+    code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--method", "lattice", "--check", "40", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    lat = data["lattice"]
+    assert data["method"] == "lattice" and data["reached"] == lattice_reach.n
+    assert lat["inside_base_grid"] == lattice_reach.lattice.inside and lat["checked"] == 40
+    assert lat["confirmed"] == 40 and lat["limits"] == lattice_reach.lattice.limits
+    assert lat["lattice"]["positions"] == lattice_reach.lattice.lattice.n_positions
+    code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--method", "lattice", "--check", "0")
+    assert code == 0, err
+    assert "without the grid's walls" in out and "ends tilt" in out and "inside" in out
+    for argv, needle in ((["--hand", "yale-model-o-coupled"], "method = 'lattice' needs six independent inputs"),
+                         (["--check", "x"], "is not a whole number >= 0 or 'all'")):  # fmt: skip
+        code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--method", "lattice", *argv)
+        assert code == 2 and needle in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_reachable_refuses_a_bad_check():
+    with pytest.raises(ParameterError, match="check = -1"):
+        mp.reachable(SYMMETRIC_HAND, grid=get_grid("tiny"), kp=KP, method="lattice", check=-1)
