@@ -19,7 +19,6 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .fast_kernels import _ja_eliminate, _ja_solve, _spring_terms
 from .pose_kernel import (
     F_AX,
     F_AY,
@@ -29,23 +28,14 @@ from .pose_kernel import (
     F_KY,
     F_KZ,
     F_OFF,
-    F_TRS,
     FSTRIDE,
-    G_DELTA2,
-    G_DELTA3,
-    G_JA_TOL,
     J_P,
     NGLOBAL,
-    POSE_SINGULAR,
     V_B,
     V_C,
     V_G,
-    V_N,
     V_R,
-    V_TH,
     V_W,
-    pose_jacobian,
-    solve_pose,
 )
 from .stability_kernels import (
     _CALLED,
@@ -54,10 +44,6 @@ from .stability_kernels import (
     J_RES,
     J_TA,
     J_TRI,
-    J_U,
-    J_U0,
-    J_V,
-    J_V0,
     K_BJ,
     K_EV,
     K_H,
@@ -74,7 +60,6 @@ from .stability_kernels import (
     P_KR,
     P_MU,
     P_TOL,
-    P_TR,
     R_EIG,
     R_KP,
     R_MARGIN,
@@ -82,16 +67,13 @@ from .stability_kernels import (
     R_SERVO,
     R_STABLE,
     V_LAM,
-    V_T1,
-    V_T2,
     V_TRS,
-    X_E,
     X_INV,
-    X_M3,
     _cholesky,
     _critical_stiffness,
     _inverse_transpose,
     _load_margins,
+    _pose_forces,
     _softest_mode,
 )
 
@@ -173,51 +155,15 @@ def _rolling_pose(geo, mode, px, py, pz, Rc, Nc, rho, coef, par, cos0, sin0, cos
     """One pose of :func:`rolling_stability` into ``out`` (NRES,): the object at ``p``, the
     contacts' offsets ``Rc`` and outward normals ``Nc`` (3, 3); ``V``, ``J``, ``M``, ``X``, ``W``
     the scratch (``M[K_K]`` and ``W`` keep ``K`` and ``dlambda/dy``)."""
-    tr, kr, mu, tol, kp = par[P_TR], par[P_KR], par[P_MU], par[P_TOL], par[P_KP]
+    kr, mu, tol, kp = par[P_KR], par[P_MU], par[P_TOL], par[P_KP]
     detail = par[P_DETAIL] > 0.0
     H, BJ, Sx, L, Xi, Ve, Y, K, Dy = M[K_H], M[K_BJ], M[K_SX], M[K_L], M[K_X], M[K_EV], M[K_Y], M[K_K], M[K_DY]
-    d2, d3 = geo[G_DELTA2], geo[G_DELTA3]
-    # under-actuated poses: every finger passes (the workspace's decisions)
-    ok = solve_pose(geo, mode, px, py, pz, Rc, Nc, 1, V, J) != POSE_SINGULAR
-    if ok:
-        pose_jacobian(px, py, pz, V, J)
-    u, v, ta = J[J_U], J[J_V], J[J_TA]
-    if ok:
-        _spring_terms(geo, V, J, d2, d3, J[J_U0], J[J_V0])
-        det = _ja_solve(X[X_E], _ja_eliminate(geo, J, J[J_U0], J[J_V0], X[X_E]), tr, X[X_M3], u, v)
-        ok = abs(det) >= geo[G_JA_TOL]
-    out[R_STABLE] = 0.0
-    out[R_KP] = out[R_EIG] = np.nan
-    for a in range(5):
-        out[R_MARGIN + a] = np.nan
-        if kp > 0.0:
-            out[R_SERVO + a] = np.nan
-    for a in range(6):
-        out[R_MODE + a] = np.nan
-    if not ok:  # not an under-actuated pose of this parameter set: nothing to say
+    if not _pose_forces(geo, mode, px, py, pz, Rc, Nc, par, out, V, J, X):  # the point contact's statics
         return
-    for a in range(6):
-        ta[a] = u[a] + kr * v[a]
-    for i in range(3):  # the joints' torques (eq. 8) and the contact forces G_i tau_i (eq. 6)
+    for i in range(3):
         f = NGLOBAL + FSTRIDE * i
-        ks, krs, tri = geo[f + F_K2S], geo[f + F_KRS], tr * geo[f + F_TRS]
-        V[V_TRS, i] = tri
-        t0 = ta[2 * i]
-        t1 = ta[2 * i + 1] - ks * (V[V_TH + i, 1] - d2)
-        t2 = tri * ta[2 * i + 1] - kr * ks * krs * (V[V_TH + i, 2] - d3)
-        g = V_G + 3 * i
-        for x in range(3):
-            V[V_LAM + i, x] = V[g, x] * t0 + V[g + 1, x] * t1 + V[g + 2, x] * t2
-        # tangent directions of the cone, as the reference picks them
-        nx, ny, nz = V[V_N + i, 0], V[V_N + i, 1], V[V_N + i, 2]
-        ax, ay, az = 0.0, nz, -ny  # n x (1, 0, 0)
-        if math.sqrt(ax * ax + ay * ay + az * az) < 0.5:
-            ax, ay, az = -nz, 0.0, nx  # n x (0, 1, 0)
-        nrm = math.sqrt(ax * ax + ay * ay + az * az)
-        ax, ay, az = ax / nrm, ay / nrm, az / nrm
-        V[V_T1 + i, 0], V[V_T1 + i, 1], V[V_T1 + i, 2] = ax, ay, az
-        V[V_T2 + i, 0], V[V_T2 + i, 1], V[V_T2 + i, 2] = ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax
-        _rolling_derivatives(geo, i, V, J, Nc, rho[i], coef[i], ks, kr * ks * krs, K, W)
+        ks = geo[f + F_K2S]
+        _rolling_derivatives(geo, i, V, J, Nc, rho[i], coef[i], ks, kr * ks * geo[f + F_KRS], K, W)
     for i in range(3):  # S9: servo coordinates theta_i1 and L_i = theta_i2 + Tr t_i theta_i3
         tri = V[V_TRS, i]
         for a in range(6):

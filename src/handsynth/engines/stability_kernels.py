@@ -488,27 +488,24 @@ def stability(geo, mode, positions, offsets, normals, pose_index, par, cos0, sin
 
 
 @njit(**_CALLED)
-def _pose(geo, mode, positions, offsets, normals, pk, par, cos0, sin0, cosf, sinf, out, V, J, M, X):
-    """One pose of :func:`stability` (``pk``: its grid index) into ``out`` (NRES,); ``V``,
-    ``J``, ``M``, ``X`` the scratch (slots above). Called, not inlined: the parallel loop's
-    analysis of a body this long took most of a 20 s first compile."""
-    tr, kr, mu, tol, kp = par[P_TR], par[P_KR], par[P_MU], par[P_TOL], par[P_KP]
-    detail = par[P_DETAIL] > 0.0
-    H, BJ, Sx, L, Xi, Ve, Y = M[K_H], M[K_BJ], M[K_SX], M[K_L], M[K_X], M[K_EV], M[K_Y]
-    n_or = offsets.shape[0]
-    jtol = geo[G_JA_TOL]
+def _pose_forces(geo, mode, px, py, pz, Rc, Nc, par, out, V, J, X):
+    """The statics of one under-actuated pose that S5-S12 build on, for the point contact's
+    :func:`_pose` and the rolling pads' kernel: the pose solved (``Rc``, ``Nc``: the contacts'
+    offsets and outward normals), ``J_p``, eq. 12's actuation ``J[J_TA]``, each tendon's
+    ``Tr t_i`` at ``V[V_TRS]``, the contact forces ``V_LAM`` (S5, from the torques of eq. 8) and
+    the cone's tangents; ``out``'s results set to "nothing to say". False where the pose is not
+    an under-actuated pose of this parameter set (a finger or ``J_a`` singular)."""
+    tr, kr, kp = par[P_TR], par[P_KR], par[P_KP]
     d2, d3 = geo[G_DELTA2], geo[G_DELTA3]
-    ip, io = pk // n_or, pk % n_or
-    px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
     # under-actuated poses: every finger passes (the workspace's decisions)
-    ok = solve_pose(geo, mode, px, py, pz, offsets[io], normals[io], 1, V, J) != POSE_SINGULAR
+    ok = solve_pose(geo, mode, px, py, pz, Rc, Nc, 1, V, J) != POSE_SINGULAR
     if ok:
         pose_jacobian(px, py, pz, V, J)
     u, v, ta = J[J_U], J[J_V], J[J_TA]
     if ok:
         _spring_terms(geo, V, J, d2, d3, J[J_U0], J[J_V0])
         det = _ja_solve(X[X_E], _ja_eliminate(geo, J, J[J_U0], J[J_V0], X[X_E]), tr, X[X_M3], u, v)
-        ok = abs(det) >= jtol
+        ok = abs(det) >= geo[G_JA_TOL]
     out[R_STABLE] = 0.0
     out[R_KP] = out[R_EIG] = np.nan
     for a in range(5):
@@ -518,7 +515,7 @@ def _pose(geo, mode, positions, offsets, normals, pk, par, cos0, sin0, cosf, sin
     for a in range(6):
         out[R_MODE + a] = np.nan
     if not ok:  # not an under-actuated pose of this parameter set: nothing to say
-        return
+        return False
     for a in range(6):
         ta[a] = u[a] + kr * v[a]
     # Fingertip forces (the Lagrange multipliers, S5) from the torques of eq. 8.
@@ -542,6 +539,25 @@ def _pose(geo, mode, positions, offsets, normals, pk, par, cos0, sin0, cosf, sin
         V[t2r, 0] = V[n, 1] * V[t1r, 2] - V[n, 2] * V[t1r, 1]
         V[t2r, 1] = V[n, 2] * V[t1r, 0] - V[n, 0] * V[t1r, 2]
         V[t2r, 2] = V[n, 0] * V[t1r, 1] - V[n, 1] * V[t1r, 0]
+    return True
+
+
+@njit(**_CALLED)
+def _pose(geo, mode, positions, offsets, normals, pk, par, cos0, sin0, cosf, sinf, out, V, J, M, X):
+    """One pose of :func:`stability` (``pk``: its grid index) into ``out`` (NRES,); ``V``,
+    ``J``, ``M``, ``X`` the scratch (slots above). Called, not inlined: the parallel loop's
+    analysis of a body this long took most of a 20 s first compile."""
+    kr, mu, tol, kp = par[P_KR], par[P_MU], par[P_TOL], par[P_KP]
+    detail = par[P_DETAIL] > 0.0
+    H, BJ, Sx, L, Xi, Ve, Y = M[K_H], M[K_BJ], M[K_SX], M[K_L], M[K_X], M[K_EV], M[K_Y]
+    n_or = offsets.shape[0]
+    ip, io = pk // n_or, pk % n_or
+    px, py, pz = positions[ip, 0], positions[ip, 1], positions[ip, 2]
+    if not _pose_forces(geo, mode, px, py, pz, offsets[io], normals[io], par, out, V, J, X):
+        return
+    for i in range(3):
+        f = NGLOBAL + FSTRIDE * i
+        ks, krs, lm = geo[f + F_K2S], geo[f + F_KRS], V_LAM + i
         # S6: springs and lambda_i . d2 c_i / dq_j dq_k = lambda_i . u_j x (u_k x (c_i - o_k))
         hq = V_HQQ + 3 * i
         for j in range(3):
