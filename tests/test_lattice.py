@@ -139,3 +139,64 @@ def test_cli_reach_without_walls_reports_the_librarys_numbers(capsys, lattice_re
 def test_reachable_refuses_a_bad_check():
     with pytest.raises(ParameterError, match="check = -1"):
         mp.reachable(SYMMETRIC_HAND, grid=get_grid("tiny"), kp=KP, method="lattice", check=-1)
+
+
+# -- the dexterous and constant-orientation workspaces (issue 30 item 2) ------------------------------
+def _brute_dexterous(reach, tilt, spin):
+    """The dexterous positions by enumeration: every orientation of the lattice whose tilt
+    (from ``R``'s third column) and spin (``spin_angle``) are within the set, reached at the
+    position."""
+    g = reach.grid
+    t = np.degrees(np.arccos(np.clip(g.rotations[:, 2, 2], -1, 1)))
+    s = np.degrees(mp.spin_angle(g.rotations))
+    want = set(np.flatnonzero((t <= tilt + 1e-6) & (np.abs(s) <= spin + 1e-6)).tolist())
+    by_pos: dict[int, set[int]] = {}
+    for c in reach.grid_cells.tolist():
+        by_pos.setdefault(c // g.n_orientations, set()).add(c % g.n_orientations)
+    return {p for p, o in by_pos.items() if want <= o}
+
+
+@pytest.mark.parametrize(("tilt", "spin"), [(0.0, 0.0), (22.5, 0.0), (22.5, 30.0), (45.0, 30.0), (90.0, 60.0)])
+def test_the_dexterous_workspace_is_where_every_orientation_of_the_set_is_reached(lattice_reach, tilt, spin):
+    d = lattice_reach.dexterous(tilt, spin)
+    g = lattice_reach.grid
+    got = {int(k) for k in np.flatnonzero((g.positions[:, None, :] == d["p"][None]).all(axis=2).any(axis=1))}
+    assert got == _brute_dexterous(lattice_reach, tilt, spin) and d["positions"] == len(got)
+    if tilt == 0.0 and spin == 0.0:  # one orientation: the constant-orientation workspace of the upright object
+        c = lattice_reach.constant_orientation(0.0, 0.0)
+        assert c["positions"] == d["positions"] and (c["tilt"], c["spin"]) == (0.0, 0.0)
+    if tilt == 90.0:  # past what the hand reaches (45 deg): no position holds all of them
+        assert d["positions"] == 0
+
+
+def test_the_dexterous_workspace_shrinks_as_the_set_grows_and_the_grid_refuses_what_it_cannot_see(lattice_reach):
+    sizes = [lattice_reach.dexterous(t, s)["positions"] for t, s in ((0, 0), (22.5, 0), (22.5, 30), (45, 30))]
+    assert sizes == sorted(sizes, reverse=True) and sizes[0] > sizes[1] > 0  # measured: 93, 24, 0, 0
+    grid = mp.reachable(SYMMETRIC_HAND, grid=COARSE, kp=KP, method="grid", rays=0)
+    assert grid.dexterous(22.5, 0)["positions"] == lattice_reach.dexterous(22.5, 0)["positions"]
+    with pytest.raises(ParameterError, match="past the grid 'coarse'"):
+        grid.dexterous(60, 30)
+    c = lattice_reach.constant_orientation(20.0, 10.0, 5.0)  # the nearest lattice orientation
+    assert (c["tilt"], c["azimuth"], c["spin"]) == pytest.approx((22.5, 0.0, 0.0), abs=1e-9)
+
+
+def test_cli_reach_gives_the_dexterous_and_constant_orientation_workspaces(capsys, lattice_reach, tmp_path):
+    png = tmp_path / "reach.png"
+    code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--method", "lattice", "--check", "0",
+                             "--dexterous", "tilt=22.5,spin=0", "--orientation", "tilt=0,spin=0", "--json")  # fmt: skip
+    assert code == 0, err
+    data = json.loads(out)
+    want = lattice_reach.dexterous(22.5, 0)
+    assert data["dexterous"]["positions"] == want["positions"] > 0 and data["dexterous"]["orientations"] == 7
+    assert data["dexterous"]["volume"] == pytest.approx(want["volume"])
+    assert data["constant_orientation"]["positions"] == lattice_reach.constant_orientation()["positions"]
+    code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--method", "lattice", "--check", "0",
+                             "--dexterous", "tilt=22.5,spin=0", "--plot", str(png))  # fmt: skip
+    assert code == 0, err
+    assert f"dexterous (tilt <= 22.5, |spin| <= 0 deg, 7 orientations) {want['positions']:,} positions" in out
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    for bad, needle in (("tilt=200,spin=0", "tilt = 200 is outside the allowed range [0, 180]"),
+                        ("tilt=20", "lacks spin=DEG"),
+                        ("roll=3,spin=1", "is not one of tilt=DEG, spin=DEG")):  # fmt: skip
+        code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--dexterous", bad)
+        assert code == 2 and needle in err and len(err.strip().splitlines()) == 1, err

@@ -95,6 +95,14 @@ def add(sub: argparse._SubParsersAction) -> None:
                         "lattice: the same without the grid's walls, on the grid extended at its own spacing "
                         "while the set touches its sides (tilt to 180, spin to +-180 deg); continuation: "
                         "samples of continuation runs; auto: grid where it applies")  # fmt: skip
+    g.add_argument("--dexterous", type=_orientation_set("tilt", "spin"), default=None, metavar="tilt=T,spin=S",
+                   help="the dexterous workspace (Merlet): the positions where every orientation with tilt <= T "
+                        "and |spin| <= S (deg) is reached; with --method grid (orientations within the grid's) "
+                        "or lattice")  # fmt: skip
+    g.add_argument("--orientation", type=_orientation_set("tilt", "spin", "azimuth"), default=None,
+                   metavar="tilt=T,spin=S[,azimuth=A]",
+                   help="the constant-orientation workspace (Merlet): the positions reached at the grid's "
+                        "orientation nearest this one (deg)")  # fmt: skip
     g.add_argument("--check", type=_check_count, default=1000,
                    help="--method lattice: cells checked by a continuation path, outward from the start in the "
                         "search's order (a number, or 'all'; 0 none)")  # fmt: skip
@@ -240,6 +248,42 @@ def _print_path_si(scale, si: dict[str, Any], kp: float) -> None:
           f"forces   at the end: {', '.join(parts)} (tendon tensions, motor torques)")  # fmt: skip
 
 
+def _orientation_set(*keys: str):
+    """An argparse type: ``key=degrees`` pairs of ``keys`` (tilt and spin required), each in
+    [0, 180] (the azimuth in [-360, 360])."""
+
+    def parse(text: str) -> dict[str, float]:
+        out: dict[str, float] = {}
+        for part in text.split(","):
+            key, sep, val = part.partition("=")
+            key = key.strip()
+            if not sep or key not in keys:
+                raise argparse.ArgumentTypeError(
+                    f"{part.strip()[:40]!r} is not one of {', '.join(k + '=DEG' for k in keys)}"
+                )
+            try:
+                x = float(val)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"{key} = {val.strip()[:40]!r} is not a number (degrees)") from None
+            lo, hi = (-360.0, 360.0) if key == "azimuth" else (0.0, 180.0)
+            if not lo <= x <= hi:
+                raise argparse.ArgumentTypeError(f"{key} = {x:g} is outside the allowed range [{lo:g}, {hi:g}] (deg)")
+            out[key] = x
+        missing = [k for k in ("tilt", "spin") if k not in out]
+        if missing:
+            raise argparse.ArgumentTypeError(f"{text[:60]!r} lacks {' and '.join(missing)}=DEG")
+        return out
+
+    return parse
+
+
+def _merlet_label(key: str, d: dict[str, Any]) -> str:
+    """The printed name of a Merlet workspace of ``reach``."""
+    if key == "dexterous":
+        return f"dexterous (tilt <= {d['tilt']:g}, |spin| <= {d['spin']:g} deg, {d['orientations']} orientations)"
+    return f"constant orientation (tilt {d['tilt']:.2f}, azimuth {d['azimuth']:.2f}, spin {d['spin']:.2f} deg)"
+
+
 def _check_count(text: str) -> int | None:
     """``--check``: a whole number >= 0, or ``all`` (None)."""
     if text.strip().lower() == "all":
@@ -285,13 +329,21 @@ def run_reach(args: argparse.Namespace) -> int:
                             engine=args.engine, seed=args.seed, progress=bar)  # fmt: skip
     finally:
         bar.close()
+    merlet = {}
+    if args.dexterous is not None:
+        merlet["dexterous"] = reach.dexterous(args.dexterous["tilt"], args.dexterous["spin"])
+    if args.orientation is not None:
+        o = args.orientation
+        merlet["constant_orientation"] = reach.constant_orientation(o["tilt"], o["spin"], o.get("azimuth", 0.0))
     seconds = time.perf_counter() - t0
     out = {"hand": _name(args, hand), "actuation": actuation.describe(), "kr": params.Kr, "tr": params.Tr, "kp": kp,
            "grid": grid.name, **reach.summary(), "seconds": seconds}  # fmt: skip
+    out.update({k: {key: v for key, v in d.items() if key != "p"} for k, d in merlet.items()})
     if args.plot:
         from ..viz.motion import plot_reach
 
-        plot_reach(reach, args.plot, title=f"handsynth reach: {out['hand']}, kp {kp:g} k2, grid {grid.name}")
+        plot_reach(reach, args.plot, title=f"handsynth reach: {out['hand']}, kp {kp:g} k2, grid {grid.name}",
+                   marked={_merlet_label(k, d): d["p"] for k, d in merlet.items()})  # fmt: skip
     if args.scale is not None:
         mm = {k: [args.scale.mm(v) for v in out["ranges"][k]] for k in ("x", "y", "z")}
         out["si"] = {"scale": args.scale.summary(kp), "ranges_mm": mm}
@@ -323,6 +375,9 @@ def run_reach(args: argparse.Namespace) -> int:
         print(f"  {k:<8} {rng[k][0]:+.2f} .. {rng[k][1]:+.2f} deg")
     if reach.lattice is not None:
         _print_lattice(out["lattice"], grid.name)
+    for key, d in merlet.items():
+        rng = "; ".join(f"{k} {a:+.3f} .. {b:+.3f}" for k, (a, b) in d["ranges"].items()) or "none"
+        print(f"{_merlet_label(key, d):<10} {d['positions']:,} positions, {d['volume']:.4f} L^3 ({rng})")
     if reach.agreement is not None:
         print(
             f"check      {len(reach.rays)} continuation runs: {100 * reach.agreement:.1f} % of their steps on a "

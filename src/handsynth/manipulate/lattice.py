@@ -21,7 +21,18 @@ import numpy as np
 
 from ..grid import PoseGrid, rotation_tilt, rotation_z
 
-__all__ = ["LatticeGrid", "LatticeReach", "lattice_reach", "DIRECTIONS", "LIMIT_KINDS", "MAX_LATTICE_POSES"]
+__all__ = [
+    "LatticeGrid",
+    "LatticeReach",
+    "lattice_reach",
+    "dexterous",
+    "constant_orientation",
+    "position_volume",
+    "orientation_angles",
+    "DIRECTIONS",
+    "LIMIT_KINDS",
+    "MAX_LATTICE_POSES",
+]
 
 MAX_LATTICE_POSES = 60_000_000
 """The lattice's own cap (poses): past it the lattice grows no further, and the output says so."""
@@ -320,14 +331,9 @@ class LatticeReach:
     rounds: int = 1
 
     def position_volume(self) -> float:
-        """The reached positions' volume (L^3): each position's cell of the ring lattice, ``step``
-        high, its ring's annulus shared by the ring's points (``pi (step / 2)^2`` for the centre)."""
+        """The reached positions' volume (L^3, :func:`position_volume`)."""
         g = self.lattice
-        pos = np.unique(self.cells // g.n_orientations)
-        k = g.ring_index[pos]
-        n_k = np.where(k > 0, np.round(np.pi * k), 1.0)
-        area = np.where(k > 0, 2.0 * np.pi * k * g.step**2, np.pi * (0.5 * g.step) ** 2) / n_k
-        return float((area * g.step).sum())
+        return position_volume(g, np.unique(self.cells // g.n_orientations))
 
     def orientation_share(self) -> np.ndarray:
         """The share of all orientations reached at each reached position (the cells' measure
@@ -362,6 +368,79 @@ class LatticeReach:
             "capped": list(self.capped), "limits": self.limits, "checked": self.checked,
             "confirmed": self.confirmed,
         }  # fmt: skip
+
+
+def position_volume(g: PoseGrid, positions: np.ndarray) -> float:
+    """The volume (L^3) of the grid's ``positions`` (indices): each position's cell of the ring
+    lattice is its ring's annulus ``2 pi k step^2`` shared by the ring's ``round(pi k)`` points
+    (``pi (step / 2)^2`` for the centre), ``step`` high; the cells tile each layer's disc."""
+    xy = g.positions[positions, :2]
+    k = np.rint(np.hypot(xy[:, 0], xy[:, 1]) / g.step)
+    n_k = np.where(k > 0, np.round(np.pi * k), 1.0)
+    area = np.where(k > 0, 2.0 * np.pi * k * g.step**2, np.pi * (0.5 * g.step) ** 2) / n_k
+    return float((area * g.step).sum())
+
+
+def orientation_angles(g: PoseGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tilt, azimuth and spin (rad) of every orientation of a grid or a lattice, ``(n_o,)`` each."""
+    if isinstance(g, LatticeGrid) and g.base is not None:
+        return g.orientation_angles
+    theta, phi = g.directions
+    n_s = len(g.spins)
+    return np.repeat(theta, n_s), np.repeat(phi, n_s), np.tile(g.spins, len(theta))
+
+
+def dexterous(g: PoseGrid, cells: np.ndarray, tilt: float, spin: float, complete: bool) -> dict[str, object]:
+    """Merlet's dexterous workspace (*Parallel Robots*, 2006, ch. 6) of the reached ``cells`` of a
+    grid or lattice: the positions where every orientation of the grid with tilt <= ``tilt`` and
+    ``|spin| <= spin`` (degrees) is reached. ``complete``: the cells are the whole set up to
+    the grid's orientation bounds (a lattice that did not touch them), so an orientation past
+    them is unreached; else such an orientation set is refused.
+
+    Returns
+    -------
+    dict
+        ``tilt``, ``spin``, ``orientations`` (how many the set holds), ``positions`` (count),
+        ``p`` (n, 3), ``volume`` (L^3) and ``ranges`` (x, y, z).
+    """
+    from ..design import ParameterError
+
+    t, _, s = orientation_angles(g)
+    tol = 1e-9
+    if not complete and (math.radians(tilt) > t.max() + tol or math.radians(spin) > np.abs(s).max() + tol):
+        raise ParameterError(f"the orientation set tilt <= {tilt:g}, |spin| <= {spin:g} deg is past the grid "
+                             f"{g.name!r}'s {math.degrees(t.max()):g} and {math.degrees(np.abs(s).max()):g} deg: "
+                             "use the lattice (reach --method lattice)")  # fmt: skip
+    want = np.flatnonzero((t <= math.radians(tilt) + tol) & (np.abs(s) <= math.radians(spin) + tol))
+    n_o = g.n_orientations
+    pos, o = cells // n_o, cells % n_o
+    inside = np.isin(o, want)
+    uniq, counts = np.unique(pos[inside], return_counts=True)
+    full = uniq[counts == len(want)] if len(want) else np.unique(pos)
+    return _positions_out(g, full, {"tilt": tilt, "spin": spin, "orientations": int(len(want))})
+
+
+def constant_orientation(g: PoseGrid, cells: np.ndarray, tilt: float, spin: float, azimuth: float = 0.0
+                         ) -> dict[str, object]:  # fmt: skip
+    """Merlet's constant-orientation workspace of the reached ``cells``: the positions where the
+    grid's orientation nearest ``(tilt, azimuth, spin)`` (degrees) is reached; the one taken is
+    in the result (``tilt``, ``azimuth``, ``spin``), with ``positions``, ``p``, ``volume``,
+    ``ranges``."""
+    t, a, s = orientation_angles(g)
+    R = g.rotations
+    from ..grid import rotation_z
+
+    target = _tilt_function(g)(np.radians([tilt]), np.radians([azimuth])) @ rotation_z(np.radians([spin]))
+    o = int(np.argmax(np.einsum("nij,ij->n", R, target[0])))
+    pos = np.unique(cells[cells % g.n_orientations == o] // g.n_orientations)
+    return _positions_out(g, pos, {"tilt": float(np.degrees(t[o])), "azimuth": float(np.degrees(a[o])),
+                                   "spin": float(np.degrees(s[o]))})  # fmt: skip
+
+
+def _positions_out(g: PoseGrid, pos: np.ndarray, head: dict) -> dict[str, object]:
+    P = g.positions[pos]
+    ranges = {nm: (float(P[:, k].min()), float(P[:, k].max())) for k, nm in enumerate("xyz")} if len(P) else {}
+    return {**head, "positions": int(len(pos)), "p": P, "volume": position_volume(g, pos), "ranges": ranges}
 
 
 def _orientation_weights(g: LatticeGrid) -> np.ndarray:

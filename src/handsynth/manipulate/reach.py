@@ -64,6 +64,8 @@ class Reach:
     lattice: object | None = None
     """``lattice``: the :class:`~handsynth.manipulate.lattice.LatticeReach` (the lattice, the
     cells, what ended the set, the continuation check)."""
+    grid: object | None = None
+    """The grid (``grid``) or the lattice (``lattice``) the cells index."""
 
     @property
     def n(self) -> int:
@@ -80,6 +82,29 @@ class Reach:
         out["tilt"] = (float(tilt.min()), float(tilt.max()))
         out["spin"] = (float(spin.min()), float(spin.max()))
         return out
+
+    def dexterous(self, tilt: float, spin: float) -> dict[str, object]:
+        """The dexterous workspace (Merlet): the positions where every orientation with tilt <=
+        ``tilt`` and ``|spin| <= spin`` (degrees) is reached
+        (:func:`handsynth.manipulate.lattice.dexterous`; the grid and lattice methods)."""
+        from .lattice import dexterous
+
+        self._cells_method("the dexterous workspace")
+        return dexterous(self.grid, self.grid_cells, tilt, spin, complete=self.method == "lattice")
+
+    def constant_orientation(self, tilt: float = 0.0, spin: float = 0.0, azimuth: float = 0.0) -> dict[str, object]:
+        """The constant-orientation workspace (Merlet): the positions reached at the grid's
+        orientation nearest ``(tilt, azimuth, spin)`` (degrees)
+        (:func:`handsynth.manipulate.lattice.constant_orientation`)."""
+        from .lattice import constant_orientation
+
+        self._cells_method("the constant-orientation workspace")
+        return constant_orientation(self.grid, self.grid_cells, tilt, spin, azimuth)
+
+    def _cells_method(self, what: str) -> None:
+        if self.method not in ("grid", "lattice") or self.grid is None:
+            raise ParameterError(f"{what} needs the grid or lattice method's cells, not {self.method!r} samples "
+                                 "(a coupled hand's or a rolling hand's reach is sampled)")  # fmt: skip
 
     def summary(self) -> dict[str, object]:
         out = {
@@ -190,7 +215,7 @@ def _lattice(sys: _System, grasp: Grasp, g, params, options, engine, progress, c
                         progress=progress, check=check, seed=seed)  # fmt: skip
     L = lat.lattice
     P, RR = L.positions[lat.cells // L.n_orientations], L.rotations[lat.cells % L.n_orientations]
-    return Reach(method="lattice", p=P, R=RR, grid_cells=lat.cells, rays=traj, lattice=lat, **common)
+    return Reach(method="lattice", p=P, R=RR, grid_cells=lat.cells, rays=traj, lattice=lat, grid=L, **common)
 
 
 def _held(sys: _System, g, idx: np.ndarray, stab) -> np.ndarray:
@@ -352,7 +377,7 @@ def reachable(
             off_grid = float(1.0 - on_valid.mean())
             agreement = float(np.isin(near[on_valid], cells).mean()) if on_valid.any() else None
         return Reach(method="grid", p=P, R=RR, grid_cells=cells, valid=int(valid.sum()), rays=traj,
-                     agreement=agreement, off_grid=off_grid, **common)  # fmt: skip
+                     agreement=agreement, off_grid=off_grid, grid=g, **common)  # fmt: skip
     P = np.concatenate([t.p for t in traj]) if traj else grasp.p[None]
     RR = np.concatenate([t.R for t in traj]) if traj else grasp.R[None]
     cells = _nearest_cells(g, P, RR)

@@ -129,9 +129,10 @@ def write_trajectory_html(hand: Hand | HandDesign, traj, path: str | Path, title
     return Path(path)
 
 
-def plot_reach(reach, path: str | Path, title: str = "") -> None:
+def plot_reach(reach, path: str | Path, title: str = "", marked: dict | None = None) -> None:
     """The reached poses' centres in the x-z and x-y planes (every orientation projected), and
-    their tilt against spin; ``.png`` or ``.pdf``, written atomically."""
+    their tilt against spin; ``.png`` or ``.pdf``, written atomically. ``marked``: label ->
+    positions (n, 3) drawn over them (the dexterous and constant-orientation workspaces)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -147,6 +148,12 @@ def plot_reach(reach, path: str | Path, title: str = "") -> None:
     for a, (i, j, nm) in zip(ax[:2], ((0, 2, "x-z"), (0, 1, "x-y")), strict=True):
         dots = a.scatter(p[:, i], p[:, j], s=4, c=tilt, cmap="viridis", alpha=0.5)
         fig.colorbar(dots, ax=a, label="tilt (deg)", shrink=0.8)
+        sets = sorted((marked or {}).items(), key=lambda kv: -len(kv[1]))  # the larger set first, larger rings
+        for k, ((label, pts), colour) in enumerate(zip(sets, ("C1", "C3"), strict=False)):
+            if len(pts):
+                face = "none" if k == 0 else colour  # the smaller set filled, inside the larger one's rings
+                a.scatter(pts[:, i], pts[:, j], s=40 - 26 * k, facecolors=face, edgecolors=colour, linewidths=1.2,
+                          label=f"{label.split(' (')[0]} ({len(pts)})")  # fmt: skip
         a.plot(reach.start.p[i], reach.start.p[j], "r*", ms=12, label="start")
         a.set_xlabel("xyz"[i] + " (finger lengths)")
         a.set_ylabel("xyz"[j] + " (finger lengths)")
@@ -157,7 +164,7 @@ def plot_reach(reach, path: str | Path, title: str = "") -> None:
     ax[2].set_xlabel("spin (deg)")
     ax[2].set_ylabel("tilt (deg)")
     ax[2].set_title("orientations reached")
-    what = "grid poses" if reach.method == "grid" else "continuation samples"
+    what = {"grid": "grid poses", "lattice": "lattice cells"}.get(reach.method, "continuation samples")
     fig.suptitle(f"{title}\n{reach.n:,} {what} reached")
     fig.tight_layout()
     with atomic_path(path) as tmp:
