@@ -200,3 +200,17 @@ def test_cli_reach_gives_the_dexterous_and_constant_orientation_workspaces(capsy
                         ("roll=3,spin=1", "is not one of tilt=DEG, spin=DEG")):  # fmt: skip
         code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--dexterous", bad)
         assert code == 2 and needle in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_the_lattices_own_cap_is_said(monkeypatch):
+    """Where the lattice may not grow (its pose cap), the sides the set still touches are named
+    ``capped``, and their ends ``lattice cap``, not a limit of the hand."""
+    from handsynth.manipulate import lattice
+
+    monkeypatch.setattr(lattice, "MAX_LATTICE_POSES", COARSE.n_poses + 1)
+    r = mp.reachable(SYMMETRIC_HAND, grid=COARSE, kp=KP, method="lattice", check=0)
+    lat = r.lattice
+    assert lat.rounds == 1 and lat.lattice.n_poses == COARSE.n_poses and "below" in lat.capped
+    assert lat.limits["-z"] == {"lattice cap": lat.limits["-z"]["lattice cap"]}
+    assert set(lat.cells.tolist()) == set(mp.reachable(SYMMETRIC_HAND, grid=COARSE, kp=KP, method="grid",
+                                                       rays=0).grid_cells.tolist())  # fmt: skip

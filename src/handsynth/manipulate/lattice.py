@@ -491,17 +491,14 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
         cells, parents = search(g, valid, start)
         if progress is not None:
             progress(rounds, rounds + 1)
-        touch = _touching(g, cells)
-        grow = {k: v for k, v in touch.items() if v and k not in capped}
+        grow = [k for k, v in _touching(g, cells).items() if v]
         if not grow:
             break
-        nxt = dict(ext)
-        for k in grow:
-            nxt[k] += GROW[k]
+        nxt = {k: ext[k] + (GROW[k] if k in grow else 0) for k in ext}
         trial = LatticeGrid.around(base, nxt["rings"], nxt["below"], nxt["above"], nxt["tilt"], nxt["spin"])
-        if trial.n_poses > MAX_LATTICE_POSES:
+        if trial.n_poses > MAX_LATTICE_POSES:  # the lattice's own cap: the set may go on past these sides
             capped.update(grow)
-            continue
+            break
         ext = nxt
     inside = int((g.base_index(cells) >= 0).sum())
     limits = _limits(sys, g, cells, capped)
