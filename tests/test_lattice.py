@@ -214,3 +214,22 @@ def test_the_lattices_own_cap_is_said(monkeypatch):
     assert lat.limits["-z"] == {"lattice cap": lat.limits["-z"]["lattice cap"]}
     assert set(lat.cells.tolist()) == set(mp.reachable(SYMMETRIC_HAND, grid=COARSE, kp=KP, method="grid",
                                                        rays=0).grid_cells.tolist())  # fmt: skip
+
+
+def test_the_orientations_grow_only_within_180_degrees_and_a_grid_without_spacing_is_refused():
+    """A grid whose tilt spacing (25 deg) does not divide 180 grows its tilt rings while one more
+    stays within 180 degrees, and ends (no endless growth); a grid with no tilt rings or one spin
+    has no orientation spacing to grow at: one line."""
+    from handsynth.manipulate.lattice import _touching
+
+    odd = PoseGrid("odd", step=0.1, n_tilt=2, max_tilt=math.radians(50), n_spin=3, max_spin=math.radians(35))
+    top = LatticeGrid.around(odd, tilt_rings=5, spins=4)  # tilt to 175 deg, spin to +-175 deg: no step more fits
+    tilt, _, spin = top.orientation_angles
+    edge = np.flatnonzero((tilt >= tilt.max() - 1e-9) | (np.abs(spin) >= np.abs(spin).max() - 1e-9))
+    touch = _touching(top, edge)
+    assert math.degrees(tilt.max()) == pytest.approx(175) and not touch["tilt"] and not touch["spin"]
+    r = mp.reachable(SYMMETRIC_HAND, grid=odd, kp=KP, method="lattice", check=0)
+    tilt, _, spin = r.lattice.lattice.orientation_angles
+    assert tilt.max() <= math.pi and np.abs(spin).max() <= math.pi and r.lattice.rounds <= 5
+    with pytest.raises(ParameterError, match="needs n_tilt >= 1 and n_spin >= 3"):
+        mp.reachable(SYMMETRIC_HAND, grid=PoseGrid("flat", step=0.1, n_tilt=0, n_spin=1), kp=KP, method="lattice")

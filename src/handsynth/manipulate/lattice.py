@@ -36,6 +36,8 @@ __all__ = [
 
 MAX_LATTICE_POSES = 60_000_000
 """The lattice's own cap (poses): past it the lattice grows no further, and the output says so."""
+MAX_ROUNDS = 60
+"""... and at most this many extensions (each evaluates the whole lattice again)."""
 GROW = {"rings": 2, "below": 2, "above": 2, "tilt": 2, "spin": 2}
 """How much a side of the lattice grows when the set touches it: rings and layers of positions,
 tilt rings, spins on each side."""
@@ -466,8 +468,10 @@ def _touching(g: LatticeGrid, cells: np.ndarray) -> dict[str, bool]:
         "rings": bool((g.ring_index[pos] == n_ring).any()),
         "below": bool((lay == 0).any()),
         "above": bool((lay == g.layer_index.max()).any()),
-        "tilt": bool((tilt[o] >= tilt.max() - 1e-9).any()) and tilt.max() < math.pi - 1e-9,
-        "spin": bool((np.abs(spin[o]) >= np.abs(spin).max() - 1e-9).any()) and np.abs(spin).max() < math.pi - 1e-9,
+        # the orientations grow only while a step more stays within 180 degrees
+        "tilt": bool((tilt[o] >= tilt.max() - 1e-9).any()) and tilt.max() + g.tilt_step <= math.pi + 1e-9,
+        "spin": bool((np.abs(spin[o]) >= np.abs(spin).max() - 1e-9).any())
+        and np.abs(spin).max() + g.spin_step <= math.pi + 1e-9,
     }
 
 
@@ -480,6 +484,12 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
     start's cell. ``check``: cells to check by continuation (default all; each with its path from
     the start along the search's tree).
     """
+    from ..design import ParameterError
+
+    if base.n_tilt < 1 or base.n_spin < 3:
+        raise ParameterError(f"grid {base.name!r} has n_tilt = {base.n_tilt} and n_spin = {base.n_spin}: the "
+                             "lattice grows at the grid's own orientation spacing, which needs n_tilt >= 1 and "
+                             "n_spin >= 3")  # fmt: skip
     ext = {"rings": 0, "below": 0, "above": 0, "tilt": 0, "spin": 0}
     capped: set[str] = set()
     rounds = 0
@@ -495,8 +505,11 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
         if not grow:
             break
         nxt = {k: ext[k] + (GROW[k] if k in grow else 0) for k in ext}
-        trial = LatticeGrid.around(base, nxt["rings"], nxt["below"], nxt["above"], nxt["tilt"], nxt["spin"])
-        if trial.n_poses > MAX_LATTICE_POSES:  # the lattice's own cap: the set may go on past these sides
+        try:  # a grid's own bounds (radius, z within 10 finger lengths) are a cap too
+            trial = LatticeGrid.around(base, nxt["rings"], nxt["below"], nxt["above"], nxt["tilt"], nxt["spin"])
+        except ParameterError:
+            trial = None
+        if trial is None or trial.n_poses > MAX_LATTICE_POSES or rounds >= MAX_ROUNDS:  # the lattice's own cap
             capped.update(grow)
             break
         ext = nxt
