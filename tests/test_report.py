@@ -297,7 +297,10 @@ def test_the_reach_section_matches_the_library(report, capsys):
     """The report's reachable workspaces are ``handsynth reach --hand NAME``'s and its held poses
     ``handsynth compare NAME --stability``'s, each hand at its file's own Kr and Tr (issue 29 item
     6: the Model O at its lab's 2.5 / 1.0); its common-transmission columns are
-    :func:`handsynth.manipulate.reachable`'s at Kr 4, Tr 0.8; its verdict names the optimum (issue 22)."""
+    :func:`handsynth.manipulate.reachable`'s at Kr 4, Tr 0.8; its verdict names the optimum (issue 22).
+    A six-input hand's reach is without the grid's walls (``--method lattice``, issue 30): its cells
+    inside the grid are at most the poses it holds there, and its first cells are checked by
+    continuation."""
     import json
 
     import pandas as pd
@@ -305,18 +308,21 @@ def test_the_reach_section_matches_the_library(report, capsys):
     from handsynth import get_grid
     from handsynth.hands.handfile import load_hand
     from handsynth.manipulate import reachable
-    from handsynth.report.reach import COMMON_PARAMS
+    from handsynth.report.reach import COMMON_PARAMS, REACH_CHECK
     from handsynth.report.reproduce import QUICK_REACH_RAYS
 
     from .conftest import run_cli
 
     df = pd.read_csv(report / "tables" / "reach.csv").set_index("design")
     holding = pd.read_csv(report / "tables" / "holding.csv").set_index("design")
-    assert (df.reached[df.method == "grid"] <= df.held[df.method == "grid"]).all()
+    six = df[df.method == "lattice"]
+    assert len(six) == 7 and (six.inside_grid <= six.held).all() and (six.inside_grid <= six.reached).all()
+    assert (six.checked == f"{REACH_CHECK} / {REACH_CHECK}").any() and (df.method == "grid").sum() == 0
     for name in ("yale-model-o", "yale-model-o-coupled"):
         row = df.loc[f"preset {name}"]
-        rays = ["--rays", str(QUICK_REACH_RAYS)] if name.endswith("-coupled") else []  # the quick report's
-        code, out, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", "--generations", "1", *rays,
+        coupled = name.endswith("-coupled")
+        how = ["--rays", str(QUICK_REACH_RAYS)] if coupled else ["--method", "lattice", "--check", str(REACH_CHECK)]
+        code, out, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", "--generations", "1", *how,
                                "--json")  # fmt: skip
         assert code == 0
         cli = json.loads(out)
@@ -325,8 +331,13 @@ def test_the_reach_section_matches_the_library(report, capsys):
         assert row.under_actuated == cli["under_actuated"]
         hf = load_hand(name)
         common = reachable(hf.hand, params=COMMON_PARAMS, actuation=hf.actuation, grid=get_grid("coarse"),
-                           generations=1, rays=QUICK_REACH_RAYS if rays else None)  # fmt: skip
+                           generations=1, rays=QUICK_REACH_RAYS if coupled else None,
+                           method="auto" if coupled else "lattice", check=REACH_CHECK)  # fmt: skip
         assert row.reached_common == common.n and row.held_common == common.valid
+        if not coupled:
+            lat = cli["lattice"]
+            assert row.inside_grid == lat["inside_base_grid"]
+            assert row.checked == f"{lat['confirmed']} / {lat['checked']}"
     code, out, _ = run_cli(capsys, "compare", "yale-model-o", "--grid", "coarse", "--stability", "--json")
     assert code == 0
     (cmp,) = json.loads(out)
@@ -339,6 +350,7 @@ def test_the_reach_section_matches_the_library(report, capsys):
     md = (report / "report.md").read_text()
     section = md.split("## What the hands reach", 1)[1].split("\n## ", 1)[0]
     assert "the paper's optimum reaches" in section and "yale-model-o-coupled: with its real couplings" in section
+    assert "on the grid extended at its own spacing" in section
     assert "yale-model-o and yale-model-o-coupled at Kr 2.5, Tr 1" in section and "Kr 4, Tr 0.8" in section
 
 

@@ -1,7 +1,7 @@
 """What the hands reach (issue 22): for every preset and the paper's optimum, the static
 under-actuated workspace beside the part stable under force control, the part held by servos,
-the reachable workspace from the central grasp (docs/model.md "Manipulation", M5-M6) and its
-ranges of motion.
+the reachable workspace from the central grasp (docs/model.md "Manipulation", M5-M6; without the
+grid's walls for six-input hands, M11) and its ranges of motion.
 """
 
 from __future__ import annotations
@@ -20,6 +20,8 @@ __all__ = ["reach_cases", "reach_table", "REACH_KP", "COMMON_PARAMS", "reach_ver
 
 REACH_KP = DEFAULT_KP
 """The servo stiffness (units of ``k2``) the table's held and reached columns are for."""
+REACH_CHECK = 100
+"""Cells of a six-input hand's lattice reach checked by a continuation path (the table's ``check``)."""
 COMMON_PARAMS = ManipulationParams(Kr=4.0, Tr=0.8)
 """The common transmission of the paper's comparison (Table 3's Kr with its best design's Tr, as in
 the commercial comparison): the table's ``*_common`` columns."""
@@ -60,10 +62,13 @@ def own_transmissions() -> str:
 
 def _reach(hand, params, options, kp, act, grid, generations=None, rays=None):
     """:func:`~handsynth.manipulate.reachable`, or None where no held upright pose starts it (with
-    the reason); ``rays`` only for a hand with fewer than six inputs (its continuation samples)."""
+    the reason): a six-input hand's without the grid's walls (``method="lattice"``, M11, with
+    :data:`REACH_CHECK` cells checked), a coupled hand's by continuation samples (``rays``)."""
+    six = act.n_inputs == 6 and act.is_independent
     try:
         return reachable(hand, params=params, options=options, kp=kp, actuation=act, grid=grid,
-                         generations=generations, rays=rays if act.n_inputs < 6 else None), ""  # fmt: skip
+                         generations=generations, rays=None if six else rays, method="lattice" if six else "auto",
+                         check=REACH_CHECK), ""  # fmt: skip
     except ParameterError as exc:  # no held upright pose to start from
         return None, str(exc)
 
@@ -78,11 +83,12 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
     -------
     pandas.DataFrame
         ``design, kr, tr, kp, joint1, inputs, under_actuated, stable, held, reached, method,
-        grid_cells, x_range, y_range, z_range, tilt_max, spin_range, runs_end, held_common,
-        reached_common`` (ranges in finger lengths and degrees; ``reached``: grid poses for a
-        six-input hand, continuation samples for a coupled one; ``*_common``: the held and reached
-        poses at the common transmission, the same as ``held`` and ``reached`` where the case's own
-        is it).
+        grid_cells, inside_grid, checked, x_range, y_range, z_range, tilt_max, spin_range, runs_end,
+        held_common, reached_common`` (ranges in finger lengths and degrees; ``reached``: lattice
+        cells for a six-input hand, ``inside_grid`` of them the grid's poses and ``checked`` the
+        continuation check, "reached / run"; continuation samples for a coupled one; ``*_common``:
+        the held and reached poses at the common transmission, the same as ``held`` and
+        ``reached`` where the case's own is it).
     """
     rows = []
     cases = reach_cases() if cases is None else cases
@@ -96,9 +102,11 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
         else:
             summary = r.summary()  # the ranges, grid cells and how the runs ended, computed once
             rng, stops = summary["ranges"], summary["ray_stops"]
+            lat = summary.get("lattice")
             row.update(
                 under_actuated=r.under_actuated, stable=r.stable, held=r.valid, reached=r.n, method=r.method,
-                grid_cells=summary["grid_cells"],
+                grid_cells=summary["grid_cells"], inside_grid=lat["inside_base_grid"] if lat else None,
+                checked=f"{lat['confirmed']} / {lat['checked']}" if lat else None,
                 x_range=rng["x"][1] - rng["x"][0], y_range=rng["y"][1] - rng["y"][0],
                 z_range=rng["z"][1] - rng["z"][0], tilt_max=rng["tilt"][1], spin_range=rng["spin"][1] - rng["spin"][0],
                 runs_end=", ".join(f"{k} {v}" for k, v in list(stops.items())[:3]),
@@ -117,22 +125,25 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
 
 def reach_verdict(table: pd.DataFrame) -> str:
     """A paragraph on §6's comparison when the designs are compared by what they reach."""
-    six = table[table.method == "grid"].set_index("design")
+    six = table[table.method == "lattice"].set_index("design")
     best = "paper the optimum, Table 3's best"
     if best not in six.index or len(six) < 2:
         return "Not enough six-input designs on this grid to compare."
     top = int(six.loc[best, "reached"])
     others = six.drop(index=best)
     beaten = others[others.reached >= top]
-    share = (six.reached / six.held.where(six.held > 0)).dropna()
+    share = (six.inside_grid / six.held.where(six.held > 0)).dropna()
+    walls = six[(six.reached > six.inside_grid)]
     text = (
-        f"Six-input hands: the paper's optimum reaches {top:,} grid poses from its central grasp at kp {REACH_KP:g}"
+        f"Six-input hands: the paper's optimum reaches {top:,} cells from its central grasp at kp {REACH_KP:g}, "
+        f"on the grid extended at its own spacing ({int(six.loc[best, 'inside_grid']):,} of them the grid's poses; "
+        f"{len(walls)} of the {len(six)} six-input hands reach past the grid's bounds)"
         + (f"; as many or more: {', '.join(b.removeprefix('paper ').removeprefix('preset ') for b in beaten.index)} "
            "(a design of its own object size: the comparison is §6's only at the same Or). " if len(beaten) else
            f", more than any other design here (next: {others.reached.max():,}), so §6's ranking survives. ")
-        + f"Each reaches {share.min():.1%}-{share.max():.1%} of the poses it holds: the held poses form one "
-        "connected set with the central grasp, so for these hands the comparison by reach is the comparison by "
-        "held poses (the held column), not by the static count."
+        + f"Inside the grid each reaches {share.min():.1%}-{share.max():.1%} of the poses it holds there: the held "
+        "poses form one connected set with the central grasp, so for these hands the comparison by reach is the "
+        "comparison by held poses (the held column), not by the static count."
     )  # fmt: skip
     coupled = table[table.method == "continuation"]
     for _, row in coupled.iterrows():

@@ -444,13 +444,17 @@ def reproduce(
     rep.h("What the hands reach")
     rep.p("From the central grasp (the upright held pose nearest the centre of the upright held poses), the "
           f"poses each hand reaches by moving its motors, with servos of kp = {REACH_KP:g} k2 on every tendon and "
-          "motor (docs/model.md 'Manipulation'): for a hand with six independent inputs, the grid poses of the "
-          "connected part of its held poses that holds the grasp; for a hand with its real couplings (the thumb's "
+          "motor (docs/model.md 'Manipulation'): for a hand with six independent inputs, the connected part of its "
+          "held poses that holds the grasp, on the grid extended at its own spacing for as long as the set touches "
+          "its bounds (M11: the hand's own ranges, not the grid's; inside_grid: the reached cells that are the "
+          "grid's poses, today's count; checked: continuation paths from the grasp to the first cells, reached / "
+          "run); for a hand with its real couplings (the thumb's "
           "joint 1 fixed, one spread motor: four inputs), continuation samples of its four-dimensional reachable "
           "set and the grid cells they fall in. Ranges in finger lengths and degrees; runs_end: how the "
           "continuation runs ended. Every hand at its hand file's Kr, Tr (the paper's designs at their published "
           f"ones; {own_transmissions()}) and kp where it has one (the Barrett: 10,000 k2, its worm drives): "
-          "what handsynth reach --hand NAME gives. The held_common and reached_common columns are the paper's "
+          "what handsynth reach --hand NAME (--method lattice for six inputs) gives. The held_common and "
+          "reached_common columns are the paper's "
           f"comparison at one common transmission, Kr {COMMON_PARAMS.Kr:g}, Tr {COMMON_PARAMS.Tr:g}, for every "
           "hand.")  # fmt: skip
     rep.table(reach)
