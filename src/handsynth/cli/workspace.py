@@ -79,7 +79,7 @@ def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
         metavar="R|R1,R2,R3",
         help="fingertip pads: each pad's radius in finger lengths, [0, 1] and below the object's radius, one "
         "for every finger or three (docs/model.md 'Pads'; default: the hand file's, else 0, the paper's point "
-        "contact). The static workspace only, so far",
+        "contact); the pads roll in manipulate, reach and the stability model (M7-M10)",
     )
     g.add_argument(
         "--tip-arc",

@@ -260,13 +260,13 @@ def _expand(cells: np.ndarray, n_o: int, pos_nb, ori_nb) -> tuple[np.ndarray, np
     neighbours at the same position), with the cell it came from: ``(neighbours, parents)``."""
     i, o = cells // n_o, cells % n_o
     out, par = [], []
-    for (ptr, idx), key, keep, scale in ((pos_nb, i, o, n_o), (ori_nb, o, i, 1)):
+    for (ptr, idx), key, by_position in ((pos_nb, i, True), (ori_nb, o, False)):
         counts = ptr[key + 1] - ptr[key]
         rep = np.repeat(np.arange(len(cells)), counts)
         starts = np.repeat(ptr[key], counts)
         offs = np.arange(len(rep)) - np.repeat(np.cumsum(counts) - counts, counts)
         nb = idx[starts + offs]
-        out.append(nb * n_o + keep[rep] if scale == n_o else i[rep] * n_o + nb)
+        out.append(nb * n_o + o[rep] if by_position else i[rep] * n_o + nb)
         par.append(cells[rep])
     return np.concatenate(out), np.concatenate(par)
 
