@@ -194,12 +194,11 @@ class LatticeGrid(PoseGrid):
             return super().n_orientations
         return len(self._orientation_parts[1])
 
-    def is_base(self) -> np.ndarray:
-        """Which lattice poses are the base grid's, ``(n_poses,)`` bool."""
-        b = self.base
-        inside = np.zeros((self.n_positions, self.n_orientations), bool)
-        inside[: b.n_positions, : b.n_orientations] = True
-        return inside.reshape(-1)
+    @cached_property
+    def neighbours(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """The CSR neighbour lists of the positions and of the orientations (M5's rule), built
+        once a lattice: the search and the continuation check both walk them."""
+        return _position_neighbours(self), _orientation_neighbours(self)
 
     def base_index(self, cells: np.ndarray) -> np.ndarray:
         """The base grid's pose index of lattice ``cells`` that are the base grid's (-1 elsewhere)."""
@@ -274,7 +273,7 @@ def _expand(cells: np.ndarray, n_o: int, pos_nb, ori_nb) -> tuple[np.ndarray, np
 def search(g: LatticeGrid, valid: np.ndarray, start: int) -> tuple[np.ndarray, np.ndarray]:
     """Breadth-first search over the ``valid`` cells from ``start``: the cells reached, in the
     order found, and each one's parent (``-1`` for the start), ``(k,)`` each."""
-    pos_nb, ori_nb = _position_neighbours(g), _orientation_neighbours(g)
+    pos_nb, ori_nb = g.neighbours
     n_o = g.n_orientations
     seen = np.zeros(g.n_poses, bool)
     seen[start] = True
@@ -475,14 +474,14 @@ def _touching(g: LatticeGrid, cells: np.ndarray) -> dict[str, bool]:
     }
 
 
-def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=None, check: int | None = None,
-                  seed: int = 0) -> LatticeReach:  # fmt: skip
+def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=None,
+                  check: int | None = None) -> LatticeReach:  # fmt: skip
     """Grow the lattice of ``base`` until the held set connected to the grasp stops touching its
     sides (or a side reaches its cap), then check it by continuation.
 
-    ``held_of(grid)`` gives the held mask ``(n_poses,)`` of a grid; ``start_cell_of(grid)`` the
-    start's cell. ``check``: cells to check by continuation (default all; each with its path from
-    the start along the search's tree).
+    ``held_of(grid)`` gives the held mask ``(n_poses,)`` of a grid; ``start_cell_of(grid, held)``
+    the start's cell. ``check``: the cells checked by continuation, the first of the search's
+    order (default all; :func:`_check`).
     """
     from ..design import ParameterError
 
@@ -515,7 +514,7 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
         ext = nxt
     inside = int((g.base_index(cells) >= 0).sum())
     limits = _limits(sys, g, cells, capped)
-    checked, confirmed = _check(sys, grasp, g, cells, parents, check, seed)
+    checked, confirmed = _check(sys, grasp, g, cells, parents, check)
     return LatticeReach(lattice=g, cells=cells, parents=parents, inside=inside, capped=sorted(capped),
                         limits=limits, checked=checked, confirmed=confirmed, rounds=rounds)  # fmt: skip
 
@@ -598,8 +597,8 @@ RETRIES = 3
 reached."""
 
 
-def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray, check: int | None,
-           seed: int) -> tuple[int, int]:  # fmt: skip
+def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray,
+           check: int | None) -> tuple[int, int]:  # fmt: skip
     """Continuation paths to the cells, outward from the start in the search's order: each cell
     from a neighbour a path already reached (its parent first, then up to :data:`RETRIES` others),
     by one straight command segment of :data:`CHECK_STEPS` steps between the two cells' commands
@@ -618,7 +617,7 @@ def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray, c
     v = _validate(sys, P, R, np.zeros(sys.actuation.n_inputs))
     U = v["q"].reshape(n, 9) @ sys.B.T + sys.actuation.forces(v["tau_a"]) / sys.kp
     row = {int(c): k for k, c in enumerate(sub)}
-    nb, par = _expand(sub, n_o, _position_neighbours(g), _orientation_neighbours(g))
+    nb, par = _expand(sub, n_o, *g.neighbours)
     keep = np.isin(nb, sub)
     neighbours: dict[int, list[int]] = {}
     for a, b in zip(par[keep].tolist(), nb[keep].tolist(), strict=True):

@@ -199,7 +199,7 @@ def _start_cell(g, valid: np.ndarray, grasp: Grasp, kp: float) -> int:
     return int(near[np.argmin(np.linalg.norm(pos - grasp.p, axis=1))])
 
 
-def _lattice(sys: _System, grasp: Grasp, g, params, options, engine, progress, check, seed, traj, common) -> Reach:
+def _lattice(sys: _System, grasp: Grasp, g, params, options, engine, progress, check, traj, common) -> Reach:
     """``reachable(method="lattice")``: M11 (:mod:`handsynth.manipulate.lattice`)."""
     from ..engines import workspace
     from .lattice import lattice_reach
@@ -212,7 +212,7 @@ def _lattice(sys: _System, grasp: Grasp, g, params, options, engine, progress, c
         return valid
 
     lat = lattice_reach(sys, grasp, g, held_of, lambda lat, valid: _start_cell(lat, valid, grasp, sys.kp),
-                        progress=progress, check=check, seed=seed)  # fmt: skip
+                        progress=progress, check=check)  # fmt: skip
     L = lat.lattice
     P, RR = L.positions[lat.cells // L.n_orientations], L.rotations[lat.cells % L.n_orientations]
     return Reach(method="lattice", p=P, R=RR, grid_cells=lat.cells, rays=traj, lattice=lat, grid=L, **common)
@@ -358,7 +358,7 @@ def reachable(
     common = {"start": grasp, "under_actuated": int(res.under_actuated), "stable": int(stab.stable.sum())}
     if method == "lattice":  # valid: the base grid's held poses, as the grid method counts them
         common["valid"] = int(_held(sys, g, ua_idx, stab).sum())
-        return _lattice(sys, grasp, g, params, options, engine, progress, check, seed, traj, common)
+        return _lattice(sys, grasp, g, params, options, engine, progress, check, traj, common)
     if on_grid:
         valid = np.zeros(g.n_poses, bool)
         valid[ua_idx[_held(sys, g, ua_idx, stab)]] = True

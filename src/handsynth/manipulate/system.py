@@ -12,6 +12,7 @@ from ..design import ManipulationParams, ModelOptions, ParameterError
 from ..hands.actuation import INDEPENDENT, Actuation
 from ..model import jacobian as jac
 from ..model.kinematics import as_hand, solve_fingers
+from ..model.rolling import springs
 from ..model.stability import _skew, object_jacobian
 
 DEFAULT_KP = 100.0
@@ -98,13 +99,8 @@ class _System:
         # still solve (the steps are checked against the real limits afterwards).
         self.solver_options = options.widened(SOLVER_SLACK)
         self.actuation = actuation
-        ks, krs, trs = self.h.spring_scales
-        self.B, self.C, self.c0 = actuation.matrices(params, trs)
-        self.kdiag = np.zeros(9)
-        self.kdiag[1::3], self.kdiag[2::3] = ks, params.Kr * ks * krs
-        d2, d3 = options.spring_rest
-        self.rest = np.zeros(9)
-        self.rest[1::3], self.rest[2::3] = d2, d3
+        self.B, self.C, self.c0 = actuation.matrices(params, self.h.spring_scales[2])
+        self.kdiag, self.rest = springs(self.h, params, options)
         if engine == "fast":
             from ..engines._numba_cache import manipulation_kernels
             from ..engines.packing import _MODES, pack_geometry

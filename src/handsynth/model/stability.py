@@ -297,13 +297,6 @@ def _margins(
     return load_margins(dlam, dtau, terms["lam"][k], st["n_in"][k], st["tau_a"][k] / k2, mu, held)
 
 
-def margin_arrays(held: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The margins' outputs for ``n`` poses before any is computed: force and moment 0, the weakest
-    direction NaN, and the poses ``held`` marks (their indices)."""
-    n = len(held)
-    return np.zeros(n), np.zeros(n), np.full((n, 3), np.nan), np.flatnonzero(held)
-
-
 def load_margins(
     dlam: np.ndarray,
     dtau: np.ndarray,
@@ -332,7 +325,10 @@ def load_margins(
     weakest : (n, 3) array
         The weakest force direction, NaN where not held.
     """
-    force, moment, weakest, k = margin_arrays(held)
+    n = len(held)
+    force, moment = np.zeros(n), np.zeros(n)
+    weakest = np.full((n, 3), np.nan)
+    k = np.flatnonzero(held)
     if len(k) == 0:
         return force, moment, weakest
     # S12: the cone as the half-spaces h . f >= 0, h = mu n - cos(psi) t1 - sin(psi) t2.

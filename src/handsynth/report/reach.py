@@ -15,6 +15,7 @@ from ..grid import PoseGrid
 from ..hands.actuation import INDEPENDENT
 from ..hands.handfile import load_hand, presets
 from ..manipulate import DEFAULT_KP, reachable
+from ..model.kinematics import as_hand
 
 __all__ = ["reach_cases", "reach_table", "REACH_KP", "COMMON_PARAMS", "reach_verdict", "own_transmissions"]
 
@@ -64,7 +65,7 @@ def _reach(hand, params, options, kp, act, grid, generations=None, rays=None):
     """:func:`~handsynth.manipulate.reachable`, or None where no held upright pose starts it (with
     the reason): a six-input hand's without the grid's walls (``method="lattice"``, M11, with
     :data:`REACH_CHECK` cells checked), a coupled hand's by continuation samples (``rays``)."""
-    six = act.n_inputs == 6 and act.is_independent
+    six = act.n_inputs == 6 and act.is_independent and not as_hand(hand).has_pads  # what method="lattice" takes
     try:
         return reachable(hand, params=params, options=options, kp=kp, actuation=act, grid=grid,
                          generations=generations, rays=None if six else rays, method="lattice" if six else "auto",
