@@ -195,7 +195,7 @@ def test_manipulation_guide_runs_in_a_shell_and_its_python_as_a_script(tmp_path)
     assert "100 of 100 steps, end of path" in out.stdout and "the contacts rolled" in out.stdout  # the pads
     assert "82 tendon 1 slack" in out.stdout  # the page's slack example
     assert "reached" in out.stdout and "yale-model-o-coupled" in out.stdout
-    assert "without the grid's walls" in out.stdout and "200 reached (100.0 %)" in out.stdout  # the lattice
+    assert "without the grid's walls" in out.stdout and "50 reached (100.0 %)" in out.stdout  # the lattice
     assert "dexterous (tilt <= 22.5, |spin| <= 0 deg, 7 orientations) 24 positions" in out.stdout
     assert (tmp_path / "path.png").read_bytes()[:4] == b"\x89PNG" and (tmp_path / "reach.png").exists()
     (block,) = _python_blocks("docs/manipulation.md")

@@ -61,15 +61,15 @@ def own_transmissions() -> str:
     return f"{text or 'no preset has its own'}; the others at the paper's defaults, Kr {d.Kr:g}, Tr {d.Tr:g}"
 
 
-def _reach(hand, params, options, kp, act, grid, generations=None, rays=None):
+def _reach(hand, params, options, kp, act, grid, generations=None, rays=None, check=REACH_CHECK):
     """:func:`~handsynth.manipulate.reachable`, or None where no held upright pose starts it (with
     the reason): a six-input hand's without the grid's walls (``method="lattice"``, M11, with
-    :data:`REACH_CHECK` cells checked), a coupled hand's by continuation samples (``rays``)."""
+    ``check`` cells checked), a coupled hand's by continuation samples (``rays``)."""
     six = act.n_inputs == 6 and act.is_independent and not as_hand(hand).has_pads  # what method="lattice" takes
     try:
         return reachable(hand, params=params, options=options, kp=kp, actuation=act, grid=grid,
                          generations=generations, rays=None if six else rays, method="lattice" if six else "auto",
-                         check=REACH_CHECK), ""  # fmt: skip
+                         check=check), ""  # fmt: skip
     except ParameterError as exc:  # no held upright pose to start from
         return None, str(exc)
 
@@ -112,9 +112,9 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
                 z_range=rng["z"][1] - rng["z"][0], tilt_max=rng["tilt"][1], spin_range=rng["spin"][1] - rng["spin"][0],
                 runs_end=", ".join(f"{k} {v}" for k, v in list(stops.items())[:3]),
             )  # fmt: skip
-        same = (params.Kr, params.Tr) == (COMMON_PARAMS.Kr, COMMON_PARAMS.Tr)
+        same = (params.Kr, params.Tr) == (COMMON_PARAMS.Kr, COMMON_PARAMS.Tr)  # the common columns: counts, no check
         common = r if same else _reach(hand, replace(params, Kr=COMMON_PARAMS.Kr, Tr=COMMON_PARAMS.Tr), options,
-                                       kp_i, act, grid, generations, rays)[0]  # fmt: skip
+                                       kp_i, act, grid, generations, rays, check=0)[0]  # fmt: skip
         row.update(
             held_common=None if common is None else common.valid, reached_common=0 if common is None else common.n
         )
