@@ -198,12 +198,16 @@ def test_manipulation_guide_runs_in_a_shell_and_its_python_as_a_script(tmp_path)
     assert "without the grid's walls" in out.stdout and "50 reached (100.0 %)" in out.stdout  # the lattice
     assert "dexterous (tilt <= 22.5, |spin| <= 0 deg, 7 orientations) 24 positions" in out.stdout
     assert (tmp_path / "path.png").read_bytes()[:4] == b"\x89PNG" and (tmp_path / "reach.png").exists()
-    (block,) = _python_blocks("docs/manipulation.md")
+    boundary, block = _python_blocks("docs/manipulation.md")
     stdout = _run_script(tmp_path, "manipulate.py", block)
     lines = stdout.splitlines()
     assert lines[0].startswith("100 end of path")
     assert float(lines[1].split()[-1]) < 1e-9  # back at the start
     assert "'tilt'" in lines[2]
+    # the path to the set's most tilted cell arrives, 4 steps a lattice edge; one held cell is left out
+    # (the coarse lattice's island at x 0.4, tilt 45 deg: tests/test_lattice.py)
+    words = _run_script(tmp_path, "boundary.py", boundary).split()
+    assert words[:3] == ["end", "of", "path"] and int(words[3]) % 4 == 0 and words[-1] == "1"
 
 
 def test_cli_reference_page_is_what_the_parsers_print():

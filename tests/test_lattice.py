@@ -233,3 +233,70 @@ def test_the_orientations_grow_only_within_180_degrees_and_a_grid_without_spacin
     assert tilt.max() <= math.pi and np.abs(spin).max() <= math.pi and r.lattice.rounds <= 5
     with pytest.raises(ParameterError, match="needs n_tilt >= 1 and n_spin >= 3"):
         mp.reachable(SYMMETRIC_HAND, grid=PoseGrid("flat", step=0.1, n_tilt=0, n_spin=1), kp=KP, method="lattice")
+
+
+def test_the_boundary_cells_are_reached_by_the_models_path_and_by_mujocos_object(lattice_reach):
+    """Issue 30 item 6, by something that is not us: in each of the nine directions the reached
+    cell farthest that way (its coordinate, tilt or spin the set's extreme, counted here from the
+    cells' poses) is the end of the model's continuation path from the grasp (path_to), and the
+    path's commands replayed in MuJoCo bring the object within 2 % L and 2 deg of the cell
+    (benchmarks/replay_lattice.py runs 10 cells a direction on the paper grid)."""
+    from handsynth.hands.actuation import INDEPENDENT
+    from handsynth.manipulate.lattice import DIRECTIONS, chain, extreme_cells
+
+    r = lattice_reach
+    lat = r.lattice
+    tilt = np.degrees(np.arccos(np.clip(r.R[:, 2, 2], -1, 1)))
+    spin = np.degrees(mp.spin_angle(r.R))
+    key = {"+x": r.p[:, 0], "-x": -r.p[:, 0], "+y": r.p[:, 1], "-y": -r.p[:, 1], "+z": r.p[:, 2], "-z": -r.p[:, 2],
+           "tilt": tilt, "+spin": spin, "-spin": -spin}  # fmt: skip
+    ends = {}
+    for d in DIRECTIONS:
+        (k,) = extreme_cells(lat, d, 1)
+        assert key[d][k] == pytest.approx(key[d].max(), abs=1e-9), d
+        traj = mp.path_to(SYMMETRIC_HAND, r, int(k), params=SYMMETRIC_PARAMS, steps=25)
+        assert traj.stop == "end of path" and traj.steps == 25 * (len(chain(lat, int(k))) - 1) + 25 * (
+            np.abs(r.start.p - r.p[0]).max() > 1e-9), d  # fmt: skip
+        assert np.abs(traj.p[-1] - r.p[k]).max() < 1e-6 and np.abs(traj.R[-1] - r.R[k]).max() < 1e-6, d
+        ends[d] = traj
+    pytest.importorskip("mujoco", reason="mujoco (the sim extra): make test installs it")
+    from handsynth.interop.mujoco_replay import replay_path
+
+    for d in ("+x", "-y", "-z", "tilt", "+spin"):  # five of the nine: the replays cost 0.4 s each
+        res = replay_path(SYMMETRIC_HAND, ends[d], SYMMETRIC_PARAMS, DEFAULT_OPTIONS, KP, INDEPENDENT,
+                          seconds_per_step=0.03)  # fmt: skip
+        assert res.pos_error[-1] <= 0.02 and math.degrees(res.angle_error[-1]) <= 2.0, (d, res.pos_error[-1])
+    with pytest.raises(ParameterError, match=r"k = 100000 is outside the allowed range \[0, "):
+        mp.path_to(SYMMETRIC_HAND, r, 100_000)
+
+
+def test_the_held_cells_the_set_leaves_out_are_walled_off_by_failing_poses(lattice_reach):
+    """Issue 30 item 6: every held cell of the lattice outside the set is found (counted here from
+    the engine's held poses), its island holds no reached cell, the island's lattice neighbours
+    that are not held fail the path checks (re-run here by the reference statics' reasons), and a
+    direct continuation path from the nearest reached cell does not arrive."""
+    from handsynth.engines import workspace
+    from handsynth.manipulate.lattice import _expand
+    from handsynth.manipulate.reach import _System
+
+    r = lattice_reach
+    L = r.lattice.lattice
+    res = workspace(SYMMETRIC_HAND, SYMMETRIC_PARAMS, L, DEFAULT_OPTIONS, engine="numpy")
+    idx = res.kinematics.pose_index[res.under]
+    valid = np.zeros(L.n_poses, bool)
+    valid[idx[res.stability().held(KP)]] = True
+    outside = np.flatnonzero(valid & ~np.isin(np.arange(L.n_poses), r.lattice.cells))
+    found = mp.left_out(SYMMETRIC_HAND, r, 20, params=SYMMETRIC_PARAMS)
+    assert 1 <= len(outside) <= 20 and {x["cell"] for x in found} == set(outside.tolist())
+    from handsynth.hands.actuation import INDEPENDENT
+    from handsynth.manipulate.checks import _validate
+
+    sys = _System(SYMMETRIC_HAND, SYMMETRIC_PARAMS, DEFAULT_OPTIONS, KP, INDEPENDENT, "numpy", rolling=False)
+    for x in found:
+        assert x["cell"] not in set(r.lattice.cells.tolist()) and not x["direct"]["arrived"]
+        nb, _ = _expand(np.array([x["cell"]]), L.n_orientations, *L.neighbours)
+        wall = nb[~valid[nb]]
+        v = _validate(sys, L.positions[wall // L.n_orientations], L.rotations[wall % L.n_orientations], np.zeros(6))
+        assert (v["reason"] != "").all() and sum(x["wall"].values()) <= x["wall_cells"]
+        assert x["wall"] and "held (not connected on the lattice)" not in x["wall"]
+        assert x["cells"] >= 1 and x["wall_cells"] >= len(wall) > 0

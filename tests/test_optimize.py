@@ -114,6 +114,29 @@ def test_shipped_specs_parse_and_are_found_by_name(tmp_path, monkeypatch):
             "force_margin_median: the margins are of the under-actuated",
         ),
         ({"objective__maximize": "held"}, "the objective 'held' needs optimize.kp"),
+        ({"objective__maximize": "reached"}, "the objective 'reached' needs optimize.kp"),
+        ({"objective__maximize": "dexterous", "optimize__kp": 100}, "'dexterous' needs optimize.dexterous = {"),
+        ({"optimize__kp": 100, "optimize__dexterous": {"tilt": 20, "spin": 15}}, "no objective is 'dexterous'"),
+        (
+            {"objective__maximize": "dexterous", "optimize__kp": 100, "optimize__dexterous": {"tilt": 20}},
+            "optimize.dexterous = {'tilt': 20} must be { tilt = T, spin = S }",
+        ),
+        (
+            {"objective__maximize": "dexterous", "optimize__kp": 100, "optimize__dexterous": {"tilt": 200, "spin": 5}},
+            "optimize.dexterous.tilt = 200 is outside the allowed range [0, 180]",
+        ),
+        (
+            {"objective__maximize": "tilt_max", "optimize__kp": 100, "fixed__tip_radius": 0.05},
+            "the reach metrics need point contacts; tip_radius gives the fingers pads",
+        ),
+        (
+            {"objective__maximize": "spin_range", "optimize__kp": 100, "optimize__hand": "yale-model-o-coupled"},
+            "the reach metrics (reached, dexterous, tilt_max, spin_range) need six independent inputs",
+        ),
+        (
+            {"optimize__actuation": "full", "variables__tr": None, "objective__maximize": "reached"},
+            "'reached' is not defined for a fully actuated",
+        ),
         ({"optimize__kp": -5}, "optimize.kp = -5 is outside the allowed range (0, 1e+06]"),
         ({"optimize__method": "nsga2"}, "method = 'nsga2' needs two"),
         ({"optimize__budget": 0}, "optimize.budget = 0 must be a whole number in [1, "),
@@ -284,6 +307,56 @@ def test_held_objective_and_margin_constraint_are_the_stability_modules(tmp_path
             assert row["violation"] == pytest.approx(max(0.0, (bound - margin) / bound), rel=1e-9, abs=1e-12)
             assert row["feasible"] == (margin >= bound)
     assert df["feasible"].any() and not df["feasible"].all(), "the bound should split the designs"
+
+
+def test_reach_objectives_are_the_lattice_reach_of_each_design(tmp_path, client, capsys):
+    """The optimizer's reach metrics (issue 30 item 4): each row's ``reached``, ``tilt_max``,
+    ``spin_range`` and ``dexterous`` are those of ``reachable(method="lattice")`` of that design
+    on the reference engine (recomputed here, the ranges and the dexterous positions counted
+    from the reached poses by hand), a design that holds nothing reaches 0, and best.toml's
+    ``reach`` line gives the optimizer's count."""
+    from handsynth.manipulate import reachable
+
+    kp, dex = 100.0, {"tilt": 25, "spin": 0}  # the coarse grid: tilt 0, 22.5, 45 deg; spin 0, +-30 deg
+    spec = parse_spec(_spec(**{"objective": {"maximize": "dexterous"}, "optimize__kp": kp,
+                               "optimize__dexterous": dex, "optimize__budget": 6,
+                               "start": {"pr": 1.3, "l": 0.5, "tr": 0.8}}))  # fmt: skip
+    assert spec.needs_reach and not spec.needs_stability
+    result = run(spec, tmp_path / "reach", client=client, plots=False)
+    df = result.history
+    rows = df[df["evaluated"]]
+    assert (rows["reached"] > 0).any()
+    for _, row in rows.head(3).iterrows():
+        d = HandDesign(Pr=row["pr"], l=row["l"], Or=0.3, alpha=math.pi / 3, beta=math.pi / 3)
+        m = ManipulationParams(Kr=4, Tr=row["tr"])
+        try:
+            r = reachable(d, params=m, options=OPTIONS, kp=kp, grid=COARSE, method="lattice", check=0,
+                          engine="numpy")  # fmt: skip
+        except ParameterError:  # nothing held to start from
+            assert row["reached"] == 0 and row["tilt_max"] == 0 and row["dexterous"] == 0
+            continue
+        assert row["reached"] == r.n
+        tilt = np.degrees(np.arccos(np.clip(r.R[:, 2, 2], -1, 1)))
+        assert row["tilt_max"] == pytest.approx(tilt.max(), abs=1e-9)
+        # The dexterous positions, counted from the reached cells: every wanted orientation there.
+        g = r.grid
+        n_o = g.n_orientations
+        t = np.degrees(np.arccos(np.clip(g.rotations[:, 2, 2], -1, 1)))
+        s_ = np.degrees(np.arctan2(g.rotations[:, 1, 0] - g.rotations[:, 0, 1], g.rotations[:, 0, 0]
+                                   + g.rotations[:, 1, 1]))  # fmt: skip
+        want = set(np.flatnonzero((t <= dex["tilt"] + 1e-9) & (np.abs(s_) <= dex["spin"] + 1e-9)).tolist())
+        got: dict[int, set] = {}
+        for c in r.grid_cells.tolist():
+            got.setdefault(c // n_o, set()).add(c % n_o)
+        assert row["dexterous"] == row["obj_dexterous"] == sum(want <= o for o in got.values())
+    best = result.best
+    assert best["obj_dexterous"] == df["obj_dexterous"].max()
+    line = next(x for x in (tmp_path / "reach" / "best.toml").read_text().splitlines() if "handsynth reach" in x)
+    cmd = line.removeprefix("# handsynth ").replace("best.toml", str(tmp_path / "reach" / "best.toml")).split()
+    code, text, _ = run_cli(capsys, *cmd, "--limits", "paper", "--json")
+    out = json.loads(text)
+    assert code == 0 and out["reached"] == best["reached"]
+    assert out["dexterous"]["positions"] == best["dexterous"]
 
 
 def _toml(d: dict) -> str:

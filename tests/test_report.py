@@ -8,7 +8,7 @@ from handsynth.report.paper import paper_numbers
 
 TABLES = ["holding", "table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
           "conclusions", "commercial", "published", "sensitivity", "sensitivity_per_design", "contact_angle_scan",
-          "contact_angle_fit", "reach", "pads", "pads_reach"]  # fmt: skip
+          "contact_angle_fit", "reach", "reach_ranking", "pads", "pads_reach"]  # fmt: skip
 FIGURES = [
     "fig5",
     "fig6_fa",
@@ -352,6 +352,37 @@ def test_the_reach_section_matches_the_library(report, capsys):
     assert "the paper's optimum reaches" in section and "yale-model-o-coupled: with its real couplings" in section
     assert "on the grid extended at its own spacing" in section
     assert "yale-model-o and yale-model-o-coupled at Kr 2.5, Tr 1" in section and "Kr 4, Tr 0.8" in section
+
+
+def test_the_reach_ranking_is_the_lattice_reach_of_table3(report):
+    """§6's ranking asked by reach (issue 30 item 4): the optimum's row is the reach table's (the
+    same design and transmission), another design's reach is the reference engine's, and the ranks
+    are the columns' orders (1 the largest, ties sharing the smaller rank)."""
+    import pandas as pd
+
+    from handsynth import HandDesign, ManipulationParams, get_grid
+    from handsynth.hands.published import paper_cases
+    from handsynth.manipulate import reachable
+    from handsynth.report.reach import REACH_KP
+
+    df = pd.read_csv(report / "tables" / "reach_ranking.csv").set_index("design")
+    reach = pd.read_csv(report / "tables" / "reach.csv").set_index("design")
+    assert list(df.index) == [f"table3[{k}]" for k in range(10)]  # the quick report runs no optimizer
+    optimum = reach.loc["paper the optimum, Table 3's best"]
+    assert df.loc["table3[7]", "reached"] == optimum.reached and df.loc["table3[7]", "held"] == optimum.held
+    case = next(c for c in paper_cases() if c.label == "table3[4]")
+    d = HandDesign(Pr=case.design.Pr, l=case.design.l, Or=case.design.Or, alpha=case.design.alpha,
+                   beta=case.design.beta)  # fmt: skip
+    r = reachable(d, params=ManipulationParams(Kr=case.params.Kr, Tr=case.params.Tr), kp=REACH_KP,
+                  grid=get_grid("coarse"), method="lattice", check=0, engine="numpy")  # fmt: skip
+    assert df.loc["table3[4]", "reached"] == r.n and df.loc["table3[4]", "under_actuated"] == r.under_actuated
+    for col, name in (("under_actuated", "static"), ("held", "held"), ("reached", "reached")):
+        for design, row in df.iterrows():
+            assert row[f"rank_{name}"] == 1 + int((df[col] > row[col]).sum()), (design, col)
+    md = (report / "report.md").read_text()
+    section = md.split("## What the hands reach", 1)[1].split("\n## ", 1)[0]
+    assert "By the static count Table 3's first is table3[7]" in section and "Spearman" in section
+    assert "Not run by the quick report" in section
 
 
 def test_the_pads_section_is_the_workspace_with_pads(report, capsys):

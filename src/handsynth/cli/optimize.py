@@ -19,12 +19,16 @@ EXIT_INFEASIBLE = 1
 
 
 def add(sub: argparse._SubParsersAction) -> None:
+    from importlib import resources
+
+    shipped = sorted(f.name.removesuffix(".toml") for f in resources.files("handsynth").joinpath("data", "optimize")
+                     .iterdir() if f.name.endswith(".toml"))  # the package's optimize/ without its pandas  # fmt: skip
     p = sub.add_parser(
         "optimize",
         help="find the best design for a spec's objective (CMA-ES, or an NSGA-II Pareto front), resumable",
         description=(
-            "Optimize the design described by SPEC (a TOML file, or the name of a shipped spec: "
-            "paper-table1-ua-continuous, paper-all-ua, robust-objects, robust-objects-min, torque-front). "
+            f"Optimize the design described by SPEC (a TOML file, or the name of a shipped spec: "
+            f"{', '.join(shipped)}). "
             "One objective is optimized by CMA-ES (pycma, restarts with growing population), two by "
             "NSGA-II (pymoo); each generation is evaluated in parallel on a local Dask cluster "
             "(or --scheduler). Every evaluation is a row of DIR/history.parquet, written as the run goes: "

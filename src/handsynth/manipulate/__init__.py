@@ -49,9 +49,10 @@ The package's modules: :mod:`~handsynth.manipulate.system` (the solver: M1-M3),
 
 from __future__ import annotations
 
-from .paths import Grasp, Trajectory, follow, parse_path, reverse_path, start_grasp
-from .reach import Reach, neighbour_graph, reachable, spin_angle
+from .paths import Grasp, NoHeldStartError, Trajectory, follow, parse_path, reverse_path, start_grasp
+from .reach import Reach, left_out, neighbour_graph, path_to, reachable, spin_angle
 from .system import DEFAULT_KP, STEP_TOL
 
-__all__ = ["Grasp", "Trajectory", "Reach", "start_grasp", "follow", "reachable", "parse_path", "reverse_path",
-           "neighbour_graph", "spin_angle", "DEFAULT_KP", "STEP_TOL"]  # fmt: skip
+__all__ = ["Grasp", "NoHeldStartError", "Trajectory", "Reach", "start_grasp", "follow", "reachable", "parse_path",
+           "reverse_path", "neighbour_graph", "path_to", "left_out", "spin_angle", "DEFAULT_KP",
+           "STEP_TOL"]  # fmt: skip

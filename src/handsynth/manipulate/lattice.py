@@ -519,6 +519,36 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
                         limits=limits, checked=checked, confirmed=confirmed, rounds=rounds)  # fmt: skip
 
 
+def extreme_cells(lat: LatticeReach, direction: str, n: int = 10) -> np.ndarray:
+    """The ``n`` reached cells farthest in one of :data:`DIRECTIONS` (``+x``: the largest x;
+    ``tilt``: the largest tilt; ``+spin``/``-spin``: the largest/smallest spin): the set's boundary
+    there, nearest the start first among equals. Indices into ``lat.cells``, ``(<= n,)``."""
+    from ..design import ParameterError
+
+    if direction not in DIRECTIONS:
+        raise ParameterError(f"direction = {direction!r} is not one of: {', '.join(DIRECTIONS)}")
+    g = lat.lattice
+    pos, o = lat.cells // g.n_orientations, lat.cells % g.n_orientations
+    tilt, _, spin = g.orientation_angles
+    if direction == "tilt":
+        key = tilt[o]
+    elif direction.endswith("spin"):
+        key = spin[o] * (1.0 if direction[0] == "+" else -1.0)
+    else:
+        key = g.positions[pos, "xyz".index(direction[1])] * (1.0 if direction[0] == "+" else -1.0)
+    return np.argsort(-np.round(key, 12), kind="stable")[:n]
+
+
+def chain(lat: LatticeReach, k: int) -> np.ndarray:
+    """The search tree's path from the start to ``lat.cells[k]``: indices into ``lat.cells``,
+    the start first, ``(depth + 1,)``."""
+    where = {int(c): j for j, c in enumerate(lat.cells)}
+    out = [k]
+    while lat.parents[out[-1]] >= 0:
+        out.append(where[int(lat.parents[out[-1]])])
+    return np.array(out[::-1])
+
+
 # -- which limit ended the set --------------------------------------------------------------------
 PROBES = 40
 """Poses probed one step beyond the set's extreme cells, per direction (at most)."""
@@ -589,6 +619,79 @@ def _reason_class(reason: str, detail: str = "") -> str:
     if reason == "unstable":
         return "instability"
     return "singular"
+
+
+# -- the held cells the set leaves out --------------------------------------------------------------
+def islands(sys, grasp, lat: LatticeReach, valid: np.ndarray, n: int = 20) -> list[dict[str, object]]:
+    """Why no path reaches held cells the set leaves out (issue 30 item 6): the ``n`` held lattice
+    cells outside the reached set nearest the start's position, each with
+
+    - ``island``: the held cells joined to it on the lattice (its connected part of ``valid``
+      without the reached set, :func:`search`), and ``cells`` of them;
+    - ``wall``: how the lattice neighbours of that island that are not held fail the path checks
+      (:data:`LIMIT_KINDS`, counted; none is a reached cell, or the island would be reached):
+      every path from the set to the island crosses poses of these kinds;
+    - ``direct``: a continuation path (one straight command segment, 20 steps) from the nearest
+      reached cell to it, and how it ended (``stop``, ``steps``, and whether it arrived).
+
+    ``valid``: the lattice's held mask ``(n_poses,)``, the one the search ran on.
+    """
+    from ..design import ParameterError
+    from .checks import _validate
+    from .paths import Grasp, _continue
+
+    g = lat.lattice
+    n_o = g.n_orientations
+    reached = np.zeros(g.n_poses, bool)
+    reached[lat.cells] = True
+    rest = valid & ~reached
+    out_cells = np.flatnonzero(rest)
+    if len(out_cells) == 0:
+        return []
+    d = np.linalg.norm(g.positions[out_cells // n_o] - grasp.p, axis=1)
+    chosen = out_cells[np.argsort(d, kind="stable")][:n]
+    pos_nb, ori_nb = g.neighbours
+    tilt, _, spin = g.orientation_angles
+    P_r = g.positions[lat.cells // n_o]
+    t_r, s_r = tilt[lat.cells % n_o], spin[lat.cells % n_o]
+    out = []
+    seen: dict[int, tuple[set[int], dict[str, int], int]] = {}
+    for c in chosen.tolist():
+        hit = next((k for k, (cells, _, _) in seen.items() if c in cells), None)
+        if hit is None:
+            island, _ = search(g, rest, c)
+            nb, _ = _expand(island, n_o, pos_nb, ori_nb)
+            wall = np.unique(nb[~rest[nb]])
+            assert not reached[wall].any()  # else the search would have joined the island to the set
+            probe = wall[np.linspace(0, len(wall) - 1, min(PROBES, len(wall))).astype(int)] if len(wall) else wall
+            v = _validate(sys, g.positions[probe // n_o], g.rotations[probe % n_o], np.zeros(sys.actuation.n_inputs))
+            kinds: dict[str, int] = {}
+            for r, why in zip(v["reason"], v["detail"], strict=True):
+                key = _reason_class(str(r), str(why))
+                kinds[key] = kinds.get(key, 0) + 1
+            seen[c] = (set(island.tolist()), dict(sorted(kinds.items(), key=lambda kv: -kv[1])), len(wall))
+            hit = c
+        island_cells, kinds, n_wall = seen[hit]
+        p, o = g.positions[c // n_o], c % n_o
+        # the nearest reached cell, in position (finger lengths) and orientation (a lattice step ~ g.step)
+        gap = np.linalg.norm(P_r - p, axis=1) / g.step + np.abs(t_r - tilt[o]) / g.tilt_step + \
+            np.abs(s_r - spin[o]) / g.spin_step  # fmt: skip
+        j = int(np.argmin(gap))
+        pp, RR = np.array([P_r[j], p]), g.rotations[np.array([lat.cells[j] % n_o, o])]
+        v = _validate(sys, pp, RR, np.zeros(sys.actuation.n_inputs))
+        U = v["q"].reshape(2, 9) @ sys.B.T + sys.actuation.forces(v["tau_a"]) / sys.kp
+        start = Grasp(p=pp[0], R=RR[0], u=U[0], nu=np.zeros(0))
+        try:
+            traj = _continue(sys, start, U[0] + np.linspace(0.0, 1.0, 21)[:, None] * (U[1] - U[0]))
+            arrived = traj.steps == 20 and np.abs(traj.p[-1] - p).max() < CHECK_TOL
+            direct = {"stop": traj.stop, "steps": traj.steps, "arrived": bool(arrived)}
+        except ParameterError as exc:  # its start is a held cell: a failure is a finding, not an error
+            direct = {"stop": f"no start ({exc})", "steps": 0, "arrived": False}
+        out.append({"cell": int(c), "p": p.tolist(), "tilt": float(np.degrees(tilt[o])),
+                    "spin": float(np.degrees(spin[o])), "island": int(hit), "cells": len(island_cells),
+                    "wall": kinds, "wall_cells": n_wall, "from_cell": int(lat.cells[j]),
+                    "from_gap": float(gap[j]), "direct": direct})  # fmt: skip
+    return out
 
 
 # -- the continuation check ---------------------------------------------------------------------

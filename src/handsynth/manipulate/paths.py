@@ -26,6 +26,11 @@ START_BOUND = 100.0
 vector): a hand reaches no farther than its fingers, and 1e308 overflowed into warnings."""
 
 
+class NoHeldStartError(ParameterError):
+    """No held equilibrium to start from (the start pose is not held, or no upright pose of the
+    grid is): the hand reaches nothing from there."""
+
+
 @dataclass(frozen=True, eq=False)
 class Grasp:
     """An equilibrium of the hand: the object pose, the commands that hold it there, the gears'
@@ -242,7 +247,7 @@ def _grasp(sys: _System, start, grid=None) -> Grasp:
         if err is None and np.linalg.norm(p2 - p) < 1e-6:
             return Grasp(p=p2, R=R2, u=u, nu=nu)
         why = err or "the start does not converge"
-    raise ParameterError(f"start = {start!r}: no held equilibrium there at kp = {kp:g} ({why})")
+    raise NoHeldStartError(f"start = {start!r}: no held equilibrium there at kp = {kp:g} ({why})")
 
 
 def _central_candidates(sys: _System, grid) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -269,7 +274,7 @@ def _central_candidates(sys: _System, grid) -> list[tuple[np.ndarray, np.ndarray
     if len(sys.c0) == 0:
         idx = idx[res.stability().held(sys.kp)]
     if len(idx) == 0:
-        raise ParameterError(f"hand {sys.h.name!r}: no under-actuated pose held at kp = {sys.kp:g} on the grid "
+        raise NoHeldStartError(f"hand {sys.h.name!r}: no under-actuated pose held at kp = {sys.kp:g} on the grid "
                              "to start from; give --start X,Y,Z[,RX,RY,RZ]")  # fmt: skip
     P, RR = g.positions[idx // g.n_orientations], g.rotations[idx % g.n_orientations]
     order = np.argsort(np.linalg.norm(P - P.mean(axis=0), axis=1), kind="stable")

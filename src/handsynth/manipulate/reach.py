@@ -9,12 +9,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..design import DEFAULT_OPTIONS, SYMMETRIC_PARAMS, HandDesign, ManipulationParams, ModelOptions, ParameterError
-from ..hands.actuation import Actuation
+from ..hands.actuation import INDEPENDENT, Actuation
 from ..hands.hand import Hand
 from ..model.kinematics import as_hand
 from ..model.stability import check_servo_stiffness
 from .checks import _validate
-from .paths import Grasp, Trajectory, _continue, _grasp
+from .paths import Grasp, NoHeldStartError, Trajectory, _continue, _grasp
 from .system import DEFAULT_KP, _check_actuation, _System
 
 
@@ -66,6 +66,8 @@ class Reach:
     cells, what ended the set, the continuation check)."""
     grid: object | None = None
     """The grid (``grid``) or the lattice (``lattice``) the cells index."""
+    kp: float = DEFAULT_KP
+    """The servo stiffness (units of ``k2``) the set is reached with."""
 
     @property
     def n(self) -> int:
@@ -193,7 +195,7 @@ def _start_cell(g, valid: np.ndarray, grasp: Grasp, kp: float) -> int:
         return int(start_cell)
     near = np.flatnonzero(valid)
     if len(near) == 0:
-        raise ParameterError(f"no pose of the grid {g.name!r} is held at kp = {kp:g} (the start is held, "
+        raise NoHeldStartError(f"no pose of the grid {g.name!r} is held at kp = {kp:g} (the start is held, "
                              "between grid poses): a stiffer --kp or a finer --grid")  # fmt: skip
     pos = g.positions[near // g.n_orientations]
     return int(near[np.argmin(np.linalg.norm(pos - grasp.p, axis=1))])
@@ -201,21 +203,98 @@ def _start_cell(g, valid: np.ndarray, grasp: Grasp, kp: float) -> int:
 
 def _lattice(sys: _System, grasp: Grasp, g, params, options, engine, progress, check, traj, common) -> Reach:
     """``reachable(method="lattice")``: M11 (:mod:`handsynth.manipulate.lattice`)."""
-    from ..engines import workspace
     from .lattice import lattice_reach
 
     def held_of(lat):
-        r = workspace(sys.h, params, lat, options, engine=engine, detail=False)
-        idx = r.kinematics.pose_index[r.under]
-        valid = np.zeros(lat.n_poses, bool)
-        valid[idx[_held(sys, lat, idx, r.stability())]] = True
-        return valid
+        return _held_mask(sys, lat, params, options, engine)
 
     lat = lattice_reach(sys, grasp, g, held_of, lambda lat, valid: _start_cell(lat, valid, grasp, sys.kp),
                         progress=progress, check=check)  # fmt: skip
     L = lat.lattice
     P, RR = L.positions[lat.cells // L.n_orientations], L.rotations[lat.cells % L.n_orientations]
     return Reach(method="lattice", p=P, R=RR, grid_cells=lat.cells, rays=traj, lattice=lat, grid=L, **common)
+
+
+def _held_mask(sys: _System, g, params, options, engine: str) -> np.ndarray:
+    """The poses of grid ``g`` the hand holds at its ``kp``, ``(n_poses,)`` bool."""
+    from ..engines import workspace
+
+    r = workspace(sys.h, params, g, options, engine=engine, detail=False)
+    idx = r.kinematics.pose_index[r.under]
+    valid = np.zeros(g.n_poses, bool)
+    valid[idx[_held(sys, g, idx, r.stability())]] = True
+    return valid
+
+
+def left_out(
+    hand: Hand | HandDesign,
+    reach: Reach,
+    n: int = 20,
+    *,
+    params: ManipulationParams = SYMMETRIC_PARAMS,
+    options: ModelOptions = DEFAULT_OPTIONS,
+    engine: str = "fast",
+) -> list[dict[str, object]]:
+    """Held cells of a lattice reach's lattice that the set leaves out, and why no path reaches
+    them (:func:`handsynth.manipulate.lattice.islands`: each one's island of held cells, the
+    failing poses that wall it off, a direct continuation attempt from the nearest reached cell).
+    ``hand``, ``params`` and ``options`` must be the reach's own."""
+    from .lattice import islands
+
+    if reach.method != "lattice" or reach.lattice is None:
+        raise ParameterError(f"left_out needs a lattice reach (method 'lattice'), not {reach.method!r}")
+    if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 10_000:
+        raise ParameterError(f"n = {n!r} is outside the allowed range [0, 10000]")
+    sys = _System(hand, params, options, reach.kp, INDEPENDENT, engine, rolling=False)
+    valid = _held_mask(sys, reach.lattice.lattice, params, options, engine)
+    return islands(sys, reach.start, reach.lattice, valid, n)
+
+
+def path_to(
+    hand: Hand | HandDesign,
+    reach: Reach,
+    k: int,
+    *,
+    params: ManipulationParams = SYMMETRIC_PARAMS,
+    options: ModelOptions = DEFAULT_OPTIONS,
+    engine: str = "fast",
+    steps: int | None = None,
+) -> Trajectory:
+    """The continuation path (M4) from a lattice reach's start grasp to its ``k``-th cell
+    (``reach.grid_cells[k]``): along the search tree (:func:`~handsynth.manipulate.lattice.chain`),
+    one straight command segment of ``steps`` steps (default the check's,
+    :data:`~handsynth.manipulate.lattice.CHECK_STEPS`) from each cell's commands
+    (``u = B q + a / kp``, eq. 12) to the next's, followed as one path. Its last pose is the cell's
+    where the path reaches it (``stop == "end of path"``); what a user replays
+    (:func:`handsynth.interop.mujoco_replay.replay_path`) to check the cell by another simulator.
+
+    ``hand``, ``params`` and ``options`` must be the reach's own (its servos: ``reach.kp``).
+    """
+    from .lattice import CHECK_STEPS, chain
+
+    if reach.method != "lattice" or reach.lattice is None:
+        raise ParameterError(f"path_to needs a lattice reach (method 'lattice'), not {reach.method!r}")
+    n = len(reach.grid_cells)
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or not 0 <= k < n:
+        raise ParameterError(f"k = {k!r} is outside the allowed range [0, {n - 1}] (the reached cells)")
+    steps = CHECK_STEPS if steps is None else steps
+    if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= 10_000:
+        raise ParameterError(f"steps = {steps!r} is outside the allowed range [1, 10000]")
+    lat = reach.lattice
+    sys = _System(hand, params, options, reach.kp, INDEPENDENT, engine, rolling=False)
+    idx = chain(lat, int(k))
+    P, R = reach.p[idx], reach.R[idx]
+    v = _validate(sys, P, R, np.zeros(sys.actuation.n_inputs))
+    U = v["q"].reshape(len(idx), 9) @ sys.B.T + sys.actuation.forces(v["tau_a"]) / sys.kp
+    start = reach.start
+    if np.abs(start.p - P[0]).max() < 1e-9 and np.abs(start.R - R[0]).max() < 1e-9:
+        U = U[1:]  # the grasp is the root cell itself
+    frac = np.linspace(0.0, 1.0, steps + 1)[1:, None]
+    rows, last = [start.u[None]], start.u
+    for u in U:
+        rows.append(last + frac * (u - last))
+        last = u
+    return _continue(sys, start, np.vstack(rows))
 
 
 def _held(sys: _System, g, idx: np.ndarray, stab) -> np.ndarray:
@@ -355,7 +434,7 @@ def reachable(
     if isinstance(gens, bool) or not isinstance(gens, int) or not 1 <= gens <= 100:
         raise ParameterError(f"generations = {gens!r} is outside the allowed range [1, 100]")
     traj = _rays(sys, grasp, n_rays, ray_length, ray_step, seed, progress, gens)
-    common = {"start": grasp, "under_actuated": int(res.under_actuated), "stable": int(stab.stable.sum())}
+    common = {"start": grasp, "under_actuated": int(res.under_actuated), "stable": int(stab.stable.sum()), "kp": kp}
     if method == "lattice":  # valid: the base grid's held poses, as the grid method counts them
         common["valid"] = int(_held(sys, g, ua_idx, stab).sum())
         return _lattice(sys, grasp, g, params, options, engine, progress, check, traj, common)

@@ -9,9 +9,10 @@ from typing import Any
 import numpy as np
 
 from ..design import ParameterError
+from .model import REACH_METRICS
 from .spec import OptimizeSpec
 
-__all__ = ["evaluate_point", "evaluate_points", "case_metrics"]
+__all__ = ["evaluate_point", "evaluate_points", "case_metrics", "reach_metrics"]
 
 
 def case_metrics(res: Any, stability: bool = False, kp: float | None = None, margins: bool = True) -> dict[str, float]:
@@ -48,6 +49,34 @@ def case_metrics(res: Any, stability: bool = False, kp: float | None = None, mar
         "torque_max": float(mt.max()) if has else math.nan,
         "torque_p95": float(np.percentile(mt, 95)) if has else math.nan,
         "torque_median": float(np.median(mt)) if has else math.nan,
+        **dict.fromkeys(REACH_METRICS, math.nan),
+    }
+
+
+def reach_metrics(hand: Any, params: Any, grid: Any, options: Any, kp: float, dexterous: tuple[float, float] | None,
+                  engine: str = "fast") -> dict[str, float]:  # fmt: skip
+    """The :data:`~handsynth.optimize.model.REACH_METRICS` of one design and case: the lattice
+    reach from the central grasp (:func:`handsynth.manipulate.reachable`, ``method="lattice"``,
+    docs/model.md M11) at servo stiffness ``kp``, its cells counted without the continuation check
+    (``check=0``, as the report's common-transmission columns: the held set's connectivity).
+
+    A design that holds no upright pose has nowhere to start: it reaches nothing (every metric 0).
+    ``dexterous``: ``(tilt, spin)`` in degrees of the dexterous workspace's orientation set (its
+    positions), NaN without.
+    """
+    from ..manipulate import NoHeldStartError, reachable
+
+    try:
+        r = reachable(hand, params=params, options=options, kp=kp, grid=grid, method="lattice", check=0,
+                      engine=engine)  # fmt: skip
+    except NoHeldStartError:
+        return {"reached": 0.0, "dexterous": 0.0 if dexterous else math.nan, "tilt_max": 0.0, "spin_range": 0.0}
+    rng = r.ranges()
+    return {
+        "reached": float(r.n),
+        "dexterous": float(r.dexterous(*dexterous)["positions"]) if dexterous else math.nan,
+        "tilt_max": rng["tilt"][1],
+        "spin_range": rng["spin"][1] - rng["spin"][0],
     }
 
 
@@ -116,10 +145,13 @@ def evaluate_points(
                 results[m] = evaluate(hand, params, grid, options, engine=spec.engine, detail=False)
             except ParameterError as exc:
                 errors[n] = str(exc)
-    for m, (n, cases, _, _) in enumerate(jobs):
+    for m, (n, cases, hand, params) in enumerate(jobs):
         if results[m] is not None and not errors[n]:
-            for k, res in zip(cases, results[m], strict=True):
+            for k, res, p in zip(cases, results[m], params, strict=True):
                 per_point[n][k] = case_metrics(res, spec.needs_stability, spec.kp, spec.needs_margins)
+                if spec.needs_reach:
+                    per_point[n][k].update(reach_metrics(hand, p, grid, options, spec.kp, spec.dexterous,
+                                                         spec.engine))  # fmt: skip
     seconds = (time.perf_counter() - t0) / max(1, len(points))  # wall time a design, as the batch ran
     return [
         {"cases": None, "seconds": seconds, "error": errors[n]}

@@ -19,7 +19,7 @@ from ..sweep.spec import GEOMETRY_KEYS, MANIPULATION_KEYS, model_options
 
 __all__ = ["OptimizeError", "OptimizeSpec", "Objective", "METRICS", "UNDER_METRICS", "TORQUE_METRICS",
            "STABILITY_METRICS", "MARGIN_METRICS", "AGGREGATES", "METHODS", "ACTUATIONS", "FINGER_KEYS",
-           "MAX_BUDGET"]  # fmt: skip
+           "REACH_METRICS", "MAX_BUDGET"]  # fmt: skip
 
 METRICS = {
     "kinematic": "poses in the kinematic workspace",
@@ -34,12 +34,25 @@ METRICS = {
     "force_margin_median": "median force margin over the under-actuated workspace, servos at "
     "optimize.kp (force control without it; 0 where a pose is not held; units of k2 / finger length)",
     "moment_margin_median": "median moment margin, as force_margin_median (units of k2)",
+    "reached": "cells reached from the central grasp by servos of stiffness optimize.kp k2, on the grid extended "
+    "at its own spacing while the set touches its bounds (docs/model.md M11, reach --method lattice; 0 where no "
+    "upright pose is held)",
+    "dexterous": "positions of the dexterous workspace (Merlet) for optimize.dexterous's orientation set: "
+    "where every orientation with tilt <= T and |spin| <= S is reached (reach --dexterous)",
+    "tilt_max": "largest tilt of the reached poses (deg, of the object's z axis from the palm normal)",
+    "spin_range": "spin range of the reached poses (deg, largest minus smallest)",
 }
 """What a design evaluation yields per case: objectives and constraints are made of these."""
 MARGIN_METRICS = ("force_margin_median", "moment_margin_median")
 """Disturbance margins (docs/model.md S11-S12): objectives, or constraints ``>=`` (the worst case counts)."""
 UNDER_METRICS = ("under_actuated", "under_share", "torque_max", "torque_p95", "torque_median", "stable", "held",
-                 *MARGIN_METRICS)  # fmt: skip
+                 *MARGIN_METRICS, "reached", "dexterous", "tilt_max", "spin_range")  # fmt: skip
+REACH_METRICS = ("reached", "dexterous", "tilt_max", "spin_range")
+"""What the hand reaches without the grid's walls (docs/model.md M11), at ``optimize.kp``: the
+servo stiffness is the constraint, as for ``held`` (a pose counts only where servos no stiffer
+than it hold it). Six independent inputs and point contacts (the lattice's class); each costs a
+lattice reach an evaluation (about 1 s on the paper grid), computed only for a spec that uses
+one of them."""
 STABILITY_METRICS = ("stable", "held", *MARGIN_METRICS)
 """Metrics that need the stability of every under-actuated pose (the design's engine; the
 fast engine's kernels cost about 1.7 evaluations, 4.6 with the servo margins): computed
@@ -53,7 +66,7 @@ MAX_BUDGET = 1_000_000
 """Most evaluations one run may ask for."""
 _OPT_KEYS = {"name", "description", "grid", "limits", "theta1_mode", "contact_angle", "engine", "actuation",
              "method", "budget", "seed", "popsize", "restarts", "sigma0", "xtol", "hand",
-             "kp"}  # fmt: skip
+             "kp", "dexterous"}  # fmt: skip
 _TOP_KEYS = {"optimize", "variables", "fixed", "objective", "objectives", "constraints", "baseline", "start"}
 _CONSTRAINT_KEYS = {*TORQUE_METRICS, *MARGIN_METRICS, "palm_diameter", "d_over_l", "linear"}
 _DESIGN_NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
@@ -134,7 +147,9 @@ class OptimizeSpec:
     start : dict or None
         CMA-ES starting point (None: drawn from the seed).
     kp : float or None
-        ``kp`` (units of ``k2``) of the ``held`` metric.
+        ``kp`` (units of ``k2``) of the ``held`` and reach metrics (:data:`REACH_METRICS`).
+    dexterous : (float, float) or None
+        ``(tilt, spin)`` (deg) of the ``dexterous`` metric's orientation set.
     identity : str
         Content hash of everything that decides an evaluation's results (not the seed or
         the budget): the key a resumed run checks.
@@ -168,6 +183,7 @@ class OptimizeSpec:
     start: dict[str, float] | None
     kp: float | None = None
     margin_bounds: dict[str, float] = field(default_factory=dict)
+    dexterous: tuple[float, float] | None = None
     identity: str = field(default="", compare=False)
     hand_actuation: Any = None
     hand_units: dict[str, Any] | None = None
@@ -176,6 +192,11 @@ class OptimizeSpec:
     def needs_stability(self) -> bool:
         """Whether an objective or a constraint uses a metric of :data:`STABILITY_METRICS`."""
         return bool(self.margin_bounds) or any(o.metric in STABILITY_METRICS for o in self.objectives)
+
+    @property
+    def needs_reach(self) -> bool:
+        """Whether an objective uses a metric of :data:`REACH_METRICS`."""
+        return any(o.metric in REACH_METRICS for o in self.objectives)
 
     @property
     def needs_margins(self) -> bool:

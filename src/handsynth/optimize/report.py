@@ -21,12 +21,15 @@ def _fmt(metric: str, v: float) -> str:
         return "n/a"
     if metric in TORQUE_METRICS or metric in MARGIN_METRICS or metric == "under_share":
         return f"{v:.4g}"
+    if metric in ("tilt_max", "spin_range"):  # degrees
+        return f"{v:.1f}"
     return f"{v:,.0f}" if v == round(v) else f"{v:,.1f}"  # counts, and their means
 
 
 def format_value(column: str, v: float) -> str:
     """:func:`_fmt` for a history column (``under_actuated_case2``, ``obj_mean_torque_max``)."""
-    metric = next((m for m in (*TORQUE_METRICS, *MARGIN_METRICS, "under_share") if m in column), "count")
+    metric = next((m for m in (*TORQUE_METRICS, *MARGIN_METRICS, "under_share", "tilt_max", "spin_range")
+                   if m in column), "count")  # fmt: skip
     return _fmt(metric, v)
 
 
@@ -36,7 +39,9 @@ _WORDS = {
     "torque_max": "largest motor torque", "torque_p95": "95th-percentile motor torque",
     "torque_median": "median motor torque", "stable": "poses stable under force control",
     "held": "poses held by the servos", "force_margin_median": "median force margin",
-    "moment_margin_median": "median moment margin",
+    "moment_margin_median": "median moment margin", "reached": "cells reached from the grasp",
+    "dexterous": "positions of the dexterous workspace", "tilt_max": "largest tilt reached",
+    "spin_range": "spin range reached",
 }  # fmt: skip
 """A metric in words, for axis labels."""
 _AGGREGATE = {"mean": "mean over the cases of the", "min": "smallest over the cases of the",
@@ -47,7 +52,8 @@ def _label(o, sense: str = "") -> str:
     """Axis label in words: ``under-actuated workspace (poses, maximized)``, ``mean over the
     cases of the under-actuated workspace (poses)``."""
     unit = {**dict.fromkeys(TORQUE_METRICS, "N m"), "under_share": "", "force_margin_median": "k2 / L",
-            "moment_margin_median": "k2"}.get(o.metric, "poses")  # fmt: skip
+            "moment_margin_median": "k2", "reached": "cells", "dexterous": "positions", "tilt_max": "deg",
+            "spin_range": "deg"}.get(o.metric, "poses")  # fmt: skip
     notes = [x for x in (unit, {"max": "maximized", "min": "minimized"}.get(sense, "")) if x]
     words = _WORDS.get(o.metric, o.metric)
     if len(o.cases) > 1:

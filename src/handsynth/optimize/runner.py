@@ -587,6 +587,18 @@ def _finish(spec, root, evaluator, baselines, seconds, plots) -> OptimizeResult:
         source=f"handsynth {__version__} optimize",
         comments=(
             f"handsynth workspace --hand best.toml --grid {spec.grid} {manip}",
+            *(
+                (
+                    f"handsynth reach --hand best.toml --grid {spec.grid} --method lattice --check 0 --kp {spec.kp:g}"
+                    + (
+                        ""
+                        if spec.dexterous is None
+                        else f" --dexterous tilt={spec.dexterous[0]:g},spin={spec.dexterous[1]:g}"
+                    ),
+                )
+                if spec.needs_reach
+                else ()
+            ),
             "variables: " + ", ".join(f"{k} = {point[k]:.6g}" for k in spec.names),
         ),  # fmt: skip
         params=params,

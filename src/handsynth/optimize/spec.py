@@ -12,6 +12,8 @@ A spec is TOML, with the conventions of sweep specs (:mod:`handsynth.sweep.spec`
     # popsize, restarts (CMA-ES, IPOP), sigma0 and xtol (CMA-ES: first step and the step
     # below which it restarts, in units of each variable's range; 0.3 and 0.001)
     # hand = "ihy-general"     # start from a hand file or preset (general hands)
+    # kp = 100                 # servo stiffness (units of k2) of held and the reach metrics
+    # dexterous = { tilt = 20, spin = 15 }   # the dexterous metric's orientation set (deg)
 
     [variables]                # name = [lower, upper]
     pr = [1.0, 2.5]
@@ -24,7 +26,8 @@ A spec is TOML, with the conventions of sweep specs (:mod:`handsynth.sweep.spec`
     kr = 4
 
     [objective]                # one objective; [[objectives]] twice for a Pareto front
-    maximize = "under_actuated"   # or minimize = "torque_max"
+    maximize = "under_actuated"   # or minimize = "torque_max"; reached, dexterous, tilt_max,
+                                  # spin_range: the lattice reach at optimize.kp (M11)
     aggregate = "mean"            # mean | min | max over the cases
     cases = { or = [0.2, 0.3] }   # optional: every combination of these values
 
@@ -103,6 +106,7 @@ from .model import (  # noqa: F401 - the spec's data model, re-exported where it
     MAX_BUDGET,
     METHODS,
     METRICS,
+    REACH_METRICS,
     TORQUE_METRICS,
     UNDER_METRICS,
     Objective,
@@ -346,8 +350,13 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         if not BOUNDS["kp"].contains(servo):  # inf and 1e308*10 too, before any work
             raise OptimizeError(f"spec: optimize.kp = {servo:g} is outside the allowed range {BOUNDS['kp'].describe()} "
                         "(units of k2)")  # fmt: skip
-    if any(o.metric == "held" for o in objectives) and servo is None:
-        raise OptimizeError("spec: the objective 'held' needs optimize.kp = KP (units of k2)")
+    for o in objectives:
+        if o.metric in ("held", *REACH_METRICS) and servo is None:
+            raise OptimizeError(f"spec: the objective {o.metric!r} needs optimize.kp = KP (units of k2): the servos "
+                                "that hold the poses")  # fmt: skip
+    dexterous = _dexterous(opt, objectives)
+    if any(o.metric in REACH_METRICS for o in objectives):
+        _check_reach_class(hand_actuation, variables, fixed)
     start = None
     if "start" in data:
         if method != "cma":
@@ -394,12 +403,48 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         start=start,
         kp=servo,
         margin_bounds=margin_bounds,
+        dexterous=dexterous,
     )
     _check_cost(spec)
     ident = {"data": _without(data, ("budget", "seed")), "hand": hand_digest, "version": __version__}
     key = hashlib.sha1(json.dumps(ident, sort_keys=True, default=str).encode()).hexdigest()[:16]
     object.__setattr__(spec, "identity", key)
     return spec
+
+
+def _dexterous(opt: dict[str, Any], objectives: list[Objective]) -> tuple[float, float] | None:
+    """``optimize.dexterous = { tilt = T, spin = S }`` (deg): the ``dexterous`` metric's set."""
+    uses = any(o.metric == "dexterous" for o in objectives)
+    if "dexterous" not in opt:
+        if uses:
+            raise OptimizeError("spec: the objective 'dexterous' needs optimize.dexterous = { tilt = T, spin = S } "
+                                "(deg): the orientations every counted position reaches")  # fmt: skip
+        return None
+    raw = opt["dexterous"]
+    if not uses:
+        raise OptimizeError("spec: optimize.dexterous is given but no objective is 'dexterous'")
+    if not isinstance(raw, dict) or set(raw) != {"tilt", "spin"}:
+        raise OptimizeError(f"spec: optimize.dexterous = {raw!r:.60} must be {{ tilt = T, spin = S }} (deg)")
+    tilt, spin = _number("optimize.dexterous.tilt", raw["tilt"]), _number("optimize.dexterous.spin", raw["spin"])
+    if not 0 <= tilt <= 180:
+        raise OptimizeError(f"spec: optimize.dexterous.tilt = {tilt:g} is outside the allowed range [0, 180] (deg)")
+    if not 0 <= spin <= 180:
+        raise OptimizeError(f"spec: optimize.dexterous.spin = {spin:g} is outside the allowed range [0, 180] (deg)")
+    return tilt, spin
+
+
+def _check_reach_class(actuation: Any, variables: dict[str, Any], fixed: dict[str, float]) -> None:
+    """The reach metrics are the lattice's (docs/model.md M11): six independent inputs and point
+    contacts, refused otherwise with the reason."""
+    if actuation is not None and not actuation.is_independent:
+        raise OptimizeError("spec: the reach metrics (reached, dexterous, tilt_max, spin_range) need six independent "
+                            "inputs; optimize.hand has couplings (its reach is sampled: handsynth reach --method "
+                            "continuation)")  # fmt: skip
+    pad = next((k for k in variables if k.endswith(PAD_KEY)), None) or next(
+        (k for k, v in fixed.items() if k.endswith(PAD_KEY) and v), None)  # fmt: skip
+    if pad is not None:
+        raise OptimizeError(f"spec: the reach metrics need point contacts; {pad} gives the fingers pads, whose "
+                            "state a pose does not fix (handsynth reach --method continuation)")  # fmt: skip
 
 
 def _without(data: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:

@@ -17,12 +17,15 @@ from ..hands.handfile import load_hand, presets
 from ..manipulate import DEFAULT_KP, reachable
 from ..model.kinematics import as_hand
 
-__all__ = ["reach_cases", "reach_table", "REACH_KP", "COMMON_PARAMS", "reach_verdict", "own_transmissions"]
+__all__ = ["reach_cases", "reach_table", "REACH_KP", "COMMON_PARAMS", "reach_verdict", "own_transmissions",
+           "reach_ranking", "ranking_verdict", "REACH_SPEC"]  # fmt: skip
 
 REACH_KP = DEFAULT_KP
 """The servo stiffness (units of ``k2``) the table's held and reached columns are for."""
 REACH_CHECK = 100
 """Cells of a six-input hand's lattice reach checked by a continuation path (the table's ``check``)."""
+REACH_SPEC = "paper-table1-reach"
+"""The shipped optimization spec "which Table 1 design reaches most" (issue 30 item 4)."""
 COMMON_PARAMS = ManipulationParams(Kr=4.0, Tr=0.8)
 """The common transmission of the paper's comparison (Table 3's Kr with its best design's Tr, as in
 the commercial comparison): the table's ``*_common`` columns."""
@@ -162,4 +165,75 @@ def reach_verdict(table: pd.DataFrame) -> str:
             "and in spin the coupled hands barely move the object at all, which the static counts (with a free "
             "joint 1) do not show."
         )
+    return text
+
+
+def reach_ranking(grid: PoseGrid, kp: float = REACH_KP, optimized: dict | None = None, progress=None) -> pd.DataFrame:
+    """§6's ranking asked three ways (issue 30 item 4): Table 3's designs at their published
+    ``(Kr, Tr)``, ranked by the static under-actuated count (the paper's), by the poses held at
+    ``kp`` and by the cells reached from the central grasp without the grid's walls (the
+    optimizer's ``reached``: ``reachable(method="lattice", check=0)``), then, where given, the
+    answer of the :data:`REACH_SPEC` optimization (``optimized``: its best history row).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``design, pr, l, or, tr, under_actuated, held, reached, inside_grid, tilt_max, spin_range,
+        rank_static, rank_held, rank_reached`` (ranks among Table 3's rows, 1 the largest; the
+        optimizer's row unranked).
+    """
+    from ..hands.published import paper_cases
+
+    rows = []
+    cases = [c for c in paper_cases() if c.label.startswith("table3")]
+    for n, c in enumerate(cases):
+        d = c.design
+        try:
+            r = reachable(d, params=c.params, kp=kp, grid=grid, method="lattice", check=0)
+            rng = r.ranges()
+            row = {"under_actuated": r.under_actuated, "held": r.valid, "reached": r.n,
+                   "inside_grid": r.lattice.summary()["inside_base_grid"], "tilt_max": rng["tilt"][1],
+                   "spin_range": rng["spin"][1] - rng["spin"][0]}  # fmt: skip
+        except ParameterError:  # nothing held upright: it reaches nothing
+            row = {"under_actuated": None, "held": 0, "reached": 0, "inside_grid": 0, "tilt_max": 0.0,
+                   "spin_range": 0.0}  # fmt: skip
+        rows.append({"design": c.label, "pr": d.Pr, "l": d.l, "or": d.Or, "tr": c.params.Tr, **row})
+        if progress is not None:
+            progress(n + 1, len(cases))
+    df = pd.DataFrame(rows)
+    if df.under_actuated.isna().any():  # the static count of a design that holds nothing, from the engine
+        from ..engines import workspace
+
+        for k in df.index[df.under_actuated.isna()]:
+            c = cases[k]
+            df.loc[k, "under_actuated"] = workspace(c.design, c.params, grid, detail=False).under_actuated
+    for col, name in (("under_actuated", "static"), ("held", "held"), ("reached", "reached")):
+        df[f"rank_{name}"] = df[col].astype(float).rank(ascending=False, method="min").astype(int)
+    if optimized is not None:  # its history row: the same reach (evaluate.reach_metrics) at the spec's kp
+        row = {k: optimized.get(k) for k in ("pr", "l", "tr", "under_actuated", "reached", "tilt_max", "spin_range")}
+        df = pd.concat([df, pd.DataFrame([{"design": f"optimizer ({REACH_SPEC})", "or": optimized.get("or", 0.3),
+                                           **row}])], ignore_index=True)  # fmt: skip
+    return df
+
+
+def ranking_verdict(table: pd.DataFrame) -> str:
+    """A paragraph: whether §6's ranking of Table 3 survives once the designs are compared by what
+    they hold and by what they reach (Spearman's rank correlation with the static ranking)."""
+    t3 = table[table.design.str.startswith("table3")]
+    if len(t3) < 3:
+        return "Too few Table 3 designs to rank."
+    top = {k: t3.loc[t3[f"rank_{k}"].idxmin(), "design"] for k in ("static", "held", "reached")}
+    rho = {k: float(t3.rank_static.corr(t3[f"rank_{k}"], method="spearman")) for k in ("held", "reached")}
+    text = (f"By the static count Table 3's first is {top['static']}; by the poses held it is {top['held']}, and by "
+            f"the poses reached without the grid's walls {top['reached']}. Spearman's rank correlation with the "
+            f"static ranking: {rho['held']:.2f} held, {rho['reached']:.2f} reached"
+            + (" (§6's ranking survives)" if top["reached"] == top["static"] and rho["reached"] > 0.7 else
+               " (the walls and the servos change §6's ranking)") + ".")  # fmt: skip
+    opt = table[table.design.str.startswith("optimizer")]
+    if len(opt):
+        o = opt.iloc[0]
+        best = t3.reached.max()
+        text += (f" The optimizer ({REACH_SPEC}: Pr, l, Tr continuous at Table 3's Or 0.3, Kr 4) reaches "
+                 f"{int(o.reached):,} cells at Pr {o.pr:.3f}, l {o.l:.3f}, Tr {o.tr:.3f}, "
+                 f"{o.reached / best - 1:+.1%} against Table 3's most ({int(best):,}).")  # fmt: skip
     return text

@@ -165,6 +165,29 @@ def _interactive_view(path: Path, quick: bool) -> str | None:
     return f"figures/{path.name}"
 
 
+def _reach_optimization(out: Path, quick: bool, workers: int | None, log) -> tuple[dict | None, str]:
+    """The :data:`~handsynth.report.reach.REACH_SPEC` optimization's best design (its history row
+    with the spec's fixed values), run into ``out/optimize/`` by the full report; None with
+    ``quick`` (its 150 lattice reaches on the paper grid take minutes) or without the optimize
+    extra, with the sentence the report says instead."""
+    from .reach import REACH_SPEC
+
+    if quick:
+        return None, "Not run by the quick report (150 evaluations on the paper grid)."
+    from .._extras import missing
+    from ..optimize import load_spec
+    from ..optimize import run as optimize
+
+    gone = missing("cma", "pymoo")
+    if gone:
+        return None, f"Not run: it needs {', '.join(gone)} (pip install 'handsynth[optimize]')."
+    t0 = time.perf_counter()
+    spec = load_spec(REACH_SPEC)
+    res = optimize(spec, out / "optimize" / REACH_SPEC, workers=workers, plots=False)
+    log(f"  {REACH_SPEC}: {len(res.history):,} evaluations, {time.perf_counter() - t0:.1f} s")
+    return {**spec.fixed, **res.best}, f"Its run: {len(res.history):,} evaluations (seed {spec.seed})."
+
+
 def reproduce(
     out: str | Path,
     *,
@@ -322,13 +345,25 @@ def reproduce(
         "'Stability')")  # fmt: skip
     log(f"  holding (stability of every under-actuated pose, 21 designs): {time.perf_counter() - th:.1f} s")
 
-    from .reach import COMMON_PARAMS, REACH_KP, own_transmissions, reach_table, reach_verdict
+    from .reach import (
+        COMMON_PARAMS,
+        REACH_KP,
+        REACH_SPEC,
+        own_transmissions,
+        ranking_verdict,
+        reach_ranking,
+        reach_table,
+        reach_verdict,
+    )
 
     tr_ = time.perf_counter()
     reach = reach_table(NAMED_GRIDS["coarse" if quick else "paper"], generations=1 if quick else None,
                         rays=QUICK_REACH_RAYS if quick else None)  # fmt: skip
     _write_table(reach, out / "tables" / "reach")
     log(f"  reachable workspaces ({len(reach)} hands): {time.perf_counter() - tr_:.1f} s")
+    optimized, opt_note = _reach_optimization(out, quick, workers, log)
+    ranking = reach_ranking(NAMED_GRIDS["coarse" if quick else "paper"], optimized=optimized)
+    _write_table(ranking, out / "tables" / "reach_ranking")
 
     from .pads import HELD_KP as PADS_KP
     from .pads import REACH_RAYS, pads_reach_table, pads_reach_verdict, pads_table, pads_verdict
@@ -459,6 +494,13 @@ def reproduce(
           "hand.")  # fmt: skip
     rep.table(reach)
     rep.p(reach_verdict(reach))
+    rep.p(f"§6's ranking asked three ways: Table 3's designs at their published Kr, Tr by the static under-actuated "
+          f"count (the paper's), by the poses held at kp = {REACH_KP:g} k2 and by the cells reached from the "
+          "central grasp without the grid's walls (the optimizer's reached metric: the lattice's cells, counted "
+          f"without the continuation check), with the answer of the shipped spec {REACH_SPEC} (handsynth optimize "
+          f"{REACH_SPEC}: Pr, l, Tr continuous for the most reached cells). {opt_note}")  # fmt: skip
+    rep.table(ranking)
+    rep.p(ranking_verdict(ranking))
     rep.h("What round fingertips change")
     rep.p("The published designs at their published Kr, Tr, and the presets at their hand file's (their own "
           "limits), with fingertip pads of radius r on every finger "

@@ -1,0 +1,115 @@
+"""The lattice reach's boundary checked by MuJoCo, and the held cells it leaves out (issue 30 item 6).
+
+Usage: ``MUJOCO_GL=egl python benchmarks/replay_lattice.py [--grid paper] [--cells 10] [--steps 10]
+[--pace 0.03] [--left-out 20] [--hands paper-symmetric,paper-table3-best] [--soft-contacts]``.
+
+For each hand (its hand file's Kr, Tr; servos of 100 k2): the reachable set without the grid's
+walls (``reachable(method="lattice")``, docs/model.md M11). In each of the nine directions
+(``+x ... -spin``, :data:`handsynth.manipulate.lattice.DIRECTIONS`) the ``--cells`` reached cells
+farthest that way (:func:`~handsynth.manipulate.lattice.extreme_cells`) are each reached by the
+model's continuation path from the central grasp along the search tree
+(:func:`handsynth.manipulate.path_to`, ``--steps`` steps a lattice edge), and the path's commands
+are replayed on the exported MJCF with position servos
+(:func:`handsynth.interop.mujoco_replay.replay_path`, ``--pace`` simulated seconds a step: the
+replay is quasi-static only when slow, 0.004 s a step left the object 2.2 deg behind on the
+coarse lattice's -x cells), with stiff contacts (``replay_path(stiff_contacts=True)``; ``--soft-contacts``
+for the export's own: near the spin boundary their compliance lets the object go where the rigid
+model, and MuJoCo with stiff contacts, hold it). Prints per direction: the cells, the model's paths that arrive, the
+replays whose object ends within 2 % L and 2 deg of the cell, and the largest end errors.
+
+Then the ``--left-out`` held cells of the lattice the set leaves out nearest the start
+(:func:`handsynth.manipulate.left_out`): each one's island of held cells, how the poses walling
+the island off fail (the path checks' kinds, counted), and a direct continuation attempt from the
+nearest reached cell and how it ended.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+import handsynth as hs
+from handsynth import manipulate as mp
+from handsynth.hands.actuation import INDEPENDENT
+from handsynth.hands.handfile import load_hand
+from handsynth.interop.mujoco_replay import replay_path
+from handsynth.manipulate.lattice import DIRECTIONS, extreme_cells
+
+POS_TOL, ANGLE_TOL = 0.02, 2.0
+"""The issue's bound: the object ends within 2 % L and 2 deg of the cell."""
+
+
+def boundary(name: str, grid, cells: int, steps: int, pace: float, kp: float, n_left: int, stiff: bool) -> None:
+    hf = load_hand(name)
+    hand, params = hf.hand, hf.params()
+    t0 = time.perf_counter()
+    r = mp.reachable(hand, params=params, kp=kp, grid=grid, method="lattice", check=0)
+    lat = r.lattice
+    print(f"\n### {name} (Kr {params.Kr:g}, Tr {params.Tr:g}, kp {kp:g} k2), grid {grid.name}: {r.n:,} cells "
+          f"({lat.inside:,} inside the grid), {time.perf_counter() - t0:.1f} s; {'stiff' if stiff else 'soft'} "
+          f"MuJoCo contacts, {pace:g} s a step\n")  # fmt: skip
+    print(
+        "| direction | cells | model arrives | MuJoCo within 2 % L, 2° | largest end error (% L / deg) | path steps |"
+    )
+    print("|---|---|---|---|---|---|")
+    total = [0, 0, 0]
+    t1 = time.perf_counter()
+    for d in DIRECTIONS:
+        ks = extreme_cells(lat, d, cells)
+        arrive = within = 0
+        worst_p = worst_a = 0.0
+        n_steps = []
+        for k in ks.tolist():
+            traj = mp.path_to(hand, r, k, params=params, steps=steps)
+            ok = traj.stop == "end of path" and np.abs(traj.p[-1] - r.p[k]).max() < 1e-6
+            arrive += ok
+            n_steps.append(traj.steps)
+            if not ok:
+                continue
+            res = replay_path(hand, traj, params, hs.ModelOptions(), kp, INDEPENDENT, seconds_per_step=pace,
+                              stiff_contacts=stiff)  # fmt: skip
+            pe, ae = float(res.pos_error[-1]), math.degrees(float(res.angle_error[-1]))
+            within += pe <= POS_TOL and ae <= ANGLE_TOL
+            worst_p, worst_a = max(worst_p, pe), max(worst_a, ae)
+        total = [total[0] + len(ks), total[1] + arrive, total[2] + within]
+        print(f"| {d} | {len(ks)} | {arrive} | {within} | {100 * worst_p:.2f} / {worst_a:.2f} | "
+              f"{min(n_steps)}-{max(n_steps)} |")  # fmt: skip
+    print(f"\n{total[0]} boundary cells: the model's path arrives at {total[1]}, MuJoCo's object ends within "
+          f"{POS_TOL:.0%} L and {ANGLE_TOL:g} deg of {total[2]} ({time.perf_counter() - t1:.1f} s).")  # fmt: skip
+    t2 = time.perf_counter()
+    lo = mp.left_out(hand, r, n_left, params=params)
+    print(f"\nHeld cells the set leaves out, nearest the start ({len(lo)} shown, {time.perf_counter() - t2:.1f} s):\n")
+    print(
+        "| cell | centre (L) | tilt, spin (deg) | island (held cells) | its wall fails by (of the cells probed) "
+        "| direct path from the nearest reached cell |"
+    )
+    print("|---|---|---|---|---|---|")
+    for x in lo:
+        wall = ", ".join(f"{k} {v}" for k, v in x["wall"].items())
+        dr = x["direct"]
+        direct = "arrives" if dr["arrived"] else f"stops after {dr['steps']} of 20 steps: {dr['stop']}"
+        print(f"| {x['cell']} | {', '.join(f'{v:+.3f}' for v in x['p'])} | {x['tilt']:.2f}, {x['spin']:+.2f} | "
+              f"{x['cells']} | {wall} ({x['wall_cells']} neighbours) | {direct} |")  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--grid", default="paper")
+    ap.add_argument("--cells", type=int, default=10, help="boundary cells per direction")
+    ap.add_argument("--steps", type=int, default=10, help="path steps a lattice edge")
+    ap.add_argument("--pace", type=float, default=0.03, help="simulated seconds a step")
+    ap.add_argument("--kp", type=float, default=mp.DEFAULT_KP)
+    ap.add_argument("--left-out", type=int, default=20, help="left-out held cells explained")
+    ap.add_argument("--hands", default="paper-symmetric,paper-table3-best")
+    ap.add_argument("--soft-contacts", action="store_true", help="the export's own contacts, not stiff ones")
+    args = ap.parse_args()
+    grid = hs.get_grid(args.grid)
+    for name in args.hands.split(","):
+        boundary(name, grid, args.cells, args.steps, args.pace, args.kp, args.left_out, not args.soft_contacts)
+
+
+if __name__ == "__main__":
+    main()
