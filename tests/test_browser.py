@@ -126,6 +126,33 @@ def test_exported_html_loads_offline_with_the_right_counts_and_moves_the_hand(br
     assert _errors(browser) == []
 
 
+def test_reach_html_shows_the_lattice_and_merlets_workspaces(browser, tmp_path, capsys):
+    """``reach --method lattice --dexterous ... --orientation ... --html`` (issue 30 item 2): the page
+    loads offline, its traces hold the reached positions and the two workspaces' positions with
+    the counts of ``--json``, and the title names the cells reached."""
+    page = tmp_path / "reach.html"
+    args = ["reach", "--grid", "coarse", "--method", "lattice", "--check", "0", "--dexterous", "tilt=22.5,spin=0",
+            "--orientation", "tilt=0,spin=0"]  # fmt: skip
+    code, _, err = run_cli(capsys, *args, "--html", str(page))
+    assert code == 0, err
+    code, text, _ = run_cli(capsys, *args, "--json")
+    expected = json.loads(text)
+    html = page.read_text()
+    assert re.findall(r"<script[^>]*\bsrc=|<link[^>]*\bhref=", html) == []
+    browser.get(page.as_uri())
+    _wait(lambda: browser.execute_script("return document.querySelector('.gtitle') !== null"), what="the plot")
+    traces = browser.execute_script(
+        "var d = document.querySelector('.js-plotly-plot')._fullData; return d.map(t => [t.name, t._length])"
+    )
+    names = {name.split(" (")[0]: n for name, n in traces}
+    assert names["dexterous"] == expected["dexterous"]["positions"]
+    assert names["constant orientation"] == expected["constant_orientation"]["positions"]
+    title = browser.execute_script("return document.querySelector('.gtitle').textContent")
+    assert f"{expected['reached']:,} lattice cells reached" in title
+    browser.save_screenshot(str(SHOTS / "reach-html.png"))
+    assert _errors(browser) == []
+
+
 def test_a_hand_path_with_markup_is_text_in_the_page(browser, tmp_path, capsys):
     """``--hand '<img src=x onerror=alert(1)>.toml'`` under a folder named ``</script>...``:
     the page shows the path as text, runs none of it, and its JSON holds it unchanged."""

@@ -200,7 +200,7 @@ def test_reachable_on_the_grid_is_connected_valid_and_checked_by_continuation():
 def test_reachable_of_a_coupled_hand_is_sampled_and_keeps_its_gears():
     hf, hand, params, options = _preset("yale-model-o-coupled")
     r = mp.reachable(hand, params=params, options=options, actuation=hf.actuation, kp=KP, grid=get_grid("coarse"),
-                    rays=12, ray_length=0.3, ray_step=0.01)  # fmt: skip
+                    rays=12, ray_length=0.3, ray_step=0.01, method="continuation")  # fmt: skip
     assert r.method == "continuation" and r.n > 12
     rng = r.ranges()
     assert rng["x"][1] > rng["x"][0]
@@ -362,9 +362,12 @@ def test_cli_reach_reports_the_library_numbers(capsys, tmp_path):
     r = mp.reachable(SYMMETRIC_HAND, grid=get_grid("coarse"))
     assert data["reached"] == r.n and data["valid"] == r.valid and data["method"] == "grid"
     assert (tmp_path / "r.png").read_bytes()[:4] == b"\x89PNG"
-    code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--hand", "schunk-sdh2-coupled", "--rays", "4",
-                             "--ray-length", "0.2")  # fmt: skip
+    code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--hand", "schunk-sdh2-coupled", "--method",
+                             "continuation", "--rays", "4", "--ray-length", "0.2")  # fmt: skip
     assert code == 0 and "continuation samples, a lower bound (a coupled hand" in out and "tilt" in out
+    code, out, err = run_cli(capsys, "reach", "--grid", "coarse", "--hand", "schunk-sdh2-coupled", "--spacing", "0.4",
+                             "--levels", "1")  # fmt: skip
+    assert code == 0 and "cells of the command cover (a coupled hand" in out and "cover      level 1" in out
 
 
 def test_workspace_of_a_coupled_preset_says_what_it_counts(capsys):

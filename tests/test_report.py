@@ -309,7 +309,7 @@ def test_the_reach_section_matches_the_library(report, capsys):
     from handsynth.hands.handfile import load_hand
     from handsynth.manipulate import reachable
     from handsynth.report.reach import COMMON_PARAMS, REACH_CHECK
-    from handsynth.report.reproduce import QUICK_REACH_RAYS
+    from handsynth.report.reproduce import QUICK_COVER
 
     from .conftest import run_cli
 
@@ -321,9 +321,9 @@ def test_the_reach_section_matches_the_library(report, capsys):
     for name in ("yale-model-o", "yale-model-o-coupled"):
         row = df.loc[f"preset {name}"]
         coupled = name.endswith("-coupled")
-        how = ["--rays", str(QUICK_REACH_RAYS)] if coupled else ["--method", "lattice", "--check", str(REACH_CHECK)]
-        code, out, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", "--generations", "1", *how,
-                               "--json")  # fmt: skip
+        how = (["--spacing", str(QUICK_COVER[0]), "--levels", str(QUICK_COVER[1])] if coupled
+               else ["--method", "lattice", "--check", str(REACH_CHECK)])  # fmt: skip
+        code, out, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", *how, "--json")
         assert code == 0
         cli = json.loads(out)
         assert (row.kr, row.tr) == (cli["kr"], cli["tr"]) == (2.5, 1.0)  # the lab's design table
@@ -331,9 +331,16 @@ def test_the_reach_section_matches_the_library(report, capsys):
         assert row.under_actuated == cli["under_actuated"]
         hf = load_hand(name)
         common = reachable(hf.hand, params=COMMON_PARAMS, actuation=hf.actuation, grid=get_grid("coarse"),
-                           generations=1, rays=QUICK_REACH_RAYS if coupled else None,
-                           method="auto" if coupled else "lattice", check=REACH_CHECK)  # fmt: skip
+                           spacing=QUICK_COVER[0], levels=QUICK_COVER[1], method="auto" if coupled else "lattice",
+                           check=REACH_CHECK)  # fmt: skip
         assert row.reached_common == common.n and row.held_common == common.valid
+        if coupled:  # the cover's convergence, as reach prints it
+            last = cli["cover"]["levels"][-1]
+            assert (
+                row.method == "cover"
+                and str(last["spacing"]) in row.cover
+                and f"{100 * last['added']:.1f}" in row.cover
+            )
         if not coupled:
             lat = cli["lattice"]
             assert row.inside_grid == lat["inside_base_grid"]

@@ -90,11 +90,21 @@ def add(sub: argparse._SubParsersAction) -> None:
     )
     _common(p)
     g = p.add_argument_group("continuation")
-    g.add_argument("--method", choices=("auto", "grid", "lattice", "continuation"), default="auto",
+    g.add_argument("--method", choices=("auto", "grid", "lattice", "cover", "continuation"), default="auto",
                    help="grid: the held grid poses connected to the start (six inputs, point contacts); "
                         "lattice: the same without the grid's walls, on the grid extended at its own spacing "
-                        "while the set touches its sides (tilt to 180, spin to +-180 deg); continuation: "
-                        "samples of continuation runs; auto: grid where it applies")  # fmt: skip
+                        "while the set touches its sides (tilt to 180, spin to +-180 deg); cover: a lattice of "
+                        "the commands joined by continuation from the grasp, halved until a refinement adds "
+                        "< 2 %% of its cells (any hand); continuation: samples of continuation runs; auto: grid "
+                        "where it applies, cover for a coupled hand, continuation for rolling pads")  # fmt: skip
+    g.add_argument(
+        "--spacing",
+        type=number,
+        default=0.2,
+        help="--method cover: the command lattice's first spacing (rad), halved at each level",
+    )
+    g.add_argument("--levels", type=count(1), default=3,
+                   help="--method cover: the most spacings it is refined through (1-4)")  # fmt: skip
     g.add_argument("--dexterous", type=_orientation_set("tilt", "spin"), default=None, metavar="tilt=T,spin=S",
                    help="the dexterous workspace (Merlet): the positions where every orientation with tilt <= T "
                         "and |spin| <= S (deg) is reached; with --method grid (orientations within the grid's) "
@@ -123,6 +133,9 @@ def add(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="the reached centres in the x-z and x-y planes and the orientations; .png or .pdf",
     )
+    g.add_argument("--html", metavar="FILE.html", default=None,
+                   help="one self-contained page: the reached centres in 3-D, the orientations, and the "
+                        "--dexterous and --orientation workspaces as traces (Plotly; the viz extra)")  # fmt: skip
     add_progress(g)
     p.set_defaults(run=run_reach)
 
@@ -320,13 +333,20 @@ def run_reach(args: argparse.Namespace) -> int:
     hand, options, params, kp, actuation, grid, start = _setup(args)
     if args.plot is not None:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
+    if args.html is not None:
+        from .._extras import require
+
+        check_output_file(args.html, "--html", (".html",))
+        require("--html", "viz", "plotly")
     t0 = time.perf_counter()
     bar = ProgressBar("reach", "rays", enabled=args.progress)
+    levels: list[str] = []  # the cover's convergence, one line a level
     try:
         reach = mp.reachable(hand, start, params=params, options=options, kp=kp, actuation=actuation, grid=grid,
                             rays=args.rays, ray_length=args.ray_length, ray_step=args.ray_step,
                             generations=args.generations, method=args.method, check=args.check,
-                            engine=args.engine, seed=args.seed, progress=bar)  # fmt: skip
+                            engine=args.engine, seed=args.seed, progress=bar, spacing=args.spacing,
+                            levels=args.levels, log=None if args.json else levels.append)  # fmt: skip
     finally:
         bar.close()
     merlet = {}
@@ -344,6 +364,11 @@ def run_reach(args: argparse.Namespace) -> int:
 
         plot_reach(reach, args.plot, title=f"handsynth reach: {out['hand']}, kp {kp:g} k2, grid {grid.name}",
                    marked={_merlet_label(k, d): d["p"] for k, d in merlet.items()})  # fmt: skip
+    if args.html:
+        from ..viz.motion import write_reach_html
+
+        write_reach_html(reach, args.html, title=f"handsynth reach: {out['hand']}, kp {kp:g} k2, grid {grid.name}",
+                         marked={_merlet_label(k, d): d["p"] for k, d in merlet.items()})  # fmt: skip
     if args.scale is not None:
         mm = {k: [args.scale.mm(v) for v in out["ranges"][k]] for k in ("x", "y", "z")}
         out["si"] = {"scale": args.scale.summary(kp), "ranges_mm": mm}
@@ -362,7 +387,8 @@ def run_reach(args: argparse.Namespace) -> int:
     )
     what = ("grid poses (the connected part of the held poses that holds the start)" if reach.method == "grid"
             else "lattice cells (the held poses connected to the start, without the grid's walls)"
-            if reach.method == "lattice" else f"continuation samples, a lower bound ({why})")  # fmt: skip
+            if reach.method == "lattice" else f"cells of the command cover ({why})" if reach.method == "cover"
+            else f"continuation samples, a lower bound ({why})")  # fmt: skip
     print(f"hand       {out['hand']}  ({actuation.describe()}; Kr {params.Kr:g}, Tr {params.Tr:g})\n"
           f"grid       {grid.name}: under-actuated {reach.under_actuated:,}, stable {reach.stable:,}, "
           f"held at kp {kp:g}: {reach.valid:,}\n"
@@ -375,6 +401,16 @@ def run_reach(args: argparse.Namespace) -> int:
         print(f"  {k:<8} {rng[k][0]:+.2f} .. {rng[k][1]:+.2f} deg")
     if reach.lattice is not None:
         _print_lattice(out["lattice"], grid.name)
+    if reach.cover is not None:
+        cov = out["cover"]
+        for line in levels:
+            print(line)
+        state = "converged" if cov["converged"] else "not converged (a finer --spacing or more --levels)"
+        print(f"cover      {cov['cells']:,} cells at spacing {cov['spacing']:g} rad, {state}; command volume "
+              f"{cov['command_volume']:.4g} rad^{len(cov['inputs'])}")  # fmt: skip
+        for k, (a, b) in cov["command_ranges"].items():
+            print(f"  {k:<8} {a:+.4f} .. {b:+.4f} rad")
+        print(f"  edges not reached: {', '.join(f'{k} {v}' for k, v in cov['stops'].items()) or '-'}")
     for key, d in merlet.items():
         rng = "; ".join(f"{k} {a:+.3f} .. {b:+.3f}" for k, (a, b) in d["ranges"].items()) or "none"
         print(f"{_merlet_label(key, d):<10} {d['positions']:,} positions, {d['volume']:.4f} L^3 ({rng})")
@@ -389,6 +425,7 @@ def run_reach(args: argparse.Namespace) -> int:
     print(f"time       {seconds:.2f} s")
     if args.scale is not None:
         print(f"in SI      {args.scale.describe()}; servos {args.scale.servo_text(kp)}")
-    if args.plot:
-        print(f"wrote      {args.plot}")
+    for written in (args.plot, args.html):
+        if written:
+            print(f"wrote      {written}")
     return 0

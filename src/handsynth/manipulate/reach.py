@@ -24,12 +24,13 @@ class Reach:
 
     Attributes
     ----------
-    method : {"grid", "lattice", "continuation"}
+    method : {"grid", "lattice", "cover", "continuation"}
         ``grid``: the connected part of the grid's valid poses that holds the start (six
         independent inputs, point contacts); ``lattice``: the same on a lattice of the grid's
         spacing that extends past the grid's bounds while the set touches them (M11: reach
-        without walls); ``continuation``: samples of continuation runs (gears, whose reachable
-        poses are a lower-dimensional set; rolling pads, whose state a pose does not fix).
+        without walls); ``cover``: the equilibria of a command-space lattice joined by continuation
+        (M12: gears, whose reachable poses are a lower-dimensional set; rolling pads, whose state a
+        pose does not fix); ``continuation``: samples of continuation runs.
     start : Grasp
     p, R : (n, 3) array, (n, 3, 3) array
         The reached poses (grid poses, or the continuation's samples).
@@ -64,6 +65,9 @@ class Reach:
     lattice: object | None = None
     """``lattice``: the :class:`~handsynth.manipulate.lattice.LatticeReach` (the lattice, the
     cells, what ended the set, the continuation check)."""
+    cover: object | None = None
+    """``cover``: the :class:`~handsynth.manipulate.cover.CommandCover` (the command lattice's
+    cells, its refinement and convergence, how its edges ended)."""
     grid: object | None = None
     """The grid (``grid``) or the lattice (``lattice``) the cells index."""
     kp: float = DEFAULT_KP
@@ -117,6 +121,8 @@ class Reach:
         }  # fmt: skip
         if self.lattice is not None:
             out["lattice"] = self.lattice.summary()
+        if self.cover is not None:
+            out["cover"] = self.cover.summary()
         return out
 
 
@@ -345,7 +351,7 @@ def _rays(sys: _System, grasp: Grasp, n_rays: int, length: float, step: float, s
     return out
 
 
-METHODS = ("auto", "grid", "lattice", "continuation")
+METHODS = ("auto", "grid", "lattice", "cover", "continuation")
 """How :func:`reachable` finds the set."""
 
 
@@ -367,21 +373,30 @@ def reachable(
     progress: Callable[[int, int], None] | None = None,
     method: str = "auto",
     check: int | None = 1000,
+    spacing: float = 0.2,
+    levels: int = 3,
+    log: Callable[[str], None] | None = None,
 ) -> Reach:
     """The reachable workspace from a start grasp (M5-M6).
 
     Parameters
     ----------
-    method : {"auto", "grid", "lattice", "continuation"}
+    method : {"auto", "grid", "lattice", "cover", "continuation"}
         ``grid``: the grid's neighbour graph of the held poses (six independent inputs, point
         contacts); ``lattice``: the same without the grid's walls (M11), the grid extended at its
-        own spacing for as long as the set touches its sides; ``continuation``: samples of
-        continuation runs (a lower bound of the set); ``auto``: ``grid`` where it applies, else
-        ``continuation`` (coupled hands, whose reachable poses are a lower-dimensional set, and
-        rolling pads, whose state a pose does not fix).
+        own spacing for as long as the set touches its sides; ``cover``: a cover of the command
+        space by continuation, refined to convergence (M12; any hand: coupled hands, whose
+        reachable poses are a lower-dimensional set, and rolling pads, whose state a pose does not
+        fix); ``continuation``: samples of continuation runs (a lower bound of the set);
+        ``auto``: ``grid`` where it applies, ``cover`` for a coupled hand with point contacts,
+        else ``continuation`` (rolling pads: the cover's edges roll one path each, slow).
     check : int or None
         ``lattice``: the cells checked by a continuation path, the first of the search's order
         (nearest the start; None: all of them).
+    spacing, levels : float, int
+        ``cover``: the command lattice's first spacing (rad) and the most levels it is halved
+        through until a refinement adds fewer than 2 % of the cells (M12,
+        :func:`handsynth.manipulate.cover.command_cover`). ``log``: one line a level.
     grid : PoseGrid, optional
         Default the paper grid.
     rays : int, optional
@@ -418,6 +433,12 @@ def reachable(
     if check is not None and (isinstance(check, bool) or not isinstance(check, int) or check < 0):
         raise ParameterError(f"check = {check!r} is outside the allowed range: whole numbers >= 0")
     on_grid = method in ("grid", "lattice") or (method == "auto" and not pads and act.n_constraints == 0)
+    if method == "auto" and not on_grid and not pads:
+        method = "cover"
+    if isinstance(spacing, bool) or not isinstance(spacing, int | float) or not 1e-3 <= spacing <= 1.0:
+        raise ParameterError(f"spacing = {spacing!r} is outside the allowed range [0.001, 1] (rad)")
+    if isinstance(levels, bool) or not isinstance(levels, int) or not 1 <= levels <= 4:
+        raise ParameterError(f"levels = {levels!r} is outside the allowed range [1, 4]")
     for name, v, lo, hi in (("ray_length", ray_length, 0.0, 10.0), ("ray_step", ray_step, 1e-5, 1.0)):
         if isinstance(v, bool) or not isinstance(v, int | float) or not (lo < v <= hi):
             raise ParameterError(f"{name} = {v!r} is outside the allowed range ({lo:g}, {hi:g}] (rad)")
@@ -427,7 +448,8 @@ def reachable(
     res = workspace(sys.h, params, g, options, engine=engine, detail=False)
     stab = res.stability()
     ua_idx = res.kinematics.pose_index[res.under]
-    n_rays = rays if rays is not None else (0 if method == "lattice" else 2 * act.n_inputs if on_grid else 64)
+    n_rays = rays if rays is not None else (0 if method in ("lattice", "cover") else 2 * act.n_inputs if on_grid
+                                            else 64)  # fmt: skip
     if isinstance(n_rays, bool) or not isinstance(n_rays, int) or not 0 <= n_rays <= 10_000:
         raise ParameterError(f"rays = {n_rays!r} is outside the allowed range [0, 10000]")
     gens = generations if generations is not None else (1 if on_grid else 3)
@@ -438,6 +460,12 @@ def reachable(
     if method == "lattice":  # valid: the base grid's held poses, as the grid method counts them
         common["valid"] = int(_held(sys, g, ua_idx, stab).sum())
         return _lattice(sys, grasp, g, params, options, engine, progress, check, traj, common)
+    if method == "cover":
+        from .cover import command_cover
+
+        cov = command_cover(sys, grasp, spacing=float(spacing), levels=levels, progress=progress, log=log)
+        return Reach(method="cover", p=cov.p, R=cov.R, grid_cells=_nearest_cells(g, cov.p, cov.R),
+                     valid=int(stab.held(kp).sum()), rays=traj, cover=cov, **common)  # fmt: skip
     if on_grid:
         valid = np.zeros(g.n_poses, bool)
         valid[ua_idx[_held(sys, g, ua_idx, stab)]] = True

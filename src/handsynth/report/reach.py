@@ -64,33 +64,37 @@ def own_transmissions() -> str:
     return f"{text or 'no preset has its own'}; the others at the paper's defaults, Kr {d.Kr:g}, Tr {d.Tr:g}"
 
 
-def _reach(hand, params, options, kp, act, grid, generations=None, rays=None, check=REACH_CHECK):
+def _reach(hand, params, options, kp, act, grid, cover=None, check=REACH_CHECK):
     """:func:`~handsynth.manipulate.reachable`, or None where no held upright pose starts it (with
     the reason): a six-input hand's without the grid's walls (``method="lattice"``, M11, with
-    ``check`` cells checked), a coupled hand's by continuation samples (``rays``)."""
+    ``check`` cells checked), a coupled hand's by its command cover (``method="cover"``, M12;
+    ``cover``: ``(spacing, levels)``, default ``reachable``'s)."""
     six = act.n_inputs == 6 and act.is_independent and not as_hand(hand).has_pads  # what method="lattice" takes
+    spacing, levels = cover or (0.2, 3)
     try:
         return reachable(hand, params=params, options=options, kp=kp, actuation=act, grid=grid,
-                         generations=generations, rays=None if six else rays, method="lattice" if six else "auto",
-                         check=check), ""  # fmt: skip
+                         method="lattice" if six else "auto", check=check, spacing=spacing,
+                         levels=levels), ""  # fmt: skip
     except ParameterError as exc:  # no held upright pose to start from
         return None, str(exc)
 
 
-def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None, generations: int | None = None,
-                rays: int | None = None) -> pd.DataFrame:  # fmt: skip
+def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
+                cover: tuple[float, int] | None = None) -> pd.DataFrame:  # fmt: skip
     """One row per case, at the case's own ``(Kr, Tr)`` and again at :data:`COMMON_PARAMS`
-    (``generations`` and ``rays``: the continuation's rounds and runs for a hand with fewer than
-    six inputs, default ``reachable``'s).
+    (``cover``: the command cover's first spacing and levels for a hand with fewer than six
+    inputs, default ``reachable``'s).
 
     Returns
     -------
     pandas.DataFrame
         ``design, kr, tr, kp, joint1, inputs, under_actuated, stable, held, reached, method,
         grid_cells, inside_grid, checked, x_range, y_range, z_range, tilt_max, spin_range, runs_end,
-        held_common, reached_common`` (ranges in finger lengths and degrees; ``reached``: lattice
-        cells for a six-input hand, ``inside_grid`` of them the grid's poses and ``checked`` the
-        continuation check, "reached / run"; continuation samples for a coupled one; ``*_common``:
+        cover, held_common, reached_common`` (ranges in finger lengths and degrees; ``reached``:
+        lattice cells for a six-input hand, ``inside_grid`` of them the grid's poses and ``checked``
+        the continuation check, "reached / run"; for a coupled one the cells of its command cover,
+        ``cover`` its convergence (the last refinement's spacing and added share) and ``runs_end``
+        how its edges that were not reached ended; ``*_common``:
         the held and reached poses at the common transmission, the same as ``held`` and
         ``reached`` where the case's own is it).
     """
@@ -100,13 +104,18 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
         kp_i = act.kp if act.kp is not None else kp  # a hand file's own servos (the Barrett's worm drives)
         row = {"design": label, "kr": params.Kr, "tr": params.Tr, "kp": kp_i,
                "joint1": "coupled" if not act.is_independent else "free", "inputs": act.n_inputs}  # fmt: skip
-        r, why = _reach(hand, params, options, kp_i, act, grid, generations, rays)
+        r, why = _reach(hand, params, options, kp_i, act, grid, cover)
         if r is None:
             row.update(under_actuated=None, stable=None, held=None, reached=0, method="none", runs_end=why[:80])
         else:
             summary = r.summary()  # the ranges, grid cells and how the runs ended, computed once
             rng, stops = summary["ranges"], summary["ray_stops"]
-            lat = summary.get("lattice")
+            lat, cov = summary.get("lattice"), summary.get("cover")
+            if cov is not None:  # the cover's edges that were not reached, and its last refinement
+                stops = cov["stops"]
+                last = cov["levels"][-1]
+                row["cover"] = (f"{'converged' if cov['converged'] else 'not converged'} at {last['spacing']:g} rad"
+                                + ("" if last["added"] is None else f" (+{100 * last['added']:.1f} %)"))  # fmt: skip
             row.update(
                 under_actuated=r.under_actuated, stable=r.stable, held=r.valid, reached=r.n, method=r.method,
                 grid_cells=summary["grid_cells"], inside_grid=lat["inside_base_grid"] if lat else None,
@@ -117,7 +126,7 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
             )  # fmt: skip
         same = (params.Kr, params.Tr) == (COMMON_PARAMS.Kr, COMMON_PARAMS.Tr)  # the common columns: counts, no check
         common = r if same else _reach(hand, replace(params, Kr=COMMON_PARAMS.Kr, Tr=COMMON_PARAMS.Tr), options,
-                                       kp_i, act, grid, generations, rays, check=0)[0]  # fmt: skip
+                                       kp_i, act, grid, cover, check=0)[0]  # fmt: skip
         row.update(
             held_common=None if common is None else common.valid, reached_common=0 if common is None else common.n
         )
@@ -149,7 +158,7 @@ def reach_verdict(table: pd.DataFrame) -> str:
         "poses form one connected set with the central grasp, so for these hands the comparison by reach is the "
         "comparison by held poses (the held column), not by the static count."
     )  # fmt: skip
-    coupled = table[table.method == "continuation"]
+    coupled = table[table.method.isin(["cover", "continuation"])]
     for _, row in coupled.iterrows():
         free = six.loc[row.design.replace("-coupled", "")] if row.design.replace("-coupled", "") in six.index else None
         if free is None:
@@ -161,9 +170,9 @@ def reach_verdict(table: pd.DataFrame) -> str:
         )
     if len(coupled):
         text += (
-            " The couplings leave four inputs and a four-dimensional reachable set: across the plane of symmetry "
-            "and in spin the coupled hands barely move the object at all, which the static counts (with a free "
-            "joint 1) do not show."
+            " The couplings leave four inputs and a four-dimensional reachable set (covered in command space, "
+            "M12): across the plane of symmetry the coupled hands barely move the object, and they turn it less "
+            "in spin than with a free joint 1, which the static counts do not show."
         )
     return text
 

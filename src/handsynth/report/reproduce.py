@@ -47,8 +47,9 @@ __all__ = ["reproduce", "STUDIES", "study_spec"]
 
 STUDIES = ("paper-table1-ua", "paper-symmetry", "paper-stiffness", "paper-palm", "paper-discretization")
 QUICK_GRIDS = ["tiny", "coarse", "fig5-1"]
-QUICK_REACH_RAYS = 16
-"""The quick report's continuation runs a coupled hand's reach takes (one round; 64 in the full one)."""
+QUICK_COVER = (0.4, 2)
+"""The quick report's command cover of a coupled hand: its first spacing (rad) and levels (the full
+report: reachable's 0.2 and 3, converged on the Model O at 0.1 rad)."""
 
 
 def study_spec(name: str, quick: bool = False) -> SweepSpec:
@@ -357,8 +358,7 @@ def reproduce(
     )
 
     tr_ = time.perf_counter()
-    reach = reach_table(NAMED_GRIDS["coarse" if quick else "paper"], generations=1 if quick else None,
-                        rays=QUICK_REACH_RAYS if quick else None)  # fmt: skip
+    reach = reach_table(NAMED_GRIDS["coarse" if quick else "paper"], cover=QUICK_COVER if quick else None)
     _write_table(reach, out / "tables" / "reach")
     log(f"  reachable workspaces ({len(reach)} hands): {time.perf_counter() - tr_:.1f} s")
     optimized, opt_note = _reach_optimization(out, quick, workers, log)
@@ -484,9 +484,11 @@ def reproduce(
           "its bounds (M11: the hand's own ranges, not the grid's; inside_grid: the reached cells that are the "
           "grid's poses, today's count; checked: continuation paths from the grasp to the first cells, reached / "
           "run); for a hand with its real couplings (the thumb's "
-          "joint 1 fixed, one spread motor: four inputs), continuation samples of its four-dimensional reachable "
-          "set and the grid cells they fall in. Ranges in finger lengths and degrees; runs_end: how the "
-          "continuation runs ended. Every hand at its hand file's Kr, Tr (the paper's designs at their published "
+          "joint 1 fixed, one spread motor: four inputs), the cells of its command cover (M12: a lattice of its "
+          "four commands joined by continuation from the grasp, halved until a refinement adds < 2 % of the "
+          "cells; cover: where it stopped) and the grid cells their poses fall in. Ranges in finger lengths and "
+          "degrees; runs_end: how the cover's edges that were not reached ended. Every hand at its hand file's "
+          "Kr, Tr (the paper's designs at their published "
           f"ones; {own_transmissions()}) and kp where it has one (the Barrett: 10,000 k2, its worm drives): "
           "what handsynth reach --hand NAME (--method lattice for six inputs) gives. The held_common and "
           "reached_common columns are the paper's "

@@ -13,7 +13,8 @@ from ..hands.hand import Hand
 from ..model.kinematics import as_hand, forward_kinematics
 from .views import FINGER_COLOURS
 
-__all__ = ["hand_points", "plot_trajectory", "write_trajectory_html", "plot_reach", "motion_figure"]
+__all__ = ["hand_points", "plot_trajectory", "write_trajectory_html", "plot_reach", "reach_figure", "write_reach_html",
+           "motion_figure"]  # fmt: skip
 
 FRAMES = 60
 """Frames of the page's animation (steps are sampled evenly)."""
@@ -164,12 +165,70 @@ def plot_reach(reach, path: str | Path, title: str = "", marked: dict | None = N
     ax[2].set_xlabel("spin (deg)")
     ax[2].set_ylabel("tilt (deg)")
     ax[2].set_title("orientations reached")
-    what = {"grid": "grid poses", "lattice": "lattice cells"}.get(reach.method, "continuation samples")
-    fig.suptitle(f"{title}\n{reach.n:,} {what} reached")
+    fig.suptitle(f"{title}\n{reach.n:,} {_REACHED[reach.method]} reached")
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=150, format=Path(path).suffix[1:].lower())
     plt.close(fig)
+
+
+_REACHED = {"grid": "grid poses", "lattice": "lattice cells", "cover": "command-cover cells",
+            "continuation": "continuation samples"}  # fmt: skip
+"""What a reach's poses are, by its method (figure titles)."""
+
+
+def reach_figure(reach, title: str = "", marked: dict | None = None):
+    """The reached poses' centres in 3-D (one point a position, coloured by the largest tilt
+    reached there; the start a star) and the orientations reached (tilt against spin), with each
+    ``marked`` set of positions (label -> (n, 3): the dexterous and constant-orientation
+    workspaces) as its own trace, to show or hide from the legend. A Plotly figure."""
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    from ..manipulate import spin_angle
+
+    tilt = np.degrees(np.arccos(np.clip(reach.R[:, 2, 2], -1, 1)))
+    spin = np.degrees(spin_angle(reach.R))
+    pos, inv = np.unique(np.round(reach.p, 9), axis=0, return_inverse=True)
+    tmax = np.full(len(pos), -np.inf)
+    np.maximum.at(tmax, inv.ravel(), tilt)
+    fig = make_subplots(
+        rows=1,
+        cols=2,
+        specs=[[{"type": "scene"}, {"type": "xy"}]],
+        column_widths=[0.6, 0.4],
+        horizontal_spacing=0.16,
+        subplot_titles=("reached centres (colour: largest tilt there, deg)", "orientations reached"),
+    )
+    fig.add_trace(go.Scatter3d(x=pos[:, 0], y=pos[:, 1], z=pos[:, 2], mode="markers", name=f"reached ({len(pos):,} "
+                               "positions)", marker={"size": 3, "color": tmax, "colorscale": "Viridis",
+                               "colorbar": {"title": "tilt", "x": 0.47, "len": 0.8}}), row=1, col=1)  # fmt: skip
+    for (label, pts), colour in zip(sorted((marked or {}).items(), key=lambda kv: -len(kv[1])),
+                                    ("orange", "crimson"), strict=False):  # fmt: skip
+        fig.add_trace(go.Scatter3d(x=pts[:, 0], y=pts[:, 1], z=pts[:, 2], mode="markers", name=f"{label} "
+                                   f"({len(pts):,})", marker={"size": 4, "color": colour}), row=1, col=1)  # fmt: skip
+    s = reach.start.p
+    fig.add_trace(go.Scatter3d(x=[s[0]], y=[s[1]], z=[s[2]], mode="markers", name="start",
+                               marker={"size": 7, "color": "red", "symbol": "diamond"}), row=1, col=1)  # fmt: skip
+    fig.add_trace(go.Scattergl(x=spin, y=tilt, mode="markers", name="orientations", marker={"size": 6, "opacity": 0.4},
+                               showlegend=False), row=1, col=2)  # fmt: skip
+    fig.update_xaxes(title_text="spin (deg)", row=1, col=2)
+    fig.update_yaxes(title_text="tilt (deg)", row=1, col=2)
+    fig.update_layout(title=f"{title}<br><sub>{reach.n:,} {_REACHED[reach.method]} reached</sub>", height=640,
+                      scene={"xaxis_title": "x (L)", "yaxis_title": "y (L)", "zaxis_title": "z (L)",
+                             "aspectmode": "data"})  # fmt: skip
+    return fig
+
+
+def write_reach_html(reach, path: str | Path, title: str = "", marked: dict | None = None) -> Path:
+    """:func:`reach_figure` as one self-contained page (works offline), written atomically. Needs
+    Plotly (the viz extra)."""
+    from ..io import atomic_path
+
+    fig = reach_figure(reach, title, marked)
+    with atomic_path(path) as tmp:
+        fig.write_html(tmp, include_plotlyjs=True, full_html=True)
+    return Path(path)
 
 
 def motion_figure(hand: Hand | HandDesign, traj, k: int | None = None, title: str = "", frames: int = 0):

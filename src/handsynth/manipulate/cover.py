@@ -1,0 +1,264 @@
+"""A cover of the reachable set in command space (docs/model.md M12; issue 30 item 3): for hands
+whose poses do not fix their state, or whose reachable poses have no volume on the pose grid.
+
+A hand with couplings has ``k < 6`` inputs, and its reachable poses are a ``k``-dimensional set
+(M5-M6); a hand whose pads roll reaches a pose in many states (M8). Neither is a set of pose-grid
+cells, so the cover is built where the hand's own coordinates are: its commands ``u``. The
+lattice ``u = u0 + h z`` (``z`` integer, ``u0`` the grasp's commands) is explored outward from the
+grasp by breadth-first search; a neighbour ``z +- e_j`` is reached where the continuation path
+(M4) from the cell's equilibrium along the straight command segment to it goes through
+:data:`SEGMENT_STEPS` valid steps, and the equilibrium it ends in is the neighbour's (the first
+one found: quasi-static paths can end in different states at the same commands, and the cover
+keeps the one its search reached first).
+
+The spacing is halved, and the search run again from the grasp, until the finer cover adds fewer
+than :data:`CONVERGED` of the coarser cover's cells (the coarse cells a fine cell rounds to that
+the coarse search did not reach), or :data:`MAX_LEVELS` levels; each level's count, its command
+volume ``n h^k`` and the added share are printed as the convergence.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["CommandCover", "CoverLevel", "command_cover", "SEGMENT_STEPS", "CONVERGED", "MAX_LEVELS",
+           "MAX_COVER_CELLS"]  # fmt: skip
+
+SEGMENT_STEPS = 4
+"""Continuation steps of one lattice edge (a command segment of the spacing's length)."""
+CONVERGED = 0.02
+"""The cover has converged when a refinement adds fewer than this share of the coarser cover's cells."""
+MAX_LEVELS = 4
+"""Most levels (spacings) a cover is refined through."""
+MAX_COVER_CELLS = 200_000
+"""The most cells one level's search reaches; past it the level is capped (and said)."""
+
+
+@dataclass(frozen=True)
+class CoverLevel:
+    """One level of a cover's refinement.
+
+    Attributes
+    ----------
+    spacing : float
+        Its command spacing ``h`` (rad).
+    cells : int
+        Cells reached.
+    volume : float
+        ``cells h^k`` (rad^k): the command region's measure at this spacing.
+    added : float or None
+        Of the coarser level's cells, the share this level adds (None for the first level).
+    seconds : float
+    capped : bool
+        The search stopped at :data:`MAX_COVER_CELLS`.
+    """
+
+    spacing: float
+    cells: int
+    volume: float
+    added: float | None
+    seconds: float
+    capped: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class CommandCover:
+    """The cover of :func:`command_cover` at its finest level.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The inputs (``Actuation.names``).
+    u0 : (k,) array
+        The grasp's commands (the lattice's origin).
+    spacing : float
+        The finest level's spacing (rad).
+    z : (n, k) int array
+        The reached cells' lattice coordinates (the grasp's ``0`` first), in the search's order.
+    p, R : (n, 3) array, (n, 3, 3) array
+        The object's pose at each cell's equilibrium.
+    levels : list of CoverLevel
+    converged : bool
+        The last refinement added fewer than :data:`CONVERGED` of the cells.
+    stops : dict
+        How the edges that were not reached ended (the path checks' stops, counted).
+    """
+
+    names: tuple[str, ...]
+    u0: np.ndarray
+    spacing: float
+    z: np.ndarray
+    p: np.ndarray
+    R: np.ndarray
+    levels: list = field(default_factory=list)
+    converged: bool = False
+    stops: dict = field(default_factory=dict)
+
+    @property
+    def u(self) -> np.ndarray:
+        """The cells' commands ``u0 + h z``, ``(n, k)``."""
+        return self.u0 + self.spacing * self.z
+
+    def command_ranges(self) -> dict[str, tuple[float, float]]:
+        """Each input's range over the cover (rad)."""
+        u = self.u
+        return {nm: (float(u[:, j].min()), float(u[:, j].max())) for j, nm in enumerate(self.names)}
+
+    def command_volume(self) -> float:
+        """The command region's measure at the finest spacing (rad^k)."""
+        return float(len(self.z) * self.spacing ** len(self.names))
+
+    def summary(self) -> dict[str, object]:
+        return {
+            "inputs": list(self.names), "spacing": self.spacing, "cells": int(len(self.z)),
+            "command_volume": self.command_volume(), "command_ranges": self.command_ranges(),
+            "converged": self.converged, "stops": self.stops,
+            "levels": [{"spacing": lv.spacing, "cells": lv.cells, "volume": lv.volume, "added": lv.added,
+                        "seconds": lv.seconds, "capped": lv.capped} for lv in self.levels],
+        }  # fmt: skip
+
+
+def _edges_point(sys, jobs):
+    """Continuation along each edge of ``jobs`` (``(state, U)``: a cell's equilibrium
+    ``(p, R, nu, lin)`` and the edge's ``(SEGMENT_STEPS + 1, k)`` commands), point contacts: the
+    predictor-corrector steps of M4 (as ``paths._continue``) for every edge, then every step of
+    every edge checked in one batch (``checks._validate``). Returns per edge the end state or
+    None, and the stop."""
+    from .checks import _validate
+    from .system import _expm
+
+    out, rows = [], []
+    for (p, R, nu, lin), U in jobs:
+        steps, err = [], None
+        for k in range(1, len(U)):
+            d = sys.predictor(lin, U[k] - U[k - 1])
+            p2, R2, nu2, lin2, _, err = sys.newton(U[k], p + d[:3], _expm(d[None, 3:6])[0] @ R, nu + d[6:])
+            if err is not None:
+                break
+            p, R, nu, lin = p2, R2, nu2, lin2
+            steps.append((p, R, U[k]))
+        out.append([(p, R, nu, lin) if err is None else None, err or ""])
+        rows.append(steps)
+    flat = [st for steps in rows for st in steps]
+    if flat:
+        v = _validate(sys, np.array([a for a, _, _ in flat]), np.array([b for _, b, _ in flat]),
+                      np.array([c for _, _, c in flat]))  # fmt: skip
+        at = 0
+        for e, steps in enumerate(rows):
+            bad = np.flatnonzero(v["reason"][at : at + len(steps)] != "")
+            if len(bad):
+                out[e] = [None, str(v["reason"][at + bad[0]])]
+            at += len(steps)
+    return out
+
+
+def _edges_rolling(sys, jobs):
+    """:func:`_edges_point` for rolling pads: each edge by ``paths._continue`` (the contacts roll
+    along it, M8)."""
+    from .paths import Grasp, _continue
+
+    out = []
+    for (*_, g), U in jobs:
+        traj = _continue(sys, g, U)
+        if traj.steps < len(U) - 1:
+            out.append([None, traj.stop])
+            continue
+        at = None if traj.contacts is None else traj.contacts[-1]
+        end = Grasp(p=traj.p[-1], R=traj.R[-1], u=traj.u[-1], nu=traj.reaction[-1], contacts=at)
+        out.append([(end.p, end.R, end.nu, end), ""])
+    return out
+
+
+def _search(sys, grasp, h: float, max_cells: int, progress=None):
+    """One level: breadth-first over the command lattice of spacing ``h`` from the grasp, a
+    frontier at a time. Returns the cells' coordinates ``(n, k)``, their poses and the failed
+    edges' stops."""
+    from ..design import ParameterError
+
+    k = sys.actuation.n_inputs
+    u0 = np.asarray(grasp.u, float)
+    origin = (0,) * k
+    if sys.rolling:
+        first = (grasp.p, grasp.R, grasp.nu, grasp)
+        edges = _edges_rolling
+    else:
+        p, R, nu, lin, _, err = sys.newton(u0, grasp.p.copy(), grasp.R.copy(), grasp.nu.copy())
+        if err is not None:
+            raise ParameterError(f"the start is not an equilibrium of its commands ({err})")
+        first = (p, R, nu, lin)
+        edges = _edges_point
+    states = {origin: first}
+    order = [origin]
+    frontier = [origin]
+    frac = np.linspace(0.0, 1.0, SEGMENT_STEPS + 1)[:, None]
+    stops: dict[str, int] = {}
+    capped = False
+    while frontier and not capped:
+        jobs, targets = [], []
+        for z in frontier:
+            uz = u0 + h * np.array(z, float)
+            for j in range(k):
+                for s in (1, -1):
+                    nz = z[:j] + (z[j] + s,) + z[j + 1 :]
+                    if nz in states:
+                        continue
+                    jobs.append((states[z], uz + frac * (h * s * np.eye(k)[j])))
+                    targets.append(nz)
+        nxt = []
+        for nz, (end, stop) in zip(targets, edges(sys, jobs), strict=True):
+            if end is None:
+                key = stop.split(" at ")[0].split(" (")[0].split(" finger")[0] or "no convergence"
+                stops[key] = stops.get(key, 0) + 1
+            elif nz not in states:  # the first path to reach it gives its state
+                states[nz] = end
+                order.append(nz)
+                nxt.append(nz)
+                if len(states) >= max_cells:
+                    capped = True
+                    break
+        frontier = nxt
+        if progress is not None:
+            progress(len(order), len(order) + len(frontier))
+    return np.array(order, dtype=np.int64).reshape(-1, k), [states[z] for z in order], stops, capped
+
+
+def command_cover(sys, grasp, spacing: float = 0.1, levels: int = MAX_LEVELS, max_cells: int = MAX_COVER_CELLS,
+                  progress=None, log=None) -> CommandCover:  # fmt: skip
+    """Cover the reachable set in command space (module docstring), refining from ``spacing``
+    (rad) until converged or ``levels`` levels. ``log``: called with one line a level (the
+    convergence)."""
+    t_all: list[CoverLevel] = []
+    prev: set[tuple[int, ...]] | None = None
+    h = spacing
+    best = None
+    for n in range(levels):
+        t0 = time.perf_counter()
+        z, states, stops, capped = _search(sys, grasp, h, max_cells, progress)
+        added = None
+        if prev is not None:  # the coarse lattice's points (the fine one's even ones) this level adds
+            even = z[(z % 2 == 0).all(axis=1)] // 2
+            added = len({tuple(r) for r in even.tolist()} - prev) / max(len(prev), 1)
+        k = z.shape[1]
+        lv = CoverLevel(spacing=h, cells=len(z), volume=float(len(z) * h**k), added=added,
+                        seconds=time.perf_counter() - t0, capped=capped)  # fmt: skip
+        t_all.append(lv)
+        if log is not None:
+            log(f"cover      level {n + 1}: spacing {h:g} rad, {len(z):,} cells, command volume {lv.volume:.4g} "
+                f"rad^{k}" + ("" if added is None else f", adds {100 * added:.1f} % of level {n}'s cells")
+                + (" (capped)" if capped else "") + f", {lv.seconds:.1f} s")  # fmt: skip
+        best = (z, states, stops, h)
+        if capped or (added is not None and added < CONVERGED):
+            break
+        prev = {tuple(r) for r in z.tolist()}
+        h /= 2.0
+    z, states, stops, h = best
+    last = t_all[-1]
+    return CommandCover(
+        names=tuple(sys.actuation.names), u0=np.asarray(grasp.u, float), spacing=h, z=z,
+        p=np.array([s[0] for s in states]), R=np.array([s[1] for s in states]), levels=t_all,
+        converged=bool(last.added is not None and last.added < CONVERGED),
+        stops=dict(sorted(stops.items(), key=lambda kv: -kv[1])),
+    )  # fmt: skip
