@@ -466,3 +466,31 @@ def test_explorer_moves_the_object_by_a_slider(browser, explorer):
     # the path's figure drawn (its title is the stop), before the screenshot
     _wait(lambda: "stopped:" in motion.text or "the path's end" in motion.text, what="the moved hand drawn")
     browser.save_screenshot(str(SHOTS / "explorer-move.png"))
+
+
+def test_explorer_shows_what_the_hand_reaches(browser, explorer):
+    """In the page (issue 30 item 2): the reach button with an orientation set in the dexterous box
+    draws the reached centres and the dexterous workspace, and the status counts them as
+    ``handsynth reach --method lattice --dexterous`` does."""
+    from handsynth import get_grid
+    from handsynth import manipulate as mp
+    from handsynth.design import SYMMETRIC_HAND
+
+    url, _ = explorer  # on the coarse grid
+    browser.get(url)
+    _wait(lambda: _count(browser), what="the first evaluation")
+    box = browser.find_element("id", "rc-dexterous")
+    browser.execute_script("arguments[0].scrollIntoView({block: 'center'});", box)
+    box.send_keys("tilt=22.5,spin=0\n")
+    browser.find_element("id", "rc-run").click()
+    status = _wait(lambda: browser.find_element("id", "rc-status").text if "positions" in
+                   browser.find_element("id", "rc-status").text else "", what="the reach")  # fmt: skip
+    r = mp.reachable(SYMMETRIC_HAND, grid=get_grid("coarse"), method="lattice", check=0)
+    assert f"{r.n:,} lattice cells" in status and f"{r.dexterous(22.5, 0)['positions']:,} positions" in status
+    names = browser.execute_script("return document.getElementById('reach').querySelector('.js-plotly-plot')"
+                                   "._fullData.map(t => t.name)")  # fmt: skip
+    assert any(n.startswith("dexterous") for n in names) and "start" in names
+    browser.execute_script("document.getElementById('reach').scrollIntoView({block: 'center'});")
+    time.sleep(0.5)
+    browser.save_screenshot(str(SHOTS / "explorer-reach.png"))
+    assert _errors(browser) == []

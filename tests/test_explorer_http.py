@@ -492,3 +492,27 @@ def test_the_moving_view_follows_the_library_and_refuses_bad_sliders(dash_app):
         assert needle in msg, (bad, msg)
     msg = dash_app.message("mv-0.value", {**moves, "mv-0.value": 0.01, "mv-key.data": "nope"}, box="mv-status.children")
     assert "press grasp first" in msg
+
+
+def test_the_reach_view_is_the_librarys_lattice_reach_and_its_dexterous_workspace(dash_app):
+    """The reach button (issue 30 item 2), as a client sends it: the status counts the cells of
+    ``reachable(method="lattice")`` of the boxes' hand and the dexterous workspace of the box's
+    orientation set, the figure holds a trace with those positions, and a bad set is a message."""
+    from handsynth import SYMMETRIC_HAND, get_grid
+    from handsynth import manipulate as mp
+
+    boxes = dict(pr="1.5", l="0.5", **{"or": "0.5"}, alpha="pi/3", beta="pi/3", kr="7", tr="0.9", k2="0.5", mu="0.7",
+                 kp="", tip="0")  # fmt: skip
+    texts = {f"in-{k}.value": v for k, v in boxes.items()}
+    values = {**texts, "rc-run.n_clicks": 1, "grid.value": "coarse", "rc-dexterous.value": "tilt=22.5,spin=0"}
+    status, out, _ = dash_app.call("rc-run.n_clicks", values)
+    assert status == 200, out
+    r = mp.reachable(SYMMETRIC_HAND, grid=get_grid("coarse"), method="lattice", check=0)
+    d = r.dexterous(22.5, 0)
+    text = out["rc-status.children"]
+    assert f"{r.n:,} lattice cells (without the grid's walls)" in text and f"{d['positions']:,} positions" in text
+    traces = {t["name"].split(" (")[0]: t for t in out["reach.figure"]["data"] if t.get("name")}
+    assert traces["dexterous"]["name"].endswith(f"({d['positions']:,})") and "start" in traces
+    msg = dash_app.message("rc-run.n_clicks", {**values, "rc-dexterous.value": "tilt=500,spin=0"},
+                           box="rc-status.children")  # fmt: skip
+    assert "tilt = 500 is outside the allowed range [0, 180] (deg)" in msg

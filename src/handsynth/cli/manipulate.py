@@ -262,39 +262,24 @@ def _print_path_si(scale, si: dict[str, Any], kp: float) -> None:
 
 
 def _orientation_set(*keys: str):
-    """An argparse type: ``key=degrees`` pairs of ``keys`` (tilt and spin required), each in
-    [0, 180] (the azimuth in [-360, 360])."""
+    """An argparse type: :func:`handsynth.manipulate.lattice.parse_orientation_set` of ``keys``."""
 
     def parse(text: str) -> dict[str, float]:
-        out: dict[str, float] = {}
-        for part in text.split(","):
-            key, sep, val = part.partition("=")
-            key = key.strip()
-            if not sep or key not in keys:
-                raise argparse.ArgumentTypeError(
-                    f"{part.strip()[:40]!r} is not one of {', '.join(k + '=DEG' for k in keys)}"
-                )
-            try:
-                x = float(val)
-            except ValueError:
-                raise argparse.ArgumentTypeError(f"{key} = {val.strip()[:40]!r} is not a number (degrees)") from None
-            lo, hi = (-360.0, 360.0) if key == "azimuth" else (0.0, 180.0)
-            if not lo <= x <= hi:
-                raise argparse.ArgumentTypeError(f"{key} = {x:g} is outside the allowed range [{lo:g}, {hi:g}] (deg)")
-            out[key] = x
-        missing = [k for k in ("tilt", "spin") if k not in out]
-        if missing:
-            raise argparse.ArgumentTypeError(f"{text[:60]!r} lacks {' and '.join(missing)}=DEG")
-        return out
+        from ..manipulate.lattice import parse_orientation_set
+
+        try:
+            return parse_orientation_set(text, keys)
+        except ParameterError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
 
     return parse
 
 
 def _merlet_label(key: str, d: dict[str, Any]) -> str:
-    """The printed name of a Merlet workspace of ``reach``."""
-    if key == "dexterous":
-        return f"dexterous (tilt <= {d['tilt']:g}, |spin| <= {d['spin']:g} deg, {d['orientations']} orientations)"
-    return f"constant orientation (tilt {d['tilt']:.2f}, azimuth {d['azimuth']:.2f}, spin {d['spin']:.2f} deg)"
+    """The printed name of a Merlet workspace of ``reach`` (:func:`~handsynth.manipulate.lattice.workspace_label`)."""
+    from ..manipulate.lattice import workspace_label
+
+    return workspace_label(key, d)
 
 
 def _check_count(text: str) -> int | None:

@@ -438,6 +438,40 @@ def constant_orientation(g: PoseGrid, cells: np.ndarray, tilt: float, spin: floa
                                    "spin": float(np.degrees(s[o]))})  # fmt: skip
 
 
+def parse_orientation_set(text: str, keys: tuple[str, ...] = ("tilt", "spin")) -> dict[str, float]:
+    """``tilt=T,spin=S[,azimuth=A]`` (degrees) as a dict: the keys of ``keys``, tilt and spin
+    required, each in [0, 180] (the azimuth in [-360, 360]); a one-line :class:`ParameterError`
+    naming the part otherwise (``reach --dexterous``, ``--orientation``, the explorer)."""
+    from ..design import ParameterError
+
+    out: dict[str, float] = {}
+    for part in str(text).split(","):
+        key, sep, val = part.partition("=")
+        key = key.strip()
+        if not sep or key not in keys:
+            raise ParameterError(f"{part.strip()[:40]!r} is not one of {', '.join(k + '=DEG' for k in keys)}")
+        try:
+            x = float(val)
+        except ValueError:
+            raise ParameterError(f"{key} = {val.strip()[:40]!r} is not a number (degrees)") from None
+        lo, hi = (-360.0, 360.0) if key == "azimuth" else (0.0, 180.0)
+        if not lo <= x <= hi:
+            raise ParameterError(f"{key} = {x:g} is outside the allowed range [{lo:g}, {hi:g}] (deg)")
+        out[key] = x
+    missing = [k for k in ("tilt", "spin") if k not in out]
+    if missing:
+        raise ParameterError(f"{str(text)[:60]!r} lacks {' and '.join(missing)}=DEG")
+    return out
+
+
+def workspace_label(key: str, d: dict[str, object]) -> str:
+    """The name of a Merlet workspace (``dexterous`` or ``constant_orientation``, the dict of
+    :func:`dexterous` or :func:`constant_orientation`), for tables, legends and traces."""
+    if key == "dexterous":
+        return f"dexterous (tilt <= {d['tilt']:g}, |spin| <= {d['spin']:g} deg, {d['orientations']} orientations)"
+    return f"constant orientation (tilt {d['tilt']:.2f}, azimuth {d['azimuth']:.2f}, spin {d['spin']:.2f} deg)"
+
+
 def _positions_out(g: PoseGrid, pos: np.ndarray, head: dict) -> dict[str, object]:
     P = g.positions[pos]
     ranges = {nm: (float(P[:, k].min()), float(P[:, k].max())) for k, nm in enumerate("xyz")} if len(P) else {}

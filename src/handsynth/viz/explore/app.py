@@ -7,7 +7,7 @@ from typing import Any
 
 from ...design import ParameterError
 from ...grid import NAMED_GRIDS
-from . import design_view, motion_view, results_view
+from . import design_view, motion_view, reach_view, results_view
 from .common import LOOPBACK, MAX_REQUEST_BYTES, Server, new_client
 from .layout import page_layout
 from .results_view import ResultsRoots
@@ -45,6 +45,7 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
     app.layout = lambda: page_layout(grid, options, new_client())  # a client token per page load
     design_view.register(app, srv)
     motion_view.register(app, srv)
+    reach_view.register(app, srv)
     results_view.register(app, srv)
     return app
 

@@ -56,6 +56,14 @@ def page_layout(grid: str, options: list[dict], client: str) -> Any:
                                      style={"width": "360px", "display": "inline-block", "verticalAlign": "middle"})],
                            id=f"mv-row-{j}", style={"display": "none"}) for j in range(MOVE_INPUTS)],
                 dcc.Graph(id="motion", style={"height": "520px"}, figure=_waiting()),
+                html.H4("what the hand reaches from its grasp (docs/manipulation.md)", style={"margin": "4px 0"}),
+                html.Div([html.Button("reach", id="rc-run"),
+                          html.Label(" dexterous workspace for ", htmlFor="rc-dexterous"),
+                          dcc.Input(id="rc-dexterous", type="text", value="", placeholder="tilt=20,spin=15",
+                                    debounce=True, size="16", style={"width": "160px"}),
+                          html.Span(id="rc-status", style={"marginLeft": "8px", "whiteSpace": "pre-wrap"})]),
+                dcc.Graph(id="reach", style={"height": "560px"}, figure=_waiting(
+                    "press reach: the poses the hand moves the object to from its central grasp")),
             ], style={"flex": "1 1 720px", "minWidth": "720px"}),
         ], style={"display": "flex", "flexWrap": "wrap", "gap": "16px", "alignItems": "flex-start"}),  # a narrow
         # window puts the views under the inputs rather than over them
@@ -77,10 +85,10 @@ def page_layout(grid: str, options: list[dict], client: str) -> Any:
     ], style={"fontFamily": "sans-serif", "margin": "8px"})  # fmt: skip
 
 
-def _waiting() -> dict:
-    """The moving view before a grasp: a note where the hand will be drawn, not an empty chart."""
+def _waiting(text: str = "press grasp: the hand takes the object at its central grasp, then a slider per actuator "
+             "moves it") -> dict:  # fmt: skip
+    """A view before its button: a note where it will be drawn, not an empty chart."""
     return {"data": [], "layout": {
         "xaxis": {"visible": False}, "yaxis": {"visible": False}, "height": 520,
-        "annotations": [{"text": "press grasp: the hand takes the object at its central grasp, then a slider per "
-                                 "actuator moves it", "showarrow": False, "x": 0.5, "y": 0.5, "xref": "paper",
+        "annotations": [{"text": text, "showarrow": False, "x": 0.5, "y": 0.5, "xref": "paper",
                          "yref": "paper", "font": {"size": 14, "color": "#555"}}]}}  # fmt: skip
