@@ -51,8 +51,10 @@ def main() -> None:
         s = mp.reachable(hf.hand, method="continuation", **kw)
         t_rays = time.perf_counter() - t0
         srng = s.ranges()
-        print(f"  continuation samples (64 x 3): {s.n:,} in {len(np.unique(s.grid_cells)):,} grid cells, "
-              f"{t_rays:.1f} s; tilt to {srng['tilt'][1]:.1f} deg, spin {srng['spin'][1] - srng['spin'][0]:.1f} deg")
+        print(
+            f"  continuation samples (64 x 3): {s.n:,} in {len(np.unique(s.grid_cells)):,} grid cells, "
+            f"{t_rays:.1f} s; tilt to {srng['tilt'][1]:.1f} deg, spin {srng['spin'][1] - srng['spin'][0]:.1f} deg"
+        )
         times, cells = {}, {}
         for engine in ("fast", "numpy"):
             t0 = time.perf_counter()
