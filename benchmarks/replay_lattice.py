@@ -1,14 +1,17 @@
 """The lattice reach's boundary checked by MuJoCo, and the held cells it leaves out (issue 30 item 6).
 
 Usage: ``MUJOCO_GL=egl python benchmarks/replay_lattice.py [--grid paper] [--cells 10] [--steps 10]
-[--pace 0.03] [--left-out 20] [--hands paper-symmetric,paper-table3-best] [--soft-contacts]``.
+[--pace 0.03] [--left-out 20] [--hands paper-symmetric,paper-table3-best] [--soft-contacts]
+[--islands table3[2]]``.
 
 For each hand (its hand file's Kr, Tr; servos of 100 k2): the reachable set without the grid's
 walls (``reachable(method="lattice")``, docs/model.md M11). In each of the nine directions
 (``+x ... -spin``, :data:`handsynth.manipulate.lattice.DIRECTIONS`) the ``--cells`` reached cells
 farthest that way (:func:`~handsynth.manipulate.lattice.extreme_cells`) are each reached by the
-model's continuation path from the central grasp along the search tree
-(:func:`handsynth.manipulate.path_to`, ``--steps`` steps a lattice edge), and the path's commands
+model's continuation path from the central grasp (:func:`handsynth.manipulate.path_to`,
+``--steps`` steps a lattice edge): the path the continuation check confirmed (``--check`` cells,
+default all; the search tree's straight segments leave the held set for 10-15 % of the boundary
+cells, where the check's retries go round), and the path's commands
 are replayed on the exported MJCF with position servos
 (:func:`handsynth.interop.mujoco_replay.replay_path`, ``--pace`` simulated seconds a step: the
 replay is quasi-static only when slow, 0.004 s a step left the object 2.2 deg behind on the
@@ -17,7 +20,9 @@ for the export's own: near the spin boundary their compliance lets the object go
 model, and MuJoCo with stiff contacts, hold it). Prints per direction: the cells, the model's paths that arrive, the
 replays whose object ends within 2 % L and 2 deg of the cell, and the largest end errors.
 
-Then the ``--left-out`` held cells of the lattice the set leaves out nearest the start
+Then the ``--left-out`` held cells of the lattice the set leaves out nearest the start, for each
+hand and for the ``--islands`` designs (Table 3's rows by label: table3[2] leaves out 26 of its
+held grid poses, more than any preset)
 (:func:`handsynth.manipulate.left_out`): each one's island of held cells, how the poses walling
 the island off fail (the path checks' kinds, counted), and a direct continuation attempt from the
 nearest reached cell and how it ended.
@@ -42,14 +47,46 @@ POS_TOL, ANGLE_TOL = 0.02, 2.0
 """The issue's bound: the object ends within 2 % L and 2 deg of the cell."""
 
 
-def boundary(name: str, grid, cells: int, steps: int, pace: float, kp: float, n_left: int, stiff: bool) -> None:
+def _hand(name: str):
+    """A preset or hand file, or a published design by its label (``table3[2]``): ``(hand, params)``."""
+    from handsynth.hands.published import paper_cases
+
+    for c in paper_cases():
+        if c.label == name:
+            return c.design, c.params
     hf = load_hand(name)
-    hand, params = hf.hand, hf.params()
+    return hf.hand, hf.params()
+
+
+def left_out_table(name: str, hand, params, r, n_left: int) -> None:
+    t2 = time.perf_counter()
+    lo = mp.left_out(hand, r, n_left, params=params)
+    print(
+        f"\nHeld cells {name}'s set leaves out, nearest the start ({len(lo)} shown, "
+        f"{time.perf_counter() - t2:.1f} s):\n"
+    )
+    print(
+        "| cell | centre (L) | tilt, spin (deg) | island (held cells) | its wall fails by (of the cells probed) "
+        "| direct path from the nearest reached cell |"
+    )
+    print("|---|---|---|---|---|---|")
+    for x in lo:
+        wall = ", ".join(f"{k} {v}" for k, v in x["wall"].items())
+        dr = x["direct"]
+        direct = "arrives" if dr["arrived"] else f"stops after {dr['steps']} of 20 steps: {dr['stop']}"
+        print(f"| {x['cell']} | {', '.join(f'{v:+.3f}' for v in x['p'])} | {x['tilt']:.2f}, {x['spin']:+.2f} | "
+              f"{x['cells']} | {wall} ({x['wall_cells']} neighbours) | {direct} |")  # fmt: skip
+
+
+def boundary(name: str, grid, cells: int, steps: int, pace: float, kp: float, n_left: int, stiff: bool,
+             check: int | None) -> None:  # fmt: skip
+    hand, params = _hand(name)
     t0 = time.perf_counter()
-    r = mp.reachable(hand, params=params, kp=kp, grid=grid, method="lattice", check=0)
+    r = mp.reachable(hand, params=params, kp=kp, grid=grid, method="lattice", check=check)
     lat = r.lattice
     print(f"\n### {name} (Kr {params.Kr:g}, Tr {params.Tr:g}, kp {kp:g} k2), grid {grid.name}: {r.n:,} cells "
-          f"({lat.inside:,} inside the grid), {time.perf_counter() - t0:.1f} s; {'stiff' if stiff else 'soft'} "
+          f"({lat.inside:,} inside the grid; the check reached {lat.confirmed:,} of {lat.checked:,}), "
+          f"{time.perf_counter() - t0:.1f} s; {'stiff' if stiff else 'soft'} "
           f"MuJoCo contacts, {pace:g} s a step\n")  # fmt: skip
     print(
         "| direction | cells | model arrives | MuJoCo within 2 % L, 2° | largest end error (% L / deg) | path steps |"
@@ -79,20 +116,7 @@ def boundary(name: str, grid, cells: int, steps: int, pace: float, kp: float, n_
               f"{min(n_steps)}-{max(n_steps)} |")  # fmt: skip
     print(f"\n{total[0]} boundary cells: the model's path arrives at {total[1]}, MuJoCo's object ends within "
           f"{POS_TOL:.0%} L and {ANGLE_TOL:g} deg of {total[2]} ({time.perf_counter() - t1:.1f} s).")  # fmt: skip
-    t2 = time.perf_counter()
-    lo = mp.left_out(hand, r, n_left, params=params)
-    print(f"\nHeld cells the set leaves out, nearest the start ({len(lo)} shown, {time.perf_counter() - t2:.1f} s):\n")
-    print(
-        "| cell | centre (L) | tilt, spin (deg) | island (held cells) | its wall fails by (of the cells probed) "
-        "| direct path from the nearest reached cell |"
-    )
-    print("|---|---|---|---|---|---|")
-    for x in lo:
-        wall = ", ".join(f"{k} {v}" for k, v in x["wall"].items())
-        dr = x["direct"]
-        direct = "arrives" if dr["arrived"] else f"stops after {dr['steps']} of 20 steps: {dr['stop']}"
-        print(f"| {x['cell']} | {', '.join(f'{v:+.3f}' for v in x['p'])} | {x['tilt']:.2f}, {x['spin']:+.2f} | "
-              f"{x['cells']} | {wall} ({x['wall_cells']} neighbours) | {direct} |")  # fmt: skip
+    left_out_table(name, hand, params, r, n_left)
 
 
 def main() -> None:
@@ -105,10 +129,19 @@ def main() -> None:
     ap.add_argument("--left-out", type=int, default=20, help="left-out held cells explained")
     ap.add_argument("--hands", default="paper-symmetric,paper-table3-best")
     ap.add_argument("--soft-contacts", action="store_true", help="the export's own contacts, not stiff ones")
+    ap.add_argument("--check", type=int, default=None, help="cells the continuation check runs (default all)")
+    ap.add_argument("--islands", default="table3[2]", help="designs whose left-out held cells are listed too")
     args = ap.parse_args()
     grid = hs.get_grid(args.grid)
     for name in args.hands.split(","):
-        boundary(name, grid, args.cells, args.steps, args.pace, args.kp, args.left_out, not args.soft_contacts)
+        boundary(name, grid, args.cells, args.steps, args.pace, args.kp, args.left_out, not args.soft_contacts,
+                 args.check)  # fmt: skip
+    for name in filter(None, args.islands.split(",")):
+        hand, params = _hand(name)
+        r = mp.reachable(hand, params=params, kp=args.kp, grid=grid, method="lattice", check=0)
+        print(f"\n### {name} (Kr {params.Kr:g}, Tr {params.Tr:g}): {r.n:,} cells, {r.valid:,} grid poses held, "
+              f"{r.lattice.inside:,} of them reached")  # fmt: skip
+        left_out_table(name, hand, params, r, args.left_out)
 
 
 if __name__ == "__main__":

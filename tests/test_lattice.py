@@ -255,8 +255,8 @@ def test_the_boundary_cells_are_reached_by_the_models_path_and_by_mujocos_object
         (k,) = extreme_cells(lat, d, 1)
         assert key[d][k] == pytest.approx(key[d].max(), abs=1e-9), d
         traj = mp.path_to(SYMMETRIC_HAND, r, int(k), params=SYMMETRIC_PARAMS, steps=25)
-        assert traj.stop == "end of path" and traj.steps == 25 * (len(chain(lat, int(k))) - 1) + 25 * (
-            np.abs(r.start.p - r.p[0]).max() > 1e-9), d  # fmt: skip
+        # the check's confirmed path (the fixture checks every cell), from the grasp straight on
+        assert traj.stop == "end of path" and traj.steps == 25 * (len(chain(lat, int(k), confirmed=True)) - 1), d
         assert np.abs(traj.p[-1] - r.p[k]).max() < 1e-6 and np.abs(traj.R[-1] - r.R[k]).max() < 1e-6, d
         ends[d] = traj
     pytest.importorskip("mujoco", reason="mujoco (the sim extra): make test installs it")

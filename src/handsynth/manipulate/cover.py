@@ -19,16 +19,22 @@ volume ``n h^k`` and the added share are printed as the convergence.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["CommandCover", "CoverLevel", "command_cover", "SEGMENT_STEPS", "CONVERGED", "MAX_LEVELS",
+__all__ = ["CommandCover", "CoverLevel", "command_cover", "SEGMENT_STEPS", "ROLL_STEP", "CONVERGED", "MAX_LEVELS",
            "MAX_COVER_CELLS"]  # fmt: skip
 
 SEGMENT_STEPS = 4
-"""Continuation steps of one lattice edge (a command segment of the spacing's length)."""
+"""Continuation steps of one lattice edge (a command segment of the spacing's length), point contacts."""
+ROLL_STEP = 0.01
+"""With rolling pads, the largest command step of an edge (rad; the rays' step): an edge takes
+``max(SEGMENT_STEPS, ceil(h / ROLL_STEP))`` steps. The rolling step's fixed point (M8) does not
+settle at 0.05 rad a step: from 0.2 rad at 4 steps an edge, 105 of 114 failed edges of the padded
+Model O were "no convergence", and the cover seemed converged at 22 cells."""
 CONVERGED = 0.02
 """The cover has converged when a refinement adds fewer than this share of the coarser cover's cells."""
 MAX_LEVELS = 4
@@ -193,7 +199,8 @@ def _search(sys, grasp, h: float, max_cells: int, progress=None):
     states = {origin: first}
     order = [origin]
     frontier = [origin]
-    frac = np.linspace(0.0, 1.0, SEGMENT_STEPS + 1)[:, None]
+    n_steps = max(SEGMENT_STEPS, math.ceil(round(h / ROLL_STEP, 9))) if sys.rolling else SEGMENT_STEPS
+    frac = np.linspace(0.0, 1.0, n_steps + 1)[:, None]
     stops: dict[str, int] = {}
     capped = False
     while frontier and not capped:

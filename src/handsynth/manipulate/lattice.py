@@ -330,6 +330,9 @@ class LatticeReach:
     checked: int = 0
     confirmed: int = 0
     rounds: int = 1
+    via: np.ndarray | None = None
+    """``(k,)`` int: the cell (index into ``cells``) each checked cell's confirming path came from
+    (``-1`` the start's, ``-2`` a cell not checked or not reached); None without a check."""
 
     def position_volume(self) -> float:
         """The reached positions' volume (L^3, :func:`position_volume`)."""
@@ -548,9 +551,10 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
         ext = nxt
     inside = int((g.base_index(cells) >= 0).sum())
     limits = _limits(sys, g, cells, capped)
-    checked, confirmed = _check(sys, grasp, g, cells, parents, check)
+    checked, confirmed, via = _check(sys, grasp, g, cells, parents, check)
     return LatticeReach(lattice=g, cells=cells, parents=parents, inside=inside, capped=sorted(capped),
-                        limits=limits, checked=checked, confirmed=confirmed, rounds=rounds)  # fmt: skip
+                        limits=limits, checked=checked, confirmed=confirmed, rounds=rounds,
+                        via=via if checked else None)  # fmt: skip
 
 
 def extreme_cells(lat: LatticeReach, direction: str, n: int = 10) -> np.ndarray:
@@ -573,11 +577,21 @@ def extreme_cells(lat: LatticeReach, direction: str, n: int = 10) -> np.ndarray:
     return np.argsort(-np.round(key, 12), kind="stable")[:n]
 
 
-def chain(lat: LatticeReach, k: int) -> np.ndarray:
-    """The search tree's path from the start to ``lat.cells[k]``: indices into ``lat.cells``,
-    the start first, ``(depth + 1,)``."""
-    where = {int(c): j for j, c in enumerate(lat.cells)}
+def chain(lat: LatticeReach, k: int, confirmed: bool = False) -> np.ndarray:
+    """The path from the start to ``lat.cells[k]`` through the lattice: indices into
+    ``lat.cells``, the start first, ``(depth + 1,)``. The search tree's, or with ``confirmed``
+    the continuation check's (each cell from the one its confirming path came from,
+    :attr:`LatticeReach.via`; the cell must have been checked and reached)."""
+    from ..design import ParameterError
+
     out = [k]
+    if confirmed:
+        if lat.via is None or lat.via[k] == -2:
+            raise ParameterError(f"cell {k} was not reached by the continuation check (check more cells)")
+        while lat.via[out[-1]] >= 0:
+            out.append(int(lat.via[out[-1]]))
+        return np.array(out[::-1])
+    where = {int(c): j for j, c in enumerate(lat.cells)}
     while lat.parents[out[-1]] >= 0:
         out.append(where[int(lat.parents[out[-1]])])
     return np.array(out[::-1])
@@ -735,19 +749,21 @@ reached."""
 
 
 def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray,
-           check: int | None) -> tuple[int, int]:  # fmt: skip
+           check: int | None) -> tuple[int, int, np.ndarray]:  # fmt: skip
     """Continuation paths to the cells, outward from the start in the search's order: each cell
     from a neighbour a path already reached (its parent first, then up to :data:`RETRIES` others),
     by one straight command segment of :data:`CHECK_STEPS` steps between the two cells' commands
     (``u = B q + a / kp``, eq. 12); then once more for the cells whose neighbours were reached
     later. ``check``: the first cells of the search's order to check (default all). Returns
-    ``(checked, confirmed)``."""
+    ``(checked, confirmed, via)``: ``via`` the cell each confirmed cell was reached from
+    (:attr:`LatticeReach.via`)."""
     from .checks import _validate
     from .paths import Grasp, _continue
 
     n = len(cells) if check is None else min(check, len(cells))
+    via = np.full(len(cells), -2, dtype=np.int64)
     if n == 0:
-        return 0, 0
+        return 0, 0, via
     sub = cells[:n]
     n_o = g.n_orientations
     P, R = g.positions[sub // n_o], g.rotations[sub % n_o]
@@ -780,5 +796,7 @@ def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray,
                 if traj.steps == CHECK_STEPS and np.abs(traj.p[-1] - P[k]).max() < CHECK_TOL and \
                         np.abs(traj.R[-1] - R[k]).max() < CHECK_TOL:  # fmt: skip
                     state[k] = Grasp(p=traj.p[-1], R=traj.R[-1], u=traj.u[-1], nu=traj.reaction[-1])
+                    via[k] = j
                     break
-    return n, len(state) - (0 if at_cell else 1)
+    via[0] = -1
+    return n, len(state) - (0 if at_cell else 1), via

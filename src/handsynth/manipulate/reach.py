@@ -267,11 +267,13 @@ def path_to(
     steps: int | None = None,
 ) -> Trajectory:
     """The continuation path (M4) from a lattice reach's start grasp to its ``k``-th cell
-    (``reach.grid_cells[k]``): along the search tree (:func:`~handsynth.manipulate.lattice.chain`),
-    one straight command segment of ``steps`` steps (default the check's,
+    (``reach.grid_cells[k]``): one straight command segment of ``steps`` steps (default the check's,
     :data:`~handsynth.manipulate.lattice.CHECK_STEPS`) from each cell's commands
-    (``u = B q + a / kp``, eq. 12) to the next's, followed as one path. Its last pose is the cell's
-    where the path reaches it (``stop == "end of path"``); what a user replays
+    (``u = B q + a / kp``, eq. 12) to the next's, followed as one path, through the cells the
+    continuation check reached it by where it checked the cell (the path it confirmed), else
+    along the search tree (:func:`~handsynth.manipulate.lattice.chain`; a tree edge's straight
+    segment can leave the held set where the check's path goes round). Its last pose is the
+    cell's where the path reaches it (``stop == "end of path"``); what a user replays
     (:func:`handsynth.interop.mujoco_replay.replay_path`) to check the cell by another simulator.
 
     ``hand``, ``params`` and ``options`` must be the reach's own (its servos: ``reach.kp``).
@@ -288,13 +290,15 @@ def path_to(
         raise ParameterError(f"steps = {steps!r} is outside the allowed range [1, 10000]")
     lat = reach.lattice
     sys = _System(hand, params, options, reach.kp, INDEPENDENT, engine, rolling=False)
-    idx = chain(lat, int(k))
+    confirmed = lat.via is not None and lat.via[int(k)] != -2
+    idx = chain(lat, int(k), confirmed=confirmed)
     P, R = reach.p[idx], reach.R[idx]
     v = _validate(sys, P, R, np.zeros(sys.actuation.n_inputs))
     U = v["q"].reshape(len(idx), 9) @ sys.B.T + sys.actuation.forces(v["tau_a"]) / sys.kp
     start = reach.start
-    if np.abs(start.p - P[0]).max() < 1e-9 and np.abs(start.R - R[0]).max() < 1e-9:
-        U = U[1:]  # the grasp is the root cell itself
+    at_root = np.abs(start.p - P[0]).max() < 1e-9 and np.abs(start.R - R[0]).max() < 1e-9
+    if at_root or confirmed:  # the grasp is the root cell, or the check went from it straight on
+        U = U[1:]
     frac = np.linspace(0.0, 1.0, steps + 1)[1:, None]
     rows, last = [start.u[None]], start.u
     for u in U:
