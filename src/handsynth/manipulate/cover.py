@@ -232,7 +232,7 @@ def _search(sys, grasp, h: float, max_cells: int, progress=None):
     return np.array(order, dtype=np.int64).reshape(-1, k), [states[z] for z in order], stops, capped
 
 
-def command_cover(sys, grasp, spacing: float = 0.1, levels: int = MAX_LEVELS, max_cells: int = MAX_COVER_CELLS,
+def command_cover(sys, grasp, spacing: float = 0.2, levels: int = 3, max_cells: int = MAX_COVER_CELLS,
                   progress=None, log=None) -> CommandCover:  # fmt: skip
     """Cover the reachable set in command space (module docstring), refining from ``spacing``
     (rad) until converged or ``levels`` levels. ``log``: called with one line a level (the

@@ -12,6 +12,9 @@ from .common import PARAMETERS, Server, guarded
 REACH_COVER = (0.4, 2)
 """The explorer's command cover of a coupled hand: first spacing (rad) and levels (the fast, coarse
 one; ``handsynth reach`` refines to convergence)."""
+REACH_RAYS = (16, 1)
+"""... and the continuation samples of a hand whose pads roll: runs and rounds (a request's worth;
+``handsynth reach`` takes 64 in 3)."""
 
 
 def register(app: Any, srv: Server) -> None:
@@ -37,10 +40,12 @@ def register(app: Any, srv: Server) -> None:
         kp = kp if kp is not None else (act.kp if act.kp is not None else DEFAULT_KP)
         dex = parse_orientation_set(dex_text) if isinstance(dex_text, str) and dex_text.strip() else None
         options = ModelOptions(limits=limits) if limits else ModelOptions()
-        six = act.is_independent and not as_hand(hand).has_pads
+        pads = as_hand(hand).has_pads
+        six = act.is_independent and not pads
         r = reachable(hand, params=params, options=options, kp=kp, actuation=act, grid=get_grid(grid_name),
                       method="lattice" if six else "auto", check=0, spacing=REACH_COVER[0],
-                      levels=REACH_COVER[1])  # fmt: skip
+                      levels=REACH_COVER[1], rays=REACH_RAYS[0] if pads else None,
+                      generations=REACH_RAYS[1] if pads else None)  # fmt: skip
         marked, extra = {}, ""
         if dex is not None:
             d = r.dexterous(dex["tilt"], dex["spin"])  # the grid's and the lattice's cells only: else refused
