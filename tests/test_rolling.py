@@ -600,3 +600,40 @@ def test_the_model_os_miss_near_its_fold_is_mujocos_soft_contacts():
     assert math.degrees(soft.max_angle_error) > 1.0
     assert math.degrees(stiff.max_angle_error) < 0.5 and stiff.max_pos_error < 0.005
     assert math.degrees(point_stiff.max_angle_error) > 1.0  # the point contact's miss is its own
+
+
+@pytest.mark.parametrize("engine", ["fast", "numpy"])
+def test_a_coupled_hand_with_pads_moves_along_each_tendon_and_newton_converges_quadratically(engine):
+    """Pads and gears (the Model O with its real couplings, pads of 0.05 L): the KKT matrix's gear
+    rows are the derivative of the gears' residual ``C q(y) - c0`` along the six twists, checked
+    against central differences of the inverse kinematics' joint angles (another route: the
+    solver's own IK at the displaced poses). With the contact points' map there instead, Newton
+    converged at 0.74 an iteration (12 iterations left a step of 3e-8) and a path along t2 made 0
+    of 200 steps; now at about 0.08 (linear still: the Hessian block is the symmetric part of a
+    map that, with pads, is no energy's gradient)."""
+    from handsynth.hands.handfile import load_hand
+    from handsynth.manipulate.paths import _continue, _grasp
+    from handsynth.manipulate.system import _expm, _System
+    from handsynth.model.kinematics import as_hand
+
+    hf = load_hand("yale-model-o-coupled")
+    options = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
+    sys = _System(as_hand(hf.hand).with_pads(0.05), hf.params(), options, 100.0, hf.actuation, engine, rolling=True)
+    g = _grasp(sys, "auto", hs.get_grid("coarse"))
+    sys.reset_contacts()
+    lin = sys._linearize(g.u, g.p, g.R, g.nu)
+    h = 1e-6
+    rows = []
+    for j in range(6):
+        tw = np.zeros(6)
+        tw[j] = h
+        qp = solve_fingers(sys.h, sys.solver_options, g.p[None] + tw[:3], _expm(tw[None, 3:]) @ g.R[None]).q
+        qm = solve_fingers(sys.h, sys.solver_options, g.p[None] - tw[:3], _expm(-tw[None, 3:]) @ g.R[None]).q
+        rows.append(sys.C @ ((qp - qm).reshape(9) / (2 * h)))
+    np.testing.assert_allclose(lin["K"][6:, :6], np.array(rows).T, atol=1e-6)
+    # Newton from the next command converges within MAX_NEWTON (it did not)
+    u = g.u + np.array([0.0, 0.001, 0.0, 0.0])
+    *_, it, err = sys.newton(u, g.p.copy(), g.R.copy(), g.nu.copy())
+    assert err is None and it <= 8
+    traj = _continue(sys, g, g.u + np.linspace(0.0, 1.0, 21)[:, None] * np.array([0.0, 0.2, 0.0, 0.0]))
+    assert traj.steps == 20 and traj.stop == "end of path"

@@ -206,7 +206,8 @@ class _System:
                                     self._q0, self._Jp0, self._scratch)  # fmt: skip
             if not ok:
                 return None
-            return {"K": self._K.copy(), "rhs": self._rhs.copy(), "q": self._q0.copy(), "Jp": self._Jp0.copy()}
+            lin = {"K": self._K.copy(), "rhs": self._rhs.copy(), "q": self._q0.copy(), "Jp": self._Jp0.copy()}
+            return self._pad_constraints(lin, p, R) if self.rolling and nc else lin
         kin = self.kinematics(p + _FD_TWISTS[:, :3], _expm(_FD_TWISTS[:, 3:]) @ R)
         if not kin["ok"].all():
             return None
@@ -217,7 +218,26 @@ class _System:
         K = np.zeros((6 + nc, 6 + nc))
         K[:6, :6], K[:6, 6:], K[6:, :6] = H, A.T, A
         rhs = -np.concatenate([g[0], kin["q"][0] @ self.C.T - self.c0])
-        return {"K": K, "rhs": rhs, "q": kin["q"][0], "Jp": kin["Jp"][0]}
+        lin = {"K": K, "rhs": rhs, "q": kin["q"][0], "Jp": kin["Jp"][0]}
+        return self._pad_constraints(lin, p, R) if self.rolling and nc else lin
+
+    def _pad_constraints(self, lin: dict, p: np.ndarray, R: np.ndarray) -> dict:
+        """With pads and gears: the gears' rows of the KKT matrix as the derivative of their residual
+        ``C q(y) - c0`` (M2). Within a solve the contacts are fixed on the object (M8), and the
+        inverse kinematics holds each pad's centre ``t_i`` there, so ``dq/dy`` is the pad centres'
+        map ``J_t^-1 (v + omega x (t - p))``; ``J_p`` (the forces' map, at the contact points, S3)
+        differs from it by the pads' radii. With ``C J_p`` in those rows Newton converged only
+        linearly (a factor 0.74 an iteration on the Model O with its couplings and pads of 0.05 L)
+        and the paths along a tendon made no step. Point contacts (``t = c``) keep ``C J_p``."""
+        # the contacts where the solve has them: the fast engine's arrays (set_contacts(hand=False)
+        # leaves the Hand at the step's start), the Hand's own for the reference
+        at = (self._ct[None], self._nt[None]) if self.engine == "fast" else None
+        sol = solve_fingers(self.h, self.solver_options, p[None], R[None], contacts=at)
+        Jt = jac.finger_jacobians(self.h, sol.q, sol.b, sol.tip, sol.w)
+        J_ik = object_jacobian(jac.finger_wrenches(Jt), sol.tip - p[None, None, :])[0]
+        K = lin["K"].copy()
+        K[6:, :6] = self.C @ J_ik  # the rows of C q(y) = c0; its columns (the reactions' force) stay C J_p
+        return {**lin, "K": K}
 
     def predictor(self, lin: dict, du: np.ndarray) -> np.ndarray:
         """The tangent step ``(dy, dnu)`` for a command change ``du`` (M4), from a linearization."""
