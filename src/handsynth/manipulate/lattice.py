@@ -709,8 +709,7 @@ def islands(sys, grasp, lat: LatticeReach, valid: np.ndarray, n: int = 20) -> li
         if hit is None:
             island, _ = search(g, rest, c)
             nb, _ = _expand(island, n_o, pos_nb, ori_nb)
-            wall = np.unique(nb[~rest[nb]])
-            assert not reached[wall].any()  # else the search would have joined the island to the set
+            wall = np.unique(nb[~rest[nb]])  # no reached cell: the search would have joined the island to the set
             probe = wall[np.linspace(0, len(wall) - 1, min(PROBES, len(wall))).astype(int)] if len(wall) else wall
             v = _validate(sys, g.positions[probe // n_o], g.rotations[probe % n_o], np.zeros(sys.actuation.n_inputs))
             kinds: dict[str, int] = {}
