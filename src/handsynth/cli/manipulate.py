@@ -81,11 +81,14 @@ def add(sub: argparse._SubParsersAction) -> None:
         help="the reachable workspace: the poses the hand reaches from a grasp by moving its motors",
         description="The poses the hand reaches from a grasp along valid paths (docs/model.md 'Manipulation'). "
         "A hand with six independent inputs (three tendons, a motor on each joint 1): the connected part of the "
-        "grid's poses held at --kp that holds the start, checked by continuation runs along --rays directions. "
-        "A hand with couplings has fewer inputs and reaches a set of fewer dimensions, and a hand whose pads roll "
-        "(--tip-radius) has a state that a pose does not fix: each is sampled by continuation along --rays "
-        "directions of its commands, and reported as ranges and the grid cells its samples fall in (a lower "
-        "bound of the set). --method continuation samples a six-input hand the same way.",
+        "grid's poses held at --kp that holds the start, checked by continuation runs along --rays directions "
+        "(--method lattice: without the grid's walls). A hand with couplings has fewer inputs and reaches a set "
+        "of fewer dimensions: it is covered in command space (--method cover: a lattice of its commands joined by "
+        "continuation from the grasp, refined until a refinement adds < 2 % of its cells), and reported as the "
+        "reached poses' ranges, the grid cells they fall in and the command region. A hand whose pads roll "
+        "(--tip-radius) has a state that a pose does not fix: it is sampled by continuation along --rays "
+        "directions of its commands (a lower bound of the set; --method cover covers it too, slowly). "
+        "--method continuation samples any hand the same way.",
         formatter_class=HelpFormatter,
     )
     _common(p)
