@@ -440,3 +440,26 @@ def test_the_pads_section_is_the_workspace_with_pads(report, capsys):
     assert "## What round fingertips change" in md
     t3 = df[df.index.str.startswith("table3")]
     assert f"at r = 0.05 L the best is {t3['under r=0.05'].idxmax()}" in md
+
+
+def test_the_full_reports_ranking_adds_the_optimizers_answer_unranked():
+    """The full report's reach ranking (issue 30 item 4) with the ``paper-table1-reach`` run's best
+    row: its values are the row's, unranked, Table 3's ranks unchanged, and the verdict compares
+    it with Table 3's most reached (the quick report runs no optimizer: this is its only test)."""
+    from handsynth import get_grid
+    from handsynth.report.reach import ranking_verdict, reach_ranking
+
+    grid = get_grid("coarse")
+    best = {"pr": 1.3, "l": 0.5, "tr": 0.9, "or": 0.3, "under_actuated": 900, "reached": 800, "tilt_max": 45.0,
+            "spin_range": 60.0}  # fmt: skip
+    alone, df = reach_ranking(grid), reach_ranking(grid, optimized=best)
+    assert len(df) == len(alone) + 1
+    row = df.iloc[-1]
+    assert row.design == "optimizer (paper-table1-reach)"
+    assert (row.pr, row.l, row.tr, row.reached) == (1.3, 0.5, 0.9, 800)
+    assert row.isna()[["held", "rank_static", "rank_held", "rank_reached"]].all()
+    ranks = ["rank_static", "rank_reached"]
+    assert (df.iloc[:-1][ranks].to_numpy(dtype=int) == alone[ranks].to_numpy(dtype=int)).all()
+    top = int(alone.reached.max())
+    assert f"reaches 800 cells at Pr 1.300, l 0.500, Tr 0.900, {800 / top - 1:+.1%} against Table 3's most ({top:,})" \
+        in ranking_verdict(df)  # fmt: skip

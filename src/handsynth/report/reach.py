@@ -222,6 +222,8 @@ def reach_ranking(grid: PoseGrid, kp: float = REACH_KP, optimized: dict | None =
         row = {k: optimized.get(k) for k in ("pr", "l", "tr", "under_actuated", "reached", "tilt_max", "spin_range")}
         df = pd.concat([df, pd.DataFrame([{"design": f"optimizer ({REACH_SPEC})", "or": optimized.get("or", 0.3),
                                            **row}])], ignore_index=True)  # fmt: skip
+        counts = ("under_actuated", "held", "reached", "inside_grid", "rank_static", "rank_held", "rank_reached")
+        df = df.astype({c: "Int64" for c in counts})  # whole numbers, empty on the optimizer's row
     return df
 
 
