@@ -89,6 +89,14 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray,
             "f": f, "q": st["q"]}  # fmt: skip
 
 
+def _holding_commands(sys: _System, p: np.ndarray, R: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The static checks of ``n`` poses (:func:`_validate`, at zero commands) and the commands that
+    hold each one, ``u = B q + a / kp`` (eq. 12: the servos' excursion for the pose's actuation
+    forces ``a``), ``(n, m)``: a lattice cell's, a grasp's."""
+    v = _validate(sys, p, R, np.zeros(sys.actuation.n_inputs))
+    return v, v["q"].reshape(len(p), 9) @ sys.B.T + sys.actuation.forces(v["tau_a"]) / sys.kp
+
+
 def _failure_reason(sys: _System, p, R, nu, lin, u0: np.ndarray, u1: np.ndarray) -> tuple[str, str]:
     """Why the step from ``u0`` (solved at ``(p, R)``) to ``u1`` failed: bisect the command
     toward ``u1`` (``BISECTIONS`` halvings) to the first pose that Newton does not reach or that

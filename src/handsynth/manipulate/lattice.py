@@ -685,7 +685,7 @@ def islands(sys, grasp, lat: LatticeReach, valid: np.ndarray, n: int = 20) -> li
     ``valid``: the lattice's held mask ``(n_poses,)``, the one the search ran on.
     """
     from ..design import ParameterError
-    from .checks import _validate
+    from .checks import _holding_commands, _validate
     from .paths import Grasp, _continue
 
     g = lat.lattice
@@ -725,8 +725,7 @@ def islands(sys, grasp, lat: LatticeReach, valid: np.ndarray, n: int = 20) -> li
             np.abs(s_r - spin[o]) / g.spin_step  # fmt: skip
         j = int(np.argmin(gap))
         pp, RR = np.array([P_r[j], p]), g.rotations[np.array([lat.cells[j] % n_o, o])]
-        v = _validate(sys, pp, RR, np.zeros(sys.actuation.n_inputs))
-        U = v["q"].reshape(2, 9) @ sys.B.T + sys.actuation.forces(v["tau_a"]) / sys.kp
+        _, U = _holding_commands(sys, pp, RR)
         start = Grasp(p=pp[0], R=RR[0], u=U[0], nu=np.zeros(0))
         try:
             traj = _continue(sys, start, U[0] + np.linspace(0.0, 1.0, 21)[:, None] * (U[1] - U[0]))
@@ -756,7 +755,7 @@ def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray,
     later. ``check``: the first cells of the search's order to check (default all). Returns
     ``(checked, confirmed, via)``: ``via`` the cell each confirmed cell was reached from
     (:attr:`LatticeReach.via`)."""
-    from .checks import _validate
+    from .checks import _holding_commands
     from .paths import Grasp, _continue
 
     n = len(cells) if check is None else min(check, len(cells))
@@ -766,8 +765,7 @@ def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray,
     sub = cells[:n]
     n_o = g.n_orientations
     P, R = g.positions[sub // n_o], g.rotations[sub % n_o]
-    v = _validate(sys, P, R, np.zeros(sys.actuation.n_inputs))
-    U = v["q"].reshape(n, 9) @ sys.B.T + sys.actuation.forces(v["tau_a"]) / sys.kp
+    _, U = _holding_commands(sys, P, R)
     row = {int(c): k for k, c in enumerate(sub)}
     nb, par = _expand(sub, n_o, *g.neighbours)
     keep = np.isin(nb, sub)

@@ -14,7 +14,7 @@ from ..expr import parse_number
 from ..hands.actuation import Actuation
 from ..hands.hand import Hand
 from ..model.stability import check_servo_stiffness
-from .checks import _failure_reason, _validate
+from .checks import _failure_reason, _holding_commands, _validate
 from .system import DEFAULT_KP, _check_actuation, _expm, _expm1, _log, _System
 
 CHUNK = 64
@@ -208,7 +208,7 @@ def _grasp(sys: _System, start, grid=None) -> Grasp:
     """:func:`start_grasp` on a built system (``follow`` and ``reachable`` pass theirs)."""
     if isinstance(start, Grasp):
         return start
-    act, kp = sys.actuation, sys.kp
+    kp = sys.kp
     if isinstance(start, str):
         if start != "auto":
             raise ParameterError(f"start = {start!r} is not 'auto' or numbers x,y,z[,rx,ry,rz]")
@@ -230,13 +230,11 @@ def _grasp(sys: _System, start, grid=None) -> Grasp:
             p, R, why = _project(sys, p, R)
             if why:
                 continue
-        v = _validate(sys, p[None], R[None], np.zeros(act.n_inputs))
+        v, held_at = _holding_commands(sys, p[None], R[None])
         if v["reason"][0]:
             why = str(v["reason"][0])
             continue
-        q = v["q"][0].reshape(9)
-        tau_a = v["tau_a"][0]
-        u = q @ sys.B.T + act.forces(tau_a) / kp
+        q, u = v["q"][0].reshape(9), held_at[0]
         # The gears' reactions: (M2) solved for nu, least squares (exact at an equilibrium).
         nu = np.zeros(len(sys.c0))
         if len(sys.c0):

@@ -13,7 +13,7 @@ from ..hands.actuation import INDEPENDENT, Actuation
 from ..hands.hand import Hand
 from ..model.kinematics import as_hand
 from ..model.stability import check_servo_stiffness
-from .checks import _validate
+from .checks import _holding_commands, _validate
 from .paths import Grasp, NoHeldStartError, Trajectory, _continue, _grasp
 from .system import DEFAULT_KP, _check_actuation, _System
 
@@ -293,8 +293,7 @@ def path_to(
     confirmed = lat.via is not None and lat.via[int(k)] != -2
     idx = chain(lat, int(k), confirmed=confirmed)
     P, R = reach.p[idx], reach.R[idx]
-    v = _validate(sys, P, R, np.zeros(sys.actuation.n_inputs))
-    U = v["q"].reshape(len(idx), 9) @ sys.B.T + sys.actuation.forces(v["tau_a"]) / sys.kp
+    _, U = _holding_commands(sys, P, R)
     start = reach.start
     at_root = np.abs(start.p - P[0]).max() < 1e-9 and np.abs(start.R - R[0]).max() < 1e-9
     if at_root or confirmed:  # the grasp is the root cell, or the check went from it straight on
