@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["CommandCover", "CoverLevel", "command_cover", "SEGMENT_STEPS", "ROLL_STEP", "CONVERGED", "MAX_LEVELS",
-           "MAX_COVER_CELLS"]  # fmt: skip
+           "MAX_COVER_CELLS", "SPACING", "LEVELS"]  # fmt: skip
 
 SEGMENT_STEPS = 4
 """Continuation steps of one lattice edge (a command segment of the spacing's length), point contacts."""
@@ -39,6 +39,10 @@ CONVERGED = 0.02
 """The cover has converged when a refinement adds fewer than this share of the coarser cover's cells."""
 MAX_LEVELS = 4
 """Most levels (spacings) a cover is refined through."""
+SPACING = 0.2
+"""A cover's first spacing (rad; ``reachable``'s and ``reach --spacing``'s default) ..."""
+LEVELS = 3
+"""... and the levels it is refined through by default (the Model O converges at the second, 0.1 rad)."""
 MAX_COVER_CELLS = 200_000
 """The most cells one level's search reaches; past it the level is capped (and said)."""
 
@@ -232,7 +236,7 @@ def _search(sys, grasp, h: float, max_cells: int, progress=None):
     return np.array(order, dtype=np.int64).reshape(-1, k), [states[z] for z in order], stops, capped
 
 
-def command_cover(sys, grasp, spacing: float = 0.2, levels: int = 3, max_cells: int = MAX_COVER_CELLS,
+def command_cover(sys, grasp, spacing: float = SPACING, levels: int = LEVELS, max_cells: int = MAX_COVER_CELLS,
                   progress=None, log=None) -> CommandCover:  # fmt: skip
     """Cover the reachable set in command space (module docstring), refining from ``spacing``
     (rad) until converged or ``levels`` levels. ``log``: called with one line a level (the

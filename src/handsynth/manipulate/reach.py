@@ -14,6 +14,8 @@ from ..hands.hand import Hand
 from ..model.kinematics import as_hand
 from ..model.stability import check_servo_stiffness
 from .checks import _holding_commands, _validate
+from .cover import LEVELS as COVER_LEVELS
+from .cover import SPACING as COVER_SPACING
 from .paths import Grasp, NoHeldStartError, Trajectory, _continue, _grasp
 from .system import DEFAULT_KP, _check_actuation, _System
 
@@ -376,8 +378,8 @@ def reachable(
     progress: Callable[[int, int], None] | None = None,
     method: str = "auto",
     check: int | None = 1000,
-    spacing: float = 0.2,
-    levels: int = 3,
+    spacing: float = COVER_SPACING,
+    levels: int = COVER_LEVELS,
     log: Callable[[str], None] | None = None,
 ) -> Reach:
     """The reachable workspace from a start grasp (M5-M6).

@@ -70,11 +70,10 @@ def _reach(hand, params, options, kp, act, grid, cover=None, check=REACH_CHECK):
     ``check`` cells checked), a coupled hand's by its command cover (``method="cover"``, M12;
     ``cover``: ``(spacing, levels)``, default ``reachable``'s)."""
     six = act.n_inputs == 6 and act.is_independent and not as_hand(hand).has_pads  # what method="lattice" takes
-    spacing, levels = cover or (0.2, 3)
+    own = {} if cover is None else {"spacing": cover[0], "levels": cover[1]}  # else reachable's defaults
     try:
         return reachable(hand, params=params, options=options, kp=kp, actuation=act, grid=grid,
-                         method="lattice" if six else "auto", check=check, spacing=spacing,
-                         levels=levels), ""  # fmt: skip
+                         method="lattice" if six else "auto", check=check, **own), ""  # fmt: skip
     except ParameterError as exc:  # no held upright pose to start from
         return None, str(exc)
 
