@@ -278,3 +278,16 @@ class Server:
                 raise ParameterError(f"tip: {exc}") from None
         limits = chosen["limits"] if chosen else None
         return hand, design, params, limits, kp, (chosen or {}).get("actuation")
+
+    def resolve_motion(self, texts, grid_name, general, client):
+        """:meth:`resolve` for the views that move the object: ``(hand, params, options, kp,
+        actuation)``, the actuation the paper's where the hand file has none, ``kp`` the box's, else
+        the hand file's ``[actuation] kp``, else :data:`~handsynth.manipulate.DEFAULT_KP`."""
+        from ...design import ModelOptions
+        from ...hands.actuation import INDEPENDENT
+        from ...manipulate import DEFAULT_KP
+
+        hand, _, params, limits, kp, actuation = self.resolve(texts, grid_name, general, client)
+        act = actuation or INDEPENDENT
+        kp = kp if kp is not None else (act.kp if act.kp is not None else DEFAULT_KP)
+        return hand, params, ModelOptions(limits=limits) if limits else ModelOptions(), kp, act

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ...design import ModelOptions, ParameterError
+from ...design import ParameterError
 from ...grid import get_grid
 from .common import (
     AXIS_REACH,
@@ -26,7 +26,7 @@ def register(app: Any, srv: Server) -> None:
     import dash
     from dash import Input, Output, State
 
-    moves, resolve = srv.moves, srv.resolve
+    moves = srv.moves
 
     @app.callback(
         Output("motion", "figure"), Output("mv-status", "children"), Output("mv-key", "data"),
@@ -42,15 +42,11 @@ def register(app: Any, srv: Server) -> None:
     def grasp(_, *args):
         import numpy as np
 
-        from ...hands.actuation import INDEPENDENT
-        from ...manipulate import DEFAULT_KP, follow, start_grasp
+        from ...manipulate import follow, start_grasp
         from ..motion import motion_figure
 
         *texts, grid_name, general, client = args
-        hand, _, params, limits, kp, actuation = resolve(texts, grid_name, general, client)
-        act = actuation or INDEPENDENT
-        kp = kp if kp is not None else (act.kp if act.kp is not None else DEFAULT_KP)
-        options = ModelOptions(limits=limits) if limits else ModelOptions()
+        hand, params, options, kp, act = srv.resolve_motion(texts, grid_name, general, client)
         g = start_grasp(hand, "auto", params=params, options=options, kp=kp, actuation=act, grid=get_grid(grid_name))
         traj = follow(hand, g, "", params=params, options=options, kp=kp, actuation=act,
                       commands=np.empty((0, act.n_inputs)))  # fmt: skip

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from ...design import ModelOptions
 from ...grid import get_grid
 from .common import PARAMETERS, Server, guarded
 
@@ -28,18 +27,14 @@ def register(app: Any, srv: Server) -> None:
     )  # fmt: skip
     @guarded(2, 1, "the reach")
     def reach(_, *args):
-        from ...hands.actuation import INDEPENDENT
-        from ...manipulate import DEFAULT_KP, reachable
+        from ...manipulate import reachable
         from ...manipulate.lattice import parse_orientation_set, workspace_label
         from ...model.kinematics import as_hand
         from ..motion import reach_figure
 
         *texts, grid_name, general, client, dex_text = args
-        hand, _, params, limits, kp, actuation = srv.resolve(texts, grid_name, general, client)
-        act = actuation or INDEPENDENT
-        kp = kp if kp is not None else (act.kp if act.kp is not None else DEFAULT_KP)
+        hand, params, options, kp, act = srv.resolve_motion(texts, grid_name, general, client)
         dex = parse_orientation_set(dex_text) if isinstance(dex_text, str) and dex_text.strip() else None
-        options = ModelOptions(limits=limits) if limits else ModelOptions()
         pads = as_hand(hand).has_pads
         six = act.is_independent and not pads
         r = reachable(hand, params=params, options=options, kp=kp, actuation=act, grid=get_grid(grid_name),
