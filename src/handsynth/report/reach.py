@@ -14,7 +14,7 @@ from ..design import SYMMETRIC_PARAMS, ManipulationParams, ModelOptions, Paramet
 from ..grid import PoseGrid
 from ..hands.actuation import INDEPENDENT
 from ..hands.handfile import load_hand, presets
-from ..manipulate import DEFAULT_KP, reachable
+from ..manipulate import DEFAULT_KP, NoHeldStartError, reachable
 from ..model.kinematics import as_hand
 
 __all__ = ["reach_cases", "reach_table", "REACH_KP", "COMMON_PARAMS", "reach_verdict", "own_transmissions",
@@ -202,7 +202,7 @@ def reach_ranking(grid: PoseGrid, kp: float = REACH_KP, optimized: dict | None =
             row = {"under_actuated": r.under_actuated, "held": r.valid, "reached": r.n,
                    "inside_grid": r.lattice.summary()["inside_base_grid"], "tilt_max": rng["tilt"][1],
                    "spin_range": rng["spin"][1] - rng["spin"][0]}  # fmt: skip
-        except ParameterError:  # nothing held upright: it reaches nothing
+        except NoHeldStartError:  # nothing held upright: it reaches nothing
             row = {"under_actuated": None, "held": 0, "reached": 0, "inside_grid": 0, "tilt_max": 0.0,
                    "spin_range": 0.0}  # fmt: skip
         rows.append({"design": c.label, "pr": d.Pr, "l": d.l, "or": d.Or, "tr": c.params.Tr, **row})
