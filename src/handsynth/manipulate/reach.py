@@ -209,11 +209,16 @@ def _start_cell(g, valid: np.ndarray, grasp: Grasp, kp: float) -> int:
     return int(near[np.argmin(np.linalg.norm(pos - grasp.p, axis=1))])
 
 
-def _lattice(sys: _System, grasp: Grasp, g, params, options, engine, progress, check, traj, common) -> Reach:
-    """``reachable(method="lattice")``: M11 (:mod:`handsynth.manipulate.lattice`)."""
+def _lattice(sys: _System, grasp: Grasp, g, params, options, engine, progress, check, traj, common,
+             valid: np.ndarray) -> Reach:  # fmt: skip
+    """``reachable(method="lattice")``: M11 (:mod:`handsynth.manipulate.lattice`). ``valid``: the
+    base grid's held poses, which ``reachable`` has: the lattice's first round (no extension, the
+    grid's own poses, array for array) takes them instead of evaluating the grid again."""
     from .lattice import lattice_reach
 
     def held_of(lat):
+        if (lat.rings, lat.below, lat.above, lat.tilt_rings, lat.spins) == (0, 0, 0, 0, 0):
+            return valid
         return _held_mask(sys, lat, params, options, engine)
 
     lat = lattice_reach(sys, grasp, g, held_of, lambda lat, valid: _start_cell(lat, valid, grasp, sys.kp),
@@ -462,9 +467,12 @@ def reachable(
         raise ParameterError(f"generations = {gens!r} is outside the allowed range [1, 100]")
     traj = _rays(sys, grasp, n_rays, ray_length, ray_step, seed, progress, gens)
     common = {"start": grasp, "under_actuated": int(res.under_actuated), "stable": int(stab.stable.sum()), "kp": kp}
+    if on_grid:  # the grid's held poses: the grid method's set, the lattice's first round
+        valid = np.zeros(g.n_poses, bool)
+        valid[ua_idx[_held(sys, g, ua_idx, stab)]] = True
     if method == "lattice":  # valid: the base grid's held poses, as the grid method counts them
-        common["valid"] = int(_held(sys, g, ua_idx, stab).sum())
-        return _lattice(sys, grasp, g, params, options, engine, progress, check, traj, common)
+        common["valid"] = int(valid.sum())
+        return _lattice(sys, grasp, g, params, options, engine, progress, check, traj, common, valid)
     if method == "cover":
         from .cover import command_cover
 
@@ -472,8 +480,6 @@ def reachable(
         return Reach(method="cover", p=cov.p, R=cov.R, grid_cells=_nearest_cells(g, cov.p, cov.R),
                      valid=int(stab.held(kp).sum()), rays=traj, cover=cov, **common)  # fmt: skip
     if on_grid:
-        valid = np.zeros(g.n_poses, bool)
-        valid[ua_idx[_held(sys, g, ua_idx, stab)]] = True
         A = neighbour_graph(g, valid)
         _, labels = connected_components(A, directed=False)
         start_cell = _start_cell(g, valid, grasp, kp)  # between grid poses: the nearest held one
