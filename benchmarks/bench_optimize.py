@@ -8,9 +8,14 @@ reach the grid's best, and the share of seeds that reached it within the budget.
 
 ``--long`` also times a 2,000-evaluation run of ``paper-all-ua`` (six variables).
 
+``--reach`` (issue 30 item 5: a 150-evaluation optimization on ``reached`` in at most 30 minutes on
+2 cores) instead times ``paper-table1-reach`` (150 evaluations, each a workspace and a lattice
+reach) against ``paper-table1-held`` (the same 150-evaluation design question on the held
+count, the stability of every pose) on the same cluster, and prints both answers and the ratio.
+
 Usage::
 
-    python benchmarks/bench_optimize.py [--seeds 5] [--workers 2] [--long]
+    python benchmarks/bench_optimize.py [--seeds 5] [--workers 2] [--long] [--reach]
 """
 
 from __future__ import annotations
@@ -46,8 +51,12 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--long", action="store_true", help="also time 2,000 evaluations of paper-all-ua")
+    ap.add_argument("--reach", action="store_true", help="time paper-table1-reach against paper-table1-held only")
     args = ap.parse_args()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, {args.workers} workers")
+    if args.reach:
+        reach_against_held(args.workers)
+        return
     spec = load_spec("paper-table1-ua-continuous")
     with tempfile.TemporaryDirectory() as tmp, cluster(None, args.workers, "fast") as (client, _):
         t0 = time.perf_counter()
@@ -95,6 +104,22 @@ def main() -> None:
                 f"\npaper-all-ua, 2,000 evaluations on the paper grid with {args.workers} workers: {s:.1f} s "
                 f"({s / 2000 * 1e3:.0f} ms an evaluation); best {res.best['obj_under_actuated']:,.0f}"
             )
+
+
+def reach_against_held(workers: int) -> None:
+    """``--reach``: the two shipped 150-evaluation specs on one cluster, timed."""
+    with tempfile.TemporaryDirectory() as tmp, cluster(None, workers, "fast") as (client, _):
+        seconds = {}
+        for name, metric in (("paper-table1-held", "held"), ("paper-table1-reach", "reached")):
+            spec = load_spec(name)
+            t0 = time.perf_counter()
+            res = optimize(spec, Path(tmp) / name, client=client, plots=False)
+            seconds[name] = time.perf_counter() - t0
+            b = res.best
+            print(f"{name}: {len(res.history):,} evaluations in {seconds[name]:.1f} s; best {metric} "
+                  f"{b[metric]:,.0f} at Pr {b['pr']:.4g}, l {b['l']:.4g}, Tr {b['tr']:.4g}")  # fmt: skip
+        ratio = seconds["paper-table1-reach"] / seconds["paper-table1-held"]
+        print(f"reach / held: {ratio:.2f} (the 30-minute target: {seconds['paper-table1-reach'] / 1800:.1%} of it)")
 
 
 if __name__ == "__main__":
