@@ -262,9 +262,9 @@ def test_the_boundary_cells_are_reached_by_the_models_path_and_by_mujocos_object
     pytest.importorskip("mujoco", reason="mujoco (the sim extra): make test installs it")
     from handsynth.interop.mujoco_replay import replay_path
 
-    for d in ("+x", "-y", "-z", "tilt", "+spin"):  # five of the nine: the replays cost 0.4 s each
+    for d in ("+x", "-x", "-y", "-z", "tilt", "+spin"):  # six of the nine, as the benchmark replays them
         res = replay_path(SYMMETRIC_HAND, ends[d], SYMMETRIC_PARAMS, DEFAULT_OPTIONS, KP, INDEPENDENT,
-                          seconds_per_step=0.03)  # fmt: skip
+                          seconds_per_step=0.03, contacts="rigid", tip_radius=0.001)  # fmt: skip
         assert res.pos_error[-1] <= 0.02 and math.degrees(res.angle_error[-1]) <= 2.0, (d, res.pos_error[-1])
     with pytest.raises(ParameterError, match=r"k = 100000 is outside the allowed range \[0, "):
         mp.path_to(SYMMETRIC_HAND, r, 100_000)

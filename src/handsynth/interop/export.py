@@ -373,7 +373,9 @@ def to_mjcf(
                              xyaxes=_vec(np.r_[R[:, 0], R[:, 1]]))  # fmt: skip
         ET.SubElement(base, "joint", name=f"finger{n}_joint1", type="hinge",
                       axis=_vec((math.sin(f.psi), 0.0, math.cos(f.psi))), range=_vec(lims[0]))  # fmt: skip
-        ET.SubElement(base, "geom", type="sphere", size=_num(lr), rgba="0.3 0.3 0.3 1")
+        # the base's mass is its sphere's: no less than at tips of 0.005 L (below, MuJoCo refuses the
+        # body's inertia as zero; the replays' tips of 0.001 L need it)
+        ET.SubElement(base, "geom", type="sphere", size=_num(max(lr, 0.0025 * L)), rgba="0.3 0.3 0.3 1")
         if f.offset != 0.0:  # the knuckle link, drawn (its mass is the base's)
             ET.SubElement(base, "geom", type="capsule", fromto=_vec(np.r_[0, 0, 0, knuckle(f) * L]), size=_num(lr),
                           mass="0", group="1", rgba="0.3 0.3 0.3 1")  # fmt: skip

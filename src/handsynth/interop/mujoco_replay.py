@@ -70,6 +70,9 @@ class ReplayResult:
         departed from the extrapolated path (None: it did not, within ``extra``).
     extra : int
         Steps run past the model's end.
+    hold_pos_error, hold_angle_error : float or None
+        With ``replay_path(hold=T)``: the object's distance (finger lengths) and turn (rad) from
+        the model's last pose after the last commands were held ``T`` more seconds.
     """
 
     hand: str
@@ -80,6 +83,8 @@ class ReplayResult:
     angle_error: np.ndarray
     depart_after: int | None
     extra: int
+    hold_pos_error: float | None = None
+    hold_angle_error: float | None = None
 
     @property
     def max_pos_error(self) -> float:
@@ -108,6 +113,21 @@ STIFF_SOLREF = (0.0004, 1.0)
 two time steps (the export's is 0.002 s)."""
 STIFF_SOLIMP = (0.999, 0.9999, 0.0001)
 """... and its ``solimp`` (the export's 0.99 0.999 0.0001)."""
+RIGID_TIMESTEP = 2e-5
+"""``replay_path(contacts="rigid")``'s time step (s; the export's is 0.0002): ten times finer, so
+that the contacts can be ten times stiffer than :data:`STIFF_SOLREF` at MuJoCo's floor of two steps."""
+RIGID_SOLREF = (4e-5, 4.0)
+"""... its contact ``solref``: a time constant of two of those steps, damped at four times critical.
+Damped at critical (MuJoCo's default), a lightly loaded tip chatters on so stiff a contact (with
+:data:`STIFF_SOLREF`, Table 3's best at its +x boundary: finger 1's contact force 0 in 48 of 250
+steps with the object pinned, 1 in 250 at four times critical), and these contacts leave that
+boundary's cell 37469 3.4 deg off and lose 37072 within 0.3 s of holding (1.95 deg, and held, at
+four times). Contact damping changes the dynamics, not the equilibria or their stability. With these contacts MuJoCo's
+equilibria are the rigid model's limit: halving both again (1e-5 s, 2e-5 s) moved the ends of the
+four boundary cells checked by at most 0.01 deg (benchmarks/README.md, replay_lattice.py)."""
+CONTACTS = ("export", "stiff", "rigid")
+"""The replays' contact settings: the export's own (soft: ``solref`` 0.002 s), :data:`STIFF_SOLREF`,
+and nearly rigid (:data:`RIGID_TIMESTEP`, :data:`RIGID_SOLREF`)."""
 
 
 def replay_path(
@@ -125,6 +145,8 @@ def replay_path(
     extra: int = 40,
     name: str | None = None,
     stiff_contacts: bool = False,
+    contacts: str | None = None,
+    hold: float = 0.0,
 ) -> ReplayResult:
     """Replay one followed path (:func:`handsynth.manipulate.follow`) in MuJoCo.
 
@@ -145,6 +167,14 @@ def replay_path(
         the export's: near a fold, where the grasp's restoring stiffness goes to zero, the soft
         contacts' compliance moves MuJoCo's equilibrium off the rigid model's and its fold
         earlier (benchmarks/README.md, the Model O's ``t1=0.05@100``).
+    contacts : {"export", "stiff", "rigid"}, optional
+        The contact setting (:data:`CONTACTS`; default ``"stiff"`` with ``stiff_contacts``, else
+        ``"export"``). ``"rigid"`` (ten times finer steps, ten times stiffer contacts) is the
+        rigid model's limit: on the lattice's boundary cells the softer settings let the object
+        creep off equilibria the model holds (issue 30 item 6), and cost ten times the time.
+    hold : float
+        Seconds to hold the last commands after the path (``hold_pos_error``,
+        ``hold_angle_error``: the object's pose then; 0: not held).
     """
     mujoco = _mujoco()
     h = as_hand(hand)
@@ -152,9 +182,18 @@ def replay_path(
     L = check_finger_length(finger_length)
     if not (isinstance(seconds_per_step, int | float) and 0 < seconds_per_step <= 1):
         raise ParameterError(f"seconds_per_step = {seconds_per_step!r} is outside the allowed range (0, 1]")
+    if not (isinstance(hold, int | float) and 0 <= hold <= 100):
+        raise ParameterError(f"hold = {hold!r} is outside the allowed range [0, 100] (seconds)")
+    kind = contacts if contacts is not None else ("stiff" if stiff_contacts else "export")
+    if kind not in CONTACTS:
+        raise ParameterError(f"contacts = {contacts!r} is not one of: {', '.join(CONTACTS)}")
     model, data = _sticking_model(h, params, options, L, tip_radius, couplings=actuation)
-    if stiff_contacts:
+    if kind == "stiff":
         model.geom_solref[:] = STIFF_SOLREF
+        model.geom_solimp[:, :3] = STIFF_SOLIMP
+    elif kind == "rigid":
+        model.opt.timestep = RIGID_TIMESTEP
+        model.geom_solref[:] = RIGID_SOLREF
         model.geom_solimp[:, :3] = STIFF_SOLIMP
     ids = _actuator_ids(model, actuation)
     early = traj.stop != "end of path" and not traj.stop.startswith("limit")
@@ -174,6 +213,11 @@ def replay_path(
             mujoco.mj_step(model, data)
         pos.append(data.qpos[adr : adr + 3] / L)
         rot.append(data.qpos[adr + 3 : adr + 7].copy())
+    held = None
+    if hold > 0:
+        for _ in range(int(round(hold / model.opt.timestep))):
+            mujoco.mj_step(model, data)
+        held = (data.qpos[adr : adr + 3] / L, data.qpos[adr + 3 : adr + 7].copy())
     _release(model)
     pos_a = np.array(pos)
     n = len(traj.p)
@@ -191,8 +235,13 @@ def replay_path(
             if gap > DEPART or not np.isfinite(gap) or _turn(quat, rot[n - 1 + j]) > DEPART_ANGLE + ae[-1]:
                 depart = j
                 break
+    hp = ha = None
+    if held is not None:
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(traj.R[-1]).reshape(9))
+        hp, ha = float(np.linalg.norm(held[0] - traj.p[-1])), _turn(quat, held[1])
     return ReplayResult(hand=name or h.name, path=path, stop=traj.stop, steps=traj.steps, pos_error=pe, angle_error=ae,
-                        depart_after=depart, extra=extra if early else 0)  # fmt: skip
+                        depart_after=depart, extra=extra if early else 0, hold_pos_error=hp,
+                        hold_angle_error=ha)  # fmt: skip
 
 
 def padded_like(hand, tip_radius: float):
