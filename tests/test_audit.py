@@ -58,7 +58,7 @@ def test_best_toml_gives_back_every_field_of_the_hand_file(tmp_path, client, cap
 
     src = tmp_path / "mine.toml"  # the coupled Barrett with an unbounded theta2 on finger 1
     raw = presets()["barrett-coupled"].read_text()
-    raw = raw.replace("theta2 = [0.0, 2.44]", 'theta2 = ["-inf", "inf"]', 1)
+    raw = raw.replace('theta2 = ["-pi/2", "2.44 - pi/2"]', 'theta2 = ["-inf", "inf"]', 1)
     src.write_text(raw + "\n[units]\nfinger_length = 0.14\npulley_radius = [0.06, 0.07, 0.08]\n")
     base = load_hand(src)
     assert base.hand.fingers[0].limits.theta2 == (-math.inf, math.inf) and base.actuation.kp == 10000
@@ -465,7 +465,7 @@ def test_the_compare_and_reach_figures_say_what_they_show(tmp_path, capsys, monk
     assert ax.get_yscale() == "log"
     assert [t.get_text() for t in ax.get_xticklabels()] == ["my hand", "barrett"]
     labels = {t.get_text() for t in ax.texts}
-    assert {"99", "14"} <= labels  # the barrett's coarse-grid counts, written on their bars
+    assert {"127", "11"} <= labels  # the barrett's coarse-grid counts, written on their bars
     code, _, _ = run_cli(capsys, "reach", "--grid", "coarse", "--plot", str(tmp_path / "r.png"))
     assert code == 0
     assert [a.get_ylabel() for a in kept[-1].axes].count("tilt (deg)") >= 3  # two colour bars and the panel

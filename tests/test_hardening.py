@@ -145,7 +145,7 @@ def _edit(text: str, old: str, new: str, nth: int = 1) -> str:
 @pytest.mark.parametrize(
     ("case", "needle"),
     [
-        ("mimic", "mimics 'finger1_joint2': the model's fingers have three independent joints"),
+        ("mimic", "mimics 'finger1_joint2': the model's flexion joints are driven by the tendon and springs"),
         ("cycle", "the joints form a cycle"),
         ("two parents", "is the child of two joints"),
         ("doctype", "has a DOCTYPE"),

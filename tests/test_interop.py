@@ -192,12 +192,13 @@ def pin():
 
 @pytest.mark.parametrize("name", PIN_HANDS)
 def test_pinocchio_agrees_with_the_model(name, pin):
-    """On 250 under-actuated poses per hand (the SDH-2's whole 82; 1,082 in all): Pinocchio's tip placements, frame
+    """On 250 under-actuated poses per hand (the SDH-2's whole 82, the Barrett's 72; 1,154 in all):
+    Pinocchio's tip placements, frame
     Jacobians and J^T f of the exported URDF against the model's contacts, finger Jacobians and
     joint torques; the forces balance the object and lie in cones about Pinocchio's normals."""
     hand, opts = (_abduction_hand(), ModelOptions()) if name == "abduction" else _preset(name)
     params = ManipulationParams(Kr=7.0, Tr=0.9, k2=0.5, mu=0.7)
-    n = {"schunk-sdh2": 82, "barrett": 91}.get(name, 250)  # their under-actuated workspaces hold 82 and 91 poses
+    n = {"schunk-sdh2": 82, "barrett": 72}.get(name, 250)  # their under-actuated workspaces hold 82 and 72 poses
     samples = workspace_samples(hand, n, params, opts, "paper", seed=3, finger_length=L)
     assert len(samples) == n
     model = pin.buildModelFromXML(to_urdf(hand, opts, finger_length=L))

@@ -60,12 +60,13 @@ def run(args: argparse.Namespace) -> int:
         if args.format != "mjcf":
             raise ParameterError("--render draws the MJCF: give --format mjcf")
         check_output_file(args.render, "--render", (".png",))
-    L = finger_length_from(args)
     hand, options = hand_and_options(args)
+    L = finger_length_from(args)  # after the hand: a hand file's [units], an imported file's own
     params = params_from(args)
     # Everything is computed before anything is written: a failure leaves no half of it.
     if args.format == "urdf":
-        text = to_urdf(hand, options, finger_length=L)
+        imp = getattr(args, "hand_import", None)
+        text = to_urdf(hand, options, finger_length=L, joint_maps=imp.maps if imp is not None else None)
     else:
         coupled = getattr(args, "hand_actuation", None)  # a hand file's [actuation]: its gears in the MJCF
         if coupled is not None and args.actuation == "full":

@@ -24,6 +24,30 @@ def add(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--counts", metavar="GRID", default=None,
                    help="also evaluate each preset on this named grid (coarse: a second; paper: a few)")  # fmt: skip
+    from ._common import number
+    from .workspace import add_urdf_arguments
+
+    g = p.add_argument_group("a maker's URDF or xacro file: what the import finds (docs/interop.md)")
+    add_urdf_arguments(g)
+    g.add_argument("--finger-length", type=number, default=None, metavar="METRES",
+                   help="with --urdf: metres per finger length (default finger 1's l + d, or what a handsynth "
+                        "export records)")  # fmt: skip
+    g.add_argument("--or", dest="or_", type=number, default=None, metavar="OR",
+                   help="with --urdf: the object's diameter (finger lengths) for a file with no contact frames "
+                        "(touched at the bases' angles; default 0.5)")  # fmt: skip
+    g.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        default=None,
+        help="with --urdf: the hand at the file's zero pose and at the model's, side by side",
+    )
+    g.add_argument(
+        "--dump",
+        metavar="FILE.toml",
+        default=None,
+        help="with --urdf: write the imported hand as a hand file (its couplings and finger length too)",
+    )
+    g.add_argument("--json", action="store_true", help="with --urdf: the import as JSON")
     p.set_defaults(run=run)
 
 
@@ -58,7 +82,58 @@ def key_numbers(hf) -> dict[str, object]:
     }
 
 
+def inspect(args: argparse.Namespace) -> int:
+    """``hands --urdf FILE``: what the import found (the palm frame, the fingers, the joint maps,
+    the couplings, the pads), optionally its figure and its hand file."""
+    import json
+
+    from ..hands.handfile import dump_hand
+    from ..interop.urdf_report import describe_import, import_figure, import_summary
+    from ..io import atomic_path, check_output_file
+    from .workspace import import_from
+
+    for path, opt, suffixes in ((args.plot, "--plot", (".png", ".pdf", ".svg")), (args.dump, "--dump", (".toml",))):
+        if path is not None:
+            check_output_file(path, opt, suffixes)
+    if args.counts is not None:
+        from ..design import ParameterError
+
+        raise ParameterError("--counts lists the presets; with --urdf run handsynth workspace --urdf FILE")
+    given = {"Or": args.or_} if args.or_ is not None else {}
+    imp = import_from(args, given)
+    if args.json:
+        print(json.dumps(import_summary(imp), indent=2))
+    else:
+        print(describe_import(imp))
+    if args.plot is not None:
+        fig = import_figure(imp)
+        with atomic_path(args.plot) as tmp:
+            fig.savefig(tmp, format=args.plot.rsplit(".", 1)[1])
+        if not args.json:
+            print(f"\nwrote {args.plot}")
+    if args.dump is not None:
+        text = dump_hand(imp.hand, imp.hand.name, description=f"imported from {imp.path}",
+                         source=f"{imp.path} (tips {', '.join(imp.tips)}; palm {imp.palm.source})",
+                         comments=("Written by handsynth hands --urdf --dump (issue 31): the maker's file read by its",
+                                   "structure; the joint maps theta = sign q + zero are in docs/interop.md's output."),
+                         actuation=None if imp.actuation.is_independent else imp.actuation,
+                         units={"finger_length": imp.finger_length})  # fmt: skip
+        with atomic_path(args.dump) as tmp:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                fh.write(text)
+        if not args.json:
+            print(f"wrote {args.dump}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if getattr(args, "urdf", None) is not None:
+        return inspect(args)
+    for opt, val in (("--plot", args.plot), ("--dump", args.dump), ("--palm-frame", args.palm_frame)):
+        if val is not None:
+            from ..design import ParameterError
+
+            raise ParameterError(f"{opt} applies to --urdf FILE (what an import finds)")
     from ..design import ModelOptions
     from ..engines import workspace
     from ..grid import get_grid

@@ -76,12 +76,12 @@ def run(args: argparse.Namespace) -> int:
 
     if args.plot is not None:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
-    L = finger_length_from(args)
     if not (math.isfinite(args.settle) and 0 < args.settle <= 10):
         raise ParameterError(f"--settle = {args.settle!r} is outside the allowed range (0, 10] (seconds)")
     if not (math.isfinite(args.hold) and 0 < args.hold <= 10):
         raise ParameterError(f"--hold = {args.hold!r} is outside the allowed range (0, 10] (seconds)")
     hand, options = hand_and_options(args)
+    L = finger_length_from(args)  # after the hand: a hand file's [units], an imported file's own
     actuation = getattr(args, "hand_actuation", None) or INDEPENDENT
     if args.uncoupled:
         actuation = actuation.uncoupled()

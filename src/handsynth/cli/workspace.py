@@ -39,6 +39,48 @@ VIEW_SERVO_STIFFNESS = 100.0
 ``--stability`` and no ``--kp``."""
 
 
+def add_urdf_arguments(g) -> None:
+    """``--urdf``, ``--tips``, ``--palm-frame``, ``--xacro-arg``, ``--package-dir`` (the hand
+    options, and ``handsynth hands --urdf``)."""
+    g.add_argument(
+        "--urdf",
+        metavar="FILE",
+        default=None,
+        help="a URDF or xacro hand, handsynth's own or a maker's (chains of two or three revolute joints off one "
+        "palm: read by structure, with a palm frame, joint zeros and signs, fixed joints 1 and mimic couplings; "
+        "docs/interop.md); its contacts come from its object_contact1..3 frames, else from --or and --beta",
+    )
+    g.add_argument(
+        "--tips",
+        metavar="T1,T2,T3",
+        default="finger1_tip,finger2_tip,finger3_tip",
+        help="with --urdf: the three fingertip links, finger 1 first; LINK:x,y,z puts a tip at that point of the "
+        "link's frame (metres), for a file whose distal links have no tip frame",
+    )
+    g.add_argument(
+        "--palm-frame",
+        metavar="LINK",
+        default=None,
+        help="with --urdf: the link whose frame is the palm (its z the palm normal; its origin moved along z onto "
+        "the bases' plane; finger 1 turned onto -x); default the root link where the bases lie in its z = 0, "
+        "else a frame fitted to the bases",
+    )
+    g.add_argument(
+        "--xacro-arg",
+        metavar="NAME:=VALUE",
+        action="append",
+        default=None,
+        help="with a xacro --urdf: a $(arg NAME) value (repeat the option for more)",
+    )
+    g.add_argument(
+        "--package-dir",
+        metavar="DIR",
+        action="append",
+        default=None,
+        help="with a xacro --urdf: a folder holding the packages its $(find PKG) names (repeatable)",
+    )
+
+
 def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
     """The hand, under-actuation and model-convention options (shared by ``workspace``,
     ``export`` and ``validate``); returns the model-conventions group."""
@@ -52,19 +94,7 @@ def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
         help="a hand file (TOML, docs/model.md) or a preset's name (handsynth hands lists them); "
         "the options below override a shorthand hand file's values",
     )
-    g.add_argument(
-        "--urdf",
-        metavar="FILE.urdf",
-        default=None,
-        help="a URDF hand (three chains of three revolute joints off one palm link, docs/interop.md); "
-        "its contacts come from its object_contact1..3 frames, else from --or and --beta",
-    )
-    g.add_argument(
-        "--tips",
-        metavar="T1,T2,T3",
-        default="finger1_tip,finger2_tip,finger3_tip",
-        help="with --urdf: the three fingertip links",
-    )
+    add_urdf_arguments(g)
     g.add_argument(
         "--finger-length",
         type=number,
@@ -390,9 +420,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"\npaper: {paper['note']}")
     coupled = getattr(args, "hand_actuation", None)
     if coupled is not None and not coupled.is_independent:
-        print(f"\nnote: this hand file couples joint 1 ({coupled.describe()}); the workspace counts poses with a "
-              "free joint 1 on every finger. What the couplings let the hand reach: handsynth reach --hand "
-              f"{args.hand}")  # fmt: skip
+        again = f"--hand {args.hand}" if args.hand is not None else urdf_options(args)
+        print(f"\nnote: this hand {'file ' if args.hand is not None else ''}couples joint 1 ({coupled.describe()}); "
+              "the workspace counts poses with a free joint 1 on every finger. What the couplings let the hand "
+              f"reach: handsynth reach {again}")  # fmt: skip
     if args.stability:
         _print_holding(out["stability"], result.under_actuated)
     if scale is not None:
@@ -525,19 +556,67 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
 
 
 def _hand_from_urdf(args: argparse.Namespace, given: dict) -> Hand:
-    """--urdf: the URDF's fingers; its contacts, or the paper's from --or/--beta where it has none."""
-    from ..hands.hand import contact_offsets
-    from ..interop import load_urdf
+    """--urdf: the file's fingers (read by structure, :func:`~handsynth.interop.import_urdf`); its
+    contacts, or the paper's from --or/--beta where it has none. Its couplings become the hand's
+    actuation (manipulate, reach) and its finger length the default of --finger-length."""
 
+    imp = import_from(args, given)
+    args.hand_actuation = None if imp.actuation.is_independent else imp.actuation
+    args.hand_units = {"finger_length": imp.finger_length}
+    args.hand_import = imp
+    return imp.hand
+
+
+def urdf_options(args: argparse.Namespace) -> str:
+    """The --urdf options as a command line takes them (for a line that suggests another command)."""
+    import shlex
+
+    parts = ["--urdf", args.urdf, "--tips", args.tips]
+    if getattr(args, "palm_frame", None):
+        parts += ["--palm-frame", args.palm_frame]
+    for d in getattr(args, "package_dir", None) or []:
+        parts += ["--package-dir", d]
+    for a in getattr(args, "xacro_arg", None) or []:
+        parts += ["--xacro-arg", a]
+    return " ".join(shlex.quote(str(p)) for p in parts)
+
+
+def xacro_args_from(args: argparse.Namespace) -> dict[str, str]:
+    """--xacro-arg NAME:=VALUE (or NAME=VALUE), each once."""
+    out: dict[str, str] = {}
+    for item in getattr(args, "xacro_arg", None) or []:
+        name, sep, value = item.partition(":=")
+        if not sep:
+            name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ParameterError(f"--xacro-arg {item!r} must be NAME:=VALUE")
+        if name.strip() in out:
+            raise ParameterError(f"--xacro-arg {name.strip()!r} is given twice")
+        out[name.strip()] = value
+    return out
+
+
+def import_from(args: argparse.Namespace, given: dict | None = None):
+    """The :class:`~handsynth.interop.UrdfImport` of --urdf with --tips, --palm-frame, --xacro-arg,
+    --package-dir and --finger-length (default the file's own), and --or/--beta's contacts."""
+    from ..hands.hand import contact_offsets
+    from ..interop import import_urdf
+
+    given = given or {}
     if set(given) & {"Pr", "l", "alpha"}:
         opt = {"Pr": "--pr", "l": "--l", "alpha": "--alpha"}[sorted(set(given) & {"Pr", "l", "alpha"})[0]]
         raise ParameterError(f"{opt} does not apply to a URDF hand (its geometry comes from the file)")
-    tips = [t.strip() for t in args.tips.split(",")]
     obj = {k: v for k, v in given.items() if k in ("Or", "beta")}
-    ct = contact_offsets(replace(SYMMETRIC_HAND, **obj))
-    if obj:  # asked for: refused where the URDF has its own contact frames
-        return load_urdf(args.urdf, tips, finger_length=finger_length_from(args), contacts=ct)
-    return load_urdf(args.urdf, tips, finger_length=finger_length_from(args), default_contacts=ct)
+    L = finger_length_from(args) if args.finger_length is not None else None
+    if "beta" in obj:  # asked for: refused where the URDF has its own
+        kw = {"contacts": contact_offsets(replace(SYMMETRIC_HAND, **obj))}
+    elif obj:  # the object's diameter: touched at the bases' own angles
+        kw = {"contacts": ("bases", float(obj["Or"]) / 2)}
+    else:  # the paper's object (diameter 0.5) touched at the bases' own angles (the presets' beta = alpha)
+        kw = {"default_contacts": "bases"}
+    return import_urdf(args.urdf, args.tips, finger_length=L, palm_frame=getattr(args, "palm_frame", None),
+                       xacro_args=xacro_args_from(args) or None, package_dirs=getattr(args, "package_dir", None),
+                       **kw)  # fmt: skip
 
 
 def finger_length_from(args: argparse.Namespace) -> float:

@@ -10,13 +10,16 @@ from __future__ import annotations
 
 from .export import DEFAULT_FINGER_LENGTH, UNBOUNDED, finger_frame, to_mjcf, to_urdf
 from .samples import workspace_samples
-from .urdf_import import UrdfError, load_urdf
+from .urdf_import import UrdfError, UrdfImport, check_kinematics, import_urdf, load_urdf
 
 __all__ = [
     "DEFAULT_FINGER_LENGTH",
     "UNBOUNDED",
     "UrdfError",
+    "UrdfImport",
+    "check_kinematics",
     "finger_frame",
+    "import_urdf",
     "load_urdf",
     "to_mjcf",
     "to_urdf",

@@ -153,6 +153,16 @@ ACTUATION_ELEMENT = "handsynth_actuation"
 as they do ``<gazebo>``); :func:`~handsynth.interop.load_urdf` reads it back."""
 
 
+UNITS_ELEMENT = "handsynth_units"
+"""The URDF extension element that records the export's finger length
+(``<handsynth_units finger_length="0.1"/>``): the default unit when the file is read back."""
+JOINT_MAP_ELEMENT = "handsynth_joint_map"
+"""The URDF extension element of an imported hand's export (issue 31): per model joint, the maker's
+file's joint and how the model's angle reads it, ``theta = sign q + zero``
+(``<handsynth_joint_map finger="1" joint="2" file_joint="base_to_prox_t" sign="1" zero="-1.58"/>``;
+no ``file_joint`` where the maker's finger has no joint 1: fixed at ``zero``)."""
+
+
 def _pretty(root: ET.Element) -> str:
     ET.indent(root)
     return ET.tostring(root, encoding="unicode") + "\n"
@@ -164,6 +174,7 @@ def to_urdf(
     *,
     finger_length: float = DEFAULT_FINGER_LENGTH,
     name: str | None = None,
+    joint_maps=None,
 ) -> str:
     """The hand, its object and the contact frames as URDF text.
 
@@ -173,7 +184,10 @@ def to_urdf(
     options : ModelOptions
         Joint limits of fingers that have none of their own.
     finger_length : float
-        Metres per reference finger length, > 0.
+        Metres per reference finger length, > 0 (recorded in :data:`UNITS_ELEMENT`).
+    joint_maps : three triples of JointMap, optional
+        An imported hand's reading of its maker's file (:attr:`~handsynth.interop.UrdfImport.maps`),
+        written as :data:`JOINT_MAP_ELEMENT` elements.
 
     Returns
     -------
@@ -251,6 +265,13 @@ def to_urdf(
         if (f.k2_scale, f.kr_scale, f.tr_scale) != (1.0, 1.0, 1.0):  # docs/interop.md: the extension element
             ET.SubElement(robot, ACTUATION_ELEMENT, finger=str(n), k2_scale=_num(f.k2_scale), kr_scale=_num(f.kr_scale),
                           tr_scale=_num(f.tr_scale))  # fmt: skip
+    ET.SubElement(robot, UNITS_ELEMENT, finger_length=_num(L))
+    for i, maps in enumerate(joint_maps or ()):
+        for j, m in enumerate(maps):
+            attrs = {"finger": str(i + 1), "joint": str(j + 1), "sign": _num(m.sign), "zero": _num(m.zero)}
+            if m.joint is not None:
+                attrs["file_joint"] = m.joint
+            ET.SubElement(robot, JOINT_MAP_ELEMENT, attrs)
     ro = object_radius(h) * L
     mo = OBJECT_DENSITY * 4.0 / 3.0 * math.pi * ro**3
     link("object", ET.Element("sphere", radius=_num(ro)), inertial=(mo, (0, 0, 0), (0.4 * mo * ro**2,) * 3))

@@ -28,15 +28,18 @@ else from the ``contacts`` / ``normals`` arguments.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..design import JointLimits, ParameterError
+from ..hands.actuation import Actuation
 from ..hands.hand import Finger, Hand
-from .export import ACTUATION_ELEMENT, DEFAULT_FINGER_LENGTH, UNBOUNDED, check_finger_length
+from .export import ACTUATION_ELEMENT, UNBOUNDED, UNITS_ELEMENT, check_finger_length
+from .urdf_fit import ANGLE_TOL, PalmFrame
 
-__all__ = ["UrdfError", "load_urdf", "DEFAULT_TIPS"]
+__all__ = ["UrdfError", "UrdfImport", "load_urdf", "import_urdf", "parse_tips", "check_kinematics", "DEFAULT_TIPS"]
 
 DEFAULT_TIPS = ("finger1_tip", "finger2_tip", "finger3_tip")
 TOL = 1e-9
@@ -70,8 +73,41 @@ def _strict_xml(data: bytes, path: str | Path):
         raise UrdfError(f"URDF {str(path)!r} cannot be read: {' '.join(str(exc).split())[:200]}") from None
 
 
-def _parse(path: str | Path):
-    """The yourdfpy robot and the plain XML root of a URDF file, read once."""
+def _xacro(path: Path, data: bytes, args: dict[str, str] | None, package_dirs) -> bytes:
+    """A xacro file compiled to URDF without ROS (``xacrodoc``): its ``$(arg NAME)`` from ``args``,
+    its ``$(find PKG)`` from ``package_dirs`` (folders holding the packages); one line otherwise."""
+    try:
+        from xacrodoc import XacroDoc, packages
+    except ImportError:  # pragma: no cover - the extra is installed by make test
+        raise UrdfError("reading xacro needs xacrodoc: pip install 'handsynth[interop]'") from None
+    packages.reset()
+    dirs = [str(Path(d)) for d in (package_dirs or [])]
+    for d in dirs:
+        if not Path(d).is_dir():
+            raise UrdfError(f"package folder {d!r} is not a folder")
+    if dirs:
+        packages.look_in(dirs)
+    try:
+        doc = XacroDoc.from_file(str(path), subargs=dict(args or {}), resolve_packages=False, walk_up=False)
+        return doc.to_urdf_string().encode()
+    except packages.PackageNotFoundError as exc:
+        where = f" in {', '.join(dirs)}" if dirs else ""
+        raise UrdfError(f"xacro {str(path)!r}: {exc}{where}; give the folder that holds it with --package-dir DIR") \
+            from None  # fmt: skip
+    except Exception as exc:  # xacro's own errors: undefined args, macros, bad expressions
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        if "not found" in msg.lower() and "package" in msg.lower():
+            raise UrdfError(f"xacro {str(path)!r}: {msg[:200]}; give the folder that holds it with --package-dir "
+                            "DIR") from None  # fmt: skip
+        raise UrdfError(f"xacro {str(path)!r} cannot be compiled: {msg[:200]}") from None
+
+
+def _is_xacro(path: Path, data: bytes) -> bool:
+    return path.name.endswith(".xacro") or b"ros.org/wiki/xacro" in data[:4096]
+
+
+def _parse(path: str | Path, xacro_args: dict[str, str] | None = None, package_dirs=None):
+    """The yourdfpy robot and the plain XML root of a URDF (or xacro) file, read once."""
     import io
 
     try:
@@ -88,6 +124,10 @@ def _parse(path: str | Path):
         raise UrdfError(f"URDF {str(path)!r} cannot be read: {exc.strerror or exc}") from None
     if len(data) > MAX_URDF_BYTES:
         raise UrdfError(f"URDF {str(path)!r} is over {MAX_URDF_BYTES:,} bytes")
+    if _is_xacro(p, data):
+        data = _xacro(p, data, xacro_args, package_dirs)
+    elif xacro_args:
+        raise UrdfError(f"{str(path)!r} is not a xacro file: the xacro arguments {sorted(xacro_args)} do not apply")
     root = _strict_xml(data, path)
     try:
         urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
@@ -95,7 +135,7 @@ def _parse(path: str | Path):
     except Exception as exc:  # lxml syntax errors, missing attributes, ...: all one line
         msg = " ".join(str(exc).split()) or type(exc).__name__
         raise UrdfError(f"URDF {str(path)!r} cannot be read: {msg[:200]}") from None
-    return urdf.robot, root
+    return urdf.robot, root, data
 
 
 def _actuation(root, path: str | Path) -> dict[int, dict[str, float]]:
@@ -134,6 +174,11 @@ def _check_tree(robot, path: str | Path) -> dict:
     return by_child
 
 
+def _finite(lim: tuple[float, float]) -> tuple[float, float]:
+    """A range with its infinite ends at +-pi (a continuous joint's turn)."""
+    return (max(lim[0], -math.pi), min(lim[1], math.pi))
+
+
 def _limits(joint, name: str) -> tuple[float, float]:
     if joint.type == "continuous":
         return (-math.inf, math.inf)
@@ -146,25 +191,386 @@ def _limits(joint, name: str) -> tuple[float, float]:
     return lo, hi
 
 
-def load_urdf(
+@dataclass(frozen=True, eq=False)
+class UrdfImport:
+    """A file's hand, and how the model reads the file (:func:`import_urdf`).
+
+    Attributes
+    ----------
+    hand : Hand
+        The model's hand (lengths in finger lengths).
+    actuation : Actuation
+        Its joint 1s: fixed where the file's finger has two joints, geared where the file has
+        ``mimic`` joints, else a motor each.
+    maps : tuple of three (JointMap, JointMap, JointMap)
+        Per finger and joint, ``theta_model = sign q_file + zero`` (:class:`~handsynth.interop.urdf_fit.JointMap`).
+    palm : PalmFrame
+        The model's palm frame in the file's root frame.
+    finger_length : float
+        Metres per finger length.
+    tips : tuple of three str
+        The tip links; ``tip_offsets`` ``(3, 3)`` their points in those links (metres).
+    root : str
+        The file's root link.
+    urdf : bytes
+        The URDF read (a xacro file's, compiled).
+    """
+
+    hand: Hand
+    actuation: Actuation
+    maps: tuple
+    palm: PalmFrame
+    finger_length: float
+    tips: tuple[str, str, str]
+    tip_offsets: np.ndarray
+    root: str
+    path: str
+    urdf: bytes = b""
+
+    def model_angles(self, q: dict[str, float]) -> np.ndarray:
+        """The model's nine joint angles ``(3, 3)`` for the file's joint values ``q`` (name ->
+        rad; a joint not given is at the file's zero)."""
+        return np.array([[m.model(q.get(m.joint, 0.0)) if m.joint else m.zero for m in f] for f in self.maps])
+
+    @property
+    def is_convention(self) -> bool:
+        """The file is in handsynth's own convention: the root frame is the palm and every joint
+        reads as the model's (sign 1, zero 0), every finger with its joint 1."""
+        return self.palm.source.startswith("root") and all(
+            m.joint is not None and m.sign == 1.0 and abs(m.zero) <= ANGLE_TOL for f in self.maps for m in f
+        )
+
+
+def parse_tips(tips) -> tuple[tuple[str, str, str], np.ndarray]:
+    """``tips``: three entries ``LINK`` or ``LINK:x,y,z`` (the tip point in the link's frame,
+    metres). Returns the links and the offsets ``(3, 3)``."""
+    if isinstance(tips, str):
+        tips = _split_tips(tips)
+    if not isinstance(tips, list | tuple) or len(tips) != 3 or not all(isinstance(t, str) for t in tips):
+        raise UrdfError(f"tips = {tips!r} must be three link names (LINK or LINK:x,y,z)")
+    names, offsets = [], np.zeros((3, 3))
+    for i, t in enumerate(tips):
+        name, _, off = t.partition(":")
+        names.append(name.strip())
+        if off:
+            try:
+                vals = [float(x) for x in off.split(",")]
+            except ValueError:
+                vals = []
+            if len(vals) != 3 or not all(math.isfinite(x) for x in vals):
+                raise UrdfError(f"tip {t!r}: the offset after ':' must be three numbers x,y,z (metres in the link's "
+                                "frame)")  # fmt: skip
+            offsets[i] = vals
+    if len(set(names)) != 3:
+        twice = next(t for t in names if names.count(t) > 1)
+        raise UrdfError(f"tips: {twice!r} is named twice; give three different tip links, finger 1 first")
+    return tuple(names), offsets  # type: ignore[return-value]
+
+
+def _split_tips(text: str) -> list[str]:
+    """``a:0,0,1,b,c:1,2,3`` -> three entries: a comma separates tips except inside an offset."""
+    out, parts = [], text.split(",")
+    k = 0
+    while k < len(parts):
+        p = parts[k].strip()
+        if ":" in p:
+            out.append(",".join(x.strip() for x in parts[k : k + 3]))
+            k += 3
+        else:
+            out.append(p)
+            k += 1
+    return out
+
+
+def _rotation(axis: np.ndarray, q: float) -> np.ndarray:
+    T = np.eye(4)
+    k = axis
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    T[:3, :3] = np.eye(3) + math.sin(q) * K + (1 - math.cos(q)) * (K @ K)
+    return T
+
+
+def _joint_axis(j) -> np.ndarray:
+    ax = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+    if ax.shape != (3,) or not np.isfinite(ax).all():
+        raise UrdfError(f"joint {j.name!r}: <axis xyz> must be three finite numbers (got {ax.size})")
+    n = float(np.linalg.norm(ax))
+    if not n > 0:
+        raise UrdfError(f"joint {j.name!r} has an axis of zero length")
+    return ax / n
+
+
+def import_urdf(
     path: str | Path,
-    tips: tuple[str, str, str] | list[str] = DEFAULT_TIPS,
+    tips=DEFAULT_TIPS,
     *,
-    finger_length: float = DEFAULT_FINGER_LENGTH,
+    finger_length: float | None = None,
+    palm_frame: str | None = None,
     contacts=None,
     normals=None,
     default_contacts=None,
     name: str | None = None,
-) -> Hand:
-    """The general hand a URDF describes.
+    xacro_args: dict[str, str] | None = None,
+    package_dirs=None,
+) -> UrdfImport:
+    """A maker's URDF or xacro hand, read by its structure (issue 31; docs/interop.md).
 
     Parameters
     ----------
     path : str or Path
-    tips : three link names
+        A URDF, or a xacro file (``.xacro``, or one that declares the xacro namespace).
+    tips : three entries, finger 1 first
+        ``LINK`` (the link's origin is the fingertip) or ``LINK:x,y,z`` (the fingertip at that
+        point of the link's frame, metres); a string is split at commas.
+    finger_length : float, optional
+        Metres per finger length (the model's unit). Default: what a handsynth export records,
+        else finger 1's own length ``l + d``.
+    palm_frame : str, optional
+        The link whose frame is the palm (its origin moved along its z onto the bases' plane,
+        finger 1 turned onto -x). Default: the root link's frame where the bases lie in its
+        ``z = 0``, else a frame fitted to the bases (:func:`~handsynth.interop.urdf_fit.fit_palm`).
+    contacts, normals, default_contacts
+        As :func:`load_urdf`; ``"bases"`` (or ``("bases", radius)``): on the equator of an object
+        of radius :data:`BASES_CONTACT_RADIUS` (or ``radius``) at the bases' polar angles.
+    xacro_args : dict, optional
+        A xacro file's ``$(arg NAME)`` values.
+    package_dirs : list of paths, optional
+        Folders holding the packages a xacro's ``$(find PKG)`` names.
+
+    Raises
+    ------
+    UrdfError
+        One line: the file, the joint and the assumption it breaks, with the deviation.
+    """
+    from ..hands.actuation import Actuation, Motor
+    from .urdf_fit import FileFinger, FileJoint, FitError, PalmFrame, fit_finger, fit_palm
+
+    robot, xml_root, text = _parse(path, xacro_args, package_dirs)
+    names, offsets = parse_tips(tips)
+    links = {lk.name for lk in robot.links}
+    link_by_name = {lk.name: lk for lk in robot.links}
+    by_child = _check_tree(robot, path)
+    scales = _actuation(xml_root, path)
+    roots = [lk for lk in links if lk not in by_child]
+    if len(roots) != 1:
+        raise UrdfError(f"URDF {str(path)!r} has {len(roots)} root links; a hand has one (the palm)")
+    root = roots[0]
+    for t in names:
+        if t not in links:
+            raise UrdfError(f"tip frame {t!r} is missing from {str(path)!r} (links: {', '.join(sorted(links))[:160]})")
+    if palm_frame is not None and palm_frame not in links:
+        raise UrdfError(f"palm frame {palm_frame!r} is not a link of {str(path)!r}")
+
+    def world(link: str, q: dict[str, float] | None = None) -> np.ndarray:
+        """Placement of ``link`` in the root frame (4, 4), at the file's zero or at ``q``."""
+        T = np.eye(4)
+        while link != root:
+            j = by_child[link]
+            if q is not None and j.type in ("revolute", "continuous"):
+                T = _rotation(_joint_axis(j), q.get(j.name, 0.0)) @ T
+            T = (j.origin if j.origin is not None else np.eye(4)) @ T
+            link = j.parent
+        return T
+
+    base = palm_frame or root
+    chains, file_fingers = [], []
+    for i, tip in enumerate(names):
+        chain, link = [], tip
+        while link != base:
+            if link not in by_child:
+                raise UrdfError(f"tip {tip!r} does not hang off the palm frame {base!r}")
+            j = by_child[link]
+            if j.type in ("prismatic", "planar", "floating"):
+                raise UrdfError(f"joint {j.name!r} on the chain of {tip!r} is {j.type}: the model's fingers have "
+                                "revolute joints only")  # fmt: skip
+            if j.type in ("revolute", "continuous"):
+                chain.append(j)
+            link = j.parent
+        chain.reverse()
+        if len(chain) not in (2, 3):
+            raise UrdfError(f"the chain from the palm to {tip!r} has {len(chain)} revolute joints; the model's "
+                            "fingers have three (or two, joint 1 fixed)")  # fmt: skip
+        joints = []
+        for j in chain:
+            T = world(j.child)
+            lim = _limits(j, j.name)
+            joints.append(FileJoint(j.name, T[:3, 3].copy(), T[:3, :3] @ _joint_axis(j), lim))
+        tip_T = world(tip)
+        point = tip_T[:3, :3] @ offsets[i] + tip_T[:3, 3]
+        chains.append(chain)
+        file_fingers.append(FileFinger(tuple(joints), point, tip))
+    # where the tips go over the flexion ranges (9 x 9 values of the last two joints, the rest at
+    # zero): the side of the palm the fingers work on
+    reach = []
+    for i, t in enumerate(names):
+        last = chains[i][-2:]
+        grids = [np.linspace(*(_finite(_limits(j, j.name))), 9) for j in last]
+        for a_ in grids[0]:
+            for b_ in grids[1]:
+                reach.append((world(t, {last[0].name: a_, last[1].name: b_}) @ np.r_[offsets[i], 1.0])[:3])
+    mid_tips = np.array(reach)
+    scale = float(np.mean([np.linalg.norm(f.tip - f.joints[0].point) for f in file_fingers]))
+
+    def fit(frame, given):
+        palm = fit_palm(file_fingers, mid_tips, frame, given, scale)
+        return palm, [fit_finger(f, palm, i) for i, f in enumerate(file_fingers)]
+
+    try:
+        if palm_frame is not None:
+            T = world(palm_frame)
+            palm, fitted = fit(PalmFrame(T[:3, 3], T[:3, :3], f"link {palm_frame!r}"), True)
+        else:
+            own = PalmFrame(np.zeros(3), np.eye(3), f"root link {root!r}")
+            try:  # the root frame where it is a palm frame (handsynth's own files), else one fitted
+                palm, fitted = fit(own, False)
+            except FitError as first:
+                try:
+                    palm, fitted = fit(None, False)
+                except FitError as fitted_error:
+                    try:
+                        fit_palm(file_fingers, mid_tips, own, False, scale)
+                    except FitError:
+                        raise fitted_error from None  # the root frame is no palm frame: the fitted frame's reason
+                    raise first from None  # it is one: its finger's reason
+    except FitError as exc:
+        raise UrdfError(f"URDF {str(path)!r}: {exc}") from None
+    L = _finger_length(finger_length, xml_root, fitted[0], path)
+    fingers = []
+    for i, (f, tip) in enumerate(zip(fitted, names, strict=True)):
+        pad = _pad(link_by_name[tip], L, offsets[i])
+        lims = f.limits if f.limits[0] is not None else (PAPER_THETA1, *f.limits[1:])
+        try:
+            limits = JointLimits(*lims, name="urdf")
+            fingers.append(Finger(gamma=f.gamma, radius=f.radius / L, l=f.l / L, d=f.d / L, psi=f.psi, limits=limits,
+                                  offset=f.offset / L, tip_radius=pad, **scales.get(i + 1, {})))  # fmt: skip
+        except ParameterError as exc:
+            raise UrdfError(f"finger {i + 1} ({chains[i][0].name}): {exc}") from None
+    actuation = _couplings(chains, fitted, Actuation, Motor, path)
+    ct, nm = _contacts(robot, by_child, world, L)
+    if ct is not None and contacts is not None:
+        raise UrdfError(f"URDF {str(path)!r} has its own object_contact1..3 frames; contacts given besides do not "
+                        "apply")  # fmt: skip
+    if ct is None:
+        if contacts is None and default_contacts is None:
+            raise UrdfError(f"URDF {str(path)!r} has no object_contact1..3 frames; give the contacts")
+        ct, nm = (contacts, normals) if contacts is not None else (default_contacts, None)
+        if isinstance(ct, str) or (isinstance(ct, tuple) and len(ct) == 2 and ct[0] == "bases"):
+            radius = BASES_CONTACT_RADIUS if isinstance(ct, str) else float(ct[1])
+            g = np.array([f.gamma for f in fingers])
+            ct = radius * np.column_stack([np.cos(g), np.sin(g), np.zeros(3)])
+    hand = Hand(fingers=tuple(fingers), contacts=tuple(map(tuple, np.asarray(ct, float))),
+                normals=None if nm is None else tuple(map(tuple, np.asarray(nm, float))),
+                name=name or robot.name)  # fmt: skip
+    return UrdfImport(hand=hand, actuation=actuation, maps=tuple(f.maps for f in fitted), palm=palm,
+                      finger_length=L, tips=names, tip_offsets=offsets, root=root, path=str(path),
+                      urdf=text)  # fmt: skip
+
+
+BASES_CONTACT_RADIUS = 0.25
+"""``default_contacts="bases"``: the contacts on the object's equator at the bases' polar angles,
+the object's diameter the paper's 0.5 finger lengths (the symmetric hand's ``Or``)."""
+PAPER_THETA1 = (-math.inf, math.inf)
+"""Joint 1's range for a finger the file gives no joint 1 (the paper's: the static workspace lets
+it turn, as the presets with ``[actuation] fixed`` do; manipulation and reach hold it fixed)."""
+
+
+def _finger_length(given, xml_root, finger1, path) -> float:
+    if given is not None:
+        return check_finger_length(given)
+    el = xml_root.find(UNITS_ELEMENT)
+    if el is not None:
+        try:
+            return check_finger_length(float(el.get("finger_length", "nan")))
+        except (ValueError, ParameterError):
+            raise UrdfError(f"URDF {str(path)!r}: <{UNITS_ELEMENT} finger_length={el.get('finger_length')!r}> is "
+                            "not a length in (0, 100] m") from None  # fmt: skip
+    return check_finger_length(finger1.l + finger1.d)
+
+
+def _motor_name(joint: str, taken: set[str]) -> str:
+    import re
+
+    base = re.sub(r"\W", "_", joint).strip("_") or "motor"
+    if not base.isidentifier() or re.match(r"finger\d", base) or base in ("t1", "t2", "t3"):
+        base = "m_" + base
+    out, k = base, 2
+    while out in taken:
+        out, k = f"{base}_{k}", k + 1
+    return out
+
+
+def _couplings(chains, fitted, Actuation, Motor, path):
+    """The file's joint 1s as the model's actuation: ``mimic`` joints as gears (``theta_b = rho
+    theta_a`` in the model's angles), two-joint fingers fixed; refused: a mimic on a flexion
+    joint, a leader off the fingers' joint 1s, or a gear with an offset in the model's angles."""
+    from .urdf_fit import ANGLE_TOL
+
+    first = {f.maps[0].joint: i for i, f in enumerate(fitted) if f.maps[0].joint is not None}
+    groups: dict[int, list[tuple[int, float]]] = {}
+    followers: set[int] = set()
+    for i, chain in enumerate(chains):
+        for k, j in enumerate(chain):
+            mim = getattr(j, "mimic", None)
+            if mim is None:
+                continue
+            if not (k == 0 and len(chain) == 3):
+                raise UrdfError(f"URDF {str(path)!r}: joint {j.name!r} on the chain of finger {i + 1} mimics "
+                                f"{mim.joint!r}: the model's flexion joints are driven by the tendon and springs, "
+                                "only joints 1 may be coupled")  # fmt: skip
+            if mim.joint not in first:
+                raise UrdfError(f"URDF {str(path)!r}: joint {j.name!r} mimics {mim.joint!r}, which is not a "
+                                "finger's joint 1: the model's gears join joints 1")  # fmt: skip
+            a = first[mim.joint]
+            ma, mb = fitted[a].maps[0], fitted[i].maps[0]
+            mult = 1.0 if mim.multiplier is None else float(mim.multiplier)
+            off = 0.0 if mim.offset is None else float(mim.offset)
+            rho = mb.sign * mult / ma.sign
+            c = mb.sign * off + mb.zero - rho * ma.zero
+            if abs(c) > ANGLE_TOL:
+                raise UrdfError(f"URDF {str(path)!r}: joint {j.name!r} mimics {mim.joint!r} with an offset of "
+                                f"{math.degrees(c):.4g} deg in the model's angles (tolerance "
+                                f"{math.degrees(ANGLE_TOL):.2g} deg): the model's gears have none")  # fmt: skip
+            groups.setdefault(a, []).append((i, rho))
+            followers.add(i)
+    if followers & set(groups):
+        raise UrdfError(f"URDF {str(path)!r}: a joint 1 both mimics and is mimicked: give each gear one leader")
+    motors, taken, fixed = [], set(), []
+    for i, f in enumerate(fitted):
+        if f.maps[0].joint is None:
+            fixed.append((i, f.maps[0].zero))
+        elif i in groups:
+            nm = _motor_name(f.maps[0].joint, taken)
+            taken.add(nm)
+            motors.append(Motor(nm, (i, *(b for b, _ in groups[i])), (1.0, *(r for _, r in groups[i]))))
+        elif i not in followers:
+            motors.append(Motor(f"m{i + 1}", (i,), (1.0,)))
+            taken.add(f"m{i + 1}")
+    return Actuation(tuple(motors), tuple(fixed))
+
+
+def load_urdf(
+    path: str | Path,
+    tips=DEFAULT_TIPS,
+    *,
+    finger_length: float | None = None,
+    contacts=None,
+    normals=None,
+    default_contacts=None,
+    name: str | None = None,
+    palm_frame: str | None = None,
+    xacro_args: dict[str, str] | None = None,
+    package_dirs=None,
+) -> Hand:
+    """The general hand a URDF (or xacro) describes: :func:`import_urdf`'s ``hand``.
+
+    Parameters
+    ----------
+    path : str or Path
+    tips : three link names (or ``LINK:x,y,z``)
         The fingertip frames, finger 1 first.
-    finger_length : float
-        Metres per reference finger length (the unit of the hand), > 0.
+    finger_length : float, optional
+        Metres per reference finger length (the unit of the hand), > 0 (default as
+        :func:`import_urdf`).
     contacts, normals : (3, 3) array-like, optional
         Contact points and outward normals (None: through the object's origin) in the object
         frame, model units, for a URDF without ``object_contact{i}`` frames; refused where the
@@ -183,136 +589,14 @@ def load_urdf(
     UrdfError
         One line: the file, the joint and the assumption it breaks.
     """
-    L = check_finger_length(finger_length)
-    robot, xml_root = _parse(path)
-    if not isinstance(tips, list | tuple) or len(tips) != 3 or not all(isinstance(t, str) for t in tips):
-        raise UrdfError(f"tips = {tips!r} must be three link names")
-    if len(set(tips)) != 3:
-        twice = next(t for t in tips if list(tips).count(t) > 1)
-        raise UrdfError(f"tips: {twice!r} is named twice; give three different tip links, finger 1 first")
-    links = {lk.name for lk in robot.links}
-    link_by_name = {lk.name: lk for lk in robot.links}
-    by_child = _check_tree(robot, path)
-    scales = _actuation(xml_root, path)
-    roots = [lk for lk in links if lk not in by_child]
-    if len(roots) != 1:
-        raise UrdfError(f"URDF {str(path)!r} has {len(roots)} root links; a hand has one (the palm)")
-    palm = roots[0]
-    for t in tips:
-        if t not in links:
-            raise UrdfError(f"tip frame {t!r} is missing from {str(path)!r} (links: {', '.join(sorted(links))[:160]})")
-
-    def world(link: str) -> np.ndarray:
-        """Placement of ``link`` in the palm frame at q = 0, (4, 4)."""
-        T = np.eye(4)
-        while link != palm:
-            j = by_child[link]
-            T = (j.origin if j.origin is not None else np.eye(4)) @ T
-            link = j.parent
-        return T
-
-    fingers, lims = [], []
-    for i, tip in enumerate(tips):
-        chain, link = [], tip
-        while link != palm:
-            j = by_child[link]
-            if j.type in ("prismatic", "planar", "floating"):
-                raise UrdfError(f"joint {j.name!r} on the chain of {tip!r} is {j.type}: the model's fingers have "
-                                "three revolute joints")  # fmt: skip
-            if j.type in ("revolute", "continuous"):
-                if getattr(j, "mimic", None) is not None:
-                    raise UrdfError(f"joint {j.name!r} on the chain of {tip!r} mimics {j.mimic.joint!r}: the model's "
-                                    "fingers have three independent joints")  # fmt: skip
-                chain.append(j)
-            link = j.parent
-        chain.reverse()
-        if len(chain) != 3:
-            raise UrdfError(f"the chain from the palm to {tip!r} has {len(chain)} revolute joints; the model's "
-                            "fingers have three")  # fmt: skip
-        T = [world(j.child) for j in chain]  # joint frames (a joint's frame is its child's at q = 0)
-        pos = [t[:3, 3] / L for t in T]
-        axes = []
-        for j, t in zip(chain, T, strict=True):
-            ax = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
-            if ax.shape != (3,) or not np.isfinite(ax).all():
-                raise UrdfError(f"joint {j.name!r}: <axis xyz> must be three finite numbers (got {ax.size})")
-            n = float(np.linalg.norm(ax))
-            if not n > 0:
-                raise UrdfError(f"joint {j.name!r} has an axis of zero length")
-            axes.append(t[:3, :3] @ (ax / n))
-        tip_pos = world(tip)[:3, 3] / L
-        j1, j2, j3 = (j.name for j in chain)
-        z = np.array([0.0, 0.0, 1.0])
-        a, k, w0 = pos[0], axes[0], axes[1]
-        if abs(a[2]) > TOL:
-            raise UrdfError(f"joint {j1!r} sits {a[2] * L:.4g} m off the palm plane; the model's bases lie in it")
-        v0 = np.cross(k, w0)  # the common normal of joints 1 and 2 at zero (hand.Finger.offset)
-        offset = -float((pos[1] - a) @ v0)
-        if np.linalg.norm(pos[1] - a + offset * v0) > TOL:
-            raise UrdfError(f"joint {j2!r} does not sit on joint {j1!r}'s axis or on the common normal of the two "
-                            "axes: the model's joint 2 is the base, or a DH offset along that normal")  # fmt: skip
-        if abs(w0[2]) > TOL:
-            raise UrdfError(f"joint {j2!r}'s axis is not horizontal at zero: the model's flexion axis is "
-                            "z x u, u toward the palm centre")  # fmt: skip
-        if np.linalg.norm(np.cross(axes[2], w0)) > TOL or axes[2] @ w0 < 0:
-            raise UrdfError(f"joint {j3!r}'s axis is not parallel to joint {j2!r}'s (same sense): the model's "
-                            "two flexion axes are")  # fmt: skip
-        u = np.cross(w0, z)
-        radius = float(np.hypot(a[0], a[1]))
-        if radius > TOL and np.linalg.norm(u + a / radius) > 1e-7:
-            raise UrdfError(f"joint {j2!r}'s axis is not perpendicular to the direction from the base to the "
-                            "palm centre (or flexes away from it): the model's fingers flex toward it")  # fmt: skip
-        gamma = math.atan2(a[1], a[0]) if radius > TOL else math.atan2(-u[1], -u[0])
-        l_vec, d_vec = pos[2] - pos[1], tip_pos - pos[2]
-        l, d = float(l_vec @ z), float(d_vec @ z)
-        if np.linalg.norm(l_vec - l * z) > TOL or l <= 0:
-            raise UrdfError(f"joint {j3!r} is not straight above joint {j2!r} at zero: the model's finger points "
-                            "up (z) at q = 0")  # fmt: skip
-        if np.linalg.norm(d_vec - d * z) > TOL or d <= 0:
-            raise UrdfError(f"tip {tip!r} is not straight above joint {j3!r} at zero: the model's finger points "
-                            "up (z) at q = 0")  # fmt: skip
-        if abs(k @ w0) > TOL or k @ z < -TOL or k @ u < -TOL:
-            raise UrdfError(f"joint {j1!r}'s axis ({k[0]:.4g}, {k[1]:.4g}, {k[2]:.4g}) in the palm frame is not "
-                            "cos(psi) z + sin(psi) u with psi "
-                            "in [0, pi/2] (u toward the palm centre): neither vertical nor tilted toward the centre "
-                            "in the palm-normal plane")  # fmt: skip
-        psi = math.atan2(max(float(k @ u), 0.0), max(float(k @ z), 0.0))
-        pad = _pad(link_by_name[tip], L)
-        try:
-            limits = JointLimits(*(_limits(j, j.name) for j in chain), name="urdf")
-            fingers.append(
-                Finger(
-                    gamma=gamma,
-                    radius=radius,
-                    l=l,
-                    d=d,
-                    psi=psi,
-                    limits=limits,
-                    offset=offset,
-                    tip_radius=pad,
-                    **scales.get(i + 1, {}),
-                )
-            )
-        except ParameterError as exc:
-            raise UrdfError(f"finger {i + 1} ({j1}): {exc}") from None
-        lims.append(limits)
-
-    ct, nm = _contacts(robot, by_child, world, L)
-    if ct is not None and contacts is not None:
-        raise UrdfError(f"URDF {str(path)!r} has its own object_contact1..3 frames; contacts given besides do not "
-                        "apply")  # fmt: skip
-    if ct is None:
-        if contacts is None and default_contacts is None:
-            raise UrdfError(f"URDF {str(path)!r} has no object_contact1..3 frames; give the contacts")
-        ct, nm = (contacts, normals) if contacts is not None else (default_contacts, None)
-    return Hand(fingers=tuple(fingers), contacts=tuple(map(tuple, np.asarray(ct, float))),
-                normals=None if nm is None else tuple(map(tuple, np.asarray(nm, float))),
-                name=name or robot.name)  # fmt: skip
+    return import_urdf(path, tips, finger_length=finger_length, contacts=contacts, normals=normals,
+                       default_contacts=default_contacts, name=name, palm_frame=palm_frame, xacro_args=xacro_args,
+                       package_dirs=package_dirs).hand  # fmt: skip
 
 
-def _pad(link, L: float) -> float:
+def _pad(link, L: float, offset=None) -> float:
     """The fingertip pad of a tip link (docs/model.md "Pads"): the radius of its collision sphere,
-    in finger lengths, as :func:`~handsynth.interop.to_urdf` writes it (centred on the tip frame);
+    in finger lengths, centred on the tip point (the tip frame, or its ``offset`` in the link);
     0 where it has none."""
     spheres = [c for c in (link.collisions or []) if c.geometry is not None and c.geometry.sphere is not None]
     if not spheres:
@@ -320,10 +604,12 @@ def _pad(link, L: float) -> float:
     if len(spheres) > 1:
         raise UrdfError(f"tip link {link.name!r} has {len(spheres)} collision spheres; a pad is one")
     c = spheres[0]
-    off = 0.0 if c.origin is None else float(np.linalg.norm(np.asarray(c.origin)[:3, 3]))
+    at = np.zeros(3) if c.origin is None else np.asarray(c.origin)[:3, 3]
+    off = float(np.linalg.norm(at - (np.zeros(3) if offset is None else np.asarray(offset, float))))
     if off > TOL * L:
-        raise UrdfError(f"tip link {link.name!r}: its collision sphere sits off the tip frame by {off:.4g} m; a pad "
-                        "is centred on the distal link's end (the tip frame)")  # fmt: skip
+        where = "the tip frame" if offset is None or not np.any(offset) else "the tip point"
+        raise UrdfError(f"tip link {link.name!r}: its collision sphere sits off {where} by {off:.4g} m; a pad "
+                        "is centred on the distal link's end (the tip point)")  # fmt: skip
     return float(c.geometry.sphere.radius) / L
 
 
@@ -344,3 +630,64 @@ def _contacts(robot, by_child, world, L):
         ct.append(T[:3, 3] / L)
         nm.append(T[:3, 2])
     return np.array(ct), np.array(nm)
+
+
+def check_kinematics(imp: UrdfImport, n: int = 200, seed: int = 0) -> dict[str, float]:
+    """The imported model's forward kinematics against Pinocchio's reading of the file itself
+    (issue 31 item 4): at ``n`` random joint vectors within the file's ranges (a mimic joint at
+    its leader's value, a continuous joint within +-pi), each fingertip from Pinocchio (the tip
+    link's frame and offset, file root frame) against the model's
+    (:func:`~handsynth.model.kinematics.forward_kinematics` at ``theta = sign q + zero``, carried
+    by the palm frame and the finger length into the file's frame). Returns ``{"n", "max_error"}``
+    (metres)."""
+    import pinocchio as pin
+
+    from ..model.kinematics import forward_kinematics
+
+    model = pin.buildModelFromXML(imp.urdf.decode())
+    data = model.createData()
+    rng = np.random.default_rng(seed)
+    joints = {}
+    for jid in range(1, model.njoints):
+        joints[model.names[jid]] = jid
+    mimic = _mimics(imp.urdf)
+    worst = 0.0
+    frames = [model.getFrameId(t) for t in imp.tips]
+    for _ in range(n):
+        qd: dict[str, float] = {}
+        for name, jid in joints.items():
+            i = model.idx_qs[jid]
+            lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
+            if model.nqs[jid] == 2 or not (np.isfinite(lo) and np.isfinite(hi)) or hi - lo > 1e6:
+                lo, hi = -math.pi, math.pi
+            qd[name] = float(rng.uniform(lo, hi))
+        for name, (leader, mult, off) in mimic.items():
+            qd[name] = mult * qd[leader] + off
+        q = pin.neutral(model)
+        for name, jid in joints.items():
+            i = model.idx_qs[jid]
+            if model.nqs[jid] == 2:
+                q[i], q[i + 1] = math.cos(qd[name]), math.sin(qd[name])
+            else:
+                q[i] = qd[name]
+        pin.framesForwardKinematics(model, data, q)
+        theta = imp.model_angles(qd)
+        for i, fid in enumerate(frames):
+            M = data.oMf[fid]
+            ref = M.rotation @ imp.tip_offsets[i] + M.translation
+            c = forward_kinematics(imp.hand, i, theta[i][None])[1][0] * imp.finger_length
+            got = imp.palm.rotation @ c + imp.palm.origin
+            worst = max(worst, float(np.linalg.norm(got - ref)))
+    return {"n": n, "max_error": worst}
+
+
+def _mimics(urdf: bytes) -> dict[str, tuple[str, float, float]]:
+    """The file's mimic joints: name -> (leader, multiplier, offset)."""
+    import xml.etree.ElementTree as ET
+
+    out = {}
+    for j in ET.fromstring(urdf).iter("joint"):
+        m = j.find("mimic")
+        if m is not None:
+            out[j.get("name")] = (m.get("joint"), float(m.get("multiplier", "1")), float(m.get("offset", "0")))
+    return out
