@@ -106,3 +106,19 @@ def test_bad_cover_parameters_are_refused(kw, needle):
     with pytest.raises(ParameterError, match=needle.replace("[", r"\[").replace("]", r"\]")):
         mp.reachable(hf.hand, params=hf.params(), options=options, actuation=hf.actuation, grid=COARSE,
                      method="cover", **kw)  # fmt: skip
+
+
+def test_auto_takes_the_cover_up_to_four_inputs_and_samples_past_them():
+    """``method="auto"``: the cover for the Model O's four inputs, the continuation samples for
+    five (its thumb fixed, each spread joint its own motor: what a maker's file without ``mimic``
+    imports as), whose cover's lattice the default spacing makes too slow to be a default."""
+    from handsynth.hands.actuation import Actuation, Motor
+
+    hf = load_hand("yale-model-o-coupled")
+    five = Actuation((Motor("m2", (1,), (1.0,)), Motor("m3", (2,), (1.0,))), ((0, 0.0),))
+    kw = dict(params=hf.params(), grid=get_grid("coarse"), kp=100.0)
+    assert mp.reach.COVER_AUTO_INPUTS == 4 and hf.actuation.n_inputs == 4 and five.n_inputs == 5
+    r5 = mp.reachable(hf.hand, actuation=five, rays=2, generations=1, ray_length=0.05, **kw)
+    assert r5.method == "continuation"
+    r4 = mp.reachable(hf.hand, actuation=hf.actuation, spacing=0.4, levels=1, **kw)
+    assert r4.method == "cover"

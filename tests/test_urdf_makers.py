@@ -346,7 +346,7 @@ def _bend(text: str, joint: str, axis: str) -> str:
 REFUSALS = {
     # name: (edit of the maker's URDF, words of the one line)
     "flexion axes not parallel": (lambda t: _bend(t, "f2_dip", "0.99 0.141 0"), r"joint 'f2_dip'.s axis is not "
-                                  r"parallel to joint 'f2_flex'.s \(8\.1\d* deg off\)"),
+                                  r"parallel to joint 'f2_flex'.s \(8\.1\d* deg off, tolerance 5\.7e-05 deg\)"),
     "joint 2 not normal to joint 1": (lambda t: _bend(t, "f2_spread", "0.1 0 1"), r"'f2_spread'"),
     "four joints": (lambda t: t.replace('type="fixed"><parent link="f1_distal"', 'type="revolute"><parent '
                                         'link="f1_distal"', 1).replace('<child link="f1_tip"/>', '<child link='
@@ -364,7 +364,7 @@ REFUSALS = {
                                                  'offset="0.3"/>', 1),
                              r"joint 'f3_spread' mimics 'f2_spread' with an offset of -?\d+\.?\d* deg in the model's "
                              r"angles"),
-    "tip off the finger's plane": (lambda t: t, r"tip 'f3_tip' sits 2 mm off the plane"),
+    "tip off the finger's plane": (lambda t: t, r"tip 'f3_tip' sits 2 mm off the plane .*\(tolerance 0\.001 mm\)"),
 }  # fmt: skip
 
 

@@ -99,7 +99,8 @@ def add(sub: argparse._SubParsersAction) -> None:
                         "while the set touches its sides (tilt to 180, spin to +-180 deg); cover: a lattice of "
                         "the commands joined by continuation from the grasp, halved until a refinement adds "
                         "< 2 %% of its cells (any hand); continuation: samples of continuation runs; auto: grid "
-                        "where it applies, cover for a coupled hand, continuation for rolling pads")  # fmt: skip
+                        "where it applies, cover for a coupled hand of up to four inputs, continuation for rolling "
+                        "pads and five inputs")  # fmt: skip
     g.add_argument(
         "--spacing",
         type=number,

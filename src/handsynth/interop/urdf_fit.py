@@ -128,6 +128,10 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / n if n > 0 else v
 
 
+_AT = f"tolerance {math.degrees(ANGLE_TOL):.2g} deg"
+_LT = f"tolerance {1e3 * LENGTH_TOL:.2g} mm"
+
+
 def _deg(x: float) -> str:
     return f"{math.degrees(x):.4g} deg"
 
@@ -203,7 +207,7 @@ def fit_palm(fingers: list[FileFinger], mid_tips: np.ndarray, frame: PalmFrame |
         worst = int(np.argmax(np.abs(off)))
         if abs(off[worst]) > LENGTH_TOL:
             raise FitError(f"finger {worst + 1}'s base (joint {names[worst]!r}) sits {_mm(float(off[worst]))} off "
-                           f"the palm plane of {frame.source}; the model's bases lie in it")  # fmt: skip
+                           f"the palm plane of {frame.source} ({_LT}); the model's bases lie in it")  # fmt: skip
         if not given:
             return frame
         origin = frame.origin + h.mean() * z
@@ -308,8 +312,8 @@ def fit_finger(f: FileFinger, palm: PalmFrame, index: int) -> FittedFinger:
     full = len(J) == 3
     a = palm.point(base_point(f))
     if abs(a[2]) > LENGTH_TOL:
-        raise FitError(f"joint {J[0][0]!r} (finger {index + 1}'s base) sits {_mm(float(a[2]))} off the palm plane; "
-                       "the model's bases lie in it")  # fmt: skip
+        raise FitError(f"joint {J[0][0]!r} (finger {index + 1}'s base) sits {_mm(float(a[2]))} off the palm plane "
+                       f"({_LT}); the model's bases lie in it")  # fmt: skip
     radius = float(math.hypot(a[0], a[1]))
     n2, p2, w = J[1] if full else J[0]
     n3, p3, w3 = J[2] if full else J[1]
@@ -328,13 +332,13 @@ def fit_finger(f: FileFinger, palm: PalmFrame, index: int) -> FittedFinger:
         if out > ANGLE_TOL or k @ u < -ANGLE_TOL:
             raise FitError(f"joint {n1!r}'s axis ({k[0]:.4g}, {k[1]:.4g}, {k[2]:.4g}) in the palm frame is not "
                            "cos(psi) z + sin(psi) u with psi in [0, pi/2] (u toward the palm centre): it leans "
-                           f"{_deg(out)} out of the plane of the palm normal and u"
+                           f"{_deg(out)} out of the plane of the palm normal and u ({_AT})"
                            + ("" if out > ANGLE_TOL else ", away from the centre"))  # fmt: skip
         psi = math.atan2(max(float(k @ u), 0.0), max(float(k @ e_z), 0.0))
         dev = abs(math.pi / 2 - math.acos(max(-1.0, min(1.0, float(k @ w)))))
         if dev > ANGLE_TOL:
-            raise FitError(f"joint {n2!r}'s axis is {_deg(dev)} off perpendicular to joint {n1!r}'s: the model's "
-                           "flexion axis is normal to joint 1's")  # fmt: skip
+            raise FitError(f"joint {n2!r}'s axis is {_deg(dev)} off perpendicular to joint {n1!r}'s ({_AT}): "
+                           "the model's flexion axis is normal to joint 1's")  # fmt: skip
     else:
         n1, s1 = None, 1.0
         tilt = float(w @ e_z)
@@ -356,14 +360,15 @@ def fit_finger(f: FileFinger, palm: PalmFrame, index: int) -> FittedFinger:
     w_m, up, inward = R1 @ w0, R1 @ e_z, R1 @ u
     if np.linalg.norm(np.cross(w3, w_m)) > ANGLE_TOL:
         dev = math.asin(min(1.0, float(np.linalg.norm(np.cross(w3, w_m)))))
-        raise FitError(f"joint {n3!r}'s axis is not parallel to joint {n2!r}'s ({_deg(dev)} off): the model's two "
-                       "flexion axes are")  # fmt: skip
+        raise FitError(f"joint {n3!r}'s axis is not parallel to joint {n2!r}'s ({_deg(dev)} off, {_AT}): the "
+                       "model's two flexion axes are")  # fmt: skip
     s3 = float(np.sign(w3 @ w_m))
     # the finger's plane: normal to the flexion axis through the tip
     lateral = float((tip - a) @ w_m)
     if abs(lateral) > LENGTH_TOL:
         raise FitError(f"tip {f.tip_name!r} sits {_mm(lateral)} off the plane of finger {index + 1}'s base normal to "
-                       f"joint {n2!r}'s axis: the model's finger is planar, through its joint-1 axis")  # fmt: skip
+                       f"joint {n2!r}'s axis ({_LT}): the model's finger is planar, through its joint-1 "
+                       "axis")  # fmt: skip
     b = _closest(a, k, p2, w)[1] if full else a
     c = p3 + w3 * float((tip - p3) @ w_m) / float(w3 @ w_m)
     v = R1 @ (math.sin(psi) * e_z - math.cos(psi) * u)  # the common normal at the file's zero
@@ -371,7 +376,7 @@ def fit_finger(f: FileFinger, palm: PalmFrame, index: int) -> FittedFinger:
     miss = float(np.linalg.norm(b - a + offset * v))
     if miss > LENGTH_TOL:
         raise FitError(f"joint {n2!r}'s axis passes {_mm(miss)} from the common normal of joint {n1!r}'s axis at the "
-                       "base: the model's joint 2 is the base, or a DH offset along that normal")  # fmt: skip
+                       f"base ({_LT}): the model's joint 2 is the base, or a DH offset along that normal")  # fmt: skip
     if not full and abs(offset) > LENGTH_TOL:  # pragma: no cover - b = a by construction
         raise FitError(f"joint {n2!r}: a finger with no joint 1 has its base on joint 2's axis")
     e, g = c - b, tip - c

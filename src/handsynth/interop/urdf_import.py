@@ -455,6 +455,8 @@ def import_urdf(
             raise UrdfError(f"URDF {str(path)!r} has no object_contact1..3 frames; give the contacts")
         ct, nm = (contacts, normals) if contacts is not None else (default_contacts, None)
         if isinstance(ct, str) or (isinstance(ct, tuple) and len(ct) == 2 and ct[0] == "bases"):
+            if isinstance(ct, str) and ct != "bases":
+                raise UrdfError(f"contacts = {ct!r}: give points, or 'bases' (at the bases' polar angles)")
             radius = BASES_CONTACT_RADIUS if isinstance(ct, str) else float(ct[1])
             g = np.array([f.gamma for f in fingers])
             ct = radius * np.column_stack([np.cos(g), np.sin(g), np.zeros(3)])

@@ -362,6 +362,12 @@ def _rays(sys: _System, grasp: Grasp, n_rays: int, length: float, step: float, s
 
 
 METHODS = ("auto", "grid", "lattice", "cover", "continuation")
+COVER_AUTO_INPUTS = 4
+"""``method="auto"`` takes the cover for a coupled hand of at most this many inputs (the commercial
+presets' four: 12 s and 2 s on the paper grid). Its lattice has ``2k`` neighbours a cell in ``k``
+dimensions, and a five-input hand (a maker's file whose spread joints have no ``mimic``: two
+motors) ran past 15 minutes at the default spacing; such a hand gets the continuation samples,
+and ``method="cover"`` (with a coarser ``spacing`` or fewer ``levels``) when asked."""
 """How :func:`reachable` finds the set."""
 
 
@@ -398,8 +404,9 @@ def reachable(
         space by continuation, refined to convergence (M12; any hand: coupled hands, whose
         reachable poses are a lower-dimensional set, and rolling pads, whose state a pose does not
         fix); ``continuation``: samples of continuation runs (a lower bound of the set);
-        ``auto``: ``grid`` where it applies, ``cover`` for a coupled hand with point contacts,
-        else ``continuation`` (rolling pads: the cover's edges roll one path each, slow).
+        ``auto``: ``grid`` where it applies, ``cover`` for a coupled hand with point contacts and
+        at most :data:`COVER_AUTO_INPUTS` inputs, else ``continuation`` (rolling pads: the cover's
+        edges roll one path each, slow; five inputs: the cover's lattice, slow).
     check : int or None
         ``lattice``: the cells checked by a continuation path, the first of the search's order
         (nearest the start; None: all of them).
@@ -443,7 +450,7 @@ def reachable(
     if check is not None and (isinstance(check, bool) or not isinstance(check, int) or check < 0):
         raise ParameterError(f"check = {check!r} is outside the allowed range: whole numbers >= 0")
     on_grid = method in ("grid", "lattice") or (method == "auto" and not pads and act.n_constraints == 0)
-    if method == "auto" and not on_grid and not pads:
+    if method == "auto" and not on_grid and not pads and act.n_inputs <= COVER_AUTO_INPUTS:
         method = "cover"
     if isinstance(spacing, bool) or not isinstance(spacing, int | float) or not 1e-3 <= spacing <= 1.0:
         raise ParameterError(f"spacing = {spacing!r} is outside the allowed range [0.001, 1] (rad)")
