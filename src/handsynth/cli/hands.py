@@ -112,10 +112,14 @@ def inspect(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"\nwrote {args.plot}")
     if args.dump is not None:
+        maps = [f"finger {i + 1}: " + "; ".join(
+            f"theta{j + 1} fixed at {m.zero!r} rad" if m.joint is None else
+            f"theta{j + 1} = {m.sign:+.0f} {m.joint} {m.zero:+.17g} rad" for j, m in enumerate(f))
+            for i, f in enumerate(imp.maps)]  # fmt: skip
         text = dump_hand(imp.hand, imp.hand.name, description=f"imported from {imp.path}",
                          source=f"{imp.path} (tips {', '.join(imp.tips)}; palm {imp.palm.source})",
                          comments=("Written by handsynth hands --urdf --dump (issue 31): the maker's file read by its",
-                                   "structure; the joint maps theta = sign q + zero are in docs/interop.md's output."),
+                                   "structure (docs/interop.md). The model's joint angles from the file's:", *maps),
                          actuation=None if imp.actuation.is_independent else imp.actuation,
                          units={"finger_length": imp.finger_length})  # fmt: skip
         with atomic_path(args.dump) as tmp:
