@@ -48,7 +48,8 @@ def add_urdf_arguments(g) -> None:
         default=None,
         help="a URDF or xacro hand, handsynth's own or a maker's (chains of two or three revolute joints off one "
         "palm: read by structure, with a palm frame, joint zeros and signs, fixed joints 1 and mimic couplings; "
-        "docs/interop.md); its contacts come from its object_contact1..3 frames, else from --or and --beta",
+        "docs/interop.md); its contacts come from its object_contact1..3 frames, else at the bases' polar angles "
+        "on an object of diameter --or (default 0.5), or at --beta's angles",
     )
     g.add_argument(
         "--tips",
