@@ -89,7 +89,7 @@ def inspect(args: argparse.Namespace) -> int:
 
     from ..hands.handfile import dump_hand
     from ..interop.urdf_report import describe_import, import_figure, import_summary
-    from ..io import atomic_path, check_output_file
+    from ..io import atomic_path, check_output_file, write_text_atomic
     from .workspace import import_from
 
     for path, opt, suffixes in ((args.plot, "--plot", (".png", ".pdf", ".svg")), (args.dump, "--dump", (".toml",))):
@@ -122,9 +122,7 @@ def inspect(args: argparse.Namespace) -> int:
                                    "structure (docs/interop.md). The model's joint angles from the file's:", *maps),
                          actuation=None if imp.actuation.is_independent else imp.actuation,
                          units={"finger_length": imp.finger_length})  # fmt: skip
-        with atomic_path(args.dump) as tmp:
-            with open(tmp, "w", encoding="utf-8") as fh:
-                fh.write(text)
+        write_text_atomic(args.dump, text)
         if not args.json:
             print(f"wrote {args.dump}")
     return 0

@@ -231,7 +231,7 @@ def _finger1_on_minus_x(base1: np.ndarray, origin: np.ndarray, z: np.ndarray, x_
     x = origin - base1
     x = x - (x @ z) * z
     if np.linalg.norm(x) < LENGTH_TOL:
-        x = (x_hint if x_hint is not None else np.eye(3)[int(np.argmin(np.abs(z)))]) * 1.0
+        x = x_hint if x_hint is not None else np.eye(3)[int(np.argmin(np.abs(z)))]
         x = x - (x @ z) * z
     x = _unit(x)
     return np.column_stack([x, np.cross(z, x), z])
@@ -377,8 +377,6 @@ def fit_finger(f: FileFinger, palm: PalmFrame, index: int) -> FittedFinger:
     if miss > LENGTH_TOL:
         raise FitError(f"joint {n2!r}'s axis passes {_mm(miss)} from the common normal of joint {n1!r}'s axis at the "
                        f"base ({_LT}): the model's joint 2 is the base, or a DH offset along that normal")  # fmt: skip
-    if not full and abs(offset) > LENGTH_TOL:  # pragma: no cover - b = a by construction
-        raise FitError(f"joint {n2!r}: a finger with no joint 1 has its base on joint 2's axis")
     e, g = c - b, tip - c
     l, d = float(np.linalg.norm(e)), float(np.linalg.norm(g))
     if l < LENGTH_TOL or d < LENGTH_TOL:

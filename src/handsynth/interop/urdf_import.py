@@ -34,10 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from ..design import JointLimits, ParameterError
-from ..hands.actuation import Actuation
+from ..hands.actuation import Actuation, Motor
 from ..hands.hand import Finger, Hand
 from .export import ACTUATION_ELEMENT, UNBOUNDED, UNITS_ELEMENT, check_finger_length
-from .urdf_fit import ANGLE_TOL, PalmFrame
+from .urdf_fit import ANGLE_TOL, PalmFrame, _rot
 
 __all__ = ["UrdfError", "UrdfImport", "load_urdf", "import_urdf", "parse_tips", "check_kinematics", "DEFAULT_TIPS"]
 
@@ -230,7 +230,7 @@ class UrdfImport:
     def model_angles(self, q: dict[str, float]) -> np.ndarray:
         """The model's nine joint angles ``(3, 3)`` for the file's joint values ``q`` (name ->
         rad; a joint not given is at the file's zero)."""
-        return np.array([[m.model(q.get(m.joint, 0.0)) if m.joint else m.zero for m in f] for f in self.maps])
+        return np.array([[m.model(q.get(m.joint, 0.0)) for m in f] for f in self.maps])
 
     @property
     def is_convention(self) -> bool:
@@ -283,10 +283,9 @@ def _split_tips(text: str) -> list[str]:
 
 
 def _rotation(axis: np.ndarray, q: float) -> np.ndarray:
+    """A revolute joint's turn ``q`` about its unit ``axis`` as a (4, 4) placement."""
     T = np.eye(4)
-    k = axis
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    T[:3, :3] = np.eye(3) + math.sin(q) * K + (1 - math.cos(q)) * (K @ K)
+    T[:3, :3] = _rot(axis, q)
     return T
 
 
@@ -342,7 +341,6 @@ def import_urdf(
     UrdfError
         One line: the file, the joint and the assumption it breaks, with the deviation.
     """
-    from ..hands.actuation import Actuation, Motor
     from .urdf_fit import FileFinger, FileJoint, FitError, PalmFrame, fit_finger, fit_palm
 
     robot, xml_root, text = _parse(path, xacro_args, package_dirs)
@@ -445,7 +443,7 @@ def import_urdf(
                                   offset=f.offset / L, tip_radius=pad, **scales.get(i + 1, {})))  # fmt: skip
         except ParameterError as exc:
             raise UrdfError(f"finger {i + 1} ({chains[i][0].name}): {exc}") from None
-    actuation = _couplings(chains, fitted, Actuation, Motor, path)
+    actuation = _couplings(chains, fitted, path)
     ct, nm = _contacts(robot, by_child, world, L)
     if ct is not None and contacts is not None:
         raise UrdfError(f"URDF {str(path)!r} has its own object_contact1..3 frames; contacts given besides do not "
@@ -501,12 +499,10 @@ def _motor_name(joint: str, taken: set[str]) -> str:
     return out
 
 
-def _couplings(chains, fitted, Actuation, Motor, path):
+def _couplings(chains, fitted, path) -> Actuation:
     """The file's joint 1s as the model's actuation: ``mimic`` joints as gears (``theta_b = rho
     theta_a`` in the model's angles), two-joint fingers fixed; refused: a mimic on a flexion
     joint, a leader off the fingers' joint 1s, or a gear with an offset in the model's angles."""
-    from .urdf_fit import ANGLE_TOL
-
     first = {f.maps[0].joint: i for i, f in enumerate(fitted) if f.maps[0].joint is not None}
     groups: dict[int, list[tuple[int, float]]] = {}
     followers: set[int] = set()

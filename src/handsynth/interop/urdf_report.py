@@ -14,7 +14,8 @@ __all__ = ["describe_import", "import_figure", "import_summary"]
 
 
 def _deg(x: float) -> str:
-    return "-inf" if x == -math.inf else "inf" if x == math.inf else f"{math.degrees(x):.2f}"
+    """An angle already in degrees, infinite ends as ``inf``."""
+    return f"{x:.0f}" if math.isinf(x) else f"{x:.2f}"
 
 
 def import_summary(imp: UrdfImport) -> dict[str, object]:
@@ -81,7 +82,7 @@ def describe_import(imp: UrdfImport) -> str:
         )
         out.append(f"  joint 1  {f['axis']} axis (psi {f['psi_deg']:.3f} deg)")
         for j in f["joints"]:
-            rng = f"[{_deg(math.radians(j['range_deg'][0]))}, {_deg(math.radians(j['range_deg'][1]))}] deg"
+            rng = f"[{_deg(j['range_deg'][0])}, {_deg(j['range_deg'][1])}] deg"
             if j["file"] is None:
                 out.append(f"  {j['model']}   fixed at {j['zero_deg']:.3f} deg (no joint in the file; the static "
                            "workspace lets it turn, manipulate and reach hold it)")  # fmt: skip
