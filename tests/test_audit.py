@@ -547,11 +547,11 @@ def test_units_in_hand_files_and_their_errors(tmp_path, capsys):
     assert load_hand(again).units == hf.units
     code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", str(f), "--si")
     assert code == 0 and "finger length 110 mm" in out and "pulley radius 8.8 mm" in out, err
-    for units, needle in (("pulley_radius = 0", "units.pulley_radius = 0.0 is outside the allowed range (0, 1]"),
+    for units, needle in (("pulley_radius = 0", "units.pulley_radius = 0.0 is outside the allowed range [0.001, 1]"),
                           ("pulley_radius = [0.1, 0.2]", "one radius, or three"),
-                          ("pulley_radius = 2", "(0, 1] (finger lengths)"),
+                          ("pulley_radius = 2", "[0.001, 1] (finger lengths)"),
                           ('pulley_radius = "x"', "units.pulley_radius"),
-                          ("finger_length = -1", "finger_length = -1.0 is outside the allowed range (0, 100]"),
+                          ("finger_length = -1", "finger_length = -1.0 is outside the allowed range [0.0001, 100]"),
                           ("mass = 3", "[units] holds finger_length")):  # fmt: skip
         f.write_text(f'name = "h"\n[design]\npr = 1.5\n[units]\n{units}\n')
         code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", str(f))

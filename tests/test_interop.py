@@ -141,7 +141,7 @@ def test_urdf_bad_files_and_missing_tips(tmp_path):
     good.write_text(to_urdf(SYMMETRIC_HAND))
     with pytest.raises(UrdfError, match="tip frame 'thumb_tip' is missing"):
         load_urdf(good, tips=("thumb_tip", "finger2_tip", "finger3_tip"))
-    with pytest.raises(ParameterError, match=re.escape("finger_length = 0.0 is outside the allowed range (0, 100]")):
+    with pytest.raises(ParameterError, match=re.escape("finger_length = 0.0 is outside the allowed range [0.0001,")):
         load_urdf(good, finger_length=0.0)
 
 

@@ -402,7 +402,7 @@ def test_the_palm_frame_given_and_other_one_line_refusals(tmp_path):
         _import(path, palm_frame="nope")
     with pytest.raises(UrdfError, match=r"tip 'f2_tip:1,2': the offset after ':' must be three numbers"):
         _import(path, tips=["f1_tip", "f2_tip:1,2", "f3_tip"])
-    with pytest.raises(UrdfError, match="is not a xacro file"):
+    with pytest.raises(UrdfError, match=r"is read as plain URDF \(not a \.xacro name\)"):
         _import(path, xacro_args={"x": "1"})
     # re-hang the fingers off the palm link: the given frame, moved up onto the bases
     moved = text.replace('<parent link="base_link"/>', '<parent link="palm"/>')

@@ -66,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
     # Everything is computed before anything is written: a failure leaves no half of it.
     if args.format == "urdf":
         imp = getattr(args, "hand_import", None)
-        text = to_urdf(hand, options, finger_length=L, joint_maps=imp.maps if imp is not None else None)
+        text = to_urdf(hand, options, finger_length=L, joint_maps=imp.maps if imp is not None else None,
+                       couplings=getattr(args, "hand_actuation", None))  # fmt: skip
     else:
         coupled = getattr(args, "hand_actuation", None)  # a hand file's [actuation]: its gears in the MJCF
         if coupled is not None and args.actuation == "full":

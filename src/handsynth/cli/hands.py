@@ -102,7 +102,9 @@ def inspect(args: argparse.Namespace) -> int:
     given = {"Or": args.or_} if args.or_ is not None else {}
     imp = import_from(args, given)
     if args.json:
-        print(json.dumps(import_summary(imp), indent=2))
+        from ..io import json_safe
+
+        print(json.dumps(json_safe(import_summary(imp)), indent=2, allow_nan=False))
     else:
         print(describe_import(imp))
     if args.plot is not None:

@@ -67,6 +67,13 @@ def add_urdf_arguments(g) -> None:
         "else a frame fitted to the bases",
     )
     g.add_argument(
+        "--xacro",
+        action="store_true",
+        default=None,
+        help="with --urdf: compile the file with xacro even without a .xacro name (a .urdf is otherwise read as "
+        "plain XML); xacro's ${...} and $(eval) are limited to arithmetic on numbers and the file's properties",
+    )
+    g.add_argument(
         "--xacro-arg",
         metavar="NAME:=VALUE",
         action="append",
@@ -101,7 +108,7 @@ def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
         type=number,
         default=None,
         metavar="METRES",
-        help="metres per model length unit (URDF/MJCF lengths, --samples, --si), (0, 100]; default the hand "
+        help="metres per model length unit (URDF/MJCF lengths, --samples, --si), [0.0001, 100]; default the hand "
         "file's [units] finger_length, else 0.1",
     )
     g.add_argument(
@@ -421,10 +428,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"\npaper: {paper['note']}")
     coupled = getattr(args, "hand_actuation", None)
     if coupled is not None and not coupled.is_independent:
-        again = f"--hand {args.hand}" if args.hand is not None else urdf_options(args)
+        again = (f"--hand {args.hand}" if args.hand is not None else urdf_options(args)) + object_options(args)
         print(f"\nnote: this hand {'file ' if args.hand is not None else ''}couples joint 1 ({coupled.describe()}); "
-              "the workspace counts poses with a free joint 1 on every finger. What the couplings let the hand "
-              f"reach: handsynth reach {again}")  # fmt: skip
+              f"the workspace counts poses with each finger's joint 1 turning on its own: "
+              f"{joint1_counted(as_hand(design), coupled, options)}. What the couplings let the hand reach: "
+              f"handsynth reach {again}")  # fmt: skip
     if args.stability:
         _print_holding(out["stability"], result.under_actuated)
     if scale is not None:
@@ -577,9 +585,45 @@ def urdf_options(args: argparse.Namespace) -> str:
         parts += ["--palm-frame", args.palm_frame]
     for d in getattr(args, "package_dir", None) or []:
         parts += ["--package-dir", d]
+    if getattr(args, "xacro", None):
+        parts += ["--xacro"]
     for a in getattr(args, "xacro_arg", None) or []:
         parts += ["--xacro-arg", a]
     return " ".join(shlex.quote(str(p)) for p in parts)
+
+
+def object_options(args: argparse.Namespace) -> str:
+    """The object, pad and under-actuation options given, as a command line takes them (for a
+    line that suggests another command on the same hand and object)."""
+    import shlex
+
+    parts = []
+    for opt, attr in (("--or", "or_"), ("--beta", "beta"), ("--kr", "kr"), ("--tr", "tr"), ("--k2", "k2"),
+                      ("--mu", "mu"), ("--tip-radius", "tip_radius"), ("--tip-arc", "tip_arc"),
+                      ("--finger-length", "finger_length")):  # fmt: skip
+        value = getattr(args, attr, None)
+        if value is not None:
+            parts += [opt, f"{value:g}" if isinstance(value, float) else str(value)]
+    return "".join(" " + shlex.quote(p) for p in parts)
+
+
+def joint1_counted(hand, actuation, options) -> str:
+    """What the static count takes for each finger's joint 1 (issue 39 item 9): its own range
+    (the hand's limits, else the model options'), and for a finger the actuation fixes, that
+    the count lets it turn over that range all the same."""
+    import math
+
+    fixed = dict(actuation.fixed)
+    out = []
+    for i, f in enumerate(hand.fingers):
+        lo, hi = (f.limits if f.limits is not None else options.limits).theta1
+        rng = f"[{math.degrees(lo):.1f}, {math.degrees(hi):.1f}] deg"
+        rng = "unbounded" if math.isinf(lo) and math.isinf(hi) else rng
+        what = f"finger {i + 1} {rng}"
+        if i in fixed:
+            what += f" (fixed at {math.degrees(fixed[i]):.1f} deg in manipulate and reach)"
+        out.append(what)
+    return "; ".join(out)
 
 
 def xacro_args_from(args: argparse.Namespace) -> dict[str, str]:
@@ -617,7 +661,7 @@ def import_from(args: argparse.Namespace, given: dict | None = None):
         kw = {"default_contacts": "bases"}
     return import_urdf(args.urdf, args.tips, finger_length=L, palm_frame=getattr(args, "palm_frame", None),
                        xacro_args=xacro_args_from(args) or None, package_dirs=getattr(args, "package_dir", None),
-                       **kw)  # fmt: skip
+                       xacro=getattr(args, "xacro", None) or None, **kw)  # fmt: skip
 
 
 def finger_length_from(args: argparse.Namespace) -> float:
@@ -630,7 +674,7 @@ def finger_length_from(args: argparse.Namespace) -> float:
     try:
         return check_finger_length(args.finger_length)
     except ParameterError:
-        raise ParameterError(f"--finger-length = {args.finger_length!r} is outside the allowed range (0, 100] "
+        raise ParameterError(f"--finger-length = {args.finger_length!r} is outside the allowed range [0.0001, 100] "
                              "(metres)") from None  # fmt: skip
 
 

@@ -359,7 +359,17 @@ def _toml_float(x: float) -> str:
 
 
 def _toml_text(value: str) -> str:
-    return '"' + value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", " ") + '"'
+    """``value`` as a TOML basic string: every quote, backslash and control character escaped
+    (JSON's escapes are TOML's; DEL too), so that no name read from a file becomes TOML."""
+    import json
+
+    return json.dumps(str(value), ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
+def _toml_comment(text: str) -> str:
+    """``text`` as one TOML comment line: a line break or any other character that is not
+    printable is written as its escape (a name from a maker's file may hold ``&#10;``)."""
+    return "# " + "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in str(text))
 
 
 def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source: str = "",
@@ -373,7 +383,7 @@ def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source:
     ``actuation``, when given and not the paper's, its ``[actuation]``; ``units`` (a
     :attr:`HandFile.units`), its ``[units]``.
     """
-    lines = [f"# {c}" for c in comments]
+    lines = [_toml_comment(c) for c in comments]
     lines += [f"name = {_toml_text(name)}", f"description = {_toml_text(description)}",
               f"source = {_toml_text(source)}", ""]  # fmt: skip
     if params is not None:

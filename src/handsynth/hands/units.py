@@ -38,37 +38,46 @@ __all__ = ["PhysicalScale", "DEFAULT_FINGER_LENGTH", "check_finger_length", "par
 
 DEFAULT_FINGER_LENGTH = 0.1
 """Metres per finger length where none is given (the exports' and MuJoCo's default)."""
+MIN_FINGER_LENGTH = 1e-4
+"""The smallest finger length (m) accepted: 0.1 mm (below it the SI conversions' squares of
+lengths leave floating point; issue 39 item 12)."""
 MAX_FINGER_LENGTH = 100.0
 """The largest finger length (m) accepted."""
+MIN_PULLEY_RADIUS = 1e-3
+"""The smallest pulley radius (finger lengths)."""
 MAX_PULLEY_RADIUS = 1.0
 """The largest pulley radius (finger lengths): a pulley no larger than the finger."""
+FINGER_LENGTH_RANGE = f"[{MIN_FINGER_LENGTH:g}, {MAX_FINGER_LENGTH:g}]"
+"""The allowed finger lengths as the messages write them (metres)."""
 
 
 def check_finger_length(finger_length: float) -> float:
-    """``finger_length`` as a float, or ParameterError unless it is finite and in (0, 100] (metres)."""
+    """``finger_length`` as a float, or ParameterError unless it is in :data:`FINGER_LENGTH_RANGE` (metres)."""
     import numpy as np
 
     if isinstance(finger_length, bool) or not isinstance(finger_length, int | float | np.floating):
         raise ParameterError(f"finger_length = {finger_length!r} is not a number (metres)")
     v = float(finger_length)
-    if not (math.isfinite(v) and 0.0 < v <= MAX_FINGER_LENGTH):
-        raise ParameterError(f"finger_length = {v!r} is outside the allowed range (0, {MAX_FINGER_LENGTH:g}] (metres)")
+    if not (math.isfinite(v) and MIN_FINGER_LENGTH <= v <= MAX_FINGER_LENGTH):
+        raise ParameterError(f"finger_length = {v!r} is outside the allowed range {FINGER_LENGTH_RANGE} (metres)")
     return v
 
 
-def _positive(name: str, value: Any, hi: float, unit: str) -> float:
-    ok = not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value) and 0 < value <= hi
+def _positive(name: str, value: Any, hi: float, unit: str, lo: float = 0.0) -> float:
+    number = not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
+    ok = number and (lo < value <= hi if lo == 0.0 else lo <= value <= hi)
     if not ok:
-        raise ParameterError(f"{name} = {value!r} is outside the allowed range (0, {hi:g}] ({unit})")
+        rng = f"(0, {hi:g}]" if lo == 0.0 else f"[{lo:g}, {hi:g}]"
+        raise ParameterError(f"{name} = {value!r} is outside the allowed range {rng} ({unit})")
     return float(value)
 
 
 def parse_pulley_radius(value: Any, name: str = "pulley_radius") -> tuple[float, float, float]:
-    """One radius for every finger, or three (finger lengths), each in (0, 1]."""
+    """One radius for every finger, or three (finger lengths), each in [0.001, 1]."""
     values = list(value) if isinstance(value, list | tuple) else [value]
     if len(values) not in (1, 3):
         raise ParameterError(f"{name} = {value!r}: one radius, or three (fingers 1-3), in finger lengths")
-    radii = [_positive(name, v, MAX_PULLEY_RADIUS, "finger lengths") for v in values]
+    radii = [_positive(name, v, MAX_PULLEY_RADIUS, "finger lengths", MIN_PULLEY_RADIUS) for v in values]
     return (radii[0],) * 3 if len(radii) == 1 else (radii[0], radii[1], radii[2])
 
 
@@ -79,11 +88,11 @@ class PhysicalScale:
     Parameters
     ----------
     finger_length : float
-        Metres per finger length, (0, 100].
+        Metres per finger length, :data:`FINGER_LENGTH_RANGE`.
     k2 : float
         The proximal spring, N·m/rad, > 0.
     pulley_radius : (3,) tuple of float or None
-        Each tendon's pulley radius at joint 2, finger lengths, (0, 1]; None: not given (the
+        Each tendon's pulley radius at joint 2, finger lengths, [0.001, 1]; None: not given (the
         tendons' forces stay joint-2 torques, their servos N·m/rad).
     """
 

@@ -156,6 +156,14 @@ as they do ``<gazebo>``); :func:`~handsynth.interop.load_urdf` reads it back."""
 UNITS_ELEMENT = "handsynth_units"
 """The URDF extension element that records the export's finger length
 (``<handsynth_units finger_length="0.1"/>``): the default unit when the file is read back."""
+FINGER_ELEMENT = "handsynth_finger"
+"""The URDF extension element of what a finger has that URDF cannot say (issue 39 item 8):
+its pad's usable arc (``tip_arc``, rad) and, for a joint 1 the hand fixes (a ``fixed`` joint in
+the file), the range the static workspace counts it over (``theta1_lower``, ``theta1_upper``)."""
+MOTOR_ELEMENT = "handsynth_motor"
+"""The URDF extension element that names a geared joint-1 motor (``<handsynth_motor
+name="spread" joint="finger2_joint1"/>``: the motor that drives the leader joint ``joint`` and,
+through ``<mimic>``, its followers)."""
 JOINT_MAP_ELEMENT = "handsynth_joint_map"
 """The URDF extension element of an imported hand's export (issue 31): per model joint, the maker's
 file's joint and how the model's angle reads it, ``theta = sign q + zero``
@@ -175,6 +183,7 @@ def to_urdf(
     finger_length: float = DEFAULT_FINGER_LENGTH,
     name: str | None = None,
     joint_maps=None,
+    couplings=None,
 ) -> str:
     """The hand, its object and the contact frames as URDF text.
 
@@ -188,6 +197,11 @@ def to_urdf(
     joint_maps : three triples of JointMap, optional
         An imported hand's reading of its maker's file (:attr:`~handsynth.interop.UrdfImport.maps`),
         written as :data:`JOINT_MAP_ELEMENT` elements.
+    couplings : handsynth.hands.actuation.Actuation, optional
+        The hand's joint 1s (issue 39 item 7): a fixed joint 1 is a ``fixed`` joint turned to its
+        value (its counted range in :data:`FINGER_ELEMENT`); a motor on several fingers drives
+        its first finger's joint 1, the others ``<mimic>`` it with the ratio of their ratios (the
+        motor's name in :data:`MOTOR_ELEMENT`).
 
     Returns
     -------
@@ -197,9 +211,17 @@ def to_urdf(
         on a floating joint ``object_joint``, with fixed frames ``object_contact{i}`` at the
         contact points whose ``z`` axis is the outward normal.
     """
+    from ..hands.actuation import INDEPENDENT
+    from .urdf_fit import _rot
+
     h = as_hand(hand)
     L = check_finger_length(finger_length)
-    robot = ET.Element("robot", name=xml_name(name or f"handsynth_{h.name}"))
+    acts = couplings if couplings is not None else INDEPENDENT
+    fixed = dict(acts.fixed)
+    mimic = {b: (m.fingers[0], r / m.ratios[0]) for m in acts.motors if not m.single
+             for b, r in zip(m.fingers[1:], m.ratios[1:], strict=True)}  # fmt: skip
+    default = h.name if h.name.startswith("handsynth_") else f"handsynth_{h.name}"  # an import's own, once
+    robot = ET.Element("robot", name=xml_name(name or default))
     robot.append(ET.Comment(
         f" written by handsynth; lengths in metres, finger_length {_num(L)} m per model unit; "
         "an unbounded joint range end is written as +-2pi "
@@ -256,7 +278,21 @@ def to_urdf(
              inertial=(0.0, (0, 0, 0), (0.0, 0.0, 0.0)) if f.tip_radius else None,
              collision=bool(f.tip_radius))  # fmt: skip
         axis1 = (math.sin(f.psi), 0.0, math.cos(f.psi))
-        joint(f"finger{n}_joint1", "revolute", "palm", f"finger{n}_base", a * L, _rpy(R), axis1, lims[0])
+        if i in fixed:  # a joint 1 the hand fixes: the base turned to its value, no joint
+            R1 = R @ _rot(np.asarray(axis1), fixed[i])
+            joint(f"finger{n}_joint1", "fixed", "palm", f"finger{n}_base", a * L, _rpy(R1))
+        else:
+            j1 = joint(f"finger{n}_joint1", "revolute", "palm", f"finger{n}_base", a * L, _rpy(R), axis1, lims[0])
+            if i in mimic:
+                ET.SubElement(j1, "mimic", joint=f"finger{mimic[i][0] + 1}_joint1", multiplier=_num(mimic[i][1]),
+                              offset="0")  # fmt: skip
+        extra = {}
+        if f.tip_arc is not None:
+            extra["tip_arc"] = _num(f.tip_arc)
+        if i in fixed:
+            extra["theta1_lower"], extra["theta1_upper"] = _num(lims[0][0]), _num(lims[0][1])
+        if extra:
+            ET.SubElement(robot, FINGER_ELEMENT, finger=str(n), **extra)
         joint(f"finger{n}_joint2", "revolute", f"finger{n}_base", f"finger{n}_proximal", knuckle(f) * L,
               axis=(0, 1, 0), limit=lims[1])  # fmt: skip
         joint(f"finger{n}_joint3", "revolute", f"finger{n}_proximal", f"finger{n}_distal", (0, 0, f.l * L),
@@ -265,6 +301,9 @@ def to_urdf(
         if (f.k2_scale, f.kr_scale, f.tr_scale) != (1.0, 1.0, 1.0):  # docs/interop.md: the extension element
             ET.SubElement(robot, ACTUATION_ELEMENT, finger=str(n), k2_scale=_num(f.k2_scale), kr_scale=_num(f.kr_scale),
                           tr_scale=_num(f.tr_scale))  # fmt: skip
+    for m in acts.motors:
+        if not m.single:
+            ET.SubElement(robot, MOTOR_ELEMENT, name=xml_name(m.name), joint=f"finger{m.fingers[0] + 1}_joint1")
     ET.SubElement(robot, UNITS_ELEMENT, finger_length=_num(L))
     for i, maps in enumerate(joint_maps or ()):
         for j, m in enumerate(maps):

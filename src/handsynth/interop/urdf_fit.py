@@ -208,6 +208,11 @@ def fit_palm(fingers: list[FileFinger], mid_tips: np.ndarray, frame: PalmFrame |
         if abs(off[worst]) > LENGTH_TOL:
             raise FitError(f"finger {worst + 1}'s base (joint {names[worst]!r}) sits {_mm(float(off[worst]))} off "
                            f"the palm plane of {frame.source} ({_LT}); the model's bases lie in it")  # fmt: skip
+        side = float(np.mean((mid_tips - bases[0]) @ z))
+        if side < -SIDE_FRACTION * scale:  # the side test of the fitted frame, for every frame (issue 39 item 5)
+            raise FitError(f"the fingers work on the -z side of {frame.source} (their tips over the flexion ranges "
+                           f"lie {_mm(-side)} below its palm plane on average): its z is not the palm's up; give a "
+                           "palm link whose z points toward the fingers with --palm-frame LINK")  # fmt: skip
         if not given:
             return frame
         origin = frame.origin + h.mean() * z
@@ -382,7 +387,8 @@ def fit_finger(f: FileFinger, palm: PalmFrame, index: int) -> FittedFinger:
     if l < LENGTH_TOL or d < LENGTH_TOL:
         short = n3 if l < LENGTH_TOL else f.tip_name
         raise FitError(f"finger {index + 1}: {short!r} sits on the joint before it (a link of length 0); the model's "
-                       "links have l, d > 0")  # fmt: skip
+                       "links have l, d > 0: where the tip link is the distal joint's own frame, give the fingertip's "
+                       "point in it with --tips LINK:x,y,z")  # fmt: skip
     ang_e = math.atan2(float(e @ inward), float(e @ up))
     ang_g = math.atan2(float(g @ inward), float(g @ up))
     th2, th3 = ang_e, _wrap(ang_g - ang_e)

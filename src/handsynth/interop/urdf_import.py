@@ -28,6 +28,7 @@ else from the ``contacts`` / ``normals`` arguments.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,7 +37,8 @@ import numpy as np
 from ..design import JointLimits, ParameterError
 from ..hands.actuation import Actuation, Motor
 from ..hands.hand import Finger, Hand
-from .export import ACTUATION_ELEMENT, UNBOUNDED, UNITS_ELEMENT, check_finger_length
+from ..hands.units import FINGER_LENGTH_RANGE
+from .export import ACTUATION_ELEMENT, FINGER_ELEMENT, MOTOR_ELEMENT, UNBOUNDED, UNITS_ELEMENT, check_finger_length
 from .urdf_fit import ANGLE_TOL, PalmFrame, _rot
 
 __all__ = ["UrdfError", "UrdfImport", "load_urdf", "import_urdf", "parse_tips", "check_kinematics", "DEFAULT_TIPS"]
@@ -73,40 +75,59 @@ def _strict_xml(data: bytes, path: str | Path):
         raise UrdfError(f"URDF {str(path)!r} cannot be read: {' '.join(str(exc).split())[:200]}") from None
 
 
-def _xacro(path: Path, data: bytes, args: dict[str, str] | None, package_dirs) -> bytes:
-    """A xacro file compiled to URDF without ROS (``xacrodoc``): its ``$(arg NAME)`` from ``args``,
-    its ``$(find PKG)`` from ``package_dirs`` (folders holding the packages); one line otherwise."""
+def _xacro(path: Path, args: dict[str, str] | None, package_dirs) -> bytes:
+    """A xacro file compiled to URDF without ROS (``xacrodoc``) in a child process whose
+    expressions are arithmetic only, under memory, time and output limits
+    (:mod:`~handsynth.interop.xacro_safe`): its ``$(arg NAME)`` from ``args``, its ``$(find PKG)``
+    from ``package_dirs`` (folders holding the packages); one line otherwise."""
+    import json
+    import subprocess
+    import sys
+
+    from . import xacro_safe
+
     try:
-        from xacrodoc import XacroDoc, packages
+        import xacrodoc  # noqa: F401
     except ImportError:  # pragma: no cover - the extra is installed by make test
         raise UrdfError("reading xacro needs xacrodoc: pip install 'handsynth[interop]'") from None
-    packages.reset()
-    dirs = [str(Path(d)) for d in (package_dirs or [])]
+    dirs = [str(Path(d).resolve()) for d in (package_dirs or [])]
     for d in dirs:
         if not Path(d).is_dir():
             raise UrdfError(f"package folder {d!r} is not a folder")
-    if dirs:
-        packages.look_in(dirs)
+    request = {"path": str(path.resolve()), "args": dict(args or {}), "package_dirs": dirs,
+               "max_bytes": MAX_URDF_BYTES}  # fmt: skip
     try:
-        doc = XacroDoc.from_file(str(path), subargs=dict(args or {}), resolve_packages=False, walk_up=False)
-        return doc.to_urdf_string().encode()
-    except packages.PackageNotFoundError as exc:
+        run = subprocess.run([sys.executable, xacro_safe.__file__], input=json.dumps(request).encode(),
+                             capture_output=True, timeout=xacro_safe.TIME_LIMIT, check=False)  # fmt: skip
+    except subprocess.TimeoutExpired:
+        raise UrdfError(f"xacro {str(path)!r} did not compile within {xacro_safe.TIME_LIMIT:g} s") from None
+    if run.returncode == 0:
+        return run.stdout
+    try:
+        err = json.loads(run.stderr.decode(errors="replace"))
+    except ValueError:  # the child died (the memory limit outside Python's reach, a signal)
+        tail = " ".join(run.stderr.decode(errors="replace").split())[-200:]
+        raise UrdfError(f"xacro {str(path)!r} cannot be compiled (exit status {run.returncode}): "
+                        f"{tail or 'no message'}") from None  # fmt: skip
+    msg = err["error"][:240]
+    if err["kind"] == "package":
         where = f" in {', '.join(dirs)}" if dirs else ""
-        raise UrdfError(f"xacro {str(path)!r}: {exc}{where}; give the folder that holds it with --package-dir DIR") \
-            from None  # fmt: skip
-    except Exception as exc:  # xacro's own errors: undefined args, macros, bad expressions
-        msg = " ".join(str(exc).split()) or type(exc).__name__
-        if "not found" in msg.lower() and "package" in msg.lower():
-            raise UrdfError(f"xacro {str(path)!r}: {msg[:200]}; give the folder that holds it with --package-dir "
-                            "DIR") from None  # fmt: skip
-        raise UrdfError(f"xacro {str(path)!r} cannot be compiled: {msg[:200]}") from None
+        raise UrdfError(f"xacro {str(path)!r}: {msg}{where}; give the folder that holds it with --package-dir DIR")
+    if err["kind"] in ("memory", "size"):
+        raise UrdfError(f"xacro {str(path)!r} is refused: {msg}")
+    raise UrdfError(f"xacro {str(path)!r} cannot be compiled: {msg}")
 
 
-def _is_xacro(path: Path, data: bytes) -> bool:
-    return path.name.endswith(".xacro") or b"ros.org/wiki/xacro" in data[:4096]
+XACRO_NAMESPACE = b"ros.org/wiki/xacro"
 
 
-def _parse(path: str | Path, xacro_args: dict[str, str] | None = None, package_dirs=None):
+def _is_xacro(path: Path, xacro: bool | None) -> bool:
+    """Compile with xacro only when asked: ``xacro=True``, or ``None`` and a ``.xacro`` name.
+    A ``.urdf`` is XML, never run through xacro (issue 39 item 1)."""
+    return path.name.endswith(".xacro") if xacro is None else bool(xacro)
+
+
+def _parse(path: str | Path, xacro_args: dict[str, str] | None = None, package_dirs=None, xacro: bool | None = None):
     """The yourdfpy robot and the plain XML root of a URDF (or xacro) file, read once."""
     import io
 
@@ -124,18 +145,36 @@ def _parse(path: str | Path, xacro_args: dict[str, str] | None = None, package_d
         raise UrdfError(f"URDF {str(path)!r} cannot be read: {exc.strerror or exc}") from None
     if len(data) > MAX_URDF_BYTES:
         raise UrdfError(f"URDF {str(path)!r} is over {MAX_URDF_BYTES:,} bytes")
-    if _is_xacro(p, data):
-        data = _xacro(p, data, xacro_args, package_dirs)
-    elif xacro_args:
-        raise UrdfError(f"{str(path)!r} is not a xacro file: the xacro arguments {sorted(xacro_args)} do not apply")
+    if _is_xacro(p, xacro):
+        data = _xacro(p, xacro_args, package_dirs)
+    elif xacro_args or package_dirs:
+        what = f"the xacro arguments {sorted(xacro_args)}" if xacro_args else "--package-dir"
+        raise UrdfError(f"{str(path)!r} is read as plain URDF (not a .xacro name): {what} do not apply; give "
+                        "--xacro to compile it with xacro")  # fmt: skip
     root = _strict_xml(data, path)
+    if not _is_xacro(p, xacro) and XACRO_NAMESPACE in data and _uses_xacro(root):
+        raise UrdfError(f"URDF {str(path)!r} uses xacro (its namespace and ${{...}} or xacro: elements); a .urdf "
+                        "is read as plain XML: give --xacro (Python: xacro=True) to compile it, with its "
+                        "expressions limited to arithmetic")  # fmt: skip
     try:
-        urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
-                                  build_collision_scene_graph=False, load_collision_meshes=False)  # fmt: skip
+        with warnings.catch_warnings():  # a non-finite <origin> is refused by name below, not warned of here
+            warnings.simplefilter("ignore", RuntimeWarning)
+            urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
+                                      build_collision_scene_graph=False, load_collision_meshes=False)  # fmt: skip
     except Exception as exc:  # lxml syntax errors, missing attributes, ...: all one line
         msg = " ".join(str(exc).split()) or type(exc).__name__
         raise UrdfError(f"URDF {str(path)!r} cannot be read: {msg[:200]}") from None
     return urdf.robot, root, data
+
+
+def _uses_xacro(root) -> bool:
+    """Whether a plain-XML read of the file would see xacro's elements or expressions."""
+    for el in root.iter():
+        if isinstance(el.tag, str) and XACRO_NAMESPACE.decode() in el.tag:
+            return True
+        if any("${" in v or "$(" in v for v in el.attrib.values()) or "${" in (el.text or ""):
+            return True
+    return False
 
 
 def _actuation(root, path: str | Path) -> dict[int, dict[str, float]]:
@@ -152,6 +191,25 @@ def _actuation(root, path: str | Path) -> dict[int, dict[str, float]]:
             except ValueError:
                 raise UrdfError(f"{where}: {key} = {el.get(key)!r} is not a number") from None
         out[int(el.get("finger"))] = scales
+    return out
+
+
+def _finger_extras(root, path: str | Path) -> dict[int, dict[str, float]]:
+    """Per finger, what :data:`~handsynth.interop.export.FINGER_ELEMENT` records: ``tip_arc``
+    and a fixed joint 1's counted range ``theta1_lower`` / ``theta1_upper`` (rad)."""
+    out: dict[int, dict[str, float]] = {}
+    for el in root.findall(FINGER_ELEMENT):
+        where = f"URDF {str(path)!r}: <{FINGER_ELEMENT} finger={el.get('finger')!r}>"
+        if el.get("finger") not in ("1", "2", "3") or int(el.get("finger")) in out:
+            raise UrdfError(f"{where}: finger must be 1, 2 or 3, once each")
+        vals = {}
+        for key in ("tip_arc", "theta1_lower", "theta1_upper"):
+            if el.get(key) is not None:
+                try:
+                    vals[key] = float(el.get(key))
+                except ValueError:
+                    raise UrdfError(f"{where}: {key} = {el.get(key)!r} is not a number") from None
+        out[int(el.get("finger"))] = vals
     return out
 
 
@@ -174,6 +232,39 @@ def _check_tree(robot, path: str | Path) -> dict:
     return by_child
 
 
+def _names(items, n: int = 8) -> str:
+    """Whole names, ``n`` at most, then how many more (never a name cut in two)."""
+    items = list(items)
+    more = f", and {len(items) - n} more" if len(items) > n else ""
+    return ", ".join(items[:n]) + more
+
+
+def _missing_tips(tip: str, path, robot, by_child: dict, root: str) -> str:
+    """The refusal of a missing tip, after the structure (issue 39 item 23): where no chain from
+    the root to a leaf link has two or three revolute joints, that is what the file breaks; else
+    the leaves that could be tips."""
+    parents = {j.parent for j in robot.joints}
+    leaves = sorted(lk.name for lk in robot.links if lk.name not in parents and lk.name != root)
+    counts = {}
+    for leaf in leaves:
+        k, link = 0, leaf
+        while link in by_child:
+            k += by_child[link].type in ("revolute", "continuous")
+            link = by_child[link].parent
+        counts[leaf] = k
+    fits = [lf for lf in leaves if counts[lf] in (2, 3)]
+    if not fits:
+        seen = sorted({c for c in counts.values()})
+        return (f"URDF {str(path)!r} has no chain of two or three revolute joints from its root {root!r} to a leaf "
+                f"link (the leaves' chains have {'/'.join(map(str, seen)) or 'no'} revolute joints: "
+                f"{_names(f'{lf} ({counts[lf]})' for lf in leaves)}); the model's fingers have three, or two with "
+                "joint 1 fixed")  # fmt: skip
+    return (
+        f"tip frame {tip!r} is missing from {str(path)!r}; links at the end of a chain of two or three revolute "
+        f"joints: {_names(fits)}; give the tips with --tips T1,T2,T3 (LINK or LINK:x,y,z)"
+    )
+
+
 def _finite(lim: tuple[float, float]) -> tuple[float, float]:
     """A range with its infinite ends at +-pi (a continuous joint's turn)."""
     return (max(lim[0], -math.pi), min(lim[1], math.pi))
@@ -186,6 +277,9 @@ def _limits(joint, name: str) -> tuple[float, float]:
     if lim is None or lim.lower is None or lim.upper is None:
         raise UrdfError(f"joint {name!r} is revolute but has no <limit lower upper>")
     lo, hi = float(lim.lower), float(lim.upper)
+    if not lo <= hi:  # reversed, or not a number: never sorted into a range the file does not give
+        raise UrdfError(f"joint {name!r}: <limit lower={lo:g} upper={hi:g}> is not a range (lower must be <= "
+                        "upper, both numbers)")  # fmt: skip
     lo = -math.inf if lo <= -UNBOUNDED + 1e-9 else lo
     hi = math.inf if hi >= UNBOUNDED - 1e-9 else hi
     return lo, hi
@@ -214,6 +308,8 @@ class UrdfImport:
         The file's root link.
     urdf : bytes
         The URDF read (a xacro file's, compiled).
+    unit_source : str
+        Where ``finger_length`` came from (given, the file's ``<handsynth_units>``, or finger 1).
     """
 
     hand: Hand
@@ -226,6 +322,7 @@ class UrdfImport:
     root: str
     path: str
     urdf: bytes = b""
+    unit_source: str = ""
 
     def model_angles(self, q: dict[str, float]) -> np.ndarray:
         """The model's nine joint angles ``(3, 3)`` for the file's joint values ``q`` (name ->
@@ -235,9 +332,12 @@ class UrdfImport:
     @property
     def is_convention(self) -> bool:
         """The file is in handsynth's own convention: the root frame is the palm and every joint
-        reads as the model's (sign 1, zero 0), every finger with its joint 1."""
+        reads as the model's (sign 1, zero 0); a joint 1 the hand fixes is a fixed joint at its
+        value (as :func:`~handsynth.interop.to_urdf` writes it)."""
         return self.palm.source.startswith("root") and all(
-            m.joint is not None and m.sign == 1.0 and abs(m.zero) <= ANGLE_TOL for f in self.maps for m in f
+            (k == 0 and m.joint is None) or (m.joint is not None and m.sign == 1.0 and abs(m.zero) <= ANGLE_TOL)
+            for f in self.maps
+            for k, m in enumerate(f)
         )
 
 
@@ -293,10 +393,20 @@ def _joint_axis(j) -> np.ndarray:
     ax = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
     if ax.shape != (3,) or not np.isfinite(ax).all():
         raise UrdfError(f"joint {j.name!r}: <axis xyz> must be three finite numbers (got {ax.size})")
-    n = float(np.linalg.norm(ax))
-    if not n > 0:
+    big = float(np.max(np.abs(ax)))
+    if not big > 0:
         raise UrdfError(f"joint {j.name!r} has an axis of zero length")
-    return ax / n
+    ax = ax / big  # scaled first: an axis of 1e308s normalizes without overflowing
+    return ax / float(np.linalg.norm(ax))
+
+
+def _check_origins(robot, path) -> None:
+    """Every joint's ``<origin>`` finite (an infinite one would turn into NaN joint ranges)."""
+    for j in robot.joints:
+        T = j.origin if j.origin is not None else np.eye(4)
+        if not np.isfinite(np.asarray(T, dtype=float)).all():
+            raise UrdfError(f"URDF {str(path)!r}: joint {j.name!r} has an <origin> that is not finite (xyz and rpy "
+                            "must be finite numbers)")  # fmt: skip
 
 
 def import_urdf(
@@ -311,13 +421,14 @@ def import_urdf(
     name: str | None = None,
     xacro_args: dict[str, str] | None = None,
     package_dirs=None,
+    xacro: bool | None = None,
 ) -> UrdfImport:
     """A maker's URDF or xacro hand, read by its structure (issue 31; docs/interop.md).
 
     Parameters
     ----------
     path : str or Path
-        A URDF, or a xacro file (``.xacro``, or one that declares the xacro namespace).
+        A URDF (read as plain XML), or a xacro file (a ``.xacro`` name, or ``xacro=True``).
     tips : three entries, finger 1 first
         ``LINK`` (the link's origin is the fingertip) or ``LINK:x,y,z`` (the fingertip at that
         point of the link's frame, metres); a string is split at commas.
@@ -335,6 +446,10 @@ def import_urdf(
         A xacro file's ``$(arg NAME)`` values.
     package_dirs : list of paths, optional
         Folders holding the packages a xacro's ``$(find PKG)`` names.
+    xacro : bool, optional
+        Compile the file with xacro (its expressions limited to arithmetic on numbers and its
+        properties, :mod:`~handsynth.interop.xacro_safe`). Default: only a ``.xacro`` name; a
+        ``.urdf`` is read as plain XML, and one that uses xacro is refused with this hint.
 
     Raises
     ------
@@ -343,19 +458,20 @@ def import_urdf(
     """
     from .urdf_fit import FileFinger, FileJoint, FitError, PalmFrame, fit_finger, fit_palm
 
-    robot, xml_root, text = _parse(path, xacro_args, package_dirs)
+    robot, xml_root, text = _parse(path, xacro_args, package_dirs, xacro)
     names, offsets = parse_tips(tips)
     links = {lk.name for lk in robot.links}
     link_by_name = {lk.name: lk for lk in robot.links}
     by_child = _check_tree(robot, path)
+    _check_origins(robot, path)
     scales = _actuation(xml_root, path)
     roots = [lk for lk in links if lk not in by_child]
     if len(roots) != 1:
         raise UrdfError(f"URDF {str(path)!r} has {len(roots)} root links; a hand has one (the palm)")
     root = roots[0]
-    for t in names:
-        if t not in links:
-            raise UrdfError(f"tip frame {t!r} is missing from {str(path)!r} (links: {', '.join(sorted(links))[:160]})")
+    missing = [t for t in names if t not in links]
+    if missing:
+        raise UrdfError(_missing_tips(missing[0], path, robot, by_child, root))
     if palm_frame is not None and palm_frame not in links:
         raise UrdfError(f"palm frame {palm_frame!r} is not a link of {str(path)!r}")
 
@@ -385,6 +501,11 @@ def import_urdf(
                 chain.append(j)
             link = j.parent
         chain.reverse()
+        for k, other in enumerate(chains):
+            shared = [j.name for j in chain if any(j is o for o in other)]
+            if shared:
+                raise UrdfError(f"tips {names[k]!r} and {tip!r} hang off the same joint {shared[0]!r}: each finger "
+                                "is a chain of its own; give one tip per finger")  # fmt: skip
         if len(chain) not in (2, 3):
             raise UrdfError(f"the chain from the palm to {tip!r} has {len(chain)} revolute joints; the model's "
                             "fingers have three (or two, joint 1 fixed)")  # fmt: skip
@@ -432,18 +553,24 @@ def import_urdf(
                     raise first from None  # it is one: its finger's reason
     except FitError as exc:
         raise UrdfError(f"URDF {str(path)!r}: {exc}") from None
-    L = _finger_length(finger_length, xml_root, fitted[0], path)
+    L, unit_source = _finger_length(finger_length, xml_root, fitted[0], path)
     fingers = []
+    extras = _finger_extras(xml_root, path)
     for i, (f, tip) in enumerate(zip(fitted, names, strict=True)):
         pad = _pad(link_by_name[tip], L, offsets[i])
-        lims = f.limits if f.limits[0] is not None else (PAPER_THETA1, *f.limits[1:])
+        extra = extras.get(i + 1, {})
+        lo, hi = extra.get("theta1_lower", PAPER_THETA1[0]), extra.get("theta1_upper", PAPER_THETA1[1])
+        theta1 = (-math.inf if lo <= -UNBOUNDED + 1e-9 else lo, math.inf if hi >= UNBOUNDED - 1e-9 else hi)
+        lims = f.limits if f.limits[0] is not None else (theta1, *f.limits[1:])
         try:
             limits = JointLimits(*lims, name="urdf")
             fingers.append(Finger(gamma=f.gamma, radius=f.radius / L, l=f.l / L, d=f.d / L, psi=f.psi, limits=limits,
-                                  offset=f.offset / L, tip_radius=pad, **scales.get(i + 1, {})))  # fmt: skip
+                                  offset=f.offset / L, tip_radius=pad, tip_arc=extra.get("tip_arc"),
+                                  **scales.get(i + 1, {})))  # fmt: skip
         except ParameterError as exc:
             raise UrdfError(f"finger {i + 1} ({chains[i][0].name}): {exc}") from None
-    actuation = _couplings(chains, fitted, path)
+    motor_names = {el.get("joint"): el.get("name") for el in xml_root.findall(MOTOR_ELEMENT)}
+    actuation = _couplings(chains, fitted, path, motor_names)
     ct, nm = _contacts(robot, by_child, world, L)
     if ct is not None and contacts is not None:
         raise UrdfError(f"URDF {str(path)!r} has its own object_contact1..3 frames; contacts given besides do not "
@@ -463,7 +590,7 @@ def import_urdf(
                 name=name or robot.name)  # fmt: skip
     return UrdfImport(hand=hand, actuation=actuation, maps=tuple(f.maps for f in fitted), palm=palm,
                       finger_length=L, tips=names, tip_offsets=offsets, root=root, path=str(path),
-                      urdf=text)  # fmt: skip
+                      urdf=text, unit_source=unit_source)  # fmt: skip
 
 
 BASES_CONTACT_RADIUS = 0.25
@@ -474,17 +601,18 @@ PAPER_THETA1 = (-math.inf, math.inf)
 it turn, as the presets with ``[actuation] fixed`` do; manipulation and reach hold it fixed)."""
 
 
-def _finger_length(given, xml_root, finger1, path) -> float:
+def _finger_length(given, xml_root, finger1, path) -> tuple[float, str]:
+    """Metres per finger length, and where it came from (for ``hands --urdf``'s unit line)."""
     if given is not None:
-        return check_finger_length(given)
+        return check_finger_length(given), "given (--finger-length)"
     el = xml_root.find(UNITS_ELEMENT)
     if el is not None:
         try:
-            return check_finger_length(float(el.get("finger_length", "nan")))
+            return check_finger_length(float(el.get("finger_length", "nan"))), f"the file's <{UNITS_ELEMENT}>"
         except (ValueError, ParameterError):
             raise UrdfError(f"URDF {str(path)!r}: <{UNITS_ELEMENT} finger_length={el.get('finger_length')!r}> is "
-                            "not a length in (0, 100] m") from None  # fmt: skip
-    return check_finger_length(finger1.l + finger1.d)
+                            f"not a length in {FINGER_LENGTH_RANGE} m") from None  # fmt: skip
+    return check_finger_length(finger1.l + finger1.d), "finger 1's l + d; --finger-length sets it"
 
 
 def _motor_name(joint: str, taken: set[str]) -> str:
@@ -499,7 +627,7 @@ def _motor_name(joint: str, taken: set[str]) -> str:
     return out
 
 
-def _couplings(chains, fitted, path) -> Actuation:
+def _couplings(chains, fitted, path, motor_names: dict | None = None) -> Actuation:
     """The file's joint 1s as the model's actuation: ``mimic`` joints as gears (``theta_b = rho
     theta_a`` in the model's angles), two-joint fingers fixed; refused: a mimic on a flexion
     joint, a leader off the fingers' joint 1s, or a gear with an offset in the model's angles."""
@@ -522,9 +650,12 @@ def _couplings(chains, fitted, path) -> Actuation:
             ma, mb = fitted[a].maps[0], fitted[i].maps[0]
             mult = 1.0 if mim.multiplier is None else float(mim.multiplier)
             off = 0.0 if mim.offset is None else float(mim.offset)
+            if not (math.isfinite(mult) and math.isfinite(off)):
+                raise UrdfError(f"URDF {str(path)!r}: joint {j.name!r}: <mimic multiplier={mult:g} offset={off:g}> "
+                                "must be finite numbers")  # fmt: skip
             rho = mb.sign * mult / ma.sign
             c = mb.sign * off + mb.zero - rho * ma.zero
-            if abs(c) > ANGLE_TOL:
+            if not abs(c) <= ANGLE_TOL:
                 raise UrdfError(f"URDF {str(path)!r}: joint {j.name!r} mimics {mim.joint!r} with an offset of "
                                 f"{math.degrees(c):.4g} deg in the model's angles (tolerance "
                                 f"{math.degrees(ANGLE_TOL):.2g} deg): the model's gears have none")  # fmt: skip
@@ -537,7 +668,8 @@ def _couplings(chains, fitted, path) -> Actuation:
         if f.maps[0].joint is None:
             fixed.append((i, f.maps[0].zero))
         elif i in groups:
-            nm = _motor_name(f.maps[0].joint, taken)
+            given = (motor_names or {}).get(f.maps[0].joint)
+            nm = given if given and given == _motor_name(given, taken) else _motor_name(f.maps[0].joint, taken)
             taken.add(nm)
             motors.append(Motor(nm, (i, *(b for b, _ in groups[i])), (1.0, *(r for _, r in groups[i]))))
         elif i not in followers:
@@ -558,6 +690,7 @@ def load_urdf(
     palm_frame: str | None = None,
     xacro_args: dict[str, str] | None = None,
     package_dirs=None,
+    xacro: bool | None = None,
 ) -> Hand:
     """The general hand a URDF (or xacro) describes: :func:`import_urdf`'s ``hand``.
 
@@ -589,7 +722,7 @@ def load_urdf(
     """
     return import_urdf(path, tips, finger_length=finger_length, contacts=contacts, normals=normals,
                        default_contacts=default_contacts, name=name, palm_frame=palm_frame, xacro_args=xacro_args,
-                       package_dirs=package_dirs).hand  # fmt: skip
+                       package_dirs=package_dirs, xacro=xacro).hand  # fmt: skip
 
 
 def _pad(link, L: float, offset=None) -> float:

@@ -20,7 +20,8 @@ def _deg(x: float) -> str:
 
 def import_summary(imp: UrdfImport) -> dict[str, object]:
     """The import as plain data (``--json``): the palm frame, and per finger its base, lengths,
-    axis, joint maps, range and pad (millimetres and finger lengths; degrees)."""
+    axis, joint maps, range and pad (millimetres and finger lengths; degrees). An unbounded end
+    of a range is ``None`` (JSON's null: JSON has no infinity)."""
     L = imp.finger_length
     fingers = []
     for i, (f, maps) in enumerate(zip(imp.hand.fingers, imp.maps, strict=True)):
@@ -49,6 +50,7 @@ def import_summary(imp: UrdfImport) -> dict[str, object]:
             "axes": imp.palm.rotation.T.tolist(),
         },  # fmt: skip
         "finger_length_mm": 1e3 * L,
+        "finger_length_source": imp.unit_source,
         "fingers": fingers,
         "actuation": imp.actuation.describe(),
         "convention": imp.is_convention,
@@ -66,8 +68,7 @@ def describe_import(imp: UrdfImport) -> str:
     out = [f"file     {s['file']} (root link {s['root']!r})",
            f"palm     {p['source']}: origin ({o[0]:.3f}, {o[1]:.3f}, {o[2]:.3f}) mm, "
            f"x ({x[0]:.4f}, {x[1]:.4f}, {x[2]:.4f}), z ({z[0]:.4f}, {z[1]:.4f}, {z[2]:.4f}) in the root frame",
-           f"unit     finger length L = {s['finger_length_mm']:.3f} mm"
-           + ("" if s["convention"] else " (finger 1's l + d, unless --finger-length)"),
+           f"unit     finger length L = {s['finger_length_mm']:.3f} mm ({imp.unit_source})",
            ""]  # fmt: skip
     for i, f in enumerate(s["fingers"]):
         b = f["base_mm"]
@@ -84,8 +85,8 @@ def describe_import(imp: UrdfImport) -> str:
         for j in f["joints"]:
             rng = f"[{_deg(j['range_deg'][0])}, {_deg(j['range_deg'][1])}] deg"
             if j["file"] is None:
-                out.append(f"  {j['model']}   fixed at {j['zero_deg']:.3f} deg (no joint in the file; the static "
-                           "workspace lets it turn, manipulate and reach hold it)")  # fmt: skip
+                out.append(f"  {j['model']}   fixed at {j['zero_deg']:.3f} deg (no joint in the file: manipulate and "
+                           f"reach hold it there; the static workspace counts it turning over {rng})")  # fmt: skip
             else:
                 out.append(f"  {j['model']}   = {j['sign']:+.0f} {j['file']} {j['zero_deg']:+.3f} deg; range {rng}")
         pad = f"radius {f['pad_mm']:.3f} mm ({f['pad']:.4f} L)" if f["pad"] else "none (a point contact)"

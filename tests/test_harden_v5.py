@@ -1,0 +1,295 @@
+"""Issue 39 (harden v5): a maker's file cannot run code, its names cannot write TOML, what it
+says is never sorted or guessed into another hand, and an export keeps every field of a hand.
+Each test reproduces a defect found on 78d8150 and fails there."""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+import warnings
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import handsynth as hs
+from handsynth.engines import workspace
+from handsynth.grid import get_grid
+from handsynth.hands.handfile import load_hand
+from tests.conftest import run_cli
+
+pytest.importorskip("yourdfpy", reason="yourdfpy (the interop extra): make test installs it")
+from handsynth.interop import UrdfError, import_urdf, to_urdf  # noqa: E402
+from handsynth.interop.xacro_safe import UnsafeExpressionError, clean_message, evaluate  # noqa: E402
+
+COARSE = get_grid("coarse")
+
+# The escape of xacro's sandbox the audit used: no "__" name, yet os.system is reached.
+ESCAPE = ("[c for c in python.vars(python.type)['__subclasses__'](python.type.mro(python.type)[1]) "
+          "if 'catch_warnings' in python.str(c)][0]()._module.sys.modules['os'].system('touch {mark}')")  # fmt: skip
+
+
+def _escape_file(path, mark) -> None:
+    path.write_text('<?xml version="1.0"?>\n<robot name="evil" xmlns:xacro="http://www.ros.org/wiki/xacro">\n'
+                    f'  <link name="${{{ESCAPE.format(mark=mark)}}}"/>\n</robot>\n')  # fmt: skip
+
+
+@pytest.mark.parametrize("name, flag", [("evil.urdf", []), ("evil.urdf", ["--xacro"]), ("evil.urdf.xacro", [])])
+def test_a_makers_file_cannot_run_code(tmp_path, capsys, name, flag):
+    """Item 1: the audit's escape, in a .urdf (read as XML only: refused, it uses xacro), the
+    same asked for with --xacro, and in a .xacro: no shell command runs, one line says why."""
+    mark = tmp_path / "MARK"
+    path = tmp_path / name
+    _escape_file(path, mark)
+    code, out, err = run_cli(capsys, "hands", "--urdf", str(path), *flag)
+    assert not mark.exists(), "the file ran a shell command"
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    if name.endswith(".urdf") and not flag:
+        assert "read as plain XML: give --xacro" in err
+    else:
+        assert "is not allowed (handsynth evaluates arithmetic" in err
+
+
+def test_the_expression_evaluator_takes_arithmetic_and_properties_only():
+    """Item 1's evaluator: the arithmetic xacro files use, and a refusal for everything else."""
+    props = {"l1": 0.05, "prefix": "left", "n": 3}
+    look = props.__getitem__
+    assert evaluate("l1 * 2 + 0.01", look) == pytest.approx(0.11)
+    assert evaluate("radians(90) - pi / 2", lambda k: {"pi": math.pi}.get(k) or look(k)) == pytest.approx(0.0)
+    assert evaluate("math.sin(math.pi / 6)", look) == pytest.approx(0.5)
+    assert evaluate("-1 if prefix == 'left' else 1", look) == -1
+    assert evaluate("prefix + '_link'", look) == "left_link"
+    assert evaluate("2 ** n", look) == 8
+    for bad in ("python.vars(l1)", "'a' * (2 ** 31)", "[x for x in (1, 2)]", "open('x')", "l1.real",
+                "(1).__class__", "xacro.load_yaml('f')", "lambda: 1", "l1[0]", "undefined_name"):  # fmt: skip
+        with pytest.raises(UnsafeExpressionError):
+            evaluate(bad, look)
+    with pytest.raises(UnsafeExpressionError, match="integer over"):
+        evaluate("10 ** 40", look)
+    with pytest.raises(UnsafeExpressionError):
+        evaluate("10.0 ** 400", look)  # float overflow, one line
+
+
+def test_xacro_output_and_memory_are_capped(tmp_path):
+    """Item 15: the 16 MiB cap is on xacro's output, not only the file: a small xacro whose
+    macros expand past it is refused, and so is the 90-byte string bomb."""
+    from handsynth.interop import urdf_import
+
+    macros = [f'<xacro:macro name="m0"><link name="{"a" * 4000}"/></xacro:macro>']
+    for k in range(1, 14):  # 2**13 links of 4 kB: 33 MB from 5 kB
+        macros.append(f'<xacro:macro name="m{k}"><xacro:m{k - 1}/><xacro:m{k - 1}/></xacro:macro>')
+    path = tmp_path / "bomb.xacro"
+    path.write_text('<?xml version="1.0"?><robot name="b" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+                    + "".join(macros) + "<xacro:m13/></robot>")  # fmt: skip
+    assert path.stat().st_size < 8192
+    with pytest.raises(UrdfError, match=f"over {urdf_import.MAX_URDF_BYTES:,}|more than|nest"):
+        import_urdf(path)
+    small = tmp_path / "string.xacro"
+    small.write_text('<robot name="s" xmlns:xacro="http://www.ros.org/wiki/xacro"><link name="${\'a\'*(2**31)}"/>'
+                     "</robot>")  # fmt: skip
+    with pytest.raises(UrdfError, match="not allowed"):
+        import_urdf(small)
+
+
+def test_xacro_errors_read_as_one_plain_line(tmp_path):
+    """Item 22: no Python class names, no message said twice."""
+    text = "<class 'xacrodoc.packages.PackageNotFoundError'>: Package not found: X Package not found: X"
+    assert clean_message(text) == "Package not found: X"
+    path = tmp_path / "pkg.xacro"
+    path.write_text('<robot name="p" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+                    '<xacro:include filename="$(find no_such_pkg)/x.xacro"/></robot>')  # fmt: skip
+    with pytest.raises(UrdfError) as err:
+        import_urdf(path)
+    msg = str(err.value)
+    assert "<class" not in msg and msg.count("no_such_pkg") == 1 and "--package-dir DIR" in msg
+
+
+def _hand_urdf(hand=None, **kw) -> str:
+    return to_urdf(hand or hs.Hand.from_design(hs.SYMMETRIC_HAND), **kw)
+
+
+def test_dumped_joint_names_cannot_write_toml(tmp_path, capsys):
+    """Item 2: a joint name holding a line break (``&#10;``) is escaped in the dump's comments,
+    and the dump reads back as the hand the file describes (its [manipulation] untouched)."""
+    text = _hand_urdf().replace('"finger1_joint2"', '"f1j2&#10;[manipulation]&#10;kr = 0&#10;mu = 0&#10;#"')
+    path = tmp_path / "names.urdf"
+    path.write_text(text)
+    dump = tmp_path / "names.toml"
+    code, out, err = run_cli(capsys, "hands", "--urdf", str(path), "--dump", str(dump))
+    assert code == 0, err
+    doc = tomllib.loads(dump.read_text())
+    assert "manipulation" not in doc and "kr" not in doc
+    assert "f1j2\\n[manipulation]" in dump.read_text()  # the name, escaped, in its comment
+    back = load_hand(str(dump))
+    ref = workspace(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid=COARSE, detail=False)
+    got = workspace(back.hand, back.params(), grid=COARSE, detail=False)
+    assert got.under_actuated == ref.under_actuated > 0
+
+
+def test_a_reversed_joint_range_is_refused(tmp_path):
+    """Item 3: ``lower > upper`` is not sorted into a range the file does not give."""
+    text = _hand_urdf()
+    k = text.index('<joint name="finger2_joint2"')
+    k = text.index("<limit lower=", k)
+    end = text.index("/>", k)
+    path = tmp_path / "reversed.urdf"
+    path.write_text(text[:k] + '<limit lower="1.2" upper="-0.3" effort="1" velocity="1" ' + text[end:])
+    with pytest.raises(UrdfError, match=r"finger2_joint2.*lower=1.2 upper=-0.3.*not a range"):
+        import_urdf(path)
+
+
+def _geared_urdf(offset: str) -> str:
+    """The symmetric hand with finger 3's joint 1 mimicking finger 2's (multiplier -1)."""
+    text = _hand_urdf()
+    k = text.index('<joint name="finger3_joint1"')
+    end = text.index("</joint>", k)
+    return text[:end] + f'<mimic joint="finger2_joint1" multiplier="-1" offset="{offset}"/>' + text[end:]
+
+
+@pytest.mark.parametrize("offset", ["nan", "inf", "0.001"])
+def test_a_mimic_offset_that_is_not_zero_is_refused(tmp_path, offset):
+    """Item 4: ``offset="nan"`` is not a perfect gear (``abs(nan) > tol`` is False)."""
+    path = tmp_path / "gear.urdf"
+    path.write_text(_geared_urdf(offset))
+    with pytest.raises(UrdfError, match="must be finite|with an offset of"):
+        import_urdf(path)
+    path.write_text(_geared_urdf("0"))
+    assert not import_urdf(path).actuation.is_independent
+
+
+def test_an_upside_down_root_frame_takes_the_side_test(tmp_path):
+    """Item 5: the hand hung upside down (a root whose z = 0 holds the bases, the fingers on its
+    -z) is read through the fitted frame, with the same counts as the hand itself."""
+    text = _hand_urdf()
+    head, body = text.split("\n", 1) if text.startswith("<?xml") else ("", text)
+    k = body.index(">", body.index("<robot")) + 1
+    flip = ('<link name="world"/><joint name="hang" type="fixed"><parent link="world"/><child link="palm"/>'
+            '<origin xyz="0 0 0" rpy="3.141592653589793 0 0"/></joint>')  # fmt: skip
+    path = tmp_path / "hung.urdf"
+    path.write_text(head + "\n" + body[:k] + flip + body[k:])
+    imp = import_urdf(path, default_contacts="bases")
+    assert "fitted" in imp.palm.source
+    ref = workspace(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid=COARSE, detail=False)
+    got = workspace(imp.hand, hs.SYMMETRIC_PARAMS, grid=COARSE, detail=False)
+    assert (got.fully_actuated, got.under_actuated) == (ref.fully_actuated, ref.under_actuated)
+    assert ref.under_actuated > 0
+
+
+def test_two_tips_on_one_chain_are_refused(tmp_path):
+    """Item 6: ``finger2_tip`` and a point of ``finger2_distal`` are one finger, not two."""
+    path = tmp_path / "hand.urdf"
+    path.write_text(_hand_urdf())
+    with pytest.raises(UrdfError, match="hang off the same joint 'finger2_joint1'"):
+        import_urdf(path, ("finger1_tip", "finger2_tip", "finger2_distal:0,0,0.04"), default_contacts="bases")
+
+
+def _fields(hand: hs.Hand) -> list:
+    out = []
+    for f in hand.fingers:
+        out += [f.gamma, f.radius, f.l, f.d, f.psi, f.offset, f.tip_radius, f.tip_arc, f.k2_scale, f.kr_scale,
+                f.tr_scale, *f.limits.theta1, *f.limits.theta2, *f.limits.theta3]  # fmt: skip
+    return out + list(np.ravel(hand.contact_array)) + list(np.ravel(hand.normal_array))
+
+
+def test_every_field_survives_export_import_export(tmp_path, capsys):
+    """Items 7-8: a coupled preset with pads and a pad arc through ``export --format urdf`` and
+    back, twice: the fixed joint 1, the gear (and its motor's name), the pads' arc and every
+    number of the hand come back, and so do the counts (the arc matters: without it they
+    change)."""
+    first, second = tmp_path / "a.urdf", tmp_path / "b.urdf"
+    pads = ("--tip-radius", "0.05", "--tip-arc", "0.5")
+    assert run_cli(capsys, "export", "--format", "urdf", "--hand", "schunk-sdh2-coupled", *pads, "--out",
+                   str(first))[0] == 0  # fmt: skip
+    assert run_cli(capsys, "export", "--format", "urdf", "--urdf", str(first), "--out", str(second))[0] == 0
+    hf = load_hand("schunk-sdh2-coupled")
+    a, b = import_urdf(first), import_urdf(second)
+    for imp in (a, b):
+        assert imp.actuation.fixed == hf.actuation.fixed
+        assert [(m.name, m.fingers, m.ratios) for m in imp.actuation.motors] == \
+            [(m.name, m.fingers, m.ratios) for m in hf.actuation.motors]  # fmt: skip
+        assert all(f.tip_arc == 0.5 and abs(f.tip_radius - 0.05) < 1e-12 for f in imp.hand.fingers)
+    np.testing.assert_allclose(_fields(b.hand), _fields(a.hand), atol=1e-12)
+    # the symmetric hand's counts with the arc (38 on the coarse grid) survive the trip; without it 975
+    sym = tmp_path / "sym.urdf"
+    assert run_cli(capsys, "export", "--format", "urdf", *pads, "--out", str(sym))[0] == 0
+    pad = replace(hs.Hand.from_design(hs.SYMMETRIC_HAND), name="p")
+    pad = replace(pad, fingers=tuple(replace(f, tip_radius=0.05, tip_arc=0.5) for f in pad.fingers))
+    ref = workspace(pad, hs.SYMMETRIC_PARAMS, grid=COARSE, detail=False)
+    got = workspace(import_urdf(sym).hand, hs.SYMMETRIC_PARAMS, grid=COARSE, detail=False)
+    no_arc = workspace(replace(pad, fingers=tuple(replace(f, tip_arc=None) for f in pad.fingers)),
+                       hs.SYMMETRIC_PARAMS, grid=COARSE, detail=False)  # fmt: skip
+    assert (got.kinematic, got.under_actuated) == (ref.kinematic, ref.under_actuated)
+    assert no_arc.kinematic != ref.kinematic
+
+
+def test_the_coupled_note_says_what_is_counted(capsys):
+    """Item 9: the note names each finger's counted joint-1 range, and a fixed joint 1 as
+    fixed in manipulate and reach; item 27: the reach hint keeps --or, --kr and --tr."""
+    code, out, err = run_cli(capsys, "workspace", "--hand", "schunk-sdh2-coupled", "--grid", "coarse", "--or", "0.3",
+                             "--kr", "5", "--tr", "0.8")  # fmt: skip
+    assert code == 0, err
+    assert "free joint 1 on every finger" not in out
+    assert "finger 1 unbounded (fixed at 0.0 deg in manipulate and reach)" in out
+    assert "handsynth reach --hand schunk-sdh2-coupled --or 0.3 --kr 5 --tr 0.8" in out
+
+
+def test_tiny_finger_lengths_are_refused_not_divided_by(capsys):
+    """Item 12: ``--finger-length 1e-170`` (in the old range) was a ZeroDivisionError traceback."""
+    code, out, err = run_cli(capsys, "manipulate", "--si", "--finger-length", "1e-170", "--pulley-radius", "1",
+                             "--path", "t1=0.01@2")  # fmt: skip
+    assert code == 2 and "--finger-length = 1e-170 is outside the allowed range [0.0001, 100]" in err
+    assert "Traceback" not in err
+
+
+def test_hands_urdf_json_is_json_and_names_its_unit(tmp_path, capsys):
+    """Items 19 and 25: no bare Infinity; the unit's source is the file's <handsynth_units>."""
+    path = tmp_path / "hand.urdf"
+    path.write_text(_hand_urdf())
+    code, out, err = run_cli(capsys, "hands", "--urdf", str(path), "--json")
+    assert code == 0, err
+    doc = json.loads(out, parse_constant=lambda c: pytest.fail(f"not JSON: {c}"))
+    assert doc["finger_length_source"] == "the file's <handsynth_units>"
+    code, out, err = run_cli(capsys, "hands", "--urdf", str(path))
+    assert "(the file's <handsynth_units>)" in out and "finger 1's l + d" not in out
+
+
+def test_an_infinite_origin_and_a_huge_axis_are_named(tmp_path):
+    """Item 20: an infinite <origin> is refused by name (not as theta2 limits (nan, nan)); an
+    axis of 1e308s is a direction, not 'parallel'."""
+    text = _hand_urdf()
+    k = text.index('<joint name="finger2_joint3"')
+    o = text.index("<origin xyz=", k)
+    end = text.index("/>", o)
+    path = tmp_path / "inf.urdf"
+    path.write_text(text[:o] + '<origin xyz="0 0 inf" rpy="0 0 0" ' + text[end:])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning on the way
+        with pytest.raises(UrdfError, match="finger2_joint3' has an <origin> that is not finite"):
+            import_urdf(path, default_contacts="bases")
+    big = text.replace('<axis xyz="0.0 1.0 0.0" />', '<axis xyz="0 1e308 0" />')
+    assert big != text
+    path.write_text(big)
+    assert import_urdf(path, default_contacts="bases").hand.fingers[0].l == pytest.approx(0.5)
+
+
+def test_a_missing_tip_reports_the_structure_first(tmp_path):
+    """Item 23: a file with four revolute joints a finger hears that, before any tip name; a
+    missing tip lists whole link names."""
+    text = _hand_urdf()
+    k = text.index('<joint name="finger1_tip_joint"')
+    four = text[:k] + ('<link name="extra"/><joint name="extra_joint" type="revolute"><parent link="finger1_tip"/>'
+                       '<child link="extra"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" '
+                       'velocity="1"/></joint>') + text[k:]  # fmt: skip
+    path = tmp_path / "hand.urdf"
+    path.write_text(_hand_urdf())
+    with pytest.raises(UrdfError, match=r"links at the end of a chain .*: finger1_tip, finger2_tip, finger3_tip"):
+        import_urdf(path, ("a", "b", "c"))
+    for j in (2, 3):  # every finger with four revolute joints
+        k = four.index(f'<joint name="finger{j}_tip_joint"')
+        four = four[:k] + (f'<link name="extra{j}"/><joint name="extra{j}_joint" type="revolute"><parent '
+                           f'link="finger{j}_tip"/><child link="extra{j}"/><axis xyz="0 1 0"/><limit lower="-1" '
+                           'upper="1" effort="1" velocity="1"/></joint>') + four[k:]  # fmt: skip
+    path.write_text(four)
+    with pytest.raises(UrdfError, match="no chain of two or three revolute joints"):
+        import_urdf(path, ("a", "b", "c"))
