@@ -14,6 +14,21 @@ from pathlib import Path
 DASK = str(Path(sys.executable).with_name("dask"))
 
 
+WORKER_DEATH_TIMEOUT = 20
+"""Seconds a test worker retries a scheduler that is gone before it exits (issue 39 item 37)."""
+
+
+def die_with_parent() -> None:
+    """In the child, before it runs: SIGTERM when the process that started it dies (Linux's
+    ``PR_SET_PDEATHSIG``), so a killed test run leaves no scheduler or worker behind; in a
+    session of its own (``start_new_session``) a Ctrl-C still reaches only the test run."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -21,7 +36,9 @@ def free_port() -> int:
 
 
 class DaskProcesses:
-    """``dask scheduler`` and ``n`` ``dask worker --no-nanny`` processes (one thread each)."""
+    """``dask scheduler`` and ``n`` ``dask worker --no-nanny`` processes (one thread each), each
+    dying with the process that started it (:func:`die_with_parent`), the workers also when
+    their scheduler has been gone :data:`WORKER_DEATH_TIMEOUT` s."""
 
     def __init__(self, logs: Path, n_workers: int = 2) -> None:
         from dask.distributed import Client
@@ -47,12 +64,13 @@ class DaskProcesses:
     def _start(self, *argv: str) -> subprocess.Popen:
         log = open(self.logs / f"{argv[0]}-{time.monotonic_ns()}.log", "w")  # noqa: SIM115 - closed with the process
         return subprocess.Popen([DASK, *argv], stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                start_new_session=True)  # fmt: skip
+                                start_new_session=True, preexec_fn=die_with_parent)  # fmt: skip
 
     def add_worker(self) -> subprocess.Popen:
         """Start one more worker and wait until the scheduler has it."""
         n = len(self.client.scheduler_info()["workers"])
-        proc = self._start("worker", self.address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1")
+        proc = self._start("worker", self.address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
+                           "--death-timeout", str(WORKER_DEATH_TIMEOUT))  # fmt: skip
         self.workers.append(proc)
         self.client.wait_for_workers(n + 1, timeout=60)
         return proc

@@ -293,3 +293,124 @@ def test_a_missing_tip_reports_the_structure_first(tmp_path):
     path.write_text(four)
     with pytest.raises(UrdfError, match="no chain of two or three revolute joints"):
         import_urdf(path, ("a", "b", "c"))
+
+
+def _alive(pid: int) -> bool:
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie (dead, not yet reaped by its parent, init) counts as gone
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(") ", 1)[1][0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_the_tests_dask_processes_die_with_their_parent(tmp_path):
+    """Item 37: a test run killed by SIGTERM leaves no ``dask scheduler`` or ``dask worker``
+    behind (they were found retrying a gone scheduler for 54 minutes)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    pytest.importorskip("distributed")
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import sys, time\n"
+        f"sys.path.insert(0, {str(__import__('pathlib').Path(__file__).resolve().parents[1])!r})\n"
+        "from tests.dask_processes import DaskProcesses\n"
+        f"c = DaskProcesses({str(tmp_path / 'logs')!r}, n_workers=2)\n"
+        "print(c.scheduler.pid, *[w.pid for w in c.workers], flush=True)\n"
+        "time.sleep(600)\n"
+    )
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        pids = [int(x) for x in parent.stdout.readline().split()]
+        assert len(pids) == 3 and all(_alive(p) for p in pids)
+        parent.send_signal(signal.SIGTERM)
+        parent.wait(30)
+        deadline = time.monotonic() + 30
+        while any(_alive(p) for p in pids) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        left = [p for p in pids if _alive(p)]
+    finally:
+        parent.kill()
+        for p in pids if "pids" in locals() else []:
+            if _alive(p):
+                os.kill(p, signal.SIGKILL)
+    assert not left, f"processes outlived their parent: {left}"
+
+
+@pytest.mark.parametrize("engine", ["fast", "numpy"])
+def test_ordinary_pads_hold_with_a_boundary_pose_reported(capsys, engine):
+    """Item 10: 0.1 L pads on the coarse grid: one fully actuated pose lies within the rolling
+    difference step of a finger's reach. It is reported as such and the rest of the answer
+    stands (it failed the whole run, exit 2)."""
+    code, out, err = run_cli(capsys, "workspace", "--tip-radius", "0.1", "--stability", "--grid", "coarse",
+                             "--engine", engine)  # fmt: skip
+    assert code == 0, err
+    assert "1 pose lies within the rolling difference step" in out
+    assert "(608 of 609 poses squeezed inside the cones)" in out
+    assert f"(the {engine} (rolling pads, docs/model.md M9) engine)" in out  # item 26: the engine that ran
+    assert "stability" in out.splitlines()[-1] and "workspace" in out.splitlines()[-1]  # one timing line, labelled
+
+
+def test_the_undifferentiated_pose_is_the_one_at_the_reach(capsys):
+    """Item 10, by an independent route: the pose left out is one whose neighbour at the
+    difference step leaves a finger's reach, and the others' kp* are those of the strict
+    computation on them alone."""
+    from handsynth.design import DEFAULT_OPTIONS, ParameterError
+    from handsynth.model.rolling import FD_STEP, SLACK, rolling_squeeze_stiffness
+
+    pad = hs.Hand.from_design(hs.SYMMETRIC_HAND)
+    pad = replace(pad, fingers=tuple(replace(f, tip_radius=0.1) for f in pad.fingers))
+    res = workspace(pad, hs.SYMMETRIC_PARAMS, grid=COARSE, engine="numpy")
+    idx = res.pose_indices("fully_actuated")
+    p, R = COARSE.positions[idx // COARSE.n_orientations], COARSE.rotations[idx % COARSE.n_orientations]
+    fa = rolling_squeeze_stiffness(pad, hs.SYMMETRIC_PARAMS, DEFAULT_OPTIONS, p, R)
+    bad = np.flatnonzero(fa["undifferentiable"])
+    assert len(bad) == 1
+    from handsynth.model.rolling import _radii, contact_kinematics
+
+    k = bad[0]
+    steps = FD_STEP * np.vstack([np.eye(3), -np.eye(3)])
+    nu = np.broadcast_to(pad.normal_array, (6, 3, 3))
+    _, _, ok = contact_kinematics(pad, DEFAULT_OPTIONS.widened(SLACK), p[k] + steps, np.broadcast_to(R[k], (6, 3, 3)),
+                                  nu, _radii(pad))[:3]  # fmt: skip
+    assert not ok.all()  # a translation by the step leaves the reach
+    good = np.flatnonzero(fa["grasped"])[:20]
+    strict = rolling_squeeze_stiffness(pad, hs.SYMMETRIC_PARAMS, DEFAULT_OPTIONS, p[good], R[good])
+    np.testing.assert_array_equal(strict["kp_star"], fa["kp_star"][good])
+    with pytest.raises(ParameterError):  # the strict terms still refuse it
+        from handsynth.model.rolling import rolling_hessian
+
+        rolling_hessian(pad, hs.SYMMETRIC_PARAMS, DEFAULT_OPTIONS.widened(SLACK), p[k], R[k], np.zeros(6),
+                        torques=np.zeros(9))  # fmt: skip
+
+
+def test_dexterous_is_refused_before_the_cover_runs(capsys, monkeypatch):
+    """Item 14: ``reach --dexterous`` on a hand whose reach is a cover is refused before any
+    work (it ran the whole cover first: 20 minutes on the six-input hand)."""
+    import handsynth.manipulate as mp
+
+    monkeypatch.setattr(mp, "reachable", lambda *a, **k: pytest.fail("the reach ran before the refusal"))
+    code, out, err = run_cli(capsys, "reach", "--hand", "schunk-sdh2-coupled", "--dexterous", "tilt=30,spin=10")
+    assert code == 2 and "this reach runs the cover method" in err
+
+
+@pytest.mark.parametrize("command", [["workspace"], ["manipulate", "--path", "t1=0.01@2"], ["reach"],
+                                     ["export", "--format", "urdf", "--out", "x.urdf"]])  # fmt: skip
+@pytest.mark.parametrize("option", [["--tips", "a,b,c"], ["--palm-frame", "palm"], ["--xacro-arg", "a:=1"],
+                                    ["--package-dir", "."], ["--xacro"]])  # fmt: skip
+def test_urdf_options_without_a_urdf_are_refused(capsys, command, option, tmp_path, monkeypatch):
+    """Item 21: they were silently ignored."""
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(capsys, *command, *option)
+    assert code == 2 and f"{option[0]} applies to --urdf FILE" in err
+    assert not (tmp_path / "x.urdf").exists()

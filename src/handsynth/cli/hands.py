@@ -133,11 +133,14 @@ def inspect(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if getattr(args, "urdf", None) is not None:
         return inspect(args)
-    for opt, val in (("--plot", args.plot), ("--dump", args.dump), ("--palm-frame", args.palm_frame)):
+    for opt, val in (("--plot", args.plot), ("--dump", args.dump)):
         if val is not None:
             from ..design import ParameterError
 
             raise ParameterError(f"{opt} applies to --urdf FILE (what an import finds)")
+    from .workspace import check_urdf_options
+
+    check_urdf_options(args)
     from ..design import ModelOptions
     from ..engines import workspace
     from ..grid import get_grid

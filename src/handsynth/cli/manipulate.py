@@ -320,6 +320,15 @@ def run_reach(args: argparse.Namespace) -> int:
     from ..progress import ProgressBar
 
     hand, options, params, kp, actuation, grid, start = _setup(args)
+    from ..manipulate.reach import resolve_method
+
+    method = resolve_method(hand, actuation, args.method)
+    for opt, given in (("--dexterous", args.dexterous), ("--orientation", args.orientation)):
+        if given is not None and method not in ("grid", "lattice"):  # refused before any work (issue 39 item 14)
+            raise ParameterError(
+                f"{opt} needs the grid or lattice method's cells; this reach runs the {method} "
+                "method (a coupled hand's or a padded hand's reach is sampled, not a set of cells)"
+            )
     if args.plot is not None:
         check_output_file(args.plot, "--plot", (".png", ".pdf"))
     if args.html is not None:

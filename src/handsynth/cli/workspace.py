@@ -54,9 +54,10 @@ def add_urdf_arguments(g) -> None:
     g.add_argument(
         "--tips",
         metavar="T1,T2,T3",
-        default="finger1_tip,finger2_tip,finger3_tip",
-        help="with --urdf: the three fingertip links, finger 1 first; LINK:x,y,z puts a tip at that point of the "
-        "link's frame (metres), for a file whose distal links have no tip frame",
+        default=None,
+        help="with --urdf: the three fingertip links, finger 1 first (default finger1_tip,finger2_tip,finger3_tip); "
+        "LINK:x,y,z puts a tip at that point of the link's frame (metres), for a file whose distal links have no "
+        "tip frame",
     )
     g.add_argument(
         "--palm-frame",
@@ -365,7 +366,7 @@ def run(args: argparse.Namespace) -> int:
         holding = result.stability(args.kp)
         from ..model.kinematics import as_hand
 
-        engine = result.engine if not as_hand(design).has_pads else "numpy (rolling pads, docs/model.md M9)"
+        engine = result.engine + (" (rolling pads, docs/model.md M9)" if as_hand(design).has_pads else "")
         out["stability"] = {**summarize(holding), "seconds": time.perf_counter() - t0, "engine": engine}
         out["stability"]["fully_actuated"] = _fully_actuated_holding(result, design, params, options)
     if scale is not None:
@@ -437,7 +438,8 @@ def run(args: argparse.Namespace) -> int:
         _print_holding(out["stability"], result.under_actuated)
     if scale is not None:
         _print_si(scale, out["si"], out.get("stability"))
-    print(f"\n{result.seconds:.2f} s")
+    print(f"\nworkspace {result.seconds:.2f} s" + (f", stability {out['stability']['seconds']:.2f} s"
+                                                    if args.stability else ""))  # fmt: skip
     for path in (args.plot, args.out, args.html):
         if path:
             print(f"wrote {path}")
@@ -472,7 +474,12 @@ def _print_holding(st: dict[str, Any], ua: int) -> None:
               f"{fa['kp_star_median']:.4g}; servos stiffer than {fa['kp_for_50']:.4g} hold half the poses, "
               f"stiffer than {fa['kp_for_90']:.4g} hold 90 % "
               f"({fa['grasped']:,} of {fa['poses']:,} poses squeezed inside the cones)")  # fmt: skip
-    print(f"  ({st['seconds']:.2f} s, {st['engine']} engine)")
+    skipped = {"under-actuated": st.get("undifferentiable", 0), "fully actuated": fa.get("undifferentiable", 0)}
+    for what, n in skipped.items():
+        if n:
+            print(f"  {what}: {n:,} {'pose lies' if n == 1 else 'poses lie'} within the rolling difference step "
+                  "of a finger's reach: not differentiated, counted as not held; the rest stands")  # fmt: skip
+    print(f"  (the {st['engine']} engine)")
 
 
 def _si_summary(scale, result, out: dict[str, Any]) -> dict[str, Any]:
@@ -528,7 +535,9 @@ def _fully_actuated_holding(result, design, params, options) -> dict[str, Any]:
     fa = squeeze(design, params, options, g.positions[idx // g.n_orientations], g.rotations[idx % g.n_orientations])
     k = fa["kp_star"][fa["grasped"]]
     q = (lambda x: float(np.quantile(k, x, method="higher"))) if len(k) else (lambda x: float("nan"))
-    return {"poses": len(idx), "grasped": int(fa["grasped"].sum()), "kp_star_median": float(np.median(k)) if len(k)
+    return {"poses": len(idx), "grasped": int(fa["grasped"].sum()),
+            "undifferentiable": int(fa.get("undifferentiable", np.zeros(0, bool)).sum()),
+            "kp_star_median": float(np.median(k)) if len(k)
             else float("nan"), "kp_for_50": q(0.5), "kp_for_90": q(0.9),
             "units": "squeeze force x finger length per rad (the squeeze's smallest normal force 1)"}  # fmt: skip
 
@@ -545,6 +554,7 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
     given = {k: v for k, v in (("Pr", args.pr), ("l", args.l), ("Or", args.or_), ("alpha", args.alpha),
                                ("beta", args.beta)) if v is not None}  # fmt: skip
     urdf = getattr(args, "urdf", None)
+    check_urdf_options(args)
     if urdf is not None:
         if args.hand is not None:
             raise ParameterError("--hand and --urdf both name a hand; give one")
@@ -564,6 +574,19 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
     return replace(hf.hand, **given), hf.limits
 
 
+URDF_ONLY = (("--tips", "tips"), ("--palm-frame", "palm_frame"), ("--xacro", "xacro"), ("--xacro-arg", "xacro_arg"),
+             ("--package-dir", "package_dir"))  # fmt: skip
+"""The options that read a --urdf file, refused without one (issue 39 item 21)."""
+
+
+def check_urdf_options(args: argparse.Namespace) -> None:
+    """A ParameterError for an option of :data:`URDF_ONLY` given without --urdf (it would be ignored)."""
+    if getattr(args, "urdf", None) is None:
+        for opt, attr in URDF_ONLY:
+            if getattr(args, attr, None):
+                raise ParameterError(f"{opt} applies to --urdf FILE (it reads the file); give --urdf or leave it out")
+
+
 def _hand_from_urdf(args: argparse.Namespace, given: dict) -> Hand:
     """--urdf: the file's fingers (read by structure, :func:`~handsynth.interop.import_urdf`); its
     contacts, or the paper's from --or/--beta where it has none. Its couplings become the hand's
@@ -580,7 +603,7 @@ def urdf_options(args: argparse.Namespace) -> str:
     """The --urdf options as a command line takes them (for a line that suggests another command)."""
     import shlex
 
-    parts = ["--urdf", args.urdf, "--tips", args.tips]
+    parts = ["--urdf", args.urdf] + (["--tips", args.tips] if args.tips else [])
     if getattr(args, "palm_frame", None):
         parts += ["--palm-frame", args.palm_frame]
     for d in getattr(args, "package_dir", None) or []:
@@ -646,6 +669,7 @@ def import_from(args: argparse.Namespace, given: dict | None = None):
     --package-dir and --finger-length (default the file's own), and --or/--beta's contacts."""
     from ..hands.hand import contact_offsets
     from ..interop import import_urdf
+    from ..interop.urdf_import import DEFAULT_TIPS
 
     given = given or {}
     if set(given) & {"Pr", "l", "alpha"}:
@@ -659,7 +683,8 @@ def import_from(args: argparse.Namespace, given: dict | None = None):
         kw = {"contacts": ("bases", float(obj["Or"]) / 2)}
     else:  # the paper's object (diameter 0.5) touched at the bases' own angles (the presets' beta = alpha)
         kw = {"default_contacts": "bases"}
-    return import_urdf(args.urdf, args.tips, finger_length=L, palm_frame=getattr(args, "palm_frame", None),
+    tips = args.tips or DEFAULT_TIPS
+    return import_urdf(args.urdf, tips, finger_length=L, palm_frame=getattr(args, "palm_frame", None),
                        xacro_args=xacro_args_from(args) or None, package_dirs=getattr(args, "package_dir", None),
                        xacro=getattr(args, "xacro", None) or None, **kw)  # fmt: skip
 

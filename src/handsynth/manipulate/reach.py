@@ -371,6 +371,19 @@ and ``method="cover"`` (with a coarser ``spacing`` or fewer ``levels``) when ask
 """How :func:`reachable` finds the set."""
 
 
+def resolve_method(hand, actuation, method: str = "auto") -> str:
+    """The method :func:`reachable` runs for ``method`` (``auto`` resolved, before any work):
+    ``grid`` for six independent inputs and point contacts, ``cover`` for a coupled hand with
+    point contacts and at most :data:`COVER_AUTO_INPUTS` inputs, else ``continuation``."""
+    if method != "auto":
+        return method
+    act = _check_actuation(actuation)
+    pads = as_hand(hand).has_pads
+    if not pads and act.n_constraints == 0:
+        return "grid"
+    return "cover" if not pads and act.n_inputs <= COVER_AUTO_INPUTS else "continuation"
+
+
 def reachable(
     hand: Hand | HandDesign,
     start: Grasp | Sequence[float] | str = "auto",
@@ -450,8 +463,7 @@ def reachable(
     if check is not None and (isinstance(check, bool) or not isinstance(check, int) or check < 0):
         raise ParameterError(f"check = {check!r} is outside the allowed range: whole numbers >= 0")
     on_grid = method in ("grid", "lattice") or (method == "auto" and not pads and act.n_constraints == 0)
-    if method == "auto" and not on_grid and not pads and act.n_inputs <= COVER_AUTO_INPUTS:
-        method = "cover"
+    method = resolve_method(hand, act, method) if method == "auto" and not on_grid else method
     if isinstance(spacing, bool) or not isinstance(spacing, int | float) or not 1e-3 <= spacing <= 1.0:
         raise ParameterError(f"spacing = {spacing!r} is outside the allowed range [0.001, 1] (rad)")
     if isinstance(levels, bool) or not isinstance(levels, int) or not 1 <= levels <= 4:

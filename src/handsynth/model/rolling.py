@@ -129,9 +129,14 @@ def rolling_hessian(
     contacts: np.ndarray | None = None,
     forces: bool = False,
     torques: np.ndarray | None = None,
+    strict: bool = True,
 ) -> dict[str, np.ndarray]:
     """``K`` of M9 under force control at ``n`` equilibria, and the servos' ``P``; with
     ``forces``, the contact forces' change along the rolling motion (M10).
+
+    A pose within ``h`` of a finger's reach has a neighbour the differences cannot take: with
+    ``strict`` that is a ParameterError; without, the pose's terms are NaN and ``ok`` (n,) says
+    which poses were differentiated (issue 39 item 10: one boundary pose does not fail a batch).
 
     Parameters
     ----------
@@ -190,16 +195,20 @@ def rolling_hessian(
     nu_n = (nu[:, None] + h * np.concatenate([rate, -rate], axis=1)).reshape(-1, 3, 3)
     nu_n = nu_n / np.linalg.norm(nu_n, axis=2)[..., None]
     q_n, Jp_n, ok, G_n = contact_kinematics(hd, options, P_n, R_n, nu_n, rho, wrenches=True)
-    if not ok.all():
+    if strict and not ok.all():
         raise ParameterError("a finger leaves its reach within the rolling difference step")
+    differentiable = ok.reshape(n, 12).all(axis=1)  # (n,): every neighbour within reach
     torque = np.repeat(load, 12, axis=0) - kdiag * (q_n - rest)  # (12 n, 9): the joints' torques on the fingers
     g = np.einsum("mkj,mk->mj", Jp_n, -torque).reshape(n, 12, 6)
     K = np.swapaxes((g[:, :6] - g[:, 6:]) / (2 * h), 1, 2)  # column j: the difference along twist j
     BJ = B @ Jp0
-    out = {"K": K, "H": 0.5 * (K + np.swapaxes(K, 1, 2)), "P": np.swapaxes(BJ, 1, 2) @ BJ, "Jp": Jp0, "rate": rate}
+    K[~differentiable] = np.nan
+    out = {"K": K, "H": 0.5 * (K + np.swapaxes(K, 1, 2)), "P": np.swapaxes(BJ, 1, 2) @ BJ, "Jp": Jp0, "rate": rate,
+           "ok": differentiable}  # fmt: skip
     if forces:  # M10: lambda_i = G_i tau_i (eq. 6 at the contact point), along the same neighbours
         lam_n = np.einsum("mixy,miy->mix", G_n, torque.reshape(-1, 3, 3)).reshape(n, 12, 3, 3)
         out["dlam"] = np.moveaxis((lam_n[:, :6] - lam_n[:, 6:]) / (2 * h), 1, -1)  # (n, 3, 3, 6)
+        out["dlam"][~differentiable] = np.nan
         t0 = load - kdiag * (q0 - rest)
         out["lam"] = np.einsum("nixy,niy->nix", G0, t0.reshape(n, 3, 3))
         # The paper's servos (one on every joint 1 and tendon), as S11 takes them, in S9's order
@@ -302,9 +311,13 @@ def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, optio
     wide = options.widened(SLACK)
     tol = options.stability_tol
     k_all = np.flatnonzero(eq)
+    undifferentiable = np.zeros(n, bool)
     for c0 in range(0, len(k_all), CHUNK):
         k = k_all[c0 : c0 + CHUNK]
-        t = rolling_hessian(hand, unit, wide, p[k], R[k], st["tau_a"][k], forces=True)
+        t = rolling_hessian(hand, unit, wide, p[k], R[k], st["tau_a"][k], forces=True, strict=False)
+        undifferentiable[k[~t["ok"]]] = True
+        t = {key: v[t["ok"]] for key, v in t.items()}
+        k = k[t["ok"]]
         vals, vecs = np.linalg.eigh(t["H"])
         out["min_eigenvalue"][k] = vals[:, 0]
         mode = vecs[:, :, 0]
@@ -321,7 +334,7 @@ def rolling_stability(hand: Hand | HandDesign, params: ManipulationParams, optio
             target = servo if suffix else out
             target[f"force_margin{suffix}"][k], target[f"moment_margin{suffix}"][k] = fm, mm
             target[f"weakest_force{suffix}"][k] = wf
-    return Stability(equilibrium=eq, kp=kp, **out, **servo)
+    return Stability(equilibrium=eq, kp=kp, **out, **servo, undifferentiable=undifferentiable)
 
 
 def _rolling_margins(terms: dict[str, np.ndarray], st: dict[str, np.ndarray], k: np.ndarray, kp: float, mu: float,
@@ -360,7 +373,8 @@ def rolling_squeeze_stiffness(
     -------
     dict
         As :func:`~handsynth.model.stability.fully_actuated_stiffness`: ``fully``, ``grasped``,
-        ``kp_star`` (NaN where not grasped) and ``lam``.
+        ``kp_star`` (NaN where not grasped) and ``lam``; and ``undifferentiable``, the squeezed
+        poses within the difference step of a finger's reach (not counted as grasped).
     """
     from .stability import FA_CHUNK, check_squeeze, squeezed_grasps
 
@@ -370,13 +384,17 @@ def rolling_squeeze_stiffness(
     p = np.asarray(p, dtype=float).reshape(-1, 3)
     R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
     _, out, g_all, lam_g = squeezed_grasps(hd, params, options, p, R, squeeze)
+    out["undifferentiable"] = np.zeros(len(p), bool)
     wide = options.widened(SLACK)
     for c0 in range(0, len(g_all), FA_CHUNK):
         g, lg = g_all[c0 : c0 + FA_CHUNK], lam_g[c0 : c0 + FA_CHUNK]
         nu = np.broadcast_to(hd.normal_array, (len(g), 3, 3))
         _, _, _, G = contact_kinematics(hd, wide, p[g], R[g], nu, rho, wrenches=True)
         torques = np.linalg.solve(G, lg[..., None])[..., 0].reshape(-1, 9)  # lambda_i = G_i tau_i (eq. 6)
-        terms = rolling_hessian(hd, params, wide, p[g], R[g], np.zeros((len(g), 6)), torques=torques)
-        Jp = terms["Jp"]
-        out["kp_star"][g] = critical_stiffness(terms["H"], np.swapaxes(Jp, 1, 2) @ Jp, options.stability_tol)
+        terms = rolling_hessian(hd, params, wide, p[g], R[g], np.zeros((len(g), 6)), torques=torques, strict=False)
+        ok = terms["ok"]
+        out["undifferentiable"][g[~ok]] = True
+        Jp = terms["Jp"][ok]
+        out["kp_star"][g[ok]] = critical_stiffness(terms["H"][ok], np.swapaxes(Jp, 1, 2) @ Jp, options.stability_tol)
+    out["grasped"] &= ~out["undifferentiable"]
     return out

@@ -85,6 +85,10 @@ class Stability:
         reached: it brings a contact to its cone's boundary, or a tendon to zero tension.
     kp : float or None
         The ``kp`` the servo margins are for.
+    undifferentiable : (n,) array or None
+        With rolling pads, the equilibria within the difference step of a finger's reach, whose
+        holding was not computed (``kp_star`` NaN: not held at any ``kp``); None where every
+        equilibrium was.
     """
 
     equilibrium: np.ndarray
@@ -99,6 +103,7 @@ class Stability:
     moment_margin_servo: np.ndarray | None = None
     weakest_force_servo: np.ndarray | None = None
     kp: float | None = None
+    undifferentiable: np.ndarray | None = None
 
     def held(self, kp: float) -> np.ndarray:
         """``(n,)`` bool: held with servos of stiffness ``kp`` (units of ``k2``): ``kp > kp*``."""
@@ -478,16 +483,18 @@ def summarize(s: Stability, kps: tuple[float, ...] = CURVE_KP) -> dict[str, obje
     poses ``held`` there and the median margins there.
     """
     eq = s.equilibrium
-    k = s.kp_star[eq]
+    skipped = s.undifferentiable if s.undifferentiable is not None else np.zeros_like(eq)
+    k = s.kp_star[eq & ~skipped]  # an undifferentiated equilibrium is never held: in n, not in k's quantiles
     n = int(eq.sum())
     finite = k[np.isfinite(k)]
     out: dict[str, object] = {
         "equilibria": n,
+        "undifferentiable": int((eq & skipped).sum()),
         "stable": int(s.stable.sum()),
-        "kp_star_median": float(np.median(k)) if n else float("nan"),
-        "kp_for_50": float(np.quantile(k, 0.5, method="higher")) if n else float("nan"),
-        "kp_for_90": float(np.quantile(k, 0.9, method="higher")) if n else float("nan"),
-        "kp_star_unbounded": int(n - len(finite)),
+        "kp_star_median": float(np.median(k)) if len(k) else float("nan"),
+        "kp_for_50": float(np.quantile(k, 0.5, method="higher")) if len(k) else float("nan"),
+        "kp_for_90": float(np.quantile(k, 0.9, method="higher")) if len(k) else float("nan"),
+        "kp_star_unbounded": int(len(k) - len(finite)),
         "held_curve": {"kp": [float(x) for x in kps], "held": [int(x) for x in held_curve(k, np.array(kps))]},
         "kp": s.kp,
     }
