@@ -147,17 +147,34 @@ def test_shorthand_file_bad_value():
         parse_hand({"design": {"pr": 1.0, "l": 1.5}})
 
 
-SHARED_HANDS = (
-    __import__("pathlib").Path(__file__).resolve().parents[2] / "shared" / "reference" / "commercial-hands.toml"
-)
-SHARED_REASON = (
-    "the commercial hands' published dimensions (../shared/reference/commercial-hands.toml, the project's "
-    "reference data beside the developers' checkout) are not here: these two checks compare the presets with "
-    "them; the presets themselves ship with the package and are tested without it"
-)
+COMMERCIAL_SHA256 = "4ae01f9020632c956cb799d0ca2378715d57b0b0988522351352c550a86d24ab"
+"""Of shared/reference/commercial-hands.toml when it was copied into the package (2026-12)."""
 
 
-@pytest.mark.skipif(not SHARED_HANDS.exists(), reason=SHARED_REASON)
+def _commercial_hands() -> dict:
+    """The commercial hands' published dimensions, as the package ships them
+    (``handsynth/data/commercial-hands.toml``, copied from the project's reference; its
+    ``[meta]`` says where each number came from)."""
+    import tomllib
+    from importlib import resources
+
+    return tomllib.loads(resources.files("handsynth").joinpath("data/commercial-hands.toml").read_text())
+
+
+def test_shipped_commercial_hands_are_the_shared_reference():
+    """Byte for byte where ../shared is beside the checkout, by the recorded digest where it
+    is not (a user's clone, CI): the presets' checks below read the shipped copy (issue 39
+    item 35: they skipped on a clone)."""
+    import hashlib
+    from importlib import resources
+
+    shipped = resources.files("handsynth").joinpath("data/commercial-hands.toml").read_bytes()
+    shared = __import__("pathlib").Path(__file__).resolve().parents[2] / "shared" / "reference" / "commercial-hands.toml"
+    if shared.exists():
+        assert shipped == shared.read_bytes()
+    assert hashlib.sha256(shipped).hexdigest() == COMMERCIAL_SHA256
+
+
 @pytest.mark.parametrize(
     ("preset", "key", "pr_key", "alpha_key"),
     [
@@ -167,20 +184,15 @@ SHARED_REASON = (
     ],
 )
 def test_commercial_presets_carry_the_reference_numbers(preset, key, pr_key, alpha_key):
-    import tomllib
-
-    ref = tomllib.loads(SHARED_HANDS.read_text())[key]["normalized"]
+    ref = _commercial_hands()[key]["normalized"]
     d = load_hand(preset).hand
     assert (d.Pr, d.l, d.alpha, d.beta) == (ref[pr_key], ref["l"], ref[alpha_key], ref[alpha_key])
 
 
-@pytest.mark.skipif(not SHARED_HANDS.exists(), reason=SHARED_REASON)
 def test_the_general_ihy_preset_has_the_reference_base_layout():
     """Bases from the raw millimetres of the shared reference, turned so that the thumb is
     the model's finger 1 (on -x), over the finger length."""
-    import tomllib
-
-    ref = tomllib.loads(SHARED_HANDS.read_text())["ihy_hand"]
+    ref = _commercial_hands()["ihy_hand"]
     raw, L = ref["raw_mm"], ref["normalized"]["L_mm"]
     turn = np.array([[0.0, 1.0], [-1.0, 0.0]])  # -90 deg: the thumb (0, -38) goes to (-38, 0)
     want = np.array([turn @ raw["base_xy_thumb"], turn @ raw["base_xy_finger1"], turn @ raw["base_xy_finger0"]]) / L
