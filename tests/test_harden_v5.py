@@ -414,3 +414,20 @@ def test_urdf_options_without_a_urdf_are_refused(capsys, command, option, tmp_pa
     code, out, err = run_cli(capsys, *command, *option)
     assert code == 2 and f"{option[0]} applies to --urdf FILE" in err
     assert not (tmp_path / "x.urdf").exists()
+
+
+def test_every_shipped_preset_takes_pads(capsys):
+    """Item 24: ``ihy-general`` refused every pad (its own contacts were rounded to 6 decimals,
+    5e-7 off its sphere). Every shipped preset's contacts lie on one sphere within the rolling
+    test's 1e-9, checked here from the contacts themselves, and the preset's pads hold."""
+    from handsynth.hands.handfile import presets
+
+    for name in presets():
+        hand = load_hand(name).hand
+        hand = hand if isinstance(hand, hs.Hand) else hs.Hand.from_design(hand)
+        rho = np.linalg.norm(hand.contact_array, axis=1)
+        assert np.ptp(rho) <= 1e-9 * rho.max(), (name, rho)
+    code, out, err = run_cli(capsys, "workspace", "--hand", "ihy-general", "--tip-radius", "0.05", "--grid", "coarse",
+                             "--stability")  # fmt: skip
+    assert code == 0, err
+    assert "poses squeezed inside the cones" in out
