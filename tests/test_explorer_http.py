@@ -516,3 +516,31 @@ def test_the_reach_view_is_the_librarys_lattice_reach_and_its_dexterous_workspac
     msg = dash_app.message("rc-run.n_clicks", {**values, "rc-dexterous.value": "tilt=500,spin=0"},
                            box="rc-status.children")  # fmt: skip
     assert "tilt = 500 is outside the allowed range [0, 180] (deg)" in msg
+
+
+def _post(url: str, body: bytes) -> tuple[int, str]:
+    req = urllib.request.Request(url, data=body, headers={"Content-Type": "application/json"})
+    try:
+        with urllib.request.urlopen(req, timeout=10) as r:
+            return r.status, r.read().decode()
+    except urllib.error.HTTPError as exc:
+        return exc.code, exc.read().decode(errors="replace")
+
+
+def test_malformed_requests_are_refused_never_a_500(explorer, dash_app):
+    """Issue 39 item 13: POST bodies ``{}``, ``[]``, ``null`` and a GET with ``..%2f`` in a
+    component-suites path were HTTP 500 with a traceback. Now a 400 that says what is wrong,
+    a 404, and the page's own requests still work."""
+    url = explorer[0]
+    for body in (b"{}", b"[]", b"null", b'"x"', b"3", b"{not json", b'{"output": "a"}', b'{"output": 3}',
+                 b'{"output": "a", "outputs": {"id": "a", "property": "b"}, "inputs": {}}',
+                 b'{"output": "a", "outputs": {"id": "a", "property": "b"}, "inputs": [3]}',
+                 b'{"output": "nothing.children", "outputs": {"id": "nothing", "property": "children"}, "inputs": []}'):  # fmt: skip
+        status, text = _post(url + "_dash-update-component", body)
+        assert status == 400, (body, status, text[:300])
+        assert "Traceback" not in text and len(text.splitlines()) == 1, text[:300]
+    for path in ("_dash-component-suites/..%2f..%2fetc/passwd", "_dash-component-suites/dash/..%2f..%2f__init__.py",
+                 "_dash-component-suites/dash/dcc/..%2fdash_core_components.js"):  # fmt: skip
+        assert _get(url + path) == 404, path
+    assert _get(url) == 200
+    assert NOT_A_PRESET in dash_app.message("preset.value", {"preset.value": "file:nothing"})  # the page still works

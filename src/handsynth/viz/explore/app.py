@@ -37,6 +37,7 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
     app = dash.Dash(__name__, title="handsynth explorer", update_title=None)
     app.server.config["TRUSTED_HOSTS"] = sorted({*LOOPBACK, *hosts})  # any other Host header: 400
     app.server.config["MAX_CONTENT_LENGTH"] = MAX_REQUEST_BYTES  # a larger body: 413, unread
+    _guard_requests(app.server)
     cases = {f"paper {c.label}": c for c in paper_cases()}
     shipped = presets()  # name -> the package's own file: the only hand files the menu opens
     options = [{"label": "custom", "value": "custom"}] + [{"label": k, "value": k} for k in cases] + [
@@ -48,6 +49,62 @@ def make_app(grid: str = "paper", results: tuple[str | Path, ...] = (), hosts: t
     reach_view.register(app, srv)
     results_view.register(app, srv)
     return app
+
+
+_LIST_KEYS = ("inputs", "state", "changedPropIds")
+"""Keys of a callback request's body that Dash reads as lists (``state`` and ``changedPropIds``
+may be absent)."""
+
+
+def _bad_update(body: Any) -> str | None:
+    """Why ``body`` is not a callback request as the page's JavaScript sends one, else None:
+    Dash's own dispatch indexes it without a check (``{}``, ``[]`` or ``null`` were HTTP 500)."""
+    if not isinstance(body, dict):
+        return "the body is not a JSON object"
+    if not isinstance(body.get("output"), str):
+        return "'output' is not a string"
+    if not isinstance(body.get("outputs"), dict | list):
+        return "'outputs' is not an object or a list"
+    if not isinstance(body.get("inputs"), list):
+        return "'inputs' is not a list"
+    for key in _LIST_KEYS:
+        items = body.get(key, [])
+        if not isinstance(items, list):
+            return f"{key!r} is not a list"
+        if key != "changedPropIds" and not all(isinstance(i, dict | list) for i in items):
+            return f"an item of {key!r} is not an object"
+    return None
+
+
+def _guard_requests(server) -> None:
+    """Never an HTTP 500 (issue 39 item 13): a callback request of the wrong shape is a 400
+    with one line; a component-suites path Dash refuses (``..%2f``) a 404; anything else that
+    escapes Dash's own handling a 400 and one log line, not a traceback in the log."""
+    import flask
+    from dash.exceptions import DependencyException
+    from werkzeug.exceptions import HTTPException
+
+    from .common import log
+
+    @server.before_request
+    def _check_update():
+        if flask.request.method == "POST" and flask.request.path.endswith("/_dash-update-component"):
+            why = _bad_update(flask.request.get_json(silent=True))
+            if why is not None:
+                return flask.Response(f"not a callback request: {why}\n", status=400, mimetype="text/plain")
+        return None
+
+    @server.errorhandler(DependencyException)
+    def _not_a_file(_exc):
+        return flask.Response("no such file\n", status=404, mimetype="text/plain")
+
+    @server.errorhandler(Exception)
+    def _refused(exc):
+        if isinstance(exc, HTTPException):  # Flask's own answers (404, 405, 413, a bad Host's 400)
+            return exc
+        log.warning("refused %s %s: %s: %s", flask.request.method, flask.request.path[:200], type(exc).__name__,
+                    str(exc)[:200])  # fmt: skip
+        return flask.Response("the request could not be handled\n", status=400, mimetype="text/plain")
 
 
 def serve(host: str = "127.0.0.1", port: int = 8050, grid: str = "paper", results: tuple[str | Path, ...] = (),
