@@ -249,3 +249,42 @@ def test_the_home_page_links_every_guide():
     home = (ROOT / "docs" / "index.md").read_text()
     guides = [p.name for p in (ROOT / "docs").glob("*.md") if p.name != "index.md"]
     assert [g for g in guides if f"]({g})" not in home] == []
+
+
+def test_the_pad_turns_quoted_in_the_manipulation_guide(capsys):
+    """Issue 39 item 28: docs/manipulation.md's 13.3° needs ``--or 0.4`` (it said "an object
+    0.05 L smaller"). Each turn the guide quotes is what ``manipulate`` prints for the flags it
+    names, to the guide's one decimal."""
+    from tests.conftest import run_cli
+
+    text = (ROOT / "docs" / "manipulation.md").read_text()
+    quoted = re.search(r"turns\n  (\S+)° with point contacts \((\S+)° with pads of 0\.05 L on the same object\)"
+                       r".*?`--tip-radius 0\.05 --or 0\.4`.*?it turns (\S+)°", text, flags=re.S)  # fmt: skip
+    assert quoted, "the guide's pad example moved: update this test"
+    path = ["--grid", "coarse", "--path", "t1=0.05,t2=-0.03@100"]
+    for flags, want in (([], quoted[1]), (["--tip-radius", "0.05"], quoted[2]),
+                        (["--tip-radius", "0.05", "--or", "0.4"], quoted[3])):  # fmt: skip
+        code, out, err = run_cli(capsys, "manipulate", *path, *flags)
+        assert code == 0, err
+        turned = float(re.search(r"turned (\S+) deg", out)[1])
+        assert f"{turned:.1f}" == want, (flags, turned, want)
+
+
+def test_the_grasp_ranges_quoted_in_the_explorer_guide(explorer):
+    """Issue 39 item 28: docs/explorer.md's grasp status, each range with its two stops, is
+    what the explorer's grasp answers over HTTP on the symmetric hand."""
+    from tests.test_explorer_http import Dash
+
+    text = " ".join((ROOT / "docs" / "explorer.md").read_text().split())
+    quoted = re.search(r"at 0\.5 k2: `t1` (\S+) to (\S+), `m1` ±(\S+)\)", text)
+    assert quoted, "the guide's grasp ranges moved: update this test"
+    texts = {f"in-{k}.value": v for k, v in dict(pr="1.5", l="0.5", **{"or": "0.5"}, alpha="pi/3", beta="pi/3",
+                                                   kr="7", tr="0.9", k2="0.5", mu="0.7", kp="").items()}  # fmt: skip
+    start = {**texts, "mv-start.n_clicks": 1, "grid.value": "coarse"}
+    status, out, _ = Dash(explorer[0]).call("mv-start.n_clicks", start)
+    assert status == 200, out
+    got = out["mv-status.children"]
+    lo, hi, m = (q.replace("−", "-") for q in quoted.groups())
+    ranges = {nm: (float(a), float(b)) for nm, a, b in re.findall(r"(\w+) ([-+]\S+) \([^)]*\) to ([-+]\S+)", got)}
+    assert ranges["t1"] == pytest.approx((float(lo), float(hi)), abs=5e-3), ranges
+    assert ranges["m1"] == pytest.approx((-float(m), float(m)), abs=5e-3), ranges
