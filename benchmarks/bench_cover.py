@@ -1,15 +1,16 @@
 """A coupled hand's converged command cover (issue 30 item 5: at most 60 s), and the fast engine
 against the reference on one level, in one run.
 
-Usage: ``python benchmarks/bench_cover.py [--grid paper] [--spacing 0.2] [--levels 3]
+Usage: ``python benchmarks/bench_cover.py [--grid paper] [--spacing 0.2] [--levels 2]
 [--hands yale-model-o-coupled,ihy-general-coupled]``.
 
 For each hand with its real couplings (its hand file's Kr, Tr, limits; kp 100, the central
 grasp of ``--grid``): the cover (``reachable(method="cover")``, docs/model.md M12) from
-``--spacing`` refined until a refinement adds < 2 % of the cells, with its convergence, ranges and
-time; then one level at spacing 0.25 rad on the fast and the reference (NumPy) engine, their cells
-compared and the ratio of their times. The continuation samples the cover replaces (``method=
-"continuation"``, 64 runs x 3 rounds) are timed and counted beside it.
+``--spacing`` refined until a refinement changes its command region by < 10 % (issue 39 item 31),
+at most ``--levels``, with its convergence, ranges and time; then one level at spacing 0.25 rad
+on the fast and the reference (NumPy) engine, their cells compared and the ratio of their times.
+The continuation samples the cover replaces (``method="continuation"``, 64 runs x 3 rounds) are
+timed and counted beside it.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grid", default="paper")
     ap.add_argument("--spacing", type=float, default=0.2)
-    ap.add_argument("--levels", type=int, default=3)
+    ap.add_argument("--levels", type=int, default=mp.cover.LEVELS)
     ap.add_argument("--hands", default="yale-model-o-coupled,ihy-general-coupled")
     args = ap.parse_args()
     grid = hs.get_grid(args.grid)

@@ -535,7 +535,8 @@ def test_malformed_requests_are_refused_never_a_500(explorer, dash_app):
     for body in (b"{}", b"[]", b"null", b'"x"', b"3", b"{not json", b'{"output": "a"}', b'{"output": 3}',
                  b'{"output": "a", "outputs": {"id": "a", "property": "b"}, "inputs": {}}',
                  b'{"output": "a", "outputs": {"id": "a", "property": "b"}, "inputs": [3]}',
-                 b'{"output": "nothing.children", "outputs": {"id": "nothing", "property": "children"}, "inputs": []}'):  # fmt: skip
+                 b'{"output": "nothing.children", "outputs": {"id": "nothing", "property": "children"}, '
+                 b'"inputs": []}'):  # fmt: skip
         status, text = _post(url + "_dash-update-component", body)
         assert status == 400, (body, status, text[:300])
         assert "Traceback" not in text and len(text.splitlines()) == 1, text[:300]

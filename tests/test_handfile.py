@@ -169,7 +169,7 @@ def test_shipped_commercial_hands_are_the_shared_reference():
     from importlib import resources
 
     shipped = resources.files("handsynth").joinpath("data/commercial-hands.toml").read_bytes()
-    shared = __import__("pathlib").Path(__file__).resolve().parents[2] / "shared" / "reference" / "commercial-hands.toml"
+    shared = __import__("pathlib").Path(__file__).resolve().parents[2] / "shared/reference/commercial-hands.toml"
     if shared.exists():
         assert shipped == shared.read_bytes()
     assert hashlib.sha256(shipped).hexdigest() == COMMERCIAL_SHA256

@@ -300,3 +300,32 @@ def test_the_held_cells_the_set_leaves_out_are_walled_off_by_failing_poses(latti
         assert (v["reason"] != "").all() and sum(x["wall"].values()) <= x["wall_cells"]
         assert x["wall"] and "held (not connected on the lattice)" not in x["wall"]
         assert x["cells"] >= 1 and x["wall_cells"] >= len(wall) > 0
+
+
+def test_the_lattices_progress_names_its_stages_and_counts_the_check_cell_by_cell():
+    """Issue 39 item 16: the bar counted the lattice's rounds as "rays" and stood still through the
+    check. Its stages are named (rounds, then cells), the check's counts reach the number of cells
+    checked, and the bar draws the check's unit."""
+    import io
+
+    from handsynth.progress import ProgressBar
+
+    class Recorder(ProgressBar):
+        def __init__(self):
+            super().__init__("reach", "rays", enabled=True, stream=io.StringIO())
+            self.calls = []
+
+        def __call__(self, done, total):
+            self.calls.append((self.label, self.unit, done, total))
+            super().__call__(done, total)
+
+    bar = Recorder()
+    r = mp.reachable(SYMMETRIC_HAND, grid=COARSE, kp=KP, method="lattice", check=60, progress=bar)
+    bar.close()
+    check = [c for c in bar.calls if c[0] == "reach check"]
+    assert {c[1] for c in check} == {"cells"} and [c for c in bar.calls if c[0] == "reach lattice"]
+    done = [c[2] for c in check]
+    assert done == sorted(done) and len(done) >= r.lattice.checked - 1  # one call a cell tried, in order
+    assert check[-1][2] == check[-1][3] >= r.lattice.checked - 1
+    assert all(d <= t for _, _, d, t in check)
+    assert "reach check [" in bar.stream.getvalue() and " cells " in bar.stream.getvalue()

@@ -32,15 +32,22 @@ class ProgressBar:
         self._last = 0.0
         self._drawn = False
 
-    def __call__(self, done: int, total: int) -> None:
-        """Report ``done`` of ``total``."""
+    def __call__(self, done: int, total: int | None) -> None:
+        """Report ``done`` of ``total``; ``total`` None (not known yet, e.g. a search's first level)
+        draws the count and the rate and no ETA rather than a guess that recedes."""
         if not self.enabled:
             return
         now = time.perf_counter()
-        if done < total and now - self._last < 0.1:
+        if (total is None or done < total) and now - self._last < 0.1:
             return
         self._last = now
         elapsed = max(now - self.t0, 1e-9)
+        if total is None:
+            self.stream.write(f"\r{self.label}  {done:,} {self.unit} so far  {_human(done / elapsed)}/s  "
+                              "(total not known yet)   ")  # fmt: skip
+            self.stream.flush()
+            self._drawn = True
+            return
         frac = done / total if total else 1.0
         rate = done / elapsed
         eta = (total - done) / rate if rate > 0 else float("inf")
@@ -52,6 +59,15 @@ class ProgressBar:
         )
         self.stream.flush()
         self._drawn = True
+
+    def stage(self, label: str, unit: str) -> None:
+        """Start counting another stage of the same job: the line drawn so far ends, and the next
+        is ``label`` in ``unit`` with its own rate and ETA (a lattice's rounds, then its check's
+        cells: issue 39 item 16)."""
+        self.close()
+        self.label, self.unit = label, unit
+        self.t0 = time.perf_counter()
+        self._last = 0.0
 
     def close(self) -> None:
         """End the line, if anything was drawn."""

@@ -84,31 +84,33 @@ def add(sub: argparse._SubParsersAction) -> None:
         "grid's poses held at --kp that holds the start, checked by continuation runs along --rays directions "
         "(--method lattice: without the grid's walls). A hand with couplings has fewer inputs and reaches a set "
         "of fewer dimensions: it is covered in command space (--method cover: a lattice of its commands joined by "
-        "continuation from the grasp, refined until a refinement adds < 2 % of its cells), and reported as the "
-        "reached poses' ranges, the grid cells they fall in and the command region. A hand whose pads roll "
-        "(--tip-radius) has a state that a pose does not fix: it is sampled by continuation along --rays "
+        "continuation from the grasp, refined until a refinement changes its command region by < 10 %), and "
+        "reported as the reached poses' ranges, the grid cells they fall in and the command region. A hand whose "
+        "pads roll (--tip-radius) has a state that a pose does not fix: it is sampled by continuation along --rays "
         "directions of its commands (a lower bound of the set; --method cover covers it too, slowly). "
         "--method continuation samples any hand the same way.",
         formatter_class=HelpFormatter,
     )
     _common(p)
+    from ..manipulate.cover import LEVELS, MAX_LEVELS, MIN_SPACING, SPACING
+
     g = p.add_argument_group("continuation")
     g.add_argument("--method", choices=("auto", "grid", "lattice", "cover", "continuation"), default="auto",
                    help="grid: the held grid poses connected to the start (six inputs, point contacts); "
                         "lattice: the same without the grid's walls, on the grid extended at its own spacing "
                         "while the set touches its sides (tilt to 180, spin to +-180 deg); cover: a lattice of "
-                        "the commands joined by continuation from the grasp, halved until a refinement adds "
-                        "< 2 %% of its cells (any hand); continuation: samples of continuation runs; auto: grid "
-                        "where it applies, cover for a coupled hand of up to four inputs, continuation for rolling "
-                        "pads and five inputs")  # fmt: skip
+                        "the commands joined by continuation from the grasp, halved until a refinement changes "
+                        "its command region by < 10 %% (any hand); continuation: samples of continuation runs; "
+                        "auto: grid where it applies, cover for a coupled hand of up to four inputs, continuation "
+                        "for rolling pads and five inputs")  # fmt: skip
     g.add_argument(
         "--spacing",
         type=number,
-        default=0.2,
-        help="--method cover: the command lattice's first spacing (rad), halved at each level",
+        default=SPACING,
+        help=f"--method cover: the command lattice's first spacing (rad, {MIN_SPACING:g}-1), halved at each level",
     )
-    g.add_argument("--levels", type=count(1), default=3,
-                   help="--method cover: the most spacings it is refined through (1-4)")  # fmt: skip
+    g.add_argument("--levels", type=count(1), default=LEVELS,
+                   help=f"--method cover: the most spacings it is refined through (1-{MAX_LEVELS})")  # fmt: skip
     g.add_argument("--dexterous", type=_orientation_set("tilt", "spin"), default=None, metavar="tilt=T,spin=S",
                    help="the dexterous workspace (Merlet): the positions where every orientation with tilt <= T "
                         "and |spin| <= S (deg) is reached; with --method grid (orientations within the grid's) "
@@ -317,6 +319,7 @@ def _print_lattice(lat: dict[str, Any], grid_name: str) -> None:
 def run_reach(args: argparse.Namespace) -> int:
     from .. import manipulate as mp
     from ..io import check_output_file, json_safe
+    from ..manipulate.cover import CONVERGED
     from ..progress import ProgressBar
 
     hand, options, params, kp, actuation, grid, start = _setup(args)
@@ -403,7 +406,11 @@ def run_reach(args: argparse.Namespace) -> int:
         cov = out["cover"]
         for line in levels:
             print(line)
+        last = cov["levels"][-1]
         state = "converged" if cov["converged"] else "not converged (a finer --spacing or more --levels)"
+        if last["added"] is not None:
+            state += (f": the last refinement changed the command region by {100 * (last['added'] + last['lost']):.1f} "
+                      f"% (converged below {100 * CONVERGED:g} %)")  # fmt: skip
         print(f"cover      {cov['cells']:,} cells at spacing {cov['spacing']:g} rad, {state}; command volume "
               f"{cov['command_volume']:.4g} rad^{len(cov['inputs'])}")  # fmt: skip
         for k, (a, b) in cov["command_ranges"].items():

@@ -526,6 +526,7 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
         raise ParameterError(f"grid {base.name!r} has n_tilt = {base.n_tilt} and n_spin = {base.n_spin}: the "
                              "lattice grows at the grid's own orientation spacing, which needs n_tilt >= 1 and "
                              "n_spin >= 3")  # fmt: skip
+    _stage(progress, "reach lattice", "rounds")
     ext = {"rings": 0, "below": 0, "above": 0, "tilt": 0, "spin": 0}
     capped: set[str] = set()
     rounds = 0
@@ -551,10 +552,18 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
         ext = nxt
     inside = int((g.base_index(cells) >= 0).sum())
     limits = _limits(sys, g, cells, capped)
-    checked, confirmed, via = _check(sys, grasp, g, cells, parents, check)
+    _stage(progress, "reach check", "cells")
+    checked, confirmed, via = _check(sys, grasp, g, cells, parents, check, progress)
     return LatticeReach(lattice=g, cells=cells, parents=parents, inside=inside, capped=sorted(capped),
                         limits=limits, checked=checked, confirmed=confirmed, rounds=rounds,
                         via=via if checked else None)  # fmt: skip
+
+
+def _stage(progress, label: str, unit: str) -> None:
+    """Tell a progress bar that supports stages (:meth:`handsynth.progress.ProgressBar.stage`)
+    what it counts next; a plain ``progress(done, total)`` callable just gets the counts."""
+    if progress is not None and hasattr(progress, "stage"):
+        progress.stage(label, unit)
 
 
 def extreme_cells(lat: LatticeReach, direction: str, n: int = 10) -> np.ndarray:
@@ -747,14 +756,15 @@ reached."""
 
 
 def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray,
-           check: int | None) -> tuple[int, int, np.ndarray]:  # fmt: skip
+           check: int | None, progress=None) -> tuple[int, int, np.ndarray]:  # fmt: skip
     """Continuation paths to the cells, outward from the start in the search's order: each cell
     from a neighbour a path already reached (its parent first, then up to :data:`RETRIES` others),
     by one straight command segment of :data:`CHECK_STEPS` steps between the two cells' commands
     (``u = B q + a / kp``, eq. 12); then once more for the cells whose neighbours were reached
     later. ``check``: the first cells of the search's order to check (default all). Returns
     ``(checked, confirmed, via)``: ``via`` the cell each confirmed cell was reached from
-    (:attr:`LatticeReach.via`)."""
+    (:attr:`LatticeReach.via`). ``progress(done, total)``: the cells tried so far of the ``n``
+    to check, both sweeps (the second counts again from the first's end)."""
     from .checks import _holding_commands
     from .paths import Grasp, _continue
 
@@ -777,10 +787,16 @@ def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray,
     tried: dict[int, set[int]] = {}
     steps = np.linspace(0.0, 1.0, CHECK_STEPS + 1)[:, None]
     where = {int(c): k for k, c in enumerate(cells)}
+    total = done = n - 1  # the second sweep adds the cells the first left unreached
     for sweep in range(2):
+        if sweep == 1:
+            done, total = n - 1, n - 1 + sum(k not in state for k in range(1, n))
         for k in range(1, n):
             if k in state:
                 continue
+            done = k if sweep == 0 else done + 1
+            if progress is not None:
+                progress(done, total)
             first = where.get(int(parents[k]), -1) if sweep == 0 else -1
             others = [j for j in neighbours.get(k, []) if j in state and j != first]
             order = ([first] if first in state else []) + others
@@ -795,5 +811,7 @@ def _check(sys, grasp, g: LatticeGrid, cells: np.ndarray, parents: np.ndarray,
                     state[k] = Grasp(p=traj.p[-1], R=traj.R[-1], u=traj.u[-1], nu=traj.reaction[-1])
                     via[k] = j
                     break
+    if progress is not None:
+        progress(total, total)
     via[0] = -1
     return n, len(state) - (0 if at_cell else 1), via

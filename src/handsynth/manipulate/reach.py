@@ -15,6 +15,7 @@ from ..model.kinematics import as_hand
 from ..model.stability import check_servo_stiffness
 from .checks import _holding_commands, _validate
 from .cover import LEVELS as COVER_LEVELS
+from .cover import MIN_SPACING
 from .cover import SPACING as COVER_SPACING
 from .paths import Grasp, NoHeldStartError, Trajectory, _continue, _grasp
 from .system import DEFAULT_KP, _check_actuation, _System
@@ -399,7 +400,7 @@ def reachable(
     generations: int | None = None,
     engine: str = "fast",
     seed: int = 0,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[int, int | None], None] | None = None,
     method: str = "auto",
     check: int | None = 1000,
     spacing: float = COVER_SPACING,
@@ -425,8 +426,9 @@ def reachable(
         (nearest the start; None: all of them).
     spacing, levels : float, int
         ``cover``: the command lattice's first spacing (rad) and the most levels it is halved
-        through until a refinement adds fewer than 2 % of the cells (M12,
-        :func:`handsynth.manipulate.cover.command_cover`). ``log``: one line a level.
+        through until a refinement changes the command region by less than 10 % of it (M12,
+        :func:`handsynth.manipulate.cover.command_cover`); spacing in [:data:`MIN_SPACING`, 1].
+        ``log``: one line a level.
     grid : PoseGrid, optional
         Default the paper grid.
     rays : int, optional
@@ -464,8 +466,9 @@ def reachable(
         raise ParameterError(f"check = {check!r} is outside the allowed range: whole numbers >= 0")
     on_grid = method in ("grid", "lattice") or (method == "auto" and not pads and act.n_constraints == 0)
     method = resolve_method(hand, act, method) if method == "auto" and not on_grid else method
-    if isinstance(spacing, bool) or not isinstance(spacing, int | float) or not 1e-3 <= spacing <= 1.0:
-        raise ParameterError(f"spacing = {spacing!r} is outside the allowed range [0.001, 1] (rad)")
+    if isinstance(spacing, bool) or not isinstance(spacing, int | float) or not MIN_SPACING <= spacing <= 1.0:
+        raise ParameterError(f"spacing = {spacing!r} is outside the allowed range [{MIN_SPACING:g}, 1] (rad; the "
+                             "levels halve it, so the finest is spacing / 2^(levels - 1))")  # fmt: skip
     if isinstance(levels, bool) or not isinstance(levels, int) or not 1 <= levels <= 4:
         raise ParameterError(f"levels = {levels!r} is outside the allowed range [1, 4]")
     for name, v, lo, hi in (("ray_length", ray_length, 0.0, 10.0), ("ray_step", ray_step, 1e-5, 1.0)):
