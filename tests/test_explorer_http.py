@@ -545,3 +545,54 @@ def test_malformed_requests_are_refused_never_a_500(explorer, dash_app):
         assert _get(url + path) == 404, path
     assert _get(url) == 200
     assert NOT_A_PRESET in dash_app.message("preset.value", {"preset.value": "file:nothing"})  # the page still works
+
+
+def test_another_pages_uploads_do_not_push_this_pages_hand_file_out(explorer):
+    """Issue 39 item 17: the caches were one LRU for all pages, so another page's 64 uploads
+    evicted this page's hand file. Each page has its own share now: page B's 70 uploads push
+    out only B's own oldest (a page keeps its 32 latest), and page A's hand still evaluates."""
+    url, _ = explorer
+    a, b = Dash(url), Dash(url)
+    hand = (
+        b"name = 'mine'\n"
+        + b"".join(
+            b"[[finger]]\ngamma = %s\nradius = 0.4\nl = 0.55\nd = 0.45\n" % g for g in (b"3.14159", b"1.0", b"-1.0")
+        )
+        + b"[object]\ncontacts = [[-0.15, 0, 0], [0.075, 0.13, 0], [0.075, -0.13, 0]]\n"
+    )
+    status, out, _ = a.call("upload.contents", _upload(hand, "mine.toml"))
+    assert status == 200 and "general hand mine" in out["hand-note.children"], out
+    key_a = out["general-key.data"]
+    keys_b = []
+    for _ in range(70):
+        status, out, _ = b.call("upload.contents", _upload(hand, "theirs.toml"))
+        assert status == 200
+        keys_b.append(out["general-key.data"])
+    grid = {"grid.value": "tiny", **{f"in-{k}.value": v for k, v in dict(
+        pr="1.5", l="0.5", alpha="pi/3", beta="pi/3", kr="7", tr="0.9", k2="0.5", mu="0.7", kp="",
+        **{"or": "0.5"}).items()}}  # fmt: skip
+    update = "views.figure...torque"
+    status, out, _ = a.call("grid.value", {**grid, "general-key.data": key_a}, output=update)
+    assert status == 200 and out.get("message.children") == "" and "views.figure" in out, out.get("message.children")
+    status, out, _ = b.call("grid.value", {**grid, "general-key.data": keys_b[0]}, output=update)
+    assert "no longer held" in out["message.children"]  # B's own oldest: past its share of 32
+    status, out, _ = b.call("grid.value", {**grid, "general-key.data": keys_b[-32]}, output=update)
+    assert out.get("message.children") == "" and "views.figure" in out
+
+
+def test_a_cache_gives_each_page_its_share_and_bounds_the_whole():
+    """The rule behind the explorer's caches (issue 39 item 17), on the cache itself: past the
+    total, the page holding the most loses its oldest; a page within its share loses nothing."""
+    from handsynth.viz.explore.common import _Cache, new_client
+
+    cache = _Cache(size=4, total=6)
+    a, b, c = new_client(), new_client(), new_client()
+    ka = [cache.put(("a", i), a) for i in range(2)]
+    kb = [cache.put(("b", i), b) for i in range(10)]
+    assert [cache.get(k, a) for k in ka] == [("a", 0), ("a", 1)]  # B's ten never touch A's two
+    assert [cache.get(k, b) for k in kb] == [None] * 6 + [("b", i) for i in range(6, 10)]  # B's own 4
+    kc = [cache.put(("c", i), c) for i in range(3)]  # past 6: the largest page gives up its oldest
+    # c's first two push out B's oldest two (B held 4); its third its own (then C held the most)
+    assert len(cache.items) == 6 and [cache.get(k, c) for k in kc] == [None, ("c", 1), ("c", 2)]
+    assert [cache.get(k, b) for k in kb[6:]] == [None, None, ("b", 8), ("b", 9)]
+    assert [cache.get(k, a) for k in ka] == [("a", 0), ("a", 1)]  # A, within its share of 2, keeps both

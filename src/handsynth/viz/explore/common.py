@@ -73,25 +73,51 @@ class _Cache:
     """What the server holds for its pages (views, hand files, tables, grasps), each under a key
     that cannot be guessed and that only the page that made it may use: an entry is stored with
     its page's client token (:func:`new_client`) and a request carrying another page's token, or
-    none, gets nothing."""
+    none, gets nothing.
 
-    def __init__(self, size: int = 16):
-        self.size, self.items, self.lock = size, OrderedDict(), threading.Lock()
+    Each page has its own share (issue 39 item 17: one LRU for all pages let another page's 64
+    uploads push this page's hand file out): a page keeps its ``size`` most recent entries, and
+    where all pages together hold more than ``total`` (default ``4 size``), the oldest entry of
+    the page that holds the most goes first. A page that holds no more than its fair share
+    (``total`` over the pages holding entries) loses nothing to another page's work.
+    """
+
+    def __init__(self, size: int = 16, total: int | None = None):
+        self.size, self.total, self.lock = size, 4 * size if total is None else total, threading.Lock()
+        self.items: dict[str, tuple[str, Any]] = {}  # key -> (owner, value)
+        self.pages: OrderedDict[str, OrderedDict[str, None]] = OrderedDict()  # owner -> its keys, oldest first
 
     def put(self, value: Any, client: Any) -> str:
         owner = check_client(client)
         with self.lock:
             key = secrets.token_urlsafe(KEY_BYTES)
             self.items[key] = (owner, value)
-            while len(self.items) > self.size:
-                self.items.popitem(last=False)
+            mine = self.pages.setdefault(owner, OrderedDict())
+            mine[key] = None
+            self.pages.move_to_end(owner)
+            while len(mine) > self.size:
+                self._drop(owner)
+            while len(self.items) > self.total:
+                # the page with the most entries; among equals the least recently used (first in order)
+                self._drop(max(self.pages, key=lambda o: len(self.pages[o])))
             return key
+
+    def _drop(self, owner: str) -> None:
+        keys = self.pages[owner]
+        key, _ = keys.popitem(last=False)
+        del self.items[key]
+        if not keys:
+            del self.pages[owner]
 
     def get(self, key: Any, client: Any) -> Any:
         owner = check_client(client)
         with self.lock:
             item = self.items.get(key) if isinstance(key, str) and key else None
-        return item[1] if item is not None and secrets.compare_digest(item[0], owner) else None
+            if item is None or not secrets.compare_digest(item[0], owner):
+                return None
+            self.pages[owner].move_to_end(key)  # a used entry is this page's most recent
+            self.pages.move_to_end(owner)
+            return item[1]
 
 
 KEY_BYTES = 18
@@ -248,10 +274,11 @@ class Server:
     roots: Any
     cases: dict
     shipped: dict
-    cache: _Cache = field(default_factory=_Cache)  # the views of the last evaluations (a click needs them)
-    hands: _Cache = field(default_factory=lambda: _Cache(size=64))  # hand files, apart: views never push one out
-    tables: _Cache = field(default_factory=lambda: _Cache(size=8))  # opened results tables, paged from here
-    moves: _Cache = field(default_factory=lambda: _Cache(size=16))  # grasps the moving view starts from
+    # each page its own share of each (_Cache); the totals bound the server's memory
+    cache: _Cache = field(default_factory=lambda: _Cache(size=8, total=32))  # the last evaluations' views
+    hands: _Cache = field(default_factory=lambda: _Cache(size=32, total=256))  # hand files: views never push one out
+    tables: _Cache = field(default_factory=lambda: _Cache(size=4, total=8))  # opened results tables, paged from here
+    moves: _Cache = field(default_factory=lambda: _Cache(size=8, total=32))  # grasps the moving view starts from
 
     def resolve(self, texts, grid_name, general, client):
         """The hand the boxes and the chosen hand file describe: ``(hand, design, params, limits,
