@@ -431,3 +431,50 @@ def test_every_shipped_preset_takes_pads(capsys):
                              "--stability")  # fmt: skip
     assert code == 0, err
     assert "poses squeezed inside the cones" in out
+
+
+def _model_o_padded():
+    from handsynth.cli import build_parser
+    from handsynth.cli.manipulate import _setup
+
+    args = build_parser().parse_args("manipulate --hand yale-model-o-coupled --kr 7 --tr 0.9 --or 0.2 "
+                                     "--tip-radius 0.05 --path x".split())  # fmt: skip
+    return _setup(args)
+
+
+def test_a_padded_path_ends_in_the_same_place_at_any_step_size():
+    """Item 11: the padded Model O's spread=0.2 stopped "no convergence" after 67 of 100 steps
+    and 362 of 400: Newton took the symmetric part of a residual that with pads is not a
+    gradient, converged linearly (12 iterations a step, the most) and stopped where that ran out.
+    With the difference quotients as they are, Newton converges in a few iterations and both step
+    sizes reach the path's end at the same turn; every step is held (the reference checks)."""
+    from handsynth import manipulate as mp
+    from handsynth.manipulate.paths import _log
+
+    hand, options, params, kp, act, grid, start = _model_o_padded()
+    g = mp.start_grasp(hand, start, params=params, options=options, kp=kp, actuation=act, grid=grid)
+    turns = []
+    for n in (100, 400):
+        tr = mp.follow(hand, g, f"spread=0.2@{n}", params=params, options=options, kp=kp, actuation=act)
+        assert tr.stop == "end of path" and len(tr.p) == n + 1, (n, len(tr.p), tr.stop)
+        assert np.median(tr.iterations[1:]) <= 8  # a step's Newton iterations, all its fixed-point rounds
+        assert (tr.min_eigenvalue > 0.5).all()  # far from a fold all the way: the stop was the solver
+        turns.append(math.degrees(float(np.linalg.norm(_log(tr.R[-1] @ tr.R[0].T)))))
+    assert abs(turns[0] - turns[1]) < 0.1 and turns[0] > 39.0, turns
+
+
+def test_a_padded_barrett_reaches_past_its_start_and_says_so_when_nothing_is_reached(capsys):
+    """Item 11: ``reach --hand barrett --tip-radius 0.05`` gave 64 samples, every range 0..0 and
+    every run "no convergence" (the same Newton, and a fixed point given 30 rounds where its
+    error turns in a 2-cycle): that read like a result. Now the runs move, and their stops are
+    the model's (slip, a slack tendon, a limit); where no run gets past its first step, the
+    output says plainly that nothing was reached."""
+    code, text, _ = run_cli(capsys, "reach", "--hand", "barrett", "--tip-radius", "0.05", "--rays", "8", "--json")
+    got = json.loads(text)
+    assert code == 0 and got["rays_moved"] > 0 and "no convergence" not in got["ray_stops"], got["ray_stops"]
+    assert got["ranges"]["tilt"][1] > 1.0 and got["ranges"]["x"][1] - got["ranges"]["x"][0] > 0.01
+    code, out, _ = run_cli(capsys, "reach", "--hand", "barrett", "--tip-radius", "0.05", "--rays", "8",
+                           "--ray-step", "0.5")  # fmt: skip
+    assert code == 0 and "reached    nothing beyond the start: every one of the 8 continuation runs" in out, out
+    code, out, _ = run_cli(capsys, "reach", "--hand", "barrett", "--tip-radius", "0.05", "--rays", "8")
+    assert code == 0 and "nothing beyond the start" not in out and "continuation samples" in out

@@ -185,9 +185,17 @@ def test_pads_in_hand_files_and_their_errors(tmp_path, capsys):
     f.write_text(text)
     code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", str(f))
     assert code == 2 and "finger 3: tip_radius = 0.5 must be smaller" in err and err.count("\n") == 1, err
-    # rolling needs the object's sphere: contacts rounded to 6 decimals (the free ihy-general preset,
-    # 5e-7 off it) are refused in one line that says how to write them; the expressions' preset runs
-    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "ihy-general", "--tip-radius", "0.05",
+    # rolling needs the object's sphere: contacts rounded to 6 decimals (ihy-general's, as the preset
+    # had them before issue 39 item 24: 5e-7 off it) are refused in one line that says how to write
+    # them; the expressions' preset runs
+    from importlib import resources
+
+    rounded = tmp_path / "ihy-rounded.toml"
+    text = resources.files("handsynth").joinpath("data/hands/ihy-general.toml").read_text()
+    start = text.index("contacts = [")
+    rounded.write_text(text[:start] + "contacts = [[-0.15, 0.0, 0.0], [0.116605, 0.094358, 0.0], "
+                       "[0.116605, -0.094358, 0.0]]\n")  # fmt: skip
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", str(rounded), "--tip-radius", "0.05",
                            "--stability")  # fmt: skip
     assert code == 2 and "0.1500005" in err and "write them as expressions" in err and err.count("\n") == 1, err
     code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "ihy-general-coupled", "--tip-radius",

@@ -390,11 +390,14 @@ def run_reach(args: argparse.Namespace) -> int:
             else "lattice cells (the held poses connected to the start, without the grid's walls)"
             if reach.method == "lattice" else f"cells of the command cover ({why})" if reach.method == "cover"
             else f"continuation samples, a lower bound ({why})")  # fmt: skip
+    reached = f"{reach.n:,} {what}" + ("" if reach.lattice is not None else f"; {out['grid_cells']:,} grid cells")
+    if reach.method == "continuation" and out["rays"] and not out["rays_moved"]:  # issue 39 item 11
+        reached = (f"nothing beyond the start: every one of the {out['rays']} continuation runs stopped at its "
+                   "first step (how, below); the ranges are the start's")  # fmt: skip
     print(f"hand       {out['hand']}  ({actuation.describe()}; Kr {params.Kr:g}, Tr {params.Tr:g})\n"
           f"grid       {grid.name}: under-actuated {reach.under_actuated:,}, stable {reach.stable:,}, "
           f"held at kp {kp:g}: {reach.valid:,}\n"
-          f"reached    {reach.n:,} {what}"
-          + ("" if reach.lattice is not None else f"; {out['grid_cells']:,} grid cells"))  # fmt: skip
+          f"reached    {reached}")  # fmt: skip
     for k in ("x", "y", "z"):
         mm = f"  ({out['si']['ranges_mm'][k][0]:+.1f} .. {out['si']['ranges_mm'][k][1]:+.1f} mm)" if "si" in out else ""
         print(f"  {k:<8} {rng[k][0]:+.4f} .. {rng[k][1]:+.4f} finger lengths{mm}")

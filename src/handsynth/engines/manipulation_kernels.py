@@ -20,12 +20,14 @@ from .pose_kernel import J_P, NJ_POSE, NV_POSE, POSE_OK, V_TH, pose_jacobian, so
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", nogil=True)
-def linearize(geo, mode, p, R, ct, nt, u, nu, Bm, Cm, c0, kdiag, rest, kp, h, K, rhs, q0, Jp0, scratch):
+def linearize(geo, mode, p, R, ct, nt, u, nu, Bm, Cm, c0, kdiag, rest, kp, h, K, rhs, q0, Jp0, scratch, sym):
     """Fill ``K`` ((6 + n_c)^2), ``rhs`` (6 + n_c) of the Newton step at pose ``(p, R)``, and
     ``q0`` (9), ``Jp0`` (9, 6) there; False where a finger fails at any of the 13 poses.
 
     ``ct``, ``nt``: contacts and normals in the object frame (3, 3). ``scratch`` (13, 6): the
-    gradients.
+    gradients. ``sym``: the difference quotients' symmetric part (point contacts, whose residual
+    is the energy's gradient), else the quotients as they are (pads:
+    :meth:`handsynth.manipulate.system._System._linearize`).
     """
     m, nc = Bm.shape[0], Cm.shape[0]
     Rs = np.empty(9)
@@ -90,7 +92,10 @@ def linearize(geo, mode, p, R, ct, nt, u, nu, Bm, Cm, c0, kdiag, rest, kp, h, K,
             K[a, b] = 0.0
     for a in range(6):
         for b in range(6):
-            K[a, b] = 0.25 * ((scratch[1 + b, a] - scratch[7 + b, a]) + (scratch[1 + a, b] - scratch[7 + a, b])) / h
+            if sym:
+                K[a, b] = 0.25 * ((scratch[1 + b, a] - scratch[7 + b, a]) + (scratch[1 + a, b] - scratch[7 + a, b])) / h
+            else:
+                K[a, b] = 0.5 * (scratch[1 + b, a] - scratch[7 + b, a]) / h
         rhs[a] = -scratch[0, a]
     for c in range(nc):
         t = -c0[c]

@@ -473,8 +473,18 @@ ROLL_TOL = 1e-10
 """The rolling step's fixed point (M8) stops when the contacts' directions move less than this
 (the contacts then stand within ``1e-10 rho`` of their rolled place; Newton's own poses are good
 to about its ``STEP_TOL`` squared, and the fixed point's last changes are of order 1e-11)."""
-MAX_ROLL = 30
-"""... or after this many equilibria; a step that does not settle ends the path ("no convergence")."""
+MAX_ROLL = 60
+"""... or after this many equilibria (30 before issue 39: see :data:`ROLL_FLOOR`); a step that
+does not settle ends the path ("no convergence") unless its last change is below
+:data:`ROLL_FLOOR`."""
+ROLL_FLOOR = 1e-8
+"""A step whose fixed point is still moving the contacts after :data:`MAX_ROLL` equilibria, but by
+less than this (1e-8 rho), is taken: it contracts, slowly, near the equilibria's own noise. Issue 39
+item 11: the Barrett's padded start (servos at 10,000 k2) turns the fixed point's error about in
+a 2-cycle that Aitken's scalar step does not remove (its ratio flips sign, +-0.6), and 54 of 192
+runs ended "no convergence" at their first step after 30 equilibria, with a last change of 1e-10
+to 4e-8. With 60 they settle below ``ROLL_TOL``; a step of a worse 2-cycle that is within this
+floor after 60 is taken rather than called a stop."""
 
 
 def _roll(sys: _System, nu: np.ndarray, q0: np.ndarray, q1: np.ndarray, R0: np.ndarray, R1: np.ndarray) -> np.ndarray:
@@ -560,7 +570,7 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
         p_try, R_try = p + d[:3], _expm1(d[3:6]) @ R
         guess = nu_c + _extrapolate(history)
         guess /= np.linalg.norm(guess, axis=1)[:, None]
-        total, settled, step, last = 0, False, None, None
+        total, settled, step, last, change = 0, False, None, None, None
         for _ in range(MAX_ROLL):
             sys.set_contacts(guess, hand=False)
             p2, R2, nu2, lin2, it, err = sys.newton(U[k], p_try, R_try, nu + d[6:])
@@ -582,6 +592,8 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
                     nxt = rolled + lam / (1.0 - lam) * change
             last = change
             guess, p_try, R_try = nxt / np.linalg.norm(nxt, axis=1)[:, None], p2, R2
+        if not settled and err is None and change is not None and np.abs(change).max() < ROLL_FLOOR:
+            settled, guess = True, rolled - change  # the contacts the step was solved at
         if not settled:
             sys.set_contacts(nu_c)
             if err is not None:

@@ -121,6 +121,7 @@ class Reach:
             "valid": self.valid, "under_actuated": self.under_actuated, "stable": self.stable,
             "ranges": self.ranges(), "agreement": self.agreement, "off_grid": self.off_grid, "rays": len(self.rays),
             "ray_stops": _count([t.stop for t in self.rays]), "start": self.start.p.tolist(),
+            "rays_moved": sum(len(t.p) > 1 for t in self.rays),
         }  # fmt: skip
         if self.lattice is not None:
             out["lattice"] = self.lattice.summary()

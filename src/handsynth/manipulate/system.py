@@ -203,7 +203,7 @@ class _System:
         if self.engine == "fast":
             ok = self._mk.linearize(self._geo, self._mode, p, R, self._ct, self._nt, u, nu, self._Bc, self._Cc,
                                     self.c0, self.kdiag, self.rest, float(self.kp), FD_STEP, self._K, self._rhs,
-                                    self._q0, self._Jp0, self._scratch)  # fmt: skip
+                                    self._q0, self._Jp0, self._scratch, not self.h.has_pads)  # fmt: skip
             if not ok:
                 return None
             lin = {"K": self._K.copy(), "rhs": self._rhs.copy(), "q": self._q0.copy(), "Jp": self._Jp0.copy()}
@@ -213,7 +213,15 @@ class _System:
             return None
         g = self.gradient(kin["q"], kin["Jp"], u, nu)
         H = (g[1:7] - g[7:]).T / (2 * FD_STEP)
-        H = 0.5 * (H + H.T)
+        if not self.h.has_pads:
+            # Point contacts: the residual J_p^T grad E is the energy's gradient (J_p = dq/dy), so
+            # its Jacobian is symmetric at an equilibrium and the symmetric part drops the
+            # differences' noise. With pads it is not a gradient (the forces act at the contacts,
+            # J_p; the pads' centres move by J_t^-1, _pad_constraints): the symmetric part made
+            # Newton linear and a path stop "no convergence" at a place that moved with the step
+            # (issue 39 item 11: the padded Model O's spread=0.2 stopped after 67 of 100 steps
+            # and 362 of 400; with the quotients as they are it ends both, at 40.0 deg).
+            H = 0.5 * (H + H.T)
         A = self.C @ kin["Jp"][0]
         K = np.zeros((6 + nc, 6 + nc))
         K[:6, :6], K[:6, 6:], K[6:, :6] = H, A.T, A
