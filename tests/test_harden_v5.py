@@ -478,3 +478,32 @@ def test_a_padded_barrett_reaches_past_its_start_and_says_so_when_nothing_is_rea
     assert code == 0 and "reached    nothing beyond the start: every one of the 8 continuation runs" in out, out
     code, out, _ = run_cli(capsys, "reach", "--hand", "barrett", "--tip-radius", "0.05", "--rays", "8")
     assert code == 0 and "nothing beyond the start" not in out and "continuation samples" in out
+
+
+def test_the_grid_and_lattice_ranges_say_their_resolution_and_which_ends_are_the_grids(capsys):
+    """Item 30: "tilt +0.00 .. +45.00" was the last ring, the grid's own bound, and nothing said
+    so; ``--dexterous tilt=30`` was echoed as "tilt <= 30" and used 22.5. The ranges now carry
+    the cells' steps, a grid method's end at the grid's bound is starred (the coarse grid's
+    z_lo 0.2, its 45 deg of tilt and +-30 deg of spin, from its definition), and the dexterous
+    line names the rings it used."""
+    g = COARSE
+    code, text, _ = run_cli(capsys, "reach", "--grid", "coarse", "--json")
+    got = json.loads(text)
+    res = got["resolution"]
+    assert code == 0 and res["step"]["x"] == g.step
+    assert res["step"]["tilt"] == pytest.approx(math.degrees(g.max_tilt) / g.n_tilt)
+    assert res["step"]["spin"] == pytest.approx(2 * math.degrees(g.max_spin) / (g.n_spin - 1))
+    rng = got["ranges"]
+    for k, (lo, hi) in res["grid_bound"].items():  # starred exactly where the range meets the grid's definition
+        want = {"z": (g.z_lo, g.z_hi), "tilt": (None, math.degrees(g.max_tilt)),
+                "spin": (-math.degrees(g.max_spin), math.degrees(g.max_spin))}.get(k)  # fmt: skip
+        if want is not None:
+            assert lo == (want[0] is not None and abs(rng[k][0] - want[0]) < 1e-6), k
+            assert hi == (abs(rng[k][1] - want[1]) < 1e-6), k
+    assert res["grid_bound"]["z"][0] and res["grid_bound"]["tilt"][1] and res["grid_bound"]["spin"] == [True, True]
+    code, out, _ = run_cli(capsys, "reach", "--grid", "coarse")
+    assert "+0.2000* .." in out and ".. +45.00* deg" in out and "the coarse grid's own bound, not the hand's" in out
+    code, out, _ = run_cli(capsys, "reach", "--grid", "coarse", "--method", "lattice", "--check", "0",
+                           "--dexterous", "tilt=30,spin=10")  # fmt: skip
+    assert code == 0 and "dexterous (tilt <= 30 (the grid's to 22.5), |spin| <= 10 (the grid's to 0) deg" in out
+    assert "*" not in out.split("resolved to")[0].split("reached")[1]  # the lattice has no walls to star

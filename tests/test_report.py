@@ -422,7 +422,10 @@ def test_the_pads_section_is_the_workspace_with_pads(report, capsys):
     row = df.loc["preset yale-model-o"]
     assert (row.kr, row.tr) == (2.5, 1.0) and got["under_actuated"] == row["under r=0.05"]
     assert got["stability"]["held"] == row["held r=0.05"]
-    assert pd.isna(df.loc["preset ihy-general", "held r=0.05"])  # its rounded contacts: rolling refused
+    # ihy-general's contacts are expressions on its sphere (issue 39 item 24): its pads roll too
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "ihy-general", "--tip-radius", "0.05",
+                           "--stability", "--kp", "100", "--json")  # fmt: skip
+    assert code == 0 and json.loads(out)["stability"]["held"] == df.loc["preset ihy-general", "held r=0.05"]
     # the rotation reached with the pads rolling: reach --method continuation, as a user runs it
     reach = pd.read_csv(report / "tables" / "pads_reach.csv").set_index("design")
     for r in ("0", "0.05"):
@@ -434,7 +437,7 @@ def test_the_pads_section_is_the_workspace_with_pads(report, capsys):
         assert got["reached"] == row[f"samples r={r}"]
         assert got["ranges"]["tilt"][1] == pytest.approx(row[f"tilt r={r}"], abs=1e-9)
         assert got["ranges"]["spin"][1] - got["ranges"]["spin"][0] == pytest.approx(row[f"spin r={r}"], abs=1e-9)
-    assert "table3[7]" in reach.index and pd.isna(reach.loc["preset ihy-general", "tilt r=0.05"])
+    assert "table3[7]" in reach.index and reach.loc["preset ihy-general", "tilt r=0.05"] > 0  # rolls (item 24)
     assert (df["kinematic r=0.05"] < df["kinematic r=0"]).all()  # pads push the fingertips out
     md = (report / "report.md").read_text()
     assert "## What round fingertips change" in md

@@ -398,11 +398,24 @@ def run_reach(args: argparse.Namespace) -> int:
           f"grid       {grid.name}: under-actuated {reach.under_actuated:,}, stable {reach.stable:,}, "
           f"held at kp {kp:g}: {reach.valid:,}\n"
           f"reached    {reached}")  # fmt: skip
+    res = out["resolution"]
+    walls = (res or {}).get("grid_bound") or {}
+
+    def end(k: str, i: int, text: str) -> str:  # a grid method's end at the grid's own bound: starred
+        return text + ("*" if walls.get(k, [False, False])[i] else "")
+
     for k in ("x", "y", "z"):
         mm = f"  ({out['si']['ranges_mm'][k][0]:+.1f} .. {out['si']['ranges_mm'][k][1]:+.1f} mm)" if "si" in out else ""
-        print(f"  {k:<8} {rng[k][0]:+.4f} .. {rng[k][1]:+.4f} finger lengths{mm}")
+        print(f"  {k:<8} {end(k, 0, f'{rng[k][0]:+.4f}')} .. {end(k, 1, f'{rng[k][1]:+.4f}')} finger lengths{mm}")
     for k in ("tilt", "spin"):
-        print(f"  {k:<8} {rng[k][0]:+.2f} .. {rng[k][1]:+.2f} deg")
+        print(f"  {k:<8} {end(k, 0, f'{rng[k][0]:+.2f}')} .. {end(k, 1, f'{rng[k][1]:+.2f}')} deg")
+    if res is not None:  # issue 39 item 30: the cells' resolution, and which ends are the grid's
+        st = res["step"]
+        print(f"  resolved to the cells' steps, {st['x']:g} L, {st['tilt']:.4g} deg of tilt, {st['spin']:.4g} deg "
+              "of spin: each end is the last cell reached, the set's bound lies within one step past it")  # fmt: skip
+        if any(any(v) for v in walls.values()):
+            print(f"  * the {grid.name} grid's own bound, not the hand's: the set may go on past it "
+                  "(--method lattice extends the grid)")  # fmt: skip
     if reach.lattice is not None:
         _print_lattice(out["lattice"], grid.name)
     if reach.cover is not None:

@@ -404,8 +404,10 @@ def dexterous(g: PoseGrid, cells: np.ndarray, tilt: float, spin: float, complete
     Returns
     -------
     dict
-        ``tilt``, ``spin``, ``orientations`` (how many the set holds), ``positions`` (count),
-        ``p`` (n, 3), ``volume`` (L^3) and ``ranges`` (x, y, z).
+        ``tilt``, ``spin``, ``orientations`` (how many the set holds), ``tilt_used`` and
+        ``spin_used`` (the largest tilt and |spin| among them, deg: the grid's rings and spins
+        within the asked bounds), ``positions`` (count), ``p`` (n, 3), ``volume`` (L^3) and
+        ``ranges`` (x, y, z).
     """
     from ..design import ParameterError
 
@@ -421,7 +423,9 @@ def dexterous(g: PoseGrid, cells: np.ndarray, tilt: float, spin: float, complete
     inside = np.isin(o, want)
     uniq, counts = np.unique(pos[inside], return_counts=True)
     full = uniq[counts == len(want)] if len(want) else np.unique(pos)
-    return _positions_out(g, full, {"tilt": tilt, "spin": spin, "orientations": int(len(want))})
+    used = {"tilt_used": math.degrees(float(t[want].max())) if len(want) else 0.0,
+            "spin_used": math.degrees(float(np.abs(s[want]).max())) if len(want) else 0.0}
+    return _positions_out(g, full, {"tilt": tilt, "spin": spin, "orientations": int(len(want)), **used})
 
 
 def constant_orientation(g: PoseGrid, cells: np.ndarray, tilt: float, spin: float, azimuth: float = 0.0
@@ -471,7 +475,12 @@ def workspace_label(key: str, d: dict[str, object]) -> str:
     """The name of a Merlet workspace (``dexterous`` or ``constant_orientation``, the dict of
     :func:`dexterous` or :func:`constant_orientation`), for tables, legends and traces."""
     if key == "dexterous":
-        return f"dexterous (tilt <= {d['tilt']:g}, |spin| <= {d['spin']:g} deg, {d['orientations']} orientations)"
+        def bound(name: str) -> str:  # the asked bound, and the grid's last ring or spin within it
+            asked, used = float(d[name]), float(d.get(f"{name}_used", d[name]))  # type: ignore[arg-type]
+            return f"{asked:g}" + (f" (the grid's to {used:.4g})" if used < asked - 1e-6 else "")
+
+        return (f"dexterous (tilt <= {bound('tilt')}, |spin| <= {bound('spin')} deg, {d['orientations']} "
+                "orientations)")  # fmt: skip
     return f"constant orientation (tilt {d['tilt']:.2f}, azimuth {d['azimuth']:.2f}, spin {d['spin']:.2f} deg)"
 
 

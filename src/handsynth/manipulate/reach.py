@@ -3,6 +3,7 @@ with point contacts, continuation samples for coupled hands and rolling pads."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -92,6 +93,33 @@ class Reach:
         out["spin"] = (float(spin.min()), float(spin.max()))
         return out
 
+    def resolution(self) -> dict[str, object] | None:
+        """How finely the grid and lattice methods' ranges are resolved (issue 39 item 30), None
+        for the sampled methods. Each range's ends are the last cells reached; the set's own bound
+        lies within one ``step`` past each (finger lengths for x, y, z; degrees for tilt and
+        spin). ``grid_bound``: the grid method's ends that are the grid's own bounds (``[lo,
+        hi]`` each), where the set may go on (the lattice method goes past them)."""
+        if self.method not in ("grid", "lattice") or self.grid is None or self.n == 0:
+            return None
+        from .lattice import orientation_angles
+
+        g = self.grid
+        base = getattr(g, "base", None) or g
+        t, _, sp = orientation_angles(g)
+        tilt_step = math.degrees(base.max_tilt / base.n_tilt) if base.n_tilt else 0.0
+        spin_step = math.degrees(2 * base.max_spin / (base.n_spin - 1)) if base.n_spin > 1 else 0.0
+        step = {"x": base.step, "y": base.step, "z": base.step, "tilt": tilt_step, "spin": spin_step}
+        out: dict[str, object] = {"step": step, "grid_bound": None}
+        if self.method == "grid":
+            pos = g.positions
+            ext = {nm: (float(pos[:, k].min()), float(pos[:, k].max())) for k, nm in enumerate("xyz")}
+            ext["tilt"] = (None, math.degrees(float(t.max())))  # tilt >= 0 is no wall
+            ext["spin"] = (math.degrees(float(sp.min())), math.degrees(float(sp.max())))
+            rng = self.ranges()
+            out["grid_bound"] = {k: [lo is not None and abs(rng[k][0] - lo) < 1e-6, abs(rng[k][1] - hi) < 1e-6]
+                                 for k, (lo, hi) in ext.items()}  # fmt: skip
+        return out
+
     def dexterous(self, tilt: float, spin: float) -> dict[str, object]:
         """The dexterous workspace (Merlet): the positions where every orientation with tilt <=
         ``tilt`` and ``|spin| <= spin`` (degrees) is reached
@@ -121,7 +149,7 @@ class Reach:
             "valid": self.valid, "under_actuated": self.under_actuated, "stable": self.stable,
             "ranges": self.ranges(), "agreement": self.agreement, "off_grid": self.off_grid, "rays": len(self.rays),
             "ray_stops": _count([t.stop for t in self.rays]), "start": self.start.p.tolist(),
-            "rays_moved": sum(len(t.p) > 1 for t in self.rays),
+            "rays_moved": sum(len(t.p) > 1 for t in self.rays), "resolution": self.resolution(),
         }  # fmt: skip
         if self.lattice is not None:
             out["lattice"] = self.lattice.summary()
