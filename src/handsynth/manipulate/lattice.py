@@ -423,8 +423,10 @@ def dexterous(g: PoseGrid, cells: np.ndarray, tilt: float, spin: float, complete
     inside = np.isin(o, want)
     uniq, counts = np.unique(pos[inside], return_counts=True)
     full = uniq[counts == len(want)] if len(want) else np.unique(pos)
-    used = {"tilt_used": math.degrees(float(t[want].max())) if len(want) else 0.0,
-            "spin_used": math.degrees(float(np.abs(s[want]).max())) if len(want) else 0.0}
+    used = {
+        "tilt_used": math.degrees(float(t[want].max())) if len(want) else 0.0,
+        "spin_used": math.degrees(float(np.abs(s[want]).max())) if len(want) else 0.0,
+    }
     return _positions_out(g, full, {"tilt": tilt, "spin": spin, "orientations": int(len(want)), **used})
 
 
@@ -475,6 +477,7 @@ def workspace_label(key: str, d: dict[str, object]) -> str:
     """The name of a Merlet workspace (``dexterous`` or ``constant_orientation``, the dict of
     :func:`dexterous` or :func:`constant_orientation`), for tables, legends and traces."""
     if key == "dexterous":
+
         def bound(name: str) -> str:  # the asked bound, and the grid's last ring or spin within it
             asked, used = float(d[name]), float(d.get(f"{name}_used", d[name]))  # type: ignore[arg-type]
             return f"{asked:g}" + (f" (the grid's to {used:.4g})" if used < asked - 1e-6 else "")
