@@ -187,7 +187,7 @@ def test_manipulation_guide_runs_in_a_shell_and_its_python_as_a_script(tmp_path)
     block as a script; the numbers they print are the library's (issue 22; reach without walls,
     issue 30)."""
     blocks = _bash_blocks("docs/manipulation.md")
-    assert len(blocks) == 7
+    assert len(blocks) == 8
     out = _run_bash(blocks, tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "Traceback" not in out.stderr
@@ -197,6 +197,7 @@ def test_manipulation_guide_runs_in_a_shell_and_its_python_as_a_script(tmp_path)
     assert "reached" in out.stdout and "yale-model-o-coupled" in out.stdout
     assert "without the grid's walls" in out.stdout and "50 reached (100.0 %)" in out.stdout  # the lattice
     assert "dexterous (tilt <= 22.5, |spin| <= 0 deg, 7 orientations) 24 positions" in out.stdout
+    assert "held %" in out.stdout and "reach: the same continuation samples for every hand" in out.stdout  # compare
     assert (tmp_path / "path.png").read_bytes()[:4] == b"\x89PNG" and (tmp_path / "reach.png").exists()
     boundary, block = _python_blocks("docs/manipulation.md")
     stdout = _run_script(tmp_path, "manipulate.py", block)

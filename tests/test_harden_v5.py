@@ -507,3 +507,42 @@ def test_the_grid_and_lattice_ranges_say_their_resolution_and_which_ends_are_the
                            "--dexterous", "tilt=30,spin=10")  # fmt: skip
     assert code == 0 and "dexterous (tilt <= 30 (the grid's to 22.5), |spin| <= 10 (the grid's to 0) deg" in out
     assert "*" not in out.split("resolved to")[0].split("reached")[1]  # the lattice has no walls to star
+
+
+def test_compare_takes_pads_and_reach_from_one_start_whatever_the_grid(capsys):
+    """Item 29: "which preset reaches the largest rotation with 0.05 L pads?" took a loop of
+    ``reach`` by hand. ``compare`` takes the pads, the held share and the reach; each hand's
+    reach starts from its point contacts' central grasp on the paper grid, so the padded and the
+    bare hand, and the coarse and the paper grid, start from one pose (they started at z 0.40
+    against 0.45 before). Checked against the workspace and ``reach --start`` as a user runs them."""
+    argv = ["compare", "paper-symmetric", "yale-model-o", "--tip-radius", "0.05", "--stability", "--reach",
+            "--rays", "6", "--json"]  # fmt: skip
+    code, text, err = run_cli(capsys, *argv, "--grid", "coarse")
+    assert code == 0, err
+    rows = {r["hand"]: r for r in json.loads(text)}
+    code, text, _ = run_cli(capsys, *argv, "--grid", "paper")
+    paper = {r["hand"]: r for r in json.loads(text)}
+    code, text, _ = run_cli(capsys, *[a for a in argv if a not in ("--tip-radius", "0.05")], "--grid", "coarse")
+    bare = {r["hand"]: r for r in json.loads(text)}
+    for name, r in rows.items():
+        code, text, _ = run_cli(capsys, "workspace", "--hand", name, "--grid", "coarse", "--tip-radius", "0.05",
+                                "--stability", "--kp", "100", "--json")  # fmt: skip
+        ws = json.loads(text)
+        assert (r["under_actuated"], r["held"]) == (ws["under_actuated"], ws["stability"]["held"]), name
+        assert r["held_share"] == pytest.approx(r["held"] / r["under_actuated"]) and r["pads"] == [0.05] * 3
+        assert r["paper"] is None  # the paper's counts are its point contacts'
+        start = r["reach"]["start"]
+        assert start == pytest.approx(paper[name]["reach"]["start"], abs=1e-9)  # the grid does not move it
+        assert start == pytest.approx(bare[name]["reach"]["start"], abs=1e-6)  # nor do the pads
+        assert r["reach"]["ranges"] == paper[name]["reach"]["ranges"]
+        # the same reach as a user asks for it from that start (its rotation vector from the grasp: upright)
+        code, text, _ = run_cli(capsys, "reach", "--hand", name, "--grid", "coarse", "--tip-radius", "0.05",
+                                "--method", "continuation", "--rays", "6", "--start",
+                                ",".join(repr(x) for x in start), "--json")  # fmt: skip
+        got = json.loads(text)
+        assert code == 0 and got["reached"] == r["reach"]["reached"]
+        assert got["ranges"]["tilt"][1] == pytest.approx(r["reach"]["tilt_max"], abs=1e-9)
+    for bad, needle in ((["--rays", "4"], "--rays needs --reach"), (["--tip-arc", "1"], "--tip-arc needs --tip-radius"),
+                        (["--reach", "--finger-length", "1e3"], "--finger-length = 1000.0 is outside")):  # fmt: skip
+        code, _, err = run_cli(capsys, "compare", "paper-symmetric", "--grid", "coarse", *bad)
+        assert code == 2 and needle in err and len(err.strip().splitlines()) == 1, err
