@@ -546,3 +546,19 @@ def test_compare_takes_pads_and_reach_from_one_start_whatever_the_grid(capsys):
                         (["--reach", "--finger-length", "1e3"], "--finger-length = 1000.0 is outside")):  # fmt: skip
         code, _, err = run_cli(capsys, "compare", "paper-symmetric", "--grid", "coarse", *bad)
         assert code == 2 and needle in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_padded_hand_is_labelled_with_its_pads_not_as_the_paper(capsys):
+    """Item 34 (its first part): with ``--tip-radius`` the hand was labelled "paper", as the
+    point contact's. The label names the pads and the object (its diameter: the contacts' sphere,
+    0.5 L for the symmetric hand's Or)."""
+    code, out, _ = run_cli(capsys, "workspace", "--grid", "coarse", "--tip-radius", "0.05")
+    assert code == 0 and "hand   paper (" not in out
+    assert "hand   the paper's hand with pads of 0.05 L on an object of diameter 0.5 L (general:" in out
+    code, out, _ = run_cli(capsys, "manipulate", "--grid", "coarse", "--tip-radius", "0.02,0.03,0.05", "--path",
+                           "t1=0.01@5")  # fmt: skip
+    assert (
+        code == 0 and "hand     the symmetric hand with pads of 0.02/0.03/0.05 L on an object of diameter 0.5 L" in out
+    )
+    code, out, _ = run_cli(capsys, "manipulate", "--grid", "coarse", "--path", "t1=0.01@5")
+    assert code == 0 and "hand     the symmetric hand  (" in out  # the point contact's, as before

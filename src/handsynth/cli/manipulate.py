@@ -174,7 +174,15 @@ def _setup(args: argparse.Namespace):
 
 
 def _name(args, hand) -> str:
-    return args.hand or getattr(hand, "name", "the symmetric hand")
+    """The hand's label: the file or preset named, else the symmetric hand, with its pads (item 34)."""
+    from ..model.kinematics import as_hand
+    from .workspace import _general_label
+
+    h = as_hand(hand)
+    if not h.has_pads:
+        return args.hand or getattr(hand, "name", "the symmetric hand")
+    label = _general_label(h)
+    return f"{args.hand}: {label}" if args.hand else label.replace("the paper's hand", "the symmetric hand")
 
 
 def run_manipulate(args: argparse.Namespace) -> int:

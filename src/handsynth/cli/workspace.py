@@ -397,7 +397,7 @@ def run(args: argparse.Namespace) -> int:
         f"Pr {design.Pr:g}  l {design.l:g}  Or {design.Or:g}  alpha {design.alpha:.4g}  "
         f"beta {design.beta:.4g}   (radians)"
         if isinstance(design, HandDesign)
-        else f"{design.name} (general: "
+        else f"{_general_label(design)} (general: "
         + ", ".join(
             f"l {f.l:g} d {f.d:g} psi {f.psi:.3g}" + (f" pad {f.tip_radius:g}" if f.tip_radius else "")
             for f in design.fingers
@@ -741,3 +741,17 @@ def params_from(args: argparse.Namespace) -> ManipulationParams:
     values = {**asdict(SYMMETRIC_PARAMS), **(getattr(args, "hand_manipulation", None) or {})}
     given = {"Kr": args.kr, "Tr": args.tr, "k2": args.k2, "mu": args.mu}
     return ManipulationParams(**{k: v if v is not None else values[k] for k, v in given.items()})
+
+
+def _general_label(hand) -> str:
+    """A general hand's name for the ``hand`` line, with its pads and object (issue 39 item 34:
+    the symmetric hand with ``--tip-radius`` was labelled "paper", as the point contact's)."""
+    import numpy as np
+
+    name = "the paper's hand" if hand.name == "paper" else hand.name
+    if hand.has_pads:
+        r = sorted({float(x) for x in hand.tip_radii})
+        pads = f"{r[0]:g}" if len(r) == 1 else "/".join(f"{x:g}" for x in hand.tip_radii)
+        diameter = 2.0 * float(np.linalg.norm(hand.contact_array, axis=1).mean())
+        name += f" with pads of {pads} L on an object of diameter {diameter:.4g} L"
+    return name
