@@ -2,7 +2,7 @@
 against the reference on one level, in one run.
 
 Usage: ``python benchmarks/bench_cover.py [--grid paper] [--spacing 0.2] [--levels 2]
-[--hands yale-model-o-coupled,ihy-general-coupled]``.
+[--hands yale-model-o-coupled-paper-ranges,ihy-general-coupled]``.
 
 For each hand with its real couplings (its hand file's Kr, Tr, limits; kp 100, the central
 grasp of ``--grid``): the cover (``reachable(method="cover")``, docs/model.md M12) from
@@ -31,7 +31,7 @@ def main() -> None:
     ap.add_argument("--grid", default="paper")
     ap.add_argument("--spacing", type=float, default=0.2)
     ap.add_argument("--levels", type=int, default=mp.cover.LEVELS)
-    ap.add_argument("--hands", default="yale-model-o-coupled,ihy-general-coupled")
+    ap.add_argument("--hands", default="yale-model-o-coupled-paper-ranges,ihy-general-coupled")
     args = ap.parse_args()
     grid = hs.get_grid(args.grid)
     print(f"machine: {platform.machine()}, Python {platform.python_version()}; grid {grid.name}, kp 100")

@@ -41,7 +41,7 @@ HANDS = {
     "symmetric (§5.4)": ("paper-symmetric", hs.SYMMETRIC_PARAMS),
     "Table 3 best (eq. 15)": ("paper-table3-best", hs.ManipulationParams(Kr=4, Tr=0.8)),
     "i-HY": ("ihy", hs.SYMMETRIC_PARAMS),
-    "Yale Model O": ("yale-model-o", hs.SYMMETRIC_PARAMS),
+    "Yale Model O": ("yale-model-o-paper-ranges", hs.SYMMETRIC_PARAMS),
 }
 
 

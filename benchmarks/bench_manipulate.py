@@ -74,7 +74,7 @@ def main() -> None:
     print(f"  reached {r.n:,} of {r.valid:,} held ({r.under_actuated:,} under-actuated, {r.stable} stable); "
           f"check: {100 * r.agreement:.1f} % of the runs' steps on held grid poses in the set, "
           f"{100 * r.off_grid:.1f} % between held poses")  # fmt: skip
-    hf = load_hand("yale-model-o-coupled")
+    hf = load_hand("yale-model-o-coupled-paper-ranges")
     opt = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
     cpl = timed(lambda: mp.reachable(hf.hand, params=hf.params(), options=opt, actuation=hf.actuation, grid=grid),
                 max(1, args.repeat // 2))  # fmt: skip

@@ -131,11 +131,11 @@ def main() -> None:
     D = args.model_o_tip if args.model_o_tip is not None else distal_reach(urdf)
     print(f"Model O tip: {1e3 * D:.2f} mm along the distal link"
           + (" (the distal mesh's reach)" if args.model_o_tip is None else ""))  # fmt: skip
-    pre = as_hand(load_hand("yale-model-o").hand)
+    pre = as_hand(load_hand("yale-model-o-paper-ranges").hand)
     t0 = time.perf_counter()
     tips = ",".join(f"distal_{s}:0,{D!r},0" for s in "trl")
     imp = import_urdf(urdf, tips, contacts=("bases", float(np.linalg.norm(pre.contact_array[0]))), name="model_o")
-    compare("Yale OpenHand Model O", imp, "yale-model-o", grids, t0)
+    compare("Yale OpenHand Model O", imp, "yale-model-o-paper-ranges", grids, t0)
     with tempfile.TemporaryDirectory() as tmp:
         wrapper = Path(tmp) / "bhand.urdf.xacro"
         wrapper.write_text(WRAPPER)

@@ -48,7 +48,7 @@ CASES = {
         "m2=0.08,m3=-0.08@100",
         "t1=1@500",
     ],
-    "yale-model-o-coupled": [
+    "yale-model-o-coupled-paper-ranges": [
         "spread=0.2@100",
         "t1=0.05@100",
         "t2=0.04,t3=-0.04@100",
@@ -94,7 +94,10 @@ def main() -> None:
     print(f"\nwithin 2 % L and 2 deg over the whole path: {ok} of {len(results)}")
     if args.tips:
         print("\nrotation error (deg) against the fingertip radius (finger lengths):")
-        for key in (("paper-symmetric", "t1=0.05,t2=-0.03@100"), ("yale-model-o-coupled", "spread=0.2@100")):
+        for key in (
+            ("paper-symmetric", "t1=0.05,t2=-0.03@100"),
+            ("yale-model-o-coupled-paper-ranges", "spread=0.2@100"),
+        ):
             hf, opt, act, tr = paths[key]
             turn = math.degrees(float(abs(tr.rotation_vectors[-1]).max()))
             row = []

@@ -19,14 +19,16 @@ WORKER_DEATH_TIMEOUT = 20
 
 
 def die_with_parent() -> None:
-    """In the child, before it runs: SIGTERM when the process that started it dies (Linux's
+    """In the child, before it runs: SIGKILL when the process that started it dies (Linux's
     ``PR_SET_PDEATHSIG``), so a killed test run leaves no scheduler or worker behind; in a
-    session of its own (``start_new_session``) a Ctrl-C still reaches only the test run."""
+    session of its own (``start_new_session``) a Ctrl-C still reaches only the test run. Not
+    SIGTERM: dask closes gracefully on it, and with the suite's other tests running a worker was
+    still closing 30 s after its parent died (it holds nothing a kill loses)."""
     if sys.platform.startswith("linux"):
         import ctypes
 
         PR_SET_PDEATHSIG = 1
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
 def free_port() -> int:

@@ -17,7 +17,7 @@ from .conftest import run_cli
 
 KP = 100.0
 COARSE = get_grid("coarse")
-HAND = "yale-model-o-coupled"
+HAND = "yale-model-o-coupled-paper-ranges"  # the paper's ranges: the numbers of docs/model.md M12
 
 
 def _hand():
@@ -100,7 +100,7 @@ def test_auto_takes_the_cover_up_to_four_inputs_and_samples_past_them():
     imports as), whose cover's lattice the default spacing makes too slow to be a default."""
     from handsynth.hands.actuation import Actuation, Motor
 
-    hf = load_hand("yale-model-o-coupled")
+    hf = load_hand("yale-model-o-coupled-paper-ranges")
     five = Actuation((Motor("m2", (1,), (1.0,)), Motor("m3", (2,), (1.0,))), ((0, 0.0),))
     kw = dict(params=hf.params(), grid=get_grid("coarse"), kp=100.0)
     assert mp.reach.COVER_AUTO_INPUTS == 4 and hf.actuation.n_inputs == 4 and five.n_inputs == 5

@@ -437,7 +437,7 @@ def _model_o_padded():
     from handsynth.cli import build_parser
     from handsynth.cli.manipulate import _setup
 
-    args = build_parser().parse_args("manipulate --hand yale-model-o-coupled --kr 7 --tr 0.9 --or 0.2 "
+    args = build_parser().parse_args("manipulate --hand yale-model-o-coupled-paper-ranges --kr 7 --tr 0.9 --or 0.2 "
                                      "--tip-radius 0.05 --path x".split())  # fmt: skip
     return _setup(args)
 
@@ -562,3 +562,54 @@ def test_a_padded_hand_is_labelled_with_its_pads_not_as_the_paper(capsys):
     )
     code, out, _ = run_cli(capsys, "manipulate", "--grid", "coarse", "--path", "t1=0.01@5")
     assert code == 0 and "hand     the symmetric hand  (" in out  # the point contact's, as before
+
+
+@pytest.mark.parametrize("name", ["yale-model-o", "yale-model-o-coupled"])
+def test_the_model_os_presets_take_the_real_hands_ranges_and_a_variant_keeps_the_papers(capsys, name):
+    """Item 33: the Model O's presets took the paper's 0..180 deg distal range, where the GRAB lab's
+    own file turns it 0..1.24 rad (71 deg): 50 times the under-actuated poses. The presets take
+    the file's ranges now, as the import reads them onto the model: spans of the file's 3.0 rad
+    (proximal) and 1.24 rad (distal), each shifted by the fitted frame's offset; ``-paper-ranges``
+    is the same hand with the paper's ranges, exactly what ``--limits paper`` makes of the preset."""
+    hf = load_hand(name)
+    lo2, hi2 = hf.limits.theta2
+    lo3, hi3 = hf.limits.theta3
+    assert hi2 - lo2 == pytest.approx(3.0, abs=1e-12) and hi3 - lo3 == pytest.approx(1.24, abs=1e-12)
+    assert math.degrees(hi3) == pytest.approx(71.79, abs=0.01) and "openhand_simulation" in hf.source
+    variant = load_hand(f"{name}-paper-ranges")
+    assert variant.limits is None and variant.hand == hf.hand and variant.params() == hf.params()
+    counts = {}
+    for argv in (["--hand", name], ["--hand", f"{name}-paper-ranges"], ["--hand", name, "--limits", "paper"]):
+        code, text, _ = run_cli(capsys, "workspace", "--grid", "coarse", *argv, "--json")
+        got = json.loads(text)
+        counts[" ".join(argv)] = (got["kinematic"], got["fully_actuated"], got["under_actuated"])
+    real, paper, forced = counts.values()
+    assert paper == forced and real[2] * 20 < paper[2], counts  # 10 against 262 on the coarse grid
+
+
+def test_the_pads_and_the_object_are_drawn_to_scale_in_the_moving_view():
+    """Item 34: with pads the object was drawn as the contacts' triangle (a padded hand has no
+    shorthand design) and no figure drew a pad. The moving view draws the object as its sphere
+    (radius Or / 2 = 0.25 for the symmetric hand) and each pad as a sphere of its radius about
+    the distal link's end, at every frame; the workspace views take the same sphere."""
+    pytest.importorskip("plotly")
+    from handsynth import manipulate as mp
+    from handsynth.viz.motion import hand_points, motion_figure
+    from handsynth.viz.views import workspace_views
+
+    hand = hs.Hand.from_design(hs.SYMMETRIC_HAND).with_pads((0.02, 0.03, 0.05))
+    g = mp.start_grasp(hand, grid=COARSE)
+    tr = mp.follow(hand, g, "t1=0.02@10")
+    fig = motion_figure(hand, tr, frames=4)
+    by_name = {t.name: t for t in fig.data}
+    obj = by_name["object"]
+    v = np.stack([obj.x, obj.y, obj.z], axis=1)
+    assert obj.type == "mesh3d" and np.allclose(np.linalg.norm(v - tr.p[-1], axis=1), 0.25)
+    tips = hand_points(hand, tr.q)[-1, :, 2]  # the distal links' ends: the pads' centres
+    for i, r in enumerate((0.02, 0.03, 0.05)):
+        pad = by_name[f"pad {i + 1} (r {r:g})"]
+        v = np.stack([pad.x, pad.y, pad.z], axis=1)
+        assert pad.type == "mesh3d" and np.allclose(np.linalg.norm(v - tips[i], axis=1), r)
+    assert all(len(f.data) == len(fig.data) for f in fig.frames)  # every frame moves the pads too
+    views = workspace_views(workspace(hand, hs.SYMMETRIC_PARAMS, COARSE), hand, hs.SYMMETRIC_PARAMS, hs.ModelOptions())
+    assert views.object_radius == pytest.approx(0.25)

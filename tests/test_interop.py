@@ -179,7 +179,7 @@ def test_cli_export_import_and_bad_input(tmp_path, capsys):
 
 
 # -- Pinocchio -----------------------------------------------------------------------------------
-PIN_HANDS = ["paper-symmetric", "schunk-sdh2", "ihy-general", "yale-model-o", "barrett", "abduction"]
+PIN_HANDS = ["paper-symmetric", "schunk-sdh2", "ihy-general", "yale-model-o-paper-ranges", "barrett", "abduction"]
 
 
 @pytest.fixture(scope="module")

@@ -132,8 +132,8 @@ def test_coupled_hands_keep_their_gears_and_balance_at_every_step(name):
 def test_a_coupled_hand_with_its_couplings_removed_is_todays_hand():
     """The coupled preset's geometry is the free preset's; with the paper's actuation its held
     poses are the stability model's held(kp), pose by pose."""
-    coupled, hand, params, options = _preset("yale-model-o-coupled")
-    free = load_hand("yale-model-o")
+    coupled, hand, params, options = _preset("yale-model-o-coupled-paper-ranges")  # > 100 held poses on coarse
+    free = load_hand("yale-model-o-paper-ranges")
     assert free.actuation is None and as_hand(free.hand).close_to(as_hand(hand))
     grid = get_grid("coarse")
     p, R = grid.poses(0, grid.n_poses)

@@ -130,7 +130,11 @@ def test_shipped_specs_parse_and_are_found_by_name(tmp_path, monkeypatch):
             "the reach metrics need point contacts; tip_radius gives the fingers pads",
         ),
         (
-            {"objective__maximize": "spin_range", "optimize__kp": 100, "optimize__hand": "yale-model-o-coupled"},
+            {
+                "objective__maximize": "spin_range",
+                "optimize__kp": 100,
+                "optimize__hand": "yale-model-o-coupled-paper-ranges",
+            },
             "the reach metrics (reached, dexterous, tilt_max, spin_range) need six independent inputs",
         ),
         (

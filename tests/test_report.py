@@ -218,19 +218,22 @@ def test_commercial_table_rows_hold_what_they_claim(monkeypatch):
     monkeypatch.setattr(cm, "OBJECTS", (0.3,))
     grid = hs.get_grid("coarse")
     row = cm.commercial_table(grid).iloc[0]
-    hand = replace(load_hand("yale-model-o").hand, Or=0.3)
+    hf = load_hand("yale-model-o")
+    hand = replace(hf.hand, Or=0.3)
+    own = hs.ModelOptions(limits=hf.limits)  # the hand at its own ranges (the real distal 0..71 deg, item 33)
+    assert hf.limits.theta3[1] - hf.limits.theta3[0] == pytest.approx(1.24)  # the file's distal 0..1.24 rad
 
-    def ua(d):
-        return hs.workspace(d, cm.PARAMS, grid, engine="numpy", detail=False).under_actuated
+    def ua(d, options=None):
+        return hs.workspace(d, cm.PARAMS, grid, options, engine="numpy", detail=False).under_actuated
 
-    assert row.UA == ua(hand)
+    assert row.UA == ua(hand, own)
     better = replace(hand, Pr=row["better Pr"], l=row["better l"])
-    assert ua(better) == row["better UA"] >= max(2 * row.UA, grid.n_poses // 1000)
+    assert ua(better, own) == row["better UA"] >= max(2 * row.UA, grid.n_poses // 1000)
     radius = math.hypot((row["better Pr"] - hand.Pr) / cm.STEP, (row["better l"] - hand.l) / cm.STEP)
     for i, j in itertools.product(range(-3, 4), range(-3, 4)):
         if 0 < math.hypot(i, j) < radius - 1e-9:
             closer = replace(hand, Pr=round(hand.Pr + i * cm.STEP, 4), l=round(hand.l + j * cm.STEP, 4))
-            assert ua(closer) < max(2 * row.UA, grid.n_poses // 1000)
+            assert ua(closer, own) < max(2 * row.UA, grid.n_poses // 1000)
     sizes = [ua(hs.HandDesign(Pr=float(p), l=float(q), Or=0.3)) for p in cm.OPTIMUM_PR for q in cm.OPTIMUM_L]
     assert row["optimum UA"] == max(sizes)
 
@@ -245,7 +248,7 @@ def test_the_holding_table_counts_what_the_stability_module_says(report):
     from handsynth.report.paper import paper_cases
 
     df = pd.read_csv(report / "tables" / "holding.csv")
-    free = [n for n in handfile.presets() if not handfile.load_hand(n).coupled]  # a coupled preset's static
+    free = [n for n in handfile.presets(variants=False) if not handfile.load_hand(n).coupled]  # a coupled one's static
     assert len(df) == 15 + len(free) and not df.design.str.endswith("-coupled").any()  # workspace is its free one's
     assert (df["stable"] <= df["held_kp50"]).all() and (df["held_kp50"] <= df["held_kp100"]).all()
     assert (df["held_kp100"] <= df["held_kp200"]).all() and (df["held_kp200"] <= df["under_actuated"]).all()
@@ -305,7 +308,7 @@ def test_the_reach_section_matches_the_library(report, capsys):
 
     import pandas as pd
 
-    from handsynth import get_grid
+    from handsynth import ModelOptions, get_grid
     from handsynth.hands.handfile import load_hand
     from handsynth.manipulate import reachable
     from handsynth.report.reach import COMMON_PARAMS, REACH_CHECK
@@ -330,7 +333,9 @@ def test_the_reach_section_matches_the_library(report, capsys):
         assert row.reached == cli["reached"] and row.held == cli["valid"] and row.method == cli["method"]
         assert row.under_actuated == cli["under_actuated"]
         hf = load_hand(name)
+        own = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()  # its own ranges
         common = reachable(hf.hand, params=COMMON_PARAMS, actuation=hf.actuation, grid=get_grid("coarse"),
+                           options=own,
                            spacing=QUICK_COVER[0], levels=QUICK_COVER[1], method="auto" if coupled else "lattice",
                            check=REACH_CHECK)  # fmt: skip
         assert row.reached_common == common.n and row.held_common == common.valid
@@ -339,7 +344,7 @@ def test_the_reach_section_matches_the_library(report, capsys):
             assert (
                 row.method == "cover"
                 and str(last["spacing"]) in row.cover
-                and f"{100 * last['added']:.1f}" in row.cover
+                and f"region changed {100 * (last['added'] + last['lost']):.1f} %" in row.cover
             )
         if not coupled:
             lat = cli["lattice"]
@@ -350,7 +355,8 @@ def test_the_reach_section_matches_the_library(report, capsys):
     (cmp,) = json.loads(out)
     assert cmp["held"] == df.loc["preset yale-model-o", "held"] == holding.loc["preset yale-model-o", "held_kp100"]
     assert cmp["under_actuated"] == holding.loc["preset yale-model-o", "under_actuated"]
-    assert df.loc["preset yale-model-o", "reached_common"] != df.loc["preset yale-model-o", "reached"]
+    # the transmission matters: the coupled Model O's cover at its lab's 2.5 / 1.0 and at Kr 4, Tr 0.8
+    assert df.loc["preset yale-model-o-coupled", "reached_common"] != df.loc["preset yale-model-o-coupled", "reached"]
     own = df[(df.kr == COMMON_PARAMS.Kr) & (df.tr == COMMON_PARAMS.Tr)]
     assert len(own) and (own.reached_common == own.reached).all()  # the optimum: its own is the common one
     assert df.loc["preset yale-model-o-coupled", "joint1"] == "coupled" and df.loc["preset yale-model-o", "inputs"] == 6

@@ -584,7 +584,7 @@ def test_the_model_os_miss_near_its_fold_is_mujocos_soft_contacts():
     from handsynth.hands.handfile import load_hand
     from handsynth.interop.mujoco_replay import padded_like, replay_path
 
-    hf = load_hand("yale-model-o-coupled")
+    hf = load_hand("yale-model-o-coupled-paper-ranges")
     params, opt, act = hs.SYMMETRIC_PARAMS, hs.ModelOptions(), hf.actuation
     point = Hand.from_design(hf.hand)
     g = mp.start_grasp(point, params=params, actuation=act)
@@ -616,7 +616,7 @@ def test_a_coupled_hand_with_pads_moves_along_each_tendon_and_newton_converges_q
     from handsynth.manipulate.system import _expm, _System
     from handsynth.model.kinematics import as_hand
 
-    hf = load_hand("yale-model-o-coupled")
+    hf = load_hand("yale-model-o-coupled-paper-ranges")
     options = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
     sys = _System(as_hand(hf.hand).with_pads(0.05), hf.params(), options, 100.0, hf.actuation, engine, rolling=True)
     g = _grasp(sys, "auto", hs.get_grid("coarse"))

@@ -313,13 +313,14 @@ def run(args: argparse.Namespace) -> int:
     pads = any(any(r["pads"]) for r in rows)
     reach = f" {'tilt max':>8} {'spin':>6}" if args.reach else ""
     pad_head = f"{'pads':>6}" if pads else ""
-    print(f"{'hand':<20} {'bases (deg)':>12} {'Or':>5}{pad_head} {'Kr':>4} {'Tr':>5} "
+    w = max(20, *(len(r["hand"]) for r in rows))  # the hand column fits the longest name
+    print(f"{'hand':<{w}} {'bases (deg)':>12} {'Or':>5}{pad_head} {'Kr':>4} {'Tr':>5} "
           f"{'kinematic':>10} {'fully act.':>10} {'under-act.':>10}{hold}{reach}  paper (FA / UA)")  # fmt: skip
     for r in rows:
         pad = ""
         if pads:
             pad = f" {r['pads'][0]:>5g}" if len(set(r["pads"])) == 1 else f" {'mixed':>5}"
-        line = (f"{r['hand']:<20} {r['bases_deg']:>12} {r['or'] if r['or'] is not None else 'own':>5}{pad} "
+        line = (f"{r['hand']:<{w}} {r['bases_deg']:>12} {r['or'] if r['or'] is not None else 'own':>5}{pad} "
                 f"{r['kr']:>4g} {r['tr']:>5g} "
                 f"{r['kinematic']:>10,} {r['fully_actuated']:>10,} {r['under_actuated']:>10,}")  # fmt: skip
         if kp is not None:
@@ -344,13 +345,13 @@ def run(args: argparse.Namespace) -> int:
         for r in rows:
             rc = r["reach"]
             if rc["error"]:
-                print(f"  {r['hand']:<20} not reached: {rc['error']}")
+                print(f"  {r['hand']:<{w}} not reached: {rc['error']}")
                 continue
             mm = ""
             if "ranges_mm" in rc:
                 mm = "; " + ", ".join(f"{k} {a:+.1f} .. {b:+.1f} mm" for k, (a, b) in rc["ranges_mm"].items())
             moved = "" if rc["moved"] is None or rc["moved"] else "; nothing reached beyond the start"
-            print(f"  {r['hand']:<20} {rc['method']} at kp {rc['kp']:g}, {rc['reached']:,} reached, start z "
+            print(f"  {r['hand']:<{w}} {rc['method']} at kp {rc['kp']:g}, {rc['reached']:,} reached, start z "
                   f"{rc['start'][2]:.4f}"
                   f"{mm}{moved}" + (f" ({rc['start_note']})" if rc["start_note"] else ""))  # fmt: skip
     if args.finger_length is not None:

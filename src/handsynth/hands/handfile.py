@@ -331,10 +331,18 @@ def _actuation(table: Any) -> Actuation | None:
         raise HandFileError(f"hand: actuation: {exc}") from None
 
 
-def presets() -> dict[str, Path]:
-    """The hand files that ship with the package, by name."""
+VARIANT_SUFFIX = "-paper-ranges"
+"""A preset named ``X-paper-ranges`` is preset ``X`` with the paper's joint ranges in place of the
+real hand's (issue 39 item 33): the examples and checks of methods measured on ``X`` before it
+took its real ranges. The report's tables leave the variants out (:func:`presets`)."""
+
+
+def presets(variants: bool = True) -> dict[str, Path]:
+    """The hand files that ship with the package, by name; ``variants=False`` leaves out the
+    ``-paper-ranges`` variants (:data:`VARIANT_SUFFIX`)."""
     folder = resources.files("handsynth").joinpath("data", "hands")
-    return {Path(str(f)).stem: Path(str(f)) for f in folder.iterdir() if str(f).endswith(".toml")}
+    out = {Path(str(f)).stem: Path(str(f)) for f in folder.iterdir() if str(f).endswith(".toml")}
+    return out if variants else {k: v for k, v in out.items() if not k.endswith(VARIANT_SUFFIX)}
 
 
 def load_hand(name_or_path: str | Path) -> HandFile:

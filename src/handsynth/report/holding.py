@@ -33,7 +33,7 @@ def design_cases() -> list[tuple[str, object, ManipulationParams, ModelOptions]]
     (else the paper's defaults, as ``handsynth compare`` runs it), but the ``-coupled`` ones (their
     static workspace is their free-joint-1 preset's)."""
     out = [(f"paper {c.label}", c.design, c.params, ModelOptions()) for c in paper_cases()]
-    for name in sorted(presets()):
+    for name in sorted(presets(variants=False)):
         hf = load_hand(name)
         if hf.coupled:  # the same static workspace as its free-joint-1 preset (report/reach.py has them)
             continue

@@ -40,7 +40,7 @@ def reach_cases() -> list[tuple[str, object, ManipulationParams, ModelOptions, o
     for preset, name in (("paper-table3-best", "the optimum, Table 3's best"), ("paper-symmetric", "the §5.4 hand")):
         hf = load_hand(preset)  # at the published Kr and Tr, its [manipulation]
         out.append((f"paper {name}", hf.hand, hf.params(), ModelOptions(), INDEPENDENT))
-    for name in sorted(presets()):
+    for name in sorted(presets(variants=False)):
         if name.startswith("paper-"):  # the two above
             continue
         hf = load_hand(name)
@@ -54,7 +54,7 @@ def own_transmissions() -> str:
     e.g. ``"yale-model-o and yale-model-o-coupled at Kr 2.5, Tr 1; the others at the paper's
     defaults, Kr 7, Tr 0.9"``."""
     own: dict[tuple[float, float], list[str]] = {}
-    for name in sorted(presets()):
+    for name in sorted(presets(variants=False)):
         hf = load_hand(name)
         if not name.startswith("paper-") and hf.manipulation:
             p = hf.params()
@@ -92,7 +92,7 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
         cover, held_common, reached_common`` (ranges in finger lengths and degrees; ``reached``:
         lattice cells for a six-input hand, ``inside_grid`` of them the grid's poses and ``checked``
         the continuation check, "reached / run"; for a coupled one the cells of its command cover,
-        ``cover`` its convergence (the last refinement's spacing and added share) and ``runs_end``
+        ``cover`` its convergence (the last refinement's spacing and region change, M12) and ``runs_end``
         how its edges that were not reached ended; ``*_common``:
         the held and reached poses at the common transmission, the same as ``held`` and
         ``reached`` where the case's own is it).
@@ -114,7 +114,8 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
                 stops = cov["stops"]
                 last = cov["levels"][-1]
                 row["cover"] = (f"{'converged' if cov['converged'] else 'not converged'} at {last['spacing']:g} rad"
-                                + ("" if last["added"] is None else f" (+{100 * last['added']:.1f} %)"))  # fmt: skip
+                                + ("" if last["added"] is None else
+                                   f" (region changed {100 * (last['added'] + last['lost']):.1f} %)"))  # fmt: skip
             row.update(
                 under_actuated=r.under_actuated, stable=r.stable, held=r.valid, reached=r.n, method=r.method,
                 grid_cells=summary["grid_cells"], inside_grid=lat["inside_base_grid"] if lat else None,

@@ -49,7 +49,7 @@ STUDIES = ("paper-table1-ua", "paper-symmetry", "paper-stiffness", "paper-palm",
 QUICK_GRIDS = ["tiny", "coarse", "fig5-1"]
 QUICK_COVER = (0.4, 2)
 """The quick report's command cover of a coupled hand: its first spacing (rad) and levels (the full
-report: reachable's 0.2 and 3, converged on the Model O at 0.1 rad)."""
+report: reachable's 0.2 and 2)."""
 
 
 def study_spec(name: str, quick: bool = False) -> SweepSpec:

@@ -32,7 +32,15 @@ def hand_points(hand: Hand | HandDesign, q: np.ndarray) -> np.ndarray:
 
 
 def _object_radius(hand: Hand) -> float | None:
-    return None if hand.design is None else hand.design.ro
+    from .views import object_sphere_radius
+
+    return object_sphere_radius(hand)
+
+
+def _pads(hand: Hand) -> list[tuple[int, float]]:
+    """``(finger, radius)`` of each finger with a pad: drawn as a sphere about its distal link's
+    end (the pad's centre, where the inverse kinematics holds it)."""
+    return [(i, float(r)) for i, r in enumerate(hand.tip_radii) if r > 0]
 
 
 def plot_trajectory(hand: Hand | HandDesign, traj, path: str | Path, title: str = "") -> None:
@@ -62,6 +70,9 @@ def plot_trajectory(hand: Hand | HandDesign, traj, path: str | Path, title: str 
     if ro is not None:
         for k, ls in ((0, ":"), (-1, "-")):
             a.add_patch(plt.Circle(traj.p[k, [0, 2]], ro, fill=False, ls=ls, color="0.4"))
+    for i, r in _pads(h):  # the pads to scale, at the start and the end
+        for k, ls in ((0, ":"), (-1, "-")):
+            a.add_patch(plt.Circle(pts[k, i, 2, [0, 2]], r, fill=False, ls=ls, color=FINGER_COLOURS[i]))
     a.set_aspect("equal")
     a.set_xlabel("x (finger lengths)")
     a.set_ylabel("z (finger lengths)")
@@ -96,7 +107,9 @@ def plot_trajectory(hand: Hand | HandDesign, traj, path: str | Path, title: str 
     b.set_ylim(bottom=0)
     b.set_ylabel("smallest eigenvalue of the servo Hessian (k2)", color="C3")
     a.set_title(f"stopped: {traj.stop} after {traj.steps} of {traj.requested} steps")
-    fig.suptitle(title)
+    import textwrap
+
+    fig.suptitle(textwrap.fill(title, 110), fontsize=11)  # a padded hand's label is long: wrapped, not cut
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=150, format=Path(path).suffix[1:].lower())
@@ -256,7 +269,8 @@ def motion_figure(hand: Hand | HandDesign, traj, k: int | None = None, title: st
 
 def _motion_coords(h: Hand, traj, pts: np.ndarray, k: int) -> list[np.ndarray]:
     """The points of each moving trace at step ``k``, ``(m, 3)`` each: three fingers, the object
-    (a sphere's vertices, or the contacts' triangle), the centre's trail."""
+    (a sphere's vertices, or the contacts' triangle), the centre's trail, then each pad's
+    sphere (:func:`_pads`)."""
     from .figures import unit_sphere
 
     out = [pts[k, i] for i in range(3)]
@@ -267,6 +281,10 @@ def _motion_coords(h: Hand, traj, pts: np.ndarray, k: int) -> list[np.ndarray]:
     else:
         out.append(np.vstack([pts[k, :, 2], pts[k, :1, 2]]))
     out.append(traj.p[: k + 1])
+    if _pads(h):
+        sx, sy, sz, *_ = unit_sphere()
+        unit = np.stack([sx, sy, sz], axis=-1)
+        out.extend(pts[k, i, 2] + r * unit for i, r in _pads(h))
     return out
 
 
@@ -292,6 +310,11 @@ def _motion_traces(h: Hand, traj, pts: np.ndarray, k: int) -> list:
     else:
         out.append(go.Scatter3d(**_xyz(c[3]), mode="lines", name="object", line={"color": "goldenrod", "width": 5}))
     out.append(go.Scatter3d(**_xyz(c[4]), mode="lines", line={"color": "black", "width": 4}, name="object centre"))
+    if _pads(h):
+        *_, si, sj, sk = unit_sphere()
+        out.extend(go.Mesh3d(**_xyz(c[5 + n]), i=si.tolist(), j=sj.tolist(), k=sk.tolist(), color=FINGER_COLOURS[i],
+                             opacity=0.7, name=f"pad {i + 1} (r {r:g})")
+                   for n, (i, r) in enumerate(_pads(h)))  # fmt: skip
     return out
 
 
@@ -300,7 +323,8 @@ def _motion_frames(h: Hand, traj, pts: np.ndarray, ks) -> list:
     the rest, the sphere's triangles and the styles, from the figure's traces)."""
     import plotly.graph_objects as go
 
-    kinds = ["scatter3d"] * 3 + ["mesh3d" if _object_radius(h) is not None else "scatter3d", "scatter3d"]
+    kinds = (["scatter3d"] * 3 + ["mesh3d" if _object_radius(h) is not None else "scatter3d", "scatter3d"]
+             + ["mesh3d"] * len(_pads(h)))  # fmt: skip
     frames = []
     for k in ks:
         coords = _motion_coords(h, traj, pts, int(k))

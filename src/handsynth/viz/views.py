@@ -57,7 +57,9 @@ class WorkspaceViews:
         Contact forces ``f_i`` on the object at the representative pose (N at ``k2``);
         NaN where it is not under-actuated.
     object_radius : float or None
-        The sphere's radius (the paper's hands), None for a general hand's object.
+        The sphere's radius (the paper's hands, and a general hand whose contacts lie on one
+        sphere about the object's centre: a padded hand's), None otherwise (the contacts'
+        triangle is drawn).
     torque : (n_ua,) array
         Largest motor torque at every under-actuated pose (N m), for the distribution.
     step : float
@@ -102,6 +104,16 @@ class WorkspaceViews:
 
 
 @renamed_keywords
+def object_sphere_radius(hand: Hand) -> float | None:
+    """The object sphere's radius: the design's, or where a general hand's contacts lie on one
+    sphere about the object's centre (a padded hand, issue 39 item 34: it was drawn as the
+    contacts' triangle), that sphere's; None where they do not (the triangle is drawn)."""
+    if hand.design is not None:
+        return hand.design.ro
+    r = np.linalg.norm(hand.contact_array, axis=1)
+    return float(r.mean()) if np.ptp(r) <= 1e-9 * max(float(r.max()), 1.0) else None
+
+
 def workspace_views(
     result: WorkspaceResult,
     hand: HandDesign | Hand,
@@ -150,9 +162,7 @@ def workspace_views(
     joints = st["b"] if m else np.zeros((0, 3, 3))
     tips = st["t"] if m else np.zeros((0, 3, 3))  # the distal links' ends (a pad's centre)
     forces = np.where(st["under"][:, None, None], st["f"], np.nan) if m else np.zeros((0, 3, 3))
-    radius = float(hand.Or / 2) if isinstance(hand, HandDesign) else None
-    if isinstance(hand, Hand) and hand.design is not None:
-        radius = float(hand.design.Or / 2)
+    radius = float(hand.Or / 2) if isinstance(hand, HandDesign) else object_sphere_radius(h)
     holding = None
     if kp is not None:
         holding = _holding(result, positions, kp, margins)
