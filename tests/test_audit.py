@@ -59,6 +59,7 @@ def test_best_toml_gives_back_every_field_of_the_hand_file(tmp_path, client, cap
     src = tmp_path / "mine.toml"  # the coupled Barrett with an unbounded theta2 on finger 1
     raw = presets()["barrett-coupled"].read_text()
     raw = raw.replace('theta2 = ["-pi/2", "2.44 - pi/2"]', 'theta2 = ["-inf", "inf"]', 1)
+    raw = raw[: raw.index("\n[units]")]  # its own [units] (issue 39 item 32) replaced by this test's
     src.write_text(raw + "\n[units]\nfinger_length = 0.14\npulley_radius = [0.06, 0.07, 0.08]\n")
     base = load_hand(src)
     assert base.hand.fingers[0].limits.theta2 == (-math.inf, math.inf) and base.actuation.kp == 10000

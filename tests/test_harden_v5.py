@@ -613,3 +613,33 @@ def test_the_pads_and_the_object_are_drawn_to_scale_in_the_moving_view():
     assert all(len(f.data) == len(fig.data) for f in fig.frames)  # every frame moves the pads too
     views = workspace_views(workspace(hand, hs.SYMMETRIC_PARAMS, COARSE), hand, hs.SYMMETRIC_PARAMS, hs.ModelOptions())
     assert views.object_radius == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize(
+    ("names", "table", "keys"),
+    [
+        (("yale-model-o", "yale-model-o-coupled"), "yale_openhand_model_o",
+         ("pinpin_proximal_pivot_to_pivot", "pinpin_distal_pivot_to_tip_max")),
+        (("ihy", "ihy-general", "ihy-general-coupled"), "ihy_hand", ("proximal_pivot_to_tip_straight",)),
+        (("schunk-sdh2", "schunk-sdh2-coupled"), "schunk_sdh2", ("proximal_pivot_to_pivot", "distal_pivot_to_tip")),
+        (("barrett", "barrett-coupled"), "barrett_bh8_280_282",
+         ("A2_proximal_pivot_to_pivot", "A3_distal_pivot_to_tip_along_link")),
+    ],
+)  # fmt: skip
+def test_the_real_hands_presets_carry_their_sourced_sizes(capsys, names, table, keys):
+    """Item 32: ``reach --hand yale-model-o-coupled --si`` printed a 100 mm finger where the preset's
+    own comment says 110.5 mm: no preset carried ``[units]``. Each real hand's preset carries its
+    finger length, the sum of the links' lengths in the shipped reference (commercial-hands.toml,
+    read here independently), and the Model O its tendon's 8 mm moment arm; ``--si`` prints them."""
+    from importlib import resources
+
+    ref = tomllib.loads(resources.files("handsynth").joinpath("data/commercial-hands.toml").read_text())[table]
+    length_mm = sum(ref["raw_mm"][k] for k in keys)
+    for name in names:
+        hf = load_hand(name)
+        assert hf.units["finger_length"] == pytest.approx(length_mm / 1000, abs=1e-12), name
+    if table == "yale_openhand_model_o":
+        assert load_hand(names[0]).units["pulley_radius"] == pytest.approx((8.0 / length_mm,) * 3)
+        code, out, _ = run_cli(capsys, "manipulate", "--hand", "yale-model-o-coupled-paper-ranges", "--si", "--path",
+                               "t1=0.01@5")  # fmt: skip
+        assert code == 0 and "finger length 110.5 mm" in out and "pulley radius 8 mm" in out, out
