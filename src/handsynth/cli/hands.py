@@ -151,16 +151,19 @@ def run(args: argparse.Namespace) -> int:
     def lengths(v: list[float]) -> str:
         return "/".join(f"{x:g}" for x in v)
 
-    head = (f"{'name':<21} {'form':<9} {'palm':>5} {'l':>9} {'d':>9} {'object':>6} {'bases (deg)':>12} "
-            f"{'Kr':>4} {'Tr':>5}  {'limits':<26} {'joint 1':<7}")  # fmt: skip
+    rows = [(name, load_hand(name)) for name in sorted(presets())]
+    keys = {name: key_numbers(hf) for name, hf in rows}
+    wn = max(21, *(len(name) for name, _ in rows))  # the columns fit the longest name and limits
+    wl = max(26, *(len(str(k["limits"])) for k in keys.values()))
+    head = (f"{'name':<{wn}} {'form':<9} {'palm':>5} {'l':>9} {'d':>9} {'object':>6} {'bases (deg)':>12} "
+            f"{'Kr':>4} {'Tr':>5}  {'limits':<{wl}} {'joint 1':<7}")  # fmt: skip
     print(head + (f" {'FA':>8} {'UA':>8}" if grid else "") + "  what it is")
-    for name in sorted(presets()):
-        hf = load_hand(name)
-        k = key_numbers(hf)
+    for name, hf in rows:
+        k = keys[name]
         mark = "" if k["own_params"] else "*"
-        line = (f"{name:<21} {k['form']:<9} {k['palm']:>5.3g} {lengths(k['l']):>9} {lengths(k['d']):>9} "
-                f"{k['object']:>6.3g} {k['bases']:>12} {k['kr']:>4g}{mark:1}{k['tr']:>4g}{mark:1} {k['limits']:<26} "
-                f"{k['joint1']:<7}")  # fmt: skip
+        line = (f"{name:<{wn}} {k['form']:<9} {k['palm']:>5.3g} {lengths(k['l']):>9} {lengths(k['d']):>9} "
+                f"{k['object']:>6.3g} {k['bases']:>12} {k['kr']:>4g}{mark:1}{k['tr']:>4g}{mark:1} "
+                f"{k['limits']:<{wl}} {k['joint1']:<7}")  # fmt: skip
         if grid is not None:
             options = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()
             res = workspace(hf.hand, hf.params(), grid, options, detail=False)
