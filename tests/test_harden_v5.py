@@ -643,3 +643,22 @@ def test_the_real_hands_presets_carry_their_sourced_sizes(capsys, names, table, 
         code, out, _ = run_cli(capsys, "manipulate", "--hand", "yale-model-o-coupled-paper-ranges", "--si", "--path",
                                "t1=0.01@5")  # fmt: skip
         assert code == 0 and "finger length 110.5 mm" in out and "pulley radius 8 mm" in out, out
+
+
+def test_a_pad_radius_in_millimetres_is_the_hands_own_finger_length_s_share(capsys):
+    """Item 32 (units on the command line, for the pads): ``--tip-radius 6mm`` is 6 mm over the
+    finger length the command knows (the Model O's sourced 110.5 mm, or ``--finger-length``), and
+    is refused in one line where it knows none (the 0.1 m default is a placeholder)."""
+
+    def counts(*argv):
+        code, text, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv, "--json")
+        assert code == 0, err
+        got = json.loads(text)
+        return got["kinematic"], got["fully_actuated"], got["under_actuated"]
+
+    mo = "yale-model-o-paper-ranges"
+    assert counts("--hand", mo, "--tip-radius", "6mm") == counts("--hand", mo, "--tip-radius", repr(6 / 110.5))
+    assert counts("--tip-radius", "6mm", "--finger-length", "0.12") == counts("--tip-radius", "0.05")
+    assert counts("--tip-radius", "0.006m", "--finger-length", "0.12") == counts("--tip-radius", "0.05")
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--tip-radius", "6mm")
+    assert code == 2 and "needs the hand's finger length" in err and len(err.strip().splitlines()) == 1

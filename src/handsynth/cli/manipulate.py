@@ -181,8 +181,9 @@ def _name(args, hand) -> str:
     h = as_hand(hand)
     if not h.has_pads:
         return args.hand or getattr(hand, "name", "the symmetric hand")
-    label = _general_label(h)
-    return f"{args.hand}: {label}" if args.hand else label.replace("the paper's hand", "the symmetric hand")
+    if args.hand:
+        return f"{args.hand}: {_general_label(h, named=True)}"
+    return _general_label(h).replace("the paper's hand", "the symmetric hand")
 
 
 def run_manipulate(args: argparse.Namespace) -> int:

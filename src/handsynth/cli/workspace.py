@@ -117,7 +117,8 @@ def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
         default=None,
         metavar="R|R1,R2,R3",
         help="fingertip pads: each pad's radius in finger lengths, [0, 1] and below the object's radius, one "
-        "for every finger or three (docs/model.md 'Pads'; default: the hand file's, else 0, the paper's point "
+        "for every finger or three, or in mm or m (6mm: with --finger-length or a hand file's [units]) "
+        "(docs/model.md 'Pads'; default: the hand file's, else 0, the paper's point "
         "contact); the pads roll in manipulate, reach and the stability model (M7-M10)",
     )
     g.add_argument(
@@ -304,10 +305,7 @@ def _with_pads(args: argparse.Namespace, hand: HandDesign | Hand) -> HandDesign 
         if args.tip_arc is not None:
             raise ParameterError("--tip-arc needs --tip-radius (it is the pads' arc)")
         return hand
-    try:
-        radii = [float(number(x)) for x in args.tip_radius.split(",")]
-    except argparse.ArgumentTypeError as exc:
-        raise ParameterError(f"--tip-radius = {args.tip_radius!r}: {exc}") from None
+    radii = [length_in_finger_lengths(x, args, "--tip-radius") for x in args.tip_radius.split(",")]
     if len(radii) not in (1, 3):
         raise ParameterError(f"--tip-radius = {args.tip_radius!r}: one radius, or three (fingers 1-3)")
     from ..model.kinematics import as_hand
@@ -397,7 +395,7 @@ def run(args: argparse.Namespace) -> int:
         f"Pr {design.Pr:g}  l {design.l:g}  Or {design.Or:g}  alpha {design.alpha:.4g}  "
         f"beta {design.beta:.4g}   (radians)"
         if isinstance(design, HandDesign)
-        else f"{_general_label(design)} (general: "
+        else f"{_general_label(design, named=bool(args.hand))} (general: "
         + ", ".join(
             f"l {f.l:g} d {f.d:g} psi {f.psi:.3g}" + (f" pad {f.tip_radius:g}" if f.tip_radius else "")
             for f in design.fingers
@@ -689,6 +687,32 @@ def import_from(args: argparse.Namespace, given: dict | None = None):
                        xacro=getattr(args, "xacro", None) or None, **kw)  # fmt: skip
 
 
+def length_in_finger_lengths(text: str, args: argparse.Namespace, option: str) -> float:
+    """A length option's value in finger lengths: a number (finger lengths), or a length in
+    millimetres or metres (``6mm``, ``0.006m``; issue 39 item 32) divided by the finger length
+    the command knows, ``--finger-length`` or the hand file's ``[units]`` (the default 0.1 m is
+    a placeholder, not a hand's length, so a unit needs one of them). ParameterError names the
+    option."""
+    raw = text.strip()
+    low = raw.lower()
+    scale = 1e-3 if low.endswith("mm") else 1.0 if low.endswith("m") else None
+    if scale is None:
+        try:
+            return float(number(raw))
+        except argparse.ArgumentTypeError as exc:
+            raise ParameterError(f"{option} = {text!r}: {exc}") from None
+    try:
+        metres = float(number(raw[: -2 if low.endswith("mm") else -1].strip())) * scale
+    except argparse.ArgumentTypeError as exc:
+        raise ParameterError(f"{option} = {text!r}: {exc}") from None
+    known = args.finger_length is not None or "finger_length" in (getattr(args, "hand_units", None) or {})
+    if not known:
+        raise ParameterError(f"{option} = {text!r} is a length in SI; it needs the hand's finger length: "
+                             "--finger-length METRES or a hand file's [units] finger_length (the real hands' "
+                             "presets carry theirs)")  # fmt: skip
+    return metres / finger_length_from(args)
+
+
 def finger_length_from(args: argparse.Namespace) -> float:
     """--finger-length in metres (default the hand file's [units], else 0.1), or a ParameterError
     naming the option."""
@@ -743,15 +767,16 @@ def params_from(args: argparse.Namespace) -> ManipulationParams:
     return ManipulationParams(**{k: v if v is not None else values[k] for k, v in given.items()})
 
 
-def _general_label(hand) -> str:
+def _general_label(hand, named: bool = False) -> str:
     """A general hand's name for the ``hand`` line, with its pads and object (issue 39 item 34:
-    the symmetric hand with ``--tip-radius`` was labelled "paper", as the point contact's)."""
+    the symmetric hand with ``--tip-radius`` was labelled "paper", as the point contact's).
+    ``named``: the line already names the hand file (a shorthand's pads then need no name)."""
     import numpy as np
 
-    name = "the paper's hand" if hand.name == "paper" else hand.name
+    name = ("" if named else "the paper's hand") if hand.name == "paper" else hand.name
     if hand.has_pads:
         r = sorted({float(x) for x in hand.tip_radii})
-        pads = f"{r[0]:g}" if len(r) == 1 else "/".join(f"{x:g}" for x in hand.tip_radii)
+        pads = f"{r[0]:.4g}" if len(r) == 1 else "/".join(f"{x:.4g}" for x in hand.tip_radii)
         diameter = 2.0 * float(np.linalg.norm(hand.contact_array, axis=1).mean())
-        name += f" with pads of {pads} L on an object of diameter {diameter:.4g} L"
+        name = (name + " " if name else "") + f"with pads of {pads} L on an object of diameter {diameter:.4g} L"
     return name
