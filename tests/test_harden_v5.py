@@ -662,3 +662,25 @@ def test_a_pad_radius_in_millimetres_is_the_hands_own_finger_length_s_share(caps
     assert counts("--tip-radius", "0.006m", "--finger-length", "0.12") == counts("--tip-radius", "0.05")
     code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--tip-radius", "6mm")
     assert code == 2 and "needs the hand's finger length" in err and len(err.strip().splitlines()) == 1
+
+
+def test_tip_radius_0_gives_a_padded_hand_files_point_contacts(tmp_path, capsys):
+    """Found while building item 34: ``--tip-radius 0`` on a hand file with pads kept the file's
+    pads (``with_pads(0)`` gave the hand back as it was), where its help promises the point
+    contact. It now gives the counts of the same file with its pads removed."""
+    body = "".join(f"[[finger]]\ngamma = {g!r}\nradius = 0.75\nl = 0.5\nd = 0.5\n{{pad}}"
+                   for g in (math.pi, math.pi / 3, -math.pi / 3))  # fmt: skip
+    obj = ('[object]\ncontacts = [["-0.25", 0, 0], ["0.25*cos(pi/3)", "0.25*sin(pi/3)", 0], '
+           '["0.25*cos(pi/3)", "-0.25*sin(pi/3)", 0]]\n')  # fmt: skip
+    padded, bare = tmp_path / "padded.toml", tmp_path / "bare.toml"
+    padded.write_text('name = "padded"\n' + body.replace("{pad}", "tip_radius = 0.05\n") + obj)
+    bare.write_text('name = "bare"\n' + body.replace("{pad}", "") + obj)
+
+    def counts(*argv):
+        code, text, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv, "--json")
+        assert code == 0, err
+        got = json.loads(text)
+        return got["kinematic"], got["fully_actuated"], got["under_actuated"]
+
+    assert counts("--hand", str(padded), "--tip-radius", "0") == counts("--hand", str(bare))
+    assert counts("--hand", str(padded)) != counts("--hand", str(bare))  # the file's own pads, without the option

@@ -260,14 +260,18 @@ class Hand:
 
     def with_pads(self, tip_radius: float | tuple[float, ...], tip_arc: float | None = None) -> Hand:
         """This hand with fingertip pads: one radius for every finger or three (finger lengths),
-        and the pads' arc (rad; None: the options'). Radii 0 and no arc give this hand back."""
+        and the pads' arc (rad; None: the options'). Radii 0 and no arc give the point contacts:
+        this hand where it has no pads, else its fingers with their pads taken off (``--tip-radius
+        0`` on a padded hand file kept the file's pads before issue 39)."""
         from dataclasses import replace
 
         radii = tuple(tip_radius) if isinstance(tip_radius, list | tuple) else (tip_radius,) * 3
         if len(radii) != 3:
             raise ParameterError(f"tip_radius = {tip_radius!r}: one radius, or three (fingers 1-3)")
         if all(r == 0 for r in radii) and tip_arc is None:
-            return self
+            if not self.has_pads and all(f.tip_arc is None for f in self.fingers):
+                return self
+            return replace(self, fingers=tuple(replace(f, tip_radius=0.0, tip_arc=None) for f in self.fingers))
         fingers = tuple(replace(f, tip_radius=r, tip_arc=tip_arc) for f, r in zip(self.fingers, radii, strict=True))
         return replace(self, fingers=fingers, design=None)
 
