@@ -127,14 +127,18 @@ def test_dumped_joint_names_cannot_write_toml(tmp_path, capsys):
     assert got.under_actuated == ref.under_actuated > 0
 
 
+def _with_element(text: str, joint: str, start: str, replacement: str) -> str:
+    """``text`` with the first element beginning ``start`` inside joint ``joint`` replaced, up to
+    its ``/>``, by ``replacement``."""
+    k = text.index(start, text.index(f'<joint name="{joint}"'))
+    return text[:k] + replacement + text[text.index("/>", k) :]
+
+
 def test_a_reversed_joint_range_is_refused(tmp_path):
     """Item 3: ``lower > upper`` is not sorted into a range the file does not give."""
-    text = _hand_urdf()
-    k = text.index('<joint name="finger2_joint2"')
-    k = text.index("<limit lower=", k)
-    end = text.index("/>", k)
     path = tmp_path / "reversed.urdf"
-    path.write_text(text[:k] + '<limit lower="1.2" upper="-0.3" effort="1" velocity="1" ' + text[end:])
+    path.write_text(_with_element(_hand_urdf(), "finger2_joint2", "<limit lower=",
+                                  '<limit lower="1.2" upper="-0.3" effort="1" velocity="1" '))  # fmt: skip
     with pytest.raises(UrdfError, match=r"finger2_joint2.*lower=1.2 upper=-0.3.*not a range"):
         import_urdf(path)
 
@@ -258,11 +262,8 @@ def test_an_infinite_origin_and_a_huge_axis_are_named(tmp_path):
     """Item 20: an infinite <origin> is refused by name (not as theta2 limits (nan, nan)); an
     axis of 1e308s is a direction, not 'parallel'."""
     text = _hand_urdf()
-    k = text.index('<joint name="finger2_joint3"')
-    o = text.index("<origin xyz=", k)
-    end = text.index("/>", o)
     path = tmp_path / "inf.urdf"
-    path.write_text(text[:o] + '<origin xyz="0 0 inf" rpy="0 0 0" ' + text[end:])
+    path.write_text(_with_element(text, "finger2_joint3", "<origin xyz=", '<origin xyz="0 0 inf" rpy="0 0 0" '))
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no RuntimeWarning on the way
         with pytest.raises(UrdfError, match="finger2_joint3' has an <origin> that is not finite"):

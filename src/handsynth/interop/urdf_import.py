@@ -177,40 +177,37 @@ def _uses_xacro(root) -> bool:
     return False
 
 
-def _actuation(root, path: str | Path) -> dict[int, dict[str, float]]:
-    """Per finger, the spring and pulley scales of ``<handsynth_actuation>`` elements."""
+def _per_finger(root, path: str | Path, element: str, keys: tuple[str, ...],
+                default: str | None = None) -> dict[int, dict[str, float]]:  # fmt: skip
+    """Per finger, the numbers ``keys`` of the ``element`` elements (one a finger, ``finger="1"``
+    to ``"3"``); a key the element does not give is ``default``, or left out without one."""
     out: dict[int, dict[str, float]] = {}
-    for el in root.findall(ACTUATION_ELEMENT):
-        where = f"URDF {str(path)!r}: <{ACTUATION_ELEMENT} finger={el.get('finger')!r}>"
+    for el in root.findall(element):
+        where = f"URDF {str(path)!r}: <{element} finger={el.get('finger')!r}>"
         if el.get("finger") not in ("1", "2", "3") or int(el.get("finger")) in out:
             raise UrdfError(f"{where}: finger must be 1, 2 or 3, once each")
-        scales = {}
-        for key in ("k2_scale", "kr_scale", "tr_scale"):
+        vals = {}
+        for key in keys:
+            raw = el.get(key, default)
+            if raw is None:
+                continue
             try:
-                scales[key] = float(el.get(key, "1"))
+                vals[key] = float(raw)
             except ValueError:
-                raise UrdfError(f"{where}: {key} = {el.get(key)!r} is not a number") from None
-        out[int(el.get("finger"))] = scales
+                raise UrdfError(f"{where}: {key} = {raw!r} is not a number") from None
+        out[int(el.get("finger"))] = vals
     return out
+
+
+def _actuation(root, path: str | Path) -> dict[int, dict[str, float]]:
+    """Per finger, the spring and pulley scales of ``<handsynth_actuation>`` elements (1 where not given)."""
+    return _per_finger(root, path, ACTUATION_ELEMENT, ("k2_scale", "kr_scale", "tr_scale"), default="1")
 
 
 def _finger_extras(root, path: str | Path) -> dict[int, dict[str, float]]:
     """Per finger, what :data:`~handsynth.interop.export.FINGER_ELEMENT` records: ``tip_arc``
     and a fixed joint 1's counted range ``theta1_lower`` / ``theta1_upper`` (rad)."""
-    out: dict[int, dict[str, float]] = {}
-    for el in root.findall(FINGER_ELEMENT):
-        where = f"URDF {str(path)!r}: <{FINGER_ELEMENT} finger={el.get('finger')!r}>"
-        if el.get("finger") not in ("1", "2", "3") or int(el.get("finger")) in out:
-            raise UrdfError(f"{where}: finger must be 1, 2 or 3, once each")
-        vals = {}
-        for key in ("tip_arc", "theta1_lower", "theta1_upper"):
-            if el.get(key) is not None:
-                try:
-                    vals[key] = float(el.get(key))
-                except ValueError:
-                    raise UrdfError(f"{where}: {key} = {el.get(key)!r} is not a number") from None
-        out[int(el.get("finger"))] = vals
-    return out
+    return _per_finger(root, path, FINGER_ELEMENT, ("tip_arc", "theta1_lower", "theta1_upper"))
 
 
 def _check_tree(robot, path: str | Path) -> dict:
