@@ -237,6 +237,16 @@ class PoseGrid:
         return (1 + 3 * self.n_tilt * (self.n_tilt + 1)) * self.n_spin
 
     @property
+    def tilt_step(self) -> float:
+        """The spacing of the tilt rings (rad; 0 with no ring)."""
+        return self.max_tilt / self.n_tilt if self.n_tilt else 0.0
+
+    @property
+    def spin_step(self) -> float:
+        """The spacing of the spins (rad; 0 with one spin)."""
+        return 2 * self.max_spin / (self.n_spin - 1) if self.n_spin > 1 else 0.0
+
+    @property
     def n_poses(self) -> int:
         return self.n_positions * self.n_orientations
 

@@ -78,11 +78,11 @@ class LatticeGrid(PoseGrid):
     # -- the base grid's spacing ---------------------------------------------------------
     @property
     def tilt_step(self) -> float:
-        return self.base.max_tilt / self.base.n_tilt
+        return self.base.tilt_step
 
     @property
     def spin_step(self) -> float:
-        return 2 * self.base.max_spin / (self.base.n_spin - 1)
+        return self.base.spin_step
 
     @property
     def _layers(self) -> np.ndarray:

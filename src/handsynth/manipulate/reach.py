@@ -106,9 +106,8 @@ class Reach:
         g = self.grid
         base = getattr(g, "base", None) or g
         t, _, sp = orientation_angles(g)
-        tilt_step = math.degrees(base.max_tilt / base.n_tilt) if base.n_tilt else 0.0
-        spin_step = math.degrees(2 * base.max_spin / (base.n_spin - 1)) if base.n_spin > 1 else 0.0
-        step = {"x": base.step, "y": base.step, "z": base.step, "tilt": tilt_step, "spin": spin_step}
+        step = {"x": base.step, "y": base.step, "z": base.step, "tilt": math.degrees(base.tilt_step),
+                "spin": math.degrees(base.spin_step)}  # fmt: skip
         out: dict[str, object] = {"step": step, "grid_bound": None}
         if self.method == "grid":
             pos = g.positions

@@ -12,6 +12,7 @@ from ..design import HandDesign
 from ..hands.hand import Hand
 from ..model.kinematics import as_hand, forward_kinematics
 from .views import FINGER_COLOURS
+from .views import object_sphere_radius as _object_radius
 
 __all__ = ["hand_points", "plot_trajectory", "write_trajectory_html", "plot_reach", "reach_figure", "write_reach_html",
            "motion_figure"]  # fmt: skip
@@ -29,12 +30,6 @@ def hand_points(hand: Hand | HandDesign, q: np.ndarray) -> np.ndarray:
         b, c = forward_kinematics(h, i, q[:, i])
         out[:, i, 0], out[:, i, 1], out[:, i, 2] = h.bases[i], b, c
     return out
-
-
-def _object_radius(hand: Hand) -> float | None:
-    from .views import object_sphere_radius
-
-    return object_sphere_radius(hand)
 
 
 def _pads(hand: Hand) -> list[tuple[int, float]]:
