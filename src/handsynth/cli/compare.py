@@ -122,8 +122,14 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
         kp = check_servo_stiffness(kp)
     if tip_arc is not None and tip_radius is None:
         raise ParameterError("--tip-arc needs --tip-radius (it is the pads' arc)")
-    if finger_length is not None and not (1e-4 <= finger_length <= 100):
-        raise ParameterError(f"--finger-length = {finger_length!r} is outside the allowed range [0.0001, 100] (m)")
+    if finger_length is not None:
+        from ..hands.units import FINGER_LENGTH_RANGE, check_finger_length
+
+        try:
+            finger_length = check_finger_length(finger_length)
+        except ParameterError:
+            raise ParameterError(f"--finger-length = {finger_length!r} is outside the allowed range "
+                                 f"{FINGER_LENGTH_RANGE} (m)") from None  # fmt: skip
     if reach_method not in ("continuation", "auto"):
         raise ParameterError(f"--reach-method = {reach_method!r} is not one of: continuation, auto")
     if len(set(names)) != len(names):
@@ -207,7 +213,7 @@ def _reach_row(name, hf, point, hand, params, options, grid, kp, method, rays, f
     from .. import manipulate as mp
     from ..hands.actuation import INDEPENDENT
     from ..manipulate import DEFAULT_KP
-    from ..manipulate.paths import NoHeldStartError
+    from ..manipulate.paths import NoHeldStartError, _log
 
     act = hf.actuation or INDEPENDENT
     kp = kp if kp is not None else (act.kp if act.kp is not None else DEFAULT_KP)
@@ -228,8 +234,6 @@ def _reach_row(name, hf, point, hand, params, options, grid, kp, method, rays, f
         except ParameterError as exc2:
             return {"error": f"no start grasp ({str(exc2)[:160]})", "ranges": {}, "kp": kp}
     rng = r.ranges()
-    from ..manipulate.paths import _log
-
     out = {"method": r.method, "kp": kp, "start": [*map(float, r.start.p), *map(float, _log(r.start.R))],
            "start_note": note, "reached": r.n, "error": "",
            "ranges": rng, "tilt_max": rng["tilt"][1] if rng else None,
