@@ -6,7 +6,7 @@ import sys
 import time
 from typing import TextIO
 
-__all__ = ["ProgressBar"]
+__all__ = ["ProgressBar", "stage"]
 
 
 class ProgressBar:
@@ -90,3 +90,10 @@ def _seconds(s: float) -> str:
     if s < 60:
         return f"{s:.0f}s"
     return f"{int(s // 60)}m{int(s % 60):02d}s"
+
+
+def stage(progress, label: str, unit: str) -> None:
+    """Tell a progress callable that supports stages (:meth:`ProgressBar.stage`) what it counts
+    next; a plain ``progress(done, total)`` callable just gets the counts."""
+    if progress is not None and hasattr(progress, "stage"):
+        progress.stage(label, unit)

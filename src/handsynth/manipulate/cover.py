@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..progress import stage
+
 __all__ = ["CommandCover", "CoverLevel", "command_cover", "region_change", "point_change", "SEGMENT_STEPS",
            "ROLL_STEP", "CONVERGED", "MAX_LEVELS", "MAX_COVER_CELLS", "MIN_SPACING", "SPACING", "LEVELS"]  # fmt: skip
 
@@ -342,8 +344,7 @@ def command_cover(sys, grasp, spacing: float = SPACING, levels: int = LEVELS, ma
     for n in range(levels):
         t0 = time.perf_counter()
         expect = None if prev is None else min(len(prev) * 2**k, max_cells)  # halving h: 2^k cells a cell
-        if progress is not None and hasattr(progress, "stage"):
-            progress.stage(f"reach cover level {n + 1}", "cells")
+        stage(progress, f"reach cover level {n + 1}", "cells")
         z, states, stops, capped = _search(sys, grasp, h, max_cells, progress, expect)
         added = lost = points = None
         if prev is not None:

@@ -20,6 +20,7 @@ from functools import cached_property
 import numpy as np
 
 from ..grid import PoseGrid, rotation_tilt, rotation_z
+from ..progress import stage
 
 __all__ = [
     "LatticeGrid",
@@ -538,7 +539,7 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
         raise ParameterError(f"grid {base.name!r} has n_tilt = {base.n_tilt} and n_spin = {base.n_spin}: the "
                              "lattice grows at the grid's own orientation spacing, which needs n_tilt >= 1 and "
                              "n_spin >= 3")  # fmt: skip
-    _stage(progress, "reach lattice", "rounds")
+    stage(progress, "reach lattice", "rounds")
     ext = {"rings": 0, "below": 0, "above": 0, "tilt": 0, "spin": 0}
     capped: set[str] = set()
     rounds = 0
@@ -564,18 +565,11 @@ def lattice_reach(sys, grasp, base: PoseGrid, held_of, start_cell_of, progress=N
         ext = nxt
     inside = int((g.base_index(cells) >= 0).sum())
     limits = _limits(sys, g, cells, capped)
-    _stage(progress, "reach check", "cells")
+    stage(progress, "reach check", "cells")
     checked, confirmed, via = _check(sys, grasp, g, cells, parents, check, progress)
     return LatticeReach(lattice=g, cells=cells, parents=parents, inside=inside, capped=sorted(capped),
                         limits=limits, checked=checked, confirmed=confirmed, rounds=rounds,
                         via=via if checked else None)  # fmt: skip
-
-
-def _stage(progress, label: str, unit: str) -> None:
-    """Tell a progress bar that supports stages (:meth:`handsynth.progress.ProgressBar.stage`)
-    what it counts next; a plain ``progress(done, total)`` callable just gets the counts."""
-    if progress is not None and hasattr(progress, "stage"):
-        progress.stage(label, unit)
 
 
 def extreme_cells(lat: LatticeReach, direction: str, n: int = 10) -> np.ndarray:
