@@ -433,8 +433,8 @@ def run_reach(args: argparse.Namespace) -> int:
             print(line)
         last = cov["levels"][-1]
         state = "converged" if cov["converged"] else "not converged (a finer --spacing or more --levels)"
-        if last["added"] is not None:
-            state += (f": the last refinement changed the command region by {100 * (last['added'] + last['lost']):.1f} "
+        if last["change"] is not None:
+            state += (f": the last refinement changed the command region by {100 * last['change']:.1f} "
                       f"% (converged below {100 * CONVERGED:g} %)")  # fmt: skip
         print(f"cover      {cov['cells']:,} cells at spacing {cov['spacing']:g} rad, {state}; command volume "
               f"{cov['command_volume']:.4g} rad^{len(cov['inputs'])}")  # fmt: skip

@@ -157,7 +157,7 @@ class CommandCover:
             "command_volume": self.command_volume(), "command_ranges": self.command_ranges(),
             "converged": self.converged, "stops": self.stops,
             "levels": [{"spacing": lv.spacing, "cells": lv.cells, "volume": lv.volume, "added": lv.added,
-                        "lost": lv.lost,
+                        "lost": lv.lost, "change": lv.change,
                         "points": None if lv.points is None else {"added": lv.points[0], "lost": lv.points[1]},
                         "seconds": lv.seconds, "capped": lv.capped} for lv in self.levels],
         }  # fmt: skip

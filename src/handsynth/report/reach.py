@@ -114,8 +114,8 @@ def reach_table(grid: PoseGrid, cases=None, kp: float = REACH_KP, progress=None,
                 stops = cov["stops"]
                 last = cov["levels"][-1]
                 row["cover"] = (f"{'converged' if cov['converged'] else 'not converged'} at {last['spacing']:g} rad"
-                                + ("" if last["added"] is None else
-                                   f" (region changed {100 * (last['added'] + last['lost']):.1f} %)"))  # fmt: skip
+                                + ("" if last["change"] is None else
+                                   f" (region changed {100 * last['change']:.1f} %)"))  # fmt: skip
             row.update(
                 under_actuated=r.under_actuated, stable=r.stable, held=r.valid, reached=r.n, method=r.method,
                 grid_cells=summary["grid_cells"], inside_grid=lat["inside_base_grid"] if lat else None,
