@@ -524,7 +524,8 @@ def test_si_outputs_of_workspace_manipulate_and_reach(capsys, tmp_path):
     np.testing.assert_allclose(d["si"]["ranges_mm"]["x"], np.array(d["ranges"]["x"]) * 110)
     # the text output says it, in one block
     code, out, _ = run_cli(capsys, "workspace", "--stability", "--kp", "110", *argv[:-1])
-    assert "in SI (finger length 110 mm, k2 0.5 N m/rad, pulley radius 8.8 mm)" in out
+    assert "in SI (finger length 110 mm, k2 0.5 N m/rad (a placeholder, not this hand's spring" in out
+    assert "pulley radius 8.8 mm)" in out
     assert "55 N m/rad on a joint-1 motor, 710.2 N/mm of tendon" in out
     # with rolling pads (M10) the margins in SI are the same conversion
     code, out, err = run_cli(capsys, "workspace", "--stability", "--kp", "110", "--tip-radius", "0.05", *argv)

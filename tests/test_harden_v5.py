@@ -665,6 +665,117 @@ def test_a_pad_radius_in_millimetres_is_the_hands_own_finger_length_s_share(caps
     assert code == 2 and "needs the hand's finger length" in err and len(err.strip().splitlines()) == 1
 
 
+def test_servo_stiffness_and_object_size_in_si_are_the_hands_own_units(capsys):
+    """Item 32 (units on the command line): ``--kp 220N/mm`` is a tendon servo of 220 N/mm on
+    the Model O's sourced 8 mm pulley, ``kp = K (r L)^2 / k2`` by hand (the units module's
+    table: a tendon servo of ``kp k2 / (r L)^2`` N/m) = 220e3 x 0.008^2 / 0.5 = 28.16 k2;
+    ``--kp 5Nm/rad`` with k2 0.05 is 100 k2; ``--or 66mm`` is 66 / 110.5 of the finger. Each
+    gives what the plain number gives, on the same hand."""
+
+    def run(*argv):
+        code, text, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv, "--json")
+        assert code == 0, err
+        return json.loads(text)
+
+    mo = "yale-model-o-coupled-paper-ranges"
+    si = run("--hand", mo, "--stability", "--kp", "220N/mm")
+    plain = run("--hand", mo, "--stability", "--kp", repr(220e3 * 0.008**2 / 0.5))
+    assert si["stability"]["kp"] == pytest.approx(28.16, rel=1e-12)
+    assert si["stability"]["held"] == plain["stability"]["held"] > 0
+    # the same in N/m, and a motor's N m/rad through k2
+    assert run("--hand", mo, "--stability", "--kp", "220000 N/m")["stability"]["kp"] == pytest.approx(28.16)
+    motor = run("--stability", "--kp", "5Nm/rad", "--k2", "0.05", "--finger-length", "0.1")
+    assert motor["stability"]["kp"] == pytest.approx(100.0) and motor["stability"]["held"] == run(
+        "--stability", "--kp", "100", "--k2", "0.05")["stability"]["held"]  # fmt: skip
+    # a pulley given in mm is the same pulley
+    assert run("--hand", mo, "--stability", "--kp", "220N/mm", "--pulley-radius", "8mm")["stability"]["kp"] == (
+        pytest.approx(28.16))  # fmt: skip
+    assert run("--hand", mo, "--stability", "--kp", "220N/mm", "--pulley-radius", "4mm")["stability"]["kp"] == (
+        pytest.approx(28.16 / 4))  # fmt: skip
+    # the object's diameter in mm is the file's finger lengths
+    a, b = run("--hand", mo, "--or", "66mm"), run("--hand", mo, "--or", repr(66 / 110.5))
+    assert a["parameters"]["or"] == pytest.approx(66 / 110.5, rel=1e-12)
+    assert (a["kinematic"], a["under_actuated"]) == (b["kinematic"], b["under_actuated"])
+    assert run("--or", "6.6cm", "--finger-length", "0.1105")["parameters"]["or"] == pytest.approx(66 / 110.5)
+
+
+def test_an_object_in_mm_on_a_urdf_hand_takes_the_files_finger_length(tmp_path, capsys):
+    """Item 32 on --urdf: the file's own finger length (100 mm: finger 1's l + d) divides
+    ``--or 66mm`` where no --finger-length is given, so it counts as ``--or 0.66``, and as
+    ``--or 0.6`` with ``--finger-length 0.11``."""
+    import re
+
+    text = _hand_urdf()
+    text = re.sub(r'<link name="object_contact\d"[^>]*/>', "", text)
+    text = re.sub(r'<link name="object_contact\d"[^>]*>.*?</link>', "", text, flags=re.S)
+    text = re.sub(r'<joint name="[^"]*object_contact\d[^"]*".*?</joint>', "", text, flags=re.S)
+    path = tmp_path / "bare.urdf"
+    path.write_text(text)
+
+    def counts(*argv):
+        code, out, err = run_cli(capsys, "workspace", "--urdf", str(path), "--grid", "coarse", *argv, "--json")
+        assert code == 0, err
+        got = json.loads(out)
+        return got["kinematic"], got["under_actuated"]
+
+    assert counts("--or", "66mm") == counts("--or", "0.66") != counts("--or", "0.5")
+    assert counts("--or", "66mm", "--finger-length", "0.11") == counts("--or", "0.6", "--finger-length", "0.11")
+
+
+@pytest.mark.parametrize(("argv", "says"), [
+    (("--or", "66mm"), "--or = '66mm' is a length in SI; it needs the hand's finger length"),
+    (("--or", "66furlongs"), "'66furlongs' ends in a unit that is not one of: mm, cm, m"),
+    (("--stability", "--kp", "220N/mm", "--finger-length", "0.1"), "needs the tendons' pulley radius"),
+    (("--stability", "--kp", "220N/mm"), "--kp = '220N/mm' is a stiffness in SI; it needs the hand's k2"),
+    (("--stability", "--kp", "220 N/mm/s"), "not one of: n/mm, n/m, nm/rad, nmm/rad"),
+    (("--stability", "--kp", "-5Nm/rad", "--finger-length", "0.1"), "--kp"),
+])  # fmt: skip
+def test_a_value_in_si_that_cannot_be_converted_is_one_line(capsys, argv, says):
+    """Item 32: a unit the option does not take, or one the command cannot convert (no finger
+    length, no pulley radius), is a one-line error that names the option and what it needs."""
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv)
+    assert code == 2 and says in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_one_tendon_stiffness_needs_one_pulley_radius():
+    """Item 32: the model's one kp holds every tendon, so a tendon stiffness on pulleys of
+    different radii would be three servo settings: refused, where N m/rad (a motor) converts."""
+    from handsynth.design import ParameterError
+    from handsynth.hands.units import PhysicalScale, servo_to_k2
+
+    scale = PhysicalScale(0.1, 0.5, (0.08, 0.08, 0.1))
+    with pytest.raises(ParameterError, match="pulley radii differ"):
+        servo_to_k2("100N/mm", scale, "--kp")
+    assert servo_to_k2("50 N*m/rad", scale, "--kp") == pytest.approx(100.0)
+    assert servo_to_k2("50000Nmm/rad", scale, "--kp") == pytest.approx(100.0)
+    assert servo_to_k2(7.0, None, "--kp") == 7.0
+
+
+def test_compare_converts_si_for_each_hand_with_its_own_units(capsys):
+    """Item 32 with item 29: ``compare --or 66mm --tip-radius 6mm`` sizes the object and the pads
+    on each hand by its own finger length (the Model O 110.5 mm, the SDH-2 155 mm), as a
+    designer holding one object in two hands means."""
+    code, out, err = run_cli(capsys, "compare", "yale-model-o-paper-ranges", "schunk-sdh2", "--grid", "coarse",
+                             "--or", "66mm", "--tip-radius", "6mm", "--json")  # fmt: skip
+    assert code == 0, err
+    rows = {r["hand"]: r for r in json.loads(out)}
+    assert rows["yale-model-o-paper-ranges"]["pads"] == pytest.approx([6 / 110.5] * 3)
+    assert rows["schunk-sdh2"]["pads"] == pytest.approx([6 / 155] * 3)
+    assert rows["yale-model-o-paper-ranges"]["or"] == pytest.approx(66 / 110.5)
+    assert rows["schunk-sdh2"]["or"] == pytest.approx(66 / 155)
+
+
+def test_si_says_when_k2_is_a_placeholder(capsys):
+    """Item 32: no source gives any real hand's proximal spring, so ``--si`` with the default k2
+    says it is a placeholder (its tensions of 1-1.4 kN on a 110 mm finger read as the hand's);
+    with ``--k2`` it is the user's and the line is plain."""
+    argv = ("workspace", "--hand", "yale-model-o-coupled", "--grid", "coarse", "--si")
+    code, out, _ = run_cli(capsys, *argv)
+    assert code == 0 and "k2 0.5 N m/rad (a placeholder, not this hand's spring" in out
+    code, out, _ = run_cli(capsys, *argv, "--k2", "0.05")
+    assert code == 0 and "k2 0.05 N m/rad, pulley radius 8 mm" in out
+
+
 def test_tip_radius_0_gives_a_padded_hand_files_point_contacts(tmp_path, capsys):
     """Found while building item 34: ``--tip-radius 0`` on a hand file with pads kept the file's
     pads (``with_pads(0)`` gave the hand back as it was), where its help promises the point

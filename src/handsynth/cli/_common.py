@@ -11,7 +11,8 @@ from typing import Any
 from ..design import RENAMED
 from ..expr import parse_number
 
-__all__ = ["Parser", "HelpFormatter", "EXIT_USAGE", "EXIT_INTERRUPTED", "number", "number_range", "count",
+__all__ = ["Parser", "HelpFormatter", "EXIT_USAGE", "EXIT_INTERRUPTED", "number", "number_range", "count", "quantity",
+           "KP_UNITS_HELP",
            "add_progress", "add_renamed",
            "Interrupted", "resumable"]  # fmt: skip
 
@@ -65,6 +66,31 @@ def number(text: str) -> float:
         return parse_number(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+KP_UNITS_HELP = (
+    "Or in SI: N/mm (or N/m) of tendon through the pulley radius, or N m/rad of a joint-1 motor "
+    "through k2 (220N/mm, 50Nm/rad; issue 39 item 32)"
+)
+"""What a servo stiffness option's help says about its units."""
+
+
+def quantity(units: Any):
+    """An argparse type: a number (the model's units: a float back), or a number with one of
+    ``units``' units (``6mm``, ``220N/mm``: the text back, for the command to convert once it
+    knows the hand's finger length, k2 and pulley radius; :mod:`handsynth.hands.units`)."""
+    from ..design import ParameterError
+    from ..hands.units import split_unit
+
+    def parse(text: str) -> float | str:
+        try:
+            body, unit = split_unit(text, units)
+        except ParameterError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        value = number(body)
+        return value if unit is None else text
+
+    return parse
 
 
 def number_range(text: str) -> tuple[float, float]:

@@ -8,7 +8,8 @@ from dataclasses import replace
 from typing import Any
 
 from ..design import ParameterError, renamed_keywords
-from ._common import HelpFormatter, add_renamed, count, number
+from ..hands.units import LENGTH_UNITS, SERVO_UNITS
+from ._common import KP_UNITS_HELP, HelpFormatter, add_renamed, count, number, quantity
 
 __all__ = ["add", "run", "compare_hands"]
 
@@ -29,22 +30,24 @@ def add(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("hands", nargs="+", metavar="HAND", help="a preset name (handsynth hands) or a hand file")
     p.add_argument("--grid", default="paper", help="a named grid (default: the paper's)")
-    p.add_argument("--or", dest="or_", type=number, default=None, metavar="OR",
-                   help="one object diameter for every shorthand hand (finger lengths); general hands keep "
-                        "their own object, and the table says so")  # fmt: skip
+    p.add_argument("--or", dest="or_", type=quantity(LENGTH_UNITS), default=None, metavar="OR",
+                   help="one object diameter for every shorthand hand (finger lengths, or in mm, cm or m: 66mm, "
+                        "through --finger-length or each hand's [units]); general hands keep their own object, "
+                        "and the table says so")  # fmt: skip
     p.add_argument("--kr", type=number, default=None, help="one Kr for every hand (default: each file's, or 7)")
     p.add_argument("--tr", type=number, default=None, help="one Tr for every hand (default: each file's, or 0.9)")
     p.add_argument("--stability", action="store_true",
                    help="also the poses stable under force control and held by servos (docs/model.md "
                         "'Stability')")  # fmt: skip
-    p.add_argument("--kp", type=number, default=None, metavar="KP",
+    p.add_argument("--kp", type=quantity(SERVO_UNITS), default=None, metavar="KP",
                    help=f"with --stability: the held column's servo stiffness, units of k2 (default "
                         f"{DEFAULT_SERVO:g}); with --reach: the reach's (default each hand's own, else "
-                        "100)")  # fmt: skip
+                        f"100). {KP_UNITS_HELP}, each hand's own")  # fmt: skip
     add_renamed(p, "--kp")
     g = p.add_argument_group("pads and reach (issue 39 item 29)")
-    g.add_argument("--tip-radius", type=number, default=None, metavar="R",
-                   help="fingertip pads of radius R (finger lengths) on every finger of every hand (docs/model.md "
+    g.add_argument("--tip-radius", type=quantity(LENGTH_UNITS), default=None, metavar="R",
+                   help="fingertip pads of radius R (finger lengths, or 6mm through --finger-length or each hand's "
+                        "[units]) on every finger of every hand (docs/model.md "
                         "'Pads'; default: each file's own, else point contacts); --stability and --reach take the "
                         "rolling model")  # fmt: skip
     g.add_argument(
@@ -83,16 +86,21 @@ def add(sub: argparse._SubParsersAction) -> None:
 
 
 @renamed_keywords
-def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr: float | None = None,
-                  tr: float | None = None, kp: float | None = None, *, tip_radius: float | None = None,
+def compare_hands(names: list[str], grid_name: str, Or: float | str | None = None, kr: float | None = None,
+                  tr: float | None = None, kp: float | str | None = None, *, tip_radius: float | str | None = None,
                   tip_arc: float | None = None, reach: bool = False, reach_method: str = "continuation",
-                  rays: int | None = None, finger_length: float | None = None, reach_kp: float | None = None,
+                  rays: int | None = None, finger_length: float | None = None, reach_kp: float | str | None = None,
                   progress=None) -> list[dict[str, Any]]:  # fmt: skip
     """One row per hand: its parameters, counts, holding (with ``kp``), the paper's counts where
     published (:func:`handsynth.report.summary.paper_counts`) and, with ``reach``, its reach.
 
     Parameters
     ----------
+    Or, tip_radius, kp, reach_kp : float or str, optional
+        In the model's units (finger lengths, ``k2``), or as a length (``66mm``) or a servo
+        stiffness (``220N/mm``, ``50Nm/rad``) in SI, converted for each hand with its own
+        ``[units]`` (or ``finger_length``) and ``k2`` (:mod:`handsynth.hands.units`; issue 39
+        item 32).
     tip_radius, tip_arc : float, optional
         Pads on every finger of every hand (:meth:`handsynth.hands.hand.Hand.with_pads`).
     reach : bool
@@ -113,12 +121,13 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
     from ..grid import get_grid
     from ..hands.hand import angles_in_degrees
     from ..hands.handfile import load_hand
+    from ..hands.units import PhysicalScale, length_to_finger_lengths, servo_to_k2
     from ..model.kinematics import as_hand
     from ..model.stability import check_servo_stiffness, summarize
     from ..report.summary import paper_counts
 
     grid = get_grid(grid_name)
-    if kp is not None:
+    if kp is not None and not isinstance(kp, str):
         kp = check_servo_stiffness(kp)
     if tip_arc is not None and tip_radius is None:
         raise ParameterError("--tip-arc needs --tip-radius (it is the pads' arc)")
@@ -140,10 +149,17 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
         if progress is not None:
             progress(done, len(names))
         hand, note = hf.hand, ""
+        own_length = finger_length if finger_length is not None else (hf.units or {}).get("finger_length")
+        params = hf.params()
+        params = replace(params, **{k: v for k, v in (("Kr", kr), ("Tr", tr)) if v is not None})
+        scale = (PhysicalScale(own_length, params.k2, (hf.units or {}).get("pulley_radius"))
+                 if own_length is not None else None)  # fmt: skip
+        hand_kp = None if kp is None else check_servo_stiffness(servo_to_k2(kp, scale, f"--kp for {name}"))
+        hand_reach_kp = None if reach_kp is None else servo_to_k2(reach_kp, scale, f"--kp for {name}")
         if Or is not None:
             if isinstance(hand, HandDesign):
                 try:
-                    hand = replace(hand, Or=Or)
+                    hand = replace(hand, Or=length_to_finger_lengths(Or, own_length, f"--or for {name}"))
                 except ParameterError as exc:
                     raise ParameterError(f"--or for {name}: {exc}") from None
             else:
@@ -151,11 +167,10 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
         point = hand
         if tip_radius is not None:
             try:
-                hand = as_hand(hand).with_pads(tip_radius, tip_arc)
+                radius = length_to_finger_lengths(tip_radius, own_length, f"--tip-radius for {name}")
+                hand = as_hand(hand).with_pads(radius, tip_arc)
             except ParameterError as exc:
                 raise ParameterError(f"--tip-radius for {name}: {exc}") from None
-        params = hf.params()
-        params = replace(params, **{k: v for k, v in (("Kr", kr), ("Tr", tr)) if v is not None})
         options = ModelOptions(limits=hf.limits) if hf.limits is not None else ModelOptions()
         res = workspace(hand, params, grid, options, detail=False)
         h = as_hand(hand)
@@ -180,13 +195,13 @@ def compare_hands(names: list[str], grid_name: str, Or: float | None = None, kr:
         if finger_length is not None:
             row["finger_length_m"] = finger_length
             row["object_diameter_mm"] = 1000.0 * finger_length * row["object_diameter"]
-        if kp is not None:
-            s = summarize(res.stability(), kps=(kp,))
+        if hand_kp is not None:
+            s = summarize(res.stability(), kps=(hand_kp,))
             held = s["held_curve"]["held"][0]
-            row.update(stable=s["stable"], held=held, kp=kp,
+            row.update(stable=s["stable"], held=held, kp=hand_kp,
                        held_share=held / res.under_actuated if res.under_actuated else None)  # fmt: skip
         if reach:
-            row["reach"] = _reach_row(name, hf, point, hand, params, options, grid, reach_kp, reach_method, rays,
+            row["reach"] = _reach_row(name, hf, point, hand, params, options, grid, hand_reach_kp, reach_method, rays,
                                       finger_length)  # fmt: skip
         rows.append(row)
     if progress is not None:
@@ -256,7 +271,8 @@ def _plot(rows: list[dict[str, Any]], path: str, grid_name: str, Or: float | Non
 
     kinds = [("fully_actuated", "fully actuated"), ("under_actuated", "under-actuated")]
     if "held" in rows[0]:
-        kinds.append(("held", f"held at kp = {rows[0]['kp']:g} k2"))
+        kps = sorted({r["kp"] for r in rows})
+        kinds.append(("held", f"held at kp = {kps[0]:g} k2" if len(kps) == 1 else "held at each hand's kp"))
     x = np.arange(len(rows))
     w = 0.8 / len(kinds)
     fig, ax = plt.subplots(figsize=(max(6.0, 1.3 * len(rows) + 2), 4.2))
@@ -274,7 +290,13 @@ def _plot(rows: list[dict[str, Any]], path: str, grid_name: str, Or: float | Non
     ax.set_xticks(x, [r["name"] for r in rows], rotation=20, ha="right")  # the files' own names
     ax.set_yscale("log")  # a small hand's few poses beside a large hand's many
     ax.set_ylabel(f"poses ({grid_name} grid, log scale)")
-    obj = f"object diameter {Or:g}" if Or is not None else "each hand with its own object"
+    obj = (
+        f"object diameter {Or:g}"
+        if isinstance(Or, float)
+        else f"object diameter {Or}"
+        if Or
+        else "each hand with its own object"
+    )
     ax.set_title(f"workspaces side by side\n({obj}; each at its own Kr, Tr)", fontsize=10)
     ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:,.0f}" if v >= 1 else ""))
     ax.set_ylim(0.5, 4 * max(max(r[key] for r in rows) for key, _ in kinds) + 1)
@@ -339,7 +361,9 @@ def run(args: argparse.Namespace) -> int:
             line += f"  {p['fully_actuated']:,} / {ua}"
         print(line + (f"  ({r['note']})" if r["note"] else ""))
     if kp is not None:
-        print(f"\nheld: by servos of {kp:g} k2 on each tendon and joint 1 (docs/model.md 'Stability'); held %: of "
+        servos = f"{kp:g} k2" if not isinstance(kp, str) else f"{kp} (" + ", ".join(
+            f"{r['hand']} {r['kp']:.4g} k2" for r in rows) + ")"  # fmt: skip
+        print(f"\nheld: by servos of {servos} on each tendon and joint 1 (docs/model.md 'Stability'); held %: of "
               "the under-actuated poses" + ("; with pads the rolling model (M9)" if pads else ""))  # fmt: skip
     if args.reach:
         how = ("the same continuation samples for every hand (a lower bound)" if args.reach_method == "continuation"

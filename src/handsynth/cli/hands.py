@@ -32,9 +32,12 @@ def add(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--finger-length", type=number, default=None, metavar="METRES",
                    help="with --urdf: metres per finger length (default finger 1's l + d, or what a handsynth "
                         "export records)")  # fmt: skip
-    g.add_argument("--or", dest="or_", type=number, default=None, metavar="OR",
-                   help="with --urdf: the object's diameter (finger lengths) for a file with no contact frames "
-                        "(touched at the bases' angles; default 0.5)")  # fmt: skip
+    from ..hands.units import LENGTH_UNITS
+    from ._common import quantity
+
+    g.add_argument("--or", dest="or_", type=quantity(LENGTH_UNITS), default=None, metavar="OR",
+                   help="with --urdf: the object's diameter (finger lengths, or 66mm: the file's own finger length) "
+                        "for a file with no contact frames (touched at the bases' angles; default 0.5)")  # fmt: skip
     g.add_argument(
         "--plot",
         metavar="FILE.png",

@@ -10,7 +10,8 @@ from typing import Any
 
 from .._extras import require
 from ..design import ParameterError
-from ._common import HelpFormatter, add_progress, add_renamed, count, number
+from ..hands.units import SERVO_UNITS
+from ._common import KP_UNITS_HELP, HelpFormatter, add_progress, add_renamed, count, number, quantity
 
 __all__ = ["add", "run_manipulate", "run_reach"]
 
@@ -31,9 +32,9 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="the start grasp: auto (the upright held pose nearest the centre of the upright held "
                         "poses on --grid), or the object centre (finger lengths) and a rotation vector (rad); a "
                         "hand with couplings is moved to the nearest pose that meets them")  # fmt: skip
-    g.add_argument("--kp", type=number, default=None, metavar="KP",
+    g.add_argument("--kp", type=quantity(SERVO_UNITS), default=None, metavar="KP",
                    help="servo stiffness on every tendon and motor, units of k2 (> 0); default the hand file's "
-                        "[actuation] kp, else 100")  # fmt: skip
+                        f"[actuation] kp, else 100. {KP_UNITS_HELP}")  # fmt: skip
     add_renamed(g, "--kp")
     g.add_argument("--uncoupled", action="store_true",
                    help="ignore the hand file's [actuation] couplings: a motor on every joint 1 (the paper's "
@@ -151,10 +152,12 @@ def _setup(args: argparse.Namespace):
     from ..hands.actuation import INDEPENDENT
     from ..manipulate import DEFAULT_KP
     from ..model.stability import check_servo_stiffness
-    from .workspace import hand_and_options, params_from, scale_from
+    from .workspace import hand_and_options, params_from, scale_from, servo_in_k2
 
     hand, options = hand_and_options(args)
     params = params_from(args)
+    if args.kp is not None:  # in SI: through the hand's [units] or --finger-length, --k2, --pulley-radius
+        args.kp = servo_in_k2(args.kp, args, params)
     args.scale = scale_from(args, params)
     actuation = getattr(args, "hand_actuation", None) or INDEPENDENT
     if args.uncoupled:

@@ -7,8 +7,9 @@ import math
 
 from ..design import ParameterError
 from ..grid import get_grid
-from ._common import HelpFormatter, add_progress, count, number
-from .workspace import add_hand_arguments, finger_length_from, hand_and_options, params_from
+from ..hands.units import SERVO_UNITS
+from ._common import KP_UNITS_HELP, HelpFormatter, add_progress, count, number, quantity
+from .workspace import add_hand_arguments, finger_length_from, hand_and_options, params_from, servo_in_k2
 
 __all__ = ["add", "run"]
 
@@ -35,9 +36,9 @@ def add(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--samples", type=count(1), default=50, metavar="N", help="poses per group")
     g.add_argument("--seed", type=count(0), default=0, help="seed of the sample draw")
     g.add_argument("--settle", type=number, default=0.1, metavar="SECONDS", help="simulated time per pose, (0, 10]")
-    g.add_argument("--kp", type=number, default=None, metavar="KP",
+    g.add_argument("--kp", type=quantity(SERVO_UNITS), default=None, metavar="KP",
                    help="servo stiffness of the servo group, units of k2 (> 0); default the hand file's [actuation] "
-                        "kp, else 100")  # fmt: skip
+                        f"kp, else 100. {KP_UNITS_HELP}")  # fmt: skip
     g.add_argument("--hold", type=number, default=HOLD_SECONDS, metavar="SECONDS",
                    help="simulated time per pose of the servo group, (0, 10]: near kp* an unstable mode grows "
                         "slowly, and --settle's 0.1 s does not show it")  # fmt: skip
@@ -85,11 +86,11 @@ def run(args: argparse.Namespace) -> int:
     actuation = getattr(args, "hand_actuation", None) or INDEPENDENT
     if args.uncoupled:
         actuation = actuation.uncoupled()
-    kp = args.kp if args.kp is not None else (actuation.kp if actuation.kp is not None else DEFAULT_KP)
-    kp = check_servo_stiffness(kp, name="--kp")
     if args.k2 is None and "k2" not in (getattr(args, "hand_manipulation", None) or {}):
         args.k2 = VALIDATE_K2
     params = params_from(args)
+    kp = args.kp if args.kp is not None else (actuation.kp if actuation.kp is not None else DEFAULT_KP)
+    kp = check_servo_stiffness(servo_in_k2(kp, args, params), name="--kp")
     bar = ProgressBar("validate", "poses", enabled=args.progress)
     try:
         check = check_mujoco(hand, params, options, get_grid(args.grid), samples=args.samples, seed=args.seed,

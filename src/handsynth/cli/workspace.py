@@ -27,9 +27,10 @@ from ..engines import ENGINES
 from ..grid import NAMED_GRIDS, PAPER_GRID, get_grid
 from ..hands.hand import Hand
 from ..hands.handfile import load_hand
+from ..hands.units import LENGTH_UNITS, SERVO_UNITS
 from ..io import json_safe
 from ..report.summary import json_summary, limits_used
-from ._common import HelpFormatter, add_progress, add_renamed, number, number_range
+from ._common import KP_UNITS_HELP, HelpFormatter, add_progress, add_renamed, number, number_range, quantity
 
 __all__ = ["add", "run", "add_hand_arguments", "hand_from", "options_from", "hand_and_options",
            "params_from"]  # fmt: skip
@@ -137,9 +138,10 @@ def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
         "--or",
         dest="or_",
         metavar="OR",
-        type=number,
+        type=quantity(LENGTH_UNITS),
         default=None,
-        help=f"object diameter / finger length, in {b['Or'].describe('pr + 2')} (default: {d.Or:g})",
+        help=f"object diameter / finger length, in {b['Or'].describe('pr + 2')} (default: {d.Or:g}), or in mm, "
+        "cm or m (66mm: with --finger-length or a hand file's [units])",
     )
     g.add_argument("--alpha", type=number, default=None, help="polar angle of finger bases 2, 3 (rad), in (0, pi) "
                    "(default: pi/3)")  # fmt: skip
@@ -224,11 +226,11 @@ def add(sub: argparse._SubParsersAction) -> None:
     )
     g.add_argument(
         "--kp",
-        type=number,
+        type=quantity(SERVO_UNITS),
         default=None,
         metavar="KP",
         help="with --stability: the poses held by servos of stiffness KP k2 on each tendon and joint 1, and "
-        "their disturbance margins (force, units of k2/L; moment, k2); > 0",
+        f"their disturbance margins (force, units of k2/L; moment, k2); > 0. {KP_UNITS_HELP}",
     )
     add_renamed(g, "--kp")
     g = p.add_argument_group("output")
@@ -329,7 +331,7 @@ def run(args: argparse.Namespace) -> int:
 
         if not args.stability:
             raise ParameterError("--kp needs --stability (it sets the servos the holding is computed for)")
-        check_servo_stiffness(args.kp)
+        args.kp = check_servo_stiffness(servo_in_k2(args.kp, args, params), name="--kp")
     scale = scale_from(args, params)
     # Every output is checked before the computation, so that none is lost at the end.
     if args.plot is not None:
@@ -558,12 +560,16 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
             raise ParameterError("--hand and --urdf both name a hand; give one")
         return _hand_from_urdf(args, given), None
     if args.hand is None:
+        if "Or" in given:
+            given["Or"] = length_in_finger_lengths(given["Or"], args, "--or")
         return replace(SYMMETRIC_HAND, **given), None
     hf = load_hand(args.hand)
     args.hand_manipulation = hf.manipulation  # the defaults of --kr, --tr, --k2, --mu (params_from)
     args.hand_actuation = hf.actuation  # its couplings (manipulate, reach)
     args.hand_name = hf.name  # its own name, for the outputs' titles
     args.hand_units = hf.units  # the defaults of --finger-length and --pulley-radius
+    if "Or" in given:  # after [units]: --or 66mm is the file's finger lengths
+        given["Or"] = length_in_finger_lengths(given["Or"], args, "--or")
     if isinstance(hf.hand, Hand):
         if given:
             opt = {"Pr": "--pr", "l": "--l", "Or": "--or", "alpha": "--alpha", "beta": "--beta"}[next(iter(given))]
@@ -675,6 +681,13 @@ def import_from(args: argparse.Namespace, given: dict | None = None):
         raise ParameterError(f"{opt} does not apply to a URDF hand (its geometry comes from the file)")
     obj = {k: v for k, v in given.items() if k in ("Or", "beta")}
     L = finger_length_from(args) if args.finger_length is not None else None
+    if isinstance(obj.get("Or"), str):  # a diameter in SI: the file's own finger length (a first read) divides it
+        from ..hands.units import length_to_finger_lengths
+
+        if L is None:
+            L = import_from(args).finger_length
+        obj["Or"] = length_to_finger_lengths(obj["Or"], L, "--or")
+        L = finger_length_from(args) if args.finger_length is not None else None
     if "beta" in obj:  # asked for: refused where the URDF has its own
         kw = {"contacts": contact_offsets(replace(SYMMETRIC_HAND, **obj))}
     elif obj:  # the object's diameter: touched at the bases' own angles
@@ -687,30 +700,31 @@ def import_from(args: argparse.Namespace, given: dict | None = None):
                        xacro=getattr(args, "xacro", None) or None, **kw)  # fmt: skip
 
 
-def length_in_finger_lengths(text: str, args: argparse.Namespace, option: str) -> float:
+def length_in_finger_lengths(text: str | float, args: argparse.Namespace, option: str) -> float:
     """A length option's value in finger lengths: a number (finger lengths), or a length in
-    millimetres or metres (``6mm``, ``0.006m``; issue 39 item 32) divided by the finger length
-    the command knows, ``--finger-length`` or the hand file's ``[units]`` (the default 0.1 m is
-    a placeholder, not a hand's length, so a unit needs one of them). ParameterError names the
-    option."""
-    raw = text.strip()
-    low = raw.lower()
-    scale = 1e-3 if low.endswith("mm") else 1.0 if low.endswith("m") else None
-    if scale is None:
-        try:
-            return float(number(raw))
-        except argparse.ArgumentTypeError as exc:
-            raise ParameterError(f"{option} = {text!r}: {exc}") from None
-    try:
-        metres = float(number(raw[: -2 if low.endswith("mm") else -1].strip())) * scale
-    except argparse.ArgumentTypeError as exc:
-        raise ParameterError(f"{option} = {text!r}: {exc}") from None
+    millimetres, centimetres or metres (``6mm``, ``0.006m``; issue 39 item 32) divided by the
+    finger length the command knows, ``--finger-length`` or the hand file's ``[units]`` (the
+    default 0.1 m is a placeholder, not a hand's length, so a unit needs one of them).
+    ParameterError names the option."""
+    from ..hands.units import length_to_finger_lengths
+
     known = args.finger_length is not None or "finger_length" in (getattr(args, "hand_units", None) or {})
-    if not known:
-        raise ParameterError(f"{option} = {text!r} is a length in SI; it needs the hand's finger length: "
-                             "--finger-length METRES or a hand file's [units] finger_length (the real hands' "
-                             "presets carry theirs)")  # fmt: skip
-    return metres / finger_length_from(args)
+    return length_to_finger_lengths(text, finger_length_from(args) if known else None, option)
+
+
+def servo_in_k2(text: str | float, args: argparse.Namespace, params: ManipulationParams, option: str = "--kp") -> float:
+    """A servo stiffness option's value in units of k2: a number, or one in N/mm of tendon or
+    N m/rad of a joint-1 motor (``--kp 220N/mm``; issue 39 item 32) through the hand's finger
+    length, k2 and pulley radius (:func:`~handsynth.hands.units.servo_to_k2`)."""
+    from ..hands.units import PhysicalScale, servo_to_k2
+
+    if not isinstance(text, str):
+        return float(text)
+    args.kp_in_si = True  # its pulley radius is used without --si (scale_from)
+    known = args.finger_length is not None or "finger_length" in (getattr(args, "hand_units", None) or {})
+    scale = PhysicalScale(finger_length=finger_length_from(args), k2=params.k2,
+                          pulley_radius=pulley_radius_from(args)) if known else None  # fmt: skip
+    return servo_to_k2(text, scale, option)
 
 
 def finger_length_from(args: argparse.Namespace) -> float:
@@ -735,26 +749,34 @@ def add_si_arguments(p: argparse.ArgumentParser) -> None:
                         "and force margins in N, servo stiffness in N m/rad on a joint-1 motor and in N/mm of "
                         "tendon (--pulley-radius)")  # fmt: skip
     g.add_argument("--pulley-radius", default=None, metavar="R|R1,R2,R3",
-                   help="with --si: each tendon's pulley radius at joint 2, in finger lengths, (0, 1]; one for "
-                        "every finger or three; default the hand file's [units] pulley_radius")  # fmt: skip
+                   help="with --si (or a --kp in N/mm): each tendon's pulley radius at joint 2, in finger lengths, "
+                        "[0.001, 1], or in mm (8mm); one for every finger or three; default the hand file's [units] "
+                        "pulley_radius")  # fmt: skip
 
 
 def scale_from(args: argparse.Namespace, params: ManipulationParams):
     """The :class:`~handsynth.hands.units.PhysicalScale` of ``--si`` (None without it)."""
-    from ..hands.units import PhysicalScale, parse_pulley_radius
+    from ..hands.units import PhysicalScale
 
     if not args.si:
-        if args.pulley_radius is not None:
-            raise ParameterError("--pulley-radius needs --si (it turns the tendons' numbers into N and N/mm)")
+        if args.pulley_radius is not None and not getattr(args, "kp_in_si", False):
+            raise ParameterError("--pulley-radius needs --si (it turns the tendons' numbers into N and N/mm) or a "
+                                 "--kp in N/mm of tendon")  # fmt: skip
         return None
-    radius = (getattr(args, "hand_units", None) or {}).get("pulley_radius")
-    if args.pulley_radius is not None:
-        try:
-            values = [float(number(x)) for x in args.pulley_radius.split(",")]
-        except argparse.ArgumentTypeError as exc:
-            raise ParameterError(f"--pulley-radius = {args.pulley_radius!r}: {exc}") from None
-        radius = parse_pulley_radius(values, "--pulley-radius")
-    return PhysicalScale(finger_length=finger_length_from(args), k2=params.k2, pulley_radius=radius)
+    placeholder = args.k2 is None and "k2" not in (getattr(args, "hand_manipulation", None) or {})
+    return PhysicalScale(finger_length=finger_length_from(args), k2=params.k2, pulley_radius=pulley_radius_from(args),
+                         k2_placeholder=placeholder)  # fmt: skip
+
+
+def pulley_radius_from(args: argparse.Namespace) -> tuple[float, float, float] | None:
+    """--pulley-radius in finger lengths (each a number, or a length: ``8mm``), else the hand
+    file's [units] pulley_radius, else None."""
+    from ..hands.units import parse_pulley_radius
+
+    if getattr(args, "pulley_radius", None) is None:
+        return (getattr(args, "hand_units", None) or {}).get("pulley_radius")
+    values = [length_in_finger_lengths(x, args, "--pulley-radius") for x in args.pulley_radius.split(",")]
+    return parse_pulley_radius(values, "--pulley-radius")
 
 
 def params_from(args: argparse.Namespace) -> ManipulationParams:

@@ -34,7 +34,8 @@ from typing import Any
 
 from ..design import ParameterError
 
-__all__ = ["PhysicalScale", "DEFAULT_FINGER_LENGTH", "check_finger_length", "parse_pulley_radius"]
+__all__ = ["PhysicalScale", "DEFAULT_FINGER_LENGTH", "check_finger_length", "parse_pulley_radius", "split_unit",
+           "length_to_finger_lengths", "servo_to_k2", "LENGTH_UNITS", "SERVO_UNITS"]  # fmt: skip
 
 DEFAULT_FINGER_LENGTH = 0.1
 """Metres per finger length where none is given (the exports' and MuJoCo's default)."""
@@ -61,6 +62,101 @@ def check_finger_length(finger_length: float) -> float:
     if not (math.isfinite(v) and MIN_FINGER_LENGTH <= v <= MAX_FINGER_LENGTH):
         raise ParameterError(f"finger_length = {v!r} is outside the allowed range {FINGER_LENGTH_RANGE} (metres)")
     return v
+
+
+LENGTH_UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
+"""The units a length may carry on the command line (``--tip-radius 6mm``, ``--or 66mm``), in metres."""
+SERVO_UNITS = {"n/mm": ("tendon", 1e3), "n/m": ("tendon", 1.0), "nm/rad": ("motor", 1.0),
+               "nmm/rad": ("motor", 1e-3)}  # fmt: skip
+"""The units a servo stiffness may carry (``--kp 220N/mm``; spaces, ``*`` and ``·`` between N
+and m are dropped): N/mm or N/m of tendon, or N·m/rad (N·mm/rad) on a joint-1 motor, each with
+its factor to N/m or N·m/rad."""
+
+
+def split_unit(text: str, units: Any, name: str | None = None) -> tuple[str, str | None]:
+    """``text`` as its number and its unit, one of ``units``' keys (None where it ends in none).
+
+    The unit is matched without case and without spaces, ``*`` or ``·`` in it (``N m/rad``,
+    ``N*m/rad``, ``Nm/rad`` are one unit); the longest unit that ends ``text`` wins (``mm``
+    before ``m``). A text ending in letters that are no unit of ``units`` raises ParameterError
+    naming the units allowed (and ``name``, the option, where given).
+    """
+    raw = text.strip()
+    squashed = "".join(ch for ch in raw if ch not in " *\u00b7").lower()
+    for unit in sorted(units, key=len, reverse=True):
+        if squashed.endswith(unit):
+            # The number is what comes before the unit's first character in the raw text.
+            body = squashed[: -len(unit)]
+            return body, unit
+    plain = squashed[-2:] == "pi" or squashed[-3:] in ("inf", "nan")  # a number's own letters
+    numeric = any(ch.isdigit() for ch in squashed)  # "abc" is no number with a unit: not a number at all
+    if numeric and (squashed[-1].isalpha() or squashed[-1] == "/") and not plain:
+        allowed = ", ".join(units)
+        what = f"{name} = {text!r}" if name else repr(text)
+        raise ParameterError(f"{what} ends in a unit that is not one of: {allowed} (or give a plain number)")
+    return raw, None
+
+
+def length_to_finger_lengths(text: str | float, finger_length: float | None, name: str) -> float:
+    """A length in finger lengths: a plain number (already finger lengths), or a number with a
+    unit of :data:`LENGTH_UNITS` (``6mm``) divided by ``finger_length`` (metres; None: not
+    known, a ParameterError naming ``name`` and how to give one). Issue 39 item 32."""
+    from ..expr import parse_number
+
+    if not isinstance(text, str):
+        return float(text)
+    body, unit = split_unit(text, LENGTH_UNITS, name)
+    try:
+        value = parse_number(body)
+    except ValueError as exc:
+        raise ParameterError(f"{name} = {text!r}: {exc}") from None
+    if unit is None:
+        return value
+    if finger_length is None:
+        raise ParameterError(f"{name} = {text!r} is a length in SI; it needs the hand's finger length: "
+                             "--finger-length METRES or a hand file's [units] finger_length (the real hands' "
+                             "presets carry theirs)")  # fmt: skip
+    return value * LENGTH_UNITS[unit] / check_finger_length(finger_length)
+
+
+def servo_to_k2(text: str | float, scale: PhysicalScale | None, name: str) -> float:
+    """A servo stiffness in units of ``k2`` (the model's): a plain number, or one with a unit of
+    :data:`SERVO_UNITS` through ``scale`` (the hand's finger length, ``k2`` and pulley radii).
+
+    On a joint-1 motor ``kp k2`` is N·m/rad, so ``kp = K / k2``; on a tendon of pulley radius
+    ``r L`` it is ``kp k2 / (r L)^2`` N/m (the module table), so ``kp = K (r L)^2 / k2``. The
+    model's one ``kp`` holds every tendon, so a tendon stiffness needs one pulley radius for all
+    three (ParameterError otherwise, and without a radius). Issue 39 item 32.
+    """
+    from ..expr import parse_number
+
+    if not isinstance(text, str):
+        return float(text)
+    body, unit = split_unit(text, SERVO_UNITS, name)
+    try:
+        value = parse_number(body)
+    except ValueError as exc:
+        raise ParameterError(f"{name} = {text!r}: {exc}") from None
+    if unit is None:
+        return value
+    if scale is None:
+        raise ParameterError(f"{name} = {text!r} is a stiffness in SI; it needs the hand's k2 and finger length "
+                             "(a hand file's [units] and [manipulation], or --finger-length and --k2)")  # fmt: skip
+    kind, factor = SERVO_UNITS[unit]
+    if kind == "motor":
+        return value * factor / scale.k2
+    radii = scale.pulley_radius
+    if radii is None:
+        raise ParameterError(f"{name} = {text!r} is a tendon's stiffness; it needs the tendons' pulley radius "
+                             "(--pulley-radius R or a hand file's [units] pulley_radius), or give N m/rad "
+                             "of a joint-1 motor")  # fmt: skip
+    if len(set(radii)) != 1:
+        differ = "/".join(f"{r:g}" for r in radii)
+        raise ParameterError(f"{name} = {text!r}: the tendons' pulley radii differ ({differ} finger lengths), so "
+                             "one tendon stiffness is three servo settings; give kp in units of k2 or "
+                             "N m/rad")  # fmt: skip
+    r = radii[0] * scale.finger_length
+    return value * factor * r**2 / scale.k2
 
 
 def _positive(name: str, value: Any, hi: float, unit: str, lo: float = 0.0) -> float:
@@ -94,11 +190,16 @@ class PhysicalScale:
     pulley_radius : (3,) tuple of float or None
         Each tendon's pulley radius at joint 2, finger lengths, [0.001, 1]; None: not given (the
         tendons' forces stay joint-2 torques, their servos N·m/rad).
+    k2_placeholder : bool
+        ``k2`` is the default, not the hand's (no ``--k2``, no file's ``[manipulation] k2``): the
+        lines that show it say so, since every force and tension scales with it (issue 39 item 32:
+        0.5 N·m/rad gave a 110 mm finger tendon tensions of 1-1.4 kN).
     """
 
     finger_length: float = DEFAULT_FINGER_LENGTH
     k2: float = 0.5
     pulley_radius: tuple[float, float, float] | None = None
+    k2_placeholder: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "finger_length", check_finger_length(self.finger_length))
@@ -140,6 +241,8 @@ class PhysicalScale:
     def describe(self) -> str:
         """One line: the finger length in mm, ``k2`` and the pulley radii in mm."""
         text = f"finger length {self.mm(1.0):.4g} mm, k2 {self.k2:g} N m/rad"
+        if self.k2_placeholder:
+            text += " (a placeholder, not this hand's spring: forces scale with it, give --k2)"
         if self.pulley_radius is None:
             return text + ", no pulley radius (--pulley-radius for the tendons in N and N/mm)"
         radii = sorted(set(self.pulley_radius))
