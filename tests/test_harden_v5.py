@@ -796,3 +796,23 @@ def test_tip_radius_0_gives_a_padded_hand_files_point_contacts(tmp_path, capsys)
 
     assert counts("--hand", str(padded), "--tip-radius", "0") == counts("--hand", str(bare))
     assert counts("--hand", str(padded)) != counts("--hand", str(bare))  # the file's own pads, without the option
+
+
+def test_with_rigid_contacts_mujoco_holds_at_1_1_kp_star_and_loses_at_0_9():
+    """Item 36 (a pose the model holds, lost in MuJoCo): the model's kp* is MuJoCo's to 10 % once
+    MuJoCo's contacts are nearly rigid. On 12 coarse-grid poses of the symmetric hand (seed 1),
+    each pose started as :func:`check_holding` starts it and held 0.3 s by servos at 0.9 and 1.1
+    kp*, with tips of 0.001 L: with ``contacts="rigid"`` every one is lost at 0.9 and held at 1.1.
+    (With the export's soft contacts this procedure gives 1 of 12 held at 0.9 kp*; placed with
+    the servos at f kp* from the start, as benchmarks/hold_cell.py does, 6 of 12 are held at 0.9
+    and 2 lost at 1.1.) Fails if kp* (S10) is off by more than a tenth, or if the rigid setting
+    does not reach the check's model."""
+    pytest.importorskip("mujoco", reason="MuJoCo (the interop extra): make test installs it")
+    from handsynth.interop.mujoco_check import check_holding
+
+    check = check_holding(hs.SYMMETRIC_HAND, hs.SYMMETRIC_PARAMS, grid="coarse", samples=12, seed=1, settle=0.3,
+                          tip_radius=0.001, factors=(0.9, 1.1), contacts="rigid")  # fmt: skip
+    groups = {g.name: g for g in check.groups}
+    below, above = groups["servo 0.9 x kp*"], groups["servo 1.1 x kp*"]
+    assert below.n == above.n == 12
+    assert below.held.sum() == 0 and above.held.sum() == 12

@@ -320,6 +320,42 @@ def _turn(quat0: np.ndarray, quat1: np.ndarray) -> float:
     return 2.0 * math.acos(min(1.0, dot))
 
 
+STIFF_SOLREF = (0.0004, 1.0)
+"""``replay_path(stiff_contacts=True)``'s contact ``solref``: the time constant at MuJoCo's floor of
+two time steps (the export's is 0.002 s)."""
+STIFF_SOLIMP = (0.999, 0.9999, 0.0001)
+"""... and its ``solimp`` (the export's 0.99 0.999 0.0001)."""
+RIGID_TIMESTEP = 2e-5
+"""``replay_path(contacts="rigid")``'s time step (s; the export's is 0.0002): ten times finer, so
+that the contacts can be ten times stiffer than :data:`STIFF_SOLREF` at MuJoCo's floor of two steps."""
+RIGID_SOLREF = (4e-5, 4.0)
+"""... its contact ``solref``: a time constant of two of those steps, damped at four times critical.
+Damped at critical (MuJoCo's default), a lightly loaded tip chatters on so stiff a contact (with
+:data:`STIFF_SOLREF`, Table 3's best at its +x boundary: finger 1's contact force 0 in 48 of 250
+steps with the object pinned, 1 in 250 at four times critical), and these contacts leave that
+boundary's cell 37469 3.4 deg off and lose 37072 within 0.3 s of holding (1.95 deg, and held, at
+four times). Contact damping changes the dynamics, not the equilibria or their stability. With these contacts MuJoCo's
+equilibria are the rigid model's limit: halving both again (1e-5 s, 2e-5 s) moved the ends of the
+four boundary cells checked by at most 0.01 deg (benchmarks/README.md, replay_lattice.py)."""
+CONTACTS = ("export", "stiff", "rigid")
+"""The replays' contact settings: the export's own (soft: ``solref`` 0.002 s), :data:`STIFF_SOLREF`,
+and nearly rigid (:data:`RIGID_TIMESTEP`, :data:`RIGID_SOLREF`)."""
+
+
+def set_contacts(model, kind: str) -> None:
+    """Give ``model``'s geoms the contact setting ``kind`` of :data:`CONTACTS` (``"export"``:
+    as written, nothing changed); a ParameterError for any other name."""
+    if kind not in CONTACTS:
+        raise ParameterError(f"contacts = {kind!r} is not one of: {', '.join(CONTACTS)}")
+    if kind == "stiff":
+        model.geom_solref[:] = STIFF_SOLREF
+        model.geom_solimp[:, :3] = STIFF_SOLIMP
+    elif kind == "rigid":
+        model.opt.timestep = RIGID_TIMESTEP
+        model.geom_solref[:] = RIGID_SOLREF
+        model.geom_solimp[:, :3] = STIFF_SOLIMP
+
+
 def _sticking_model(h, params, options, L: float, tip_radius: float, couplings=None):
     """The stability checks' MJCF model and its data, with MuJoCo's no-slip solver on.
 
@@ -518,6 +554,7 @@ def check_holding(
     settle: float = HOLD_SECONDS,
     tip_radius: float = TIP_RADIUS,
     factors: tuple[float, ...] = (0.5, 2.0),
+    contacts: str = "export",
     progress=None,
 ) -> MujocoCheck:
     """The stability predictions (:mod:`handsynth.model.stability`) against MuJoCo, for ``samples``
@@ -527,6 +564,12 @@ def check_holding(
     (the paper's actuation: constant joint-1 torques and tendon tensions), then, for each
     factor ``f``, the poses with a finite ``kp*`` under position servos of stiffness
     ``f kp* k2``. The prediction is "held" for the stable group and for ``f > 1``.
+
+    ``contacts`` (:data:`CONTACTS`): the export's soft contacts move MuJoCo's holding threshold
+    by up to a sixth either way (issue 39 item 36: of 12 coarse-grid poses of the symmetric hand
+    placed with servos at 0.9 and 1.1 kp*, 6 were held at 0.9 and 2 lost at 1.1; started as here,
+    1 held at 0.9), hence the default factors 0.5 and 2. With ``"rigid"`` every one was lost at
+    0.9 kp* and held at 1.1 kp* (tips of 0.001 L), so ``factors=(0.9, 1.1)`` checks kp* to 10 %.
 
     Returns
     -------
@@ -542,6 +585,7 @@ def check_holding(
     holding = rolling_stability if h.has_pads else grasp_stability  # pads roll: docs/model.md M9
     st = holding(h, params, options, *_model_poses(ua, L))
     model, data = _sticking_model(h, params, options, L, tip_radius)
+    set_contacts(model, contacts)
     out = MujocoCheck(hand_name=h.name, settle=settle, finger_length=L)
     runs = [("force control, predicted stable", np.flatnonzero(st.stable), None, 1.0),
             ("force control, predicted unstable", np.flatnonzero(~st.stable), None, 0.0)]  # fmt: skip

@@ -23,7 +23,23 @@ import numpy as np
 from ..design import ParameterError
 from ..model.kinematics import as_hand
 from .export import DEFAULT_FINGER_LENGTH, check_finger_length
-from .mujoco_check import PIN_SECONDS, _check_sphere, _mujoco, _pinned, _place, _release, _servo, _sticking_model, _turn
+from .mujoco_check import (  # noqa: F401 (the contact settings' old home: importable from here too)
+    CONTACTS,
+    PIN_SECONDS,
+    RIGID_SOLREF,
+    RIGID_TIMESTEP,
+    STIFF_SOLIMP,
+    STIFF_SOLREF,
+    _check_sphere,
+    _mujoco,
+    _pinned,
+    _place,
+    _release,
+    _servo,
+    _sticking_model,
+    _turn,
+    set_contacts,
+)
 
 __all__ = [
     "ReplayResult",
@@ -108,28 +124,6 @@ def _actuator_ids(model, actuation) -> list[int]:
     return ids
 
 
-STIFF_SOLREF = (0.0004, 1.0)
-"""``replay_path(stiff_contacts=True)``'s contact ``solref``: the time constant at MuJoCo's floor of
-two time steps (the export's is 0.002 s)."""
-STIFF_SOLIMP = (0.999, 0.9999, 0.0001)
-"""... and its ``solimp`` (the export's 0.99 0.999 0.0001)."""
-RIGID_TIMESTEP = 2e-5
-"""``replay_path(contacts="rigid")``'s time step (s; the export's is 0.0002): ten times finer, so
-that the contacts can be ten times stiffer than :data:`STIFF_SOLREF` at MuJoCo's floor of two steps."""
-RIGID_SOLREF = (4e-5, 4.0)
-"""... its contact ``solref``: a time constant of two of those steps, damped at four times critical.
-Damped at critical (MuJoCo's default), a lightly loaded tip chatters on so stiff a contact (with
-:data:`STIFF_SOLREF`, Table 3's best at its +x boundary: finger 1's contact force 0 in 48 of 250
-steps with the object pinned, 1 in 250 at four times critical), and these contacts leave that
-boundary's cell 37469 3.4 deg off and lose 37072 within 0.3 s of holding (1.95 deg, and held, at
-four times). Contact damping changes the dynamics, not the equilibria or their stability. With these contacts MuJoCo's
-equilibria are the rigid model's limit: halving both again (1e-5 s, 2e-5 s) moved the ends of the
-four boundary cells checked by at most 0.01 deg (benchmarks/README.md, replay_lattice.py)."""
-CONTACTS = ("export", "stiff", "rigid")
-"""The replays' contact settings: the export's own (soft: ``solref`` 0.002 s), :data:`STIFF_SOLREF`,
-and nearly rigid (:data:`RIGID_TIMESTEP`, :data:`RIGID_SOLREF`)."""
-
-
 def replay_path(
     hand,
     traj,
@@ -185,16 +179,8 @@ def replay_path(
     if not (isinstance(hold, int | float) and 0 <= hold <= 100):
         raise ParameterError(f"hold = {hold!r} is outside the allowed range [0, 100] (seconds)")
     kind = contacts if contacts is not None else ("stiff" if stiff_contacts else "export")
-    if kind not in CONTACTS:
-        raise ParameterError(f"contacts = {contacts!r} is not one of: {', '.join(CONTACTS)}")
     model, data = _sticking_model(h, params, options, L, tip_radius, couplings=actuation)
-    if kind == "stiff":
-        model.geom_solref[:] = STIFF_SOLREF
-        model.geom_solimp[:, :3] = STIFF_SOLIMP
-    elif kind == "rigid":
-        model.opt.timestep = RIGID_TIMESTEP
-        model.geom_solref[:] = RIGID_SOLREF
-        model.geom_solimp[:, :3] = STIFF_SOLIMP
+    set_contacts(model, kind)
     ids = _actuator_ids(model, actuation)
     early = traj.stop != "end of path" and not traj.stop.startswith("limit")
     U = traj.u
