@@ -11,7 +11,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install -q --upgrade pip
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install -q -e '.[test,docs,interop,optimize,viz,browser-test]'
+	$(BIN)/python -m pip install -q -e '.[test,docs,interop,optimize,viz,browser-test,objects]'
 	touch $(STAMP)
 
 run: $(STAMP)

@@ -130,6 +130,17 @@ def add_hand_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
         help="with --tip-radius: the pads' usable arc about the distal link, rad, (0, pi] (default: pi minus "
         "--contact-angle, the paper's test)",
     )
+    g.add_argument(
+        "--object",
+        default=None,
+        metavar="PRESET|KIND:KEY=VALUE,...",
+        help="the object's shape (issue 40; docs/model.md 'Objects'), touched where rays from its axis at "
+        "the hand's contact angles and heights meet it: a preset (ball-65mm, can-66x101mm, cube-50mm, "
+        "egg-45x60mm, hex-prism-40x60mm: with --finger-length or [units]) or sphere:diameter=D, "
+        "ellipsoid:semi_axes=A/B/C, cylinder:radius=R,length=H[,rounding=E], capsule:radius=R,length=H, "
+        "box:sides=X/Y/Z[,rounding=E], mesh:file=F.stl[,scale=S][,rounding=E]; sizes in finger lengths or "
+        "mm/cm/m (default: the hand file's, else the sphere of --or)",
+    )
     g.add_argument("--pr", type=number, default=None, help=f"palm diameter / finger length, in {b['Pr'].describe()} "
                    f"(default: {d.Pr:g})")  # fmt: skip
     g.add_argument("--l", type=number, default=None, help=f"proximal link length, in {b['l'].describe()}; distal "
@@ -285,6 +296,7 @@ def hand_and_options(args: argparse.Namespace) -> tuple[HandDesign | Hand, Model
     them all; ``--theta1..3`` then replace that joint's range on every finger.
     """
     hand, file_limits = hand_from(args)
+    hand = _with_object(args, hand)
     hand = _with_pads(args, hand)
     options = options_from(args, file_limits)
     ranges = {f"theta{j}": getattr(args, f"theta{j}") for j in (1, 2, 3) if getattr(args, f"theta{j}") is not None}
@@ -298,6 +310,41 @@ def hand_and_options(args: argparse.Namespace) -> tuple[HandDesign | Hand, Model
             fingers.append(replace(f, limits=own))
         hand = replace(hand, fingers=tuple(fingers))
     return hand, options
+
+
+def _with_object(args: argparse.Namespace, hand: HandDesign | Hand) -> HandDesign | Hand:
+    """The hand holding ``--object`` (issue 40): each contact where the ray from the object's axis at
+    that contact's polar angle and height meets the shape (O2). A one-line error where the shape
+    leaves a contact on an unrounded edge or a pad too large for it."""
+    import math
+
+    import numpy as np
+
+    spec = getattr(args, "object", None)
+    if spec is None:
+        return hand
+    if args.or_ is not None:
+        raise ParameterError("--object gives the object; --or is the sphere's diameter: give one")
+    from ..hands.objects import shape_from_spec
+    from ..model.kinematics import as_hand
+
+    shape, note = shape_from_spec(spec, lambda v, name: length_in_finger_lengths(v, args, name))
+    if note:
+        print(f"note: {note}")
+    h = as_hand(hand)
+    contacts = []
+    from ..hands.objects import Sphere
+
+    for c in h.contact_array:
+        if isinstance(shape, Sphere) and abs(float(np.linalg.norm(c)) - shape.radius) <= 1e-15 * shape.radius:
+            contacts.append(tuple(float(x) for x in c))  # the same ball: the contacts as they were, to the bit
+            continue
+        a, z = math.atan2(c[1], c[0]), float(c[2])
+        contacts.append(tuple(float(x) for x in shape.ray((math.cos(a), math.sin(a), 0.0), (0.0, 0.0, z))))
+    try:
+        return replace(h, contacts=tuple(contacts), normals=None, object=shape)
+    except ParameterError as exc:
+        raise ParameterError(f"--object {spec!r}: {exc}") from None
 
 
 def _with_pads(args: argparse.Namespace, hand: HandDesign | Hand) -> HandDesign | Hand:
@@ -404,6 +451,12 @@ def run(args: argparse.Namespace) -> int:
         )
         + ")"
     ) + f"\n       bases at {bases} deg, contacts at {contacts} deg (fingers 1/2/3, about the palm normal)"
+    shape = getattr(design, "object", None)
+    if shape is not None:  # issue 40: the object it holds, and where it touches it
+        where = "; ".join(f"({c[0]:.4g}, {c[1]:.4g}, {c[2]:.4g})" for c in design.contacts)
+        hand_line += f"\nobject {shape.describe()} (finger lengths), touched at {where}"
+        for note in getattr(args, "hand_notes", ()) or ():
+            hand_line += f"\n       {note}"
     print(
         f"hand   {(args.hand + ': ') if args.hand else ''}{hand_line}\n"
         f"under  Kr {params.Kr:g}  Tr {params.Tr:g}  k2 {params.k2:g}  mu {params.mu:g}\n"
@@ -568,6 +621,7 @@ def hand_from(args: argparse.Namespace) -> tuple[HandDesign | Hand, JointLimits 
     args.hand_actuation = hf.actuation  # its couplings (manipulate, reach)
     args.hand_name = hf.name  # its own name, for the outputs' titles
     args.hand_units = hf.units  # the defaults of --finger-length and --pulley-radius
+    args.hand_notes = hf.notes  # what reading it found (a non-convex mesh, projected contacts)
     if "Or" in given:  # after [units]: --or 66mm is the file's finger lengths
         given["Or"] = length_in_finger_lengths(given["Or"], args, "--or")
     if isinstance(hf.hand, Hand):

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -181,8 +182,17 @@ class Hand:
         point, the ``p`` of a pose), reference finger lengths.
     normals : (3, 3) array-like or None
         Outward unit normal of the object surface at each contact, object frame; None (the
-        paper's sphere): through the object's centre, ``contacts / |contacts|``. Normalized.
+        paper's sphere): through the object's centre, ``contacts / |contacts|``, or with an
+        ``object`` its shape's. Normalized.
     name : str
+    object : handsynth.hands.objects.Shape or None
+        The object's shape (issue 40; docs/model.md "Objects"). None: the contacts and normals
+        alone, as before (the static model needs no more; rolling pads take the contacts' sphere).
+        With a shape every contact must lie on its surface (within ``objects.ON_SURFACE``; it is
+        then moved onto it), away from an unrounded edge, and the normals are the shape's: given
+        normals that disagree by more than ``objects.NORMAL_AGREE`` are refused. A
+        :class:`~handsynth.hands.objects.Sphere` keeps the contacts and the radial normals exactly
+        as without one (its numbers are today's to the bit).
     """
 
     fingers: tuple[Finger, Finger, Finger]
@@ -191,6 +201,8 @@ class Hand:
     name: str = "custom"
     design: HandDesign | None = None
     """The paper's shorthand this hand was made from (:meth:`from_design`), if any."""
+    object: Any = None
+    """The object's shape (:mod:`handsynth.hands.objects`), or None."""
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -201,8 +213,10 @@ class Hand:
         if isinstance(self.contacts, str | bytes | dict) or len(self.contacts) != 3:
             raise ParameterError(f"contacts = {self.contacts!r:.80} must be three points")
         contacts = tuple(_vector(f"contacts[{i}]", c) for i, c in enumerate(self.contacts))
-        set_(self, "contacts", contacts)
         raw = self.normals
+        if self.object is not None:
+            contacts, raw = self._on_object(contacts, raw)
+        set_(self, "contacts", contacts)
         if raw is None:
             raw = contacts
         if isinstance(raw, str | bytes | dict) or len(raw) != 3:
@@ -223,8 +237,53 @@ class Hand:
             raise ParameterError(f"design = {self.design!r:.60} is not a HandDesign or None")
         if self.design is not None and any(f.tip_radius or f.tip_arc is not None for f in fingers):
             set_(self, "design", None)  # pads: no longer the paper's hand
+        if self.design is not None and self.object is not None:
+            from .objects import Sphere
+
+            if not isinstance(self.object, Sphere):
+                set_(self, "design", None)  # another object: no longer the paper's hand
         self._check_reach()
         self._check_pads()
+
+    def _on_object(self, contacts, given):
+        """The contacts on the object's surface and its normals there (O1), or a ParameterError
+        naming the contact that is off the surface, on an unrounded edge, or whose given normal
+        disagrees with the shape's."""
+        from .objects import NORMAL_AGREE, ON_SURFACE, Shape, Sphere
+
+        shape = self.object
+        if not isinstance(shape, Shape):
+            raise ParameterError(f"object = {shape!r:.60} is not a shape (handsynth.hands.objects)")
+        out, normals = [], []
+        for i, c in enumerate(contacts):
+            y, n = shape.closest(c)
+            gap = float(np.linalg.norm(np.asarray(c) - y))
+            if gap > ON_SURFACE:
+                raise ParameterError(f"contacts[{i}] = {tuple(round(x, 6) for x in c)} is {gap:.4g} finger lengths "
+                                     f"off the surface of {shape.describe()} (allowed {ON_SURFACE:g}); give a point on "
+                                     f"it, or the contact by direction (angles, heights) or by a point to project "
+                                     f"(points)")  # fmt: skip
+            where = shape.sharp(y)
+            if where:
+                raise ParameterError(f"contacts[{i}] = {tuple(round(x, 6) for x in c)} is on {where}: the surface "
+                                     "has no normal there")  # fmt: skip
+            if isinstance(shape, Sphere):  # the paper's ball: the contacts and radial normals as without it
+                out.append(c)
+                normals.append(c)
+            else:
+                out.append(c if gap <= 1e-15 else tuple(float(x) for x in y))
+                normals.append(tuple(float(x) for x in n))
+            if given is not None:
+                g = np.asarray(_vector(f"normals[{i}]", given[i]))
+                m = np.asarray(normals[-1], float)
+                cos = float(np.dot(g, m) / (np.linalg.norm(g) * np.linalg.norm(m))) if np.linalg.norm(g) > 0 else -1.0
+                angle = math.acos(max(-1.0, min(1.0, cos)))
+                if angle > NORMAL_AGREE:
+                    raise ParameterError(f"normals[{i}] disagrees with the shape's normal at contact {i} by "
+                                         f"{math.degrees(angle):.4g} deg ({shape.describe()}; allowed "
+                                         f"{NORMAL_AGREE:g} rad): leave object.normals out to take the "
+                                         "shape's")  # fmt: skip
+        return tuple(out), tuple(normals)
 
     def _check_reach(self) -> None:
         """Refuse contacts no pose can bring under the fingertips together.
@@ -250,7 +309,18 @@ class Hand:
     def _check_pads(self) -> None:
         """A pad must be smaller than the object at its contact (its distance from the object's
         reference point, the sphere's radius): a pad as large would touch the object's far side."""
+        from .objects import Sphere
+
+        shaped = self.object is not None and not isinstance(self.object, Sphere)
         for i, f in enumerate(self.fingers):
+            if shaped and f.tip_radius > 0:
+                k1 = self.object.curvatures(self.contacts[i])[0]
+                if k1 > 0 and f.tip_radius >= 1.0 / k1:
+                    raise ParameterError(
+                        f"finger {i + 1}: tip_radius = {f.tip_radius:g} must be smaller than the surface's smallest "
+                        f"radius of curvature at its contact ({1.0 / k1:.4g} finger lengths, {self.object.describe()})"
+                    )
+                continue
             rho = float(np.linalg.norm(self.contacts[i]))
             if f.tip_radius >= rho:
                 raise ParameterError(
@@ -342,16 +412,22 @@ class Hand:
             if not np.allclose([a.gamma, a.radius, a.l, a.d, a.psi, a.offset, a.tip_radius], [b.gamma, b.radius, b.l,
                                b.d, b.psi, b.offset, b.tip_radius], atol=tol) or a.tip_arc != b.tip_arc:  # fmt: skip
                 return False
+        from .objects import Sphere
+
+        shapes = [h.object for h in (self, other) if h.object is not None and not isinstance(h.object, Sphere)]
+        if shapes and self.object != other.object:  # a sphere's shape adds nothing to its contacts
+            return False
         return bool(np.allclose(self.contact_array, other.contact_array, atol=tol)
                     and np.allclose(self.normal_array, other.normal_array, atol=tol))  # fmt: skip
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Hand):
             return NotImplemented
-        return (self.fingers, self.contacts, self.normals) == (other.fingers, other.contacts, other.normals)
+        return (self.fingers, self.contacts, self.normals, self.object) == (other.fingers, other.contacts,
+                                                                          other.normals, other.object)  # fmt: skip
 
     def __hash__(self) -> int:
-        return hash((self.fingers, self.contacts, self.normals))
+        return hash((self.fingers, self.contacts, self.normals, self.object))
 
     # -- arrays the kinematics use ------------------------------------------------------
     @property

@@ -46,6 +46,7 @@ value and what is allowed.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -105,6 +106,8 @@ class HandFile:
     manipulation: dict[str, float] | None = None
     actuation: Actuation | None = None
     units: dict[str, Any] | None = None
+    notes: tuple[str, ...] = ()
+    """What reading the file found worth saying (a non-convex mesh, where projected contacts land)."""
 
     @property
     def coupled(self) -> bool:
@@ -144,8 +147,9 @@ def _limits(where: str, table: dict[str, Any], name: str) -> JointLimits | None:
         raise HandFileError(f"hand: {where.rstrip('.') or 'limits'}: {exc}") from None
 
 
-def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
-    """Validate a parsed hand file; :class:`HandFileError` names the key."""
+def parse_hand(data: dict[str, Any], default_name: str = "hand", base_dir: str | None = None) -> HandFile:
+    """Validate a parsed hand file; :class:`HandFileError` names the key. ``base_dir``: where a
+    mesh object's relative ``file`` is found (the hand file's folder)."""
     unknown = set(data) - _TOP
     if unknown:
         raise HandFileError(f"hand: unknown key {sorted(unknown)[0]!r}; allowed: {', '.join(sorted(_TOP))}")
@@ -177,8 +181,27 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
             hand: HandDesign | Hand = HandDesign(**values)
         except ParameterError as exc:
             raise HandFileError(f"hand: design: {exc}") from None
+        notes: tuple[str, ...] = ()
+        if "object" in data:  # the shorthand's fingers holding another object (issue 40)
+            obj = data["object"]
+            if not isinstance(obj, dict) or "shape" not in obj:
+                raise HandFileError("hand: [object] with [design] needs object.shape (the design's Or and beta "
+                                    "give the sphere's contacts)")  # fmt: skip
+            table = dict(obj)
+            if not {"contacts", "points", "angles"} & set(table):
+                table["angles"] = [math.pi, hand.beta, -hand.beta]  # the design's contact angles, at height 0
+            try:
+                shape, contacts, normals, notes = object_from_table(table, units, base_dir)
+                from dataclasses import replace
+
+                hand = replace(Hand.from_design(hand), contacts=tuple(map(tuple, contacts)), normals=normals,
+                               object=shape, name=texts["name"])  # fmt: skip
+            except HandFileError:
+                raise
+            except ParameterError as exc:
+                raise HandFileError(f"hand: object: {exc}") from None
         return HandFile(texts["name"], texts["description"], texts["source"], hand, limits, manipulation, actuation,
-                        units)  # fmt: skip
+                        units, notes)  # fmt: skip
     fingers_raw = data["finger"]
     if not isinstance(fingers_raw, list) or not all(isinstance(t, dict) for t in fingers_raw):
         got = "a list of values" if isinstance(fingers_raw, list) else f"a {type(fingers_raw).__name__}"
@@ -214,11 +237,60 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
         except ParameterError as exc:
             raise HandFileError(f"hand: finger[{i}]: {exc}") from None
     obj = data.get("object")
-    if not isinstance(obj, dict) or "contacts" not in obj:
+    if not isinstance(obj, dict) or not ({"contacts", "points", "angles"} & set(obj)):
         raise HandFileError("hand: a general hand needs [object] with contacts = [[x, y, z], ...] (three points)")
-    bad = set(obj) - {"contacts", "normals"}
+    try:
+        shape, contacts, normals, notes = object_from_table(obj, units, base_dir)
+        general = Hand(fingers=tuple(fingers), contacts=contacts, normals=normals, name=texts["name"], object=shape)
+    except HandFileError:
+        raise
+    except ParameterError as exc:
+        raise HandFileError(f"hand: object: {exc}") from None
+    return HandFile(texts["name"], texts["description"], texts["source"], general, None, manipulation, actuation,
+                    units, notes)  # fmt: skip
+
+
+_OBJECT_SHAPE_KEYS = {"shape", "diameter", "semi_axes", "radius", "length", "rounding", "sides", "file", "scale"}
+"""``[object]``'s keys of the shape (:func:`handsynth.hands.objects.shape_from_table`)."""
+_OBJECT_CONTACT_KEYS = {"contacts", "normals", "points", "angles", "heights"}
+"""... and of the contacts."""
+
+
+def object_from_table(obj: dict[str, Any], units: dict[str, Any] | None = None, base_dir: str | None = None):
+    """A hand file's ``[object]`` (issue 40): its shape (None without ``shape``) and the three
+    contacts, by one of
+
+    - ``contacts = [[x, y, z], ...]``: points on the surface (within ``objects.ON_SURFACE``);
+    - ``points = [[x, y, z], ...]``: points projected onto the surface (O1; the note says where
+      they land);
+    - ``angles = [a1, a2, a3]`` (rad) and optionally ``heights = [z1, z2, z3]``: where the ray
+      from ``(0, 0, z_i)`` along ``(cos a_i, sin a_i, 0)`` meets the surface (O2), today's polar
+      angles plus a height for long objects;
+
+    and ``normals`` (optional: they must agree with the shape's). Sizes may carry units (``"66mm"``)
+    through ``[units] finger_length``. Returns ``(shape, contacts, normals, notes)``.
+    """
+    from .objects import shape_from_table
+    from .units import LENGTH_UNITS, length_to_finger_lengths, split_unit
+
+    bad = set(obj) - _OBJECT_SHAPE_KEYS - _OBJECT_CONTACT_KEYS
     if bad:
-        raise HandFileError(f"hand: unknown key object.{sorted(bad)[0]}; allowed: contacts, normals")
+        allowed = ", ".join(sorted(_OBJECT_SHAPE_KEYS | _OBJECT_CONTACT_KEYS))
+        raise HandFileError(f"hand: unknown key object.{sorted(bad)[0]}; allowed: {allowed}")
+    finger_length = (units or {}).get("finger_length")
+
+    def length(value: Any, where: str) -> float:
+        if isinstance(value, str) and split_unit(value, LENGTH_UNITS, where)[1] is not None:
+            return length_to_finger_lengths(value, finger_length, f"hand: {where}")
+        return _num(where, value)
+
+    shape, notes = None, []
+    if "shape" in obj:
+        shape, note = shape_from_table({k: v for k, v in obj.items() if k in _OBJECT_SHAPE_KEYS}, "object", base_dir,
+                                       length)  # fmt: skip
+        notes += [note] if note else []
+    elif set(obj) & (_OBJECT_SHAPE_KEYS - {"shape"}):
+        raise HandFileError(f"hand: object.{sorted(set(obj) & _OBJECT_SHAPE_KEYS)[0]} needs object.shape")
 
     def points(key: str) -> list[list[float]] | None:
         raw = obj.get(key)
@@ -226,17 +298,41 @@ def parse_hand(data: dict[str, Any], default_name: str = "hand") -> HandFile:
             return None
         if not isinstance(raw, list) or len(raw) != 3 or not all(isinstance(p, list) and len(p) == 3 for p in raw):
             raise HandFileError(f"hand: object.{key} = {raw!r:.60} must be three [x, y, z]")
-        return [[_num(f"object.{key}[{i}][{j}]", v) for j, v in enumerate(p)] for i, p in enumerate(raw)]
+        return [[length(v, f"object.{key}[{i}][{j}]") for j, v in enumerate(p)] for i, p in enumerate(raw)]
 
-    try:
-        general = Hand(fingers=tuple(fingers), contacts=points("contacts"), normals=points("normals"),
-                       name=texts["name"])  # fmt: skip
-    except HandFileError:
-        raise
-    except ParameterError as exc:
-        raise HandFileError(f"hand: object: {exc}") from None
-    return HandFile(texts["name"], texts["description"], texts["source"], general, None, manipulation, actuation,
-                    units)  # fmt: skip
+    def three(key: str, default: float | None = None) -> list[float]:
+        raw = obj.get(key)
+        if raw is None and default is not None:
+            return [default] * 3
+        if not isinstance(raw, list) or len(raw) != 3:
+            raise HandFileError(f"hand: object.{key} = {raw!r:.60} must be three numbers (fingers 1-3)")
+        if key == "angles":
+            return [_num(f"object.{key}[{i}]", v) for i, v in enumerate(raw)]
+        return [length(v, f"object.{key}[{i}]") for i, v in enumerate(raw)]
+
+    given = [k for k in ("contacts", "points", "angles") if k in obj]
+    if len(given) != 1:
+        raise HandFileError("hand: object: give the contacts one way: contacts (on the surface), points (projected "
+                            f"onto it) or angles (and heights); got {', '.join(given)}")  # fmt: skip
+    if "heights" in obj and given[0] != "angles":
+        raise HandFileError("hand: object.heights goes with object.angles")
+    how = given[0]
+    if how != "contacts" and shape is None:
+        raise HandFileError(f"hand: object.{how} needs object.shape (the surface they are found on)")
+    if how == "contacts":
+        contacts = points("contacts")
+    elif how == "points":
+        raw = points("points")
+        contacts = [tuple(float(x) for x in shape.closest(p)[0]) for p in raw]
+        notes.append("object.points projected onto the surface land at "
+                     + "; ".join(f"({c[0]:.6g}, {c[1]:.6g}, {c[2]:.6g})" for c in contacts))  # fmt: skip
+    else:
+        import math
+
+        angles, heights = three("angles"), three("heights", 0.0)
+        contacts = [tuple(float(x) for x in shape.ray((math.cos(a), math.sin(a), 0.0), (0.0, 0.0, z)))
+                    for a, z in zip(angles, heights, strict=True)]  # fmt: skip
+    return shape, contacts, points("normals"), tuple(notes)
 
 
 def _manipulation(table: Any) -> dict[str, float] | None:
@@ -357,7 +453,7 @@ def load_hand(name_or_path: str | Path) -> HandFile:
                 f"hand: {str(name_or_path)!r} is neither a file nor a preset; presets: {', '.join(sorted(shipped))}"
             )
     data = read_toml(p, "hand", HandFileError)
-    return parse_hand(data, default_name=p.stem)
+    return parse_hand(data, default_name=p.stem, base_dir=str(Path(p).parent))
 
 
 def _toml_float(x: float) -> str:
@@ -439,5 +535,15 @@ def dump_hand(hand: HandDesign | Hand, name: str, description: str = "", source:
     def points(rows) -> str:
         return "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in p) + "]" for p in rows) + "]"
 
-    lines += ["[object]", f"contacts = {points(hand.contacts)}", f"normals = {points(hand.normals)}"]
+    lines += ["[object]"]
+    if hand.object is not None:  # its shape (issue 40), each key as shape_from_table reads it
+        for key, value in hand.object.to_table().items():
+            if isinstance(value, str):
+                lines.append(f"{key} = {json.dumps(value)}")
+            elif isinstance(value, list):
+                rows = value if value and isinstance(value[0], list) else None
+                lines.append(f"{key} = {points(rows) if rows else points([value])[1:-1]}")
+            else:
+                lines.append(f"{key} = {float(value)!r}")
+    lines += [f"contacts = {points(hand.contacts)}", f"normals = {points(hand.normals)}"]
     return "\n".join(lines) + "\n"

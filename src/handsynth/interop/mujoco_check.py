@@ -116,6 +116,11 @@ and the normals from the radial directions, may differ for the MuJoCo check's sp
 def _check_sphere(hand: Hand) -> None:
     """The MJCF object is a sphere with central normals: refuse hands it cannot represent,
     saying the radii found, the tolerance and how to write contacts that meet it."""
+    from ..hands.objects import Sphere
+
+    if hand.object is not None and not isinstance(hand.object, Sphere):
+        raise ParameterError(f"hand {hand.name!r}: the MuJoCo check's object is a sphere; {hand.object.describe()} "
+                             "is not built into it yet (issue 40 item 6)")  # fmt: skip
     ct, nm = hand.contact_array, hand.normal_array
     r = np.linalg.norm(ct, axis=1)
     radii = ", ".join(f"{x:.10g}" for x in r)

@@ -57,6 +57,13 @@ pose on a limit keeps its neighbours (the manipulation solver's ``SOLVER_SLACK``
 
 def _radii(h: Hand) -> np.ndarray:
     """The object's radius at each contact; the contacts must lie on one sphere with radial normals."""
+    from ..hands.objects import Sphere
+
+    if h.object is not None and not isinstance(h.object, Sphere):
+        raise ParameterError(f"hand {h.name!r}: rolling pads on {h.object.describe()}: the rolling model "
+                             "(docs/model.md M7-M10) is the sphere's; rolling on other shapes is not built yet "
+                             "(issue 40 item 3). The static workspace takes the pads (c + r n); for holding and "
+                             "motion give tip_radius 0, the point contact")  # fmt: skip
     ct, nm = h.contact_array, h.normal_array
     rho = np.linalg.norm(ct, axis=1)
     if np.ptp(rho) > 1e-9 * rho.max() or not np.allclose(nm, ct / rho[:, None], atol=1e-9):

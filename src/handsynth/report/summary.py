@@ -54,8 +54,20 @@ def json_summary(result, design, params, grid, options, hand_name: str | None) -
         "grid": grid.describe(),
         "options": {**options.describe(), **limits_used(design, options)},
         "paper": paper_counts(design, params, grid, options),
+        "object": _object_summary(design),
         "version": __version__,
     }
+
+
+def _object_summary(design) -> dict | None:
+    """The object's shape (issue 40) and its contacts, for ``--json``; None without a shape."""
+    shape = getattr(design, "object", None)
+    if shape is None:
+        return None
+    table = shape.to_table()
+    table.pop("vertices", None)  # a mesh's hull: its source says which
+    return {**table, "description": shape.describe(), "contacts": [list(c) for c in design.contacts],
+            "normals": [list(n) for n in design.normals]}  # fmt: skip
 
 
 def paper_counts(design, params, grid, options) -> dict[str, Any] | None:

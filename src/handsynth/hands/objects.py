@@ -1,0 +1,739 @@
+"""The object as a shape (issue 40): spheres, ellipsoids, cylinders, capsules, boxes and convex
+meshes, each able to say, at a point of its surface, where it is, which way it faces and how it
+bends (docs/model.md "Objects", O1-O6).
+
+Every shape is convex and given in the **object frame** (origin at its centre, the ``p`` of a
+pose; lengths in finger lengths). The rest of the package asks a shape four things:
+
+- :meth:`Shape.closest` (O1): the surface point nearest a point, and the outward unit normal there;
+- :meth:`Shape.ray` (O2): where a ray from a point inside meets the surface (a contact "by
+  direction": the polar angle of today's contacts, plus a height);
+- :meth:`Shape.shape_operator` (O3): the surface's curvature tensor ``S = dn/dx`` at a surface
+  point, ``(3, 3)``, symmetric, zero along the normal; its eigenvalues on the tangent plane are
+  the principal curvatures (:meth:`Shape.curvatures`). A sphere of radius ``rho`` has
+  ``S = (I - n n^T) / rho``; a flat face ``S = 0``; a rounded edge of radius ``e`` one
+  curvature ``1/e``;
+- :meth:`Shape.sharp` (O4): where the surface has no normal (an unrounded edge or vertex, a
+  cylinder's sharp rim), a phrase naming the place, else None.
+
+Rounded shapes are Minkowski sums (O5): the **core** (the shape shrunk by its rounding ``e``) plus
+a ball of radius ``e``, so that the rounded shape keeps the sides it is given. The surface point
+nearest ``x`` outside the core is ``y + e (x - y) / |x - y|`` with ``y`` the core's point nearest
+``x``, its normal ``(x - y) / |x - y|``, and its curvature the core's region's: a face 0, an edge
+``1/e`` across it, a vertex ``1/e`` both ways. A capsule is a cylinder rounded by its radius.
+
+The **sphere** (:class:`Sphere`) is the paper's object: a hand whose object is a sphere computes
+its normals exactly as before (``c / |c|``), so its numbers are today's to the bit (test).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..design import ParameterError
+
+__all__ = ["Shape", "Sphere", "Ellipsoid", "Cylinder", "Capsule", "Box", "ConvexMesh", "SHAPES", "ON_SURFACE",
+           "NORMAL_AGREE", "shape_from_table", "shape_from_spec", "OBJECT_PRESETS"]  # fmt: skip
+
+ON_SURFACE = 1e-6
+"""A contact lies on the surface when it is within this distance of it (finger lengths): a hand
+file's contacts written to 6 decimals are on it, and are then moved onto it exactly."""
+NORMAL_AGREE = 1e-6
+"""Given normals agree with the shape's when within this angle (rad)."""
+_EDGE = 1e-9
+"""A core point within this of a second face (relative to the shape's size) is on an edge."""
+
+
+def _vec(name: str, value: Any, n: int = 3) -> np.ndarray:
+    try:
+        v = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {value!r:.60} is not {n} numbers") from None
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
+        raise ParameterError(f"{name} = {value!r:.60} is not {n} finite numbers")
+    return v
+
+
+def _length(name: str, value: Any, lo: float = 0.0, hi: float = 100.0, closed: bool = False) -> float:
+    ok = not isinstance(value, bool) and isinstance(value, int | float | np.floating) and math.isfinite(value)
+    if not ok or not ((lo <= value if closed else lo < value) and value <= hi):
+        rng = f"[{lo:g}, {hi:g}]" if closed else f"({lo:g}, {hi:g}]"
+        raise ParameterError(f"{name} = {value!r} is outside the allowed range {rng} (finger lengths)")
+    return float(value)
+
+
+def _tangent_curvature(S: np.ndarray, n: np.ndarray) -> tuple[float, float]:
+    """The principal curvatures (largest first) of the symmetric shape operator ``S`` on the plane
+    normal to ``n``."""
+    a = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    a /= np.linalg.norm(a)
+    b = np.cross(n, a)
+    T = np.stack([a, b], axis=1)
+    k = np.linalg.eigvalsh(T.T @ S @ T)
+    return float(k[1]), float(k[0])
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A convex object in its own frame (module docstring). Subclasses give ``closest`` (O1),
+    ``shape_operator`` (O3), ``sharp`` (O4) and ``extent``; ``ray`` (O2) is bisection on the
+    signed distance unless a shape has it in closed form."""
+
+    kind: ClassVar[str] = "shape"
+
+    # -- what every shape answers ------------------------------------------------------------
+    def closest(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(O1) The surface point nearest ``x`` (3,) and the outward unit normal there."""
+        raise NotImplementedError
+
+    def shape_operator(self, point: Any) -> np.ndarray:
+        """(O3) The curvature tensor ``dn/dx`` at a surface point, ``(3, 3)``."""
+        raise NotImplementedError
+
+    def sharp(self, point: Any) -> str | None:
+        """(O4) A phrase naming the unrounded edge or vertex at ``point``, or None (a normal exists)."""
+        return None
+
+    @property
+    def extent(self) -> float:
+        """The largest distance of the surface from the centre (finger lengths)."""
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        """One phrase: the shape and its sizes (finger lengths)."""
+        raise NotImplementedError
+
+    def to_table(self) -> dict[str, Any]:
+        """The hand file's ``[object]`` keys of this shape (:func:`shape_from_table` reads them back)."""
+        raise NotImplementedError
+
+    # -- built on those --------------------------------------------------------------------
+    def signed_distance(self, x: Any) -> float:
+        """Distance of ``x`` from the surface, negative inside."""
+        x = np.asarray(x, dtype=float)
+        y, n = self.closest(x)
+        return float(np.dot(x - y, n))
+
+    def normal(self, point: Any) -> np.ndarray:
+        """The outward unit normal at (the surface point nearest) ``point``."""
+        return self.closest(point)[1]
+
+    def curvatures(self, point: Any) -> tuple[float, float]:
+        """The principal curvatures at a surface point, largest first (1/finger lengths)."""
+        p = np.asarray(point, dtype=float)
+        return _tangent_curvature(self.shape_operator(p), self.normal(p))
+
+    def ray(self, direction: Any, origin: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+        """(O2) Where the ray ``origin + t direction`` (``t > 0``) from a point inside meets the
+        surface. ParameterError if ``origin`` is not inside."""
+        o, d = _vec("origin", origin), _vec("direction", direction)
+        if not np.linalg.norm(d) > 0:
+            raise ParameterError("direction has zero length")
+        d = d / np.linalg.norm(d)
+        if self.signed_distance(o) >= 0:
+            raise ParameterError(f"the point {tuple(np.round(o, 6))} is not inside the {self.kind} (a contact's "
+                                 f"height must lie within the object)")  # fmt: skip
+        lo, hi = 0.0, 2.0 * self.extent + float(np.linalg.norm(o))
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if self.signed_distance(o + mid * d) < 0:
+                lo = mid
+            else:
+                hi = mid
+            if hi - lo < 1e-15 * hi:
+                break
+        return self.closest(o + 0.5 * (lo + hi) * d)[0]
+
+
+@dataclass(frozen=True)
+class Sphere(Shape):
+    """The paper's ball, of ``radius`` (finger lengths)."""
+
+    radius: float = 0.25
+    kind: ClassVar[str] = "sphere"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", _length("radius", self.radius))
+
+    def closest(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float)
+        r = float(np.linalg.norm(x))
+        n = x / r if r > 0 else np.array([0.0, 0.0, 1.0])
+        return self.radius * n, n
+
+    def shape_operator(self, point: Any) -> np.ndarray:
+        n = self.normal(point)
+        return (np.eye(3) - np.outer(n, n)) / self.radius
+
+    def ray(self, direction: Any, origin: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+        o, d = _vec("origin", origin), _vec("direction", direction)
+        if not np.any(o):  # from the centre: the point in closed form
+            return self.radius * d / np.linalg.norm(d)
+        return super().ray(d, o)
+
+    @property
+    def extent(self) -> float:
+        return self.radius
+
+    def describe(self) -> str:
+        return f"a sphere of diameter {2 * self.radius:.4g}"
+
+    def to_table(self) -> dict[str, Any]:
+        return {"shape": "sphere", "diameter": 2 * self.radius}
+
+
+@dataclass(frozen=True)
+class Ellipsoid(Shape):
+    """An ellipsoid of semi-axes ``(a, b, c)`` along the object frame's x, y, z.
+
+    The surface ``f(x) = sum (x_k / a_k)^2 - 1 = 0``; its normal ``grad f / |grad f|`` with
+    ``grad f = 2 x / a^2``; its curvature tensor ``P (2 diag(1/a^2)) P / |grad f|`` with
+    ``P = I - n n^T`` (O3); the nearest point of ``x`` is ``x_k a_k^2 / (a_k^2 + t)`` with ``t``
+    the root of ``sum (x_k a_k / (a_k^2 + t))^2 = 1`` (Newton, from the side of ``x``).
+    """
+
+    semi_axes: tuple[float, float, float] = (0.25, 0.25, 0.25)
+    kind: ClassVar[str] = "ellipsoid"
+
+    def __post_init__(self) -> None:
+        v = _vec("semi_axes", self.semi_axes)
+        object.__setattr__(self, "semi_axes", tuple(_length(f"semi_axes[{i}]", float(x)) for i, x in enumerate(v)))
+
+    @property
+    def _a2(self) -> np.ndarray:
+        return np.asarray(self.semi_axes) ** 2
+
+    def closest(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float)
+        a2 = self._a2
+        if abs(float(np.sum(x * x / a2)) - 1.0) < 1e-15:  # already on the surface
+            y = x
+        else:
+            # g(t) = sum (x_k a_k / (a_k^2 + t))^2 - 1, decreasing for t > -min a^2: Newton from a bracket
+            lo, hi = -float(a2.min()) * (1 - 1e-15), float(np.linalg.norm(x)) * float(np.sqrt(a2.max())) + 1.0
+            t = 0.0
+            for _ in range(200):
+                g = float(np.sum(a2 * x * x / (a2 + t) ** 2)) - 1.0
+                if g > 0:
+                    lo = t
+                else:
+                    hi = t
+                dg = float(np.sum(-2.0 * a2 * x * x / (a2 + t) ** 3))
+                t_new = t - g / dg if dg != 0 else 0.5 * (lo + hi)
+                if not lo < t_new < hi:
+                    t_new = 0.5 * (lo + hi)
+                if abs(t_new - t) <= 1e-16 * max(1.0, abs(t)):
+                    t = t_new
+                    break
+                t = t_new
+            y = x * a2 / (a2 + t)
+            y = y / math.sqrt(float(np.sum(y * y / a2)))  # onto the surface to rounding
+        g = y / a2
+        return y, g / np.linalg.norm(g)
+
+    def shape_operator(self, point: Any) -> np.ndarray:
+        y, n = self.closest(point)
+        grad = 2.0 * y / self._a2
+        P = np.eye(3) - np.outer(n, n)
+        return P @ np.diag(2.0 / self._a2) @ P / float(np.linalg.norm(grad))
+
+    def ray(self, direction: Any, origin: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+        o, d = _vec("origin", origin), _vec("direction", direction)
+        a2 = self._a2
+        A, B, C = float(np.sum(d * d / a2)), float(np.sum(2 * o * d / a2)), float(np.sum(o * o / a2)) - 1.0
+        if C >= 0:
+            raise ParameterError(f"the point {tuple(np.round(o, 6))} is not inside the ellipsoid")
+        t = (-B + math.sqrt(B * B - 4 * A * C)) / (2 * A)
+        return self.closest(o + t * d)[0]
+
+    @property
+    def extent(self) -> float:
+        return max(self.semi_axes)
+
+    def describe(self) -> str:
+        return "an ellipsoid of semi-axes " + " x ".join(f"{a:.4g}" for a in self.semi_axes)
+
+    def to_table(self) -> dict[str, Any]:
+        return {"shape": "ellipsoid", "semi_axes": list(self.semi_axes)}
+
+
+@dataclass(frozen=True)
+class Cylinder(Shape):
+    """A cylinder of ``radius`` and ``length`` along the object frame's z, its rims rounded by
+    ``rounding`` (``e``, in ``[0, min(radius, length / 2)]``; 0: sharp rims, which no contact may
+    sit on). Its core (O5) is the cylinder of radius ``radius - e`` and half-length
+    ``length / 2 - e``; on the side the curvature is ``1/radius`` around, on a rim ``1/e``
+    across and ``n_r / rho`` around (``rho`` the point's distance from the axis, ``n_r`` the
+    normal's radial part), on a cap 0."""
+
+    radius: float = 0.25
+    length: float = 0.5
+    rounding: float = 0.0
+    kind: ClassVar[str] = "cylinder"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", _length("radius", self.radius))
+        object.__setattr__(self, "length", _length("length", self.length))
+        half = min(self.radius, self.length / 2)
+        object.__setattr__(self, "rounding", _length("rounding", self.rounding, 0.0, half, closed=True))
+
+    @property
+    def _core(self) -> tuple[float, float]:
+        return self.radius - self.rounding, self.length / 2 - self.rounding
+
+    def _core_closest(self, x: np.ndarray) -> tuple[np.ndarray, bool, bool]:
+        """The core's point nearest ``x``, and whether the radius and the height were clipped."""
+        rc, hc = self._core
+        rho = math.hypot(x[0], x[1])
+        u = np.array([x[0], x[1]]) / rho if rho > 0 else np.array([1.0, 0.0])
+        r_clip, z_clip = rho > rc, abs(x[2]) > hc
+        r = min(rho, rc)
+        z = float(np.clip(x[2], -hc, hc))
+        return np.array([r * u[0], r * u[1], z]), r_clip, z_clip
+
+    def closest(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float)
+        y, r_clip, z_clip = self._core_closest(x)
+        e = self.rounding
+        d = x - y
+        dist = float(np.linalg.norm(d))
+        if dist > 0 and (r_clip or z_clip):
+            n = d / dist
+            return y + e * n, n
+        # inside the core (or on it, with e = 0): the nearest of the side and the caps
+        rc, hc = self._core
+        rho = math.hypot(x[0], x[1])
+        u = np.array([x[0], x[1], 0.0]) / rho if rho > 0 else np.array([1.0, 0.0, 0.0])
+        if rc - rho <= hc - abs(x[2]):
+            n = u
+            return np.array([self.radius * u[0], self.radius * u[1], x[2]]), n
+        n = np.array([0.0, 0.0, 1.0 if x[2] >= 0 else -1.0])
+        return np.array([x[0], x[1], n[2] * self.length / 2]), n
+
+    def shape_operator(self, point: Any) -> np.ndarray:
+        p, n = self.closest(point)
+        y, r_clip, z_clip = self._core_closest(p + 1e-12 * n)
+        rho = math.hypot(p[0], p[1])
+        P = np.eye(3) - np.outer(n, n)
+        if z_clip and not r_clip and self._core[0] > 0:
+            return np.zeros((3, 3))  # a cap
+        if z_clip and rho <= 1e-12 * self.radius:  # a capsule's pole: a sphere of radius e
+            return P / self.rounding
+        around = np.array([-p[1], p[0], 0.0]) / rho if rho > 0 else np.array([0.0, 1.0, 0.0])
+        if not z_clip:  # the side: 1/radius around
+            return np.outer(around, around) / self.radius
+        # a rim (torus): 1/e across, n_r / rho around
+        across = np.cross(n, around)
+        n_r = float(np.dot(n, [p[0], p[1], 0.0])) / rho if rho > 0 else 1.0
+        S = np.outer(across, across) / self.rounding + np.outer(around, around) * n_r / rho
+        return P @ S @ P
+
+    def sharp(self, point: Any) -> str | None:
+        if self.rounding > 0:
+            return None
+        p = np.asarray(point, dtype=float)
+        rho = math.hypot(p[0], p[1])
+        tol = _EDGE * max(self.radius, self.length)
+        if abs(rho - self.radius) <= max(tol, 1e-12) and abs(abs(p[2]) - self.length / 2) <= max(tol, 1e-12):
+            return "the cylinder's sharp rim (give it a rounding e > 0)"
+        return None
+
+    @property
+    def extent(self) -> float:
+        return math.hypot(self.radius, self.length / 2)
+
+    def describe(self) -> str:
+        rim = f", rims rounded by {self.rounding:.4g}" if self.rounding else ""
+        return f"a cylinder of radius {self.radius:.4g} and length {self.length:.4g}{rim}"
+
+    def to_table(self) -> dict[str, Any]:
+        return {"shape": "cylinder", "radius": self.radius, "length": self.length, "rounding": self.rounding}
+
+
+def Capsule(radius: float = 0.25, length: float = 1.0) -> Cylinder:  # noqa: N802 (a shape's name)
+    """A capsule of ``radius`` and end-to-end ``length`` (``>= 2 radius``) along z: the cylinder
+    rounded by its radius (O5), whose core is a segment."""
+    _length("radius", radius)
+    if not (isinstance(length, int | float) and math.isfinite(length) and 2 * radius <= length <= 100):
+        raise ParameterError(f"length = {length!r} is outside the allowed range [2 radius = {2 * radius:g}, 100] "
+                             "(finger lengths: a capsule's end-to-end length)")  # fmt: skip
+    return Cylinder(radius=radius, length=length, rounding=radius)
+
+
+@dataclass(frozen=True)
+class Box(Shape):
+    """A box of ``sides`` (x, y, z) centred on the origin, its edges rounded by ``rounding``
+    (``e``, in ``[0, min(sides) / 2]``; 0: sharp edges and vertices, which no contact may sit on).
+    Its core (O5) is the box of half-sides ``sides / 2 - e``."""
+
+    sides: tuple[float, float, float] = (0.5, 0.5, 0.5)
+    rounding: float = 0.0
+    kind: ClassVar[str] = "box"
+
+    def __post_init__(self) -> None:
+        v = _vec("sides", self.sides)
+        object.__setattr__(self, "sides", tuple(_length(f"sides[{i}]", float(s)) for i, s in enumerate(v)))
+        half = min(self.sides) / 2
+        if not (isinstance(self.rounding, int | float) and math.isfinite(self.rounding)
+                and 0 <= self.rounding <= half):  # fmt: skip
+            raise ParameterError(f"rounding = {self.rounding!r} is outside the allowed range [0, {half:g}] (finger "
+                                 "lengths: at most half the box's smallest side)")  # fmt: skip
+        object.__setattr__(self, "rounding", float(self.rounding))
+
+    @property
+    def _half(self) -> np.ndarray:
+        return np.asarray(self.sides) / 2
+
+    def closest(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float)
+        e = self.rounding
+        hc = self._half - e
+        y = np.clip(x, -hc, hc)
+        d = x - y
+        dist = float(np.linalg.norm(d))
+        if dist > 0:
+            n = d / dist
+            return y + e * n, n
+        # inside the core: the nearest face
+        k = int(np.argmin(self._half - np.abs(x)))
+        n = np.zeros(3)
+        n[k] = 1.0 if x[k] >= 0 else -1.0
+        p = x.copy()
+        p[k] = n[k] * self._half[k]
+        return p, n
+
+    def shape_operator(self, point: Any) -> np.ndarray:
+        p, n = self.closest(point)
+        if self.rounding == 0:
+            return np.zeros((3, 3))
+        hc = self._half - self.rounding
+        q = p - self.rounding * n  # the core point
+        free = np.abs(q) < hc * (1 - _EDGE)  # the axes along which the core point is inside
+        P = np.eye(3) - np.outer(n, n)
+        D = np.diag((~free).astype(float))  # the clipped axes bend at 1/e
+        return P @ D @ P / self.rounding
+
+    def sharp(self, point: Any) -> str | None:
+        if self.rounding > 0:
+            return None
+        p = np.abs(np.asarray(point, dtype=float))
+        at = np.abs(p - self._half) <= _EDGE * max(self.sides) + 1e-12
+        if at.sum() >= 2:
+            return f"an unrounded {'vertex' if at.sum() == 3 else 'edge'} of the box (give it a rounding e > 0)"
+        return None
+
+    @property
+    def extent(self) -> float:
+        return float(np.linalg.norm(self._half))
+
+    def describe(self) -> str:
+        edges = f", edges rounded by {self.rounding:.4g}" if self.rounding else ""
+        return "a box of sides " + " x ".join(f"{s:.4g}" for s in self.sides) + edges
+
+    def to_table(self) -> dict[str, Any]:
+        return {"shape": "box", "sides": list(self.sides), "rounding": self.rounding}
+
+
+@dataclass(frozen=True)
+class ConvexMesh(Shape):
+    """The convex hull of a mesh's vertices (object frame, finger lengths), its edges rounded by
+    ``rounding`` (O5: the hull eroded by ``e`` plus a ball of ``e``, so that the faces stay where
+    they are). Read one with :meth:`from_file` (trimesh), which says when the file is not convex.
+
+    The hull's faces are half-spaces ``n_f . x <= b_f`` (SciPy's Qhull); the eroded core is
+    ``n_f . x <= b_f - e``, its vertices by SciPy's half-space intersection; the nearest core
+    point of ``x`` is trimesh's closest point on the core's triangles.
+    """
+
+    vertices: tuple[tuple[float, float, float], ...] = field(default=())
+    rounding: float = 0.0
+    source: str = ""
+    kind: ClassVar[str] = "mesh"
+
+    def __post_init__(self) -> None:
+        from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+
+        v = np.asarray(self.vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 3 or len(v) < 4 or not np.all(np.isfinite(v)):
+            raise ParameterError(f"mesh {self.source or ''}: {len(v) if v.ndim == 2 else 0} vertices; a solid needs at "
+                                 "least 4 finite points (x, y, z) not in one plane")  # fmt: skip
+        try:
+            hull = ConvexHull(v)
+        except QhullError:
+            raise ParameterError(f"mesh {self.source or ''}: degenerate, its points lie in a plane or on a line "
+                                 "(a hull of zero volume)") from None  # fmt: skip
+        if not hull.volume > 1e-12 * max(1.0, float(np.ptp(v, axis=0).max())) ** 3:
+            raise ParameterError(f"mesh {self.source or ''}: degenerate, its hull has zero volume")
+        pts = v[hull.vertices]
+        object.__setattr__(self, "vertices", tuple(map(tuple, pts)))
+        centre = pts.mean(axis=0)
+        eq = hull.equations  # n . x + c <= 0, n unit
+        # merge coplanar triangles into faces
+        planes: list[np.ndarray] = []
+        for row in eq:
+            if not any(np.allclose(row, p, atol=1e-10) for p in planes):
+                planes.append(row)
+        A = np.array(planes)
+        object.__setattr__(self, "_normals", A[:, :3])
+        object.__setattr__(self, "_offsets", -A[:, 3])
+        inradius = float(np.min(-(A[:, :3] @ centre + A[:, 3])))
+        if not (isinstance(self.rounding, int | float) and math.isfinite(self.rounding)
+                and 0 <= self.rounding < inradius):  # fmt: skip
+            raise ParameterError(f"rounding = {self.rounding!r} is outside the allowed range [0, {inradius:.4g}) "
+                                 "(finger lengths: less than the hull's inner radius about its centre)")  # fmt: skip
+        e = float(self.rounding)
+        object.__setattr__(self, "rounding", e)
+        if e > 0:
+            hs = np.hstack([A[:, :3], (A[:, 3] + e)[:, None]])
+            core = HalfspaceIntersection(hs, centre).intersections
+        else:
+            core = pts
+        object.__setattr__(self, "_core_vertices", core)
+        object.__setattr__(self, "_extent", float(np.linalg.norm(pts, axis=1).max()))
+
+    @classmethod
+    def from_file(cls, path: str, rounding: float = 0.0, scale: float = 1.0) -> tuple[ConvexMesh, str]:
+        """Read an STL, OBJ or PLY file with trimesh, times ``scale`` (finger lengths per file
+        unit); returns the shape and a note (empty, or that the file is not convex and its hull
+        is used, with both volumes)."""
+        from .._extras import require
+
+        require("a mesh object", "objects", "trimesh")
+        import trimesh
+
+        try:
+            mesh = trimesh.load(path, force="mesh")
+        except Exception as exc:  # trimesh raises many kinds for a bad file
+            why = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
+            raise ParameterError(f"mesh {path!r} cannot be read: {why}") from None
+        if not hasattr(mesh, "vertices") or len(mesh.vertices) == 0:
+            raise ParameterError(f"mesh {path!r} has no vertices (an empty or unreadable mesh)")
+        shape = cls(vertices=tuple(map(tuple, np.asarray(mesh.vertices, float) * scale)), rounding=rounding,
+                    source=str(path))  # fmt: skip
+        note = ""
+        if not mesh.is_convex:
+            vol = abs(float(mesh.volume)) * scale**3 if mesh.is_watertight else float("nan")
+            note = (f"the mesh {path!r} is not convex: its convex hull is used (volume {shape.volume:.4g} against the "
+                    f"mesh's {vol:.4g})")  # fmt: skip
+        return shape, note
+
+    @property
+    def volume(self) -> float:
+        from scipy.spatial import ConvexHull
+
+        return float(ConvexHull(np.asarray(self.vertices)).volume)
+
+    def _core_closest(self, x: np.ndarray) -> np.ndarray:
+        """The core polytope's point nearest ``x`` (trimesh's closest point on its hull's triangles)."""
+        from .._extras import require
+
+        require("a mesh object", "objects", "trimesh")
+        import trimesh
+
+        core = self.__dict__.get("_core_mesh")
+        if core is None:
+            core = trimesh.Trimesh(vertices=self._core_vertices).convex_hull  # type: ignore[attr-defined]
+            object.__setattr__(self, "_core_mesh", core)
+        points, _, _ = trimesh.proximity.closest_point(core, np.asarray(x, float)[None])
+        return np.asarray(points[0], dtype=float)
+
+    def closest(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float)
+        N, b = self._normals, self._offsets  # type: ignore[attr-defined]
+        e = self.rounding
+        inside = N @ x - (b - e)
+        if np.all(inside <= 0):  # inside the core: the nearest face
+            k = int(np.argmax(N @ x - b))
+            n = N[k]
+            return x - (float(n @ x) - b[k]) * n, n
+        y = self._core_closest(x)
+        d = x - y
+        dist = float(np.linalg.norm(d))
+        if dist == 0:  # on the core's boundary with e = 0: the face it lies on
+            k = int(np.argmax(N @ x - b))
+            return x, N[k]
+        n = d / dist
+        return y + e * n, n
+
+    def _active(self, p: np.ndarray, n: np.ndarray) -> int:
+        """How many of the core's face planes pass through the core point under ``p``."""
+        N, b = self._normals, self._offsets  # type: ignore[attr-defined]
+        q = p - self.rounding * n
+        return int(np.sum(np.abs(N @ q - (b - self.rounding)) <= 1e-9 * max(1.0, self._extent)))  # type: ignore[attr-defined]
+
+    def shape_operator(self, point: Any) -> np.ndarray:
+        p, n = self.closest(point)
+        if self.rounding == 0:
+            return np.zeros((3, 3))
+        active = self._active(p, n)
+        P = np.eye(3) - np.outer(n, n)
+        if active <= 1:
+            return np.zeros((3, 3))  # a face
+        if active == 2:  # an edge: 1/e across it
+            N = self._normals  # type: ignore[attr-defined]
+            q = p - self.rounding * n
+            b = self._offsets - self.rounding  # type: ignore[attr-defined]
+            faces = N[np.abs(N @ q - b) <= 1e-9 * max(1.0, self._extent)]  # type: ignore[attr-defined]
+            along = np.cross(faces[0], faces[1])
+            along /= np.linalg.norm(along)
+            return (P - np.outer(along, along)) / self.rounding
+        return P / self.rounding  # a vertex
+
+    def sharp(self, point: Any) -> str | None:
+        if self.rounding > 0:
+            return None
+        p = np.asarray(point, dtype=float)
+        N, b = self._normals, self._offsets  # type: ignore[attr-defined]
+        at = int(np.sum(np.abs(N @ p - b) <= 1e-9 * max(1.0, self._extent)))  # type: ignore[attr-defined]
+        if at >= 2:
+            return f"an unrounded {'vertex' if at >= 3 else 'edge'} of the mesh's hull (give it a rounding e > 0)"
+        return None
+
+    @property
+    def extent(self) -> float:
+        return self._extent  # type: ignore[attr-defined]
+
+    def describe(self) -> str:
+        edges = f", edges rounded by {self.rounding:.4g}" if self.rounding else ""
+        src = f" {self.source!r}" if self.source else ""
+        return f"the convex hull of the mesh{src} ({len(self.vertices)} vertices{edges})"
+
+    def to_table(self) -> dict[str, Any]:
+        return {"shape": "mesh", "vertices": [list(v) for v in self.vertices], "rounding": self.rounding}
+
+    def __hash__(self) -> int:
+        return hash((self.vertices, self.rounding))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, ConvexMesh) and (self.vertices, self.rounding) == (other.vertices, other.rounding)
+
+
+SHAPES = ("sphere", "ellipsoid", "cylinder", "capsule", "box", "mesh")
+"""The object shapes a hand file, ``--object`` and :func:`shape_from_table` take."""
+
+
+def shape_from_table(table: dict[str, Any], where: str = "object", base_dir: str | None = None,
+                     length=float) -> tuple[Shape, str]:  # fmt: skip
+    """A shape from a hand file's ``[object]`` keys (``shape`` and its sizes); returns it and a
+    note (a non-convex mesh's). ``length`` turns each size into finger lengths (a number as it
+    is, or a unit through the hand's ``[units]``)."""
+    kind = table.get("shape")
+    if kind not in SHAPES:
+        raise ParameterError(f"{where}.shape = {kind!r} is not one of: {', '.join(SHAPES)}")
+    allowed = {"sphere": {"diameter"}, "ellipsoid": {"semi_axes"}, "cylinder": {"radius", "length", "rounding"},
+               "capsule": {"radius", "length"}, "box": {"sides", "rounding"},
+               "mesh": {"file", "vertices", "rounding", "scale"}}[kind]  # fmt: skip
+    given = {k: v for k, v in table.items() if k in {"diameter", "semi_axes", "radius", "length", "rounding", "sides",
+                                                      "file", "vertices", "scale"}}  # fmt: skip
+    bad = set(given) - allowed
+    if bad:
+        takes = ", ".join(sorted(allowed))
+        raise ParameterError(f"{where}.{sorted(bad)[0]} does not apply to a {kind}; it takes: {takes}")
+
+    def size(key: str, default: Any = None) -> Any:
+        if key not in given:
+            if default is None:
+                raise ParameterError(f"{where}: a {kind} needs {key}")
+            return default
+        v = given[key]
+        if isinstance(v, list):
+            return [length(x, f"{where}.{key}[{i}]") for i, x in enumerate(v)]
+        return length(v, f"{where}.{key}")
+
+    note = ""
+    if kind == "sphere":
+        shape: Shape = Sphere(radius=size("diameter") / 2)
+    elif kind == "ellipsoid":
+        shape = Ellipsoid(semi_axes=tuple(size("semi_axes")))
+    elif kind == "cylinder":
+        shape = Cylinder(radius=size("radius"), length=size("length"), rounding=size("rounding", 0.0))
+    elif kind == "capsule":
+        shape = Capsule(radius=size("radius"), length=size("length"))
+    elif kind == "box":
+        sides = size("sides")
+        shape = Box(sides=tuple(sides) if isinstance(sides, list) else (sides,) * 3, rounding=size("rounding", 0.0))
+    else:
+        import os
+
+        if "vertices" in given:  # the hull's own points (a dumped hand file), finger lengths
+            if "file" in given:
+                raise ParameterError(f"{where}: a mesh takes file or vertices, not both")
+            raw = given["vertices"]
+            if not isinstance(raw, list) or not all(isinstance(v, list) and len(v) == 3 for v in raw):
+                raise ParameterError(f"{where}.vertices must be a list of [x, y, z]")
+            pts = tuple(tuple(length(x, f"{where}.vertices[{i}][{j}]") for j, x in enumerate(v))
+                        for i, v in enumerate(raw))  # fmt: skip
+            return ConvexMesh(vertices=pts, rounding=size("rounding", 0.0)), ""
+        path = given.get("file")
+        if not isinstance(path, str):
+            raise ParameterError(f'{where}: a mesh needs file = "PATH" (STL, OBJ or PLY)')
+        if base_dir and not os.path.isabs(path):
+            path = os.path.join(base_dir, path)
+        scale = given.get("scale", 1.0)  # finger lengths per file unit: "1m" (a file in metres) needs the finger length
+        scale = length(scale, f"{where}.scale") if isinstance(scale, str) else float(scale)
+        shape, note = ConvexMesh.from_file(path, rounding=size("rounding", 0.0), scale=scale)
+    return shape, note
+
+
+OBJECT_PRESETS: dict[str, tuple[str, str]] = {
+    "ball-65mm": ("sphere:diameter=65mm", "a 65 mm ball (a tennis ball, YCB's 056 is 64-67 mm)"),
+    "can-66x101mm": (
+        "cylinder:radius=33mm,length=101mm,rounding=2mm",
+        "a 66 x 101 mm can (a 330 ml soft-drink can's body), its rims rounded by 2 mm",
+    ),
+    "cube-50mm": (
+        "box:sides=50mm,rounding=2mm",
+        "a 50 mm cube, its edges rounded by 2 mm (YCB's 077 wood block is 50 mm)",
+    ),
+    "egg-45x60mm": ("ellipsoid:semi_axes=22.5mm/22.5mm/30mm", "an egg-sized ellipsoid, 45 mm wide and 60 mm tall"),
+    "hex-prism-40x60mm": (
+        "mesh:file={data}/hex-prism-40x60mm.stl,scale=1m,rounding=1mm",
+        "a hexagonal prism 40 mm across its corners and 60 mm tall, a mesh made by trimesh "
+        "(data/objects/make_meshes.py), its edges rounded by 1 mm",
+    ),
+}
+"""The object presets in physical sizes (issue 40): ``--object NAME`` with the hand's finger length
+(``--finger-length`` or ``[units]``). Each is an ``--object`` text and what it is."""
+
+
+def shape_from_spec(spec: str, length=None) -> tuple[Shape, str]:
+    """A shape from ``--object``'s text: a preset's name (:data:`OBJECT_PRESETS`) or
+    ``KIND:KEY=VALUE,...`` (``cylinder:radius=0.25,length=0.5``, ``box:sides=0.4/0.3/0.5,rounding=0.02``,
+    ``mesh:file=part.stl,scale=0.01``); values are numbers or lengths with units (through ``length``)."""
+    from importlib import resources
+
+    from ..expr import parse_number
+
+    if spec in OBJECT_PRESETS:
+        data = str(resources.files("handsynth").joinpath("data/objects"))
+        spec = OBJECT_PRESETS[spec][0].replace("{data}", data)
+    elif ":" not in spec:
+        raise ParameterError(f"--object = {spec!r} is neither a preset ({', '.join(OBJECT_PRESETS)}) nor "
+                             f"KIND:KEY=VALUE,... with KIND one of {', '.join(SHAPES)}")  # fmt: skip
+    kind, _, rest = spec.partition(":")
+    table: dict[str, Any] = {"shape": kind.strip()}
+    for item in filter(None, (s.strip() for s in rest.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ParameterError(f"--object {spec!r}: {item!r} is not KEY=VALUE")
+        key = key.strip()
+        if key == "file":
+            table[key] = value.strip()
+        elif "/" in value and key in ("semi_axes", "sides"):
+            table[key] = [v.strip() for v in value.split("/")]
+        else:
+            table[key] = value.strip()
+
+    def conv(v: Any, name: str) -> float:
+        if length is not None:
+            return length(v, name)
+        try:
+            return parse_number(v)
+        except ValueError as exc:
+            raise ParameterError(f"{name}: {exc}") from None
+
+    return shape_from_table(table, "--object", length=conv)
