@@ -290,3 +290,96 @@ def test_object_presets_in_physical_sizes(capsys):
     code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--hand", "yale-model-o-paper-ranges",
                              "--object", "can-66x101mm", "--json")  # fmt: skip
     assert code == 0, err
+
+
+def _shaped_hand(spec):
+    h = as_hand(hs.SYMMETRIC_HAND)
+    shape, _ = shape_from_spec(spec)
+    contacts = [tuple(shape.ray((math.cos(a), math.sin(a), 0.0))) for a in (math.pi, math.pi / 3, -math.pi / 3)]
+    return replace(h, contacts=tuple(contacts), normals=None, object=shape)
+
+
+MUJOCO_SHAPES = ["box:sides=0.5/0.5/0.5,rounding=0.05", "ellipsoid:semi_axes=0.3/0.2/0.25",
+                 "cylinder:radius=0.25,length=0.5", "mesh:file={data}/hex-prism-40x60mm.stl,scale=12.5"]  # fmt: skip
+
+
+def _spec(spec):
+    from importlib import resources
+
+    return spec.replace("{data}", str(resources.files("handsynth").joinpath("data/objects")))
+
+
+@pytest.mark.parametrize("spec", MUJOCO_SHAPES)
+def test_mujocos_contact_normals_on_the_exported_shape_are_the_models(spec):
+    """Checked by something that is not us (item 6): the MJCF export writes the object's own geom
+    (MuJoCo's box, ellipsoid, cylinder, a mesh of the hull), and at 21 kinematic poses MuJoCo's
+    collision finds all 63 contacts with normals within 0.05 deg of the shape's (measured: the box,
+    cylinder and mesh 0.0000 deg; the ellipsoid 0.0065 deg, its geom the semi-axes less the tips'
+    radius, which is not exactly the inner offset surface; 0.023 deg at MuJoCo's default convex
+    tolerance). With radial normals (the sphere's
+    formula) the box's side contacts would be 30 deg off."""
+    pytest.importorskip("mujoco", reason="MuJoCo (the interop extra): make test installs it")
+    pytest.importorskip("trimesh")
+    from handsynth.interop.mujoco_check import contact_normal_error
+
+    worst, found, placed = contact_normal_error(_shaped_hand(_spec(spec)), grid="coarse", poses=20)
+    assert found == 3 * placed and placed >= 15
+    assert worst < 0.05, worst
+
+
+@pytest.mark.parametrize(
+    "spec", [MUJOCO_SHAPES[0], pytest.param(MUJOCO_SHAPES[1], marks=pytest.mark.slow), MUJOCO_SHAPES[2]]
+)  # the ellipsoid (22 s) also in the next test, and in make test-all
+def test_mujoco_holds_grasps_of_shapes_above_kp_star_and_loses_them_below(spec):
+    """Item 6's holding check on the point contact, per shape: 12 under-actuated poses of the
+    symmetric hand holding a box, an ellipsoid or a cylinder, held 0.3 s in MuJoCo on the
+    exported geom with rigid contacts and tips of 0.001 L: at least 11 lost at 0.8 kp* and 11
+    held at 1.25 kp* (measured 12/12 and 12/12 on the box and the cylinder, 11/12 and 11/12 on
+    the ellipsoid)."""
+    pytest.importorskip("mujoco", reason="MuJoCo (the interop extra): make test installs it")
+    from handsynth.interop.mujoco_check import check_holding
+
+    check = check_holding(_shaped_hand(spec), hs.SYMMETRIC_PARAMS, grid="coarse", samples=12, seed=1, settle=0.3,
+                          tip_radius=0.001, factors=(0.8, 1.25), contacts="rigid")  # fmt: skip
+    groups = {g.name: g for g in check.groups}
+    below, above = groups["servo 0.8 x kp*"], groups["servo 1.25 x kp*"]
+    assert below.n == above.n == 12
+    assert (~below.held).sum() >= 11 and above.held.sum() >= 11
+
+
+def test_the_export_collides_an_ellipsoid_precisely_enough_to_check_holding():
+    """Found by item 6's holding check: MuJoCo's general convex collider (an ellipsoid's, a mesh's)
+    at its default tolerance (1e-6 m, 35 iterations) held 10 of 50 of Table 3's best's ellipsoid
+    grasps at 0.8 kp*, with MuJoCo's kp* there 0.43-0.79 of the model's; at 1e-12 and 500, which
+    the export now writes for those shapes, they are lost as predicted. 12 of those poses (paper
+    grid, seed 1) must all be lost at 0.8 kp* and held at 1.25 kp*."""
+    pytest.importorskip("mujoco", reason="MuJoCo (the interop extra): make test installs it")
+    from handsynth.interop.mujoco_check import check_holding
+
+    t3 = load_hand("paper-table3-best")
+    h = as_hand(t3.hand)
+    r = float(np.linalg.norm(h.contact_array[0]))
+    shape = Ellipsoid((1.2 * r, 0.8 * r, r))
+    contacts = [tuple(shape.ray((math.cos(a), math.sin(a), 0.0))) for a in (math.pi, t3.hand.beta, -t3.hand.beta)]
+    shaped = replace(h, contacts=tuple(contacts), normals=None, object=shape)
+    check = check_holding(shaped, t3.params(), grid="paper", samples=12, seed=1, settle=0.3, tip_radius=0.001,
+                          factors=(0.8, 1.25), contacts="rigid")  # fmt: skip
+    groups = {g.name: g for g in check.groups}
+    below, above = groups["servo 0.8 x kp*"], groups["servo 1.25 x kp*"]
+    assert below.n == 12 and below.held.sum() == 0 and above.held.sum() >= 11
+
+
+def test_compare_holds_one_object_in_every_hand(capsys):
+    """``compare --object`` puts one shape in every hand at its own contact angles (a preset in
+    mm sized by each hand's finger length, here --finger-length for all): each row counts as
+    ``workspace --object`` counts that hand, and the note names the shape."""
+    argv = ("--grid", "coarse", "--object", "cube-50mm", "--finger-length", "0.1")
+    code, out, err = run_cli(capsys, "compare", "paper-symmetric", "yale-model-o-paper-ranges", *argv, "--json")
+    assert code == 0, err
+    rows = {r["hand"]: r for r in json.loads(out)}
+    for name in rows:
+        code, text, err = run_cli(capsys, "workspace", "--hand", name, *argv, "--json")
+        assert code == 0, err
+        one = json.loads(text)
+        assert (rows[name]["kinematic"], rows[name]["under_actuated"]) == (one["kinematic"], one["under_actuated"])
+        assert "a box of sides 0.5" in rows[name]["note"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import replace
+from functools import partial
 from typing import Any
 
 from ..design import ParameterError, renamed_keywords
@@ -50,6 +51,10 @@ def add(sub: argparse._SubParsersAction) -> None:
                         "[units]) on every finger of every hand (docs/model.md "
                         "'Pads'; default: each file's own, else point contacts); --stability and --reach take the "
                         "rolling model")  # fmt: skip
+    g.add_argument("--object", default=None, metavar="PRESET|KIND:KEY=VALUE,...",
+                   help="one object shape for every hand (as workspace --object: a preset such as can-66x101mm "
+                        "sized by each hand's finger length, or e.g. box:sides=0.5/0.5/0.5,rounding=0.05), touched "
+                        "at each hand's own contact angles and heights (issue 40)")  # fmt: skip
     g.add_argument(
         "--tip-arc",
         type=number,
@@ -90,7 +95,7 @@ def compare_hands(names: list[str], grid_name: str, Or: float | str | None = Non
                   tr: float | None = None, kp: float | str | None = None, *, tip_radius: float | str | None = None,
                   tip_arc: float | None = None, reach: bool = False, reach_method: str = "continuation",
                   rays: int | None = None, finger_length: float | None = None, reach_kp: float | str | None = None,
-                  progress=None) -> list[dict[str, Any]]:  # fmt: skip
+                  object_spec: str | None = None, progress=None) -> list[dict[str, Any]]:  # fmt: skip
     """One row per hand: its parameters, counts, holding (with ``kp``), the paper's counts where
     published (:func:`handsynth.report.summary.paper_counts`) and, with ``reach``, its reach.
 
@@ -111,6 +116,10 @@ def compare_hands(names: list[str], grid_name: str, Or: float | str | None = Non
         gets the reason in its row (``reach["error"]``), and the others go on.
     finger_length : float, optional
         Metres per finger length: the object's diameter and the reach's positions in mm too.
+    object_spec : str, optional
+        One object shape for every hand (:func:`handsynth.hands.objects.shape_from_spec`; a
+        preset sized by each hand's own finger length), held at each hand's contact angles
+        (:meth:`handsynth.hands.hand.Hand.with_object`). Refused with ``Or``.
     progress : callable, optional
         ``progress(done, total)`` over the hands.
     """
@@ -164,6 +173,17 @@ def compare_hands(names: list[str], grid_name: str, Or: float | str | None = Non
                     raise ParameterError(f"--or for {name}: {exc}") from None
             else:
                 note = "its own object (general hand)"
+        if object_spec is not None:
+            from ..hands.objects import shape_from_spec
+
+            if Or is not None:
+                raise ParameterError("--object gives the object; --or is the sphere's diameter: give one")
+            try:
+                shape, _ = shape_from_spec(object_spec, partial(_length, finger_length=own_length))
+                hand = as_hand(hand).with_object(shape)
+            except ParameterError as exc:
+                raise ParameterError(f"--object for {name}: {exc}") from None
+            note = shape.describe()
         point = hand
         if tip_radius is not None:
             try:
@@ -207,6 +227,13 @@ def compare_hands(names: list[str], grid_name: str, Or: float | str | None = Non
     if progress is not None:
         progress(len(names), len(names))
     return rows
+
+
+def _length(value, name: str, finger_length: float | None) -> float:
+    """A size of ``--object`` in finger lengths (a unit through the hand's own finger length)."""
+    from ..hands.units import length_to_finger_lengths
+
+    return length_to_finger_lengths(value, finger_length, name)
 
 
 def comparison_start(point, params, options, actuation, kp: float):
@@ -325,7 +352,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         rows = compare_hands(args.hands, args.grid, args.or_, args.kr, args.tr, kp, tip_radius=args.tip_radius,
                              tip_arc=args.tip_arc, reach=args.reach, reach_method=args.reach_method, rays=args.rays,
-                             finger_length=args.finger_length, reach_kp=args.kp, progress=bar)  # fmt: skip
+                             finger_length=args.finger_length, reach_kp=args.kp, object_spec=args.object,
+                             progress=bar)  # fmt: skip
     finally:
         bar.close()
     if args.plot:

@@ -178,11 +178,12 @@ def _setup(args: argparse.Namespace):
 
 def _name(args, hand) -> str:
     """The hand's label: the file or preset named, else the symmetric hand, with its pads (item 34)."""
+    from ..hands.objects import Sphere
     from ..model.kinematics import as_hand
     from .workspace import _general_label
 
     h = as_hand(hand)
-    if not h.has_pads:
+    if not h.has_pads and (h.object is None or isinstance(h.object, Sphere)):
         return args.hand or getattr(hand, "name", "the symmetric hand")
     if args.hand:
         return f"{args.hand}: {_general_label(h, named=True)}"

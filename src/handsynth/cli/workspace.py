@@ -316,10 +316,6 @@ def _with_object(args: argparse.Namespace, hand: HandDesign | Hand) -> HandDesig
     """The hand holding ``--object`` (issue 40): each contact where the ray from the object's axis at
     that contact's polar angle and height meets the shape (O2). A one-line error where the shape
     leaves a contact on an unrounded edge or a pad too large for it."""
-    import math
-
-    import numpy as np
-
     spec = getattr(args, "object", None)
     if spec is None:
         return hand
@@ -331,18 +327,8 @@ def _with_object(args: argparse.Namespace, hand: HandDesign | Hand) -> HandDesig
     shape, note = shape_from_spec(spec, lambda v, name: length_in_finger_lengths(v, args, name))
     if note:
         print(f"note: {note}")
-    h = as_hand(hand)
-    contacts = []
-    from ..hands.objects import Sphere
-
-    for c in h.contact_array:
-        if isinstance(shape, Sphere) and abs(float(np.linalg.norm(c)) - shape.radius) <= 1e-15 * shape.radius:
-            contacts.append(tuple(float(x) for x in c))  # the same ball: the contacts as they were, to the bit
-            continue
-        a, z = math.atan2(c[1], c[0]), float(c[2])
-        contacts.append(tuple(float(x) for x in shape.ray((math.cos(a), math.sin(a), 0.0), (0.0, 0.0, z))))
     try:
-        return replace(h, contacts=tuple(contacts), normals=None, object=shape)
+        return as_hand(hand).with_object(shape)
     except ParameterError as exc:
         raise ParameterError(f"--object {spec!r}: {exc}") from None
 
@@ -849,10 +835,17 @@ def _general_label(hand, named: bool = False) -> str:
     ``named``: the line already names the hand file (a shorthand's pads then need no name)."""
     import numpy as np
 
+    from ..hands.objects import Sphere
+
     name = ("" if named else "the paper's hand") if hand.name == "paper" else hand.name
+    shape = getattr(hand, "object", None)
+    shaped = shape is not None and not isinstance(shape, Sphere)
     if hand.has_pads:
         r = sorted({float(x) for x in hand.tip_radii})
         pads = f"{r[0]:.4g}" if len(r) == 1 else "/".join(f"{x:.4g}" for x in hand.tip_radii)
         diameter = 2.0 * float(np.linalg.norm(hand.contact_array, axis=1).mean())
-        name = (name + " " if name else "") + f"with pads of {pads} L on an object of diameter {diameter:.4g} L"
+        held = shape.describe() if shaped else f"an object of diameter {diameter:.4g} L"
+        name = (name + " " if name else "") + f"with pads of {pads} L on {held}"
+    elif shaped:  # issue 40: the object it holds
+        name = (name + " " if name else "") + f"holding {shape.describe()}"
     return name

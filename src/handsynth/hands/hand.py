@@ -345,6 +345,25 @@ class Hand:
         fingers = tuple(replace(f, tip_radius=r, tip_arc=tip_arc) for f, r in zip(self.fingers, radii, strict=True))
         return replace(self, fingers=fingers, design=None)
 
+    def with_object(self, shape) -> Hand:
+        """This hand holding ``shape`` (:mod:`handsynth.hands.objects`; issue 40): each contact where
+        the ray from the object's axis at that contact's polar angle and height meets the shape
+        (O2), the normals the shape's. A :class:`~handsynth.hands.objects.Sphere` through the
+        contacts keeps them as they are, to the bit. ParameterError where a contact lands on an
+        unrounded edge or a pad is too large for the surface there."""
+        from dataclasses import replace
+
+        from .objects import Sphere
+
+        contacts = []
+        for c in self.contact_array:
+            if isinstance(shape, Sphere) and abs(float(np.linalg.norm(c)) - shape.radius) <= 1e-15 * shape.radius:
+                contacts.append(tuple(float(x) for x in c))  # the same ball
+                continue
+            a, z = math.atan2(c[1], c[0]), float(c[2])
+            contacts.append(tuple(float(x) for x in shape.ray((math.cos(a), math.sin(a), 0.0), (0.0, 0.0, z))))
+        return replace(self, contacts=tuple(contacts), normals=None, object=shape)
+
     @property
     def tip_radii(self) -> np.ndarray:
         """The pads' radii ``r_i``, ``(3,)``, finger lengths (0: a point contact)."""

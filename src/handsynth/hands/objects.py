@@ -98,6 +98,19 @@ class Shape:
         """(O4) A phrase naming the unrounded edge or vertex at ``point``, or None (a normal exists)."""
         return None
 
+    def on_rounding(self, point: Any) -> bool:
+        """``point`` lies on a rounded edge, rim or vertex (O5), not on a face or a smooth side:
+        where a sharp-edged geom of the same sides (MuJoCo's box, cylinder) differs from this shape."""
+        return False
+
+    def mjcf_geom(self, shrink: float, L: float) -> dict[str, str]:
+        """MuJoCo geom attributes of this shape shrunk by ``shrink`` (its inner offset surface: the
+        point contacts' tip spheres of that radius then touch it at the model's contacts), in
+        metres (``L`` per finger length). Rounded edges are not in MuJoCo's box and cylinder: the
+        geom is the sharp one of the same sides, right where the contacts are off the rounding
+        (:meth:`on_rounding`; :func:`handsynth.interop.to_mjcf` checks)."""
+        raise NotImplementedError
+
     @property
     def extent(self) -> float:
         """The largest distance of the surface from the centre (finger lengths)."""
@@ -175,6 +188,9 @@ class Sphere(Shape):
             return self.radius * d / np.linalg.norm(d)
         return super().ray(d, o)
 
+    def mjcf_geom(self, shrink: float, L: float) -> dict[str, str]:
+        return {"type": "sphere", "size": f"{(self.radius - shrink) * L:.9g}"}
+
     @property
     def extent(self) -> float:
         return self.radius
@@ -249,6 +265,10 @@ class Ellipsoid(Shape):
             raise ParameterError(f"the point {tuple(np.round(o, 6))} is not inside the ellipsoid")
         t = (-B + math.sqrt(B * B - 4 * A * C)) / (2 * A)
         return self.closest(o + t * d)[0]
+
+    def mjcf_geom(self, shrink: float, L: float) -> dict[str, str]:
+        # the inner offset of an ellipsoid is not one: semi-axes less the shrink, off by O(shrink^2 curvature)
+        return {"type": "ellipsoid", "size": " ".join(f"{(a - shrink) * L:.9g}" for a in self.semi_axes)}
 
     @property
     def extent(self) -> float:
@@ -342,6 +362,19 @@ class Cylinder(Shape):
             return "the cylinder's sharp rim (give it a rounding e > 0)"
         return None
 
+    def on_rounding(self, point: Any) -> bool:
+        if self.rounding == 0:
+            return False
+        p = np.asarray(point, dtype=float)
+        _, r_clip, z_clip = self._core_closest(p + 1e-12 * self.normal(p))
+        return bool(r_clip and z_clip)
+
+    def mjcf_geom(self, shrink: float, L: float) -> dict[str, str]:
+        if self.rounding == self.radius:  # a capsule: MuJoCo's own
+            half = self.length / 2 - self.radius
+            return {"type": "capsule", "size": f"{(self.radius - shrink) * L:.9g} {half * L:.9g}"}
+        return {"type": "cylinder", "size": f"{(self.radius - shrink) * L:.9g} {(self.length / 2 - shrink) * L:.9g}"}
+
     @property
     def extent(self) -> float:
         return math.hypot(self.radius, self.length / 2)
@@ -425,6 +458,16 @@ class Box(Shape):
         if at.sum() >= 2:
             return f"an unrounded {'vertex' if at.sum() == 3 else 'edge'} of the box (give it a rounding e > 0)"
         return None
+
+    def on_rounding(self, point: Any) -> bool:
+        if self.rounding == 0:
+            return False
+        p = np.asarray(point, dtype=float)
+        q = p - self.rounding * self.normal(p)
+        return int(np.sum(np.abs(q) >= (self._half - self.rounding) * (1 - _EDGE))) >= 2
+
+    def mjcf_geom(self, shrink: float, L: float) -> dict[str, str]:
+        return {"type": "box", "size": " ".join(f"{(h - shrink) * L:.9g}" for h in self._half)}
 
     @property
     def extent(self) -> float:
@@ -592,6 +635,20 @@ class ConvexMesh(Shape):
         if at >= 2:
             return f"an unrounded {'vertex' if at >= 3 else 'edge'} of the mesh's hull (give it a rounding e > 0)"
         return None
+
+    def on_rounding(self, point: Any) -> bool:
+        if self.rounding == 0:
+            return False
+        p = np.asarray(point, dtype=float)
+        return self._active(p, self.normal(p)) >= 2
+
+    def mjcf_geom(self, shrink: float, L: float) -> dict[str, str]:
+        from scipy.spatial import HalfspaceIntersection
+
+        N, b = self._normals, self._offsets  # type: ignore[attr-defined]
+        centre = np.asarray(self.vertices).mean(axis=0)
+        pts = HalfspaceIntersection(np.hstack([N, (shrink - b)[:, None]]), centre).intersections
+        return {"type": "mesh", "vertex": " ".join(f"{x * L:.9g}" for x in pts.reshape(-1))}
 
     @property
     def extent(self) -> float:

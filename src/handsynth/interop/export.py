@@ -88,6 +88,32 @@ def object_radius(hand: Hand) -> float:
     return float(np.linalg.norm(hand.contact_array, axis=1).max())
 
 
+CCD_SHAPES = ("ellipsoid", "mesh")
+"""The object shapes MuJoCo collides with its general convex collider (the others have their own)."""
+CCD_TOLERANCE = 1e-12
+"""The convex collider's tolerance (m) in an export with such an object ..."""
+CCD_ITERATIONS = 500
+"""... and its iterations."""
+
+
+def _mjcf_shape(hand: Hand, tip_radius: float):
+    """The hand's object shape for the MJCF (issue 40), or None for the paper's ball (a sphere,
+    or no shape). A ParameterError where MuJoCo's geom cannot be that shape at the contacts: a
+    contact on a rounded edge (MuJoCo's box and cylinder are sharp), or tips larger than the
+    shape's thinnest part."""
+    from ..hands.objects import Sphere
+
+    shape = hand.object
+    if shape is None or isinstance(shape, Sphere):
+        return None
+    for i, c in enumerate(hand.contacts):
+        if shape.on_rounding(c):
+            raise ParameterError(f"hand {hand.name!r}: contact {i + 1} lies on the rounding of {shape.describe()}, "
+                                 "which MuJoCo's sharp-edged geom does not have: move it onto a face or side, or "
+                                 "leave MuJoCo out")  # fmt: skip
+    return shape
+
+
 def _palm_radius(hand: Hand) -> float:
     """Radius of the drawn palm disc (model units): the farthest base, at least 0.01."""
     return max(float(np.linalg.norm(hand.bases[:, :2], axis=1).max()), 0.01)
@@ -215,6 +241,12 @@ def to_urdf(
     from .urdf_fit import _rot
 
     h = as_hand(hand)
+    from ..hands.objects import Sphere
+
+    if h.object is not None and not isinstance(h.object, Sphere):
+        raise ParameterError(f"hand {h.name!r}: the URDF export writes the object as a sphere; {h.object.describe()} "
+                             "is not built into it yet (issue 40 item 5): export MJCF (--format mjcf), which has "
+                             "the shape")  # fmt: skip
     L = check_finger_length(finger_length)
     acts = couplings if couplings is not None else INDEPENDENT
     fixed = dict(acts.fixed)
@@ -378,7 +410,8 @@ def to_mjcf(
     if not (isinstance(tip_radius, int | float) and 0.0 < tip_radius <= 0.2):
         raise ParameterError(f"tip_radius = {tip_radius!r} is outside the allowed range (0, 0.2]")
     ro = object_radius(h)
-    if tip_radius >= ro:
+    shape = _mjcf_shape(h, tip_radius)
+    if shape is None and tip_radius >= ro:
         raise ParameterError(f"tip_radius = {tip_radius!r} must be smaller than the object's radius {ro:.4g}")
     pads = h.has_pads
     if pads and not all(f.tip_radius > 0 for f in h.fingers):
@@ -388,8 +421,14 @@ def to_mjcf(
     mu = params.mu
     root = ET.Element("mujoco", model=xml_name(name or f"handsynth_{h.name}"))
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
-    ET.SubElement(root, "option", timestep="0.0002", gravity="0 0 -9.81" if gravity else "0 0 0", cone="elliptic",
-                  integrator="implicitfast")  # fmt: skip
+    option = ET.SubElement(root, "option", timestep="0.0002", gravity="0 0 -9.81" if gravity else "0 0 0",
+                           cone="elliptic", integrator="implicitfast")  # fmt: skip
+    if shape is not None and shape.kind in CCD_SHAPES:
+        # MuJoCo meets an ellipsoid or a mesh with its general convex collider, whose default tolerance
+        # (1e-6 m, 35 iterations) held 10 of 50 of Table 3's best's ellipsoid grasps at 0.8 kp*, all
+        # lost at 1e-12 and 500 (issue 40, benchmarks/README.md "Objects")
+        option.set("ccd_tolerance", _num(CCD_TOLERANCE))
+        option.set("ccd_iterations", str(CCD_ITERATIONS))
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "joint", damping=_num(0.002 * params.k2), armature=_num(1e-6 * params.k2))
     ET.SubElement(default, "geom", contype="0", conaffinity="0", condim="3", friction=f"{_num(mu)} 0 0",
@@ -472,10 +511,19 @@ def to_mjcf(
             motors += [("joint", f"finger{n}_motor{j}", f"finger{n}_joint{j}") for j in (1, 2, 3)]
     obj = ET.SubElement(world, "body", name="object", pos=_vec((0, 0, 0.5 * L)))
     ET.SubElement(obj, "freejoint", name="object_joint")
-    ET.SubElement(obj, "geom", name="object", type="sphere", size=_num((ro if pads else ro - tip_radius) * L),
-                  contype="2",
-                  conaffinity="1", friction=f"{_num(mu)} 0 0", density=_num(OBJECT_DENSITY),
-                  rgba="0.85 0.75 0.2 0.6")  # fmt: skip
+    if shape is None:  # the paper's ball, as before
+        geom = {"type": "sphere", "size": _num((ro if pads else ro - tip_radius) * L)}
+    else:  # its shape (issue 40), shrunk by the point contacts' tip spheres
+        geom = shape.mjcf_geom(0.0 if pads else tip_radius, L)
+        if geom["type"] == "mesh":
+            asset = root.find("asset")
+            if asset is None:
+                asset = ET.Element("asset")
+                root.insert(list(root).index(world), asset)
+            ET.SubElement(asset, "mesh", name="object_mesh", vertex=geom.pop("vertex"))
+            geom["mesh"] = "object_mesh"
+    ET.SubElement(obj, "geom", name="object", **geom, contype="2", conaffinity="1", friction=f"{_num(mu)} 0 0",
+                  density=_num(OBJECT_DENSITY), rgba="0.85 0.75 0.2 0.6")  # fmt: skip
     for i in range(3):
         Rn = _frame_with_z(h.normal_array[i])
         ET.SubElement(obj, "site", name=f"object_contact{i + 1}", pos=_vec(h.contact_array[i] * L),

@@ -30,7 +30,8 @@ from .export import DEFAULT_FINGER_LENGTH, TIP_RADIUS, check_finger_length, to_m
 from .samples import workspace_samples
 
 __all__ = ["HOLD_DRIFT", "HOLD_ANGLE", "GroupResult", "MujocoCheck", "check_mujoco", "simulate_pose", "check_holding",
-           "check_push", "check_growth", "predicted_growth", "HOLD_SECONDS"]  # fmt: skip
+           "check_push", "check_growth", "predicted_growth", "HOLD_SECONDS", "contact_normal_error",
+           "set_contacts", "CONTACTS"]  # fmt: skip
 
 HOLD_DRIFT = 0.01
 """A pose is held when the object moves less than this share of the finger length ..."""
@@ -119,8 +120,7 @@ def _check_sphere(hand: Hand) -> None:
     from ..hands.objects import Sphere
 
     if hand.object is not None and not isinstance(hand.object, Sphere):
-        raise ParameterError(f"hand {hand.name!r}: the MuJoCo check's object is a sphere; {hand.object.describe()} "
-                             "is not built into it yet (issue 40 item 6)")  # fmt: skip
+        return  # its own geom (issue 40; the export refuses a contact it cannot represent)
     ct, nm = hand.contact_array, hand.normal_array
     r = np.linalg.norm(ct, axis=1)
     radii = ", ".join(f"{x:.10g}" for x in r)
@@ -613,6 +613,52 @@ def check_holding(
     out.unstable_simulations = warned[0]
     _release(model)
     return out
+
+
+def contact_normal_error(hand: Hand | HandDesign, params: ManipulationParams = SYMMETRIC_PARAMS,
+                         options: ModelOptions = DEFAULT_OPTIONS, grid: PoseGrid | str = "coarse", *,
+                         poses: int = 20, finger_length: float = DEFAULT_FINGER_LENGTH,
+                         tip_radius: float = 0.001) -> tuple[float, int, int]:  # fmt: skip
+    """MuJoCo's contact normals against the model's (issue 40 item 6): about ``poses`` kinematic
+    poses of ``grid`` (every k-th), each placed in the exported model (the object's own geom,
+    rigid contacts, a 1e-5 m margin so that the tips touching at zero distance are found), and
+    the angle between each contact's MuJoCo normal and the hand's ``R n_i``.
+
+    Returns
+    -------
+    (worst, found, placed) : (float, int, int)
+        The largest angle (deg), the contacts MuJoCo found and the poses placed (3 each expected).
+    """
+    mujoco = _mujoco()
+    from ..engines import workspace
+    from ..model.statics import pose_statics
+
+    h = as_hand(hand)
+    L = check_finger_length(finger_length)
+    g = get_grid(grid) if isinstance(grid, str) else grid
+    res = workspace(h, params, g, options, detail=False)
+    idx = res.pose_indices("kinematic")[:: max(1, res.kinematic // poses)]
+    model, data = _sticking_model(h, params, options, L, tip_radius)
+    set_contacts(model, "rigid")
+    model.geom_margin[:] = 1e-5
+    worst, found = 0.0, 0
+    try:
+        for k in idx:
+            p, R = g.positions[k // g.n_orientations][None], g.rotations[k % g.n_orientations][None]
+            st = pose_statics(h, params, options, p, R)
+            _place(model, data, {"q": st["q"][0].ravel(), "p": p[0] * L, "R": R[0]})
+            mujoco.mj_forward(model, data)
+            for c in range(data.ncon):
+                con = data.contact[c]
+                bodies = [model.body(model.geom_bodyid[x]).name for x in (con.geom1, con.geom2)]
+                finger = int(next(b for b in bodies if b.startswith("finger"))[6]) - 1
+                normal = con.frame[:3] if bodies[1] == "object" else -con.frame[:3]  # MuJoCo's: geom1 -> geom2
+                cos = abs(float(normal @ (R[0] @ h.normal_array[finger])))
+                worst = max(worst, math.degrees(math.acos(min(1.0, cos))))
+                found += 1
+    finally:
+        _release(model)
+    return worst, found, len(idx)
 
 
 GROWTH_RANGE = (1e-4, 1e-2)
