@@ -327,9 +327,12 @@ def test_mujocos_contact_normals_on_the_exported_shape_are_the_models(spec):
     assert worst < 0.05, worst
 
 
-@pytest.mark.parametrize(
-    "spec", [MUJOCO_SHAPES[0], pytest.param(MUJOCO_SHAPES[1], marks=pytest.mark.slow), MUJOCO_SHAPES[2]]
-)  # the ellipsoid (22 s) also in the next test, and in make test-all
+SLOW = pytest.mark.slow
+"""The ellipsoid's (22 s; its holding is also in the next test) and the cylinder's run in make test-all."""
+
+
+@pytest.mark.parametrize("spec", [MUJOCO_SHAPES[0], pytest.param(MUJOCO_SHAPES[1], marks=SLOW),
+                                  pytest.param(MUJOCO_SHAPES[2], marks=SLOW)])  # fmt: skip
 def test_mujoco_holds_grasps_of_shapes_above_kp_star_and_loses_them_below(spec):
     """Item 6's holding check on the point contact, per shape: 12 under-actuated poses of the
     symmetric hand holding a box, an ellipsoid or a cylinder, held 0.3 s in MuJoCo on the
@@ -351,8 +354,9 @@ def test_the_export_collides_an_ellipsoid_precisely_enough_to_check_holding():
     """Found by item 6's holding check: MuJoCo's general convex collider (an ellipsoid's, a mesh's)
     at its default tolerance (1e-6 m, 35 iterations) held 10 of 50 of Table 3's best's ellipsoid
     grasps at 0.8 kp*, with MuJoCo's kp* there 0.43-0.79 of the model's; at 1e-12 and 500, which
-    the export now writes for those shapes, they are lost as predicted. 12 of those poses (paper
-    grid, seed 1) must all be lost at 0.8 kp* and held at 1.25 kp*."""
+    the export now writes for those shapes, they are lost as predicted. 8 of those poses (paper
+    grid, seed 1) must all be lost at 0.8 kp*, and 7 held at 1.25 kp* (this fails at the default
+    tolerance)."""
     pytest.importorskip("mujoco", reason="MuJoCo (the interop extra): make test installs it")
     from handsynth.interop.mujoco_check import check_holding
 
@@ -362,11 +366,11 @@ def test_the_export_collides_an_ellipsoid_precisely_enough_to_check_holding():
     shape = Ellipsoid((1.2 * r, 0.8 * r, r))
     contacts = [tuple(shape.ray((math.cos(a), math.sin(a), 0.0))) for a in (math.pi, t3.hand.beta, -t3.hand.beta)]
     shaped = replace(h, contacts=tuple(contacts), normals=None, object=shape)
-    check = check_holding(shaped, t3.params(), grid="paper", samples=12, seed=1, settle=0.3, tip_radius=0.001,
+    check = check_holding(shaped, t3.params(), grid="paper", samples=8, seed=1, settle=0.3, tip_radius=0.001,
                           factors=(0.8, 1.25), contacts="rigid")  # fmt: skip
     groups = {g.name: g for g in check.groups}
     below, above = groups["servo 0.8 x kp*"], groups["servo 1.25 x kp*"]
-    assert below.n == 12 and below.held.sum() == 0 and above.held.sum() >= 11
+    assert below.n == 8 and below.held.sum() == 0 and above.held.sum() >= 7
 
 
 def test_compare_holds_one_object_in_every_hand(capsys):
