@@ -1,7 +1,8 @@
 """Objects as shapes (issue 40): speed against the sphere, and the point contact's holding on
 each shape in MuJoCo.
 
-Usage: ``MUJOCO_GL=egl python benchmarks/bench_objects.py [--samples 50] [--repeat 5] [--no-mujoco]``.
+Usage: ``MUJOCO_GL=egl python benchmarks/bench_objects.py [--samples 50] [--repeat 5] [--no-mujoco]
+[--replay] [--rolling]``.
 
 1. **Speed** (item 7), as ratios against the sphere measured in the same run: the paper grid's
    workspace (fast engine, the best of ``--repeat``) and the stability of its under-actuated
@@ -17,6 +18,10 @@ Usage: ``MUJOCO_GL=egl python benchmarks/bench_objects.py [--samples 50] [--repe
 4. **Point-contact paths** (``--replay``): the symmetric hand's three tilting and turning paths
    from its coarse-grid start grasp on each shape, replayed in MuJoCo (``replay_path``, rigid
    contacts, tips of 0.001 L, 0.03 s a step): the model's turn and MuJoCo's largest errors.
+5. **Rolling speed** (``--rolling``, item 7): with pads of 0.05 L, the stability of the paper
+   grid's under-actuated poses (fast engine, M9-M10 with R4) and a 1,000-step rolling path
+   (``t1=0.05,t2=-0.03@1000`` from the coarse grid's start, fast engine, R1-R3), each shape's
+   seconds and their ratio to the sphere's, the best of ``--repeat``.
 """
 
 from __future__ import annotations
@@ -87,6 +92,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--no-mujoco", action="store_true")
     ap.add_argument("--replay", action="store_true", help="only part 4, the point-contact paths")
+    ap.add_argument("--rolling", action="store_true", help="only part 5, the rolling pads' speed")
     ap.add_argument(
         "--grid",
         default="paper",
@@ -98,6 +104,9 @@ def main() -> None:
     hands = {k: shaped(hs.SYMMETRIC_HAND, v) for k, v in SHAPES.items()}
     if args.replay:
         _replays(hands, params, options)
+        return
+    if args.rolling:
+        _rolling_speed(hands, params, options, args.repeat)
         return
     workspace(hands["sphere"], params, hs.get_grid("coarse"), options, detail=False)  # compile
     base = {}
@@ -158,6 +167,42 @@ def _replays(hands, params, options) -> None:
             print(f"replay, {name:<10} {path:<22} {traj.steps} steps ({traj.stop}), turn {turn:.2f} deg: MuJoCo "
                   f"within {math.degrees(res.angle_error.max()):.3f} deg, {100 * res.pos_error.max():.3f} % L",
                   flush=True)  # fmt: skip
+
+
+def _rolling_speed(hands, params, options, repeat: int, r: float = 0.05) -> None:
+    """Part 5: pads of ``r`` on each shape, the stability and a 1,000-step path against the sphere's."""
+    from handsynth import manipulate as mp
+
+    grid, kp = hs.get_grid("paper"), 100.0
+    padded = {k: h.with_pads(r) for k, h in hands.items()}
+    path = "t1=0.05,t2=-0.03@1000"
+    # the start: the padded ball's central grasp (on the equator every shape has the ball's contacts, or near)
+    start = mp.start_grasp(padded["sphere"], params=params, options=options, kp=kp, grid=hs.get_grid("coarse"))
+    pose = list(start.p) + [0.0, 0.0, 0.0]
+    mp.follow(padded["sphere"], start, "t1=0.01@5", params=params, options=options, kp=kp)  # compile
+    print(f"pads of {r:g} L, fast engine, best of {repeat}")
+    print(f"{'object':<10} {'UA':>8} {'stability s':>12} {'ratio':>6} {'path steps':>10} {'stop':>12} "
+          f"{'path s':>8} {'ratio a step':>12}")  # fmt: skip
+    base = {}
+    for name, h in padded.items():
+        res = workspace(h, params, grid, options, detail=False)
+        ts = min(_stability_seconds(h, params, grid, options) for _ in range(max(1, repeat // 2)))
+        try:
+            g = mp.start_grasp(h, pose, params=params, options=options, kp=kp)
+        except hs.ParameterError as exc:
+            print(f"{name:<10} {res.under_actuated:>8,} {ts:>12.3f}  (no start: {exc})")
+            continue
+        out = {}
+
+        def run(h=h, g=g, out=out):
+            out["t"] = mp.follow(h, g, path, params=params, options=options, kp=kp)
+
+        tp = _best(run, repeat)
+        tr = out["t"]
+        base.setdefault("s", ts)
+        base.setdefault("p", tp / max(tr.steps, 1))  # per step: a path that stops early is shorter
+        print(f"{name:<10} {res.under_actuated:>8,} {ts:>12.3f} {ts / base['s']:>6.2f} {tr.steps:>10} "
+              f"{tr.stop:>12} {tp:>8.2f} {tp / max(tr.steps, 1) / base['p']:>12.2f}", flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":

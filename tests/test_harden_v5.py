@@ -377,13 +377,13 @@ def test_the_undifferentiated_pose_is_the_one_at_the_reach(capsys):
     fa = rolling_squeeze_stiffness(pad, hs.SYMMETRIC_PARAMS, DEFAULT_OPTIONS, p, R)
     bad = np.flatnonzero(fa["undifferentiable"])
     assert len(bad) == 1
-    from handsynth.model.rolling import _radii, contact_kinematics
+    from handsynth.model.rolling import contact_kinematics, rolling_surface
 
     k = bad[0]
     steps = FD_STEP * np.vstack([np.eye(3), -np.eye(3)])
     nu = np.broadcast_to(pad.normal_array, (6, 3, 3))
     _, _, ok = contact_kinematics(pad, DEFAULT_OPTIONS.widened(SLACK), p[k] + steps, np.broadcast_to(R[k], (6, 3, 3)),
-                                  nu, _radii(pad))[:3]  # fmt: skip
+                                  nu, rolling_surface(pad))[:3]  # fmt: skip
     assert not ok.all()  # a translation by the step leaves the reach
     good = np.flatnonzero(fa["grasped"])[:20]
     strict = rolling_squeeze_stiffness(pad, hs.SYMMETRIC_PARAMS, DEFAULT_OPTIONS, p[good], R[good])

@@ -266,14 +266,18 @@ def test_hand_file_objects_by_contacts_points_and_angles(tmp_path, capsys):
     assert code == 0, err
 
 
-def test_pads_on_a_shape_hold_statically_and_refuse_rolling_in_one_line(capsys):
-    """Pads on a non-spherical object: the static workspace takes them (c + r n); holding and
-    motion need the rolling model on the shape (issue 40 item 3, not built), refused in one line."""
+def test_pads_on_a_shape_roll_on_the_command_line(capsys):
+    """Pads on a non-spherical object: the static workspace takes them (c + r n), and ``manipulate``
+    rolls them over the shape (issue 40 item 3; refused in one line before): the contacts move
+    over the box's face, the path ends where it was asked to."""
     argv = ("--grid", "coarse", "--object", "box:sides=0.5/0.5/0.5,rounding=0.05", "--tip-radius", "0.03")
     code, out, err = run_cli(capsys, "workspace", *argv, "--json")
     assert code == 0, err
-    code, _, err = run_cli(capsys, "workspace", *argv, "--stability")
-    assert code == 2 and "rolling on other shapes is not built yet" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run_cli(capsys, "manipulate", *argv, "--path", "t1=0.05,t2=-0.03@50", "--json")
+    assert code == 0, err
+    got = json.loads(out)
+    assert got["steps"] == 50 and got["stop"] == "end of path"
+    assert min(got["contacts_rolled_deg"]) > 0.01  # every contact moved over the object
 
 
 def test_object_presets_in_physical_sizes(capsys):

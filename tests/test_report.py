@@ -8,7 +8,7 @@ from handsynth.report.paper import paper_numbers
 
 TABLES = ["holding", "table3", "table5", "best2pct_fully_actuated", "best2pct_under_actuated", "figure5", "comparison",
           "conclusions", "commercial", "published", "sensitivity", "sensitivity_per_design", "contact_angle_scan",
-          "contact_angle_fit", "reach", "reach_ranking", "pads", "pads_reach"]  # fmt: skip
+          "contact_angle_fit", "reach", "reach_ranking", "pads", "pads_reach", "objects"]  # fmt: skip
 FIGURES = [
     "fig5",
     "fig6_fa",
@@ -449,6 +449,41 @@ def test_the_pads_section_is_the_workspace_with_pads(report, capsys):
     assert "## What round fingertips change" in md
     t3 = df[df.index.str.startswith("table3")]
     assert f"at r = 0.05 L the best is {t3['under r=0.05'].idxmax()}" in md
+
+
+def test_the_objects_section_is_the_workspace_on_each_object(report, capsys):
+    """Issue 40 item 5: the report's can and box columns are ``workspace --object`` as a user runs
+    it (the design's ball scaled, its contacts on the equator), with point contacts and with pads
+    held at kp 100; the verdict names the best design on the box."""
+    import json
+
+    import pandas as pd
+
+    from handsynth.hands.published import paper_cases
+
+    from .conftest import run_cli
+
+    df = pd.read_csv(report / "tables" / "objects.csv").set_index("design")
+    case = paper_cases()[7]
+    d, row = case.design, df.loc[case.label]
+    a = d.Or / 2
+    specs = {"can": f"cylinder:radius={a!r},length={101 / 33 * a!r},rounding={2 / 33 * a!r}",
+             "box": f"box:sides={2 * a!r},rounding={0.08 * a!r}"}  # fmt: skip
+    # --object replaces the ball (--or): the contacts are where the design's contact angles meet it
+    base = ("workspace", "--grid", "coarse", "--pr", repr(d.Pr), "--l", repr(d.l), "--kr", str(row.kr), "--tr",
+            str(row.tr), "--json")  # fmt: skip
+    for name, spec in specs.items():
+        code, out, err = run_cli(capsys, *base, "--object", spec)
+        assert code == 0, err
+        assert json.loads(out)["under_actuated"] == row[f"under {name}"]
+        code, out, err = run_cli(capsys, *base, "--object", spec, "--tip-radius", "0.05", "--stability", "--kp", "100")
+        assert code == 0, err
+        assert json.loads(out)["stability"]["held"] == row[f"held {name}"]
+    assert (df["under can"] == df["under ball"]).all()  # the can's equator is the ball's (no curvature statically)
+    assert (df["under box"] != df["under ball"]).any()
+    md = (report / "report.md").read_text()
+    assert "## Does §6's ranking hold for a can and a box?" in md
+    assert f"on the box the best is {df['under box'].idxmax()}" in md
 
 
 def test_the_full_reports_ranking_adds_the_optimizers_answer_unranked():

@@ -223,6 +223,7 @@ def test_the_rolling_hessian_is_the_energys_curvature_along_rolling_paths():
     from scipy.spatial.transform import Rotation
 
     from handsynth.hands.actuation import INDEPENDENT
+    from handsynth.hands.objects import BallContacts
     from handsynth.model.rolling import contact_kinematics, rolling_hessian, rolling_rate
 
     h = _padded_as_replayed(0.05)
@@ -231,7 +232,7 @@ def test_the_rolling_hessian_is_the_energys_curvature_along_rolling_paths():
     B, _, _ = INDEPENDENT.matrices(unit, np.ones(3))
     load = B.T @ INDEPENDENT.forces(st["tau_a"][0])
     kdiag = np.tile([0.0, 1.0, 7.0], 3)
-    rho = np.full(3, 0.2)
+    rho = BallContacts(np.full(3, 0.2))
 
     def kinematics(p, R, nu):  # one pose: q, J_pc
         q, Jp, _ = contact_kinematics(h, hs.ModelOptions(), p[None], R[None], nu[None], rho)
@@ -445,6 +446,7 @@ def test_rolling_contact_forces_follow_the_integrated_rolling_motion():
     from scipy.spatial.transform import Rotation
 
     from handsynth.hands.actuation import INDEPENDENT
+    from handsynth.hands.objects import BallContacts
     from handsynth.model.rolling import SERVO_ORDER, contact_kinematics, rolling_hessian, rolling_rate
 
     h = _padded_as_replayed(0.05)
@@ -453,7 +455,7 @@ def test_rolling_contact_forces_follow_the_integrated_rolling_motion():
     B, _, _ = INDEPENDENT.matrices(unit, np.ones(3))
     load = B.T @ INDEPENDENT.forces(st["tau_a"][0])
     kdiag = np.tile([0.0, 1.0, 7.0], 3)
-    rho = np.full(3, 0.2)
+    rho = BallContacts(np.full(3, 0.2))
     np.testing.assert_allclose(t["lam"], st["f"][0], atol=1e-9)  # the static model's forces (eq. 6)
 
     def state(v: np.ndarray, s: float, sub: int = 40):  # q and G at the end of the rolling path

@@ -16,7 +16,7 @@ from ..design import HandDesign, ManipulationParams, ModelOptions, renamed_keywo
 from ..grid import PoseGrid
 from ..hands.hand import Hand
 from ..model.kinematics import as_hand, contact_normals, contact_points
-from ..model.rolling import _radii
+from ..model.rolling import rolling_surface
 from ..model.stability import CONE_ANGLES, CONE_REFINE, Stability, check_servo_stiffness
 from ._numba_cache import call, compile_notice, rolling_kernels, stability_kernels
 from .packing import _MODES, pack_geometry
@@ -96,10 +96,15 @@ def grasp_stability_fast(
     cos0, sin0, cosf, sinf = _cone_tables()
     positions = np.ascontiguousarray(grid.positions)
     if h.has_pads if rolling is None else rolling:  # the contacts roll (M9-M10)
-        rho, coef = _rolling_coefficients(h)
+        surface = rolling_surface(h)
+        own = surface.states(h.contact_array, h.normal_array)[None]
+        kt = surface.kernel_terms(own, h.tip_radii)
+        T = np.broadcast_to(kt["T"], (len(offsets), 3, 3, 3))
+        if np.any(T):  # a shape's moves, turned to each orientation's world frame (R4)
+            T = np.ascontiguousarray(np.einsum("mxa,iab,myb->mixy", grid.rotations, kt["T"][0], grid.rotations))
         with compile_notice("the fast engine's rolling stability kernel", ROLLING_COMPILE_SECONDS):
             call(rolling_kernels().rolling_stability, geo, _MODES[options.theta1_mode], positions, offsets, normals,
-                 idx, rho, coef, par, cos0, sin0, cosf, sinf, BLOCK, res)  # fmt: skip
+                 idx, kt["rho"], kt["coef"], T, kt["own"], par, cos0, sin0, cosf, sinf, BLOCK, res)  # fmt: skip
     else:
         with compile_notice("the fast engine's stability kernel", COMPILE_SECONDS):
             call(sk.stability, geo, _MODES[options.theta1_mode], positions, offsets, normals, idx, par, cos0, sin0,
@@ -118,13 +123,6 @@ def grasp_stability_fast(
     return Stability(kp=kp, **out)
 
 
-def _rolling_coefficients(h: Hand) -> tuple[np.ndarray, np.ndarray]:
-    """The object's radius at each contact and each pad's ``r / (rho + r)`` (M7), (3,) each."""
-    rho = _radii(h)
-    radii = h.tip_radii
-    return rho, np.ascontiguousarray(np.where(radii > 0, radii / (rho + radii), 0.0))
-
-
 def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, options: ModelOptions, p: np.ndarray,
                        R: np.ndarray, contacts: np.ndarray | None = None) -> dict[str, np.ndarray]:  # fmt: skip
     """M9a's closed-form terms at ``n`` poses ``p`` (n, 3), ``R`` (n, 3, 3) of a hand (pads or
@@ -132,20 +130,24 @@ def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, opti
     (n, 6, 6), ``H`` its symmetric part, ``dlam`` (n, 3, 3, 6), ``lam`` (n, 3, 3), ``tau_a``
     (n, 6) and ``Jp`` (n, 9, 6) as :func:`handsynth.model.rolling.rolling_hessian` with
     ``forces`` gives them, and ``ok`` (n,) where the fingers solved and ``J_a`` is regular.
-    ``contacts`` (n, 3, 3): each pose's contact directions (object frame), default the hand's."""
+    ``contacts`` (n, 3, 3): each pose's contact states (object frame: on the sphere the directions, on
+    a shape the points, R1), default the hand's."""
     sk, h = stability_kernels(), as_hand(hand)
     p = np.ascontiguousarray(p, dtype=float).reshape(-1, 3)
     R = np.ascontiguousarray(R, dtype=float).reshape(-1, 3, 3)
     n = len(p)
-    nu = np.broadcast_to(h.normal_array, (n, 3, 3)) if contacts is None else np.reshape(contacts, (n, 3, 3))
+    surface = rolling_surface(h)
+    own = surface.states(h.contact_array, h.normal_array)
+    nu = np.broadcast_to(own, (n, 3, 3)) if contacts is None else np.reshape(contacts, (n, 3, 3))
     par = np.zeros(sk.NPAR)
     par[sk.P_TR], par[sk.P_KR], par[sk.P_MU], par[sk.P_TOL] = params.Tr, params.Kr, params.mu, options.stability_tol
-    rho, coef = _rolling_coefficients(h)
+    kt = surface.kernel_terms(np.array(nu, dtype=float), h.tip_radii, R)
     out = {"ok": np.zeros(n, bool), "K": np.empty((n, 6, 6)), "dlam": np.empty((n, 3, 3, 6)),
            "lam": np.empty((n, 3, 3)), "tau_a": np.empty((n, 6)), "Jp": np.empty((n, 9, 6))}  # fmt: skip
     with compile_notice("the fast engine's rolling stability kernel", ROLLING_COMPILE_SECONDS):
         call(rolling_kernels().rolling_terms, pack_geometry(h, options), _MODES[options.theta1_mode], p, R,
-             np.array(nu, dtype=float, order="C"), rho, coef, par, *_cone_tables(), out["ok"], out["K"], out["dlam"],
-             out["lam"], out["tau_a"], out["Jp"])  # fmt: skip
+             kt["nu"], kt["nrm"], kt["scale"], kt["rho"], kt["coef"], np.broadcast_to(kt["T"], (n, 3, 3, 3)),
+             kt["own"], par, *_cone_tables(), out["ok"], out["K"], out["dlam"], out["lam"], out["tau_a"],
+             out["Jp"])  # fmt: skip
     out["H"] = 0.5 * (out["K"] + np.swapaxes(out["K"], 1, 2))
     return out

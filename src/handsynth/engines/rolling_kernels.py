@@ -87,8 +87,8 @@ NW = 18
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
-def rolling_stability(geo, mode, positions, offsets, normals, pose_index, rho, coef, par, cos0, sin0, cosf, sinf,
-                      block, res):  # fmt: skip
+def rolling_stability(geo, mode, positions, offsets, normals, pose_index, rho, coef, shape_T, own, par, cos0, sin0,
+                      cosf, sinf, block, res):  # fmt: skip
     """Stability, ``kp*`` and margins of under-actuated poses of a hand with pads, with ``k2 = 1``:
     the point contact's :func:`~handsynth.engines.stability_kernels.stability` with M9-M10 for
     S7-S12.
@@ -102,6 +102,13 @@ def rolling_stability(geo, mode, positions, offsets, normals, pose_index, rho, c
         The object's radius at each contact.
     coef : (3,) float64
         ``r_i / (rho_i + r_i)`` of each pad (M7; 0 without).
+    shape_T : (n_or, 3, 3, 3) float64
+        On a shape other than the sphere (R1, R4): each contact's ``R (S_i + I/r_i)^-1 R^T`` (world
+        frame) per orientation (of ``offsets``), its contact's move over the object per relative
+        turn across the normal; ``rho`` and ``coef`` are then 0 and ``own`` 1. The sphere's:
+        zeros (broadcast), ``own`` 0 (its closed form in ``rho`` and ``coef``).
+    own : (3,) float64
+        1 where the contact's move is ``shape_T``'s (a shape), 0 the sphere's closed form.
     res : (n, NRES) float64
         Out, the point kernel's rows.
     """
@@ -115,14 +122,18 @@ def rolling_stability(geo, mode, positions, offsets, normals, pose_index, rho, c
             pk = pose_index[k]
             ip, io = pk // n_or, pk % n_or
             _rolling_pose(geo, mode, positions[ip, 0], positions[ip, 1], positions[ip, 2], offsets[io], normals[io],
-                          rho, coef, par, cos0, sin0, cosf, sinf, res[k], V, J, M, X, W)  # fmt: skip
+                          rho, coef, shape_T[io], own, par, cos0, sin0, cosf, sinf, res[k], V, J, M, X, W)  # fmt: skip
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True, nogil=True)
-def rolling_terms(geo, mode, P, R, nu, rho, coef, par, cos0, sin0, cosf, sinf, ok, K, dlam, lam, tau_a, Jp):
+def rolling_terms(geo, mode, P, R, nu, nrm, scale, rho, coef, shape_T, own, par, cos0, sin0, cosf, sinf, ok, K, dlam,
+                  lam, tau_a, Jp):  # fmt: skip
     """M9a's terms at arbitrary poses (a rolling path's checks, and the tests' comparison with the
     NumPy reference's differences): per pose ``m`` of ``P`` (n, 3), ``R`` (n, 3, 3) with the
-    contacts at the directions ``nu[m]`` (3, 3, object frame): ``K[m]`` (6, 6; column ``j`` the
+    contacts at ``scale_i nu[m, i]`` with the normals ``nrm[m]`` (3, 3, object frame; on the sphere
+    ``nrm`` is ``nu``, the directions, and ``scale`` the radii; on a shape ``nu`` the points,
+    ``scale`` 1), ``shape_T`` (n, 3, 3, 3) and ``own`` as :func:`rolling_stability`'s per
+    pose: ``K[m]`` (6, 6; column ``j`` the
     derivative along twist ``j``), ``dlam[m]`` (3, 3, 6), ``lam[m]`` (3, 3), ``tau_a[m]`` (6,
     eq. 12 at ``k2 = 1``, in the order ``theta_i1, L_i``), ``Jp[m]`` (9, 6) and ``ok[m]`` (the
     fingers solved and ``J_a`` regular)."""
@@ -133,9 +144,10 @@ def rolling_terms(geo, mode, P, R, nu, rho, coef, par, cos0, sin0, cosf, sinf, o
         for i in range(3):
             for a in range(3):
                 x = R[m, a, 0] * nu[m, i, 0] + R[m, a, 1] * nu[m, i, 1] + R[m, a, 2] * nu[m, i, 2]
-                Nc[i, a], Rc[i, a] = x, rho[i] * x
-        _rolling_pose(geo, mode, P[m, 0], P[m, 1], P[m, 2], Rc, Nc, rho, coef, par, cos0, sin0, cosf, sinf, out, V,
-                      J, M, X, W)  # fmt: skip
+                Nc[i, a] = R[m, a, 0] * nrm[m, i, 0] + R[m, a, 1] * nrm[m, i, 1] + R[m, a, 2] * nrm[m, i, 2]
+                Rc[i, a] = scale[i] * x
+        _rolling_pose(geo, mode, P[m, 0], P[m, 1], P[m, 2], Rc, Nc, rho, coef, shape_T[m], own, par, cos0, sin0, cosf,
+                      sinf, out, V, J, M, X, W)  # fmt: skip
         ok[m] = not math.isnan(out[R_KP])
         for a in range(6):
             tau_a[m, a] = J[J_TA, a]
@@ -151,7 +163,7 @@ def rolling_terms(geo, mode, P, R, nu, rho, coef, par, cos0, sin0, cosf, sinf, o
 
 
 @njit(**_CALLED)
-def _rolling_pose(geo, mode, px, py, pz, Rc, Nc, rho, coef, par, cos0, sin0, cosf, sinf, out, V, J, M, X, W):
+def _rolling_pose(geo, mode, px, py, pz, Rc, Nc, rho, coef, T, own, par, cos0, sin0, cosf, sinf, out, V, J, M, X, W):
     """One pose of :func:`rolling_stability` into ``out`` (NRES,): the object at ``p``, the
     contacts' offsets ``Rc`` and outward normals ``Nc`` (3, 3); ``V``, ``J``, ``M``, ``X``, ``W``
     the scratch (``M[K_K]`` and ``W`` keep ``K`` and ``dlambda/dy``)."""
@@ -163,7 +175,7 @@ def _rolling_pose(geo, mode, px, py, pz, Rc, Nc, rho, coef, par, cos0, sin0, cos
     for i in range(3):
         f = NGLOBAL + FSTRIDE * i
         ks = geo[f + F_K2S]
-        _rolling_derivatives(geo, i, V, J, Nc, rho[i], coef[i], ks, kr * ks * geo[f + F_KRS], K, W)
+        _rolling_derivatives(geo, i, V, J, Nc, rho[i], coef[i], T[i], own[i], ks, kr * ks * geo[f + F_KRS], K, W)
     for i in range(3):  # S9: servo coordinates theta_i1 and L_i = theta_i2 + Tr t_i theta_i3
         tri = V[V_TRS, i]
         for a in range(6):
@@ -234,12 +246,15 @@ def _load_response(K, BJ, W, kp, A, S, Dy, J):
 
 
 @njit(**_CALLED)
-def _rolling_derivatives(geo, i, V, J, Nc, rho, coef, k2, k3, K, W):
+def _rolling_derivatives(geo, i, V, J, Nc, rho, coef, T, own, k2, k3, K, W):
     """M9a for finger ``i``: its contact force's change per twist into ``W[W_DLAM + 3 i + x]``
     and its part of the residual's into ``K`` (6, 6; zeroed by finger 0), from the pose's
     kinematics (``V``, ``J``: the contact, the distal joint, the flexion axis, ``g_ij``, ``J_pc``,
     the force ``V_LAM``), its outward normal ``Nc[i]``, the object's radius ``rho``, the pad's
-    ``coef = r / (rho + r)`` and the springs ``k2``, ``k3`` of joints 2 and 3."""
+    ``coef = r / (rho + r)`` and the springs ``k2``, ``k3`` of joints 2 and 3. On a shape (R4)
+    ``rho`` and ``coef`` are 0, ``own`` 1 and ``T`` (3, 3) the contact's ``R (S + I/r)^-1 R^T``:
+    ``r_i' = w_o x r_i + T ((w_f - w_o) x n_i)``; on the sphere ``T`` is 0 and ``own`` 0, and the
+    terms they add are zeros."""
     f = NGLOBAL + FSTRIDE * i
     if i == 0:
         for a in range(6):
@@ -269,6 +284,13 @@ def _rolling_derivatives(geo, i, V, J, Nc, rho, coef, k2, k3, K, W):
             gz += 1.0 - coef
         # r_i' = rho Omega x n (the contact about the centre), c_i' = v + r_i'
         drx, dry, drz = rho * (gy * nz - gz * ny), rho * (gz * nx - gx * nz), rho * (gx * ny - gy * nx)
+        # a shape's (R4): + w_o x r_i + T ((w_f - w_o) x n), zeros on the sphere
+        wox, woy, woz = (1.0 if j == 3 else 0.0), (1.0 if j == 4 else 0.0), (1.0 if j == 5 else 0.0)
+        ux, uy, uz = kx * q0 + wx * q12 - wox, ky * q0 + wy * q12 - woy, kz * q0 + wz * q12 - woz
+        ex, ey, ez = uy * nz - uz * ny, uz * nx - ux * nz, ux * ny - uy * nx
+        drx += own * (woy * rz - woz * ry) + T[0, 0] * ex + T[0, 1] * ey + T[0, 2] * ez
+        dry += own * (woz * rx - wox * rz) + T[1, 0] * ex + T[1, 1] * ey + T[1, 2] * ez
+        drz += own * (wox * ry - woy * rx) + T[2, 0] * ex + T[2, 1] * ey + T[2, 2] * ez
         dcx = drx + (1.0 if j == 0 else 0.0)
         dcy = dry + (1.0 if j == 1 else 0.0)
         dcz = drz + (1.0 if j == 2 else 0.0)

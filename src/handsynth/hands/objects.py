@@ -37,7 +37,8 @@ import numpy as np
 from ..design import ParameterError
 
 __all__ = ["Shape", "Sphere", "Ellipsoid", "Cylinder", "Capsule", "Box", "ConvexMesh", "SHAPES", "ON_SURFACE",
-           "NORMAL_AGREE", "shape_from_table", "shape_from_spec", "OBJECT_PRESETS"]  # fmt: skip
+           "NORMAL_AGREE", "shape_from_table", "shape_from_spec", "OBJECT_PRESETS", "RollingContacts", "BallContacts",
+           "ShapeContacts", "rolling_contacts"]  # fmt: skip
 
 ON_SURFACE = 1e-6
 """A contact lies on the surface when it is within this distance of it (finger lengths): a hand
@@ -46,6 +47,10 @@ NORMAL_AGREE = 1e-6
 """Given normals agree with the shape's when within this angle (rad)."""
 _EDGE = 1e-9
 """A core point within this of a second face (relative to the shape's size) is on an edge."""
+_NEAR = 1e-9
+"""A point within this of the core (relative to the shape's size) is on it: its normal is the
+face's, not the direction from the core, which rounding makes arbitrary there (a sharp shape's
+contact a hair outside its face, as a rolling step leaves it)."""
 
 
 def _vec(name: str, value: Any, n: int = 3) -> np.ndarray:
@@ -321,7 +326,7 @@ class Cylinder(Shape):
         e = self.rounding
         d = x - y
         dist = float(np.linalg.norm(d))
-        if dist > 0 and (r_clip or z_clip):
+        if dist > _NEAR * self.extent and (r_clip or z_clip):  # off the core: y + e n (O5)
             n = d / dist
             return y + e * n, n
         # inside the core (or on it, with e = 0): the nearest of the side and the caps
@@ -428,7 +433,7 @@ class Box(Shape):
         y = np.clip(x, -hc, hc)
         d = x - y
         dist = float(np.linalg.norm(d))
-        if dist > 0:
+        if dist > _NEAR * self.extent:  # off the core: y + e n (O5)
             n = d / dist
             return y + e * n, n
         # inside the core: the nearest face
@@ -596,9 +601,10 @@ class ConvexMesh(Shape):
         y = self._core_closest(x)
         d = x - y
         dist = float(np.linalg.norm(d))
-        if dist == 0:  # on the core's boundary with e = 0: the face it lies on
+        if dist <= _NEAR * self._extent:  # on the core's boundary (a face's, with e = 0): the face it lies on
             k = int(np.argmax(N @ x - b))
-            return x, N[k]
+            n = N[k]
+            return x - (float(n @ x) - b[k]) * n, n
         n = d / dist
         return y + e * n, n
 
@@ -794,3 +800,215 @@ def shape_from_spec(spec: str, length=None) -> tuple[Shape, str]:
             raise ParameterError(f"{name}: {exc}") from None
 
     return shape_from_table(table, "--object", length=conv)
+
+
+# -- rolling on the surface (docs/model.md R1-R4) --------------------------------------------
+
+
+class RollingContacts:
+    """What the rolling model (docs/model.md M7-M10 and R1-R4) asks of the object at the three
+    contacts, and the one place it asks it.
+
+    A contact's **state** is a 3-vector in the object frame: on the paper's sphere its unit
+    direction ``nu_i`` (M7, :class:`BallContacts`), on any other shape the contact point itself
+    (:class:`ShapeContacts`). The rolling code keeps, rolls and checks states through these
+    methods and never asks which shape it has.
+    """
+
+    def states(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        """The states ``(3, 3)`` of contacts at ``points`` with ``normals`` (object frame)."""
+        raise NotImplementedError
+
+    def surface(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The contact points and outward normals (object frame) of ``states`` ``(..., 3, 3)``."""
+        raise NotImplementedError
+
+    def roll(self, states: np.ndarray, turns: list, Rm: np.ndarray, radii: list) -> np.ndarray:
+        """(R2) The states ``(3, 3)`` after a step whose relative turns (each distal link's less the
+        object's, world frame) are ``turns`` (three 3-tuples, None for a finger without a pad),
+        with the object's orientation at the step's midpoint ``Rm`` (3, 3) and the pads' ``radii``."""
+        raise NotImplementedError
+
+    def rates(self, states: np.ndarray, W: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """(R1) The states' rates ``(n, 6, 3, 3)`` for the object-frame vectors
+        ``W[k, j, i] = R^T ((w_f,i - w_o) x n_i)`` of twist ``j`` at pose ``k``."""
+        raise NotImplementedError
+
+    def project(self, states: np.ndarray) -> np.ndarray:
+        """States ``(..., 3, 3)`` moved back onto the surface (after a step along a rate)."""
+        raise NotImplementedError
+
+    def stuck(self, states: np.ndarray) -> str:
+        """(R3) Where a contact has reached a place the model cannot roll over (an unrounded edge
+        or vertex, a sharp rim), in words; ``""`` where none has."""
+        return ""
+
+    def kernel_terms(self, states: np.ndarray, radii: np.ndarray, R: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """The fast engine's rolling kernel's view (``engines.rolling_kernels``) of contacts at
+        ``states`` ``(m, 3, 3)`` with pads of ``radii`` ``(3,)``, at orientations ``R``
+        ``(m, 3, 3)`` (None: only the per-contact arrays): ``nu`` and ``nrm`` ``(m, 3, 3)``
+        (the contacts are ``scale_i nu_i``, their normals ``nrm_i``), ``scale``, ``rho``,
+        ``coef``, ``own`` ``(3,)`` and ``T`` ``(m or 1, 3, 3, 3)`` (R4's world-frame
+        ``R (S + I/r)^-1 R^T``)."""
+        raise NotImplementedError
+
+    def moved(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """How far each contact moved over the object from states ``a`` to ``b`` ``(3, 3)``: the
+        angle (rad) between its directions from the object's centre."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        c = np.einsum("ik,ik->i", a, b) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+        return np.arccos(np.clip(c, -1.0, 1.0))
+
+
+class BallContacts(RollingContacts):
+    """The paper's sphere (M7): the states are the contacts' unit directions ``nu_i``, the
+    contacts ``rho_i nu_i`` with ``rho_i`` each contact's own distance from the centre (as the
+    contacts were given), the normals ``nu_i``; a pad's roll is ``r / (rho + r)`` of the
+    relative turn, in closed form. Today's rolling arithmetic, to the bit."""
+
+    def __init__(self, rho: np.ndarray) -> None:
+        self.rho = np.asarray(rho, dtype=float)
+
+    def states(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        return np.array(normals, dtype=float)
+
+    def surface(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        states = np.asarray(states, dtype=float)
+        return self.rho[..., :, None] * states, states
+
+    def roll(self, states: np.ndarray, turns: list, Rm: np.ndarray, radii: list) -> np.ndarray:
+        n_all = (states @ Rm.T).tolist()  # the normals at the midpoint, one a row
+        M, nus = Rm.tolist(), states.tolist()
+        out = states.copy()
+        for i, turn in enumerate(turns):
+            if turn is None:
+                continue
+            r = radii[i]
+            dx, dy, dz = turn
+            nx, ny, nz = n_all[i]
+            f = r / (float(self.rho[i]) + r)
+            cx, cy, cz = f * (dy * nz - dz * ny), f * (dz * nx - dx * nz), f * (dx * ny - dy * nx)
+            vx = nus[i][0] + cx * M[0][0] + cy * M[1][0] + cz * M[2][0]  # + Rm^T c
+            vy = nus[i][1] + cx * M[0][1] + cy * M[1][1] + cz * M[2][1]
+            vz = nus[i][2] + cx * M[0][2] + cy * M[1][2] + cz * M[2][2]
+            t = math.sqrt(vx * vx + vy * vy + vz * vz)
+            out[i] = (vx / t, vy / t, vz / t)
+        return out
+
+    def rates(self, states: np.ndarray, W: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        out = np.zeros_like(W)
+        for i, r in enumerate(radii):
+            if r > 0:
+                out[:, :, i] = (r / (self.rho[i] + r)) * W[:, :, i]
+        return out
+
+    def project(self, states: np.ndarray) -> np.ndarray:
+        return states / np.linalg.norm(states, axis=-1)[..., None]
+
+    def kernel_terms(self, states: np.ndarray, radii: np.ndarray, R: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        radii = np.asarray(radii, dtype=float)
+        nu = np.ascontiguousarray(states, dtype=float)
+        return {"nu": nu, "nrm": nu, "scale": self.rho, "rho": self.rho,
+                "coef": np.ascontiguousarray(np.where(radii > 0, radii / (self.rho + radii), 0.0)),
+                "own": np.zeros(3), "T": np.zeros((1, 3, 3, 3))}  # fmt: skip
+
+
+class ShapeContacts(RollingContacts):
+    """Any other convex shape (R1-R3): the states are the contact points on its surface, the
+    normals its own (O1). A pad of radius ``r`` rolling on the surface moves the contact over
+    the object by ``(S + I/r)^-1 ((w_f - w_o) x n)`` (Montana 1988 with a spherical pad: ``S``
+    the object's curvature tensor there, O3, on the tangent plane), taken at the step's midpoint;
+    on a flat face ``r`` times the relative turn, on the sphere ``rho r / (rho + r)`` of it."""
+
+    def __init__(self, shape: Shape) -> None:
+        self.shape = shape
+
+    def states(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        return np.array(points, dtype=float)
+
+    def _each(self, states: np.ndarray):
+        flat = np.asarray(states, dtype=float).reshape(-1, 3)
+        pts, nrm = np.empty_like(flat), np.empty_like(flat)
+        for k, x in enumerate(flat):
+            pts[k], nrm[k] = self.shape.closest(x)
+        return pts.reshape(np.shape(states)), nrm.reshape(np.shape(states))
+
+    def surface(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._each(states)
+
+    def _solve(self, x: np.ndarray, n: np.ndarray, w: np.ndarray, r: float) -> np.ndarray:
+        """``(S + I/r)^-1 w`` on the tangent plane at ``x`` (normal ``n``): ``w`` ``(3,)`` or ``(3, m)``."""
+        A = self.shape.shape_operator(x) + np.eye(3) / r + np.outer(n, n) * (1.0 - 1.0 / r)
+        return np.linalg.solve(A, w)
+
+    def roll(self, states: np.ndarray, turns: list, Rm: np.ndarray, radii: list) -> np.ndarray:
+        out = np.array(states, dtype=float)
+        for i, turn in enumerate(turns):
+            if turn is None:
+                continue
+            d = Rm.T @ np.asarray(turn)  # the relative turn in the object frame
+            x, n = self.shape.closest(out[i])
+            half = self._solve(x, n, np.cross(d, n), radii[i])
+            xm, nm = self.shape.closest(x + 0.5 * half)  # the midpoint's curvature and normal (second order)
+            out[i] = self.shape.closest(x + self._solve(xm, nm, np.cross(d, nm), radii[i]))[0]
+        return out
+
+    def rates(self, states: np.ndarray, W: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        out = np.zeros_like(W)
+        for k in range(W.shape[0]):
+            for i, r in enumerate(radii):
+                if r > 0:
+                    x, n = self.shape.closest(states[k, i])
+                    out[k, :, i] = self._solve(x, n, W[k, :, i].T, r).T
+        return out
+
+    def project(self, states: np.ndarray) -> np.ndarray:
+        return self._each(states)[0]
+
+    def moves(self, states: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """(R1) ``(S_i + I/r_i)^-1`` (object frame) of contacts at ``states`` ``(m, 3, 3)``:
+        ``(m, 3, 3, 3)``, the contact point's move over the object per relative turn across its
+        normal; zeros for a finger without a pad (its contact stays a point of the object)."""
+        states = np.asarray(states, dtype=float)
+        out = np.zeros(states.shape + (3,))
+        for k in range(len(states)):
+            for i, r in enumerate(radii):
+                if r > 0:
+                    x, n = self.shape.closest(states[k, i])
+                    P = np.eye(3) - np.outer(n, n)
+                    out[k, i] = P @ self._solve(x, n, P, r)
+        return out
+
+    def kernel_terms(self, states: np.ndarray, radii: np.ndarray, R: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        pts, nrm = self._each(states)
+        out = {"nu": np.ascontiguousarray(pts), "nrm": np.ascontiguousarray(nrm), "scale": np.ones(3),
+               "rho": np.zeros(3), "coef": np.zeros(3), "own": np.ones(3)}  # fmt: skip
+        A = self.moves(states, radii)
+        if R is not None:
+            A = np.einsum("mxa,miab,myb->mixy", R, np.broadcast_to(A, (len(R),) + A.shape[1:]), R)
+        out["T"] = np.ascontiguousarray(A)
+        return out
+
+    def stuck(self, states: np.ndarray) -> str:
+        for i, x in enumerate(np.asarray(states, dtype=float)):
+            where = self.shape.sharp(x)
+            if where:
+                return f"the contact of finger {i + 1} reached {where}"
+        return ""
+
+
+def rolling_contacts(shape: Shape | None, contacts: np.ndarray, normals: np.ndarray) -> RollingContacts:
+    """The rolling model's view of the object (:class:`RollingContacts`): a hand's ``shape`` (None
+    or a :class:`Sphere`: the paper's ball through its contacts, which must then lie on one
+    sphere with radial normals) and its ``contacts`` and ``normals`` ``(3, 3)``."""
+    if shape is not None and not isinstance(shape, Sphere):
+        return ShapeContacts(shape)
+    ct, nm = np.asarray(contacts, dtype=float), np.asarray(normals, dtype=float)
+    rho = np.linalg.norm(ct, axis=1)
+    if np.ptp(rho) > 1e-9 * rho.max() or not np.allclose(nm, ct / rho[:, None], atol=1e-9):
+        radii = ", ".join(f"{x:.10g}" for x in rho)
+        raise ParameterError("rolling pads need the contacts on one sphere about the object's origin, with radial "
+                             f"normals, or an object shape ([object] shape): their distances are {radii} (they may "
+                             "differ by 1e-09 of the largest); contacts rounded to a few decimals miss that: write "
+                             'them as expressions, e.g. "0.15*cos(pi/3)"')  # fmt: skip
+    return BallContacts(rho)

@@ -30,7 +30,7 @@ def _validate(sys: _System, p: np.ndarray, R: np.ndarray, u: np.ndarray,
 
     h, params, options = sys.h, sys.params, sys.options
     unit = ManipulationParams(Kr=params.Kr, Tr=params.Tr, k2=1.0, mu=params.mu)
-    own = None if contacts is None else (sys.rho[None, :, None] * contacts, contacts)
+    own = None if contacts is None else sys.surface.surface(contacts)
     st = pose_statics(h, unit, options, p, R, contacts=own)
     n = len(p)
     reason = np.full(n, "", dtype=object)

@@ -79,15 +79,17 @@ class Trajectory:
     stop : str
         ``"end of path"``, or why the next step failed: ``"slip at finger i"``, ``"tendon i
         slack"``, ``"limit at finger i"`` (reach, a joint limit or the contact angle),
-        ``"singular finger i"``, ``"singular (J_a)"``, ``"unstable"``, ``"no convergence"``.
+        ``"singular finger i"``, ``"singular (J_a)"``, ``"unstable"``, ``"no convergence"``, or
+        with pads on a shape ``"edge"`` (a contact reached an unrounded edge or vertex, R3).
     requested : int
         Steps the path asked for.
     stop_detail : str
         For a limit, which condition: the joint, its angle and its limit in degrees (or the reach,
         or the contact angle); ``""`` otherwise.
     contacts : (n, 3, 3) array or None
-        With rolling pads (M7-M8): the contacts' unit directions on the object at every step,
-        object frame (they move as the pads roll); None for point contacts, whose contacts stay.
+        With rolling pads (M7-M8): the contacts' states on the object at every step, object frame
+        (they move as the pads roll): on the sphere their unit directions, on another shape the
+        contact points (R1); None for point contacts, whose contacts stay.
     """
 
     names: tuple[str, ...]
@@ -152,8 +154,8 @@ class Trajectory:
             "turn_deg": float(np.degrees(np.linalg.norm(rv[-1]))),
             "min_margin": float(self.margin.min()), "min_eigenvalue": float(self.min_eigenvalue.min()),
             "contacts_rolled_deg": None if self.contacts is None else [
-                float(np.degrees(np.arccos(np.clip(self.contacts[0, i] @ self.contacts[-1, i], -1, 1))))
-                for i in range(3)],
+                float(np.degrees(np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1, 1))))
+                for a, b in zip(self.contacts[0], self.contacts[-1], strict=True)],
         }  # fmt: skip
 
 
@@ -488,36 +490,32 @@ floor after 60 is taken rather than called a stop."""
 
 
 def _roll(sys: _System, nu: np.ndarray, q0: np.ndarray, q1: np.ndarray, R0: np.ndarray, R1: np.ndarray) -> np.ndarray:
-    """The contacts' directions ``nu`` (object frame, ``(3, 3)``) after a step from joint angles
-    ``q0`` and orientation ``R0`` to ``q1``, ``R1``, by rolling without slipping (M7):
-    ``d nu_i = R^T (r_i (dtheta_f,i - dtheta_o) x n_i) / (rho_i + r_i)``, with the object's turn
-    ``dtheta_o = log(R1 R0^T)``, finger ``i``'s distal link's ``dtheta_f,i = k_i dtheta_i1 + w_i
-    (dtheta_i2 + dtheta_i3)`` and ``R``, ``n_i`` and ``w_i = R_k(theta_i1) w0_i`` at the step's
-    midpoint (second order). A finger without a pad keeps its contact."""
+    """The contacts' states ``nu`` (object frame, ``(3, 3)``; on the sphere their directions)
+    after a step from joint angles ``q0`` and orientation ``R0`` to ``q1``, ``R1``, by rolling
+    without slipping (M7, R2): on the sphere ``d nu_i = R^T (r_i (dtheta_f,i - dtheta_o) x n_i) /
+    (rho_i + r_i)``, with the object's turn ``dtheta_o = log(R1 R0^T)``, finger ``i``'s distal
+    link's ``dtheta_f,i = k_i dtheta_i1 + w_i (dtheta_i2 + dtheta_i3)`` and ``R``, ``n_i`` and
+    ``w_i = R_k(theta_i1) w0_i`` at the step's midpoint (second order); on another shape the
+    contact point's move ``(S + I/r)^-1`` of the relative turn across ``n`` (R2). A finger
+    without a pad keeps its contact."""
     d_o = _log(R1 @ R0.T)
     Rm = _expm1(0.5 * d_o) @ R0
-    n_all = (nu @ Rm.T).tolist()  # the normals at the midpoint, one a row
-    a, b, M, nus = q0.reshape(3, 3).tolist(), q1.reshape(3, 3).tolist(), Rm.tolist(), nu.tolist()
+    a, b = q0.reshape(3, 3).tolist(), q1.reshape(3, 3).tolist()
     ox, oy, oz = d_o.tolist()
-    out = nu.copy()
+    turns: list[tuple[float, float, float] | None] = []
+    radii = []
     for i, (r, k, w0, v0) in enumerate(sys.pad_frames):
+        radii.append(r)
         if r == 0.0:
+            turns.append(None)
             continue
         t1 = 0.5 * (a[i][0] + b[i][0])
         c1, s1 = math.cos(t1), math.sin(t1)  # w = R_k(theta1) w0 (kinematics.finger_axes)
         d1, d23 = b[i][0] - a[i][0], (b[i][1] + b[i][2]) - (a[i][1] + a[i][2])
-        dx = k[0] * d1 + (c1 * w0[0] + s1 * v0[0]) * d23 - ox
-        dy = k[1] * d1 + (c1 * w0[1] + s1 * v0[1]) * d23 - oy
-        dz = k[2] * d1 + (c1 * w0[2] + s1 * v0[2]) * d23 - oz
-        nx, ny, nz = n_all[i]
-        f = r / (float(sys.rho[i]) + r)
-        cx, cy, cz = f * (dy * nz - dz * ny), f * (dz * nx - dx * nz), f * (dx * ny - dy * nx)
-        vx = nus[i][0] + cx * M[0][0] + cy * M[1][0] + cz * M[2][0]  # + Rm^T c
-        vy = nus[i][1] + cx * M[0][1] + cy * M[1][1] + cz * M[2][1]
-        vz = nus[i][2] + cx * M[0][2] + cy * M[1][2] + cz * M[2][2]
-        t = math.sqrt(vx * vx + vy * vy + vz * vz)
-        out[i] = (vx / t, vy / t, vz / t)
-    return out
+        turns.append((k[0] * d1 + (c1 * w0[0] + s1 * v0[0]) * d23 - ox,
+                      k[1] * d1 + (c1 * w0[1] + s1 * v0[1]) * d23 - oy,
+                      k[2] * d1 + (c1 * w0[2] + s1 * v0[2]) * d23 - oz))  # fmt: skip
+    return sys.surface.roll(nu, turns, Rm, radii)
 
 
 def _extrapolate(rolled: list[np.ndarray]) -> np.ndarray | float:
@@ -568,8 +566,7 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
     for k in range(1, len(U)):
         d = sys.predictor(lin, U[k] - U[k - 1])
         p_try, R_try = p + d[:3], _expm1(d[3:6]) @ R
-        guess = nu_c + _extrapolate(history)
-        guess /= np.linalg.norm(guess, axis=1)[:, None]
+        guess = sys.surface.project(nu_c + _extrapolate(history))
         total, settled, step, last, change = 0, False, None, None, None
         for _ in range(MAX_ROLL):
             sys.set_contacts(guess, hand=False)
@@ -591,7 +588,7 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
                 if abs(lam) < 0.9:
                     nxt = rolled + lam / (1.0 - lam) * change
             last = change
-            guess, p_try, R_try = nxt / np.linalg.norm(nxt, axis=1)[:, None], p2, R2
+            guess, p_try, R_try = sys.surface.project(nxt), p2, R2
         if not settled and err is None and change is not None and np.abs(change).max() < ROLL_FLOOR:
             settled, guess = True, rolled - change  # the contacts the step was solved at
         if not settled:
@@ -600,6 +597,11 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
                 stop, detail = _failure_reason(sys, p, R, nu, lin, U[k - 1], U[k])
             else:
                 stop, detail = "no convergence", "the contacts' rolling did not settle within the step"
+            break
+        where = sys.surface.stuck(guess)
+        if where:  # R3: an unrounded edge or vertex, a sharp rim: no normal to roll over
+            sys.set_contacts(nu_c)
+            stop, detail = "edge", where
             break
         p, R, nu, lin = step
         steady = np.abs(U[k] - U[k - 1] - (U[k - 1] - U[k - 2] if k > 1 else 0)).max() < 1e-12

@@ -87,9 +87,9 @@ class _System:
         if self.h.has_pads and not rolling:
             self.h.refuse_pads("the manipulation model")
         if self.rolling:
-            from ..model.rolling import _radii
+            from ..model.rolling import rolling_surface
 
-            self.rho = _radii(self.h)  # the object's sphere at the contacts (pads roll on a sphere)
+            self.surface = rolling_surface(self.h)  # the object the pads roll on (M7, R1-R4)
             self.pad_frames = [(f.tip_radius, *map(tuple, np.array([f.k, f.w0, f.v0], dtype=float).tolist()))
                                for f in self.h.fingers]  # (r, k, w0, v0) of each finger, in floats  # fmt: skip
         self._own = self.h  # the hand as described: reset_contacts restores it
@@ -132,23 +132,23 @@ class _System:
 
     @property
     def contact_dirs(self) -> np.ndarray:
-        """The contacts' unit directions on the object, object frame, ``(3, 3)`` (M7's ``nu_i``)."""
-        return self.h.normal_array.copy()
+        """The contacts' states on the object, object frame, ``(3, 3)``: on the sphere their unit
+        directions (M7's ``nu_i``), on another shape the contact points (R1)."""
+        return self.surface.states(self.h.contact_array, self.h.normal_array)
 
     def set_contacts(self, nu: np.ndarray, hand: bool = True) -> None:
-        """Move the contacts on the object to the directions ``nu`` ``(3, 3)`` (object frame, unit):
-        the contacts ``rho_i nu_i`` and their normals, for both engines' linearizations.
+        """Move the contacts on the object to the states ``nu`` ``(3, 3)`` (:attr:`contact_dirs`):
+        the contacts and their normals, for both engines' linearizations.
         ``hand=False``: the compiled linearization's arrays only (the fast engine's inner loop;
         the reference's ``Hand`` is rebuilt with ``hand=True`` before a step is checked)."""
         from dataclasses import replace
 
-        nu = np.asarray(nu, dtype=float)
+        ct, nt = self.surface.surface(np.asarray(nu, dtype=float))
         if hand or self.engine != "fast":
-            self.h = replace(self.h, contacts=tuple(map(tuple, self.rho[:, None] * nu)),
-                             normals=tuple(map(tuple, nu)))  # fmt: skip
+            self.h = replace(self.h, contacts=tuple(map(tuple, ct)), normals=tuple(map(tuple, nt)))
         if self.engine == "fast":
-            self._ct = np.ascontiguousarray(self.rho[:, None] * nu)
-            self._nt = np.ascontiguousarray(nu)
+            self._ct = np.ascontiguousarray(ct)
+            self._nt = np.ascontiguousarray(nt)
 
     def kinematics(self, p: np.ndarray, R: np.ndarray) -> dict[str, np.ndarray]:
         """Inverse kinematics and ``J_p`` (S3) of ``n`` poses; ``ok`` (n,) where every finger

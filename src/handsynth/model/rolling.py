@@ -37,12 +37,13 @@ from scipy.spatial.transform import Rotation
 from ..design import HandDesign, ManipulationParams, ModelOptions, ParameterError
 from ..hands.actuation import INDEPENDENT, Actuation
 from ..hands.hand import Hand
+from ..hands.objects import RollingContacts, rolling_contacts
 from . import jacobian as jac
 from .kinematics import as_hand, finger_axes, solve_fingers
 from .stability import critical_stiffness, object_jacobian
 
 __all__ = ["RollingHolding", "contact_kinematics", "rolling_hessian", "rolling_holding", "rolling_rate",
-           "rolling_stability", "rolling_squeeze_stiffness", "FD_STEP", "CHUNK"]  # fmt: skip
+           "rolling_stability", "rolling_squeeze_stiffness", "rolling_surface", "FD_STEP", "CHUNK"]  # fmt: skip
 
 FD_STEP = 1e-5
 """Twist step of the central differences along the rolling motion."""
@@ -55,24 +56,13 @@ SLACK = 1e-3
 pose on a limit keeps its neighbours (the manipulation solver's ``SOLVER_SLACK``)."""
 
 
-def _radii(h: Hand) -> np.ndarray:
-    """The object's radius at each contact; the contacts must lie on one sphere with radial normals."""
-    from ..hands.objects import Sphere
-
-    if h.object is not None and not isinstance(h.object, Sphere):
-        raise ParameterError(f"hand {h.name!r}: rolling pads on {h.object.describe()}: the rolling model "
-                             "(docs/model.md M7-M10) is the sphere's; rolling on other shapes is not built yet "
-                             "(issue 40 item 3). The static workspace takes the pads (c + r n); for holding and "
-                             "motion give tip_radius 0, the point contact")  # fmt: skip
-    ct, nm = h.contact_array, h.normal_array
-    rho = np.linalg.norm(ct, axis=1)
-    if np.ptp(rho) > 1e-9 * rho.max() or not np.allclose(nm, ct / rho[:, None], atol=1e-9):
-        radii = ", ".join(f"{x:.10g}" for x in rho)
-        raise ParameterError(f"hand {h.name!r}: rolling pads need the contacts on one sphere about the object's "
-                             f"origin, with radial normals: their distances are {radii} (they may differ by 1e-09 "
-                             "of the largest); contacts rounded to a few decimals miss that: write them as "
-                             'expressions, e.g. "0.15*cos(pi/3)"')  # fmt: skip
-    return rho
+def rolling_surface(h: Hand) -> RollingContacts:
+    """The object as the rolling model asks of it (:func:`handsynth.hands.objects.rolling_contacts`):
+    the paper's sphere through the contacts, or the hand's shape (R1-R4)."""
+    try:
+        return rolling_contacts(h.object, h.contact_array, h.normal_array)
+    except ParameterError as exc:
+        raise ParameterError(f"hand {h.name!r}: {exc}") from None
 
 
 def springs(h: Hand, params: ManipulationParams, options: ModelOptions) -> tuple[np.ndarray, np.ndarray]:
@@ -85,14 +75,14 @@ def springs(h: Hand, params: ManipulationParams, options: ModelOptions) -> tuple
     return kdiag, rest
 
 
-def contact_kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndarray, nu: np.ndarray,
-                       rho: np.ndarray, wrenches: bool = False) -> tuple[np.ndarray, ...]:  # fmt: skip
-    """At ``n`` poses ``p`` ``(n, 3)``, ``R`` ``(n, 3, 3)`` with the contacts at the directions ``nu``
-    ``(n, 3, 3)`` (object frame) on the sphere of radii ``rho``: the joint angles ``(n, 9)``, the
-    contact points' ``J_pc`` ``(n, 9, 6)`` (P3) and whether every finger reaches ``(n,)``; with
-    ``wrenches``, also the force parts ``G`` ``(n, 3, 3, 3)`` (eq. 5 at the contact points: a
-    finger's contact force is ``G_i tau_i``)."""
-    sol = solve_fingers(h, options, p, R, contacts=(rho[None, :, None] * nu, nu))
+def contact_kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndarray, states: np.ndarray,
+                       surface: RollingContacts, wrenches: bool = False) -> tuple[np.ndarray, ...]:  # fmt: skip
+    """At ``n`` poses ``p`` ``(n, 3)``, ``R`` ``(n, 3, 3)`` with the contacts at ``states``
+    ``(n, 3, 3)`` of ``surface`` (object frame; on the sphere the directions ``nu``): the joint
+    angles ``(n, 9)``, the contact points' ``J_pc`` ``(n, 9, 6)`` (P3) and whether every finger
+    reaches ``(n,)``; with ``wrenches``, also the force parts ``G`` ``(n, 3, 3, 3)`` (eq. 5 at the
+    contact points: a finger's contact force is ``G_i tau_i``)."""
+    sol = solve_fingers(h, options, p, R, contacts=surface.surface(states))
     Jf = jac.finger_jacobians(h, np.nan_to_num(sol.q), sol.b, sol.c, sol.w)
     G = jac.finger_wrenches(Jf)
     Jp = object_jacobian(G, sol.c - p[:, None, :])
@@ -100,27 +90,31 @@ def contact_kinematics(h: Hand, options: ModelOptions, p: np.ndarray, R: np.ndar
     return out + (G,) if wrenches else out
 
 
-def rolling_rate(h: Hand, q: np.ndarray, Jp: np.ndarray, R: np.ndarray, nu: np.ndarray, rho: np.ndarray) -> np.ndarray:
-    """How the contacts' directions move per object twist (M7), at ``n`` poses: ``(n, 6, 3, 3)``,
-    ``[k, j, i]`` the rate of ``nu_i`` (object frame) for the unit twist ``j`` at pose ``k``,
-    ``R^T (r_i (w_f,i - w_o) x n_i) / (rho_i + r_i)`` with the joints moving by ``J_pc`` of the
-    twist. One pose's arrays without the leading axis give ``(6, 3, 3)``."""
+def rolling_rate(h: Hand, q: np.ndarray, Jp: np.ndarray, R: np.ndarray, states: np.ndarray,
+                 surface: RollingContacts) -> np.ndarray:  # fmt: skip
+    """How the contacts' states move per object twist (M7, R1), at ``n`` poses: ``(n, 6, 3, 3)``,
+    ``[k, j, i]`` the rate of contact ``i``'s state (object frame) for the unit twist ``j`` at pose
+    ``k``: on the sphere ``R^T (r_i (w_f,i - w_o) x n_i) / (rho_i + r_i)``, on a shape
+    ``(S_i + I/r_i)^-1 R^T ((w_f,i - w_o) x n_i)`` (the contact point's), with the joints moving by
+    ``J_pc`` of the twist. One pose's arrays without the leading axis give ``(6, 3, 3)``."""
     single = np.ndim(q) == 1
-    q, Jp, R, nu = (np.asarray(x, dtype=float)[None] if single else np.asarray(x, dtype=float)
-                    for x in (q, Jp, R, nu))  # fmt: skip
+    q, Jp, R, states = (np.asarray(x, dtype=float)[None] if single else np.asarray(x, dtype=float)
+                        for x in (q, Jp, R, states))  # fmt: skip
     n = len(q)
     qd = np.swapaxes(Jp, 1, 2).reshape(n, 6, 3, 3)  # (pose, twist, finger, joint)
     w_o = np.zeros((6, 3))
     w_o[3:] = np.eye(3)
-    out = np.zeros((n, 6, 3, 3))
+    W = np.zeros((n, 6, 3, 3))
+    normals = surface.surface(states)[1]
     for i, f in enumerate(h.fingers):
         if f.tip_radius == 0.0:
             continue
         w = finger_axes(h, i, q[:, 3 * i])[2]  # (n, 3)
         rel = (qd[:, :, i, :1] * f.k + (qd[:, :, i, 1:2] + qd[:, :, i, 2:3]) * w[:, None, :]) - w_o  # w_f - w_o
-        nrm = np.einsum("nxy,ny->nx", R, nu[:, i])
+        nrm = np.einsum("nxy,ny->nx", R, normals[:, i])
         cross = np.cross(rel, nrm[:, None, :])
-        out[:, :, i] = (f.tip_radius / (rho[i] + f.tip_radius)) * np.einsum("njx,nxy->njy", cross, R)  # R^T each
+        W[:, :, i] = np.einsum("njx,nxy->njy", cross, R)  # R^T each
+    out = surface.rates(states, W, h.tip_radii)
     return out[0] if single else out
 
 
@@ -173,13 +167,14 @@ def rolling_hessian(
         with the paper's servos), and ``BJ`` (n, 6, 6) the servo coordinates per twist.
     """
     hd = as_hand(hand)
-    rho = _radii(hd)
+    surface = rolling_surface(hd)
     single = np.ndim(p) == 1
     p = np.asarray(p, dtype=float).reshape(-1, 3)
     R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
     n = len(p)
     tau_a = np.asarray(tau_a, dtype=float).reshape(n, 6)
-    nu = np.broadcast_to(hd.normal_array, (n, 3, 3)) if contacts is None else np.asarray(contacts).reshape(n, 3, 3)
+    own = surface.states(hd.contact_array, hd.normal_array)
+    nu = np.broadcast_to(own, (n, 3, 3)) if contacts is None else np.asarray(contacts).reshape(n, 3, 3)
     act = INDEPENDENT if actuation is None else actuation
     _, _, trs = hd.spring_scales
     B, _, _ = act.matrices(params, trs)
@@ -190,18 +185,17 @@ def rolling_hessian(
     else:  # a squeeze held by a servo on every joint: no springs
         load, kdiag = np.asarray(torques, dtype=float).reshape(n, 9), np.zeros(9)
 
-    q0, Jp0, ok, G0 = contact_kinematics(hd, options, p, R, nu, rho, wrenches=True)
+    q0, Jp0, ok, G0 = contact_kinematics(hd, options, p, R, nu, surface, wrenches=True)
     if not ok.all():
         raise ParameterError("a pose is not in the kinematic workspace")
-    rate = rolling_rate(hd, q0, Jp0, R, nu, rho)  # (n, 6, 3, 3)
+    rate = rolling_rate(hd, q0, Jp0, R, nu, surface)  # (n, 6, 3, 3)
     # The twelve neighbours of every pose along the rolling motion, in one batch, each with its
     # own contacts: pose k's +twist j at row 12 k + j, its -twist j at 12 k + 6 + j.
     steps = h * np.vstack([np.eye(6), -np.eye(6)])  # (12, 6)
     P_n = (p[:, None, :] + steps[None, :, :3]).reshape(-1, 3)
     R_n = (Rotation.from_rotvec(steps[:, 3:]).as_matrix()[None] @ R[:, None]).reshape(-1, 3, 3)
-    nu_n = (nu[:, None] + h * np.concatenate([rate, -rate], axis=1)).reshape(-1, 3, 3)
-    nu_n = nu_n / np.linalg.norm(nu_n, axis=2)[..., None]
-    q_n, Jp_n, ok, G_n = contact_kinematics(hd, options, P_n, R_n, nu_n, rho, wrenches=True)
+    nu_n = surface.project((nu[:, None] + h * np.concatenate([rate, -rate], axis=1)).reshape(-1, 3, 3))
+    q_n, Jp_n, ok, G_n = contact_kinematics(hd, options, P_n, R_n, nu_n, surface, wrenches=True)
     if strict and not ok.all():
         raise ParameterError("a finger leaves its reach within the rolling difference step")
     differentiable = ok.reshape(n, 12).all(axis=1)  # (n,): every neighbour within reach
@@ -387,7 +381,8 @@ def rolling_squeeze_stiffness(
 
     squeeze = check_squeeze(squeeze)
     hd = as_hand(hand)
-    rho = _radii(hd)
+    surface = rolling_surface(hd)
+    own = surface.states(hd.contact_array, hd.normal_array)
     p = np.asarray(p, dtype=float).reshape(-1, 3)
     R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
     _, out, g_all, lam_g = squeezed_grasps(hd, params, options, p, R, squeeze)
@@ -395,8 +390,8 @@ def rolling_squeeze_stiffness(
     wide = options.widened(SLACK)
     for c0 in range(0, len(g_all), FA_CHUNK):
         g, lg = g_all[c0 : c0 + FA_CHUNK], lam_g[c0 : c0 + FA_CHUNK]
-        nu = np.broadcast_to(hd.normal_array, (len(g), 3, 3))
-        _, _, _, G = contact_kinematics(hd, wide, p[g], R[g], nu, rho, wrenches=True)
+        nu = np.broadcast_to(own, (len(g), 3, 3))
+        _, _, _, G = contact_kinematics(hd, wide, p[g], R[g], nu, surface, wrenches=True)
         torques = np.linalg.solve(G, lg[..., None])[..., 0].reshape(-1, 9)  # lambda_i = G_i tau_i (eq. 6)
         terms = rolling_hessian(hd, params, wide, p[g], R[g], np.zeros((len(g), 6)), torques=torques, strict=False)
         ok = terms["ok"]

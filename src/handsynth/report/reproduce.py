@@ -376,6 +376,13 @@ def reproduce(
     _write_table(pads_reach, out / "tables" / "pads_reach")
     log(f"  round fingertips ({len(pads)} designs and presets, 3 pad radii): {time.perf_counter() - tp:.1f} s")
 
+    from .objects import OBJECT_PAD, objects_table, objects_verdict
+
+    to = time.perf_counter()
+    objects = objects_table(NAMED_GRIDS["coarse" if quick else "paper"])
+    _write_table(objects, out / "tables" / "objects")
+    log(f"  objects ({len(objects)} designs, a ball, a can and a box): {time.perf_counter() - to:.1f} s")
+
     comparison = _comparisons(sweeps, specs, quick)
     _write_table(comparison, out / "tables" / "comparison")
     # Report v2: one row per published design, and what the unpublished details do to it.
@@ -520,6 +527,15 @@ def reproduce(
           "rolling model refuses the hand.")  # fmt: skip
     rep.table(pads_reach)
     rep.p(pads_reach_verdict(pads_reach))
+    rep.h("Does §6's ranking hold for a can and a box?")
+    rep.p("Table 3's designs at their published Kr, Tr holding, instead of the paper's ball, a can and a cube of "
+          "the ball's size (docs/model.md 'Objects': the can of the 66 x 101 mm preset's proportions, radius the "
+          "ball's, rims rounded; the cube's side the ball's diameter, edges rounded by 4 % of a side), touched at "
+          "the design's contact angles on the equator: the under-actuated count with point contacts, and the poses "
+          f"held by servos of {PADS_KP:g} k2 with pads of {OBJECT_PAD:g} L rolling on the object (docs/model.md "
+          "M9 with R4), each with the design's rank.")  # fmt: skip
+    rep.table(objects)
+    rep.p(objects_verdict(objects))
     rep.h("Figures")
     for name, caption in figs.items():
         rep.image(f"figures/{name}.png", caption)
