@@ -201,7 +201,11 @@ def shapes(kp: float, pace: float, params_of) -> None:
                         gs = mp.start_grasp(h, start, params=params, options=opt, actuation=act, kp=kp)
                         other = tb
                     except hs.ParameterError:
-                        gs = mp.start_grasp(h, params=params, options=opt, actuation=act, kp=kp)
+                        try:
+                            gs = mp.start_grasp(h, params=params, options=opt, actuation=act, kp=kp)
+                        except hs.ParameterError as exc:
+                            print(row + f"no start: {str(exc)[:150]} | | | | |", flush=True)
+                            continue
                         try:
                             gbs = mp.start_grasp(ball, list(gs.p) + list(_log(gs.R)), params=params, options=opt,
                                                  actuation=act, kp=kp)  # fmt: skip

@@ -391,3 +391,22 @@ def test_compare_holds_one_object_in_every_hand(capsys):
         one = json.loads(text)
         assert (rows[name]["kinematic"], rows[name]["under_actuated"]) == (one["kinematic"], one["under_actuated"])
         assert "a box of sides 0.5" in rows[name]["note"]
+
+
+@pytest.mark.parametrize("engine", ["fast", "numpy"])
+def test_a_ball_of_another_size_is_the_papers_hand_with_that_object_size(capsys, engine):
+    """``--object ball-65mm`` on the paper's hand is ``--or 0.65`` on 100 mm fingers, on both
+    engines. (Before, the hand kept its shorthand of Or 0.5 with the contacts moved to the new
+    ball: the engines counted the shorthand's hand, 1,340 / 605 poses instead of 667 / 352.)"""
+    argv = ("workspace", "--grid", "coarse", "--pr", "1.479", "--l", "0.5099", "--tr", "0.8108", "--kr", "4",
+            "--engine", engine, "--json")  # fmt: skip
+    got = {}
+    for extra in (("--or", "0.65"), ("--object", "ball-65mm", "--finger-length", "0.1")):
+        code, out, err = run_cli(capsys, *argv, *extra)
+        assert code == 0, err
+        d = json.loads(out)
+        got[extra[0]] = (d["kinematic"], d["fully_actuated"], d["under_actuated"])
+    assert got["--or"] == got["--object"]
+    base = hs.Hand.from_design(hs.SYMMETRIC_HAND)
+    assert base.with_object(Sphere(0.325)).to_design().Or == 0.65
+    assert replace(base, contacts=tuple(map(tuple, 1.3 * base.contact_array))).design is None

@@ -61,7 +61,7 @@ def test_shipped_specs_parse_and_are_found_by_name(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # no checkout of optimize/ here
     names = set(shipped_specs())
     assert {"paper-table1-ua-continuous", "paper-all-ua", "robust-objects", "robust-objects-min",
-            "torque-front"} <= names  # fmt: skip
+            "torque-front", "ball-can-box"} <= names  # fmt: skip
     for name in names:
         spec = load_spec(name)
         assert spec.baselines, name
@@ -150,6 +150,18 @@ def test_shipped_specs_parse_and_are_found_by_name(tmp_path, monkeypatch):
         ({"start__pr": 3.0}, "start.pr = 3 lies outside the variable's bounds [1, 2.5]"),
         ({"baseline": [{"label": "x", "pr": 1.2}]}, "baseline[0] gives no l"),
         ({"bogus": {}}, "unknown table 'bogus'"),
+        (
+            {"objective__cases": {"object": ["can-66x101mm"]}},
+            "'can-66x101mm' has sizes in SI units; they need the finger length: optimize.finger_length",
+        ),
+        ({"objective__cases": {"object": ["jar"]}}, "objective.cases.object[0]: --object = 'jar' is neither a preset"),
+        ({"objective__cases": {"object": ["box:sides=0.5", "box:sides=0.5"]}}, "objective.cases.object repeats"),
+        ({"fixed__object": 3}, "fixed.object = 3 must be an object"),
+        (
+            {"fixed__object": "box:sides=0.5", "objective__cases": {"object": ["box:sides=0.4"]}},
+            "object is both fixed and a case",
+        ),
+        ({"optimize__finger_length": "10 furlongs", "fixed__object": "ball-65mm"}, "optimize.finger_length"),
     ],
 )
 def test_bad_specs_are_refused_naming_the_key(changes, needle):
@@ -311,6 +323,42 @@ def test_held_objective_and_margin_constraint_are_the_stability_modules(tmp_path
             assert row["violation"] == pytest.approx(max(0.0, (bound - margin) / bound), rel=1e-9, abs=1e-12)
             assert row["feasible"] == (margin >= bound)
     assert df["feasible"].any() and not df["feasible"].all(), "the bound should split the designs"
+
+
+def test_a_robust_objective_over_objects_is_the_smallest_of_each_objects_workspace(tmp_path, client, capsys):
+    """Issue 40 item 5: the shipped ``ball-can-box`` spec's objective is the smallest under-actuated
+    count over a ball, a can and a cube (the presets, on 100 mm fingers); each case's count is
+    ``workspace --object`` of that design as a user runs it, and the aggregate their minimum."""
+    import json
+
+    from .conftest import run_cli
+
+    spec = load_spec("ball-can-box")
+    assert [c["object"] for c in spec.cases] == ["ball-65mm", "can-66x101mm", "cube-50mm"]
+    spec = parse_spec({**_toml_data("ball-can-box"), "optimize": {**_toml_data("ball-can-box")["optimize"],
+                                                                  "grid": "coarse", "budget": 6}})  # fmt: skip
+    df = run(spec, tmp_path / "objects", client=client, plots=False).history
+    rows = df[df["evaluated"]].head(3)
+    assert len(rows) == 3
+    for _, row in rows.iterrows():
+        got = []
+        for k, name in enumerate(("ball-65mm", "can-66x101mm", "cube-50mm")):
+            code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--pr", repr(row["pr"]), "--l",
+                                     repr(row["l"]), "--tr", repr(row["tr"]), "--kr", "4", "--object", name,
+                                     "--finger-length", "0.1", "--json")  # fmt: skip
+            assert code == 0, err
+            got.append(json.loads(out)["under_actuated"])
+            assert row[f"under_actuated_case{k + 1}"] == got[-1], name
+        assert row["obj_min_under_actuated"] == min(got)
+    assert len({tuple(r[f"under_actuated_case{k}"] for k in (1, 2, 3)) for _, r in rows.iterrows()}) > 1
+
+
+def _toml_data(name: str) -> dict:
+    import tomllib
+
+    from handsynth.optimize import find_spec
+
+    return tomllib.loads(find_spec(name).read_text())
 
 
 def test_reach_objectives_are_the_lattice_reach_of_each_design(tmp_path, client, capsys):

@@ -242,6 +242,8 @@ class Hand:
 
             if not isinstance(self.object, Sphere):
                 set_(self, "design", None)  # another object: no longer the paper's hand
+        if self.design is not None and self.contacts != tuple(map(tuple, contact_offsets(self.design))):
+            set_(self, "design", None)  # contacts moved (another ball): the shorthand no longer describes it
         self._check_reach()
         self._check_pads()
 
@@ -355,6 +357,9 @@ class Hand:
 
         from .objects import Sphere
 
+        if isinstance(shape, Sphere) and self.design is not None:  # the paper's hand on this ball, as --or gives it
+            d = replace(self.design, Or=2 * shape.radius)
+            return replace(Hand.from_design(d), name=self.name, object=shape)
         contacts = []
         for c in self.contact_array:
             if isinstance(shape, Sphere) and abs(float(np.linalg.norm(c)) - shape.radius) <= 1e-15 * shape.radius:

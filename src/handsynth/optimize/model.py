@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -66,7 +66,7 @@ MAX_BUDGET = 1_000_000
 """Most evaluations one run may ask for."""
 _OPT_KEYS = {"name", "description", "grid", "limits", "theta1_mode", "contact_angle", "engine", "actuation",
              "method", "budget", "seed", "popsize", "restarts", "sigma0", "xtol", "hand",
-             "kp", "dexterous"}  # fmt: skip
+             "kp", "dexterous", "finger_length"}  # fmt: skip
 _TOP_KEYS = {"optimize", "variables", "fixed", "objective", "objectives", "constraints", "baseline", "start"}
 _CONSTRAINT_KEYS = {*TORQUE_METRICS, *MARGIN_METRICS, "palm_diameter", "d_over_l", "linear"}
 _DESIGN_NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta"}
@@ -187,6 +187,8 @@ class OptimizeSpec:
     identity: str = field(default="", compare=False)
     hand_actuation: Any = None
     hand_units: dict[str, Any] | None = None
+    objects: dict[str, Any] = field(default_factory=dict)
+    """``object`` values (``[fixed]``, a case's) -> their shapes (issue 40 item 5)."""
 
     @property
     def needs_stability(self) -> bool:
@@ -249,9 +251,14 @@ class OptimizeSpec:
         """
         params = ManipulationParams(**{_MANIP_NAMES[k]: values[k] for k in MANIPULATION_KEYS})
         pad = values.get("tip_radius", 0.0)  # every finger's pad (docs/model.md "Pads")
+        shape = self.objects[values["object"]] if values.get("object") else None
         if self.hand is None:
             design = HandDesign(**{_DESIGN_NAMES[k]: values[k] for k in GEOMETRY_KEYS})
-            return (Hand.from_design(design).with_pads(pad) if pad else design), params
+            if shape is None and not pad:
+                return design, params
+            hand = Hand.from_design(design)
+            hand = hand.with_object(shape) if shape is not None else hand  # the design's contact angles on it
+            return (hand.with_pads(pad) if pad else hand), params
         fingers = []
         for i, f in enumerate(self.hand.fingers):
             keys = (*FINGER_KEYS, "tip_radius")
@@ -259,8 +266,13 @@ class OptimizeSpec:
             if "tip_radius" in values:
                 changes["tip_radius"] = pad
             fingers.append(Finger(**{**_finger_fields(f), **changes}))
+        if shape is not None:  # the file's contacts' polar angles and heights on the object (O2)
+            base = Hand(fingers=tuple(replace(f, tip_radius=0.0) for f in fingers), contacts=self.hand.contacts,
+                        normals=self.hand.normals, object=self.hand.object, name=self.hand.name)  # fmt: skip
+            hand = base.with_object(shape)
+            return replace(hand, fingers=tuple(fingers)), params
         hand = Hand(fingers=tuple(fingers), contacts=self.hand.contacts, normals=self.hand.normals,
-                    name=self.hand.name)  # fmt: skip
+                    object=self.hand.object, name=self.hand.name)  # fmt: skip
         return hand, params
 
     def geometry_key(self, values: dict[str, float]) -> tuple[Any, ...]:

@@ -73,7 +73,8 @@ def column_label(spec: Any, column: str) -> str:
     if not sep or not k.isdigit() or not 1 <= int(k) <= len(spec.cases):
         return column
     values = spec.cases[int(k) - 1]
-    return f"{metric} [{', '.join(f'{key} = {v:g}' for key, v in values.items())}]" if values else metric
+    shown = ", ".join(f"{key} = {v}" if isinstance(v, str) else f"{key} = {v:g}" for key, v in values.items())
+    return f"{metric} [{shown}]" if values else metric
 
 
 def summary_line(result: OptimizeResult) -> str:

@@ -21,7 +21,8 @@ A spec is TOML, with the conventions of sweep specs (:mod:`handsynth.sweep.spec`
     tr = [0.6, 1.2]
 
     [fixed]                    # parameters held at one value; the rest take the defaults
-    or = 0.3
+    or = 0.3                   # or object = "can-66x101mm" (issue 40: --object's texts; sizes
+                               # in mm need optimize.finger_length or the hand file's [units])
     alpha = "pi/3"
     kr = 4
 
@@ -29,7 +30,9 @@ A spec is TOML, with the conventions of sweep specs (:mod:`handsynth.sweep.spec`
     maximize = "under_actuated"   # or minimize = "torque_max"; reached, dexterous, tilt_max,
                                   # spin_range: the lattice reach at optimize.kp (M11)
     aggregate = "mean"            # mean | min | max over the cases
-    cases = { or = [0.2, 0.3] }   # optional: every combination of these values
+    cases = { or = [0.2, 0.3] }   # optional: every combination of these values; a robust
+                                  # objective over objects (aggregate = "min"):
+                                  # cases = { object = ["ball-65mm", "can-66x101mm", "cube-50mm"] }
 
     [constraints]
     torque_max = 2.0           # largest actuation torque over the workspace <= (N m); also
@@ -114,6 +117,12 @@ from .model import (  # noqa: F401 - the spec's data model, re-exported where it
     OptimizeSpec,
     _finger_fields,
 )
+
+OBJECT_KEY = "object"
+"""The object a design holds (issue 40 item 5): ``[fixed] object = "can-66x101mm"``, or a robust
+objective's cases, ``cases = { object = ["ball-65mm", "can-66x101mm", "cube-50mm"] }``; the
+texts of ``--object``, sizes in mm through ``optimize.finger_length`` or the base hand's
+``[units]``."""
 
 
 def _number(where: str, value: Any) -> float:
@@ -267,8 +276,33 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
             fixed.update({f"finger{i + 1}.{k}": float(getattr(f, k)) for k in FINGER_KEYS})
             if f.tip_radius:  # a pad of the file's (kept out of the spec's identity where there is none)
                 fixed[f"finger{i + 1}.{PAD_KEY}"] = float(f.tip_radius)
+    objects: dict[str, Any] = {}
+    finger_length = _finger_length(opt, hand_units)
+
+    def object_value(value: Any, where: str) -> str:
+        """An ``object`` value: a preset's name or ``KIND:KEY=VALUE,...`` (``--object``'s), its
+        shape kept in ``objects``; sizes with units through the finger length."""
+        from ..hands.objects import shape_from_spec
+        from ..hands.units import length_to_finger_lengths
+
+        if not isinstance(value, str) or not value.strip():
+            raise OptimizeError(f"spec: {where} = {value!r} must be an object: a preset's name or KIND:KEY=VALUE,...")
+        text = value.strip()
+        try:
+            objects[text] = shape_from_spec(text, lambda v, n: length_to_finger_lengths(v, finger_length, n))[0]
+        except ParameterError as exc:
+            if finger_length is None and "length in SI" in str(exc):
+                raise OptimizeError(f"spec: {where} = {text!r} has sizes in SI units; they need the finger length: "
+                                    "optimize.finger_length (metres, or \"100mm\") or a base hand file's [units] "
+                                    "finger_length") from None  # fmt: skip
+            raise OptimizeError(f"spec: {where}: {exc}") from None
+        return text
+
     for name, value in raw_fixed.items():
         where = f"fixed.{name}"
+        if name == OBJECT_KEY:
+            fixed[name] = object_value(value, where)
+            continue
         _check_known(name, where, allowed)
         if name in variables:
             raise OptimizeError(f"spec: {name} is both fixed and a variable")
@@ -293,7 +327,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
     objectives: list[Objective] = []
     for n, raw in enumerate(raw_objs):
         where = where0 if where0 == "objective" else f"objectives[{n}]"
-        objectives.append(_objective(raw, where, cases, variables, raw_fixed, allowed, actuation))
+        objectives.append(_objective(raw, where, cases, variables, raw_fixed, allowed, actuation, object_value))
     if not cases:
         cases.append({})
     names = [o.name for o in objectives]
@@ -404,6 +438,7 @@ def parse_spec(data: dict[str, Any], folder: str | Path = ".") -> OptimizeSpec:
         kp=servo,
         margin_bounds=margin_bounds,
         dexterous=dexterous,
+        objects=objects,
     )
     _check_cost(spec)
     ident = {"data": _without(data, ("budget", "seed")), "hand": hand_digest, "version": __version__}
@@ -471,7 +506,32 @@ def _point(raw: dict[str, Any], where: str, variables: dict[str, tuple[float, fl
     return out
 
 
-def _objective(raw, where, cases, variables, raw_fixed, allowed, actuation) -> Objective:
+def _slug(v: Any) -> str:
+    """A case value in an objective's name: a number as ``:g``, an object's text in letters,
+    digits and underscores."""
+    if isinstance(v, str):
+        return "_" + "".join(c if c.isalnum() else "_" for c in v).strip("_")
+    return f"{v:g}"
+
+
+def _finger_length(opt: dict[str, Any], hand_units: dict[str, Any] | None) -> float | None:
+    """``optimize.finger_length`` (metres, or a length with its unit), else the base hand's
+    ``[units] finger_length``, else None: the finger length an object's sizes in mm need."""
+    from ..hands.units import LENGTH_UNITS, check_finger_length, split_unit
+
+    raw = opt.get("finger_length", (hand_units or {}).get("finger_length"))
+    if raw is None:
+        return None
+    try:
+        if isinstance(raw, str):
+            body, unit = split_unit(raw, LENGTH_UNITS, "optimize.finger_length")
+            return check_finger_length(parse_number(body) * (LENGTH_UNITS[unit] if unit else 1.0))
+        return check_finger_length(_number("optimize.finger_length", raw))
+    except (ParameterError, ValueError) as exc:
+        raise OptimizeError(f"spec: optimize.finger_length = {raw!r}: {exc}") from None
+
+
+def _objective(raw, where, cases, variables, raw_fixed, allowed, actuation, object_value) -> Objective:
     bad = set(raw) - {"maximize", "minimize", "aggregate", "cases", "name"}
     if bad:
         raise OptimizeError(
@@ -498,6 +558,17 @@ def _objective(raw, where, cases, variables, raw_fixed, allowed, actuation) -> O
     lists = {}
     for k, v in table.items():
         w = f"{where}.cases.{k}"
+        if k == OBJECT_KEY:  # a robust objective over objects (issue 40 item 5)
+            if k in raw_fixed:
+                raise OptimizeError(f"spec: {k} is both fixed and a case ({w})")
+            values = v if isinstance(v, list) else [v]
+            if not values:
+                raise OptimizeError(f"spec: {w} is empty")
+            texts = [object_value(x, f"{w}[{i}]") for i, x in enumerate(values)]
+            if len(set(texts)) != len(texts):
+                raise OptimizeError(f"spec: {w} repeats a value")
+            lists[k] = texts
+            continue
         _check_known(k, w, allowed)
         if k in variables:
             raise OptimizeError(f"spec: {k} is both a variable and a case ({w})")
@@ -522,7 +593,7 @@ def _objective(raw, where, cases, variables, raw_fixed, allowed, actuation) -> O
     if name is None:
         name = metric if len(own) == 1 and not own[0] else f"{aggregate}_{metric}"
         if len(own) == 1 and own[0]:
-            name = metric + "_at_" + "_".join(f"{k}{v:g}" for k, v in own[0].items())
+            name = metric + "_at_" + "_".join(f"{k}{_slug(v)}" for k, v in own[0].items())
     if not isinstance(name, str) or not name.replace("_", "").isalnum():
         raise OptimizeError(f"spec: {where}.name = {name!r} must be letters, digits and underscores")
     return Objective(metric=metric, sense=sense, aggregate=aggregate, cases=tuple(idx), name=name)
