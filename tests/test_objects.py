@@ -410,3 +410,74 @@ def test_a_ball_of_another_size_is_the_papers_hand_with_that_object_size(capsys,
     base = hs.Hand.from_design(hs.SYMMETRIC_HAND)
     assert base.with_object(Sphere(0.325)).to_design().Or == 0.65
     assert replace(base, contacts=tuple(map(tuple, 1.3 * base.contact_array))).design is None
+
+
+URDF_SPECS = [
+    "box:sides=0.5/0.5/0.5,rounding=0.05",
+    "cylinder:radius=0.25,length=0.6,rounding=0.02",
+    "ellipsoid:semi_axes=0.3/0.25/0.2",
+    "capsule:radius=0.2,length=0.8",
+    "hex-prism-40x60mm",
+]
+
+
+@pytest.mark.parametrize("spec", URDF_SPECS)
+def test_the_urdf_export_carries_the_object_and_its_import_reads_it_back(tmp_path, capsys, spec):
+    """Issue 40 item 5: ``export --format urdf --object`` writes the object link as URDF's nearest
+    geometry (a box, a cylinder, or a mesh file it writes beside: URDF has no ellipsoid or
+    capsule) and the exact shape in ``<handsynth_object>``; ``workspace --urdf`` of that file
+    counts as ``workspace --object`` does."""
+    out = tmp_path / "hand.urdf"
+    opts = ("--object", spec, "--finger-length", "0.08")
+    code, _, err = run_cli(capsys, "export", "--format", "urdf", *opts, "--out", str(out))
+    assert code == 0, err
+    text = out.read_text()
+    assert "<handsynth_object shape=" in text
+    kind = spec.split(":")[0] if ":" in spec else "mesh"
+    if kind in ("ellipsoid", "capsule", "mesh"):
+        assert 'filename="hand.urdf.object.stl"' in text and (tmp_path / "hand.urdf.object.stl").stat().st_size > 0
+    counts = []
+    for argv in (("--grid", "coarse", *opts), ("--grid", "coarse", "--urdf", str(out))):
+        code, got, err = run_cli(capsys, "workspace", *argv, "--json")
+        assert code == 0, err
+        d = json.loads(got)
+        counts.append((d["kinematic"], d["under_actuated"]))
+    assert counts[0] == counts[1]
+
+
+def test_a_urdf_object_link_without_the_element_is_read_from_its_geometry(tmp_path, capsys):
+    """A URDF whose object link has a box but no ``<handsynth_object>``: the box is the object (a
+    sharp one, as URDF's box is); a geometry moved off the link's frame is refused in one line."""
+    out = tmp_path / "hand.urdf"
+    code, _, err = run_cli(capsys, "export", "--format", "urdf", "--object", "box:sides=0.5/0.5/0.5,rounding=0.05",
+                           "--finger-length", "0.08", "--out", str(out))  # fmt: skip
+    assert code == 0, err
+    plain = tmp_path / "plain.urdf"
+    plain.write_text("\n".join(x for x in out.read_text().splitlines() if "handsynth_object" not in x))
+    got = []
+    for argv in (("--urdf", str(plain)), ("--object", "box:sides=0.5/0.5/0.5")):
+        code, text, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv, "--json")
+        assert code == 0, err
+        got.append(json.loads(text)["under_actuated"])
+    assert got[0] == got[1]
+    moved = tmp_path / "moved.urdf"
+    t = plain.read_text()
+    i = t.index('<link name="object">')
+    j = t.index("<geometry>", t.index("<collision>", i))
+    moved.write_text(t[:j] + '<origin xyz="0.01 0 0" rpy="0 0 0" />' + t[j:])
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--urdf", str(moved))
+    assert code == 2 and "moved or turned from the link's frame" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_urdf_object_mesh_without_the_element_is_its_hull(tmp_path, capsys):
+    """The exported ellipsoid's mesh file read without ``<handsynth_object>``: its hull (an
+    icosphere scaled to the semi-axes), whose vertices the contacts sit on, so it is refused in one
+    line naming the vertex (the element, which the export writes, gives the exact ellipsoid)."""
+    out = tmp_path / "hand.urdf"
+    code, _, err = run_cli(capsys, "export", "--format", "urdf", "--object", "ellipsoid:semi_axes=0.3/0.25/0.2",
+                           "--finger-length", "0.08", "--out", str(out))  # fmt: skip
+    assert code == 0, err
+    plain = tmp_path / "plain.urdf"
+    plain.write_text("\n".join(x for x in out.read_text().splitlines() if "handsynth_object" not in x))
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--urdf", str(plain))
+    assert code == 2 and "unrounded vertex of the mesh's hull" in err and len(err.strip().splitlines()) == 1

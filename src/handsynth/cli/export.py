@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 
 from ..design import ParameterError
 from ..grid import get_grid
@@ -64,10 +65,19 @@ def run(args: argparse.Namespace) -> int:
     L = finger_length_from(args)  # after the hand: a hand file's [units], an imported file's own
     params = params_from(args)
     # Everything is computed before anything is written: a failure leaves no half of it.
+    mesh = None  # an object URDF has no primitive for: its mesh file beside the URDF (issue 40)
     if args.format == "urdf":
+        from ..interop.export import URDF_MESH_SHAPES, _urdf_kind, object_mesh
+        from ..model.kinematics import as_hand
+
         imp = getattr(args, "hand_import", None)
+        shape = as_hand(hand).object
+        mesh_name = None
+        if shape is not None and shape.kind != "sphere" and _urdf_kind(shape) in URDF_MESH_SHAPES:
+            mesh_name = os.path.basename(args.out) + ".object.stl"
+            mesh = (os.path.join(os.path.dirname(os.path.abspath(args.out)), mesh_name), object_mesh(shape, L))
         text = to_urdf(hand, options, finger_length=L, joint_maps=imp.maps if imp is not None else None,
-                       couplings=getattr(args, "hand_actuation", None))  # fmt: skip
+                       couplings=getattr(args, "hand_actuation", None), object_mesh_file=mesh_name)  # fmt: skip
     else:
         coupled = getattr(args, "hand_actuation", None)  # a hand file's [actuation]: its gears in the MJCF
         if coupled is not None and args.actuation == "full":
@@ -77,6 +87,9 @@ def run(args: argparse.Namespace) -> int:
     if args.samples is not None:
         samples = workspace_samples(hand, args.samples, params, options, get_grid(args.grid), seed=args.seed,
                                     finger_length=L)  # fmt: skip
+    if mesh is not None:
+        with atomic_path(mesh[0]) as tmp:
+            mesh[1].export(tmp, file_type="stl")
     with atomic_path(args.out) as tmp:
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(text)
@@ -86,6 +99,8 @@ def run(args: argparse.Namespace) -> int:
         render_grasp(hand, args.render, params, options, grid=args.grid, finger_length=L, seed=args.seed,
                      couplings=getattr(args, "hand_actuation", None))  # fmt: skip
         print(f"wrote {args.render} (a rendered frame)")
+    if mesh is not None:
+        print(f"wrote {mesh[0]} (the object's mesh, named by the URDF)")
     print(f"wrote {args.out} ({args.format.upper()}, finger length {L:g} m)")
     if samples is not None:
         doc = {

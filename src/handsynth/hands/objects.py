@@ -520,12 +520,15 @@ class ConvexMesh(Shape):
         object.__setattr__(self, "vertices", tuple(map(tuple, pts)))
         centre = pts.mean(axis=0)
         eq = hull.equations  # n . x + c <= 0, n unit
-        # merge coplanar triangles into faces
-        planes: list[np.ndarray] = []
-        for row in eq:
-            if not any(np.allclose(row, p, atol=1e-10) for p in planes):
-                planes.append(row)
-        A = np.array(planes)
+        # merge coplanar triangles into faces: equal planes to 1e-10 (sorted, then each row kept
+        # unless it is within 1e-10 of a kept one; a hull of thousands of triangles in one pass)
+        keys = np.round(eq / 1e-10).astype(np.int64)
+        _, first = np.unique(keys, axis=0, return_index=True)
+        kept: list[np.ndarray] = []
+        for row in eq[np.sort(first)]:
+            if not kept or not np.any(np.all(np.abs(np.array(kept) - row) <= 1e-10, axis=1)):
+                kept.append(row)
+        A = np.array(kept)
         object.__setattr__(self, "_normals", A[:, :3])
         object.__setattr__(self, "_offsets", -A[:, 3])
         inradius = float(np.min(-(A[:, :3] @ centre + A[:, 3])))
@@ -680,10 +683,17 @@ SHAPES = ("sphere", "ellipsoid", "cylinder", "capsule", "box", "mesh")
 
 
 def shape_from_table(table: dict[str, Any], where: str = "object", base_dir: str | None = None,
-                     length=float) -> tuple[Shape, str]:  # fmt: skip
+                     length=None) -> tuple[Shape, str]:  # fmt: skip
     """A shape from a hand file's ``[object]`` keys (``shape`` and its sizes); returns it and a
-    note (a non-convex mesh's). ``length`` turns each size into finger lengths (a number as it
-    is, or a unit through the hand's ``[units]``)."""
+    note (a non-convex mesh's). ``length(value, name)`` turns each size into finger lengths (a
+    number as it is, or a unit through the hand's ``[units]``); default: plain numbers only."""
+    if length is None:
+
+        def length(value: Any, name: str) -> float:
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ParameterError(f"{name} = {value!r} must be a number (finger lengths)")
+            return float(value)
+
     kind = table.get("shape")
     if kind not in SHAPES:
         raise ParameterError(f"{where}.shape = {kind!r} is not one of: {', '.join(SHAPES)}")

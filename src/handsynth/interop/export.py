@@ -34,6 +34,7 @@ __all__ = [
     "finger_frame",
     "finger_limits",
     "object_radius",
+    "object_mesh",
     "to_urdf",
     "to_mjcf",
     "check_finger_length",
@@ -78,6 +79,33 @@ def finger_limits(hand: Hand, options: ModelOptions, finger: int) -> tuple[tuple
     for lo, hi in (lim.theta1, lim.theta2, lim.theta3):
         out.append((max(lo, -UNBOUNDED), min(hi, UNBOUNDED)))
     return tuple(out)
+
+
+def _urdf_kind(shape) -> str:
+    """``shape``'s kind as the URDF writes it (a capsule is a cylinder rounded by its radius)."""
+    if shape.kind == "cylinder" and shape.rounding == shape.radius:
+        return "capsule"
+    return shape.kind
+
+
+def object_mesh(shape, finger_length: float):
+    """A trimesh of ``shape`` in metres for a URDF's mesh file (:data:`URDF_MESH_SHAPES`): an
+    ellipsoid as a 4-times subdivided icosphere scaled to its semi-axes, a capsule as trimesh's,
+    a mesh as its hull (its rounding is in :data:`OBJECT_ELEMENT`, not in the file)."""
+    from .._extras import require
+
+    require("the URDF export of this object", "objects", "trimesh")
+    import trimesh
+
+    L = finger_length
+    kind = _urdf_kind(shape)
+    if kind == "ellipsoid":
+        m = trimesh.creation.icosphere(subdivisions=4)
+        m.apply_scale(np.asarray(shape.semi_axes) * L)
+        return m
+    if kind == "capsule":
+        return trimesh.creation.capsule(height=(shape.length - 2 * shape.radius) * L, radius=shape.radius * L)
+    return trimesh.Trimesh(vertices=np.asarray(shape.vertices) * L).convex_hull
 
 
 def object_radius(hand: Hand) -> float:
@@ -190,6 +218,14 @@ MOTOR_ELEMENT = "handsynth_motor"
 """The URDF extension element that names a geared joint-1 motor (``<handsynth_motor
 name="spread" joint="finger2_joint1"/>``: the motor that drives the leader joint ``joint`` and,
 through ``<mimic>``, its followers)."""
+OBJECT_ELEMENT = "handsynth_object"
+"""The URDF extension element of the object's exact shape (issue 40 item 5), its hand-file keys
+in metres (``<handsynth_object shape="box" sides="0.05 0.05 0.05" rounding="0.002"/>``; a mesh's
+hull ``vertices``): URDF's box and cylinder are sharp and it has no ellipsoid or capsule, so the
+object link's geometry is the nearest URDF has (a box, a cylinder, or a mesh file) and this
+element is what :func:`~handsynth.interop.load_urdf` reads back."""
+URDF_MESH_SHAPES = ("ellipsoid", "capsule", "mesh")
+"""The shapes whose URDF geometry is a mesh file (:func:`object_mesh`): URDF has no primitive for them."""
 JOINT_MAP_ELEMENT = "handsynth_joint_map"
 """The URDF extension element of an imported hand's export (issue 31): per model joint, the maker's
 file's joint and how the model's angle reads it, ``theta = sign q + zero``
@@ -210,6 +246,7 @@ def to_urdf(
     name: str | None = None,
     joint_maps=None,
     couplings=None,
+    object_mesh_file: str | None = None,
 ) -> str:
     """The hand, its object and the contact frames as URDF text.
 
@@ -228,14 +265,19 @@ def to_urdf(
         value (its counted range in :data:`FINGER_ELEMENT`); a motor on several fingers drives
         its first finger's joint 1, the others ``<mimic>`` it with the ratio of their ratios (the
         motor's name in :data:`MOTOR_ELEMENT`).
+    object_mesh_file : str, optional
+        For an object of :data:`URDF_MESH_SHAPES`: the mesh file the object link's geometry names
+        (the caller writes it, :func:`object_mesh`; ``handsynth export`` writes it beside the URDF).
 
     Returns
     -------
     str
         A ``palm`` root link (a disc of the palm's diameter); per finger the joints
-        ``finger{i}_joint{1,2,3}`` and the fixed frame ``finger{i}_tip``; the object, a sphere
-        on a floating joint ``object_joint``, with fixed frames ``object_contact{i}`` at the
-        contact points whose ``z`` axis is the outward normal.
+        ``finger{i}_joint{1,2,3}`` and the fixed frame ``finger{i}_tip``; the object on a
+        floating joint ``object_joint`` (a sphere; another shape (issue 40) as a box, a
+        cylinder or its mesh file, for viewing and contact, and exactly in
+        :data:`OBJECT_ELEMENT`), with fixed frames ``object_contact{i}`` at the contact points
+        whose ``z`` axis is the outward normal.
     """
     from ..hands.actuation import INDEPENDENT
     from .urdf_fit import _rot
@@ -243,10 +285,10 @@ def to_urdf(
     h = as_hand(hand)
     from ..hands.objects import Sphere
 
-    if h.object is not None and not isinstance(h.object, Sphere):
-        raise ParameterError(f"hand {h.name!r}: the URDF export writes the object as a sphere; {h.object.describe()} "
-                             "is not built into it yet (issue 40 item 5): export MJCF (--format mjcf), which has "
-                             "the shape")  # fmt: skip
+    shape = None if h.object is None or isinstance(h.object, Sphere) else h.object
+    if shape is not None and _urdf_kind(shape) in URDF_MESH_SHAPES and not object_mesh_file:
+        raise ParameterError(f"hand {h.name!r}: URDF has no {_urdf_kind(shape)} geometry; the object link names a "
+                             "mesh file: give object_mesh_file (handsynth export writes FILE.object.stl)")  # fmt: skip
     L = check_finger_length(finger_length)
     acts = couplings if couplings is not None else INDEPENDENT
     fixed = dict(acts.fixed)
@@ -345,7 +387,25 @@ def to_urdf(
             ET.SubElement(robot, JOINT_MAP_ELEMENT, attrs)
     ro = object_radius(h) * L
     mo = OBJECT_DENSITY * 4.0 / 3.0 * math.pi * ro**3
-    link("object", ET.Element("sphere", radius=_num(ro)), inertial=(mo, (0, 0, 0), (0.4 * mo * ro**2,) * 3))
+    if shape is None:
+        link("object", ET.Element("sphere", radius=_num(ro)), inertial=(mo, (0, 0, 0), (0.4 * mo * ro**2,) * 3))
+    else:  # its shape (issue 40): URDF's nearest geometry, the exact one in OBJECT_ELEMENT
+        kind = _urdf_kind(shape)
+        if kind == "box":
+            geometry = ET.Element("box", size=_vec(np.asarray(shape.sides) * L))
+        elif kind == "cylinder":
+            geometry = ET.Element("cylinder", radius=_num(shape.radius * L), length=_num(shape.length * L))
+        else:
+            geometry = ET.Element("mesh", filename=str(object_mesh_file))
+        re_ = shape.extent * L  # the inertia of a ball of its extent (the model is quasi-static)
+        link("object", geometry, inertial=(mo, (0, 0, 0), (0.4 * mo * re_**2,) * 3), collision=True)
+        attrs = {"shape": kind}
+        for key, value in shape.to_table().items():
+            if key == "shape" or (kind == "capsule" and key == "rounding"):
+                continue
+            flat = np.asarray(value, dtype=float).reshape(-1) * L
+            attrs[key] = " ".join(_num(x) for x in flat)
+        ET.SubElement(robot, OBJECT_ELEMENT, attrs)
     joint("object_joint", "floating", "palm", "object", (0, 0, 0))
     for i in range(3):
         link(f"object_contact{i + 1}")

@@ -38,7 +38,15 @@ from ..design import JointLimits, ParameterError
 from ..hands.actuation import Actuation, Motor
 from ..hands.hand import Finger, Hand
 from ..hands.units import FINGER_LENGTH_RANGE
-from .export import ACTUATION_ELEMENT, FINGER_ELEMENT, MOTOR_ELEMENT, UNBOUNDED, UNITS_ELEMENT, check_finger_length
+from .export import (
+    ACTUATION_ELEMENT,
+    FINGER_ELEMENT,
+    MOTOR_ELEMENT,
+    OBJECT_ELEMENT,
+    UNBOUNDED,
+    UNITS_ELEMENT,
+    check_finger_length,
+)
 from .urdf_fit import ANGLE_TOL, PalmFrame, _rot
 
 __all__ = ["UrdfError", "UrdfImport", "load_urdf", "import_urdf", "parse_tips", "check_kinematics", "DEFAULT_TIPS"]
@@ -568,7 +576,8 @@ def import_urdf(
             raise UrdfError(f"finger {i + 1} ({chains[i][0].name}): {exc}") from None
     motor_names = {el.get("joint"): el.get("name") for el in xml_root.findall(MOTOR_ELEMENT)}
     actuation = _couplings(chains, fitted, path, motor_names)
-    ct, nm = _contacts(robot, by_child, world, L)
+    ct, nm, obj_link = _contacts(robot, by_child, world, L)
+    shape = _object_shape(robot, xml_root, obj_link, L, path) if obj_link is not None else None
     if ct is not None and contacts is not None:
         raise UrdfError(f"URDF {str(path)!r} has its own object_contact1..3 frames; contacts given besides do not "
                         "apply")  # fmt: skip
@@ -582,9 +591,14 @@ def import_urdf(
             radius = BASES_CONTACT_RADIUS if isinstance(ct, str) else float(ct[1])
             g = np.array([f.gamma for f in fingers])
             ct = radius * np.column_stack([np.cos(g), np.sin(g), np.zeros(3)])
-    hand = Hand(fingers=tuple(fingers), contacts=tuple(map(tuple, np.asarray(ct, float))),
-                normals=None if nm is None else tuple(map(tuple, np.asarray(nm, float))),
-                name=name or robot.name)  # fmt: skip
+    try:
+        hand = Hand(fingers=tuple(fingers), contacts=tuple(map(tuple, np.asarray(ct, float))),
+                    normals=None if nm is None else tuple(map(tuple, np.asarray(nm, float))),
+                    name=name or robot.name, object=shape)  # fmt: skip
+    except ParameterError as exc:
+        if shape is None:
+            raise
+        raise UrdfError(f"URDF {str(path)!r}: the object link {obj_link!r} ({shape.describe()}): {exc}") from None
     return UrdfImport(hand=hand, actuation=actuation, maps=tuple(f.maps for f in fitted), palm=palm,
                       finger_length=L, tips=names, tip_offsets=offsets, root=root, path=str(path),
                       urdf=text, unit_source=unit_source)  # fmt: skip
@@ -742,10 +756,11 @@ def _pad(link, L: float, offset=None) -> float:
 
 
 def _contacts(robot, by_child, world, L):
-    """``object_contact{i}`` frames relative to their (common) parent link, or (None, None)."""
+    """``object_contact{i}`` frames relative to their (common) parent link, and that link (the
+    object's), or (None, None, None)."""
     names = [f"object_contact{i}" for i in (1, 2, 3)]
     if not all(n in by_child for n in names):
-        return None, None
+        return None, None, None
     parents = {by_child[n].parent for n in names}
     if len(parents) != 1:
         raise UrdfError("object_contact1..3 hang off different links; they are frames of one object")
@@ -757,7 +772,63 @@ def _contacts(robot, by_child, world, L):
         T = inv @ world(n)
         ct.append(T[:3, 3] / L)
         nm.append(T[:3, 2])
-    return np.array(ct), np.array(nm)
+    return np.array(ct), np.array(nm), obj
+
+
+def _object_shape(robot, xml_root, link: str, L: float, path):
+    """The object's shape (issue 40 item 5), or None for the ball through the contacts: the
+    file's :data:`~handsynth.interop.export.OBJECT_ELEMENT` (exact, as the export writes it),
+    else the object link's collision (or visual) geometry: a box, a cylinder along its z, or a
+    mesh file read by trimesh (its hull; a path relative to the URDF's folder). A sphere, or no
+    geometry, is the ball. The geometry must sit at the link's origin, unrotated (the shape's
+    frame is the object's); one line otherwise."""
+    from ..hands.objects import Box, ConvexMesh, Cylinder, shape_from_table
+
+    el = xml_root.find(OBJECT_ELEMENT)
+    if el is not None:
+        table: dict = {"shape": el.get("shape")}
+        for key, value in el.attrib.items():
+            if key == "shape":
+                continue
+            try:
+                nums = [float(x) / L for x in value.split()]
+            except ValueError:
+                raise UrdfError(f"URDF {str(path)!r}: <{OBJECT_ELEMENT} {key}={value!r}> is not numbers") from None
+            table[key] = [nums[i : i + 3] for i in range(0, len(nums), 3)] if key == "vertices" else (
+                nums if len(nums) > 1 else nums[0])  # fmt: skip
+        try:
+            return shape_from_table(table, f"<{OBJECT_ELEMENT}>")[0]
+        except ParameterError as exc:
+            raise UrdfError(f"URDF {str(path)!r}: {exc}") from None
+    lk = {x.name: x for x in robot.links}.get(link)
+    elements = [*(lk.collisions or []), *(lk.visuals or [])] if lk is not None else []
+    if not elements:
+        return None
+    g = elements[0]
+    if g.origin is not None and not np.allclose(g.origin, np.eye(4), atol=1e-12):
+        raise UrdfError(f"URDF {str(path)!r}: the object link {link!r}'s geometry is moved or turned from the "
+                        "link's frame; the model's object is centred on its frame: put the geometry at the link's "
+                        "origin")  # fmt: skip
+    geo = g.geometry
+    try:
+        if geo.box is not None:
+            return Box(sides=tuple(float(x) / L for x in geo.box.size))
+        if geo.cylinder is not None:
+            return Cylinder(radius=float(geo.cylinder.radius) / L, length=float(geo.cylinder.length) / L)
+        if geo.mesh is not None:
+            name = str(geo.mesh.filename)
+            if "://" in name and not name.startswith("file://"):
+                raise UrdfError(f"URDF {str(path)!r}: the object's mesh {name!r}: only files beside the URDF (a "
+                                "relative path or file://) are read")  # fmt: skip
+            file = Path(name.removeprefix("file://"))
+            file = file if file.is_absolute() else Path(path).parent / file
+            scale = np.asarray(geo.mesh.scale if geo.mesh.scale is not None else 1.0, dtype=float).reshape(-1)
+            if np.ptp(scale) > 0:
+                raise UrdfError(f"URDF {str(path)!r}: the object's mesh has an unequal scale {scale.tolist()}")
+            return ConvexMesh.from_file(str(file), scale=float(scale[0]) / L)[0]
+    except ParameterError as exc:
+        raise UrdfError(f"URDF {str(path)!r}: the object link {link!r}: {exc}") from None
+    return None  # a sphere: the ball through the contacts
 
 
 def check_kinematics(imp: UrdfImport, n: int = 200, seed: int = 0) -> dict[str, float]:
