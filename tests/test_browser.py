@@ -255,6 +255,36 @@ def test_explorer_shows_bad_input_and_stays_up(browser, explorer, capsys):
     assert "83,566" not in browser.find_element("id", "counts").text
 
 
+def test_explorer_holds_the_object_of_its_box(browser, explorer, capsys):
+    """Issue 40 item 5: the object box takes ``--object``'s text; the counts are the command line's
+    for that object, the 3-D view draws the shape (its mesh, not the ball), a bad text is one line
+    under the inputs, and emptying the box gives the ball back."""
+    url, _ = explorer
+    browser.get(url)
+    ball = _wait(lambda: _count(browser), what="the first evaluation")
+    spec = "box:sides=0.5/0.5/0.5,rounding=0.05"
+    _set(browser, "object", spec)
+    expected = _json(capsys, "--object", spec)
+    assert expected["under_actuated"] != ball
+    _wait(lambda: _count(browser) == expected["under_actuated"], what="the counts on the box")
+    assert _count(browser, "kinematic") == expected["kinematic"]
+    n = _wait(lambda: browser.execute_script(
+        "const g = document.getElementById('views').querySelector('.js-plotly-plot');"
+        "const t = g.data.find(d => d.name === 'object'); return t && t.type === 'mesh3d' ? t.x.length : 0;"),
+        what="the object's mesh in the 3-D view")  # fmt: skip
+    assert n > 300  # the box's surface mesh (a ball's unit sphere has far fewer vertices)
+    browser.save_screenshot(str(SHOTS / "explorer-object.png"))
+    _set(browser, "object", "box:sides=0.5/0.5/0.5,rounding=0.3")
+    msg = _wait(lambda: browser.find_element("id", "message").text, what="the message")
+    assert "rounding = 0.3 is outside the allowed range [0, 0.25]" in msg and "\n" not in msg
+    from selenium.webdriver.common.keys import Keys
+
+    box = browser.find_element("id", "in-object")
+    box.send_keys(Keys.CONTROL, "a")
+    box.send_keys(Keys.DELETE, Keys.TAB)  # an emptied box: the ball again
+    _wait(lambda: _count(browser) == ball, what="the ball's counts again")
+
+
 def test_published_designs_are_matched_exactly():
     import math
 

@@ -196,6 +196,36 @@ def test_stability_output_is_the_stability_modules(client, tmp_path):
     assert df.stable.sum() > 0  # Kr 1, Tr 1.3 on the wide palm has force-control-stable poses
 
 
+def test_an_object_axis_sweeps_the_designs_over_objects(client, tmp_path, capsys):
+    """Issue 40 item 5: ``axes.object`` (``--object``'s texts, mm through ``sweep.finger_length``):
+    one unit per geometry and object, an ``object`` column (a ball's sweep has none, as before),
+    and each row's counts are ``workspace --object`` of that design as a user runs it."""
+    import json
+
+    from .conftest import run_cli
+
+    objects = ["box:sides=0.5/0.5/0.5,rounding=0.05", "can-66x101mm"]
+    spec = parse_spec(_with(**{"axes__object": objects, "sweep__finger_length": "100mm", "axes__l": [0.5],
+                               "axes__kr": [4], "axes__tr": [0.8]}))  # fmt: skip
+    assert len(spec.units()) == 4 and spec.n_units == 4
+    df = run(spec, tmp_path / "obj", client=client)
+    assert len(df) == 4 and sorted(set(df["object"])) == sorted(objects)
+    for _, r in df.iterrows():
+        code, out, err = run_cli(capsys, "workspace", "--grid", "coarse", "--pr", repr(r.pr), "--l", repr(r.l),
+                                 "--alpha", "pi/3", "--beta", "pi/3", "--kr", "4", "--tr", "0.8", "--object",
+                                 r["object"], "--finger-length", "0.1", "--json")  # fmt: skip
+        assert code == 0, err
+        got = json.loads(out)
+        assert (r.kinematic, r.under_actuated) == (got["kinematic"], got["under_actuated"]), r["object"]
+    from handsynth.sweep.store import result_schema
+
+    assert "object" in result_schema(spec).names and "object" not in result_schema(parse_spec(SMALL)).names
+    with pytest.raises(SpecError, match="has sizes in SI units; they need sweep.finger_length"):
+        parse_spec(_with(**{"axes__object": ["can-66x101mm"]}))
+    with pytest.raises(SpecError, match=r"axes.object\[0\]: --object = 'jar' is neither a preset"):
+        parse_spec(_with(**{"axes__object": ["jar"]}))
+
+
 def test_changed_spec_refused_unless_forced(client, tmp_path):
     out = tmp_path / "run"
     run(parse_spec(SMALL), out, client=client)

@@ -145,6 +145,31 @@ class Shape:
         p = np.asarray(point, dtype=float)
         return _tangent_curvature(self.shape_operator(p), self.normal(p))
 
+    def surface_mesh(self, n: int = 16) -> tuple[np.ndarray, np.ndarray]:
+        """A triangle mesh of the surface for figures: ``(vertices (v, 3), triangles (t, 3))``,
+        the points where rays from the centre (O2) along a UV sphere's ``n`` rings and ``2 n``
+        meridians meet it (a convex shape is star-shaped about its centre). Cached per shape."""
+        key = ("_surface_mesh", n)
+        got = self.__dict__.get("_meshes", {}).get(key)
+        if got is not None:
+            return got
+        th = np.linspace(0.0, math.pi, n + 1)
+        ph = np.linspace(0.0, 2 * math.pi, 2 * n, endpoint=False)
+        T, P = np.meshgrid(th, ph, indexing="ij")
+        d = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], axis=-1).reshape(-1, 3)
+        verts = np.array([self.ray(x) for x in d])
+        tri = []
+        m = 2 * n
+        for a in range(n):
+            for b in range(m):
+                i, j = a * m + b, a * m + (b + 1) % m
+                tri += [(i, j, i + m), (j, j + m, i + m)]
+        out = (verts, np.array(tri, dtype=np.int64))
+        meshes = dict(self.__dict__.get("_meshes", {}))
+        meshes[key] = out
+        object.__setattr__(self, "_meshes", meshes)
+        return out
+
     def ray(self, direction: Any, origin: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
         """(O2) Where the ray ``origin + t direction`` (``t > 0``) from a point inside meets the
         surface. ParameterError if ``origin`` is not inside."""

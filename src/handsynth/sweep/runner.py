@@ -58,11 +58,17 @@ def evaluate_units(units: list[Unit], spec: dict[str, Any], threads: int | None 
         import numba
 
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-    options = SweepSpec.from_dict(spec).model_options()
+    resolved = SweepSpec.from_dict(spec)
+    options = resolved.model_options()
     designs, params = [], []
     for unit in units:
         g = unit.geometry
-        designs.append(HandDesign(Pr=g["pr"], l=g["l"], Or=g["or"], alpha=g["alpha"], beta=g["beta"]))
+        design = HandDesign(Pr=g["pr"], l=g["l"], Or=g["or"], alpha=g["alpha"], beta=g["beta"])
+        if unit.object:  # the design's fingers holding the unit's object (issue 40)
+            from ..hands.hand import Hand
+
+            design = Hand.from_design(design).with_object(resolved.shape(unit.object))
+        designs.append(design)
         params.append([ManipulationParams(Kr=m["kr"], Tr=m["tr"], k2=m["k2"], mu=m["mu"]) for m in unit.manipulation])
     results: list[list[Any]] = [[] for _ in units]
     by_grid: dict[str, list[int]] = {}
@@ -89,6 +95,8 @@ def _rows(unit: Unit, spec: dict[str, Any], results: list[Any]) -> list[dict[str
     for m, res in zip(unit.manipulation, results, strict=True):
         seconds = res.seconds / len(results)
         row: dict[str, Any] = {**g, **m, "grid": unit.grid, **opt}
+        if spec.get("axes", {}).get("object") is not None or "object" in spec.get("fixed", {}):
+            row["object"] = unit.object
         row.update(res.counts())
         row["under_share"] = res.under_share
         if "centroid" in outputs:

@@ -20,6 +20,8 @@ A spec has four tables::
     pr = { start = 1.0, stop = 2.5, step = 0.25 }
     l = [0.3, 0.4, 0.5]
     grid = ["paper", "fig5-1"]   # the grid may be an axis too
+    object = ["ball-65mm", "can-66x101mm", "cube-50mm"]   # and the object (issue 40):
+                             # --object's texts; sizes in mm need sweep.finger_length
 
 Parameter keys are those of the command line: geometry ``pr, l, or, alpha, beta`` and
 manipulation ``kr, tr, k2, mu``. Numbers may be written as ``pi`` expressions. Every
@@ -87,7 +89,10 @@ with a servo stiffness: asked for by name)."""
 STABILITY_COST = {False: 1.7, True: 4.6}
 """The stability's cost in evaluations, without and with servo margins (benchmarks/bench_stability.py)."""
 _SWEEP_KEYS = {"name", "grid", "limits", "theta1_mode", "contact_angle", "engine", "outputs", "description",
-               "kp"}  # fmt: skip
+               "kp", "finger_length"}  # fmt: skip
+OBJECT_KEY = "object"
+"""An axis (or a ``[fixed]`` value) of objects the designs hold (issue 40 item 5): ``--object``'s
+texts, each unit a geometry on a grid holding one of them; absent, the paper's ball (``or``)."""
 _TOP_KEYS = {"sweep", "fixed", "axes"}
 _MAX_VALUES = 100_000
 MAX_UNITS = 1_000_000
@@ -132,12 +137,15 @@ class Unit:
         Grid name.
     manipulation : list of dict
         ``kr, tr, k2, mu`` per parameter set.
+    object : str
+        The object's ``--object`` text ("" the paper's ball of ``or``).
     """
 
     key: str
     geometry: dict[str, float]
     grid: str
     manipulation: list[dict[str, float]]
+    object: str = ""
 
 
 @dataclass(frozen=True)
@@ -169,6 +177,8 @@ class SweepSpec:
     axes: dict[str, tuple[Any, ...]]
     grid: str
     kp: float | None = None
+    finger_length: float | None = None
+    """Metres per finger length (``sweep.finger_length``): what an object's sizes in mm need."""
 
     # -- what it expands to ------------------------------------------------------------
     def model_options(self) -> ModelOptions:
@@ -182,6 +192,26 @@ class SweepSpec:
     def grids(self) -> tuple[str, ...]:
         return tuple(self.axes.get("grid", (self.grid,)))
 
+    def objects(self) -> tuple[str, ...]:
+        """The objects' texts ("": the paper's ball)."""
+        if OBJECT_KEY in self.axes:
+            return tuple(self.axes[OBJECT_KEY])
+        return (str(self.fixed.get(OBJECT_KEY, "")),)
+
+    @property
+    def has_objects(self) -> bool:
+        """The spec names objects (a column ``object`` in its rows)."""
+        return OBJECT_KEY in self.axes or OBJECT_KEY in self.fixed
+
+    def shape(self, text: str):
+        """The shape of an object text (:func:`~handsynth.hands.objects.shape_from_spec`), or None for ""."""
+        if not text:
+            return None
+        from ..hands.objects import shape_from_spec
+        from ..hands.units import length_to_finger_lengths
+
+        return shape_from_spec(text, lambda v, n: length_to_finger_lengths(v, self.finger_length, n))[0]
+
     def manipulation(self) -> list[dict[str, float]]:
         """Every manipulation parameter set, ``kr`` fastest."""
         combos = itertools.product(*(self._values(k) for k in reversed(MANIPULATION_KEYS)))
@@ -192,22 +222,25 @@ class SweepSpec:
         manip = self.manipulation()
         out = []
         for grid in self.grids():
-            for combo in itertools.product(*(self._values(k) for k in GEOMETRY_KEYS)):
-                geometry = dict(zip(GEOMETRY_KEYS, combo, strict=True))
-                # Everything that changes the unit's rows: its values, the conventions, the
-                # engine, the outputs (columns) and the package version.
-                ident = {"geometry": geometry, "grid": grid, "manipulation": manip, "options": self.options,
-                         "engine": self.engine, "outputs": list(self.outputs), "version": __version__}  # fmt: skip
-                if self.kp is not None:
-                    ident["kp"] = self.kp
-                key = hashlib.sha1(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
-                out.append(Unit(key, geometry, grid, manip))
+            for obj in self.objects():
+                for combo in itertools.product(*(self._values(k) for k in GEOMETRY_KEYS)):
+                    geometry = dict(zip(GEOMETRY_KEYS, combo, strict=True))
+                    # Everything that changes the unit's rows: its values, the conventions, the
+                    # engine, the outputs (columns) and the package version.
+                    ident = {"geometry": geometry, "grid": grid, "manipulation": manip, "options": self.options,
+                             "engine": self.engine, "outputs": list(self.outputs), "version": __version__}  # fmt: skip
+                    if self.kp is not None:
+                        ident["kp"] = self.kp
+                    if obj:  # a ball's units keep the keys they had
+                        ident["object"], ident["finger_length"] = obj, self.finger_length
+                    key = hashlib.sha1(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
+                    out.append(Unit(key, geometry, grid, manip, obj))
         return out
 
     @property
     def n_units(self) -> int:
         """Units of work (geometries x grids), without enumerating them."""
-        return math.prod(len(self._values(k)) for k in GEOMETRY_KEYS) * len(self.grids())
+        return math.prod(len(self._values(k)) for k in GEOMETRY_KEYS) * len(self.grids()) * len(self.objects())
 
     @property
     def n_manipulation(self) -> int:
@@ -229,7 +262,7 @@ class SweepSpec:
 
         n_tr = len(self._values("tr"))
         n_par = self.n_manipulation
-        n_geo = self.n_units // len(self.grids())
+        n_geo = self.n_units // len(self.grids())  # geometries x objects a grid
         seconds, peak = 0.0, 0.0
         for g in self.grids():
             n = get_grid(g).n_poses
@@ -254,6 +287,7 @@ class SweepSpec:
             axes={k: tuple(v) for k, v in d["axes"].items()},
             grid=d["grid"],
             kp=d.get("kp"),
+            finger_length=d.get("finger_length"),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -267,6 +301,7 @@ class SweepSpec:
             "axes": {k: list(v) for k, v in self.axes.items()},
             "grid": self.grid,
             **({"kp": self.kp} if self.kp is not None else {}),
+            **({"finger_length": self.finger_length} if self.finger_length is not None else {}),
         }
 
 
@@ -293,6 +328,13 @@ def _number(where: str, value: Any) -> float:
 
 def _axis(key: str, raw: Any) -> tuple[Any, ...]:
     where = f"axes.{key}"
+    if key == OBJECT_KEY:
+        if not isinstance(raw, list) or not raw or not all(isinstance(o, str) and o.strip() for o in raw):
+            raise SpecError(f"spec: {where} must be a non-empty list of objects (--object's texts)")
+        values = [o.strip() for o in raw]
+        if len(set(values)) != len(values):
+            raise SpecError(f"spec: {where} repeats a value")
+        return tuple(values)
     if key == "grid":
         if not isinstance(raw, list) or not raw:
             raise SpecError(f"spec: {where} must be a non-empty list of grid names")
@@ -393,7 +435,8 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
     unknown = set(sweep) - _SWEEP_KEYS
     if unknown:
         raise SpecError(f"spec: unknown key sweep.{sorted(unknown)[0]}; allowed: {', '.join(sorted(_SWEEP_KEYS))}")
-    for table, keys, allowed in (("fixed", fixed_raw, PARAM_KEYS), ("axes", axes_raw, (*PARAM_KEYS, "grid"))):
+    for table, keys, allowed in (("fixed", fixed_raw, (*PARAM_KEYS, OBJECT_KEY)),
+                                 ("axes", axes_raw, (*PARAM_KEYS, "grid", OBJECT_KEY))):  # fmt: skip
         unknown = set(keys) - set(allowed)
         if unknown:
             raise SpecError(f"spec: unknown key {table}.{sorted(unknown)[0]}; allowed: {', '.join(allowed)}")
@@ -424,8 +467,25 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         if not BOUNDS["kp"].contains(servo):  # inf and 1e308*10 too, before any work
             raise SpecError(f"spec: sweep.kp = {servo:g} is outside the allowed range {BOUNDS['kp'].describe()} "
                         "(units of k2)")  # fmt: skip
-    fixed = {k: _number(f"fixed.{k}", v) for k, v in fixed_raw.items()}
+    fixed: dict[str, Any] = {k: _number(f"fixed.{k}", v) for k, v in fixed_raw.items() if k != OBJECT_KEY}
+    if OBJECT_KEY in fixed_raw:
+        if not isinstance(fixed_raw[OBJECT_KEY], str) or not fixed_raw[OBJECT_KEY].strip():
+            raise SpecError(f"spec: fixed.object = {fixed_raw[OBJECT_KEY]!r} must be an object (--object's text)")
+        fixed[OBJECT_KEY] = fixed_raw[OBJECT_KEY].strip()
     axes = {k: _axis(k, v) for k, v in axes_raw.items()}
+    finger_length = None
+    if "finger_length" in sweep:
+        from ..hands.units import LENGTH_UNITS, check_finger_length, split_unit
+
+        raw = sweep["finger_length"]
+        try:
+            if isinstance(raw, str):
+                body, unit = split_unit(raw, LENGTH_UNITS, "sweep.finger_length")
+                finger_length = check_finger_length(parse_number(body) * (LENGTH_UNITS[unit] if unit else 1.0))
+            else:
+                finger_length = check_finger_length(_number("sweep.finger_length", raw))
+        except (ParameterError, ValueError) as exc:
+            raise SpecError(f"spec: sweep.finger_length = {raw!r}: {exc}") from None
     spec = SweepSpec(
         name=str(sweep.get("name", "sweep")),
         engine=engine,
@@ -435,10 +495,26 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
         axes=axes,
         grid=grid,
         kp=servo,
+        finger_length=finger_length,
     )
     _check_size(spec)
     _check_model_ranges(spec)
+    _check_objects(spec)
     return spec
+
+
+def _check_objects(spec: SweepSpec) -> None:
+    """Every object text a shape, before any work (names the key)."""
+    where = f"axes.{OBJECT_KEY}" if OBJECT_KEY in spec.axes else f"fixed.{OBJECT_KEY}"
+    for k, text in enumerate(spec.objects()):
+        try:
+            spec.shape(text)
+        except ParameterError as exc:
+            at = f"{where}[{k}]" if OBJECT_KEY in spec.axes else where
+            if spec.finger_length is None and "length in SI" in str(exc):
+                raise SpecError(f"spec: {at} = {text!r} has sizes in SI units; they need sweep.finger_length "
+                                "(metres, or \"100mm\")") from None  # fmt: skip
+            raise SpecError(f"spec: {at}: {exc}") from None
 
 
 def _check_size(spec: SweepSpec) -> None:

@@ -93,6 +93,8 @@ def result_schema(spec: SweepSpec):
 
     fields = [pa.field(k, pa.float64()) for k in (*GEOMETRY_KEYS, *MANIPULATION_KEYS)]
     fields += [pa.field("grid", pa.string()), pa.field("limits", pa.string()), pa.field("theta1_mode", pa.string())]
+    if spec.has_objects:  # the object each row's design holds (issue 40)
+        fields += [pa.field("object", pa.string())]
     fields += [pa.field("contact_angle", pa.float64())]
     fields += [pa.field(k, pa.int64()) for k in ("kinematic", "fully_actuated", "under_actuated")]
     fields += [pa.field("under_share", pa.float64())]

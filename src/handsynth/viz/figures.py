@@ -85,7 +85,10 @@ def hand_data(views: WorkspaceViews, k: int, scale: float | None = None) -> dict
         pts = np.stack([views.bases[k, i], views.joints[k, i], views.tips[k, i]])
         out[f"finger{i + 1}"] = {"x": pts[:, 0].tolist(), "y": pts[:, 1].tolist(), "z": pts[:, 2].tolist()}
     p = views.positions[k]
-    if views.object_radius is not None:
+    if views.object_surface is not None:  # the shape at the representative orientation (issue 40)
+        v = views.object_surface[0] @ views.rotations[k].T + p
+        out["object"] = {"x": v[:, 0].tolist(), "y": v[:, 1].tolist(), "z": v[:, 2].tolist()}
+    elif views.object_radius is not None:
         sx, sy, sz, *_ = unit_sphere()
         r = views.object_radius
         out["object"] = {"x": (p[0] + r * sx).tolist(), "y": (p[1] + r * sy).tolist(), "z": (p[2] + r * sz).tolist()}
@@ -175,8 +178,11 @@ def workspace_figure(views: WorkspaceViews, title: str = "", index: int | None =
     fig.add_trace(go.Scatter3d(x=r * np.cos(t), y=r * np.sin(t), z=np.zeros_like(t), mode="lines",
                                line={"color": "gray", "width": 3}, name="palm", hoverinfo="skip"),
                   row=1, col=1)  # fmt: skip
-    if views.object_radius is not None:
-        _, _, _, ti, tj, tk = unit_sphere()
+    if views.object_radius is not None or views.object_surface is not None:
+        if views.object_surface is not None:
+            ti, tj, tk = views.object_surface[1].T
+        else:
+            _, _, _, ti, tj, tk = unit_sphere()
         fig.add_trace(go.Mesh3d(**hd["object"], i=ti, j=tj, k=tk, color="orange", opacity=0.35, name="object",
                                 hoverinfo="skip", showlegend=True), row=1, col=1)  # fmt: skip
     else:

@@ -62,7 +62,15 @@ def plot_trajectory(hand: Hand | HandDesign, traj, path: str | Path, title: str 
     a.plot(*traj.p[0, [0, 2]], "ko", ms=5)
     a.plot(*traj.p[-1, [0, 2]], "ks", ms=5)
     ro = _object_radius(h)
-    if ro is not None:
+    mesh = _object_mesh(h)
+    if mesh is not None and mesh[2]:  # a shape: its outline in the x-z plane, turned with the object
+        from scipy.spatial import ConvexHull
+
+        for k, ls in ((0, ":"), (-1, "-")):
+            xz = (traj.p[k] + mesh[0] @ traj.R[k].T)[:, [0, 2]]
+            ring = xz[ConvexHull(xz).vertices]
+            a.add_patch(plt.Polygon(ring, closed=True, fill=False, ls=ls, color="0.4"))
+    elif ro is not None:
         for k, ls in ((0, ":"), (-1, "-")):
             a.add_patch(plt.Circle(traj.p[k, [0, 2]], ro, fill=False, ls=ls, color="0.4"))
     for i, r in _pads(h):  # the pads to scale, at the start and the end
@@ -262,6 +270,23 @@ def motion_figure(hand: Hand | HandDesign, traj, k: int | None = None, title: st
     return fig
 
 
+def _object_mesh(h: Hand):
+    """The object as the 3-D views draw it: ``(vertices (v, 3) object frame, triangles (t, 3),
+    turns)``: a sphere's unit-sphere mesh scaled (``turns`` False: drawn about the centre as it
+    is), a shape's surface mesh (issue 40; ``turns`` True: turned with the object), or None (the
+    contacts' triangle)."""
+    from .figures import unit_sphere
+
+    if h.object is not None and h.object.kind != "sphere":
+        v, t = h.object.surface_mesh()
+        return v, t, True
+    ro = _object_radius(h)
+    if ro is None:
+        return None
+    sx, sy, sz, si, sj, sk = unit_sphere()
+    return ro * np.stack([sx, sy, sz], axis=-1), np.stack([si, sj, sk], axis=-1), False
+
+
 def _motion_coords(h: Hand, traj, pts: np.ndarray, k: int) -> list[np.ndarray]:
     """The points of each moving trace at step ``k``, ``(m, 3)`` each: three fingers, the object
     (a sphere's vertices, or the contacts' triangle), the centre's trail, then each pad's
@@ -269,10 +294,10 @@ def _motion_coords(h: Hand, traj, pts: np.ndarray, k: int) -> list[np.ndarray]:
     from .figures import unit_sphere
 
     out = [pts[k, i] for i in range(3)]
-    ro = _object_radius(h)
-    if ro is not None:
-        sx, sy, sz, *_ = unit_sphere()
-        out.append(traj.p[k] + ro * np.stack([sx, sy, sz], axis=-1))
+    mesh = _object_mesh(h)
+    if mesh is not None:
+        v, _, turns = mesh
+        out.append(traj.p[k] + (v @ traj.R[k].T if turns else v))
     else:
         out.append(np.vstack([pts[k, :, 2], pts[k, :1, 2]]))
     out.append(traj.p[: k + 1])
@@ -298,8 +323,9 @@ def _motion_traces(h: Hand, traj, pts: np.ndarray, k: int) -> list:
     c = _motion_coords(h, traj, pts, k)
     out = [go.Scatter3d(**_xyz(c[i]), mode="lines+markers", line={"width": 8, "color": FINGER_COLOURS[i]},
                         marker={"size": 3}, name=f"finger {i + 1}") for i in range(3)]  # fmt: skip
-    if _object_radius(h) is not None:
-        *_, si, sj, sk = unit_sphere()
+    mesh = _object_mesh(h)
+    if mesh is not None:
+        si, sj, sk = np.asarray(mesh[1]).T
         out.append(go.Mesh3d(**_xyz(c[3]), i=si.tolist(), j=sj.tolist(), k=sk.tolist(), color="gold", opacity=0.45,
                              name="object"))  # fmt: skip
     else:
@@ -318,7 +344,7 @@ def _motion_frames(h: Hand, traj, pts: np.ndarray, ks) -> list:
     the rest, the sphere's triangles and the styles, from the figure's traces)."""
     import plotly.graph_objects as go
 
-    kinds = (["scatter3d"] * 3 + ["mesh3d" if _object_radius(h) is not None else "scatter3d", "scatter3d"]
+    kinds = (["scatter3d"] * 3 + ["mesh3d" if _object_mesh(h) is not None else "scatter3d", "scatter3d"]
              + ["mesh3d"] * len(_pads(h)))  # fmt: skip
     frames = []
     for k in ks:

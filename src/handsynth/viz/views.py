@@ -59,7 +59,13 @@ class WorkspaceViews:
     object_radius : float or None
         The sphere's radius (the paper's hands, and a general hand whose contacts lie on one
         sphere about the object's centre: a padded hand's), None otherwise (the contacts'
-        triangle is drawn).
+        triangle is drawn, or the shape).
+    object_surface : ((v, 3), (t, 3)) arrays or None
+        A hand holding a shape other than a sphere (issue 40): its surface mesh in the object
+        frame (:meth:`~handsynth.hands.objects.Shape.surface_mesh`), drawn at each position's
+        representative orientation ``rotations``.
+    rotations : (m, 3, 3) array or None
+        The representative poses' orientations (with ``object_surface``).
     torque : (n_ua,) array
         Largest motor torque at every under-actuated pose (N m), for the distribution.
     step : float
@@ -86,6 +92,8 @@ class WorkspaceViews:
     torque: np.ndarray
     step: float
     holding: dict | None = None
+    object_surface: tuple[np.ndarray, np.ndarray] | None = None
+    rotations: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -163,6 +171,9 @@ def workspace_views(
     tips = st["t"] if m else np.zeros((0, 3, 3))  # the distal links' ends (a pad's centre)
     forces = np.where(st["under"][:, None, None], st["f"], np.nan) if m else np.zeros((0, 3, 3))
     radius = float(hand.Or / 2) if isinstance(hand, HandDesign) else object_sphere_radius(h)
+    surface = None
+    if h.object is not None and h.object.kind != "sphere":  # its shape, not a ball through the contacts
+        radius, surface = None, h.object.surface_mesh()
     holding = None
     if kp is not None:
         holding = _holding(result, positions, kp, margins)
@@ -180,6 +191,8 @@ def workspace_views(
         object_radius=radius,
         torque=result.motor_torque(),
         step=float(g.step),
+        object_surface=surface,
+        rotations=R if surface is not None else None,
     )
 
 

@@ -58,11 +58,16 @@ PARAMETERS = {
     "mu": ("mu (friction)", 0.1, 1.5, 0.01, 0.7),
     "kp": ("kp (servo stiffness, k2; empty: no holding view)", 5.0, 500.0, 5.0, 100.0),
     "tip": ("pad radius (tip_radius, finger lengths; 0: point contact)", 0.0, 0.2, 0.005, 0.0),
+    "object": ("object (as --object; empty: the ball of Or)", None, None, None, ""),
 }
 """Every input of the explorer: label, slider range and step, default (the symmetric hand;
 ``kp``: the servos the holding view is for, docs/model.md "Stability"; its box starts empty,
 the holding view off: it costs an update about 0.2 s on the paper grid; ``tip``: every
-finger's pad radius, docs/model.md "Pads", added to a hand file's own)."""
+finger's pad radius, docs/model.md "Pads", added to a hand file's own; ``object``: a box without
+a slider, ``--object``'s text, docs/model.md "Objects": the hand holds that shape at its contacts'
+polar angles and heights, sizes in mm through a hand file's ``[units]``)."""
+TEXT_ONLY = tuple(k for k, v in PARAMETERS.items() if v[1] is None)
+"""The inputs without a slider."""
 GEOMETRY = ("pr", "l", "or", "alpha", "beta")
 MANIPULATION = ("kr", "tr", "k2", "mu")
 _NAMES = {"pr": "Pr", "l": "l", "or": "Or", "alpha": "alpha", "beta": "beta",
@@ -224,6 +229,33 @@ def parse_pad(text: Any) -> float:
     return value
 
 
+def parse_object(text: Any, finger_length: float | None):
+    """The object box: a shape (:func:`~handsynth.hands.objects.shape_from_spec`, ``--object``'s
+    text), or None where it is empty (the hand's own object); sizes in mm need the hand file's
+    ``[units]`` finger length. :class:`ParameterError` names it."""
+    from ...hands.objects import shape_from_spec
+    from ...hands.units import length_to_finger_lengths
+
+    if text is None or (isinstance(text, str) and not text.strip()):
+        return None
+    if not isinstance(text, str) or len(text) > 400:
+        raise ParameterError("object = the box holds no object text (a preset or KIND:KEY=VALUE,..., 400 characters)")
+
+    def length(value: Any, name: str) -> float:
+        try:
+            return length_to_finger_lengths(value, finger_length, name)
+        except ParameterError as exc:
+            if finger_length is None and "length in SI" in str(exc):
+                raise ParameterError(f"object: {name} = {value!r} is in SI units; choose a hand file with [units] "
+                                     "finger_length, or give the sizes in finger lengths") from None  # fmt: skip
+            raise
+
+    try:
+        return shape_from_spec(text.strip(), length)[0]
+    except ParameterError as exc:
+        raise ParameterError(f"object: {exc}".replace("object: object:", "object:")) from None
+
+
 def _uploaded_toml(contents: Any, filename: str) -> dict:
     """An upload's TOML table; :class:`ParameterError` for one over :data:`MAX_UPLOAD_BYTES`
     (checked before it is decoded), not base64, not UTF-8 or not TOML."""
@@ -254,14 +286,14 @@ def _hand_choice(hf, keep, cache, client):
     if isinstance(hf.hand, HandDesign):
         d = hf.hand
         values = {"pr": d.Pr, "l": d.l, "or": d.Or, "alpha": d.alpha, "beta": d.beta}
-        key = (cache.put({"hand": None, "limits": hf.limits, "actuation": hf.actuation}, client)
-               if hf.limits is not None or hf.actuation is not None else None)  # fmt: skip
+        key = (cache.put({"hand": None, "limits": hf.limits, "actuation": hf.actuation, "units": hf.units}, client)
+               if hf.limits is not None or hf.actuation is not None or hf.units else None)  # fmt: skip
         note = f"hand file {hf.name}: {hf.description}"
         if hf.limits is not None:
             note += "; its joint limits apply (preset 'custom' drops them)"
         return (*[show(values[k]) if k in values else v for k, v in zip(PARAMETERS, keep, strict=True)], key,
                 note, "")  # fmt: skip
-    key = cache.put({"hand": hf.hand, "limits": None, "actuation": hf.actuation}, client)
+    key = cache.put({"hand": hf.hand, "limits": None, "actuation": hf.actuation, "units": hf.units}, client)
     return (*keep, key, f"general hand {hf.name}: geometry from the file (the geometry boxes are ignored; "
             "the manipulation boxes apply)", "")  # fmt: skip
 
@@ -295,6 +327,14 @@ class Server:
         if general and chosen is None:
             raise ParameterError("the hand file chosen earlier is no longer held by the server: choose it again")
         hand = chosen["hand"] if chosen and chosen["hand"] is not None else design
+        shape = parse_object(values["object"], ((chosen or {}).get("units") or {}).get("finger_length"))
+        if shape is not None:  # the hand holding it (issue 40), before any pad
+            from ...model.kinematics import as_hand
+
+            try:
+                hand = as_hand(hand).with_object(shape)
+            except ParameterError as exc:
+                raise ParameterError(f"object: {exc}") from None
         pad = parse_pad(values["tip"])
         if pad > 0:  # every finger's pad (a hand file's own stay where the box is 0)
             from ...model.kinematics import as_hand

@@ -10,7 +10,7 @@ from ...design import HandDesign, ManipulationParams, ModelOptions, ParameterErr
 from ...expr import parse_number
 from ...grid import get_grid
 from ...hands.hand import Hand
-from .common import PARAMETERS, Server, _hand_choice, _uploaded_toml, guarded, published, show
+from .common import PARAMETERS, TEXT_ONLY, Server, _hand_choice, _uploaded_toml, guarded, published, show
 
 
 @renamed_keywords
@@ -81,7 +81,7 @@ def register(app: Any, srv: Server) -> None:
     cache, hands, cases, shipped, resolve = srv.cache, srv.hands, srv.cases, srv.shipped, srv.resolve
 
     # Slider <-> box, one circular callback a parameter (the box may hold pi/3).
-    for key in PARAMETERS:
+    for key in (k for k in PARAMETERS if k not in TEXT_ONLY):
 
         @app.callback(Output(f"in-{key}", "value"), Output(f"sl-{key}", "value"),
                       Input(f"in-{key}", "value"), Input(f"sl-{key}", "value"), prevent_initial_call=True)  # fmt: skip

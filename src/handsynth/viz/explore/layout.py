@@ -16,6 +16,12 @@ def page_layout(grid: str, options: list[dict], client: str) -> Any:
 
     def row(key: str):
         label, lo, hi, step, default = PARAMETERS[key]
+        if lo is None:  # a text box only (the object)
+            return html.Div([
+                html.Label(label, htmlFor=f"in-{key}", style={"width": "170px", "display": "inline-block"}),
+                dcc.Input(id=f"in-{key}", type="text", value=default, debounce=True, size="26",
+                          placeholder="box:sides=0.5/0.5/0.5,rounding=0.05"),
+            ], style={"margin": "2px 0"})  # fmt: skip
         return html.Div([
             html.Label(label, htmlFor=f"in-{key}", style={"width": "170px", "display": "inline-block"}),
             dcc.Input(id=f"in-{key}", type="text", value="" if key == "kp" else show(default), debounce=True,

@@ -11,7 +11,7 @@ from typing import Any
 from ...design import ParameterError
 from ...expr import parse_number
 from ...grid import NAMED_GRIDS
-from .common import PAGE_SIZE, PARAMETERS, Server, check_client, guarded, show
+from .common import PAGE_SIZE, PARAMETERS, TEXT_ONLY, Server, check_client, guarded, show
 
 
 class ResultsRoots:
@@ -186,6 +186,9 @@ def register(app: Any, srv: Server) -> None:
             v = r.get(p)
             if v is None:
                 values.append(dash.no_update)
+                continue
+            if p in TEXT_ONLY:  # the object's text (an optimize run's [fixed] object)
+                values.append(str(v)[:400])
                 continue
             try:
                 values.append(show(parse_number(v)))
