@@ -129,13 +129,15 @@ def test_the_closed_form_holding_terms_on_a_shape_are_the_differences_limit(name
         assert big.sum() >= 10 and np.all(np.abs(ratio[big] / 100 - 1) < 0.1), (key, ratio[big])
 
 
-def test_a_sharp_edge_stops_the_path_by_name():
+@pytest.mark.parametrize("engine", ["fast", "numpy"])
+def test_a_sharp_edge_stops_the_path_by_name(engine):
     """R3: a pad rolling over a sharp box's face reaches its edge, where the surface has no normal
-    to roll over: the path stops there ("edge", naming it), and a rounded edge rolls on. The
-    plate's side faces are 0.1 L tall, the pads' contacts start at their middle."""
+    to roll over: the path stops there ("edge", naming it) on both engines (the reference's hand,
+    rebuilt at each guess, refused the edge with a traceback before). The plate's side faces are
+    0.1 L tall, the pads' contacts start at their middle."""
     base = BASE.with_object(Box((0.5, 0.5, 0.1), 0.0)).with_pads(0.1)
     g = mp.start_grasp(base, params=PARAMS, grid=COARSE)
-    tr = mp.follow(base, g, "t1=0.3,t2=-0.3@200", params=PARAMS)
+    tr = mp.follow(base, g, "t1=0.3,t2=-0.3@200", params=PARAMS, engine=engine)
     assert tr.stop == "edge" and "unrounded edge of the box" in tr.stop_detail, (tr.stop, tr.stop_detail)
     assert 0 < tr.steps < 200
     heights = np.abs(tr.contacts[-1, :, 2])

@@ -103,6 +103,11 @@ class Shape:
         """(O4) A phrase naming the unrounded edge or vertex at ``point``, or None (a normal exists)."""
         return None
 
+    def shape_operator_at(self, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """(O3) at a surface point whose normal is known (the rolling model's hot path): a shape
+        may skip finding the point again; by default :meth:`shape_operator`."""
+        return self.shape_operator(point)
+
     def on_rounding(self, point: Any) -> bool:
         """``point`` lies on a rounded edge, rim or vertex (O5), not on a face or a smooth side:
         where a sharp-edged geom of the same sides (MuJoCo's box, cylinder) differs from this shape."""
@@ -254,21 +259,25 @@ class Ellipsoid(Shape):
         return np.asarray(self.semi_axes) ** 2
 
     def closest(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
-        x = np.asarray(x, dtype=float)
-        a2 = self._a2
-        if abs(float(np.sum(x * x / a2)) - 1.0) < 1e-15:  # already on the surface
-            y = x
+        # in floats, not 3-vectors of NumPy: the rolling model asks this some 30 times a step
+        x0, x1, x2 = (float(v) for v in np.asarray(x, dtype=float).reshape(3))
+        a, b, c = (v * v for v in self.semi_axes)
+        if abs(x0 * x0 / a + x1 * x1 / b + x2 * x2 / c - 1.0) < 1e-15:  # already on the surface
+            y0, y1, y2 = x0, x1, x2
         else:
             # g(t) = sum (x_k a_k / (a_k^2 + t))^2 - 1, decreasing for t > -min a^2: Newton from a bracket
-            lo, hi = -float(a2.min()) * (1 - 1e-15), float(np.linalg.norm(x)) * float(np.sqrt(a2.max())) + 1.0
+            lo = -min(a, b, c) * (1 - 1e-15)
+            hi = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2) * math.sqrt(max(a, b, c)) + 1.0
+            p0, p1, p2 = a * x0 * x0, b * x1 * x1, c * x2 * x2
             t = 0.0
             for _ in range(200):
-                g = float(np.sum(a2 * x * x / (a2 + t) ** 2)) - 1.0
+                ia, ib, ic = 1.0 / (a + t), 1.0 / (b + t), 1.0 / (c + t)
+                g = p0 * ia * ia + p1 * ib * ib + p2 * ic * ic - 1.0
                 if g > 0:
                     lo = t
                 else:
                     hi = t
-                dg = float(np.sum(-2.0 * a2 * x * x / (a2 + t) ** 3))
+                dg = -2.0 * (p0 * ia**3 + p1 * ib**3 + p2 * ic**3)
                 t_new = t - g / dg if dg != 0 else 0.5 * (lo + hi)
                 if not lo < t_new < hi:
                     t_new = 0.5 * (lo + hi)
@@ -276,16 +285,25 @@ class Ellipsoid(Shape):
                     t = t_new
                     break
                 t = t_new
-            y = x * a2 / (a2 + t)
-            y = y / math.sqrt(float(np.sum(y * y / a2)))  # onto the surface to rounding
-        g = y / a2
-        return y, g / np.linalg.norm(g)
+            y0, y1, y2 = x0 * a / (a + t), x1 * b / (b + t), x2 * c / (c + t)
+            k = 1.0 / math.sqrt(y0 * y0 / a + y1 * y1 / b + y2 * y2 / c)  # onto the surface to rounding
+            y0, y1, y2 = y0 * k, y1 * k, y2 * k
+        g0, g1, g2 = y0 / a, y1 / b, y2 / c
+        m = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
+        return np.array([y0, y1, y2]), np.array([g0 / m, g1 / m, g2 / m])
 
     def shape_operator(self, point: Any) -> np.ndarray:
         y, n = self.closest(point)
-        grad = 2.0 * y / self._a2
-        P = np.eye(3) - np.outer(n, n)
-        return P @ np.diag(2.0 / self._a2) @ P / float(np.linalg.norm(grad))
+        return self.shape_operator_at(y, n)
+
+    def shape_operator_at(self, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        y, n = [float(v) for v in point], [float(v) for v in normal]
+        d = [2.0 / (a * a) for a in self.semi_axes]
+        dn = [di * ni for di, ni in zip(d, n, strict=True)]
+        ndn = n[0] * dn[0] + n[1] * dn[1] + n[2] * dn[2]
+        g = math.sqrt(sum((di * yi) ** 2 for di, yi in zip(d, y, strict=True)))
+        return np.array([[((d[i] if i == j else 0.0) - n[i] * dn[j] - dn[i] * n[j] + ndn * n[i] * n[j]) / g
+                          for j in range(3)] for i in range(3)])  # P D P / |grad f|  # fmt: skip
 
     def ray(self, direction: Any, origin: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
         o, d = _vec("origin", origin), _vec("direction", direction)
@@ -337,40 +355,47 @@ class Cylinder(Shape):
 
     def _core_closest(self, x: np.ndarray) -> tuple[np.ndarray, bool, bool]:
         """The core's point nearest ``x``, and whether the radius and the height were clipped."""
+        y, r_clip, z_clip = self._core_floats(float(x[0]), float(x[1]), float(x[2]))
+        return np.array(y), r_clip, z_clip
+
+    def _core_floats(self, x0: float, x1: float, x2: float) -> tuple[tuple[float, float, float], bool, bool]:
         rc, hc = self._core
-        rho = math.hypot(x[0], x[1])
-        u = np.array([x[0], x[1]]) / rho if rho > 0 else np.array([1.0, 0.0])
-        r_clip, z_clip = rho > rc, abs(x[2]) > hc
+        rho = math.hypot(x0, x1)
+        u0, u1 = (x0 / rho, x1 / rho) if rho > 0 else (1.0, 0.0)
+        r_clip, z_clip = rho > rc, abs(x2) > hc
         r = min(rho, rc)
-        z = float(np.clip(x[2], -hc, hc))
-        return np.array([r * u[0], r * u[1], z]), r_clip, z_clip
+        return (r * u0, r * u1, min(max(x2, -hc), hc)), r_clip, z_clip
 
     def closest(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
-        x = np.asarray(x, dtype=float)
-        y, r_clip, z_clip = self._core_closest(x)
+        # in floats, not 3-vectors of NumPy: the rolling model asks this some 30 times a step
+        x0, x1, x2 = (float(v) for v in np.asarray(x, dtype=float).reshape(3))
+        (y0, y1, y2), r_clip, z_clip = self._core_floats(x0, x1, x2)
         e = self.rounding
-        d = x - y
-        dist = float(np.linalg.norm(d))
+        d0, d1, d2 = x0 - y0, x1 - y1, x2 - y2
+        dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         if dist > _NEAR * self.extent and (r_clip or z_clip):  # off the core: y + e n (O5)
-            n = d / dist
-            return y + e * n, n
+            n0, n1, n2 = d0 / dist, d1 / dist, d2 / dist
+            return np.array([y0 + e * n0, y1 + e * n1, y2 + e * n2]), np.array([n0, n1, n2])
         # inside the core (or on it, with e = 0): the nearest of the side and the caps
         rc, hc = self._core
-        rho = math.hypot(x[0], x[1])
-        u = np.array([x[0], x[1], 0.0]) / rho if rho > 0 else np.array([1.0, 0.0, 0.0])
-        if rc - rho <= hc - abs(x[2]):
-            n = u
-            return np.array([self.radius * u[0], self.radius * u[1], x[2]]), n
-        n = np.array([0.0, 0.0, 1.0 if x[2] >= 0 else -1.0])
-        return np.array([x[0], x[1], n[2] * self.length / 2]), n
+        rho = math.hypot(x0, x1)
+        u0, u1 = (x0 / rho, x1 / rho) if rho > 0 else (1.0, 0.0)
+        if rc - rho <= hc - abs(x2):
+            return np.array([self.radius * u0, self.radius * u1, x2]), np.array([u0, u1, 0.0])
+        sz = 1.0 if x2 >= 0 else -1.0
+        return np.array([x0, x1, sz * self.length / 2]), np.array([0.0, 0.0, sz])
 
     def shape_operator(self, point: Any) -> np.ndarray:
         p, n = self.closest(point)
-        y, r_clip, z_clip = self._core_closest(p + 1e-12 * n)
+        return self.shape_operator_at(p, n)
+
+    def shape_operator_at(self, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        p, n = np.asarray(point, dtype=float), np.asarray(normal, dtype=float)
+        _, r_clip, z_clip = self._core_floats(*(float(v) for v in p + 1e-12 * n))
         rho = math.hypot(p[0], p[1])
-        P = np.eye(3) - np.outer(n, n)
         if z_clip and not r_clip and self._core[0] > 0:
             return np.zeros((3, 3))  # a cap
+        P = np.eye(3) - np.outer(n, n)
         if z_clip and rho <= 1e-12 * self.radius:  # a capsule's pole: a sphere of radius e
             return P / self.rounding
         around = np.array([-p[1], p[0], 0.0]) / rho if rho > 0 else np.array([0.0, 1.0, 0.0])
@@ -452,30 +477,37 @@ class Box(Shape):
         return np.asarray(self.sides) / 2
 
     def closest(self, x: Any) -> tuple[np.ndarray, np.ndarray]:
-        x = np.asarray(x, dtype=float)
+        # in floats, not 3-vectors of NumPy: the rolling model asks this some 30 times a step
+        xs = [float(v) for v in np.asarray(x, dtype=float).reshape(3)]
         e = self.rounding
-        hc = self._half - e
-        y = np.clip(x, -hc, hc)
-        d = x - y
-        dist = float(np.linalg.norm(d))
+        half = [s / 2 for s in self.sides]
+        y = [min(max(v, -(h - e)), h - e) for v, h in zip(xs, half, strict=True)]
+        d = [v - w for v, w in zip(xs, y, strict=True)]
+        dist = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
         if dist > _NEAR * self.extent:  # off the core: y + e n (O5)
-            n = d / dist
-            return y + e * n, n
+            n = [v / dist for v in d]
+            return np.array([w + e * m for w, m in zip(y, n, strict=True)]), np.array(n)
         # inside the core: the nearest face
-        k = int(np.argmin(self._half - np.abs(x)))
-        n = np.zeros(3)
-        n[k] = 1.0 if x[k] >= 0 else -1.0
-        p = x.copy()
-        p[k] = n[k] * self._half[k]
-        return p, n
+        gaps = [h - abs(v) for v, h in zip(xs, half, strict=True)]
+        k = gaps.index(min(gaps))
+        n = [0.0, 0.0, 0.0]
+        n[k] = 1.0 if xs[k] >= 0 else -1.0
+        xs[k] = n[k] * half[k]
+        return np.array(xs), np.array(n)
 
     def shape_operator(self, point: Any) -> np.ndarray:
         p, n = self.closest(point)
+        return self.shape_operator_at(p, n)
+
+    def shape_operator_at(self, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        p, n = np.asarray(point, dtype=float), np.asarray(normal, dtype=float)
         if self.rounding == 0:
             return np.zeros((3, 3))
         hc = self._half - self.rounding
         q = p - self.rounding * n  # the core point
         free = np.abs(q) < hc * (1 - _EDGE)  # the axes along which the core point is inside
+        if free.sum() == 2:
+            return np.zeros((3, 3))  # a face
         P = np.eye(3) - np.outer(n, n)
         D = np.diag((~free).astype(float))  # the clipped axes bend at 1/e
         return P @ D @ P / self.rounding
@@ -948,6 +980,13 @@ class BallContacts(RollingContacts):
                 "own": np.zeros(3), "T": np.zeros((1, 3, 3, 3))}  # fmt: skip
 
 
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``u x v`` of two 3-vectors, without ``np.cross``'s overhead (a tenth of its time)."""
+    u0, u1, u2 = float(u[0]), float(u[1]), float(u[2])
+    v0, v1, v2 = float(v[0]), float(v[1]), float(v[2])
+    return np.array([u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0])
+
+
 class ShapeContacts(RollingContacts):
     """Any other convex shape (R1-R3): the states are the contact points on its surface, the
     normals its own (O1). A pad of radius ``r`` rolling on the surface moves the contact over
@@ -955,8 +994,37 @@ class ShapeContacts(RollingContacts):
     the object's curvature tensor there, O3, on the tangent plane), taken at the step's midpoint;
     on a flat face ``r`` times the relative turn, on the sphere ``rho r / (rho + r)`` of it."""
 
+    CACHE = 8192
+    """Surface points remembered (:meth:`_closest`): a rolling step asks for the same contacts'
+    points, normals and curvatures several times (each round of its fixed point starts from the
+    step's contacts, and a rolled contact is asked for again as the next guess)."""
+
     def __init__(self, shape: Shape) -> None:
         self.shape = shape
+        self._points: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self._curvature: dict[bytes, np.ndarray] = {}
+
+    def _closest(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`Shape.closest`, remembered; a surface point it returns maps to itself (O1 is
+        idempotent), so a contact asked for again is the same point, to the bit."""
+        x = np.ascontiguousarray(x, dtype=float)
+        key = x.tobytes()
+        got = self._points.get(key)
+        if got is None:
+            if len(self._points) > self.CACHE:
+                self._points.clear()
+                self._curvature.clear()
+            got = self.shape.closest(x)
+            self._points[key] = got
+            self._points.setdefault(np.ascontiguousarray(got[0]).tobytes(), got)
+        return got
+
+    def _shape_operator(self, x: np.ndarray, n: np.ndarray) -> np.ndarray:
+        key = np.ascontiguousarray(x, dtype=float).tobytes()
+        S = self._curvature.get(key)
+        if S is None:
+            S = self._curvature[key] = self.shape.shape_operator_at(x, n)
+        return S
 
     def states(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
         return np.array(points, dtype=float)
@@ -965,27 +1033,42 @@ class ShapeContacts(RollingContacts):
         flat = np.asarray(states, dtype=float).reshape(-1, 3)
         pts, nrm = np.empty_like(flat), np.empty_like(flat)
         for k, x in enumerate(flat):
-            pts[k], nrm[k] = self.shape.closest(x)
+            pts[k], nrm[k] = self._closest(x)
         return pts.reshape(np.shape(states)), nrm.reshape(np.shape(states))
 
     def surface(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self._each(states)
 
     def _solve(self, x: np.ndarray, n: np.ndarray, w: np.ndarray, r: float) -> np.ndarray:
-        """``(S + I/r)^-1 w`` on the tangent plane at ``x`` (normal ``n``): ``w`` ``(3,)`` or ``(3, m)``."""
-        A = self.shape.shape_operator(x) + np.eye(3) / r + np.outer(n, n) * (1.0 - 1.0 / r)
-        return np.linalg.solve(A, w)
+        """``(S + I/r)^-1 w`` on the tangent plane at ``x`` (normal ``n``): ``w`` ``(3,)`` or ``(3, m)``
+        (``(S + I/r + (1 - 1/r) n n^T)^-1``, the identity along ``n``; one vector by Cramer's rule)."""
+        S = self._shape_operator(x, n).tolist()
+        c, ir = 1.0 - 1.0 / r, 1.0 / r
+        n0, n1, n2 = float(n[0]), float(n[1]), float(n[2])
+        A = [[S[0][0] + c * n0 * n0 + ir, S[0][1] + c * n0 * n1, S[0][2] + c * n0 * n2],
+             [S[1][0] + c * n1 * n0, S[1][1] + c * n1 * n1 + ir, S[1][2] + c * n1 * n2],
+             [S[2][0] + c * n2 * n0, S[2][1] + c * n2 * n1, S[2][2] + c * n2 * n2 + ir]]  # fmt: skip
+        if np.ndim(w) != 1:
+            return np.linalg.solve(np.array(A), w)
+        (a, b, e), (f, g, h), (k, m, o) = A
+        w0, w1, w2 = float(w[0]), float(w[1]), float(w[2])
+        c0, c1, c2 = g * o - h * m, h * k - f * o, f * m - g * k  # cofactors of the first row
+        det = a * c0 + b * c1 + e * c2
+        return np.array([(w0 * c0 + b * (h * w2 - w1 * o) + e * (w1 * m - g * w2)) / det,
+                         (a * (w1 * o - h * w2) + w0 * c1 + e * (f * w2 - w1 * k)) / det,
+                         (a * (g * w2 - w1 * m) + b * (w1 * k - f * w2) + w0 * c2) / det])  # fmt: skip
 
     def roll(self, states: np.ndarray, turns: list, Rm: np.ndarray, radii: list) -> np.ndarray:
         out = np.array(states, dtype=float)
+        Mt = Rm.T
         for i, turn in enumerate(turns):
             if turn is None:
                 continue
-            d = Rm.T @ np.asarray(turn)  # the relative turn in the object frame
-            x, n = self.shape.closest(out[i])
-            half = self._solve(x, n, np.cross(d, n), radii[i])
-            xm, nm = self.shape.closest(x + 0.5 * half)  # the midpoint's curvature and normal (second order)
-            out[i] = self.shape.closest(x + self._solve(xm, nm, np.cross(d, nm), radii[i]))[0]
+            d = Mt @ np.array(turn)  # the relative turn in the object frame
+            x, n = self._closest(out[i])
+            half = self._solve(x, n, _cross(d, n), radii[i])
+            xm, nm = self._closest(x + 0.5 * half)  # the midpoint's curvature and normal (second order)
+            out[i] = self._closest(x + self._solve(xm, nm, _cross(d, nm), radii[i]))[0]
         return out
 
     def rates(self, states: np.ndarray, W: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -993,7 +1076,7 @@ class ShapeContacts(RollingContacts):
         for k in range(W.shape[0]):
             for i, r in enumerate(radii):
                 if r > 0:
-                    x, n = self.shape.closest(states[k, i])
+                    x, n = self._closest(states[k, i])
                     out[k, :, i] = self._solve(x, n, W[k, :, i].T, r).T
         return out
 
@@ -1004,14 +1087,18 @@ class ShapeContacts(RollingContacts):
         """(R1) ``(S_i + I/r_i)^-1`` (object frame) of contacts at ``states`` ``(m, 3, 3)``:
         ``(m, 3, 3, 3)``, the contact point's move over the object per relative turn across its
         normal; zeros for a finger without a pad (its contact stays a point of the object)."""
-        states = np.asarray(states, dtype=float)
-        out = np.zeros(states.shape + (3,))
-        for k in range(len(states)):
-            for i, r in enumerate(radii):
-                if r > 0:
-                    x, n = self.shape.closest(states[k, i])
-                    P = np.eye(3) - np.outer(n, n)
-                    out[k, i] = P @ self._solve(x, n, P, r)
+        states = np.asarray(states, dtype=float).reshape(-1, 3, 3)
+        radii = np.asarray(radii, dtype=float)
+        pts, nrm = self._each(states)
+        S = np.array([[self._shape_operator(pts[k, i], nrm[k, i]) for i in range(3)] for k in range(len(states))])
+        S = S.reshape(len(states), 3, 3, 3)
+        pad = radii > 0
+        ir = np.where(pad, 1.0 / np.where(pad, radii, 1.0), 1.0)[None, :, None, None]
+        nn = nrm[..., :, None] * nrm[..., None, :]
+        eye = np.eye(3)
+        P = eye - nn
+        out = P @ np.linalg.inv(S + ir * eye + (1.0 - ir) * nn) @ P  # one batch: (S + I/r)^-1 on the tangent plane
+        out[:, ~pad] = 0.0
         return out
 
     def kernel_terms(self, states: np.ndarray, radii: np.ndarray, R: np.ndarray | None = None) -> dict[str, np.ndarray]:

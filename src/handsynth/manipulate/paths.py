@@ -567,8 +567,11 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
         d = sys.predictor(lin, U[k] - U[k - 1])
         p_try, R_try = p + d[:3], _expm1(d[3:6]) @ R
         guess = sys.surface.project(nu_c + _extrapolate(history))
-        total, settled, step, last, change = 0, False, None, None, None
+        total, settled, step, last, change, where = 0, False, None, None, None, ""
         for _ in range(MAX_ROLL):
+            where = sys.surface.stuck(guess)
+            if where:  # R3: the contacts would roll onto an unrounded edge or vertex
+                break
             sys.set_contacts(guess, hand=False)
             p2, R2, nu2, lin2, it, err = sys.newton(U[k], p_try, R_try, nu + d[6:])
             total += it
@@ -589,19 +592,19 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
                     nxt = rolled + lam / (1.0 - lam) * change
             last = change
             guess, p_try, R_try = sys.surface.project(nxt), p2, R2
-        if not settled and err is None and change is not None and np.abs(change).max() < ROLL_FLOOR:
+        if not settled and not where and err is None and change is not None and np.abs(change).max() < ROLL_FLOOR:
             settled, guess = True, rolled - change  # the contacts the step was solved at
+        where = where or (sys.surface.stuck(guess) if settled else "")
+        if where:  # R3: an unrounded edge or vertex, a sharp rim: no normal to roll over
+            sys.set_contacts(nu_c)
+            stop, detail = "edge", where
+            break
         if not settled:
             sys.set_contacts(nu_c)
             if err is not None:
                 stop, detail = _failure_reason(sys, p, R, nu, lin, U[k - 1], U[k])
             else:
                 stop, detail = "no convergence", "the contacts' rolling did not settle within the step"
-            break
-        where = sys.surface.stuck(guess)
-        if where:  # R3: an unrounded edge or vertex, a sharp rim: no normal to roll over
-            sys.set_contacts(nu_c)
-            stop, detail = "edge", where
             break
         p, R, nu, lin = step
         steady = np.abs(U[k] - U[k - 1] - (U[k - 1] - U[k - 2] if k > 1 else 0)).max() < 1e-12
