@@ -18,6 +18,8 @@ Usage: ``MUJOCO_GL=egl python benchmarks/bench_objects.py [--samples 50] [--repe
 4. **Point-contact paths** (``--replay``): the symmetric hand's three tilting and turning paths
    from its coarse-grid start grasp on each shape, replayed in MuJoCo (``replay_path``, rigid
    contacts, tips of 0.001 L, 0.03 s a step): the model's turn and MuJoCo's largest errors.
+3b. **Holding with pads** (``--pads 0.05``, item 6): part 3 with pads of that radius rolling on
+   each shape (kp* of docs/model.md R4), MuJoCo's export contacts and its no-slip solver.
 5. **Rolling speed** (``--rolling``, item 7): with pads of 0.05 L, the stability of the paper
    grid's under-actuated poses (fast engine, M9-M10 with R4) and a 1,000-step rolling path
    (``t1=0.05,t2=-0.03@1000`` from the coarse grid's start, fast engine, R1-R3), each shape's
@@ -93,6 +95,9 @@ def main() -> None:
     ap.add_argument("--no-mujoco", action="store_true")
     ap.add_argument("--replay", action="store_true", help="only part 4, the point-contact paths")
     ap.add_argument("--rolling", action="store_true", help="only part 5, the rolling pads' speed")
+    ap.add_argument("--pads", type=float, default=0.0,
+                    help="part 3 with pads of this radius (finger lengths) rolling on each shape (docs/model.md R4): "
+                         "MuJoCo's export contacts and its own settle time, as bench_holding.py --pads")  # fmt: skip
     ap.add_argument(
         "--grid",
         default="paper",
@@ -107,6 +112,9 @@ def main() -> None:
         return
     if args.rolling:
         _rolling_speed(hands, params, options, args.repeat)
+        return
+    if args.pads:
+        _padded_holding(args, params)
         return
     workspace(hands["sphere"], params, hs.get_grid("coarse"), options, detail=False)  # compile
     base = {}
@@ -144,6 +152,33 @@ def main() -> None:
             g = {x.name: x for x in check.groups}
             lo, hi = g["servo 0.8 x kp*"], g["servo 1.25 x kp*"]
             print(f"holding, {hand_name}, {name}: lost at 0.8 kp* {int((~lo.held).sum())}/{lo.n} "
+                  f"({100 * float(np.mean(~lo.held)):.0f} %), held at 1.25 kp* {int(hi.held.sum())}/{hi.n} "
+                  f"({100 * float(np.mean(hi.held)):.0f} %) [{time.perf_counter() - t0:.0f} s]",
+                  flush=True)  # fmt: skip
+
+
+def _padded_holding(args, params) -> None:
+    """Part 3 with pads of ``args.pads`` on each shape: held at 1.25 kp* and lost at 0.8 kp* (kp*
+    of the rolling model on the shape, R4), ``args.samples`` poses per shape and hand."""
+    from handsynth.hands.handfile import load_hand
+    from handsynth.interop.mujoco_check import check_holding
+
+    table3 = load_hand("paper-table3-best")
+    print(f"pads of {args.pads:g} L, {args.samples} poses a shape and hand, MuJoCo's export contacts")
+    for hand_name, hand, hp in (("symmetric", hs.SYMMETRIC_HAND, params), ("Table 3's best", table3.hand,
+                                                                           table3.params())):  # fmt: skip
+        factor = float(np.linalg.norm(as_hand(hand).contact_array[0])) / 0.25
+        for name, spec in SHAPES.items():
+            t0 = time.perf_counter()
+            try:
+                h = shaped(hand, scaled(spec, factor)).with_pads(args.pads)
+                check = check_holding(h, hp, grid=args.grid, samples=args.samples, seed=1, factors=(0.8, 1.25))
+            except hs.ParameterError as exc:
+                print(f"holding with pads, {hand_name}, {name}: {exc}")
+                continue
+            g = {x.name: x for x in check.groups}
+            lo, hi = g["servo 0.8 x kp*"], g["servo 1.25 x kp*"]
+            print(f"holding with pads, {hand_name}, {name}: lost at 0.8 kp* {int((~lo.held).sum())}/{lo.n} "
                   f"({100 * float(np.mean(~lo.held)):.0f} %), held at 1.25 kp* {int(hi.held.sum())}/{hi.n} "
                   f"({100 * float(np.mean(hi.held)):.0f} %) [{time.perf_counter() - t0:.0f} s]",
                   flush=True)  # fmt: skip

@@ -200,3 +200,19 @@ def test_the_manipulation_guides_turns_on_shapes_are_the_command_lines(capsys):
         assert code == 0, err
         got = json.loads(out)
         assert got["steps"] == 100 and f"{got['turn_deg']:.2f}" == turn, (spec, got["turn_deg"], turn)
+
+
+def test_mujoco_holds_padded_grasps_of_a_shape_above_its_rolling_kp_star_only():
+    """Item 6's holding check with pads on an ellipsoid (0.3 x 0.2 x 0.25, pads of 0.05 L): servos
+    of 1.25 kp* (kp* of the rolling model on the shape, R4) hold in MuJoCo, 0.8 kp* do not, on 8
+    poses of the paper grid (benchmarks/README.md: 92-100 % of 50 poses a shape and hand). With
+    the contacts held still on the shape (no rolling rate) the test fails; the ball's curvature in
+    place of the ellipsoid's moves kp* less than this band resolves (checked: it passes), which
+    the closed-form and no-slip tests above do catch."""
+    pytest.importorskip("mujoco", reason="the interop extra is not installed (make test installs it)")
+    from handsynth.interop.mujoco_check import check_holding
+
+    h = BASE.with_object(Ellipsoid((0.3, 0.2, 0.25))).with_pads(0.05)
+    check = check_holding(h, hs.SYMMETRIC_PARAMS, grid="paper", samples=8, seed=1, factors=(0.8, 1.25))
+    g = {x.name: x for x in check.groups}
+    assert (~g["servo 0.8 x kp*"].held).sum() >= 7 and g["servo 1.25 x kp*"].held.sum() >= 7

@@ -395,12 +395,14 @@ class Cylinder(Shape):
         rho = math.hypot(p[0], p[1])
         if z_clip and not r_clip and self._core[0] > 0:
             return np.zeros((3, 3))  # a cap
-        P = np.eye(3) - np.outer(n, n)
-        if z_clip and rho <= 1e-12 * self.radius:  # a capsule's pole: a sphere of radius e
-            return P / self.rounding
-        around = np.array([-p[1], p[0], 0.0]) / rho if rho > 0 else np.array([0.0, 1.0, 0.0])
         if not z_clip:  # the side: 1/radius around
-            return np.outer(around, around) / self.radius
+            a0, a1 = (-float(p[1]) / rho, float(p[0]) / rho) if rho > 0 else (0.0, 1.0)
+            k = 1.0 / self.radius
+            return np.array([[a0 * a0 * k, a0 * a1 * k, 0.0], [a1 * a0 * k, a1 * a1 * k, 0.0], [0.0, 0.0, 0.0]])
+        P = np.eye(3) - np.outer(n, n)
+        if rho <= 1e-12 * self.radius:  # a capsule's pole: a sphere of radius e
+            return P / self.rounding
+        around = np.array([-p[1], p[0], 0.0]) / rho
         # a rim (torus): 1/e across, n_r / rho around
         across = np.cross(n, around)
         n_r = float(np.dot(n, [p[0], p[1], 0.0])) / rho if rho > 0 else 1.0
@@ -636,7 +638,16 @@ class ConvexMesh(Shape):
         return float(ConvexHull(np.asarray(self.vertices)).volume)
 
     def _core_closest(self, x: np.ndarray) -> np.ndarray:
-        """The core polytope's point nearest ``x`` (trimesh's closest point on its hull's triangles)."""
+        """The core polytope's point nearest ``x``: the projection onto the face plane ``x`` is
+        farthest outside of, where that lands inside every other face (a point off a face's
+        interior, as a rolling contact is); else trimesh's closest point on the hull's triangles."""
+        N, b = self._normals, self._offsets - self.rounding  # type: ignore[attr-defined]
+        out = N @ x - b
+        k = int(np.argmax(out))
+        if out[k] > 0:
+            y = x - out[k] * N[k]
+            if np.all(N @ y - b <= 1e-12 * max(1.0, self._extent)):  # type: ignore[attr-defined]
+                return y
         from .._extras import require
 
         require("a mesh object", "objects", "trimesh")
