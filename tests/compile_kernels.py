@@ -20,6 +20,10 @@ def main() -> None:
     hs.workspace(padded, hs.SYMMETRIC_PARAMS, grid=grid).stability(kp=100.0)
     mp.follow(hs.SYMMETRIC_HAND, mp.start_grasp(hs.SYMMETRIC_HAND, grid=grid), "t1=0.01@2")
     mp.follow(padded, mp.start_grasp(padded, grid=grid), "t1=0.01@2")  # a rolling path's checks (M9a)
+    from handsynth.hands.objects import Ellipsoid
+
+    shaped = hs.Hand.from_design(hs.SYMMETRIC_HAND).with_object(Ellipsoid((0.25, 0.25, 0.2))).with_pads(0.05)
+    mp.follow(shaped, mp.start_grasp(shaped, grid=grid), "t1=0.01@2")  # the shapes' compiled twin (R1-R4)
     print(f"kernels ready in {time.perf_counter() - t0:.1f} s (compiled once, or loaded from the cache)")
 
 

@@ -216,3 +216,31 @@ def test_mujoco_holds_padded_grasps_of_a_shape_above_its_rolling_kp_star_only():
     check = check_holding(h, hs.SYMMETRIC_PARAMS, grid="paper", samples=8, seed=1, factors=(0.8, 1.25))
     g = {x.name: x for x in check.groups}
     assert (~g["servo 0.8 x kp*"].held).sum() >= 7 and g["servo 1.25 x kp*"].held.sum() >= 7
+
+
+@pytest.mark.parametrize("shape", [Ellipsoid((0.3, 0.2, 0.25)), Box((0.5, 0.4, 0.3), 0.05), Cylinder(0.25, 0.6, 0.05),
+                                   Cylinder(0.2, 0.8, 0.2)], ids=lambda s: s.kind)  # fmt: skip
+def test_the_compiled_twin_of_a_shape_is_its_reference(shape):
+    """engines.object_kernels against hands.objects (the Python reference, ``compiled=False``) at
+    40 random points: surface points and normals (O1), R1's moves and rates, and R2's roll, to
+    1e-13. The twin is what rolling paths and their checks use."""
+    from handsynth.hands.objects import ShapeContacts
+
+    rng = np.random.default_rng(3)
+    twin, ref = ShapeContacts(shape, compiled=True), ShapeContacts(shape, compiled=False)
+    assert twin._twin is not None and ref._twin is None
+    X = 0.3 * rng.normal(size=(40, 3, 3))
+    pa, na = twin.surface(X)
+    pb, nb = ref.surface(X)
+    np.testing.assert_allclose(pa, pb, atol=1e-15)
+    np.testing.assert_allclose(na, nb, atol=1e-14)
+    radii = np.array([0.05, 0.0, 0.03])
+    np.testing.assert_allclose(twin.moves(pb, radii), ref.moves(pb, radii), atol=1e-13)
+    W = rng.normal(size=(40, 6, 3, 3))
+    W -= np.einsum("kjix,kix->kji", W, nb)[..., None] * nb[:, None]  # tangent, as R1's are
+    np.testing.assert_allclose(twin.rates(pb, W, radii), ref.rates(pb, W, radii), atol=1e-13)
+    for k in range(40):
+        turns = [tuple(1e-2 * rng.normal(size=3)), None, tuple(1e-2 * rng.normal(size=3))]
+        R = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        np.testing.assert_allclose(twin.roll(pb[k], turns, R, [0.05, 0.0, 0.03]),
+                                   ref.roll(pb[k], turns, R, [0.05, 0.0, 0.03]), atol=1e-13)  # fmt: skip

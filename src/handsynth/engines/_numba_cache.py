@@ -27,6 +27,7 @@ __all__ = [
     "stability_kernels",
     "manipulation_kernels",
     "rolling_kernels",
+    "object_kernels",
     "call",
     "cache_dir",
     "compile_notice",
@@ -116,6 +117,11 @@ def rolling_kernels():
     return _submodule("rolling_kernels")
 
 
+def object_kernels():
+    """The ``object_kernels`` module (the object shapes' compiled twin), its cache folder chosen first."""
+    return _submodule("object_kernels")
+
+
 def _submodule(name: str):
     if name not in _STATE:
         kernels()
@@ -133,6 +139,7 @@ _COMPILED_WITH = {
     "stability_kernels": ("pose_kernel", "fast_kernels"),
     "manipulation_kernels": ("pose_kernel",),
     "rolling_kernels": ("pose_kernel", "fast_kernels", "stability_kernels"),
+    "object_kernels": ("object_kernels",),
 }
 """The kernel modules whose helpers each kernel module compiles into its own code."""
 

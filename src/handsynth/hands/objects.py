@@ -108,6 +108,11 @@ class Shape:
         may skip finding the point again; by default :meth:`shape_operator`."""
         return self.shape_operator(point)
 
+    def kernel_shape(self) -> tuple[int, np.ndarray] | None:
+        """``(kind, par)`` of this shape's compiled twin (:mod:`handsynth.engines.object_kernels`),
+        or None where it has none (a mesh: the rolling model then asks the methods here)."""
+        return None
+
     def on_rounding(self, point: Any) -> bool:
         """``point`` lies on a rounded edge, rim or vertex (O5), not on a face or a smooth side:
         where a sharp-edged geom of the same sides (MuJoCo's box, cylinder) differs from this shape."""
@@ -305,6 +310,9 @@ class Ellipsoid(Shape):
         return np.array([[((d[i] if i == j else 0.0) - n[i] * dn[j] - dn[i] * n[j] + ndn * n[i] * n[j]) / g
                           for j in range(3)] for i in range(3)])  # P D P / |grad f|  # fmt: skip
 
+    def kernel_shape(self) -> tuple[int, np.ndarray] | None:
+        return 1, np.array(self.semi_axes, dtype=float)
+
     def ray(self, direction: Any, origin: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
         o, d = _vec("origin", origin), _vec("direction", direction)
         a2 = self._a2
@@ -408,6 +416,9 @@ class Cylinder(Shape):
         n_r = float(np.dot(n, [p[0], p[1], 0.0])) / rho if rho > 0 else 1.0
         S = np.outer(across, across) / self.rounding + np.outer(around, around) * n_r / rho
         return P @ S @ P
+
+    def kernel_shape(self) -> tuple[int, np.ndarray] | None:
+        return 2, np.array([self.radius, self.length, self.rounding], dtype=float)
 
     def sharp(self, point: Any) -> str | None:
         if self.rounding > 0:
@@ -513,6 +524,9 @@ class Box(Shape):
         P = np.eye(3) - np.outer(n, n)
         D = np.diag((~free).astype(float))  # the clipped axes bend at 1/e
         return P @ D @ P / self.rounding
+
+    def kernel_shape(self) -> tuple[int, np.ndarray] | None:
+        return 3, np.array([*self._half, self.rounding], dtype=float)
 
     def sharp(self, point: Any) -> str | None:
         if self.rounding > 0:
@@ -1010,10 +1024,20 @@ class ShapeContacts(RollingContacts):
     points, normals and curvatures several times (each round of its fixed point starts from the
     step's contacts, and a rolled contact is asked for again as the next guess)."""
 
-    def __init__(self, shape: Shape) -> None:
+    def __init__(self, shape: Shape, compiled: bool = True) -> None:
         self.shape = shape
         self._points: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self._curvature: dict[bytes, np.ndarray] = {}
+        self._twin = shape.kernel_shape() if compiled else None
+        """``(kind, par, kernels)`` of the shape's compiled twin (engines.object_kernels), or None:
+        the methods here, written in Python (the reference the tests compare the twin with)."""
+        if self._twin is not None:
+            try:
+                from ..engines._numba_cache import object_kernels
+
+                self._twin = (*self._twin, object_kernels())
+            except ImportError:  # no Numba: the reference
+                self._twin = None
 
     def _closest(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`Shape.closest`, remembered; a surface point it returns maps to itself (O1 is
@@ -1041,8 +1065,12 @@ class ShapeContacts(RollingContacts):
         return np.array(points, dtype=float)
 
     def _each(self, states: np.ndarray):
-        flat = np.asarray(states, dtype=float).reshape(-1, 3)
+        flat = np.ascontiguousarray(states, dtype=float).reshape(-1, 3)
         pts, nrm = np.empty_like(flat), np.empty_like(flat)
+        if self._twin is not None:
+            kind, par, k = self._twin
+            k.closest_batch(kind, par, flat, pts, nrm)
+            return pts.reshape(np.shape(states)), nrm.reshape(np.shape(states))
         for k, x in enumerate(flat):
             pts[k], nrm[k] = self._closest(x)
         return pts.reshape(np.shape(states)), nrm.reshape(np.shape(states))
@@ -1070,6 +1098,14 @@ class ShapeContacts(RollingContacts):
                          (a * (g * w2 - w1 * m) + b * (w1 * k - f * w2) + w0 * c2) / det])  # fmt: skip
 
     def roll(self, states: np.ndarray, turns: list, Rm: np.ndarray, radii: list) -> np.ndarray:
+        if self._twin is not None:
+            kind, par, k = self._twin
+            active = np.array([t is not None for t in turns])
+            T = np.array([t if t is not None else (0.0, 0.0, 0.0) for t in turns], dtype=float)
+            out = np.empty((3, 3))
+            k.roll(kind, par, np.ascontiguousarray(states, dtype=float), T, active, np.ascontiguousarray(Rm),
+                   np.asarray(radii, dtype=float), out)  # fmt: skip
+            return out
         out = np.array(states, dtype=float)
         Mt = Rm.T
         for i, turn in enumerate(turns):
@@ -1083,6 +1119,9 @@ class ShapeContacts(RollingContacts):
         return out
 
     def rates(self, states: np.ndarray, W: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        if self._twin is not None:  # the moves (S + I/r)^-1 in one compiled batch, then applied to W
+            A = self.moves(states, radii)  # (n, 3, 3, 3)
+            return np.einsum("kixy,kjiy->kjix", A, W)
         out = np.zeros_like(W)
         for k in range(W.shape[0]):
             for i, r in enumerate(radii):
@@ -1098,8 +1137,13 @@ class ShapeContacts(RollingContacts):
         """(R1) ``(S_i + I/r_i)^-1`` (object frame) of contacts at ``states`` ``(m, 3, 3)``:
         ``(m, 3, 3, 3)``, the contact point's move over the object per relative turn across its
         normal; zeros for a finger without a pad (its contact stays a point of the object)."""
-        states = np.asarray(states, dtype=float).reshape(-1, 3, 3)
+        states = np.ascontiguousarray(states, dtype=float).reshape(-1, 3, 3)
         radii = np.asarray(radii, dtype=float)
+        if self._twin is not None:
+            kind, par, k = self._twin
+            out = np.empty(states.shape + (3,))
+            k.moves_batch(kind, par, states, radii, out)
+            return out
         pts, nrm = self._each(states)
         S = np.array([[self._shape_operator(pts[k, i], nrm[k, i]) for i in range(3)] for k in range(len(states))])
         S = S.reshape(len(states), 3, 3, 3)
