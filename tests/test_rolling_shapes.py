@@ -218,16 +218,27 @@ def test_mujoco_holds_padded_grasps_of_a_shape_above_its_rolling_kp_star_only():
     assert (~g["servo 0.8 x kp*"].held).sum() >= 7 and g["servo 1.25 x kp*"].held.sum() >= 7
 
 
+def _hex_prism(rounding: float):
+    from importlib import resources
+
+    from handsynth.hands.objects import shape_from_spec
+
+    data = resources.files("handsynth").joinpath("data/objects")
+    return shape_from_spec(f"mesh:file={data}/hex-prism-40x60mm.stl,scale=12.5,rounding={rounding}")[0]
+
+
 @pytest.mark.parametrize("shape", [Ellipsoid((0.3, 0.2, 0.25)), Box((0.5, 0.4, 0.3), 0.05), Cylinder(0.25, 0.6, 0.05),
-                                   Cylinder(0.2, 0.8, 0.2)], ids=lambda s: s.kind)  # fmt: skip
+                                   Cylinder(0.2, 0.8, 0.2), _hex_prism(0.02)], ids=lambda s: s.kind)  # fmt: skip
 def test_the_compiled_twin_of_a_shape_is_its_reference(shape):
-    """engines.object_kernels against hands.objects (the Python reference, ``compiled=False``) at
+    """engines.object_kernels against hands.objects (the Python reference, no ``kernels``) at
     40 random points: surface points and normals (O1), R1's moves and rates, and R2's roll, to
-    1e-13. The twin is what rolling paths and their checks use."""
+    1e-13. The twin is what the fast engine's rolling paths and holding terms use; the NumPy
+    engine asks the reference (their paths agree: the engines' test above)."""
+    from handsynth.engines._numba_cache import object_kernels
     from handsynth.hands.objects import ShapeContacts
 
     rng = np.random.default_rng(3)
-    twin, ref = ShapeContacts(shape, compiled=True), ShapeContacts(shape, compiled=False)
+    twin, ref = ShapeContacts(shape, object_kernels()), ShapeContacts(shape)
     assert twin._twin is not None and ref._twin is None
     X = 0.3 * rng.normal(size=(40, 3, 3))
     pa, na = twin.surface(X)

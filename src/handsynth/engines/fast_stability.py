@@ -18,7 +18,7 @@ from ..hands.hand import Hand
 from ..model.kinematics import as_hand, contact_normals, contact_points
 from ..model.rolling import rolling_surface
 from ..model.stability import CONE_ANGLES, CONE_REFINE, Stability, check_servo_stiffness
-from ._numba_cache import call, compile_notice, rolling_kernels, stability_kernels
+from ._numba_cache import call, compile_notice, object_kernels, rolling_kernels, stability_kernels
 from .packing import _MODES, pack_geometry
 
 __all__ = ["grasp_stability_fast", "rolling_terms_fast", "COMPILE_SECONDS"]
@@ -96,7 +96,7 @@ def grasp_stability_fast(
     cos0, sin0, cosf, sinf = _cone_tables()
     positions = np.ascontiguousarray(grid.positions)
     if h.has_pads if rolling is None else rolling:  # the contacts roll (M9-M10)
-        surface = rolling_surface(h)
+        surface = rolling_surface(h, object_kernels())
         own = surface.states(h.contact_array, h.normal_array)[None]
         kt = surface.kernel_terms(own, h.tip_radii)
         T = np.broadcast_to(kt["T"], (len(offsets), 3, 3, 3))
@@ -136,7 +136,7 @@ def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, opti
     p = np.ascontiguousarray(p, dtype=float).reshape(-1, 3)
     R = np.ascontiguousarray(R, dtype=float).reshape(-1, 3, 3)
     n = len(p)
-    surface = rolling_surface(h)
+    surface = rolling_surface(h, object_kernels())
     own = surface.states(h.contact_array, h.normal_array)
     nu = np.broadcast_to(own, (n, 3, 3)) if contacts is None else np.reshape(contacts, (n, 3, 3))
     par = np.zeros(sk.NPAR)

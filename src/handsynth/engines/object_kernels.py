@@ -8,7 +8,11 @@ written again in floats (the tests compare them at random points), and a shape w
 
 - ``KIND_ELLIPSOID``: ``par = (a, b, c)``, the semi-axes;
 - ``KIND_CYLINDER``: ``par = (radius, length, e)``, along z, its rims rounded by ``e``;
-- ``KIND_BOX``: ``par = (hx, hy, hz, e)``, the half-sides, its edges rounded by ``e``.
+- ``KIND_BOX``: ``par = (hx, hy, hz, e)``, the half-sides, its edges rounded by ``e``;
+- ``KIND_MESH``: ``par = (F, e, extent, n_1 .. n_F (3 each), b_1 .. b_F, V, v_1 .. v_V (3 each))``,
+  a convex hull's faces ``n_f . x <= b_f``, its edges rounded by ``e``, and its core's vertices;
+  the core's nearest point by faces, then edges (two planes), then vertices, the nearest of
+  the candidates inside the core (a hull of at most ``objects.MESH_TWIN_FACES`` faces).
 
 ``NEAR`` is the reference's ``_NEAR``: a point within it (relative to the shape's extent) of
 the core is on it, and takes the face's normal.
@@ -21,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-KIND_ELLIPSOID, KIND_CYLINDER, KIND_BOX = 1, 2, 3
+KIND_ELLIPSOID, KIND_CYLINDER, KIND_BOX, KIND_MESH = 1, 2, 3, 4
 NEAR = 1e-9
 EDGE = 1e-9
 _JIT = {"cache": True, "fastmath": False, "error_model": "numpy", "nogil": True}
@@ -29,6 +33,8 @@ _JIT = {"cache": True, "fastmath": False, "error_model": "numpy", "nogil": True}
 
 @njit(**_JIT)
 def _extent(kind, par):
+    if kind == KIND_MESH:
+        return par[2]
     if kind == KIND_ELLIPSOID:
         return max(par[0], max(par[1], par[2]))
     if kind == KIND_CYLINDER:
@@ -37,8 +43,85 @@ def _extent(kind, par):
 
 
 @njit(**_JIT)
+def _mesh_feasible(par, F, e, tol, y0, y1, y2):
+    for f in range(F):
+        if par[3 + 3 * f] * y0 + par[4 + 3 * f] * y1 + par[5 + 3 * f] * y2 - (par[3 + 3 * F + f] - e) > tol:
+            return False
+    return True
+
+
+@njit(**_JIT)
+def _mesh_core_closest(par, x0, x1, x2, y):
+    """The core polytope's point nearest ``x`` (outside it) into ``y``: the nearest feasible of
+    the face projections, the edge (two-plane) projections and the vertices."""
+    F, e = int(par[0]), par[1]
+    tol = 1e-12 * max(1.0, par[2])
+    ob = 3 + 3 * F
+    best = 1e300
+    for f in range(F):
+        a0, a1, a2 = par[3 + 3 * f], par[4 + 3 * f], par[5 + 3 * f]
+        s_f = a0 * x0 + a1 * x1 + a2 * x2 - (par[ob + f] - e)
+        if s_f > 0:
+            z0, z1, z2 = x0 - s_f * a0, x1 - s_f * a1, x2 - s_f * a2
+            if _mesh_feasible(par, F, e, tol, z0, z1, z2):
+                d = s_f * s_f
+                if d < best:
+                    best, y[0], y[1], y[2] = d, z0, z1, z2
+    for f in range(F):
+        a0, a1, a2 = par[3 + 3 * f], par[4 + 3 * f], par[5 + 3 * f]
+        sa = a0 * x0 + a1 * x1 + a2 * x2 - (par[ob + f] - e)
+        for g in range(f + 1, F):
+            c0, c1, c2 = par[3 + 3 * g], par[4 + 3 * g], par[5 + 3 * g]
+            sc = c0 * x0 + c1 * x1 + c2 * x2 - (par[ob + g] - e)
+            ac = a0 * c0 + a1 * c1 + a2 * c2
+            det = 1.0 - ac * ac
+            if det < 1e-12:
+                continue  # parallel faces
+            la, lc = (sa - ac * sc) / det, (sc - ac * sa) / det
+            z0, z1, z2 = x0 - la * a0 - lc * c0, x1 - la * a1 - lc * c1, x2 - la * a2 - lc * c2
+            if _mesh_feasible(par, F, e, tol, z0, z1, z2):
+                d = (x0 - z0) ** 2 + (x1 - z1) ** 2 + (x2 - z2) ** 2
+                if d < best:
+                    best, y[0], y[1], y[2] = d, z0, z1, z2
+    ov = ob + F
+    V = int(par[ov])
+    for v in range(V):
+        z0, z1, z2 = par[ov + 1 + 3 * v], par[ov + 2 + 3 * v], par[ov + 3 + 3 * v]
+        d = (x0 - z0) ** 2 + (x1 - z1) ** 2 + (x2 - z2) ** 2
+        if d < best:
+            best, y[0], y[1], y[2] = d, z0, z1, z2
+
+
+@njit(**_JIT)
+def _mesh_closest(par, x0, x1, x2, y, n):
+    F, e = int(par[0]), par[1]
+    ob = 3 + 3 * F
+    inside, kmax, smax = True, 0, -1e300
+    for f in range(F):
+        t = par[3 + 3 * f] * x0 + par[4 + 3 * f] * x1 + par[5 + 3 * f] * x2
+        if t - (par[ob + f] - e) > 0:
+            inside = False
+        if t - par[ob + f] > smax:
+            smax, kmax = t - par[ob + f], f
+    if not inside:
+        _mesh_core_closest(par, x0, x1, x2, y)
+        d0, d1, d2 = x0 - y[0], x1 - y[1], x2 - y[2]
+        dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        if dist > NEAR * par[2]:
+            n[0], n[1], n[2] = d0 / dist, d1 / dist, d2 / dist
+            y[0], y[1], y[2] = y[0] + e * n[0], y[1] + e * n[1], y[2] + e * n[2]
+            return
+    # inside the core, or on its boundary: the face ``x`` is nearest (farthest out of)
+    n[0], n[1], n[2] = par[3 + 3 * kmax], par[4 + 3 * kmax], par[5 + 3 * kmax]
+    y[0], y[1], y[2] = x0 - smax * n[0], x1 - smax * n[1], x2 - smax * n[2]
+
+
+@njit(**_JIT)
 def closest(kind, par, x0, x1, x2, y, n):
     """(O1) The surface point nearest ``(x0, x1, x2)`` into ``y`` (3,) and its normal into ``n``."""
+    if kind == KIND_MESH:
+        _mesh_closest(par, x0, x1, x2, y, n)
+        return
     if kind == KIND_ELLIPSOID:
         a, b, c = par[0] * par[0], par[1] * par[1], par[2] * par[2]
         if abs(x0 * x0 / a + x1 * x1 / b + x2 * x2 / c - 1.0) < 1e-15:
@@ -171,6 +254,36 @@ def shape_operator(kind, par, y, n, S):
                     for b in range(3):
                         t += P[i, a] * M[a, b] * P[b, j]
                 S[i, j] = t
+        return
+    if kind == KIND_MESH:  # a face 0, an edge 1/e across it, a vertex P / e
+        F, e = int(par[0]), par[1]
+        if e == 0:
+            return
+        ob = 3 + 3 * F
+        tol = 1e-9 * max(1.0, par[2])
+        q0, q1, q2 = y[0] - e * n[0], y[1] - e * n[1], y[2] - e * n[2]
+        count, f0, f1 = 0, -1, -1
+        for f in range(F):
+            t = par[3 + 3 * f] * q0 + par[4 + 3 * f] * q1 + par[5 + 3 * f] * q2 - (par[ob + f] - e)
+            if abs(t) <= tol:
+                if count == 0:
+                    f0 = f
+                elif count == 1:
+                    f1 = f
+                count += 1
+        if count <= 1:
+            return
+        t0, t1, t2 = 0.0, 0.0, 0.0
+        if count == 2:
+            a0, a1, a2 = par[3 + 3 * f0], par[4 + 3 * f0], par[5 + 3 * f0]
+            c0, c1, c2 = par[3 + 3 * f1], par[4 + 3 * f1], par[5 + 3 * f1]
+            t0, t1, t2 = a1 * c2 - a2 * c1, a2 * c0 - a0 * c2, a0 * c1 - a1 * c0
+            m = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+            t0, t1, t2 = t0 / m, t1 / m, t2 / m
+        tv = (t0, t1, t2)
+        for i in range(3):
+            for j in range(3):
+                S[i, j] = ((1.0 if i == j else 0.0) - n[i] * n[j] - tv[i] * tv[j]) / e
         return
     # the box: a face 0, an edge 1/e across it, a vertex 1/e both ways (P D P / e)
     e = par[3]

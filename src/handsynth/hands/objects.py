@@ -47,6 +47,9 @@ NORMAL_AGREE = 1e-6
 """Given normals agree with the shape's when within this angle (rad)."""
 _EDGE = 1e-9
 """A core point within this of a second face (relative to the shape's size) is on an edge."""
+MESH_TWIN_FACES = 48
+"""The most faces of a mesh with a compiled twin: its core's nearest point looks at every pair of
+faces (``engines.object_kernels``); a larger hull is asked here, through trimesh."""
 _NEAR = 1e-9
 """A point within this of the core (relative to the shape's size) is on it: its normal is the
 face's, not the direction from the core, which rounding makes arbitrary there (a sharp shape's
@@ -717,6 +720,14 @@ class ConvexMesh(Shape):
             return (P - np.outer(along, along)) / self.rounding
         return P / self.rounding  # a vertex
 
+    def kernel_shape(self) -> tuple[int, np.ndarray] | None:
+        N, b = self._normals, self._offsets  # type: ignore[attr-defined]
+        if len(N) > MESH_TWIN_FACES:
+            return None  # its core's nearest point by every pair of faces would cost more than trimesh's
+        V = np.asarray(self._core_vertices, dtype=float)  # type: ignore[attr-defined]
+        return 4, np.concatenate([[len(N), self.rounding, self._extent], np.asarray(N, float).reshape(-1),  # type: ignore[attr-defined]
+                                  np.asarray(b, float), [len(V)], V.reshape(-1)])  # fmt: skip
+
     def sharp(self, point: Any) -> str | None:
         if self.rounding > 0:
             return None
@@ -1024,20 +1035,15 @@ class ShapeContacts(RollingContacts):
     points, normals and curvatures several times (each round of its fixed point starts from the
     step's contacts, and a rolled contact is asked for again as the next guess)."""
 
-    def __init__(self, shape: Shape, compiled: bool = True) -> None:
+    def __init__(self, shape: Shape, kernels: Any = None) -> None:
         self.shape = shape
         self._points: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self._curvature: dict[bytes, np.ndarray] = {}
-        self._twin = shape.kernel_shape() if compiled else None
-        """``(kind, par, kernels)`` of the shape's compiled twin (engines.object_kernels), or None:
-        the methods here, written in Python (the reference the tests compare the twin with)."""
-        if self._twin is not None:
-            try:
-                from ..engines._numba_cache import object_kernels
-
-                self._twin = (*self._twin, object_kernels())
-            except ImportError:  # no Numba: the reference
-                self._twin = None
+        twin = shape.kernel_shape() if kernels is not None else None
+        self._twin = None if twin is None else (*twin, kernels)
+        """``(kind, par, kernels)`` of the shape's compiled twin (``kernels``: the module
+        ``engines.object_kernels``, which the fast engine passes in), or None: the methods here,
+        in Python, the reference (the NumPy engine's, and the tests' comparison)."""
 
     def _closest(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`Shape.closest`, remembered; a surface point it returns maps to itself (O1 is
@@ -1174,12 +1180,14 @@ class ShapeContacts(RollingContacts):
         return ""
 
 
-def rolling_contacts(shape: Shape | None, contacts: np.ndarray, normals: np.ndarray) -> RollingContacts:
+def rolling_contacts(shape: Shape | None, contacts: np.ndarray, normals: np.ndarray,
+                     kernels: Any = None) -> RollingContacts:  # fmt: skip
     """The rolling model's view of the object (:class:`RollingContacts`): a hand's ``shape`` (None
     or a :class:`Sphere`: the paper's ball through its contacts, which must then lie on one
-    sphere with radial normals) and its ``contacts`` and ``normals`` ``(3, 3)``."""
+    sphere with radial normals) and its ``contacts`` and ``normals`` ``(3, 3)``; ``kernels``: the
+    shapes' compiled twin (``engines.object_kernels``; None: the Python reference)."""
     if shape is not None and not isinstance(shape, Sphere):
-        return ShapeContacts(shape)
+        return ShapeContacts(shape, kernels)
     ct, nm = np.asarray(contacts, dtype=float), np.asarray(normals, dtype=float)
     rho = np.linalg.norm(ct, axis=1)
     if np.ptp(rho) > 1e-9 * rho.max() or not np.allclose(nm, ct / rho[:, None], atol=1e-9):

@@ -89,7 +89,12 @@ class _System:
         if self.rolling:
             from ..model.rolling import rolling_surface
 
-            self.surface = rolling_surface(self.h)  # the object the pads roll on (M7, R1-R4)
+            twin = None
+            if engine == "fast":  # the shapes' compiled twin; the reference engine asks them in Python
+                from ..engines._numba_cache import object_kernels
+
+                twin = object_kernels()
+            self.surface = rolling_surface(self.h, twin)  # the object the pads roll on (M7, R1-R4)
             self.pad_frames = [(f.tip_radius, *map(tuple, np.array([f.k, f.w0, f.v0], dtype=float).tolist()))
                                for f in self.h.fingers]  # (r, k, w0, v0) of each finger, in floats  # fmt: skip
         self._own = self.h  # the hand as described: reset_contacts restores it

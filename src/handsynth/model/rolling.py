@@ -30,6 +30,7 @@ This is the NumPy reference, pose by pose; the object must be a sphere with radi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -56,11 +57,12 @@ SLACK = 1e-3
 pose on a limit keeps its neighbours (the manipulation solver's ``SOLVER_SLACK``)."""
 
 
-def rolling_surface(h: Hand) -> RollingContacts:
+def rolling_surface(h: Hand, kernels: Any = None) -> RollingContacts:
     """The object as the rolling model asks of it (:func:`handsynth.hands.objects.rolling_contacts`):
-    the paper's sphere through the contacts, or the hand's shape (R1-R4)."""
+    the paper's sphere through the contacts, or the hand's shape (R1-R4); ``kernels`` the shapes'
+    compiled twin (the fast engine's; None: the Python reference)."""
     try:
-        return rolling_contacts(h.object, h.contact_array, h.normal_array)
+        return rolling_contacts(h.object, h.contact_array, h.normal_array, kernels)
     except ParameterError as exc:
         raise ParameterError(f"hand {h.name!r}: {exc}") from None
 
