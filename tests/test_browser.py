@@ -126,6 +126,40 @@ def test_exported_html_loads_offline_with_the_right_counts_and_moves_the_hand(br
     assert _errors(browser) == []
 
 
+def test_exported_html_draws_the_shape_and_turns_it_with_the_picked_pose(browser, tmp_path, capsys):
+    """Issue 40: the standalone page of a hand holding a box draws the box's surface (not the
+    contacts' triangle), and a click moves it to the picked pose, turned: each vertex at
+    ``p + R v`` of that position's representative orientation, the tips on its surface."""
+    from handsynth.hands.objects import Box
+
+    page = tmp_path / "box.html"
+    code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--object", "box:sides=0.5/0.5/0.5,rounding=0.05",
+                           "--html", str(page))  # fmt: skip
+    assert code == 0, err
+    browser.get(page.as_uri())
+    _wait(lambda: browser.execute_script("return document.querySelector('.gtitle') !== null"), what="the plot")
+    k = 7
+    browser.execute_script(
+        "document.getElementById('handsynth-plot').emit('plotly_click', {points: [{customdata: arguments[0]}]})", k
+    )
+    _wait(lambda: browser.find_element("id", "handsynth-picked").text.startswith("picked"), what="a pick")
+    trace = browser.execute_script(
+        "var g = document.getElementById('handsynth-plot'); var t = g.data.find(d => d.name === 'object');"
+        "return {type: t.type, x: t.x, y: t.y, z: t.z}")  # fmt: skip
+    assert trace["type"] == "mesh3d" and len(trace["x"]) > 300
+    H = browser.execute_script("return {p: window.HANDSYNTH.positions[arguments[0]], "
+                               "R: window.HANDSYNTH.rotations[arguments[0]], v: window.HANDSYNTH.surface, "
+                               "t: window.HANDSYNTH.tips[arguments[0]]}", k)  # fmt: skip
+    drawn = np.stack([trace["x"], trace["y"], trace["z"]], axis=1)
+    assert np.allclose(drawn, np.asarray(H["v"]) @ np.asarray(H["R"]).T + H["p"], atol=1e-9)
+    box = Box((0.5, 0.5, 0.5), 0.05)
+    for tip in H["t"]:  # the tips touch the box at the picked pose
+        local = np.asarray(H["R"]).T @ (np.asarray(tip) - H["p"])
+        assert abs(box.signed_distance(local)) < 1e-4
+    browser.save_screenshot(str(SHOTS / "html-page-box.png"))
+    assert _errors(browser) == []
+
+
 def test_reach_html_shows_the_lattice_and_merlets_workspaces(browser, tmp_path, capsys):
     """``reach --method lattice --dexterous ... --orientation ... --html`` (issue 30 item 2): the page
     loads offline, its traces hold the reached positions and the two workspaces' positions with

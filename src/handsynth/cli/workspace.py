@@ -411,7 +411,7 @@ def run(args: argparse.Namespace) -> int:
         kp = (args.kp or VIEW_SERVO_STIFFNESS) if args.stability else None
         views = workspace_views(result, design, params, options, kp=kp)
         shorthand = f"Pr {design.Pr:g}, l {design.l:g}, Or {design.Or:g}, alpha {design.alpha:.4g}, " \
-            f"beta {design.beta:.4g}" if isinstance(design, HandDesign) else design.name  # fmt: skip
+            f"beta {design.beta:.4g}" if isinstance(design, HandDesign) else _general_label(design)  # fmt: skip
         name = (
             args.hand
             or (args.urdf and Path(args.urdf).name)

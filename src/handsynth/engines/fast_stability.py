@@ -99,9 +99,10 @@ def grasp_stability_fast(
         surface = rolling_surface(h, object_kernels())
         own = surface.states(h.contact_array, h.normal_array)[None]
         kt = surface.kernel_terms(own, h.tip_radii)
-        T = np.broadcast_to(kt["T"], (len(offsets), 3, 3, 3))
-        if np.any(T):  # a shape's moves, turned to each orientation's world frame (R4)
+        if np.any(kt["T"]):  # a shape's moves, turned to each orientation's world frame (R4)
             T = np.ascontiguousarray(np.einsum("mxa,iab,myb->mixy", grid.rotations, kt["T"][0], grid.rotations))
+        else:  # the sphere's: zeros, C-ordered as a shape's (one compiled specialization, not two)
+            T = np.zeros((len(offsets), 3, 3, 3))
         with compile_notice("the fast engine's rolling stability kernel", ROLLING_COMPILE_SECONDS):
             call(rolling_kernels().rolling_stability, geo, _MODES[options.theta1_mode], positions, offsets, normals,
                  idx, kt["rho"], kt["coef"], T, kt["own"], par, cos0, sin0, cosf, sinf, BLOCK, res)  # fmt: skip
@@ -144,10 +145,10 @@ def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, opti
     kt = surface.kernel_terms(np.array(nu, dtype=float), h.tip_radii, R)
     out = {"ok": np.zeros(n, bool), "K": np.empty((n, 6, 6)), "dlam": np.empty((n, 3, 3, 6)),
            "lam": np.empty((n, 3, 3)), "tau_a": np.empty((n, 6)), "Jp": np.empty((n, 9, 6))}  # fmt: skip
+    T = np.ascontiguousarray(np.broadcast_to(kt["T"], (n, 3, 3, 3)))  # C-ordered: one compiled specialization
     with compile_notice("the fast engine's rolling stability kernel", ROLLING_COMPILE_SECONDS):
         call(rolling_kernels().rolling_terms, pack_geometry(h, options), _MODES[options.theta1_mode], p, R,
-             kt["nu"], kt["nrm"], kt["scale"], kt["rho"], kt["coef"], np.broadcast_to(kt["T"], (n, 3, 3, 3)),
-             kt["own"], par, *_cone_tables(), out["ok"], out["K"], out["dlam"], out["lam"], out["tau_a"],
-             out["Jp"])  # fmt: skip
+             kt["nu"], kt["nrm"], kt["scale"], kt["rho"], kt["coef"], T, kt["own"], par, *_cone_tables(), out["ok"],
+             out["K"], out["dlam"], out["lam"], out["tau_a"], out["Jp"])  # fmt: skip
     out["H"] = 0.5 * (out["K"] + np.swapaxes(out["K"], 1, 2))
     return out

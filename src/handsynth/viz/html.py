@@ -37,7 +37,13 @@ _SCRIPT = """
       idx.push(H.traces['finger' + (i + 1)]);
     }
     var p = H.positions[k];
-    if (H.radius !== null) {
+    if (H.surface !== null) {  // a shape (issue 40): its surface turned with the object, p + R v
+      var R = H.rotations[k];
+      [0, 1, 2].forEach(function (a) {
+        var out = H.surface.map(function (v) { return p[a] + R[a][0] * v[0] + R[a][1] * v[1] + R[a][2] * v[2]; });
+        [xs, ys, zs][a].push(out);
+      });
+    } else if (H.radius !== null) {
       xs.push(H.sphere[0].map(function (v) { return p[0] + H.radius * v; }));
       ys.push(H.sphere[1].map(function (v) { return p[1] + H.radius * v; }));
       zs.push(H.sphere[2].map(function (v) { return p[2] + H.radius * v; }));
@@ -129,6 +135,8 @@ def write_html(views: WorkspaceViews, path: str | Path, summary: dict[str, Any],
         "tips": _rounded(views.tips),
         "forces": forces,
         "radius": views.object_radius,
+        "surface": None if views.object_surface is None else _rounded(views.object_surface[0]),
+        "rotations": None if views.rotations is None else _rounded(views.rotations),
         "sphere": [_rounded(sx), _rounded(sy), _rounded(sz)],
         "scale": force_scale(views),
         "step": views.step,
