@@ -7,6 +7,7 @@ from __future__ import annotations
 import base64
 import json
 import os
+import re
 import threading
 import time
 import urllib.error
@@ -317,7 +318,8 @@ def test_a_pages_entries_are_its_own_and_their_keys_cannot_be_guessed(explorer):
         status, out, _ = a.call("upload.contents", _upload(mine, "private.toml"))
         assert status == 200 and "general hand private" in out["hand-note.children"], out
         keys.append(out["general-key.data"])
-    assert keys[0] != keys[1] and all(len(k) == 24 and not k.startswith("v") for k in keys)
+    # random, not v1, v2, ... (a random key may itself start with "v": 1 in 64 did, flakily)
+    assert keys[0] != keys[1] and all(len(k) == 24 and not re.fullmatch(r"v\d+", k) for k in keys)
     grid = {"grid.value": "coarse", **{f"in-{k}.value": v for k, v in dict(
         pr="1.5", l="0.5", alpha="pi/3", beta="pi/3", kr="7", tr="0.9", k2="0.5", mu="0.7", kp="",
         **{"or": "0.5"}).items()}}  # fmt: skip

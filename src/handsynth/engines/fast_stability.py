@@ -145,7 +145,7 @@ def rolling_terms_fast(hand: Hand | HandDesign, params: ManipulationParams, opti
     kt = surface.kernel_terms(np.array(nu, dtype=float), h.tip_radii, R)
     out = {"ok": np.zeros(n, bool), "K": np.empty((n, 6, 6)), "dlam": np.empty((n, 3, 3, 6)),
            "lam": np.empty((n, 3, 3)), "tau_a": np.empty((n, 6)), "Jp": np.empty((n, 9, 6))}  # fmt: skip
-    T = np.ascontiguousarray(np.broadcast_to(kt["T"], (n, 3, 3, 3)))  # C-ordered: one compiled specialization
+    T = np.array(np.broadcast_to(kt["T"], (n, 3, 3, 3)), order="C")  # C-ordered, writable: one specialization
     with compile_notice("the fast engine's rolling stability kernel", ROLLING_COMPILE_SECONDS):
         call(rolling_kernels().rolling_terms, pack_geometry(h, options), _MODES[options.theta1_mode], p, R,
              kt["nu"], kt["nrm"], kt["scale"], kt["rho"], kt["coef"], T, kt["own"], par, *_cone_tables(), out["ok"],

@@ -494,10 +494,11 @@ def _roll(sys: _System, nu: np.ndarray, q0: np.ndarray, q1: np.ndarray, R0: np.n
     after a step from joint angles ``q0`` and orientation ``R0`` to ``q1``, ``R1``, by rolling
     without slipping (M7, R2): on the sphere ``d nu_i = R^T (r_i (dtheta_f,i - dtheta_o) x n_i) /
     (rho_i + r_i)``, with the object's turn ``dtheta_o = log(R1 R0^T)``, finger ``i``'s distal
-    link's ``dtheta_f,i = k_i dtheta_i1 + w_i (dtheta_i2 + dtheta_i3)`` and ``R``, ``n_i`` and
-    ``w_i = R_k(theta_i1) w0_i`` at the step's midpoint (second order); on another shape the
-    contact point's move ``(S + I/r)^-1`` of the relative turn across ``n`` (R2). A finger
-    without a pad keeps its contact."""
+    link's ``dtheta_f,i = k_i dtheta_i1 + w_i (dtheta_i2 + dtheta_i3)``, ``R`` and
+    ``w_i = R_k(theta_i1) w0_i`` at the step's midpoint and ``n_i`` at its start (first order in
+    the contact's place, docs/model.md R2; today's arithmetic, kept to the bit); on another shape
+    the contact point's move ``(S + I/r)^-1`` of the relative turn across ``n``, all at the
+    step's midpoint (second order, R2). A finger without a pad keeps its contact."""
     d_o = _log(R1 @ R0.T)
     Rm = _expm1(0.5 * d_o) @ R0
     a, b = q0.reshape(3, 3).tolist(), q1.reshape(3, 3).tolist()
