@@ -114,7 +114,7 @@ def main() -> None:
         _rolling_speed(hands, params, options, args.repeat)
         return
     if args.pads:
-        _padded_holding(args, params)
+        _holding(args, params, args.pads)
         return
     workspace(hands["sphere"], params, hs.get_grid("coarse"), options, detail=False)  # compile
     base = {}
@@ -129,56 +129,42 @@ def main() -> None:
               f"{ts:>12.3f} {ts / base['s']:>6.2f}")  # fmt: skip
     if args.no_mujoco:
         return
-    from handsynth.interop.mujoco_check import check_holding, contact_normal_error
+    from handsynth.interop.mujoco_check import contact_normal_error
 
     for name, h in list(hands.items())[1:]:
         worst, found, placed = contact_normal_error(h, params, options, "coarse", poses=20)
         print(f"MuJoCo's normals, {name}: {found} contacts at {placed} poses, worst {worst:.4f} deg")
-    from handsynth.hands.handfile import load_hand
-
-    table3 = load_hand("paper-table3-best")
-    for hand_name, hand, hp in (("symmetric", hs.SYMMETRIC_HAND, params), ("Table 3's best", table3.hand,
-                                                                           table3.params())):  # fmt: skip
-        factor = float(np.linalg.norm(as_hand(hand).contact_array[0])) / 0.25  # its own ball's radius
-        for name, spec in list(SHAPES.items()):
-            t0 = time.perf_counter()
-            try:
-                check = check_holding(shaped(hand, scaled(spec, factor)), hp, grid=args.grid, samples=args.samples,
-                                      seed=1, settle=0.3, tip_radius=0.001, factors=(0.8, 1.25),
-                                      contacts="rigid")  # fmt: skip
-            except hs.ParameterError as exc:
-                print(f"holding, {hand_name}, {name}: {exc}")
-                continue
-            g = {x.name: x for x in check.groups}
-            lo, hi = g["servo 0.8 x kp*"], g["servo 1.25 x kp*"]
-            print(f"holding, {hand_name}, {name}: lost at 0.8 kp* {int((~lo.held).sum())}/{lo.n} "
-                  f"({100 * float(np.mean(~lo.held)):.0f} %), held at 1.25 kp* {int(hi.held.sum())}/{hi.n} "
-                  f"({100 * float(np.mean(hi.held)):.0f} %) [{time.perf_counter() - t0:.0f} s]",
-                  flush=True)  # fmt: skip
+    _holding(args, params)
 
 
-def _padded_holding(args, params) -> None:
-    """Part 3 with pads of ``args.pads`` on each shape: held at 1.25 kp* and lost at 0.8 kp* (kp*
-    of the rolling model on the shape, R4), ``args.samples`` poses per shape and hand."""
+def _holding(args, params, pads: float = 0.0) -> None:
+    """Part 3: for the symmetric hand and Table 3's best, ``args.samples`` under-actuated poses per
+    shape (scaled to each hand's own ball) held at 0.8 and 1.25 kp*. Point contacts (``pads`` 0):
+    rigid contacts, tips of 0.001 L, 0.3 s; with pads of ``pads`` rolling on each shape (kp* of
+    R4): MuJoCo's export contacts and its own settle time, as ``bench_holding.py --pads``."""
     from handsynth.hands.handfile import load_hand
     from handsynth.interop.mujoco_check import check_holding
 
     table3 = load_hand("paper-table3-best")
-    print(f"pads of {args.pads:g} L, {args.samples} poses a shape and hand, MuJoCo's export contacts")
+    label = "holding with pads" if pads else "holding"
+    options = {} if pads else {"settle": 0.3, "tip_radius": 0.001, "contacts": "rigid"}
+    if pads:
+        print(f"pads of {pads:g} L, {args.samples} poses a shape and hand, MuJoCo's export contacts")
     for hand_name, hand, hp in (("symmetric", hs.SYMMETRIC_HAND, params), ("Table 3's best", table3.hand,
                                                                            table3.params())):  # fmt: skip
-        factor = float(np.linalg.norm(as_hand(hand).contact_array[0])) / 0.25
+        factor = float(np.linalg.norm(as_hand(hand).contact_array[0])) / 0.25  # its own ball's radius
         for name, spec in SHAPES.items():
             t0 = time.perf_counter()
             try:
-                h = shaped(hand, scaled(spec, factor)).with_pads(args.pads)
-                check = check_holding(h, hp, grid=args.grid, samples=args.samples, seed=1, factors=(0.8, 1.25))
+                h = shaped(hand, scaled(spec, factor))
+                check = check_holding(h.with_pads(pads) if pads else h, hp, grid=args.grid, samples=args.samples,
+                                      seed=1, factors=(0.8, 1.25), **options)  # fmt: skip
             except hs.ParameterError as exc:
-                print(f"holding with pads, {hand_name}, {name}: {exc}")
+                print(f"{label}, {hand_name}, {name}: {exc}")
                 continue
             g = {x.name: x for x in check.groups}
             lo, hi = g["servo 0.8 x kp*"], g["servo 1.25 x kp*"]
-            print(f"holding with pads, {hand_name}, {name}: lost at 0.8 kp* {int((~lo.held).sum())}/{lo.n} "
+            print(f"{label}, {hand_name}, {name}: lost at 0.8 kp* {int((~lo.held).sum())}/{lo.n} "
                   f"({100 * float(np.mean(~lo.held)):.0f} %), held at 1.25 kp* {int(hi.held.sum())}/{hi.n} "
                   f"({100 * float(np.mean(hi.held)):.0f} %) [{time.perf_counter() - t0:.0f} s]",
                   flush=True)  # fmt: skip

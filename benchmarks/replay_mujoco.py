@@ -125,6 +125,17 @@ def main() -> None:
             print(f"  {key[0]} {key[1]} (model turns {turn:.1f} deg): " + ", ".join(row))
 
 
+def _point_start(name: str, params_of, kp: float):
+    """A hand file's point-contact hand and its central grasp: ``(options, actuation, params,
+    hand, grasp, start pose)`` (the pose as ``x, y, z, rx, ry, rz``: where the padded hands start)."""
+    hf = load_hand(name)
+    opt = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
+    act, params = hf.actuation or INDEPENDENT, params_of(hf)
+    point = hs.Hand.from_design(hf.hand) if isinstance(hf.hand, hs.HandDesign) else hf.hand
+    g = mp.start_grasp(point, params=params, options=opt, actuation=act, kp=kp)
+    return opt, act, params, point, g, list(g.p) + list(_log(g.R))
+
+
 def rolling(kp: float, pace: float, params_of, stiff: bool = False) -> None:
     """``--rolling``: the table of issue 29 item 5 (``params_of(hand_file)``: the hand's Kr, Tr;
     ``stiff``: stiffer MuJoCo contacts)."""
@@ -134,12 +145,7 @@ def rolling(kp: float, pace: float, params_of, stiff: bool = False) -> None:
           "| pos err point / rolling (% L) | rolling within |\n|---|---|---|---|---|---|---|")  # fmt: skip
     ok = total = 0
     for name, cases in CASES.items():
-        hf = load_hand(name)
-        opt = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
-        act, params = hf.actuation or INDEPENDENT, params_of(hf)
-        point = hs.Hand.from_design(hf.hand) if isinstance(hf.hand, hs.HandDesign) else hf.hand
-        g = mp.start_grasp(point, params=params, options=opt, actuation=act, kp=kp)
-        start = list(g.p) + list(_log(g.R))
+        opt, act, params, point, g, start = _point_start(name, params_of, kp)
         for path in cases:
             tr0 = mp.follow(point, g, path, params=params, options=opt, actuation=act, kp=kp)
             for r in (0.02, 0.05, 0.08):
@@ -175,12 +181,7 @@ def shapes(kp: float, pace: float, params_of) -> None:
           "| sphere model: steps, turn | MuJoCo err (deg, % L) |\n|---|---|---|---|---|---|---|---|---|")  # fmt: skip
     ok = total = 0
     for name, cases in CASES.items():
-        hf = load_hand(name)
-        opt = hs.ModelOptions(limits=hf.limits) if hf.limits is not None else hs.ModelOptions()
-        act, params = hf.actuation or INDEPENDENT, params_of(hf)
-        point = hs.Hand.from_design(hf.hand) if isinstance(hf.hand, hs.HandDesign) else hf.hand
-        g = mp.start_grasp(point, params=params, options=opt, actuation=act, kp=kp)
-        start = list(g.p) + list(_log(g.R))
+        opt, act, params, point, _, start = _point_start(name, params_of, kp)
         rho = float(np.linalg.norm(point.contact_array[0]))
         for r in (0.02, 0.05):
             a = rho - r  # the replay's ball: pads of r on an object r smaller (padded_like)

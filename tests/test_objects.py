@@ -445,15 +445,22 @@ def test_the_urdf_export_carries_the_object_and_its_import_reads_it_back(tmp_pat
     assert counts[0] == counts[1]
 
 
-def test_a_urdf_object_link_without_the_element_is_read_from_its_geometry(tmp_path, capsys):
-    """A URDF whose object link has a box but no ``<handsynth_object>``: the box is the object (a
-    sharp one, as URDF's box is); a geometry moved off the link's frame is refused in one line."""
+def _exported_without_the_element(tmp_path, capsys, spec: str):
+    """``export --format urdf --object SPEC`` (80 mm fingers), then the file without its
+    ``<handsynth_object>``: what a URDF of another tool, with only the object link's geometry, is."""
     out = tmp_path / "hand.urdf"
-    code, _, err = run_cli(capsys, "export", "--format", "urdf", "--object", "box:sides=0.5/0.5/0.5,rounding=0.05",
-                           "--finger-length", "0.08", "--out", str(out))  # fmt: skip
+    code, _, err = run_cli(capsys, "export", "--format", "urdf", "--object", spec, "--finger-length", "0.08", "--out",
+                           str(out))  # fmt: skip
     assert code == 0, err
     plain = tmp_path / "plain.urdf"
     plain.write_text("\n".join(x for x in out.read_text().splitlines() if "handsynth_object" not in x))
+    return plain
+
+
+def test_a_urdf_object_link_without_the_element_is_read_from_its_geometry(tmp_path, capsys):
+    """A URDF whose object link has a box but no ``<handsynth_object>``: the box is the object (a
+    sharp one, as URDF's box is); a geometry moved off the link's frame is refused in one line."""
+    plain = _exported_without_the_element(tmp_path, capsys, "box:sides=0.5/0.5/0.5,rounding=0.05")
     got = []
     for argv in (("--urdf", str(plain)), ("--object", "box:sides=0.5/0.5/0.5")):
         code, text, err = run_cli(capsys, "workspace", "--grid", "coarse", *argv, "--json")
@@ -473,11 +480,6 @@ def test_a_urdf_object_mesh_without_the_element_is_its_hull(tmp_path, capsys):
     """The exported ellipsoid's mesh file read without ``<handsynth_object>``: its hull (an
     icosphere scaled to the semi-axes), whose vertices the contacts sit on, so it is refused in one
     line naming the vertex (the element, which the export writes, gives the exact ellipsoid)."""
-    out = tmp_path / "hand.urdf"
-    code, _, err = run_cli(capsys, "export", "--format", "urdf", "--object", "ellipsoid:semi_axes=0.3/0.25/0.2",
-                           "--finger-length", "0.08", "--out", str(out))  # fmt: skip
-    assert code == 0, err
-    plain = tmp_path / "plain.urdf"
-    plain.write_text("\n".join(x for x in out.read_text().splitlines() if "handsynth_object" not in x))
+    plain = _exported_without_the_element(tmp_path, capsys, "ellipsoid:semi_axes=0.3/0.25/0.2")
     code, _, err = run_cli(capsys, "workspace", "--grid", "coarse", "--urdf", str(plain))
     assert code == 2 and "unrounded vertex of the mesh's hull" in err and len(err.strip().splitlines()) == 1

@@ -67,10 +67,19 @@ def test_the_pads_roll_without_slipping(point_path):
     assert tr.completed
     moved = np.linalg.norm(tr.contacts[-1] - tr.contacts[0], axis=1)
     assert (moved > 1e-3).all()  # every contact rolled along the object
+    worst = slip(tr, lambda k: dataclasses.replace(h, contacts=tuple(map(tuple, 0.2 * tr.contacts[k])),
+                                                   normals=tuple(map(tuple, tr.contacts[k]))))  # fmt: skip
+    assert worst < 0.02, worst  # first-order displacements agree; the rest is the step's square
+
+
+def slip(tr, hand_at, every: int = 10) -> float:
+    """The largest mismatch, over every ``every``-th step of the rolling path ``tr``, between the
+    object's and the pad's material points at each contact over the step, relative to the
+    object's (``hand_at(k)``: the hand with step ``k``'s contacts): 0 for rolling without
+    slipping, to first order in the step."""
     worst = 0.0
-    for k in range(0, tr.steps, 10):
-        hk = dataclasses.replace(h, contacts=tuple(map(tuple, 0.2 * tr.contacts[k])),
-                                 normals=tuple(map(tuple, tr.contacts[k])))  # fmt: skip
+    for k in range(0, tr.steps, every):
+        hk = hand_at(k)
         sol = solve_fingers(hk, hs.ModelOptions(), tr.p[k : k + 1], tr.R[k : k + 1])
         Jf = jac.finger_jacobians(hk, sol.q, sol.b, sol.c, sol.w)[0]
         dq = tr.q[k + 1] - tr.q[k]
@@ -80,7 +89,7 @@ def test_the_pads_roll_without_slipping(point_path):
             obj = (tr.p[k + 1] - tr.p[k]) + np.cross(w, c - tr.p[k])  # the object's point at c
             pad = Jf[i] @ dq[i]  # the pad's point at c
             worst = max(worst, float(np.linalg.norm(obj - pad) / np.linalg.norm(obj)))
-    assert worst < 0.02, worst  # first-order displacements agree; the rest is the step's square
+    return worst
 
 
 @pytest.mark.parametrize("side", [0.04])

@@ -16,11 +16,10 @@ from handsynth import manipulate as mp
 from handsynth.hands.hand import Hand
 from handsynth.hands.objects import Box, Cylinder, Ellipsoid
 from handsynth.manipulate.system import _log
-from handsynth.model import jacobian as jac
-from handsynth.model.kinematics import solve_fingers
 from handsynth.model.rolling import rolling_surface
 
 from .conftest import run_cli
+from .test_rolling import slip
 
 COARSE = hs.get_grid("coarse")
 PARAMS = hs.ManipulationParams(Kr=7.0, Tr=0.9)
@@ -55,20 +54,13 @@ def test_pads_roll_without_slipping_on_a_shape(start, name):
     assert tr.completed, (tr.stop, tr.stop_detail)
     assert (np.linalg.norm(tr.contacts[-1] - tr.contacts[0], axis=1) > 5e-4).all()  # they rolled
     surface = rolling_surface(h)
-    worst = 0.0
-    for k in range(0, tr.steps, 10):
+
+    def hand_at(k: int) -> Hand:
         ct, nt = surface.surface(tr.contacts[k])
         assert np.abs(np.einsum("ij,ij->i", ct - surface.project(ct), nt)).max() < 1e-12  # on the surface
-        hk = h.__class__(fingers=h.fingers, contacts=tuple(map(tuple, ct)), object=h.object, name=h.name)
-        sol = solve_fingers(hk, hs.ModelOptions(), tr.p[k : k + 1], tr.R[k : k + 1])
-        Jf = jac.finger_jacobians(hk, sol.q, sol.b, sol.c, sol.w)[0]
-        dq = tr.q[k + 1] - tr.q[k]
-        w = _log(tr.R[k + 1] @ tr.R[k].T)
-        for i in range(3):
-            c = sol.c[0, i]
-            obj = (tr.p[k + 1] - tr.p[k]) + np.cross(w, c - tr.p[k])  # the object's point at c
-            pad = Jf[i] @ dq[i]  # the pad's point at c
-            worst = max(worst, float(np.linalg.norm(obj - pad) / np.linalg.norm(obj)))
+        return h.__class__(fingers=h.fingers, contacts=tuple(map(tuple, ct)), object=h.object, name=h.name)
+
+    worst = slip(tr, hand_at)
     assert worst < 0.02, worst
 
 

@@ -955,13 +955,6 @@ class RollingContacts:
         ``R (S + I/r)^-1 R^T``)."""
         raise NotImplementedError
 
-    def moved(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """How far each contact moved over the object from states ``a`` to ``b`` ``(3, 3)``: the
-        angle (rad) between its directions from the object's centre."""
-        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        c = np.einsum("ik,ik->i", a, b) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
-        return np.arccos(np.clip(c, -1.0, 1.0))
-
 
 class BallContacts(RollingContacts):
     """The paper's sphere (M7): the states are the contacts' unit directions ``nu_i``, the
@@ -1085,16 +1078,14 @@ class ShapeContacts(RollingContacts):
         return self._each(states)
 
     def _solve(self, x: np.ndarray, n: np.ndarray, w: np.ndarray, r: float) -> np.ndarray:
-        """``(S + I/r)^-1 w`` on the tangent plane at ``x`` (normal ``n``): ``w`` ``(3,)`` or ``(3, m)``
-        (``(S + I/r + (1 - 1/r) n n^T)^-1``, the identity along ``n``; one vector by Cramer's rule)."""
+        """``(S + I/r)^-1 w`` on the tangent plane at ``x`` (normal ``n``), ``w`` ``(3,)``
+        (``(S + I/r + (1 - 1/r) n n^T)^-1``, the identity along ``n``, by Cramer's rule)."""
         S = self._shape_operator(x, n).tolist()
         c, ir = 1.0 - 1.0 / r, 1.0 / r
         n0, n1, n2 = float(n[0]), float(n[1]), float(n[2])
         A = [[S[0][0] + c * n0 * n0 + ir, S[0][1] + c * n0 * n1, S[0][2] + c * n0 * n2],
              [S[1][0] + c * n1 * n0, S[1][1] + c * n1 * n1 + ir, S[1][2] + c * n1 * n2],
              [S[2][0] + c * n2 * n0, S[2][1] + c * n2 * n1, S[2][2] + c * n2 * n2 + ir]]  # fmt: skip
-        if np.ndim(w) != 1:
-            return np.linalg.solve(np.array(A), w)
         (a, b, e), (f, g, h), (k, m, o) = A
         w0, w1, w2 = float(w[0]), float(w[1]), float(w[2])
         c0, c1, c2 = g * o - h * m, h * k - f * o, f * m - g * k  # cofactors of the first row
@@ -1125,16 +1116,8 @@ class ShapeContacts(RollingContacts):
         return out
 
     def rates(self, states: np.ndarray, W: np.ndarray, radii: np.ndarray) -> np.ndarray:
-        if self._twin is not None:  # the moves (S + I/r)^-1 in one compiled batch, then applied to W
-            A = self.moves(states, radii)  # (n, 3, 3, 3)
-            return np.einsum("kixy,kjiy->kjix", A, W)
-        out = np.zeros_like(W)
-        for k in range(W.shape[0]):
-            for i, r in enumerate(radii):
-                if r > 0:
-                    x, n = self._closest(states[k, i])
-                    out[k, :, i] = self._solve(x, n, W[k, :, i].T, r).T
-        return out
+        # R1's moves (S + I/r)^-1 in one batch, applied to W (tangent: (rel x n) turned to the object)
+        return np.einsum("kixy,kjiy->kjix", self.moves(states, radii), W)
 
     def project(self, states: np.ndarray) -> np.ndarray:
         return self._each(states)[0]

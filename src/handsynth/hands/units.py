@@ -97,19 +97,40 @@ def split_unit(text: str, units: Any, name: str | None = None) -> tuple[str, str
     return raw, None
 
 
+def _value_and_unit(text: str, units: Any, name: str) -> tuple[float, str | None]:
+    """``text``'s number (``pi`` expressions too) and its unit, one of ``units``' keys or None
+    (:func:`split_unit`); ParameterError naming ``name`` where the number is none."""
+    from ..expr import parse_number
+
+    body, unit = split_unit(text, units, name)
+    try:
+        return parse_number(body), unit
+    except ValueError as exc:
+        raise ParameterError(f"{name} = {text!r}: {exc}") from None
+
+
+def finger_length_in_metres(raw: str | float, name: str) -> float:
+    """A finger length as a spec writes it (``optimize.finger_length``, ``sweep.finger_length``):
+    metres, or a length with a unit of :data:`LENGTH_UNITS` (``"100mm"``), in
+    :data:`FINGER_LENGTH_RANGE`; ParameterError naming ``name`` otherwise."""
+    from ..expr import parse_number
+
+    if not isinstance(raw, str):
+        try:
+            return check_finger_length(parse_number(raw))
+        except ValueError as exc:
+            raise ParameterError(f"{name} = {raw!r}: {exc}") from None
+    value, unit = _value_and_unit(raw, LENGTH_UNITS, name)
+    return check_finger_length(value * (LENGTH_UNITS[unit] if unit else 1.0))
+
+
 def length_to_finger_lengths(text: str | float, finger_length: float | None, name: str) -> float:
     """A length in finger lengths: a plain number (already finger lengths), or a number with a
     unit of :data:`LENGTH_UNITS` (``6mm``) divided by ``finger_length`` (metres; None: not
     known, a ParameterError naming ``name`` and how to give one). Issue 39 item 32."""
-    from ..expr import parse_number
-
     if not isinstance(text, str):
         return float(text)
-    body, unit = split_unit(text, LENGTH_UNITS, name)
-    try:
-        value = parse_number(body)
-    except ValueError as exc:
-        raise ParameterError(f"{name} = {text!r}: {exc}") from None
+    value, unit = _value_and_unit(text, LENGTH_UNITS, name)
     if unit is None:
         return value
     if finger_length is None:
@@ -128,15 +149,9 @@ def servo_to_k2(text: str | float, scale: PhysicalScale | None, name: str) -> fl
     model's one ``kp`` holds every tendon, so a tendon stiffness needs one pulley radius for all
     three (ParameterError otherwise, and without a radius). Issue 39 item 32.
     """
-    from ..expr import parse_number
-
     if not isinstance(text, str):
         return float(text)
-    body, unit = split_unit(text, SERVO_UNITS, name)
-    try:
-        value = parse_number(body)
-    except ValueError as exc:
-        raise ParameterError(f"{name} = {text!r}: {exc}") from None
+    value, unit = _value_and_unit(text, SERVO_UNITS, name)
     if unit is None:
         return value
     if scale is None:

@@ -595,8 +595,8 @@ def _continue_rolling(sys: _System, grasp: Grasp, U: np.ndarray) -> Trajectory:
             guess, p_try, R_try = sys.surface.project(nxt), p2, R2
         if not settled and not where and err is None and change is not None and np.abs(change).max() < ROLL_FLOOR:
             settled, guess = True, rolled - change  # the contacts the step was solved at
-        where = where or (sys.surface.stuck(guess) if settled else "")
-        if where:  # R3: an unrounded edge or vertex, a sharp rim: no normal to roll over
+        if where:  # R3: an unrounded edge or vertex, a sharp rim: no normal to roll over (every
+            # guess is checked before it is solved at, the settled one too)
             sys.set_contacts(nu_c)
             stop, detail = "edge", where
             break

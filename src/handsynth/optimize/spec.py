@@ -517,17 +517,14 @@ def _slug(v: Any) -> str:
 def _finger_length(opt: dict[str, Any], hand_units: dict[str, Any] | None) -> float | None:
     """``optimize.finger_length`` (metres, or a length with its unit), else the base hand's
     ``[units] finger_length``, else None: the finger length an object's sizes in mm need."""
-    from ..hands.units import LENGTH_UNITS, check_finger_length, split_unit
+    from ..hands.units import finger_length_in_metres
 
     raw = opt.get("finger_length", (hand_units or {}).get("finger_length"))
     if raw is None:
         return None
     try:
-        if isinstance(raw, str):
-            body, unit = split_unit(raw, LENGTH_UNITS, "optimize.finger_length")
-            return check_finger_length(parse_number(body) * (LENGTH_UNITS[unit] if unit else 1.0))
-        return check_finger_length(_number("optimize.finger_length", raw))
-    except (ParameterError, ValueError) as exc:
+        return finger_length_in_metres(raw, "optimize.finger_length")
+    except ParameterError as exc:
         raise OptimizeError(f"spec: optimize.finger_length = {raw!r}: {exc}") from None
 
 

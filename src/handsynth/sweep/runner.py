@@ -84,18 +84,20 @@ def evaluate_units(units: list[Unit], spec: dict[str, Any], threads: int | None 
             outs = [evaluate(designs[k], params[k], grid, options, engine="numpy", detail=False) for k in members]
         for k, out in zip(members, outs, strict=True):
             results[k] = out
-    return [_rows(unit, spec, res) for unit, res in zip(units, results, strict=True)]
+    objects = resolved.has_objects  # the rows' object column
+    return [_rows(unit, spec, res, objects) for unit, res in zip(units, results, strict=True)]
 
 
-def _rows(unit: Unit, spec: dict[str, Any], results: list[Any]) -> list[dict[str, Any]]:
+def _rows(unit: Unit, spec: dict[str, Any], results: list[Any], objects: bool = False) -> list[dict[str, Any]]:
     """The store's rows of one unit, from its ``WorkspaceResult`` per set (``seconds``: the
-    unit's evaluation time shared by its sets)."""
+    unit's evaluation time shared by its sets); ``objects``: the spec names objects, and each row
+    its unit's."""
     g, opt, outputs = unit.geometry, spec["options"], spec["outputs"]
     rows = []
     for m, res in zip(unit.manipulation, results, strict=True):
         seconds = res.seconds / len(results)
         row: dict[str, Any] = {**g, **m, "grid": unit.grid, **opt}
-        if spec.get("axes", {}).get("object") is not None or "object" in spec.get("fixed", {}):
+        if objects:
             row["object"] = unit.object
         row.update(res.counts())
         row["under_share"] = res.under_share

@@ -475,17 +475,12 @@ def parse_spec(data: dict[str, Any]) -> SweepSpec:
     axes = {k: _axis(k, v) for k, v in axes_raw.items()}
     finger_length = None
     if "finger_length" in sweep:
-        from ..hands.units import LENGTH_UNITS, check_finger_length, split_unit
+        from ..hands.units import finger_length_in_metres
 
-        raw = sweep["finger_length"]
         try:
-            if isinstance(raw, str):
-                body, unit = split_unit(raw, LENGTH_UNITS, "sweep.finger_length")
-                finger_length = check_finger_length(parse_number(body) * (LENGTH_UNITS[unit] if unit else 1.0))
-            else:
-                finger_length = check_finger_length(_number("sweep.finger_length", raw))
-        except (ParameterError, ValueError) as exc:
-            raise SpecError(f"spec: sweep.finger_length = {raw!r}: {exc}") from None
+            finger_length = finger_length_in_metres(sweep["finger_length"], "sweep.finger_length")
+        except ParameterError as exc:
+            raise SpecError(f"spec: sweep.finger_length = {sweep['finger_length']!r}: {exc}") from None
     spec = SweepSpec(
         name=str(sweep.get("name", "sweep")),
         engine=engine,
